@@ -5,8 +5,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use girth::measure::{MeasureOptions, measure};
-use girth::scene::analytic::cylinder_case;
 use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::cylinder_case;
 
 fn bench(c: &mut Criterion) {
     let case = cylinder_case(30.0);

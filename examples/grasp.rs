@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use girth::grasp::{Gripper, UrdfOptions};
+use girth::gripper::{Gripper, UrdfOptions};
 use girth::io::clubs::{CalibrationSource, Frame, list_scenes, load_frame};
 use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
 

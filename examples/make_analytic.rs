@@ -7,8 +7,10 @@
 use std::path::PathBuf;
 
 use girth::io::save_depth_png;
-use girth::scene::analytic::{bottle_case, curved_rod_case, cylinder_case, cylinder_off_axis_case};
 use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::{
+    bottle_case, curved_rod_case, cylinder_case, cylinder_off_axis_case,
+};
 
 fn main() -> anyhow::Result<()> {
     let out = PathBuf::from(

@@ -3,8 +3,8 @@
 //! `cargo run --release --example measure`
 
 use girth::measure::{MeasureOptions, measure};
-use girth::scene::analytic::cylinder_case;
 use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::cylinder_case;
 
 fn main() -> anyhow::Result<()> {
     let case = cylinder_case(30.0);

@@ -4,8 +4,10 @@
 //! `cargo run --release --example measure_accuracy`
 
 use girth::measure::{MeasureOptions, ModeChoice, measure};
-use girth::scene::analytic::{bottle_case, curved_rod_case, cylinder_case, cylinder_off_axis_case};
 use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::{
+    bottle_case, curved_rod_case, cylinder_case, cylinder_off_axis_case,
+};
 
 fn main() -> anyhow::Result<()> {
     println!(

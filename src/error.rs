@@ -15,10 +15,13 @@ pub enum Error {
     Segment(#[from] crate::segment::SegmentError),
     /// Reading a gripper from a URDF.
     #[error(transparent)]
-    Gripper(#[from] crate::grasp::GripperError),
+    Gripper(#[from] crate::gripper::GripperError),
+    /// Reading a mesh file.
+    #[error(transparent)]
+    Mesh(#[from] crate::mesh::MeshError),
     /// Planning grasps: an option out of range, a mask the size of no depth map, a bad container box.
     #[error(transparent)]
-    Collide(#[from] crate::grasp::collide::CollideError),
+    Collide(#[from] crate::collide::CollideError),
     /// Measuring an object.
     #[error(transparent)]
     Measure(#[from] crate::measure::MeasureError),

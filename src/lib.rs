@@ -11,25 +11,39 @@
 //! RGB-D + Camera ─► mask ─► measure::Profile ─► grasp candidates ─► collision-checked grasps
 //! ```
 //!
-//! - [`camera`] — pinhole + Brown–Conrady, with a true inverse; intrinsics JSON and CLUBS YAML.
-//! - [`io`] — masks, depth maps, colour images, the CLUBS layout.
-//! - [`measure`] — the measuring core.
-//! - [`grasp`] — grippers from URDF, candidates, scores, collisions.
-//! - [`scene`] — synthetic scenes with ground truth.
-//! - [`draw`] — overlays.
+//! The modules, lowest first (a module imports only modules above it in this list; the
+//! `layers` test checks it):
+//!
 //! - [`math`] — conversions between nalgebra (`f64`) and parry/rapier's glam (`f32`).
+//! - [`draw`] — drawing primitives for overlays.
+//! - [`camera`] — pinhole + Brown–Conrady, with a true inverse; intrinsics JSON and CLUBS YAML.
+//! - [`io`] — masks, depth maps, colour images, PLY, the CLUBS layout and its ground-truth schema.
+//! - [`mesh`] — the triangle mesh: STL/OBJ/DAE loading, convex hulls, OBJ writing.
+//! - [`container`] — the box a scene stands in, as plain geometry.
+//! - [`gripper`] — the parallel-jaw gripper model, read from a URDF.
+//! - [`segment`] — image + prompts → object mask.
+//! - [`measure`] — the measuring core: mask → diameter profile, length, volume.
+//! - [`collide`] — the collision scene from depth and container, gripper sweeps.
+//! - [`grasp`] — candidates, the stability score, the approach search, the ranked plan.
+//! - [`scene`] — synthetic Clubs-style scenes with ground truth.
+//! - [`pipeline`] — the end-to-end call.
+//! - [`testing`] — fixtures for tests; [`error`] — the crate's error, wrapping every stage's.
 //!
 //! Units are SI (metres, kilograms, newtons) unless a name says otherwise (`_px`, `_ms`).
 
 #![warn(missing_docs)]
 
 pub mod camera;
+pub mod collide;
+pub mod container;
 pub mod draw;
 pub mod error;
 pub mod grasp;
+pub mod gripper;
 pub mod io;
 pub mod math;
 pub mod measure;
+pub mod mesh;
 pub mod pipeline;
 pub mod scene;
 pub mod segment;

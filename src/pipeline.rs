@@ -14,14 +14,13 @@ use image::RgbImage;
 use serde::Serialize;
 
 use crate::camera::Camera;
-use crate::grasp::Gripper;
-use crate::grasp::collide::{CollideError, ContainerBox};
+use crate::collide::CollideError;
+use crate::container::{ContainerBox, container_from_truth};
 use crate::grasp::plan::{Plan, PlanOptions, plan};
+use crate::gripper::Gripper;
 use crate::io::{DepthMap, IoError, Mask};
 use crate::measure::mask::bounding_box;
 use crate::measure::{MeasureError, MeasureOptions, Profile, measure};
-use crate::scene::settle::BoxSpec;
-use crate::scene::truth::Truth;
 use crate::segment::{Prompts, RegionSegmenter, SegmentError, Segmenter};
 
 /// Errors of the end-to-end call.
@@ -230,30 +229,6 @@ pub fn pick_label<'a>(
         wanted: wanted.to_string(),
         available: labels.iter().map(|l| l.name.clone()).collect(),
     })
-}
-
-/// The container of a generated scene (floor and four walls, [`BoxSpec::slabs`] with the
-/// generator's wall thickness) as collision boxes in the camera frame, from its ground truth.
-///
-/// `box.pose_world` is the pose of the inner floor's centre; the slabs are laid out about the
-/// box's outer bottom, `wall_m` below it.
-pub fn container_from_truth(truth: &Truth) -> Vec<ContainerBox> {
-    let spec = BoxSpec {
-        inner_size_m: truth.box_.inner_size_m,
-        ..BoxSpec::default()
-    };
-    let world_from_floor = truth.box_.pose_world.to_iso();
-    let cam_from_world = truth.world_from_camera.to_iso().inverse();
-    spec.slabs()
-        .into_iter()
-        .map(|(c, h)| {
-            let local = nalgebra::Isometry3::translation(c.x, c.y, c.z - spec.wall_m);
-            ContainerBox {
-                pose: cam_from_world * world_from_floor * local,
-                half_extents_m: [h.x, h.y, h.z],
-            }
-        })
-        .collect()
 }
 
 /// Segments, measures and plans grasps on one object of a frame.

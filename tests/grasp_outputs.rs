@@ -1,11 +1,9 @@
 //! The grasp outputs: PLY with gripper wireframes, and the overlay.
 
-mod grasp_common;
-
+use crate::grasp_common::*;
 use girth::grasp::overlay::{add_grasps_to_ply, draw_plan, pad_rectangles, rank_colour};
 use girth::grasp::plan::{PlanOptions, plan};
 use girth::io::ply::{PlyCloud, PlyFormat, read_ply, scene_points, write_ply};
-use grasp_common::*;
 
 #[test]
 fn ply_holds_the_scene_and_the_top_grasps_as_line_sets() {

@@ -1,12 +1,11 @@
 //! Grasp planning on analytic scenes: candidates, eq. 1 ranking, the gates, collisions.
 
-mod grasp_common;
-
+use crate::grasp_common::*;
+use girth::collide::{CollideOptions, Scene, SceneOptions};
+use girth::grasp::approach::approach_angles;
 use girth::grasp::candidate::candidates;
-use girth::grasp::collide::{CollideOptions, Scene, SceneOptions, approach_angles};
 use girth::grasp::plan::{PlanOptions, plan, plan_in_scene};
 use girth::grasp::score::{Ranker, ScoreOptions, score};
-use grasp_common::*;
 use nalgebra::Vector3;
 
 /// Segments 120 mm / 25 = 4.8 mm apart; the centre segment sits exactly at x = 0.
@@ -357,7 +356,7 @@ fn a_far_obstacle_outside_the_reach_region_cannot_matter() {
         region.region_px
     );
     // …and it lies farther from the TCP path than the gripper reaches: R = R_g + 0.10 m.
-    let reach = girth::grasp::collide::gripper_radius_m(&g) + opts.collide.approach_m;
+    let reach = girth::collide::gripper_radius_m(&g) + opts.collide.approach_m;
     assert!(
         0.33 - 0.06 > reach,
         "the test's tower must be out of reach ({reach} m)"

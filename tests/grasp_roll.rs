@@ -1,10 +1,9 @@
 //! Rolled grasps beside a wall and raised grasps on a thin rod, on analytic scenes.
 
-mod grasp_common;
-
-use girth::grasp::collide::{CollideOptions, Scene, approach_poses};
+use crate::grasp_common::*;
+use girth::collide::{CollideOptions, Scene};
+use girth::grasp::approach::approach_poses;
 use girth::grasp::plan::{PlanOptions, plan_in_scene};
-use grasp_common::*;
 use nalgebra::{Point3, Vector3};
 
 /// Segments 120 mm / 25 = 4.8 mm apart.

@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use girth::grasp::{Gripper, UrdfOptions};
+use girth::gripper::{Gripper, UrdfOptions};
 
 const MM: f64 = 1e-3;
 

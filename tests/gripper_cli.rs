@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use girth::grasp::{Gripper, UrdfOptions};
+use girth::gripper::{Gripper, UrdfOptions};
 
 fn girth() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_girth"));
@@ -170,16 +170,16 @@ fn package_fixture(tmp: &Path) -> (PathBuf, PathBuf) {
 fn package_meshes_resolve_through_the_package_paths_option() {
     let tmp = tempfile::tempdir().unwrap();
     let (urdf, ws) = package_fixture(tmp.path());
-    // Without a place to look: a clear error naming the package:// rule.
-    let e = Gripper::from_urdf(&urdf, &UrdfOptions::default());
-    if std::env::var_os("ROS_PACKAGE_PATH").is_none() {
-        let e = e.unwrap_err().to_string();
-        assert!(
-            e.contains("package://girth_test_gripper/meshes/finger.stl")
-                && e.contains("--package-path"),
-            "{e}"
-        );
-    }
+    // Without a place to look: a clear error naming the package:// rule. The library reads no
+    // environment (ROS_PACKAGE_PATH is the CLI's to pass), so this holds whatever it is set to.
+    let e = Gripper::from_urdf(&urdf, &UrdfOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("package://girth_test_gripper/meshes/finger.stl")
+            && e.contains("--package-path"),
+        "{e}"
+    );
     let g = Gripper::from_urdf(
         &urdf,
         &UrdfOptions {

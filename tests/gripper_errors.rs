@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use girth::grasp::{Gripper, GripperError, UrdfOptions};
+use girth::gripper::{Gripper, GripperError, UrdfOptions};
 
 /// A two-finger prismatic gripper: palm box, two finger boxes. `{F1}` / `{F2}` are the fingers'
 /// collision geometry, `{L1}` / `{L2}` the joints' limit elements, `{M2}` finger 2's mimic.

@@ -3,7 +3,7 @@
 //! mounted at the end of a two-joint arm: girth must find the hand under the arm, merge each pad
 //! into its finger and read the same figures as the bundled 2F-85.
 
-use girth::grasp::{Gripper, UrdfOptions};
+use girth::gripper::{Gripper, UrdfOptions};
 
 const L: f64 = 0.057;
 const PHI0: f64 = 0.693133;

@@ -3,7 +3,7 @@
 //! collision meshes. Skipped when `shared/` is absent; under CI (`CI` set) `shared_dir` fails
 //! instead, since `.ci/run` provides it.
 
-use girth::grasp::{Gripper, UrdfOptions};
+use girth::gripper::{Gripper, UrdfOptions};
 
 fn panda() -> Option<std::path::PathBuf> {
     let Some(shared) = girth::testing::shared_dir() else {

@@ -1,15 +1,15 @@
 //! The measuring core against analytic ground truth (issue 2, "How it is checked").
 //!
 //! Shapes are ray cast exactly through a 1280×720 camera (`fx = fy = 920` unless stated) by
-//! `girth::scene::analytic`; "noisy" adds the D415 model (σ = 0.004 z², a 2 px band of missing
+//! `girth::testing::analytic`; "noisy" adds the D415 model (σ = 0.004 z², a 2 px band of missing
 //! depth at every silhouette).
 
 use girth::camera::Camera;
 use girth::measure::{MeasureError, MeasureOptions, ModeChoice, Profile, measure, section};
-use girth::scene::analytic::{
+use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::{
     Case, Rendered, bottle_case, curved_rod_case, cylinder_case, cylinder_off_axis_case,
 };
-use girth::scene::noise::DepthNoise;
 use girth::{DepthMap, SkeletonMode};
 use image::{GrayImage, Luma};
 use nalgebra::{Point2, Vector3};

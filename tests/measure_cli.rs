@@ -4,8 +4,8 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use girth::io::save_depth_png;
-use girth::scene::analytic::cylinder_case;
 use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::cylinder_case;
 use image::GrayImage;
 
 fn girth(args: &[&str]) -> Output {

@@ -1,11 +1,9 @@
 //! `girth grasp` end to end: files on disk → the binary → JSON, PNG and PLY.
 
-mod grasp_common;
-
 use std::path::Path;
 use std::process::Command;
 
-use grasp_common::{camera, cylinder, render};
+use crate::grasp_common::{camera, cylinder, render};
 use image::{Rgb, RgbImage};
 
 fn girth() -> Command {

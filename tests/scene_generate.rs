@@ -93,10 +93,9 @@ fn truth_poses_agree_with_the_rendering() {
         assert!(d < 1e-9, "{}: pose_cam off by {d} m", o.label);
         // The mesh file placed by pose_world lies inside the box's inner walls (2 mm slack for
         // contact softness) and above its floor.
-        let mesh =
-            girth::scene::mesh::TriangleMesh::from_obj_file(&sensor_dir.join(&o.mesh)).unwrap();
+        let mesh = girth::mesh::TriangleMesh::from_obj_file(&sensor_dir.join(&o.mesh)).unwrap();
         assert!(mesh.volume() > 0.0);
-        let bx = girth::scene::settle::BoxSpec::default();
+        let bx = girth::container::BoxSpec::default();
         let pw = o.pose_world.to_iso();
         assert!(
             mesh.vertices

@@ -12,8 +12,8 @@ use std::process::Command;
 use girth::SkeletonMode;
 use girth::io::Mask;
 use girth::io::clubs::{CalibrationSource, Frame, instance_mask, load_frame, load_instances};
+use girth::io::truth::ObjectTruth;
 use girth::measure::{MeasureOptions, Profile, measure};
-use girth::scene::truth::ObjectTruth;
 
 /// Every frame of the bundled sample, found by the reader (so a regenerated sample is used as is).
 fn scenes() -> Vec<(String, String)> {

@@ -2,8 +2,8 @@
 //! real lens distortion), seen from straight above.
 
 use girth::io::clubs::ClubsSensor;
+use girth::mesh::TriangleMesh;
 use girth::scene::generate::registered_camera;
-use girth::scene::mesh::TriangleMesh;
 use girth::scene::objects::{ObjectKind, Texture};
 use girth::scene::render::{RayGrid, SceneGeometry, Surface, render};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};

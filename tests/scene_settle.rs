@@ -1,9 +1,10 @@
 //! Settled objects are at rest, inside the box, and do not interpenetrate (checked here with
 //! parry on the physics shapes, independently of the simulator's own report).
 
+use girth::container::BoxSpec;
 use girth::math::pose_to_glam;
 use girth::scene::objects::{ALL_KINDS, sample_objects};
-use girth::scene::settle::{BoxSpec, SettleParams, physics_shape, settle};
+use girth::scene::settle::{SettleParams, physics_shape, settle};
 use nalgebra::Vector3;
 use parry3d::shape::Cuboid;
 use rand::SeedableRng;

@@ -9,7 +9,8 @@ use clap::{Args, ValueEnum};
 use girth::draw;
 use girth::grasp::overlay::{add_grasps_to_ply, draw_plan};
 use girth::grasp::score::Ranker;
-use girth::grasp::{Gripper, UrdfOptions};
+use girth::gripper::package::search_path;
+use girth::gripper::{Gripper, UrdfOptions};
 use girth::io::clubs::{CalibrationSource, load_frame};
 use girth::io::ply::{PlyCloud, PlyFormat, encode_ply, scene_points};
 use girth::io::{load_depth_png, load_mask_png, load_rgb};
@@ -194,7 +195,10 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         &a.gripper,
         &UrdfOptions {
             hand_link: a.hand_link.clone(),
-            package_paths: a.package_paths.clone(),
+            package_paths: search_path(
+                &a.package_paths,
+                std::env::var_os("ROS_PACKAGE_PATH").as_deref(),
+            ),
         },
     )
     .with_context(|| format!("reading gripper {}", a.gripper.display()))?;

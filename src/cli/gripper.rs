@@ -5,7 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use girth::grasp::{Gripper, UrdfOptions};
+use girth::gripper::package::search_path;
+use girth::gripper::{Gripper, UrdfOptions};
 
 /// Gripper subcommands.
 #[derive(Debug, Subcommand)]
@@ -43,7 +44,10 @@ pub fn run(cmd: GripperCommand) -> anyhow::Result<ExitCode> {
 fn info(a: InfoArgs) -> anyhow::Result<ExitCode> {
     let opts = UrdfOptions {
         hand_link: a.hand_link,
-        package_paths: a.package_paths,
+        package_paths: search_path(
+            &a.package_paths,
+            std::env::var_os("ROS_PACKAGE_PATH").as_deref(),
+        ),
     };
     // The library's errors name the URDF (and the mesh or link at fault) themselves.
     let g = Gripper::from_urdf(&a.urdf, &opts).context("reading the gripper")?;

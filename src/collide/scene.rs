@@ -1,4 +1,4 @@
-//! The gripper against the scene, with parry3d.
+//! The collision scene of one frame: the depth map as a tiled triangle mesh, and the container.
 //!
 //! **Scene** ([`Scene::from_depth`]): the depth map as a triangle mesh in the camera frame. Pixels
 //! are sampled on a grid of `stride` px, chosen so that a cell is about
@@ -21,20 +21,6 @@
 //! projected at the nearest depth it can have (`z_min − R`), that is `R · f / (z_min − R)` px
 //! (the whole image when `z_min ≤ R`). Points outside cannot matter; a test checks it.
 //!
-//! **Check** ([`check`]): the gripper opened to `width + clearance` (clamped to its maximum
-//! opening) at the hand pose must not intersect the scene, nor along a straight approach from
-//! [`CollideOptions::approach_m`] back: each gripper shape is cast (parry `cast_shapes`,
-//! conservative advancement, exact) from the retreated pose along the approach to the grasp
-//! pose, so the whole swept volume is covered, not samples of it. When the preferred approach
-//! collides, other poses are tried ([`approach_poses`]): approaches turned about the closing axis
-//! by ±`step`, ±2·`step`, …, and (round sections, [`CollideOptions::roll`]) the whole grasp
-//! rolled about the object's axis by ±`step`, … ([`Candidate::rolled`]: closing axis, contacts
-//! and normals turn round the section), each rolled grasp turned again, all while the approach
-//! stays within [`CollideOptions::max_tilt_deg`] of the viewing direction; the free one least
-//! tilted from the view is kept. A sweep whose first contact comes in its last few millimetres
-//! is stopped short by raising the TCP while the pads still hold the object within the
-//! friction cone (see [`check`]).
-//!
 //! The mesh is built once per frame and reused by every candidate: cut into tiles, each with its
 //! own BVH, built the first time a swept volume reaches it (see [`Scene`]). Limits: the mesh is a
 //! surface, so a shape wholly behind it (below the table, inside a neighbour's shadow) without
@@ -45,65 +31,18 @@
 use std::sync::OnceLock;
 
 use image::GrayImage;
-use nalgebra::{Isometry3, Point2, Unit, Vector3};
+use nalgebra::Point2;
 use parry3d::math::{Pose, Vector};
-use parry3d::query::{ShapeCastOptions, cast_shapes, intersection_test};
-use parry3d::shape::{Shape, SharedShape, TriMesh};
+use parry3d::shape::{SharedShape, TriMesh};
 use serde::Serialize;
 
-use super::Gripper;
-use super::candidate::Candidate;
+use super::{CollideError, CollideOptions};
 use crate::camera::Camera;
+use crate::container::ContainerBox;
+use crate::gripper::Gripper;
 use crate::io::DepthMap;
-use crate::math::{point_to_glam, pose_to_glam, to_glam};
+use crate::math::{point_to_glam, pose_to_glam};
 use crate::measure::Profile;
-
-/// Errors building the collision scene.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum CollideError {
-    /// The target mask and the depth map differ in size.
-    #[error("target mask is {mask_w}×{mask_h} px but the depth map is {depth_w}×{depth_h} px")]
-    MaskSize {
-        /// Mask width.
-        mask_w: u32,
-        /// Mask height.
-        mask_h: u32,
-        /// Depth width.
-        depth_w: u32,
-        /// Depth height.
-        depth_h: u32,
-    },
-    /// A container box has a non-positive or non-finite half extent.
-    #[error(
-        "container box {index} has half extents {half_extents_m:?} m; each must be finite and > 0"
-    )]
-    BadBox {
-        /// Index in the container list.
-        index: usize,
-        /// Its half extents.
-        half_extents_m: [f64; 3],
-    },
-    /// An option is out of range.
-    #[error("grasp option {field} = {value} is invalid ({why})")]
-    BadOption {
-        /// The option.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// The valid range.
-        why: &'static str,
-    },
-}
-
-/// A box of the container (a tote's wall or floor), camera frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContainerBox {
-    /// Centre and orientation, camera frame.
-    pub pose: Isometry3<f64>,
-    /// Half extents along the box's own x, y, z, metres.
-    pub half_extents_m: [f64; 3],
-}
 
 /// How the scene mesh is built.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
@@ -134,40 +73,6 @@ impl Default for SceneOptions {
     }
 }
 
-/// How grasps are checked.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
-#[serde(default)]
-pub struct CollideOptions {
-    /// Opening beyond the grasp width, metres (default 0.01: 5 mm per side, above a D415's
-    /// ~2 mm edge error at 0.7 m plus the fit's 0.7 %, so the open fingers clear the object).
-    pub clearance_m: f64,
-    /// Straight approach distance checked before the grasp pose, metres (default 0.10).
-    pub approach_m: f64,
-    /// Largest angle between a tried approach and the viewing direction, degrees (default 60).
-    pub max_tilt_deg: f64,
-    /// Step between tried approaches, about the closing axis and (rolls) about the object's
-    /// axis, degrees (default 10).
-    pub step_deg: f64,
-    /// Also roll the whole grasp about the object's axis (round sections only; default true).
-    pub roll: bool,
-    /// Stop short of a late contact by raising the TCP, while the pads still hold the object
-    /// within the friction cone (default true; see [`check`]).
-    pub raise: bool,
-}
-
-impl Default for CollideOptions {
-    fn default() -> Self {
-        Self {
-            clearance_m: 0.01,
-            approach_m: 0.10,
-            max_tilt_deg: 60.0,
-            step_deg: 10.0,
-            roll: true,
-            raise: true,
-        }
-    }
-}
-
 /// The collision scene of one frame: the depth mesh and the container.
 ///
 /// The mesh is cut into tiles of [`TILE_CELLS`]² grid squares, each its own parry [`TriMesh`]
@@ -177,7 +82,7 @@ impl Default for CollideOptions {
 /// a triangle is in the tile of its grid square), so the answer is the one the whole mesh gives,
 /// and a frame costs only the tiles the gripper can reach.
 pub struct Scene {
-    camera: Camera,
+    pub(super) camera: Camera,
     grid: Grid,
     tiles: Vec<OnceLock<Option<TriMesh>>>,
     tiles_x: usize,
@@ -404,7 +309,7 @@ impl Scene {
     }
 
     /// The tile meshes under the image of a camera-frame box `[mins, maxs]`, built on first use.
-    fn tiles_under(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
+    pub(super) fn tiles_under(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
         let g = &self.grid;
         let (tx, ty) = (self.tiles_x, self.tiles.len() / self.tiles_x);
         let mut range = (0, tx, 0, ty);
@@ -452,196 +357,9 @@ impl Scene {
         out
     }
 
-    /// Whether `shape` moving from `start` by `travel` (camera frame, metres) touches the scene.
-    fn sweep_hits(&self, start: &Pose, travel: Vector, shape: &dyn Shape, all: bool) -> bool {
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            ..Default::default()
-        };
-        let end = Pose::from_parts(start.translation + travel, start.rotation);
-        // The cast reports a shape that starts penetrating at t = 0 and one that ends touching
-        // at t ≤ 1, so it covers the grasp pose too; with no travel, an intersection test is the
-        // whole question. A pair parry cannot test counts as a hit.
-        let still = travel.length_squared() == 0.0;
-        let hits = |pose2: &Pose, other: &dyn Shape| {
-            if still {
-                intersection_test(&end, shape, pose2, other).map_or(true, |r| r.intersecting)
-            } else {
-                cast_shapes(start, travel, shape, pose2, Vector::ZERO, other, opts)
-                    .map_or(true, |hit| hit.is_some())
-            }
-        };
-        let (a, b) = (shape.compute_aabb(start), shape.compute_aabb(&end));
-        if self
-            .tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), all)
-            .into_iter()
-            .any(|m| hits(&Pose::IDENTITY, m))
-        {
-            return true;
-        }
-        self.boxes.iter().any(|(p, s)| hits(p, s.as_ref()))
-    }
-
-    /// Whether the gripper opened to `opening_m` collides at `hand` (camera ← hand) or on the
-    /// straight approach from `approach_m` back along the hand's `+z`.
-    pub fn gripper_collides(
-        &self,
-        gripper: &Gripper,
-        hand: &Isometry3<f64>,
-        opening_m: f64,
-        approach_m: f64,
-    ) -> bool {
-        self.gripper_collides_with(gripper, hand, opening_m, approach_m, false)
-    }
-
-    /// [`Scene::gripper_collides`], against every tile when `all` (the reference for the tiling).
-    fn gripper_collides_with(
-        &self,
-        gripper: &Gripper,
-        hand: &Isometry3<f64>,
-        opening_m: f64,
-        approach_m: f64,
-        all: bool,
-    ) -> bool {
-        let z = hand.rotation * Vector3::z();
-        let travel = to_glam(&(z * approach_m));
-        let back = Isometry3::from_parts(
-            (hand.translation.vector - z * approach_m).into(),
-            hand.rotation,
-        );
-        // Fingers first (the palm comes first in `shapes_at`): they reach into the clutter and
-        // usually decide, and the palm's wide sweep is the costliest query.
-        gripper
-            .shapes_at(opening_m)
-            .iter()
-            .rev()
-            .any(|(local, shape)| {
-                let start = pose_to_glam(&(back * local));
-                self.sweep_hits(&start, travel, shape.as_ref(), all)
-            })
-    }
-
-    /// The first contact along the straight approach from `approach_m` back to `hand`, as the
-    /// fraction of the approach travelled (0: touching at the start, 1: only at the grasp pose);
-    /// `None` when the whole sweep is free. Returns as soon as a contact earlier than
-    /// `stop_below` is found (the caller has no use for the exact value then).
-    pub fn first_impact(
-        &self,
-        gripper: &Gripper,
-        hand: &Isometry3<f64>,
-        opening_m: f64,
-        approach_m: f64,
-        stop_below: f32,
-    ) -> Option<f32> {
-        let z = hand.rotation * Vector3::z();
-        let travel = to_glam(&(z * approach_m));
-        let back = Isometry3::from_parts(
-            (hand.translation.vector - z * approach_m).into(),
-            hand.rotation,
-        );
-        let still = approach_m == 0.0;
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            ..Default::default()
-        };
-        let mut first: Option<f32> = None;
-        // Fingers first, as in `gripper_collides_with`.
-        for (local, shape) in gripper.shapes_at(opening_m).iter().rev() {
-            let start = pose_to_glam(&(back * local));
-            let end = Pose::from_parts(start.translation + travel, start.rotation);
-            let toi = |pose2: &Pose, other: &dyn Shape| -> Option<f32> {
-                if still {
-                    intersection_test(&end, shape.as_ref(), pose2, other)
-                        .map_or(Some(0.0), |r| r.intersecting.then_some(0.0))
-                } else {
-                    cast_shapes(
-                        &start,
-                        travel,
-                        shape.as_ref(),
-                        pose2,
-                        Vector::ZERO,
-                        other,
-                        opts,
-                    )
-                    .map_or(Some(0.0), |hit| hit.map(|h| h.time_of_impact))
-                }
-            };
-            let (a, b) = (shape.compute_aabb(&start), shape.compute_aabb(&end));
-            let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), false);
-            let obstacles = meshes
-                .into_iter()
-                .map(|m| (Pose::IDENTITY, m as &dyn Shape))
-                .chain(self.boxes.iter().map(|(p, s)| (*p, s.as_ref())));
-            for (pose2, other) in obstacles {
-                if let Some(t) = toi(&pose2, other) {
-                    let t = first.map_or(t, |f| f.min(t));
-                    first = Some(t);
-                    if t < stop_below {
-                        return first;
-                    }
-                }
-            }
-        }
-        first
-    }
-
-    /// Why a hand pose collides: for each gripper shape (in [`Gripper::shapes_at`] order) that
-    /// touches the scene on the straight approach from `approach_m` back, the first contact
-    /// along the sweep. Diagnostics only (every obstacle is queried, nothing stops early).
-    pub fn explain(
-        &self,
-        gripper: &Gripper,
-        hand: &Isometry3<f64>,
-        opening_m: f64,
-        approach_m: f64,
-    ) -> Vec<Hit> {
-        let z = hand.rotation * Vector3::z();
-        let travel = to_glam(&(z * approach_m));
-        let back = Isometry3::from_parts(
-            (hand.translation.vector - z * approach_m).into(),
-            hand.rotation,
-        );
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            compute_impact_geometry_on_penetration: true,
-            ..Default::default()
-        };
-        let mut out = Vec::new();
-        for (index, (local, shape)) in gripper.shapes_at(opening_m).iter().enumerate() {
-            let start = pose_to_glam(&(back * local));
-            let end = Pose::from_parts(start.translation + travel, start.rotation);
-            let (a, b) = (shape.compute_aabb(&start), shape.compute_aabb(&end));
-            let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), false);
-            let mut best: Option<Hit> = None;
-            let mut consider = |obstacle: Obstacle, pose2: &Pose, other: &dyn Shape| {
-                if let Ok(Some(hit)) = cast_shapes(
-                    &start,
-                    travel,
-                    shape.as_ref(),
-                    pose2,
-                    Vector::ZERO,
-                    other,
-                    opts,
-                ) && best.is_none_or(|b| hit.time_of_impact < b.time_of_impact)
-                {
-                    let w = pose2.transform_point(hit.witness2);
-                    best = Some(Hit {
-                        shape_index: index,
-                        obstacle,
-                        time_of_impact: hit.time_of_impact,
-                        point_m: [f64::from(w.x), f64::from(w.y), f64::from(w.z)],
-                    });
-                }
-            };
-            for m in meshes {
-                consider(Obstacle::Mesh, &Pose::IDENTITY, m);
-            }
-            for (i, (p, s)) in self.boxes.iter().enumerate() {
-                consider(Obstacle::Box(i), p, s.as_ref());
-            }
-            out.extend(best);
-        }
-        out
+    /// The camera the scene was built with.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
     }
 
     /// Triangles in the tiles built so far.
@@ -652,29 +370,6 @@ impl Scene {
             .map(|m| m.indices().len())
             .sum()
     }
-}
-
-/// What a gripper shape hit (see [`Scene::explain`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Obstacle {
-    /// The depth mesh.
-    Mesh,
-    /// Container box `i`.
-    Box(usize),
-}
-
-/// One gripper shape's first contact along its approach sweep.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hit {
-    /// Index of the shape in [`Gripper::shapes_at`] (palm shapes first, then the fingers').
-    pub shape_index: usize,
-    /// What it hit.
-    pub obstacle: Obstacle,
-    /// Fraction of the approach travelled at first contact (0: already touching at the start,
-    /// 1: only at the grasp pose).
-    pub time_of_impact: f32,
-    /// The contact point on the obstacle, camera frame, metres.
-    pub point_m: [f64; 3],
 }
 
 /// The back-projected grid over `region` with `stride`, target pixels removed.
@@ -734,278 +429,11 @@ fn build_grid(
     }
 }
 
-/// The outcome of checking one candidate.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Clearance {
-    /// The grasp as held: the candidate rolled by [`Clearance::roll_deg`] and, when raised,
-    /// with the contacts where the pads hold it ([`Candidate::raised`]).
-    pub candidate: Candidate,
-    /// The collision-free approach found.
-    pub approach: Unit<Vector3<f64>>,
-    /// The hand pose (camera ← hand) with that approach.
-    pub hand: Isometry3<f64>,
-    /// The opening used, metres (`width + clearance`, at most the maximum opening).
-    pub opening_m: f64,
-    /// The angle the approach was turned about the closing axis, degrees.
-    pub turned_deg: f64,
-    /// The angle the grasp was rolled about the object's axis, degrees.
-    pub roll_deg: f64,
-    /// How far the TCP was raised along `−approach` from the section centre, metres.
-    pub raise_m: f64,
-}
-
-/// The approach angles tried, in order: 0, +step, −step, +2 step, … while the approach stays
-/// within `max_tilt_deg` of the view.
-pub fn approach_angles(c: &Candidate, opts: &CollideOptions) -> Vec<f64> {
-    let step = opts.step_deg.max(0.5);
-    let max_turn = 180.0;
-    let mut out = vec![0.0];
-    let mut k = 1.0;
-    while k * step <= max_turn {
-        for a in [k * step, -k * step] {
-            let z = c.approach_turned(a.to_radians());
-            if z.angle(&c.view).to_degrees() <= opts.max_tilt_deg + 1e-9 {
-                out.push(a);
-            }
-        }
-        k += 1.0;
-    }
-    out
-}
-
-/// The `(roll, turn)` pairs tried, degrees, least tilt from the view first (ties in the order
-/// roll 0, +step, −step, …, then [`approach_angles`] order). Rolls (about the object's axis, by
-/// ±step, ±2 step, … up to `max_tilt_deg`) are tried only with [`CollideOptions::roll`] and on
-/// round sections ([`Candidate::is_round`]); each rolled grasp then turns its approach about its
-/// own closing axis. Every pair kept has its approach within `max_tilt_deg` of the view.
-pub fn approach_poses(c: &Candidate, camera: &Camera, opts: &CollideOptions) -> Vec<(f64, f64)> {
-    let step = opts.step_deg.max(0.5);
-    let mut rolls = vec![0.0];
-    if opts.roll && c.is_round() {
-        let mut k = 1.0;
-        while k * step <= opts.max_tilt_deg + 1e-9 {
-            rolls.extend([k * step, -k * step]);
-            k += 1.0;
-        }
-    }
-    let mut out: Vec<(f64, f64, f64)> = Vec::new();
-    for roll in rolls {
-        let rc = c.rolled(roll.to_radians(), camera);
-        for turn in approach_angles(&rc, opts) {
-            let tilt = rc.approach_turned(turn.to_radians()).angle(&c.view);
-            out.push((tilt, roll, turn));
-        }
-    }
-    // Stable: equal tilts keep the generation order.
-    out.sort_by(|a, b| a.0.total_cmp(&b.0));
-    out.into_iter().map(|(_, r, t)| (r, t)).collect()
-}
-
-/// Checks a candidate: the first collision-free pose in [`approach_poses`] order, or `None`.
-///
-/// Each pose is swept from [`CollideOptions::approach_m`] back. With
-/// [`CollideOptions::raise`], a sweep whose first contact comes late — after travelling
-/// `t · d_a` of the approach `d_a` — is stopped short: the TCP is raised along `−approach` by
-/// `(1 − t) d_a + 1 mm` (the sweep is then free up to 1 mm before that contact), if that stays
-/// within [`Candidate::max_raise_m`] for the gripper's pad half height and the friction
-/// coefficient `mu`. This is what lets the finger tips clear the support under a thin object
-/// (the tips reach `pad_half` past the TCP, further than a thin object's radius). The raised
-/// pose is checked again before it is kept.
-pub fn check(
-    scene: &Scene,
-    gripper: &Gripper,
-    c: &Candidate,
-    opts: &CollideOptions,
-    mu: f64,
-) -> Option<Clearance> {
-    let opening = (c.width_m + opts.clearance_m).min(gripper.max_width_m);
-    let pad_half = gripper.pad_size_m[1].max(0.0) / 2.0;
-    let a_m = opts.approach_m;
-    let max_raise = if opts.raise && a_m > 0.0 {
-        c.max_raise_m(pad_half, mu)
-    } else {
-        0.0
-    };
-    let margin = 0.001;
-    // A first contact before this fraction needs a larger raise than allowed.
-    let t_min = if a_m > 0.0 {
-        (1.0 - (max_raise - margin) / a_m) as f32
-    } else {
-        1.0
-    };
-    approach_poses(c, &scene.camera, opts)
-        .into_iter()
-        .find_map(|(roll, turn)| {
-            let rc = c.rolled(roll.to_radians(), &scene.camera);
-            let approach = rc.approach_turned(turn.to_radians());
-            let hand = rc.hand_pose(&approach);
-            let raise = if max_raise > margin {
-                match scene.first_impact(gripper, &hand, opening, a_m, t_min) {
-                    None => 0.0,
-                    Some(t) if t >= t_min => {
-                        let raise = (1.0 - f64::from(t)) * a_m + margin;
-                        let raised = rc.hand_pose_raised(&approach, raise);
-                        if scene.gripper_collides(gripper, &raised, opening, a_m - raise) {
-                            return None;
-                        }
-                        raise
-                    }
-                    Some(_) => return None,
-                }
-            } else if scene.gripper_collides(gripper, &hand, opening, a_m) {
-                return None;
-            } else {
-                0.0
-            };
-            Some(Clearance {
-                candidate: rc.raised(raise, pad_half),
-                approach,
-                hand: rc.hand_pose_raised(&approach, raise),
-                opening_m: opening,
-                turned_deg: turn,
-                roll_deg: roll,
-                raise_m: raise,
-            })
-        })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::measure::{SkeletonMode, Timings};
-
-    fn empty_profile(z: f64) -> Profile {
-        Profile {
-            mode: SkeletonMode::Rod,
-            segments: vec![],
-            diameters_m: vec![],
-            length_m: 0.0,
-            volume_m3: 0.0,
-            centroid_m: [0.0, 0.0, z],
-            skeleton_px: vec![],
-            outline_px: vec![],
-            timings_ms: Timings::default(),
-        }
-    }
-
-    /// A table at 0.7 m with a 0.1 m tall block: pixels `x ∈ [600, 700)`, `y ∈ [300, 420)`.
-    fn block_scene() -> (Camera, DepthMap) {
-        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
-        (cam, block_depth())
-    }
-
-    /// The table with a 0.1 m block in the middle and one near the top-left corner.
-    fn block_depth() -> DepthMap {
-        let mut d = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
-        for (xs, ys) in [(600..700, 300..420), (100..220, 60..160)] {
-            for y in ys {
-                for x in xs.clone() {
-                    d.set(x, y, 0.6);
-                }
-            }
-        }
-        d
-    }
-
-    #[test]
-    fn tiled_queries_agree_with_the_whole_mesh() {
-        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-        let pinhole = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
-        // A strong barrel lens: the tile lookup projects with distortion, the corner block is
-        // where it bends most.
-        let dist = crate::camera::Distortion {
-            k1: -0.28,
-            k2: 0.09,
-            p1: 0.0012,
-            p2: -0.0008,
-            k3: -0.012,
-        };
-        let depth = block_depth();
-        for cam in [pinhole, pinhole.with_distortion(dist)] {
-            let opts = SceneOptions {
-                region: false,
-                ..Default::default()
-            };
-            let scene = Scene::from_depth(
-                &depth,
-                &cam,
-                &empty_profile(0.65),
-                &g,
-                None,
-                &[],
-                &opts,
-                &CollideOptions::default(),
-            )
-            .unwrap();
-            let (mut hits, mut misses) = (0, 0);
-            // Hands over and around each block's edges, tilted, at a few heights.
-            for px in [Point2::new(700.0, 420.0), Point2::new(220.0, 160.0)] {
-                let edge = cam.back_project(px, 0.6).unwrap();
-                for ix in -5..=5 {
-                    for iy in -3..=3 {
-                        for (tilt, z) in [(0.0, 0.62), (0.5, 0.58), (-0.7, 0.66), (1.0, 0.55)] {
-                            let hand = Isometry3::new(
-                                Vector3::new(
-                                    edge.x + f64::from(ix) * 0.012,
-                                    edge.y + f64::from(iy) * 0.015,
-                                    z,
-                                ),
-                                Vector3::new(tilt, 0.3 * tilt, 0.0),
-                            );
-                            let a = scene.gripper_collides(&g, &hand, 0.06, 0.1);
-                            let b = scene.gripper_collides_with(&g, &hand, 0.06, 0.1, true);
-                            assert_eq!(a, b, "hand at {hand:?}");
-                            if a { hits += 1 } else { misses += 1 }
-                        }
-                    }
-                }
-            }
-            // The sample must exercise both answers to mean anything.
-            assert!(hits > 40 && misses > 40, "{hits} hits, {misses} misses");
-        }
-    }
-
-    #[test]
-    fn open_shadows_let_a_finger_slip_under_an_occluding_edge_closed_ones_do_not() {
-        let (cam, depth) = block_scene();
-        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-        // The block's top face spans y ∈ [−0.041, 0.042] m at 0.6 m; the rays past its +y edge
-        // reach the table at y = 0.049 m. A hand at rest (no approach) beside that edge, 20 mm
-        // open: its −y finger (y ∈ [0.04, 0.05], z ∈ [0.63, 0.68]) stands across that shadow
-        // boundary, below the top face; the palm (z ∈ [0.61, 0.63]) clears the top.
-        let hand = Isometry3::new(Vector3::new(0.0, 0.06, 0.67), Vector3::zeros());
-        let closed = Scene::from_depth(
-            &depth,
-            &cam,
-            &empty_profile(0.65),
-            &g,
-            None,
-            &[],
-            &SceneOptions {
-                region: false,
-                ..Default::default()
-            },
-            &CollideOptions::default(),
-        )
-        .unwrap();
-        let open = Scene::from_depth(
-            &depth,
-            &cam,
-            &empty_profile(0.65),
-            &g,
-            None,
-            &[],
-            &SceneOptions {
-                region: false,
-                close_shadows: false,
-                ..Default::default()
-            },
-            &CollideOptions::default(),
-        )
-        .unwrap();
-        assert!(closed.gripper_collides(&g, &hand, 0.02, 0.0));
-        assert!(!open.gripper_collides(&g, &hand, 0.02, 0.0));
-    }
+    use crate::collide::fixtures::{block_scene, empty_profile};
+    use nalgebra::Isometry3;
 
     #[test]
     fn bad_inputs_are_named() {
@@ -1040,60 +468,5 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("box 0"), "{e}");
-    }
-
-    #[test]
-    fn a_container_wall_blocks_the_approach() {
-        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
-        let depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
-        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-        // A 1 cm wall across the approach path, 5 cm above the grasp.
-        let wall = ContainerBox {
-            pose: Isometry3::translation(0.0, 0.0, 0.55),
-            half_extents_m: [0.1, 0.1, 0.005],
-        };
-        let s = Scene::from_depth(
-            &depth,
-            &cam,
-            &empty_profile(0.6),
-            &g,
-            None,
-            &[wall],
-            &SceneOptions::default(),
-            &CollideOptions::default(),
-        )
-        .unwrap();
-        let hand = Isometry3::translation(0.0, 0.0, 0.6);
-        assert!(s.gripper_collides(&g, &hand, 0.05, 0.1));
-        // The hand's palm reaches back to 0.54 m at the grasp, so the wall at 0.545–0.555 m is hit;
-        // without the wall the same hand and approach are free (the table is 9 cm below the TCP).
-        let s0 = Scene::from_depth(
-            &depth,
-            &cam,
-            &empty_profile(0.6),
-            &g,
-            None,
-            &[],
-            &SceneOptions::default(),
-            &CollideOptions::default(),
-        )
-        .unwrap();
-        assert!(!s0.gripper_collides(&g, &hand, 0.05, 0.1));
-        // Where along the sweep: the fingers (z ∈ [−0.04, 0.01] about the TCP) start 0.1 m back
-        // with their tips at 0.51 m and reach the wall's near face (0.545 m) after 35 mm, t = 0.35;
-        // the palm (z ∈ [−0.06, −0.04]) after 85 mm, t = 0.85. parry's cast stops within its
-        // default 1e-6 m target distance, far inside the 1e-3 allowed.
-        let first = s.first_impact(&g, &hand, 0.05, 0.1, 0.0).unwrap();
-        assert!((first - 0.35).abs() < 1e-3, "{first}");
-        let hits = s.explain(&g, &hand, 0.05, 0.1);
-        assert_eq!(hits.len(), 3, "{hits:?}");
-        for h in &hits {
-            assert_eq!(h.obstacle, Obstacle::Box(0));
-            let t = if h.shape_index == 0 { 0.85 } else { 0.35 };
-            assert!((h.time_of_impact - t).abs() < 1e-3, "{h:?}");
-            assert!((h.point_m[2] - 0.545).abs() < 1e-3, "{h:?}");
-        }
-        assert_eq!(s0.first_impact(&g, &hand, 0.05, 0.1, 0.0), None);
-        assert!(s0.explain(&g, &hand, 0.05, 0.1).is_empty());
     }
 }

@@ -1,21 +1,18 @@
-//! Parallel-jaw grasps: the gripper model, candidates from a measured profile, the stability
-//! score, and collision checks against the scene.
+//! Parallel-jaw grasps on a measured object: candidates from its profile, the stability score, the
+//! search for a collision-free approach, and the ranked plan.
 //!
-//! - [`gripper`] — the parallel-jaw model (read from a URDF by [`urdf`], meshes by [`mesh`]).
 //! - [`candidate`] — a grasp pose from a line segment.
 //! - [`score`] — the stability model of *Measure Anything* (eq. 1), in metres.
-//! - [`collide`] — the gripper against the scene, with parry3d.
-//! - [`plan`] — candidates → score → collide → ranked top k, and their JSON.
+//! - [`approach`] — the approach search: turned and rolled approaches swept against the
+//!   [`collide::Scene`](crate::collide::Scene).
+//! - [`plan`] — candidates → score → approach search → ranked top k, and their JSON.
 //! - [`overlay`] — the grasp overlay image.
+//!
+//! The gripper itself is [`crate::gripper`]; the collision scene and sweeps are
+//! [`crate::collide`].
 
+pub mod approach;
 pub mod candidate;
-pub mod collide;
-pub mod gripper;
-pub mod mesh;
 pub mod overlay;
 pub mod plan;
 pub mod score;
-pub mod urdf;
-
-pub use gripper::{CollisionShape, Finger, Gripper};
-pub use urdf::{GripperError, UrdfOptions};

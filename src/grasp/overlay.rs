@@ -11,10 +11,10 @@
 use image::{GrayImage, Rgb, RgbImage};
 use nalgebra::{Isometry3, Point3};
 
-use super::Gripper;
 use super::plan::{Grasp, Plan};
 use crate::camera::Camera;
 use crate::draw;
+use crate::gripper::Gripper;
 use crate::io::ply::PlyCloud;
 
 /// The 12 edges of a box whose corners are numbered by bits (x = bit 0, y = bit 1, z = bit 2).

@@ -14,13 +14,13 @@ use std::time::Instant;
 use image::GrayImage;
 use serde::Serialize;
 
-use super::Gripper;
+use super::approach::{Clearance, check};
 use super::candidate::{Candidate, candidates};
-use super::collide::{
-    Clearance, CollideError, CollideOptions, ContainerBox, Scene, SceneOptions, check,
-};
 use super::score::{Rejected, ScoreOptions, Scored, score, select};
 use crate::camera::Camera;
+use crate::collide::{CollideError, CollideOptions, Scene, SceneOptions};
+use crate::container::ContainerBox;
+use crate::gripper::Gripper;
 use crate::io::DepthMap;
 use crate::math::quat_xyzw;
 use crate::measure::Profile;

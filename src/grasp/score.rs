@@ -40,8 +40,8 @@
 use nalgebra::{Point2, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::Gripper;
 use super::candidate::Candidate;
+use crate::gripper::Gripper;
 use crate::measure::Profile;
 
 /// Which ranking to use.

@@ -11,7 +11,7 @@
 //! opening range: a pure translation for prismatic fingers, a curve for linkages. A linkage's
 //! other moving links (knuckles) are kept the same way in [`Gripper::linkage`].
 //!
-//! Read one from a URDF with [`Gripper::from_urdf`](crate::grasp::urdf), or build the
+//! Read one from a URDF with [`Gripper::from_urdf`](crate::gripper::urdf), or build the
 //! three-box model of GraspNet's evaluation with [`Gripper::parallel_boxes`].
 
 use std::path::PathBuf;

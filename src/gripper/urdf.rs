@@ -18,7 +18,7 @@
 //! (on a whole arm the hand, not a shoulder), then the larger stroke. A knuckle of a four-bar
 //! linkage rotates, so the pads, which translate, win over it.
 //!
-//! # The hand frame (see [`crate::grasp::gripper`])
+//! # The hand frame (see [`crate::gripper::model`])
 //!
 //! The drivers are sampled over their ranges ([`SAMPLES`] configurations, from closed to open
 //! when there are two), and the forward kinematics gives every body's pose in the hand link:
@@ -65,8 +65,8 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use self::fingers::{Pair, configs, find_pair};
 use self::geometry::{Ctx, Piece, declares_collision, load_body, load_link};
 use self::tree::Tree;
-use super::gripper::{CollisionShape, Finger, Gripper};
-use super::mesh::MeshError;
+use super::model::{CollisionShape, Finger, Gripper};
+use crate::mesh::MeshError;
 
 /// How many configurations the drivers' ranges are sampled at.
 pub const SAMPLES: usize = 41;
@@ -85,7 +85,9 @@ pub(crate) const MIN_STROKE_M: f64 = 1e-3;
 pub struct UrdfOptions {
     /// The link the hand frame is fixed to; found automatically when `None`.
     pub hand_link: Option<String>,
-    /// Directories searched for `package://` meshes before `ROS_PACKAGE_PATH`.
+    /// The `package://` search path, in order (see [`package`](super::package); the CLI passes
+    /// `--package-path` directories, then `ROS_PACKAGE_PATH`'s, built by
+    /// [`search_path`](super::package::search_path)). Nothing is read from the environment.
     pub package_paths: Vec<PathBuf>,
 }
 
@@ -215,12 +217,10 @@ impl Gripper {
             why: e.to_string(),
         })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let rpp = std::env::var_os("ROS_PACKAGE_PATH");
         let ctx = Ctx {
             path,
             dir: &dir,
             package_paths: &opts.package_paths,
-            ros_package_path: rpp.as_deref(),
         };
         read(&robot, &ctx, opts.hand_link.as_deref())
     }

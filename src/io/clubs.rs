@@ -32,8 +32,8 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
 use super::image::{DepthMap, IoError, Mask, load_depth_png, load_rgb};
+use super::truth::Truth;
 use crate::camera::{Camera, CameraError, ClubsCalibration, Distortion};
-use crate::scene::truth::Truth;
 
 /// The sensor folder names CLUBS uses.
 pub const SENSOR_NAMES: [&str; 3] = ["realsense_d415", "realsense_d435", "primesense"];

@@ -23,7 +23,6 @@ use std::collections::BTreeMap;
 use nalgebra::{Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
 
-use super::objects::DiameterProfile;
 use crate::camera::{Camera, Distortion};
 use crate::math::{quat_from_xyzw, quat_xyzw};
 
@@ -157,4 +156,36 @@ pub struct Truth {
     pub box_: BoxTruth,
     /// The objects, by id.
     pub objects: Vec<ObjectTruth>,
+}
+
+/// A diameter profile along a solid of revolution's axis, from one end (`s = 0`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiameterProfile {
+    /// Arc length along the axis, m, increasing.
+    pub s_m: Vec<f64>,
+    /// Diameter at each `s`, m (linear in between).
+    pub diameter_m: Vec<f64>,
+}
+
+impl DiameterProfile {
+    /// The diameter at `s` (linear interpolation; 0 outside `[0, length]`).
+    pub fn at(&self, s: f64) -> f64 {
+        let (ss, dd) = (&self.s_m, &self.diameter_m);
+        if ss.is_empty() || s < ss[0] || s > ss[ss.len() - 1] {
+            return 0.0;
+        }
+        for i in 1..ss.len() {
+            if s <= ss[i] {
+                let w = ss[i] - ss[i - 1];
+                let t = if w > 0.0 { (s - ss[i - 1]) / w } else { 1.0 };
+                return dd[i - 1] + t * (dd[i] - dd[i - 1]);
+            }
+        }
+        dd[dd.len() - 1]
+    }
+
+    /// The largest diameter, m.
+    pub fn max_diameter_m(&self) -> f64 {
+        self.diameter_m.iter().copied().fold(0.0, f64::max)
+    }
 }

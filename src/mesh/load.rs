@@ -1,120 +1,82 @@
-//! Collision meshes for grippers: STL (binary and ASCII), Wavefront OBJ and COLLADA (DAE) read
-//! into vertex clouds, URDF mesh paths resolved as ROS tools resolve them, and a vertex cloud
-//! turned into a parry shape.
+//! Reading mesh files: STL (binary and ASCII), Wavefront OBJ and COLLADA (DAE), by extension, into
+//! one [`TriangleMesh`].
 //!
-//! **One convex hull per mesh.** girth collides a gripper's meshes as their convex hulls: hull
-//! against triangle mesh is the fast case in parry, and collision meshes shipped with grippers are
-//! already convex or nearly so (the Panda's, for one). A concave collision mesh (a finger with a
-//! notch, say) is filled in, which can only make a collision check more conservative. Split such
-//! a mesh into convex parts (several `<collision>` elements) to keep its concavity.
+//! **Units.** STL and OBJ carry none; their numbers are taken as metres (as ROS does; a URDF's
+//! `scale` multiplies them afterwards). COLLADA's `<unit meter="…"/>` is applied (its `<up_axis>`
+//! ignored, as rviz and DART do: a URDF mesh is authored in its link frame), as are the
+//! `<matrix>`, `<translate>`, `<rotate>` and `<scale>` of the visual-scene nodes that instance each
+//! geometry.
 //!
-//! **Paths** ([`resolve`]): `package://PKG/REST` is looked up in every `--package-path` directory
-//! first, then in every `ROS_PACKAGE_PATH` entry, the way `rospack` does: a directory that is the
-//! package (named `PKG`, or whose `package.xml` names it), or holds it up to three levels down.
-//! `file:///abs` and absolute paths are taken as they are; other paths are relative to the URDF's
-//! directory.
-//!
-//! **Units.** STL and OBJ carry none; their numbers are taken as metres (as ROS does), and the
-//! URDF's `scale` multiplies them. COLLADA's `<unit meter="…"/>` is applied (its `<up_axis>`
-//! ignored, as rviz and DART do: a URDF mesh is authored in its link frame), as are the `<matrix>`, `<translate>`, `<rotate>` and `<scale>` of the visual-scene nodes that
-//! instance each geometry.
+//! **Triangles.** STL's facets, OBJ's faces (polygons fanned), COLLADA's `<triangles>`,
+//! `<polylist>` and `<polygons>` (fanned), `<tristrips>` and `<trifans>`. Vertices are kept in file
+//! order and not merged (a hull or a BVH does not need them shared).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{Matrix4, Point3, Rotation3, Unit, Vector3};
-use parry3d::shape::SharedShape;
 
-/// Why a mesh could not be read.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum MeshError {
-    /// The file could not be read.
-    #[error("cannot read mesh {path}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The file is not a mesh girth can read.
-    #[error("cannot parse mesh {path}: {why}")]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, with the line or element at fault.
-        why: String,
-    },
-    /// The extension is none of `stl`, `obj`, `dae`.
-    #[error("mesh {path}: unsupported format (girth reads .stl, .obj and .dae)")]
-    Unsupported {
-        /// The file.
-        path: PathBuf,
-    },
-    /// The mesh has fewer than four vertices not in one plane, so it has no convex hull.
-    #[error("mesh {path}: {vertices} vertices span no volume, so it has no convex hull")]
-    Degenerate {
-        /// The file.
-        path: PathBuf,
-        /// How many vertices it has.
-        vertices: usize,
-    },
-}
+use super::obj::parse_obj;
+use super::{MeshError, TriangleMesh};
 
-fn parse_err(path: &Path, why: impl Into<String>) -> MeshError {
+fn parse_err(path: &Path, line: Option<usize>, why: impl Into<String>) -> MeshError {
     MeshError::Parse {
         path: path.to_path_buf(),
+        line,
         why: why.into(),
     }
 }
 
-/// Reads a mesh file's vertices in metres (before the URDF `scale`), by extension
-/// (`.stl`, `.obj`, `.dae`, case-insensitive).
-pub fn load_vertices(path: &Path) -> Result<Vec<Point3<f64>>, MeshError> {
+/// Reads a mesh file in metres, by extension (`.stl`, `.obj`, `.dae`, case-insensitive).
+///
+/// ```
+/// # let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("tri.obj");
+/// std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+/// let mesh = girth::mesh::load(&path).unwrap();
+/// assert_eq!((mesh.vertices.len(), mesh.triangles.len()), (3, 1));
+/// assert!(girth::mesh::load(&dir.path().join("tri.ply")).is_err()); // not a mesh format
+/// ```
+pub fn load(path: &Path) -> Result<TriangleMesh, MeshError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("stl" | "obj" | "dae")) {
+        return Err(MeshError::Unsupported {
+            path: path.to_path_buf(),
+        });
+    }
     let bytes = std::fs::read(path).map_err(|source| MeshError::Read {
         path: path.to_path_buf(),
         source,
     })?;
     let text = || String::from_utf8_lossy(&bytes).into_owned();
-    let points = match ext.as_deref() {
-        Some("stl") => parse_stl(&bytes).map_err(|why| parse_err(path, why))?,
-        Some("obj") => parse_obj(&text()).map_err(|why| parse_err(path, why))?,
-        Some("dae") => parse_dae(&text()).map_err(|why| parse_err(path, why))?,
-        _ => {
-            return Err(MeshError::Unsupported {
-                path: path.to_path_buf(),
-            });
-        }
+    let mesh = match ext.as_deref() {
+        Some("stl") => parse_stl(&bytes).map_err(|why| parse_err(path, None, why))?,
+        Some("obj") => parse_obj(&text()).map_err(|(l, why)| parse_err(path, Some(l), why))?,
+        _ => parse_dae(&text()).map_err(|why| parse_err(path, None, why))?,
     };
-    if points.is_empty() {
-        return Err(parse_err(path, "no vertices"));
+    if mesh.vertices.is_empty() {
+        return Err(parse_err(path, None, "no vertices"));
     }
-    Ok(points)
+    Ok(mesh)
 }
 
-/// The convex hull of `points` as a parry shape, and the hull's vertices (`f64`, same frame).
-/// `None` when the points span no volume.
-pub fn hull(points: &[Point3<f64>]) -> Option<(SharedShape, Vec<Point3<f64>>)> {
-    let glam: Vec<_> = points.iter().map(crate::math::point_to_glam).collect();
-    let shape = SharedShape::convex_hull(&glam)?;
-    let verts = shape
-        .as_convex_polyhedron()?
-        .points()
-        .iter()
-        .map(|v| crate::math::point_from_glam(*v))
-        .collect();
-    Some((shape, verts))
+/// Consecutive vertex triples as triangles (STL's unshared facets).
+fn soup(vertices: Vec<Point3<f64>>) -> TriangleMesh {
+    let n = (vertices.len() / 3) as u32;
+    TriangleMesh {
+        vertices,
+        triangles: (0..n).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect(),
+    }
 }
 
-/// Vertices of an STL file, binary or ASCII.
+/// An STL file, binary or ASCII.
 ///
 /// Binary when the size is exactly `84 + 50 n` for the `n` in its header (an ASCII file may start
 /// with `solid` and still be binary, so the word alone does not decide); ASCII otherwise, read from
 /// its `vertex x y z` lines.
-pub fn parse_stl(bytes: &[u8]) -> Result<Vec<Point3<f64>>, String> {
+pub fn parse_stl(bytes: &[u8]) -> Result<TriangleMesh, String> {
     if bytes.len() >= 84 {
         let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
         if n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()) {
@@ -134,7 +96,7 @@ pub fn parse_stl(bytes: &[u8]) -> Result<Vec<Point3<f64>>, String> {
                     pts.push(Point3::new(f(o), f(o + 4), f(o + 8)));
                 }
             }
-            return Ok(pts);
+            return Ok(soup(pts));
         }
     }
     let text = std::str::from_utf8(bytes).map_err(|_| {
@@ -156,7 +118,7 @@ pub fn parse_stl(bytes: &[u8]) -> Result<Vec<Point3<f64>>, String> {
     if pts.is_empty() {
         return Err("ASCII STL without `vertex` lines".into());
     }
-    Ok(pts)
+    Ok(soup(pts))
 }
 
 fn parse_xyz<'a>(it: &mut impl Iterator<Item = &'a str>) -> Option<Point3<f64>> {
@@ -165,21 +127,6 @@ fn parse_xyz<'a>(it: &mut impl Iterator<Item = &'a str>) -> Option<Point3<f64>> 
         *v = it.next()?.parse::<f64>().ok().filter(|x| x.is_finite())?;
     }
     Some(Point3::new(c[0], c[1], c[2]))
-}
-
-/// Vertices of a Wavefront OBJ file (its `v x y z [w]` lines; faces are not needed for a hull).
-pub fn parse_obj(text: &str) -> Result<Vec<Point3<f64>>, String> {
-    let mut pts = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let mut it = line.split_whitespace();
-        if it.next() == Some("v") {
-            pts.push(
-                parse_xyz(&mut it)
-                    .ok_or_else(|| format!("line {}: bad vertex `{}`", i + 1, line.trim()))?,
-            );
-        }
-    }
-    Ok(pts)
 }
 
 /// A minimal XML element tree, enough for COLLADA.
@@ -280,11 +227,11 @@ fn parse_xml(text: &str) -> Result<Node, String> {
     Ok(stack.pop().expect("root"))
 }
 
-/// Vertices of a COLLADA file: every `<triangles>`, `<polylist>`, `<polygons>` (and `<tristrips>`,
-/// `<trifans>`) primitive's referenced positions, placed by each `<instance_geometry>`'s node
-/// transforms in the visual scene (geometries no node instances are taken untransformed when the
-/// file has no visual scene), scaled by `<unit meter>`. `<up_axis>` is ignored, as ROS tools do.
-pub fn parse_dae(text: &str) -> Result<Vec<Point3<f64>>, String> {
+/// A COLLADA file: every `<triangles>`, `<polylist>`, `<polygons>` (and `<tristrips>`,
+/// `<trifans>`) primitive, placed by each `<instance_geometry>`'s node transforms in the visual
+/// scene (geometries no node instances are taken untransformed when the file has no visual scene),
+/// scaled by `<unit meter>`. `<up_axis>` is ignored, as ROS tools do.
+pub fn parse_dae(text: &str) -> Result<TriangleMesh, String> {
     let doc = parse_xml(text)?;
     let root = doc.child("COLLADA").ok_or("no <COLLADA> root element")?;
     let asset = root.child("asset");
@@ -307,17 +254,17 @@ pub fn parse_dae(text: &str) -> Result<Vec<Point3<f64>>, String> {
 
     let mut geoms = Vec::new();
     root.descendants("geometry", &mut geoms);
-    let geometry_points = |id: &str| -> Result<Vec<Point3<f64>>, String> {
+    let geometry_points = |id: &str| -> Result<TriangleMesh, String> {
         let g = geoms
             .iter()
             .find(|g| g.attr("id") == Some(id))
             .ok_or(format!(
                 "<instance_geometry url=\"#{id}\"> names no <geometry>"
             ))?;
-        geometry_vertices(g)
+        geometry_mesh(g)
     };
 
-    let mut out = Vec::new();
+    let mut out = TriangleMesh::default();
     let mut scenes = Vec::new();
     root.descendants("visual_scene", &mut scenes);
     if let Some(scene) = scenes.first() {
@@ -325,7 +272,7 @@ pub fn parse_dae(text: &str) -> Result<Vec<Point3<f64>>, String> {
             node: &Node,
             parent: Matrix4<f64>,
             f: &GeometryLookup,
-            out: &mut Vec<Point3<f64>>,
+            out: &mut TriangleMesh,
         ) -> Result<(), String> {
             let mut m = parent;
             for c in &node.children {
@@ -373,8 +320,7 @@ pub fn parse_dae(text: &str) -> Result<Vec<Point3<f64>>, String> {
                 match c.name.as_str() {
                     "instance_geometry" => {
                         let url = c.attr("url").unwrap_or("");
-                        let pts = f(url.trim_start_matches('#'))?;
-                        out.extend(pts.iter().map(|p| m.transform_point(p)));
+                        out.append(&placed(f(url.trim_start_matches('#'))?, &m));
                     }
                     "node" => walk(c, m, f, out)?,
                     _ => {}
@@ -387,27 +333,45 @@ pub fn parse_dae(text: &str) -> Result<Vec<Point3<f64>>, String> {
         }
     } else {
         for g in &geoms {
-            out.extend(
-                geometry_vertices(g)?
-                    .iter()
-                    .map(|p| global.transform_point(p)),
-            );
+            out.append(&placed(geometry_mesh(g)?, &global));
         }
     }
-    if out.is_empty() {
+    if out.vertices.is_empty() {
         return Err("no triangles in any <geometry>".into());
     }
     Ok(out)
 }
 
-/// Looks a `<geometry>` up by id and returns its positions.
-type GeometryLookup<'a> = dyn Fn(&str) -> Result<Vec<Point3<f64>>, String> + 'a;
+/// Looks a `<geometry>` up by id and returns its mesh.
+type GeometryLookup<'a> = dyn Fn(&str) -> Result<TriangleMesh, String> + 'a;
 
-/// The positions one `<geometry>`'s primitives reference, in the geometry's own frame.
-fn geometry_vertices(g: &Node) -> Result<Vec<Point3<f64>>, String> {
+/// `mesh` with its vertices mapped by the homogeneous `m` (a node's transform, any affine map).
+fn placed(mut mesh: TriangleMesh, m: &Matrix4<f64>) -> TriangleMesh {
+    for p in &mut mesh.vertices {
+        *p = m.transform_point(p);
+    }
+    mesh
+}
+
+/// `ids` (one primitive's vertices in order) as triangles: a fan from the first (a polygon, a
+/// fan) or a strip (alternate windings).
+fn triangulate(ids: &[u32], strip: bool, out: &mut Vec<[u32; 3]>) {
+    for k in 0..ids.len().saturating_sub(2) {
+        out.push(match (strip, k % 2) {
+            (false, _) => [ids[0], ids[k + 1], ids[k + 2]],
+            (true, 0) => [ids[k], ids[k + 1], ids[k + 2]],
+            (true, _) => [ids[k + 1], ids[k], ids[k + 2]],
+        });
+    }
+}
+
+/// One `<geometry>`'s primitives as a mesh, in the geometry's own frame (every referenced
+/// position a vertex of its own, in file order).
+fn geometry_mesh(g: &Node) -> Result<TriangleMesh, String> {
     let gid = g.attr("id").unwrap_or("?");
+    let mut out = TriangleMesh::default();
     let Some(mesh) = g.child("mesh") else {
-        return Ok(Vec::new());
+        return Ok(out);
     }; // splines etc. carry no triangles
     let source = |id: &str| -> Result<Vec<Point3<f64>>, String> {
         let s = mesh
@@ -446,7 +410,6 @@ fn geometry_vertices(g: &Node) -> Result<Vec<Point3<f64>>, String> {
             source(src)
         }
     };
-    let mut out = Vec::new();
     for prim in mesh.children.iter().filter(|c| {
         matches!(
             c.name.as_str(),
@@ -471,101 +434,49 @@ fn geometry_vertices(g: &Node) -> Result<Vec<Point3<f64>>, String> {
             .unwrap_or(0)
             + 1;
         let pos = positions_of(vin.attr("source").unwrap_or(""))?;
+        let mut all: Vec<u32> = Vec::new();
         for p in prim.all("p") {
             let idx = p.numbers()?;
+            let mut ids = Vec::with_capacity(idx.len() / width);
             for chunk in idx.chunks(width) {
                 let Some(&i) = chunk.get(offset) else {
                     continue;
                 };
                 let i = i as usize;
-                out.push(*pos.get(i).ok_or(format!(
+                ids.push(out.vertices.len() as u32);
+                out.vertices.push(*pos.get(i).ok_or(format!(
                     "geometry {gid}: index {i} beyond its {} positions",
                     pos.len()
                 ))?);
             }
+            match prim.name.as_str() {
+                "polygons" | "trifans" => triangulate(&ids, false, &mut out.triangles),
+                "tristrips" => triangulate(&ids, true, &mut out.triangles),
+                _ => all.extend(ids),
+            }
+        }
+        // <triangles> in threes; <polylist> by its <vcount> (threes when it has none).
+        let counts = match prim.child("vcount") {
+            Some(v) if prim.name == "polylist" => v.numbers()?,
+            _ => Vec::new(),
+        };
+        let mut rest: &[u32] = &all;
+        for n in counts {
+            let n = (n.max(0.0) as usize).min(rest.len());
+            triangulate(&rest[..n], false, &mut out.triangles);
+            rest = &rest[n..];
+        }
+        for t in rest.chunks_exact(3) {
+            out.triangles.push([t[0], t[1], t[2]]);
         }
     }
     Ok(out)
 }
 
-/// Where a URDF mesh `filename` is, and every path tried on the way (for error messages).
-///
-/// `package_paths` are searched before the `ROS_PACKAGE_PATH` entries `ros_package_path` holds
-/// (pass `std::env::var_os("ROS_PACKAGE_PATH")`). See the module docs for the rules.
-pub fn resolve(
-    filename: &str,
-    urdf_dir: &Path,
-    package_paths: &[PathBuf],
-    ros_package_path: Option<&std::ffi::OsStr>,
-) -> Result<PathBuf, Vec<PathBuf>> {
-    if let Some(rest) = filename.strip_prefix("package://") {
-        let (pkg, rel) = rest.split_once('/').unwrap_or((rest, ""));
-        let mut roots: Vec<PathBuf> = package_paths.to_vec();
-        if let Some(rpp) = ros_package_path {
-            roots.extend(std::env::split_paths(rpp).filter(|p| !p.as_os_str().is_empty()));
-        }
-        let mut tried = Vec::new();
-        for root in &roots {
-            let dirs = package_dirs(root, pkg, 3);
-            if dirs.is_empty() {
-                tried.push(root.join(pkg).join(rel));
-            }
-            for dir in dirs {
-                let p = dir.join(rel);
-                if p.is_file() {
-                    return Ok(p);
-                }
-                tried.push(p);
-            }
-        }
-        return Err(tried);
-    }
-    let p = match filename.strip_prefix("file://") {
-        Some(abs) => PathBuf::from(abs),
-        None if Path::new(filename).is_absolute() => PathBuf::from(filename),
-        None => clean(&urdf_dir.join(filename)),
-    };
-    if p.is_file() { Ok(p) } else { Err(vec![p]) }
-}
-
-/// `p` without its `.` components (`a/./b` → `a/b`); `..` is kept, as symlinks make it unsafe to fold.
-fn clean(p: &Path) -> PathBuf {
-    p.components()
-        .filter(|c| !matches!(c, std::path::Component::CurDir))
-        .collect()
-}
-
-/// Directories under `root` (itself included, `depth` levels down) that are package `pkg`: named
-/// `pkg`, or holding a `package.xml` whose `<name>` is `pkg`.
-fn package_dirs(root: &Path, pkg: &str, depth: usize) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let is_pkg = |d: &Path| {
-        d.file_name().is_some_and(|n| n == pkg)
-            || std::fs::read_to_string(d.join("package.xml"))
-                .is_ok_and(|x| x.contains(&format!("<name>{pkg}</name>")))
-    };
-    if root.is_dir() && is_pkg(root) {
-        out.push(root.to_path_buf());
-    }
-    if depth > 0
-        && let Ok(rd) = std::fs::read_dir(root)
-    {
-        let mut subs: Vec<PathBuf> = rd
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.is_dir())
-            .collect();
-        subs.sort();
-        for s in subs {
-            out.extend(package_dirs(&s, pkg, depth - 1));
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::obj::parse_obj;
 
     /// A unit cube's 8 corners as 12 triangles (two per face).
     fn cube_tris() -> Vec<[[f32; 3]; 3]> {
@@ -599,9 +510,12 @@ mod tests {
             }
             b.extend([0u8; 2]);
         }
-        let pts = parse_stl(&b).unwrap();
-        assert_eq!(pts.len(), 36);
-        let (_, hull) = hull(&pts).unwrap();
+        let m = parse_stl(&b).unwrap();
+        assert_eq!((m.vertices.len(), m.triangles.len()), (36, 12));
+        // Facet t is vertices 3t, 3t + 1, 3t + 2, as written.
+        assert_eq!(m.triangles[11], [33, 34, 35]);
+        assert_eq!(m.vertices[35], Point3::new(1.0, 0.0, 1.0));
+        let (_, hull) = crate::mesh::convex_hull(&m.vertices).unwrap();
         assert_eq!(hull.len(), 8);
     }
 
@@ -609,7 +523,7 @@ mod tests {
     fn ascii_stl_and_obj() {
         let stl = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
         assert_eq!(
-            parse_stl(stl.as_bytes()).unwrap()[1],
+            parse_stl(stl.as_bytes()).unwrap().vertices[1],
             Point3::new(1.0, 0.0, 0.0)
         );
         assert!(
@@ -618,10 +532,12 @@ mod tests {
                 .contains("line 2")
         );
         let obj = "# c\nv 1 2 3\nvt 0 0\nv 4 5 6 1.0\nf 1 2 1\n";
+        let m = parse_obj(obj).unwrap();
         assert_eq!(
-            parse_obj(obj).unwrap(),
+            m.vertices,
             vec![Point3::new(1.0, 2.0, 3.0), Point3::new(4.0, 5.0, 6.0)]
         );
+        assert_eq!(m.triangles, vec![[0, 1, 0]]);
     }
 
     #[test]
@@ -642,7 +558,9 @@ mod tests {
  <library_visual_scenes><visual_scene id="s"><node id="n"><translate>0 0 10</translate><scale>2 1 1</scale>
   <instance_geometry url="#g"/></node></visual_scene></library_visual_scenes>
 </COLLADA>"##;
-        let pts = parse_dae(dae).unwrap();
+        let m = parse_dae(dae).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        let pts = m.vertices;
         assert_eq!(pts.len(), 3);
         // (2, 0, 0) mm scaled ×2 in x -> 4 mm, lifted 10 mm.
         assert!(
@@ -652,7 +570,7 @@ mod tests {
         );
         // Y_UP changes nothing: a URDF mesh is in its link's frame whatever the file says.
         let y_up = dae.replace("Z_UP", "Y_UP");
-        assert_eq!(parse_dae(&y_up).unwrap(), pts);
+        assert_eq!(parse_dae(&y_up).unwrap().vertices, pts);
         assert!(parse_dae("<COLLADA><library_geometries>").is_err());
     }
 
@@ -669,7 +587,10 @@ mod tests {
  <library_visual_scenes><visual_scene id="s"><node><rotate>0 0 1 90</rotate>
   <node><matrix>1 0 0 1  0 1 0 2  0 0 1 3  0 0 0 1</matrix><instance_geometry url="#q"/></node>
  </node></visual_scene></library_visual_scenes></COLLADA>"##;
-        let pts = parse_dae(dae).unwrap();
+        let m = parse_dae(dae).unwrap();
+        // The quad fanned into two triangles.
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        let pts = m.vertices;
         assert_eq!(pts.len(), 4);
         // (1, 0, 0) + (1, 2, 3) = (2, 2, 3), turned 90° about z -> (-2, 2, 3).
         assert!(
@@ -683,47 +604,19 @@ mod tests {
     }
 
     #[test]
-    fn package_paths_resolve_by_directory_name_and_package_xml() {
-        let tmp = tempfile::tempdir().unwrap();
-        let pkg = tmp.path().join("ws/src/my_desc_dir");
-        std::fs::create_dir_all(pkg.join("meshes")).unwrap();
-        std::fs::write(
-            pkg.join("package.xml"),
-            "<package><name>my_desc</name></package>",
-        )
-        .unwrap();
-        std::fs::write(pkg.join("meshes/a.stl"), "solid").unwrap();
-        let found = resolve(
-            "package://my_desc/meshes/a.stl",
-            Path::new("/nowhere"),
-            &[tmp.path().join("ws")],
-            None,
-        )
-        .unwrap();
-        assert_eq!(found, pkg.join("meshes/a.stl"));
-        let rpp =
-            std::env::join_paths([tmp.path().join("none"), tmp.path().join("ws/src")]).unwrap();
-        assert_eq!(
-            resolve(
-                "package://my_desc/meshes/a.stl",
-                Path::new("/"),
-                &[],
-                Some(&rpp)
-            )
-            .unwrap(),
-            pkg.join("meshes/a.stl")
-        );
-        let err = resolve(
-            "package://other/x.stl",
-            Path::new("/"),
-            &[tmp.path().to_path_buf()],
-            None,
-        )
-        .unwrap_err();
-        assert_eq!(err, vec![tmp.path().join("other/x.stl")]);
-        assert_eq!(
-            resolve("m/x.stl", Path::new("/u"), &[], None).unwrap_err(),
-            vec![PathBuf::from("/u/m/x.stl")]
-        );
+    fn dae_geometry_instanced_twice_is_placed_twice() {
+        // One finger geometry, instanced by two nodes 0.1 m apart (as a two-finger file may be).
+        let dae = r##"<COLLADA><library_geometries><geometry id="f"><mesh>
+  <source id="p"><float_array id="pa" count="9">0 0 0  1 0 0  0 1 0</float_array></source>
+  <vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+  <triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 2</p></triangles>
+ </mesh></geometry></library_geometries>
+ <library_visual_scenes><visual_scene id="s">
+  <node><instance_geometry url="#f"/></node>
+  <node><translate>0 0 0.1</translate><instance_geometry url="#f"/></node>
+ </visual_scene></library_visual_scenes></COLLADA>"##;
+        let m = parse_dae(dae).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [3, 4, 5]]);
+        assert_eq!(m.vertices[3], Point3::new(0.0, 0.0, 0.1));
     }
 }

@@ -20,16 +20,17 @@ use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaterni
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use super::mesh::TriangleMesh;
 use super::noise::DepthNoise;
 use super::objects::{ObjectModel, Texture, sample_objects};
 use super::render::{RayGrid, RenderError, SceneGeometry, Surface, pixels_alone, render};
-use super::settle::{BoxSpec, SettleParams, Settled, settle};
+use super::settle::{SettleParams, Settled, settle};
 use super::stereo::{StereoModel, sensor_depth, stereo_shadow};
-use super::truth::{BoxTruth, ObjectTruth, PoseJson, Truth, TruthCamera};
 use crate::camera::{Camera, CameraError};
+use crate::container::BoxSpec;
 use crate::io::clubs::{ClubsSensor, FramePaths, LabelFile, mask_polygons};
+use crate::io::truth::{BoxTruth, ObjectTruth, PoseJson, Truth, TruthCamera};
 use crate::io::{IoError, save_depth_png};
+use crate::mesh::TriangleMesh;
 
 /// Errors generating scenes.
 #[derive(Debug, thiserror::Error)]

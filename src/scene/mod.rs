@@ -1,22 +1,19 @@
-//! Synthetic scenes with exact ground truth: analytic test shapes, Clubs-style cluttered boxes,
-//! ray-cast RGB-D rendering and a depth-sensor noise model.
+//! Synthetic scenes with exact ground truth: Clubs-style cluttered boxes, ray-cast RGB-D rendering
+//! and a depth-sensor noise model. (The closed-form measuring cases are test fixtures:
+//! [`crate::testing::analytic`].)
 //!
 //! - [`objects`]: the household object library (meshes, masses, diameter profiles).
-//! - [`mesh`]: closed triangle meshes (lathe, swept tube, box) with volume and centre of mass.
 //! - [`settle`]: dropping objects into an open box with rapier3d.
 //! - [`render`]: parry3d ray casting: RGB, exact depth, instance ids.
 //! - [`stereo`]: stereo shadows and the sensor's depth.
-//! - [`truth`]: the ground-truth JSON.
+//! - the ground-truth JSON it writes: [`crate::io::truth`]; the box: [`crate::container`].
 //! - [`generate`](mod@generate): scene spec → files in the CLUBS layout.
 
-pub mod analytic;
 pub mod generate;
-pub mod mesh;
 pub mod noise;
 pub mod objects;
 pub mod render;
 pub mod settle;
 pub mod stereo;
-pub mod truth;
 
 pub use generate::{SceneError, SceneSpec, generate};

@@ -17,11 +17,11 @@ use parry3d::query::{Ray, RayCast};
 use parry3d::shape::{CompositeShapeRef, TriMesh};
 use rayon::prelude::*;
 
-use super::mesh::TriangleMesh;
 use super::objects::Texture;
 use crate::camera::Camera;
 use crate::io::DepthMap;
 use crate::math::{from_glam, point_from_glam, point_to_glam, to_glam};
+use crate::mesh::TriangleMesh;
 
 /// Farthest depth a ray is followed, m.
 pub const MAX_RANGE_M: f64 = 4.0;

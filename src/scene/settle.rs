@@ -18,80 +18,9 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, RngExt};
 use rapier3d::prelude::*;
 
-use super::mesh::TriangleMesh;
 use super::objects::ObjectModel;
+use crate::container::BoxSpec;
 use crate::math::{point_to_glam, pose_from_glam, pose_to_glam};
-
-/// The open box the objects are dropped into.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BoxSpec {
-    /// Inner size `[x, y, z]`, m (z = wall height above the inner floor).
-    pub inner_size_m: [f64; 3],
-    /// Wall and floor thickness, m.
-    pub wall_m: f64,
-}
-
-impl Default for BoxSpec {
-    /// 0.40 × 0.30 × 0.15 m inside, 10 mm walls: the size of CLUBS' boxes.
-    fn default() -> Self {
-        Self {
-            inner_size_m: [0.40, 0.30, 0.15],
-            wall_m: 0.01,
-        }
-    }
-}
-
-impl BoxSpec {
-    /// World pose of the inner floor's centre (`z = wall_m`, axes along the world's).
-    pub fn floor_pose_world(&self) -> Isometry3<f64> {
-        Isometry3::translation(0.0, 0.0, self.wall_m)
-    }
-
-    /// The five slabs (floor, walls ±x, ±y) as `(centre, half extents)` in the world.
-    pub fn slabs(&self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        let [lx, ly, lz] = self.inner_size_m;
-        let w = self.wall_m;
-        let zc = w + lz / 2.0;
-        vec![
-            (
-                Vector3::new(0.0, 0.0, w / 2.0),
-                Vector3::new(lx / 2.0 + w, ly / 2.0 + w, w / 2.0),
-            ),
-            (
-                Vector3::new(lx / 2.0 + w / 2.0, 0.0, zc),
-                Vector3::new(w / 2.0, ly / 2.0 + w, lz / 2.0),
-            ),
-            (
-                Vector3::new(-lx / 2.0 - w / 2.0, 0.0, zc),
-                Vector3::new(w / 2.0, ly / 2.0 + w, lz / 2.0),
-            ),
-            (
-                Vector3::new(0.0, ly / 2.0 + w / 2.0, zc),
-                Vector3::new(lx / 2.0, w / 2.0, lz / 2.0),
-            ),
-            (
-                Vector3::new(0.0, -ly / 2.0 - w / 2.0, zc),
-                Vector3::new(lx / 2.0, w / 2.0, lz / 2.0),
-            ),
-        ]
-    }
-
-    /// The box as one closed-slab mesh in the world frame.
-    pub fn mesh_world(&self) -> TriangleMesh {
-        let mut m = TriangleMesh::default();
-        for (c, h) in self.slabs() {
-            m.append(&TriangleMesh::cuboid(h).transformed(&Isometry3::translation(c.x, c.y, c.z)));
-        }
-        m
-    }
-
-    /// True when a world point lies within the inner walls (xy, with `tol_m` slack) and above the
-    /// inner floor (less `tol_m`).
-    pub fn contains_xy(&self, p: &Point3<f64>, tol_m: f64) -> bool {
-        let [lx, ly, _] = self.inner_size_m;
-        p.x.abs() <= lx / 2.0 + tol_m && p.y.abs() <= ly / 2.0 + tol_m && p.z >= self.wall_m - tol_m
-    }
-}
 
 /// Simulation parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]

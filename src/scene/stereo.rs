@@ -59,7 +59,7 @@ pub fn sensor_depth(exact: &DepthMap, shadow: &[bool], noise: &DepthNoise, seed:
 mod tests {
     use super::*;
     use crate::camera::Camera;
-    use crate::scene::mesh::TriangleMesh;
+    use crate::mesh::TriangleMesh;
     use crate::scene::objects::Texture;
     use crate::scene::render::{RayGrid, Surface, render};
 

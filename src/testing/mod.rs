@@ -1,4 +1,11 @@
-//! Helpers for girth's own tests (not part of the public API).
+//! Test fixtures and helpers for girth's own tests, examples and benchmarks (not part of the
+//! public API).
+//!
+//! - [`analytic`] — closed-form measuring cases (cylinders, a bottle, a curved rod) rendered with a
+//!   known camera, with their exact truth.
+//! - [`shared_dir`] — where the project's `shared/` folder is.
+
+pub mod analytic;
 
 use std::path::PathBuf;
 

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use girth::camera::Camera;
-use girth::grasp::Gripper;
+use girth::gripper::Gripper;
 use girth::io::{DepthMap, Mask};
 use girth::measure::{Profile, Segment, SkeletonMode, Timings};
 use nalgebra::{Point2, Point3};

@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use parry3d::query::Ray;
 
 use super::{MIN_STROKE_M, PAD_SLAB_M, SNAP_RAD};
-use crate::grasp::gripper::CollisionShape;
+use crate::gripper::model::CollisionShape;
 use crate::math::{point_to_glam, pose_to_glam, to_glam};
 
 /// The closing axis `y` (in the hand link) from the two finger link origins at every sampled

@@ -8,15 +8,15 @@ use parry3d::shape::SharedShape;
 
 use super::GripperError;
 use super::tree::{Tree, iso};
-use crate::grasp::gripper::CollisionShape;
-use crate::grasp::mesh::{self, MeshError};
+use crate::gripper::model::CollisionShape;
+use crate::gripper::package;
+use crate::mesh::{self, MeshError};
 
 /// Where meshes are looked up.
 pub(super) struct Ctx<'a> {
     pub(super) path: &'a Path,
     pub(super) dir: &'a Path,
     pub(super) package_paths: &'a [PathBuf],
-    pub(super) ros_package_path: Option<&'a std::ffi::OsStr>,
 }
 
 /// A collision element: its parry shape and vertices (both in the link frame).
@@ -36,88 +36,90 @@ pub(super) fn load_link(tree: &Tree, l: usize, ctx: &Ctx) -> Result<Vec<Piece>, 
     };
     for c in &link.collision {
         let o = iso(&c.origin);
-        let (shape, pose, points): (SharedShape, Isometry3<f64>, Vec<Point3<f64>>) = match &c
-            .geometry
-        {
-            urdf_rs::Geometry::Box { size } => {
-                let s = size.0;
-                if !s.iter().all(|v| positive(*v)) {
-                    return Err(bad(format!("box size {s:?} must be positive")));
-                }
-                let h = s.map(|v| v / 2.0);
-                let corners = (0..8)
-                    .map(|i| Point3::new(sgn(i, 0) * h[0], sgn(i, 1) * h[1], sgn(i, 2) * h[2]))
-                    .collect();
-                (
-                    SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
-                    o,
-                    corners,
-                )
-            }
-            urdf_rs::Geometry::Cylinder { radius, length }
-            | urdf_rs::Geometry::Capsule { radius, length } => {
-                if !positive(*radius) || !positive(*length) {
-                    return Err(bad(format!(
-                        "cylinder/capsule radius {radius} and length {length} must be positive"
-                    )));
-                }
-                let capsule = matches!(c.geometry, urdf_rs::Geometry::Capsule { .. });
-                let hl = length / 2.0;
-                let mut pts = ring_points(*radius, hl);
-                let shape = if capsule {
-                    pts.extend(
-                        sphere_points(*radius)
-                            .into_iter()
-                            .map(|p| p + Vector3::new(0.0, 0.0, hl.copysign(p.z))),
-                    );
-                    SharedShape::capsule_z(hl as f32, *radius as f32)
-                } else {
-                    SharedShape::cylinder(hl as f32, *radius as f32)
-                };
-                // parry's cylinder runs along y, URDF's along z.
-                let pose = if capsule {
-                    o
-                } else {
-                    o * UnitQuaternion::from_axis_angle(
-                        &Vector3::x_axis(),
-                        std::f64::consts::FRAC_PI_2,
+        let (shape, pose, points): (SharedShape, Isometry3<f64>, Vec<Point3<f64>>) =
+            match &c.geometry {
+                urdf_rs::Geometry::Box { size } => {
+                    let s = size.0;
+                    if !s.iter().all(|v| positive(*v)) {
+                        return Err(bad(format!("box size {s:?} must be positive")));
+                    }
+                    let h = s.map(|v| v / 2.0);
+                    let corners = (0..8)
+                        .map(|i| Point3::new(sgn(i, 0) * h[0], sgn(i, 1) * h[1], sgn(i, 2) * h[2]))
+                        .collect();
+                    (
+                        SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
+                        o,
+                        corners,
                     )
-                };
-                (shape, pose, pts)
-            }
-            urdf_rs::Geometry::Sphere { radius } => {
-                if !positive(*radius) {
-                    return Err(bad(format!("sphere radius {radius} must be positive")));
                 }
-                (SharedShape::ball(*radius as f32), o, sphere_points(*radius))
-            }
-            urdf_rs::Geometry::Mesh { filename, scale } => {
-                let file =
-                    mesh::resolve(filename, ctx.dir, ctx.package_paths, ctx.ros_package_path)
-                        .map_err(|tried| GripperError::MissingMesh {
+                urdf_rs::Geometry::Cylinder { radius, length }
+                | urdf_rs::Geometry::Capsule { radius, length } => {
+                    if !positive(*radius) || !positive(*length) {
+                        return Err(bad(format!(
+                            "cylinder/capsule radius {radius} and length {length} must be positive"
+                        )));
+                    }
+                    let capsule = matches!(c.geometry, urdf_rs::Geometry::Capsule { .. });
+                    let hl = length / 2.0;
+                    let mut pts = ring_points(*radius, hl);
+                    let shape = if capsule {
+                        pts.extend(
+                            sphere_points(*radius)
+                                .into_iter()
+                                .map(|p| p + Vector3::new(0.0, 0.0, hl.copysign(p.z))),
+                        );
+                        SharedShape::capsule_z(hl as f32, *radius as f32)
+                    } else {
+                        SharedShape::cylinder(hl as f32, *radius as f32)
+                    };
+                    // parry's cylinder runs along y, URDF's along z.
+                    let pose = if capsule {
+                        o
+                    } else {
+                        o * UnitQuaternion::from_axis_angle(
+                            &Vector3::x_axis(),
+                            std::f64::consts::FRAC_PI_2,
+                        )
+                    };
+                    (shape, pose, pts)
+                }
+                urdf_rs::Geometry::Sphere { radius } => {
+                    if !positive(*radius) {
+                        return Err(bad(format!("sphere radius {radius} must be positive")));
+                    }
+                    (SharedShape::ball(*radius as f32), o, sphere_points(*radius))
+                }
+                urdf_rs::Geometry::Mesh { filename, scale } => {
+                    let file = package::resolve(filename, ctx.dir, ctx.package_paths).map_err(
+                        |tried| GripperError::MissingMesh {
                             link: link.name.clone(),
                             filename: filename.clone(),
                             tried,
+                        },
+                    )?;
+                    let verts = mesh::load(&file)
+                        .map_err(|source| GripperError::Mesh {
+                            link: link.name.clone(),
+                            source,
+                        })?
+                        .vertices;
+                    let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+                    let scaled: Vec<_> = verts
+                        .iter()
+                        .map(|p| Point3::new(p.x * s[0], p.y * s[1], p.z * s[2]))
+                        .collect();
+                    let (shape, hull_pts) =
+                        mesh::convex_hull(&scaled).ok_or_else(|| GripperError::Mesh {
+                            link: link.name.clone(),
+                            source: MeshError::Degenerate {
+                                path: file.clone(),
+                                vertices: scaled.len(),
+                            },
                         })?;
-                let verts = mesh::load_vertices(&file).map_err(|source| GripperError::Mesh {
-                    link: link.name.clone(),
-                    source,
-                })?;
-                let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-                let scaled: Vec<_> = verts
-                    .iter()
-                    .map(|p| Point3::new(p.x * s[0], p.y * s[1], p.z * s[2]))
-                    .collect();
-                let (shape, hull_pts) = mesh::hull(&scaled).ok_or_else(|| GripperError::Mesh {
-                    link: link.name.clone(),
-                    source: MeshError::Degenerate {
-                        path: file.clone(),
-                        vertices: scaled.len(),
-                    },
-                })?;
-                (shape, o, hull_pts)
-            }
-        };
+                    (shape, o, hull_pts)
+                }
+            };
         out.push(Piece {
             shape: CollisionShape {
                 pose,

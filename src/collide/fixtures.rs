@@ -1,0 +1,38 @@
+//! Scenes shared by the collision tests.
+
+use crate::camera::Camera;
+use crate::io::DepthMap;
+use crate::measure::{Profile, SkeletonMode, Timings};
+
+pub(crate) fn empty_profile(z: f64) -> Profile {
+    Profile {
+        mode: SkeletonMode::Rod,
+        segments: vec![],
+        diameters_m: vec![],
+        length_m: 0.0,
+        volume_m3: 0.0,
+        centroid_m: [0.0, 0.0, z],
+        skeleton_px: vec![],
+        outline_px: vec![],
+        timings_ms: Timings::default(),
+    }
+}
+
+/// A table at 0.7 m with a 0.1 m tall block: pixels `x ∈ [600, 700)`, `y ∈ [300, 420)`.
+pub(crate) fn block_scene() -> (Camera, DepthMap) {
+    let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+    (cam, block_depth())
+}
+
+/// The table with a 0.1 m block in the middle and one near the top-left corner.
+pub(crate) fn block_depth() -> DepthMap {
+    let mut d = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+    for (xs, ys) in [(600..700, 300..420), (100..220, 60..160)] {
+        for y in ys {
+            for x in xs.clone() {
+                d.set(x, y, 0.6);
+            }
+        }
+    }
+    d
+}

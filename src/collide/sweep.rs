@@ -1,0 +1,398 @@
+//! Sweeps: the gripper opened to a width, moved along a straight approach from a retreated pose
+//! to a hand pose, against the [`Scene`].
+//!
+//! Each gripper shape is cast (parry `cast_shapes`, conservative advancement, exact) from the
+//! retreated pose along the approach to the grasp pose, so the whole swept volume is covered, not
+//! samples of it; with no approach the question is an intersection test at the hand pose.
+
+use nalgebra::{Isometry3, Vector3};
+use parry3d::math::{Pose, Vector};
+use parry3d::query::{ShapeCastOptions, cast_shapes, intersection_test};
+use parry3d::shape::Shape;
+
+use super::Scene;
+use crate::gripper::Gripper;
+use crate::math::{pose_to_glam, to_glam};
+
+impl Scene {
+    /// Whether `shape` moving from `start` by `travel` (camera frame, metres) touches the scene.
+    fn sweep_hits(&self, start: &Pose, travel: Vector, shape: &dyn Shape, all: bool) -> bool {
+        let opts = ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            ..Default::default()
+        };
+        let end = Pose::from_parts(start.translation + travel, start.rotation);
+        // The cast reports a shape that starts penetrating at t = 0 and one that ends touching
+        // at t ≤ 1, so it covers the grasp pose too; with no travel, an intersection test is the
+        // whole question. A pair parry cannot test counts as a hit.
+        let still = travel.length_squared() == 0.0;
+        let hits = |pose2: &Pose, other: &dyn Shape| {
+            if still {
+                intersection_test(&end, shape, pose2, other).map_or(true, |r| r.intersecting)
+            } else {
+                cast_shapes(start, travel, shape, pose2, Vector::ZERO, other, opts)
+                    .map_or(true, |hit| hit.is_some())
+            }
+        };
+        let (a, b) = (shape.compute_aabb(start), shape.compute_aabb(&end));
+        if self
+            .tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), all)
+            .into_iter()
+            .any(|m| hits(&Pose::IDENTITY, m))
+        {
+            return true;
+        }
+        self.boxes.iter().any(|(p, s)| hits(p, s.as_ref()))
+    }
+
+    /// Whether the gripper opened to `opening_m` collides at `hand` (camera ← hand) or on the
+    /// straight approach from `approach_m` back along the hand's `+z`.
+    pub fn gripper_collides(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> bool {
+        self.gripper_collides_with(gripper, hand, opening_m, approach_m, false)
+    }
+
+    /// [`Scene::gripper_collides`], against every tile when `all` (the reference for the tiling).
+    fn gripper_collides_with(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+        all: bool,
+    ) -> bool {
+        let z = hand.rotation * Vector3::z();
+        let travel = to_glam(&(z * approach_m));
+        let back = Isometry3::from_parts(
+            (hand.translation.vector - z * approach_m).into(),
+            hand.rotation,
+        );
+        // Fingers first (the palm comes first in `shapes_at`): they reach into the clutter and
+        // usually decide, and the palm's wide sweep is the costliest query.
+        gripper
+            .shapes_at(opening_m)
+            .iter()
+            .rev()
+            .any(|(local, shape)| {
+                let start = pose_to_glam(&(back * local));
+                self.sweep_hits(&start, travel, shape.as_ref(), all)
+            })
+    }
+
+    /// The first contact along the straight approach from `approach_m` back to `hand`, as the
+    /// fraction of the approach travelled (0: touching at the start, 1: only at the grasp pose);
+    /// `None` when the whole sweep is free. Returns as soon as a contact earlier than
+    /// `stop_below` is found (the caller has no use for the exact value then).
+    pub fn first_impact(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+        stop_below: f32,
+    ) -> Option<f32> {
+        let z = hand.rotation * Vector3::z();
+        let travel = to_glam(&(z * approach_m));
+        let back = Isometry3::from_parts(
+            (hand.translation.vector - z * approach_m).into(),
+            hand.rotation,
+        );
+        let still = approach_m == 0.0;
+        let opts = ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            ..Default::default()
+        };
+        let mut first: Option<f32> = None;
+        // Fingers first, as in `gripper_collides_with`.
+        for (local, shape) in gripper.shapes_at(opening_m).iter().rev() {
+            let start = pose_to_glam(&(back * local));
+            let end = Pose::from_parts(start.translation + travel, start.rotation);
+            let toi = |pose2: &Pose, other: &dyn Shape| -> Option<f32> {
+                if still {
+                    intersection_test(&end, shape.as_ref(), pose2, other)
+                        .map_or(Some(0.0), |r| r.intersecting.then_some(0.0))
+                } else {
+                    cast_shapes(
+                        &start,
+                        travel,
+                        shape.as_ref(),
+                        pose2,
+                        Vector::ZERO,
+                        other,
+                        opts,
+                    )
+                    .map_or(Some(0.0), |hit| hit.map(|h| h.time_of_impact))
+                }
+            };
+            let (a, b) = (shape.compute_aabb(&start), shape.compute_aabb(&end));
+            let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), false);
+            let obstacles = meshes
+                .into_iter()
+                .map(|m| (Pose::IDENTITY, m as &dyn Shape))
+                .chain(self.boxes.iter().map(|(p, s)| (*p, s.as_ref())));
+            for (pose2, other) in obstacles {
+                if let Some(t) = toi(&pose2, other) {
+                    let t = first.map_or(t, |f| f.min(t));
+                    first = Some(t);
+                    if t < stop_below {
+                        return first;
+                    }
+                }
+            }
+        }
+        first
+    }
+
+    /// Why a hand pose collides: for each gripper shape (in [`Gripper::shapes_at`] order) that
+    /// touches the scene on the straight approach from `approach_m` back, the first contact
+    /// along the sweep. Diagnostics only (every obstacle is queried, nothing stops early).
+    pub fn explain(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> Vec<Hit> {
+        let z = hand.rotation * Vector3::z();
+        let travel = to_glam(&(z * approach_m));
+        let back = Isometry3::from_parts(
+            (hand.translation.vector - z * approach_m).into(),
+            hand.rotation,
+        );
+        let opts = ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            compute_impact_geometry_on_penetration: true,
+            ..Default::default()
+        };
+        let mut out = Vec::new();
+        for (index, (local, shape)) in gripper.shapes_at(opening_m).iter().enumerate() {
+            let start = pose_to_glam(&(back * local));
+            let end = Pose::from_parts(start.translation + travel, start.rotation);
+            let (a, b) = (shape.compute_aabb(&start), shape.compute_aabb(&end));
+            let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), false);
+            let mut best: Option<Hit> = None;
+            let mut consider = |obstacle: Obstacle, pose2: &Pose, other: &dyn Shape| {
+                if let Ok(Some(hit)) = cast_shapes(
+                    &start,
+                    travel,
+                    shape.as_ref(),
+                    pose2,
+                    Vector::ZERO,
+                    other,
+                    opts,
+                ) && best.is_none_or(|b| hit.time_of_impact < b.time_of_impact)
+                {
+                    let w = pose2.transform_point(hit.witness2);
+                    best = Some(Hit {
+                        shape_index: index,
+                        obstacle,
+                        time_of_impact: hit.time_of_impact,
+                        point_m: [f64::from(w.x), f64::from(w.y), f64::from(w.z)],
+                    });
+                }
+            };
+            for m in meshes {
+                consider(Obstacle::Mesh, &Pose::IDENTITY, m);
+            }
+            for (i, (p, s)) in self.boxes.iter().enumerate() {
+                consider(Obstacle::Box(i), p, s.as_ref());
+            }
+            out.extend(best);
+        }
+        out
+    }
+}
+
+/// What a gripper shape hit (see [`Scene::explain`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Obstacle {
+    /// The depth mesh.
+    Mesh,
+    /// Container box `i`.
+    Box(usize),
+}
+
+/// One gripper shape's first contact along its approach sweep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Index of the shape in [`Gripper::shapes_at`] (palm shapes first, then the fingers').
+    pub shape_index: usize,
+    /// What it hit.
+    pub obstacle: Obstacle,
+    /// Fraction of the approach travelled at first contact (0: already touching at the start,
+    /// 1: only at the grasp pose).
+    pub time_of_impact: f32,
+    /// The contact point on the obstacle, camera frame, metres.
+    pub point_m: [f64; 3],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::collide::fixtures::{block_depth, block_scene, empty_profile};
+    use crate::collide::{CollideOptions, SceneOptions};
+    use crate::container::ContainerBox;
+    use crate::io::DepthMap;
+    use nalgebra::Point2;
+
+    #[test]
+    fn tiled_queries_agree_with_the_whole_mesh() {
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let pinhole = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+        // A strong barrel lens: the tile lookup projects with distortion, the corner block is
+        // where it bends most.
+        let dist = crate::camera::Distortion {
+            k1: -0.28,
+            k2: 0.09,
+            p1: 0.0012,
+            p2: -0.0008,
+            k3: -0.012,
+        };
+        let depth = block_depth();
+        for cam in [pinhole, pinhole.with_distortion(dist)] {
+            let opts = SceneOptions {
+                region: false,
+                ..Default::default()
+            };
+            let scene = Scene::from_depth(
+                &depth,
+                &cam,
+                &empty_profile(0.65),
+                &g,
+                None,
+                &[],
+                &opts,
+                &CollideOptions::default(),
+            )
+            .unwrap();
+            let (mut hits, mut misses) = (0, 0);
+            // Hands over and around each block's edges, tilted, at a few heights.
+            for px in [Point2::new(700.0, 420.0), Point2::new(220.0, 160.0)] {
+                let edge = cam.back_project(px, 0.6).unwrap();
+                for ix in -5..=5 {
+                    for iy in -3..=3 {
+                        for (tilt, z) in [(0.0, 0.62), (0.5, 0.58), (-0.7, 0.66), (1.0, 0.55)] {
+                            let hand = Isometry3::new(
+                                Vector3::new(
+                                    edge.x + f64::from(ix) * 0.012,
+                                    edge.y + f64::from(iy) * 0.015,
+                                    z,
+                                ),
+                                Vector3::new(tilt, 0.3 * tilt, 0.0),
+                            );
+                            let a = scene.gripper_collides(&g, &hand, 0.06, 0.1);
+                            let b = scene.gripper_collides_with(&g, &hand, 0.06, 0.1, true);
+                            assert_eq!(a, b, "hand at {hand:?}");
+                            if a { hits += 1 } else { misses += 1 }
+                        }
+                    }
+                }
+            }
+            // The sample must exercise both answers to mean anything.
+            assert!(hits > 40 && misses > 40, "{hits} hits, {misses} misses");
+        }
+    }
+
+    #[test]
+    fn open_shadows_let_a_finger_slip_under_an_occluding_edge_closed_ones_do_not() {
+        let (cam, depth) = block_scene();
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        // The block's top face spans y ∈ [−0.041, 0.042] m at 0.6 m; the rays past its +y edge
+        // reach the table at y = 0.049 m. A hand at rest (no approach) beside that edge, 20 mm
+        // open: its −y finger (y ∈ [0.04, 0.05], z ∈ [0.63, 0.68]) stands across that shadow
+        // boundary, below the top face; the palm (z ∈ [0.61, 0.63]) clears the top.
+        let hand = Isometry3::new(Vector3::new(0.0, 0.06, 0.67), Vector3::zeros());
+        let closed = Scene::from_depth(
+            &depth,
+            &cam,
+            &empty_profile(0.65),
+            &g,
+            None,
+            &[],
+            &SceneOptions {
+                region: false,
+                ..Default::default()
+            },
+            &CollideOptions::default(),
+        )
+        .unwrap();
+        let open = Scene::from_depth(
+            &depth,
+            &cam,
+            &empty_profile(0.65),
+            &g,
+            None,
+            &[],
+            &SceneOptions {
+                region: false,
+                close_shadows: false,
+                ..Default::default()
+            },
+            &CollideOptions::default(),
+        )
+        .unwrap();
+        assert!(closed.gripper_collides(&g, &hand, 0.02, 0.0));
+        assert!(!open.gripper_collides(&g, &hand, 0.02, 0.0));
+    }
+
+    #[test]
+    fn a_container_wall_blocks_the_approach() {
+        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+        let depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        // A 1 cm wall across the approach path, 5 cm above the grasp.
+        let wall = ContainerBox {
+            pose: Isometry3::translation(0.0, 0.0, 0.55),
+            half_extents_m: [0.1, 0.1, 0.005],
+        };
+        let s = Scene::from_depth(
+            &depth,
+            &cam,
+            &empty_profile(0.6),
+            &g,
+            None,
+            &[wall],
+            &SceneOptions::default(),
+            &CollideOptions::default(),
+        )
+        .unwrap();
+        let hand = Isometry3::translation(0.0, 0.0, 0.6);
+        assert!(s.gripper_collides(&g, &hand, 0.05, 0.1));
+        // The hand's palm reaches back to 0.54 m at the grasp, so the wall at 0.545–0.555 m is hit;
+        // without the wall the same hand and approach are free (the table is 9 cm below the TCP).
+        let s0 = Scene::from_depth(
+            &depth,
+            &cam,
+            &empty_profile(0.6),
+            &g,
+            None,
+            &[],
+            &SceneOptions::default(),
+            &CollideOptions::default(),
+        )
+        .unwrap();
+        assert!(!s0.gripper_collides(&g, &hand, 0.05, 0.1));
+        // Where along the sweep: the fingers (z ∈ [−0.04, 0.01] about the TCP) start 0.1 m back
+        // with their tips at 0.51 m and reach the wall's near face (0.545 m) after 35 mm, t = 0.35;
+        // the palm (z ∈ [−0.06, −0.04]) after 85 mm, t = 0.85. parry's cast stops within its
+        // default 1e-6 m target distance, far inside the 1e-3 allowed.
+        let first = s.first_impact(&g, &hand, 0.05, 0.1, 0.0).unwrap();
+        assert!((first - 0.35).abs() < 1e-3, "{first}");
+        let hits = s.explain(&g, &hand, 0.05, 0.1);
+        assert_eq!(hits.len(), 3, "{hits:?}");
+        for h in &hits {
+            assert_eq!(h.obstacle, Obstacle::Box(0));
+            let t = if h.shape_index == 0 { 0.85 } else { 0.35 };
+            assert!((h.time_of_impact - t).abs() < 1e-3, "{h:?}");
+            assert!((h.point_m[2] - 0.545).abs() < 1e-3, "{h:?}");
+        }
+        assert_eq!(s0.first_impact(&g, &hand, 0.05, 0.1, 0.0), None);
+        assert!(s0.explain(&g, &hand, 0.05, 0.1).is_empty());
+    }
+}

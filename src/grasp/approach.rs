@@ -1,0 +1,159 @@
+//! The approach search for a grasp candidate ([`check`]): the gripper opened to `width + clearance` (clamped to its maximum
+//! opening) at the hand pose must not intersect the scene, nor along a straight approach from
+//! [`CollideOptions::approach_m`] back: each gripper shape is cast (parry `cast_shapes`,
+//! conservative advancement, exact) from the retreated pose along the approach to the grasp
+//! pose, so the whole swept volume is covered, not samples of it. When the preferred approach
+//! collides, other poses are tried ([`approach_poses`]): approaches turned about the closing axis
+//! by ±`step`, ±2·`step`, …, and (round sections, [`CollideOptions::roll`]) the whole grasp
+//! rolled about the object's axis by ±`step`, … ([`Candidate::rolled`]: closing axis, contacts
+//! and normals turn round the section), each rolled grasp turned again, all while the approach
+//! stays within [`CollideOptions::max_tilt_deg`] of the viewing direction; the free one least
+//! tilted from the view is kept. A sweep whose first contact comes in its last few millimetres
+//! is stopped short by raising the TCP while the pads still hold the object within the
+//! friction cone (see [`check`]).
+//!
+//!
+//! The sweeps themselves are [`crate::collide::sweep`]; this module chooses the poses and keeps
+//! the first free one.
+
+use nalgebra::{Isometry3, Unit, Vector3};
+
+use super::candidate::Candidate;
+use crate::camera::Camera;
+use crate::collide::{CollideOptions, Scene};
+use crate::gripper::Gripper;
+
+/// The outcome of checking one candidate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// The grasp as held: the candidate rolled by [`Clearance::roll_deg`] and, when raised,
+    /// with the contacts where the pads hold it ([`Candidate::raised`]).
+    pub candidate: Candidate,
+    /// The collision-free approach found.
+    pub approach: Unit<Vector3<f64>>,
+    /// The hand pose (camera ← hand) with that approach.
+    pub hand: Isometry3<f64>,
+    /// The opening used, metres (`width + clearance`, at most the maximum opening).
+    pub opening_m: f64,
+    /// The angle the approach was turned about the closing axis, degrees.
+    pub turned_deg: f64,
+    /// The angle the grasp was rolled about the object's axis, degrees.
+    pub roll_deg: f64,
+    /// How far the TCP was raised along `−approach` from the section centre, metres.
+    pub raise_m: f64,
+}
+
+/// The approach angles tried, in order: 0, +step, −step, +2 step, … while the approach stays
+/// within `max_tilt_deg` of the view.
+pub fn approach_angles(c: &Candidate, opts: &CollideOptions) -> Vec<f64> {
+    let step = opts.step_deg.max(0.5);
+    let max_turn = 180.0;
+    let mut out = vec![0.0];
+    let mut k = 1.0;
+    while k * step <= max_turn {
+        for a in [k * step, -k * step] {
+            let z = c.approach_turned(a.to_radians());
+            if z.angle(&c.view).to_degrees() <= opts.max_tilt_deg + 1e-9 {
+                out.push(a);
+            }
+        }
+        k += 1.0;
+    }
+    out
+}
+
+/// The `(roll, turn)` pairs tried, degrees, least tilt from the view first (ties in the order
+/// roll 0, +step, −step, …, then [`approach_angles`] order). Rolls (about the object's axis, by
+/// ±step, ±2 step, … up to `max_tilt_deg`) are tried only with [`CollideOptions::roll`] and on
+/// round sections ([`Candidate::is_round`]); each rolled grasp then turns its approach about its
+/// own closing axis. Every pair kept has its approach within `max_tilt_deg` of the view.
+pub fn approach_poses(c: &Candidate, camera: &Camera, opts: &CollideOptions) -> Vec<(f64, f64)> {
+    let step = opts.step_deg.max(0.5);
+    let mut rolls = vec![0.0];
+    if opts.roll && c.is_round() {
+        let mut k = 1.0;
+        while k * step <= opts.max_tilt_deg + 1e-9 {
+            rolls.extend([k * step, -k * step]);
+            k += 1.0;
+        }
+    }
+    let mut out: Vec<(f64, f64, f64)> = Vec::new();
+    for roll in rolls {
+        let rc = c.rolled(roll.to_radians(), camera);
+        for turn in approach_angles(&rc, opts) {
+            let tilt = rc.approach_turned(turn.to_radians()).angle(&c.view);
+            out.push((tilt, roll, turn));
+        }
+    }
+    // Stable: equal tilts keep the generation order.
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out.into_iter().map(|(_, r, t)| (r, t)).collect()
+}
+
+/// Checks a candidate: the first collision-free pose in [`approach_poses`] order, or `None`.
+///
+/// Each pose is swept from [`CollideOptions::approach_m`] back. With
+/// [`CollideOptions::raise`], a sweep whose first contact comes late — after travelling
+/// `t · d_a` of the approach `d_a` — is stopped short: the TCP is raised along `−approach` by
+/// `(1 − t) d_a + 1 mm` (the sweep is then free up to 1 mm before that contact), if that stays
+/// within [`Candidate::max_raise_m`] for the gripper's pad half height and the friction
+/// coefficient `mu`. This is what lets the finger tips clear the support under a thin object
+/// (the tips reach `pad_half` past the TCP, further than a thin object's radius). The raised
+/// pose is checked again before it is kept.
+pub fn check(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    mu: f64,
+) -> Option<Clearance> {
+    let opening = (c.width_m + opts.clearance_m).min(gripper.max_width_m);
+    let pad_half = gripper.pad_size_m[1].max(0.0) / 2.0;
+    let a_m = opts.approach_m;
+    let max_raise = if opts.raise && a_m > 0.0 {
+        c.max_raise_m(pad_half, mu)
+    } else {
+        0.0
+    };
+    let margin = 0.001;
+    // A first contact before this fraction needs a larger raise than allowed.
+    let t_min = if a_m > 0.0 {
+        (1.0 - (max_raise - margin) / a_m) as f32
+    } else {
+        1.0
+    };
+    approach_poses(c, scene.camera(), opts)
+        .into_iter()
+        .find_map(|(roll, turn)| {
+            let rc = c.rolled(roll.to_radians(), scene.camera());
+            let approach = rc.approach_turned(turn.to_radians());
+            let hand = rc.hand_pose(&approach);
+            let raise = if max_raise > margin {
+                match scene.first_impact(gripper, &hand, opening, a_m, t_min) {
+                    None => 0.0,
+                    Some(t) if t >= t_min => {
+                        let raise = (1.0 - f64::from(t)) * a_m + margin;
+                        let raised = rc.hand_pose_raised(&approach, raise);
+                        if scene.gripper_collides(gripper, &raised, opening, a_m - raise) {
+                            return None;
+                        }
+                        raise
+                    }
+                    Some(_) => return None,
+                }
+            } else if scene.gripper_collides(gripper, &hand, opening, a_m) {
+                return None;
+            } else {
+                0.0
+            };
+            Some(Clearance {
+                candidate: rc.raised(raise, pad_half),
+                approach,
+                hand: rc.hand_pose_raised(&approach, raise),
+                opening_m: opening,
+                turned_deg: turn,
+                roll_deg: roll,
+                raise_m: raise,
+            })
+        })
+}

@@ -1,0 +1,26 @@
+//! girth's integration tests, as one test binary: each module is one area's tests (a file beside
+//! this one). One binary links the library (and rapier) once, where one binary per file linked it
+//! 19 times. A new test file must be declared here; the `layers` test refuses a `tests/*.rs` that
+//! is not.
+
+mod grasp_common;
+
+mod grasp_outputs;
+mod grasp_plan;
+mod grasp_roll;
+mod gripper_bundled;
+mod gripper_cli;
+mod gripper_errors;
+mod gripper_linkage;
+mod gripper_panda;
+mod layers;
+mod measure_analytic;
+mod measure_cli;
+mod pipeline_cli;
+mod scene_cli;
+mod scene_generate;
+mod scene_measure;
+mod scene_reader;
+mod scene_render;
+mod scene_sample;
+mod scene_settle;
