@@ -8,6 +8,7 @@
 //!
 //! This is what `girth grasp` and the examples call; each stage is also usable alone.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use image::RgbImage;
@@ -22,7 +23,7 @@ use crate::measure::mask::bounding_box;
 use crate::measure::{MeasureError, MeasureOptions, Profile, measure};
 use crate::scene::settle::BoxSpec;
 use crate::scene::truth::Truth;
-use crate::segment::{Prompts, RegionSegmenter, SegmentError, Segmenter};
+use crate::segment::{Prompts, RegionSegmenter, RgbdFrame, SegmentError, Segmenter};
 
 /// Errors of the end-to-end call.
 #[derive(Debug, thiserror::Error)]
@@ -141,14 +142,25 @@ pub enum Target {
 }
 
 /// Options of the end-to-end call.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct GraspOptions {
     /// The measuring core.
     pub measure: MeasureOptions,
     /// The planner (score, scene mesh, collision).
     pub plan: PlanOptions,
-    /// The segmenter used for [`Target::Prompts`].
-    pub segmenter: RegionSegmenter,
+    /// The segmenter used for [`Target::Prompts`] (default: [`RegionSegmenter`]); shared, so
+    /// one loaded model serves every call.
+    pub segmenter: Arc<dyn Segmenter>,
+}
+
+impl Default for GraspOptions {
+    fn default() -> Self {
+        Self {
+            measure: MeasureOptions::default(),
+            plan: PlanOptions::default(),
+            segmenter: Arc::new(RegionSegmenter::default()),
+        }
+    }
 }
 
 /// Wall-clock time of each stage, milliseconds.
@@ -171,6 +183,8 @@ pub struct PipelineTimings {
 pub struct GraspReport {
     /// Where the mask came from: `"mask"`, `"label"` or the segmenter's name.
     pub mask_source: String,
+    /// The segmenter's confidence in the mask (`None` for a given mask or a label).
+    pub mask_confidence: Option<f64>,
     /// The label's name, for [`Target::Label`].
     pub label: Option<String>,
     /// The target's mask.
@@ -194,6 +208,7 @@ impl GraspReport {
         serde_json::json!({
             "object": {
                 "source": self.mask_source,
+                "mask_confidence": self.mask_confidence,
                 "label": self.label,
                 "mode": p.mode,
                 "mask_area_px": area,
@@ -270,17 +285,26 @@ pub fn grasp(
             .depth
             .check_same_size("the colour image", rgb.width(), rgb.height())?;
     }
-    let (mask, source, label) = match target {
-        Target::Mask(m) => (m.clone(), "mask".to_string(), None),
+    let (mask, source, label, confidence) = match target {
+        Target::Mask(m) => (m.clone(), "mask".to_string(), None, None),
         Target::Label(name) => {
             let l = pick_label(&frame.labels, name)?;
-            (l.mask.clone(), "label".to_string(), Some(l.name.clone()))
+            (
+                l.mask.clone(),
+                "label".to_string(),
+                Some(l.name.clone()),
+                None,
+            )
         }
         Target::Prompts(p) => {
-            let m = opts
-                .segmenter
-                .segment(frame.rgb.as_ref(), &frame.depth, p)?;
-            (m, opts.segmenter.name().to_string(), None)
+            let view = RgbdFrame {
+                rgb: frame.rgb.as_ref(),
+                depth: &frame.depth,
+                camera: &frame.camera,
+            };
+            let s = opts.segmenter.segment(&view, p)?;
+            let name = opts.segmenter.name().to_string();
+            (s.mask, name, None, Some(s.confidence))
         }
     };
     frame
@@ -312,6 +336,7 @@ pub fn grasp(
     };
     Ok(GraspReport {
         mask_source: source,
+        mask_confidence: confidence,
         label,
         mask,
         profile,

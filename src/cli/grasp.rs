@@ -19,6 +19,7 @@ use girth::segment::Prompts;
 
 use super::common::{camera_from_flags, check_output_dir, image_bytes, write_all_atomic};
 use super::measure::Mode;
+use super::segment::{SegmenterArgs, parse_box, parse_point};
 
 /// The ranking of candidates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -32,7 +33,7 @@ pub enum RankerArg {
 
 /// Flags of `girth grasp`.
 #[derive(Debug, Args)]
-#[command(group = clap::ArgGroup::new("target").required(true).args(["prompt", "mask", "label"]))]
+#[command(group = clap::ArgGroup::new("target").required(true).multiple(true).args(["prompt", "bbox", "mask", "label"]))]
 pub struct GraspArgs {
     /// A Clubs-style sensor folder (`<scene>/<sensor>`), with --frame.
     #[arg(long, value_name = "SENSOR_DIR", requires = "frame", conflicts_with_all = ["rgb", "depth", "intrinsics", "calib"])]
@@ -68,15 +69,21 @@ pub struct GraspArgs {
     /// A directory to search for `package://` meshes, before ROS_PACKAGE_PATH (repeatable).
     #[arg(long = "package-path", value_name = "DIR")]
     package_paths: Vec<PathBuf>,
-    /// A point on the object, px `x,y` (repeatable). Segmented with girth's RGB-D region
-    /// segmenter (no model file): it separates objects where depth or colour breaks.
-    #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1..)]
+    /// A point on the object, px `x,y` (repeatable), segmented by --segmenter (default: girth's
+    /// RGB-D region segmenter, no model file).
+    #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., conflicts_with_all = ["mask", "label"])]
     prompt: Vec<[f64; 2]>,
     /// A point not on the object, px `x,y` (repeatable), with --prompt.
     #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., requires = "prompt")]
     negative: Vec<[f64; 2]>,
+    /// A box the object lies in, px `x0,y0,x1,y1`, segmented by --segmenter (alone or with
+    /// --prompt).
+    #[arg(long = "box", id = "bbox", value_name = "x0,y0,x1,y1", value_parser = parse_box, conflicts_with_all = ["mask", "label"])]
+    bbox: Option<[f64; 4]>,
+    #[command(flatten)]
+    seg: SegmenterArgs,
     /// The object's mask PNG (non-zero = object).
-    #[arg(long, value_name = "M.png")]
+    #[arg(long, value_name = "M.png", conflicts_with = "label")]
     mask: Option<PathBuf>,
     /// A label of the --scene frame, by name or index.
     #[arg(long, value_name = "NAME_OR_INDEX", requires = "scene")]
@@ -118,20 +125,6 @@ pub struct GraspArgs {
     /// Write a PLY: the scene points and the top-k gripper poses as coloured line sets.
     #[arg(long, value_name = "O.ply")]
     ply: Option<PathBuf>,
-}
-
-fn parse_point(s: &str) -> Result<[f64; 2], String> {
-    let (x, y) = s
-        .split_once(',')
-        .ok_or_else(|| format!("`{s}` is not x,y"))?;
-    let p = |v: &str| {
-        v.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|f| f.is_finite())
-            .ok_or_else(|| format!("`{v}` in `{s}` is not a number"))
-    };
-    Ok([p(x)?, p(y)?])
 }
 
 /// Loads the frame from --scene/--frame or from --rgb/--depth and a camera.
@@ -178,6 +171,10 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     if !a.negative.is_empty() && a.prompt.is_empty() {
         bail!("--negative needs --prompt (it only steers the prompt segmenter)");
     }
+    let prompted = !a.prompt.is_empty() || a.bbox.is_some();
+    if a.seg.given() && !prompted {
+        bail!("--segmenter, --sam-encoder and --sam-decoder need --prompt or --box");
+    }
     if a.top_k == 0 {
         bail!("--top-k must be at least 1");
     }
@@ -201,6 +198,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     for w in &gripper.warnings {
         eprintln!("girth: warning: {w}");
     }
+    let segmenter = if prompted { Some(a.seg.build()?) } else { None };
     let input = load_input(&a)?;
     let target = if let Some(m) = &a.mask {
         Target::Mask(load_mask_png(m)?)
@@ -210,7 +208,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         Target::Prompts(Prompts {
             positive: a.prompt.clone(),
             negative: a.negative.clone(),
-            bbox: None,
+            bbox: a.bbox,
         })
     };
     let mut opts = GraspOptions {
@@ -221,6 +219,9 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         },
         ..GraspOptions::default()
     };
+    if let Some(s) = segmenter {
+        opts.segmenter = s;
+    }
     opts.plan.score.top_k = a.top_k;
     opts.plan.score.mu = a.mu;
     opts.plan.collide.roll = !a.no_roll;

@@ -5,11 +5,13 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use super::common::{camera_from_flags, image_bytes, write_all_atomic};
+use super::segment::{SegmenterArgs, parse_box, parse_point};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use girth::draw;
 use girth::io::{load_depth_png, load_mask_png, load_rgb};
 use girth::measure::{MeasureOptions, ModeChoice, Profile, measure, overlay};
+use girth::segment::{Prompts, RgbdFrame};
 
 /// Skeleton construction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -35,10 +37,23 @@ impl From<Mode> for ModeChoice {
 
 /// Flags of `girth measure`.
 #[derive(Debug, Args)]
+#[command(group = clap::ArgGroup::new("target").required(true).multiple(true).args(["mask", "prompt", "bbox"]))]
 pub struct MeasureArgs {
     /// Object mask PNG (8- or 16-bit; non-zero = object).
     #[arg(long, value_name = "M.png")]
-    mask: PathBuf,
+    mask: Option<PathBuf>,
+    /// Instead of --mask: a point on the object, px `x,y` (repeatable), segmented by
+    /// --segmenter (SAM needs --rgb).
+    #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., conflicts_with = "mask")]
+    prompt: Vec<[f64; 2]>,
+    /// A point not on the object, px `x,y` (repeatable), with --prompt.
+    #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., requires = "prompt")]
+    negative: Vec<[f64; 2]>,
+    /// Instead of --mask: a box the object lies in, px `x0,y0,x1,y1` (alone or with --prompt).
+    #[arg(long = "box", id = "bbox", value_name = "x0,y0,x1,y1", value_parser = parse_box, conflicts_with = "mask")]
+    bbox: Option<[f64; 4]>,
+    #[command(flatten)]
+    seg: SegmenterArgs,
     /// 16-bit depth PNG registered to the mask (0 = missing).
     #[arg(long, value_name = "D.png")]
     depth: PathBuf,
@@ -106,28 +121,70 @@ pub fn profile_json(p: &Profile) -> serde_json::Value {
 /// Runs `girth measure`.
 pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
     // Read and validate everything before writing anything.
-    let mask = load_mask_png(&args.mask)?;
+    if args.mask.is_some() && args.seg.given() {
+        bail!("--segmenter, --sam-encoder and --sam-decoder need --prompt or --box, not --mask");
+    }
+    let segmenter = match args.mask {
+        Some(_) => None,
+        None => Some(args.seg.build()?),
+    };
+    let mask = args.mask.as_deref().map(load_mask_png).transpose()?;
     let (camera_file, calib_scale) =
         camera_from_flags(args.intrinsics.as_deref(), args.calib.as_deref())?;
     let scale = args.depth_scale.or(calib_scale).unwrap_or(0.001);
     let depth = load_depth_png(&args.depth, scale)?;
     let camera = camera_file.for_image_size(depth.width(), depth.height())?;
+    let (what, size) = match &args.mask {
+        Some(p) => (
+            format!("the mask {}", p.display()),
+            mask.as_ref().map(|m| m.dimensions()),
+        ),
+        None => (
+            format!("--depth {}", args.depth.display()),
+            Some(depth.dimensions()),
+        ),
+    };
     let rgb = match &args.rgb {
         Some(p) => {
             let img = load_rgb(p)?;
-            if img.dimensions() != mask.dimensions() {
+            let (w, h) = size.unwrap_or(img.dimensions());
+            if img.dimensions() != (w, h) {
                 bail!(
-                    "--rgb {} is {}×{} px but the mask is {}×{} px",
+                    "--rgb {} is {}×{} px but {what} is {w}×{h} px",
                     p.display(),
                     img.width(),
                     img.height(),
-                    mask.width(),
-                    mask.height()
                 );
             }
             Some(img)
         }
         None => None,
+    };
+    let (mask, source) = match (mask, segmenter) {
+        (Some(m), _) => (
+            m,
+            args.mask
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+        ),
+        (None, Some(s)) => {
+            let frame = RgbdFrame {
+                rgb: rgb.as_ref(),
+                depth: &depth,
+                camera: &camera,
+            };
+            let prompts = Prompts {
+                positive: args.prompt.clone(),
+                negative: args.negative.clone(),
+                bbox: args.bbox,
+            };
+            let seg = s
+                .segment(&frame, &prompts)
+                .with_context(|| format!("segmenting the prompts with {}", s.name()))?;
+            (seg.mask, format!("the {} mask", s.name()))
+        }
+        (None, None) => bail!("give --mask M.png, --prompt x,y or --box x0,y0,x1,y1"),
     };
     let opts = MeasureOptions {
         mode: args.mode.into(),
@@ -136,13 +193,8 @@ pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
         section_correction: !args.no_section_correction,
         ..MeasureOptions::default()
     };
-    let profile = measure(&mask, &depth, &camera, &opts).with_context(|| {
-        format!(
-            "measuring {} with {}",
-            args.mask.display(),
-            args.depth.display()
-        )
-    })?;
+    let profile = measure(&mask, &depth, &camera, &opts)
+        .with_context(|| format!("measuring {source} with {}", args.depth.display()))?;
     let json = serde_json::to_string_pretty(&profile_json(&profile))?;
     let png = match &args.overlay {
         Some(path) => {

@@ -10,6 +10,7 @@ mod grasp;
 mod gripper;
 mod measure;
 mod scene;
+mod segment;
 
 /// Grasp planning from RGB-D images: measure objects, score parallel-jaw grasps, check collisions.
 ///
@@ -24,12 +25,15 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Measure an object: mask + depth + camera → diameter profile, length, volume.
-    Measure(measure::MeasureArgs),
+    Measure(Box<measure::MeasureArgs>),
     /// Rank parallel-jaw grasps on an object of an RGB-D frame for a gripper URDF.
     Grasp(Box<grasp::GraspArgs>),
     /// Read a gripper URDF: `girth gripper info URDF [--json]`.
     #[command(subcommand)]
     Gripper(gripper::GripperCommand),
+    /// Segment an object of an RGB-D frame from prompts (or every object a keypoint model
+    /// detects): mask PNG, overlay, JSON.
+    Segment(Box<segment::SegmentArgs>),
     /// CLUBS scenes: list them, or generate cluttered-box scenes with ground truth.
     #[command(subcommand)]
     Scene(scene::SceneCommand),
@@ -38,9 +42,10 @@ enum Command {
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Measure(args) => measure::run(args),
+        Command::Measure(args) => measure::run(*args),
         Command::Grasp(args) => grasp::run(*args),
         Command::Gripper(cmd) => gripper::run(cmd),
         Command::Scene(c) => scene::run(c),
+        Command::Segment(args) => segment::run(*args),
     }
 }

@@ -5,7 +5,7 @@ use std::collections::BinaryHeap;
 
 use image::{Luma, RgbImage};
 
-use super::{Prompts, SegmentError, Segmenter};
+use super::{Prompts, RgbdFrame, SegmentError, Segmentation, Segmenter};
 use crate::io::{DepthMap, Mask};
 
 /// Competitive region growing over the depth map (and colour, when given).
@@ -21,7 +21,16 @@ use crate::io::{DepthMap, Mask};
 ///   smooth surfaces whose colour stays near the seed's.
 ///
 /// Positive regions are then the mask. Pixels without depth inside the object (specular holes)
-/// stay out; the measuring core's clean-up fills them.
+/// stay out; the measuring core's clean-up fills them. A box limits the growth to its pixels;
+/// with a box and no positive point, the seed is the pixel with depth nearest the box's centre.
+///
+/// **Confidence**: the share of the mask's outline that lies on a barrier. Each 4-neighbour pair
+/// `(p, q)` with `p` in the mask and `q` inside the image but not in it is one edge of the
+/// outline; it counts as closed when `q` has no depth, or the depth jump or colour step between
+/// them is a barrier. Edges where the growth stopped only because a negative seed's region or
+/// the box edge was reached count as open. 1 means the object is closed off by depth or colour
+/// edges all round; 0.5 that half its outline is an arbitrary meeting line. Edges on the image
+/// border are not counted; a mask with no counted edge has confidence 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RegionSegmenter {
     /// Absolute part of the depth barrier, metres (default 4 mm).
@@ -81,24 +90,76 @@ fn colour_dist(a: &image::Rgb<u8>, b: [f64; 3]) -> f64 {
     d.sqrt()
 }
 
-impl Segmenter for RegionSegmenter {
-    fn name(&self) -> &str {
-        "region"
+impl RegionSegmenter {
+    /// Whether the step `p → q` (4-neighbours, both inside the image) is a barrier: `q` without
+    /// depth, a depth jump, or a colour step.
+    fn barrier(
+        &self,
+        depth: &DepthMap,
+        rgb: Option<&RgbImage>,
+        p: (u32, u32),
+        q: (u32, u32),
+    ) -> bool {
+        let (Some(zp), Some(zq)) = (
+            depth.get(i64::from(p.0), i64::from(p.1)),
+            depth.get(i64::from(q.0), i64::from(q.1)),
+        ) else {
+            return true;
+        };
+        let (zp, zq) = (f64::from(zp), f64::from(zq));
+        if (zq - zp).abs() > self.jump_m.max(self.jump_rel * zp) {
+            return true;
+        }
+        rgb.is_some_and(|img| {
+            let cp = img.get_pixel(p.0, p.1).0;
+            colour_dist(
+                img.get_pixel(q.0, q.1),
+                [f64::from(cp[0]), f64::from(cp[1]), f64::from(cp[2])],
+            ) > self.colour_step
+        })
     }
 
-    fn segment(
+    /// The share of the mask's outline that lies on barriers (see the type's doc).
+    fn confidence(&self, depth: &DepthMap, rgb: Option<&RgbImage>, mask: &Mask) -> f64 {
+        let (w, h) = mask.dimensions();
+        let (mut closed, mut total) = (0usize, 0usize);
+        for y in 0..h {
+            for x in 0..w {
+                if mask.get_pixel(x, y).0[0] == 0 {
+                    continue;
+                }
+                for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+                    let (nx, ny) = (i64::from(x) + dx, i64::from(y) + dy);
+                    if nx < 0 || ny < 0 || nx >= i64::from(w) || ny >= i64::from(h) {
+                        continue;
+                    }
+                    let q = (nx as u32, ny as u32);
+                    if mask.get_pixel(q.0, q.1).0[0] > 0 {
+                        continue;
+                    }
+                    total += 1;
+                    if self.barrier(depth, rgb, (x, y), q) {
+                        closed += 1;
+                    }
+                }
+            }
+        }
+        if total == 0 {
+            0.0
+        } else {
+            closed as f64 / total as f64
+        }
+    }
+
+    /// The region mask (see the type's doc).
+    fn grow(
         &self,
         rgb: Option<&RgbImage>,
         depth: &DepthMap,
         prompts: &Prompts,
     ) -> Result<Mask, SegmentError> {
-        if prompts.positive.is_empty() {
-            return Err(SegmentError::NoPrompt);
-        }
         let (w, h) = depth.dimensions();
-        if let Some(img) = rgb {
-            depth.check_same_size("the colour image", img.width(), img.height())?;
-        }
+        prompts.check(w, h)?;
         let inside_box = |x: u32, y: u32| {
             prompts.bbox.is_none_or(|b| {
                 let (x, y) = (f64::from(x), f64::from(y));
@@ -110,8 +171,15 @@ impl Segmenter for RegionSegmenter {
         for p in &prompts.positive {
             seeds.push((self.seed(depth, *p)?, true));
         }
+        if let (true, Some(b)) = (prompts.positive.is_empty(), prompts.bbox) {
+            let c = [
+                ((b[0] + b[2]) / 2.0).clamp(0.0, f64::from(w - 1)),
+                ((b[1] + b[3]) / 2.0).clamp(0.0, f64::from(h - 1)),
+            ];
+            seeds.push((self.seed(depth, c)?, true));
+        }
         for p in &prompts.negative {
-            // A negative point off the depth map cannot claim anything; it is not an error.
+            // A negative point without depth near it cannot claim anything; it is not an error.
             if let Ok(s) = self.seed(depth, *p) {
                 seeds.push((s, false));
             }
@@ -199,9 +267,48 @@ impl Segmenter for RegionSegmenter {
     }
 }
 
+impl Segmenter for RegionSegmenter {
+    fn name(&self) -> &str {
+        "region"
+    }
+
+    fn segment(
+        &self,
+        frame: &RgbdFrame<'_>,
+        prompts: &Prompts,
+    ) -> Result<Segmentation, SegmentError> {
+        if let Some(img) = frame.rgb {
+            frame
+                .depth
+                .check_same_size("the colour image", img.width(), img.height())?;
+        }
+        let mask = self.grow(frame.rgb, frame.depth, prompts)?;
+        let confidence = self.confidence(frame.depth, frame.rgb, &mask);
+        Ok(Segmentation { mask, confidence })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::camera::Camera;
+
+    fn seg(
+        rgb: Option<&RgbImage>,
+        depth: &DepthMap,
+        prompts: &Prompts,
+    ) -> Result<Segmentation, SegmentError> {
+        let (w, h) = depth.dimensions();
+        let camera = Camera::pinhole(500.0, 500.0, f64::from(w) / 2.0, f64::from(h) / 2.0)
+            .unwrap()
+            .with_size(w, h);
+        let frame = RgbdFrame {
+            rgb,
+            depth,
+            camera: &camera,
+        };
+        RegionSegmenter::default().segment(&frame, prompts)
+    }
 
     /// Two boxes (tops at 0.55 m and 0.60 m) on a floor at 0.70 m.
     fn scene() -> DepthMap {
@@ -223,18 +330,20 @@ mod tests {
 
     #[test]
     fn stops_at_depth_discontinuities() {
-        let m = RegionSegmenter::default()
-            .segment(
-                None,
-                &scene(),
-                &Prompts {
-                    positive: vec![[15.0, 15.0]],
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-        assert_eq!(count(&m), 400);
+        let s = seg(
+            None,
+            &scene(),
+            &Prompts {
+                positive: vec![[15.0, 15.0]],
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let m = &s.mask;
+        assert_eq!(count(m), 400);
         assert!(m.get_pixel(29, 29).0[0] > 0 && m.get_pixel(30, 15).0[0] == 0);
+        // Closed off by depth jumps all round.
+        assert_eq!(s.confidence, 1.0);
     }
 
     #[test]
@@ -246,8 +355,11 @@ mod tests {
             negative: vec![[69.0, 5.0]],
             bbox: None,
         };
-        let m = RegionSegmenter::default().segment(None, &d, &p).unwrap();
+        let s = seg(None, &d, &p).unwrap();
+        let m = &s.mask;
         assert!(m.get_pixel(30, 5).0[0] > 0 && m.get_pixel(50, 5).0[0] == 0);
+        // The only outline inside the image is the meeting line with the negative region.
+        assert_eq!(s.confidence, 0.0);
     }
 
     #[test]
@@ -264,39 +376,55 @@ mod tests {
             positive: vec![[5.0, 5.0]],
             ..Default::default()
         };
-        let m = RegionSegmenter::default()
-            .segment(Some(&rgb), &d, &p)
-            .unwrap();
-        assert_eq!(count(&m), 200);
+        let s = seg(Some(&rgb), &d, &p).unwrap();
+        assert_eq!(count(&s.mask), 200);
+        assert_eq!(s.confidence, 1.0);
     }
 
     #[test]
     fn prompt_errors_name_the_point() {
-        let s = RegionSegmenter::default();
-        let e = s.segment(None, &scene(), &Prompts::default()).unwrap_err();
+        let e = seg(None, &scene(), &Prompts::default()).unwrap_err();
         assert!(matches!(e, SegmentError::NoPrompt));
-        let e = s
-            .segment(
-                None,
-                &scene(),
-                &Prompts {
-                    positive: vec![[500.0, 1.0]],
-                    ..Default::default()
-                },
-            )
-            .unwrap_err();
+        let e = seg(
+            None,
+            &scene(),
+            &Prompts {
+                positive: vec![[500.0, 1.0]],
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("(500, 1)"), "{e}");
         let empty = DepthMap::empty(20, 20);
-        let e = s
-            .segment(
-                None,
-                &empty,
-                &Prompts {
-                    positive: vec![[5.0, 5.0]],
-                    ..Default::default()
-                },
-            )
-            .unwrap_err();
+        let e = seg(
+            None,
+            &empty,
+            &Prompts {
+                positive: vec![[5.0, 5.0]],
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("no valid depth"), "{e}");
+    }
+
+    #[test]
+    fn half_closed_outline_has_half_confidence() {
+        // A 20×20 box top at 0.55 m on a floor at 0.70 m, and a box prompt that cuts it in half
+        // down the middle: the cut edge (20 pixel edges) is open, the other sides' 10 + 20 + 10
+        // edges are depth jumps, so 40 / 60 of the outline is closed.
+        let d = scene();
+        let p = Prompts {
+            positive: vec![],
+            negative: vec![],
+            bbox: Some([10.0, 10.0, 19.0, 29.0]),
+        };
+        let s = seg(None, &d, &p).unwrap();
+        assert_eq!(count(&s.mask), 200);
+        assert!(
+            (s.confidence - 40.0 / 60.0).abs() < 1e-12,
+            "{}",
+            s.confidence
+        );
     }
 }
