@@ -249,9 +249,9 @@ impl Detector {
         let input_size = (dim(3, mw), dim(2, mh));
         let [output] = &model.outputs[..] else {
             return Err(model.signature_error(
-                "outputs",
+                "the model",
                 format!(
-                    "{} outputs ({}), expected one (`output0`): a segmentation or other export?",
+                    "has {} outputs ({}), expected one (`output0`): a segmentation or other export?",
                     model.outputs.len(),
                     model
                         .outputs

@@ -107,7 +107,7 @@ pub enum SegmentError {
         reason: String,
     },
     /// A model's inputs or outputs are not the signature girth expects.
-    #[error("{role} model {}: {tensor}: {reason}", path.display())]
+    #[error("{role} model {}: {tensor} {reason}", path.display())]
     ModelSignature {
         /// Which model.
         role: &'static str,
@@ -115,7 +115,7 @@ pub enum SegmentError {
         path: PathBuf,
         /// The tensor at fault (`input \`point_coords\``, `output \`masks\``...).
         tensor: String,
-        /// What is wrong with it.
+        /// What is wrong with it, as a predicate (`is missing`, `has shape [..], expected [..]`).
         reason: String,
     },
     /// Running a model failed.

@@ -262,8 +262,8 @@ impl SamSegmenter {
             return Err(decoder.signature_error(
                 "inputs",
                 format!(
-                    "neither `orig_im_size` (a SAM 1 decoder) nor `high_res_feats_0` (a SAM 2 \
-                     decoder) among {}",
+                    "have neither `orig_im_size` (a SAM 1 decoder) nor `high_res_feats_0` (a SAM \
+                     2 decoder): {}",
                     decoder
                         .inputs
                         .iter()
@@ -276,9 +276,9 @@ impl SamSegmenter {
         // The encoder: one image input, [1,3,1024,1024].
         let [input] = &encoder.inputs[..] else {
             return Err(encoder.signature_error(
-                "inputs",
+                "the model",
                 format!(
-                    "{} inputs, expected one image (`x`, `image` or `input_image`)",
+                    "has {} inputs, expected one image (`x`, `image` or `input_image`)",
                     encoder.inputs.len()
                 ),
             ));
