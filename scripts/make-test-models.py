@@ -25,6 +25,8 @@ SAM 2 (samexporter's export_sam2.py)
                                point_coords [L,N,2], point_labels [L,N], mask_input [L,1,256,256],
                                has_mask_input [L] -> masks [L,3,256,256], iou_predictions [L,3]
   sam2_decoder_single.onnx     the same with 1 mask
+  sam2_decoder_orig_size.onnx  the layout of other SAM 2 exporters: also orig_im_size [2], masks
+                               [1,3,H,W] at the image's size (bilinear from the 256x256 logits)
 YOLOv8 (ultralytics' ONNX export, with its metadata: task, kpt_shape, imgsz, names, stride)
   yolov8_pose.onnx             images [1,3,640,640] -> output0 [1, 5 + 3K, 4], K = 4
   yolov8_det.onnx              images [1,3,640,640] -> output0 [1, 4 + C, 4], C = 2
@@ -281,7 +283,31 @@ def sam2_decoder(name, radii, iou_offset):
     save(g, name)
 
 
+def sam2_decoder_orig_size(name, radii, iou_offset):
+    """A SAM 2 decoder of the other common layout: also `orig_im_size`, masks at (H, W)."""
+    k = len(radii)
+    nodes, inits = [], []
+    lowres_nodes("image_embed", "point_coords", radii, iou_offset, nodes, inits, "low", "iou_predictions")
+    inits.append(const("k_prefix", [1, k], np.int64))
+    nodes += [
+        h.make_node("Cast", ["orig_im_size"], ["orig_i64"], to=TP.INT64),
+        h.make_node("Concat", ["k_prefix", "orig_i64"], ["final_sizes"], axis=0),
+        h.make_node("Resize", ["low", "", "", "final_sizes"], ["masks"], mode="linear",
+                    coordinate_transformation_mode="half_pixel"),
+    ]
+    g = h.make_graph(
+        nodes, "sam2_decoder_orig_size_toy",
+        [vi("image_embed", [1, 256, 64, 64]), vi("high_res_feats_0", [1, 32, 256, 256]),
+         vi("high_res_feats_1", [1, 64, 128, 128]), vi("point_coords", ["num_labels", "num_points", 2]),
+         vi("point_labels", ["num_labels", "num_points"]), vi("mask_input", ["num_labels", 1, 256, 256]),
+         vi("has_mask_input", ["num_labels"]), vi("orig_im_size", [2])],
+        [vi("masks", [1, k, "H", "W"]), vi("iou_predictions", ["num_labels", k])],
+        inits)
+    save(g, name)
+
+
 sam2_decoder("sam2_decoder.onnx", [50.0, 100.0, 150.0], [0.4, 0.6, 0.5])
+sam2_decoder_orig_size("sam2_decoder_orig_size.onnx", [50.0, 100.0, 150.0], [0.4, 0.6, 0.5])
 sam2_decoder("sam2_decoder_single.onnx", [100.0], [0.5])
 
 

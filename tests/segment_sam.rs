@@ -179,7 +179,11 @@ fn sam1_prompt_gives_a_mask_centred_at_the_pixel_landscape_and_portrait() {
 
 #[test]
 fn sam2_prompt_gives_a_mask_centred_at_the_pixel_landscape_and_portrait() {
-    for dec in ["sam2_decoder.onnx", "sam2_decoder_single.onnx"] {
+    for dec in [
+        "sam2_decoder.onnx",
+        "sam2_decoder_single.onnx",
+        "sam2_decoder_orig_size.onnx",
+    ] {
         let Some(s) = sam("sam2_encoder.onnx", dec) else {
             return;
         };

@@ -323,6 +323,30 @@ impl Detector {
                 ));
             }
         };
+        // Ultralytics' `names` ("{0: 'person'}") tells the class count: an export with its own
+        // NMS (`nms=True`, output [1, 300, 6 + ...]) or another layout does not fit it.
+        let names = model.metadata.get("names").map(|n| {
+            n.split(['{', ','])
+                .filter(|t| {
+                    t.trim()
+                        .split_once(':')
+                        .is_some_and(|(k, _)| k.trim().parse::<usize>().is_ok())
+                })
+                .count()
+        });
+        let classes = match layout {
+            Layout::Pose { classes, .. } | Layout::Detect { classes } => classes,
+        };
+        if let Some(n) = names.filter(|&n| n > 0 && n != classes) {
+            return Err(model.signature_error(
+                format!("output `{}`", output.name),
+                format!(
+                    "has {rows} rows, which leaves {classes} class scores but the metadata names \
+                     {n} classes (exported with nms=True? girth needs the raw [1, 4 + C (+ 3K), N] \
+                     output)"
+                ),
+            ));
+        }
         Ok(Self {
             input: input.name.clone(),
             output: output.name.clone(),

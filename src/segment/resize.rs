@@ -159,30 +159,26 @@ pub fn resize_antialias_f32(
 ) -> Vec<f32> {
     assert_eq!(src.len(), width * height, "plane of the stated size");
     let th = triangle_taps(width, new_width);
+    let kh: Vec<f32> = th.weights.iter().map(|&w| w as f32).collect();
     let mut horizontal = vec![0f32; new_width * height];
     for y in 0..height {
         let row = &src[y * width..(y + 1) * width];
         for x in 0..new_width {
-            let k = &th.weights[x * th.ksize..x * th.ksize + th.len[x]];
-            let s: f64 = k
-                .iter()
-                .enumerate()
-                .map(|(j, w)| w * f64::from(row[th.start[x] + j]))
-                .sum();
-            horizontal[y * new_width + x] = s as f32;
+            let k = &kh[x * th.ksize..x * th.ksize + th.len[x]];
+            let src = &row[th.start[x]..th.start[x] + k.len()];
+            horizontal[y * new_width + x] = k.iter().zip(src).map(|(w, v)| w * v).sum();
         }
     }
     let tv = triangle_taps(height, new_height);
     let mut out = vec![0f32; new_width * new_height];
-    for y in 0..new_height {
+    for (y, row) in out.chunks_exact_mut(new_width).enumerate() {
         let k = &tv.weights[y * tv.ksize..y * tv.ksize + tv.len[y]];
-        for x in 0..new_width {
-            let s: f64 = k
-                .iter()
-                .enumerate()
-                .map(|(j, w)| w * f64::from(horizontal[(tv.start[y] + j) * new_width + x]))
-                .sum();
-            out[y * new_width + x] = s as f32;
+        for (j, &w) in k.iter().enumerate() {
+            let src = &horizontal[(tv.start[y] + j) * new_width..][..new_width];
+            let w = w as f32;
+            for (o, v) in row.iter_mut().zip(src) {
+                *o += w * v;
+            }
         }
     }
     out

@@ -14,8 +14,9 @@
 //! | decoder in | `image_embeddings`, `point_coords [1,N,2]`, `point_labels [1,N]`, `mask_input [1,1,256,256]`, `has_mask_input [1]`, `orig_im_size [2]` | the three encoder outputs, `point_coords [L,N,2]`, `point_labels [L,N]`, `mask_input [L,1,256,256]`, `has_mask_input [L]` |
 //! | decoder out | `masks [1,K,H,W]`, `iou_predictions [1,K]`, `low_res_masks [1,K,256,256]`; K = 1 (`--return-single-mask`) or 4 | `masks [L,K,256,256]`, `iou_predictions [L,K]`; K = 3 (multimask) or 1 |
 //!
-//! A decoder with an `orig_im_size` input is SAM 1, one with `high_res_feats_0` SAM 2; the
-//! encoder must agree. Any other name or a fixed dimension of another size is an error naming
+//! A decoder with a `high_res_feats_0` input is SAM 2 (some exports other than samexporter's
+//! also take `orig_im_size` and return masks at the image's size: they are read too), one with
+//! `orig_im_size` and no `high_res_feats_0` SAM 1; the encoder must agree. Any other name or a fixed dimension of another size is an error naming
 //! the tensor and the file.
 //!
 //! # What happens to the image and the prompts (as the reference predictors do it)
@@ -29,9 +30,9 @@
 //!   Masks: from `low_res_masks`, SAM's `postprocess_masks` — bilinear to 1024×1024, crop to
 //!   `new_h × new_w`, bilinear to `H × W` — done here, because a traced export can freeze its own
 //!   crop to the aspect ratio of the image it was traced with; `masks` is used only when the
-//!   export has no `low_res_masks`. With 4 masks, SAM's `select_masks`: mask 0 (the single-mask
-//!   output) when the decoder gets more than 2 points (padding and box corners included), else
-//!   the best of masks 1–3 by predicted IoU.
+//!   export has no `low_res_masks` of shape `[1, K, 256, 256]`. With 4 masks, SAM's
+//!   `select_masks`: mask 0 (the single-mask output) when the decoder gets more than 2 points
+//!   (padding and box corners included), else the best of masks 1–3 by predicted IoU.
 //! - **SAM 2** (`SAM2ImagePredictor`, `SAM2Transforms`): pixels to 0–1, torchvision's
 //!   antialiased bilinear resize straight to 1024×1024 (the aspect ratio is not kept), ImageNet
 //!   mean `[0.485, 0.456, 0.406]` and std `[0.229, 0.224, 0.225]`. Points: `x · 1024 / W`,
@@ -122,15 +123,20 @@ pub fn sam1_input(rgb: &RgbImage) -> Vec<f32> {
 /// The image as the SAM 2 encoder takes it: `[1, 3, 1024, 1024]` floats, row major (see the
 /// module doc).
 pub fn sam2_input(rgb: &RgbImage) -> Vec<f32> {
+    use rayon::prelude::*;
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
-    let plane = IMAGE_SIZE * IMAGE_SIZE;
-    let mut x = Vec::with_capacity(3 * plane);
-    for c in 0..3 {
-        let src: Vec<f32> = rgb.pixels().map(|p| f32::from(p.0[c]) / 255.0).collect();
-        let r = resize_antialias_f32(&src, w, h, IMAGE_SIZE, IMAGE_SIZE);
-        x.extend(r.into_iter().map(|v| (v - SAM2_MEAN[c]) / SAM2_STD[c]));
-    }
-    x
+    let planes: Vec<Vec<f32>> = (0..3)
+        .into_par_iter()
+        .map(|c| {
+            let src: Vec<f32> = rgb.pixels().map(|p| f32::from(p.0[c]) / 255.0).collect();
+            let mut r = resize_antialias_f32(&src, w, h, IMAGE_SIZE, IMAGE_SIZE);
+            for v in &mut r {
+                *v = (*v - SAM2_MEAN[c]) / SAM2_STD[c];
+            }
+            r
+        })
+        .collect();
+    planes.concat()
 }
 
 /// The decoder's points and labels for `prompts` on a `width × height` image, in the model's
@@ -254,10 +260,10 @@ impl SamSegmenter {
     pub fn load(encoder: &Path, decoder: &Path, opts: SamOptions) -> Result<Self, SegmentError> {
         let encoder = Model::load(encoder, ENCODER, opts.threads)?;
         let decoder = Model::load(decoder, DECODER, opts.threads)?;
-        let version = if decoder.input("orig_im_size").is_some() {
-            SamVersion::Sam1
-        } else if decoder.input("high_res_feats_0").is_some() {
+        let version = if decoder.input("high_res_feats_0").is_some() {
             SamVersion::Sam2
+        } else if decoder.input("orig_im_size").is_some() {
+            SamVersion::Sam1
         } else {
             return Err(decoder.signature_error(
                 "inputs",
@@ -349,21 +355,27 @@ impl SamSegmenter {
                     ),
                     ("has_mask_input", &[Dim::Any][..]),
                 ]);
+                // Some SAM 2 exports (not samexporter's) also take `orig_im_size` and return
+                // masks at the image's size.
+                let orig = decoder.input("orig_im_size").is_some();
+                if orig {
+                    want.push(("orig_im_size", &[Dim::Is(2)][..]));
+                }
                 decoder.check_inputs(&want)?;
+                let side = if orig { Dim::Any } else { Dim::Is(256) };
                 decoder.check_outputs(&[
-                    ("masks", &[Dim::Any, Dim::Any, Dim::Is(256), Dim::Is(256)]),
+                    ("masks", &[Dim::Any, Dim::Any, side, side]),
                     ("iou_predictions", &[Dim::Any, Dim::Any]),
                 ])?;
             }
         }
-        let low_res_output =
-            version == SamVersion::Sam1 && decoder.output("low_res_masks").is_some();
-        if low_res_output {
-            decoder.check_outputs(&[(
-                "low_res_masks",
-                &[Dim::Is(1), Dim::Any, Dim::Is(256), Dim::Is(256)],
-            )])?;
-        }
+        // `--return-extra-metrics` exports name their third output (stability scores, [1, K])
+        // `low_res_masks` too: only a [1, K, 256, 256] one is the low-resolution logits.
+        let low_res_output = version == SamVersion::Sam1
+            && decoder.output("low_res_masks").is_some_and(|t| {
+                let want = [Dim::Is(1), Dim::Any, Dim::Is(256), Dim::Is(256)];
+                decoder.check_tensor("output", t, &want).is_ok()
+            });
         Ok(Self {
             version,
             encoder,
@@ -467,7 +479,7 @@ impl SamSegmenter {
             vec![0.0; LOW_RES * LOW_RES],
         )?;
         push("has_mask_input", vec![1], vec![0.0])?;
-        if self.version == SamVersion::Sam1 {
+        if self.decoder.input("orig_im_size").is_some() {
             push("orig_im_size", vec![2], vec![h as f32, w as f32])?;
         }
         let out = self.decoder.run(inputs)?;
@@ -495,26 +507,17 @@ impl SamSegmenter {
             Ok(())
         };
         let (wu, hu) = (w as usize, h as usize);
-        let logits = if self.version == SamVersion::Sam2 || self.low_res_output {
-            let name = if self.version == SamVersion::Sam2 {
-                "masks"
-            } else {
-                "low_res_masks"
-            };
-            let (shape, data) = self.decoder.extract(&out, name, 4)?;
-            check(name, &shape, [LOW_RES, LOW_RES])?;
+        let logits = if self.low_res_output {
+            let (shape, data) = self.decoder.extract(&out, "low_res_masks", 4)?;
+            check("low_res_masks", &shape, [LOW_RES, LOW_RES])?;
             let low = &data[best * LOW_RES * LOW_RES..][..LOW_RES * LOW_RES];
-            match self.version {
-                SamVersion::Sam2 => resize_bilinear_f32(low, LOW_RES, LOW_RES, wu, hu, wu, hu),
-                SamVersion::Sam1 => {
-                    let (new_h, new_w) = preprocess_shape(h, w, IMAGE_SIZE);
-                    let crop = resize_bilinear_f32(
-                        low, LOW_RES, LOW_RES, IMAGE_SIZE, IMAGE_SIZE, new_w, new_h,
-                    );
-                    resize_bilinear_f32(&crop, new_w, new_h, wu, hu, wu, hu)
-                }
-            }
+            let (new_h, new_w) = preprocess_shape(h, w, IMAGE_SIZE);
+            let crop =
+                resize_bilinear_f32(low, LOW_RES, LOW_RES, IMAGE_SIZE, IMAGE_SIZE, new_w, new_h);
+            resize_bilinear_f32(&crop, new_w, new_h, wu, hu, wu, hu)
         } else {
+            // SAM 1 without low_res_masks: `masks` at the image's size; SAM 2: 256×256 logits
+            // (or the image's size), bilinear to the image.
             let (shape, data) = self.decoder.extract(&out, "masks", 4)?;
             check("masks", &shape, [0, 0])?;
             let (mh, mw) = (shape[2], shape[3]);
