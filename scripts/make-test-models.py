@@ -34,6 +34,7 @@ Bad models, for the error messages
   bad_decoder_names.onnx       a SAM 1 decoder whose `point_coords` is called `coords`
   bad_encoder_shape.onnx       a SAM 1 encoder taking [1,3,512,512]
   bad_decoder_outputs.onnx     a SAM 1 decoder without `iou_predictions`
+  bad_yolo_nms.onnx            a YOLOv8-pose export with its own NMS (output0 [1,300,57])
 
 Toy encoders: AveragePool 16x16 (4x4, 8x8 for SAM 2's high-resolution features), then a 1x1
 convolution whose weights are all 1/3 and whose bias is 0: every channel of the embedding is the
@@ -417,3 +418,14 @@ def yolo(name, pose):
 
 yolo("yolov8_pose", pose=True)
 yolo("yolov8_det", pose=False)
+
+
+# An Ultralytics export with its own NMS (nms=True): output0 [1, 300, 6 + 51], not the raw
+# [1, 56, N]; girth must refuse it by name rather than misread it.
+g = h.make_graph(
+    [h.make_node("ReduceMean", ["images"], ["m"], keepdims=0),
+     h.make_node("Expand", ["m", "nms_shape"], ["output0"])],
+    "yolov8_pose_nms", [vi("images", [1, 3, 640, 640])], [vi("output0", [1, 300, 57])],
+    [const("nms_shape", [1, 300, 57], np.int64)])
+save(g, "bad_yolo_nms.onnx", {"task": "pose", "kpt_shape": "[17, 3]", "names": "{0: 'person'}",
+                              "imgsz": "[640, 640]"})

@@ -456,6 +456,14 @@ fn bad_models_name_the_file_and_the_tensor() {
     );
     let e = load_err(&model("sam1_encoder.onnx"), &model("yolov8_pose.onnx"));
     assert!(e.contains("orig_im_size") && e.contains("`images`"), "{e}");
+    let e = Detector::load(&model("bad_yolo_nms.onnx"), DetectorOptions::default()).unwrap_err();
+    let e = e.to_string();
+    assert!(
+        e.contains("bad_yolo_nms.onnx")
+            && e.contains("output `output0` has 300 rows")
+            && e.contains("nms=True"),
+        "{e}"
+    );
     let e = Detector::load(&model("sam1_decoder.onnx"), DetectorOptions::default()).unwrap_err();
     assert!(
         e.to_string().contains("keypoint model") && e.to_string().contains("6 inputs"),
