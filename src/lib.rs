@@ -8,11 +8,13 @@
 //! The stages hand plain values on and never reach back:
 //!
 //! ```text
-//! RGB-D + Camera ─► mask ─► measure::Profile ─► grasp candidates ─► collision-checked grasps
+//! RGB-D + Camera ─► segment ─► mask ─► measure::Profile ─► grasp candidates ─► collision-checked grasps
 //! ```
 //!
 //! - [`camera`] — pinhole + Brown–Conrady, with a true inverse; intrinsics JSON and CLUBS YAML.
 //! - [`io`] — masks, depth maps, colour images, the CLUBS layout.
+//! - [`segment`] — the `Segmenter` trait (RGB-D frame + prompts → mask + confidence): the RGB-D
+//!   region segmenter, Segment Anything over ONNX Runtime, YOLOv8-pose keypoint prompts.
 //! - [`measure`] — the measuring core.
 //! - [`grasp`] — grippers from URDF, candidates, scores, collisions.
 //! - [`scene`] — synthetic scenes with ground truth.
