@@ -8,7 +8,7 @@
 //! The stages hand plain values on and never reach back:
 //!
 //! ```text
-//! RGB-D + Camera ─► mask ─► measure::Profile ─► grasp candidates ─► collision-checked grasps
+//! RGB-D + Camera ─► segment ─► mask ─► measure::Profile ─► grasp candidates ─► collision-checked grasps
 //! ```
 //!
 //! The modules, lowest first (a module imports only modules above it in this list; the
@@ -21,7 +21,8 @@
 //! - [`mesh`] — the triangle mesh: STL/OBJ/DAE loading, convex hulls, OBJ writing.
 //! - [`container`] — the box a scene stands in, as plain geometry.
 //! - [`gripper`] — the parallel-jaw gripper model, read from a URDF.
-//! - [`segment`] — image + prompts → object mask.
+//! - [`segment`] — the `Segmenter` trait (RGB-D frame + prompts → mask + confidence): the RGB-D
+//!   region segmenter, Segment Anything over ONNX Runtime, YOLOv8-pose keypoint prompts.
 //! - [`measure`] — the measuring core: mask → diameter profile, length, volume.
 //! - [`collide`] — the collision scene from depth and container, gripper sweeps.
 //! - [`grasp`] — candidates, the stability score, the approach search, the ranked plan.

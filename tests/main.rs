@@ -24,3 +24,4 @@ mod scene_reader;
 mod scene_render;
 mod scene_sample;
 mod scene_settle;
+mod segment_sam;
