@@ -15,6 +15,8 @@
 //! - [`io`] — masks, depth maps, colour images, the CLUBS layout.
 //! - [`measure`] — the measuring core.
 //! - [`grasp`] — grippers from URDF, candidates, scores, collisions.
+//! - [`sim`] — the hold test: a grasp closed, lifted, tugged and shaken in rapier.
+//! - [`plane`] — plane fits (the support plane of a frame).
 //! - [`scene`] — synthetic scenes with ground truth.
 //! - [`draw`] — overlays.
 //! - [`math`] — conversions between nalgebra (`f64`) and parry/rapier's glam (`f32`).
@@ -31,8 +33,10 @@ pub mod io;
 pub mod math;
 pub mod measure;
 pub mod pipeline;
+pub mod plane;
 pub mod scene;
 pub mod segment;
+pub mod sim;
 #[doc(hidden)]
 pub mod testing;
 

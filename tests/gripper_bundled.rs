@@ -95,6 +95,28 @@ fn bundled_grippers_match_their_data_sheets_within_1_mm() {
 }
 
 #[test]
+// phi0 = 0.6931 rad is the knuckles' lean (grippers/README.md), not ln 2.
+#[allow(clippy::approx_constant)]
+fn finger_speeds_come_from_the_velocity_limits() {
+    // Prismatic: the limit itself (Franka 0.1 m/s, WSG 0.42 m/s). Robotiq: 2 rad/s times the
+    // lever dy/dq = 57 mm · cos(phi0 − 0.4) at mid range, 0.1091 m/s (the central difference
+    // over 0.04 rad is within 0.03 % of it).
+    for (file, v) in [
+        ("franka_hand.urdf", 0.1),
+        ("wsg50.urdf", 0.42),
+        ("robotiq_2f85.urdf", 2.0 * 0.057 * (0.6931f64 - 0.4).cos()),
+    ] {
+        let g = bundled(file);
+        close(
+            g.max_finger_speed_m_s.expect("velocity limit given"),
+            v,
+            0.001 * v,
+            &format!("{file} finger speed"),
+        );
+    }
+}
+
+#[test]
 fn mimic_fingers_of_the_franka_hand_sit_at_half_the_opening() {
     let g = bundled("franka_hand.urdf");
     assert_eq!(g.joints, ["finger_joint1", "finger_joint2"]);

@@ -22,7 +22,7 @@ pub struct InfoArgs {
     #[arg(value_name = "URDF")]
     urdf: PathBuf,
     /// Print JSON: {"name", "min_width_m", "max_width_m", "finger_length_m", "pad_size_m",
-    /// "max_force_n", "mass_kg"} and more.
+    /// "max_force_n", "max_finger_speed_m_s", "mass_kg"} and more.
     #[arg(long)]
     json: bool,
     /// The link the hand frame is fixed to (default: found from the two fingers).
@@ -68,6 +68,7 @@ fn info_json(g: &Gripper) -> serde_json::Value {
         "finger_length_m": g.finger_length_m,
         "pad_size_m": g.pad_size_m,
         "max_force_n": g.max_force_n,
+        "max_finger_speed_m_s": g.max_finger_speed_m_s,
         "mass_kg": g.mass_kg,
         "hand_link": g.hand_link,
         "finger_links": [g.fingers[0].link, g.fingers[1].link],
@@ -83,11 +84,14 @@ fn info_json(g: &Gripper) -> serde_json::Value {
 fn info_text(g: &Gripper) -> String {
     let t = g.tcp_in_hand_link;
     let q = girth::math::quat_xyzw(&t.rotation);
+    let speed = g.max_finger_speed_m_s.map_or("not given".to_string(), |v| {
+        format!("{:.3} m/s per finger", v)
+    });
     let mass = g
         .mass_kg
         .map_or("not given".to_string(), |m| format!("{m:.3} kg"));
     format!(
-        "gripper      {}\nopening      {:.1} – {:.1} mm\nfinger       {:.1} mm long\npad          {:.1} × {:.1} mm (across × along the approach)\ngrip force   {:.1} N\nmass         {mass}\nhand link    {} (TCP at [{:.4}, {:.4}, {:.4}] m, quat xyzw [{:.4}, {:.4}, {:.4}, {:.4}])\nfingers      {}, {}\njoints       {}\n",
+        "gripper      {}\nopening      {:.1} – {:.1} mm\nfinger       {:.1} mm long\npad          {:.1} × {:.1} mm (across × along the approach)\ngrip force   {:.1} N\nfinger speed {speed}\nmass         {mass}\nhand link    {} (TCP at [{:.4}, {:.4}, {:.4}] m, quat xyzw [{:.4}, {:.4}, {:.4}, {:.4}])\nfingers      {}, {}\njoints       {}\n",
         g.name,
         g.min_width_m * 1e3,
         g.max_width_m * 1e3,

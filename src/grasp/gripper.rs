@@ -101,6 +101,9 @@ pub struct Gripper {
     pub pad_size_m: [f64; 2],
     /// Grip force from the joint effort limit, newtons.
     pub max_force_n: f64,
+    /// Pad speed along the closing axis from the joint velocity limit, m/s (each pad; the
+    /// opening closes at twice this), the slower finger's; `None` when the URDF gives none.
+    pub max_finger_speed_m_s: Option<f64>,
     /// Total mass of the hand's links, when the URDF gives it, kg.
     pub mass_kg: Option<f64>,
     /// Shapes fixed to the hand (palm, body), in the hand frame.
@@ -205,6 +208,7 @@ impl Gripper {
             finger_length_m,
             pad_size_m: [finger_width_m, pad_height_m],
             max_force_n,
+            max_finger_speed_m_s: None,
             mass_kg: None,
             palm: vec![palm],
             fingers: [finger(1.0), finger(-1.0)],

@@ -39,6 +39,8 @@
 //! - **grip force** (by virtual work): `F = effort / |∂y_face / ∂q|` of each finger's first joint
 //!   below the hand, at the median opening, the smaller of the two: a prismatic joint's effort in
 //!   newtons directly, a revolute joint's torque divided by its lever arm.
+//! - **finger speed**: `v = velocity · |∂y_face / ∂q|` of the same joints, the slower of the two
+//!   (a prismatic joint's velocity limit in m/s directly, a revolute joint's rad/s times its lever).
 //! - **mass**: the sum of the `<inertial>` masses of the hand link and all links below it
 //!   (`None` when none is given).
 //!
@@ -559,6 +561,7 @@ fn read(
         order[(kr + 1).min(order.len() - 1)],
     );
     let mut force = f64::INFINITY;
+    let mut speed = f64::INFINITY;
     for i in 0..2 {
         let joints = tree.path(h, pair.fingers[i]).unwrap_or_default();
         let Some(&j) = joints.iter().find(|&&j| tree.drive[j].is_some()) else {
@@ -571,6 +574,10 @@ fn read(
             frame::virtual_work_force(robot.joints[j].limit.effort, dq, face(k1) - face(k0))
         {
             force = force.min(f);
+        }
+        let v = robot.joints[j].limit.velocity;
+        if v.is_finite() && v > 0.0 && dq.abs() > 1e-12 {
+            speed = speed.min(v * (face(k1) - face(k0)).abs() / dq.abs());
         }
     }
     if !force.is_finite() || force <= 0.0 {
@@ -607,6 +614,7 @@ fn read(
         finger_length_m,
         pad_size_m: [pad_w.max(0.0), pad_h.max(0.0)],
         max_force_n: force,
+        max_finger_speed_m_s: (speed.is_finite() && speed > 0.0).then_some(speed),
         mass_kg: (mass > 0.0).then_some(mass),
         palm,
         fingers,

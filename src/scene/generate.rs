@@ -314,6 +314,7 @@ pub fn render_frame(
             pose_world: PoseJson::from_iso(pose),
             pose_cam: PoseJson::from_iso(&pose_cam),
             mesh: format!("truth/meshes/{label}.obj"),
+            collision_parts: None,
             visible_fraction: if alone > 0 {
                 visible[k + 1] as f64 / alone as f64
             } else {

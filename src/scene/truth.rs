@@ -8,7 +8,7 @@
 //!  "world_from_camera": {"t_m": [x, y, z], "quat_xyzw": [x, y, z, w]},
 //!  "box": {"inner_size_m": [x, y, z], "pose_world": {..}},   pose of the inner floor's centre
 //!  "objects": [{"id", "kind", "label", "params": {..}, "mass_kg", "com_world_m",
-//!               "pose_world", "pose_cam", "mesh", "visible_fraction",
+//!               "pose_world", "pose_cam", "mesh", "collision_parts" (optional), "visible_fraction",
 //!               "length_m" | null, "diameter_profile": {"s_m", "diameter_m"} | null,
 //!               "axis_cam" | null}]}
 //! ```
@@ -133,6 +133,11 @@ pub struct ObjectTruth {
     pub pose_cam: PoseJson,
     /// Mesh file (local frame, metres), relative to the sensor folder.
     pub mesh: String,
+    /// The object's convex physics parts: an OBJ file (local frame, metres) with one
+    /// `o part_<k>` group per convex part, relative to the sensor folder; absent in sets
+    /// generated before it was written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision_parts: Option<String>,
     /// Visible pixels over the pixels it covers when rendered alone (0 when off screen).
     pub visible_fraction: f64,
     /// Length along the axis, m (solids of revolution), else null.

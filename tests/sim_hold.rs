@@ -1,0 +1,535 @@
+//! The hold test's sanity cases: physics statements that must hold or must fail, each argued
+//! from the forces involved, on bundled grippers read from their URDFs.
+//!
+//! The scene: a camera looking straight down (gravity along camera `+z`) at a table 0.7 m away;
+//! cylinders lie on it along camera `x`; the hand approaches along `+z` with the closing axis
+//! along camera `y`, so the hand frame is the camera's axes at the TCP.
+//!
+//! Franka Hand (bundled URDF): 70 N per pad, pads 17.5 × 17.5 mm, 0.1 m/s per finger.
+
+use std::path::{Path, PathBuf};
+
+use girth::grasp::{Gripper, UrdfOptions};
+use girth::sim::{self, Environment, GraspPose, HoldParams, HoldResult, Object, SimError, Stage};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d::shape::SharedShape;
+
+const TABLE_Z: f64 = 0.7;
+
+fn gripper(name: &str) -> Gripper {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("grippers")
+        .join(name);
+    Gripper::from_urdf(&path, &UrdfOptions::default()).unwrap()
+}
+
+/// A cylinder of diameter `d` and length `len` lying on the table along camera `x`, centred
+/// under the camera.
+fn lying_cylinder(d: f64, len: f64, mass: f64) -> Object {
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
+    let origin = Point3::new(-len / 2.0, 0.0, TABLE_Z - d / 2.0);
+    let pose = Isometry3::from_parts(Translation3::from(origin.coords), rot);
+    Object::solid_of_revolution(&[(0.0, d), (len, d)], pose, mass, "cylinder").unwrap()
+}
+
+fn table() -> Environment {
+    Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, TABLE_Z)).unwrap()
+}
+
+/// A top-down grasp across a lying cylinder `x_m` along its axis from the centre, the TCP
+/// `raise_m` above the axis, pre-shaped to the diameter + 10 mm.
+fn across(d: f64, x_m: f64, raise_m: f64, g: &Gripper) -> GraspPose {
+    GraspPose {
+        hand_cam: Isometry3::translation(x_m, 0.0, TABLE_Z - d / 2.0 - raise_m),
+        opening_m: (d + 0.01).min(g.max_width_m),
+    }
+}
+
+fn mu(friction: f64) -> HoldParams {
+    HoldParams {
+        friction,
+        ..Default::default()
+    }
+}
+
+/// Every trial of this file: peak penetration stays under 2 mm (the bound; measured
+/// 0.05–0.6 mm, the most on the thin marker).
+fn checked(r: HoldResult, what: &str) -> HoldResult {
+    assert!(
+        r.penetration_max_m < 0.002,
+        "{what}: peak penetration {:.3} mm",
+        r.penetration_max_m * 1e3
+    );
+    eprintln!(
+        "{what}: {} ({}), slip {:.2} mm, rotation {:.2}°, grip {:.1}/{:.1} N, pen {:.3} mm, {:.0} ms",
+        r.stage.name(),
+        r.detail,
+        r.slip_m * 1e3,
+        r.rotation_rad.to_degrees(),
+        r.grip_force_n[0],
+        r.grip_force_n[1],
+        r.penetration_max_m * 1e3,
+        r.wall_ms
+    );
+    r
+}
+
+#[test]
+fn a_centre_grasp_across_a_lone_60_mm_cylinder_holds_and_repeats_bit_for_bit() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let grasp = across(0.06, 0.0, 0.0, &g);
+    let r = checked(
+        sim::hold(&grasp, &g, &obj, &table(), &HoldParams::default()).unwrap(),
+        "centre, 60 mm, 0.4 kg",
+    );
+    // Friction 2 μ F = 70 N against a weight of 3.9 N (×2 under a tug, ×2.9 at the shake's
+    // peak): it cannot slide, so slip is only the contact springs' give (measured 0.02 mm).
+    assert!(r.success && r.stage == Stage::Ok, "{r:?}");
+    assert!(r.slip_m < 1e-3, "slip {} m", r.slip_m);
+    // The motors stall at their cap: each pad pushes with 70 N (measured 70.0 N).
+    for f in r.grip_force_n {
+        assert!((f - 70.0).abs() < 0.02 * 70.0, "grip {f} N");
+    }
+    // Closed on the 32-gon prism: 59.71–60 mm across, less the pads' ~0.1 mm sink each.
+    assert!(
+        (r.opening_m - 0.06).abs() < 5e-4,
+        "opening {} m",
+        r.opening_m
+    );
+    assert!(
+        r.object_motion_close_m < 1e-3,
+        "{}",
+        r.object_motion_close_m
+    );
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    // All seven steps simulated: closing plus 1 + 0.5 + 5 × 0.5 + 2 × 1 s.
+    assert!(
+        r.sim_time_s > 6.0 && r.sim_time_s <= 7.0 + 1e-9,
+        "{}",
+        r.sim_time_s
+    );
+    // Determinism: the same inputs give the same verdict and numbers, bit for bit.
+    let again = sim::hold(&grasp, &g, &obj, &table(), &HoldParams::default()).unwrap();
+    assert_eq!(r, again);
+    let json = |r: &HoldResult| {
+        let mut v = serde_json::to_value(r).unwrap();
+        v.as_object_mut().unwrap().remove("wall_ms");
+        v.to_string()
+    };
+    assert_eq!(json(&r), json(&again));
+}
+
+#[test]
+fn the_same_grasp_with_mu_0_05_slips_at_the_first_tug() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let r = checked(
+        sim::hold(&across(0.06, 0.0, 0.0, &g), &g, &obj, &table(), &mu(0.05)).unwrap(),
+        "centre, μ 0.05",
+    );
+    // 2 μ F = 7.0 N of friction holds the 3.92 N weight through the lift, but the first tug
+    // pulls straight out of the hand with another 3.92 N: 7.85 N > 7.0 N, so it slides out.
+    assert_eq!(r.stage, Stage::DroppedTug, "{r:?}");
+    assert!(!r.success && r.slip_m >= 0.02, "{r:?}");
+}
+
+#[test]
+fn ten_cm_off_centre_on_a_long_1_kg_cylinder_rotates_out_and_the_centre_grasp_holds() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.25, 1.0);
+    // The weight's moment about the grasp line is m g d = 0.98 N m; the pads touch the
+    // cylinder along a line across their 17.5 mm width, whose two ends resist turning about the
+    // pad normal with at most μ F · 8.75 mm = 0.31 N m per pad, 0.61 N m for both: it turns
+    // as soon as it is lifted, and the centre of mass swings out of the hand.
+    let r = checked(
+        sim::hold(
+            &across(0.06, 0.10, 0.0, &g),
+            &g,
+            &obj,
+            &table(),
+            &HoldParams::default(),
+        )
+        .unwrap(),
+        "10 cm off centre, 1 kg",
+    );
+    assert_eq!(r.stage, Stage::DroppedLift, "{r:?}");
+    assert!(
+        r.slip_m >= 0.02 && r.rotation_rad > 10f64.to_radians(),
+        "{r:?}"
+    );
+    // At the centre the moment is zero and the same cylinder holds.
+    let c = checked(
+        sim::hold(
+            &across(0.06, 0.0, 0.0, &g),
+            &g,
+            &obj,
+            &table(),
+            &HoldParams::default(),
+        )
+        .unwrap(),
+        "centre, 1 kg",
+    );
+    assert!(c.success, "{c:?}");
+}
+
+#[test]
+fn an_open_hand_beside_the_object_holds_nothing() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    // 20 cm along the axis from the centre: 12.5 cm past the cylinder's end.
+    let r = checked(
+        sim::hold(
+            &across(0.06, 0.20, 0.0, &g),
+            &g,
+            &obj,
+            &table(),
+            &HoldParams::default(),
+        )
+        .unwrap(),
+        "beside",
+    );
+    assert_eq!(r.stage, Stage::NoContact, "{r:?}");
+    assert_eq!(r.grip_force_n, [0.0, 0.0]);
+    // The fingers ran to their closed limit (0.4 mm short of touching).
+    assert!(r.opening_m < 1e-3, "{}", r.opening_m);
+    assert!(r.object_motion_close_m == 0.0 && r.slip_m == 0.0, "{r:?}");
+}
+
+#[test]
+fn a_15_mm_marker_gripped_across_holds() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.015, 0.14, 0.02);
+    // The TCP is raised 2.5 mm so that the pads' lower edges (8.75 mm below it) clear the table.
+    let r = checked(
+        sim::hold(
+            &across(0.015, 0.0, 0.0025, &g),
+            &g,
+            &obj,
+            &table(),
+            &HoldParams::default(),
+        )
+        .unwrap(),
+        "marker",
+    );
+    assert!(r.success, "{r:?}");
+    // 70 N a pad against 0.2 N of weight (measured slip 0.10 mm).
+    assert!(r.slip_m < 1e-3, "{r:?}");
+    for f in r.grip_force_n {
+        assert!((f - 70.0).abs() < 0.02 * 70.0, "grip {f} N");
+    }
+    // 14.93–15 mm across the 32-gon, less the pads' sink into the light marker (contact springs
+    // are per unit mass: 0.57 mm measured, the most of all cases).
+    assert!((r.opening_m - 0.015).abs() < 1.5e-3, "{}", r.opening_m);
+}
+
+#[test]
+fn the_wsg_50_holds_the_60_mm_cylinder_at_its_own_force() {
+    // Another bundled gripper: two prismatic jaws, 80 N, 0.42 m/s, 20 × 30 mm pads.
+    let g = gripper("wsg50.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let r = checked(
+        sim::hold(
+            &across(0.06, 0.0, 0.0, &g),
+            &g,
+            &obj,
+            &table(),
+            &HoldParams::default(),
+        )
+        .unwrap(),
+        "centre, WSG 50",
+    );
+    assert!(r.success && r.slip_m < 1e-3, "{r:?}");
+    for f in r.grip_force_n {
+        assert!((f - 80.0).abs() < 0.02 * 80.0, "grip {f} N");
+    }
+}
+
+#[test]
+fn fingers_starting_inside_a_neighbour_are_a_collision_and_one_on_the_way_an_approach_contact() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let grasp = across(0.06, 0.0, 0.0, &g);
+    let block = |centre: Point3<f64>, half: [f32; 3]| {
+        Object::uniform(
+            vec![(
+                Isometry3::identity(),
+                SharedShape::cuboid(half[0], half[1], half[2]),
+            )],
+            Isometry3::translation(centre.x, centre.y, centre.z),
+            0.2,
+            "block",
+        )
+        .unwrap()
+    };
+    // The open fingers' pads span y ∈ ±[35, 47] mm; a block at y = 45 mm beside the cylinder
+    // (which ends at y = 30 mm) holds the +y finger's pad.
+    let mut env = table();
+    env.others.push(block(
+        Point3::new(0.0, 0.045, TABLE_Z - 0.02),
+        [0.02, 0.006, 0.02],
+    ));
+    let r = checked(
+        sim::hold(&grasp, &g, &obj, &env, &HoldParams::default()).unwrap(),
+        "finger in a neighbour",
+    );
+    assert_eq!(r.stage, Stage::Collision, "{r:?}");
+    assert!(
+        r.detail.contains("finger 0") && r.detail.contains("neighbour 0"),
+        "{}",
+        r.detail
+    );
+    // The Franka's palm covers its fingers' footprint and the hand is 157 mm long, so after a
+    // 5 cm approach every point the hand swept is inside the hand at one end or the other; with a
+    // 20 cm approach, a plate 13 cm behind the TCP (27 mm behind the palm's back, 7 cm in front of
+    // the pre-grasp fingers' tips) is free at both ends and hit on the way.
+    let mut env = table();
+    env.others.push(block(
+        Point3::new(0.0, 0.0, TABLE_Z - 0.03 - 0.13),
+        [0.02, 0.02, 0.002],
+    ));
+    let long = HoldParams {
+        pregrasp_m: 0.2,
+        ..Default::default()
+    };
+    let r = checked(
+        sim::hold(&grasp, &g, &obj, &env, &long).unwrap(),
+        "neighbour on the way",
+    );
+    assert_eq!(r.stage, Stage::Approach, "{r:?}");
+    assert!(r.detail.contains("neighbour 0"), "{}", r.detail);
+}
+
+#[test]
+fn a_neighbour_lying_on_the_object_pins_it_when_fixed_and_rides_along_when_dynamic() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    // A 0.1 kg plate resting on the cylinder's top 5 cm from the grasp (clear of the palm's
+    // ±31.5 mm): fixed, it holds the cylinder down with any force the lift needs, more than the
+    // pads' 2 μ F = 70 N of friction, so the cylinder is pulled out of the hand; dynamic, it
+    // weighs 1 N and is lifted with the cylinder (or slides off it).
+    let plate = Object::uniform(
+        vec![(
+            Isometry3::identity(),
+            SharedShape::cuboid(0.015, 0.02, 0.005),
+        )],
+        Isometry3::translation(0.055, 0.0, TABLE_Z - 0.06 - 0.005),
+        0.1,
+        "plate",
+    )
+    .unwrap();
+    let mut env = table();
+    env.others.push(plate);
+    let grasp = across(0.06, 0.0, 0.0, &g);
+    let fixed = checked(
+        sim::hold(&grasp, &g, &obj, &env, &HoldParams::default()).unwrap(),
+        "pinned by a fixed plate",
+    );
+    assert_eq!(fixed.stage, Stage::DroppedLift, "{fixed:?}");
+    let p = HoldParams {
+        clutter: sim::Clutter::Dynamic,
+        ..Default::default()
+    };
+    let dynamic = checked(
+        sim::hold(&grasp, &g, &obj, &env, &p).unwrap(),
+        "under a dynamic plate",
+    );
+    assert!(dynamic.success, "{dynamic:?}");
+}
+
+#[test]
+fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
+    // datasets/clubs-style/sample, box_1: the shampoo bottle (id 3, Ø55 mm, 0.336 kg) lies
+    // across the mug (id 1). Object and neighbours from the truth, the box as environment.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("datasets/clubs-style/sample/box_scenes/box_1/realsense_d415");
+    let truth = girth::io::clubs::load_truth(&dir.join("truth/1578926275_truth.json")).unwrap();
+    let container = girth::pipeline::container_from_truth(&truth);
+    let o = truth.objects.iter().find(|o| o.id == 3).unwrap();
+    let obj = Object::from_truth(o, &dir).unwrap();
+    assert!(
+        obj.source.contains("truth diameter profile"),
+        "{}",
+        obj.source
+    );
+    let env = Environment::from_truth(&truth, &dir, 3, &container).unwrap();
+    assert_eq!(env.others.len(), truth.objects.len() - 1);
+    // Two mugs are not solids of revolution: their hulls stand in, with a warning each.
+    assert_eq!(env.warnings.len(), 2, "{:?}", env.warnings);
+    let g = gripper("franka_hand.urdf");
+    let grasp_rolled = |roll_deg: f64| {
+        let a = Vector3::from(o.axis_cam.unwrap());
+        let down = env.gravity_cam.into_inner();
+        let y = a.cross(&down).normalize();
+        let x = y.cross(&down);
+        let rot =
+            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+                nalgebra::Matrix3::from_columns(&[x, y, down]),
+            ));
+        let roll = UnitQuaternion::from_axis_angle(
+            &nalgebra::Unit::new_normalize(a),
+            roll_deg.to_radians(),
+        );
+        GraspPose {
+            hand_cam: Isometry3::from_parts(Translation3::from(obj.com_cam().coords), roll * rot),
+            opening_m: 0.055 + 0.01,
+        }
+    };
+    // Straight down across the axis at the centre of mass, the −y finger starts inside the mug.
+    let r = checked(
+        sim::hold(&grasp_rolled(0.0), &g, &obj, &env, &HoldParams::default()).unwrap(),
+        "shampoo bottle, straight down",
+    );
+    assert_eq!(r.stage, Stage::Collision, "{r:?}");
+    assert!(r.detail.contains("mug_1"), "{}", r.detail);
+    // Rolled 20° about the bottle's axis, away from the mug, the hand is free and holds it:
+    // 70 N a pad against 3.3 N of weight, the grasp line through the centre of mass.
+    let r = checked(
+        sim::hold(&grasp_rolled(-20.0), &g, &obj, &env, &HoldParams::default()).unwrap(),
+        "shampoo bottle, rolled 20°",
+    );
+    assert!(r.success, "{r:?}");
+    assert!(r.slip_m < 1e-3, "{r:?}");
+    assert_eq!(r.warnings.len(), 2, "{:?}", r.warnings);
+}
+
+#[test]
+fn a_gripper_without_an_effort_limit_closes_with_the_default_force_and_says_so() {
+    let mut g = gripper("franka_hand.urdf");
+    g.max_force_n = 0.0;
+    g.max_finger_speed_m_s = None;
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let r = sim::hold(
+        &across(0.06, 0.0, 0.0, &g),
+        &g,
+        &obj,
+        &table(),
+        &HoldParams::default(),
+    )
+    .unwrap();
+    assert!(r.success, "{r:?}");
+    for f in r.grip_force_n {
+        assert!((f - sim::params::DEFAULT_GRIP_FORCE_N).abs() < 1.5, "{f}");
+    }
+    assert!(
+        r.warnings.iter().any(|w| w.contains("no grip force")),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        r.warnings.iter().any(|w| w.contains("no finger speed")),
+        "{:?}",
+        r.warnings
+    );
+    // --force overrides it.
+    let p = HoldParams {
+        grip_force_n: Some(30.0),
+        ..Default::default()
+    };
+    let r = sim::hold(&across(0.06, 0.0, 0.0, &g), &g, &obj, &table(), &p).unwrap();
+    for f in r.grip_force_n {
+        assert!((f - 30.0).abs() < 0.6, "{f}");
+    }
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let env = table();
+    let p = HoldParams::default();
+    // Wider than the gripper opens.
+    let mut wide = across(0.06, 0.0, 0.0, &g);
+    wide.opening_m = 0.12;
+    let e = sim::hold(&wide, &g, &obj, &env, &p).unwrap_err();
+    assert!(matches!(e, SimError::BadGrasp { .. }), "{e}");
+    assert!(
+        e.to_string().contains("120.00 mm") && e.to_string().contains("80.00"),
+        "{e}"
+    );
+    // NaN poses: the hand's, and the object's.
+    let mut nan = across(0.06, 0.0, 0.0, &g);
+    nan.hand_cam.translation.x = f64::NAN;
+    let e = sim::hold(&nan, &g, &obj, &env, &p).unwrap_err();
+    assert!(e.to_string().contains("not finite"), "{e}");
+    let mut bad = obj.clone();
+    bad.pose_cam.rotation =
+        UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+    let e = sim::hold(&across(0.06, 0.0, 0.0, &g), &g, &bad, &env, &p).unwrap_err();
+    assert!(matches!(e, SimError::BadObject { .. }), "{e}");
+    // Zero volume: a cylinder of no length, a flat part.
+    let e = Object::solid_of_revolution(
+        &[(0.0, 0.06), (0.0, 0.06)],
+        Isometry3::identity(),
+        0.4,
+        "disc",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("no convex part"), "{e}");
+    let flat = SharedShape::cuboid(0.05, 0.05, 0.0);
+    let e = Object::uniform(
+        vec![(Isometry3::identity(), flat)],
+        Isometry3::identity(),
+        0.4,
+        "sheet",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("zero volume"), "{e}");
+    // A bad protocol number, named.
+    let e = sim::hold(
+        &across(0.06, 0.0, 0.0, &g),
+        &g,
+        &obj,
+        &env,
+        &HoldParams {
+            dt_s: -1.0,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("dt_s"), "{e}");
+    // A NaN gravity direction.
+    assert!(Environment::new(Vector3::new(f64::NAN, 0.0, 1.0)).is_err());
+    // A missing parts file names the path.
+    let e = sim::object::read_parts(Path::new("/nonexistent/parts.obj")).unwrap_err();
+    assert!(e.to_string().contains("/nonexistent/parts.obj"), "{e}");
+}
+
+#[test]
+fn the_support_plane_of_a_generated_frame_gives_the_true_gravity() {
+    use girth::io::clubs::{CalibrationSource, load_frame};
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    for scene in ["box_1", "box_2", "box_3"] {
+        let dir = root.join(format!(
+            "datasets/clubs-style/sample/box_scenes/{scene}/realsense_d415"
+        ));
+        let ts = std::fs::read_dir(dir.join("truth"))
+            .unwrap()
+            .filter_map(|e| {
+                let n = e.unwrap().file_name().into_string().unwrap();
+                n.strip_suffix("_truth.json").map(str::to_string)
+            })
+            .next()
+            .unwrap();
+        let f = load_frame(&dir, &ts, &CalibrationSource::Presets).unwrap();
+        let truth = f.truth.as_ref().unwrap();
+        let s = sim::support::gravity_from_depth(
+            &f.depth,
+            &f.camera,
+            &sim::support::SupportOptions::default(),
+        )
+        .unwrap();
+        let want = Environment::gravity_from_truth(truth);
+        let angle = s.gravity_cam.angle(&want).to_degrees();
+        eprintln!(
+            "{scene}: support plane {:.2}° from the true vertical, {:.0} % of samples, rms {:.2} mm",
+            angle,
+            s.inlier_fraction * 100.0,
+            s.rms_m * 1e3
+        );
+        // The floor is flat to the sensor noise (1.3–2.4 mm rms here) over ~0.3 m: a fit to
+        // thousands of its points is good to a few hundredths of a degree (measured
+        // 0.01–0.06°); 0.25° is the bound.
+        assert!(angle < 0.25, "{scene}: {angle}°");
+    }
+}
