@@ -347,15 +347,21 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
     let container = girth::pipeline::container_from_truth(&truth);
     let o = truth.objects.iter().find(|o| o.id == 3).unwrap();
     let obj = Object::from_truth(o, &dir).unwrap();
-    assert!(
-        obj.source.contains("truth diameter profile"),
-        "{}",
-        obj.source
-    );
     let env = Environment::from_truth(&truth, &dir, 3, &container).unwrap();
     assert_eq!(env.others.len(), truth.objects.len() - 1);
-    // Two mugs are not solids of revolution: their hulls stand in, with a warning each.
-    assert_eq!(env.warnings.len(), 2, "{:?}", env.warnings);
+    // Without the generator's collision parts (the sample predates them), the bottle is its
+    // truth profile as frustums and the two mugs (not solids of revolution) their hulls, with a
+    // warning each.
+    let with_parts = truth.objects.iter().all(|o| o.collision_parts.is_some());
+    let hulls = if with_parts { 0 } else { 2 };
+    if !with_parts {
+        assert!(
+            obj.source.contains("truth diameter profile"),
+            "{}",
+            obj.source
+        );
+    }
+    assert_eq!(env.warnings.len(), hulls, "{:?}", env.warnings);
     let g = gripper("franka_hand.urdf");
     let grasp_rolled = |roll_deg: f64| {
         let a = Vector3::from(o.axis_cam.unwrap());
@@ -390,7 +396,7 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
     );
     assert!(r.success, "{r:?}");
     assert!(r.slip_m < 1e-3, "{r:?}");
-    assert_eq!(r.warnings.len(), 2, "{:?}", r.warnings);
+    assert_eq!(r.warnings.len(), hulls, "{:?}", r.warnings);
 }
 
 #[test]

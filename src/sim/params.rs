@@ -28,7 +28,9 @@ pub struct HoldParams {
     // ---- 1. pre-check and 2. approach
     /// Pre-grasp distance back along the approach, metres (default 0.05).
     pub pregrasp_m: f64,
-    /// Approach speed from the pre-grasp to the grasp pose, m/s (default 0.10).
+    /// Approach speed from the pre-grasp to the grasp pose, m/s (default 0.10). The approach
+    /// is swept exactly rather than stepped (nothing moves before the hand touches something),
+    /// so the speed is part of the protocol's record but cannot change a verdict.
     pub approach_speed_m_s: f64,
 
     // ---- 3. close (gravity off)
