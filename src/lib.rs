@@ -25,7 +25,9 @@
 //!   region segmenter, Segment Anything over ONNX Runtime, YOLOv8-pose keypoint prompts.
 //! - [`measure`] — the measuring core: mask → diameter profile, length, volume.
 //! - [`collide`] — the collision scene from depth and container, gripper sweeps.
+//! - [`plane`] — plane fits (the support plane of a frame).
 //! - [`grasp`] — candidates, the stability score, the approach search, the ranked plan.
+//! - [`sim`] — the hold test: a grasp closed, lifted, tugged and shaken in rapier.
 //! - [`scene`] — synthetic Clubs-style scenes with ground truth.
 //! - [`pipeline`] — the end-to-end call.
 //! - [`testing`] — fixtures for tests; [`error`] — the crate's error, wrapping every stage's.
@@ -46,8 +48,10 @@ pub mod math;
 pub mod measure;
 pub mod mesh;
 pub mod pipeline;
+pub mod plane;
 pub mod scene;
 pub mod segment;
+pub mod sim;
 #[doc(hidden)]
 pub mod testing;
 

@@ -25,3 +25,4 @@ mod scene_render;
 mod scene_sample;
 mod scene_settle;
 mod segment_sam;
+mod sim_hold;
