@@ -283,3 +283,59 @@ fn a_hand_closing_along_x_and_approaching_along_minus_y_gets_its_frame_from_the_
         g.pad_size_m
     );
 }
+
+/// Regression: a hand fixed to a ring of fixed joints made `girth gripper info` spin forever
+/// (`body_root` climbed the ring looking for its start). The loop is refused when the tree is
+/// built, naming its joints, and the CLI answers at once.
+#[test]
+fn fixed_joints_in_a_loop_are_refused_naming_them_without_hanging() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The template's palm, mounted by a fixed joint on `a` of the ring base → a → base.
+    let ring = r#"<link name="base"/><link name="a"/>
+  <joint name="ring_1" type="fixed"><parent link="base"/><child link="a"/></joint>
+  <joint name="ring_2" type="fixed"><parent link="a"/><child link="base"/></joint>
+  <joint name="mount" type="fixed"><parent link="a"/><child link="palm"/></joint>
+</robot>"#;
+    let p = urdf(tmp.path(), "loop.urdf", &[]);
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("</robot>", ring);
+    std::fs::write(&p, text).unwrap();
+    // The CLI first (a regression would hang the library call): exit 2 within seconds.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_girth"))
+        .args(["gripper", "info"])
+        .arg(&p)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > std::time::Duration::from_secs(20) {
+            child.kill().unwrap();
+            panic!("girth gripper info on a looped URDF did not return within 20 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert_eq!(status.code(), Some(2));
+    let e = read(&p).unwrap_err();
+    assert!(matches!(e, GripperError::JointLoop { .. }), "{e:?}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("`ring_1`") && msg.contains("`ring_2`") && !msg.contains("`mount`"),
+        "{msg}"
+    );
+    assert!(msg.contains("loop") && msg.contains("loop.urdf"), "{msg}");
+    // A joint from a link to itself is the smallest loop.
+    let own = r#"<link name="c"/><joint name="own" type="fixed"><parent link="c"/><child link="c"/></joint></robot>"#;
+    let q = urdf(tmp.path(), "own.urdf", &[]);
+    let text = std::fs::read_to_string(&q)
+        .unwrap()
+        .replace("</robot>", own);
+    std::fs::write(&q, text).unwrap();
+    let e = read(&q).unwrap_err().to_string();
+    assert!(e.contains("joints `own` form a loop"), "{e}");
+}

@@ -155,6 +155,14 @@ pub enum GripperError {
         /// What is wrong.
         why: String,
     },
+    /// Joints whose links form a loop (each link the child of the next): a URDF must be a tree.
+    #[error("URDF {path}: joints {} form a loop (each one's parent link is the child of the next); a URDF must be a tree", .joints.iter().map(|j| format!("`{j}`")).collect::<Vec<_>>().join(" → "))]
+    JointLoop {
+        /// The URDF.
+        path: PathBuf,
+        /// The joints around the loop, each the parent joint of the previous one's parent link.
+        joints: Vec<String>,
+    },
     /// A collision mesh file was not found.
     #[error("link `{link}`: collision mesh `{filename}` not found; tried {}{}", list_paths(.tried), if .filename.starts_with("package://") { " (package:// is searched in --package-path, then ROS_PACKAGE_PATH)" } else { " (relative to the URDF)" })]
     MissingMesh {

@@ -67,6 +67,14 @@ impl<'a> Tree<'a> {
             parent_joint[c] = Some(j);
             ends.push((p, c));
         }
+        // A URDF is a tree: climbing parents from any link must reach a root. Joints that close
+        // a ring (each link the child of the next) have none, and a walk up them never ends.
+        if let Some(ring) = first_loop(&parent_joint, &ends) {
+            return Err(GripperError::JointLoop {
+                path: path.to_path_buf(),
+                joints: ring.iter().map(|&j| robot.joints[j].name.clone()).collect(),
+            });
+        }
         let by_name: HashMap<&str, usize> = robot
             .joints
             .iter()
@@ -130,7 +138,7 @@ impl<'a> Tree<'a> {
         while let Some(j) = self.parent_joint[cur] {
             cur = self.ends[j].0;
             if out.contains(&cur) {
-                break; // a loop; URDF forbids it, never spin
+                break; // unreachable: Tree::new refuses loops
             }
             out.push(cur);
         }
@@ -241,6 +249,38 @@ impl<'a> Tree<'a> {
             .iter()
             .fold(Isometry3::identity(), |acc, &j| acc * self.joint_tf(j, q))
     }
+}
+
+/// The joints of the first ring found by climbing parents (`parent_joint[l]` is the joint whose
+/// child `l` is, `ends[j]` its parent and child links), in climbing order; `None` for a forest.
+fn first_loop(parent_joint: &[Option<usize>], ends: &[(usize, usize)]) -> Option<Vec<usize>> {
+    // 0: not seen, 1: on the current climb, 2: reaches a root.
+    let mut state = vec![0u8; parent_joint.len()];
+    for start in 0..parent_joint.len() {
+        let mut climb = Vec::new();
+        let mut cur = start;
+        loop {
+            match state[cur] {
+                2 => break,
+                1 => {
+                    // Back on this climb: the ring is the climb from `cur` on.
+                    let i = climb.iter().position(|&l| l == cur)?;
+                    return climb[i..].iter().map(|&l| parent_joint[l]).collect();
+                }
+                _ => {}
+            }
+            state[cur] = 1;
+            climb.push(cur);
+            match parent_joint[cur] {
+                Some(j) => cur = ends[j].0,
+                None => break,
+            }
+        }
+        for l in climb {
+            state[l] = 2;
+        }
+    }
+    None
 }
 
 pub(super) fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
