@@ -7,42 +7,118 @@
 
 use nalgebra::{Isometry3, Vector3};
 use parry3d::math::{Pose, Vector};
-use parry3d::query::{ShapeCastOptions, cast_shapes, intersection_test};
-use parry3d::shape::Shape;
+use parry3d::query::{ShapeCastHit, ShapeCastOptions, Unsupported, cast_shapes, intersection_test};
+use parry3d::shape::{Shape, SharedShape};
 
 use super::Scene;
 use crate::gripper::Gripper;
 use crate::math::{pose_to_glam, to_glam};
 
-impl Scene {
-    /// Whether `shape` moving from `start` by `travel` (camera frame, metres) touches the scene.
-    fn sweep_hits(&self, start: &Pose, travel: Vector, shape: &dyn Shape, all: bool) -> bool {
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            ..Default::default()
-        };
-        let end = Pose::from_parts(start.translation + travel, start.rotation);
-        // The cast reports a shape that starts penetrating at t = 0 and one that ends touching
-        // at t ≤ 1, so it covers the grasp pose too; with no travel, an intersection test is the
-        // whole question. A pair parry cannot test counts as a hit.
-        let still = travel.length_squared() == 0.0;
-        let hits = |pose2: &Pose, other: &dyn Shape| {
-            if still {
-                intersection_test(&end, shape, pose2, other).map_or(true, |r| r.intersecting)
-            } else {
-                cast_shapes(start, travel, shape, pose2, Vector::ZERO, other, opts)
-                    .map_or(true, |hit| hit.is_some())
+/// One gripper shape on the straight approach to a hand pose: it moves from `start` by `travel`
+/// (camera frame, metres) and ends at `end`, its pose at the grasp.
+struct ShapeSweep {
+    /// Index in [`Gripper::shapes_at`].
+    index: usize,
+    shape: SharedShape,
+    start: Pose,
+    end: Pose,
+    travel: Vector,
+}
+
+/// The sweep set-up every query shares: the gripper opened to `opening_m` at `hand`
+/// (camera ← hand), each of its shapes moved back along the hand's `+z` by `approach_m`, in
+/// [`Gripper::shapes_at`] order (palm first).
+fn sweeps(
+    gripper: &Gripper,
+    hand: &Isometry3<f64>,
+    opening_m: f64,
+    approach_m: f64,
+) -> Vec<ShapeSweep> {
+    let z = hand.rotation * Vector3::z();
+    let travel = to_glam(&(z * approach_m));
+    let back = Isometry3::from_parts(
+        (hand.translation.vector - z * approach_m).into(),
+        hand.rotation,
+    );
+    gripper
+        .shapes_at(opening_m)
+        .into_iter()
+        .enumerate()
+        .map(|(index, (local, shape))| {
+            let start = pose_to_glam(&(back * local));
+            let end = Pose::from_parts(start.translation + travel, start.rotation);
+            ShapeSweep {
+                index,
+                shape,
+                start,
+                end,
+                travel,
             }
-        };
-        let (a, b) = (shape.compute_aabb(start), shape.compute_aabb(&end));
-        if self
-            .tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), all)
-            .into_iter()
-            .any(|m| hits(&Pose::IDENTITY, m))
-        {
-            return true;
+        })
+        .collect()
+}
+
+impl ShapeSweep {
+    /// True when the shape does not move (then the question is an intersection at `end`).
+    fn still(&self) -> bool {
+        self.travel.length_squared() == 0.0
+    }
+
+    /// parry's cast of this sweep against `other` at `pose2` (fixed). It reports a shape that
+    /// starts penetrating at `t = 0` and one that ends touching at `t ≤ 1`, so it covers the
+    /// grasp pose too.
+    fn cast(
+        &self,
+        pose2: &Pose,
+        other: &dyn Shape,
+        opts: ShapeCastOptions,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
+        let shape = self.shape.as_ref();
+        cast_shapes(
+            &self.start,
+            self.travel,
+            shape,
+            pose2,
+            Vector::ZERO,
+            other,
+            opts,
+        )
+    }
+
+    /// The fraction of the approach travelled at first contact with `other` (0 when it already
+    /// touches at the start, or whenever the sweep does not move and it touches at the grasp),
+    /// `None` when free. A pair parry cannot test counts as touching at once.
+    fn time_of_impact(&self, pose2: &Pose, other: &dyn Shape) -> Option<f32> {
+        if self.still() {
+            intersection_test(&self.end, self.shape.as_ref(), pose2, other)
+                .map_or(Some(0.0), |r| r.intersecting.then_some(0.0))
+        } else {
+            let opts = ShapeCastOptions {
+                max_time_of_impact: 1.0,
+                ..Default::default()
+            };
+            self.cast(pose2, other, opts)
+                .map_or(Some(0.0), |hit| hit.map(|h| h.time_of_impact))
         }
-        self.boxes.iter().any(|(p, s)| hits(p, s.as_ref()))
+    }
+}
+
+impl Scene {
+    /// What a sweep can touch: the mesh tiles under the image of its swept box (built on first
+    /// use; every tile when `all`), then the container's boxes.
+    fn obstacles(&self, s: &ShapeSweep, all: bool) -> Vec<(Obstacle, Pose, &dyn Shape)> {
+        let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
+        let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), all);
+        meshes
+            .into_iter()
+            .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape))
+            .chain(
+                self.boxes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (p, s))| (Obstacle::Box(i), *p, s.as_ref())),
+            )
+            .collect()
     }
 
     /// Whether the gripper opened to `opening_m` collides at `hand` (camera ← hand) or on the
@@ -58,7 +134,7 @@ impl Scene {
     }
 
     /// [`Scene::gripper_collides`], against every tile when `all` (the reference for the tiling).
-    fn gripper_collides_with(
+    pub(super) fn gripper_collides_with(
         &self,
         gripper: &Gripper,
         hand: &Isometry3<f64>,
@@ -66,21 +142,15 @@ impl Scene {
         approach_m: f64,
         all: bool,
     ) -> bool {
-        let z = hand.rotation * Vector3::z();
-        let travel = to_glam(&(z * approach_m));
-        let back = Isometry3::from_parts(
-            (hand.translation.vector - z * approach_m).into(),
-            hand.rotation,
-        );
         // Fingers first (the palm comes first in `shapes_at`): they reach into the clutter and
         // usually decide, and the palm's wide sweep is the costliest query.
-        gripper
-            .shapes_at(opening_m)
+        sweeps(gripper, hand, opening_m, approach_m)
             .iter()
             .rev()
-            .any(|(local, shape)| {
-                let start = pose_to_glam(&(back * local));
-                self.sweep_hits(&start, travel, shape.as_ref(), all)
+            .any(|s| {
+                self.obstacles(s, all)
+                    .into_iter()
+                    .any(|(_, pose2, other)| s.time_of_impact(&pose2, other).is_some())
             })
     }
 
@@ -96,47 +166,11 @@ impl Scene {
         approach_m: f64,
         stop_below: f32,
     ) -> Option<f32> {
-        let z = hand.rotation * Vector3::z();
-        let travel = to_glam(&(z * approach_m));
-        let back = Isometry3::from_parts(
-            (hand.translation.vector - z * approach_m).into(),
-            hand.rotation,
-        );
-        let still = approach_m == 0.0;
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            ..Default::default()
-        };
         let mut first: Option<f32> = None;
         // Fingers first, as in `gripper_collides_with`.
-        for (local, shape) in gripper.shapes_at(opening_m).iter().rev() {
-            let start = pose_to_glam(&(back * local));
-            let end = Pose::from_parts(start.translation + travel, start.rotation);
-            let toi = |pose2: &Pose, other: &dyn Shape| -> Option<f32> {
-                if still {
-                    intersection_test(&end, shape.as_ref(), pose2, other)
-                        .map_or(Some(0.0), |r| r.intersecting.then_some(0.0))
-                } else {
-                    cast_shapes(
-                        &start,
-                        travel,
-                        shape.as_ref(),
-                        pose2,
-                        Vector::ZERO,
-                        other,
-                        opts,
-                    )
-                    .map_or(Some(0.0), |hit| hit.map(|h| h.time_of_impact))
-                }
-            };
-            let (a, b) = (shape.compute_aabb(&start), shape.compute_aabb(&end));
-            let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), false);
-            let obstacles = meshes
-                .into_iter()
-                .map(|m| (Pose::IDENTITY, m as &dyn Shape))
-                .chain(self.boxes.iter().map(|(p, s)| (*p, s.as_ref())));
-            for (pose2, other) in obstacles {
-                if let Some(t) = toi(&pose2, other) {
+        for s in sweeps(gripper, hand, opening_m, approach_m).iter().rev() {
+            for (_, pose2, other) in self.obstacles(s, false) {
+                if let Some(t) = s.time_of_impact(&pose2, other) {
                     let t = first.map_or(t, |f| f.min(t));
                     first = Some(t);
                     if t < stop_below {
@@ -158,49 +192,26 @@ impl Scene {
         opening_m: f64,
         approach_m: f64,
     ) -> Vec<Hit> {
-        let z = hand.rotation * Vector3::z();
-        let travel = to_glam(&(z * approach_m));
-        let back = Isometry3::from_parts(
-            (hand.translation.vector - z * approach_m).into(),
-            hand.rotation,
-        );
         let opts = ShapeCastOptions {
             max_time_of_impact: 1.0,
             compute_impact_geometry_on_penetration: true,
             ..Default::default()
         };
         let mut out = Vec::new();
-        for (index, (local, shape)) in gripper.shapes_at(opening_m).iter().enumerate() {
-            let start = pose_to_glam(&(back * local));
-            let end = Pose::from_parts(start.translation + travel, start.rotation);
-            let (a, b) = (shape.compute_aabb(&start), shape.compute_aabb(&end));
-            let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), false);
+        for s in sweeps(gripper, hand, opening_m, approach_m) {
             let mut best: Option<Hit> = None;
-            let mut consider = |obstacle: Obstacle, pose2: &Pose, other: &dyn Shape| {
-                if let Ok(Some(hit)) = cast_shapes(
-                    &start,
-                    travel,
-                    shape.as_ref(),
-                    pose2,
-                    Vector::ZERO,
-                    other,
-                    opts,
-                ) && best.is_none_or(|b| hit.time_of_impact < b.time_of_impact)
+            for (obstacle, pose2, other) in self.obstacles(&s, false) {
+                if let Ok(Some(hit)) = s.cast(&pose2, other, opts)
+                    && best.is_none_or(|b| hit.time_of_impact < b.time_of_impact)
                 {
                     let w = pose2.transform_point(hit.witness2);
                     best = Some(Hit {
-                        shape_index: index,
+                        shape_index: s.index,
                         obstacle,
                         time_of_impact: hit.time_of_impact,
                         point_m: [f64::from(w.x), f64::from(w.y), f64::from(w.z)],
                     });
                 }
-            };
-            for m in meshes {
-                consider(Obstacle::Mesh, &Pose::IDENTITY, m);
-            }
-            for (i, (p, s)) in self.boxes.iter().enumerate() {
-                consider(Obstacle::Box(i), p, s.as_ref());
             }
             out.extend(best);
         }
