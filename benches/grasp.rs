@@ -8,7 +8,7 @@
 mod grasp_common;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use girth::grasp::plan::{PlanOptions, plan};
+use girth::grasp::plan::{PlanInput, PlanOptions, plan};
 use grasp_common::*;
 
 fn bench(c: &mut Criterion) {
@@ -23,16 +23,55 @@ fn bench(c: &mut Criterion) {
     let g = franka_like();
     let opts = PlanOptions::default();
     c.bench_function("grasp_plan_cylinder_box_1280x720", |bch| {
-        bch.iter(|| plan(&prof, &depth, &cam, &g, Some(&mask), &[], &opts).unwrap())
+        bch.iter(|| {
+            plan(
+                &PlanInput {
+                    profile: &prof,
+                    depth: &depth,
+                    camera: &cam,
+                    gripper: &g,
+                    target: Some(&mask),
+                    container: &[],
+                },
+                &opts,
+            )
+            .unwrap()
+        })
     });
     // A dense profile (one segment per 1.2 mm, as a stride-2 skeleton gives at this depth).
     let dense = profile(&cam, &obj, 100);
     c.bench_function("grasp_plan_cylinder_box_100_segments", |bch| {
-        bch.iter(|| plan(&dense, &depth, &cam, &g, Some(&mask), &[], &opts).unwrap())
+        bch.iter(|| {
+            plan(
+                &PlanInput {
+                    profile: &dense,
+                    depth: &depth,
+                    camera: &cam,
+                    gripper: &g,
+                    target: Some(&mask),
+                    container: &[],
+                },
+                &opts,
+            )
+            .unwrap()
+        })
     });
     let (depth0, mask0) = render(&cam, &obj, &[]);
     c.bench_function("grasp_plan_cylinder_free_1280x720", |bch| {
-        bch.iter(|| plan(&prof, &depth0, &cam, &g, Some(&mask0), &[], &opts).unwrap())
+        bch.iter(|| {
+            plan(
+                &PlanInput {
+                    profile: &prof,
+                    depth: &depth0,
+                    camera: &cam,
+                    gripper: &g,
+                    target: Some(&mask0),
+                    container: &[],
+                },
+                &opts,
+            )
+            .unwrap()
+        })
     });
 }
 

@@ -18,7 +18,11 @@ fn main() -> ExitCode {
             }) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("girth: {err:#}");
+            // The error, then each cause once: every message says only what its own level adds.
+            eprintln!("error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
             ExitCode::from(2)
         }
     }

@@ -16,11 +16,12 @@ use serde::Serialize;
 use crate::camera::Camera;
 use crate::collide::CollideError;
 use crate::container::{ContainerBox, container_from_truth};
-use crate::grasp::plan::{Plan, PlanOptions, plan};
+use crate::grasp::plan::{GraspJson, Plan, PlanInput, PlanOptions, plan_timed};
+use crate::grasp::score::Rejected;
 use crate::gripper::Gripper;
 use crate::io::{DepthMap, IoError, Mask};
 use crate::measure::mask::bounding_box;
-use crate::measure::{MeasureError, MeasureOptions, Profile, measure};
+use crate::measure::{MeasureError, MeasureOptions, Profile, SkeletonMode, measure};
 use crate::segment::{Prompts, RegionSegmenter, SegmentError, Segmenter};
 
 /// Errors of the end-to-end call.
@@ -45,34 +46,14 @@ pub enum PipelineError {
     #[error(transparent)]
     Io(#[from] IoError),
     /// Segmenting failed.
-    #[error("segmenting the target: {0}")]
-    Segment(SegmentError),
+    #[error("segmenting the target")]
+    Segment(#[from] SegmentError),
     /// Measuring failed.
-    #[error("measuring the target: {0}")]
-    Measure(MeasureError),
+    #[error("measuring the target")]
+    Measure(#[from] MeasureError),
     /// Planning failed.
-    #[error("planning grasps: {0}")]
-    Plan(CollideError),
-}
-
-// The stage errors are part of the message, not `source()`: a reporter that prints the chain
-// (`{:#}`, as the CLI does) would otherwise say everything twice.
-impl From<SegmentError> for PipelineError {
-    fn from(e: SegmentError) -> Self {
-        Self::Segment(e)
-    }
-}
-
-impl From<MeasureError> for PipelineError {
-    fn from(e: MeasureError) -> Self {
-        Self::Measure(e)
-    }
-}
-
-impl From<CollideError> for PipelineError {
-    fn from(e: CollideError) -> Self {
-        Self::Plan(e)
-    }
+    #[error("planning grasps")]
+    Plan(#[from] CollideError),
 }
 
 /// A named object mask (a dataset label).
@@ -182,33 +163,75 @@ pub struct GraspReport {
     pub timings_ms: PipelineTimings,
 }
 
+/// The object as `girth grasp --json` summarises it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectJson {
+    /// Where the mask came from: `"mask"`, `"label"` or the segmenter's name.
+    pub source: String,
+    /// The label's name, for [`Target::Label`].
+    pub label: Option<String>,
+    /// The skeleton construction used.
+    pub mode: SkeletonMode,
+    /// Object pixels in the mask.
+    pub mask_area_px: usize,
+    /// The mask's bounding box `[x, y, width, height]`, px.
+    pub bbox_px: [u32; 4],
+    /// Segments cast.
+    pub segments: usize,
+    /// Segments with a diameter.
+    pub valid_segments: usize,
+    /// Valid diameters, bottom to top, metres.
+    pub diameters_m: Vec<f64>,
+    /// Their median, metres.
+    pub median_diameter_m: Option<f64>,
+    /// Length, metres.
+    pub length_m: f64,
+    /// Volume, m³.
+    pub volume_m3: f64,
+    /// Centre of the volume, camera frame, metres.
+    pub centroid_m: [f64; 3],
+}
+
+/// The document of `girth grasp --json`: `{"object", "grasps", "rejected", "timings_ms"}`, camera
+/// frame, metres.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GraspReportJson {
+    /// The measured object.
+    pub object: ObjectJson,
+    /// The kept grasps, best first.
+    pub grasps: Vec<GraspJson>,
+    /// Rejections by reason.
+    pub rejected: Rejected,
+    /// Stage timings.
+    pub timings_ms: PipelineTimings,
+}
+
 impl GraspReport {
-    /// The JSON document of `girth grasp`: `{"object", "grasps", "rejected", "timings_ms"}`, camera
-    /// frame, metres. `object` summarises the profile.
-    pub fn json(&self) -> serde_json::Value {
+    /// The JSON document of `girth grasp` (see [`GraspReportJson`]).
+    pub fn json(&self) -> GraspReportJson {
         let p = &self.profile;
         let plan = self.plan.json();
         let [x0, y0, x1, y1] = bounding_box(&self.mask).unwrap_or([0; 4]);
         let area = self.mask.pixels().filter(|v| v.0[0] > 0).count();
-        serde_json::json!({
-            "object": {
-                "source": self.mask_source,
-                "label": self.label,
-                "mode": p.mode,
-                "mask_area_px": area,
-                "bbox_px": [x0, y0, x1.saturating_sub(x0) + 1, y1.saturating_sub(y0) + 1],
-                "segments": p.segments.len(),
-                "valid_segments": p.diameters_m.len(),
-                "diameters_m": p.diameters_m,
-                "median_diameter_m": p.median_diameter_m(),
-                "length_m": p.length_m,
-                "volume_m3": p.volume_m3,
-                "centroid_m": p.centroid_m,
+        GraspReportJson {
+            object: ObjectJson {
+                source: self.mask_source.clone(),
+                label: self.label.clone(),
+                mode: p.mode,
+                mask_area_px: area,
+                bbox_px: [x0, y0, x1.saturating_sub(x0) + 1, y1.saturating_sub(y0) + 1],
+                segments: p.segments.len(),
+                valid_segments: p.diameters_m.len(),
+                diameters_m: p.diameters_m.clone(),
+                median_diameter_m: p.median_diameter_m(),
+                length_m: p.length_m,
+                volume_m3: p.volume_m3,
+                centroid_m: p.centroid_m,
             },
-            "grasps": plan.grasps,
-            "rejected": plan.rejected,
-            "timings_ms": self.timings_ms,
-        })
+            grasps: plan.grasps,
+            rejected: plan.rejected,
+            timings_ms: self.timings_ms,
+        }
     }
 }
 
@@ -268,21 +291,21 @@ pub fn grasp(
     let t1 = Instant::now();
     let profile = measure(&mask, &frame.depth, &frame.camera, &opts.measure)?;
     let t2 = Instant::now();
-    let plan = plan(
-        &profile,
-        &frame.depth,
-        &frame.camera,
+    let input = PlanInput {
+        profile: &profile,
+        depth: &frame.depth,
+        camera: &frame.camera,
         gripper,
-        Some(&mask),
-        &frame.container,
-        &opts.plan,
-    )?;
+        target: Some(&mask),
+        container: &frame.container,
+    };
+    let (plan, plan_ms) = plan_timed(&input, &opts.plan)?;
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
     let timings_ms = PipelineTimings {
         segment: ms(t0, t1),
         measure: ms(t1, t2),
-        grasp: plan.timings_ms.grasp,
-        collide: plan.timings_ms.collide,
+        grasp: plan_ms.grasp,
+        collide: plan_ms.collide,
         total: t0.elapsed().as_secs_f64() * 1e3,
     };
     Ok(GraspReport {

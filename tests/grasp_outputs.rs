@@ -2,7 +2,7 @@
 
 use crate::grasp_common::*;
 use girth::grasp::overlay::{add_grasps_to_ply, draw_plan, pad_rectangles, rank_colour};
-use girth::grasp::plan::{PlanOptions, plan};
+use girth::grasp::plan::{PlanInput, PlanOptions, plan};
 use girth::io::ply::{PlyCloud, PlyFormat, read_ply, scene_points, write_ply};
 
 #[test]
@@ -13,12 +13,14 @@ fn ply_holds_the_scene_and_the_top_grasps_as_line_sets() {
     let prof = profile(&cam, &obj, 25);
     let g = franka_like();
     let p = plan(
-        &prof,
-        &depth,
-        &cam,
-        &g,
-        Some(&mask),
-        &[],
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
         &PlanOptions::default(),
     )
     .unwrap();
@@ -72,12 +74,14 @@ fn overlay_draws_the_pads_of_the_top_grasp_in_its_rank_colour() {
     let prof = profile(&cam, &obj, 25);
     let g = franka_like();
     let p = plan(
-        &prof,
-        &depth,
-        &cam,
-        &g,
-        Some(&mask),
-        &[],
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
         &PlanOptions::default(),
     )
     .unwrap();
@@ -106,12 +110,14 @@ fn rank_numbers_are_outlined_so_they_read_on_white() {
     let prof = profile(&cam, &obj, 25);
     let g = franka_like();
     let p = plan(
-        &prof,
-        &depth,
-        &cam,
-        &g,
-        Some(&mask),
-        &[],
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
         &PlanOptions::default(),
     )
     .unwrap();

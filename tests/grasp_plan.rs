@@ -4,7 +4,7 @@ use crate::grasp_common::*;
 use girth::collide::{CollideOptions, Scene, SceneOptions};
 use girth::grasp::approach::approach_angles;
 use girth::grasp::candidate::candidates;
-use girth::grasp::plan::{PlanOptions, plan, plan_in_scene};
+use girth::grasp::plan::{PlanInput, PlanOptions, plan, plan_in_scene};
 use girth::grasp::score::{Ranker, ScoreOptions, score};
 use nalgebra::Vector3;
 
@@ -19,12 +19,14 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
     let p = plan(
-        &prof,
-        &depth,
-        &cam,
-        &g,
-        Some(&mask),
-        &[],
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
         &PlanOptions::default(),
     )
     .unwrap();
@@ -158,12 +160,14 @@ fn object_wider_than_the_gripper_yields_no_grasp_and_says_why() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, 21);
     let p = plan(
-        &prof,
-        &depth,
-        &cam,
-        &franka_like(),
-        Some(&mask),
-        &[],
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &franka_like(),
+            target: Some(&mask),
+            container: &[],
+        },
         &PlanOptions::default(),
     )
     .unwrap();
@@ -197,7 +201,18 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
         },
         ..Default::default()
     };
-    let p = plan(&prof, &depth, &cam, &g, Some(&mask), &[], &no_roll).unwrap();
+    let p = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &no_roll,
+    )
+    .unwrap();
     assert!(p.rejected.collision > 0, "{:?}", p.rejected);
     assert!(!p.grasps.is_empty());
     let solid = parry3d::shape::Cuboid::new(parry3d::math::Vector::new(0.06, 0.026, 0.04));
@@ -234,12 +249,14 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
     // Without the box the same scene grasps at the centre.
     let (depth0, mask0) = render(&cam, &obj, &[]);
     let p0 = plan(
-        &prof,
-        &depth0,
-        &cam,
-        &g,
-        Some(&mask0),
-        &[],
+        &PlanInput {
+            profile: &prof,
+            depth: &depth0,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask0),
+            container: &[],
+        },
         &PlanOptions::default(),
     )
     .unwrap();
@@ -280,7 +297,19 @@ fn a_blocked_approach_is_replaced_by_a_turned_free_one() {
         &opts.collide,
     )
     .unwrap();
-    let p = plan_in_scene(&prof, &depth, &cam, &g, &scene, &opts);
+    let p = plan_in_scene(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: None,
+            container: &[],
+        },
+        &scene,
+        &opts,
+    )
+    .unwrap();
     let top = &p.grasps[0];
     let c = &top.scored.candidate;
     assert!(
@@ -477,10 +506,32 @@ fn out_of_range_options_are_named_not_panicked_on() {
     let g = franka_like();
     let mut opts = PlanOptions::default();
     opts.score.mu = 0.0;
-    let e = plan(&prof, &depth, &cam, &g, Some(&mask), &[], &opts).unwrap_err();
+    let e = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &opts,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("mu = 0"), "{e}");
     let mut opts = PlanOptions::default();
     opts.collide.step_deg = f64::NAN;
-    let e = plan(&prof, &depth, &cam, &g, Some(&mask), &[], &opts).unwrap_err();
+    let e = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &opts,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("step_deg"), "{e}");
 }

@@ -3,7 +3,7 @@
 use crate::grasp_common::*;
 use girth::collide::{CollideOptions, Scene};
 use girth::grasp::approach::approach_poses;
-use girth::grasp::plan::{PlanOptions, plan_in_scene};
+use girth::grasp::plan::{PlanInput, PlanOptions, plan_in_scene};
 use nalgebra::{Point3, Vector3};
 
 /// Segments 120 mm / 25 = 4.8 mm apart.
@@ -58,7 +58,19 @@ fn a_cylinder_beside_a_tall_wall_is_grasped_rolled_away_from_it() {
         &o.collide,
     )
     .unwrap();
-    let p = plan_in_scene(&prof, &depth, &cam, &g, &scene, &o);
+    let p = plan_in_scene(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: None,
+            container: &[],
+        },
+        &scene,
+        &o,
+    )
+    .unwrap();
     assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
     for gr in &p.grasps {
         let cl = &gr.clearance;
@@ -106,7 +118,19 @@ fn a_cylinder_beside_a_tall_wall_is_grasped_rolled_away_from_it() {
         }
     }
     // Without rolls no grasp is found: every candidate collides.
-    let p0 = plan_in_scene(&prof, &depth, &cam, &g, &scene, &opts(false, true));
+    let p0 = plan_in_scene(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: None,
+            container: &[],
+        },
+        &scene,
+        &opts(false, true),
+    )
+    .unwrap();
     assert!(p0.grasps.is_empty());
     assert_eq!(p0.rejected.collision, p.ranked.len());
 }
@@ -136,7 +160,19 @@ fn a_thin_rod_is_held_with_the_tcp_raised_so_the_finger_tips_clear_the_table() {
         &o.collide,
     )
     .unwrap();
-    let p = plan_in_scene(&prof, &depth, &cam, &g, &scene, &o);
+    let p = plan_in_scene(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: None,
+            container: &[],
+        },
+        &scene,
+        &o,
+    )
+    .unwrap();
     assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
     let pad_half = 0.01;
     for gr in &p.grasps {
@@ -157,7 +193,19 @@ fn a_thin_rod_is_held_with_the_tcp_raised_so_the_finger_tips_clear_the_table() {
         assert!(!scene.gripper_collides(&g, &cl.hand, cl.opening_m, 0.10 - cl.raise_m));
     }
     // At the section centre the tips are in the table on every pose tried: without raising, none.
-    let p0 = plan_in_scene(&prof, &depth, &cam, &g, &scene, &opts(true, false));
+    let p0 = plan_in_scene(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: None,
+            container: &[],
+        },
+        &scene,
+        &opts(true, false),
+    )
+    .unwrap();
     assert!(p0.grasps.is_empty());
     assert_eq!(p0.rejected.collision, p.ranked.len());
 }

@@ -28,7 +28,7 @@ fn info_json_has_the_issue_keys_with_the_data_sheet_values() {
         ("wsg50.urdf", 0.110, [0.020, 0.030], 80.0, 1.2),
     ] {
         let out = girth()
-            .args(["gripper", "info", "--json"])
+            .args(["gripper", "info", "--json", "-"])
             .arg(bundled(file))
             .output()
             .unwrap();
@@ -206,7 +206,7 @@ fn package_meshes_resolve_through_ros_package_path_and_the_flag() {
     let (urdf, ws) = package_fixture(tmp.path());
     let rpp = std::env::join_paths([tmp.path().join("nothing_here"), ws.join("src")]).unwrap();
     let out = girth()
-        .args(["gripper", "info", "--json"])
+        .args(["gripper", "info", "--json", "-"])
         .arg(&urdf)
         .env("ROS_PACKAGE_PATH", &rpp)
         .output()
@@ -222,7 +222,7 @@ fn package_meshes_resolve_through_ros_package_path_and_the_flag() {
         "{v}"
     );
     let out = girth()
-        .args(["gripper", "info", "--json", "--package-path"])
+        .args(["gripper", "info", "--json", "-", "--package-path"])
         .arg(&ws)
         .arg(&urdf)
         .output()

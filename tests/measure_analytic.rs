@@ -328,10 +328,9 @@ fn horizontal_and_vertical_rods_agree() {
 fn reruns_are_bit_identical() {
     let case = curved_rod_case();
     let r = case.render();
-    let mut a = run(&case, &r, true, ModeChoice::Auto, true);
-    let mut b = run(&case, &r, true, ModeChoice::Auto, true);
-    a.timings_ms = Default::default();
-    b.timings_ms = Default::default();
+    // Timings are not part of a profile, so two runs compare equal as they are.
+    let a = run(&case, &r, true, ModeChoice::Auto, true);
+    let b = run(&case, &r, true, ModeChoice::Auto, true);
     assert_eq!(
         serde_json::to_string(&a).unwrap(),
         serde_json::to_string(&b).unwrap()

@@ -21,6 +21,14 @@ pub fn camera_from_flags(
     }
 }
 
+/// A subcommand's report as the JSON girth prints: pretty, keys in alphabetical order.
+pub fn json_text(report: &impl serde::Serialize) -> anyhow::Result<String> {
+    // Through a `Value`, whose maps are sorted: every report's keys come out in one order.
+    Ok(serde_json::to_string_pretty(&serde_json::to_value(
+        report,
+    )?)?)
+}
+
 /// Writes each `(path, bytes)` to a temporary file beside its target, and only when all of them
 /// are written renames them into place, so a failure (of any one) leaves every earlier file intact.
 pub fn write_all_atomic(outputs: &[(&Path, &[u8])]) -> anyhow::Result<()> {

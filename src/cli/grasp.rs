@@ -18,7 +18,9 @@ use girth::measure::MeasureOptions;
 use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
 use girth::segment::Prompts;
 
-use super::common::{camera_from_flags, check_output_dir, image_bytes, write_all_atomic};
+use super::common::{
+    camera_from_flags, check_output_dir, image_bytes, json_text, write_all_atomic,
+};
 use super::measure::Mode;
 
 /// The ranking of candidates.
@@ -237,7 +239,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     };
     let report = grasp(&input, &target, &gripper, &opts)?;
 
-    let json = serde_json::to_string_pretty(&report.json())?;
+    let json = json_text(&report.json())?;
     let background = draw::background(input.rgb.as_ref(), &report.mask);
     // Encode every output in memory, then stage them all before renaming any into place.
     let mut outputs: Vec<(&Path, Vec<u8>)> = Vec::new();

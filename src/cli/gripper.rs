@@ -1,12 +1,14 @@
 //! `girth gripper info`: what girth reads from a gripper URDF.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::Context;
+use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
 use girth::gripper::package::search_path;
 use girth::gripper::{Gripper, UrdfOptions};
+
+use super::common::{check_output_dir, json_text, write_all_atomic};
 
 /// Gripper subcommands.
 #[derive(Debug, Subcommand)]
@@ -22,10 +24,12 @@ pub struct InfoArgs {
     /// The gripper's URDF (a bare hand, or a whole arm with the hand at its end).
     #[arg(value_name = "URDF")]
     urdf: PathBuf,
-    /// Print JSON: {"name", "min_width_m", "max_width_m", "finger_length_m", "pad_size_m",
-    /// "max_force_n", "mass_kg"} and more.
-    #[arg(long)]
-    json: bool,
+    /// Write the figures as JSON to this file, or to stdout with `-` (then nothing else is
+    /// printed): {"name", "min_width_m", "max_width_m", "finger_length_m", "pad_size_m",
+    /// "max_force_n", "mass_kg", "hand_link", "finger_links", "joints", "tcp_in_hand_link",
+    /// "warnings"}.
+    #[arg(long, value_name = "OUT|-")]
+    json: Option<String>,
     /// The link the hand frame is fixed to (default: found from the two fingers).
     #[arg(long, value_name = "NAME")]
     hand_link: Option<String>,
@@ -42,6 +46,20 @@ pub fn run(cmd: GripperCommand) -> anyhow::Result<ExitCode> {
 }
 
 fn info(a: InfoArgs) -> anyhow::Result<ExitCode> {
+    // `--json` used to be a bare flag (`gripper info --json URDF`); now it takes OUT|-, and a
+    // URDF given as its value is that old spelling, not a file to overwrite.
+    if let Some(j) = a.json.as_deref()
+        && Path::new(j)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+    {
+        bail!(
+            "--json takes OUT|- (a file to write, or - for stdout), and {j} looks like a URDF: write `--json - {j}`"
+        );
+    }
+    if let Some(j) = a.json.as_deref().filter(|j| *j != "-") {
+        check_output_dir(Path::new(j))?;
+    }
     let opts = UrdfOptions {
         hand_link: a.hand_link,
         package_paths: search_path(
@@ -54,36 +72,17 @@ fn info(a: InfoArgs) -> anyhow::Result<ExitCode> {
     for w in &g.warnings {
         eprintln!("girth: warning: {w}");
     }
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&info_json(&g))?);
-    } else {
-        print!("{}", info_text(&g));
+    let json = json_text(&g.info())?;
+    match a.json.as_deref() {
+        Some("-") => println!("{json}"),
+        Some(path) => {
+            write_all_atomic(&[(Path::new(path), json.as_bytes())])?;
+            print!("{}", info_text(&g));
+        }
+        None => print!("{}", info_text(&g)),
     }
     Ok(ExitCode::SUCCESS)
 }
-
-/// The JSON of `girth gripper info --json`.
-fn info_json(g: &Gripper) -> serde_json::Value {
-    let t = g.tcp_in_hand_link;
-    serde_json::json!({
-        "name": g.name,
-        "min_width_m": g.min_width_m,
-        "max_width_m": g.max_width_m,
-        "finger_length_m": g.finger_length_m,
-        "pad_size_m": g.pad_size_m,
-        "max_force_n": g.max_force_n,
-        "mass_kg": g.mass_kg,
-        "hand_link": g.hand_link,
-        "finger_links": [g.fingers[0].link, g.fingers[1].link],
-        "joints": g.joints,
-        "tcp_in_hand_link": {
-            "xyz_m": [t.translation.x, t.translation.y, t.translation.z],
-            "quat_xyzw": girth::math::quat_xyzw(&t.rotation),
-        },
-        "warnings": g.warnings,
-    })
-}
-
 fn info_text(g: &Gripper) -> String {
     let t = g.tcp_in_hand_link;
     let q = girth::math::quat_xyzw(&t.rotation);

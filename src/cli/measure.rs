@@ -4,12 +4,12 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use super::common::{camera_from_flags, image_bytes, write_all_atomic};
+use super::common::{camera_from_flags, image_bytes, json_text, write_all_atomic};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use girth::draw;
 use girth::io::{load_depth_png, load_mask_png, load_rgb};
-use girth::measure::{MeasureOptions, ModeChoice, Profile, measure, overlay};
+use girth::measure::{MeasureOptions, ModeChoice, ProfileReport, measure_timed, overlay};
 
 /// Skeleton construction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -80,29 +80,6 @@ pub struct MeasureArgs {
     overlay: Option<PathBuf>,
 }
 
-/// The JSON document: exactly the keys of the issue.
-pub fn profile_json(p: &Profile) -> serde_json::Value {
-    let segments: Vec<serde_json::Value> = p
-        .segments
-        .iter()
-        .map(|s| {
-            serde_json::json!({
-                "index": s.index, "p1": s.p1, "p2": s.p2, "depth_m": s.depth_m, "valid": s.valid,
-                "diameter_m": s.diameter_m, "midpoint_m": s.midpoint_m,
-            })
-        })
-        .collect();
-    serde_json::json!({
-        "mode": p.mode,
-        "segments": segments,
-        "diameters_m": p.diameters_m,
-        "length_m": p.length_m,
-        "volume_m3": p.volume_m3,
-        "centroid_m": p.centroid_m,
-        "timings_ms": p.timings_ms,
-    })
-}
-
 /// Runs `girth measure`.
 pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
     // Read and validate everything before writing anything.
@@ -136,14 +113,14 @@ pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
         section_correction: !args.no_section_correction,
         ..MeasureOptions::default()
     };
-    let profile = measure(&mask, &depth, &camera, &opts).with_context(|| {
+    let (profile, timings) = measure_timed(&mask, &depth, &camera, &opts).with_context(|| {
         format!(
             "measuring {} with {}",
             args.mask.display(),
             args.depth.display()
         )
     })?;
-    let json = serde_json::to_string_pretty(&profile_json(&profile))?;
+    let json = json_text(&ProfileReport::new(&profile, timings))?;
     let png = match &args.overlay {
         Some(path) => {
             let bg = draw::background(rgb.as_ref(), &mask);
@@ -174,7 +151,7 @@ pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
         profile.segments.len(),
         profile.length_m * 1e3,
         profile.volume_m3 * 1e6,
-        profile.timings_ms.total
+        timings.total
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -27,7 +27,7 @@ enum Command {
     Measure(measure::MeasureArgs),
     /// Rank parallel-jaw grasps on an object of an RGB-D frame for a gripper URDF.
     Grasp(Box<grasp::GraspArgs>),
-    /// Read a gripper URDF: `girth gripper info URDF [--json]`.
+    /// Read a gripper URDF: `girth gripper info URDF [--json OUT|-]`.
     #[command(subcommand)]
     Gripper(gripper::GripperCommand),
     /// CLUBS scenes: list them, or generate cluttered-box scenes with ground truth.

@@ -1,30 +1,90 @@
 //! `girth scene`: list CLUBS(-style) scenes and generate new ones.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};
+use serde::Serialize;
 
-use girth::io::clubs::{CalibrationSource, ClubsSensor, list_scenes, load_frame};
+use girth::io::clubs::{CalibrationSource, ClubsSensor, SceneFolder, list_scenes, load_frame};
 use girth::scene::SceneSpec;
+
+use super::common::{check_output_dir, json_text, write_all_atomic};
 
 /// Scene commands.
 #[derive(Debug, Subcommand)]
 pub enum SceneCommand {
     /// List the scenes, sensors and frames found under DIR (CLUBS or generated).
-    Ls {
-        /// A CLUBS root, a `box_scenes/` folder or one scene folder.
-        dir: PathBuf,
-        /// Folder of CLUBS calibration YAMLs (default: the built-in presets).
-        #[arg(long, value_name = "DIR")]
-        calib: Option<PathBuf>,
-        /// Also load every frame, checking every file (slower).
-        #[arg(long)]
-        check: bool,
-    },
+    Ls(LsArgs),
     /// Generate cluttered-box scenes in the CLUBS layout, with ground truth.
     Generate(GenerateArgs),
+}
+
+/// Flags of `girth scene ls`.
+#[derive(Debug, Args)]
+pub struct LsArgs {
+    /// A CLUBS root, a `box_scenes/` folder or one scene folder.
+    dir: PathBuf,
+    /// Folder of CLUBS calibration YAMLs for real CLUBS frames (default: the sensors' built-in
+    /// calibrations; generated frames carry their own camera).
+    #[arg(long, value_name = "DIR")]
+    calib_dir: Option<PathBuf>,
+    /// The old spelling of --calib-dir (a folder). `--calib` is a calibration YAML everywhere
+    /// else; here it is accepted only for a folder, with a warning.
+    #[arg(long, value_name = "DIR", hide = true, conflicts_with = "calib_dir")]
+    calib: Option<PathBuf>,
+    /// Also load every frame, checking every file (slower).
+    #[arg(long)]
+    check: bool,
+    /// Write the listing as JSON to this file, or to stdout with `-` (then nothing else is
+    /// printed): {"scenes": [{"name", "dir", "sensors": [{"sensor", "dir", "timestamps"}]}],
+    /// "frames", "checked": [{"scene", "sensor", "ts", "width_px", "height_px", "registered",
+    /// "valid_depth_fraction", "labels", "truth"}] (with --check)}.
+    #[arg(long, value_name = "OUT|-")]
+    json: Option<String>,
+}
+
+/// `girth scene ls --json`.
+#[derive(Debug, Serialize)]
+struct LsReport<'a> {
+    scenes: &'a [SceneFolder],
+    frames: usize,
+    checked: Vec<CheckedFrame>,
+}
+
+/// One frame loaded by `girth scene ls --check`.
+#[derive(Debug, Serialize)]
+struct CheckedFrame {
+    scene: String,
+    sensor: String,
+    ts: String,
+    width_px: u32,
+    height_px: u32,
+    registered: bool,
+    valid_depth_fraction: f64,
+    labels: usize,
+    truth: bool,
+}
+
+/// `girth scene generate --json`: one entry per scene.
+#[derive(Debug, Serialize)]
+struct GeneratedScene {
+    dir: PathBuf,
+    objects_drawn: usize,
+    objects_kept: usize,
+    timestamps: Vec<String>,
+    at_rest: bool,
+    max_penetration_m: f64,
+    timings_s: GenerateTimings,
+}
+
+/// Wall-clock and simulated times of one generated scene, seconds.
+#[derive(Debug, Serialize)]
+struct GenerateTimings {
+    settle_simulated: f64,
+    settle_wall: f64,
+    render_wall: f64,
 }
 
 /// Flags of `girth scene generate`.
@@ -48,6 +108,11 @@ pub struct GenerateArgs {
     /// Camera views per scene.
     #[arg(long, value_name = "N", default_value_t = 1)]
     frames: usize,
+    /// Write what was generated as JSON to this file, or to stdout with `-` (then nothing else
+    /// is printed): [{"dir", "objects_drawn", "objects_kept", "timestamps", "at_rest",
+    /// "max_penetration_m", "timings_s": {"settle_simulated", "settle_wall", "render_wall"}}].
+    #[arg(long, value_name = "OUT|-")]
+    json: Option<String>,
 }
 
 /// Sensors.
@@ -86,84 +151,174 @@ fn parse_range(s: &str) -> Result<(usize, usize), String> {
 /// Runs a scene command.
 pub fn run(cmd: SceneCommand) -> anyhow::Result<ExitCode> {
     match cmd {
-        SceneCommand::Ls { dir, calib, check } => {
-            let scenes = list_scenes(&dir)?;
-            if scenes.is_empty() {
-                println!("no scenes under {}", dir.display());
-                return Ok(ExitCode::from(1));
-            }
-            let src = calib.map_or(CalibrationSource::Presets, CalibrationSource::Dir);
-            let mut frames = 0;
-            for s in &scenes {
-                for sf in &s.sensors {
-                    let first = sf.timestamps.first().map_or("-", String::as_str);
-                    let last = sf.timestamps.last().map_or("-", String::as_str);
-                    println!(
-                        "{}\t{}\t{} frames\t{first}..{last}",
-                        s.name,
-                        sf.sensor,
-                        sf.timestamps.len()
-                    );
-                    frames += sf.timestamps.len();
-                    if check {
-                        for ts in &sf.timestamps {
-                            let f = load_frame(&sf.dir, ts, &src)
-                                .with_context(|| format!("frame {ts} of {}", sf.dir.display()))?;
-                            let (w, h) = f.depth.dimensions();
-                            let n = f.labels.as_ref().map_or(0, Vec::len);
-                            println!(
-                                "  {ts}\t{w}x{h}\t{} depth, {:.0} % valid\t{n} labels\t{}",
-                                if f.registered {
-                                    "registered"
-                                } else {
-                                    "unregistered"
-                                },
-                                100.0 * f.depth.valid_count() as f64 / f64::from(w * h),
-                                if f.truth.is_some() {
-                                    "truth"
-                                } else {
-                                    "no truth"
-                                }
-                            );
-                        }
-                    }
-                }
-            }
-            println!("{} scenes, {frames} frames", scenes.len());
-            Ok(ExitCode::SUCCESS)
+        SceneCommand::Ls(a) => ls(a),
+        SceneCommand::Generate(a) => generate(a),
+    }
+}
+
+fn ls(a: LsArgs) -> anyhow::Result<ExitCode> {
+    let calib_dir = match (a.calib_dir, a.calib) {
+        (Some(d), _) => Some(d),
+        (None, Some(c)) if c.is_dir() => {
+            eprintln!(
+                "girth: warning: `scene ls --calib DIR` is now `--calib-dir DIR` (--calib is a calibration YAML)"
+            );
+            Some(c)
         }
-        SceneCommand::Generate(a) => {
-            if a.scenes == 0 {
-                bail!("--scenes must be at least 1");
-            }
-            let sensor = match a.sensor {
-                SensorArg::RealsenseD415 => ClubsSensor::RealsenseD415,
-                SensorArg::RealsenseD435 => ClubsSensor::RealsenseD435,
-                SensorArg::Primesense => ClubsSensor::Primesense,
-            };
-            let spec = SceneSpec {
-                sensor,
-                objects_min: a.objects.0,
-                objects_max: a.objects.1,
-                frames: a.frames,
-                ..SceneSpec::default()
-            };
-            let reports = girth::scene::generate(&a.out, a.scenes, a.seed, &spec)?;
-            for r in reports {
+        (None, Some(c)) => bail!(
+            "--calib {}: scene ls reads a folder of calibration YAMLs, give it as --calib-dir DIR",
+            c.display()
+        ),
+        (None, None) => None,
+    };
+    if let Some(j) = a.json.as_deref().filter(|j| *j != "-") {
+        check_output_dir(Path::new(j))?;
+    }
+    let quiet = a.json.as_deref() == Some("-");
+    let scenes = list_scenes(&a.dir)?;
+    if scenes.is_empty() {
+        if !quiet {
+            println!("no scenes under {}", a.dir.display());
+        }
+        write_json(
+            a.json.as_deref(),
+            &LsReport {
+                scenes: &scenes,
+                frames: 0,
+                checked: vec![],
+            },
+        )?;
+        return Ok(ExitCode::from(1));
+    }
+    let src = calib_dir.map_or(CalibrationSource::Presets, CalibrationSource::Dir);
+    let mut frames = 0;
+    let mut checked = Vec::new();
+    for s in &scenes {
+        for sf in &s.sensors {
+            let first = sf.timestamps.first().map_or("-", String::as_str);
+            let last = sf.timestamps.last().map_or("-", String::as_str);
+            if !quiet {
                 println!(
-                    "{}\t{} of {} objects in the box\tframes {}\tsettle {:.2} s simulated in {:.2} s{}, max penetration {:.2} mm\trender+write {:.2} s",
-                    r.dir.display(),
-                    r.objects_kept,
-                    r.objects_drawn,
-                    r.timestamps.join(","),
-                    r.settle_sim_s,
-                    r.settle_wall_s,
-                    if r.at_rest { "" } else { " (NOT at rest)" },
-                    r.max_penetration_m * 1e3,
-                    r.render_wall_s
+                    "{}\t{}\t{} frames\t{first}..{last}",
+                    s.name,
+                    sf.sensor,
+                    sf.timestamps.len()
                 );
             }
-            Ok(ExitCode::SUCCESS)
+            frames += sf.timestamps.len();
+            if a.check {
+                for ts in &sf.timestamps {
+                    let f = load_frame(&sf.dir, ts, &src)
+                        .with_context(|| format!("frame {ts} of {}", sf.dir.display()))?;
+                    let (w, h) = f.depth.dimensions();
+                    let n = f.labels.as_ref().map_or(0, Vec::len);
+                    let valid = f.depth.valid_count() as f64 / f64::from(w * h);
+                    if !quiet {
+                        println!(
+                            "  {ts}\t{w}x{h}\t{} depth, {:.0} % valid\t{n} labels\t{}",
+                            if f.registered {
+                                "registered"
+                            } else {
+                                "unregistered"
+                            },
+                            100.0 * valid,
+                            if f.truth.is_some() {
+                                "truth"
+                            } else {
+                                "no truth"
+                            }
+                        );
+                    }
+                    checked.push(CheckedFrame {
+                        scene: s.name.clone(),
+                        sensor: sf.sensor.clone(),
+                        ts: ts.clone(),
+                        width_px: w,
+                        height_px: h,
+                        registered: f.registered,
+                        valid_depth_fraction: valid,
+                        labels: n,
+                        truth: f.truth.is_some(),
+                    });
+                }
+            }
         }
     }
+    if !quiet {
+        println!("{} scenes, {frames} frames", scenes.len());
+    }
+    write_json(
+        a.json.as_deref(),
+        &LsReport {
+            scenes: &scenes,
+            frames,
+            checked,
+        },
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--json OUT|-`: the report to the file, or to stdout.
+fn write_json(json: Option<&str>, report: &impl Serialize) -> anyhow::Result<()> {
+    match json {
+        Some("-") => println!("{}", json_text(report)?),
+        Some(path) => write_all_atomic(&[(Path::new(path), json_text(report)?.as_bytes())])?,
+        None => {}
+    }
+    Ok(())
+}
+
+fn generate(a: GenerateArgs) -> anyhow::Result<ExitCode> {
+    if a.scenes == 0 {
+        bail!("--scenes must be at least 1");
+    }
+    if let Some(j) = a.json.as_deref().filter(|j| *j != "-") {
+        check_output_dir(Path::new(j))?;
+    }
+    let sensor = match a.sensor {
+        SensorArg::RealsenseD415 => ClubsSensor::RealsenseD415,
+        SensorArg::RealsenseD435 => ClubsSensor::RealsenseD435,
+        SensorArg::Primesense => ClubsSensor::Primesense,
+    };
+    let spec = SceneSpec {
+        sensor,
+        objects_min: a.objects.0,
+        objects_max: a.objects.1,
+        frames: a.frames,
+        ..SceneSpec::default()
+    };
+    let reports = girth::scene::generate(&a.out, a.scenes, a.seed, &spec)?;
+    let quiet = a.json.as_deref() == Some("-");
+    let mut json = Vec::new();
+    for r in reports {
+        if !quiet {
+            println!(
+                "{}\t{} of {} objects in the box\tframes {}\tsettle {:.2} s simulated in {:.2} s{}, max penetration {:.2} mm\trender+write {:.2} s",
+                r.dir.display(),
+                r.objects_kept,
+                r.objects_drawn,
+                r.timestamps.join(","),
+                r.settle_sim_s,
+                r.settle_wall_s,
+                if r.at_rest { "" } else { " (NOT at rest)" },
+                r.max_penetration_m * 1e3,
+                r.render_wall_s
+            );
+        }
+        json.push(GeneratedScene {
+            dir: r.dir,
+            objects_drawn: r.objects_drawn,
+            objects_kept: r.objects_kept,
+            timestamps: r.timestamps,
+            at_rest: r.at_rest,
+            max_penetration_m: r.max_penetration_m,
+            timings_s: GenerateTimings {
+                settle_simulated: r.settle_sim_s,
+                settle_wall: r.settle_wall_s,
+                render_wall: r.render_wall_s,
+            },
+        });
+    }
+    write_json(a.json.as_deref(), &json)?;
+    Ok(ExitCode::SUCCESS)
 }

@@ -2,7 +2,7 @@
 
 use crate::camera::Camera;
 use crate::io::DepthMap;
-use crate::measure::{Profile, SkeletonMode, Timings};
+use crate::measure::{Profile, SkeletonMode};
 
 pub(crate) fn empty_profile(z: f64) -> Profile {
     Profile {
@@ -14,7 +14,6 @@ pub(crate) fn empty_profile(z: f64) -> Profile {
         centroid_m: [0.0, 0.0, z],
         skeleton_px: vec![],
         outline_px: vec![],
-        timings_ms: Timings::default(),
     }
 }
 

@@ -405,7 +405,7 @@ fn contact_normal(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::measure::{SkeletonMode, Timings};
+    use crate::measure::SkeletonMode;
 
     /// A box top at 0.6 m spanning pixels 565..=715 across row 360; with `wall`, its last 15 px
     /// before the right edge are a side wall whose outward normal `(sin 60°, 0, −cos 60°)` makes
@@ -453,7 +453,6 @@ mod tests {
             centroid_m: [mid.x, mid.y, mid.z],
             skeleton_px: vec![[640.0, 360.0]],
             outline_px: outline,
-            timings_ms: Timings::default(),
         };
         (cam, depth, prof)
     }

@@ -1,8 +1,27 @@
 //! Ranked, collision-checked grasps for one object: candidates → score → collide → top k.
 //!
-//! ```text
-//! let plan = grasp::plan::plan(&profile, &depth, &camera, &gripper, Some(&mask), &[], &PlanOptions::default())?;
-//! serde_json::to_writer(out, &plan.json())?;
+//! ```
+//! use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+//! use girth::gripper::Gripper;
+//! use girth::testing::analytic::cylinder_case;
+//! use girth::measure::{MeasureOptions, measure};
+//! // A 30 mm cylinder 0.6 m away, in front of a plane, and GraspNet's three-box gripper.
+//! let case = cylinder_case(30.0);
+//! let r = case.render();
+//! let profile = measure(&r.mask, &r.depth, &case.camera, &MeasureOptions::default()).unwrap();
+//! let hand = Gripper::parallel_boxes("box", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+//! let input = PlanInput {
+//!     profile: &profile,
+//!     depth: &r.depth,
+//!     camera: &case.camera,
+//!     gripper: &hand,
+//!     target: Some(&r.mask),
+//!     container: &[],
+//! };
+//! let plan = plan(&input, &PlanOptions::default()).unwrap();
+//! let best = &plan.grasps[0];
+//! assert_eq!(best.rank, 1);
+//! assert!((best.scored.candidate.width_m - 0.030).abs() < 1e-3); // across the cylinder
 //! ```
 //!
 //! The scorer ranks every candidate that passes the width and friction gates; the collision check
@@ -24,6 +43,23 @@ use crate::gripper::Gripper;
 use crate::io::DepthMap;
 use crate::math::quat_xyzw;
 use crate::measure::Profile;
+
+/// What the planner plans on: one measured object in its frame, and the gripper.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanInput<'a> {
+    /// The measured object.
+    pub profile: &'a Profile,
+    /// The frame's depth map (metres), registered to the object's mask.
+    pub depth: &'a DepthMap,
+    /// The camera of `depth`.
+    pub camera: &'a Camera,
+    /// The gripper.
+    pub gripper: &'a Gripper,
+    /// The object's mask: its pixels (dilated) are cut from the collision mesh.
+    pub target: Option<&'a GrayImage>,
+    /// The container's boxes, camera frame.
+    pub container: &'a [ContainerBox],
+}
 
 /// Everything the planner can be told.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -60,8 +96,6 @@ pub struct Plan {
     pub rejected: Rejected,
     /// Segment indices of the candidates checked and found without a collision-free approach.
     pub collided: Vec<usize>,
-    /// Wall-clock time of the stages.
-    pub timings_ms: PlanTimings,
 }
 
 /// Wall-clock time of the planner's stages, milliseconds.
@@ -136,16 +170,27 @@ impl Plan {
     }
 }
 
-/// Plans grasps on a scene already built (reuse it for several objects' checks in one frame only
-/// when they share the target; the target's pixels are cut from the mesh).
+/// Plans grasps on a scene already built, after [`PlanOptions::validate`] (reuse a scene for
+/// several objects' checks in one frame only when they share the target, whose pixels are cut
+/// from the mesh). `input.target` and `input.container` are not used: the scene holds them.
 pub fn plan_in_scene(
-    profile: &Profile,
-    depth: &DepthMap,
-    camera: &Camera,
-    gripper: &Gripper,
+    input: &PlanInput,
     scene: &Scene,
     opts: &PlanOptions,
-) -> Plan {
+) -> Result<Plan, CollideError> {
+    opts.validate(input.gripper)?;
+    Ok(plan_checked(input, scene, opts).0)
+}
+
+/// [`plan_in_scene`] on options already validated, with its timings.
+fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, PlanTimings) {
+    let PlanInput {
+        profile,
+        depth,
+        camera,
+        gripper,
+        ..
+    } = *input;
     let t0 = Instant::now();
     let cands = candidates(profile, depth, camera);
     let scoring = score(&cands, profile, gripper, &opts.score);
@@ -176,17 +221,18 @@ pub fn plan_in_scene(
             }
         })
         .collect();
-    Plan {
+    let plan = Plan {
         candidates: cands,
         ranked: scoring.ranked,
         grasps,
         rejected,
         collided,
-        timings_ms: PlanTimings {
-            grasp: (t1 - t0).as_secs_f64() * 1e3,
-            collide: t1.elapsed().as_secs_f64() * 1e3,
-        },
-    }
+    };
+    let timings = PlanTimings {
+        grasp: (t1 - t0).as_secs_f64() * 1e3,
+        collide: t1.elapsed().as_secs_f64() * 1e3,
+    };
+    (plan, timings)
 }
 
 impl PlanOptions {
@@ -228,32 +274,31 @@ impl PlanOptions {
     }
 }
 
-/// Builds the scene (depth mesh minus `target`, plus `container`) and plans grasps on it, after
-/// [`PlanOptions::validate`].
-#[allow(clippy::too_many_arguments)]
-pub fn plan(
-    profile: &Profile,
-    depth: &DepthMap,
-    camera: &Camera,
-    gripper: &Gripper,
-    target: Option<&GrayImage>,
-    container: &[ContainerBox],
+/// Builds the scene (depth mesh minus `input.target`, plus `input.container`) and plans grasps on
+/// it, after [`PlanOptions::validate`]. See the module docs for an example.
+pub fn plan(input: &PlanInput, opts: &PlanOptions) -> Result<Plan, CollideError> {
+    plan_timed(input, opts).map(|(p, _)| p)
+}
+
+/// [`plan`], with the wall-clock time of its stages.
+pub fn plan_timed(
+    input: &PlanInput,
     opts: &PlanOptions,
-) -> Result<Plan, CollideError> {
-    opts.validate(gripper)?;
+) -> Result<(Plan, PlanTimings), CollideError> {
+    opts.validate(input.gripper)?;
     let t0 = Instant::now();
     let scene = Scene::from_depth(
-        depth,
-        camera,
-        profile,
-        gripper,
-        target,
-        container,
+        input.depth,
+        input.camera,
+        input.profile,
+        input.gripper,
+        input.target,
+        input.container,
         &opts.scene,
         &opts.collide,
     )?;
     let build_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let mut p = plan_in_scene(profile, depth, camera, gripper, &scene, opts);
-    p.timings_ms.collide += build_ms;
-    Ok(p)
+    let (p, mut timings) = plan_checked(input, &scene, opts);
+    timings.collide += build_ms;
+    Ok((p, timings))
 }

@@ -314,7 +314,7 @@ impl ClubsSensor {
 }
 
 /// One sensor folder of a scene and its frames.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SensorFolder {
     /// Sensor name (the folder's name).
     pub sensor: String,
@@ -325,7 +325,7 @@ pub struct SensorFolder {
 }
 
 /// A scene folder.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SceneFolder {
     /// Path relative to the listed root (e.g. `box_scenes/box_1`).
     pub name: String,

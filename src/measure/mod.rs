@@ -25,6 +25,9 @@ pub mod section;
 pub mod skeleton;
 
 pub use overlay::overlay;
+pub use report::{ProfileReport, SegmentReport};
+
+mod report;
 
 /// Errors of the measuring core.
 #[derive(Debug, thiserror::Error)]
@@ -124,13 +127,35 @@ impl Default for MeasureOptions {
 /// segments with depth, diameters, length, volume and centroid (see the submodules).
 ///
 /// `mask` and `depth` must be the same size and registered (the same camera). Deterministic: the
-/// same input gives the same profile bit for bit, apart from `timings_ms`.
+/// same input gives the same profile bit for bit ([`measure_timed`] also says how long each
+/// stage took).
+///
+/// ```
+/// use girth::testing::analytic::cylinder_case;
+/// use girth::measure::{MeasureOptions, measure};
+/// // A 30 mm × 200 mm cylinder 0.6 m in front of a 1280×720 camera, exact depth.
+/// let case = cylinder_case(30.0);
+/// let r = case.render();
+/// let p = measure(&r.mask, &r.depth, &case.camera, &MeasureOptions::default()).unwrap();
+/// assert!((p.median_diameter_m().unwrap() - 0.030).abs() < 0.3e-3);
+/// assert!((p.length_m - 0.200).abs() < 2e-3);
+/// ```
 pub fn measure(
     mask: &Mask,
     depth: &DepthMap,
     camera: &Camera,
     opts: &MeasureOptions,
 ) -> Result<Profile, MeasureError> {
+    measure_timed(mask, depth, camera, opts).map(|(p, _)| p)
+}
+
+/// [`measure`], with the wall-clock time of each stage.
+pub fn measure_timed(
+    mask: &Mask,
+    depth: &DepthMap,
+    camera: &Camera,
+    opts: &MeasureOptions,
+) -> Result<(Profile, Timings), MeasureError> {
     let t0 = Instant::now();
     if mask.dimensions() != depth.dimensions() {
         return Err(MeasureError::SizeMismatch {
@@ -181,7 +206,7 @@ pub fn measure(
     })?;
     let t3 = Instant::now();
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
-    Ok(Profile {
+    let profile = Profile {
         mode,
         segments,
         diameters_m: summary.diameters_m,
@@ -190,13 +215,14 @@ pub fn measure(
         centroid_m: summary.centroid_m,
         skeleton_px: skel,
         outline_px: clean.polygon,
-        timings_ms: Timings {
-            mask: ms(t0, t1),
-            skeleton: ms(t1, t2),
-            segments: ms(t2, t3),
-            total: ms(t0, t3),
-        },
-    })
+    };
+    let timings = Timings {
+        mask: ms(t0, t1),
+        skeleton: ms(t1, t2),
+        segments: ms(t2, t3),
+        total: ms(t0, t3),
+    };
+    Ok((profile, timings))
 }
 
 /// How the skeleton is built.
@@ -274,8 +300,6 @@ pub struct Profile {
     pub skeleton_px: Vec<[f64; 2]>,
     /// The clean-up's boundary polygon, px `[x, y]`.
     pub outline_px: Vec<[f64; 2]>,
-    /// Stage timings.
-    pub timings_ms: Timings,
 }
 
 impl Profile {

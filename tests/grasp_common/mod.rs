@@ -6,7 +6,7 @@
 use girth::camera::Camera;
 use girth::gripper::Gripper;
 use girth::io::{DepthMap, Mask};
-use girth::measure::{Profile, Segment, SkeletonMode, Timings};
+use girth::measure::{Profile, Segment, SkeletonMode};
 use nalgebra::{Point2, Point3};
 
 /// Table plane depth, metres.
@@ -202,7 +202,6 @@ pub fn profile(cam: &Camera, object: &Revolution, n: usize) -> Profile {
         skeleton_px: segments.iter().map(|s| s.skeleton_px).collect(),
         outline_px: outline,
         segments,
-        timings_ms: Timings::default(),
     }
 }
 

@@ -1,0 +1,71 @@
+//! The JSON of `girth measure`, as one serialisable value.
+
+use serde::Serialize;
+
+use super::{Profile, SkeletonMode, Timings};
+
+/// One segment as `girth measure --json` writes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentReport {
+    /// Position in the profile, bottom to top.
+    pub index: usize,
+    /// One end, px (sub-pixel).
+    pub p1: [f64; 2],
+    /// The other end, px.
+    pub p2: [f64; 2],
+    /// Median depth either side, metres, when both sides have depth.
+    pub depth_m: Option<[f64; 2]>,
+    /// Whether the segment has a diameter.
+    pub valid: bool,
+    /// Diameter, metres.
+    pub diameter_m: Option<f64>,
+    /// Centre of the fitted cross-section (on the axis), camera frame, metres.
+    pub midpoint_m: Option<[f64; 3]>,
+}
+
+/// The document of `girth measure --json`: `{"mode", "segments", "diameters_m", "length_m",
+/// "volume_m3", "centroid_m", "timings_ms"}`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProfileReport {
+    /// The skeleton construction used.
+    pub mode: SkeletonMode,
+    /// Every segment, bottom to top.
+    pub segments: Vec<SegmentReport>,
+    /// Valid diameters, bottom to top, metres.
+    pub diameters_m: Vec<f64>,
+    /// Length, metres.
+    pub length_m: f64,
+    /// Volume, m³.
+    pub volume_m3: f64,
+    /// Centre of the volume, camera frame, metres.
+    pub centroid_m: [f64; 3],
+    /// Stage timings, milliseconds.
+    pub timings_ms: Timings,
+}
+
+impl ProfileReport {
+    /// The report of a measurement and its timings.
+    pub fn new(p: &Profile, timings_ms: Timings) -> Self {
+        Self {
+            mode: p.mode,
+            segments: p
+                .segments
+                .iter()
+                .map(|s| SegmentReport {
+                    index: s.index,
+                    p1: s.p1,
+                    p2: s.p2,
+                    depth_m: s.depth_m,
+                    valid: s.valid,
+                    diameter_m: s.diameter_m,
+                    midpoint_m: s.midpoint_m,
+                })
+                .collect(),
+            diameters_m: p.diameters_m.clone(),
+            length_m: p.length_m,
+            volume_m3: p.volume_m3,
+            centroid_m: p.centroid_m,
+            timings_ms,
+        }
+    }
+}
