@@ -141,7 +141,11 @@ impl Distortion {
 }
 
 /// A pinhole camera with Brown–Conrady distortion, in pixels.
+///
+/// Deserialising one (from any serde format) goes through [`Camera::validated`], as building one
+/// in code does.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "CameraFields")]
 pub struct Camera {
     /// Focal length along x, px (`K[0][0]`).
     pub fx: f64,
@@ -157,6 +161,35 @@ pub struct Camera {
     pub height: Option<u32>,
     /// Lens distortion.
     pub dist: Distortion,
+}
+
+/// A [`Camera`]'s fields as read, before validation.
+#[derive(Deserialize)]
+struct CameraFields {
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    width: Option<u32>,
+    height: Option<u32>,
+    dist: Distortion,
+}
+
+impl TryFrom<CameraFields> for Camera {
+    type Error = CameraError;
+
+    fn try_from(c: CameraFields) -> Result<Self, CameraError> {
+        Camera {
+            fx: c.fx,
+            fy: c.fy,
+            cx: c.cx,
+            cy: c.cy,
+            width: c.width,
+            height: c.height,
+            dist: c.dist,
+        }
+        .validated(None)
+    }
 }
 
 /// Pixel tolerance of [`Camera::undistort_pixel`]: the undistorted point re-distorts to within this.
@@ -536,6 +569,22 @@ impl ClubsCalibration {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_deserialised_camera_is_validated_as_one_built_in_code() {
+        let good =
+            serde_json::to_string(&Camera::pinhole(900.0, 900.0, 640.0, 360.0).unwrap()).unwrap();
+        let back: Camera = serde_json::from_str(&good).unwrap();
+        assert_eq!(back.fx, 900.0);
+        let bad = good.replace("\"fx\":900.0", "\"fx\":-1.0");
+        assert_ne!(bad, good);
+        let e = serde_json::from_str::<Camera>(&bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("fx"), "{e}");
+        let zero = good.replace("\"width\":null", "\"width\":0");
+        assert!(serde_json::from_str::<Camera>(&zero).is_err());
+    }
 
     fn strong() -> Camera {
         Camera::pinhole(900.0, 940.0, 640.0, 360.0)

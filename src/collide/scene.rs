@@ -254,6 +254,14 @@ impl Scene {
                 depth_h: h,
             });
         }
+        let approach_m = collide_opts.approach_m;
+        if !(approach_m.is_finite() && approach_m >= 0.0) {
+            return Err(CollideError::BadOption {
+                field: "approach_m",
+                value: approach_m,
+                why: "must be finite and ≥ 0",
+            });
+        }
         for (field, value) in [
             ("cell_m", scene_opts.cell_m),
             ("max_jump", scene_opts.max_jump),

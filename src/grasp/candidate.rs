@@ -354,7 +354,7 @@ fn boundary_normal(
 /// The depth map's surface normal at pixel `q` (facing the camera), from central differences of
 /// back-projected neighbours; `None` when any neighbour lacks depth or jumps by more than 5 %.
 fn depth_normal(depth: &DepthMap, camera: &Camera, q: Point2<f64>) -> Option<Unit<Vector3<f64>>> {
-    let (x, y) = (q.x.round() as i64, q.y.round() as i64);
+    let (x, y) = crate::io::image::pixel_of(q.x, q.y)?;
     let z0 = f64::from(depth.get(x, y)?);
     let at = |dx: i64, dy: i64| -> Option<Point3<f64>> {
         let z = f64::from(depth.get(x + dx, y + dy)?);

@@ -159,7 +159,13 @@ pub fn friction_margin(c: &Candidate, mu: f64) -> f64 {
     // Finger 0 pushes along the line 0 → 1 against inward normal −n0; finger 1 the other way.
     let t0 = line.angle(&(-c.normals[0]));
     let t1 = (-line).angle(&(-c.normals[1]));
-    1.0 - t0.max(t1) / mu.atan()
+    // `f64::max` drops a NaN: a side whose angle is not a number must make the margin NaN.
+    let worst = if t0.is_nan() || t1.is_nan() {
+        f64::NAN
+    } else {
+        t0.max(t1)
+    };
+    1.0 - worst / mu.atan()
 }
 
 /// Distance from the line through the contacts to a point, metres.
@@ -214,11 +220,14 @@ pub fn score(
     let mut rejected = Rejected::default();
     let mut pass = Vec::with_capacity(cands.len());
     for (i, c) in cands.iter().enumerate() {
-        if c.width_m > gripper.max_width_m {
+        // Each gate is written so that a NaN fails it: a width or margin that is not a number
+        // is no evidence that a grasp holds.
+        let margin = friction_margin(c, opts.mu);
+        if c.width_m.is_nan() || c.width_m > gripper.max_width_m {
             rejected.too_wide += 1;
         } else if c.width_m < gripper.min_width_m {
             rejected.too_narrow += 1;
-        } else if friction_margin(c, opts.mu) < 0.0 {
+        } else if margin.is_nan() || margin < 0.0 {
             rejected.friction += 1;
         } else {
             pass.push(i);
@@ -452,6 +461,63 @@ mod tests {
             d.reverse();
             proptest::prop_assert!(waists(&d, 0.08, 0.002).iter().all(|w| !w));
         }
+    }
+
+    /// A candidate across a 30 mm section at 0.6 m, contacts on ±x, normals outward.
+    fn across(width_m: f64, tilt: f64) -> Candidate {
+        use crate::grasp::candidate::NormalSource;
+        let h = width_m / 2.0;
+        let n = |s: f64| Unit::new_normalize(Vector3::new(s, tilt, 0.0));
+        Candidate {
+            segment_index: 0,
+            axis_position_m: 0.0,
+            centre_m: nalgebra::Point3::new(0.0, 0.0, 0.6),
+            contacts_m: [
+                nalgebra::Point3::new(-h, 0.0, 0.6),
+                nalgebra::Point3::new(h, 0.0, 0.6),
+            ],
+            contacts_px: [[600.0, 360.0], [680.0, 360.0]],
+            normals: [n(-1.0), n(1.0)],
+            normal_sources: [NormalSource::Model; 2],
+            closing: Vector3::x_axis(),
+            axis: Vector3::y_axis(),
+            view: Vector3::z_axis(),
+            approach: Vector3::z_axis(),
+            width_m,
+        }
+    }
+
+    fn empty_profile() -> Profile {
+        Profile {
+            mode: crate::measure::SkeletonMode::General,
+            segments: vec![],
+            diameters_m: vec![0.03],
+            length_m: 0.1,
+            volume_m3: 1e-4,
+            centroid_m: [0.0, 0.0, 0.6],
+            skeleton_px: vec![],
+            outline_px: vec![],
+        }
+    }
+
+    #[test]
+    fn a_nan_width_or_margin_fails_its_gate() {
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let opts = ScoreOptions::default();
+        let ok = across(0.03, 0.0);
+        assert!(friction_margin(&ok, opts.mu) > 0.99);
+        let mut nan_normal = across(0.03, 0.0);
+        nan_normal.normals[0] = Unit::new_unchecked(Vector3::new(f64::NAN, 0.0, 0.0));
+        assert!(friction_margin(&nan_normal, opts.mu).is_nan());
+        let steep = across(0.03, 2.0); // normals 63° off the grasp line: outside atan 0.5
+        let s = score(
+            &[ok, across(f64::NAN, 0.0), nan_normal, steep],
+            &empty_profile(),
+            &g,
+            &opts,
+        );
+        assert_eq!(s.ranked.len(), 1, "only the finite, antipodal grasp passes");
+        assert_eq!((s.rejected.too_wide, s.rejected.friction), (1, 2));
     }
 
     #[test]

@@ -128,10 +128,11 @@ impl DepthMap {
         (d.is_finite() && d > 0.0).then_some(d)
     }
 
-    /// Depth at the pixel nearest to a sub-pixel position.
+    /// Depth at the pixel nearest to a sub-pixel position (`None` for a NaN or infinite one,
+    /// which names no pixel).
     #[inline]
     pub fn get_nearest(&self, x: f64, y: f64) -> Option<f32> {
-        self.get(x.round() as i64, y.round() as i64)
+        pixel_of(x, y).and_then(|(x, y)| self.get(x, y))
     }
 
     /// Sets the depth at `(x, y)` (metres; 0 = missing). Ignored outside the image.
@@ -291,9 +292,25 @@ where
     })
 }
 
+/// The pixel nearest to a sub-pixel position, or `None` when either coordinate is not finite (a
+/// NaN cast to an integer would be pixel 0).
+#[inline]
+pub fn pixel_of(x: f64, y: f64) -> Option<(i64, i64)> {
+    (x.is_finite() && y.is_finite()).then(|| (x.round() as i64, y.round() as i64))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_nan_position_names_no_pixel() {
+        let d = DepthMap::from_metres(2, 2, vec![0.5; 4]);
+        assert_eq!(d.get_nearest(0.2, 0.4), Some(0.5));
+        assert_eq!(d.get_nearest(f64::NAN, 0.0), None);
+        assert_eq!(d.get_nearest(0.0, f64::INFINITY), None);
+        assert_eq!(pixel_of(f64::NAN, 1.0), None);
+    }
 
     #[test]
     fn depth_round_trips_through_png_at_its_scale() {

@@ -60,7 +60,7 @@ impl CleanMask {
     /// Whether the pixel nearest to a sub-pixel position is in the object.
     #[inline]
     pub fn contains_f(&self, x: f64, y: f64) -> bool {
-        self.contains(x.round() as i64, y.round() as i64)
+        crate::io::image::pixel_of(x, y).is_some_and(|(x, y)| self.contains(x, y))
     }
 
     /// The cleaned mask at full size (for overlays and tests).

@@ -44,6 +44,16 @@ pub enum SegmentError {
         /// How far around it was searched.
         radius_px: u32,
     },
+    /// A segmenter's option is out of range.
+    #[error("segmenter option {field} = {value} is invalid ({why})")]
+    BadOption {
+        /// The option.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        why: &'static str,
+    },
     /// The colour image and the depth map differ in size.
     #[error(transparent)]
     Size(#[from] crate::io::IoError),

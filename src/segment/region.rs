@@ -46,6 +46,21 @@ impl Default for RegionSegmenter {
 }
 
 impl RegionSegmenter {
+    /// Checks the fields: `jump_m` and `colour_step` finite and > 0, `jump_rel` finite and ≥ 0
+    /// (a NaN barrier would let every step through, or none).
+    pub fn validate(&self) -> Result<(), SegmentError> {
+        let bad = |field, value, why| Err(SegmentError::BadOption { field, value, why });
+        for (field, value) in [("jump_m", self.jump_m), ("colour_step", self.colour_step)] {
+            if !(value.is_finite() && value > 0.0) {
+                return bad(field, value, "must be finite and > 0");
+            }
+        }
+        if !(self.jump_rel.is_finite() && self.jump_rel >= 0.0) {
+            return bad("jump_rel", self.jump_rel, "must be finite and ≥ 0");
+        }
+        Ok(())
+    }
+
     fn seed(&self, depth: &DepthMap, p: [f64; 2]) -> Result<(u32, u32), SegmentError> {
         let (w, h) = depth.dimensions();
         if !(p[0] >= -0.5 && p[1] >= -0.5 && p[0] < f64::from(w) - 0.5 && p[1] < f64::from(h) - 0.5)
@@ -92,6 +107,7 @@ impl Segmenter for RegionSegmenter {
         depth: &DepthMap,
         prompts: &Prompts,
     ) -> Result<Mask, SegmentError> {
+        self.validate()?;
         if prompts.positive.is_empty() {
             return Err(SegmentError::NoPrompt);
         }
@@ -219,6 +235,41 @@ mod tests {
 
     fn count(m: &Mask) -> usize {
         m.pixels().filter(|p| p.0[0] > 0).count()
+    }
+
+    #[test]
+    fn nan_or_negative_fields_are_refused_before_any_growing() {
+        let prompts = Prompts {
+            positive: vec![[20.0, 20.0]],
+            ..Prompts::default()
+        };
+        for (field, s) in [
+            (
+                "jump_m",
+                RegionSegmenter {
+                    jump_m: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "jump_rel",
+                RegionSegmenter {
+                    jump_rel: -0.1,
+                    ..Default::default()
+                },
+            ),
+            (
+                "colour_step",
+                RegionSegmenter {
+                    colour_step: 0.0,
+                    ..Default::default()
+                },
+            ),
+        ] {
+            let e = s.segment(None, &scene(), &prompts).unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
+        assert!(RegionSegmenter::default().validate().is_ok());
     }
 
     #[test]
