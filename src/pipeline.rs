@@ -255,6 +255,22 @@ pub fn pick_label<'a>(
 }
 
 /// Segments, measures and plans grasps on one object of a frame.
+///
+/// ```
+/// use girth::gripper::{Gripper, UrdfOptions};
+/// use girth::io::clubs::{CalibrationSource, load_frame};
+/// use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
+/// let dir = std::path::Path::new("datasets/clubs-style/sample/box_scenes/box_2/realsense_d415");
+/// let frame = FrameInput::from_clubs(load_frame(dir, "1559562611", &CalibrationSource::Presets)?);
+/// let hand = Gripper::from_urdf("grippers/franka_hand.urdf".as_ref(), &UrdfOptions::default())?;
+/// let target = Target::Label("wine_bottle_2".into());
+/// let report = grasp(&frame, &target, &hand, &GraspOptions::default())?;
+/// // The bottle is 70–80 mm across (the generator's range); every kept grasp fits the hand.
+/// let d = report.profile.median_diameter_m().unwrap();
+/// assert!((0.068..0.082).contains(&d), "{d}");
+/// assert!(report.plan.grasps.iter().all(|g| g.scored.candidate.width_m <= hand.max_width_m));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn grasp(
     frame: &FrameInput,
     target: &Target,

@@ -18,8 +18,9 @@ pub enum Mode {
     Rod,
     /// PCA symmetry axis: bottles, cans, boxes.
     General,
-    /// Rod when the mask is elongated (area / W² ≥ 4.5, W the largest inscribed diameter) or bent
-    /// (centroid outside it), general otherwise.
+    /// Rod when the cleaned mask is elongated (area / W² ≥ 4.5, W its largest inscribed
+    /// diameter) or bent (its centroid lies outside it, or its rod skeleton is at least 2 W long
+    /// and turns by 20° or more between its first and last thirds), general otherwise.
     Auto,
 }
 

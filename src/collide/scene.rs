@@ -232,6 +232,28 @@ impl Scene {
     /// Builds the scene of one frame for grasping the object of `profile` with `gripper`
     /// (see the module docs). `target` is the object's mask (its pixels are removed), `container`
     /// optional boxes.
+    ///
+    /// ```
+    /// use girth::collide::{CollideOptions, Scene, SceneOptions};
+    /// use girth::gripper::Gripper;
+    /// use girth::testing::analytic::cylinder_case;
+    /// use girth::measure::{MeasureOptions, measure};
+    /// use nalgebra::Isometry3;
+    /// let case = cylinder_case(0.0);
+    /// let r = case.render(); // a 30 mm cylinder at 0.6 m before a plane
+    /// let p = measure(&r.mask, &r.depth, &case.camera, &MeasureOptions::default()).unwrap();
+    /// let hand = Gripper::parallel_boxes("box", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+    /// let opts = (SceneOptions::default(), CollideOptions::default());
+    /// let scene =
+    ///     Scene::from_depth(&r.depth, &case.camera, &p, &hand, Some(&r.mask), &[], &opts.0, &opts.1)
+    ///         .unwrap();
+    /// // The hand 20 mm before the cylinder, fingers open 60 mm: free (the cylinder itself is cut
+    /// // out of the mesh); with its TCP on the plane behind (1 m), it collides.
+    /// let above = Isometry3::translation(0.0, 0.0, 0.6 - 0.015 - 0.02);
+    /// assert!(!scene.gripper_collides(&hand, &above, 0.06, 0.1));
+    /// let into_plane = Isometry3::translation(0.0, 0.0, 1.0);
+    /// assert!(scene.gripper_collides(&hand, &into_plane, 0.06, 0.1));
+    /// ```
     #[allow(clippy::too_many_arguments)]
     pub fn from_depth(
         depth: &DepthMap,

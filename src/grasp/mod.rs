@@ -16,3 +16,8 @@ pub mod candidate;
 pub mod overlay;
 pub mod plan;
 pub mod score;
+
+pub use approach::Clearance;
+pub use candidate::Candidate;
+pub use plan::{Grasp, Plan, PlanInput, PlanOptions, PlanTimings, plan, plan_timed};
+pub use score::{Ranker, Rejected, ScoreOptions, Scored};

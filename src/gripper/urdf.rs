@@ -215,6 +215,15 @@ fn list_paths(p: &[PathBuf]) -> String {
 
 impl Gripper {
     /// Reads a parallel-jaw gripper from a URDF file (see the [module docs](self) for how).
+    ///
+    /// ```
+    /// use girth::gripper::{Gripper, UrdfOptions};
+    /// let g = Gripper::from_urdf("grippers/franka_hand.urdf".as_ref(), &UrdfOptions::default())
+    ///     .unwrap();
+    /// // Franka Hand data sheet: 0–80 mm stroke, 70 N continuous force.
+    /// assert!(g.min_width_m.abs() < 1e-9 && (g.max_width_m - 0.080).abs() < 1e-9);
+    /// assert_eq!(g.max_force_n, 70.0);
+    /// ```
     pub fn from_urdf(path: &Path, opts: &UrdfOptions) -> Result<Gripper, GripperError> {
         let text = std::fs::read_to_string(path).map_err(|source| GripperError::Read {
             path: path.to_path_buf(),

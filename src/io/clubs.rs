@@ -593,6 +593,15 @@ pub fn load_label_file(path: &Path) -> Result<LabelFile, ClubsError> {
 
 /// Loads frame `ts` of the sensor folder `dir` (named after its sensor). The camera and depth
 /// scale come from the frame's `truth.json` when there is one, else from `calib`.
+///
+/// ```
+/// use girth::io::clubs::{CalibrationSource, load_frame};
+/// let dir = std::path::Path::new("datasets/clubs-style/sample/box_scenes/box_2/realsense_d415");
+/// let f = load_frame(dir, "1559562611", &CalibrationSource::Presets).unwrap();
+/// assert_eq!(f.depth.dimensions(), (1280, 720));
+/// assert!(f.labels.unwrap().iter().any(|l| l.name == "wine_bottle_2"));
+/// assert!(load_frame(dir, "0000000000", &CalibrationSource::Presets).is_err());
+/// ```
 pub fn load_frame(dir: &Path, ts: &str, calib: &CalibrationSource) -> Result<Frame, ClubsError> {
     let sensor = dir
         .file_name()

@@ -9,6 +9,18 @@
 //! - the ground-truth JSON it writes: [`crate::io::truth`]; the box: [`crate::container`].
 //! - [`generate`](mod@generate): scene spec → files in the CLUBS layout.
 
+//!
+//! ```
+//! use girth::scene::{SceneSpec, generate};
+//! // One scene of two objects, in a temporary folder: the CLUBS layout with ground truth.
+//! let out = tempfile::tempdir().unwrap();
+//! let spec = SceneSpec { objects_min: 2, objects_max: 2, ..SceneSpec::default() };
+//! let reports = generate(out.path(), 1, 7, &spec).unwrap();
+//! let dir = &reports[0].dir;
+//! assert!(dir.join("realsense_d415/rgb_images").is_dir());
+//! assert!(reports[0].objects_kept <= 2 && reports[0].max_penetration_m < 0.002);
+//! ```
+
 pub mod generate;
 pub mod noise;
 pub mod objects;

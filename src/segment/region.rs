@@ -22,6 +22,21 @@ use crate::io::{DepthMap, Mask};
 ///
 /// Positive regions are then the mask. Pixels without depth inside the object (specular holes)
 /// stay out; the measuring core's clean-up fills them.
+///
+/// ```
+/// use girth::io::DepthMap;
+/// use girth::segment::{Prompts, RegionSegmenter, Segmenter};
+/// // A 20 × 20 px box top at 0.55 m on a floor at 0.70 m.
+/// let mut depth = DepthMap::from_metres(60, 40, vec![0.70; 60 * 40]);
+/// for y in 10..30 {
+///     for x in 10..30 {
+///         depth.set(x, y, 0.55);
+///     }
+/// }
+/// let prompts = Prompts { positive: vec![[20.0, 20.0]], ..Prompts::default() };
+/// let mask = RegionSegmenter::default().segment(None, &depth, &prompts).unwrap();
+/// assert_eq!(mask.pixels().filter(|p| p.0[0] > 0).count(), 400); // the box top, no floor
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RegionSegmenter {
     /// Absolute part of the depth barrier, metres (default 4 mm).
