@@ -1,15 +1,19 @@
 //! The bundled grippers read back as their data sheets say, and the mimic, linkage and
 //! independent-jaw kinematics come out as the geometry dictates.
 //!
-//! Tolerances: the issue asks for 1 mm on opening and pad size. The bundled collision geometry is
-//! boxes and meshes whose faces are exactly where the data sheet puts them, so anything beyond
-//! float noise (f32 meshes: ~1e-8 m) is a reader error; 1 mm is the stated bound.
+//! Tolerances: the issue that added them asked for 1 mm on opening and pad size, but the bundled
+//! collision geometry is boxes and meshes whose faces are exactly where the data sheet puts them,
+//! so a test at 1 mm could not see a 0.9 mm reader error. Measured deviations: 0 for the prismatic
+//! hands, 3.4e-7 m for the 2F-85 (its stroke comes out of the linkage's joint geometry, given to
+//! 5 digits); the tolerance is 1 µm, three times the worst.
 
 use std::path::PathBuf;
 
 use girth::gripper::{Gripper, UrdfOptions};
 
 const MM: f64 = 1e-3;
+/// Opening and pad size, metres (see the module docs).
+const SHEET_TOL_M: f64 = 1e-6;
 
 fn bundled(name: &str) -> Gripper {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -61,7 +65,7 @@ const SHEETS: [Sheet; 3] = [
 ];
 
 #[test]
-fn bundled_grippers_match_their_data_sheets_within_1_mm() {
+fn bundled_grippers_match_their_data_sheets_within_1_um() {
     for Sheet {
         file,
         min_w,
@@ -72,10 +76,30 @@ fn bundled_grippers_match_their_data_sheets_within_1_mm() {
     } in SHEETS
     {
         let g = bundled(file);
-        close(g.min_width_m, min_w, MM, &format!("{file} min width"));
-        close(g.max_width_m, max_w, MM, &format!("{file} max width"));
-        close(g.pad_size_m[0], pad[0], MM, &format!("{file} pad width"));
-        close(g.pad_size_m[1], pad[1], MM, &format!("{file} pad height"));
+        close(
+            g.min_width_m,
+            min_w,
+            SHEET_TOL_M,
+            &format!("{file} min width"),
+        );
+        close(
+            g.max_width_m,
+            max_w,
+            SHEET_TOL_M,
+            &format!("{file} max width"),
+        );
+        close(
+            g.pad_size_m[0],
+            pad[0],
+            SHEET_TOL_M,
+            &format!("{file} pad width"),
+        );
+        close(
+            g.pad_size_m[1],
+            pad[1],
+            SHEET_TOL_M,
+            &format!("{file} pad height"),
+        );
         // Force: exact for prismatic joints; for the linkage, effort / lever by a central
         // difference over 0.04 rad, whose error is (Δq)²/6 · |y'''/y'| ≈ 0.03 %; allow 0.5 %.
         close(

@@ -18,17 +18,22 @@ fn rel(measured: f64, truth: f64) -> f64 {
     (measured / truth - 1.0).abs()
 }
 
+/// Exact depth, then the D415 noise model with seeds 21–25. The tolerances below are set from
+/// the accuracy measured with other seeds (exact depth and seeds 1–20, README's "Accuracy" table,
+/// `cargo run --release --example measure_accuracy`): twice the worst error there, and not under
+/// 0.2 % (0.06 mm on 30 mm, a tenth of a pixel at 0.6 m), unless a test says otherwise.
+const NOISE: [Option<u64>; 6] = [None, Some(21), Some(22), Some(23), Some(24), Some(25)];
+
 fn run(
     case: &Case,
     r: &Rendered,
-    noisy: bool,
+    noise: Option<u64>,
     mode: ModeChoice,
     section_correction: bool,
 ) -> Profile {
-    let depth = if noisy {
-        DepthNoise::d415().apply(&r.depth, 11)
-    } else {
-        r.depth.clone()
+    let depth = match noise {
+        Some(seed) => DepthNoise::d415().apply(&r.depth, seed),
+        None => r.depth.clone(),
     };
     let opts = MeasureOptions {
         mode,
@@ -38,42 +43,36 @@ fn run(
     measure(&r.mask, &depth, &case.camera, &opts).unwrap()
 }
 
-/// 1.5 % of 30 mm is 0.45 mm, 0.7 px at 0.6 m: the silhouette of a pixel-centre mask is known to
-/// about ±0.35 px per side, so this is what sub-pixel boundaries allow; 4 % with noise leaves room
-/// for the ≈ 1.4 mm depth noise (D scales with the front depth) and lost edge pixels.
+/// The cylinder at 30° (rod mode): measured worst errors 0.03 % diameter, 0.07 % length,
+/// 0.10 % volume, so 0.2 % each.
 #[test]
 fn cylinder_at_30_degrees_exact_and_noisy() {
     let case = cylinder_case(30.0);
     let r = case.render();
     let t = &r.truth;
-    let exact = run(&case, &r, false, ModeChoice::Auto, true);
-    assert_eq!(
-        exact.mode,
-        SkeletonMode::Rod,
-        "auto picks rod for a 30 × 200 mm cylinder"
-    );
-    let d = exact.median_diameter_m().unwrap();
-    assert!(rel(d, t.median_diameter_m) <= 0.015, "exact diameter {d}");
-    // 2 % of 200 mm: 4 mm, six pixels at 0.6 m, the size of the end caps' image.
-    assert!(
-        rel(exact.length_m, t.length_m) <= 0.02,
-        "exact length {}",
-        exact.length_m
-    );
-    let noisy = run(&case, &r, true, ModeChoice::Auto, true);
-    let d = noisy.median_diameter_m().unwrap();
-    assert!(rel(d, t.median_diameter_m) <= 0.04, "noisy diameter {d}");
-    assert!(
-        rel(noisy.length_m, t.length_m) <= 0.02,
-        "noisy length {}",
-        noisy.length_m
-    );
-    // Volume of a cylinder: D² L, so within about 2 × 1.5 % + 2 %.
-    assert!(
-        rel(exact.volume_m3, t.volume_m3) <= 0.05,
-        "volume {}",
-        exact.volume_m3
-    );
+    for noise in NOISE {
+        let p = run(&case, &r, noise, ModeChoice::Auto, true);
+        assert_eq!(
+            p.mode,
+            SkeletonMode::Rod,
+            "auto picks rod for a 30 × 200 mm cylinder"
+        );
+        let d = p.median_diameter_m().unwrap();
+        assert!(
+            rel(d, t.median_diameter_m) <= 0.002,
+            "{noise:?}: diameter {d}"
+        );
+        assert!(
+            rel(p.length_m, t.length_m) <= 0.002,
+            "{noise:?}: length {}",
+            p.length_m
+        );
+        assert!(
+            rel(p.volume_m3, t.volume_m3) <= 0.002,
+            "{noise:?}: volume {}",
+            p.volume_m3
+        );
+    }
 }
 
 /// Without the cross-section fit (the paper), the endpoints are back-projected at the front
@@ -83,7 +82,7 @@ fn cylinder_at_30_degrees_exact_and_noisy() {
 fn paper_geometry_reads_the_cylinder_low() {
     let case = cylinder_case(30.0);
     let r = case.render();
-    let paper = run(&case, &r, false, ModeChoice::Rod, false);
+    let paper = run(&case, &r, None, ModeChoice::Rod, false);
     let err = paper.median_diameter_m().unwrap() / r.truth.median_diameter_m - 1.0;
     assert!(
         err < -0.015,
@@ -91,32 +90,33 @@ fn paper_geometry_reads_the_cylinder_low() {
     );
 }
 
-/// Bottle in general mode at 0.7 m: 3 % of the length (9 mm) and 5 % of the volume (the
-/// frustum stack of a 75 mm body measured to 1 %: 2 × 1 % for r², plus the shoulder's facets).
+/// Bottle in general mode at 0.7 m: measured worst 0.05 % length, 0.16 % volume, so 0.2 % and
+/// 0.32 %; the body's diameter (second segment) −0.07 %, the neck's (last but one) −0.55 %, so
+/// 0.2 % and 1.1 %.
 #[test]
 fn wine_bottle_general_mode() {
     let case = bottle_case();
     let r = case.render();
-    for noisy in [false, true] {
-        let p = run(&case, &r, noisy, ModeChoice::General, true);
+    for noise in NOISE {
+        let p = run(&case, &r, noise, ModeChoice::General, true);
         assert!(
-            rel(p.length_m, r.truth.length_m) <= 0.03,
-            "noisy {noisy}: length {}",
+            rel(p.length_m, r.truth.length_m) <= 0.002,
+            "{noise:?}: length {}",
             p.length_m
         );
         assert!(
-            rel(p.volume_m3, r.truth.volume_m3) <= 0.05,
-            "noisy {noisy}: volume {}",
+            rel(p.volume_m3, r.truth.volume_m3) <= 0.0032,
+            "{noise:?}: volume {}",
             p.volume_m3
         );
         // The diameter profile has the body at the bottom and the neck at the top.
         let (first, last) = (p.diameters_m[1], p.diameters_m[p.diameters_m.len() - 2]);
         assert!(
-            rel(first, 0.075) < 0.03 && rel(last, 0.030) < 0.06,
+            rel(first, 0.075) <= 0.002 && rel(last, 0.030) <= 0.011,
             "{first} {last}"
         );
     }
-    let auto = run(&case, &r, false, ModeChoice::Auto, true);
+    let auto = run(&case, &r, None, ModeChoice::Auto, true);
     assert_eq!(
         auto.mode,
         SkeletonMode::General,
@@ -124,25 +124,24 @@ fn wine_bottle_general_mode() {
     );
 }
 
-/// 8 mm stem along an arc at 0.5 m: 5 % of 8 mm is 0.4 mm, 0.7 px (the same sub-pixel limit, on
-/// a 15 px wide object).
+/// 8 mm stem along an arc at 0.5 m (15 px wide): measured worst diameter −1.11 %, so 2.2 %.
 #[test]
 fn curved_rod_rod_mode() {
     let case = curved_rod_case();
     let r = case.render();
-    for noisy in [false, true] {
-        let p = run(&case, &r, noisy, ModeChoice::Rod, true);
+    for noise in NOISE {
+        let p = run(&case, &r, noise, ModeChoice::Rod, true);
         let d = p.median_diameter_m().unwrap();
         assert!(
-            rel(d, r.truth.median_diameter_m) <= 0.05,
-            "noisy {noisy}: diameter {d}"
+            rel(d, r.truth.median_diameter_m) <= 0.022,
+            "{noise:?}: diameter {d}"
         );
         // The skeleton follows the arc: it sags 0.15 (1 − cos 60°) m = 75 mm ≈ 138 px.
         let ys: Vec<f64> = p.skeleton_px.iter().map(|q| q[1]).collect();
         let sag = ys.iter().cloned().fold(f64::MIN, f64::max) - ys[0].min(ys[ys.len() - 1]);
         assert!((sag - 138.0).abs() < 10.0, "sag {sag}");
     }
-    let auto = run(&case, &r, false, ModeChoice::Auto, true);
+    let auto = run(&case, &r, None, ModeChoice::Auto, true);
     assert_eq!(
         auto.mode,
         SkeletonMode::Rod,
@@ -168,20 +167,21 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Far off the optical axis through a strong lens with fx ≠ fy: the inverse distortion and the
-/// section fit reach 1.5 %; the same segments with the reference's forward polynomial, or with
-/// no distortion model, do not.
+/// section fit read within 0.6 % (twice the measured worst −0.30 %); the same segments with the
+/// reference's forward polynomial, or with no distortion model, miss by more than 1.5 %.
+/// (`measure_projection.rs` renders this case without the library's camera code.)
 #[test]
 fn off_axis_through_a_distorting_lens() {
     let case = cylinder_off_axis_case();
     assert_ne!(case.camera.fx, case.camera.fy);
     let r = case.render();
     let truth = r.truth.median_diameter_m;
-    for noisy in [false, true] {
-        let p = run(&case, &r, noisy, ModeChoice::Rod, true);
+    for noise in NOISE {
+        let p = run(&case, &r, noise, ModeChoice::Rod, true);
         let d = p.median_diameter_m().unwrap();
-        assert!(rel(d, truth) <= 0.015, "noisy {noisy}: diameter {d}");
+        assert!(rel(d, truth) <= 0.006, "{noise:?}: diameter {d}");
     }
-    let p = run(&case, &r, false, ModeChoice::Rod, true);
+    let p = run(&case, &r, None, ModeChoice::Rod, true);
     let cam = case.camera;
     let with = |ray: &dyn Fn(&Camera, [f64; 2]) -> Vector3<f64>| {
         median(
@@ -203,7 +203,7 @@ fn off_axis_through_a_distorting_lens() {
         "off-axis median diameter: inverse {correct:.5}, forward {forward:.5}, none {none:.5} (truth {truth})"
     );
     // The correct rays, with the depth approximated by the endpoint medians, agree to < 1 %.
-    assert!(rel(correct, truth) < 0.015, "correct {correct}");
+    assert!(rel(correct, truth) < 0.002, "correct {correct}");
     assert!(
         rel(forward, truth) > 0.015,
         "forward undistortion should miss: {forward}"
@@ -221,7 +221,7 @@ fn off_axis_through_a_distorting_lens() {
 fn sub_pixel_endpoints_beat_the_last_whole_pixel() {
     let case = cylinder_case(0.0);
     let r = case.render();
-    let p = run(&case, &r, false, ModeChoice::Rod, true);
+    let p = run(&case, &r, None, ModeChoice::Rod, true);
     let (f, rad, z) = (920.0f64, 0.015f64, 0.6f64);
     let truth_px = 2.0 * f * rad / (z * z - rad * rad).sqrt();
     let s = p
@@ -302,7 +302,7 @@ fn horizontal_and_vertical_rods_agree() {
     let measure_at = |deg: f64| {
         let case = cylinder_case(deg);
         let r = case.render();
-        run(&case, &r, true, ModeChoice::Auto, true)
+        run(&case, &r, Some(21), ModeChoice::Auto, true)
     };
     let (h, v) = (measure_at(0.0), measure_at(90.0));
     assert_eq!((h.mode, v.mode), (SkeletonMode::Rod, SkeletonMode::Rod));
@@ -329,8 +329,8 @@ fn reruns_are_bit_identical() {
     let case = curved_rod_case();
     let r = case.render();
     // Timings are not part of a profile, so two runs compare equal as they are.
-    let a = run(&case, &r, true, ModeChoice::Auto, true);
-    let b = run(&case, &r, true, ModeChoice::Auto, true);
+    let a = run(&case, &r, Some(21), ModeChoice::Auto, true);
+    let b = run(&case, &r, Some(21), ModeChoice::Auto, true);
     assert_eq!(
         serde_json::to_string(&a).unwrap(),
         serde_json::to_string(&b).unwrap()
@@ -435,16 +435,18 @@ fn bad_inputs_are_typed_errors() {
 
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig { cases: 12, ..Default::default() })]
-    /// Any orientation in the image: the same 1.5 % diameter and 2 % length.
+    /// Any orientation in the image. Over the integer angles 0°–179° the worst errors are 1.02 %
+    /// (diameter) and 0.96 % (length); these random real angles must stay within 1.5 % of each
+    /// (1.5 × that worst: the integer sweep already holds the worst orientations).
     #[test]
     fn cylinder_at_any_angle(deg in 0.0f64..180.0) {
         let case = cylinder_case(deg);
         let r = case.render();
-        let p = run(&case, &r, false, ModeChoice::Auto, true);
+        let p = run(&case, &r, None, ModeChoice::Auto, true);
         proptest::prop_assert_eq!(p.mode, SkeletonMode::Rod);
         let d = p.median_diameter_m().unwrap();
         proptest::prop_assert!(rel(d, 0.03) <= 0.015, "{} deg: diameter {}", deg, d);
-        proptest::prop_assert!(rel(p.length_m, 0.2) <= 0.02, "{} deg: length {}", deg, p.length_m);
+        proptest::prop_assert!(rel(p.length_m, 0.2) <= 0.015, "{} deg: length {}", deg, p.length_m);
     }
 }
 
@@ -524,7 +526,7 @@ fn length_and_volume_do_not_grow_with_a_fine_stride() {
 fn general_mode_measures_an_elongated_bent_silhouette_along_its_length() {
     let case = cylinder_off_axis_case();
     let r = case.render();
-    let p = run(&case, &r, true, ModeChoice::General, true);
+    let p = run(&case, &r, Some(21), ModeChoice::General, true);
     assert_eq!(p.mode, SkeletonMode::General);
     let t = &r.truth;
     // The general axis is straight, the silhouette bent: the diameter is read a little wide
