@@ -93,58 +93,99 @@ fn touches_border(m: &Mask) -> bool {
         .any(|(x, y, p)| p.0[0] != 0 && (x == 0 || y == 0 || x == w - 1 || y == h - 1))
 }
 
-/// The cans and bottles a silhouette can measure: kind `can`, `spray_can`, `wine_bottle` or
-/// `shampoo_bottle`; `visible_fraction ≥ 0.98` (so neither another object nor the box wall hides
-/// more than 2 % of it: a hidden end shortens the length by as much, and 5 % hidden at one end
-/// already used the whole tolerance on the sample's `can_1`); the mask off the image
-/// border (not cut by the frame); and the axis at least 50° from the line of sight (seen end on,
-/// a silhouette shows the end cap, not the length; at 50° the visible cap adds `D cos 50°` to
-/// the image, which the tip-ray end model takes out).
-fn measurable(o: &ObjectTruth, m: &Mask) -> bool {
-    matches!(
+/// Why a can or bottle cannot be measured from its silhouette, if it cannot: more than 2 % of it
+/// hidden (by another object or the box wall: a hidden end shortens the length by as much, and
+/// 5 % hidden at one end already used the whole tolerance on the sample's `can_1`); its mask cut
+/// by the image border; or its axis within 50° of the line of sight (seen end on, a silhouette
+/// shows the end cap, not the length; at 50° the visible cap adds `D cos 50°` to the image, which
+/// the tip-ray end model takes out). `None` for other kinds.
+fn unmeasurable(o: &ObjectTruth, m: &Mask) -> Option<Vec<String>> {
+    if !matches!(
         o.kind.as_str(),
         "can" | "spray_can" | "wine_bottle" | "shampoo_bottle"
-    ) && o.visible_fraction >= 0.98
-        && !touches_border(m)
-        && axis_to_ray_deg(o) >= 50.0
+    ) {
+        return None;
+    }
+    let mut why = Vec::new();
+    if o.visible_fraction < 0.98 {
+        why.push(format!(
+            "{:.0} % hidden",
+            100.0 * (1.0 - o.visible_fraction)
+        ));
+    }
+    if touches_border(m) {
+        why.push("cut by the image border".into());
+    }
+    let a = axis_to_ray_deg(o);
+    if a < 50.0 {
+        why.push(format!("axis {a:.0}° from the line of sight"));
+    }
+    Some(why)
+}
+
+fn measurable(o: &ObjectTruth, m: &Mask) -> bool {
+    unmeasurable(o, m).is_some_and(|why| why.is_empty())
 }
 
 fn measure_obj(f: &Frame, m: &Mask) -> Profile {
     measure(m, &f.depth, &f.camera, &MeasureOptions::default()).unwrap()
 }
 
-/// Issue 3: diameter within 5 % and length within 5 % of the truth. 5 % of a 55 mm can is
-/// 2.8 mm, about 4 px at 0.7 m: the instance mask is exact to the pixel and the depth noise
-/// (σ ≈ 2 mm at 0.7 m) is averaged over each segment's patch.
+/// Issue 3: diameter within 5 % and length within 5 % of the truth. Measured on this sample:
+/// worst 1.1 % on a diameter and 2.8 % on a length (`shampoo_bottle_7`, whose cap is a
+/// narrower cylinder the silhouette's tip model reads short), so 5 % is the issue's target and
+/// about twice the worst length error; the diameters hold to 2.5 % (twice their worst, checked
+/// below too).
+///
+/// Every can and bottle of the sample is measured and reported (stderr, `--nocapture`), the
+/// ones left out of the check with the reason; a measurable one that fails is reported with all
+/// the others before the test fails, and one that errors counts as failing.
 #[test]
 fn generated_cans_and_bottles_measure_their_true_diameter_and_length() {
-    let mut checked = Vec::new();
+    let (mut checked, mut failed, mut report) = (Vec::new(), Vec::new(), Vec::new());
     for (f, o, m) in objects() {
-        if !measurable(&o, &m) {
+        let Some(why) = unmeasurable(&o, &m) else {
             continue;
-        }
-        let p = measure_obj(&f, &m);
+        };
         let (d_true, l_true) = (body_diameter_m(&o), o.length_m.unwrap());
-        let d = p.median_diameter_m().unwrap();
-        assert!(
-            rel(d, d_true) <= 0.05,
-            "{} ({}): diameter {d} m, truth {d_true} m",
-            o.label,
-            f.timestamp
-        );
-        assert!(
-            rel(p.length_m, l_true) <= 0.05,
-            "{} ({}): length {} m, truth {l_true} m",
-            o.label,
-            f.timestamp,
-            p.length_m
-        );
-        eprintln!(
-            "{}: diameter {d:.4} / {d_true:.4} m, length {:.4} / {l_true:.4} m",
-            o.label, p.length_m
-        );
-        checked.push(o.label.clone());
+        let got = measure(&m, &f.depth, &f.camera, &MeasureOptions::default());
+        let line = match &got {
+            Ok(p) => {
+                let d = p.median_diameter_m().unwrap_or(f64::NAN);
+                format!(
+                    "diameter {:+.2} % ({d:.4} / {d_true:.4} m), length {:+.2} % ({:.4} / {l_true:.4} m)",
+                    100.0 * (d / d_true - 1.0),
+                    100.0 * (p.length_m / l_true - 1.0),
+                    p.length_m
+                )
+            }
+            Err(e) => format!("error: {e}"),
+        };
+        let name = format!("{} ({})", o.label, f.timestamp);
+        if why.is_empty() {
+            let ok = got.as_ref().is_ok_and(|p| {
+                p.median_diameter_m()
+                    .is_some_and(|d| rel(d, d_true) <= 0.025)
+                    && rel(p.length_m, l_true) <= 0.05
+            });
+            if !ok {
+                failed.push(name.clone());
+            }
+            report.push(format!(
+                "  checked  {name}: {line}{}",
+                if ok { "" } else { "  FAILS" }
+            ));
+            checked.push(name);
+        } else {
+            report.push(format!("  left out {name} ({}): {line}", why.join(", ")));
+        }
     }
+    eprintln!("cans and bottles of the sample:\n{}", report.join("\n"));
+    assert!(
+        failed.is_empty(),
+        "outside 5 %: {failed:?}\n{}",
+        report.join("\n")
+    );
     // The sample holds 3 shampoo bottles, 2 spray cans and a can that pass the selection.
     assert!(
         checked.len() >= 5,
