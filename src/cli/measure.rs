@@ -4,13 +4,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use super::common::{camera_from_flags, image_bytes, write_all_atomic};
+use super::common::{camera_from_flags, image_bytes, json_text, write_all_atomic};
 use super::segment::{SegmenterArgs, parse_box, parse_point};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use girth::draw;
 use girth::io::{load_depth_png, load_mask_png, load_rgb};
-use girth::measure::{MeasureOptions, ModeChoice, Profile, measure, overlay};
+use girth::measure::{MeasureOptions, ModeChoice, ProfileReport, measure_timed, overlay};
 use girth::segment::{Prompts, RgbdFrame};
 
 /// Skeleton construction.
@@ -20,8 +20,9 @@ pub enum Mode {
     Rod,
     /// PCA symmetry axis: bottles, cans, boxes.
     General,
-    /// Rod when the mask is elongated (area / W² ≥ 4.5, W the largest inscribed diameter) or bent
-    /// (centroid outside it), general otherwise.
+    /// Rod when the cleaned mask is elongated (area / W² ≥ 4.5, W its largest inscribed
+    /// diameter) or bent (its centroid lies outside it, or its rod skeleton is at least 2 W long
+    /// and turns by 20° or more between its first and last thirds), general otherwise.
     Auto,
 }
 
@@ -93,29 +94,6 @@ pub struct MeasureArgs {
     /// Write a PNG with the outline, skeleton and segments coloured by diameter.
     #[arg(long, value_name = "O.png")]
     overlay: Option<PathBuf>,
-}
-
-/// The JSON document: exactly the keys of the issue.
-pub fn profile_json(p: &Profile) -> serde_json::Value {
-    let segments: Vec<serde_json::Value> = p
-        .segments
-        .iter()
-        .map(|s| {
-            serde_json::json!({
-                "index": s.index, "p1": s.p1, "p2": s.p2, "depth_m": s.depth_m, "valid": s.valid,
-                "diameter_m": s.diameter_m, "midpoint_m": s.midpoint_m,
-            })
-        })
-        .collect();
-    serde_json::json!({
-        "mode": p.mode,
-        "segments": segments,
-        "diameters_m": p.diameters_m,
-        "length_m": p.length_m,
-        "volume_m3": p.volume_m3,
-        "centroid_m": p.centroid_m,
-        "timings_ms": p.timings_ms,
-    })
 }
 
 /// Runs `girth measure`.
@@ -193,9 +171,9 @@ pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
         section_correction: !args.no_section_correction,
         ..MeasureOptions::default()
     };
-    let profile = measure(&mask, &depth, &camera, &opts)
+    let (profile, timings) = measure_timed(&mask, &depth, &camera, &opts)
         .with_context(|| format!("measuring {source} with {}", args.depth.display()))?;
-    let json = serde_json::to_string_pretty(&profile_json(&profile))?;
+    let json = json_text(&ProfileReport::new(&profile, timings))?;
     let png = match &args.overlay {
         Some(path) => {
             let bg = draw::background(rgb.as_ref(), &mask);
@@ -226,7 +204,7 @@ pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
         profile.segments.len(),
         profile.length_m * 1e3,
         profile.volume_m3 * 1e6,
-        profile.timings_ms.total
+        timings.total
     );
     Ok(ExitCode::SUCCESS)
 }

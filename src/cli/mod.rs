@@ -28,7 +28,7 @@ enum Command {
     Measure(Box<measure::MeasureArgs>),
     /// Rank parallel-jaw grasps on an object of an RGB-D frame for a gripper URDF.
     Grasp(Box<grasp::GraspArgs>),
-    /// Read a gripper URDF: `girth gripper info URDF [--json]`.
+    /// Read a gripper URDF: `girth gripper info URDF [--json OUT|-]`.
     #[command(subcommand)]
     Gripper(gripper::GripperCommand),
     /// Segment an object of an RGB-D frame from prompts (or every object a keypoint model

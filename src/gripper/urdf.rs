@@ -157,6 +157,14 @@ pub enum GripperError {
         /// What is wrong.
         why: String,
     },
+    /// Joints whose links form a loop (each link the child of the next): a URDF must be a tree.
+    #[error("URDF {path}: joints {} form a loop (each one's parent link is the child of the next); a URDF must be a tree", .joints.iter().map(|j| format!("`{j}`")).collect::<Vec<_>>().join(" → "))]
+    JointLoop {
+        /// The URDF.
+        path: PathBuf,
+        /// The joints around the loop, each the parent joint of the previous one's parent link.
+        joints: Vec<String>,
+    },
     /// A collision mesh file was not found.
     #[error("link `{link}`: collision mesh `{filename}` not found; tried {}{}", list_paths(.tried), if .filename.starts_with("package://") { " (package:// is searched in --package-path, then ROS_PACKAGE_PATH)" } else { " (relative to the URDF)" })]
     MissingMesh {
@@ -209,6 +217,15 @@ fn list_paths(p: &[PathBuf]) -> String {
 
 impl Gripper {
     /// Reads a parallel-jaw gripper from a URDF file (see the [module docs](self) for how).
+    ///
+    /// ```
+    /// use girth::gripper::{Gripper, UrdfOptions};
+    /// let g = Gripper::from_urdf("grippers/franka_hand.urdf".as_ref(), &UrdfOptions::default())
+    ///     .unwrap();
+    /// // Franka Hand data sheet: 0–80 mm stroke, 70 N continuous force.
+    /// assert!(g.min_width_m.abs() < 1e-9 && (g.max_width_m - 0.080).abs() < 1e-9);
+    /// assert_eq!(g.max_force_n, 70.0);
+    /// ```
     pub fn from_urdf(path: &Path, opts: &UrdfOptions) -> Result<Gripper, GripperError> {
         let text = std::fs::read_to_string(path).map_err(|source| GripperError::Read {
             path: path.to_path_buf(),

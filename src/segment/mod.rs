@@ -84,6 +84,16 @@ pub enum SegmentError {
     /// The backend needs the colour image and the frame has none.
     #[error("the {0} segmenter needs the colour image (give --rgb)")]
     NoColour(&'static str),
+    /// A segmenter's option is out of range.
+    #[error("segmenter option {field} = {value} is invalid ({why})")]
+    BadOption {
+        /// The option.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        why: &'static str,
+    },
     /// The colour image and the depth map differ in size.
     #[error(transparent)]
     Size(#[from] crate::io::IoError),

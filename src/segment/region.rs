@@ -31,6 +31,24 @@ use crate::io::{DepthMap, Mask};
 /// the box edge was reached count as open. 1 means the object is closed off by depth or colour
 /// edges all round; 0.5 that half its outline is an arbitrary meeting line. Edges on the image
 /// border are not counted; a mask with no counted edge has confidence 0.
+///
+/// ```
+/// use girth::Camera;
+/// use girth::io::DepthMap;
+/// use girth::segment::{Prompts, RegionSegmenter, RgbdFrame, Segmenter};
+/// // A 20 × 20 px box top at 0.55 m on a floor at 0.70 m.
+/// let mut depth = DepthMap::from_metres(60, 40, vec![0.70; 60 * 40]);
+/// for y in 10..30 {
+///     for x in 10..30 {
+///         depth.set(x, y, 0.55);
+///     }
+/// }
+/// let camera = Camera::pinhole(50.0, 50.0, 29.5, 19.5).unwrap();
+/// let frame = RgbdFrame { rgb: None, depth: &depth, camera: &camera };
+/// let prompts = Prompts { positive: vec![[20.0, 20.0]], ..Prompts::default() };
+/// let seg = RegionSegmenter::default().segment(&frame, &prompts).unwrap();
+/// assert_eq!(seg.mask.pixels().filter(|p| p.0[0] > 0).count(), 400); // the box top, no floor
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RegionSegmenter {
     /// Absolute part of the depth barrier, metres (default 4 mm).
@@ -55,6 +73,21 @@ impl Default for RegionSegmenter {
 }
 
 impl RegionSegmenter {
+    /// Checks the fields: `jump_m` and `colour_step` finite and > 0, `jump_rel` finite and ≥ 0
+    /// (a NaN barrier would let every step through, or none).
+    pub fn validate(&self) -> Result<(), SegmentError> {
+        let bad = |field, value, why| Err(SegmentError::BadOption { field, value, why });
+        for (field, value) in [("jump_m", self.jump_m), ("colour_step", self.colour_step)] {
+            if !(value.is_finite() && value > 0.0) {
+                return bad(field, value, "must be finite and > 0");
+            }
+        }
+        if !(self.jump_rel.is_finite() && self.jump_rel >= 0.0) {
+            return bad("jump_rel", self.jump_rel, "must be finite and ≥ 0");
+        }
+        Ok(())
+    }
+
     fn seed(&self, depth: &DepthMap, p: [f64; 2]) -> Result<(u32, u32), SegmentError> {
         let (w, h) = depth.dimensions();
         if !(p[0] >= -0.5 && p[1] >= -0.5 && p[0] < f64::from(w) - 0.5 && p[1] < f64::from(h) - 0.5)
@@ -158,6 +191,7 @@ impl RegionSegmenter {
         depth: &DepthMap,
         prompts: &Prompts,
     ) -> Result<Mask, SegmentError> {
+        self.validate()?;
         let (w, h) = depth.dimensions();
         prompts.check(w, h)?;
         let inside_box = |x: u32, y: u32| {
@@ -298,6 +332,15 @@ mod tests {
         depth: &DepthMap,
         prompts: &Prompts,
     ) -> Result<Segmentation, SegmentError> {
+        seg_with(&RegionSegmenter::default(), rgb, depth, prompts)
+    }
+
+    fn seg_with(
+        s: &RegionSegmenter,
+        rgb: Option<&RgbImage>,
+        depth: &DepthMap,
+        prompts: &Prompts,
+    ) -> Result<Segmentation, SegmentError> {
         let (w, h) = depth.dimensions();
         let camera = Camera::pinhole(500.0, 500.0, f64::from(w) / 2.0, f64::from(h) / 2.0)
             .unwrap()
@@ -307,7 +350,7 @@ mod tests {
             depth,
             camera: &camera,
         };
-        RegionSegmenter::default().segment(&frame, prompts)
+        s.segment(&frame, prompts)
     }
 
     /// Two boxes (tops at 0.55 m and 0.60 m) on a floor at 0.70 m.
@@ -326,6 +369,43 @@ mod tests {
 
     fn count(m: &Mask) -> usize {
         m.pixels().filter(|p| p.0[0] > 0).count()
+    }
+
+    #[test]
+    fn nan_or_negative_fields_are_refused_before_any_growing() {
+        let prompts = Prompts {
+            positive: vec![[20.0, 20.0]],
+            ..Prompts::default()
+        };
+        for (field, s) in [
+            (
+                "jump_m",
+                RegionSegmenter {
+                    jump_m: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "jump_rel",
+                RegionSegmenter {
+                    jump_rel: -0.1,
+                    ..Default::default()
+                },
+            ),
+            (
+                "colour_step",
+                RegionSegmenter {
+                    colour_step: 0.0,
+                    ..Default::default()
+                },
+            ),
+        ] {
+            let e = seg_with(&s, None, &scene(), &prompts)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(field), "{e}");
+        }
+        assert!(RegionSegmenter::default().validate().is_ok());
     }
 
     #[test]

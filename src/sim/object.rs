@@ -554,7 +554,7 @@ mod tests {
 
     #[test]
     fn a_measured_cone_frustum_has_its_analytic_volume_mass_and_centre() {
-        use crate::measure::{Segment, SkeletonMode, Timings};
+        use crate::measure::{Segment, SkeletonMode};
         // Five axis points along a tilted line, diameters 60 → 40 mm over 0.1 m.
         let dir = Vector3::new(1.0, 0.2, -0.3).normalize();
         let start = Point3::new(0.05, -0.02, 0.6);
@@ -583,7 +583,6 @@ mod tests {
             centroid_m: [0.0; 3],
             skeleton_px: vec![],
             outline_px: vec![],
-            timings_ms: Timings::default(),
         };
         let o = Object::from_profile(&profile, 600.0).unwrap();
         // V = π h (R² + R r + r²) / 3 with R = 30, r = 20 mm, h = 0.1 m.
