@@ -1,13 +1,15 @@
-//! One 1280×720 D415 frame of a box with 12 objects: settling (rapier) and rendering (parry ray
-//! casting: RGB, exact depth, instances, stereo shadows, noise, labels, truth) measured apart.
+//! One 1280×720 D415 frame of a box with 12 objects: settling (rapier), rendering (parry ray
+//! casting: RGB, exact depth, instances, stereo shadows, noise, labels, truth) and the checks
+//! against the truth measured apart.
 //!
 //! `cargo bench --bench scene`
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use girth::scene::check::{check_labels, check_physics};
 use girth::scene::generate::{
-    SceneSpec, random_camera_pose, registered_camera, render_frame, setup_scene,
+    SceneSpec, object_label, random_camera_pose, registered_camera, render_frame, setup_scene,
 };
 use girth::scene::render::{RayGrid, render};
 use girth::scene::settle::settle;
@@ -59,6 +61,35 @@ fn bench(c: &mut Criterion) {
             let objs = girth::scene::objects::sample_objects(&mut rng, 12);
             black_box(settle(&objs, &spec.box_spec, &spec.settle, &mut rng))
         })
+    });
+    let kept: Vec<_> = setup
+        .settled
+        .kept
+        .iter()
+        .map(|&i| &setup.objects[i])
+        .collect();
+    let labels: Vec<String> = kept
+        .iter()
+        .enumerate()
+        .map(|(k, o)| object_label(o.kind, k))
+        .collect();
+    g.bench_function("check_physics_inside_rest_penetration", |b| {
+        b.iter(|| {
+            black_box(
+                check_physics(
+                    &kept,
+                    &labels,
+                    &setup.settled.poses_world,
+                    &spec.box_spec,
+                    &spec.settle,
+                )
+                .unwrap(),
+            )
+        })
+    });
+    let fo = render_frame(&setup, &spec, &cam, &rays, None, &pose, "1500000000", 1);
+    g.bench_function("check_labels_1280x720", |b| {
+        b.iter(|| black_box(check_labels(&fo.truth, &fo.instances, &fo.labels).unwrap()))
     });
     g.bench_function("rays_1280x720_undistort", |b| {
         b.iter(|| black_box(RayGrid::new(&cam).unwrap()))

@@ -14,10 +14,10 @@ echo "== girth gripper info grippers/franka_hand.urdf"
 "$bin" gripper info grippers/franka_hand.urdf
 
 echo
-echo "== girth grasp --scene $scene --frame $ts --label wine_bottle_2"
+echo "== girth grasp --scene $scene --frame $ts --label wine_bottle_7"
 # Exit status 1 means "no grasp found", which is an answer, not a failure of the demo.
 "$bin" grasp --scene "$scene" --frame "$ts" --gripper grippers/franka_hand.urdf \
-  --label wine_bottle_2 --json out/grasps.json --overlay out/grasps.png --ply out/grasps.ply \
+  --label wine_bottle_7 --json out/grasps.json --overlay out/grasps.png --ply out/grasps.ply \
   || [ $? -eq 1 ]
 
 echo

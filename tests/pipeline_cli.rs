@@ -395,10 +395,12 @@ fn bundled_scene_by_label_and_unknown_label() {
     );
 }
 
-/// The README's demo object: the sample's wine bottle lying on top of the pile is grasped, with
-/// widths of its true diameter (truth `params.diameter_m`, 70.4 mm; the measuring core reads the
-/// sample's bottles within 1 %, so 3 % covers the noise and the chamfers) and the whole pose
-/// within the box.
+/// The README's demo object: the sample's wine bottle lying in the middle of box_2 is grasped,
+/// with widths of its true diameter (truth `params.diameter_m`, 75.6 mm; the measuring core reads
+/// the sample's bottles within 1 %, so 3 % covers the noise and the chamfers) and the whole pose
+/// within the box. (Before the generator's physics were fixed the demo bottle was
+/// `wine_bottle_2`, lying on top of that pile; settled again it lies against the wall, where
+/// every approach meets the rim or a neighbour.)
 #[test]
 fn bundled_wine_bottle_is_grasped_across_its_body() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/clubs-style/sample");
@@ -413,20 +415,20 @@ fn bundled_wine_bottle_is_grasped_across_its_body() {
                 )
                 .unwrap();
                 let truth = f.truth.unwrap();
-                if let Some(o) = truth.objects.iter().find(|o| o.label == "wine_bottle_2") {
+                if let Some(o) = truth.objects.iter().find(|o| o.label == "wine_bottle_7") {
                     found = Some((sf.dir.clone(), ts.clone(), o.params["diameter_m"]));
                 }
             }
         }
     }
-    let (dir, ts, d_true) = found.expect("the sample holds wine_bottle_2");
+    let (dir, ts, d_true) = found.expect("the sample holds wine_bottle_7");
     let out = girth()
         .args(["grasp", "--scene", &dir.to_string_lossy(), "--frame", &ts])
         .args([
             "--gripper",
             "grippers/franka_hand.urdf",
             "--label",
-            "wine_bottle_2",
+            "wine_bottle_7",
             "--json",
             "-",
         ])

@@ -68,6 +68,21 @@ fn bad_input_is_a_clear_error() {
     let (code, _, stderr) = girth(&["scene", "generate", "--out", out, "--sensor", "kinect"]);
     assert_eq!(code, 2);
     assert!(stderr.contains("kinect"), "{stderr}");
+    // An absurd count is refused at once (it used to check 4·10¹² folders before starting).
+    let (code, stdout, stderr) = girth(&[
+        "scene",
+        "generate",
+        "--out",
+        out,
+        "--scenes",
+        "4294967296000",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("--scenes 4294967296000: need 1..=1000000"),
+        "{stderr}"
+    );
+    assert!(stdout.is_empty() && !dir.path().join("box_scenes").exists());
     let (code, _, stderr) = girth(&["scene", "ls", "/nonexistent/clubs"]);
     assert_eq!(code, 2);
     assert!(stderr.contains("/nonexistent/clubs"), "{stderr}");

@@ -145,7 +145,7 @@ fn generated_cans_and_bottles_measure_their_true_diameter_and_length() {
         );
         checked.push(o.label.clone());
     }
-    // The sample holds 3 shampoo bottles, 2 spray cans and a can that pass the selection.
+    // The sample holds 3 shampoo bottles and 2 spray cans that pass the selection.
     assert!(
         checked.len() >= 5,
         "too few measurable cans and bottles: {checked:?}"

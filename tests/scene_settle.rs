@@ -1,7 +1,9 @@
 //! Settled objects are at rest, inside the box, and do not interpenetrate (checked here with
-//! parry on the physics shapes, independently of the simulator's own report).
+//! parry on the physics shapes, independently of the simulator's own report). A layout the
+//! simulator itself does not find at rest is drawn again, as `setup_scene` does.
 
 use girth::math::pose_to_glam;
+use girth::scene::generate::MAX_LAYOUTS;
 use girth::scene::objects::{ALL_KINDS, sample_objects};
 use girth::scene::settle::{BoxSpec, SettleParams, physics_shape, settle};
 use nalgebra::Vector3;
@@ -16,10 +18,15 @@ fn objects_rest_inside_the_box_without_interpenetrating() {
     for seed in [1u64, 2, 3, 4, 5] {
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
         let objs = sample_objects(&mut rng, 12);
-        let s = settle(&objs, &bx, &params, &mut rng);
+        let mut s = settle(&objs, &bx, &params, &mut rng);
+        let mut layouts = 1;
+        while !s.at_rest && layouts < MAX_LAYOUTS {
+            s = settle(&objs, &bx, &params, &mut rng);
+            layouts += 1;
+        }
         assert!(
             s.at_rest,
-            "seed {seed}: did not come to rest in {} s",
+            "seed {seed}: no layout of {MAX_LAYOUTS} came to rest ({} s simulated in the last)",
             s.sim_time_s
         );
         assert!(
@@ -115,5 +122,78 @@ fn every_kind_has_a_physics_shape_and_positive_mass() {
             c.coords.iter().zip(hi.coords.iter()).all(|(c, h)| c <= h),
             "{k:?}"
         );
+    }
+}
+
+/// The physics parts are faithful to the render mesh: they cover every mesh vertex, add at most
+/// 0.5 % to the volume (1.5 % for the banana, whose tube stretches bridge the inside of its
+/// bend: 0.4–1.0 % measured), and on a solid of revolution no part reaches more than
+/// `MAX_RADIAL_GAP_M` past the profile at any ring (one hull of a whole wine bottle reached
+/// 20 mm past its neck). Point-in-hull is decided by support functions (the hull of a point cloud
+/// is what the simulator's GJK sees): a point is outside a part when some direction `u` has
+/// `u·q` above the part's largest `u·p`.
+#[test]
+fn physics_parts_are_faithful_to_the_render_mesh() {
+    use girth::scene::objects::ObjectKind;
+    use girth::scene::parts::{MAX_RADIAL_GAP_M, parts_volume_m3};
+    use nalgebra::{Point3, Vector3};
+    let support = |pts: &[Point3<f64>], u: &Vector3<f64>| {
+        pts.iter()
+            .map(|p| u.dot(&p.coords))
+            .fold(f64::MIN, f64::max)
+    };
+    // 4000 directions spread over the sphere (a Fibonacci lattice).
+    let dirs: Vec<Vector3<f64>> = (0..4000)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (f64::from(i) + 0.5) / 4000.0;
+            let a = f64::from(i) * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+            let r = (1.0 - z * z).sqrt();
+            Vector3::new(r * a.cos(), r * a.sin(), z)
+        })
+        .collect();
+    let mut rng = Pcg64Mcg::seed_from_u64(21);
+    for k in ALL_KINDS {
+        for _ in 0..10 {
+            let o = k.sample(&mut rng);
+            for v in &o.mesh.vertices {
+                let covered = o.hull_parts.iter().any(|part| {
+                    part.contains(v)
+                        || dirs
+                            .iter()
+                            .all(|u| u.dot(&v.coords) <= support(part, u) + 1e-9)
+                });
+                assert!(covered, "{k:?}: mesh vertex {v} outside its parts");
+            }
+            let excess = parts_volume_m3(&o) / o.mesh.volume() - 1.0;
+            let bound = if k == ObjectKind::Banana {
+                0.015
+            } else {
+                0.005
+            };
+            assert!(
+                excess > -1e-5 && excess < bound,
+                "{k:?}: parts add {:.3} % volume",
+                excess * 100.0
+            );
+            let Some(p) = &o.profile else { continue };
+            for (s, d) in p.s_m.iter().zip(&p.diameter_m) {
+                // The ring vertex at angle 0 is (r, 0, s). Every part is symmetric about the xz
+                // plane, so a point just past the allowed gap there is separated from each part
+                // by a direction in that plane.
+                let q = Point3::new(d / 2.0 + MAX_RADIAL_GAP_M + 1e-5, 0.0, *s);
+                for part in &o.hull_parts {
+                    let out = (0..=3600).any(|i| {
+                        let a = (f64::from(i) / 3600.0 - 0.5) * std::f64::consts::PI;
+                        let u = Vector3::new(a.cos(), 0.0, a.sin());
+                        u.dot(&q.coords) > support(part, &u) + 1e-9
+                    });
+                    assert!(
+                        out,
+                        "{k:?}: a part reaches past {q} (profile radius {} at s = {s})",
+                        d / 2.0
+                    );
+                }
+            }
+        }
     }
 }

@@ -1,5 +1,6 @@
 //! `girth scene`: list CLUBS(-style) scenes and generate new ones.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -33,7 +34,8 @@ pub struct GenerateArgs {
     /// Output folder (scenes go to OUT/box_scenes/box_<n>/).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-    /// Number of scenes.
+    /// Number of scenes (at most 1000000 per run). One line per scene is printed as it is
+    /// written.
     #[arg(long, value_name = "N", default_value_t = 1)]
     scenes: usize,
     /// Seed: the same seed gives the same bytes.
@@ -148,21 +150,13 @@ pub fn run(cmd: SceneCommand) -> anyhow::Result<ExitCode> {
                 frames: a.frames,
                 ..SceneSpec::default()
             };
-            let reports = girth::scene::generate(&a.out, a.scenes, a.seed, &spec)?;
-            for r in reports {
-                println!(
-                    "{}\t{} of {} objects in the box\tframes {}\tsettle {:.2} s simulated in {:.2} s{}, max penetration {:.2} mm\trender+write {:.2} s",
-                    r.dir.display(),
-                    r.objects_kept,
-                    r.objects_drawn,
-                    r.timestamps.join(","),
-                    r.settle_sim_s,
-                    r.settle_wall_s,
-                    if r.at_rest { "" } else { " (NOT at rest)" },
-                    r.max_penetration_m * 1e3,
-                    r.render_wall_s
-                );
-            }
+            // One line per scene as soon as it is in place (flushed, so a long run can be
+            // followed through a pipe or a log).
+            let mut stdout = std::io::stdout().lock();
+            girth::scene::generate::generate_each(&a.out, a.scenes, a.seed, &spec, |r| {
+                let _ = writeln!(stdout, "{r}");
+                let _ = stdout.flush();
+            })?;
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -5,8 +5,16 @@
 //! `rgb_images/<ts>_rgb.png`, `registered_depth_images/<ts>_registered_depth.png` (noisy, the RGB
 //! camera's view), `depth_images/<ts>_depth.png` (noisy, the depth camera's own view, placed by the
 //! calibration's `depth_extrinsics`), `labels/rgb_images/<ts>_rgb_label_<sensor>.json`,
-//! `truth/<ts>_truth.json`, `truth/<ts>_instances.png`, `truth/<ts>_depth_exact.png` and
-//! `truth/meshes/<label>.obj`. Depth PNGs are in units of the sensor's `depth_scale_m`.
+//! `truth/<ts>_truth.json`, `truth/<ts>_instances.png`, `truth/<ts>_depth_exact.png`,
+//! `truth/meshes/<label>.obj` (render mesh) and `truth/meshes/<label>_parts.obj` (the convex
+//! physics parts it was settled with). Depth PNGs are in units of the sensor's `depth_scale_m`.
+//!
+//! Every scene is checked against its own truth before it is written ([`super::check`]): a
+//! layout whose objects left the box, sank through its floor, interpenetrate deeper than 2 mm
+//! or do not rest is drawn again from the same stream (the same objects, new drop poses), up to
+//! [`MAX_LAYOUTS`] times, and a scene that still fails, or whose labels disagree with its
+//! instance masks, is an error naming the scene, the object and the check: nothing of it is
+//! written.
 //!
 //! The camera looks at the box floor's centre (± 3 cm) from 0.5–0.9 m, tilted 0–30° from the
 //! vertical, at a random azimuth. Everything is drawn from one PCG stream per scene, seeded from
@@ -20,9 +28,11 @@ use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaterni
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
+use super::check::{Check, CheckFailure, PhysicsCheck, check_labels, check_physics};
 use super::mesh::TriangleMesh;
 use super::noise::DepthNoise;
-use super::objects::{ObjectModel, Texture, sample_objects};
+use super::objects::{ObjectKind, ObjectModel, Texture, sample_objects};
+use super::parts::collision_parts_obj;
 use super::render::{RayGrid, RenderError, SceneGeometry, Surface, pixels_alone, render};
 use super::settle::{BoxSpec, SettleParams, Settled, settle};
 use super::stereo::{StereoModel, sensor_depth, stereo_shadow};
@@ -58,6 +68,47 @@ pub enum SceneError {
     /// The camera.
     #[error(transparent)]
     Camera(#[from] CameraError),
+    /// A scene failed its check against its own truth (after `layouts` layouts for the physics
+    /// checks); nothing of it was written.
+    #[error("{scene}: {failure} (after {layouts} layout{s}); the scene was not written", s = if *.layouts == 1 { "" } else { "s" })]
+    Check {
+        /// The scene (`box_<n>`, or `scene` for one set up in memory).
+        scene: String,
+        /// Layouts drawn.
+        layouts: usize,
+        /// The check that failed.
+        failure: CheckFailure,
+    },
+}
+
+impl SceneError {
+    /// The error with the scene named `scene` (for a check failure).
+    #[must_use]
+    pub fn in_scene(self, name: &str) -> Self {
+        match self {
+            SceneError::Check {
+                layouts, failure, ..
+            } => SceneError::Check {
+                scene: name.to_string(),
+                layouts,
+                failure,
+            },
+            e => e,
+        }
+    }
+}
+
+/// Most layouts drawn for one scene before its physics checks are given up on.
+pub const MAX_LAYOUTS: usize = 5;
+
+/// Most scenes one `generate` call writes: 10⁶ scenes are about a month of this machine's two
+/// cores (2.7 s per scene) and 4 TB (4 MB per scene).
+pub const MAX_SCENES: usize = 1_000_000;
+
+/// The label (and mesh file stem) of the `k`-th kept object (0-based) of kind `kind`:
+/// `<kind>_<k + 1>`.
+pub fn object_label(kind: ObjectKind, k: usize) -> String {
+    format!("{}_{}", kind.name(), k + 1)
 }
 
 /// What to generate.
@@ -125,13 +176,19 @@ pub struct SceneSetup {
     pub settled: Settled,
     /// The render geometry: surface 0 the table, 1 the box, 2 + k the k-th kept object (id k + 1).
     pub geometry: SceneGeometry,
-    /// Seconds spent settling (wall time).
+    /// Seconds spent settling (wall time, over every layout drawn).
     pub settle_wall_s: f64,
     /// The box.
     pub box_spec: BoxSpec,
+    /// Layouts drawn (1 when the first passed the checks).
+    pub layouts: usize,
+    /// What the physics checks measured on the kept layout.
+    pub check: PhysicsCheck,
 }
 
-/// Draws objects, settles them and builds the render geometry.
+/// Draws objects, settles them, checks the settled layout against its truth (drawing a new
+/// layout of the same objects from `rng` when it fails, up to [`MAX_LAYOUTS`]) and builds the
+/// render geometry.
 pub fn setup_scene(
     spec: &SceneSpec,
     n_objects: usize,
@@ -139,8 +196,59 @@ pub fn setup_scene(
 ) -> Result<SceneSetup, SceneError> {
     let objects = sample_objects(rng, n_objects);
     let t0 = Instant::now();
-    let settled = settle(&objects, &spec.box_spec, &spec.settle, rng);
+    let mut last: Option<CheckFailure> = None;
+    let mut passed = None;
+    for layout in 1..=MAX_LAYOUTS {
+        let settled = settle(&objects, &spec.box_spec, &spec.settle, rng);
+        let kept: Vec<&ObjectModel> = settled.kept.iter().map(|&i| &objects[i]).collect();
+        let labels: Vec<String> = kept
+            .iter()
+            .enumerate()
+            .map(|(k, o)| object_label(o.kind, k))
+            .collect();
+        if !settled.at_rest {
+            // The simulator's own watch already saw it move or leave: name the worst mover.
+            let (k, d) = settled
+                .drift_per_object_m
+                .iter()
+                .copied()
+                .enumerate()
+                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            last = Some(CheckFailure {
+                object: labels.get(k).cloned().unwrap_or_default(),
+                check: Check::Rest,
+                detail: format!(
+                    "a point moves up to {:.2} mm in {:.2} s with every body awake after \
+                     settling (limit {:.2} mm)",
+                    d * 1e3,
+                    spec.settle.watch_time_s,
+                    spec.settle.max_rest_drift_m() * 1e3
+                ),
+            });
+            continue;
+        }
+        match check_physics(
+            &kept,
+            &labels,
+            &settled.poses_world,
+            &spec.box_spec,
+            &spec.settle,
+        ) {
+            Ok(check) => {
+                passed = Some((settled, layout, check));
+                break;
+            }
+            Err(f) => last = Some(f),
+        }
+    }
     let settle_wall_s = t0.elapsed().as_secs_f64();
+    let Some((settled, layouts, check)) = passed else {
+        return Err(SceneError::Check {
+            scene: "scene".into(),
+            layouts: MAX_LAYOUTS,
+            failure: last.expect("a failed layout leaves its failure"),
+        });
+    };
     let mut items = Vec::new();
     let table = TriangleMesh::cuboid(Vector3::new(1.2, 1.2, 0.01))
         .transformed(&Isometry3::translation(0.0, 0.0, -0.01));
@@ -184,6 +292,8 @@ pub fn setup_scene(
         geometry,
         settle_wall_s,
         box_spec: spec.box_spec,
+        layouts,
+        check,
     })
 }
 
@@ -280,7 +390,7 @@ pub fn render_frame(
     {
         let o = &setup.objects[i];
         let id = (k + 1) as u16;
-        let label = format!("{}_{id}", o.kind.name());
+        let label = object_label(o.kind, k);
         let (x0, y0, x1, y1) = bb[id as usize];
         if visible[id as usize] > 0 {
             let mask = image::GrayImage::from_fn(x1 - x0 + 1, y1 - y0 + 1, |x, y| {
@@ -314,6 +424,7 @@ pub fn render_frame(
             pose_world: PoseJson::from_iso(pose),
             pose_cam: PoseJson::from_iso(&pose_cam),
             mesh: format!("truth/meshes/{label}.obj"),
+            collision_parts: format!("truth/meshes/{label}_parts.obj"),
             visible_fraction: if alone > 0 {
                 visible[k + 1] as f64 / alone as f64
             } else {
@@ -333,6 +444,8 @@ pub fn render_frame(
         world_from_camera: PoseJson::from_iso(world_from_camera),
         box_: BoxTruth {
             inner_size_m: setup.box_spec.inner_size_m,
+            wall_m: setup.box_spec.wall_m,
+            floor_m: setup.box_spec.wall_m,
             pose_world: PoseJson::from_iso(&setup.box_spec.floor_pose_world()),
         },
         objects,
@@ -356,20 +469,51 @@ pub struct SceneReport {
     pub dir: PathBuf,
     /// Objects drawn.
     pub objects_drawn: usize,
-    /// Objects in the box.
+    /// Objects in the box (those written to the truth).
     pub objects_kept: usize,
     /// Timestamps written.
     pub timestamps: Vec<String>,
-    /// Simulated settle time, s.
+    /// Simulated settle time of the kept layout, s.
     pub settle_sim_s: f64,
-    /// Settle wall time, s.
+    /// Settle wall time over every layout drawn, s.
     pub settle_wall_s: f64,
-    /// Whether the objects came to rest within the time limit.
-    pub at_rest: bool,
-    /// Largest interpenetration after settling, m.
-    pub max_penetration_m: f64,
+    /// Layouts drawn (1 when the first passed the checks).
+    pub layouts: usize,
+    /// Largest point displacement of a kept object over the simulator's final watch, m.
+    pub rest_drift_m: f64,
+    /// What the physics checks measured.
+    pub check: PhysicsCheck,
+    /// Smallest label-vs-instance IoU over the frames' labelled objects.
+    pub min_label_iou: f64,
     /// Render wall time over all frames, s.
     pub render_wall_s: f64,
+}
+
+impl std::fmt::Display for SceneReport {
+    /// One line: folder, objects in the box, frames, settling, what the checks measured, render
+    /// time (tab-separated).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}\t{} of {} objects in the box\tframes {}\tsettle {:.2} s simulated, {} layout{}, \
+             {:.2} s\tchecked: inside (≤ {:.2} mm out), at rest (≤ {:.2} mm in 0.25 s, \
+             {:.2} mm restarted), penetration ≤ {:.2} mm, labels IoU ≥ {:.4}\trender+write {:.2} s",
+            self.dir.display(),
+            self.objects_kept,
+            self.objects_drawn,
+            self.timestamps.join(","),
+            self.settle_sim_s,
+            self.layouts,
+            if self.layouts == 1 { "" } else { "s" },
+            self.settle_wall_s,
+            self.check.max_outside_m * 1e3,
+            self.rest_drift_m * 1e3,
+            self.check.cold_drift_m * 1e3,
+            self.check.max_penetration_m * 1e3,
+            self.min_label_iou,
+            self.render_wall_s
+        )
+    }
 }
 
 /// The seed of scene `index` of a run seeded `seed` (SplitMix64 of both).
@@ -390,14 +534,37 @@ fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> SceneError + '_ {
     }
 }
 
-/// Writes `scenes` scenes under `out/box_scenes/box_<n>/` (n from 1). Each scene is written to a
-/// temporary folder and renamed into place, and an existing scene folder is never overwritten.
+/// Writes `scenes` scenes under `out/box_scenes/box_<n>/` (n from 1) and returns their reports
+/// (see [`generate_each`]).
 pub fn generate(
     out: &Path,
     scenes: usize,
     seed: u64,
     spec: &SceneSpec,
 ) -> Result<Vec<SceneReport>, SceneError> {
+    let mut reports = Vec::new();
+    generate_each(out, scenes, seed, spec, |r| reports.push(r.clone()))?;
+    Ok(reports)
+}
+
+/// Writes `scenes` scenes under `out/box_scenes/box_<n>/` (n from 1), calling `on_scene` with
+/// each scene's report as soon as the scene is in place. Each scene is checked
+/// ([`super::check`]), written to a temporary folder and renamed into place; an existing scene
+/// folder is never overwritten (the output folder is read once, before anything is done) and a
+/// scene that fails its checks is never written (the scenes before it stay).
+pub fn generate_each(
+    out: &Path,
+    scenes: usize,
+    seed: u64,
+    spec: &SceneSpec,
+    mut on_scene: impl FnMut(&SceneReport),
+) -> Result<(), SceneError> {
+    if scenes == 0 || scenes > MAX_SCENES {
+        return Err(SceneError::Invalid(format!(
+            "--scenes {scenes}: need 1..={MAX_SCENES} per run (each scene takes about 3 s and \
+             4 MB); split a larger set over several runs with other --seed and --out"
+        )));
+    }
     if spec.objects_min == 0 || spec.objects_min > spec.objects_max || spec.objects_max > 60 {
         return Err(SceneError::Invalid(format!(
             "objects {}..{}: need 1 ≤ MIN ≤ MAX ≤ 60",
@@ -411,11 +578,8 @@ pub fn generate(
         )));
     }
     let root = out.join("box_scenes");
-    for n in 1..=scenes {
-        let d = root.join(format!("box_{n}"));
-        if d.exists() {
-            return Err(SceneError::Exists(d));
-        }
+    if let Some(n) = existing_scene(&root, scenes)? {
+        return Err(SceneError::Exists(root.join(format!("box_{n}"))));
     }
     std::fs::create_dir_all(&root).map_err(write_err(&root))?;
     let cam = registered_camera(spec.sensor)?;
@@ -426,73 +590,158 @@ pub fn generate(
     } else {
         None
     };
-    let mut reports = Vec::new();
     for index in 0..scenes {
+        let name = format!("box_{}", index + 1);
         let s = scene_seed(seed, index);
         let mut rng = Pcg64Mcg::seed_from_u64(s);
         let n = rng.random_range(spec.objects_min..=spec.objects_max);
-        let setup = setup_scene(spec, n, &mut rng)?;
-        let final_dir = root.join(format!("box_{}", index + 1));
-        let tmp = root.join(format!(".tmp-box_{}", index + 1));
+        let setup = setup_scene(spec, n, &mut rng).map_err(|e| e.in_scene(&name))?;
+        // Everything goes to a hidden temporary folder, renamed into place only when every
+        // frame passed its label check; a failing scene's folder is removed.
+        let final_dir = root.join(&name);
+        let tmp = root.join(format!(".tmp-{name}"));
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(write_err(&tmp))?;
         }
-        let sensor_dir = tmp.join(spec.sensor.name());
-        for sub in [
-            "rgb_images",
-            "depth_images",
-            "registered_depth_images",
-            "labels/rgb_images",
-            "truth/meshes",
-        ] {
-            let p = sensor_dir.join(sub);
-            std::fs::create_dir_all(&p).map_err(write_err(&p))?;
-        }
-        for (k, &i) in setup.settled.kept.iter().enumerate() {
-            let o = &setup.objects[i];
-            let p = sensor_dir.join(format!("truth/meshes/{}_{}.obj", o.kind.name(), k + 1));
-            let comment = format!(
-                "girth scene object {} ({}), local frame, metres",
-                k + 1,
-                o.kind.name()
-            );
-            std::fs::write(&p, o.mesh.to_obj(&comment)).map_err(write_err(&p))?;
-        }
-        let base_ts = 1_500_000_000 + s % 90_000_000;
         let t0 = Instant::now();
-        let mut timestamps = Vec::new();
-        for f in 0..spec.frames {
-            let ts = format!("{:010}", base_ts + 7 * f as u64);
-            let pose = random_camera_pose(&mut rng, &spec.box_spec);
-            let raw = raw_rays.as_ref().map(|r| (&raw_cam, r));
-            let fo = render_frame(
-                &setup,
-                spec,
-                &cam,
-                &rays,
-                raw,
-                &pose,
-                &ts,
-                s ^ (f as u64 + 1),
-            );
-            write_frame(&sensor_dir, spec, &fo)?;
-            timestamps.push(ts);
-        }
+        let written = write_scene(
+            &tmp.join(spec.sensor.name()),
+            &name,
+            spec,
+            &setup,
+            s,
+            &mut rng,
+            (&cam, &rays),
+            raw_rays.as_ref().map(|r| (&raw_cam, r)),
+        );
+        let (timestamps, min_iou) = match written {
+            Ok(w) => w,
+            Err(e) => {
+                // Best effort: the error that stopped the scene is the one to report.
+                let _ = std::fs::remove_dir_all(&tmp);
+                return Err(e);
+            }
+        };
         let render_wall_s = t0.elapsed().as_secs_f64();
         std::fs::rename(&tmp, &final_dir).map_err(write_err(&final_dir))?;
-        reports.push(SceneReport {
+        on_scene(&SceneReport {
             dir: final_dir,
             objects_drawn: n,
             objects_kept: setup.settled.kept.len(),
             timestamps,
             settle_sim_s: setup.settled.sim_time_s,
             settle_wall_s: setup.settle_wall_s,
-            at_rest: setup.settled.at_rest,
-            max_penetration_m: setup.settled.max_penetration_m,
+            layouts: setup.layouts,
+            rest_drift_m: setup.settled.drift_m,
+            check: setup.check,
+            min_label_iou: min_iou,
             render_wall_s,
         });
     }
-    Ok(reports)
+    Ok(())
+}
+
+/// Writes one set-up scene into `sensor_dir` (meshes, collision parts, then each frame rendered,
+/// checked against its labels and written), drawing the camera poses from `rng`. Returns the
+/// timestamps and the smallest label IoU.
+#[allow(clippy::too_many_arguments)]
+fn write_scene(
+    sensor_dir: &Path,
+    name: &str,
+    spec: &SceneSpec,
+    setup: &SceneSetup,
+    seed: u64,
+    rng: &mut Pcg64Mcg,
+    (cam, rays): (&Camera, &RayGrid),
+    raw: Option<(&Camera, &RayGrid)>,
+) -> Result<(Vec<String>, f64), SceneError> {
+    for sub in [
+        "rgb_images",
+        "depth_images",
+        "registered_depth_images",
+        "labels/rgb_images",
+        "truth/meshes",
+    ] {
+        let p = sensor_dir.join(sub);
+        std::fs::create_dir_all(&p).map_err(write_err(&p))?;
+    }
+    for (k, &i) in setup.settled.kept.iter().enumerate() {
+        let o = &setup.objects[i];
+        let label = object_label(o.kind, k);
+        let p = sensor_dir.join(format!("truth/meshes/{label}.obj"));
+        let comment = format!(
+            "girth scene object {} ({}), local frame, metres",
+            k + 1,
+            o.kind.name()
+        );
+        std::fs::write(&p, o.mesh.to_obj(&comment)).map_err(write_err(&p))?;
+        let p = sensor_dir.join(format!("truth/meshes/{label}_parts.obj"));
+        let comment = format!(
+            "girth scene object {} ({}): its {} convex physics parts, local frame, metres",
+            k + 1,
+            o.kind.name(),
+            o.hull_parts.len()
+        );
+        std::fs::write(&p, collision_parts_obj(o, &comment)).map_err(write_err(&p))?;
+    }
+    let base_ts = 1_500_000_000 + seed % 90_000_000;
+    let mut timestamps = Vec::with_capacity(spec.frames);
+    let mut min_iou = 1.0f64;
+    for f in 0..spec.frames {
+        let ts = format!("{:010}", base_ts + 7 * f as u64);
+        let pose = random_camera_pose(rng, &spec.box_spec);
+        let fo = render_frame(
+            setup,
+            spec,
+            cam,
+            rays,
+            raw,
+            &pose,
+            &ts,
+            seed ^ (f as u64 + 1),
+        );
+        let iou = check_labels(&fo.truth, &fo.instances, &fo.labels).map_err(|failure| {
+            SceneError::Check {
+                scene: format!("{name} frame {ts}"),
+                layouts: setup.layouts,
+                failure,
+            }
+        })?;
+        min_iou = min_iou.min(iou);
+        write_frame(sensor_dir, spec, &fo)?;
+        timestamps.push(ts);
+    }
+    Ok((timestamps, min_iou))
+}
+
+/// The smallest `n ≤ scenes` for which `root/box_<n>` exists, reading `root` once.
+fn existing_scene(root: &Path, scenes: usize) -> Result<Option<usize>, SceneError> {
+    let entries = match std::fs::read_dir(root) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => {
+            return Err(SceneError::Write {
+                path: root.to_path_buf(),
+                source,
+            });
+        }
+    };
+    let mut first: Option<usize> = None;
+    for e in entries {
+        let e = e.map_err(write_err(root))?;
+        let name = e.file_name();
+        let Some(n) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix("box_"))
+            .and_then(|n| n.parse::<usize>().ok())
+        else {
+            continue;
+        };
+        if (1..=scenes).contains(&n) && first.is_none_or(|f| n < f) {
+            first = Some(n);
+        }
+    }
+    Ok(first)
 }
 
 /// Writes one frame's files into a sensor folder.

@@ -17,6 +17,7 @@ use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use super::mesh::TriangleMesh;
+use super::parts::{MAX_PIECE_EXCESS, MAX_RADIAL_GAP_M, revolution_pieces};
 
 /// Ring vertices of revolution meshes: the silhouette of the inscribed 72-gon is within
 /// `1 − cos(π/72) < 0.1 %` of the true diameter.
@@ -235,12 +236,24 @@ fn revolution(
         s_m: profile.iter().map(|p| p.0 - profile[0].0).collect(),
         diameter_m: profile.iter().map(|p| 2.0 * p.1).collect(),
     };
-    let hull = mesh.vertices.clone();
+    // The render mesh's ring `i` (profile point `i`) starts at `start[i]`: one vertex for a pole,
+    // `LATHE_SEGMENTS` otherwise, as `TriangleMesh::lathe` lays them out.
+    let mut start = Vec::with_capacity(profile.len() + 1);
+    let mut next = 0;
+    for &(_, r) in &profile {
+        start.push(next);
+        next += if r <= 0.0 { 1 } else { LATHE_SEGMENTS };
+    }
+    start.push(next);
+    let hull_parts = revolution_pieces(&profile, MAX_RADIAL_GAP_M, MAX_PIECE_EXCESS)
+        .into_iter()
+        .map(|(a, b)| mesh.vertices[start[a]..start[b + 1]].to_vec())
+        .collect();
     finish(
         kind,
         params,
         mesh,
-        vec![hull],
+        hull_parts,
         density,
         colour,
         texture,
@@ -521,11 +534,13 @@ impl ObjectKind {
                     radii.push(0.5 * d * taper);
                 }
                 let mesh = TriangleMesh::swept_tube(&path, &radii, 24);
-                // Convex pieces: 4 consecutive stretches of the tube.
+                // Convex pieces: 8 consecutive stretches of the tube, 2 path segments each (the
+                // hull of a stretch bridges the inside of the bend: 4 stretches added 1–4 % to
+                // the volume, 8 add under 1 %).
                 let ring = 24;
                 let mut parts = Vec::new();
-                for p in 0..4 {
-                    let (a, b) = (p * n / 4, (p + 1) * n / 4);
+                for p in 0..8 {
+                    let (a, b) = (p * n / 8, (p + 1) * n / 8);
                     parts.push(mesh.vertices[a * ring..(b + 1) * ring].to_vec());
                 }
                 let yellow = [0.95, 0.8 + 0.1 * (hue - 0.5), 0.2];
@@ -561,9 +576,11 @@ impl ObjectKind {
                     })
                     .collect();
                 let handle = TriangleMesh::swept_tube(&path, &vec![hr; n + 1], 16);
+                // The handle as 7 stretches of 2 path segments each (3 stretches bridged the
+                // inside of the C by up to 3 mm).
                 let mut parts = vec![body_hull];
-                for p in 0..3 {
-                    let (a, b) = (p * n / 3, ((p + 1) * n / 3).min(n));
+                for p in 0..7 {
+                    let (a, b) = (p * n / 7, ((p + 1) * n / 7).min(n));
                     parts.push(handle.vertices[a * 16..(b + 1) * 16].to_vec());
                 }
                 mesh.append(&handle);

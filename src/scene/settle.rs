@@ -1,14 +1,25 @@
 //! Dropping objects into an open box and letting them settle, with rapier3d.
 //!
 //! World frame: `z` up, table top at `z = 0`, the box standing on the table with its inner floor
-//! centred on the `z` axis at `z = wall_m`. Objects are convex hulls (or compounds of convex hulls
-//! for the concave mug and banana) with the mass of their true mesh. They are dropped from random
-//! orientations above the box, the largest first, and simulated (single-threaded, so the result is
-//! the same bit for bit for a given seed), one at a time [`SettleParams::drop_interval_s`] apart
-//! from just above the rim or the pile, until every body is slower than
-//! [`SettleParams::rest_linvel_m_s`] and [`SettleParams::rest_angvel_rad_s`] for
-//! [`SettleParams::rest_time_s`]. Objects that end outside the box are dropped again (up to
-//! [`SettleParams::max_rounds`] times), then left out of the scene.
+//! centred on the `z` axis at `z = wall_m`. Objects are their convex physics parts
+//! ([`super::parts`]: frustum pieces of a lathe, hulls of a tube's stretches) with the mass of
+//! their true mesh. They are dropped from random orientations above the box, the largest first,
+//! and simulated (single-threaded, so the result is the same bit for bit for a given seed), one
+//! at a time [`SettleParams::drop_interval_s`] apart from just above the rim or the pile, until
+//! every body is slower than [`SettleParams::rest_linvel_m_s`] and
+//! [`SettleParams::rest_angvel_rad_s`] for [`SettleParams::rest_time_s`]. Objects that end outside
+//! the box are dropped again (up to [`SettleParams::max_rounds`] times), then left out of the
+//! scene.
+//!
+//! Then the final passes: every body is woken and the pile watched for
+//! [`SettleParams::watch_time_s`]. What left the box or is wedged is removed and the rest settles
+//! again; the pile is at rest ([`Settled::at_rest`]) when no point of any object moved more than
+//! [`SettleParams::max_rest_drift_m`] in the watch, with gravity and every contact acting on every
+//! body. Nothing is ever put to sleep by hand: in rapier 0.36.1 `RigidBody::sleep()` sets the
+//! body's sleep flag without telling the island manager, so the body keeps integrating gravity
+//! while the narrow phase stops handing its contacts with fixed bodies to the solver, and it
+//! falls through the floor (issue 11: `--seed 7002` put 9 of 11 objects 1 km below the box that
+//! way). rapier's own island sleeping is consistent and stays on.
 //!
 //! Contacts follow the measured recommendations for rapier 0.36 (`shared/notes/rapier-grasp.md`):
 //! contact recycling off and stiff contact softness (300 Hz, 600 Hz against fixed bodies), which
@@ -20,7 +31,7 @@ use rapier3d::prelude::*;
 
 use super::mesh::TriangleMesh;
 use super::objects::ObjectModel;
-use crate::math::{point_to_glam, pose_from_glam, pose_to_glam};
+use crate::math::{pose_from_glam, pose_to_glam};
 
 /// The open box the objects are dropped into.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,6 +133,15 @@ pub struct SettleParams {
     pub angular_damping: f64,
     /// Linear damping, 1/s (default 0.1).
     pub linear_damping: f64,
+    /// A kept object's physics parts may reach this far past the inner walls or below the inner
+    /// floor, m (default 0.002: contact softness lets a resting body sink a little).
+    pub inside_tol_m: f64,
+    /// Simulated time over which the settled pile is watched with every body awake, s
+    /// (default 0.25). An object whose parts move more than `rest_linvel_m_s` × this is not at
+    /// rest.
+    pub watch_time_s: f64,
+    /// Final passes: watch, remove what left the box or is wedged, settle again (default 4).
+    pub max_final_passes: usize,
 }
 
 impl Default for SettleParams {
@@ -139,7 +159,17 @@ impl Default for SettleParams {
             friction: 0.5,
             angular_damping: 1.0,
             linear_damping: 0.1,
+            inside_tol_m: 0.002,
+            watch_time_s: 0.25,
+            max_final_passes: 4,
         }
+    }
+}
+
+impl SettleParams {
+    /// The largest displacement of any point of a resting object over the watch, m.
+    pub fn max_rest_drift_m(&self) -> f64 {
+        self.rest_linvel_m_s * self.watch_time_s
     }
 }
 
@@ -156,31 +186,141 @@ pub struct Settled {
     pub max_linvel_m_s: f64,
     /// Largest angular speed at the end, rad/s.
     pub max_angvel_rad_s: f64,
-    /// Whether the last round came to rest (rather than hitting the time limit).
+    /// Whether the last watch found every kept object at rest, inside the box and not wedged
+    /// (every body awake, so gravity and every contact act on it).
     pub at_rest: bool,
     /// Largest pairwise penetration depth between objects and between objects and the box, m
     /// (exact, from parry's contact query on the physics shapes).
     pub max_penetration_m: f64,
-    /// Largest displacement of any object over 0.25 s simulated after settling, m.
+    /// Largest displacement of any object's points over the last watch, m.
     pub drift_m: f64,
-    /// Each kept object's displacement over those 0.25 s, m (same order as `kept`).
+    /// Each kept object's largest physics-part vertex displacement over the last watch, m (same
+    /// order as `kept`).
     pub drift_per_object_m: Vec<f64>,
 }
 
-/// The physics shape of an object: the convex hull, or a compound of hulls.
-pub fn physics_shape(obj: &ObjectModel) -> Option<SharedShape> {
-    let hulls: Vec<SharedShape> = obj
-        .hull_parts
+/// The physics shape of an object (see [`super::parts::physics_shape`]).
+pub use super::parts::physics_shape;
+
+/// How far a world point lies outside the box's inner space (past a wall or below the inner
+/// floor), m; 0 inside. The open top does not count.
+pub fn outside_by_m(bx: &BoxSpec, p: &Point3<f64>) -> f64 {
+    let [lx, ly, _] = bx.inner_size_m;
+    (p.x.abs() - lx / 2.0)
+        .max(p.y.abs() - ly / 2.0)
+        .max(bx.wall_m - p.z)
+        .max(0.0)
+}
+
+/// The farthest any physics-part vertex of `obj` at `pose` lies outside the box, m, with that
+/// vertex (world frame).
+pub fn object_outside_by_m(
+    obj: &ObjectModel,
+    pose: &Isometry3<f64>,
+    bx: &BoxSpec,
+) -> (f64, Point3<f64>) {
+    obj.hull_parts
         .iter()
-        .filter_map(|p| SharedShape::convex_hull(&p.iter().map(point_to_glam).collect::<Vec<_>>()))
-        .collect();
-    match hulls.len() {
-        0 => None,
-        1 => hulls.into_iter().next(),
-        _ => Some(SharedShape::compound(
-            hulls.into_iter().map(|h| (Pose::IDENTITY, h)).collect(),
-        )),
+        .flatten()
+        .map(|p| {
+            let q = pose * p;
+            (outside_by_m(bx, &q), q)
+        })
+        .fold(
+            (0.0, Point3::origin()),
+            |a, b| if b.0 > a.0 { b } else { a },
+        )
+}
+
+/// How far the farthest-moving physics-part vertex of `obj` moves from pose `p0` to `p1`, m.
+pub fn max_displacement_m(obj: &ObjectModel, p0: &Isometry3<f64>, p1: &Isometry3<f64>) -> f64 {
+    obj.hull_parts
+        .iter()
+        .flatten()
+        .map(|p| (p1 * p - p0 * p).norm())
+        .fold(0.0, f64::max)
+}
+
+/// A world with the table and the box (fixed bodies), gravity `−z` and the contact settings of
+/// the module docs. Returns the world and the box slabs' colliders.
+pub fn new_world(bx: &BoxSpec, params: &SettleParams) -> (PhysicsWorld, Vec<ColliderHandle>) {
+    let mut w = PhysicsWorld::new();
+    w.gravity = Vector::new(0.0, 0.0, -9.81);
+    {
+        let ip = &mut w.integration_parameters;
+        ip.dt = params.dt_s as f32;
+        ip.num_solver_iterations = params.substeps.max(1);
+        ip.friction_model = FrictionModel::Coulomb;
+        ip.contact_recycling = false;
+        ip.contact_softness = SpringCoefficients::new(300.0, 10.0);
+        ip.static_contact_softness = SpringCoefficients::new(600.0, 10.0);
     }
+    let fr = params.friction as f32;
+    w.insert(
+        RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)),
+        ColliderBuilder::cuboid(1.0, 1.0, 0.05).friction(fr),
+    );
+    let mut slabs = Vec::new();
+    for (c, h) in bx.slabs() {
+        let (_, col) = w.insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(c.x as f32, c.y as f32, c.z as f32)),
+            ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32).friction(fr),
+        );
+        slabs.push(col);
+    }
+    (w, slabs)
+}
+
+/// Inserts `obj` (its physics `shape`) as a dynamic body at `pose` with the object's mass.
+pub fn insert_object(
+    w: &mut PhysicsWorld,
+    obj: &ObjectModel,
+    shape: SharedShape,
+    pose: &Isometry3<f64>,
+    params: &SettleParams,
+) -> (RigidBodyHandle, ColliderHandle) {
+    w.insert(
+        RigidBodyBuilder::dynamic()
+            .pose(pose_to_glam(pose))
+            .angular_damping(params.angular_damping as f32)
+            .linear_damping(params.linear_damping as f32),
+        ColliderBuilder::new(shape)
+            .mass(obj.mass_kg as f32)
+            .friction(params.friction as f32),
+    )
+}
+
+/// The deepest interpenetration between colliders, exact (parry's contact query): among the
+/// `objects` pairwise and of each against the `fixed` colliders. Returns the depth (m, 0 when
+/// nothing interpenetrates) and the pair: `(a, Some(b))` two objects (indices into `objects`),
+/// `(a, None)` an object against a fixed collider.
+pub fn deepest_penetration(
+    w: &PhysicsWorld,
+    objects: &[ColliderHandle],
+    fixed: &[ColliderHandle],
+) -> (f64, Option<(usize, Option<usize>)>) {
+    let depth = |a: ColliderHandle, b: ColliderHandle| {
+        let (ca, cb) = (&w.colliders[a], &w.colliders[b]);
+        rapier3d::parry::query::contact(ca.position(), ca.shape(), cb.position(), cb.shape(), 0.0)
+            .ok()
+            .flatten()
+            .map_or(0.0, |c| -f64::from(c.dist))
+    };
+    let mut worst = (0.0f64, None);
+    for (i, &a) in objects.iter().enumerate() {
+        let others = objects[i + 1..]
+            .iter()
+            .enumerate()
+            .map(|(k, &b)| (b, Some(i + 1 + k)))
+            .chain(fixed.iter().map(|&b| (b, None)));
+        for (b, j) in others {
+            let d = depth(a, b);
+            if d > worst.0 {
+                worst = (d, Some((i, j)));
+            }
+        }
+    }
+    worst
 }
 
 fn random_rotation<R: Rng>(rng: &mut R) -> UnitQuaternion<f64> {
@@ -196,6 +336,35 @@ fn random_rotation<R: Rng>(rng: &mut R) -> UnitQuaternion<f64> {
     ))
 }
 
+fn pose_of(w: &PhysicsWorld, h: RigidBodyHandle) -> Isometry3<f64> {
+    pose_from_glam(w.bodies[h].position())
+}
+
+fn step_for(w: &mut PhysicsWorld, time_s: f64, params: &SettleParams) -> f64 {
+    let steps = (time_s / params.dt_s).ceil() as usize;
+    for _ in 0..steps {
+        w.step();
+    }
+    steps as f64 * params.dt_s
+}
+
+fn set_damping(w: &mut PhysicsWorld, lin: f64, ang: f64) {
+    for (_, b) in w.bodies.iter_mut() {
+        if b.is_dynamic() {
+            b.set_linear_damping(lin as f32);
+            b.set_angular_damping(ang as f32);
+        }
+    }
+}
+
+fn wake_all(w: &mut PhysicsWorld) {
+    for (_, b) in w.bodies.iter_mut() {
+        if b.is_dynamic() {
+            b.wake_up(true);
+        }
+    }
+}
+
 /// Drops `objects` into the box and lets them settle (see the module docs). Deterministic for a
 /// given `rng` state.
 pub fn settle<R: Rng>(
@@ -204,31 +373,7 @@ pub fn settle<R: Rng>(
     params: &SettleParams,
     rng: &mut R,
 ) -> Settled {
-    let mut w = PhysicsWorld::new();
-    w.gravity = Vector::new(0.0, 0.0, -9.81);
-    {
-        let ip = &mut w.integration_parameters;
-        ip.dt = params.dt_s as f32;
-        ip.num_solver_iterations = params.substeps.max(1);
-        ip.friction_model = FrictionModel::Coulomb;
-        ip.contact_recycling = false;
-        ip.contact_softness = SpringCoefficients::new(300.0, 10.0);
-        ip.static_contact_softness = SpringCoefficients::new(600.0, 10.0);
-    }
-    let fr = params.friction as f32;
-    // Table and box.
-    w.insert(
-        RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)),
-        ColliderBuilder::cuboid(1.0, 1.0, 0.05).friction(fr),
-    );
-    let mut fixed_cols = Vec::new();
-    for (c, h) in bx.slabs() {
-        let (_, col) = w.insert(
-            RigidBodyBuilder::fixed().translation(Vector::new(c.x as f32, c.y as f32, c.z as f32)),
-            ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32).friction(fr),
-        );
-        fixed_cols.push(col);
-    }
+    let (mut w, fixed_cols) = new_world(bx, params);
     let shapes: Vec<Option<SharedShape>> = objects.iter().map(physics_shape).collect();
     // Largest first, so boxes lie under small things as a packer would leave them.
     let mut order: Vec<usize> = (0..objects.len())
@@ -243,6 +388,14 @@ pub fn settle<R: Rng>(
     });
 
     let mut handles: Vec<Option<(RigidBodyHandle, ColliderHandle)>> = vec![None; objects.len()];
+    let remove = |w: &mut PhysicsWorld, h: &mut Option<(RigidBodyHandle, ColliderHandle)>| {
+        if let Some((bh, _)) = h.take() {
+            w.remove_body_with_colliders(bh, true);
+        }
+    };
+    let outside = |w: &PhysicsWorld, i: usize, h: RigidBodyHandle| {
+        object_outside_by_m(&objects[i], &pose_of(w, h), bx).0 > params.inside_tol_m
+    };
     let mut pending = order.clone();
     let mut sim_time = 0.0;
     let mut at_rest = false;
@@ -283,256 +436,160 @@ pub fn settle<R: Rng>(
             let t = com_world - rot * o.com_local;
             let iso = Isometry3::from_parts(Translation3::from(t), rot);
             let shape = shapes[i].clone().expect("filtered above");
-            let h = w.insert(
-                RigidBodyBuilder::dynamic()
-                    .pose(pose_to_glam(&iso))
-                    .angular_damping(params.angular_damping as f32)
-                    .linear_damping(params.linear_damping as f32),
-                ColliderBuilder::new(shape)
-                    .mass(o.mass_kg as f32)
-                    .friction(fr),
-            );
-            handles[i] = Some(h);
-            let steps = (params.drop_interval_s / params.dt_s).ceil() as usize;
-            for _ in 0..steps {
-                w.step();
-            }
-            sim_time += steps as f64 * params.dt_s;
+            handles[i] = Some(insert_object(&mut w, o, shape, &iso, params));
+            sim_time += step_for(&mut w, params.drop_interval_s, params);
         }
         let (t, rest) = run_until_rest(&mut w, params);
         sim_time += t;
         at_rest = rest;
-        // Objects outside the box: re-drop them next round, or remove them after the last.
-        let mut outside = Vec::new();
-        for &i in &pending {
-            let Some((bh, _)) = handles[i] else { continue };
-            let iso = pose_from_glam(w.bodies[bh].position());
-            let inside = objects[i]
-                .hull_parts
-                .iter()
-                .flatten()
-                .all(|p| bx.contains_xy(&(iso * p), 0.002));
-            if !inside {
-                outside.push(i);
-                w.remove_body_with_colliders(bh, true);
-                handles[i] = None;
-            }
-        }
-        // Objects left interpenetrating another by more than the tolerance (a thin tip wedged
-        // into a hull): the smaller of the pair is dropped again.
-        let live: Vec<usize> = order
+        // Objects outside the box (this round's and any earlier one pushed out): re-drop them
+        // next round, or remove them after the last.
+        let mut out: Vec<usize> = order
             .iter()
             .copied()
-            .filter(|&i| handles[i].is_some() && !outside.contains(&i))
+            .filter(|&i| handles[i].is_some_and(|(bh, _)| outside(&w, i, bh)))
             .collect();
-        for (a, &i) in live.iter().enumerate() {
-            for &j in &live[a + 1..] {
-                if outside.contains(&i) || outside.contains(&j) {
-                    continue;
-                }
-                let (ci, cj) = (
-                    &w.colliders[handles[i].unwrap().1],
-                    &w.colliders[handles[j].unwrap().1],
-                );
-                let deep = rapier3d::parry::query::contact(
-                    ci.position(),
-                    ci.shape(),
-                    cj.position(),
-                    cj.shape(),
-                    0.0,
-                )
-                .ok()
-                .flatten()
-                .is_some_and(|c| -f64::from(c.dist) > params.max_penetration_m);
-                if deep {
-                    // `order` is largest first, so `j` is the smaller.
-                    outside.push(j);
-                    w.remove_body_with_colliders(handles[j].unwrap().0, true);
-                    handles[j] = None;
-                }
-            }
+        for &i in &out {
+            remove(&mut w, &mut handles[i]);
         }
-        // Also any earlier-placed object pushed out.
-        for &i in &order {
-            if outside.contains(&i) {
-                continue;
-            }
-            let Some((bh, _)) = handles[i] else { continue };
-            let iso = pose_from_glam(w.bodies[bh].position());
-            if !objects[i]
-                .hull_parts
+        // Objects left interpenetrating another by more than the tolerance (a thin tip wedged
+        // into a hull): the smaller of the pair is dropped again, deepest pair first.
+        loop {
+            let live: Vec<usize> = order
                 .iter()
-                .flatten()
-                .all(|p| bx.contains_xy(&(iso * p), 0.002))
-            {
-                outside.push(i);
-                w.remove_body_with_colliders(bh, true);
-                handles[i] = None;
+                .copied()
+                .filter(|&i| handles[i].is_some())
+                .collect();
+            let cols: Vec<ColliderHandle> = live.iter().map(|&i| handles[i].unwrap().1).collect();
+            match deepest_penetration(&w, &cols, &[]) {
+                (d, Some((a, Some(b)))) if d > params.max_penetration_m => {
+                    // `live` is largest first, so `b` is the smaller.
+                    let j = live[a.max(b)];
+                    remove(&mut w, &mut handles[j]);
+                    out.push(j);
+                }
+                _ => break,
             }
         }
         pending = if round < params.max_rounds {
-            outside
+            out
         } else {
             Vec::new()
         };
         if !pending.is_empty() {
             // Let what is left come to rest with the others removed before re-dropping.
-            for b in w.bodies.iter_mut() {
-                b.1.wake_up(true);
-            }
+            wake_all(&mut w);
         }
     }
     if !at_rest {
         // Something still creeps or jitters (a box sliding down a wall, a contact chattering):
-        // bleed the energy with heavy damping for a while, then give normal damping back.
-        let set_damping = |w: &mut PhysicsWorld, lin: f64, ang: f64| {
-            for (_, b) in w.bodies.iter_mut() {
-                if b.is_dynamic() {
-                    b.set_linear_damping(lin as f32);
-                    b.set_angular_damping(ang as f32);
-                }
-            }
-        };
+        // bleed the energy with heavy damping for a while, then give normal damping back. The
+        // final watch below, at normal damping, decides whether the pile really rests.
         set_damping(&mut w, 20.0, 20.0);
         let heavy = SettleParams {
             max_time_s: 2.0,
             ..*params
         };
-        let (t, _) = run_until_rest(&mut w, &heavy);
-        sim_time += t;
+        sim_time += run_until_rest(&mut w, &heavy).0;
         set_damping(&mut w, params.linear_damping, params.angular_damping);
-        // Light cylinders (markers) lying on a flat floor can keep rolling to and fro in rapier
-        // (its line contacts feed energy in, shared/notes/rapier-grasp.md pitfall 9); any pose
-        // along such a roll is a rest pose, so slow movers are put to sleep where they are.
-        for (_, b) in w.bodies.iter_mut() {
-            if b.is_dynamic()
-                && f64::from(b.linvel().length()) < 0.05
-                && f64::from(b.angvel().length()) < 2.0
-            {
-                b.sleep();
-            }
-        }
-        let (t, rest) = run_until_rest(
+        sim_time += run_until_rest(
             &mut w,
             &SettleParams {
                 max_time_s: 1.0,
                 ..*params
             },
-        );
-        sim_time += t;
-        at_rest = rest;
+        )
+        .0;
     }
 
+    // Final passes. Every body is woken (a body rapier put to sleep is not simulated, so it
+    // would pass any watch) and watched for `watch_time_s`: what moves more than
+    // `max_rest_drift_m` is not at rest, what left the box or is wedged into another object or
+    // into the box is removed, and the rest settles again.
     let mut kept: Vec<usize> = Vec::new();
     let mut poses_world: Vec<Isometry3<f64>> = Vec::new();
     let mut drift_per_object_m: Vec<f64> = Vec::new();
-    let (mut max_v, mut max_w) = (0.0f64, 0.0f64);
-    let (mut drift, mut max_pen) = (0.0f64, 0.0f64);
-    // Up to three passes: an object found wedged into another deeper than
-    // `max_penetration_m` (a thin tip inside a hull, which rapier can leave behind) is removed
-    // and the rest settles again.
-    for pass in 0..3 {
-        kept = (0..objects.len())
+    let (mut max_v, mut max_w, mut max_pen) = (0.0f64, 0.0f64, 0.0f64);
+    at_rest = false;
+    for pass in 0..params.max_final_passes.max(1) {
+        kept = order
+            .iter()
+            .copied()
             .filter(|&i| handles[i].is_some())
             .collect();
-        let pose_of = |w: &PhysicsWorld, h: RigidBodyHandle| pose_from_glam(w.bodies[h].position());
-        // Verify the rest: simulate 0.25 s more and measure how far anything moves. Something that
-        // went to sleep balanced on an edge can start again; then settle on and check once more.
-        let steps = (0.25 / params.dt_s).ceil() as usize;
-        let tol = params.rest_linvel_m_s * 0.25;
-        for check in 0..4 {
-            poses_world = kept
-                .iter()
-                .map(|&i| pose_of(&w, handles[i].unwrap().0))
-                .collect();
-            (max_v, max_w) = (0.0, 0.0);
-            for &i in &kept {
-                let b = &w.bodies[handles[i].unwrap().0];
-                max_v = max_v.max(f64::from(b.linvel().length()));
-                max_w = max_w.max(f64::from(b.angvel().length()));
-            }
-            for _ in 0..steps {
-                w.step();
-            }
-            sim_time += 0.25;
-            drift_per_object_m = kept
-                .iter()
-                .zip(&poses_world)
-                .map(|(&i, p0)| {
-                    let c = objects[i].com_local;
-                    ((pose_of(&w, handles[i].unwrap().0) * c) - (p0 * c)).norm()
-                })
-                .collect();
-            if drift_per_object_m.iter().all(|&d| d < tol) || check == 3 {
-                break;
-            }
-            let (t, rest) = run_until_rest(&mut w, params);
-            sim_time += t;
-            at_rest = rest;
-        }
-        drift = drift_per_object_m.iter().copied().fold(0.0, f64::max);
-        // Penetration (exact, parry) among objects and against the box, at the reported poses.
-        max_pen = 0.0f64;
-        let mut worst_pair: Option<(usize, usize, f64)> = None;
-        let shapes: Vec<SharedShape> = kept
+        kept.sort_unstable();
+        wake_all(&mut w);
+        let before: Vec<Isometry3<f64>> = kept
             .iter()
-            .map(|&i| w.colliders[handles[i].unwrap().1].shared_shape().clone())
+            .map(|&i| pose_of(&w, handles[i].unwrap().0))
             .collect();
-        let glam_poses: Vec<Pose> = poses_world.iter().map(pose_to_glam).collect();
-        let fixed: Vec<(Pose, SharedShape)> = fixed_cols
+        sim_time += step_for(&mut w, params.watch_time_s, params);
+        poses_world = kept
             .iter()
-            .map(|&c| {
-                (
-                    *w.colliders[c].position(),
-                    w.colliders[c].shared_shape().clone(),
-                )
-            })
+            .map(|&i| pose_of(&w, handles[i].unwrap().0))
             .collect();
-        for a in 0..shapes.len() {
-            let others = (a + 1..shapes.len())
-                .map(|b| (Some(b), glam_poses[b], shapes[b].clone()))
-                .chain(fixed.iter().cloned().map(|(p, s)| (None, p, s)));
-            for (b_obj, pb, sb) in others {
-                if let Ok(Some(c)) = rapier3d::parry::query::contact(
-                    &glam_poses[a],
-                    shapes[a].as_ref(),
-                    &pb,
-                    sb.as_ref(),
-                    0.0,
-                ) {
-                    let pen = -f64::from(c.dist);
-                    max_pen = max_pen.max(pen);
-                    if let Some(b) = b_obj
-                        && pen > params.max_penetration_m
-                        && worst_pair.is_none_or(|w| pen > w.2)
-                    {
-                        worst_pair = Some((a, b, pen));
-                    }
+        drift_per_object_m = kept
+            .iter()
+            .zip(before.iter().zip(&poses_world))
+            .map(|(&i, (p0, p1))| max_displacement_m(&objects[i], p0, p1))
+            .collect();
+        (max_v, max_w) = (0.0, 0.0);
+        for &i in &kept {
+            let b = &w.bodies[handles[i].unwrap().0];
+            max_v = max_v.max(f64::from(b.linvel().length()));
+            max_w = max_w.max(f64::from(b.angvel().length()));
+        }
+        let cols: Vec<ColliderHandle> = kept.iter().map(|&i| handles[i].unwrap().1).collect();
+        let (pen, pair) = deepest_penetration(&w, &cols, &fixed_cols);
+        max_pen = pen;
+        let mut gone: Vec<usize> = kept
+            .iter()
+            .copied()
+            .filter(|&i| outside(&w, i, handles[i].unwrap().0))
+            .collect();
+        if let (true, Some((a, b))) = (pen > params.max_penetration_m, pair) {
+            // Wedged: the smaller of two objects, or an object sunk into the box.
+            let j = match b {
+                Some(b) if objects[kept[b]].mesh.volume() < objects[kept[a]].mesh.volume() => {
+                    kept[b]
                 }
+                _ => kept[a],
+            };
+            if !gone.contains(&j) {
+                gone.push(j);
             }
         }
-        match worst_pair {
-            Some((a, b, _)) if pass < 2 => {
-                // Remove the smaller object of the pair.
-                let (ia, ib) = (kept[a], kept[b]);
-                let a_idx = if objects[ia].mesh.volume() < objects[ib].mesh.volume() {
-                    ia
-                } else {
-                    ib
-                };
-                w.remove_body_with_colliders(handles[a_idx].unwrap().0, true);
-                handles[a_idx] = None;
-                for (_, body) in w.bodies.iter_mut() {
-                    body.wake_up(true);
-                }
-                let (t, rest) = run_until_rest(&mut w, params);
-                sim_time += t;
-                at_rest = rest;
-            }
-            _ => break,
+        let still = drift_per_object_m
+            .iter()
+            .all(|&d| d <= params.max_rest_drift_m());
+        if gone.is_empty() && still {
+            at_rest = true;
+            break;
         }
+        if pass + 1 == params.max_final_passes.max(1) {
+            break;
+        }
+        for &j in &gone {
+            remove(&mut w, &mut handles[j]);
+        }
+        wake_all(&mut w);
+        if pass > 0 {
+            // Settling on at normal damping did not stop it: bleed energy first.
+            set_damping(&mut w, 20.0, 20.0);
+            sim_time += run_until_rest(
+                &mut w,
+                &SettleParams {
+                    max_time_s: 2.0,
+                    ..*params
+                },
+            )
+            .0;
+            set_damping(&mut w, params.linear_damping, params.angular_damping);
+        }
+        sim_time += run_until_rest(&mut w, params).0;
     }
     Settled {
+        drift_m: drift_per_object_m.iter().copied().fold(0.0, f64::max),
         kept,
         poses_world,
         sim_time_s: sim_time,
@@ -540,7 +597,6 @@ pub fn settle<R: Rng>(
         max_angvel_rad_s: max_w,
         at_rest,
         max_penetration_m: max_pen,
-        drift_m: drift,
         drift_per_object_m,
     }
 }

@@ -6,17 +6,30 @@
 //! {"camera": {"fx", "fy", "cx", "cy", "width", "height", "dist": [k1, k2, p1, p2, k3]},
 //!  "depth_scale_m",                       metres per unit of every depth PNG of the frame
 //!  "world_from_camera": {"t_m": [x, y, z], "quat_xyzw": [x, y, z, w]},
-//!  "box": {"inner_size_m": [x, y, z], "pose_world": {..}},   pose of the inner floor's centre
+//!  "box": {"inner_size_m": [x, y, z], "wall_m", "floor_m",
+//!          "pose_world": {..}},                 pose of the inner floor's centre
 //!  "objects": [{"id", "kind", "label", "params": {..}, "mass_kg", "com_world_m",
-//!               "pose_world", "pose_cam", "mesh", "visible_fraction",
+//!               "pose_world", "pose_cam", "mesh", "collision_parts", "visible_fraction",
 //!               "length_m" | null, "diameter_profile": {"s_m", "diameter_m"} | null,
 //!               "axis_cam" | null}]}
 //! ```
 //!
-//! `pose_world` / `pose_cam` place the object's local frame (the frame of its mesh file); for a
-//! solid of revolution that frame's origin is the axis end where `s = 0` and `axis_cam` is its
-//! local `+z` in the camera frame, so the axis runs from `pose_cam.t_m` to
-//! `pose_cam.t_m + length_m · axis_cam`.
+//! `pose_world` / `pose_cam` place the object's local frame (the frame of its mesh file and of
+//! its collision parts); for a solid of revolution that frame's origin is the axis end where
+//! `s = 0` and `axis_cam` is its local `+z` in the camera frame, so the axis runs from
+//! `pose_cam.t_m` to `pose_cam.t_m + length_m · axis_cam`.
+//!
+//! `box.wall_m` and `box.floor_m` are the thickness of the walls and of the floor: the box's outer
+//! size is `inner_size_m + [2 wall_m, 2 wall_m, floor_m]`, its floor slab spans
+//! `z ∈ [−floor_m, 0]` below `pose_world` and the walls rise `inner_size_m[2]` above it.
+//!
+//! `mesh` and `collision_parts` are paths relative to the sensor folder. `mesh` is the closed
+//! render mesh; `collision_parts` (`truth/meshes/<label>_parts.obj`) holds the convex physics
+//! parts the generator settled the object with (see [`super::parts`]): one `o part_<k>` group
+//! per part, each a closed convex triangle mesh, vertices in the object's local frame in metres
+//! (the shortest decimals that read back as the simulator's `f32`), 1-based face indices global
+//! over the file. The object's physics shape is the union of the parts' convex hulls, with mass
+//! `mass_kg`.
 
 use std::collections::BTreeMap;
 
@@ -108,6 +121,10 @@ impl TruthCamera {
 pub struct BoxTruth {
     /// Inner size `[x, y, z]`, m.
     pub inner_size_m: [f64; 3],
+    /// Wall thickness, m.
+    pub wall_m: f64,
+    /// Floor thickness, m.
+    pub floor_m: f64,
     /// World pose of the inner floor's centre.
     pub pose_world: PoseJson,
 }
@@ -133,6 +150,9 @@ pub struct ObjectTruth {
     pub pose_cam: PoseJson,
     /// Mesh file (local frame, metres), relative to the sensor folder.
     pub mesh: String,
+    /// The convex physics parts (OBJ, one `o part_<k>` group per part, local frame, metres),
+    /// relative to the sensor folder.
+    pub collision_parts: String,
     /// Visible pixels over the pixels it covers when rendered alone (0 when off screen).
     pub visible_fraction: f64,
     /// Length along the axis, m (solids of revolution), else null.
