@@ -93,7 +93,7 @@ fn check_written_scenes(root: &Path) -> usize {
             let mut objs = Vec::new();
             for o in &t.objects {
                 let text = std::fs::read_to_string(sf.dir.join(&o.collision_parts)).unwrap();
-                let parts = parse_collision_parts(&text);
+                let parts = parse_collision_parts(&text).unwrap();
                 assert!(!parts.is_empty(), "{}: {} has no parts", s.name, o.label);
                 let pose = o.pose_world.to_iso();
                 for q in parts.iter().flatten() {
@@ -198,6 +198,7 @@ fn reproducers_rest_inside_the_box() {
         )
         .unwrap();
         assert_eq!(f.truth.as_ref().unwrap().objects.len(), r.objects_kept);
+        // Most stay in the box (11 of 11 and 6 of 9 here): not a run that removed the pile.
         assert!(r.objects_kept * 3 >= r.objects_drawn * 2, "{r:?}");
         assert!(r.rest_drift_m <= SettleParams::default().max_rest_drift_m());
         let seen = check_written_scenes(dir.path());

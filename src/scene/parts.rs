@@ -207,24 +207,56 @@ pub fn collision_parts_obj(obj: &ObjectModel, comment: &str) -> String {
     s
 }
 
+/// A collision-parts OBJ that cannot be read: the 1-based line and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("collision parts line {line}: {why}")]
+pub struct PartsError {
+    /// 1-based line number (0 for the file as a whole).
+    pub line: usize,
+    /// What is wrong.
+    pub why: String,
+}
+
 /// Reads a collision-parts OBJ back: the vertices of each `o` group, in file order (for tests
-/// and consumers that rebuild the hulls).
-pub fn parse_collision_parts(text: &str) -> Vec<Vec<Point3<f64>>> {
-    let mut parts: Vec<Vec<Point3<f64>>> = Vec::new();
-    for line in text.lines() {
+/// and consumers that rebuild the hulls). `f` lines and comments are skipped (each part is the
+/// hull of its vertices); a vertex before the first `o`, a vertex without three finite
+/// coordinates, a part with fewer than 4 vertices or a file without parts is an error.
+pub fn parse_collision_parts(text: &str) -> Result<Vec<Vec<Point3<f64>>>, PartsError> {
+    let mut parts: Vec<(usize, Vec<Point3<f64>>)> = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let bad = |why: String| PartsError { line: n + 1, why };
         let mut it = line.split_whitespace();
         match it.next() {
-            Some("o") => parts.push(Vec::new()),
+            Some("o") => parts.push((n + 1, Vec::new())),
             Some("v") => {
-                let c: Vec<f64> = it.filter_map(|t| t.parse().ok()).collect();
-                if let (Some(p), 3) = (parts.last_mut(), c.len()) {
-                    p.push(Point3::new(c[0], c[1], c[2]));
+                let c: Vec<f64> = it
+                    .map(str::parse)
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| bad(format!("vertex: {e}")))?;
+                if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
+                    return Err(bad("a vertex needs 3 finite coordinates".into()));
                 }
+                let Some((_, p)) = parts.last_mut() else {
+                    return Err(bad("a vertex before the first `o part_<k>`".into()));
+                };
+                p.push(Point3::new(c[0], c[1], c[2]));
             }
             _ => {}
         }
     }
-    parts
+    if parts.is_empty() {
+        return Err(PartsError {
+            line: 0,
+            why: "no `o part_<k>` group".into(),
+        });
+    }
+    if let Some((line, p)) = parts.iter().find(|(_, p)| p.len() < 4) {
+        return Err(PartsError {
+            line: *line,
+            why: format!("the part has {} vertices; a convex part needs 4", p.len()),
+        });
+    }
+    Ok(parts.into_iter().map(|(_, p)| p).collect())
 }
 
 #[cfg(test)]
@@ -261,11 +293,22 @@ mod tests {
     }
 
     #[test]
+    fn a_bad_parts_file_names_the_line() {
+        let e = parse_collision_parts("# c\nv 0 0 0\n").unwrap_err();
+        assert_eq!(e.line, 2, "{e}");
+        let e = parse_collision_parts("o part_0\nv 0 0 nan\n").unwrap_err();
+        assert!(e.line == 2 && e.to_string().contains("finite"), "{e}");
+        let e = parse_collision_parts("o part_0\nv 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap_err();
+        assert!(e.line == 1 && e.to_string().contains("3 vertices"), "{e}");
+        assert_eq!(parse_collision_parts("# empty\n").unwrap_err().line, 0);
+    }
+
+    #[test]
     fn collision_parts_obj_round_trips_the_f32_hull() {
         let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(3);
         let o = super::super::objects::ObjectKind::WineBottle.sample(&mut rng);
         let text = collision_parts_obj(&o, "test");
-        let back = parse_collision_parts(&text);
+        let back = parse_collision_parts(&text).unwrap();
         assert_eq!(back.len(), o.hull_parts.len());
         for (shape, pts) in part_shapes(&o).into_iter().zip(&back) {
             let poly = shape.unwrap();
