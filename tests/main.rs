@@ -25,5 +25,6 @@ mod scene_reader;
 mod scene_render;
 mod scene_sample;
 mod scene_settle;
+mod scene_truth;
 mod segment_sam;
 mod sim_hold;

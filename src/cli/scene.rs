@@ -1,5 +1,6 @@
 //! `girth scene`: list CLUBS(-style) scenes and generate new ones.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -74,8 +75,18 @@ struct GeneratedScene {
     objects_drawn: usize,
     objects_kept: usize,
     timestamps: Vec<String>,
-    at_rest: bool,
+    /// Layouts drawn before one passed the checks.
+    layouts: usize,
+    /// Largest point displacement over the settler's final watch, m.
+    rest_drift_m: f64,
+    /// Farthest a physics-part vertex lies outside the box, m.
+    max_outside_m: f64,
+    /// Deepest interpenetration, m.
     max_penetration_m: f64,
+    /// Largest displacement when restarted from the written poses, m.
+    restart_drift_m: f64,
+    /// Smallest label-vs-instance IoU.
+    min_label_iou: f64,
     timings_s: GenerateTimings,
 }
 
@@ -93,7 +104,8 @@ pub struct GenerateArgs {
     /// Output folder (scenes go to OUT/box_scenes/box_<n>/).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-    /// Number of scenes.
+    /// Number of scenes (at most 1000000 per run). One line per scene is printed as it is
+    /// written.
     #[arg(long, value_name = "N", default_value_t = 1)]
     scenes: usize,
     /// Seed: the same seed gives the same bytes.
@@ -287,38 +299,35 @@ fn generate(a: GenerateArgs) -> anyhow::Result<ExitCode> {
         frames: a.frames,
         ..SceneSpec::default()
     };
-    let reports = girth::scene::generate(&a.out, a.scenes, a.seed, &spec)?;
     let quiet = a.json.as_deref() == Some("-");
     let mut json = Vec::new();
-    for r in reports {
+    // One line per scene as soon as it is in place (flushed, so a long run can be followed
+    // through a pipe or a log).
+    let mut stdout = std::io::stdout().lock();
+    girth::scene::generate::generate_each(&a.out, a.scenes, a.seed, &spec, |r| {
         if !quiet {
-            println!(
-                "{}\t{} of {} objects in the box\tframes {}\tsettle {:.2} s simulated in {:.2} s{}, max penetration {:.2} mm\trender+write {:.2} s",
-                r.dir.display(),
-                r.objects_kept,
-                r.objects_drawn,
-                r.timestamps.join(","),
-                r.settle_sim_s,
-                r.settle_wall_s,
-                if r.at_rest { "" } else { " (NOT at rest)" },
-                r.max_penetration_m * 1e3,
-                r.render_wall_s
-            );
+            let _ = writeln!(stdout, "{r}");
+            let _ = stdout.flush();
         }
         json.push(GeneratedScene {
-            dir: r.dir,
+            dir: r.dir.clone(),
             objects_drawn: r.objects_drawn,
             objects_kept: r.objects_kept,
-            timestamps: r.timestamps,
-            at_rest: r.at_rest,
-            max_penetration_m: r.max_penetration_m,
+            timestamps: r.timestamps.clone(),
+            layouts: r.layouts,
+            rest_drift_m: r.rest_drift_m,
+            max_outside_m: r.check.max_outside_m,
+            max_penetration_m: r.check.max_penetration_m,
+            restart_drift_m: r.check.cold_drift_m,
+            min_label_iou: r.min_label_iou,
             timings_s: GenerateTimings {
                 settle_simulated: r.settle_sim_s,
                 settle_wall: r.settle_wall_s,
                 render_wall: r.render_wall_s,
             },
         });
-    }
+    })?;
+    drop(stdout);
     write_json(a.json.as_deref(), &json)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -3,12 +3,13 @@
 //! [`crate::testing::analytic`].)
 //!
 //! - [`objects`]: the household object library (meshes, masses, diameter profiles).
+//! - [`parts`]: the convex physics parts of the objects (frustum pieces of lathes), their OBJ.
 //! - [`settle`]: dropping objects into an open box with rapier3d.
+//! - [`check`]: a generated scene checked against its own truth before it is written.
 //! - [`render`]: parry3d ray casting: RGB, exact depth, instance ids.
 //! - [`stereo`]: stereo shadows and the sensor's depth.
 //! - the ground-truth JSON it writes: [`crate::io::truth`]; the box: [`crate::container`].
 //! - [`generate`](mod@generate): scene spec → files in the CLUBS layout.
-
 //!
 //! ```
 //! use girth::scene::{SceneSpec, generate};
@@ -18,12 +19,14 @@
 //! let reports = generate(out.path(), 1, 7, &spec).unwrap();
 //! let dir = &reports[0].dir;
 //! assert!(dir.join("realsense_d415/rgb_images").is_dir());
-//! assert!(reports[0].objects_kept <= 2 && reports[0].max_penetration_m < 0.002);
+//! assert!(reports[0].objects_kept <= 2 && reports[0].check.max_penetration_m < 0.002);
 //! ```
 
+pub mod check;
 pub mod generate;
 pub mod noise;
 pub mod objects;
+pub mod parts;
 pub mod render;
 pub mod settle;
 pub mod stereo;
