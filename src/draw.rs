@@ -175,6 +175,67 @@ pub fn tint(img: &mut RgbImage, mask: &GrayImage, colour: Rgb<u8>, alpha: f64) {
     }
 }
 
+/// Fills polygons into a `w × h` mask (0/255) whose pixel `(i, j)` is image pixel
+/// `(x0 + i, y0 + j)`: the one polygon fill of girth, used by the label reader and the mask
+/// clean-up.
+///
+/// **Pixel convention** (girth's everywhere): polygon coordinates are pixel coordinates with the
+/// origin at the *centre* of the top-left pixel, so pixel `(x, y)` covers `[x − ½, x + ½] ×
+/// [y − ½, y + ½]`. A pixel is in when its centre is inside a polygon by the even–odd rule: the
+/// scanline `y` crosses edge `a → b` when `(a_y ≤ y) ≠ (b_y ≤ y)` (so a vertex on the scanline
+/// counts once), and a centre on a crossing is in (each span is closed). Several polygons are
+/// unioned. Polygons given with the origin at the top-left *corner* (CLUBS label files) are
+/// shifted by −½ first.
+///
+/// ```
+/// // A 4 × 3 px rectangle of pixel centres 1..=4 × 1..=3, drawn as its pixels' outer edges.
+/// let rect = [[0.5, 0.5], [4.5, 0.5], [4.5, 3.5], [0.5, 3.5]];
+/// let m = girth::draw::fill_polygons(&[&rect[..]], 0, 0, 6, 5);
+/// assert_eq!(m.pixels().filter(|p| p.0[0] > 0).count(), 12);
+/// assert!(m.get_pixel(1, 1).0[0] > 0 && m.get_pixel(0, 0).0[0] == 0);
+/// ```
+pub fn fill_polygons(polys: &[&[[f64; 2]]], x0: u32, y0: u32, w: u32, h: u32) -> GrayImage {
+    let mut img = GrayImage::new(w, h);
+    let mut xs: Vec<f64> = Vec::with_capacity(16);
+    for poly in polys {
+        let n = poly.len();
+        if n < 3 {
+            continue;
+        }
+        let (ymin, ymax) = poly
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p[1]), a.1.max(p[1]))
+            });
+        let first = (ymin - f64::from(y0)).ceil().max(0.0);
+        let last = (ymax - f64::from(y0)).floor().min(f64::from(h) - 1.0);
+        if first.is_nan() || last.is_nan() || first > last {
+            continue; // above, below, or not finite
+        }
+        for row in first as u32..=last as u32 {
+            let yc = f64::from(row + y0);
+            xs.clear();
+            for i in 0..n {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                if (a[1] <= yc) != (b[1] <= yc) {
+                    xs.push(a[0] + (yc - a[1]) * (b[0] - a[0]) / (b[1] - a[1]));
+                }
+            }
+            xs.sort_by(f64::total_cmp);
+            for pair in xs.chunks_exact(2) {
+                let lo = (pair[0] - f64::from(x0)).ceil().max(0.0);
+                let hi = (pair[1] - f64::from(x0)).floor().min(f64::from(w) - 1.0);
+                if lo <= hi {
+                    for x in lo as u32..=hi as u32 {
+                        img.put_pixel(x, row, image::Luma([255]));
+                    }
+                }
+            }
+        }
+    }
+    img
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,5 +253,40 @@ mod tests {
         let mut img = RgbImage::new(300, 200);
         legend(&mut img, &[(Some(Rgb([255, 0, 0])), "D 30.0 mm".into())]);
         assert!(img.pixels().any(|p| p.0 == [255, 255, 255] || p.0[0] > 200));
+    }
+
+    /// Even–odd by brute force: count the edges crossing the scanline right of the centre.
+    fn inside(polys: &[Vec<[f64; 2]>], x: f64, y: f64) -> bool {
+        polys.iter().any(|p| {
+            let n = p.len();
+            n >= 3
+                && (0..n)
+                    .filter(|&i| {
+                        let (a, b) = (p[i], p[(i + 1) % n]);
+                        (a[1] <= y) != (b[1] <= y)
+                            && a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) >= x
+                    })
+                    .count()
+                    % 2
+                    == 1
+        })
+    }
+
+    proptest::proptest! {
+        /// The scanline fill equals the brute-force even–odd test at every pixel centre, for
+        /// random (self-intersecting too) polygons in and beyond a random crop.
+        #[test]
+        fn fill_matches_brute_force(
+            polys in proptest::collection::vec(proptest::collection::vec((-5.0f64..45.0, -5.0f64..35.0), 3..9), 1..3),
+            x0 in 0u32..5, y0 in 0u32..5, w in 1u32..40, h in 1u32..30,
+        ) {
+            let polys: Vec<Vec<[f64; 2]>> = polys.into_iter().map(|p| p.into_iter().map(|(x, y)| [x, y]).collect()).collect();
+            let refs: Vec<&[[f64; 2]]> = polys.iter().map(Vec::as_slice).collect();
+            let m = fill_polygons(&refs, x0, y0, w, h);
+            for (i, j, p) in m.enumerate_pixels() {
+                let want = inside(&polys, f64::from(x0 + i), f64::from(y0 + j));
+                proptest::prop_assert_eq!(p.0[0] > 0, want, "pixel ({}, {})", x0 + i, y0 + j);
+            }
+        }
     }
 }

@@ -792,49 +792,17 @@ impl Frame {
     }
 }
 
-/// Rasterises polygons (pixel `(i, j)` is in when its centre `(i+½, j+½)` is inside one polygon by
-/// the even–odd rule; several polygons are unioned). Returns 0/255.
+/// Rasterises label polygons, whose coordinates have their origin at the top-left *corner* of the
+/// image (CLUBS label files): pixel `(i, j)` is in when its centre `(i+½, j+½)` is inside one
+/// polygon by the even–odd rule; several polygons are unioned. Returns 0/255. This is
+/// [`crate::draw::fill_polygons`] (girth's one fill) after shifting the polygons by −½.
 pub fn rasterize(polys: &[Vec<[f64; 2]>], width: u32, height: u32) -> Mask {
-    let mut m = GrayImage::new(width, height);
-    let mut xs = Vec::new();
-    for poly in polys {
-        let n = poly.len();
-        if n < 3 {
-            continue;
-        }
-        let (ymin, ymax) = poly
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-                (a.0.min(p[1]), a.1.max(p[1]))
-            });
-        let j0 = (ymin - 0.5).ceil().max(0.0) as u32;
-        let j1 = ((ymax - 0.5).floor()).min(f64::from(height) - 1.0);
-        if j1 < 0.0 {
-            continue;
-        }
-        for j in j0..=j1 as u32 {
-            let py = f64::from(j) + 0.5;
-            xs.clear();
-            for k in 0..n {
-                let (a, b) = (poly[k], poly[(k + 1) % n]);
-                if (a[1] > py) != (b[1] > py) {
-                    xs.push(a[0] + (py - a[1]) / (b[1] - a[1]) * (b[0] - a[0]));
-                }
-            }
-            xs.sort_by(f64::total_cmp);
-            for pair in xs.chunks_exact(2) {
-                // Pixels whose centre i + ½ lies in [x0, x1).
-                let i0 = (pair[0] - 0.5).ceil().max(0.0);
-                let i1 = (pair[1] - 0.5).ceil().min(f64::from(width));
-                let mut i = i0;
-                while i < i1 {
-                    m.put_pixel(i as u32, j, Luma([255]));
-                    i += 1.0;
-                }
-            }
-        }
-    }
-    m
+    let centred: Vec<Vec<[f64; 2]>> = polys
+        .iter()
+        .map(|p| p.iter().map(|q| [q[0] - 0.5, q[1] - 0.5]).collect())
+        .collect();
+    let refs: Vec<&[[f64; 2]]> = centred.iter().map(Vec::as_slice).collect();
+    crate::draw::fill_polygons(&refs, 0, 0, width, height)
 }
 
 /// The exact pixel boundary of a mask (non-zero = in) as one polygon per 8-connected piece, each

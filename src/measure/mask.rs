@@ -200,7 +200,7 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
     let polygon = fit_edges(&contour, &vertices);
 
     // Fill: a pixel is in when its centre is inside the polygon (even–odd rule, scanlines).
-    let filled = fill_polygon(&polygon, x0, y0, cw, ch);
+    let filled = crate::draw::fill_polygons(&[&polygon[..]], x0, y0, cw, ch);
     let area_px = filled.pixels().filter(|p| p.0[0] != 0).count() as u32;
     if area_px == 0 {
         return Err(empty());
@@ -604,33 +604,6 @@ pub(crate) fn shoelace(p: &[[f64; 2]]) -> f64 {
         / 2.0
 }
 
-/// Pixels of the crop (origin `x0, y0`, size `w × h`) whose centres are inside `poly` (even–odd).
-fn fill_polygon(poly: &[[f64; 2]], x0: u32, y0: u32, w: u32, h: u32) -> GrayImage {
-    let mut img = GrayImage::new(w, h);
-    let n = poly.len();
-    let mut xs: Vec<f64> = Vec::with_capacity(16);
-    for row in 0..h {
-        let yc = f64::from(row + y0);
-        xs.clear();
-        for i in 0..n {
-            let (a, b) = (poly[i], poly[(i + 1) % n]);
-            // Half-open rule so a vertex on the scanline is counted once.
-            if (a[1] <= yc) != (b[1] <= yc) {
-                xs.push(a[0] + (yc - a[1]) * (b[0] - a[0]) / (b[1] - a[1]));
-            }
-        }
-        xs.sort_by(f64::total_cmp);
-        for pair in xs.chunks_exact(2) {
-            let lo = (pair[0] - f64::from(x0)).ceil().max(0.0) as i64;
-            let hi = (pair[1] - f64::from(x0)).floor().min(f64::from(w) - 1.0) as i64;
-            for x in lo..=hi {
-                img.put_pixel(x as u32, row, Luma([255]));
-            }
-        }
-    }
-    img
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -738,5 +711,103 @@ mod tests {
         assert!(matches!(clean(&m, 1), Err(MeasureError::EmptyMask { .. })));
         let m = rect_mask(40, 40, 10, 10, 12, 12);
         assert!(matches!(clean(&m, 50), Err(MeasureError::EmptyMask { .. })));
+    }
+
+    /// A random 0/255 image: blobs of random rectangles (so components and borders occur).
+    fn random_image(
+        w: u32,
+        h: u32,
+        rects: &[(u32, u32, u32, u32)],
+        noise: &[(u32, u32)],
+    ) -> GrayImage {
+        let mut img = GrayImage::new(w, h);
+        for &(x, y, rw, rh) in rects {
+            for yy in y..(y + rh).min(h) {
+                for xx in x..(x + rw).min(w) {
+                    img.put_pixel(xx, yy, Luma([255]));
+                }
+            }
+        }
+        for &(x, y) in noise {
+            let p = img.get_pixel_mut(x % w, y % h);
+            p.0[0] = 255 - p.0[0];
+        }
+        img
+    }
+
+    fn image_strategy() -> impl proptest::strategy::Strategy<Value = GrayImage> {
+        use proptest::prelude::*;
+        (3u32..40, 3u32..30).prop_flat_map(|(w, h)| {
+            (
+                proptest::collection::vec((0..w, 0..h, 1..w, 1..h), 0..5),
+                proptest::collection::vec((0..w, 0..h), 0..20),
+            )
+                .prop_map(move |(r, n)| random_image(w, h, &r, &n))
+        })
+    }
+
+    proptest::proptest! {
+        /// The separable 3×3 min/max filter equals imageproc's erode/dilate (L∞, radius 1).
+        #[test]
+        fn filter3_matches_imageproc(img in image_strategy()) {
+            use imageproc::distance_transform::Norm;
+            proptest::prop_assert_eq!(erode3(&img), imageproc::morphology::erode(&img, Norm::LInf, 1));
+            proptest::prop_assert_eq!(dilate3(&img), imageproc::morphology::dilate(&img, Norm::LInf, 1));
+        }
+
+        /// The flood fill keeps the component imageproc's 8-connected labelling finds largest
+        /// (ties: the first met in raster order), or none when all are under the minimum area.
+        #[test]
+        fn largest_component_matches_imageproc_labelling(img in image_strategy(), min_area in 1u32..30) {
+            use imageproc::region_labelling::{Connectivity, connected_components};
+            let labels = connected_components(&img, Connectivity::Eight, Luma([0u8]));
+            let mut area: Vec<u32> = Vec::new();
+            let mut order: Vec<u32> = Vec::new(); // labels in raster order of first pixel
+            for p in labels.pixels() {
+                let l = p.0[0];
+                if l == 0 { continue; }
+                if area.len() <= l as usize { area.resize(l as usize + 1, 0); }
+                if area[l as usize] == 0 { order.push(l); }
+                area[l as usize] += 1;
+            }
+            let mut best: Option<u32> = None;
+            for &l in &order {
+                let a = area[l as usize];
+                if a >= min_area && best.is_none_or(|b| a > area[b as usize]) {
+                    best = Some(l);
+                }
+            }
+            let want = best.map(|b| GrayImage::from_fn(img.width(), img.height(), |x, y| {
+                Luma([if labels.get_pixel(x, y).0[0] == b { 255 } else { 0 }])
+            }));
+            proptest::prop_assert_eq!(largest_component(&img, min_area), want);
+        }
+
+        /// The 5-7-11 chamfer distance of the deepest pixel is within 2.1 % of the Euclidean
+        /// distance to the nearest background pixel centre found by brute force (Borgefors'
+        /// bound for 5-7-11 is 2.02 %), the crop's outside counting as background.
+        #[test]
+        fn chamfer_depth_is_within_2_percent_of_brute_force(img in image_strategy()) {
+            let (w, h) = (img.width() as i64, img.height() as i64);
+            let bg: Vec<(i64, i64)> = (-1..=h)
+                .flat_map(|y| (-1..=w).map(move |x| (x, y)))
+                .filter(|&(x, y)| x < 0 || y < 0 || x >= w || y >= h || img.get_pixel(x as u32, y as u32).0[0] == 0)
+                .collect();
+            let mut deepest = 0.0f64;
+            for y in 0..h {
+                for x in 0..w {
+                    if img.get_pixel(x as u32, y as u32).0[0] == 0 { continue; }
+                    let d = bg.iter().map(|&(bx, by)| (((bx - x).pow(2) + (by - y).pow(2)) as f64).sqrt())
+                        .fold(f64::INFINITY, f64::min);
+                    deepest = deepest.max(d);
+                }
+            }
+            // inscribed_diameter = 2 (depth − ½), floored at 1 px.
+            let chamfer_depth = inscribed_diameter(&img) / 2.0 + 0.5;
+            if deepest >= 1.0 {
+                proptest::prop_assert!((chamfer_depth - deepest).abs() <= 0.021 * deepest + 1e-9,
+                    "chamfer {} vs brute force {}", chamfer_depth, deepest);
+            }
+        }
     }
 }

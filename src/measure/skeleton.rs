@@ -821,4 +821,36 @@ mod tests {
         let c = clean(&bar, 1).unwrap();
         assert_eq!(auto_mode(&c), SkeletonMode::General);
     }
+
+    proptest::proptest! {
+        /// Thinning invariants on random blobs: the skeleton is a subset of the object, thinning
+        /// it again changes nothing, and it is one pixel thin (no 2 × 2 block survives).
+        #[test]
+        fn thinning_is_a_thin_idempotent_subset(
+            rects in proptest::collection::vec((0u32..30, 0u32..20, 1u32..20, 1u32..14), 1..4),
+        ) {
+            let mut crop = GrayImage::new(32, 22);
+            for (x, y, w, h) in rects {
+                for yy in y..(y + h).min(22) {
+                    for xx in x..(x + w).min(32) {
+                        crop.put_pixel(xx, yy, image::Luma([255]));
+                    }
+                }
+            }
+            let mut g = Grid::from_crop(&crop);
+            let before = g.v.clone();
+            thin(&mut g);
+            let once = g.v.clone();
+            proptest::prop_assert!(once.iter().zip(&before).all(|(a, b)| *a <= *b), "not a subset");
+            thin(&mut g);
+            proptest::prop_assert_eq!(&g.v, &once, "thinning twice changed the skeleton");
+            let w = g.w;
+            for i in 0..once.len() - w - 1 {
+                proptest::prop_assert!(
+                    !(once[i] == 1 && once[i + 1] == 1 && once[i + w] == 1 && once[i + w + 1] == 1),
+                    "a 2 x 2 block at {}", i
+                );
+            }
+        }
+    }
 }
