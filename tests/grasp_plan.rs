@@ -534,4 +534,35 @@ fn out_of_range_options_are_named_not_panicked_on() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("step_deg"), "{e}");
+    // On a scene built beforehand the options are checked too, and NaN approach distances are
+    // refused when the scene is built.
+    let input = PlanInput {
+        profile: &prof,
+        depth: &depth,
+        camera: &cam,
+        gripper: &g,
+        target: Some(&mask),
+        container: &[],
+    };
+    let ok = PlanOptions::default();
+    let scene = Scene::from_depth(
+        &depth,
+        &cam,
+        &prof,
+        &g,
+        Some(&mask),
+        &[],
+        &ok.scene,
+        &ok.collide,
+    )
+    .unwrap();
+    let e = plan_in_scene(&input, &scene, &opts).unwrap_err();
+    assert!(e.to_string().contains("step_deg"), "{e}");
+    let nan = CollideOptions {
+        approach_m: f64::NAN,
+        ..CollideOptions::default()
+    };
+    let e =
+        Scene::from_depth(&depth, &cam, &prof, &g, Some(&mask), &[], &ok.scene, &nan).unwrap_err();
+    assert!(e.to_string().contains("approach_m"), "{e}");
 }

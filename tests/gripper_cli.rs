@@ -244,3 +244,47 @@ fn package_meshes_resolve_through_ros_package_path_and_the_flag() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// `gripper info --json OUT|-`: to a file (the text summary still printed), to stdout, and the
+/// old bare-flag spelling `--json URDF` refused without touching the URDF.
+#[test]
+fn info_json_goes_to_a_file_or_stdout_and_the_old_spelling_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = bundled("franka_hand.urdf");
+    let out_path = tmp.path().join("hand.json");
+    let out = girth()
+        .args(["gripper", "info", "--json"])
+        .arg(&out_path)
+        .arg(&urdf)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("opening      0.0 – 80.0 mm"));
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    let out = girth()
+        .args(["gripper", "info", "--json", "-"])
+        .arg(&urdf)
+        .output()
+        .unwrap();
+    let stdout: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(file, stdout);
+    let copy = tmp.path().join("copy.urdf");
+    std::fs::copy(&urdf, &copy).unwrap();
+    let before = std::fs::read(&copy).unwrap();
+    let out = girth()
+        .args(["gripper", "info", "--json"])
+        .arg(&copy)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        std::fs::read(&copy).unwrap(),
+        before,
+        "the URDF was overwritten"
+    );
+}

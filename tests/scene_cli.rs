@@ -75,3 +75,56 @@ fn bad_input_is_a_clear_error() {
     assert_eq!(code, 1, "an empty folder has no scenes");
     assert!(stdout.contains("no scenes"), "{stdout}");
 }
+
+/// `scene ls`: `--calib-dir DIR`, the old `--calib DIR` with a warning (a file is refused), and
+/// `--json -` with the listing; errors print `error: …` and each cause once.
+#[test]
+fn ls_calib_dir_old_spelling_json_and_error_chain() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/clubs-style/sample");
+    let Some(shared) = girth::testing::shared_dir() else {
+        return;
+    };
+    let calib = shared.join("clubs");
+    let calib = calib.to_str().unwrap();
+    let (code, new, _) = girth(&["scene", "ls", root, "--calib-dir", calib]);
+    assert_eq!(code, 0);
+    let (code, old, stderr) = girth(&["scene", "ls", root, "--calib", calib]);
+    assert_eq!((code, &old), (0, &new));
+    assert!(stderr.contains("--calib-dir"), "{stderr}");
+    let yaml = format!("{calib}/realsense_d415_device_depth.yaml");
+    let (code, _, stderr) = girth(&["scene", "ls", root, "--calib", &yaml]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.starts_with("error: --calib") && stderr.contains("--calib-dir"),
+        "{stderr}"
+    );
+    let (code, stdout, _) = girth(&["scene", "ls", root, "--check", "--json", "-"]);
+    assert_eq!(code, 0);
+    let j: serde_json::Value = serde_json::from_str(&stdout).expect("only JSON on stdout");
+    assert_eq!(j["frames"], 3);
+    assert_eq!(j["checked"].as_array().unwrap().len(), 3);
+    assert_eq!(j["scenes"][0]["sensors"][0]["sensor"], "realsense_d415");
+    // A missing frame: the outer step, then its cause, each once.
+    let (code, _, stderr) = girth(&[
+        "grasp",
+        "--scene",
+        &format!("{root}/box_scenes/box_2/realsense_d415"),
+        "--frame",
+        "0000000000",
+        "--gripper",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/grippers/franka_hand.urdf"),
+        "--label",
+        "0",
+    ]);
+    assert_eq!(code, 2);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert!(
+        lines[0].starts_with("error: loading frame 0000000000"),
+        "{stderr}"
+    );
+    assert!(
+        lines[1].starts_with("  caused by: no frame `0000000000`"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.matches("0000000000").count(), 2, "{stderr}");
+}
