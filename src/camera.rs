@@ -351,6 +351,20 @@ impl Camera {
     }
 
     /// Projects a 3D point in the camera frame to a pixel, with distortion. `None` behind the camera.
+    ///
+    /// ```
+    /// use girth::camera::{Camera, Distortion};
+    /// use nalgebra::{Point2, Point3};
+    /// let lens = Distortion { k1: -0.28, k2: 0.09, p1: 0.0012, p2: -0.0008, k3: -0.012 };
+    /// let cam = Camera::pinhole(900.0, 940.0, 646.0, 352.0).unwrap().with_distortion(lens);
+    /// // A pixel near the corner of a strongly barrel-distorted image, back-projected at 0.6 m
+    /// // and projected again, lands where it started.
+    /// let px = Point2::new(1200.0, 650.0);
+    /// let p = cam.back_project(px, 0.6).unwrap();
+    /// assert!((p.z - 0.6).abs() < 1e-12);
+    /// assert!((cam.project(&p).unwrap() - px).norm() < 1e-6);
+    /// assert!(cam.project(&Point3::new(0.0, 0.0, -1.0)).is_none()); // behind the camera
+    /// ```
     pub fn project(&self, p: &Point3<f64>) -> Option<Point2<f64>> {
         if p.z.is_nan() || p.z <= 0.0 {
             return None;
