@@ -17,6 +17,7 @@ const LAYERS: &[&str] = &[
     "draw",
     "camera",
     "io",
+    "plane",
     "mesh",
     "container",
     "gripper",

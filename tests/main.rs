@@ -25,3 +25,5 @@ mod scene_reader;
 mod scene_render;
 mod scene_sample;
 mod scene_settle;
+mod segment_sam;
+mod sim_hold;

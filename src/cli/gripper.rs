@@ -26,7 +26,7 @@ pub struct InfoArgs {
     urdf: PathBuf,
     /// Write the figures as JSON to this file, or to stdout with `-` (then nothing else is
     /// printed): {"name", "min_width_m", "max_width_m", "finger_length_m", "pad_size_m",
-    /// "max_force_n", "mass_kg", "hand_link", "finger_links", "joints", "tcp_in_hand_link",
+    /// "max_force_n", "max_finger_speed_m_s", "mass_kg", "hand_link", "finger_links", "joints", "tcp_in_hand_link",
     /// "warnings"}.
     #[arg(long, value_name = "OUT|-")]
     json: Option<String>,
@@ -86,11 +86,14 @@ fn info(a: InfoArgs) -> anyhow::Result<ExitCode> {
 fn info_text(g: &Gripper) -> String {
     let t = g.tcp_in_hand_link;
     let q = girth::math::quat_xyzw(&t.rotation);
+    let speed = g.max_finger_speed_m_s.map_or("not given".to_string(), |v| {
+        format!("{:.3} m/s per finger", v)
+    });
     let mass = g
         .mass_kg
         .map_or("not given".to_string(), |m| format!("{m:.3} kg"));
     format!(
-        "gripper      {}\nopening      {:.1} – {:.1} mm\nfinger       {:.1} mm long\npad          {:.1} × {:.1} mm (across × along the approach)\ngrip force   {:.1} N\nmass         {mass}\nhand link    {} (TCP at [{:.4}, {:.4}, {:.4}] m, quat xyzw [{:.4}, {:.4}, {:.4}, {:.4}])\nfingers      {}, {}\njoints       {}\n",
+        "gripper      {}\nopening      {:.1} – {:.1} mm\nfinger       {:.1} mm long\npad          {:.1} × {:.1} mm (across × along the approach)\ngrip force   {:.1} N\nfinger speed {speed}\nmass         {mass}\nhand link    {} (TCP at [{:.4}, {:.4}, {:.4}] m, quat xyzw [{:.4}, {:.4}, {:.4}, {:.4}])\nfingers      {}, {}\njoints       {}\n",
         g.name,
         g.min_width_m * 1e3,
         g.max_width_m * 1e3,

@@ -20,6 +20,8 @@ pub struct GripperInfo {
     pub pad_size_m: [f64; 2],
     /// Grip force from the joint effort limit, newtons.
     pub max_force_n: f64,
+    /// Finger closing speed from the joint velocity limit, when the URDF gives it, m/s.
+    pub max_finger_speed_m_s: Option<f64>,
     /// Mass of the hand's links, when the URDF gives it, kg.
     pub mass_kg: Option<f64>,
     /// The link the hand frame is fixed to.
@@ -61,6 +63,7 @@ impl Gripper {
             finger_length_m: self.finger_length_m,
             pad_size_m: self.pad_size_m,
             max_force_n: self.max_force_n,
+            max_finger_speed_m_s: self.max_finger_speed_m_s,
             mass_kg: self.mass_kg,
             hand_link: self.hand_link.clone(),
             finger_links: [self.fingers[0].link.clone(), self.fingers[1].link.clone()],
