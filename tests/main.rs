@@ -16,6 +16,7 @@ mod gripper_panda;
 mod layers;
 mod measure_analytic;
 mod measure_cli;
+mod measure_ends;
 mod measure_projection;
 mod pipeline_cli;
 mod scene_cli;

@@ -14,6 +14,7 @@ pub(crate) fn empty_profile(z: f64) -> Profile {
         centroid_m: [0.0, 0.0, z],
         skeleton_px: vec![],
         outline_px: vec![],
+        ends: Vec::new(),
     }
 }
 

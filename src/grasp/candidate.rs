@@ -453,6 +453,7 @@ mod tests {
             centroid_m: [mid.x, mid.y, mid.z],
             skeleton_px: vec![[640.0, 360.0]],
             outline_px: outline,
+            ends: Vec::new(),
         };
         (cam, depth, prof)
     }

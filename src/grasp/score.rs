@@ -497,6 +497,7 @@ mod tests {
             centroid_m: [0.0, 0.0, 0.6],
             skeleton_px: vec![],
             outline_px: vec![],
+            ends: Vec::new(),
         }
     }
 

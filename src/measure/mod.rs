@@ -18,12 +18,14 @@ use serde::{Deserialize, Serialize};
 use crate::camera::Camera;
 use crate::io::{DepthMap, Mask};
 
+pub mod ends;
 pub mod mask;
 pub mod overlay;
 pub mod profile;
 pub mod section;
 pub mod skeleton;
 
+pub use ends::{End, EndState, Side};
 pub use overlay::overlay;
 pub use report::{ProfileReport, SegmentReport};
 
@@ -204,6 +206,21 @@ pub fn measure_timed(
     let summary = profile::summarise(&segments, tips).ok_or(MeasureError::NoDepth {
         segments: segments.len(),
     })?;
+    let mut widths: Vec<f64> = segments
+        .iter()
+        .filter(|s| s.valid)
+        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
+        .collect();
+    widths.sort_by(f64::total_cmp);
+    let width_px = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
+    let ends = ends::classify(
+        &clean,
+        &skel,
+        opts.window,
+        depth,
+        width_px,
+        summary.end_points_m,
+    );
     let t3 = Instant::now();
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
     let profile = Profile {
@@ -215,6 +232,7 @@ pub fn measure_timed(
         centroid_m: summary.centroid_m,
         skeleton_px: skel,
         outline_px: clean.polygon,
+        ends,
     };
     let timings = Timings {
         mask: ms(t0, t1),
@@ -300,6 +318,10 @@ pub struct Profile {
     pub skeleton_px: Vec<[f64; 2]>,
     /// The clean-up's boundary polygon, px `[x, y]`.
     pub outline_px: Vec<[f64; 2]>,
+    /// Both ends of the skeleton and whether each is seen ([`ends`]); empty when the skeleton
+    /// has no direction (a single point).
+    #[serde(default)]
+    pub ends: Vec<End>,
 }
 
 impl Profile {
@@ -321,6 +343,12 @@ impl Profile {
         } else {
             0.5 * (d[n / 2 - 1] + d[n / 2])
         })
+    }
+
+    /// Whether an end is hidden (occluded or cut off by the image border), so that the object
+    /// may be longer than [`Profile::length_m`] and larger than [`Profile::volume_m3`].
+    pub fn length_is_lower_bound(&self) -> bool {
+        self.ends.iter().any(|e| e.state != EndState::Visible)
     }
 
     /// The centroid as a point.

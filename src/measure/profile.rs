@@ -321,6 +321,9 @@ pub struct Summary {
     pub volume_m3: f64,
     /// Centre of the volume, metres (the mean midpoint when the volume is zero).
     pub centroid_m: [f64; 3],
+    /// Where the axis ends at the start and at the end of the profile (the ends of the length),
+    /// metres.
+    pub end_points_m: [[f64; 3]; 2],
 }
 
 /// How far the 3D axis continues past an end centre `m` (direction `u`, unit, outward) to the
@@ -459,6 +462,7 @@ pub fn summarise(segs: &[Segment], tips: [Option<Vector3<f64>>; 2]) -> Option<Su
         }
     }
     let n = valid.len();
+    let mut end_points_m = [valid[0].1.coords.into(), valid[n - 1].1.coords.into()];
     if n >= 2 {
         // The inner point of each end's axis: the first centre at least one visible diameter
         // (the smoothing half-width) along the skeleton from that end, at least 1 and at most 4
@@ -484,7 +488,7 @@ pub fn summarise(segs: &[Segment], tips: [Option<Vector3<f64>>; 2]) -> Option<Su
             (valid[0], valid[lo].1, tips[0]),
             (valid[n - 1], valid[hi].1, tips[1]),
         ];
-        for ((d, m), inner, tip) in ends {
+        for (k, ((d, m), inner, tip)) in ends.into_iter().enumerate() {
             let Some(rho) = tip else { continue };
             let u = m - inner;
             if u.norm() < 1e-12 {
@@ -496,6 +500,7 @@ pub fn summarise(segs: &[Segment], tips: [Option<Vector3<f64>>; 2]) -> Option<Su
             length_m += s;
             volume_m3 += v;
             moment += (m.coords + u * (s / 2.0)) * v;
+            end_points_m[k] = (m.coords + u * s).into();
         }
     }
     let centroid = if volume_m3 > 0.0 {
@@ -512,6 +517,7 @@ pub fn summarise(segs: &[Segment], tips: [Option<Vector3<f64>>; 2]) -> Option<Su
         length_m,
         volume_m3,
         centroid_m: centroid.into(),
+        end_points_m,
     })
 }
 

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::{Profile, SkeletonMode, Timings};
+use super::{End, Profile, SkeletonMode, Timings};
 
 /// One segment as `girth measure --json` writes it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -24,7 +24,8 @@ pub struct SegmentReport {
 }
 
 /// The document of `girth measure --json`: `{"mode", "segments", "diameters_m", "length_m",
-/// "volume_m3", "centroid_m", "timings_ms"}`.
+/// "length_is_lower_bound", "volume_m3", "volume_is_lower_bound", "centroid_m", "ends",
+/// "timings_ms"}`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ProfileReport {
     /// The skeleton construction used.
@@ -35,10 +36,17 @@ pub struct ProfileReport {
     pub diameters_m: Vec<f64>,
     /// Length, metres.
     pub length_m: f64,
+    /// An end is hidden: the length is a lower bound.
+    pub length_is_lower_bound: bool,
     /// Volume, m³.
     pub volume_m3: f64,
+    /// An end is hidden: the volume is a lower bound.
+    pub volume_is_lower_bound: bool,
     /// Centre of the volume, camera frame, metres.
     pub centroid_m: [f64; 3],
+    /// Both ends: `{"side": "start"|"end", "state": "visible"|"occluded"|"border", "point_m",
+    /// "tip_px"}`.
+    pub ends: Vec<End>,
     /// Stage timings, milliseconds.
     pub timings_ms: Timings,
 }
@@ -63,8 +71,11 @@ impl ProfileReport {
                 .collect(),
             diameters_m: p.diameters_m.clone(),
             length_m: p.length_m,
+            length_is_lower_bound: p.length_is_lower_bound(),
             volume_m3: p.volume_m3,
+            volume_is_lower_bound: p.length_is_lower_bound(),
             centroid_m: p.centroid_m,
+            ends: p.ends.clone(),
             timings_ms,
         }
     }

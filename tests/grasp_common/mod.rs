@@ -201,6 +201,7 @@ pub fn profile(cam: &Camera, object: &Revolution, n: usize) -> Profile {
         centroid_m: [moment / vol, object.y0, object.zc],
         skeleton_px: segments.iter().map(|s| s.skeleton_px).collect(),
         outline_px: outline,
+        ends: Vec::new(),
         segments,
     }
 }

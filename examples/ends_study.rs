@@ -1,0 +1,103 @@
+//! How well girth tells a hidden end from a seen one on generated scenes (README, "Ends"):
+//!
+//! ```sh
+//! target/release/girth scene generate --scenes 8 --seed 9300 --out /tmp/ends
+//! cargo run --release --example ends_study -- /tmp/ends
+//! ```
+//!
+//! Every lying solid of revolution (a can, spray can, bottle, marker…: the kinds whose truth has a
+//! length; axis at least 50° from the line of sight) is measured on its true instance mask and
+//! the registered depth. Partly visible (visible fraction < 0.98) objects that measure more than
+//! 5 % short should have a hidden end flagged; fully visible ones (≥ 0.98, mask off the border)
+//! should not, and should keep their length within 2 %.
+
+use std::path::Path;
+
+use girth::io::clubs::{CalibrationSource, instance_mask, list_scenes, load_frame, load_instances};
+use girth::measure::{EndState, MeasureOptions, measure};
+
+fn axis_to_ray_deg(t: [f64; 3], a: [f64; 3], l: f64) -> f64 {
+    let c = [0, 1, 2].map(|i| t[i] + a[i] * l / 2.0);
+    let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    ((a[0] * c[0] + a[1] * c[1] + a[2] * c[2]) / n)
+        .abs()
+        .acos()
+        .to_degrees()
+}
+
+fn main() {
+    let root = std::env::args()
+        .nth(1)
+        .expect("usage: ends_study DATASET_DIR");
+    let (mut short, mut short_flagged) = (0usize, 0usize);
+    let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
+    let mut partly_ok = 0usize;
+    for s in list_scenes(Path::new(&root)).expect("a Clubs-style folder") {
+        for sf in s.sensors {
+            for ts in &sf.timestamps {
+                let f = load_frame(&sf.dir, ts, &CalibrationSource::Presets).unwrap();
+                let inst =
+                    load_instances(&f.paths.instances, f.depth.width(), f.depth.height()).unwrap();
+                for o in f.truth.clone().unwrap().objects {
+                    let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
+                        continue;
+                    };
+                    if axis_to_ray_deg(o.pose_cam.t_m, a, l) < 50.0 || o.visible_fraction < 0.2 {
+                        continue;
+                    }
+                    let m = instance_mask(&inst, o.id);
+                    let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()) else {
+                        continue;
+                    };
+                    let err = p.length_m / l - 1.0;
+                    let flagged = p.length_is_lower_bound();
+                    let states: Vec<&str> = p
+                        .ends
+                        .iter()
+                        .map(|e| match e.state {
+                            EndState::Visible => "visible",
+                            EndState::Occluded => "occluded",
+                            EndState::Border => "border",
+                        })
+                        .collect();
+                    let (w, h) = m.dimensions();
+                    let on_border = m.enumerate_pixels().any(|(x, y, q)| {
+                        q.0[0] != 0 && (x == 0 || y == 0 || x == w - 1 || y == h - 1)
+                    });
+                    let class = if o.visible_fraction >= 0.98 && !on_border {
+                        whole += 1;
+                        whole_flagged += usize::from(flagged);
+                        whole_within_2 += usize::from(err.abs() <= 0.02);
+                        "whole"
+                    } else if err < -0.05 {
+                        short += 1;
+                        short_flagged += usize::from(flagged);
+                        "short"
+                    } else {
+                        partly_ok += 1;
+                        "partly"
+                    };
+                    println!(
+                        "{}/{ts} {:<18} {class:<6} visible {:.2} length {:+6.1} % ends {:?}",
+                        s.name,
+                        o.label,
+                        o.visible_fraction,
+                        100.0 * err,
+                        states
+                    );
+                }
+            }
+        }
+    }
+    let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+    println!(
+        "partly visible and > 5 % short: {short_flagged}/{short} flagged ({:.0} %)",
+        pct(short_flagged, short)
+    );
+    println!(
+        "fully visible: {whole_flagged}/{whole} falsely flagged ({:.0} %), {whole_within_2}/{whole} length within 2 % ({:.0} %)",
+        pct(whole_flagged, whole),
+        pct(whole_within_2, whole)
+    );
+    println!("partly visible, length within 5 %: {partly_ok}");
+}

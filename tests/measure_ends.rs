@@ -1,0 +1,166 @@
+//! Ends (issue 16): whether each end of a measured object is seen, occluded or cut off by the
+//! image border, on analytic shapes with exact and D415-noisy depth.
+//!
+//! The 30 mm × 200 mm cylinder lies across the view at 0.6 m (its front 0.585 m from the camera,
+//! a background plane at 1 m). An occluder is a bar across the image, in front of the cylinder
+//! (it replaces the cylinder's depth and mask where it covers it), at a stated height above the
+//! cylinder's front.
+
+use girth::DepthMap;
+use girth::io::Mask;
+use girth::measure::{EndState, MeasureOptions, Profile, Side, measure};
+use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::{
+    BACKGROUND_M, Case, Cylinder, cylinder_case, render, standard_camera,
+};
+use image::Luma;
+use nalgebra::{Point3, Vector3};
+
+fn measured(mask: &Mask, depth: &DepthMap, noise: Option<u64>) -> Profile {
+    let depth = match noise {
+        Some(seed) => DepthNoise::d415().apply(depth, seed),
+        None => depth.clone(),
+    };
+    measure(mask, &depth, &standard_camera(), &MeasureOptions::default()).unwrap()
+}
+
+/// The state of the end whose tip is farther right in the image (`right`) or farther left.
+fn state(p: &Profile, right: bool) -> EndState {
+    assert_eq!(p.ends.len(), 2, "two ends: {:?}", p.ends);
+    let (a, b) = (&p.ends[0], &p.ends[1]);
+    assert_eq!((a.side, b.side), (Side::Start, Side::End));
+    let r = if a.tip_px[0] > b.tip_px[0] { a } else { b };
+    let l = if a.tip_px[0] > b.tip_px[0] { b } else { a };
+    if right { r.state } else { l.state }
+}
+
+/// Covers columns `x0..x1` of the frame with an occluder at depth `z_m`.
+fn occlude(mask: &mut Mask, depth: &mut DepthMap, x0: u32, x1: u32, z_m: f32) {
+    for y in 0..mask.height() {
+        for x in x0..x1 {
+            mask.put_pixel(x, y, Luma([0]));
+            depth.set(x, y, z_m);
+        }
+    }
+}
+
+#[test]
+fn a_whole_cylinder_has_two_visible_ends() {
+    for deg in [0.0, 30.0, 75.0] {
+        let r = cylinder_case(deg).render();
+        for noise in [None, Some(31), Some(32)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            assert!(
+                p.ends.iter().all(|e| e.state == EndState::Visible),
+                "{deg}° {noise:?}: {:?}",
+                p.ends
+            );
+            assert!(!p.length_is_lower_bound());
+            // The ends' points are the ends of the length: 200 mm apart within the length's
+            // accuracy (README: under 0.2 % with noise).
+            let (a, b) = (p.ends[0].point_m, p.ends[1].point_m);
+            let span = Vector3::from(a) - Vector3::from(b);
+            assert!(
+                (span.norm() - 0.2).abs() < 0.2 * 0.004,
+                "{deg}°: ends {:.4} m apart",
+                span.norm()
+            );
+        }
+    }
+}
+
+#[test]
+fn a_cylinder_cut_by_a_bar_in_front_has_an_occluded_end() {
+    // The cylinder spans x 486..793 px; a bar covers x 700..760 (the right 30 mm of it and a
+    // little beyond), 15 mm and 100 mm in front of its front surface.
+    let r = cylinder_case(0.0).render();
+    for bar_z in [0.57_f32, 0.485] {
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        occlude(&mut mask, &mut depth, 700, 760, bar_z);
+        for noise in [None, Some(33), Some(34)] {
+            let p = measured(&mask, &depth, noise);
+            assert_eq!(
+                state(&p, true),
+                EndState::Occluded,
+                "bar at {bar_z} m {noise:?}: {:?}",
+                p.ends
+            );
+            assert_eq!(
+                state(&p, false),
+                EndState::Visible,
+                "bar at {bar_z} m {noise:?}: {:?}",
+                p.ends
+            );
+            assert!(p.length_is_lower_bound());
+            assert!(
+                p.length_m < 0.2 * 0.9,
+                "the visible part is shorter: {}",
+                p.length_m
+            );
+        }
+    }
+}
+
+#[test]
+fn a_farther_object_beyond_the_end_leaves_it_visible() {
+    // The same columns filled by something behind the cylinder (a box top 5 cm below its back):
+    // the cylinder's end is seen.
+    let r = cylinder_case(0.0).render();
+    let (mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    for y in 0..mask.height() {
+        for x in 800..860 {
+            if mask.get_pixel(x, y).0[0] == 0 {
+                depth.set(x, y, 0.665);
+            }
+        }
+    }
+    for noise in [None, Some(35)] {
+        let p = measured(&mask, &depth, noise);
+        assert!(
+            p.ends.iter().all(|e| e.state == EndState::Visible),
+            "{:?}",
+            p.ends
+        );
+    }
+}
+
+#[test]
+fn a_cylinder_leaving_the_image_has_a_border_end() {
+    // Centre at x = 0.3 m: the right end (x = 0.4 m, image x 1253 px) is in view, at x = 0.35 m
+    // (1329 px) it is not.
+    for (cx, right) in [(0.35, EndState::Border), (0.3, EndState::Visible)] {
+        let case = Case {
+            name: "cylinder_at_border",
+            camera: standard_camera(),
+            shape: Box::new(Cylinder {
+                centre: Point3::new(cx, 0.0, 0.6),
+                axis: nalgebra::Unit::new_normalize(Vector3::x()),
+                radius_m: 0.015,
+                length_m: 0.2,
+            }),
+        };
+        let r = render(
+            case.shape.as_ref(),
+            &case.camera,
+            1280,
+            720,
+            Some(BACKGROUND_M),
+        );
+        for noise in [None, Some(36)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            assert_eq!(
+                state(&p, true),
+                right,
+                "centre {cx} m {noise:?}: {:?}",
+                p.ends
+            );
+            assert_eq!(
+                state(&p, false),
+                EndState::Visible,
+                "centre {cx} m {noise:?}: {:?}",
+                p.ends
+            );
+            assert_eq!(p.length_is_lower_bound(), right == EndState::Border);
+        }
+    }
+}
