@@ -2,11 +2,14 @@
 //!
 //! ```sh
 //! target/release/girth scene generate --scenes 8 --seed 9300 --out /tmp/ends
-//! cargo run --release --example ends_study -- /tmp/ends
+//! cargo run --release --example ends_study -- /tmp/ends [OVERLAY_DIR]
 //! ```
 //!
-//! Every lying solid of revolution (a can, spray can, bottle, marker…: the kinds whose truth has a
-//! length; axis at least 50° from the line of sight) is measured on its true instance mask and
+//! With `OVERLAY_DIR`, the measuring overlay of every object with a hidden end is written there.
+//!
+//! Every lying solid of revolution (a can, spray can, bottle, marker, cup…: the kinds whose truth
+//! has a length and an axis, balls aside; axis at least 50° from the line of sight, at least 20 %
+//! visible) is measured on its true instance mask and
 //! the registered depth. Partly visible (visible fraction < 0.98) objects that measure more than
 //! 5 % short should have a hidden end flagged; fully visible ones (≥ 0.98, mask off the border)
 //! should not, and should keep their length within 2 %.
@@ -28,7 +31,8 @@ fn axis_to_ray_deg(t: [f64; 3], a: [f64; 3], l: f64) -> f64 {
 fn main() {
     let root = std::env::args()
         .nth(1)
-        .expect("usage: ends_study DATASET_DIR");
+        .expect("usage: ends_study DATASET_DIR [OVERLAY_DIR]");
+    let overlays = std::env::args().nth(2).map(std::path::PathBuf::from);
     let (mut short, mut short_flagged) = (0usize, 0usize);
     let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
     let mut partly_ok = 0usize;
@@ -42,7 +46,11 @@ fn main() {
                     let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
                         continue;
                     };
-                    if axis_to_ray_deg(o.pose_cam.t_m, a, l) < 50.0 || o.visible_fraction < 0.2 {
+                    // A ball has no axis to lie along: its "length" is a diameter.
+                    if o.kind == "ball"
+                        || axis_to_ray_deg(o.pose_cam.t_m, a, l) < 50.0
+                        || o.visible_fraction < 0.2
+                    {
                         continue;
                     }
                     let m = instance_mask(&inst, o.id);
@@ -51,6 +59,12 @@ fn main() {
                     };
                     let err = p.length_m / l - 1.0;
                     let flagged = p.length_is_lower_bound();
+                    if let (Some(dir), true) = (&overlays, flagged) {
+                        std::fs::create_dir_all(dir).unwrap();
+                        let img = girth::measure::overlay(&f.rgb, &p);
+                        img.save(dir.join(format!("{}_{}.png", s.name.replace('/', "_"), o.label)))
+                            .unwrap();
+                    }
                     let states: Vec<&str> = p
                         .ends
                         .iter()

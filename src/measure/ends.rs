@@ -2,21 +2,23 @@
 //! beyond the mask's boundary at its tip.
 //!
 //! At a tip `T` (where the skeleton, continued along its local slope, leaves the boundary
-//! polygon; outward direction `d`, across it `n`), girth samples a band of pixels outside the
-//! mask: `T + a d + b n` for `a` from 2 px to `2 + max(4, w / 4)` px and `|b| ≤ w / 2`, `w` being
-//! the object's median visible width (px). The object's own depth there, `z_obj`, is the 10th
-//! percentile of the depths inside the mask within `w / 2` of the point `w / 2` inside the tip
-//! (its surface nearest the camera near that end). Then:
+//! polygon; outward direction `d`, across it `n`), girth looks at the depth jump across the
+//! boundary on the lines parallel to `d` at lateral offsets `|b| ≤ 0.4 w` (1 px apart; `w` the
+//! object's median visible width, px): on each, where it leaves the mask, the object's nearest
+//! depth 2–5 px inside (`z_in`) against the median depth 2–5 px outside (`z_out`; the first
+//! pixel either side is skipped, where stereo sensors lose depth at silhouettes). A jump towards
+//! the camera, `z_out < z_in − τ` with `τ = max(5 mm, 1 % of z_in)` (several times the sensor
+//! noise at bin distances, less than any occluder's thickness), means something in front of the
+//! object; a jump away means the support or an object behind. Only the jump right at the
+//! boundary counts: a box wall or a taller neighbour that the end touches rises towards the
+//! camera farther out, not at the contact. Then:
 //!
 //! - **`border`**: the tip is within 2 px of the image edge (the mask runs into the edge: its
-//!   boundary polygon lies half a pixel outside the last pixel centres), or the whole band falls
-//!   outside the image: the frame cuts the object off;
-//! - **`occluded`**: at least a quarter of the band's pixels with depth (and at least 3) are
-//!   nearer the camera than `z_obj − τ`, `τ = max(5 mm, 1 % of z_obj)` (several times the
-//!   sensor noise at bin distances, and less than any occluder's thickness above the object):
-//!   something in front of the object hides its end;
-//! - **`visible`** otherwise: what lies beyond the tip is the support or an object behind —
-//!   the end is seen.
+//!   boundary polygon lies half a pixel outside the last pixel centres), or half the lines run
+//!   off the image: the frame cuts the object off;
+//! - **`occluded`**: at least 40 % of the lines with depth on both sides (and at least 3) jump
+//!   towards the camera: something in front of the object hides its end;
+//! - **`visible`** otherwise: the end is seen.
 //!
 //! A hidden end (`occluded` or `border`) makes the length and the volume lower bounds
 //! ([`super::Profile::length_is_lower_bound`]).
@@ -124,57 +126,72 @@ pub fn state_at(
         2.0
     };
     let n = [-d[1], d[0]];
-    let half = 0.5 * width_px;
-    // The object's nearest surface near the tip.
-    let centre = [tx - d[0] * half, ty - d[1] * half];
-    let r = half.ceil() as i64;
-    let (cx, cy) = (centre[0].round() as i64, centre[1].round() as i64);
-    let mut inside = Vec::new();
-    for y in cy - r..=cy + r {
-        for x in cx - r..=cx + r {
-            let (fx, fy) = (x as f64 - centre[0], y as f64 - centre[1]);
-            if fx * fx + fy * fy <= half * half && clean.contains(x, y) {
-                inside.extend(depth.get(x, y).map(f64::from));
-            }
-        }
-    }
-    let Some(z_obj) = percentile(&mut inside, 0.1) else {
-        return EndState::Visible;
-    };
-    let tau = (0.01 * z_obj).max(0.005);
-    let reach = 2.0 + (0.25 * width_px).max(4.0);
-    let (mut total, mut off_image, mut with_depth, mut nearer) = (0usize, 0usize, 0usize, 0usize);
-    let mut a = 2.0;
-    while a <= reach {
-        let mut b = -half;
-        while b <= half {
-            let (px, py) = (tx + d[0] * a + n[0] * b, ty + d[1] * a + n[1] * b);
-            b += 1.0;
+    let half = 0.4 * width_px;
+    let on_image = |px: f64, py: f64| px >= -0.5 && py >= -0.5 && px < w - 0.5 && py < h - 0.5;
+    let (mut lines, mut off_image, mut pairs, mut nearer) = (0usize, 0usize, 0usize, 0usize);
+    let mut b = -half.floor();
+    while b <= half {
+        // Across the boundary along `d`, at lateral offset `b`: where the line leaves the mask,
+        // the object's nearest depth just inside and the median depth just outside.
+        let o = [tx + n[0] * b, ty + n[1] * b];
+        b += 1.0;
+        let Some(exit) = clean.ray_exit([o[0] - d[0] * width_px, o[1] - d[1] * width_px], d, 0.0)
+        else {
+            continue;
+        };
+        let e = [
+            o[0] - d[0] * (width_px - exit),
+            o[1] - d[1] * (width_px - exit),
+        ];
+        lines += 1;
+        let at = |a: f64| (e[0] + d[0] * a, e[1] + d[1] * a);
+        let mut inside: Vec<f64> = Vec::new();
+        let mut outside: Vec<f64> = Vec::new();
+        let mut any_on_image = false;
+        for k in INNER_PX.0..=INNER_PX.1 {
+            let (px, py) = at(-f64::from(k));
             if clean.contains_f(px, py) {
-                continue;
-            }
-            total += 1;
-            if px < -0.5 || py < -0.5 || px >= w - 0.5 || py >= h - 0.5 {
-                off_image += 1;
-                continue;
-            }
-            if let Some(z) = depth.get_nearest(px, py) {
-                with_depth += 1;
-                if f64::from(z) < z_obj - tau {
-                    nearer += 1;
-                }
+                inside.extend(depth.get_nearest(px, py).map(f64::from));
             }
         }
-        a += 1.0;
+        for k in OUTER_PX.0..=OUTER_PX.1 {
+            let (px, py) = at(f64::from(k));
+            if !on_image(px, py) {
+                continue;
+            }
+            any_on_image = true;
+            if !clean.contains_f(px, py) {
+                outside.extend(depth.get_nearest(px, py).map(f64::from));
+            }
+        }
+        if !any_on_image {
+            off_image += 1;
+            continue;
+        }
+        let (Some(z_in), Some(z_out)) = (
+            inside.iter().copied().reduce(f64::min),
+            percentile(&mut outside, 0.5),
+        ) else {
+            continue;
+        };
+        pairs += 1;
+        if z_out < z_in - (0.01 * z_in).max(0.005) {
+            nearer += 1;
+        }
     }
-    if total > 0 && off_image == total {
+    if lines > 0 && 2 * off_image >= lines {
         EndState::Border
-    } else if nearer >= 3 && 4 * nearer >= with_depth {
+    } else if nearer >= 3 && 5 * nearer >= 2 * pairs {
         EndState::Occluded
     } else {
         EndState::Visible
     }
 }
+
+/// Pixels inside the boundary (from, to) whose depth is the object's at an end.
+const INNER_PX: (u8, u8) = (2, 5);
+/// Pixels outside the boundary (from, to) whose depth is what lies beyond an end.
+const OUTER_PX: (u8, u8) = (2, 5);
 
 /// Both ends of the skeleton `skel` of `clean`, judged on `depth`: `end_points_m` are where the
 /// measured axis ends at the start and at the end (camera frame, metres).

@@ -1,13 +1,74 @@
 //! The `--overlay` picture: the outline, the skeleton and the segments coloured by diameter
-//! (turbo, smallest blue → largest red; invalid segments magenta), with a legend and colour bar.
+//! (turbo, smallest blue → largest red; invalid segments magenta), the ends (a white dot where
+//! the object is seen to end; an orange dashed continuation and the word `occluded` or `border`
+//! where it may go on hidden), with a legend and colour bar.
 
 use image::{Rgb, RgbImage};
 
-use super::Profile;
+use super::{EndState, Profile, Side};
 use crate::draw;
 
 /// Colour of segments without a valid diameter.
 pub const INVALID_COLOUR: Rgb<u8> = Rgb([255, 0, 255]);
+
+/// Colour of a hidden end's continuation.
+pub const HIDDEN_END_COLOUR: Rgb<u8> = Rgb([255, 140, 0]);
+
+/// The ends: a dot at a seen tip; at a hidden one a dashed continuation one visible width long
+/// along the skeleton's direction there, and its state in words.
+fn draw_ends(img: &mut RgbImage, profile: &Profile, scale: f64) {
+    let sk = &profile.skeleton_px;
+    let mut widths: Vec<f64> = profile
+        .valid_segments()
+        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
+        .collect();
+    widths.sort_by(f64::total_cmp);
+    let w = widths
+        .get(widths.len() / 2)
+        .copied()
+        .unwrap_or(20.0)
+        .max(10.0);
+    for e in &profile.ends {
+        let base = match e.side {
+            Side::Start => sk.first(),
+            Side::End => sk.last(),
+        };
+        if e.state == EndState::Visible {
+            draw::dot(img, e.tip_px, 3.0 * scale, Rgb([255, 255, 255]));
+            continue;
+        }
+        let Some(b) = base else { continue };
+        let (dx, dy) = (e.tip_px[0] - b[0], e.tip_px[1] - b[1]);
+        let l = dx.hypot(dy);
+        let d = if l > 1e-6 {
+            [dx / l, dy / l]
+        } else {
+            [0.0, 0.0]
+        };
+        let dash = 4.0 * scale;
+        let mut t = 0.0;
+        while t < w {
+            let a = [e.tip_px[0] + d[0] * t, e.tip_px[1] + d[1] * t];
+            let t1 = (t + dash).min(w);
+            let z = [e.tip_px[0] + d[0] * t1, e.tip_px[1] + d[1] * t1];
+            draw::thick_line(img, a, z, 2.0 * scale, HIDDEN_END_COLOUR);
+            t += 2.0 * dash;
+        }
+        let word = match e.state {
+            EndState::Occluded => "occluded",
+            _ => "border",
+        };
+        let at = [e.tip_px[0] + d[0] * w, e.tip_px[1] + d[1] * w];
+        draw::text(
+            img,
+            at[0] as i32 + 4,
+            at[1] as i32 - 8,
+            (14.0 * scale) as f32,
+            HIDDEN_END_COLOUR,
+            word,
+        );
+    }
+}
 
 /// Draws `profile` over `background` (the RGB image, or [`draw::background`] of the mask).
 pub fn overlay(background: &RgbImage, profile: &Profile) -> RgbImage {
@@ -38,21 +99,39 @@ pub fn overlay(background: &RgbImage, profile: &Profile) -> RgbImage {
         draw::dot(&mut img, s.p1, 2.0 * scale, c);
         draw::dot(&mut img, s.p2, 2.0 * scale, c);
     }
+    draw_ends(&mut img, profile, scale);
     let valid = profile.segments.iter().filter(|s| s.valid).count();
     let med = profile
         .median_diameter_m()
         .map_or("-".to_string(), |d| format!("{:.1} mm", d * 1e3));
-    let lines = vec![
+    let bound = if profile.length_is_lower_bound() {
+        "≥ "
+    } else {
+        ""
+    };
+    let mut lines = vec![
         (None, format!("mode {:?}", profile.mode).to_lowercase()),
         (None, format!("median diameter {med}")),
-        (None, format!("length {:.1} mm", profile.length_m * 1e3)),
-        (None, format!("volume {:.1} ml", profile.volume_m3 * 1e6)),
+        (
+            None,
+            format!("length {bound}{:.1} mm", profile.length_m * 1e3),
+        ),
+        (
+            None,
+            format!("volume {bound}{:.1} ml", profile.volume_m3 * 1e6),
+        ),
         (
             Some(draw::turbo(0.5)),
             format!("segments {valid}/{} valid", profile.segments.len()),
         ),
         (Some(INVALID_COLOUR), "invalid (no depth)".to_string()),
     ];
+    if profile.length_is_lower_bound() {
+        lines.push((
+            Some(HIDDEN_END_COLOUR),
+            "end hidden: length a lower bound".to_string(),
+        ));
+    }
     draw::legend(&mut img, &lines);
     if lo.is_finite() {
         draw::colour_bar(
