@@ -36,6 +36,9 @@ fn main() {
     let (mut short, mut short_flagged) = (0usize, 0usize);
     let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
     let mut partly_ok = 0usize;
+    // Segments within one diameter of an end whose face points at the camera.
+    let (mut facing_segs, mut facing_wide, mut facing_left_out) = (0usize, 0usize, 0usize);
+    let mut worst_facing = 0.0f64;
     for s in list_scenes(Path::new(&root)).expect("a Clubs-style folder") {
         for sf in s.sensors {
             for ts in &sf.timestamps {
@@ -57,6 +60,50 @@ fn main() {
                     let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()) else {
                         continue;
                     };
+                    if let Some(prof) = &o.diameter_profile {
+                        let t = o.pose_cam.t_m;
+                        let dot =
+                            |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+                        let d_at = |x: f64| {
+                            let i = prof
+                                .s_m
+                                .partition_point(|&q| q <= x)
+                                .clamp(1, prof.s_m.len() - 1);
+                            let (s0, s1) = (prof.s_m[i - 1], prof.s_m[i]);
+                            let (d0, d1) = (prof.diameter_m[i - 1], prof.diameter_m[i]);
+                            if s1 > s0 {
+                                d0 + (d1 - d0) * ((x - s0) / (s1 - s0)).clamp(0.0, 1.0)
+                            } else {
+                                d1
+                            }
+                        };
+                        let d_body = prof.diameter_m.iter().copied().fold(0.0, f64::max);
+                        let end1 = [t[0] + a[0] * l, t[1] + a[1] * l, t[2] + a[2] * l];
+                        // An end faces the camera when its outward normal points towards it.
+                        let faces = [dot(a, t) > 0.0, -dot(a, end1) > 0.0];
+                        for sg in &p.segments {
+                            let near_end =
+                                |x: f64| (x < d_body && faces[0]) || (x > l - d_body && faces[1]);
+                            if p.ends
+                                .iter()
+                                .any(|e| e.end_face_segments.contains(&sg.index))
+                            {
+                                facing_left_out += 1;
+                                continue;
+                            }
+                            let (Some(m), Some(dm)) = (sg.midpoint_m, sg.diameter_m) else {
+                                continue;
+                            };
+                            let x = dot([m[0] - t[0], m[1] - t[1], m[2] - t[2]], a);
+                            if !near_end(x) || !(0.0..=l).contains(&x) {
+                                continue;
+                            }
+                            let e = dm / d_at(x) - 1.0;
+                            facing_segs += 1;
+                            facing_wide += usize::from(e > 0.03);
+                            worst_facing = worst_facing.max(e);
+                        }
+                    }
                     let err = p.length_m / l - 1.0;
                     let flagged = p.length_is_lower_bound();
                     if let (Some(dir), true) = (&overlays, flagged) {
@@ -114,4 +161,8 @@ fn main() {
         pct(whole_within_2, whole)
     );
     println!("partly visible, length within 5 %: {partly_ok}");
+    println!(
+        "segments within one diameter of a camera-facing end: {facing_wide}/{facing_segs} over 3 % wide (worst {:+.1} %), {facing_left_out} left out as end faces",
+        100.0 * worst_facing
+    );
 }

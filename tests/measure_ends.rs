@@ -164,3 +164,41 @@ fn a_cylinder_leaving_the_image_has_a_border_end() {
         }
     }
 }
+
+/// A can lying with its flat end towards the camera (axis 55° and 65° from the line of sight,
+/// 66 mm × 120 mm at 0.6 m): every segment of the profile reads within 3 % of 66 mm (the issue's
+/// bound; measured worst −1.4 %), with exact and noisy depth. (The segments start half the
+/// inscribed diameter inside the tips, so on this clean silhouette none reaches the end face;
+/// `profile::tests::end_faces_*` checks the rule that removes those that do in clutter.)
+#[test]
+fn segments_next_to_a_camera_facing_end_read_within_3_percent() {
+    for (deg, sign) in [(55.0_f64, 1.0), (55.0, -1.0), (65.0, 1.0)] {
+        let (s, c) = deg.to_radians().sin_cos();
+        let case = Case {
+            name: "can_facing",
+            camera: standard_camera(),
+            shape: Box::new(Cylinder {
+                centre: Point3::new(0.0, 0.0, 0.6),
+                axis: nalgebra::Unit::new_normalize(Vector3::new(sign * s, 0.2, c)),
+                radius_m: 0.033,
+                length_m: 0.12,
+            }),
+        };
+        let r = case.render();
+        for noise in [None, Some(37), Some(38)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            let faces: usize = p.ends.iter().map(|e| e.end_face_segments.len()).sum();
+            let worst = p
+                .diameters_m
+                .iter()
+                .map(|d| d / 0.066 - 1.0)
+                .fold(0.0_f64, |a, e| if e.abs() > a.abs() { e } else { a });
+            assert_eq!(faces, 0, "{deg}° {noise:?}: no segment reaches the face");
+            assert!(
+                worst.abs() < 0.03,
+                "{deg}° {noise:?}: a segment reads {:+.1} %",
+                100.0 * worst
+            );
+        }
+    }
+}

@@ -51,7 +51,7 @@ pub enum EndState {
 }
 
 /// One end of the measured object.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct End {
     /// Which end.
     pub side: Side,
@@ -61,6 +61,10 @@ pub struct End {
     pub point_m: [f64; 3],
     /// The silhouette tip in the image, px.
     pub tip_px: [f64; 2],
+    /// Segments next to this end that saw a flat end face pointing at the camera and were left
+    /// out of the profile ([`super::profile::end_faces`]), by index.
+    #[serde(default)]
+    pub end_face_segments: Vec<usize>,
 }
 
 /// Pixels from the image edge within which a tip counts as cut off by the border.
@@ -194,7 +198,8 @@ const INNER_PX: (u8, u8) = (2, 5);
 const OUTER_PX: (u8, u8) = (2, 5);
 
 /// Both ends of the skeleton `skel` of `clean`, judged on `depth`: `end_points_m` are where the
-/// measured axis ends at the start and at the end (camera frame, metres).
+/// measured axis ends at the start and at the end (camera frame, metres), `end_faces` the
+/// segments left out there as end faces.
 pub fn classify(
     clean: &CleanMask,
     skel: &[[f64; 2]],
@@ -202,17 +207,23 @@ pub fn classify(
     depth: &DepthMap,
     width_px: f64,
     end_points_m: [[f64; 3]; 2],
+    end_faces: [Vec<usize>; 2],
 ) -> Vec<End> {
-    [(Side::Start, end_points_m[0]), (Side::End, end_points_m[1])]
-        .into_iter()
-        .filter_map(|(side, point_m)| {
-            let (tip_px, d) = tip(clean, skel, side, window)?;
-            Some(End {
-                side,
-                state: state_at(clean, depth, tip_px, d, width_px),
-                point_m,
-                tip_px,
-            })
+    let [f0, f1] = end_faces;
+    [
+        (Side::Start, end_points_m[0], f0),
+        (Side::End, end_points_m[1], f1),
+    ]
+    .into_iter()
+    .filter_map(|(side, point_m, end_face_segments)| {
+        let (tip_px, d) = tip(clean, skel, side, window)?;
+        Some(End {
+            side,
+            state: state_at(clean, depth, tip_px, d, width_px),
+            point_m,
+            tip_px,
+            end_face_segments,
         })
-        .collect()
+    })
+    .collect()
 }

@@ -201,7 +201,12 @@ pub fn measure_timed(
     let t2 = Instant::now();
     // Segments start half the largest medial diameter inside the ends (see profile::summarise).
     let end_zone_px = 0.5 * skeleton::max_inscribed_diameter_px(&clean);
-    let segments = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
+    let mut segments = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
+    let end_faces = if opts.section_correction {
+        profile::end_faces(&mut segments)
+    } else {
+        [Vec::new(), Vec::new()]
+    };
     let tips = profile::tip_rays(&clean, &skel, opts.window, camera);
     let summary = profile::summarise(&segments, tips).ok_or(MeasureError::NoDepth {
         segments: segments.len(),
@@ -220,6 +225,7 @@ pub fn measure_timed(
         depth,
         width_px,
         summary.end_points_m,
+        end_faces,
     );
     let t3 = Instant::now();
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;

@@ -310,6 +310,77 @@ fn one_segment(
     }
 }
 
+/// Segments next to each end, at most this many, that [`end_faces`] may leave out.
+pub const END_FACE_CANDIDATES: usize = 4;
+/// Valid segments just inside those that give the axis [`end_faces`] checks against.
+pub const END_FACE_REFERENCE: usize = 4;
+
+/// Finds the segments next to a flat end that faces the camera and leaves them out (`valid`
+/// false, no diameter): returns their indices at the start and at the end of the profile.
+///
+/// Near such an end the bisector pixel of a segment sees the end face, not the body's front, so
+/// the circle fit's front depth is wrong, and since `r = c sin φ` with `c ∝ z_f` and `sin φ` small
+/// (0.06 for a 70 mm bottle at 0.6 m), a few millimetres of radius error move the fitted centre
+/// by centimetres along the bisector, off the object's axis. So each of the
+/// [`END_FACE_CANDIDATES`] valid segments nearest an end is checked against the axis through the
+/// centres of the next [`END_FACE_REFERENCE`] valid ones (their least-squares line): a centre
+/// farther from it than `max(6 mm, 0.1 D)` (`D` their median diameter) that also reads wider
+/// than `D` is an end-face segment. The width condition keeps tapers: a narrowing end (a
+/// shampoo bottle's shoulder, a cup seen obliquely) also moves the fitted centres off the axis
+/// (the circle fit assumes a locally cylindrical body), but reads narrower, never wider. On a 0.6 m bin depth noise moves a centre by about the depth error (1–2 mm);
+/// bending (a banana, `R` 150 mm) by under 3 mm over the candidates' span.
+pub fn end_faces(segs: &mut [Segment]) -> [Vec<usize>; 2] {
+    let valid: Vec<usize> = (0..segs.len()).filter(|&k| segs[k].valid).collect();
+    let need = END_FACE_CANDIDATES + END_FACE_REFERENCE;
+    if valid.len() < need + 1 {
+        return [Vec::new(), Vec::new()];
+    }
+    let mut out = [Vec::new(), Vec::new()];
+    for (side, order) in [
+        (0, valid.clone()),
+        (1, valid.iter().rev().copied().collect()),
+    ] {
+        let reference = &order[END_FACE_CANDIDATES..need];
+        let pts: Vec<Vector3<f64>> = reference
+            .iter()
+            .filter_map(|&k| segs[k].midpoint().map(|m| m.coords))
+            .collect();
+        let mut ds: Vec<f64> = reference
+            .iter()
+            .filter_map(|&k| segs[k].diameter_m)
+            .collect();
+        let (Some(d_ref), true) = (median(&mut ds), pts.len() >= 3) else {
+            continue;
+        };
+        let mean = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
+        let cov = pts
+            .iter()
+            .map(|p| (p - mean) * (p - mean).transpose())
+            .sum::<nalgebra::Matrix3<f64>>();
+        let eig = cov.symmetric_eigen();
+        let imax = eig.eigenvalues.imax();
+        let u: Vector3<f64> = eig.eigenvectors.column(imax).into_owned();
+        let limit = (0.1 * d_ref).max(0.006);
+        for &k in &order[..END_FACE_CANDIDATES] {
+            let Some(m) = segs[k].midpoint() else {
+                continue;
+            };
+            let v = m.coords - mean;
+            let off = (v - u * v.dot(&u)).norm();
+            if off > limit && segs[k].diameter_m.is_some_and(|d| d > d_ref) {
+                let s = &mut segs[k];
+                s.valid = false;
+                s.diameter_m = None;
+                s.midpoint_m = None;
+                s.ends_m = None;
+                out[side].push(s.index);
+            }
+        }
+        out[side].sort_unstable();
+    }
+    out
+}
+
 /// What the valid segments add up to.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
@@ -604,6 +675,42 @@ mod tests {
         assert_eq!(m.diameters_m.len(), 2);
         assert!(m.length_m.is_finite() && (m.length_m - 0.1).abs() < 1e-12);
         assert!(summarise(&[seg(0, None, 0.0)], [None, None]).is_none());
+    }
+
+    /// Twelve segments of a 40 mm body along `z`; returns them with the first `faced` pushed
+    /// 20 mm off the axis and given `d_first`.
+    fn body(faced: usize, d_first: f64) -> Vec<Segment> {
+        (0..12)
+            .map(|k| {
+                let mut s = seg(k, Some(0.04), 0.01 * k as f64);
+                if k < faced {
+                    s.diameter_m = Some(d_first);
+                    s.midpoint_m = Some([0.02, 0.01 * k as f64, 0.5]);
+                }
+                s
+            })
+            .collect()
+    }
+
+    #[test]
+    fn end_faces_leaves_out_wide_off_axis_segments_and_keeps_tapers() {
+        // Wide and off the axis: an end face, both segments left out, nothing at the other end.
+        let mut s = body(2, 0.046);
+        let f = end_faces(&mut s);
+        assert_eq!(f, [vec![0, 1], Vec::<usize>::new()]);
+        assert!(!s[0].valid && !s[1].valid && s[2].valid);
+        assert!(s[0].diameter_m.is_none());
+        // Narrower and off the axis (a taper read by the cylinder model): kept.
+        let mut s = body(2, 0.030);
+        assert_eq!(end_faces(&mut s), [Vec::<usize>::new(), Vec::new()]);
+        // Wider but on the axis (a flare): kept.
+        let mut s = body(0, 0.0);
+        s[0].diameter_m = Some(0.05);
+        assert_eq!(end_faces(&mut s), [Vec::<usize>::new(), Vec::new()]);
+        // 5 mm off (under the 6 mm floor): kept.
+        let mut s = body(1, 0.046);
+        s[0].midpoint_m = Some([0.005, 0.0, 0.5]);
+        assert_eq!(end_faces(&mut s), [Vec::<usize>::new(), Vec::new()]);
     }
 
     #[test]

@@ -21,6 +21,8 @@ pub struct SegmentReport {
     pub diameter_m: Option<f64>,
     /// Centre of the fitted cross-section (on the axis), camera frame, metres.
     pub midpoint_m: Option<[f64; 3]>,
+    /// Left out: it saw a flat end face pointing at the camera (see the ends' `end_face_segments`).
+    pub end_face: bool,
 }
 
 /// The document of `girth measure --json`: `{"mode", "segments", "diameters_m", "length_m",
@@ -67,6 +69,10 @@ impl ProfileReport {
                     valid: s.valid,
                     diameter_m: s.diameter_m,
                     midpoint_m: s.midpoint_m,
+                    end_face: p
+                        .ends
+                        .iter()
+                        .any(|e| e.end_face_segments.contains(&s.index)),
                 })
                 .collect(),
             diameters_m: p.diameters_m.clone(),
