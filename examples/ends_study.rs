@@ -36,6 +36,8 @@ fn main() {
     let (mut short, mut short_flagged) = (0usize, 0usize);
     let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
     let mut partly_ok = 0usize;
+    let (mut balls, mut balls_sphere, mut balls_within_3) = (0usize, 0usize, 0usize);
+    let (mut others, mut others_sphere) = (0usize, 0usize);
     // Segments within one diameter of an end whose face points at the camera.
     let (mut facing_segs, mut facing_wide, mut facing_left_out) = (0usize, 0usize, 0usize);
     let mut worst_facing = 0.0f64;
@@ -46,6 +48,37 @@ fn main() {
                 let inst =
                     load_instances(&f.paths.instances, f.depth.width(), f.depth.height()).unwrap();
                 for o in f.truth.clone().unwrap().objects {
+                    if o.visible_fraction >= 0.5 {
+                        let m = instance_mask(&inst, o.id);
+                        if let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default())
+                        {
+                            let is_sphere = p.shape == girth::measure::ShapeModel::Sphere;
+                            if o.kind == "ball" {
+                                balls += 1;
+                                let d_true = o.length_m.unwrap_or(f64::NAN);
+                                let e =
+                                    p.diameters_m.first().map_or(f64::NAN, |d| d / d_true - 1.0);
+                                if is_sphere {
+                                    balls_sphere += 1;
+                                    balls_within_3 += usize::from(e.abs() <= 0.03);
+                                }
+                                println!(
+                                    "{}/{ts} {:<18} ball   visible {:.2} shape {:?} diameter {:+.1} %",
+                                    s.name,
+                                    o.label,
+                                    o.visible_fraction,
+                                    p.shape,
+                                    100.0 * e
+                                );
+                            } else {
+                                others += 1;
+                                others_sphere += usize::from(is_sphere);
+                                if is_sphere {
+                                    println!("{}/{ts} {:<18} called a sphere", s.name, o.label);
+                                }
+                            }
+                        }
+                    }
                     let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
                         continue;
                     };
@@ -161,6 +194,9 @@ fn main() {
         pct(whole_within_2, whole)
     );
     println!("partly visible, length within 5 %: {partly_ok}");
+    println!(
+        "balls at least half visible: {balls_sphere}/{balls} called spheres, {balls_within_3} of those within 3 %; other objects called spheres: {others_sphere}/{others}"
+    );
     println!(
         "segments within one diameter of a camera-facing end: {facing_wide}/{facing_segs} over 3 % wide (worst {:+.1} %), {facing_left_out} left out as end faces",
         100.0 * worst_facing

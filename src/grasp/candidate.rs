@@ -454,6 +454,7 @@ mod tests {
             skeleton_px: vec![[640.0, 360.0]],
             outline_px: outline,
             ends: Vec::new(),
+            shape: Default::default(),
         };
         (cam, depth, prof)
     }

@@ -498,6 +498,7 @@ mod tests {
             skeleton_px: vec![],
             outline_px: vec![],
             ends: Vec::new(),
+            shape: Default::default(),
         }
     }
 

@@ -24,10 +24,12 @@ pub mod overlay;
 pub mod profile;
 pub mod section;
 pub mod skeleton;
+pub mod sphere;
 
 pub use ends::{End, EndState, Side};
 pub use overlay::overlay;
 pub use report::{ProfileReport, SegmentReport};
+pub use sphere::SphereFit;
 
 mod report;
 
@@ -227,15 +229,45 @@ pub fn measure_timed(
         summary.end_points_m,
         end_faces,
     );
+    let ball = (opts.mode == ModeChoice::Auto)
+        .then(|| sphere::detect(&clean, depth, camera))
+        .flatten();
+    let ends = if ball.is_some() { Vec::new() } else { ends };
+    let (shape, segments, diameters_m, length_m, volume_m3, centroid_m) = match ball {
+        Some(b) => {
+            let seg = sphere_segment(&clean, &skel, &b, camera, opts.window);
+            let d = b.diameter_m;
+            (
+                ShapeModel::Sphere,
+                seg.into_iter().collect(),
+                vec![d],
+                d,
+                std::f64::consts::PI * d * d * d / 6.0,
+                b.centre.coords.into(),
+            )
+        }
+        None => (
+            match mode {
+                SkeletonMode::Rod => ShapeModel::Rod,
+                SkeletonMode::General => ShapeModel::Revolution,
+            },
+            segments,
+            summary.diameters_m,
+            summary.length_m,
+            summary.volume_m3,
+            summary.centroid_m,
+        ),
+    };
     let t3 = Instant::now();
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
     let profile = Profile {
         mode,
+        shape,
         segments,
-        diameters_m: summary.diameters_m,
-        length_m: summary.length_m,
-        volume_m3: summary.volume_m3,
-        centroid_m: summary.centroid_m,
+        diameters_m,
+        length_m,
+        volume_m3,
+        centroid_m,
         skeleton_px: skel,
         outline_px: clean.polygon,
         ends,
@@ -247,6 +279,67 @@ pub fn measure_timed(
         total: ms(t0, t3),
     };
     Ok((profile, timings))
+}
+
+/// The one segment of a sphere: the chord through the centre's pixel, perpendicular to the
+/// skeleton's direction at its middle (horizontal without one), with the sphere's diameter,
+/// centre and the two tangent points.
+fn sphere_segment(
+    clean: &mask::CleanMask,
+    skel: &[[f64; 2]],
+    b: &sphere::SphereFit,
+    camera: &Camera,
+    window: usize,
+) -> Option<Segment> {
+    let c = camera.project(&Point3::from(b.axis))?;
+    let c = [c.x, c.y];
+    let u = (skel.len() >= 2)
+        .then(|| profile::direction(skel, skel.len() / 2, window))
+        .flatten()
+        .unwrap_or([0.0, 1.0]);
+    let n = [-u[1], u[0]];
+    let t1 = clean.ray_exit(c, [-n[0], -n[1]], 0.0)?;
+    let t2 = clean.ray_exit(c, n, 0.0)?;
+    let p1 = [c[0] - n[0] * t1, c[1] - n[1] * t1];
+    let p2 = [c[0] + n[0] * t2, c[1] + n[1] * t2];
+    let dist = b.centre.coords.norm();
+    let along = (dist * dist - 0.25 * b.diameter_m * b.diameter_m)
+        .max(0.0)
+        .sqrt();
+    let tangent = |p: [f64; 2]| -> Option<[f64; 3]> {
+        camera
+            .ray(nalgebra::Point2::new(p[0], p[1]))
+            .map(|r| (r.into_inner() * along).into())
+    };
+    let z = |p: [f64; 2]| {
+        let q = camera.ray(nalgebra::Point2::new(p[0], p[1]))?;
+        Some(q.z * along)
+    };
+    Some(Segment {
+        index: 0,
+        skeleton_px: c,
+        p1,
+        p2,
+        depth_m: z(p1).zip(z(p2)).map(|(a, b)| [a, b]),
+        valid: true,
+        diameter_m: Some(b.diameter_m),
+        midpoint_m: Some(b.centre.coords.into()),
+        ends_m: tangent(p1).zip(tangent(p2)).map(|(a, b)| [a, b]),
+    })
+}
+
+/// Which shape model measured the object (`--mode auto` chooses; `rod` and `general` force the
+/// rod and the solid-of-revolution models).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeModel {
+    /// A thin, long or curved solid measured along its medial axis.
+    #[default]
+    Rod,
+    /// A solid of revolution measured along its symmetry axis.
+    Revolution,
+    /// A ball: one diameter, its centre ([`sphere`]).
+    Sphere,
 }
 
 /// How the skeleton is built.
@@ -309,6 +402,9 @@ pub struct Timings {
 pub struct Profile {
     /// The skeleton construction used.
     pub mode: SkeletonMode,
+    /// The shape model that gave the measurements.
+    #[serde(default)]
+    pub shape: ShapeModel,
     /// Every segment, valid or not, bottom to top.
     pub segments: Vec<Segment>,
     /// Diameters of the valid segments, bottom to top, metres.

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::{End, Profile, SkeletonMode, Timings};
+use super::{End, Profile, ShapeModel, SkeletonMode, Timings};
 
 /// One segment as `girth measure --json` writes it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -25,13 +25,15 @@ pub struct SegmentReport {
     pub end_face: bool,
 }
 
-/// The document of `girth measure --json`: `{"mode", "segments", "diameters_m", "length_m",
+/// The document of `girth measure --json`: `{"mode", "shape", "segments", "diameters_m", "length_m",
 /// "length_is_lower_bound", "volume_m3", "volume_is_lower_bound", "centroid_m", "ends",
 /// "timings_ms"}`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ProfileReport {
     /// The skeleton construction used.
     pub mode: SkeletonMode,
+    /// The shape model: `rod`, `revolution` or `sphere`.
+    pub shape: ShapeModel,
     /// Every segment, bottom to top.
     pub segments: Vec<SegmentReport>,
     /// Valid diameters, bottom to top, metres.
@@ -58,6 +60,7 @@ impl ProfileReport {
     pub fn new(p: &Profile, timings_ms: Timings) -> Self {
         Self {
             mode: p.mode,
+            shape: p.shape,
             segments: p
                 .segments
                 .iter()

@@ -584,6 +584,7 @@ mod tests {
             skeleton_px: vec![],
             outline_px: vec![],
             ends: Vec::new(),
+            shape: Default::default(),
         };
         let o = Object::from_profile(&profile, 600.0).unwrap();
         // V = π h (R² + R r + r²) / 3 with R = 30, r = 20 mm, h = 0.1 m.
