@@ -22,7 +22,7 @@
 //! by the even–odd rule. Entries with the same name are one object (an object split by an
 //! occluder is written as one entry per visible piece); [`Frame::labels`] unions them. The
 //! generator writes each piece as the exact pixel boundary, holes joined to the outline by
-//! zero-width slits, so rasterising gives back the instance mask exactly.
+//! zero-width slits along pixel edges, so rasterising gives back the instance mask exactly.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -810,8 +810,19 @@ pub fn rasterize(polys: &[Vec<[f64; 2]>], width: u32, height: u32) -> Mask {
 /// bounding box `[x, y, w, h]`. Pieces are ordered by their first pixel in row-major order.
 pub fn mask_polygons(mask: &Mask) -> Vec<(Vec<[f64; 2]>, [f64; 4])> {
     let (w, h) = mask.dimensions();
+    // Labelled with a one-pixel frame of background: imageproc 0.27's `connected_components`
+    // panics (union_find.rs:38) on a 1 × 1 image holding one set pixel (the mask of an object
+    // with one visible pixel). Pixel (x, y) of the mask is pixel (x + 1, y + 1) of `cc`.
+    let framed = GrayImage::from_fn(w + 2, h + 2, |x, y| {
+        let inner = x >= 1 && y >= 1 && x <= w && y <= h;
+        Luma([if inner && mask.get_pixel(x - 1, y - 1).0[0] > 0 {
+            255
+        } else {
+            0
+        }])
+    });
     let cc = imageproc::region_labelling::connected_components(
-        mask,
+        &framed,
         imageproc::region_labelling::Connectivity::Eight,
         Luma([0u8]),
     );
@@ -823,7 +834,7 @@ pub fn mask_polygons(mask: &Mask) -> Vec<(Vec<[f64; 2]>, [f64; 4])> {
                 && y >= 0
                 && x < i64::from(w)
                 && y < i64::from(h)
-                && cc.get_pixel(x as u32, y as u32).0[0] == label
+                && cc.get_pixel(x as u32 + 1, y as u32 + 1).0[0] == label
         };
         let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
         // Directed boundary edges between corners, inside on the right (clockwise on screen).
@@ -866,13 +877,22 @@ pub fn mask_polygons(mask: &Mask) -> Vec<(Vec<[f64; 2]>, [f64; 4])> {
             loops.push(simplify(&lp));
         }
         // One polygon: the first loop, then each further loop reached by a slit from the first
-        // loop's first vertex and back.
+        // loop's first vertex and back. A slit runs along pixel edges (horizontal, then
+        // vertical), never diagonally: a diagonal one can cross a scanline exactly at a pixel
+        // centre, and the fill's closed spans then fill that pixel even outside the object
+        // (seed 9000's box_2 can_1 rasterised to 249 pixels against its 247). Along pixel edges
+        // every crossing lies half-way between centres, so the slit's two passes cancel exactly.
         let mut poly: Vec<[f64; 2]> = Vec::new();
         let anchor = loops[0][0];
         for (k, lp) in loops.iter().enumerate() {
+            let bend = [lp[0].0 as f64, anchor.1 as f64];
+            if k > 0 {
+                poly.push(bend);
+            }
             poly.extend(lp.iter().map(|&(x, y)| [x as f64, y as f64]));
             if k > 0 {
                 poly.push([lp[0].0 as f64, lp[0].1 as f64]);
+                poly.push(bend);
                 poly.push([anchor.0 as f64, anchor.1 as f64]);
             } else if loops.len() > 1 {
                 poly.push([anchor.0 as f64, anchor.1 as f64]);
@@ -949,6 +969,25 @@ mod tests {
         );
         assert_eq!(iou(&m, &back), 1.0);
         assert_eq!(polys[1].1, [20.0, 3.0, 7.0, 6.0]);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+        /// Random masks (pieces, holes, islands in holes, diagonal pinches) rasterise back from
+        /// their traced polygons exactly. Regression: seed 9000's box_2 can_1 (a straight slit
+        /// from the outline to a hole crossed a pixel centre outside the object, filling it).
+        #[test]
+        fn traced_polygons_rasterise_back_exactly(
+            w in 1u32..24, h in 1u32..24, bits in proptest::collection::vec(0u8..4, 576)
+        ) {
+            let m = GrayImage::from_fn(w, h, |x, y| {
+                Luma([if bits[(y * 24 + x) as usize] == 0 { 0 } else { 255 }])
+            });
+            let polys: Vec<Vec<[f64; 2]>> = mask_polygons(&m).into_iter().map(|p| p.0).collect();
+            let back = rasterize(&polys, w, h);
+            let diff = m.pixels().zip(back.pixels()).filter(|(a, b)| (a.0[0] > 0) != (b.0[0] > 0)).count();
+            proptest::prop_assert_eq!(diff, 0);
+        }
     }
 
     #[test]

@@ -47,10 +47,13 @@ use crate::math::pose_from_glam;
 pub const COLD_REST_LIMIT_M: f64 = 0.005;
 
 /// The smallest IoU allowed between an object's rasterised label polygons and its instance
-/// mask. The polygons are the exact pixel boundary of the mask, so they rasterise back to it
-/// exactly: IoU exactly 1 on all 103 labelled objects of the 10 fitting scenes and the sample,
-/// and on all 302 of the 40 held-out scenes (README, Scenes); 0.999 leaves room for one pixel in
-/// a thousand at a slit of a traced hole.
+/// mask. The polygons are the exact pixel boundary of the mask, holes and pinches joined by slits
+/// along pixel edges, so they rasterise back to it exactly: a property test checks this on random
+/// masks (20,000 ran clean), and IoU is exactly 1 on every labelled object of the fitting scenes
+/// (seeds 5000–5009) and of the held-out seed 9000 (README, Robustness). 0.999 allows one pixel
+/// in a thousand; an object under 1,000 pixels must match exactly. (Before the slits ran along
+/// pixel edges, a diagonal slit crossing a pixel centre could fill it: seed 9000's box_2 can_1
+/// got IoU 0.9920, 249 pixels against 247, and generation failed.)
 pub const MIN_LABEL_IOU: f64 = 0.999;
 
 /// Which check failed.
