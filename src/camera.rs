@@ -46,7 +46,7 @@ pub enum CameraError {
         message: String,
     },
     /// A field has a value no camera can have.
-    #[error("invalid camera{}: {field} = {value} ({why})", .path.as_ref().map(|p| format!(" in {}", p.display())).unwrap_or_default())]
+    #[error("invalid camera{}: {field} = {} ({why})", .path.as_ref().map(|p| format!(" in {}", p.display())).unwrap_or_default(), num(*.value))]
     Invalid {
         /// The file, when the camera came from one.
         path: Option<PathBuf>,
@@ -56,6 +56,20 @@ pub enum CameraError {
         value: f64,
         /// What it should be.
         why: &'static str,
+    },
+    /// Intrinsics that are numbers but no real camera's for the image they are used on.
+    #[error("implausible camera for a {width}×{height} px image: {field} = {} ({why})", num(*.value))]
+    Implausible {
+        /// The field at fault.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The image width, px.
+        width: u32,
+        /// The image height, px.
+        height: u32,
+        /// The bound it breaks.
+        why: String,
     },
     /// The camera's stated size and an image's size disagree in a way scaling cannot fix.
     #[error(
@@ -192,6 +206,52 @@ impl TryFrom<CameraFields> for Camera {
     }
 }
 
+/// A number as a person reads it: `1e300` rather than 301 digits, `0.5` as `0.5`.
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e7).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// When a JSON parse failed at `line`/`column` (1-based, serde_json's) on a `NaN`, `Infinity` or
+/// `inf` token, says which field holds it and that JSON has no such numbers.
+pub fn json_non_number_hint(text: &str, line: usize, column: usize) -> Option<String> {
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let at = (start + column.saturating_sub(1)).min(text.len());
+    // serde_json reports the column of the token's first character, or one past it.
+    let from = text[..at].rfind([':', ',', '['])? + 1;
+    let token: String = text[from..]
+        .trim_start()
+        .chars()
+        .take_while(|c| c.is_ascii_alphanumeric() || *c == '-' || *c == '+' || *c == '.')
+        .collect();
+    let t = token.trim_start_matches(['-', '+']).to_ascii_lowercase();
+    if !(t.starts_with("nan") || t.starts_with("inf")) {
+        return None;
+    }
+    let before = &text[..from];
+    let field = before
+        .rfind("\":")
+        .or_else(|| before.rfind("\" :"))
+        .and_then(|end| before[..end].rfind('"').map(|b| &before[b + 1..end]))
+        .unwrap_or("a value");
+    Some(format!(
+        "`{field}` is {token}: JSON has no NaN or Infinity; give a finite number"
+    ))
+}
+
+/// [`Camera::check_plausible`]: focal lengths lie within this factor of the image's larger side.
+pub const FOCAL_FACTOR: f64 = 20.0;
+
+/// [`Camera::check_plausible`]: the largest pixel aspect ratio `fx / fy` (or `fy / fx`).
+pub const MAX_ASPECT: f64 = 1.25;
+
 /// Pixel tolerance of [`Camera::undistort_pixel`]: the undistorted point re-distorts to within this.
 pub const UNDISTORT_TOLERANCE_PX: f64 = 1e-6;
 
@@ -226,7 +286,8 @@ impl Camera {
     }
 
     /// Checks that the intrinsics can describe a camera: finite, `fx > 0`, `fy > 0`, and a
-    /// stated `width`/`height` of at least 1 px.
+    /// stated `width`/`height` of at least 1 px; with a stated size, also
+    /// [`Camera::check_plausible`] for it.
     pub fn validated(self, path: Option<&Path>) -> Result<Self, CameraError> {
         let bad = |field, value, why| CameraError::Invalid {
             path: path.map(Path::to_path_buf),
@@ -261,7 +322,97 @@ impl Camera {
                 return Err(bad(field, value, "must be finite"));
             }
         }
+        if let (Some(w), Some(h)) = (self.width, self.height) {
+            self.check_plausible(w, h).map_err(|e| match (e, path) {
+                (
+                    CameraError::Implausible {
+                        field,
+                        value,
+                        width,
+                        height,
+                        why,
+                    },
+                    Some(p),
+                ) => CameraError::Implausible {
+                    field,
+                    value,
+                    width,
+                    height,
+                    why: format!("{why}; in {}", p.display()),
+                },
+                (e, _) => e,
+            })?;
+        }
         Ok(self)
+    }
+
+    /// Checks that the (valid) intrinsics are a plausible camera for a `width × height` px image:
+    ///
+    /// - focal lengths within a factor [`FOCAL_FACTOR`] (20) of the image's larger side `L`:
+    ///   `L / 20 ≤ fx, fy ≤ 20 L`, a field of view across that side between 2.9° and 169°;
+    /// - pixel aspect ratio near 1: `fx / fy` within `[1 / MAX_ASPECT, MAX_ASPECT]` (1.25; real
+    ///   sensors are within 1 %);
+    /// - the principal point inside the image: `−½ ≤ cx ≤ width − ½`, `−½ ≤ cy ≤ height − ½`.
+    ///
+    /// Anything else makes nonsense cheap to compute and expensive to run into (a camera with
+    /// fx 0.5 and fy 5·10⁵ gave seven 7.7 nm "grasps" after 5–10 s; fx 10³⁰⁰ measured 0.0 mm).
+    ///
+    /// ```
+    /// use girth::camera::Camera;
+    /// let d415 = Camera::pinhole(1374.0, 1373.0, 959.5, 539.5).unwrap();
+    /// assert!(d415.check_plausible(1920, 1080).is_ok());
+    /// let odd = Camera::pinhole(0.5, 5e5, 320.0, 240.0).unwrap();
+    /// assert!(odd.check_plausible(640, 480).unwrap_err().to_string().contains("fx = 0.5"));
+    /// ```
+    pub fn check_plausible(&self, width: u32, height: u32) -> Result<(), CameraError> {
+        let bad = |field, value, why: String| CameraError::Implausible {
+            field,
+            value,
+            width,
+            height,
+            why,
+        };
+        let side = f64::from(width.max(height).max(1));
+        for (field, value) in [("fx", self.fx), ("fy", self.fy)] {
+            if !(value.is_finite() && value >= side / FOCAL_FACTOR && value <= side * FOCAL_FACTOR)
+            {
+                return Err(bad(
+                    field,
+                    value,
+                    format!(
+                        "focal lengths must lie within a factor {FOCAL_FACTOR} of the image's larger side, {:.1}–{:.0} px",
+                        side / FOCAL_FACTOR,
+                        side * FOCAL_FACTOR
+                    ),
+                ));
+            }
+        }
+        let aspect = self.fx / self.fy;
+        if !(1.0 / MAX_ASPECT..=MAX_ASPECT).contains(&aspect) {
+            return Err(bad(
+                "fx / fy",
+                aspect,
+                format!(
+                    "the pixel aspect ratio must be near 1, within {:.2}–{MAX_ASPECT} (fx = {}, fy = {})",
+                    1.0 / MAX_ASPECT,
+                    self.fx,
+                    self.fy
+                ),
+            ));
+        }
+        for (field, value, n) in [("cx", self.cx, width), ("cy", self.cy, height)] {
+            if !(value >= -0.5 && value <= f64::from(n) - 0.5) {
+                return Err(bad(
+                    field,
+                    value,
+                    format!(
+                        "the principal point must lie inside the image, −0.5–{} px",
+                        f64::from(n) - 0.5
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The camera for an image of `width × height` px: the intrinsics unchanged when the size
@@ -271,9 +422,11 @@ impl Camera {
     /// Scaling maps pixel *edges* onto each other: `f' = s f`, `c' = s (c + ½) − ½`.
     pub fn for_image_size(&self, width: u32, height: u32) -> Result<Self, CameraError> {
         let (Some(cw), Some(ch)) = (self.width, self.height) else {
+            self.check_plausible(width, height)?;
             return Ok(self.with_size(width, height));
         };
         if (cw, ch) == (width, height) {
+            self.check_plausible(width, height)?;
             return Ok(*self);
         }
         let sx = f64::from(width) / f64::from(cw);
@@ -286,7 +439,7 @@ impl Camera {
                 img_h: height,
             });
         }
-        Ok(Self {
+        let scaled = Self {
             fx: self.fx * sx,
             fy: self.fy * sy,
             cx: sx * (self.cx + 0.5) - 0.5,
@@ -294,7 +447,9 @@ impl Camera {
             width: Some(width),
             height: Some(height),
             dist: self.dist,
-        })
+        };
+        scaled.check_plausible(width, height)?;
+        Ok(scaled)
     }
 
     /// Normalised, distorted coordinates of a pixel (no undistortion).
@@ -424,7 +579,8 @@ impl Camera {
         };
         let j: Json = serde_json::from_str(text).map_err(|e| CameraError::Parse {
             path: p(),
-            message: e.to_string(),
+            message: json_non_number_hint(text, e.line(), e.column())
+                .map_or_else(|| e.to_string(), |h| format!("{h} ({e})")),
         })?;
         if j.dist.len() > 5 {
             return Err(CameraError::Parse {

@@ -7,7 +7,16 @@ use clap::Parser;
 mod cli;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
+    let args = match cli::Cli::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            if let Some(msg) = cli::negative_value_hint(&e, &std::env::args().collect::<Vec<_>>()) {
+                eprintln!("error: {msg}");
+                return ExitCode::from(2);
+            }
+            e.exit()
+        }
+    };
     match cli::run(args) {
         Ok(code) => code,
         Err(err) => {

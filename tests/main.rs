@@ -18,6 +18,7 @@ mod measure_analytic;
 mod measure_cli;
 mod measure_projection;
 mod pipeline_cli;
+mod robust_inputs;
 mod robust_labels;
 mod scene_cli;
 mod scene_generate;

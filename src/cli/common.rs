@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use girth::camera::{Camera, ClubsCalibration};
+use girth::io::clubs::CalibrationSource;
+use girth::io::{DepthMap, DepthRange};
 
 /// The camera from `--intrinsics K.json` or `--calib C.yaml`, and the depth scale the
 /// calibration implies (`None` for a plain intrinsics file).
@@ -119,4 +121,30 @@ pub fn check_output_dir(path: &Path) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The calibration source of `--calib-dir DIR` (the built-in presets without it); a folder that
+/// does not exist is an error, not a silent fall-back.
+pub fn calib_source(dir: Option<&Path>) -> anyhow::Result<CalibrationSource> {
+    match dir {
+        Some(d) if !d.is_dir() => bail!(
+            "--calib-dir {}: no such folder (leave it out to use the sensors' built-in calibrations)",
+            d.display()
+        ),
+        Some(d) => Ok(CalibrationSource::Dir(d.to_path_buf())),
+        None => Ok(CalibrationSource::Presets),
+    }
+}
+
+/// `depth` with the valid range of `--depth-range`; warns (naming the flag) when values outside
+/// it are read as missing.
+pub fn with_depth_range(depth: DepthMap, range: DepthRange, what: &str) -> DepthMap {
+    let d = depth.with_range(range);
+    let n = d.out_of_range_count();
+    if n > 0 {
+        eprintln!(
+            "girth: warning: {what}: {n} depth pixels outside --depth-range {range} are read as missing"
+        );
+    }
+    d
 }

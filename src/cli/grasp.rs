@@ -11,7 +11,7 @@ use girth::grasp::overlay::{add_grasps_to_ply, draw_plan};
 use girth::grasp::score::Ranker;
 use girth::gripper::package::search_path;
 use girth::gripper::{Gripper, UrdfOptions};
-use girth::io::clubs::{CalibrationSource, load_frame};
+use girth::io::clubs::load_frame;
 use girth::io::ply::{PlyCloud, PlyFormat, encode_ply, scene_points};
 use girth::io::{load_depth_png, load_mask_png, load_rgb};
 use girth::measure::MeasureOptions;
@@ -63,6 +63,9 @@ pub struct GraspArgs {
     /// Metres per depth unit [default: 0.001, or the calibration's with --calib].
     #[arg(long, value_name = "S")]
     depth_scale: Option<f64>,
+    /// Valid depths, metres `MIN,MAX`: values outside are read as missing (sentinels, spikes).
+    #[arg(long, value_name = "MIN,MAX", default_value = "0.1,10")]
+    depth_range: girth::io::DepthRange,
     /// The gripper's URDF (a bare hand or a whole arm with the hand at its end).
     #[arg(long, value_name = "URDF")]
     gripper: PathBuf,
@@ -133,12 +136,14 @@ pub struct GraspArgs {
 /// Loads the frame from --scene/--frame or from --rgb/--depth and a camera.
 fn load_input(a: &GraspArgs) -> anyhow::Result<FrameInput> {
     if let (Some(dir), Some(ts)) = (&a.scene, &a.frame) {
-        let calib = match &a.calib_dir {
-            Some(d) => CalibrationSource::Dir(d.clone()),
-            None => CalibrationSource::Presets,
-        };
-        let f = load_frame(dir, ts, &calib)
+        let calib = super::common::calib_source(a.calib_dir.as_deref())?;
+        let mut f = load_frame(dir, ts, &calib)
             .with_context(|| format!("loading frame {ts} of {}", dir.display()))?;
+        f.depth = super::common::with_depth_range(
+            f.depth,
+            a.depth_range,
+            &f.paths.registered_depth.display().to_string(),
+        );
         if let (Some(l), None) = (&a.label, &f.labels) {
             bail!(
                 "--label {l}: frame {ts} has no labels: missing label file {}",
@@ -151,7 +156,11 @@ fn load_input(a: &GraspArgs) -> anyhow::Result<FrameInput> {
         bail!("give --scene DIR --frame TS, or --rgb R.png --depth D.png with a camera");
     };
     let (camera, calib_scale) = camera_from_flags(a.intrinsics.as_deref(), a.calib.as_deref())?;
-    let depth = load_depth_png(depth, a.depth_scale.or(calib_scale).unwrap_or(0.001))?;
+    let depth = super::common::with_depth_range(
+        load_depth_png(depth, a.depth_scale.or(calib_scale).unwrap_or(0.001))?,
+        a.depth_range,
+        &depth.display().to_string(),
+    );
     let rgb = load_rgb(rgb)?;
     let camera = camera.for_image_size(depth.width(), depth.height())?;
     Ok(FrameInput {

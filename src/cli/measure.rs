@@ -75,6 +75,9 @@ pub struct MeasureArgs {
     /// Metres per depth unit [default: 0.001, or the calibration's with --calib].
     #[arg(long, value_name = "S")]
     depth_scale: Option<f64>,
+    /// Valid depths, metres `MIN,MAX`: values outside are read as missing (sentinels, spikes).
+    #[arg(long, value_name = "MIN,MAX", default_value = "0.1,10")]
+    depth_range: girth::io::DepthRange,
     /// Skeleton construction.
     #[arg(long, value_enum, default_value_t = Mode::Auto)]
     mode: Mode,
@@ -110,7 +113,11 @@ pub fn run(args: MeasureArgs) -> anyhow::Result<ExitCode> {
     let (camera_file, calib_scale) =
         camera_from_flags(args.intrinsics.as_deref(), args.calib.as_deref())?;
     let scale = args.depth_scale.or(calib_scale).unwrap_or(0.001);
-    let depth = load_depth_png(&args.depth, scale)?;
+    let depth = super::common::with_depth_range(
+        load_depth_png(&args.depth, scale)?,
+        args.depth_range,
+        &args.depth.display().to_string(),
+    );
     let camera = camera_file.for_image_size(depth.width(), depth.height())?;
     let (what, size) = match &args.mask {
         Some(p) => (

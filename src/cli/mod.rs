@@ -49,3 +49,43 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Segment(args) => segment::run(*args),
     }
 }
+
+/// When clap refused a value that starts with `-` (a negative number, `-1` or `-5,10`) as an
+/// unknown flag, the message to print instead: which flag it followed and that `--flag=-1` is the
+/// form. `None` for any other error.
+pub fn negative_value_hint(e: &clap::Error, argv: &[String]) -> Option<String> {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    if e.kind() != ErrorKind::UnknownArgument {
+        return None;
+    }
+    let Some(ContextValue::String(bad)) = e.get(ContextKind::InvalidArg) else {
+        return None;
+    };
+    let numeric = bad
+        .strip_prefix('-')
+        .and_then(|r| r.chars().next())
+        .is_some_and(|c| c.is_ascii_digit() || c == '.');
+    if !numeric {
+        return None;
+    }
+    // clap names the flag-like part (`-5` of `-5,10`): the whole word is the value.
+    let i = argv.iter().position(|a| a.starts_with(bad.as_str()))?;
+    let bad = &argv[i];
+    let flag = argv[..i]
+        .last()
+        .filter(|f| f.starts_with("--") && !f.contains('='));
+    let outside = "; a point or box outside the image is then refused with the image's size";
+    Some(match flag {
+        Some(f) => format!(
+            "`{f} {bad}`: a value that starts with '-' reads as a flag; write it as `{f}={bad}`{}",
+            if ["--prompt", "--negative", "--box"].contains(&f.as_str()) {
+                outside
+            } else {
+                ""
+            }
+        ),
+        None => format!(
+            "unexpected argument `{bad}`: a negative value must follow its flag as `--flag={bad}`"
+        ),
+    })
+}

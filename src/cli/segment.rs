@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use girth::io::clubs::{CalibrationSource, load_frame};
+use girth::io::clubs::load_frame;
 use girth::io::{load_depth_png, load_rgb};
 use girth::pipeline::FrameInput;
 use girth::segment::instances::{deepest_point, mask_bbox, segment_detections};
@@ -153,6 +153,9 @@ pub struct SegmentArgs {
     /// Metres per depth unit [default: 0.001, or the calibration's with --calib].
     #[arg(long, value_name = "S")]
     depth_scale: Option<f64>,
+    /// Valid depths, metres `MIN,MAX`: values outside are read as missing (sentinels, spikes).
+    #[arg(long, value_name = "MIN,MAX", default_value = "0.1,10")]
+    depth_range: girth::io::DepthRange,
     /// A point on the object, px `x,y` (repeatable).
     #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., conflicts_with = "all")]
     prompt: Vec<[f64; 2]>,
@@ -186,19 +189,25 @@ pub struct SegmentArgs {
 /// Loads the frame from --scene/--frame or from --rgb/--depth and a camera.
 fn load_input(a: &SegmentArgs) -> anyhow::Result<FrameInput> {
     if let (Some(dir), Some(ts)) = (&a.scene, &a.frame) {
-        let calib = match &a.calib_dir {
-            Some(d) => CalibrationSource::Dir(d.clone()),
-            None => CalibrationSource::Presets,
-        };
-        let f = load_frame(dir, ts, &calib)
+        let calib = super::common::calib_source(a.calib_dir.as_deref())?;
+        let mut f = load_frame(dir, ts, &calib)
             .with_context(|| format!("loading frame {ts} of {}", dir.display()))?;
+        f.depth = super::common::with_depth_range(
+            f.depth,
+            a.depth_range,
+            &f.paths.registered_depth.display().to_string(),
+        );
         return Ok(FrameInput::from_clubs(f));
     }
     let (Some(rgb), Some(depth)) = (&a.rgb, &a.depth) else {
         bail!("give --scene DIR --frame TS, or --rgb R.png --depth D.png with a camera");
     };
     let (camera, calib_scale) = camera_from_flags(a.intrinsics.as_deref(), a.calib.as_deref())?;
-    let depth = load_depth_png(depth, a.depth_scale.or(calib_scale).unwrap_or(0.001))?;
+    let depth = super::common::with_depth_range(
+        load_depth_png(depth, a.depth_scale.or(calib_scale).unwrap_or(0.001))?,
+        a.depth_range,
+        &depth.display().to_string(),
+    );
     let rgb = load_rgb(rgb)?;
     if rgb.dimensions() != depth.dimensions() {
         bail!(

@@ -78,6 +78,16 @@ pub enum ClubsError {
         /// The parser's message.
         message: String,
     },
+    /// Only the unregistered depth of a frame exists.
+    #[error(
+        "missing registered depth image {registered}: the frame has only the unregistered {raw}, which is not aligned with its RGB image, labels or prompts (girth does not register depth itself)"
+    )]
+    Unregistered {
+        /// The registered depth looked for.
+        registered: PathBuf,
+        /// The raw depth found.
+        raw: PathBuf,
+    },
     /// An image.
     #[error(transparent)]
     Image(#[from] IoError),
@@ -493,7 +503,8 @@ pub struct Frame {
     pub rgb: RgbImage,
     /// Depth in metres (registered when available).
     pub depth: DepthMap,
-    /// Whether `depth` is the registered depth (aligned with `rgb` and the labels).
+    /// Whether `depth` is the registered depth (aligned with `rgb` and the labels): always, as
+    /// [`load_frame`] refuses a frame with only unregistered depth.
     pub registered: bool,
     /// The camera of `depth` (and of `rgb` when registered).
     pub camera: Camera,
@@ -648,7 +659,12 @@ pub fn load_frame(dir: &Path, ts: &str, calib: &CalibrationSource) -> Result<Fra
     let (depth_path, registered) = if paths.registered_depth.exists() {
         (&paths.registered_depth, true)
     } else if paths.depth.exists() {
-        (&paths.depth, false)
+        // The unregistered depth is not aligned with the RGB image, its labels or prompts given
+        // on it: using it as if it were gave wrong answers with exit 0.
+        return Err(ClubsError::Unregistered {
+            registered: paths.registered_depth.clone(),
+            raw: paths.depth.clone(),
+        });
     } else {
         return Err(ClubsError::Missing {
             what: "registered depth image",
@@ -688,7 +704,26 @@ pub fn load_frame(dir: &Path, ts: &str, calib: &CalibrationSource) -> Result<Fra
         let s = f64::from(dw) / f64::from(rw);
         let mut by_name: BTreeMap<String, usize> = BTreeMap::new();
         let mut out: Vec<Label> = Vec::new();
-        for (name, poly) in f.labels.iter().zip(&f.poly) {
+        for (i, (name, poly)) in f.labels.iter().zip(&f.poly).enumerate() {
+            let (x0, x1, y0, y1) = poly.iter().fold(
+                (
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                ),
+                |b, p| (b.0.min(p[0]), b.1.max(p[0]), b.2.min(p[1]), b.3.max(p[1])),
+            );
+            if x1 <= 0.0 || y1 <= 0.0 || x0 >= f64::from(rw) || y0 >= f64::from(rh) {
+                return Err(ClubsError::Json {
+                    what: "label file",
+                    path: paths.labels.clone(),
+                    message: format!(
+                        "label `{name}` (polygon {i}) lies off the {rw}×{rh} px RGB image: x \
+                         {x0}–{x1}, y {y0}–{y1}"
+                    ),
+                });
+            }
             let scaled: Vec<[f64; 2]> = poly.iter().map(|p| [p[0] * s, p[1] * s]).collect();
             let m = rasterize(&[scaled], dw, dh);
             let i = *by_name.entry(name.clone()).or_insert_with(|| {

@@ -58,15 +58,91 @@ pub enum IoError {
     /// A depth scale that cannot convert units to metres.
     #[error("depth scale must be finite and > 0 metres per unit, got {0}")]
     BadDepthScale(f64),
+    /// A depth range that is not `0 < MIN < MAX`, finite.
+    #[error("bad depth range {0}")]
+    BadDepthRange(String),
+    /// A mask image whose pixels cannot be read as object/background as they are.
+    #[error("mask {path}: {why}")]
+    BadMask {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        why: String,
+    },
 }
 
-/// A depth map in metres, row-major. Missing depth is stored as `0.0`; [`DepthMap::get`] also
-/// treats NaN, infinities and negative values as missing, so they never reach a sum.
+/// The physical range of depth values, metres: a value outside it (a 0, a sentinel such as
+/// 65535 units, `f32::MAX`, a 65 m spike) is not a depth but a missing one. The default,
+/// 0.1–10 m, spans every RGB-D sensor girth reads (the D415's minimum is 0.16 m, the PrimeSense
+/// reports nothing past 8 m) and every generated scene (0.4–1.5 m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthRange {
+    /// Nearest valid depth, m (> 0).
+    pub min_m: f32,
+    /// Farthest valid depth, m (finite, > `min_m`).
+    pub max_m: f32,
+}
+
+impl Default for DepthRange {
+    fn default() -> Self {
+        Self {
+            min_m: 0.1,
+            max_m: 10.0,
+        }
+    }
+}
+
+impl DepthRange {
+    /// A range after checking `0 < min_m < max_m < ∞`.
+    pub fn new(min_m: f64, max_m: f64) -> Result<Self, IoError> {
+        if !(min_m.is_finite() && max_m.is_finite() && min_m > 0.0 && max_m > min_m) {
+            return Err(IoError::BadDepthRange(format!(
+                "{min_m},{max_m}: MIN and MAX must be finite metres with 0 < MIN < MAX"
+            )));
+        }
+        Ok(Self {
+            min_m: min_m as f32,
+            max_m: max_m as f32,
+        })
+    }
+
+    /// Whether `d` (m) is a depth in this range (false for NaN).
+    #[inline]
+    pub fn contains(&self, d: f32) -> bool {
+        d >= self.min_m && d <= self.max_m
+    }
+}
+
+impl std::str::FromStr for DepthRange {
+    type Err = IoError;
+
+    /// `MIN,MAX` in metres, e.g. `0.1,10`.
+    fn from_str(s: &str) -> Result<Self, IoError> {
+        let bad =
+            || IoError::BadDepthRange(format!("`{s}`: expected MIN,MAX in metres, e.g. 0.1,10"));
+        let (a, b) = s.split_once(',').ok_or_else(bad)?;
+        let a: f64 = a.trim().parse().map_err(|_| bad())?;
+        let b: f64 = b.trim().parse().map_err(|_| bad())?;
+        Self::new(a, b)
+    }
+}
+
+impl std::fmt::Display for DepthRange {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}–{} m", self.min_m, self.max_m)
+    }
+}
+
+/// A depth map in metres, row-major, with the [`DepthRange`] of valid values (default
+/// 0.1–10 m). Missing depth is stored as `0.0`; [`DepthMap::get`] treats every value outside the
+/// range (0, negative, NaN, infinite, `f32::MAX`, `f32::MIN_POSITIVE`, a spike) as missing, so
+/// none reaches a sum, a point cloud or a collision shape.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DepthMap {
     width: u32,
     height: u32,
     data: Vec<f32>,
+    range: DepthRange,
 }
 
 impl DepthMap {
@@ -84,7 +160,20 @@ impl DepthMap {
             width,
             height,
             data,
+            range: DepthRange::default(),
         }
+    }
+
+    /// The same depth map with another range of valid depths.
+    #[must_use]
+    pub fn with_range(mut self, range: DepthRange) -> Self {
+        self.range = range;
+        self
+    }
+
+    /// The range of valid depths.
+    pub fn range(&self) -> DepthRange {
+        self.range
     }
 
     /// A depth map with every pixel missing.
@@ -117,15 +206,23 @@ impl DepthMap {
         &mut self.data
     }
 
-    /// Depth at pixel `(x, y)` in metres, `None` outside the image or where missing
-    /// (0, negative, NaN or infinite).
+    /// Depth at pixel `(x, y)` in metres, `None` outside the image or where missing: outside
+    /// [`DepthMap::range`] (so 0, negative, NaN, infinite and sentinel values).
+    ///
+    /// ```
+    /// use girth::io::{DepthMap, DepthRange};
+    /// let d = DepthMap::from_metres(4, 1, vec![0.0, 0.8, f32::MAX, 65.535]);
+    /// assert_eq!((d.get(0, 0), d.get(1, 0), d.get(2, 0), d.get(3, 0)), (None, Some(0.8), None, None));
+    /// let far = d.with_range(DepthRange::new(0.1, 100.0).unwrap());
+    /// assert_eq!(far.get(3, 0), Some(65.535));
+    /// ```
     #[inline]
     pub fn get(&self, x: i64, y: i64) -> Option<f32> {
         if x < 0 || y < 0 || x >= i64::from(self.width) || y >= i64::from(self.height) {
             return None;
         }
         let d = self.data[y as usize * self.width as usize + x as usize];
-        (d.is_finite() && d > 0.0).then_some(d)
+        self.range.contains(d).then_some(d)
     }
 
     /// Depth at the pixel nearest to a sub-pixel position (`None` for a NaN or infinite one,
@@ -142,11 +239,20 @@ impl DepthMap {
         }
     }
 
-    /// Number of pixels with a valid depth.
+    /// Number of pixels with a valid depth (inside [`DepthMap::range`]).
     pub fn valid_count(&self) -> usize {
         self.data
             .iter()
-            .filter(|d| d.is_finite() && **d > 0.0)
+            .filter(|d| self.range.contains(**d))
+            .count()
+    }
+
+    /// Number of pixels with a value that is neither missing (0) nor valid: outside the range,
+    /// and so ignored.
+    pub fn out_of_range_count(&self) -> usize {
+        self.data
+            .iter()
+            .filter(|d| **d != 0.0 && !self.range.contains(**d))
             .count()
     }
 
@@ -223,10 +329,67 @@ fn open(path: &Path) -> Result<image::DynamicImage, IoError> {
         })
 }
 
+/// The colour of palette entry 0 of a palette (indexed-colour) PNG, `None` for any other file.
+fn png_palette_background(path: &Path) -> Option<[u8; 3]> {
+    let bytes = std::fs::read(path).ok()?;
+    if bytes.len() < 33 || &bytes[..8] != b"\x89PNG\r\n\x1a\n" || bytes[25] != 3 {
+        return None; // not a PNG, or IHDR's colour type is not 3 (indexed)
+    }
+    let mut at = 8;
+    while at + 8 <= bytes.len() {
+        let len = u32::from_be_bytes(bytes[at..at + 4].try_into().ok()?) as usize;
+        let kind = &bytes[at + 4..at + 8];
+        let data = bytes.get(at + 8..at + 8 + len)?;
+        if kind == b"PLTE" {
+            return (data.len() >= 3).then(|| [data[0], data[1], data[2]]);
+        }
+        at += 12 + len;
+    }
+    None
+}
+
 /// Loads a mask PNG: any single- or multi-channel 8- or 16-bit image; a pixel is in the object
-/// when its first channel is non-zero. Returned as 0/255.
+/// when its first channel is non-zero (any colour channel, for a colour image). Returned as
+/// 0/255. A palette (indexed-colour) PNG is read by index: palette entry 0 is background, so a
+/// palette whose entry 0 is not black is not read as all object.
+///
+/// Errors (naming the file) when no pixel is object but the alpha channel varies: girth ignores
+/// alpha, and an object drawn only in alpha is not read as one.
 pub fn load_mask_png(path: &Path) -> Result<Mask, IoError> {
+    let m = load_mask_unchecked(path)?;
+    let bad = |why: String| IoError::BadMask {
+        path: path.to_path_buf(),
+        why,
+    };
+    let n_in = m.pixels().filter(|p| p.0[0] > 0).count();
+    let n = m.pixels().len();
+    if n_in == 0 && n > 0 {
+        let img = open(path)?;
+        if img.color().has_alpha() {
+            let a = img.to_rgba16();
+            let lo = a.pixels().map(|p| p.0[3]).min();
+            let hi = a.pixels().map(|p| p.0[3]).max();
+            if lo != hi {
+                return Err(bad(
+                    "its colour channels are 0 everywhere and only its alpha channel varies: \
+                     girth ignores alpha; draw the object into the colour channels (non-zero = \
+                     object, 0 = background)"
+                        .into(),
+                ));
+            }
+        }
+    }
+    Ok(m)
+}
+
+fn load_mask_unchecked(path: &Path) -> Result<Mask, IoError> {
     let img = open(path)?;
+    if let Some(bg) = png_palette_background(path) {
+        let rgb = img.to_rgb8();
+        return Ok(GrayImage::from_fn(rgb.width(), rgb.height(), |x, y| {
+            Luma([if rgb.get_pixel(x, y).0 == bg { 0 } else { 255 }])
+        }));
+    }
     let luma = img.to_luma16();
     let mut m = GrayImage::new(luma.width(), luma.height());
     // Take channel 0 of the original rather than the luma mix, so a red-on-black mask works.

@@ -12,5 +12,5 @@ pub mod ply;
 pub mod truth;
 
 pub use self::image::{
-    DepthMap, IoError, Mask, load_depth_png, load_mask_png, load_rgb, save_depth_png,
+    DepthMap, DepthRange, IoError, Mask, load_depth_png, load_mask_png, load_rgb, save_depth_png,
 };

@@ -57,11 +57,37 @@ pub enum MeasureError {
     },
     /// Every segment lacks depth: the object covers only missing depth.
     #[error(
-        "no valid segment: depth is missing on the object at all {segments} segments (the mask covers only pixels with depth 0 or NaN)"
+        "no valid segment: depth is missing on the object at all {segments} segments: of its {object_px} px, {valid_px} have a depth in the valid range {range}, {out_of_range_px} have a value outside it{}, the rest are 0 or NaN",
+        if *.out_of_range_px > 0 { " (a wrong depth scale, or a wrong depth range?)" } else { "" }
     )]
     NoDepth {
         /// Segments cast.
         segments: usize,
+        /// Pixels of the cleaned object.
+        object_px: usize,
+        /// Of them, pixels with a valid depth.
+        valid_px: usize,
+        /// Of them, pixels with a non-zero value outside the depth range.
+        out_of_range_px: usize,
+        /// The depth range in force.
+        range: crate::io::DepthRange,
+    },
+    /// The camera is invalid, or implausible for the image.
+    #[error(transparent)]
+    Camera(#[from] crate::camera::CameraError),
+    /// A measured size that no object seen by this camera within the depth range can have.
+    #[error(
+        "implausible measurement: {what} = {value_m} m, beyond {limit_m:.3} m, the diagonal of the camera's view frustum within the depth range {range} (a wrong camera or depth scale?)"
+    )]
+    Implausible {
+        /// The quantity (`length_m`, `diameters_m`, `centroid_m`).
+        what: &'static str,
+        /// Its value, m.
+        value_m: f64,
+        /// The bound, m.
+        limit_m: f64,
+        /// The depth range in force.
+        range: crate::io::DepthRange,
     },
     /// The skeleton could not be built.
     #[error("cannot build the {mode:?} skeleton: {why}")]
@@ -199,11 +225,37 @@ pub fn measure_timed(
     let t2 = Instant::now();
     // Segments start half the largest medial diameter inside the ends (see profile::summarise).
     let end_zone_px = 0.5 * skeleton::max_inscribed_diameter_px(&clean);
+    // The camera enters here. It is checked where it is built, but its fields are public: fy = 0
+    // gave NaN sizes.
+    camera.validated(None)?;
+    camera.check_plausible(depth.width(), depth.height())?;
     let segments = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
     let tips = profile::tip_rays(&clean, &skel, opts.window, camera);
-    let summary = profile::summarise(&segments, tips).ok_or(MeasureError::NoDepth {
-        segments: segments.len(),
-    })?;
+    let Some(summary) = profile::summarise(&segments, tips) else {
+        let (mut object_px, mut valid_px, mut out_of_range_px) = (0, 0, 0);
+        let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
+        for (x, y, p) in clean.crop.enumerate_pixels() {
+            if p.0[0] == 0 {
+                continue;
+            }
+            let (x, y) = (x0 + i64::from(x), y0 + i64::from(y));
+            object_px += 1;
+            if depth.get(x, y).is_some() {
+                valid_px += 1;
+            } else if x < i64::from(depth.width()) && y < i64::from(depth.height()) {
+                let raw = depth.as_slice()[y as usize * depth.width() as usize + x as usize];
+                out_of_range_px += usize::from(raw != 0.0 && !raw.is_nan());
+            }
+        }
+        return Err(MeasureError::NoDepth {
+            segments: segments.len(),
+            object_px,
+            valid_px,
+            out_of_range_px,
+            range: depth.range(),
+        });
+    };
+    check_plausible(&summary, depth, camera)?;
     let t3 = Instant::now();
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
     let profile = Profile {
@@ -223,6 +275,47 @@ pub fn measure_timed(
         total: ms(t0, t3),
     };
     Ok((profile, timings))
+}
+
+/// The measured sizes must be finite and fit in the camera's view within the depth range: no
+/// object seen by the camera between the range's near and far ends is longer than the diagonal
+/// of that frustum, `√((w/fx)² + (h/fy)²) · max + (max − min)` (a bound, not an estimate).
+fn check_plausible(
+    s: &profile::Summary,
+    depth: &DepthMap,
+    camera: &Camera,
+) -> Result<(), MeasureError> {
+    let range = depth.range();
+    let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
+    let (near, far) = (f64::from(range.min_m), f64::from(range.max_m));
+    let limit_m = ((w / camera.fx).powi(2) + (h / camera.fy).powi(2)).sqrt() * far + (far - near);
+    let bad = |what, value_m: f64| MeasureError::Implausible {
+        what,
+        value_m,
+        limit_m,
+        range,
+    };
+    if !(s.length_m.is_finite() && s.length_m <= limit_m) {
+        return Err(bad("length_m", s.length_m));
+    }
+    if let Some(d) = s
+        .diameters_m
+        .iter()
+        .find(|d| !(d.is_finite() && **d <= limit_m))
+    {
+        return Err(bad("diameters_m", *d));
+    }
+    if !s.volume_m3.is_finite() {
+        return Err(bad("volume_m3", s.volume_m3));
+    }
+    if let Some(c) = s
+        .centroid_m
+        .iter()
+        .find(|c| !(c.is_finite() && c.abs() <= limit_m + far))
+    {
+        return Err(bad("centroid_m", *c));
+    }
+    Ok(())
 }
 
 /// How the skeleton is built.
