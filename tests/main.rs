@@ -20,6 +20,7 @@ mod measure_projection;
 mod pipeline_cli;
 mod robust_inputs;
 mod robust_labels;
+mod robust_urdf;
 mod scene_cli;
 mod scene_generate;
 mod scene_measure;

@@ -205,6 +205,44 @@ pub enum GripperError {
     },
 }
 
+/// The URDF parser's message, with the line and element of the value it quotes (`… for [0.063
+/// 0.2x04 0.0584]`: the parser names neither).
+fn parse_hint(text: &str, why: &str) -> String {
+    let quoted = why
+        .rfind(" for [")
+        .and_then(|i| why[i + 6..].find(']').map(|j| &why[i + 6..i + 6 + j]));
+    let Some(q) = quoted.filter(|q| !q.trim().is_empty()) else {
+        return why.to_string();
+    };
+    let Some((n, line)) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains(&format!("\"{q}\"")) || l.contains(q))
+    else {
+        return why.to_string();
+    };
+    let at = line.find(q).unwrap_or(0);
+    let element = line[..at]
+        .rfind('<')
+        .map(|i| {
+            line[i + 1..]
+                .split(|c: char| c.is_whitespace() || c == '>' || c == '/')
+                .next()
+                .unwrap_or("")
+        })
+        .unwrap_or("");
+    let attr = line[..at]
+        .trim_end_matches(['"', '\''])
+        .trim_end_matches('=')
+        .rsplit(|c: char| c.is_whitespace())
+        .next()
+        .unwrap_or("");
+    format!(
+        "line {}: <{element}> {attr}=\"{q}\" is not three numbers ({why})",
+        n + 1
+    )
+}
+
 fn list_paths(p: &[PathBuf]) -> String {
     if p.is_empty() {
         return "no directory (give --package-path DIR or set ROS_PACKAGE_PATH)".into();
@@ -233,7 +271,7 @@ impl Gripper {
         })?;
         let robot = urdf_rs::read_from_string(&text).map_err(|e| GripperError::Parse {
             path: path.to_path_buf(),
-            why: e.to_string(),
+            why: parse_hint(&text, &e.to_string()),
         })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let ctx = Ctx {

@@ -43,6 +43,29 @@ impl<'a> Tree<'a> {
             path: path.to_path_buf(),
             why,
         };
+        // Names are keys: a second joint or link of one name would be silently replaced (a
+        // duplicate joint was reported as a mimic cycle).
+        let mut seen: HashMap<&str, ()> = HashMap::new();
+        for joint in &robot.joints {
+            if seen.insert(joint.name.as_str(), ()).is_some() {
+                return Err(bad(format!(
+                    "two joints are named `{}`; joint names must be unique",
+                    joint.name
+                )));
+            }
+        }
+        seen.clear();
+        for l in &robot.links {
+            if seen.insert(l.name.as_str(), ()).is_some() {
+                return Err(bad(format!(
+                    "two links are named `{}`; link names must be unique",
+                    l.name
+                )));
+            }
+        }
+        for joint in &robot.joints {
+            check_joint(joint).map_err(|why| bad(format!("joint `{}`: {why}", joint.name)))?;
+        }
         let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
         let mut ends = Vec::with_capacity(robot.joints.len());
         for (j, joint) in robot.joints.iter().enumerate() {
@@ -253,6 +276,50 @@ impl<'a> Tree<'a> {
 
 /// The joints of the first ring found by climbing parents (`parent_joint[l]` is the joint whose
 /// child `l` is, `ends[j]` its parent and child links), in climbing order; `None` for a forest.
+/// The farthest a prismatic joint's limit may lie from 0, m: no gripper's finger travels 10 m
+/// (`upper = 1e300` reported a 2·10³⁰⁰ mm opening).
+pub(super) const MAX_PRISMATIC_M: f64 = 10.0;
+
+/// The farthest a revolute joint's limit may lie from 0, rad (16 turns).
+pub(super) const MAX_REVOLUTE_RAD: f64 = 100.0;
+
+/// A joint's own numbers: a finite origin, a non-zero finite axis on a moving joint, and limits
+/// of a plausible size.
+fn check_joint(joint: &urdf_rs::Joint) -> Result<(), String> {
+    let j3 = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
+    let (xyz, rpy) = (joint.origin.xyz.0, joint.origin.rpy.0);
+    if !xyz.iter().chain(&rpy).all(|v| v.is_finite()) {
+        return Err(format!(
+            "<origin xyz=\"{}\" rpy=\"{}\"> is not finite",
+            j3(xyz),
+            j3(rpy)
+        ));
+    }
+    if !movable(&joint.joint_type) {
+        return Ok(());
+    }
+    let a = joint.axis.xyz.0;
+    let n = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(n.is_finite() && n > 1e-9) {
+        return Err(format!(
+            "<axis xyz=\"{}\"> has no direction; give a non-zero axis such as \"0 1 0\"",
+            j3(a)
+        ));
+    }
+    let (bound, unit) = match joint.joint_type {
+        urdf_rs::JointType::Prismatic => (MAX_PRISMATIC_M, "m"),
+        _ => (MAX_REVOLUTE_RAD, "rad"),
+    };
+    for (name, v) in [("lower", joint.limit.lower), ("upper", joint.limit.upper)] {
+        if v.is_finite() && v.abs() > bound {
+            return Err(format!(
+                "<limit {name}=\"{v:e}\"> is no joint's travel (at most {bound} {unit} from 0)"
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn first_loop(parent_joint: &[Option<usize>], ends: &[(usize, usize)]) -> Option<Vec<usize>> {
     // 0: not seen, 1: on the current climb, 2: reaches a root.
     let mut state = vec![0u8; parent_joint.len()];
