@@ -218,8 +218,45 @@ pub struct GraspReportJson {
     pub grasps: Vec<GraspJson>,
     /// Rejections by reason.
     pub rejected: Rejected,
+    /// Why there is no grasp (only when `grasps` is empty): every candidate rejected (see
+    /// `rejected`), or no candidate at all and why.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub no_grasp_reason: Option<String>,
     /// Stage timings.
     pub timings_ms: PipelineTimings,
+}
+
+impl GraspReport {
+    /// Why `plan.grasps` is empty, `None` when it is not.
+    pub fn no_grasp_reason(&self) -> Option<String> {
+        if !self.plan.grasps.is_empty() {
+            return None;
+        }
+        let r = self.plan.rejected;
+        let rejected = r.too_wide + r.friction + r.collision + r.too_narrow;
+        let (n, valid) = (self.profile.segments.len(), self.profile.diameters_m.len());
+        Some(if self.plan.candidates.is_empty() {
+            format!(
+                "no candidate grasp: the object's profile has {valid} valid of {n} segments, and \
+                 a candidate is a valid segment the gripper's fingers can reach"
+            )
+        } else if rejected > 0 {
+            format!(
+                "all {} candidates were rejected: {} too wide, {} too narrow, {} outside the \
+                 friction cone, {} without a collision-free approach",
+                self.plan.candidates.len(),
+                r.too_wide,
+                r.too_narrow,
+                r.friction,
+                r.collision
+            )
+        } else {
+            format!(
+                "{} candidates, none rejected by a gate, and none kept",
+                self.plan.candidates.len()
+            )
+        })
+    }
 }
 
 impl GraspReport {
@@ -247,6 +284,7 @@ impl GraspReport {
             },
             grasps: plan.grasps,
             rejected: plan.rejected,
+            no_grasp_reason: self.no_grasp_reason(),
             timings_ms: self.timings_ms,
         }
     }

@@ -315,3 +315,52 @@ fn robust_inputs_a_missing_calib_dir_is_an_error() {
         stderr(&o)
     );
 }
+
+/// Exit 1 (no grasp) must say why in the JSON, not only through counters (which can all be 0).
+#[test]
+fn robust_inputs_no_grasp_says_why() {
+    use crate::grasp_common::{camera, cylinder, render};
+    let dir = tempfile::tempdir().unwrap();
+    let cam = camera();
+    let (depth, mask) = render(&cam, &cylinder(), &[]);
+    save_depth_png(&depth, &dir.path().join("depth.png"), 1e-4).unwrap();
+    mask.save(dir.path().join("mask.png")).unwrap();
+    RgbImage::new(mask.width(), mask.height())
+        .save(dir.path().join("rgb.png"))
+        .unwrap();
+    std::fs::write(dir.path().join("k.json"), cam.to_json().to_string()).unwrap();
+    // The Franka hand opening to 20 mm only: the 60 mm cylinder is too wide everywhere.
+    let urdf = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("grippers/franka_hand.urdf"),
+    )
+    .unwrap()
+    .replace(r#"upper="0.04""#, r#"upper="0.01""#);
+    let g = dir.path().join("small.urdf");
+    std::fs::write(&g, urdf).unwrap();
+    let f = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let o = girth(&[
+        "grasp",
+        "--rgb",
+        &f("rgb.png"),
+        "--depth",
+        &f("depth.png"),
+        "--intrinsics",
+        &f("k.json"),
+        "--depth-scale",
+        "0.0001",
+        "--gripper",
+        p(&g),
+        "--mask",
+        &f("mask.png"),
+        "--json",
+        "-",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["grasps"].as_array().unwrap().is_empty());
+    let why = v["no_grasp_reason"].as_str().unwrap();
+    assert!(
+        why.contains("too wide") && why.contains("rejected"),
+        "{why}"
+    );
+}

@@ -321,8 +321,8 @@ fn print_summary(r: &girth::pipeline::GraspReport) {
             j.approach[2]
         );
     }
-    if r.plan.grasps.is_empty() {
-        println!("  no grasp");
+    if let Some(why) = r.no_grasp_reason() {
+        println!("  no grasp: {why}");
     }
     println!(
         "rejected: {} too wide, {} friction, {} collision  ({:.1} ms)",
