@@ -30,6 +30,7 @@
 //! - [`sim`] — the hold test: a grasp closed, lifted, tugged and shaken in rapier.
 //! - [`scene`] — synthetic Clubs-style scenes with ground truth.
 //! - [`pipeline`] — the end-to-end call.
+//! - [`eval`] — the pipeline over a data set, measured against its ground truth.
 //! - [`testing`] — fixtures for tests; [`error`] — the crate's error, wrapping every stage's.
 //!
 //! Units are SI (metres, kilograms, newtons) unless a name says otherwise (`_px`, `_ms`).
@@ -41,6 +42,7 @@ pub mod collide;
 pub mod container;
 pub mod draw;
 pub mod error;
+pub mod eval;
 pub mod grasp;
 pub mod gripper;
 pub mod io;

@@ -5,6 +5,7 @@
 
 mod grasp_common;
 
+mod eval_cli;
 mod grasp_outputs;
 mod grasp_plan;
 mod grasp_roll;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod common;
+mod eval;
 mod grasp;
 mod gripper;
 mod measure;
@@ -37,6 +38,9 @@ enum Command {
     /// CLUBS scenes: list them, or generate cluttered-box scenes with ground truth.
     #[command(subcommand)]
     Scene(scene::SceneCommand),
+    /// Run the pipeline over a data set against its ground truth (`girth eval DATASET
+    /// --gripper URDF`), or merge shards (`girth eval merge SHARD.json... --json OUT`).
+    Eval(Box<eval::EvalArgs>),
 }
 
 /// Runs the parsed command line.
@@ -47,5 +51,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Gripper(cmd) => gripper::run(cmd),
         Command::Scene(c) => scene::run(c),
         Command::Segment(args) => segment::run(*args),
+        Command::Eval(args) => eval::run(*args),
     }
 }

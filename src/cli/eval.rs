@@ -1,0 +1,294 @@
+//! `girth eval`: the pipeline over a data set against its ground truth, and `girth eval merge`.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use girth::eval::{
+    EvalOptions, EvalRanker, EvalReport, EvalSegmenter, Progress, Shard, evaluate, merge,
+    report::markdown,
+};
+use girth::gripper::package::search_path;
+use girth::gripper::{Gripper, UrdfOptions};
+use girth::io::clubs::CalibrationSource;
+use girth::sim::{Clutter, HoldParams};
+
+use super::common::{check_output_dir, json_text, write_all_atomic};
+
+/// `girth eval DATASET --gripper URDF [...]`, or `girth eval merge SHARD.json... --json OUT`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct EvalArgs {
+    #[command(subcommand)]
+    command: Option<EvalCommand>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Debug, Subcommand)]
+enum EvalCommand {
+    /// Combine the JSON of `--shard i/n` runs into the JSON one unsharded run writes (timings
+    /// aside). Refuses shards of different configs, overlapping or missing slices.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// The shards' JSON files (every slice 0/n … n−1/n once).
+    #[arg(value_name = "SHARD.json", required = true, num_args = 1..)]
+    shards: Vec<PathBuf>,
+    /// Write the merged JSON to this file, or to stdout with `-`.
+    #[arg(long, value_name = "OUT|-", required = true)]
+    json: String,
+    /// Write the summary as a markdown table (with a per-kind breakdown), or to stdout with `-`.
+    #[arg(long, value_name = "OUT|-")]
+    markdown: Option<String>,
+}
+
+/// The ranking evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum RankerArg {
+    /// girth's planner.
+    Girth,
+    /// The reference code of Measure Anything.
+    Paper,
+    /// A seeded random order of the gated, collision-free candidates.
+    Random,
+    /// The gated, collision-free candidate with the highest contact midpoint first.
+    Highest,
+    /// Not a planner: poses sampled on the true geometry, pruned by collision, tried in the
+    /// hold test until one holds (generated sets only).
+    Exhaustive,
+}
+
+/// Where the masks come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SegmenterArg {
+    /// The label polygons.
+    Labels,
+    /// girth's RGB-D region segmenter from one prompt at the point deepest inside the true
+    /// instance mask.
+    Rgbd,
+}
+
+/// What the other objects are in the hold test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ClutterArg {
+    /// Fixed colliders.
+    Fixed,
+    /// Dynamic bodies with their own mass.
+    Dynamic,
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// A CLUBS-layout folder: generated (with truth/) or real CLUBS frames.
+    #[arg(value_name = "DATASET", required = true)]
+    dataset: Option<PathBuf>,
+    /// The gripper's URDF.
+    #[arg(long, value_name = "URDF", required = true)]
+    gripper: Option<PathBuf>,
+    /// The link the hand frame is fixed to (default: found from the two fingers).
+    #[arg(long, value_name = "NAME")]
+    hand_link: Option<String>,
+    /// A directory to search for `package://` meshes, before ROS_PACKAGE_PATH (repeatable).
+    #[arg(long = "package-path", value_name = "DIR")]
+    package_paths: Vec<PathBuf>,
+    /// Grasps kept per object, and tried in the hold test (until one holds).
+    #[arg(long, default_value_t = 7)]
+    top_k: usize,
+    /// The ranking evaluated.
+    #[arg(long, value_enum, default_value_t = RankerArg::Girth)]
+    ranker: RankerArg,
+    /// Where the masks come from.
+    #[arg(long, value_enum, default_value_t = SegmenterArg::Labels)]
+    segmenter: SegmenterArg,
+    /// Run the hold test (sim::hold) on the top k of every object.
+    #[arg(long)]
+    validate: bool,
+    /// Seed of the `random` ranker (per object: seed, frame and label).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Most hold trials per object of the `exhaustive` search.
+    #[arg(long, default_value_t = 20)]
+    budget: usize,
+    /// The other objects in the hold test.
+    #[arg(long, value_enum, default_value_t = ClutterArg::Fixed)]
+    clutter: ClutterArg,
+    /// Folder of CLUBS calibration YAMLs for real frames (default: the built-in ones).
+    #[arg(long, value_name = "DIR")]
+    calib_dir: Option<PathBuf>,
+    /// Write the JSON ({"config", "summary", "objects", "run"}) to this file, or stdout with `-`.
+    #[arg(long, value_name = "OUT|-")]
+    json: Option<String>,
+    /// Write the summary as a markdown table (with a per-kind breakdown), or stdout with `-`.
+    #[arg(long, value_name = "OUT|-")]
+    markdown: Option<String>,
+    /// Write PNG plots to this folder (profiles, success per kind, success against score, time
+    /// per stage).
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
+    /// Process slice i (0-based) of n deterministic slices of the frame list.
+    #[arg(long, value_name = "i/n", value_parser = |s: &str| s.parse::<Shard>())]
+    shard: Option<Shard>,
+    /// Worker threads [default: every core].
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+}
+
+/// Runs `girth eval` or `girth eval merge`.
+pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
+    match a.command {
+        Some(EvalCommand::Merge(m)) => run_merge(m),
+        None => run_eval(a.run),
+    }
+}
+
+fn out_path(o: &Option<String>) -> Option<&Path> {
+    o.as_deref().filter(|p| *p != "-").map(Path::new)
+}
+
+/// Writes the JSON and markdown (files atomically, `-` to stdout); prints the markdown when
+/// nothing else goes to stdout.
+fn write_outputs(
+    report: &EvalReport,
+    json: &Option<String>,
+    md: &Option<String>,
+) -> anyhow::Result<()> {
+    let json_text = json_text(report)?;
+    let md_text = markdown(report);
+    let mut files: Vec<(&Path, &[u8])> = Vec::new();
+    if let Some(p) = out_path(json) {
+        files.push((p, json_text.as_bytes()));
+    }
+    if let Some(p) = out_path(md) {
+        files.push((p, md_text.as_bytes()));
+    }
+    write_all_atomic(&files)?;
+    let mut out = std::io::stdout().lock();
+    if json.as_deref() == Some("-") {
+        writeln!(out, "{json_text}")?;
+    } else if md.as_deref() == Some("-") || md.is_none() {
+        write!(out, "{md_text}")?;
+    }
+    Ok(())
+}
+
+fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
+    let (Some(dataset), Some(urdf)) = (&a.dataset, &a.gripper) else {
+        bail!("give DATASET and --gripper URDF");
+    };
+    if a.jobs == Some(0) {
+        bail!("--jobs must be at least 1");
+    }
+    if a.json.as_deref() == Some("-") && a.markdown.as_deref() == Some("-") {
+        bail!("--json - and --markdown - would both write to stdout; give one a file");
+    }
+    for p in [out_path(&a.json), out_path(&a.markdown)]
+        .into_iter()
+        .flatten()
+    {
+        check_output_dir(p)?;
+    }
+    let gripper = Gripper::from_urdf(
+        urdf,
+        &UrdfOptions {
+            hand_link: a.hand_link.clone(),
+            package_paths: search_path(
+                &a.package_paths,
+                std::env::var_os("ROS_PACKAGE_PATH").as_deref(),
+            ),
+        },
+    )
+    .with_context(|| format!("reading the gripper {}", urdf.display()))?;
+    let opts = EvalOptions {
+        top_k: a.top_k,
+        ranker: match a.ranker {
+            RankerArg::Girth => EvalRanker::Girth,
+            RankerArg::Paper => EvalRanker::Paper,
+            RankerArg::Random => EvalRanker::Random,
+            RankerArg::Highest => EvalRanker::Highest,
+            RankerArg::Exhaustive => EvalRanker::Exhaustive,
+        },
+        segmenter: match a.segmenter {
+            SegmenterArg::Labels => EvalSegmenter::Labels,
+            SegmenterArg::Rgbd => EvalSegmenter::Rgbd,
+        },
+        validate: a.validate,
+        seed: a.seed,
+        budget: a.budget,
+        shard: a.shard,
+        jobs: a.jobs,
+        hold: HoldParams {
+            clutter: match a.clutter {
+                ClutterArg::Fixed => Clutter::Fixed,
+                ClutterArg::Dynamic => Clutter::Dynamic,
+            },
+            ..HoldParams::default()
+        },
+        calibration: match &a.calib_dir {
+            Some(d) => CalibrationSource::Dir(d.clone()),
+            None => CalibrationSource::Presets,
+        },
+    };
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(0);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} objects, eta {eta} {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let progress = |p: Progress| match p {
+        Progress::Queued(n) => bar.inc_length(n as u64),
+        Progress::Done(o) => {
+            bar.set_message(format!("{} {}", o.frame, o.label));
+            bar.inc(1);
+        }
+    };
+    let report = evaluate(
+        dataset,
+        &gripper,
+        &urdf.display().to_string(),
+        &opts,
+        &progress,
+    )
+    .with_context(|| format!("evaluating {}", dataset.display()))?;
+    bar.finish_and_clear();
+    write_outputs(&report, &a.json, &a.markdown)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_merge(m: MergeArgs) -> anyhow::Result<ExitCode> {
+    for p in [out_path(&Some(m.json.clone())), out_path(&m.markdown)]
+        .into_iter()
+        .flatten()
+    {
+        check_output_dir(p)?;
+    }
+    if m.json == "-" && m.markdown.as_deref() == Some("-") {
+        bail!("--json - and --markdown - would both write to stdout; give one a file");
+    }
+    let mut shards = Vec::new();
+    for p in &m.shards {
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("reading shard {}", p.display()))?;
+        let r: EvalReport = serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{} is not the JSON of a `girth eval --shard` run",
+                p.display()
+            )
+        })?;
+        shards.push((p.clone(), r));
+    }
+    let merged = merge(shards)?;
+    write_outputs(&merged, &Some(m.json), &m.markdown)?;
+    Ok(ExitCode::SUCCESS)
+}

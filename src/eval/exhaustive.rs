@@ -1,0 +1,310 @@
+//! The `exhaustive` reference: not a planner, a search over hand poses on the object's true
+//! geometry, to tell how many objects a bin physically allows.
+//!
+//! Poses: TCP points along the object (a solid of revolution: at 20, 35, 50, 65, 80 % of its
+//! axis; anything else: the same fractions along the longest side of its parts' local box,
+//! through the box's centre), approaches over the upper hemisphere (straight down and tilted
+//! 20°, 40°, 60°, 70° at eight azimuths), six rolls of the closing axis about the approach
+//! (every 30°), two TCP depths (at the point, and 8 mm back along the approach so that the
+//! fingertips clear a floor) and two pre-shapes (the true width along the closing line plus
+//! 10 mm, and plus 25 mm, within the maximum opening). The TCP is moved to the middle of the
+//! two points where the closing line enters the true shape, whose distance is the width.
+//!
+//! Pruning: the width within the gripper's range, then the open hand at the grasp and at the
+//! pre-grasp pose must touch nothing (target, neighbours, box: the hold test's own pre-check,
+//! done here without stepping anything). Order: the most promising first — TCP near the centre
+//! of mass, approach near vertical, narrow width
+//! (`|tcp − com| / max(L/2, 2 cm) + 0.5 tilt/70° + 0.3 width/max`) — skipping a pose within 15 mm and 25° (approach and closing axis) of
+//! one already tried. Up to `budget` hold trials, stopping at the first hold.
+
+use std::time::Instant;
+
+use nalgebra::{
+    Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
+};
+use parry3d::query::{Ray, intersection_test};
+use parry3d::shape::SharedShape;
+
+use super::EvalOptions;
+use super::frame::{FrameSim, hold_trial};
+use super::report::GraspResult;
+use crate::gripper::Gripper;
+use crate::io::truth::ObjectTruth;
+use crate::math::{point_to_glam, pose_to_glam, to_glam};
+use crate::sim::GraspPose;
+
+/// Fractions along the object where TCPs are placed.
+const ALONG: [f64; 5] = [0.2, 0.35, 0.5, 0.65, 0.8];
+/// Tilts of the approach from straight down, degrees.
+const TILTS: [f64; 5] = [0.0, 20.0, 40.0, 60.0, 70.0];
+/// Azimuths per tilted ring.
+const AZIMUTHS: usize = 8;
+/// Rolls of the closing axis over 180°.
+const ROLLS: usize = 6;
+/// TCP pulled back along the approach, metres.
+const RAISES: [f64; 2] = [0.0, 0.008];
+/// Pre-shape margins over the true width, metres.
+const MARGINS: [f64; 2] = [0.010, 0.025];
+
+/// What the search did.
+pub(super) struct Search {
+    /// The hold trials (or, without `--validate`, the poses that would be tried), in order.
+    pub trials: Vec<GraspResult>,
+    /// Sampling and pruning time, ms.
+    pub plan_ms: f64,
+    /// A trial that could not run.
+    pub error: Option<String>,
+}
+
+struct Pose {
+    hand: Isometry3<f64>,
+    opening: f64,
+    width: f64,
+    promise: f64,
+    approach: Vector3<f64>,
+    closing: Vector3<f64>,
+}
+
+/// Searches truth object `k` (`o`) of the frame for a hold.
+pub(super) fn search(
+    o: &ObjectTruth,
+    k: usize,
+    sim: &FrameSim,
+    gripper: &Gripper,
+    opts: &EvalOptions,
+) -> Search {
+    let t0 = Instant::now();
+    let obj = &sim.objects[k];
+    let shape = obj.shape();
+    let pose = obj.pose_cam;
+    let gpose = pose_to_glam(&pose);
+    let up = Unit::new_normalize(-sim.gravity);
+    let com = obj.com_cam();
+    // Points along the object, local frame, and its length.
+    let (points, length): (Vec<Point3<f64>>, f64) = match o.length_m {
+        Some(l) if o.diameter_profile.is_some() => (
+            ALONG.iter().map(|f| Point3::new(0.0, 0.0, f * l)).collect(),
+            l,
+        ),
+        _ => {
+            let a = shape.compute_local_aabb();
+            let (lo, hi) = (
+                Vector3::new(a.mins.x, a.mins.y, a.mins.z).cast::<f64>(),
+                Vector3::new(a.maxs.x, a.maxs.y, a.maxs.z).cast::<f64>(),
+            );
+            let ext = hi - lo;
+            let axis = ext.imax();
+            let centre = (lo + hi) / 2.0;
+            let pts = ALONG
+                .iter()
+                .map(|f| {
+                    let mut p = centre;
+                    p[axis] = lo[axis] + f * ext[axis];
+                    Point3::from(p)
+                })
+                .collect();
+            (pts, ext[axis])
+        }
+    };
+    let half = (length / 2.0).max(0.02);
+    // Two unit vectors perpendicular to up.
+    let e1 = Unit::new_normalize(up.cross(&if up.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    }));
+    let e2 = Unit::new_normalize(up.cross(&e1));
+    let mut approaches = Vec::new();
+    for &t in &TILTS {
+        let n = if t == 0.0 { 1 } else { AZIMUTHS };
+        for a in 0..n {
+            let (t, az) = (t.to_radians(), a as f64 * std::f64::consts::TAU / n as f64);
+            let horiz = e1.into_inner() * az.cos() + e2.into_inner() * az.sin();
+            approaches.push((
+                t,
+                Unit::new_normalize(-up.into_inner() * t.cos() + horiz * t.sin()),
+            ));
+        }
+    }
+    let mut poses = Vec::new();
+    for p in &points {
+        let p_cam = pose * p;
+        for (tilt, z) in &approaches {
+            let f1 = Unit::new_normalize(z.cross(&if z.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            }));
+            let f2 = z.cross(&f1);
+            for r in 0..ROLLS {
+                let roll = r as f64 * std::f64::consts::PI / ROLLS as f64;
+                let y = Unit::new_normalize(f1.into_inner() * roll.cos() + f2 * roll.sin());
+                for &raise in &RAISES {
+                    let c = p_cam - z.into_inner() * raise;
+                    let Some((mid, width)) = chord(&shape, &gpose, &c, &y) else {
+                        continue;
+                    };
+                    if width < gripper.min_width_m {
+                        continue;
+                    }
+                    for &m in &MARGINS {
+                        let opening = width + m;
+                        if opening > gripper.max_width_m {
+                            continue;
+                        }
+                        let x = y.cross(z);
+                        let rot = UnitQuaternion::from_rotation_matrix(
+                            &Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+                                x,
+                                y.into_inner(),
+                                z.into_inner(),
+                            ])),
+                        );
+                        let hand = Isometry3::from_parts(Translation3::from(mid.coords), rot);
+                        let promise = (mid - com).norm() / half
+                            + 0.5 * tilt.to_degrees() / 70.0
+                            + 0.3 * width / gripper.max_width_m;
+                        poses.push(Pose {
+                            hand,
+                            opening,
+                            width,
+                            promise,
+                            approach: z.into_inner(),
+                            closing: y.into_inner(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    // Stable: ties keep the generation order.
+    poses.sort_by(|a, b| a.promise.total_cmp(&b.promise));
+    let obstacles = obstacles(sim, k, &shape, &pose);
+    let mut tried: Vec<&Pose> = Vec::new();
+    let mut trials = Vec::new();
+    let mut error = None;
+    let mut trial_ms = 0.0;
+    let cos25 = 25f64.to_radians().cos();
+    for p in &poses {
+        if tried.len() >= opts.budget {
+            break;
+        }
+        let similar = tried.iter().any(|q| {
+            (q.hand.translation.vector - p.hand.translation.vector).norm() < 0.015
+                && q.approach.dot(&p.approach) > cos25
+                && q.closing.dot(&p.closing).abs() > cos25
+        });
+        if similar || touches(gripper, p, opts.hold.pregrasp_m, &obstacles) {
+            continue;
+        }
+        tried.push(p);
+        let t = p.hand.translation.vector;
+        let mut g = GraspResult {
+            rank: tried.len(),
+            score: Some(p.promise),
+            width_m: p.width,
+            tcp_m: [t.x, t.y, t.z],
+            approach: [p.approach.x, p.approach.y, p.approach.z],
+            hold: None,
+            trial_ms: None,
+        };
+        if opts.validate {
+            let t1 = Instant::now();
+            let res = hold_trial(
+                &GraspPose {
+                    hand_cam: p.hand,
+                    opening_m: p.opening,
+                },
+                gripper,
+                sim,
+                k,
+                opts,
+            );
+            let dt = t1.elapsed().as_secs_f64() * 1e3;
+            trial_ms += dt;
+            g.trial_ms = Some(dt);
+            match res {
+                Ok(h) => g.hold = Some(h.stage.name().to_string()),
+                Err(e) => {
+                    g.hold = Some(format!("error: {e}"));
+                    error.get_or_insert_with(|| format!("hold trial: {e}"));
+                }
+            }
+        }
+        let held = g.hold.as_deref() == Some("ok");
+        trials.push(g);
+        if held {
+            break;
+        }
+    }
+    Search {
+        trials,
+        plan_ms: t0.elapsed().as_secs_f64() * 1e3 - trial_ms,
+        error,
+    }
+}
+
+/// Where the line through `c` along `y` enters the shape from both sides: the midpoint of the
+/// two entry points and their distance.
+fn chord(
+    shape: &SharedShape,
+    pose: &parry3d::math::Pose,
+    c: &Point3<f64>,
+    y: &Unit<Vector3<f64>>,
+) -> Option<(Point3<f64>, f64)> {
+    let r = 0.5;
+    let from = |s: f64| {
+        let o = c + y.into_inner() * (s * r);
+        let ray = Ray::new(point_to_glam(&o), to_glam(&(-y.into_inner() * s)));
+        shape
+            .cast_ray(pose, &ray, (2.0 * r) as f32, true)
+            .map(|t| o - y.into_inner() * (s * f64::from(t)))
+    };
+    let (a, b) = (from(1.0)?, from(-1.0)?);
+    let w = (a - b).norm();
+    (w > 0.0 && (a - b).dot(y) > 0.0).then(|| (Point3::from((a.coords + b.coords) / 2.0), w))
+}
+
+fn obstacles(
+    sim: &FrameSim,
+    k: usize,
+    shape: &SharedShape,
+    pose: &Isometry3<f64>,
+) -> Vec<(parry3d::math::Pose, SharedShape)> {
+    let mut v = vec![(pose_to_glam(pose), shape.clone())];
+    for (i, o) in sim.objects.iter().enumerate() {
+        if i != k {
+            v.push((pose_to_glam(&o.pose_cam), o.shape()));
+        }
+    }
+    for b in &sim.container {
+        let h = b.half_extents_m;
+        v.push((
+            pose_to_glam(&b.pose),
+            SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
+        ));
+    }
+    v
+}
+
+/// The open hand touches an obstacle at the grasp or at the pre-grasp pose.
+fn touches(
+    gripper: &Gripper,
+    p: &Pose,
+    pregrasp_m: f64,
+    obstacles: &[(parry3d::math::Pose, SharedShape)],
+) -> bool {
+    let shapes = gripper.shapes_at(p.opening);
+    let back = Isometry3::from_parts(
+        Translation3::from(-p.approach * pregrasp_m),
+        UnitQuaternion::identity(),
+    ) * p.hand;
+    [p.hand, back].iter().any(|h| {
+        shapes.iter().any(|(sp, s)| {
+            let hp = pose_to_glam(&(h * sp));
+            obstacles.iter().any(|(op, o)| {
+                intersection_test(&hp, s.as_ref(), op, o.as_ref()).map_or(true, |r| r.intersecting)
+            })
+        })
+    })
+}

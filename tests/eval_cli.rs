@@ -1,0 +1,327 @@
+//! `girth eval` and `girth eval merge` run as a user runs them, on a small generated set (three
+//! scenes of two to four objects, seed 4242, made once for all the tests here).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use serde_json::Value;
+
+fn girth(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_girth"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The generated set, made on first use and kept for the test binary's life.
+fn dataset() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let out = dir.to_str().unwrap();
+        let (code, _, err) = girth(&[
+            "scene",
+            "generate",
+            "--out",
+            out,
+            "--scenes",
+            "3",
+            "--seed",
+            "4242",
+            "--objects",
+            "2..4",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        dir
+    })
+}
+
+fn hand() -> String {
+    format!("{}/grippers/franka_hand.urdf", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs `girth eval` on the set with `extra` flags and returns its JSON.
+fn eval(extra: &[&str], out: &Path) -> Value {
+    let ds = dataset().to_str().unwrap();
+    let h = hand();
+    let json = out.to_str().unwrap();
+    let mut args = vec!["eval", ds, "--gripper", &h, "--json", json];
+    args.extend_from_slice(extra);
+    let (code, _, err) = girth(&args);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
+/// The document without what may differ between runs: wall times and how it was run.
+fn timings_aside(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| {
+                    !matches!(
+                        k.as_str(),
+                        "ms" | "ms_stages"
+                            | "trial_ms"
+                            | "ms_per_object_median"
+                            | "ms_per_trial_median"
+                            | "run"
+                    )
+                })
+                .map(|(k, v)| (k.clone(), timings_aside(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(timings_aside).collect()),
+        other => other.clone(),
+    }
+}
+
+fn truth_files(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.to_string_lossy().ends_with("_truth.json") {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn a_validated_run_reports_every_object_with_the_issues_keys() {
+    let tmp = tempfile::tempdir().unwrap();
+    let v = eval(
+        &["--validate", "--top-k", "2", "--jobs", "2"],
+        &tmp.path().join("e.json"),
+    );
+    let s = &v["summary"];
+    let keys: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
+    let mut want = vec![
+        "frames",
+        "objects",
+        "objects_graspable",
+        "objects_with_grasp",
+        "coverage",
+        "top1_success",
+        "topk_success",
+        "top1_success_of_graspable",
+        "objects_held",
+        "collision_rejected",
+        "iou_median",
+        "diameter_rel_err_median",
+        "length_rel_err_median",
+        "volume_rel_err_median",
+        "ms_per_object_median",
+        "ms_per_trial_median",
+    ];
+    want.sort();
+    assert_eq!(keys, want);
+    // Every truth object is one row; the graspable rule follows the truth.
+    let truths: Vec<Value> = truth_files(dataset())
+        .iter()
+        .map(|p| serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap())
+        .collect();
+    let n_truth: usize = truths
+        .iter()
+        .map(|t| t["objects"].as_array().unwrap().len())
+        .sum();
+    let objs = v["objects"].as_array().unwrap();
+    assert_eq!(s["frames"], 3);
+    assert_eq!(objs.len(), n_truth);
+    assert_eq!(s["objects"], n_truth);
+    let max_w = v["config"]["gripper"]["max_width_m"].as_f64().unwrap();
+    for o in objs {
+        for k in [
+            "frame",
+            "id",
+            "kind",
+            "label",
+            "visible_fraction",
+            "graspable",
+            "iou",
+            "diameter_rel_err",
+            "length_rel_err",
+            "volume_rel_err",
+            "grasps",
+            "top1_hold",
+            "topk_hold",
+            "ms",
+        ] {
+            assert!(o.get(k).is_some(), "object without {k}: {o}");
+        }
+        let t = truths
+            .iter()
+            .flat_map(|t| t["objects"].as_array().unwrap())
+            .find(|t| t["label"] == o["label"] && o["frame"].as_str().is_some())
+            .unwrap();
+        let vis = t["visible_fraction"].as_f64().unwrap();
+        let w = o["true_width_m"].as_f64().unwrap();
+        assert_eq!(
+            o["graspable"].as_bool().unwrap(),
+            vis >= 0.5 && w <= max_w,
+            "{o}"
+        );
+        // The label polygons are the generator's instance masks (it checks IoU ≥ 0.999).
+        assert!(o["iou"].as_f64().unwrap() > 0.99, "{o}");
+        // Trials stop at the first hold; the top-1 held exactly when its trial ended "ok".
+        let gs = o["grasps"].as_array().unwrap();
+        assert!(gs.len() <= 2);
+        if let Some(g) = gs.first() {
+            assert_eq!(o["top1_hold"].as_bool().unwrap(), g["hold"] == "ok", "{o}");
+            let any = gs.iter().any(|g| g["hold"] == "ok");
+            assert_eq!(o["topk_hold"].as_bool().unwrap(), any, "{o}");
+        } else {
+            assert!(o["top1_hold"].is_null());
+        }
+    }
+    // The summary is the objects' counts.
+    let pop: Vec<&Value> = objs.iter().filter(|o| o["graspable"] == true).collect();
+    let with: Vec<&&Value> = pop
+        .iter()
+        .filter(|o| !o["grasps"].as_array().unwrap().is_empty())
+        .collect();
+    let held = with.iter().filter(|o| o["top1_hold"] == true).count();
+    assert_eq!(s["objects_graspable"], pop.len());
+    assert_eq!(s["objects_with_grasp"], with.len());
+    assert_eq!(s["objects_held"], held);
+    if !with.is_empty() {
+        let f = s["top1_success"].as_f64().unwrap();
+        assert!((f - held as f64 / with.len() as f64).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn shards_merged_and_any_thread_count_give_the_same_document() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |n: &str| tmp.path().join(n);
+    let common = [
+        "--validate",
+        "--top-k",
+        "2",
+        "--ranker",
+        "random",
+        "--seed",
+        "7",
+    ];
+    fn with<'a>(common: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+        [common, extra].concat()
+    }
+    let one = eval(&with(&common, &["--jobs", "1"]), &p("one.json"));
+    let two = eval(&with(&common, &["--jobs", "2"]), &p("two.json"));
+    assert_eq!(timings_aside(&one), timings_aside(&two));
+    eval(
+        &with(&common, &["--shard", "1/2", "--jobs", "2"]),
+        &p("s1.json"),
+    );
+    eval(
+        &with(&common, &["--shard", "0/2", "--jobs", "1"]),
+        &p("s0.json"),
+    );
+    let (code, _, err) = girth(&[
+        "eval",
+        "merge",
+        p("s1.json").to_str().unwrap(),
+        p("s0.json").to_str().unwrap(),
+        "--json",
+        p("m.json").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let merged: Value =
+        serde_json::from_str(&std::fs::read_to_string(p("m.json")).unwrap()).unwrap();
+    assert_eq!(timings_aside(&merged), timings_aside(&one));
+    assert_eq!(merged["run"]["merged"], 2);
+
+    // Refusals: the same slice twice, a missing slice, a shard of another config.
+    let s0 = p("s0.json");
+    let s0 = s0.to_str().unwrap();
+    let merge = |files: &[&str]| {
+        let mut a = vec!["eval", "merge"];
+        a.extend_from_slice(files);
+        let out = p("x.json");
+        a.extend_from_slice(&["--json", out.to_str().unwrap()]);
+        girth(&a)
+    };
+    let (code, _, err) = merge(&[s0, s0]);
+    assert_eq!(code, 2);
+    assert!(err.contains("both slice 0/2"), "{err}");
+    let (code, _, err) = merge(&[s0]);
+    assert_eq!(code, 2);
+    assert!(err.contains("slices 1/2 are missing"), "{err}");
+    let mut other: Value =
+        serde_json::from_str(&std::fs::read_to_string(p("s1.json")).unwrap()).unwrap();
+    other["config"]["top_k"] = 3.into();
+    std::fs::write(p("other.json"), other.to_string()).unwrap();
+    let (code, _, err) = merge(&[s0, p("other.json").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("different configs") && err.contains("top_k: 2 vs 3"),
+        "{err}"
+    );
+    assert!(!p("x.json").exists());
+}
+
+#[test]
+fn the_exhaustive_search_stops_at_the_first_hold_within_its_budget() {
+    let tmp = tempfile::tempdir().unwrap();
+    let v = eval(
+        &["--ranker", "exhaustive", "--validate", "--budget", "3"],
+        &tmp.path().join("x.json"),
+    );
+    assert_eq!(v["config"]["ranker"], "exhaustive");
+    for o in v["objects"].as_array().unwrap() {
+        let gs = o["grasps"].as_array().unwrap();
+        assert!(gs.len() <= 3, "{o}");
+        let held: Vec<usize> = gs
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g["hold"] == "ok")
+            .map(|(i, _)| i)
+            .collect();
+        // At most one hold, and it is the last trial.
+        assert!(
+            held.len() <= 1 && held.iter().all(|&i| i + 1 == gs.len()),
+            "{o}"
+        );
+        assert_eq!(o["top1_hold"].as_bool().unwrap(), held.len() == 1, "{o}");
+        // Every trial passed the pre-check the search does itself (open hand free at the grasp
+        // and the pre-grasp pose), so none ends as a collision.
+        assert!(gs.iter().all(|g| g["hold"] != "collision"), "{o}");
+    }
+}
+
+#[test]
+fn bad_flags_and_inputs_are_named() {
+    let h = hand();
+    let ds = dataset().to_str().unwrap();
+    let (code, _, err) = girth(&["eval", ds, "--gripper", &h, "--shard", "2/2"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("0 ≤ i < n"), "{err}");
+    let (code, _, err) = girth(&["eval", "/nonexistent/set", "--gripper", &h]);
+    assert_eq!(code, 2);
+    assert!(err.contains("/nonexistent/set"), "{err}");
+    let (code, _, err) = girth(&["eval", ds, "--gripper", &h, "--top-k", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--top-k"), "{err}");
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("bad.json");
+    std::fs::write(&bad, "{\"config\": 1}").unwrap();
+    let (code, _, err) = girth(&[
+        "eval",
+        "merge",
+        bad.to_str().unwrap(),
+        "--json",
+        tmp.path().join("m.json").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("bad.json"), "{err}");
+}
