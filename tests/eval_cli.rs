@@ -100,10 +100,31 @@ fn truth_files(root: &Path) -> Vec<PathBuf> {
 #[test]
 fn a_validated_run_reports_every_object_with_the_issues_keys() {
     let tmp = tempfile::tempdir().unwrap();
+    let plots = tmp.path().join("plots");
     let v = eval(
-        &["--validate", "--top-k", "2", "--jobs", "2"],
+        &[
+            "--validate",
+            "--top-k",
+            "2",
+            "--jobs",
+            "2",
+            "--plots",
+            plots.to_str().unwrap(),
+        ],
         &tmp.path().join("e.json"),
     );
+    // Four plots, each drawn on (not a blank page).
+    for name in [
+        "profiles.png",
+        "success_per_kind.png",
+        "success_vs_score.png",
+        "time_per_stage.png",
+    ] {
+        let img = image::open(plots.join(name)).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (1200, 800), "{name}");
+        let inked = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+        assert!(inked > 5_000, "{name}: {inked} non-white pixels");
+    }
     let s = &v["summary"];
     let keys: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
     let mut want = vec![

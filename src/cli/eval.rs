@@ -262,6 +262,18 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
     )
     .with_context(|| format!("evaluating {}", dataset.display()))?;
     bar.finish_and_clear();
+    if let Some(dir) = &a.plots {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("creating the plots folder {}", dir.display()))?;
+        let pngs = girth::eval::plots::plots(&report)?;
+        let paths: Vec<PathBuf> = pngs.iter().map(|(n, _)| dir.join(n)).collect();
+        let files: Vec<(&Path, &[u8])> = paths
+            .iter()
+            .zip(&pngs)
+            .map(|(p, (_, b))| (p.as_path(), b.as_slice()))
+            .collect();
+        write_all_atomic(&files)?;
+    }
     write_outputs(&report, &a.json, &a.markdown)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -206,6 +206,7 @@ pub(super) fn search(
             tcp_m: [t.x, t.y, t.z],
             approach: [p.approach.x, p.approach.y, p.approach.z],
             hold: None,
+            hold_detail: None,
             trial_ms: None,
         };
         if opts.validate {
@@ -224,7 +225,10 @@ pub(super) fn search(
             trial_ms += dt;
             g.trial_ms = Some(dt);
             match res {
-                Ok(h) => g.hold = Some(h.stage.name().to_string()),
+                Ok(h) => {
+                    g.hold = Some(h.stage.name().to_string());
+                    g.hold_detail = Some(h.detail);
+                }
                 Err(e) => {
                     g.hold = Some(format!("error: {e}"));
                     error.get_or_insert_with(|| format!("hold trial: {e}"));

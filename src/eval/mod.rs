@@ -26,6 +26,7 @@
 mod exhaustive;
 mod frame;
 mod object;
+pub mod plots;
 pub mod report;
 mod truth;
 
@@ -66,6 +67,9 @@ pub enum EvalError {
         /// Why not.
         why: String,
     },
+    /// A plot could not be drawn.
+    #[error("drawing a plot: {0}")]
+    Plot(String),
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),

@@ -312,6 +312,7 @@ impl Ctx<'_> {
                     tcp_m: [t.x, t.y, t.z],
                     approach: [a.x, a.y, a.z],
                     hold: None,
+                    hold_detail: None,
                     trial_ms: None,
                 }
             })
@@ -347,10 +348,12 @@ impl Ctx<'_> {
             let t1 = Instant::now();
             let res = hold_trial(&GraspPose::from_planned(g), self.gripper, sim, k, self.opts);
             r.grasps[i].trial_ms = Some(ms(t1));
-            r.grasps[i].hold = Some(match res {
-                Ok(h) => h.stage.name().to_string(),
-                Err(e) => format!("error: {e}"),
-            });
+            let (stage, detail) = match res {
+                Ok(h) => (h.stage.name().to_string(), h.detail),
+                Err(e) => (format!("error: {e}"), String::new()),
+            };
+            r.grasps[i].hold = Some(stage);
+            r.grasps[i].hold_detail = Some(detail);
             if r.grasps[i].hold.as_deref() == Some("ok") {
                 held = true;
                 break;

@@ -43,6 +43,9 @@ pub struct GraspResult {
     /// Where the hold trial ended (`"ok"`, `"collision"`, `"dropped_lift"`, ...); null when it
     /// was not run.
     pub hold: Option<String>,
+    /// Why the trial ended there, in words (what touched what, how far it slipped).
+    #[serde(default)]
+    pub hold_detail: Option<String>,
     /// Wall time of the hold trial, ms.
     pub trial_ms: Option<f64>,
 }
