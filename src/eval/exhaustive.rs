@@ -1,14 +1,15 @@
 //! The `exhaustive` reference: not a planner, a search over hand poses on the object's true
 //! geometry, to tell how many objects a bin physically allows.
 //!
-//! Poses: TCP points along the object (a solid of revolution: at 20, 35, 50, 65, 80 % of its
-//! axis; anything else: the same fractions along the longest side of its parts' local box,
-//! through the box's centre), approaches over the upper hemisphere (straight down and tilted
-//! 20°, 40°, 60°, 70° at eight azimuths), six rolls of the closing axis about the approach
-//! (every 30°), two TCP depths (at the point, and 8 mm back along the approach so that the
-//! fingertips clear a floor) and two pre-shapes (the true width along the closing line plus
-//! 10 mm, and plus 25 mm, within the maximum opening). The TCP is moved to the middle of the
-//! two points where the closing line enters the true shape, whose distance is the width.
+//! Poses: TCP points along the object (a solid of revolution: at 10, 20, 35, 50, 65, 80 and
+//! 90 % of its axis; anything else: the same fractions along the longest side of its parts'
+//! local box, through the box's centre), approaches over the upper hemisphere (straight down
+//! and tilted 20°, 40°, 60°, 70° at eight azimuths), six rolls of the closing axis about the
+//! approach (every 30°), three TCP depths (at the point, and 8 mm and 20 mm back along the
+//! approach, so that the fingertips clear a floor and the palm a standing object's top) and two
+//! pre-shapes (the true width along the closing line plus 10 mm, and plus 25 mm, within the
+//! maximum opening). The TCP is moved to the middle of the two points where the closing line
+//! enters the true shape, whose distance is the width.
 //!
 //! Pruning: the width within the gripper's range, then the open hand at the grasp and at the
 //! pre-grasp pose must touch nothing (target, neighbours, box: the hold test's own pre-check,
@@ -34,7 +35,7 @@ use crate::math::{point_to_glam, pose_to_glam, to_glam};
 use crate::sim::GraspPose;
 
 /// Fractions along the object where TCPs are placed.
-const ALONG: [f64; 5] = [0.2, 0.35, 0.5, 0.65, 0.8];
+const ALONG: [f64; 7] = [0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9];
 /// Tilts of the approach from straight down, degrees.
 const TILTS: [f64; 5] = [0.0, 20.0, 40.0, 60.0, 70.0];
 /// Azimuths per tilted ring.
@@ -42,7 +43,7 @@ const AZIMUTHS: usize = 8;
 /// Rolls of the closing axis over 180°.
 const ROLLS: usize = 6;
 /// TCP pulled back along the approach, metres.
-const RAISES: [f64; 2] = [0.0, 0.008];
+const RAISES: [f64; 3] = [0.0, 0.008, 0.02];
 /// Pre-shape margins over the true width, metres.
 const MARGINS: [f64; 2] = [0.010, 0.025];
 
