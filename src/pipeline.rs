@@ -17,8 +17,7 @@ use serde::Serialize;
 use crate::camera::Camera;
 use crate::collide::CollideError;
 use crate::container::{ContainerBox, container_from_truth};
-use crate::grasp::plan::{GraspJson, Plan, PlanInput, PlanOptions, plan_timed};
-use crate::grasp::score::Rejected;
+use crate::grasp::plan::{GraspJson, Plan, PlanInput, PlanOptions, RejectedJson, plan_timed};
 use crate::gripper::Gripper;
 use crate::io::{DepthMap, IoError, Mask};
 use crate::measure::mask::bounding_box;
@@ -216,8 +215,8 @@ pub struct GraspReportJson {
     pub object: ObjectJson,
     /// The kept grasps, best first.
     pub grasps: Vec<GraspJson>,
-    /// Rejections by reason.
-    pub rejected: Rejected,
+    /// Rejections by reason, and the collided candidates with what they hit.
+    pub rejected: RejectedJson,
     /// Stage timings.
     pub timings_ms: PipelineTimings,
 }

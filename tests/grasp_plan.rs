@@ -85,11 +85,15 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
         keys,
         [
             "approach",
-            "collision_free",
+            "clearance_m",
+            "contact_offset_m",
             "contacts_m",
+            "opening_m",
+            "pad_overlap_m",
             "quat_xyzw",
             "rank",
             "score",
+            "section",
             "tcp_m",
             "terms",
             "width_m"
@@ -100,7 +104,19 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     assert_eq!(tk, ["cog", "form_closure", "friction", "width"]);
     let mut rk: Vec<_> = j["rejected"].as_object().unwrap().keys().cloned().collect();
     rk.sort();
-    assert_eq!(rk, ["collision", "friction", "too_wide"]);
+    assert_eq!(rk, ["collided", "collision", "friction", "too_wide"]);
+    assert_eq!(g0["section"], "circle");
+    // The TCP is the contacts' midpoint moved back along the approach by the contact offset.
+    let v = |x: &serde_json::Value| {
+        Vector3::new(
+            x[0].as_f64().unwrap(),
+            x[1].as_f64().unwrap(),
+            x[2].as_f64().unwrap(),
+        )
+    };
+    let mid = (v(&g0["contacts_m"][0]) + v(&g0["contacts_m"][1])) / 2.0;
+    let off = g0["contact_offset_m"].as_f64().unwrap();
+    assert!((v(&g0["tcp_m"]) + v(&g0["approach"]) * off - mid).norm() < 1e-9);
     // The quaternion turns the hand's +y onto the closing axis and +z onto the approach.
     let q = girth::math::quat_from_xyzw(serde_json::from_value(g0["quat_xyzw"].clone()).unwrap());
     assert!((q * Vector3::y() - c.closing.into_inner()).norm() < 1e-9);

@@ -135,16 +135,17 @@ fn a_cylinder_beside_a_tall_wall_is_grasped_rolled_away_from_it() {
     assert_eq!(p0.rejected.collision, p.ranked.len());
 }
 
-fn rod_r5(_: f64) -> f64 {
-    0.005
+fn rod_r6(_: f64) -> f64 {
+    0.006
 }
 
 #[test]
-fn a_thin_rod_is_held_with_the_tcp_raised_so_the_finger_tips_clear_the_table() {
+fn a_thin_rod_is_held_with_the_tcp_raised_within_the_pad_margin() {
     let cam = camera();
-    // A 5 mm radius rod on the table: axis 5 mm up, but the franka-like tips reach 10 mm (half
-    // the 20 mm pad) past the TCP, 5 mm into the table.
-    let obj = Revolution::lying(-0.06, 0.06, 0.0, rod_r5, 0.005);
+    // A 6 mm radius rod on the table: axis 6 mm up, but the franka-like tips reach 10 mm (half
+    // the 20 mm pad) past the TCP, 4 mm into the table. The default margin (a quarter of the pad
+    // height) allows a raise of 5 mm: the 4 mm plus the 1 mm stand-off.
+    let obj = Revolution::lying(-0.06, 0.06, 0.0, rod_r6, 0.006);
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
@@ -160,52 +161,45 @@ fn a_thin_rod_is_held_with_the_tcp_raised_so_the_finger_tips_clear_the_table() {
         &o.collide,
     )
     .unwrap();
-    let p = plan_in_scene(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: None,
-            container: &[],
-        },
-        &scene,
-        &o,
-    )
-    .unwrap();
+    let input = PlanInput {
+        profile: &prof,
+        depth: &depth,
+        camera: &cam,
+        gripper: &g,
+        target: None,
+        container: &[],
+    };
+    let p = plan_in_scene(&input, &scene, &o).unwrap();
     assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
     let pad_half = 0.01;
     for gr in &p.grasps {
         let cl = &gr.clearance;
         let c = &gr.scored.candidate;
-        // The straight approach, not rolled or turned: raising is enough.
-        assert_eq!((cl.roll_deg, cl.turned_deg), (0.0, 0.0));
-        // Raised by the 5 mm overlap plus the 1 mm margin, to within the mesh's f32 rounding and
-        // the shape cast's tolerance (well under 0.1 mm).
-        assert!((cl.raise_m - 0.006).abs() < 1e-4, "raise {}", cl.raise_m);
+        // Raised by the 4 mm overlap plus the 1 mm stand-off, to within the mesh's f32 rounding
+        // and the shape cast's tolerance (well under 0.1 mm), on whatever pose was free.
+        assert!((cl.raise_m - 0.005).abs() < 1e-4, "raise {}", cl.raise_m);
         let tcp = cl.hand.translation.vector;
-        assert!((tcp - (c.centre_m.coords - Vector3::z() * cl.raise_m)).norm() < 1e-12);
-        // The tips (TCP + 10 mm along the approach, +z here) clear the table at 0.70 m.
-        assert!(tcp.z + pad_half < TABLE_Z);
-        // Within the pad's half height the pads still cover the widest chord: the contacts stay.
-        assert!((c.width_m - 0.01).abs() < 1e-12);
-        assert!(cl.raise_m <= c.max_raise_m(pad_half, 0.5));
+        let mid = (c.contacts_m[0].coords + c.contacts_m[1].coords) / 2.0;
+        assert!((tcp - (mid - cl.approach.into_inner() * cl.raise_m)).norm() < 1e-12);
+        // The contact line is inside the pad by at least the margin, 5 mm of the 20 mm pad.
+        assert!(
+            cl.pad_overlap_m >= 0.25 * 0.02 - 1e-4,
+            "{}",
+            cl.pad_overlap_m
+        );
+        assert!((cl.pad_overlap_m - (pad_half - cl.raise_m)).abs() < 1e-12);
+        // The contacts stay on the widest chord.
+        assert!((c.width_m - 0.012).abs() < 1e-12);
         assert!(!scene.gripper_collides(&g, &cl.hand, cl.opening_m, 0.10 - cl.raise_m));
     }
-    // At the section centre the tips are in the table on every pose tried: without raising, none.
-    let p0 = plan_in_scene(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: None,
-            container: &[],
-        },
-        &scene,
-        &opts(true, false),
-    )
-    .unwrap();
+    // A margin of 0.4 (raise at most 2 mm) leaves the tips in the table: no grasp.
+    let mut strict = opts(true, true);
+    strict.collide.pad_margin = 0.4;
+    let p1 = plan_in_scene(&input, &scene, &strict).unwrap();
+    assert!(p1.grasps.is_empty(), "{:?}", p1.grasps[0].clearance);
+    assert_eq!(p1.rejected.collision, p.ranked.len());
+    // Never raising, none either.
+    let p0 = plan_in_scene(&input, &scene, &opts(true, false)).unwrap();
     assert!(p0.grasps.is_empty());
     assert_eq!(p0.rejected.collision, p.ranked.len());
 }

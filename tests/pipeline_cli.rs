@@ -89,7 +89,10 @@ fn mask_target_grasps_the_cylinder_across_its_middle() {
         "tcp_m",
         "quat_xyzw",
         "approach",
-        "collision_free",
+        "opening_m",
+        "pad_overlap_m",
+        "section",
+        "clearance_m",
     ] {
         assert!(g.get(k).is_some(), "missing grasps[0].{k}");
     }
@@ -104,7 +107,9 @@ fn mask_target_grasps_the_cylinder_across_its_middle() {
     // At the centre of mass (x = 0): within one segment spacing (stride 10 px ≈ 7 mm here).
     let tcp_x = g["tcp_m"][0].as_f64().unwrap();
     assert!(tcp_x.abs() < 0.008, "tcp {tcp_x}");
-    assert_eq!(g["collision_free"], true);
+    // The pre-shape the check used is the width plus the 10 mm clearance.
+    let o = g["opening_m"].as_f64().unwrap();
+    assert!((o - w - 0.01).abs() < 1e-9, "opening {o} for width {w}");
 }
 
 /// A prompt on the object segments it with the region segmenter and gives the same grasp.
@@ -441,6 +446,6 @@ fn bundled_wine_bottle_is_grasped_across_its_body() {
             (w / d_true - 1.0).abs() < 0.03,
             "width {w} vs diameter {d_true}"
         );
-        assert_eq!(g["collision_free"], true);
+        assert!(g["clearance_m"].as_f64().unwrap() >= 0.0);
     }
 }

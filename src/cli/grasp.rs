@@ -106,6 +106,10 @@ pub struct GraspArgs {
     /// Never raise the TCP short of a late contact (keep it at the section centre).
     #[arg(long)]
     no_raise: bool,
+    /// How far inside the pads the contact line must stay when the TCP is raised, as a fraction
+    /// of the pad height (0: anywhere on the pad, 0.5: only at its centre).
+    #[arg(long, default_value_t = 0.25)]
+    pad_margin: f64,
     /// Straight approach checked before the grasp pose (the pre-grasp retreat), metres.
     #[arg(long, default_value_t = 0.10)]
     approach_m: f64,
@@ -233,6 +237,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     opts.plan.collide.roll = !a.no_roll;
     opts.plan.collide.raise = !a.no_raise;
     opts.plan.collide.step_deg = a.step_deg;
+    opts.plan.collide.pad_margin = a.pad_margin;
     opts.plan.collide.approach_m = a.approach_m;
     opts.plan.score.ranker = match a.ranker {
         RankerArg::Girth => Ranker::Girth,

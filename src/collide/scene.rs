@@ -59,6 +59,24 @@ pub struct SceneOptions {
     pub region: bool,
     /// Join squares across depth jumps as walls closing the occluded volume (default true).
     pub close_shadows: bool,
+    /// The target's own visible surface is an obstacle too (default true): a palm or finger body
+    /// that would hit the object's top, or a finger that lands on a part wider than the opening,
+    /// collides. The pads' closing band (between the open fingers) holds the grasped section,
+    /// so only what lies outside it can be hit.
+    #[serde(default = "yes")]
+    pub target_obstacle: bool,
+    /// Erosion of the target mask before its surface is meshed as an obstacle, px (default 2:
+    /// the silhouette's mixed depths are not surface).
+    #[serde(default = "two")]
+    pub target_erode_px: u32,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn two() -> u32 {
+    2
 }
 
 impl Default for SceneOptions {
@@ -69,6 +87,8 @@ impl Default for SceneOptions {
             target_dilate_px: 2,
             region: true,
             close_shadows: true,
+            target_obstacle: true,
+            target_erode_px: 2,
         }
     }
 }
@@ -83,9 +103,11 @@ impl Default for SceneOptions {
 /// and a frame costs only the tiles the gripper can reach.
 pub struct Scene {
     pub(super) camera: Camera,
-    grid: Grid,
-    tiles: Vec<OnceLock<Option<TriMesh>>>,
-    tiles_x: usize,
+    /// The depth mesh without the target.
+    mesh: Layer,
+    /// The target's own visible surface (its mask eroded by
+    /// [`SceneOptions::target_erode_px`]), when a target mask was given.
+    target: Option<Layer>,
     /// Container boxes.
     pub boxes: Vec<(Pose, SharedShape)>,
     /// Meshed pixel region `[x0, y0, x1, y1]` (inclusive-exclusive).
@@ -96,6 +118,34 @@ pub struct Scene {
 
 /// Grid squares per tile side.
 pub const TILE_CELLS: usize = 16;
+
+/// A grid meshed in tiles, each built on first use.
+struct Layer {
+    grid: Grid,
+    tiles: Vec<OnceLock<Option<TriMesh>>>,
+    tiles_x: usize,
+}
+
+impl Layer {
+    fn new(grid: Grid) -> Self {
+        let tiles_x = grid.nx.div_ceil(TILE_CELLS).max(1);
+        let tiles_y = grid.ny.div_ceil(TILE_CELLS).max(1);
+        let tiles = (0..tiles_x * tiles_y).map(|_| OnceLock::new()).collect();
+        Self {
+            grid,
+            tiles,
+            tiles_x,
+        }
+    }
+
+    fn triangles_built(&self) -> usize {
+        self.tiles
+            .iter()
+            .filter_map(|t| t.get().and_then(|m| m.as_ref()))
+            .map(|m| m.indices().len())
+            .sum()
+    }
+}
 
 /// The back-projected grid: node `(i, j)` is pixel `(x0 + i·stride, y0 + j·stride)`.
 struct Grid {
@@ -157,11 +207,12 @@ impl Grid {
 impl std::fmt::Debug for Scene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Scene")
-            .field("tiles", &self.tiles.len())
+            .field("tiles", &self.mesh.tiles.len())
             .field(
                 "tiles_built",
-                &self.tiles.iter().filter(|t| t.get().is_some()).count(),
+                &self.mesh.tiles.iter().filter(|t| t.get().is_some()).count(),
             )
+            .field("target", &self.target.is_some())
             .field("boxes", &self.boxes.len())
             .field("region_px", &self.region_px)
             .field("stride_px", &self.stride_px)
@@ -323,15 +374,24 @@ impl Scene {
             1.0
         };
         let stride = ((scene_opts.cell_m * camera.fx / z_obj).round() as u32).max(1);
+        // Grid nodes on multiples of the stride, so a region's grid is a part of the whole
+        // frame's and both give the same mesh where they overlap.
+        let region = [
+            region[0] / stride * stride,
+            region[1] / stride * stride,
+            region[2],
+            region[3],
+        ];
         let grid = build_grid(depth, camera, target, region, stride, scene_opts);
-        let tiles_x = grid.nx.div_ceil(TILE_CELLS).max(1);
-        let tiles_y = grid.ny.div_ceil(TILE_CELLS).max(1);
-        let tiles = (0..tiles_x * tiles_y).map(|_| OnceLock::new()).collect();
+        let target_layer = target.filter(|_| scene_opts.target_obstacle).map(|m| {
+            Layer::new(build_target_grid(
+                depth, camera, m, region, stride, scene_opts,
+            ))
+        });
         Ok(Self {
             camera: *camera,
-            grid,
-            tiles,
-            tiles_x,
+            mesh: Layer::new(grid),
+            target: target_layer,
             boxes,
             region_px: region,
             stride_px: stride,
@@ -340,8 +400,26 @@ impl Scene {
 
     /// The tile meshes under the image of a camera-frame box `[mins, maxs]`, built on first use.
     pub(super) fn tiles_under(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
-        let g = &self.grid;
-        let (tx, ty) = (self.tiles_x, self.tiles.len() / self.tiles_x);
+        self.layer_tiles_under(&self.mesh, mins, maxs, all)
+    }
+
+    /// The target surface's tile meshes under the image of a camera-frame box.
+    pub(super) fn target_tiles_under(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
+        match &self.target {
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false),
+            None => Vec::new(),
+        }
+    }
+
+    fn layer_tiles_under<'a>(
+        &self,
+        layer: &'a Layer,
+        mins: Vector,
+        maxs: Vector,
+        all: bool,
+    ) -> Vec<&'a TriMesh> {
+        let g = &layer.grid;
+        let (tx, ty) = (layer.tiles_x, layer.tiles.len() / layer.tiles_x);
         let mut range = (0, tx, 0, ty);
         if mins.z > 1e-3 && !all {
             let (mut u0, mut v0, mut u1, mut v1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
@@ -375,7 +453,7 @@ impl Scene {
         let mut out = Vec::new();
         for tj in range.2..range.3 {
             for ti in range.0..range.1 {
-                let tile = self.tiles[tj * tx + ti].get_or_init(|| {
+                let tile = layer.tiles[tj * tx + ti].get_or_init(|| {
                     let (i0, j0) = (ti * TILE_CELLS, tj * TILE_CELLS);
                     g.mesh(i0, i0 + TILE_CELLS, j0, j0 + TILE_CELLS)
                 });
@@ -392,13 +470,14 @@ impl Scene {
         &self.camera
     }
 
-    /// Triangles in the tiles built so far.
+    /// Triangles in the tiles built so far (the depth mesh and the target's surface).
     pub fn triangles_built(&self) -> usize {
-        self.tiles
-            .iter()
-            .filter_map(|t| t.get().and_then(|m| m.as_ref()))
-            .map(|m| m.indices().len())
-            .sum()
+        self.mesh.triangles_built() + self.target.as_ref().map_or(0, Layer::triangles_built)
+    }
+
+    /// Whether the target's own surface is an obstacle in this scene.
+    pub fn has_target(&self) -> bool {
+        self.target.is_some()
     }
 }
 
@@ -456,6 +535,60 @@ fn build_grid(
         nodes,
         max_jump: opts.max_jump as f32,
         close_shadows: opts.close_shadows,
+    }
+}
+
+/// The target's own visible surface on the same grid as [`build_grid`]: only pixels of the
+/// target mask eroded by [`SceneOptions::target_erode_px`] (its silhouette's mixed pixels are
+/// not surface), and no walls across depth jumps (a jump inside the target is its own
+/// self-occlusion, and the volume behind it is the object, which the fingers straddle).
+fn build_target_grid(
+    depth: &DepthMap,
+    camera: &Camera,
+    mask: &GrayImage,
+    region: [u32; 4],
+    stride: u32,
+    opts: &SceneOptions,
+) -> Grid {
+    let [x0, y0, x1, y1] = region;
+    let (nx, ny) = if x1 > x0 && y1 > y0 {
+        (
+            ((x1 - x0 - 1) / stride + 1) as usize,
+            ((y1 - y0 - 1) / stride + 1) as usize,
+        )
+    } else {
+        (0, 0)
+    };
+    let r = i64::from(opts.target_erode_px);
+    let (w, h) = (i64::from(mask.width()), i64::from(mask.height()));
+    let on = |x: i64, y: i64| {
+        (0..w).contains(&x) && (0..h).contains(&y) && mask.get_pixel(x as u32, y as u32).0[0] > 0
+    };
+    let inside =
+        |x: i64, y: i64| -> bool { (y - r..=y + r).all(|yy| (x - r..=x + r).all(|xx| on(xx, yy))) };
+    let mut nodes = vec![None; nx * ny];
+    for j in 0..ny {
+        let y = i64::from(y0) + (j as i64) * i64::from(stride);
+        for i in 0..nx {
+            let x = i64::from(x0) + (i as i64) * i64::from(stride);
+            if !on(x, y) || !inside(x, y) {
+                continue;
+            }
+            let Some(z) = depth.get(x, y) else { continue };
+            if let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z)) {
+                nodes[j * nx + i] = Some(point_to_glam(&p));
+            }
+        }
+    }
+    Grid {
+        x0,
+        y0,
+        nx,
+        ny,
+        stride,
+        nodes,
+        max_jump: opts.max_jump as f32,
+        close_shadows: false,
     }
 }
 

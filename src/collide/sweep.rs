@@ -7,7 +7,9 @@
 
 use nalgebra::{Isometry3, Vector3};
 use parry3d::math::{Pose, Vector};
-use parry3d::query::{ShapeCastHit, ShapeCastOptions, Unsupported, cast_shapes, intersection_test};
+use parry3d::query::{
+    ShapeCastHit, ShapeCastOptions, Unsupported, cast_shapes, distance, intersection_test,
+};
 use parry3d::shape::{Shape, SharedShape};
 
 use super::Scene;
@@ -108,10 +110,17 @@ impl Scene {
     /// use; every tile when `all`), then the container's boxes.
     fn obstacles(&self, s: &ShapeSweep, all: bool) -> Vec<(Obstacle, Pose, &dyn Shape)> {
         let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
-        let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), all);
-        meshes
+        let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
+        let meshes = self.tiles_under(lo, hi, all);
+        // The target's surface first: it is nearest the grasp, so it decides most often.
+        self.target_tiles_under(lo, hi)
             .into_iter()
-            .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape))
+            .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape))
+            .chain(
+                meshes
+                    .into_iter()
+                    .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape)),
+            )
             .chain(
                 self.boxes
                     .iter()
@@ -182,6 +191,44 @@ impl Scene {
         first
     }
 
+    /// The smallest distance from the gripper opened to `opening_m` to the scene other than the
+    /// target (the depth mesh and the container's boxes), over the straight approach from
+    /// `approach_m` back to `hand`, sampled at 5 evenly spaced poses (pre-grasp to grasp),
+    /// metres. Obstacles farther than [`CLEARANCE_CAP_M`] from a shape's bounding box are not
+    /// looked at, so the answer is at most that cap.
+    pub fn clearance(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> f64 {
+        let cap = CLEARANCE_CAP_M as f32;
+        let mut best = cap;
+        let z = hand.rotation * Vector3::z();
+        for k in 0..5 {
+            let back = approach_m * (1.0 - f64::from(k) / 4.0);
+            let pose =
+                Isometry3::from_parts((hand.translation.vector - z * back).into(), hand.rotation);
+            for s in sweeps(gripper, &pose, opening_m, 0.0) {
+                let aabb = s.shape.compute_aabb(&s.end);
+                let grow = Vector::splat(cap);
+                let (lo, hi) = (aabb.mins - grow, aabb.maxs + grow);
+                let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
+                let meshes = self
+                    .tiles_under(lo, hi, false)
+                    .into_iter()
+                    .map(|m| (Pose::IDENTITY, m as &dyn Shape));
+                for (p2, other) in meshes.chain(boxes) {
+                    if let Ok(d) = distance(&s.end, s.shape.as_ref(), &p2, other) {
+                        best = best.min(d.distance);
+                    }
+                }
+            }
+        }
+        f64::from(best.max(0.0))
+    }
+
     /// Why a hand pose collides: for each gripper shape (in [`Gripper::shapes_at`] order) that
     /// touches the scene on the straight approach from `approach_m` back, the first contact
     /// along the sweep. Diagnostics only (every obstacle is queried, nothing stops early).
@@ -219,10 +266,15 @@ impl Scene {
     }
 }
 
+/// Distances beyond this are not measured by [`Scene::clearance`], metres.
+pub const CLEARANCE_CAP_M: f64 = 0.05;
+
 /// What a gripper shape hit (see [`Scene::explain`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Obstacle {
-    /// The depth mesh.
+    /// The target's own visible surface.
+    Target,
+    /// The depth mesh (neighbours, support).
     Mesh,
     /// Container box `i`.
     Box(usize),

@@ -26,21 +26,40 @@ use crate::gripper::Gripper;
 /// The outcome of checking one candidate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Clearance {
-    /// The grasp as held: the candidate rolled by [`Clearance::roll_deg`] and, when raised,
-    /// with the contacts where the pads hold it ([`Candidate::raised`]).
+    /// The grasp as held: the candidate rolled by [`Clearance::roll_deg`]. Its contacts are where
+    /// the pads touch (a raise within the pad leaves them where they were).
     pub candidate: Candidate,
     /// The collision-free approach found.
     pub approach: Unit<Vector3<f64>>,
-    /// The hand pose (camera ← hand) with that approach.
+    /// The hand pose (camera ← hand) with that approach: its origin is the TCP, between the pad
+    /// centres.
     pub hand: Isometry3<f64>,
-    /// The opening used, metres (`width + clearance`, at most the maximum opening).
+    /// The pre-shape the collision check used, metres (`width + clearance`, at most the maximum
+    /// opening): an executor opens the hand to this before the approach.
     pub opening_m: f64,
     /// The angle the approach was turned about the closing axis, degrees.
     pub turned_deg: f64,
     /// The angle the grasp was rolled about the object's axis, degrees.
     pub roll_deg: f64,
-    /// How far the TCP was raised along `−approach` from the section centre, metres.
+    /// How far the TCP was raised along `−approach` from the contacts' midpoint, metres: the
+    /// contact line sits this far from the pad centre towards the finger tips.
     pub raise_m: f64,
+    /// The distance from the contact line to the nearer pad edge along the approach, metres
+    /// (`pad_half − raise`): how far the contact patch is inside the pad.
+    pub pad_overlap_m: f64,
+    /// The smallest distance from the open hand to the scene other than the target (depth mesh
+    /// of the neighbours and the support, container), over the straight approach, metres
+    /// (sampled at 5 poses from the pre-grasp to the grasp; see [`Scene::clearance`]).
+    pub clearance_m: f64,
+}
+
+/// The largest raise of the TCP along `−approach` that keeps the contact patch inside the pad
+/// by `pad_margin` of its height: `pad_h (1/2 − margin)`. Then the finger tips, `pad_h / 2`
+/// past the TCP, also reach `margin · pad_h` past the contact line, the widest chord of a round
+/// section.
+pub fn max_raise_m(gripper: &Gripper, pad_margin: f64) -> f64 {
+    let pad_h = gripper.pad_size_m[1].max(0.0);
+    (pad_h * (0.5 - pad_margin)).max(0.0)
 }
 
 /// The approach angles tried, in order: 0, +step, −step, +2 step, … while the approach stays
@@ -92,26 +111,25 @@ pub fn approach_poses(c: &Candidate, camera: &Camera, opts: &CollideOptions) -> 
 
 /// Checks a candidate: the first collision-free pose in [`approach_poses`] order, or `None`.
 ///
-/// Each pose is swept from [`CollideOptions::approach_m`] back. With
-/// [`CollideOptions::raise`], a sweep whose first contact comes late — after travelling
-/// `t · d_a` of the approach `d_a` — is stopped short: the TCP is raised along `−approach` by
-/// `(1 − t) d_a + 1 mm` (the sweep is then free up to 1 mm before that contact), if that stays
-/// within [`Candidate::max_raise_m`] for the gripper's pad half height and the friction
-/// coefficient `mu`. This is what lets the finger tips clear the support under a thin object
-/// (the tips reach `pad_half` past the TCP, further than a thin object's radius). The raised
-/// pose is checked again before it is kept.
+/// Each pose is swept from [`CollideOptions::approach_m`] back, against the scene and the
+/// target's own visible surface. With [`CollideOptions::raise`], a sweep whose first contact
+/// comes late — after travelling `t · d_a` of the approach `d_a` — is stopped short: the TCP is
+/// raised along `−approach` by `(1 − t) d_a + 1 mm` (the sweep is then free up to 1 mm before
+/// that contact), if that stays within [`max_raise_m`] for [`CollideOptions::pad_margin`]: the
+/// contact patch stays inside the pad by that fraction of its height, and the finger tips reach
+/// past the widest chord. This is what lets the finger tips clear the support under a thin
+/// object. The raised pose is checked again before it is kept.
 pub fn check(
     scene: &Scene,
     gripper: &Gripper,
     c: &Candidate,
     opts: &CollideOptions,
-    mu: f64,
 ) -> Option<Clearance> {
     let opening = (c.width_m + opts.clearance_m).min(gripper.max_width_m);
     let pad_half = gripper.pad_size_m[1].max(0.0) / 2.0;
     let a_m = opts.approach_m;
     let max_raise = if opts.raise && a_m > 0.0 {
-        c.max_raise_m(pad_half, mu)
+        max_raise_m(gripper, opts.pad_margin)
     } else {
         0.0
     };
@@ -146,14 +164,17 @@ pub fn check(
             } else {
                 0.0
             };
+            let hand = rc.hand_pose_raised(&approach, raise);
             Some(Clearance {
-                candidate: rc.raised(raise, pad_half),
+                candidate: rc,
                 approach,
-                hand: rc.hand_pose_raised(&approach, raise),
+                hand,
                 opening_m: opening,
                 turned_deg: turn,
                 roll_deg: roll,
                 raise_m: raise,
+                pad_overlap_m: pad_half - raise,
+                clearance_m: scene.clearance(gripper, &hand, opening, a_m - raise),
             })
         })
 }

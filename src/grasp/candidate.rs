@@ -17,8 +17,9 @@
 //!   [`super::gripper`]). Other approaches are `z₀` turned about `u` ([`Candidate::approach_turned`]):
 //!   the contacts and closing axis stay, only the hand turns about the grasp line. A round
 //!   section can also be held from any side: [`Candidate::rolled`] turns the whole grasp (closing
-//!   axis, approach, contacts, normals) about the object's axis, and [`Candidate::raised`] holds
-//!   it with the TCP moved back along the approach (the pads' edges on the circle).
+//!   axis, approach, contacts, normals) about the object's axis, and
+//!   [`Candidate::hand_pose_raised`] holds it with the TCP moved back along the approach, within
+//!   the pad (see [`super::approach::max_raise_m`]).
 //!
 //! **Contact normals** (outward, used by the friction test) come from the image and the depth map:
 //!
@@ -69,6 +70,18 @@ pub enum NormalSource {
     Model,
 }
 
+/// Which model gave a grasp's contacts and width.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Section {
+    /// The circular cross-section of a profile segment: contacts `c ± r u`.
+    Circle,
+    /// The observed depth surface along the closing line: its two extreme points.
+    Surface,
+    /// Two parallel faces of a box.
+    Box,
+}
+
 /// A parallel-jaw grasp candidate from one profile segment (camera frame, metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate {
@@ -96,6 +109,8 @@ pub struct Candidate {
     pub approach: Unit<Vector3<f64>>,
     /// Grasp width `D = 2r`, metres.
     pub width_m: f64,
+    /// The model that gave the contacts and the width.
+    pub section: Section,
 }
 
 impl Candidate {
@@ -144,45 +159,6 @@ impl Candidate {
                 .map(|n| Unit::new_normalize(rot * n.into_inner())),
             closing,
             approach,
-            ..*self
-        }
-    }
-
-    /// Largest distance the TCP may be raised along `−approach` from the section centre while
-    /// parallel pads of half height `pad_half_m` (along the approach) still hold the section of
-    /// radius `r = width/2` within the friction cone of `mu`: up to `pad_half_m` the pads still
-    /// cover the section's widest chord and nothing changes; beyond, the pad's edge holds the
-    /// circle `e = raise − pad_half_m` above that chord, where its normal makes
-    /// `α = asin(e / r)` with the closing axis, and the friction cone needs `α ≤ atan μ`:
-    /// `raise ≤ pad_half_m + r · sin(atan μ)`.
-    pub fn max_raise_m(&self, pad_half_m: f64, mu: f64) -> f64 {
-        pad_half_m.max(0.0) + self.width_m / 2.0 * mu.max(0.0).atan().sin()
-    }
-
-    /// This grasp held with the TCP raised by `raise_m` along `−approach` (see
-    /// [`Candidate::max_raise_m`]): within `pad_half_m` it is unchanged; beyond, the contacts move
-    /// to where the pads' edges hold the circle, `c ± r cos α u − r sin α z` with
-    /// `α = asin(min(1, (raise − pad_half) / r))`, the width becomes `2 r cos α` and the normals
-    /// tilt by `α` towards `−z`. The hand pose for it is [`Candidate::hand_pose_raised`].
-    pub fn raised(&self, raise_m: f64, pad_half_m: f64) -> Candidate {
-        let r = self.width_m / 2.0;
-        let e = raise_m - pad_half_m;
-        if e <= 0.0 || r <= 0.0 {
-            return *self;
-        }
-        let alpha = (e / r).min(1.0).asin();
-        let (u, z) = (self.closing.into_inner(), self.approach.into_inner());
-        let (ca, sa) = (alpha.cos(), alpha.sin());
-        let up = -z * (r * sa);
-        Candidate {
-            contacts_m: [
-                self.centre_m + u * (r * ca) + up,
-                self.centre_m - u * (r * ca) + up,
-            ],
-            normals: self
-                .normals
-                .map(|n| Unit::new_normalize(n.into_inner() * ca - z * sa)),
-            width_m: 2.0 * r * ca,
             ..*self
         }
     }
@@ -284,6 +260,7 @@ pub fn candidates(profile: &Profile, depth: &DepthMap, camera: &Camera) -> Vec<C
             view,
             approach,
             width_m: d,
+            section: Section::Circle,
         });
     }
     out
@@ -496,32 +473,6 @@ mod tests {
             proptest::prop_assert!((local0 - Point3::new(0.0, c.width_m / 2.0, 0.0)).norm() < 1e-9);
             proptest::prop_assert!((local1 - Point3::new(0.0, -c.width_m / 2.0, 0.0)).norm() < 1e-9);
         }
-    }
-
-    #[test]
-    fn a_raise_past_the_pad_holds_the_circle_at_the_pad_edge_up_to_the_friction_cone() {
-        let (cam, depth, prof) = scene(false);
-        let c = candidates(&prof, &depth, &cam)[0];
-        let (pad_half, mu) = (0.008, 0.5);
-        let r = c.width_m / 2.0;
-        let alpha = f64::atan(mu);
-        // The limit: the pad edge r sin(atan μ) above the widest chord.
-        let max = c.max_raise_m(pad_half, mu);
-        assert!((max - (pad_half + r * alpha.sin())).abs() < 1e-15);
-        // Within the pad nothing moves.
-        assert_eq!(c.raised(pad_half, pad_half), c);
-        let h = c.raised(max, pad_half);
-        // The contact normals make exactly atan μ with the closing line, the contacts sit on the
-        // circle, r sin α towards the hand, and the width is the chord there.
-        for k in 0..2 {
-            let side = if k == 0 { 1.0 } else { -1.0 };
-            let ang = h.normals[k].angle(&(c.closing.into_inner() * side));
-            assert!((ang - alpha).abs() < 1e-9, "{ang}");
-            let d = h.contacts_m[k] - c.centre_m;
-            assert!((d.norm() - r).abs() < 1e-12);
-            assert!((d.dot(&c.approach) + r * alpha.sin()).abs() < 1e-12);
-        }
-        assert!((h.width_m - 2.0 * r * alpha.cos()).abs() < 1e-12);
     }
 
     #[test]

@@ -19,5 +19,7 @@ pub mod score;
 
 pub use approach::Clearance;
 pub use candidate::Candidate;
-pub use plan::{Grasp, Plan, PlanInput, PlanOptions, PlanTimings, plan, plan_timed};
+pub use plan::{
+    Collided, Grasp, Plan, PlanInput, PlanOptions, PlanTimings, RejectedJson, plan, plan_timed,
+};
 pub use score::{Ranker, Rejected, ScoreOptions, Scored};

@@ -34,10 +34,10 @@ use image::GrayImage;
 use serde::Serialize;
 
 use super::approach::{Clearance, check};
-use super::candidate::{Candidate, candidates};
+use super::candidate::{Candidate, Section, candidates};
 use super::score::{Rejected, ScoreOptions, Scored, score, select};
 use crate::camera::Camera;
-use crate::collide::{CollideError, CollideOptions, Scene, SceneOptions};
+use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
 use crate::container::ContainerBox;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
@@ -96,6 +96,30 @@ pub struct Plan {
     pub rejected: Rejected,
     /// Segment indices of the candidates checked and found without a collision-free approach.
     pub collided: Vec<usize>,
+    /// The candidates checked and found without a collision-free approach, best first, with
+    /// what their preferred pose hits (the first [`MAX_EXPLAINED`] of them).
+    pub collisions: Vec<Collided>,
+}
+
+/// How many collided candidates [`Plan::collisions`] explains (each costs a full sweep query).
+pub const MAX_EXPLAINED: usize = 12;
+
+/// A candidate the collision check rejected, as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Collided {
+    /// Its score.
+    pub score: f64,
+    /// Its width, metres.
+    pub width_m: f64,
+    /// The midpoint of its contacts (its preferred TCP), camera frame, metres.
+    pub tcp_m: [f64; 3],
+    /// Its preferred approach.
+    pub approach: [f64; 3],
+    /// The model of its section.
+    pub section: Section,
+    /// What the preferred (straight, unrolled) approach hits, one entry per gripper shape:
+    /// e.g. `"finger 0 hits the target at 85 % of the approach"`.
+    pub reasons: Vec<String>,
 }
 
 /// Wall-clock time of the planner's stages, milliseconds.
@@ -120,14 +144,28 @@ pub struct GraspJson {
     pub contacts_m: [[f64; 3]; 2],
     /// Grasp width, metres.
     pub width_m: f64,
-    /// Tool centre point.
+    /// Tool centre point: the hand frame's origin, between the pad centres. It is the midpoint
+    /// of `contacts_m` moved back along the approach by `contact_offset_m`.
     pub tcp_m: [f64; 3],
+    /// How far the contact line lies from the pad centres towards the finger tips, metres (the
+    /// TCP's raise; 0 unless the tips had to clear something, at most half the pad height less
+    /// `--pad-margin`).
+    pub contact_offset_m: f64,
+    /// How far the contact line lies inside the pads, from their nearer edge along the
+    /// approach, metres.
+    pub pad_overlap_m: f64,
+    /// The pre-shape width the collision check used (width + clearance, at most the gripper's
+    /// maximum): open the hand to this before the approach.
+    pub opening_m: f64,
+    /// The model that gave the contacts and width: `"circle"`, `"surface"` or `"box"`.
+    pub section: Section,
+    /// The smallest distance from the open hand to the scene other than the target over the
+    /// approach, metres (capped at 0.05).
+    pub clearance_m: f64,
     /// Hand orientation (camera ← hand), `[x, y, z, w]`.
     pub quat_xyzw: [f64; 4],
     /// Unit approach direction.
     pub approach: [f64; 3],
-    /// Whether the collision check passed (always true for kept grasps).
-    pub collision_free: bool,
 }
 
 /// The grasps and rejections as JSON: `{"grasps": [...], "rejected": {...}}`.
@@ -135,8 +173,19 @@ pub struct GraspJson {
 pub struct PlanJson {
     /// Kept grasps, best first.
     pub grasps: Vec<GraspJson>,
-    /// Rejections by reason.
-    pub rejected: Rejected,
+    /// Rejections by reason, and the collided candidates with what they hit.
+    pub rejected: RejectedJson,
+}
+
+/// The rejections as JSON: the counts of [`Rejected`] and `"collided"`, the candidates the
+/// collision check refused (the best [`MAX_EXPLAINED`]) with their reasons.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RejectedJson {
+    /// Counts by reason.
+    #[serde(flatten)]
+    pub counts: Rejected,
+    /// The collided candidates, best first.
+    pub collided: Vec<Collided>,
 }
 
 impl Grasp {
@@ -144,8 +193,9 @@ impl Grasp {
     pub fn json(&self) -> GraspJson {
         let c = &self.scored.candidate;
         let p = |v: nalgebra::Point3<f64>| [v.x, v.y, v.z];
-        let t = self.clearance.hand.translation.vector;
-        let a = self.clearance.approach;
+        let cl = &self.clearance;
+        let t = cl.hand.translation.vector;
+        let a = cl.approach;
         GraspJson {
             rank: self.rank,
             score: self.scored.score,
@@ -153,9 +203,13 @@ impl Grasp {
             contacts_m: [p(c.contacts_m[0]), p(c.contacts_m[1])],
             width_m: c.width_m,
             tcp_m: [t.x, t.y, t.z],
-            quat_xyzw: quat_xyzw(&self.clearance.hand.rotation),
+            contact_offset_m: cl.raise_m,
+            pad_overlap_m: cl.pad_overlap_m,
+            opening_m: cl.opening_m,
+            section: c.section,
+            clearance_m: cl.clearance_m,
+            quat_xyzw: quat_xyzw(&cl.hand.rotation),
             approach: [a.x, a.y, a.z],
-            collision_free: true,
         }
     }
 }
@@ -165,7 +219,10 @@ impl Plan {
     pub fn json(&self) -> PlanJson {
         PlanJson {
             grasps: self.grasps.iter().map(Grasp::json).collect(),
-            rejected: self.rejected,
+            rejected: RejectedJson {
+                counts: self.rejected,
+                collided: self.collisions.clone(),
+            },
         }
     }
 }
@@ -199,13 +256,18 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         &scoring.ranked,
         opts.score.top_k,
         scoring.min_separation,
-        |s| check(scene, gripper, &s.candidate, &opts.collide, opts.score.mu),
+        |s| check(scene, gripper, &s.candidate, &opts.collide),
     );
     let mut rejected = scoring.rejected;
     rejected.collision = refused.len();
     let collided = refused
         .iter()
         .map(|&i| scoring.ranked[i].candidate.segment_index)
+        .collect();
+    let collisions = refused
+        .iter()
+        .take(MAX_EXPLAINED)
+        .map(|&i| explain_collision(scene, gripper, &scoring.ranked[i], &opts.collide))
         .collect();
     let grasps = kept
         .into_iter()
@@ -227,12 +289,58 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         grasps,
         rejected,
         collided,
+        collisions,
     };
     let timings = PlanTimings {
         grasp: (t1 - t0).as_secs_f64() * 1e3,
         collide: t1.elapsed().as_secs_f64() * 1e3,
     };
     (plan, timings)
+}
+
+/// What the preferred pose of a rejected candidate hits.
+fn explain_collision(
+    scene: &Scene,
+    gripper: &Gripper,
+    s: &Scored,
+    opts: &CollideOptions,
+) -> Collided {
+    let c = &s.candidate;
+    let opening = (c.width_m + opts.clearance_m).min(gripper.max_width_m);
+    let hand = c.hand_pose(&c.approach);
+    let n_palm = gripper.palm.len();
+    let n_finger = gripper.fingers[0].shapes.len();
+    let reasons = scene
+        .explain(gripper, &hand, opening, opts.approach_m)
+        .iter()
+        .map(|h| {
+            let part = if h.shape_index < n_palm {
+                "the palm".to_string()
+            } else if h.shape_index < n_palm + 2 * n_finger {
+                format!("finger {}", (h.shape_index - n_palm) / n_finger.max(1))
+            } else {
+                "a linkage part".to_string()
+            };
+            let what = match h.obstacle {
+                Obstacle::Target => "the target".to_string(),
+                Obstacle::Mesh => "the scene (depth mesh)".to_string(),
+                Obstacle::Box(i) => format!("container box {i}"),
+            };
+            format!(
+                "{part} hits {what} at {:.0} % of the approach",
+                f64::from(h.time_of_impact) * 100.0
+            )
+        })
+        .collect();
+    let m = c.centre_m;
+    Collided {
+        score: s.score,
+        width_m: c.width_m,
+        tcp_m: [m.x, m.y, m.z],
+        approach: [c.approach.x, c.approach.y, c.approach.z],
+        section: c.section,
+        reasons,
+    }
 }
 
 impl PlanOptions {
@@ -258,6 +366,13 @@ impl PlanOptions {
         }
         if !(c.step_deg.is_finite() && c.step_deg > 0.0) {
             return bad("step_deg", c.step_deg, "must be finite and > 0");
+        }
+        if !(c.pad_margin.is_finite() && (0.0..=0.5).contains(&c.pad_margin)) {
+            return bad(
+                "pad_margin",
+                c.pad_margin,
+                "must be a fraction of the pad height within [0, 0.5]",
+            );
         }
         if !(c.max_tilt_deg.is_finite() && (0.0..=90.0).contains(&c.max_tilt_deg)) {
             return bad(

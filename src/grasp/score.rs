@@ -399,6 +399,20 @@ fn score_paper(
     (ranked, 5.0 * stride)
 }
 
+/// The CSV header of [`feature_row`] as `examples/grasp_study.rs` writes it (object and rank
+/// first, the verdict last).
+pub const FEATURE_HEADER: &str = "object,rank,score,width,cog,form_closure,friction,held";
+
+/// A scored grasp's score and terms as CSV fields (the columns of [`FEATURE_HEADER`] between
+/// `rank` and `held`).
+pub fn feature_row(s: &Scored) -> String {
+    let t = &s.terms;
+    format!(
+        "{:.5},{:.5},{:.5},{:.5},{:.5}",
+        s.score, t.width, t.cog, t.form_closure, t.friction
+    )
+}
+
 /// Greedy top-k: walk `ranked` best first and keep eligible entries at least `min_separation`
 /// from every kept one (by [`Scored::separation_key`]) that `accept` says yes to; returns the kept
 /// `(index into ranked, accept's value)` and the indices `accept` refused. Stops after `k` kept.
@@ -484,6 +498,7 @@ mod tests {
             view: Vector3::z_axis(),
             approach: Vector3::z_axis(),
             width_m,
+            section: crate::grasp::candidate::Section::Circle,
         }
     }
 
