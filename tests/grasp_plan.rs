@@ -3,7 +3,7 @@
 use crate::grasp_common::*;
 use girth::collide::{CollideOptions, Scene, SceneOptions};
 use girth::grasp::approach::approach_angles;
-use girth::grasp::candidate::candidates;
+use girth::grasp::candidate::{SURFACE_DIRECTIONS, Section, candidates};
 use girth::grasp::plan::{PlanInput, PlanOptions, plan, plan_in_scene};
 use girth::grasp::score::{Ranker, ScoreOptions, score};
 use nalgebra::Vector3;
@@ -30,17 +30,38 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
         &PlanOptions::default(),
     )
     .unwrap();
-    assert_eq!(p.candidates.len(), N);
+    let circle = |c: &girth::grasp::Candidate| c.section == Section::Circle;
+    assert_eq!(p.candidates.iter().filter(|c| circle(c)).count(), N);
+    // The surface candidates through the visible centroid: the one across the axis measures
+    // the diameter (the visible extent, its points 1–2 px inside the silhouette: 0.7 mm/px at
+    // 0.7 m), those along it the 120 mm length or more than the 80 mm opening.
+    let surface: Vec<_> = p.candidates.iter().filter(|c| !circle(c)).collect();
+    assert_eq!(surface.len(), SURFACE_DIRECTIONS);
+    let across = surface
+        .iter()
+        .min_by(|a, b| a.closing.x.abs().total_cmp(&b.closing.x.abs()))
+        .unwrap();
+    assert!((across.width_m - 0.06).abs() < 0.003, "{}", across.width_m);
+    let wide = surface.iter().filter(|c| c.width_m > 0.08).count();
+    assert_eq!(p.rejected.too_wide, wide);
     assert_eq!(
-        p.rejected.too_wide + p.rejected.friction + p.rejected.collision,
+        p.rejected.friction + p.rejected.collision,
         0,
         "{:?}",
         p.rejected
     );
     // 20 mm apart (the pad width) on 4.8 mm spacing: the centre, ±24 mm and ±48 mm; the end
-    // segments at ±57.6 mm are too close to ±48 mm. So 5 of the 7 asked for fit on this object.
-    assert_eq!(p.grasps.len(), 5);
-    let top = &p.grasps[0];
+    // segments at ±57.6 mm are too close to ±48 mm. So 5 of the 7 asked for fit on this object
+    // from its profile, the rest from the surface.
+    let circles: Vec<_> = p
+        .grasps
+        .iter()
+        .filter(|g| circle(&g.scored.candidate))
+        .collect();
+    assert_eq!(circles.len(), 5);
+    // One surface grasp: they all pass through the visible centroid, not alternatives.
+    assert_eq!(p.grasps.len(), 6);
+    let top = circles[0];
     let c = &top.scored.candidate;
     // The CoG is at x = 0 and the 13th segment lies on it: p̂ = 0, exactly.
     assert!(
@@ -70,8 +91,8 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     for w in p.grasps.windows(2) {
         assert!(w[0].scored.score >= w[1].scored.score);
     }
-    for (i, a) in p.grasps.iter().enumerate() {
-        for b in &p.grasps[i + 1..] {
+    for (i, a) in circles.iter().enumerate() {
+        for b in &circles[i + 1..] {
             let d = (a.scored.candidate.axis_position_m - b.scored.candidate.axis_position_m).abs();
             assert!(d >= 0.02 - 1e-12, "picks {d} m apart");
         }
@@ -188,11 +209,11 @@ fn object_wider_than_the_gripper_yields_no_grasp_and_says_why() {
     )
     .unwrap();
     assert!(p.grasps.is_empty());
-    // 100 mm > 80 mm for every segment.
-    assert_eq!(p.rejected.too_wide, 21);
+    // 100 mm > 80 mm for every segment, and across the visible surface every way.
+    assert_eq!(p.rejected.too_wide, 21 + SURFACE_DIRECTIONS);
     assert_eq!((p.rejected.friction, p.rejected.collision), (0, 0));
     let j = serde_json::to_value(p.json()).unwrap();
-    assert_eq!(j["rejected"]["too_wide"], 21);
+    assert_eq!(j["rejected"]["too_wide"], 21 + SURFACE_DIRECTIONS);
 }
 
 #[test]

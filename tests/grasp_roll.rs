@@ -79,7 +79,7 @@ fn a_cylinder_beside_a_tall_wall_is_grasped_rolled_away_from_it() {
         // The palm (behind the TCP, along −approach) leans away from the wall.
         assert!(-cl.approach.y < 0.0, "approach {:?}", cl.approach);
         assert!(cl.approach.angle(&c.view).to_degrees() <= 60.0 + 1e-9);
-        assert!(!scene.gripper_collides(&g, &cl.hand, cl.opening_m, 0.10));
+        assert!(!scene.gripper_collides(&g, &cl.hand, cl.opening_m, o.collide.approach_m));
         // The grasp as held is the rolled one: contacts r = 30 mm from the axis along the hand's
         // +y, antipodal normals, the closing axis still ⟂ the object's axis (x); the JSON says so.
         let y = cl.hand.rotation * Vector3::y();
@@ -111,7 +111,12 @@ fn a_cylinder_beside_a_tall_wall_is_grasped_rolled_away_from_it() {
             let a = rc.approach_turned(turn.to_radians());
             if a.angle(&orig.view) < tilt - 1e-9 {
                 assert!(
-                    scene.gripper_collides(&g, &rc.hand_pose(&a), cl.opening_m, 0.10),
+                    scene.gripper_collides(
+                        &g,
+                        &rc.hand_pose(&a),
+                        cl.opening_m,
+                        o.collide.approach_m
+                    ),
                     "a less tilted free pose: roll {roll}, turn {turn}"
                 );
             }
@@ -190,7 +195,12 @@ fn a_thin_rod_is_held_with_the_tcp_raised_within_the_pad_margin() {
         assert!((cl.pad_overlap_m - (pad_half - cl.raise_m)).abs() < 1e-12);
         // The contacts stay on the widest chord.
         assert!((c.width_m - 0.012).abs() < 1e-12);
-        assert!(!scene.gripper_collides(&g, &cl.hand, cl.opening_m, 0.10 - cl.raise_m));
+        assert!(!scene.gripper_collides(
+            &g,
+            &cl.hand,
+            cl.opening_m,
+            o.collide.approach_m - cl.raise_m
+        ));
     }
     // A margin of 0.4 (raise at most 2 mm) leaves the tips in the table: no grasp.
     let mut strict = opts(true, true);

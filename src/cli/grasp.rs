@@ -111,7 +111,7 @@ pub struct GraspArgs {
     #[arg(long, default_value_t = 0.25)]
     pad_margin: f64,
     /// Straight approach checked before the grasp pose (the pre-grasp retreat), metres.
-    #[arg(long, default_value_t = 0.10)]
+    #[arg(long, default_value_t = 0.05)]
     approach_m: f64,
     /// Step between tried approaches (turns and rolls), degrees.
     #[arg(long, default_value_t = 10.0)]

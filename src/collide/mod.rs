@@ -62,7 +62,8 @@ pub struct CollideOptions {
     /// Opening beyond the grasp width, metres (default 0.01: 5 mm per side, above a D415's
     /// ~2 mm edge error at 0.7 m plus the fit's 0.7 %, so the open fingers clear the object).
     pub clearance_m: f64,
-    /// Straight approach distance checked before the grasp pose, metres (default 0.10).
+    /// Straight approach distance checked before the grasp pose, metres (default 0.05: the
+    /// pre-grasp of the hold protocol, `sim::HoldParams::pregrasp_m`, and of VGN's benchmark).
     pub approach_m: f64,
     /// Largest angle between a tried approach and the viewing direction, degrees (default 60).
     pub max_tilt_deg: f64,
@@ -86,7 +87,7 @@ impl Default for CollideOptions {
     fn default() -> Self {
         Self {
             clearance_m: 0.01,
-            approach_m: 0.10,
+            approach_m: 0.05,
             max_tilt_deg: 60.0,
             step_deg: 10.0,
             roll: true,

@@ -123,7 +123,8 @@ impl Candidate {
     /// Whether the cross-section is taken as round: no contact normal came from a flat visible
     /// wall ([`NormalSource::DepthGradient`]). Only round sections may be rolled.
     pub fn is_round(&self) -> bool {
-        !self.normal_sources.contains(&NormalSource::DepthGradient)
+        self.section == Section::Circle
+            && !self.normal_sources.contains(&NormalSource::DepthGradient)
     }
 
     /// This grasp rolled by `angle_rad` (right-handed) about the object's axis `a` through the
@@ -261,6 +262,128 @@ pub fn candidates(profile: &Profile, depth: &DepthMap, camera: &Camera) -> Vec<C
             approach,
             width_m: d,
             section: Section::Circle,
+        });
+    }
+    out
+}
+
+/// Closing directions tried by [`surface_candidates`], evenly spread over 180°.
+pub const SURFACE_DIRECTIONS: usize = 12;
+
+/// Grasps from the observed depth surface, where the circular-section model does not hold (a
+/// standing can or bottle seen from above, a box, a ball): the target's visible points (the mask
+/// eroded by 1 px) are back-projected; through their centroid `g`, with the
+/// approach `v` along the camera ray through `g`, each closing direction `u` perpendicular to `v`
+/// (every 180° / [`SURFACE_DIRECTIONS`]) takes the points within half the pad width
+/// `pad_width_m / 2` of the closing line (across it, along `v × u`); their extent along `u`,
+/// `[s₀, s₁]`, grown by the 1.5 px the erosion and the pixel centres lose at each end, is the
+/// width, and the contacts are `g' ± (s₁ − s₀)/2 u` at the mean depth (along
+/// `v`) of the two extreme points, `g'` the extent's midpoint. The side wall under the extreme
+/// points is taken to continue along the approach (an extruded shape), so the pads' lower halves
+/// hold it; the contact normals are the model's `±u` ([`NormalSource::Model`]). Lines with fewer
+/// than 3 points on either side of `g'` are skipped. Each candidate's `axis` is `v × u` (the
+/// pads' width direction) and it is never rolled ([`Candidate::is_round`] is false).
+pub fn surface_candidates(
+    mask: &image::GrayImage,
+    depth: &DepthMap,
+    camera: &Camera,
+    pad_width_m: f64,
+) -> Vec<Candidate> {
+    let (w, h) = mask.dimensions();
+    let on = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && x < i64::from(w)
+            && y < i64::from(h)
+            && mask.get_pixel(x as u32, y as u32).0[0] > 0
+    };
+    let mut pts: Vec<Point3<f64>> = Vec::new();
+    let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
+    for (x, y, p) in mask.enumerate_pixels() {
+        if p.0[0] > 0 {
+            let (x, y) = (i64::from(x), i64::from(y));
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        }
+    }
+    if x0 > x1 {
+        return Vec::new();
+    }
+    let mut y = y0;
+    while y <= y1 {
+        let mut x = x0;
+        while x <= x1 {
+            if on(x, y)
+                && on(x - 1, y)
+                && on(x + 1, y)
+                && on(x, y - 1)
+                && on(x, y + 1)
+                && let Some(z) = depth.get(x, y)
+                && let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z))
+            {
+                pts.push(p);
+            }
+            x += 1;
+        }
+        y += 1;
+    }
+    if pts.len() < 12 {
+        return Vec::new();
+    }
+    let g = Point3::from(pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / pts.len() as f64);
+    let Some(v) = Unit::try_new(g.coords, 1e-9) else {
+        return Vec::new();
+    };
+    // Two directions perpendicular to the view.
+    let e1 = Unit::new_normalize(v.cross(&Vector3::y()).cross(&v));
+    let e2 = Unit::new_normalize(v.cross(&e1));
+    let half_pad = pad_width_m.max(0.002) / 2.0;
+    let mut out = Vec::new();
+    for k in 0..SURFACE_DIRECTIONS {
+        let th = std::f64::consts::PI * k as f64 / SURFACE_DIRECTIONS as f64;
+        let u = Unit::new_normalize(e1.into_inner() * th.cos() + e2.into_inner() * th.sin());
+        let across = Unit::new_normalize(v.cross(&u));
+        let band: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| (*p - g).dot(&across).abs() <= half_pad)
+            .map(|p| ((p - g).dot(&u), (p - g).dot(&v)))
+            .collect();
+        let (Some(lo), Some(hi)) = (
+            band.iter().min_by(|a, b| a.0.total_cmp(&b.0)),
+            band.iter().max_by(|a, b| a.0.total_cmp(&b.0)),
+        ) else {
+            continue;
+        };
+        // The extreme kept pixel lies 1 px (the erosion) plus half a pixel (the pixel centre)
+        // inside the silhouette: add that back, at each extreme point's depth.
+        let px_m = |d: f64| 1.5 * (g.z + d) / camera.fx;
+        let (lo, hi) = ((lo.0 - px_m(lo.1), lo.1), (hi.0 + px_m(hi.1), hi.1));
+        let mid = (lo.0 + hi.0) / 2.0;
+        if band.iter().filter(|b| b.0 < mid).count() < 3
+            || band.iter().filter(|b| b.0 > mid).count() < 3
+        {
+            continue;
+        }
+        let width = hi.0 - lo.0;
+        let centre = g + u.into_inner() * mid + v.into_inner() * ((lo.1 + hi.1) / 2.0);
+        let contacts = [
+            centre + u.into_inner() * (width / 2.0),
+            centre - u.into_inner() * (width / 2.0),
+        ];
+        let px = |p: &Point3<f64>| camera.project(p).map_or([0.0, 0.0], |q| [q.x, q.y]);
+        out.push(Candidate {
+            segment_index: usize::MAX - k,
+            axis_position_m: f64::NAN,
+            centre_m: centre,
+            contacts_m: contacts,
+            contacts_px: [px(&contacts[0]), px(&contacts[1])],
+            normals: [u, -u],
+            normal_sources: [NormalSource::Model; 2],
+            closing: u,
+            axis: across,
+            view: Unit::new_normalize(centre.coords),
+            approach: v,
+            width_m: width,
+            section: Section::Surface,
         });
     }
     out

@@ -34,8 +34,8 @@ use image::GrayImage;
 use serde::Serialize;
 
 use super::approach::{Clearance, check};
-use super::candidate::{Candidate, Section, candidates};
-use super::score::{Rejected, ScoreOptions, Scored, score, select};
+use super::candidate::{Candidate, Section, candidates, surface_candidates};
+use super::score::{Ranker, Rejected, ScoreOptions, Scored, score, select};
 use crate::camera::Camera;
 use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
 use crate::container::ContainerBox;
@@ -86,7 +86,8 @@ pub struct Grasp {
 /// The planner's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
-    /// Every candidate lifted from the profile, bottom to top.
+    /// Every candidate lifted from the profile, bottom to top, then (girth ranker, with a
+    /// target mask) those from the observed surface ([`surface_candidates`]).
     pub candidates: Vec<Candidate>,
     /// Candidates that passed the gates, best first (the overlay's heat map).
     pub ranked: Vec<Scored>,
@@ -229,7 +230,8 @@ impl Plan {
 
 /// Plans grasps on a scene already built, after [`PlanOptions::validate`] (reuse a scene for
 /// several objects' checks in one frame only when they share the target, whose pixels are cut
-/// from the mesh). `input.target` and `input.container` are not used: the scene holds them.
+/// from the mesh). `input.container` is not used (the scene holds it); `input.target` gives the
+/// surface candidates.
 pub fn plan_in_scene(
     input: &PlanInput,
     scene: &Scene,
@@ -249,7 +251,17 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         ..
     } = *input;
     let t0 = Instant::now();
-    let cands = candidates(profile, depth, camera);
+    let mut cands = candidates(profile, depth, camera);
+    if opts.score.ranker == Ranker::Girth
+        && let Some(mask) = input.target
+    {
+        cands.extend(surface_candidates(
+            mask,
+            depth,
+            camera,
+            gripper.pad_size_m[0],
+        ));
+    }
     let scoring = score(&cands, profile, gripper, &opts.score);
     let t1 = Instant::now();
     let (kept, refused) = select(

@@ -40,7 +40,7 @@
 use nalgebra::{Point2, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::candidate::Candidate;
+use super::candidate::{Candidate, Section};
 use crate::gripper::Gripper;
 use crate::measure::Profile;
 
@@ -260,8 +260,18 @@ fn score_girth(
     gripper: &Gripper,
     opts: &ScoreOptions,
 ) -> Vec<Scored> {
-    let diam: Vec<f64> = all.iter().map(|c| c.width_m).collect();
-    let waist = waists(&diam, opts.waist_min_drop, opts.waist_min_drop_m);
+    // Form closure is read along the profile: the circle sections only, in their order.
+    let circles: Vec<usize> = (0..all.len())
+        .filter(|&i| all[i].section == Section::Circle)
+        .collect();
+    let diam: Vec<f64> = circles.iter().map(|&i| all[i].width_m).collect();
+    let mut waist = vec![false; all.len()];
+    for (k, w) in waists(&diam, opts.waist_min_drop, opts.waist_min_drop_m)
+        .into_iter()
+        .enumerate()
+    {
+        waist[circles[k]] = w;
+    }
     let g = profile.centroid();
     let half_len = (profile.length_m / 2.0).max(1e-9);
     let [w1, w2, w3] = opts.weights;
@@ -288,7 +298,13 @@ fn score_girth(
                 score: w1 * terms.width + w2 * terms.cog + w3 * terms.form_closure,
                 terms,
                 eligible: true,
-                separation_key: [c.axis_position_m, 0.0],
+                // Surface grasps are alternatives to the profile's, and to each other when
+                // their centres are apart (one kept per stretch; the next tried if it collides).
+                separation_key: if c.section == Section::Circle {
+                    [c.axis_position_m, 0.0]
+                } else {
+                    [1e3 + c.centre_m.x, c.centre_m.y]
+                },
             }
         })
         .collect()
@@ -498,7 +514,7 @@ mod tests {
             view: Vector3::z_axis(),
             approach: Vector3::z_axis(),
             width_m,
-            section: crate::grasp::candidate::Section::Circle,
+            section: Section::Circle,
         }
     }
 
