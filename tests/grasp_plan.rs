@@ -42,7 +42,8 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
         .min_by(|a, b| a.closing.x.abs().total_cmp(&b.closing.x.abs()))
         .unwrap();
     assert!((across.width_m - 0.06).abs() < 0.003, "{}", across.width_m);
-    let wide = surface.iter().filter(|c| c.width_m > 0.08).count();
+    // Too wide: more than the 80 mm opening less the 4 mm margin the fingers need.
+    let wide = surface.iter().filter(|c| c.width_m + 0.004 > 0.08).count();
     assert_eq!(p.rejected.too_wide, wide);
     assert_eq!(
         p.rejected.friction + p.rejected.collision,
@@ -80,6 +81,13 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     // Seen from straight above, the approach is the camera's +z (along the ray into the scene).
     assert!(top.clearance.approach.dot(&Vector3::z()) > 1.0 - 1e-9);
     assert_eq!(top.clearance.turned_deg, 0.0);
+    // Its clearance: the finger tips, 10 mm past the TCP on the axis 30 mm above the table,
+    // are 20 mm above it, so the bound of powers of 2 is 16 mm.
+    assert!(
+        (top.clearance.clearance_m - 0.016).abs() < 1e-6,
+        "{}",
+        top.clearance.clearance_m
+    );
     // The boundary normals of a cylinder, lifted at the contacts, are ±u: antipodal, the full
     // friction margin (the outline joins samples of a straight edge; f32 depth aside, exact).
     assert!(
@@ -122,7 +130,20 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     );
     let mut tk: Vec<_> = g0["terms"].as_object().unwrap().keys().cloned().collect();
     tk.sort();
-    assert_eq!(tk, ["cog", "form_closure", "friction", "width"]);
+    assert_eq!(
+        tk,
+        [
+            "clearance",
+            "cog",
+            "form_closure",
+            "friction",
+            "pad_overlap",
+            "surface",
+            "tilt",
+            "torque",
+            "width"
+        ]
+    );
     let mut rk: Vec<_> = j["rejected"].as_object().unwrap().keys().cloned().collect();
     rk.sort();
     assert_eq!(rk, ["collided", "collision", "friction", "too_wide"]);
@@ -157,7 +178,14 @@ fn hourglass_ranks_its_waist_first_by_form_closure() {
     let prof = profile(&cam, &obj, 29);
     let g = franka_like();
     let cands = candidates(&prof, &depth, &cam);
-    let s = score(&cands, &prof, &g, &ScoreOptions::default());
+    // The hold model with eq. 1's proportions on (width, CoG, form closure) and nothing else,
+    // so that only the form-closure mechanism is tested here (the fitted weights are tested
+    // against the hold simulation, not here).
+    let eq1 = |form: f64| ScoreOptions {
+        hold_weights: [0.0, 0.2, 0.5, form, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let s = score(&cands, &prof, &g, &eq1(0.3));
     let top = &s.ranked[0];
     // The waist segment (x = 25 mm exactly: 140/29 spacing puts one within 2.5 mm).
     assert!(
@@ -175,11 +203,7 @@ fn hourglass_ranks_its_waist_first_by_form_closure() {
         1
     );
     // Without the form-closure weight the CoG (near x = 0) wins: the term is what ranks the waist.
-    let no_form = ScoreOptions {
-        weights: [0.2, 0.5, 0.0],
-        ..Default::default()
-    };
-    let s0 = score(&cands, &prof, &g, &no_form);
+    let s0 = score(&cands, &prof, &g, &eq1(0.0));
     assert!(
         s0.ranked[0].candidate.centre_m.x.abs() < 0.01,
         "{}",

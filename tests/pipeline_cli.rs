@@ -107,9 +107,13 @@ fn mask_target_grasps_the_cylinder_across_its_middle() {
     // At the centre of mass (x = 0): within one segment spacing (stride 10 px ≈ 7 mm here).
     let tcp_x = g["tcp_m"][0].as_f64().unwrap();
     assert!(tcp_x.abs() < 0.008, "tcp {tcp_x}");
-    // The pre-shape the check used is the width plus the 10 mm clearance.
+    // The pre-shape the check used is the widest section under the pads plus the 10 mm
+    // clearance: on a straight cylinder within the 1.5 mm the widths scatter by.
     let o = g["opening_m"].as_f64().unwrap();
-    assert!((o - w - 0.01).abs() < 1e-9, "opening {o} for width {w}");
+    assert!(
+        o >= w + 0.01 - 1e-9 && o <= w + 0.0115,
+        "opening {o} for width {w}"
+    );
 }
 
 /// A prompt on the object segments it with the region segmenter and gives the same grasp.

@@ -7,9 +7,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 use parry3d::math::{Pose, Vector};
-use parry3d::query::{
-    ShapeCastHit, ShapeCastOptions, Unsupported, cast_shapes, distance, intersection_test,
-};
+use parry3d::query::{ShapeCastHit, ShapeCastOptions, Unsupported, cast_shapes, intersection_test};
 use parry3d::shape::{Shape, SharedShape};
 
 use super::Scene;
@@ -191,11 +189,11 @@ impl Scene {
         first
     }
 
-    /// The smallest distance from the gripper opened to `opening_m` to the scene other than the
-    /// target (the depth mesh and the container's boxes), over the straight approach from
-    /// `approach_m` back to `hand`, sampled at 5 evenly spaced poses (pre-grasp to grasp),
-    /// metres. Obstacles farther than [`CLEARANCE_CAP_M`] from a shape's bounding box are not
-    /// looked at, so the answer is at most that cap.
+    /// A lower bound on the smallest distance from the gripper opened to `opening_m` to the
+    /// scene other than the target (the depth mesh and the container's boxes) over the straight
+    /// approach from `approach_m` back to `hand`, metres: the largest of 0.5, 1, 2, … 32 mm
+    /// ([`CLEARANCE_CAP_M`]) by which every shape's sweep stays apart (parry's shape cast with
+    /// that target distance), 0 when none. Within a factor of 2 of the true distance.
     pub fn clearance(
         &self,
         gripper: &Gripper,
@@ -203,30 +201,34 @@ impl Scene {
         opening_m: f64,
         approach_m: f64,
     ) -> f64 {
-        let cap = CLEARANCE_CAP_M as f32;
-        let mut best = cap;
-        let z = hand.rotation * Vector3::z();
-        for k in 0..5 {
-            let back = approach_m * (1.0 - f64::from(k) / 4.0);
-            let pose =
-                Isometry3::from_parts((hand.translation.vector - z * back).into(), hand.rotation);
-            for s in sweeps(gripper, &pose, opening_m, 0.0) {
-                let aabb = s.shape.compute_aabb(&s.end);
-                let grow = Vector::splat(cap);
-                let (lo, hi) = (aabb.mins - grow, aabb.maxs + grow);
-                let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
+        let all = sweeps(gripper, hand, opening_m, approach_m);
+        let apart = |d: f32| {
+            let opts = ShapeCastOptions {
+                max_time_of_impact: 1.0,
+                target_distance: d,
+                ..Default::default()
+            };
+            all.iter().all(|s| {
+                let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
+                let grow = Vector::splat(d);
+                let (lo, hi) = (a.mins.min(b.mins) - grow, a.maxs.max(b.maxs) + grow);
                 let meshes = self
                     .tiles_under(lo, hi, false)
                     .into_iter()
                     .map(|m| (Pose::IDENTITY, m as &dyn Shape));
-                for (p2, other) in meshes.chain(boxes) {
-                    if let Ok(d) = distance(&s.end, s.shape.as_ref(), &p2, other) {
-                        best = best.min(d.distance);
-                    }
-                }
-            }
+                let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
+                meshes
+                    .chain(boxes)
+                    .all(|(p2, other)| matches!(s.cast(&p2, other, opts), Ok(None)))
+            })
+        };
+        let mut best = 0.0;
+        let mut d = 0.0005f32;
+        while f64::from(d) <= CLEARANCE_CAP_M + 1e-9 && apart(d) {
+            best = f64::from(d);
+            d *= 2.0;
         }
-        f64::from(best.max(0.0))
+        best
     }
 
     /// Why a hand pose collides: for each gripper shape (in [`Gripper::shapes_at`] order) that
@@ -266,8 +268,8 @@ impl Scene {
     }
 }
 
-/// Distances beyond this are not measured by [`Scene::clearance`], metres.
-pub const CLEARANCE_CAP_M: f64 = 0.05;
+/// The largest clearance [`Scene::clearance`] reports, metres.
+pub const CLEARANCE_CAP_M: f64 = 0.032;
 
 /// What a gripper shape hit (see [`Scene::explain`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

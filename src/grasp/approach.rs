@@ -34,8 +34,9 @@ pub struct Clearance {
     /// The hand pose (camera ← hand) with that approach: its origin is the TCP, between the pad
     /// centres.
     pub hand: Isometry3<f64>,
-    /// The pre-shape the collision check used, metres (`width + clearance`, at most the maximum
-    /// opening): an executor opens the hand to this before the approach.
+    /// The pre-shape the collision check used, metres (the widest chord under the pads
+    /// ([`Candidate::widest_m`]) + clearance, at most the maximum opening): an executor opens
+    /// the hand to this before the approach.
     pub opening_m: f64,
     /// The angle the approach was turned about the closing axis, degrees.
     pub turned_deg: f64,
@@ -48,8 +49,8 @@ pub struct Clearance {
     /// (`pad_half − raise`): how far the contact patch is inside the pad.
     pub pad_overlap_m: f64,
     /// The smallest distance from the open hand to the scene other than the target (depth mesh
-    /// of the neighbours and the support, container), over the straight approach, metres
-    /// (sampled at 5 poses from the pre-grasp to the grasp; see [`Scene::clearance`]).
+    /// of the neighbours and the support, container), over the straight approach, metres (a
+    /// lower bound within a factor of 2, at most 32 mm; see [`Scene::clearance`]).
     pub clearance_m: f64,
 }
 
@@ -125,7 +126,7 @@ pub fn check(
     c: &Candidate,
     opts: &CollideOptions,
 ) -> Option<Clearance> {
-    let opening = (c.width_m + opts.clearance_m).min(gripper.max_width_m);
+    let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
     let pad_half = gripper.pad_size_m[1].max(0.0) / 2.0;
     let a_m = opts.approach_m;
     let max_raise = if opts.raise && a_m > 0.0 {

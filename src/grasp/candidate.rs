@@ -111,6 +111,10 @@ pub struct Candidate {
     pub width_m: f64,
     /// The model that gave the contacts and the width.
     pub section: Section,
+    /// The widest chord the open fingers must pass around, metres: the largest width of the
+    /// profile's sections under the pads (within half the pad width along the axis), or the
+    /// width itself. The pre-shape is this plus the clearance.
+    pub widest_m: f64,
 }
 
 impl Candidate {
@@ -262,9 +266,27 @@ pub fn candidates(profile: &Profile, depth: &DepthMap, camera: &Camera) -> Vec<C
             approach,
             width_m: d,
             section: Section::Circle,
+            widest_m: d,
         });
     }
     out
+}
+
+/// Sets each circle candidate's [`Candidate::widest_m`] to the largest width among the circle
+/// candidates within `half_pad_m` of it along the axis (the sections the pads' footprint covers).
+pub fn widen_under_pads(cands: &mut [Candidate], half_pad_m: f64) {
+    let circ: Vec<(f64, f64)> = cands
+        .iter()
+        .filter(|c| c.section == Section::Circle)
+        .map(|c| (c.axis_position_m, c.width_m))
+        .collect();
+    for c in cands.iter_mut().filter(|c| c.section == Section::Circle) {
+        c.widest_m = circ
+            .iter()
+            .filter(|(a, _)| (a - c.axis_position_m).abs() <= half_pad_m + 1e-9)
+            .map(|(_, w)| *w)
+            .fold(c.width_m, f64::max);
+    }
 }
 
 /// Closing directions tried by [`surface_candidates`], evenly spread over 180°.
@@ -384,6 +406,7 @@ pub fn surface_candidates(
             approach: v,
             width_m: width,
             section: Section::Surface,
+            widest_m: width,
         });
     }
     out

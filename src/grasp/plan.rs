@@ -34,8 +34,8 @@ use image::GrayImage;
 use serde::Serialize;
 
 use super::approach::{Clearance, check};
-use super::candidate::{Candidate, Section, candidates, surface_candidates};
-use super::score::{Ranker, Rejected, ScoreOptions, Scored, score, select};
+use super::candidate::{Candidate, Section, candidates, surface_candidates, widen_under_pads};
+use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use crate::camera::Camera;
 use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
 use crate::container::ContainerBox;
@@ -102,6 +102,12 @@ pub struct Plan {
     pub collisions: Vec<Collided>,
 }
 
+/// The least the pre-shape must exceed the widest chord under the pads, metres (default
+/// clearance 10 mm, clamped to the maximum opening down to this): 2 mm per side, a D415's edge
+/// error at 0.7 m. A cup measured 78.5 mm across, pre-shaped to the Franka's 80 mm, touched it
+/// in the hold test before closing.
+pub const MIN_OPENING_MARGIN_M: f64 = 0.004;
+
 /// How many collided candidates [`Plan::collisions`] explains (each costs a full sweep query).
 pub const MAX_EXPLAINED: usize = 12;
 
@@ -161,7 +167,7 @@ pub struct GraspJson {
     /// The model that gave the contacts and width: `"circle"`, `"surface"` or `"box"`.
     pub section: Section,
     /// The smallest distance from the open hand to the scene other than the target over the
-    /// approach, metres (capped at 0.05).
+    /// approach, metres (a lower bound within a factor of 2: 0, 0.5, 1, 2, … 32 mm).
     pub clearance_m: f64,
     /// Hand orientation (camera ← hand), `[x, y, z, w]`.
     pub quat_xyzw: [f64; 4],
@@ -252,6 +258,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     } = *input;
     let t0 = Instant::now();
     let mut cands = candidates(profile, depth, camera);
+    widen_under_pads(&mut cands, gripper.pad_size_m[0] / 2.0);
     if opts.score.ranker == Ranker::Girth
         && let Some(mask) = input.target
     {
@@ -262,7 +269,17 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             gripper.pad_size_m[0],
         ));
     }
-    let scoring = score(&cands, profile, gripper, &opts.score);
+    let mut scoring = score(&cands, profile, gripper, &opts.score);
+    // The open fingers must clear the widest chord under the pads by at least the depth
+    // camera's edge error on each side (MIN_OPENING_MARGIN_M): a grasp whose pre-shape would need
+    // more than the maximum opening is too wide.
+    let fits = |s: &Scored| {
+        let c = &s.candidate;
+        c.widest_m.max(c.width_m) + MIN_OPENING_MARGIN_M <= gripper.max_width_m + 1e-12
+    };
+    let before = scoring.ranked.len();
+    scoring.ranked.retain(fits);
+    scoring.rejected.too_wide += before - scoring.ranked.len();
     let t1 = Instant::now();
     let (kept, refused) = select(
         &scoring.ranked,
@@ -281,20 +298,38 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         .take(MAX_EXPLAINED)
         .map(|&i| explain_collision(scene, gripper, &scoring.ranked[i], &opts.collide))
         .collect();
-    let grasps = kept
+    let pad_half = gripper.pad_size_m[1].max(1e-9) / 2.0;
+    let mut grasps: Vec<Grasp> = kept
         .into_iter()
-        .enumerate()
-        .map(|(r, (i, clearance))| {
-            // The grasp as held (rolled, raised): its contacts, width and normals.
+        .map(|(i, clearance)| {
+            // The grasp as held (rolled, raised): its contacts, width and normals, and the
+            // terms only the placed hand knows.
             let mut scored = scoring.ranked[i].clone();
             scored.candidate = clearance.candidate;
+            if opts.score.ranker == Ranker::Girth {
+                let t = &mut scored.terms;
+                t.pad_overlap = (clearance.pad_overlap_m / pad_half).clamp(0.0, 1.0);
+                t.clearance = (clearance.clearance_m / 0.01).clamp(0.0, 1.0);
+                t.tilt = clearance.approach.angle(&clearance.candidate.view)
+                    / std::f64::consts::FRAC_PI_2;
+                scored.score = hold_probability(t, &opts.score.hold_weights);
+            }
             Grasp {
-                rank: r + 1,
+                rank: 0,
                 scored,
                 clearance,
             }
         })
         .collect();
+    if opts.score.ranker == Ranker::Girth {
+        grasps.sort_by(|a, b| b.scored.score.total_cmp(&a.scored.score));
+        let before = grasps.len();
+        grasps.retain(|g| g.scored.score >= opts.score.min_score);
+        rejected.low_score = before - grasps.len();
+    }
+    for (r, g) in grasps.iter_mut().enumerate() {
+        g.rank = r + 1;
+    }
     let plan = Plan {
         candidates: cands,
         ranked: scoring.ranked,
@@ -318,7 +353,7 @@ fn explain_collision(
     opts: &CollideOptions,
 ) -> Collided {
     let c = &s.candidate;
-    let opening = (c.width_m + opts.clearance_m).min(gripper.max_width_m);
+    let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
     let hand = c.hand_pose(&c.approach);
     let n_palm = gripper.palm.len();
     let n_finger = gripper.fingers[0].shapes.len();
@@ -367,6 +402,15 @@ impl PlanOptions {
         }
         if let Some(w) = s.weights.iter().find(|w| !w.is_finite()) {
             return bad("weights", *w, "must be finite");
+        }
+        if let Some(w) = s.hold_weights.iter().find(|w| !w.is_finite()) {
+            return bad("hold_weights", *w, "must be finite");
+        }
+        if !(s.density_kg_m3.is_finite() && s.density_kg_m3 > 0.0) {
+            return bad("density_kg_m3", s.density_kg_m3, "must be finite and > 0");
+        }
+        if !(s.min_score.is_finite() && (0.0..=1.0).contains(&s.min_score)) {
+            return bad("min_score", s.min_score, "must be within [0, 1]");
         }
         if let Some(d) = s.min_separation_m.filter(|d| !(d.is_finite() && *d >= 0.0)) {
             return bad("min_separation_m", d, "must be finite and ≥ 0");

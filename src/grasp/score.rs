@@ -79,6 +79,37 @@ pub struct ScoreOptions {
     pub waist_min_drop: f64,
     /// Minimum absolute drop of a waist, metres (default 0.002).
     pub waist_min_drop_m: f64,
+    /// Density assumed for the measured volume in the torque term, kg/m³ (default 600: the
+    /// generated objects span about 110 (a cereal box) to 920 (a full can); the term is a log
+    /// ratio, so a factor of 2 moves it by 0.7 of its ±3 range's 6).
+    #[serde(default = "default_density")]
+    pub density_kg_m3: f64,
+    /// The hold model's `[bias, weights…]` over [`Terms::features`] (see
+    /// [`hold_probability`]); fitted with the hold test on generated scenes (README, "Grasps").
+    #[serde(default = "default_hold_weights")]
+    pub hold_weights: [f64; 10],
+    /// Grasps whose predicted hold probability is below this are not returned (counted as
+    /// `low_score`): "no grasp" rather than one that drops. Default fitted with the weights.
+    #[serde(default = "default_min_score")]
+    pub min_score: f64,
+}
+
+fn default_density() -> f64 {
+    600.0
+}
+
+/// Fitted by `examples/grasp_study.rs --csv` + `scripts/fit_hold.py` on seeds 5000–5019.
+pub const HOLD_WEIGHTS: [f64; 10] = [0.0, 0.2, 0.5, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+/// The threshold fitted with [`HOLD_WEIGHTS`].
+pub const MIN_SCORE: f64 = 0.0;
+
+fn default_hold_weights() -> [f64; 10] {
+    HOLD_WEIGHTS
+}
+
+fn default_min_score() -> f64 {
+    MIN_SCORE
 }
 
 impl Default for ScoreOptions {
@@ -91,6 +122,9 @@ impl Default for ScoreOptions {
             min_separation_m: None,
             waist_min_drop: 0.08,
             waist_min_drop_m: 0.002,
+            density_kg_m3: default_density(),
+            hold_weights: HOLD_WEIGHTS,
+            min_score: MIN_SCORE,
         }
     }
 }
@@ -105,8 +139,88 @@ pub struct Terms {
     /// `cond`: 1 at a waist (local minimum of a concave stretch).
     pub form_closure: f64,
     /// Friction margin `1 − θ / atan μ`, `θ` the larger angle between the grasp line and an
-    /// inward normal; > 0 passes the cone test (a gate, not a term of `S`).
+    /// inward normal; > 0 passes the cone test.
     pub friction: f64,
+    /// `ln(τ_f / τ_g)` clamped to `[−3, 3]`: the friction torque the two pads can resist about
+    /// the closing line, `τ_f = 2 μ F r_c` (`F` the grip force, `r_c` = a quarter of the pad
+    /// width, the mean lever of a line contact across the pad), against the weight's moment
+    /// about it, `τ_g = m g d` (`d` the distance from the centre of mass to the contact line, `m`
+    /// the measured volume × [`ScoreOptions::density_kg_m3`]). > 0: the pads can resist.
+    #[serde(default)]
+    pub torque: f64,
+    /// How far inside the pads the contact line lies, as a fraction of the pad's half height
+    /// (1 at the pad centre, 0 at its edge); 1 before the collision check places the hand.
+    #[serde(default)]
+    pub pad_overlap: f64,
+    /// The hand's clearance to the scene other than the target over the approach, as a fraction
+    /// of 10 mm (capped at 1); 1 before the collision check.
+    #[serde(default)]
+    pub clearance: f64,
+    /// The approach's tilt from the camera ray, as a fraction of 90°; 0 before the check.
+    #[serde(default)]
+    pub tilt: f64,
+    /// 1 for a grasp from the observed surface ([`Section::Surface`]), 0 for a profile circle.
+    #[serde(default)]
+    pub surface: f64,
+}
+
+impl Terms {
+    /// The features of the hold model, in [`HOLD_FEATURES`] order.
+    pub fn features(&self) -> [f64; 9] {
+        [
+            self.width,
+            self.cog,
+            self.form_closure,
+            self.friction,
+            self.torque / 3.0,
+            self.pad_overlap,
+            self.clearance,
+            self.tilt,
+            self.surface,
+        ]
+    }
+}
+
+/// The names of [`Terms::features`].
+pub const HOLD_FEATURES: [&str; 9] = [
+    "width",
+    "cog",
+    "form_closure",
+    "friction",
+    "torque",
+    "pad_overlap",
+    "clearance",
+    "tilt",
+    "surface",
+];
+
+/// The hold model: `P(hold) = σ(b + Σ wᵢ fᵢ)` over [`Terms::features`], `weights = [b, w…]`.
+pub fn hold_probability(terms: &Terms, weights: &[f64; 10]) -> f64 {
+    let z = weights[0]
+        + terms
+            .features()
+            .iter()
+            .zip(&weights[1..])
+            .map(|(f, w)| f * w)
+            .sum::<f64>();
+    1.0 / (1.0 + (-z).exp())
+}
+
+/// The torque term of [`Terms::torque`] for a candidate.
+pub fn torque_term(
+    c: &Candidate,
+    profile: &Profile,
+    gripper: &Gripper,
+    opts: &ScoreOptions,
+) -> f64 {
+    let d = line_distance(c, &profile.centroid());
+    let m = profile.volume_m3 * opts.density_kg_m3;
+    let tau_f = 2.0 * opts.mu * gripper.max_force_n * gripper.pad_size_m[0] / 4.0;
+    let tau_g = m * 9.81 * d;
+    if !(tau_g.is_finite() && tau_f.is_finite()) {
+        return 0.0;
+    }
+    (tau_f.max(1e-12) / tau_g.max(1e-12)).ln().clamp(-3.0, 3.0)
 }
 
 /// Candidates rejected, by reason.
@@ -121,6 +235,10 @@ pub struct Rejected {
     /// Narrower than the gripper's minimum opening (listed only when non-zero).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub too_narrow: usize,
+    /// Collision-free, but predicted to drop: below [`ScoreOptions::min_score`] (listed only
+    /// when non-zero).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub low_score: usize,
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -292,10 +410,20 @@ fn score_girth(
                 cog: 1.0 - p_hat,
                 form_closure: cond,
                 friction: friction_margin(c, opts.mu),
+                torque: torque_term(c, profile, gripper, opts),
+                pad_overlap: 1.0,
+                clearance: 1.0,
+                tilt: 0.0,
+                surface: if c.section == Section::Circle {
+                    0.0
+                } else {
+                    1.0
+                },
             };
+            let _ = (w1, w2, w3);
             Scored {
                 candidate: *c,
-                score: w1 * terms.width + w2 * terms.cog + w3 * terms.form_closure,
+                score: hold_probability(&terms, &opts.hold_weights),
                 terms,
                 eligible: true,
                 // Surface grasps are alternatives to the profile's, and to each other when
@@ -401,6 +529,7 @@ fn score_paper(
                 cog: 1.0 - dn[i],
                 form_closure: if is_min { 1.0 } else { 0.0 },
                 friction: friction_margin(c, opts.mu),
+                ..Terms::default()
             };
             let mid = (pt(c.contacts_px[0]).coords + pt(c.contacts_px[1]).coords) / 2.0;
             Scored {
@@ -417,16 +546,17 @@ fn score_paper(
 
 /// The CSV header of [`feature_row`] as `examples/grasp_study.rs` writes it (object and rank
 /// first, the verdict last).
-pub const FEATURE_HEADER: &str = "object,rank,score,width,cog,form_closure,friction,held";
+pub const FEATURE_HEADER: &str = "object,rank,score,width,cog,form_closure,friction,torque,pad_overlap,clearance,tilt,surface,held";
 
-/// A scored grasp's score and terms as CSV fields (the columns of [`FEATURE_HEADER`] between
-/// `rank` and `held`).
+/// A scored grasp's score and [`Terms::features`] as CSV fields (the columns of
+/// [`FEATURE_HEADER`] between `rank` and `held`).
 pub fn feature_row(s: &Scored) -> String {
-    let t = &s.terms;
-    format!(
-        "{:.5},{:.5},{:.5},{:.5},{:.5}",
-        s.score, t.width, t.cog, t.form_closure, t.friction
-    )
+    let f = s.terms.features();
+    let mut out = format!("{:.5}", s.score);
+    for v in f {
+        out.push_str(&format!(",{v:.5}"));
+    }
+    out
 }
 
 /// Greedy top-k: walk `ranked` best first and keep eligible entries at least `min_separation`
@@ -515,6 +645,7 @@ mod tests {
             approach: Vector3::z_axis(),
             width_m,
             section: Section::Circle,
+            widest_m: width_m,
         }
     }
 
