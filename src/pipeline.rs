@@ -17,8 +17,7 @@ use serde::Serialize;
 use crate::camera::Camera;
 use crate::collide::CollideError;
 use crate::container::{ContainerBox, container_from_truth};
-use crate::grasp::plan::{GraspJson, Plan, PlanInput, PlanOptions, plan_timed};
-use crate::grasp::score::Rejected;
+use crate::grasp::plan::{GraspJson, Plan, PlanInput, PlanOptions, RejectedJson, plan_timed};
 use crate::gripper::Gripper;
 use crate::io::{DepthMap, IoError, Mask};
 use crate::measure::mask::bounding_box;
@@ -216,8 +215,8 @@ pub struct GraspReportJson {
     pub object: ObjectJson,
     /// The kept grasps, best first.
     pub grasps: Vec<GraspJson>,
-    /// Rejections by reason.
-    pub rejected: Rejected,
+    /// Rejections by reason, and the collided candidates with what they hit.
+    pub rejected: RejectedJson,
     /// Why there is no grasp (only when `grasps` is empty): every candidate rejected (see
     /// `rejected`), or no candidate at all and why.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -233,7 +232,7 @@ impl GraspReport {
             return None;
         }
         let r = self.plan.rejected;
-        let rejected = r.too_wide + r.friction + r.collision + r.too_narrow;
+        let rejected = r.too_wide + r.friction + r.collision + r.too_narrow + r.low_score;
         let (n, valid) = (self.profile.segments.len(), self.profile.diameters_m.len());
         Some(if self.plan.candidates.is_empty() {
             format!(
@@ -243,12 +242,14 @@ impl GraspReport {
         } else if rejected > 0 {
             format!(
                 "all {} candidates were rejected: {} too wide, {} too narrow, {} outside the \
-                 friction cone, {} without a collision-free approach",
+                 friction cone, {} without a collision-free approach, {} predicted to drop (score \
+                 below the minimum)",
                 self.plan.candidates.len(),
                 r.too_wide,
                 r.too_narrow,
                 r.friction,
-                r.collision
+                r.collision,
+                r.low_score
             )
         } else {
             format!(

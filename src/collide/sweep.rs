@@ -108,10 +108,17 @@ impl Scene {
     /// use; every tile when `all`), then the container's boxes.
     fn obstacles(&self, s: &ShapeSweep, all: bool) -> Vec<(Obstacle, Pose, &dyn Shape)> {
         let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
-        let meshes = self.tiles_under(a.mins.min(b.mins), a.maxs.max(b.maxs), all);
-        meshes
+        let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
+        let meshes = self.tiles_under(lo, hi, all);
+        // The target's surface first: it is nearest the grasp, so it decides most often.
+        self.target_tiles_under(lo, hi)
             .into_iter()
-            .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape))
+            .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape))
+            .chain(
+                meshes
+                    .into_iter()
+                    .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape)),
+            )
             .chain(
                 self.boxes
                     .iter()
@@ -182,6 +189,48 @@ impl Scene {
         first
     }
 
+    /// A lower bound on the smallest distance from the gripper opened to `opening_m` to the
+    /// scene other than the target (the depth mesh and the container's boxes) over the straight
+    /// approach from `approach_m` back to `hand`, metres: the largest of 0.5, 1, 2, … 32 mm
+    /// ([`CLEARANCE_CAP_M`]) by which every shape's sweep stays apart (parry's shape cast with
+    /// that target distance), 0 when none. Within a factor of 2 of the true distance.
+    pub fn clearance(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> f64 {
+        let all = sweeps(gripper, hand, opening_m, approach_m);
+        let apart = |d: f32| {
+            let opts = ShapeCastOptions {
+                max_time_of_impact: 1.0,
+                target_distance: d,
+                ..Default::default()
+            };
+            all.iter().all(|s| {
+                let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
+                let grow = Vector::splat(d);
+                let (lo, hi) = (a.mins.min(b.mins) - grow, a.maxs.max(b.maxs) + grow);
+                let meshes = self
+                    .tiles_under(lo, hi, false)
+                    .into_iter()
+                    .map(|m| (Pose::IDENTITY, m as &dyn Shape));
+                let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
+                meshes
+                    .chain(boxes)
+                    .all(|(p2, other)| matches!(s.cast(&p2, other, opts), Ok(None)))
+            })
+        };
+        let mut best = 0.0;
+        let mut d = 0.0005f32;
+        while f64::from(d) <= CLEARANCE_CAP_M + 1e-9 && apart(d) {
+            best = f64::from(d);
+            d *= 2.0;
+        }
+        best
+    }
+
     /// Why a hand pose collides: for each gripper shape (in [`Gripper::shapes_at`] order) that
     /// touches the scene on the straight approach from `approach_m` back, the first contact
     /// along the sweep. Diagnostics only (every obstacle is queried, nothing stops early).
@@ -219,10 +268,15 @@ impl Scene {
     }
 }
 
+/// The largest clearance [`Scene::clearance`] reports, metres.
+pub const CLEARANCE_CAP_M: f64 = 0.032;
+
 /// What a gripper shape hit (see [`Scene::explain`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Obstacle {
-    /// The depth mesh.
+    /// The target's own visible surface.
+    Target,
+    /// The depth mesh (neighbours, support).
     Mesh,
     /// Container box `i`.
     Box(usize),
