@@ -4,6 +4,7 @@
 //! cargo run --release --example hold_study -- pivot   # cylinders pivoting between flat pads
 //! cargo run --release --example hold_study -- light   # a 20 g marker in fast fingers
 //! cargo run --release --example hold_study -- weld    # a welded hand whose mass is off the weld
+//! cargo run --release --example hold_study -- pen 300 2000   # peak penetration against contact stiffness
 //! ```
 
 use std::path::PathBuf;
@@ -240,11 +241,100 @@ fn weld() {
     }
 }
 
+/// Peak penetration over a set of trials at each dynamic contact stiffness (Hz): the sample's
+/// spray can (box_3, id 3, between its neighbours) grasped across at rolls 0–40° about its axis,
+/// and the lone Ø60 mm and Ø15 mm cylinders at offsets along their axis.
+fn pen(configs: Vec<String>) {
+    let g = gripper("franka_hand.urdf");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("datasets/clubs-style/sample/box_scenes/box_3/realsense_d415");
+    let truth = girth::io::clubs::load_truth(&dir.join("truth/1534055357_truth.json")).unwrap();
+    let container = girth::container::container_from_truth(&truth);
+    let o = truth.objects.iter().find(|o| o.id == 3).unwrap();
+    let can = Object::from_truth(o, &dir).unwrap();
+    let env = Environment::from_truth(&truth, &dir, 3, &container).unwrap();
+    let a = Vector3::from(o.axis_cam.unwrap());
+    let down = env.gravity_cam.into_inner();
+    let y = a.cross(&down).normalize();
+    let x = y.cross(&down);
+    let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+        nalgebra::Matrix3::from_columns(&[x, y, down]),
+    ));
+    let mut trials: Vec<(String, GraspPose, Object, Environment)> = Vec::new();
+    for roll in (0..=40).step_by(5) {
+        let r = UnitQuaternion::from_axis_angle(
+            &nalgebra::Unit::new_normalize(a),
+            f64::from(roll).to_radians(),
+        );
+        let grasp = GraspPose {
+            hand_cam: Isometry3::from_parts(Translation3::from(can.com_cam().coords), r * rot),
+            opening_m: o.diameter_profile.as_ref().unwrap().max_diameter_m() + 0.01,
+        };
+        trials.push((format!("can roll {roll}"), grasp, can.clone(), env.clone()));
+    }
+    for (d, raise) in [(0.06, 0.0), (0.015, 0.0025)] {
+        for off in [-0.02, 0.0, 0.01, 0.03] {
+            let grasp = GraspPose {
+                hand_cam: Isometry3::translation(off, 0.0, TABLE_Z - d / 2.0 - raise),
+                opening_m: d + 0.01,
+            };
+            let m = if d > 0.03 { 0.4 } else { 0.02 };
+            trials.push((
+                format!("cyl {d} off {off}"),
+                grasp,
+                cylinder(d, 0.15, m, 0.0),
+                table(),
+            ));
+        }
+    }
+    for c in configs {
+        // HZ[:STEPS_PER_S[:SUBSTEPS]]
+        let v: Vec<f64> = c.split(':').map(|x| x.parse().unwrap()).collect();
+        let mut p = HoldParams {
+            contact_hz: v[0],
+            ..Default::default()
+        };
+        if let Some(r) = v.get(1) {
+            p.dt_s = 1.0 / r;
+        }
+        if let Some(n) = v.get(2) {
+            p.substeps = *n as usize;
+        }
+        if let Some(m) = v.get(3) {
+            p.hand_mass_kg = Some(*m);
+        }
+        let h = &c;
+        let t0 = std::time::Instant::now();
+        let mut pens = Vec::new();
+        let mut line = String::new();
+        for (name, grasp, obj, env) in &trials {
+            let r = sim::hold(grasp, &g, obj, env, &p).unwrap();
+            if r.stage != sim::Stage::Collision && r.stage != sim::Stage::Approach {
+                pens.push(r.penetration_max_m * 1e3);
+                line += &format!(
+                    " [{name}: {} {:.2} mm]",
+                    r.stage.name(),
+                    r.penetration_max_m * 1e3
+                );
+            }
+        }
+        pens.sort_by(f64::total_cmp);
+        println!(
+            "contact {h}: {} trials in {:.1} s, penetration median {:.2} mm, max {:.2} mm;{line}",
+            pens.len(),
+            t0.elapsed().as_secs_f64(),
+            pens[pens.len() / 2],
+            pens.last().unwrap()
+        );
+    }
+}
+
 fn main() {
     match std::env::args().nth(1).as_deref() {
         Some("pivot") => pivot(),
         Some("light") => light(),
         Some("weld") => weld(),
-        _ => eprintln!("usage: hold_study pivot|light|weld"),
+        Some("pen") => pen(std::env::args().skip(2).collect()),
+        _ => eprintln!("usage: hold_study pivot|light|weld|pen HZ..."),
     }
 }

@@ -398,8 +398,12 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
     // Rolled 20° about the can's axis, away from the tea box, the hand is free and holds it:
     // 70 N a pad against 3.8 N of weight, the grasp line through the centre of mass (measured:
     // 0.9 mm of slip, well inside the 2 cm of the success test).
-    // KNOWN, being fixed: a finger sinks 2.02 mm into the can at 0.377 s, while closing (the
-    // issue's bound is 2 mm); until the closing impact is understood this trial is held to 2.5 mm.
+    // KNOWN, not fixed: the +y pad's edge sinks 2.02 mm into the can at 0.377 s, while closing
+    // (the bound is 2 mm), so this trial alone is held to 2.5 mm. The depth is real, not
+    // a query artefact: an f64 separating-axis test over the pad and the can's hull gives the same
+    // 2.03 mm. It is chaotic in the setup (`cargo run --release --example hold_study -- pen …`):
+    // over 12 trials the peak is 2.02 mm at the defaults, 1.4–3.1 mm at stiffer contacts, finer
+    // steps, more substeps, a heavier hand or a shorter prediction distance, none under 2 mm.
     let r = checked_within(
         sim::hold(&grasp_rolled(20.0), &g, &obj, &env, &HoldParams::default()).unwrap(),
         "spray can, rolled 20°",
