@@ -55,6 +55,9 @@ pub enum PipelineError {
     /// Planning failed.
     #[error("planning grasps")]
     Plan(#[from] CollideError),
+    /// The hold simulation could not be set up or run.
+    #[error("simulating the hold")]
+    Sim(#[from] crate::sim::SimError),
 }
 
 /// A named object mask (a dataset label).
@@ -359,6 +362,239 @@ pub fn grasp(
         plan,
         timings_ms,
     })
+}
+
+/// A generated scene's ground truth, for [`validate_plan`]: the truth and the sensor folder its
+/// paths are relative to (`<scene>/<sensor>`).
+#[derive(Debug, Clone, Copy)]
+pub struct SimTruth<'a> {
+    /// The frame's truth.
+    pub truth: &'a crate::io::truth::Truth,
+    /// The folder its paths (meshes, collision parts) are relative to.
+    pub sensor_dir: &'a std::path::Path,
+}
+
+/// Options of [`validate_plan`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidateOptions {
+    /// The hold protocol and physics setup.
+    pub hold: crate::sim::HoldParams,
+    /// Density of the solid of revolution on a real frame, kg/m³ (default 600).
+    pub density_kg_m3: f64,
+}
+
+impl Default for ValidateOptions {
+    fn default() -> Self {
+        Self {
+            hold: crate::sim::HoldParams::default(),
+            density_kg_m3: 600.0,
+        }
+    }
+}
+
+/// The hold test of a plan's grasps: one result per grasp, in the plan's order.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    /// One result per grasp of the plan, in its order.
+    pub holds: Vec<crate::sim::HoldResult>,
+    /// What the grasped object was simulated as (`"object 3 (spray_can_3), collision parts"`,
+    /// `"measured profile"`).
+    pub object_source: String,
+    /// What had to be assumed building the scene (hulls, gravity from the depth map, …).
+    pub warnings: Vec<String>,
+    /// Wall-clock time of building the scene and every trial, milliseconds.
+    pub wall_ms: f64,
+}
+
+/// The grasped object and its surroundings for the hold test of one frame.
+///
+/// With `truth` (a generated scene): the target is the truth object whose label covers most of
+/// the target mask (the frame's labels are the truth's), simulated from its truth geometry
+/// ([`crate::sim::Object::from_truth`]); every other object from the truth (fixed, or dynamic with
+/// [`crate::sim::Clutter::Dynamic`]), the container from the truth, gravity from the truth.
+/// Without (a real frame): the solid of revolution of the measured profile at
+/// `density_kg_m3` ([`crate::sim::Object::from_profile`]), the observed depth surface around it
+/// (the collision scene's mesh, the target cut out) and the container as fixed colliders, and
+/// gravity against the depth map's support plane ([`crate::sim::support::gravity_from_depth`]).
+pub fn sim_scene(
+    frame: &FrameInput,
+    truth: Option<SimTruth>,
+    report: &GraspReport,
+    gripper: &Gripper,
+    opts: &ValidateOptions,
+) -> Result<(crate::sim::Object, crate::sim::Environment, Vec<String>), PipelineError> {
+    use crate::sim::{Environment, Object, SimError};
+    let mut warnings = Vec::new();
+    if let Some(SimTruth { truth, sensor_dir }) = truth {
+        // The label the target mask lies on most.
+        let overlap = |m: &Mask| {
+            m.pixels()
+                .zip(report.mask.pixels())
+                .filter(|(a, b)| a.0[0] > 0 && b.0[0] > 0)
+                .count()
+        };
+        let best = frame
+            .labels
+            .iter()
+            .filter(|l| l.mask.dimensions() == report.mask.dimensions())
+            .map(|l| (overlap(&l.mask), l))
+            .filter(|(n, _)| *n > 0)
+            .max_by_key(|(n, _)| *n);
+        let target = best
+            .and_then(|(_, l)| truth.objects.iter().find(|o| o.label == l.name))
+            .ok_or_else(|| SimError::BadObject {
+                why: "the target mask lies on no labelled object of the truth".into(),
+            })?;
+        let object = Object::from_truth(target, sensor_dir)?;
+        let env = Environment::from_truth(truth, sensor_dir, target.id, &frame.container)?;
+        return Ok((object, env, warnings));
+    }
+    let object = Object::from_profile(&report.profile, opts.density_kg_m3)?;
+    let support = crate::sim::support::gravity_from_depth(
+        &frame.depth,
+        &frame.camera,
+        &crate::sim::support::SupportOptions::default(),
+    )?;
+    let mut env = Environment::new(support.gravity_cam.into_inner())?;
+    env.container = frame.container.clone();
+    let scene = crate::collide::Scene::from_depth(
+        &frame.depth,
+        &frame.camera,
+        &report.profile,
+        gripper,
+        Some(&report.mask),
+        &frame.container,
+        &crate::collide::SceneOptions::default(),
+        &crate::collide::CollideOptions::default(),
+    )?;
+    // Everything the hand can reach: the object's centre ± the hand's radius, the pre-grasp,
+    // the lift and the shake.
+    let p = &opts.hold;
+    let reach = crate::collide::gripper_radius_m(gripper)
+        + p.pregrasp_m
+        + p.lift_m
+        + p.shake_m
+        + report.profile.length_m;
+    let c = report.profile.centroid_m;
+    env.surface = scene.meshes_in_box(
+        [c[0] - reach, c[1] - reach, (c[2] - reach).max(1e-3)],
+        [c[0] + reach, c[1] + reach, c[2] + reach],
+    );
+    warnings.push(format!(
+        "real frame: the object is the solid of revolution of the measured profile at {} kg/m³ ({:.3} kg), gravity {:.2}° from the camera axis (the depth map's support plane)",
+        opts.density_kg_m3,
+        object.mass_kg,
+        support.gravity_cam.angle(&nalgebra::Vector3::z()).to_degrees()
+    ));
+    Ok((object, env, warnings))
+}
+
+/// Runs the hold test ([`crate::sim::hold`]) on every grasp of `report`'s plan, in its order,
+/// on the object and surroundings [`sim_scene`] builds for the frame (`truth` for a generated
+/// scene, `None` for a real frame). Deterministic: the same inputs give the same results, bit
+/// for bit, apart from the wall-clock times.
+///
+/// ```no_run
+/// # use girth::pipeline::*;
+/// # fn f(frame: &FrameInput, report: &GraspReport, hand: &girth::gripper::Gripper) -> Result<(), PipelineError> {
+/// let v = validate_plan(frame, None, report, hand, &ValidateOptions::default())?;
+/// println!("top-1 held: {}", v.holds.first().is_some_and(|h| h.success));
+/// # Ok(()) }
+/// ```
+pub fn validate_plan(
+    frame: &FrameInput,
+    truth: Option<SimTruth>,
+    report: &GraspReport,
+    gripper: &Gripper,
+    opts: &ValidateOptions,
+) -> Result<Validation, PipelineError> {
+    let t0 = Instant::now();
+    let (object, env, warnings) = sim_scene(frame, truth, report, gripper, opts)?;
+    let mut holds = Vec::with_capacity(report.plan.grasps.len());
+    for g in &report.plan.grasps {
+        let pose = crate::sim::GraspPose::from_planned(g);
+        holds.push(crate::sim::hold(&pose, gripper, &object, &env, &opts.hold)?);
+    }
+    Ok(Validation {
+        holds,
+        object_source: object.source.clone(),
+        warnings,
+        wall_ms: t0.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// Reorders the plan's grasps (and `v`'s results with them) so that those that held come first,
+/// each group in its planned order, and renumbers their ranks from 1.
+pub fn rank_held_first(report: &mut GraspReport, v: &mut Validation) {
+    let n = report.plan.grasps.len().min(v.holds.len());
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| !v.holds[i].success);
+    let grasps = std::mem::take(&mut report.plan.grasps);
+    let holds = std::mem::take(&mut v.holds);
+    let mut grasps: Vec<Option<_>> = grasps.into_iter().map(Some).collect();
+    let mut holds: Vec<Option<_>> = holds.into_iter().map(Some).collect();
+    for (r, i) in order.into_iter().enumerate() {
+        let mut g = grasps[i].take().expect("each index once");
+        g.rank = r + 1;
+        report.plan.grasps.push(g);
+        v.holds.push(holds[i].take().expect("each index once"));
+    }
+}
+
+/// A hold result as `girth grasp --validate` writes it in each grasp's `"hold"`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HoldJson {
+    /// Held to the end of the protocol.
+    pub success: bool,
+    /// Where the trial ended (`collision`, `approach`, `no_contact`, `dropped_lift`,
+    /// `dropped_tug`, `dropped_shake`, `ok`).
+    pub stage: crate::sim::Stage,
+    /// Largest slip of the object relative to the hand, metres.
+    pub slip_m: f64,
+    /// How far the object moved while the fingers closed, metres.
+    pub object_motion_close_m: f64,
+    /// Deepest interpenetration over the trial, metres.
+    pub penetration_max_m: f64,
+    /// Wall-clock time of the trial, milliseconds.
+    pub wall_ms: f64,
+}
+
+impl From<&crate::sim::HoldResult> for HoldJson {
+    fn from(r: &crate::sim::HoldResult) -> Self {
+        Self {
+            success: r.success,
+            stage: r.stage,
+            slip_m: r.slip_m,
+            object_motion_close_m: r.object_motion_close_m,
+            penetration_max_m: r.penetration_max_m,
+            wall_ms: r.wall_ms,
+        }
+    }
+}
+
+impl GraspReport {
+    /// [`GraspReport::json`] as a JSON value, with `"hold"` added to every grasp and
+    /// `timings_ms.validate` when `v` is given (the grasps in `report`'s order: call
+    /// [`rank_held_first`] first to rank held grasps first).
+    pub fn json_value(&self, v: Option<&Validation>) -> serde_json::Value {
+        let mut doc = serde_json::to_value(self.json()).expect("plain data serialises");
+        if let Some(v) = v {
+            if let Some(gs) = doc.get_mut("grasps").and_then(|g| g.as_array_mut()) {
+                for (g, h) in gs.iter_mut().zip(&v.holds) {
+                    if let Some(o) = g.as_object_mut() {
+                        o.insert(
+                            "hold".into(),
+                            serde_json::to_value(HoldJson::from(h)).expect("plain data"),
+                        );
+                    }
+                }
+            }
+            if let Some(t) = doc.get_mut("timings_ms").and_then(|t| t.as_object_mut()) {
+                t.insert("validate".into(), serde_json::json!(v.wall_ms));
+            }
+        }
+        doc
+    }
 }
 
 #[cfg(test)]

@@ -15,7 +15,10 @@ use girth::io::clubs::{CalibrationSource, load_frame};
 use girth::io::ply::{PlyCloud, PlyFormat, encode_ply, scene_points};
 use girth::io::{load_depth_png, load_mask_png, load_rgb};
 use girth::measure::MeasureOptions;
-use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
+use girth::pipeline::{
+    FrameInput, GraspOptions, SimTruth, Target, ValidateOptions, Validation, grasp,
+    rank_held_first, sim_scene, validate_plan,
+};
 use girth::segment::Prompts;
 
 use super::common::{
@@ -36,7 +39,7 @@ pub enum RankerArg {
 
 /// Flags of `girth grasp`.
 #[derive(Debug, Args)]
-#[command(group = clap::ArgGroup::new("target").required(true).multiple(true).args(["prompt", "bbox", "mask", "label"]))]
+#[command(group = clap::ArgGroup::new("target").multiple(true).args(["prompt", "bbox", "mask", "label"]))]
 pub struct GraspArgs {
     /// A Clubs-style sensor folder (`<scene>/<sensor>`), with --frame.
     #[arg(long, value_name = "SENSOR_DIR", requires = "frame", conflicts_with_all = ["rgb", "depth", "intrinsics", "calib"])]
@@ -64,8 +67,12 @@ pub struct GraspArgs {
     #[arg(long, value_name = "S")]
     depth_scale: Option<f64>,
     /// The gripper's URDF (a bare hand or a whole arm with the hand at its end).
-    #[arg(long, value_name = "URDF")]
-    gripper: PathBuf,
+    #[arg(
+        long,
+        value_name = "URDF",
+        required_unless_present = "validate_protocol"
+    )]
+    gripper: Option<PathBuf>,
     /// The link the hand frame is fixed to (default: found from the two fingers).
     #[arg(long, value_name = "NAME")]
     hand_link: Option<String>,
@@ -128,10 +135,91 @@ pub struct GraspArgs {
     /// Write a PLY: the scene points and the top-k gripper poses as coloured line sets.
     #[arg(long, value_name = "O.ply")]
     ply: Option<PathBuf>,
+    #[command(flatten)]
+    sim: ValidateArgs,
 }
 
-/// Loads the frame from --scene/--frame or from --rgb/--depth and a camera.
-fn load_input(a: &GraspArgs) -> anyhow::Result<FrameInput> {
+/// The hold protocol preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProtocolArg {
+    /// The issue's: close, lift, tug, shake.
+    Issue,
+    /// VGN's: close and lift, no tug, no shake.
+    Vgn,
+}
+
+/// Other objects in the hold simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ClutterArg {
+    /// Fixed colliders.
+    Fixed,
+    /// Dynamic bodies.
+    Dynamic,
+}
+
+/// The hold-simulation flags of `girth grasp`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Simulate each of the top k for hold in rapier (close, lift, tug, shake): adds "hold" to
+    /// every grasp, timings_ms.validate, marks in the overlay, and ranks held grasps first.
+    #[arg(long)]
+    validate: bool,
+    /// Print the hold protocol (every number of a trial) as JSON and exit.
+    #[arg(long)]
+    validate_protocol: bool,
+    /// Write one strip image per simulated grasp into DIR (grasp_<rank>.png), drawn from the
+    /// camera.
+    #[arg(long, value_name = "DIR", requires = "validate")]
+    sim_video: Option<PathBuf>,
+    /// The protocol preset.
+    #[arg(long, value_enum, default_value_t = ProtocolArg::Issue)]
+    protocol: ProtocolArg,
+    /// Friction coefficient finger–object in the simulation.
+    #[arg(long, default_value_t = 0.5)]
+    friction: f64,
+    /// Density of the measured solid on a real frame, kg/m³.
+    #[arg(long, default_value_t = 600.0)]
+    density: f64,
+    /// Other objects fixed or dynamic in the simulation (generated scenes).
+    #[arg(long, value_enum, default_value_t = ClutterArg::Fixed)]
+    clutter: ClutterArg,
+    /// Grip force per pad, N [default: the URDF's effort limit, or 70 N with a warning].
+    #[arg(long, value_name = "N")]
+    force: Option<f64>,
+    /// Closing speed per pad, m/s [default: the URDF's velocity limit, or 0.1 m/s with a warning].
+    #[arg(long, value_name = "M_S")]
+    finger_speed: Option<f64>,
+}
+
+impl ValidateArgs {
+    /// The hold protocol these flags give.
+    fn hold_params(&self) -> anyhow::Result<girth::sim::HoldParams> {
+        let mut p = girth::sim::HoldParams {
+            friction: self.friction,
+            grip_force_n: self.force,
+            finger_speed_m_s: self.finger_speed,
+            clutter: match self.clutter {
+                ClutterArg::Fixed => girth::sim::Clutter::Fixed,
+                ClutterArg::Dynamic => girth::sim::Clutter::Dynamic,
+            },
+            ..Default::default()
+        };
+        if self.protocol == ProtocolArg::Vgn {
+            p.tug_directions_hand.clear();
+            p.shake_s = 0.0;
+        }
+        p.validate()
+            .context("--friction, --force or --finger-speed")?;
+        if !(self.density.is_finite() && self.density > 0.0) {
+            bail!("--density {}: must be finite and > 0 kg/m³", self.density);
+        }
+        Ok(p)
+    }
+}
+
+/// Loads the frame from --scene/--frame or from --rgb/--depth and a camera, with the frame's
+/// ground truth when it has one (a generated scene).
+fn load_input(a: &GraspArgs) -> anyhow::Result<(FrameInput, Option<girth::io::truth::Truth>)> {
     if let (Some(dir), Some(ts)) = (&a.scene, &a.frame) {
         let calib = match &a.calib_dir {
             Some(d) => CalibrationSource::Dir(d.clone()),
@@ -145,7 +233,8 @@ fn load_input(a: &GraspArgs) -> anyhow::Result<FrameInput> {
                 f.paths.labels.display()
             );
         }
-        return Ok(FrameInput::from_clubs(f));
+        let truth = f.truth.clone();
+        return Ok((FrameInput::from_clubs(f), truth));
     }
     let (Some(rgb), Some(depth)) = (&a.rgb, &a.depth) else {
         bail!("give --scene DIR --frame TS, or --rgb R.png --depth D.png with a camera");
@@ -154,17 +243,31 @@ fn load_input(a: &GraspArgs) -> anyhow::Result<FrameInput> {
     let depth = load_depth_png(depth, a.depth_scale.or(calib_scale).unwrap_or(0.001))?;
     let rgb = load_rgb(rgb)?;
     let camera = camera.for_image_size(depth.width(), depth.height())?;
-    Ok(FrameInput {
-        rgb: Some(rgb),
-        depth,
-        camera,
-        labels: Vec::new(),
-        container: Vec::new(),
-    })
+    Ok((
+        FrameInput {
+            rgb: Some(rgb),
+            depth,
+            camera,
+            labels: Vec::new(),
+            container: Vec::new(),
+        },
+        None,
+    ))
 }
 
 /// Runs `girth grasp`.
 pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
+    let hold_params = a.sim.hold_params()?;
+    if a.sim.validate_protocol {
+        writeln!(std::io::stdout().lock(), "{}", json_text(&hold_params)?)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    if a.prompt.is_empty() && a.bbox.is_none() && a.mask.is_none() && a.label.is_none() {
+        bail!("give the target: --prompt, --box, --mask or --label");
+    }
+    let Some(gripper_path) = a.gripper.clone() else {
+        bail!("--gripper URDF is required");
+    };
     // Read and check everything before any work, and work before any write.
     // clap waives `requires` when the required flag conflicts with one given (--frame with --rgb,
     // --negative with --mask), so these would be ignored silently.
@@ -181,6 +284,10 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     if a.top_k == 0 {
         bail!("--top-k must be at least 1");
     }
+    if let Some(d) = &a.sim.sim_video {
+        std::fs::create_dir_all(d)
+            .with_context(|| format!("--sim-video: cannot create {}", d.display()))?;
+    }
     for p in [a.overlay.as_deref(), a.ply.as_deref()]
         .into_iter()
         .flatten()
@@ -191,7 +298,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         check_output_dir(Path::new(j))?;
     }
     let gripper = Gripper::from_urdf(
-        &a.gripper,
+        &gripper_path,
         &UrdfOptions {
             hand_link: a.hand_link.clone(),
             package_paths: search_path(
@@ -200,12 +307,12 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
             ),
         },
     )
-    .with_context(|| format!("reading gripper {}", a.gripper.display()))?;
+    .with_context(|| format!("reading gripper {}", gripper_path.display()))?;
     for w in &gripper.warnings {
         eprintln!("girth: warning: {w}");
     }
     let segmenter = if prompted { Some(a.seg.build()?) } else { None };
-    let input = load_input(&a)?;
+    let (input, truth) = load_input(&a)?;
     let target = if let Some(m) = &a.mask {
         Target::Mask(load_mask_png(m)?)
     } else if let Some(l) = &a.label {
@@ -238,20 +345,54 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         RankerArg::Girth => Ranker::Girth,
         RankerArg::Paper => Ranker::Paper,
     };
-    let report = grasp(&input, &target, &gripper, &opts)?;
+    let mut report = grasp(&input, &target, &gripper, &opts)?;
+    let validation = if a.sim.validate {
+        let vopts = ValidateOptions {
+            hold: hold_params.clone(),
+            density_kg_m3: a.sim.density,
+        };
+        let sim_truth = truth
+            .as_ref()
+            .zip(a.scene.as_deref())
+            .map(|(t, d)| SimTruth {
+                truth: t,
+                sensor_dir: d,
+            });
+        let mut v = validate_plan(&input, sim_truth, &report, &gripper, &vopts)?;
+        let mut said = std::collections::BTreeSet::new();
+        for w in v
+            .warnings
+            .iter()
+            .chain(v.holds.iter().flat_map(|h| &h.warnings))
+        {
+            if said.insert(w.clone()) {
+                eprintln!("girth: warning: {w}");
+            }
+        }
+        rank_held_first(&mut report, &mut v);
+        if let Some(dir) = &a.sim.sim_video {
+            write_sim_video(dir, &input, sim_truth, &report, &gripper, &vopts)?;
+        }
+        Some(v)
+    } else {
+        None
+    };
 
-    let json = json_text(&report.json())?;
+    let json = json_text(&report.json_value(validation.as_ref()))?;
     let background = draw::background(input.rgb.as_ref(), &report.mask);
     // Encode every output in memory, then stage them all before renaming any into place.
     let mut outputs: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(path) = &a.overlay {
-        let img = draw_plan(
+        let mut img = draw_plan(
             &background,
             Some(&report.mask),
             &report.plan,
             &input.camera,
             &gripper,
         );
+        if let Some(v) = &validation {
+            mark_holds(&mut img, &report, v, &input.camera);
+        }
         outputs.push((path, image_bytes(&img, path)?));
     }
     if let Some(path) = &a.ply {
@@ -274,6 +415,16 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     }
     if a.json.as_deref() != Some("-") {
         print_summary(&report);
+        if let Some(v) = &validation {
+            for (g, h) in report.plan.grasps.iter().zip(&v.holds) {
+                println!(
+                    "  hold #{}: {} ({})",
+                    g.rank,
+                    if h.success { "held" } else { h.stage.name() },
+                    h.detail
+                );
+            }
+        }
     }
     Ok(if report.plan.grasps.is_empty() {
         ExitCode::from(1)
@@ -319,4 +470,94 @@ fn print_summary(r: &girth::pipeline::GraspReport) {
         "rejected: {} too wide, {} friction, {} collision  ({:.1} ms)",
         r_.too_wide, r_.friction, r_.collision, r.timings_ms.total
     );
+}
+
+/// Marks each simulated grasp at its TCP's image: a green ring and tick when it held, a red
+/// cross and the stage where it ended when it did not.
+fn mark_holds(
+    img: &mut image::RgbImage,
+    report: &girth::pipeline::GraspReport,
+    v: &Validation,
+    camera: &girth::camera::Camera,
+) {
+    let green = image::Rgb([40, 220, 80]);
+    let red = image::Rgb([240, 40, 40]);
+    let r = (img.height() as f64 / 60.0).clamp(6.0, 16.0);
+    for (g, h) in report.plan.grasps.iter().zip(&v.holds) {
+        let t = g.clearance.hand.translation.vector;
+        let Some(c) = camera.project(&nalgebra::Point3::from(t)) else {
+            continue;
+        };
+        let (x, y) = (c.x, c.y);
+        if h.success {
+            let ring: Vec<[f64; 2]> = (0..24)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * f64::from(k) / 24.0;
+                    [x + r * a.cos(), y + r * a.sin()]
+                })
+                .collect();
+            draw::polygon(img, &ring, 2.0, green);
+            draw::thick_line(
+                img,
+                [x - 0.5 * r, y],
+                [x - 0.1 * r, y + 0.4 * r],
+                2.5,
+                green,
+            );
+            draw::thick_line(
+                img,
+                [x - 0.1 * r, y + 0.4 * r],
+                [x + 0.6 * r, y - 0.5 * r],
+                2.5,
+                green,
+            );
+        } else {
+            draw::thick_line(img, [x - r, y - r], [x + r, y + r], 2.5, red);
+            draw::thick_line(img, [x - r, y + r], [x + r, y - r], 2.5, red);
+            draw::text(
+                img,
+                (x + r + 2.0) as i32,
+                (y - r) as i32,
+                (r * 1.4) as f32,
+                red,
+                h.stage.name(),
+            );
+        }
+    }
+}
+
+/// `--sim-video DIR`: one strip image per grasp (`grasp_<rank>.png`, the ranks of the JSON), the trial
+/// replayed ([`girth::sim::replay`]) and drawn from the camera.
+fn write_sim_video(
+    dir: &Path,
+    input: &FrameInput,
+    truth: Option<SimTruth>,
+    report: &girth::pipeline::GraspReport,
+    gripper: &Gripper,
+    opts: &ValidateOptions,
+) -> anyhow::Result<()> {
+    let (object, env, _) = sim_scene(input, truth, report, gripper, opts)?;
+    let background = match &input.rgb {
+        Some(rgb) => rgb.clone(),
+        None => draw::background(None, &report.mask),
+    };
+    for g in &report.plan.grasps {
+        let pose = girth::sim::GraspPose::from_planned(g);
+        let (r, frames, shapes) =
+            girth::sim::replay(&pose, gripper, &object, &env, &opts.hold, 0.25)?;
+        let img = girth::sim::video::strip(
+            &background,
+            &input.camera,
+            &r,
+            &frames,
+            &shapes,
+            &object,
+            &env,
+            8,
+            240,
+        );
+        let path = dir.join(format!("grasp_{}.png", g.rank));
+        write_all_atomic(&[(&path, &image_bytes(&img, &path)?)])?;
+    }
+    Ok(())
 }

@@ -387,6 +387,17 @@ impl Scene {
         out
     }
 
+    /// The depth mesh's tiles under the image of a camera-frame box `[mins, maxs]` (metres),
+    /// built on first use and cloned: the observed surface as another stage (the hold
+    /// simulation) collides with it.
+    pub fn meshes_in_box(&self, mins: [f64; 3], maxs: [f64; 3]) -> Vec<TriMesh> {
+        let v = |p: [f64; 3]| Vector::new(p[0] as f32, p[1] as f32, p[2] as f32);
+        self.tiles_under(v(mins), v(maxs), false)
+            .into_iter()
+            .cloned()
+            .collect()
+    }
+
     /// The camera the scene was built with.
     pub fn camera(&self) -> &Camera {
         &self.camera

@@ -81,6 +81,7 @@ mod hold;
 pub mod object;
 pub mod params;
 pub mod support;
+pub mod video;
 
 use std::path::PathBuf;
 
