@@ -554,3 +554,226 @@ fn the_support_plane_of_a_generated_frame_gives_the_true_gravity() {
         assert!(angle < 0.25, "{scene}: {angle}°");
     }
 }
+
+// ---- `girth grasp --validate` end to end
+
+fn girth_cmd() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_girth"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+/// The analytic real frame (no truth): the Ø60 × 120 mm cylinder lying on a table at 0.70 m,
+/// rendered exactly, with its mask; arguments of `girth grasp` on it.
+fn analytic_frame(dir: &Path) -> Vec<String> {
+    use crate::grasp_common::{camera, cylinder, render};
+    let cam = camera();
+    let (depth, mask) = render(&cam, &cylinder(), &[]);
+    girth::io::save_depth_png(&depth, &dir.join("depth.png"), 1e-4).unwrap();
+    mask.save(dir.join("mask.png")).unwrap();
+    let rgb = image::RgbImage::from_fn(mask.width(), mask.height(), |x, y| {
+        if mask.get_pixel(x, y).0[0] > 0 {
+            image::Rgb([200, 60, 40])
+        } else {
+            image::Rgb([120, 120, 110])
+        }
+    });
+    rgb.save(dir.join("rgb.png")).unwrap();
+    std::fs::write(dir.join("k.json"), cam.to_json().to_string()).unwrap();
+    let p = |f: &str| dir.join(f).to_string_lossy().into_owned();
+    [
+        "grasp",
+        "--rgb",
+        &p("rgb.png"),
+        "--depth",
+        &p("depth.png"),
+        "--intrinsics",
+        &p("k.json"),
+        "--depth-scale",
+        "0.0001",
+        "--mask",
+        &p("mask.png"),
+        "--gripper",
+        "grippers/franka_hand.urdf",
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+fn run_json(args: &[String]) -> serde_json::Value {
+    let out = girth_cmd().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "exit {:?}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+/// The JSON without what the wall clock sets (every `wall_ms`, `timings_ms`).
+fn without_clock(mut v: serde_json::Value) -> serde_json::Value {
+    v.as_object_mut().unwrap().remove("timings_ms");
+    for g in v["grasps"].as_array_mut().unwrap() {
+        g["hold"].as_object_mut().unwrap().remove("wall_ms");
+    }
+    v
+}
+
+#[test]
+fn validate_on_a_real_frame_holds_the_measured_cylinder_and_repeats_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = analytic_frame(dir.path());
+    args.extend(["--validate", "--top-k", "3", "--json", "-"].map(String::from));
+    let a = run_json(&args);
+    let grasps = a["grasps"].as_array().unwrap();
+    assert!(!grasps.is_empty(), "{a}");
+    let keys: Vec<&str> = grasps[0]["hold"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "object_motion_close_m",
+            "penetration_max_m",
+            "slip_m",
+            "stage",
+            "success",
+            "wall_ms"
+        ]
+    );
+    assert!(a["timings_ms"]["validate"].as_f64().unwrap() > 0.0, "{a}");
+    // The solid of revolution of the measured profile, 600 kg/m³: about 0.2 kg across 60 mm, in
+    // 70 N pads with μ 0.5 — friction 70 N against a weight of 2 N (×2 under a tug, ×2.9 at the
+    // shake's peak): the best grasp across the lone cylinder holds.
+    let h = &grasps[0]["hold"];
+    assert_eq!(h["success"], true, "{a}");
+    assert_eq!(h["stage"], "ok", "{a}");
+    for g in grasps {
+        // Peak penetration under the 2 mm (the depth surface, the solid, the pads).
+        assert!(
+            g["hold"]["penetration_max_m"].as_f64().unwrap() < 0.002,
+            "{g}"
+        );
+    }
+    // Held grasps first, ranks renumbered 1..k.
+    let held: Vec<bool> = grasps
+        .iter()
+        .map(|g| g["hold"]["success"].as_bool().unwrap())
+        .collect();
+    assert!(held.windows(2).all(|w| w[0] >= w[1]), "{held:?}");
+    let ranks: Vec<u64> = grasps.iter().map(|g| g["rank"].as_u64().unwrap()).collect();
+    assert_eq!(ranks, (1..=grasps.len() as u64).collect::<Vec<_>>());
+    // Determinism: a second run writes the same JSON, bit for bit, but for the clock.
+    let b = run_json(&args);
+    assert_eq!(without_clock(a).to_string(), without_clock(b).to_string());
+}
+
+#[test]
+fn validate_protocol_prints_the_protocol_and_the_flags_change_it() {
+    let out = girth_cmd()
+        .args(["grasp", "--validate-protocol"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let p: HoldParams = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(p, HoldParams::default());
+    let out = girth_cmd()
+        .args([
+            "grasp",
+            "--validate-protocol",
+            "--protocol",
+            "vgn",
+            "--friction",
+            "0.8",
+            "--force",
+            "40",
+            "--clutter",
+            "dynamic",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let p: HoldParams = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        p.tug_directions_hand.is_empty() && p.shake_s == 0.0,
+        "{p:?}"
+    );
+    assert_eq!(
+        (p.friction, p.grip_force_n, p.clutter),
+        (0.8, Some(40.0), sim::Clutter::Dynamic)
+    );
+    // Bad numbers name their flag, and nothing runs.
+    for (flag, v) in [("--density", "0"), ("--friction", "-1"), ("--force", "nan")] {
+        let out = girth_cmd()
+            .args(["grasp", "--validate-protocol", &format!("{flag}={v}")])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(flag), "{flag}: {err}");
+    }
+}
+
+#[test]
+fn sim_video_writes_one_strip_per_grasp_of_a_generated_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let video = dir.path().join("video");
+    let out = girth_cmd()
+        .args([
+            "grasp",
+            "--scene",
+            "datasets/clubs-style/sample/box_scenes/box_1/realsense_d415",
+            "--frame",
+            "1578926275",
+            "--label",
+            "spray_can_8",
+            "--gripper",
+            "grippers/franka_hand.urdf",
+            "--top-k",
+            "2",
+            "--validate",
+            "--json",
+            "-",
+            "--sim-video",
+        ])
+        .arg(&video)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let n = v["grasps"].as_array().unwrap().len();
+    assert!(n >= 1, "{v}");
+    for rank in 1..=n {
+        let img = image::open(video.join(format!("grasp_{rank}.png")))
+            .unwrap()
+            .to_rgb8();
+        // Panels of 240 px side by side, one per snapshot (up to 8).
+        assert_eq!(img.height(), 240);
+        assert!(
+            img.width() % 240 == 0 && img.width() >= 240,
+            "{}",
+            img.width()
+        );
+    }
+    // --sim-video without --validate is refused.
+    let out = girth_cmd()
+        .args(["grasp", "--validate-protocol", "--sim-video", "/tmp/x"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+}

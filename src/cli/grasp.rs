@@ -52,10 +52,10 @@ pub struct GraspArgs {
     #[arg(long, value_name = "DIR", requires = "scene")]
     calib_dir: Option<PathBuf>,
     /// Colour image (PNG/JPEG), registered to --depth.
-    #[arg(long, value_name = "R.png", required_unless_present = "scene")]
+    #[arg(long, value_name = "R.png", required_unless_present_any = ["scene", "validate_protocol"])]
     rgb: Option<PathBuf>,
     /// 16-bit depth PNG (0 = missing).
-    #[arg(long, value_name = "D.png", required_unless_present = "scene")]
+    #[arg(long, value_name = "D.png", required_unless_present_any = ["scene", "validate_protocol"])]
     depth: Option<PathBuf>,
     /// Intrinsics JSON {"fx", "fy", "cx", "cy", "dist", "width", "height"}.
     #[arg(long, value_name = "K.json", conflicts_with = "calib")]
