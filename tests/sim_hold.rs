@@ -765,7 +765,7 @@ fn sim_video_writes_one_strip_per_grasp_of_a_generated_frame() {
         // Panels of 240 px side by side, one per snapshot (up to 8).
         assert_eq!(img.height(), 240);
         assert!(
-            img.width() % 240 == 0 && img.width() >= 240,
+            img.width().is_multiple_of(240) && img.width() >= 240,
             "{}",
             img.width()
         );
