@@ -397,6 +397,9 @@ impl Default for ValidateOptions {
 pub struct Validation {
     /// One result per grasp of the plan, in its order.
     pub holds: Vec<crate::sim::HoldResult>,
+    /// The planner's rank of each grasp (`holds[i]` is of the grasp ranked `planned_ranks[i]`;
+    /// [`rank_held_first`] reorders both).
+    pub planned_ranks: Vec<usize>,
     /// What the grasped object was simulated as (`"object 3 (spray_can_3), collision parts"`,
     /// `"measured profile"`).
     pub object_source: String,
@@ -517,6 +520,7 @@ pub fn validate_plan(
     }
     Ok(Validation {
         holds,
+        planned_ranks: report.plan.grasps.iter().map(|g| g.rank).collect(),
         object_source: object.source.clone(),
         warnings,
         wall_ms: t0.elapsed().as_secs_f64() * 1e3,
@@ -531,6 +535,7 @@ pub fn rank_held_first(report: &mut GraspReport, v: &mut Validation) {
     order.sort_by_key(|&i| !v.holds[i].success);
     let grasps = std::mem::take(&mut report.plan.grasps);
     let holds = std::mem::take(&mut v.holds);
+    let planned = std::mem::take(&mut v.planned_ranks);
     let mut grasps: Vec<Option<_>> = grasps.into_iter().map(Some).collect();
     let mut holds: Vec<Option<_>> = holds.into_iter().map(Some).collect();
     for (r, i) in order.into_iter().enumerate() {
@@ -538,6 +543,8 @@ pub fn rank_held_first(report: &mut GraspReport, v: &mut Validation) {
         g.rank = r + 1;
         report.plan.grasps.push(g);
         v.holds.push(holds[i].take().expect("each index once"));
+        v.planned_ranks
+            .push(planned.get(i).copied().unwrap_or(i + 1));
     }
 }
 
@@ -573,15 +580,16 @@ impl From<&crate::sim::HoldResult> for HoldJson {
 }
 
 impl GraspReport {
-    /// [`GraspReport::json`] as a JSON value, with `"hold"` added to every grasp and
-    /// `timings_ms.validate` when `v` is given (the grasps in `report`'s order: call
-    /// [`rank_held_first`] first to rank held grasps first).
+    /// [`GraspReport::json`] as a JSON value, with `"hold"` and `"planned_rank"` (the planner's
+    /// rank, before [`rank_held_first`]) added to every grasp and `timings_ms.validate` when `v`
+    /// is given (the grasps in `report`'s order).
     pub fn json_value(&self, v: Option<&Validation>) -> serde_json::Value {
         let mut doc = serde_json::to_value(self.json()).expect("plain data serialises");
         if let Some(v) = v {
             if let Some(gs) = doc.get_mut("grasps").and_then(|g| g.as_array_mut()) {
-                for (g, h) in gs.iter_mut().zip(&v.holds) {
+                for ((g, h), r) in gs.iter_mut().zip(&v.holds).zip(&v.planned_ranks) {
                     if let Some(o) = g.as_object_mut() {
+                        o.insert("planned_rank".into(), serde_json::json!(r));
                         o.insert(
                             "hold".into(),
                             serde_json::to_value(HoldJson::from(h)).expect("plain data"),
