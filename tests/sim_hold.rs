@@ -667,6 +667,15 @@ fn validate_on_a_real_frame_holds_the_measured_cylinder_and_repeats_bit_for_bit(
     assert!(held.windows(2).all(|w| w[0] >= w[1]), "{held:?}");
     let ranks: Vec<u64> = grasps.iter().map(|g| g["rank"].as_u64().unwrap()).collect();
     assert_eq!(ranks, (1..=grasps.len() as u64).collect::<Vec<_>>());
+    // Stable within each group: the planner's ranks increase among the held and among the rest.
+    for group in [true, false] {
+        let planned: Vec<u64> = grasps
+            .iter()
+            .filter(|g| g["hold"]["success"] == group)
+            .map(|g| g["planned_rank"].as_u64().unwrap())
+            .collect();
+        assert!(planned.windows(2).all(|w| w[0] < w[1]), "{planned:?}");
+    }
     // Determinism: a second run writes the same JSON, bit for bit, but for the clock.
     let b = run_json(&args);
     assert_eq!(without_clock(a).to_string(), without_clock(b).to_string());
