@@ -190,6 +190,8 @@ pub struct ObjectJson {
     pub label: Option<String>,
     /// The skeleton construction used.
     pub mode: SkeletonMode,
+    /// The shape model: `rod`, `revolution` or `sphere`.
+    pub shape: crate::measure::ShapeModel,
     /// Object pixels in the mask.
     pub mask_area_px: usize,
     /// The mask's bounding box `[x, y, width, height]`, px.
@@ -204,10 +206,14 @@ pub struct ObjectJson {
     pub median_diameter_m: Option<f64>,
     /// Length, metres.
     pub length_m: f64,
-    /// Volume, m³.
+    /// An end is hidden (occluded or at the image border): the length is a lower bound.
+    pub length_is_lower_bound: bool,
+    /// Volume, m³ (a lower bound with `length_is_lower_bound`).
     pub volume_m3: f64,
-    /// Centre of the volume, camera frame, metres.
+    /// Centre of the volume, camera frame, metres (of the visible part when an end is hidden).
     pub centroid_m: [f64; 3],
+    /// Both ends and whether each is seen, as `girth measure` reports them.
+    pub ends: Vec<crate::measure::End>,
 }
 
 /// The document of `girth grasp --json`: `{"object", "grasps", "rejected", "timings_ms"}`, camera
@@ -276,6 +282,7 @@ impl GraspReport {
                 mask_confidence: self.mask_confidence,
                 label: self.label.clone(),
                 mode: p.mode,
+                shape: p.shape,
                 mask_area_px: area,
                 bbox_px: [x0, y0, x1.saturating_sub(x0) + 1, y1.saturating_sub(y0) + 1],
                 segments: p.segments.len(),
@@ -283,8 +290,10 @@ impl GraspReport {
                 diameters_m: p.diameters_m.clone(),
                 median_diameter_m: p.median_diameter_m(),
                 length_m: p.length_m,
+                length_is_lower_bound: p.length_is_lower_bound(),
                 volume_m3: p.volume_m3,
                 centroid_m: p.centroid_m,
+                ends: p.ends.clone(),
             },
             grasps: plan.grasps,
             rejected: plan.rejected,
