@@ -18,6 +18,7 @@ mod measure_analytic;
 mod measure_cli;
 mod measure_projection;
 mod pipeline_cli;
+mod robust_fuzz;
 mod robust_inputs;
 mod robust_labels;
 mod robust_urdf;
