@@ -104,6 +104,11 @@ fn robust_urdf_errors_name_the_real_cause() {
             &["line 17", "<box> size=\"0.063 0.2x04 0.0584\""],
         ),
         (
+            "bad_limit",
+            b.replacen(r#"upper="0.04""#, r#"upper="0.0x4""#, 1),
+            &["line ", "<limit> upper=\"0.0x4\" is not a number"],
+        ),
+        (
             "mesh_folder",
             b.replace(HAND_BOX, r#"<geometry><mesh filename="meshes"/></geometry>"#),
             &["link `hand`", "`meshes` is a folder"],

@@ -212,7 +212,7 @@ fn parse_hint(text: &str, why: &str) -> String {
         .rfind(" for [")
         .and_then(|i| why[i + 6..].find(']').map(|j| &why[i + 6..i + 6 + j]));
     let Some(q) = quoted.filter(|q| !q.trim().is_empty()) else {
-        return why.to_string();
+        return bad_number(text).map_or_else(|| why.to_string(), |h| format!("{h} ({why})"));
     };
     let Some((n, line)) = text
         .lines()
@@ -241,6 +241,63 @@ fn parse_hint(text: &str, why: &str) -> String {
         "line {}: <{element}> {attr}=\"{q}\" is not three numbers ({why})",
         n + 1
     )
+}
+
+/// The first numeric attribute of the URDF text (`xyz`, `rpy`, `size`, `lower`, ...) that does
+/// not read as numbers, as `line N: <element> attr="value" is not a number`.
+fn bad_number(text: &str) -> Option<String> {
+    const NUMERIC: [&str; 22] = [
+        "xyz",
+        "rpy",
+        "size",
+        "scale",
+        "radius",
+        "length",
+        "lower",
+        "upper",
+        "effort",
+        "velocity",
+        "value",
+        "multiplier",
+        "offset",
+        "ixx",
+        "ixy",
+        "ixz",
+        "iyy",
+        "iyz",
+        "izz",
+        "damping",
+        "friction",
+        "rgba",
+    ];
+    for (n, line) in text.lines().enumerate() {
+        let mut rest = line;
+        let mut element = "";
+        while let Some(eq) = rest.find("=\"") {
+            let before = &rest[..eq];
+            if let Some(lt) = before.rfind('<') {
+                element = before[lt + 1..].split_whitespace().next().unwrap_or("");
+            }
+            let attr = before
+                .rsplit(|c: char| c.is_whitespace())
+                .next()
+                .unwrap_or("");
+            let after = &rest[eq + 2..];
+            let Some(end) = after.find('"') else { break };
+            let value = &after[..end];
+            if NUMERIC.contains(&attr)
+                && element != "robot"
+                && value.split_whitespace().any(|t| t.parse::<f64>().is_err())
+            {
+                return Some(format!(
+                    "line {}: <{element}> {attr}=\"{value}\" is not a number",
+                    n + 1
+                ));
+            }
+            rest = &after[end + 1..];
+        }
+    }
+    None
 }
 
 fn list_paths(p: &[PathBuf]) -> String {
