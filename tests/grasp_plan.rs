@@ -3,7 +3,7 @@
 use crate::grasp_common::*;
 use girth::collide::{CollideOptions, Scene, SceneOptions};
 use girth::grasp::approach::approach_angles;
-use girth::grasp::candidate::candidates;
+use girth::grasp::candidate::{SURFACE_DIRECTIONS, Section, candidates};
 use girth::grasp::plan::{PlanInput, PlanOptions, plan, plan_in_scene};
 use girth::grasp::score::{Ranker, ScoreOptions, score};
 use nalgebra::Vector3;
@@ -30,17 +30,39 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
         &PlanOptions::default(),
     )
     .unwrap();
-    assert_eq!(p.candidates.len(), N);
+    let circle = |c: &girth::grasp::Candidate| c.section == Section::Circle;
+    assert_eq!(p.candidates.iter().filter(|c| circle(c)).count(), N);
+    // The surface candidates through the visible centroid: the one across the axis measures
+    // the diameter (the visible extent, its points 1–2 px inside the silhouette: 0.7 mm/px at
+    // 0.7 m), those along it the 120 mm length or more than the 80 mm opening.
+    let surface: Vec<_> = p.candidates.iter().filter(|c| !circle(c)).collect();
+    assert_eq!(surface.len(), SURFACE_DIRECTIONS);
+    let across = surface
+        .iter()
+        .min_by(|a, b| a.closing.x.abs().total_cmp(&b.closing.x.abs()))
+        .unwrap();
+    assert!((across.width_m - 0.06).abs() < 0.003, "{}", across.width_m);
+    // Too wide: more than the 80 mm opening less the 4 mm margin the fingers need.
+    let wide = surface.iter().filter(|c| c.width_m + 0.004 > 0.08).count();
+    assert_eq!(p.rejected.too_wide, wide);
     assert_eq!(
-        p.rejected.too_wide + p.rejected.friction + p.rejected.collision,
+        p.rejected.friction + p.rejected.collision,
         0,
         "{:?}",
         p.rejected
     );
     // 20 mm apart (the pad width) on 4.8 mm spacing: the centre, ±24 mm and ±48 mm; the end
-    // segments at ±57.6 mm are too close to ±48 mm. So 5 of the 7 asked for fit on this object.
-    assert_eq!(p.grasps.len(), 5);
-    let top = &p.grasps[0];
+    // segments at ±57.6 mm are too close to ±48 mm. So 5 of the 7 asked for fit on this object
+    // from its profile, the rest from the surface.
+    let circles: Vec<_> = p
+        .grasps
+        .iter()
+        .filter(|g| circle(&g.scored.candidate))
+        .collect();
+    assert_eq!(circles.len(), 5);
+    // One surface grasp: they all pass through the visible centroid, not alternatives.
+    assert_eq!(p.grasps.len(), 6);
+    let top = circles[0];
     let c = &top.scored.candidate;
     // The CoG is at x = 0 and the 13th segment lies on it: p̂ = 0, exactly.
     assert!(
@@ -59,6 +81,13 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     // Seen from straight above, the approach is the camera's +z (along the ray into the scene).
     assert!(top.clearance.approach.dot(&Vector3::z()) > 1.0 - 1e-9);
     assert_eq!(top.clearance.turned_deg, 0.0);
+    // Its clearance: the finger tips, 10 mm past the TCP on the axis 30 mm above the table,
+    // are 20 mm above it, so the bound of powers of 2 is 16 mm.
+    assert!(
+        (top.clearance.clearance_m - 0.016).abs() < 1e-6,
+        "{}",
+        top.clearance.clearance_m
+    );
     // The boundary normals of a cylinder, lifted at the contacts, are ±u: antipodal, the full
     // friction margin (the outline joins samples of a straight edge; f32 depth aside, exact).
     assert!(
@@ -70,8 +99,8 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     for w in p.grasps.windows(2) {
         assert!(w[0].scored.score >= w[1].scored.score);
     }
-    for (i, a) in p.grasps.iter().enumerate() {
-        for b in &p.grasps[i + 1..] {
+    for (i, a) in circles.iter().enumerate() {
+        for b in &circles[i + 1..] {
             let d = (a.scored.candidate.axis_position_m - b.scored.candidate.axis_position_m).abs();
             assert!(d >= 0.02 - 1e-12, "picks {d} m apart");
         }
@@ -85,11 +114,15 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
         keys,
         [
             "approach",
-            "collision_free",
+            "clearance_m",
+            "contact_offset_m",
             "contacts_m",
+            "opening_m",
+            "pad_overlap_m",
             "quat_xyzw",
             "rank",
             "score",
+            "section",
             "tcp_m",
             "terms",
             "width_m"
@@ -97,10 +130,35 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     );
     let mut tk: Vec<_> = g0["terms"].as_object().unwrap().keys().cloned().collect();
     tk.sort();
-    assert_eq!(tk, ["cog", "form_closure", "friction", "width"]);
+    assert_eq!(
+        tk,
+        [
+            "clearance",
+            "cog",
+            "form_closure",
+            "friction",
+            "pad_overlap",
+            "surface",
+            "tilt",
+            "torque",
+            "width"
+        ]
+    );
     let mut rk: Vec<_> = j["rejected"].as_object().unwrap().keys().cloned().collect();
     rk.sort();
-    assert_eq!(rk, ["collision", "friction", "too_wide"]);
+    assert_eq!(rk, ["collided", "collision", "friction", "too_wide"]);
+    assert_eq!(g0["section"], "circle");
+    // The TCP is the contacts' midpoint moved back along the approach by the contact offset.
+    let v = |x: &serde_json::Value| {
+        Vector3::new(
+            x[0].as_f64().unwrap(),
+            x[1].as_f64().unwrap(),
+            x[2].as_f64().unwrap(),
+        )
+    };
+    let mid = (v(&g0["contacts_m"][0]) + v(&g0["contacts_m"][1])) / 2.0;
+    let off = g0["contact_offset_m"].as_f64().unwrap();
+    assert!((v(&g0["tcp_m"]) + v(&g0["approach"]) * off - mid).norm() < 1e-9);
     // The quaternion turns the hand's +y onto the closing axis and +z onto the approach.
     let q = girth::math::quat_from_xyzw(serde_json::from_value(g0["quat_xyzw"].clone()).unwrap());
     assert!((q * Vector3::y() - c.closing.into_inner()).norm() < 1e-9);
@@ -120,7 +178,14 @@ fn hourglass_ranks_its_waist_first_by_form_closure() {
     let prof = profile(&cam, &obj, 29);
     let g = franka_like();
     let cands = candidates(&prof, &depth, &cam);
-    let s = score(&cands, &prof, &g, &ScoreOptions::default());
+    // The hold model with eq. 1's proportions on (width, CoG, form closure) and nothing else,
+    // so that only the form-closure mechanism is tested here (the fitted weights are tested
+    // against the hold simulation, not here).
+    let eq1 = |form: f64| ScoreOptions {
+        hold_weights: [0.0, 0.2, 0.5, form, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let s = score(&cands, &prof, &g, &eq1(0.3));
     let top = &s.ranked[0];
     // The waist segment (x = 25 mm exactly: 140/29 spacing puts one within 2.5 mm).
     assert!(
@@ -138,11 +203,7 @@ fn hourglass_ranks_its_waist_first_by_form_closure() {
         1
     );
     // Without the form-closure weight the CoG (near x = 0) wins: the term is what ranks the waist.
-    let no_form = ScoreOptions {
-        weights: [0.2, 0.5, 0.0],
-        ..Default::default()
-    };
-    let s0 = score(&cands, &prof, &g, &no_form);
+    let s0 = score(&cands, &prof, &g, &eq1(0.0));
     assert!(
         s0.ranked[0].candidate.centre_m.x.abs() < 0.01,
         "{}",
@@ -172,11 +233,11 @@ fn object_wider_than_the_gripper_yields_no_grasp_and_says_why() {
     )
     .unwrap();
     assert!(p.grasps.is_empty());
-    // 100 mm > 80 mm for every segment.
-    assert_eq!(p.rejected.too_wide, 21);
+    // 100 mm > 80 mm for every segment, and across the visible surface every way.
+    assert_eq!(p.rejected.too_wide, 21 + SURFACE_DIRECTIONS);
     assert_eq!((p.rejected.friction, p.rejected.collision), (0, 0));
     let j = serde_json::to_value(p.json()).unwrap();
-    assert_eq!(j["rejected"]["too_wide"], 21);
+    assert_eq!(j["rejected"]["too_wide"], 21 + SURFACE_DIRECTIONS);
 }
 
 #[test]

@@ -5,6 +5,7 @@
 
 mod grasp_common;
 
+mod eval_cli;
 mod grasp_outputs;
 mod grasp_plan;
 mod grasp_roll;
@@ -16,6 +17,7 @@ mod gripper_panda;
 mod layers;
 mod measure_analytic;
 mod measure_cli;
+mod measure_ends;
 mod measure_projection;
 mod pipeline_cli;
 mod robust_fuzz;

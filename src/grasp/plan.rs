@@ -34,10 +34,10 @@ use image::GrayImage;
 use serde::Serialize;
 
 use super::approach::{Clearance, check};
-use super::candidate::{Candidate, candidates};
-use super::score::{Rejected, ScoreOptions, Scored, score, select};
+use super::candidate::{Candidate, Section, candidates, surface_candidates, widen_under_pads};
+use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use crate::camera::Camera;
-use crate::collide::{CollideError, CollideOptions, Scene, SceneOptions};
+use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
 use crate::container::ContainerBox;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
@@ -86,7 +86,8 @@ pub struct Grasp {
 /// The planner's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
-    /// Every candidate lifted from the profile, bottom to top.
+    /// Every candidate lifted from the profile, bottom to top, then (girth ranker, with a
+    /// target mask) those from the observed surface ([`surface_candidates`]).
     pub candidates: Vec<Candidate>,
     /// Candidates that passed the gates, best first (the overlay's heat map).
     pub ranked: Vec<Scored>,
@@ -96,6 +97,36 @@ pub struct Plan {
     pub rejected: Rejected,
     /// Segment indices of the candidates checked and found without a collision-free approach.
     pub collided: Vec<usize>,
+    /// The candidates checked and found without a collision-free approach, best first, with
+    /// what their preferred pose hits (the first [`MAX_EXPLAINED`] of them).
+    pub collisions: Vec<Collided>,
+}
+
+/// The least the pre-shape must exceed the widest chord under the pads, metres (default
+/// clearance 10 mm, clamped to the maximum opening down to this): 2 mm per side, a D415's edge
+/// error at 0.7 m. A cup measured 78.5 mm across, pre-shaped to the Franka's 80 mm, touched it
+/// in the hold test before closing.
+pub const MIN_OPENING_MARGIN_M: f64 = 0.004;
+
+/// How many collided candidates [`Plan::collisions`] explains (each costs a full sweep query).
+pub const MAX_EXPLAINED: usize = 12;
+
+/// A candidate the collision check rejected, as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Collided {
+    /// Its score.
+    pub score: f64,
+    /// Its width, metres.
+    pub width_m: f64,
+    /// The midpoint of its contacts (its preferred TCP), camera frame, metres.
+    pub tcp_m: [f64; 3],
+    /// Its preferred approach.
+    pub approach: [f64; 3],
+    /// The model of its section.
+    pub section: Section,
+    /// What the preferred (straight, unrolled) approach hits, one entry per gripper shape:
+    /// e.g. `"finger 0 hits the target at 85 % of the approach"`.
+    pub reasons: Vec<String>,
 }
 
 /// Wall-clock time of the planner's stages, milliseconds.
@@ -120,14 +151,28 @@ pub struct GraspJson {
     pub contacts_m: [[f64; 3]; 2],
     /// Grasp width, metres.
     pub width_m: f64,
-    /// Tool centre point.
+    /// Tool centre point: the hand frame's origin, between the pad centres. It is the midpoint
+    /// of `contacts_m` moved back along the approach by `contact_offset_m`.
     pub tcp_m: [f64; 3],
+    /// How far the contact line lies from the pad centres towards the finger tips, metres (the
+    /// TCP's raise; 0 unless the tips had to clear something, at most half the pad height less
+    /// `--pad-margin`).
+    pub contact_offset_m: f64,
+    /// How far the contact line lies inside the pads, from their nearer edge along the
+    /// approach, metres.
+    pub pad_overlap_m: f64,
+    /// The pre-shape width the collision check used (width + clearance, at most the gripper's
+    /// maximum): open the hand to this before the approach.
+    pub opening_m: f64,
+    /// The model that gave the contacts and width: `"circle"`, `"surface"` or `"box"`.
+    pub section: Section,
+    /// The smallest distance from the open hand to the scene other than the target over the
+    /// approach, metres (a lower bound within a factor of 2: 0, 0.5, 1, 2, … 32 mm).
+    pub clearance_m: f64,
     /// Hand orientation (camera ← hand), `[x, y, z, w]`.
     pub quat_xyzw: [f64; 4],
     /// Unit approach direction.
     pub approach: [f64; 3],
-    /// Whether the collision check passed (always true for kept grasps).
-    pub collision_free: bool,
 }
 
 /// The grasps and rejections as JSON: `{"grasps": [...], "rejected": {...}}`.
@@ -135,8 +180,19 @@ pub struct GraspJson {
 pub struct PlanJson {
     /// Kept grasps, best first.
     pub grasps: Vec<GraspJson>,
-    /// Rejections by reason.
-    pub rejected: Rejected,
+    /// Rejections by reason, and the collided candidates with what they hit.
+    pub rejected: RejectedJson,
+}
+
+/// The rejections as JSON: the counts of [`Rejected`] and `"collided"`, the candidates the
+/// collision check refused (the best [`MAX_EXPLAINED`]) with their reasons.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RejectedJson {
+    /// Counts by reason.
+    #[serde(flatten)]
+    pub counts: Rejected,
+    /// The collided candidates, best first.
+    pub collided: Vec<Collided>,
 }
 
 impl Grasp {
@@ -144,8 +200,9 @@ impl Grasp {
     pub fn json(&self) -> GraspJson {
         let c = &self.scored.candidate;
         let p = |v: nalgebra::Point3<f64>| [v.x, v.y, v.z];
-        let t = self.clearance.hand.translation.vector;
-        let a = self.clearance.approach;
+        let cl = &self.clearance;
+        let t = cl.hand.translation.vector;
+        let a = cl.approach;
         GraspJson {
             rank: self.rank,
             score: self.scored.score,
@@ -153,9 +210,13 @@ impl Grasp {
             contacts_m: [p(c.contacts_m[0]), p(c.contacts_m[1])],
             width_m: c.width_m,
             tcp_m: [t.x, t.y, t.z],
-            quat_xyzw: quat_xyzw(&self.clearance.hand.rotation),
+            contact_offset_m: cl.raise_m,
+            pad_overlap_m: cl.pad_overlap_m,
+            opening_m: cl.opening_m,
+            section: c.section,
+            clearance_m: cl.clearance_m,
+            quat_xyzw: quat_xyzw(&cl.hand.rotation),
             approach: [a.x, a.y, a.z],
-            collision_free: true,
         }
     }
 }
@@ -165,14 +226,18 @@ impl Plan {
     pub fn json(&self) -> PlanJson {
         PlanJson {
             grasps: self.grasps.iter().map(Grasp::json).collect(),
-            rejected: self.rejected,
+            rejected: RejectedJson {
+                counts: self.rejected,
+                collided: self.collisions.clone(),
+            },
         }
     }
 }
 
 /// Plans grasps on a scene already built, after [`PlanOptions::validate`] (reuse a scene for
 /// several objects' checks in one frame only when they share the target, whose pixels are cut
-/// from the mesh). `input.target` and `input.container` are not used: the scene holds them.
+/// from the mesh). `input.container` is not used (the scene holds it); `input.target` gives the
+/// surface candidates.
 pub fn plan_in_scene(
     input: &PlanInput,
     scene: &Scene,
@@ -192,14 +257,35 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         ..
     } = *input;
     let t0 = Instant::now();
-    let cands = candidates(profile, depth, camera);
-    let scoring = score(&cands, profile, gripper, &opts.score);
+    let mut cands = candidates(profile, depth, camera);
+    widen_under_pads(&mut cands, gripper.pad_size_m[0] / 2.0);
+    if opts.score.ranker == Ranker::Girth
+        && let Some(mask) = input.target
+    {
+        cands.extend(surface_candidates(
+            mask,
+            depth,
+            camera,
+            gripper.pad_size_m[0],
+        ));
+    }
+    let mut scoring = score(&cands, profile, gripper, &opts.score);
+    // The open fingers must clear the widest chord under the pads by at least the depth
+    // camera's edge error on each side (MIN_OPENING_MARGIN_M): a grasp whose pre-shape would need
+    // more than the maximum opening is too wide.
+    let fits = |s: &Scored| {
+        let c = &s.candidate;
+        c.widest_m.max(c.width_m) + MIN_OPENING_MARGIN_M <= gripper.max_width_m + 1e-12
+    };
+    let before = scoring.ranked.len();
+    scoring.ranked.retain(fits);
+    scoring.rejected.too_wide += before - scoring.ranked.len();
     let t1 = Instant::now();
     let (kept, refused) = select(
         &scoring.ranked,
         opts.score.top_k,
         scoring.min_separation,
-        |s| check(scene, gripper, &s.candidate, &opts.collide, opts.score.mu),
+        |s| check(scene, gripper, &s.candidate, &opts.collide),
     );
     let mut rejected = scoring.rejected;
     rejected.collision = refused.len();
@@ -207,32 +293,101 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         .iter()
         .map(|&i| scoring.ranked[i].candidate.segment_index)
         .collect();
-    let grasps = kept
+    let collisions = refused
+        .iter()
+        .take(MAX_EXPLAINED)
+        .map(|&i| explain_collision(scene, gripper, &scoring.ranked[i], &opts.collide))
+        .collect();
+    let pad_half = gripper.pad_size_m[1].max(1e-9) / 2.0;
+    let mut grasps: Vec<Grasp> = kept
         .into_iter()
-        .enumerate()
-        .map(|(r, (i, clearance))| {
-            // The grasp as held (rolled, raised): its contacts, width and normals.
+        .map(|(i, clearance)| {
+            // The grasp as held (rolled, raised): its contacts, width and normals, and the
+            // terms only the placed hand knows.
             let mut scored = scoring.ranked[i].clone();
             scored.candidate = clearance.candidate;
+            if opts.score.ranker == Ranker::Girth {
+                let t = &mut scored.terms;
+                t.pad_overlap = (clearance.pad_overlap_m / pad_half).clamp(0.0, 1.0);
+                t.clearance = (clearance.clearance_m / 0.01).clamp(0.0, 1.0);
+                t.tilt = clearance.approach.angle(&clearance.candidate.view)
+                    / std::f64::consts::FRAC_PI_2;
+                scored.score = hold_probability(t, &opts.score.hold_weights);
+            }
             Grasp {
-                rank: r + 1,
+                rank: 0,
                 scored,
                 clearance,
             }
         })
         .collect();
+    if opts.score.ranker == Ranker::Girth {
+        grasps.sort_by(|a, b| b.scored.score.total_cmp(&a.scored.score));
+        let before = grasps.len();
+        grasps.retain(|g| g.scored.score >= opts.score.min_score);
+        rejected.low_score = before - grasps.len();
+    }
+    for (r, g) in grasps.iter_mut().enumerate() {
+        g.rank = r + 1;
+    }
     let plan = Plan {
         candidates: cands,
         ranked: scoring.ranked,
         grasps,
         rejected,
         collided,
+        collisions,
     };
     let timings = PlanTimings {
         grasp: (t1 - t0).as_secs_f64() * 1e3,
         collide: t1.elapsed().as_secs_f64() * 1e3,
     };
     (plan, timings)
+}
+
+/// What the preferred pose of a rejected candidate hits.
+fn explain_collision(
+    scene: &Scene,
+    gripper: &Gripper,
+    s: &Scored,
+    opts: &CollideOptions,
+) -> Collided {
+    let c = &s.candidate;
+    let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
+    let hand = c.hand_pose(&c.approach);
+    let n_palm = gripper.palm.len();
+    let n_finger = gripper.fingers[0].shapes.len();
+    let reasons = scene
+        .explain(gripper, &hand, opening, opts.approach_m)
+        .iter()
+        .map(|h| {
+            let part = if h.shape_index < n_palm {
+                "the palm".to_string()
+            } else if h.shape_index < n_palm + 2 * n_finger {
+                format!("finger {}", (h.shape_index - n_palm) / n_finger.max(1))
+            } else {
+                "a linkage part".to_string()
+            };
+            let what = match h.obstacle {
+                Obstacle::Target => "the target".to_string(),
+                Obstacle::Mesh => "the scene (depth mesh)".to_string(),
+                Obstacle::Box(i) => format!("container box {i}"),
+            };
+            format!(
+                "{part} hits {what} at {:.0} % of the approach",
+                f64::from(h.time_of_impact) * 100.0
+            )
+        })
+        .collect();
+    let m = c.centre_m;
+    Collided {
+        score: s.score,
+        width_m: c.width_m,
+        tcp_m: [m.x, m.y, m.z],
+        approach: [c.approach.x, c.approach.y, c.approach.z],
+        section: c.section,
+        reasons,
+    }
 }
 
 impl PlanOptions {
@@ -248,6 +403,15 @@ impl PlanOptions {
         if let Some(w) = s.weights.iter().find(|w| !w.is_finite()) {
             return bad("weights", *w, "must be finite");
         }
+        if let Some(w) = s.hold_weights.iter().find(|w| !w.is_finite()) {
+            return bad("hold_weights", *w, "must be finite");
+        }
+        if !(s.density_kg_m3.is_finite() && s.density_kg_m3 > 0.0) {
+            return bad("density_kg_m3", s.density_kg_m3, "must be finite and > 0");
+        }
+        if !(s.min_score.is_finite() && (0.0..=1.0).contains(&s.min_score)) {
+            return bad("min_score", s.min_score, "must be within [0, 1]");
+        }
         if let Some(d) = s.min_separation_m.filter(|d| !(d.is_finite() && *d >= 0.0)) {
             return bad("min_separation_m", d, "must be finite and ≥ 0");
         }
@@ -258,6 +422,13 @@ impl PlanOptions {
         }
         if !(c.step_deg.is_finite() && c.step_deg > 0.0) {
             return bad("step_deg", c.step_deg, "must be finite and > 0");
+        }
+        if !(c.pad_margin.is_finite() && (0.0..=0.5).contains(&c.pad_margin)) {
+            return bad(
+                "pad_margin",
+                c.pad_margin,
+                "must be a fraction of the pad height within [0, 0.5]",
+            );
         }
         if !(c.max_tilt_deg.is_finite() && (0.0..=90.0).contains(&c.max_tilt_deg)) {
             return bad(

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::{Profile, SkeletonMode, Timings};
+use super::{End, Profile, ShapeModel, SkeletonMode, Timings};
 
 /// One segment as `girth measure --json` writes it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -21,24 +21,36 @@ pub struct SegmentReport {
     pub diameter_m: Option<f64>,
     /// Centre of the fitted cross-section (on the axis), camera frame, metres.
     pub midpoint_m: Option<[f64; 3]>,
+    /// Left out: it saw a flat end face pointing at the camera (see the ends' `end_face_segments`).
+    pub end_face: bool,
 }
 
-/// The document of `girth measure --json`: `{"mode", "segments", "diameters_m", "length_m",
-/// "volume_m3", "centroid_m", "timings_ms"}`.
+/// The document of `girth measure --json`: `{"mode", "shape", "segments", "diameters_m", "length_m",
+/// "length_is_lower_bound", "volume_m3", "volume_is_lower_bound", "centroid_m", "ends",
+/// "timings_ms"}`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ProfileReport {
     /// The skeleton construction used.
     pub mode: SkeletonMode,
+    /// The shape model: `rod`, `revolution` or `sphere`.
+    pub shape: ShapeModel,
     /// Every segment, bottom to top.
     pub segments: Vec<SegmentReport>,
     /// Valid diameters, bottom to top, metres.
     pub diameters_m: Vec<f64>,
     /// Length, metres.
     pub length_m: f64,
+    /// An end is hidden: the length is a lower bound.
+    pub length_is_lower_bound: bool,
     /// Volume, m³.
     pub volume_m3: f64,
+    /// An end is hidden: the volume is a lower bound.
+    pub volume_is_lower_bound: bool,
     /// Centre of the volume, camera frame, metres.
     pub centroid_m: [f64; 3],
+    /// Both ends: `{"side": "start"|"end", "state": "visible"|"occluded"|"border", "point_m",
+    /// "tip_px"}`.
+    pub ends: Vec<End>,
     /// Stage timings, milliseconds.
     pub timings_ms: Timings,
 }
@@ -48,6 +60,7 @@ impl ProfileReport {
     pub fn new(p: &Profile, timings_ms: Timings) -> Self {
         Self {
             mode: p.mode,
+            shape: p.shape,
             segments: p
                 .segments
                 .iter()
@@ -59,12 +72,19 @@ impl ProfileReport {
                     valid: s.valid,
                     diameter_m: s.diameter_m,
                     midpoint_m: s.midpoint_m,
+                    end_face: p
+                        .ends
+                        .iter()
+                        .any(|e| e.end_face_segments.contains(&s.index)),
                 })
                 .collect(),
             diameters_m: p.diameters_m.clone(),
             length_m: p.length_m,
+            length_is_lower_bound: p.length_is_lower_bound(),
             volume_m3: p.volume_m3,
+            volume_is_lower_bound: p.length_is_lower_bound(),
             centroid_m: p.centroid_m,
+            ends: p.ends.clone(),
             timings_ms,
         }
     }

@@ -1,0 +1,229 @@
+//! Does the object end where its mask ends? Each end of the skeleton is judged from the depth just
+//! beyond the mask's boundary at its tip.
+//!
+//! At a tip `T` (where the skeleton, continued along its local slope, leaves the boundary
+//! polygon; outward direction `d`, across it `n`), girth looks at the depth jump across the
+//! boundary on the lines parallel to `d` at lateral offsets `|b| ≤ 0.4 w` (1 px apart; `w` the
+//! object's median visible width, px): on each, where it leaves the mask, the object's nearest
+//! depth 2–5 px inside (`z_in`) against the median depth 2–5 px outside (`z_out`; the first
+//! pixel either side is skipped, where stereo sensors lose depth at silhouettes). A jump towards
+//! the camera, `z_out < z_in − τ` with `τ = max(5 mm, 1 % of z_in)` (several times the sensor
+//! noise at bin distances, less than any occluder's thickness), means something in front of the
+//! object; a jump away means the support or an object behind. Only the jump right at the
+//! boundary counts: a box wall or a taller neighbour that the end touches rises towards the
+//! camera farther out, not at the contact. Then:
+//!
+//! - **`border`**: the tip is within 2 px of the image edge (the mask runs into the edge: its
+//!   boundary polygon lies half a pixel outside the last pixel centres), or half the lines run
+//!   off the image: the frame cuts the object off;
+//! - **`occluded`**: at least 40 % of the lines with depth on both sides (and at least 3) jump
+//!   towards the camera: something in front of the object hides its end;
+//! - **`visible`** otherwise: the end is seen.
+//!
+//! A hidden end (`occluded` or `border`) makes the length and the volume lower bounds
+//! ([`super::Profile::length_is_lower_bound`]).
+
+use serde::{Deserialize, Serialize};
+
+use super::mask::CleanMask;
+use crate::io::DepthMap;
+
+/// Which end of the skeleton (the profile runs bottom to top, from `start` to `end`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    /// The first skeleton point's end (the profile's first segment).
+    Start,
+    /// The last skeleton point's end.
+    End,
+}
+
+/// What the depth beyond an end's tip says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EndState {
+    /// The object ends here: behind the tip lies the support or something farther away.
+    Visible,
+    /// Something nearer the camera covers the end: the object may continue under it.
+    Occluded,
+    /// The image border cuts the object off.
+    Border,
+}
+
+/// One end of the measured object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct End {
+    /// Which end.
+    pub side: Side,
+    /// Whether it is seen.
+    pub state: EndState,
+    /// Where the measured axis ends there (the end of the length), camera frame, metres.
+    pub point_m: [f64; 3],
+    /// The silhouette tip in the image, px.
+    pub tip_px: [f64; 2],
+    /// Segments next to this end that saw a flat end face pointing at the camera and were left
+    /// out of the profile ([`super::profile::end_faces`]), by index.
+    #[serde(default)]
+    pub end_face_segments: Vec<usize>,
+}
+
+/// Pixels from the image edge within which a tip counts as cut off by the border.
+pub const BORDER_PX: f64 = 2.0;
+
+fn percentile(v: &mut [f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() - 1) as f64 * q).round() as usize;
+    Some(v[i])
+}
+
+/// The tip of the skeleton at one end and its outward unit direction: the end point continued
+/// along the slope over `window` points to the boundary polygon.
+fn tip(
+    clean: &CleanMask,
+    skel: &[[f64; 2]],
+    side: Side,
+    window: usize,
+) -> Option<([f64; 2], [f64; 2])> {
+    let n = skel.len();
+    if n < 2 {
+        return None;
+    }
+    let k = window.max(1).min(n - 1);
+    let (end, inner) = match side {
+        Side::Start => (skel[0], skel[k]),
+        Side::End => (skel[n - 1], skel[n - 1 - k]),
+    };
+    let (dx, dy) = (end[0] - inner[0], end[1] - inner[1]);
+    let l = dx.hypot(dy);
+    if l.is_nan() || l <= 1e-9 {
+        return None;
+    }
+    let d = [dx / l, dy / l];
+    let t = clean.ray_exit(end, d, 0.0).unwrap_or(0.0);
+    Some(([end[0] + d[0] * t, end[1] + d[1] * t], d))
+}
+
+/// The state of the end at `tip_px` with outward direction `d` (see the module docs), for an
+/// object of median visible width `width_px`.
+pub fn state_at(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    tip_px: [f64; 2],
+    d: [f64; 2],
+    width_px: f64,
+) -> EndState {
+    let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
+    let (tx, ty) = (tip_px[0], tip_px[1]);
+    if tx < BORDER_PX - 0.5
+        || ty < BORDER_PX - 0.5
+        || tx > w - 0.5 - BORDER_PX
+        || ty > h - 0.5 - BORDER_PX
+    {
+        return EndState::Border;
+    }
+    let width_px = if width_px.is_finite() {
+        width_px.clamp(2.0, w.max(h))
+    } else {
+        2.0
+    };
+    let n = [-d[1], d[0]];
+    let half = 0.4 * width_px;
+    let on_image = |px: f64, py: f64| px >= -0.5 && py >= -0.5 && px < w - 0.5 && py < h - 0.5;
+    let (mut lines, mut off_image, mut pairs, mut nearer) = (0usize, 0usize, 0usize, 0usize);
+    let mut b = -half.floor();
+    while b <= half {
+        // Across the boundary along `d`, at lateral offset `b`: where the line leaves the mask,
+        // the object's nearest depth just inside and the median depth just outside.
+        let o = [tx + n[0] * b, ty + n[1] * b];
+        b += 1.0;
+        let Some(exit) = clean.ray_exit([o[0] - d[0] * width_px, o[1] - d[1] * width_px], d, 0.0)
+        else {
+            continue;
+        };
+        let e = [
+            o[0] - d[0] * (width_px - exit),
+            o[1] - d[1] * (width_px - exit),
+        ];
+        lines += 1;
+        let at = |a: f64| (e[0] + d[0] * a, e[1] + d[1] * a);
+        let mut inside: Vec<f64> = Vec::new();
+        let mut outside: Vec<f64> = Vec::new();
+        let mut any_on_image = false;
+        for k in INNER_PX.0..=INNER_PX.1 {
+            let (px, py) = at(-f64::from(k));
+            if clean.contains_f(px, py) {
+                inside.extend(depth.get_nearest(px, py).map(f64::from));
+            }
+        }
+        for k in OUTER_PX.0..=OUTER_PX.1 {
+            let (px, py) = at(f64::from(k));
+            if !on_image(px, py) {
+                continue;
+            }
+            any_on_image = true;
+            if !clean.contains_f(px, py) {
+                outside.extend(depth.get_nearest(px, py).map(f64::from));
+            }
+        }
+        if !any_on_image {
+            off_image += 1;
+            continue;
+        }
+        let (Some(z_in), Some(z_out)) = (
+            inside.iter().copied().reduce(f64::min),
+            percentile(&mut outside, 0.5),
+        ) else {
+            continue;
+        };
+        pairs += 1;
+        if z_out < z_in - (0.01 * z_in).max(0.005) {
+            nearer += 1;
+        }
+    }
+    if lines > 0 && 2 * off_image >= lines {
+        EndState::Border
+    } else if nearer >= 3 && 5 * nearer >= 2 * pairs {
+        EndState::Occluded
+    } else {
+        EndState::Visible
+    }
+}
+
+/// Pixels inside the boundary (from, to) whose depth is the object's at an end.
+const INNER_PX: (u8, u8) = (2, 5);
+/// Pixels outside the boundary (from, to) whose depth is what lies beyond an end.
+const OUTER_PX: (u8, u8) = (2, 5);
+
+/// Both ends of the skeleton `skel` of `clean`, judged on `depth`: `end_points_m` are where the
+/// measured axis ends at the start and at the end (camera frame, metres), `end_faces` the
+/// segments left out there as end faces.
+pub fn classify(
+    clean: &CleanMask,
+    skel: &[[f64; 2]],
+    window: usize,
+    depth: &DepthMap,
+    width_px: f64,
+    end_points_m: [[f64; 3]; 2],
+    end_faces: [Vec<usize>; 2],
+) -> Vec<End> {
+    let [f0, f1] = end_faces;
+    [
+        (Side::Start, end_points_m[0], f0),
+        (Side::End, end_points_m[1], f1),
+    ]
+    .into_iter()
+    .filter_map(|(side, point_m, end_face_segments)| {
+        let (tip_px, d) = tip(clean, skel, side, window)?;
+        Some(End {
+            side,
+            state: state_at(clean, depth, tip_px, d, width_px),
+            point_m,
+            tip_px,
+            end_face_segments,
+        })
+    })
+    .collect()
+}
