@@ -65,3 +65,21 @@ fn robust_labels_one_pixel_masks_trace() {
     assert_eq!(mask_polygons(&mask(&["X"])).len(), 1);
     assert!(mask_polygons(&mask(&["."])).is_empty());
 }
+
+/// The reproducer itself: scenes 1 and 2 of seed 9000 (the second failed its own label check,
+/// IoU 0.9920) are written, and every label rasterises back to its instance mask exactly.
+#[test]
+fn robust_labels_seed_9000_box_2_passes_its_label_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let reports = girth::scene::generate::generate(
+        dir.path(),
+        2,
+        9000,
+        &girth::scene::generate::SceneSpec::default(),
+    )
+    .unwrap();
+    assert_eq!(reports.len(), 2);
+    for r in &reports {
+        assert_eq!(r.min_label_iou, 1.0, "{}", r.dir.display());
+    }
+}
