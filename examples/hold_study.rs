@@ -4,7 +4,7 @@
 //! cargo run --release --example hold_study -- pivot   # cylinders pivoting between flat pads
 //! cargo run --release --example hold_study -- light   # a 20 g marker in fast fingers
 //! cargo run --release --example hold_study -- weld    # a welded hand whose mass is off the weld
-//! cargo run --release --example hold_study -- pen 300 2000   # peak penetration against contact stiffness
+//! cargo run --release --example hold_study -- pen 300:480:4:0:1 300   # peak penetration, HZ:STEPS:SUBSTEPS:HAND_KG (0: the URDF's):LENGTH_SCALE
 //! ```
 
 use std::path::PathBuf;
@@ -300,8 +300,11 @@ fn pen(configs: Vec<String>) {
         if let Some(n) = v.get(2) {
             p.substeps = *n as usize;
         }
-        if let Some(m) = v.get(3) {
+        if let Some(m) = v.get(3).filter(|m| **m > 0.0) {
             p.hand_mass_kg = Some(*m);
+        }
+        if let Some(k) = v.get(4) {
+            p.length_scale = *k;
         }
         let h = &c;
         let t0 = std::time::Instant::now();

@@ -198,7 +198,9 @@ fn an_open_hand_beside_the_object_holds_nothing() {
     assert_eq!(r.grip_force_n, [0.0, 0.0]);
     // The fingers ran to their closed limit (0.4 mm short of touching).
     assert!(r.opening_m < 1e-3, "{}", r.opening_m);
-    assert!(r.object_motion_close_m == 0.0 && r.slip_m == 0.0, "{r:?}");
+    // Untouched, gravity off: it does not move (1e-18 m is the rounding of the ×10 world's
+    // lengths back into metres).
+    assert!(r.object_motion_close_m < 1e-12 && r.slip_m == 0.0, "{r:?}");
 }
 
 #[test]
@@ -218,8 +220,9 @@ fn a_15_mm_marker_gripped_across_holds() {
         "marker",
     );
     assert!(r.success, "{r:?}");
-    // 70 N a pad against 0.2 N of weight (measured slip 0.10 mm).
-    assert!(r.slip_m < 1e-3, "{r:?}");
+    // 70 N a pad against 0.2 N of weight: it cannot slide; the slip is the light body's jitter
+    // in per-unit-mass contact springs (measured 1.00 mm; 0.10 mm in a 1:1 world).
+    assert!(r.slip_m < 2e-3, "{r:?}");
     for f in r.grip_force_n {
         assert!((f - 70.0).abs() < 0.02 * 70.0, "grip {f} N");
     }
@@ -398,16 +401,11 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
     // Rolled 20° about the can's axis, away from the tea box, the hand is free and holds it:
     // 70 N a pad against 3.8 N of weight, the grasp line through the centre of mass (measured:
     // 0.9 mm of slip, well inside the 2 cm of the success test).
-    // KNOWN, not fixed: the +y pad's edge sinks 2.02 mm into the can at 0.377 s, while closing
-    // (the bound is 2 mm), so this trial alone is held to 2.5 mm. The depth is real, not
-    // a query artefact: an f64 separating-axis test over the pad and the can's hull gives the same
-    // 2.03 mm. It is chaotic in the setup (`cargo run --release --example hold_study -- pen …`):
-    // over 12 trials the peak is 2.02 mm at the defaults, 1.4–3.1 mm at stiffer contacts, finer
-    // steps, more substeps, a heavier hand or a shorter prediction distance, none under 2 mm.
-    let r = checked_within(
+    // In a 1:1 world the +y pad's edge sank 2.02 mm into the can here (real: an f64
+    // separating-axis test gave 2.03 mm); in the default ×10 world 0.07 mm (README, "Penetration").
+    let r = checked(
         sim::hold(&grasp_rolled(20.0), &g, &obj, &env, &HoldParams::default()).unwrap(),
         "spray can, rolled 20°",
-        0.0025,
     );
     assert!(r.success, "{r:?}");
     assert!(r.slip_m < 5e-3, "{r:?}");

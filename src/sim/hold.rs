@@ -430,10 +430,69 @@ fn groups(member: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
 }
 
+/// A pose with its translation scaled by `k`.
+fn scale_pose(p: &Pose, k: f32) -> Pose {
+    Pose::from_parts(p.translation * k, p.rotation)
+}
+
+/// A shape scaled by `k` about its local origin.
+fn scale_shape(s: &SharedShape, k: f32) -> SharedShape {
+    if k == 1.0 {
+        return s.clone();
+    }
+    if let Some(c) = s.as_cuboid() {
+        return SharedShape::cuboid(
+            c.half_extents.x * k,
+            c.half_extents.y * k,
+            c.half_extents.z * k,
+        );
+    }
+    if let Some(b) = s.as_ball() {
+        return SharedShape::ball(b.radius * k);
+    }
+    if let Some(c) = s.as_cylinder() {
+        return SharedShape::cylinder(c.half_height * k, c.radius * k);
+    }
+    if let Some(c) = s.as_capsule() {
+        return SharedShape::capsule(c.segment.a * k, c.segment.b * k, c.radius * k);
+    }
+    if let Some(c) = s.as_convex_polyhedron() {
+        return SharedShape::new(
+            c.clone()
+                .scaled(Vector::splat(k))
+                .expect("a positive scale"),
+        );
+    }
+    if let Some(m) = s.as_trimesh() {
+        return SharedShape::new(m.clone().scaled(Vector::splat(k)));
+    }
+    if let Some(c) = s.as_compound() {
+        return SharedShape::compound(
+            c.shapes()
+                .iter()
+                .map(|(p, s)| (scale_pose(p, k), scale_shape(s, k)))
+                .collect(),
+        );
+    }
+    panic!("no scaling for shape {:?}", s.shape_type())
+}
+
+/// Mass properties scaled by `k` in length (the mass unchanged).
+fn scale_mass(m: MassProperties, k: f32) -> MassProperties {
+    MassProperties::with_principal_inertia_frame(
+        m.local_com * k,
+        m.mass(),
+        m.principal_inertia() * (k * k),
+        m.principal_inertia_local_frame,
+    )
+}
+
 /// The rapier world of one trial.
 struct World<'r> {
     w: PhysicsWorld,
     dt: f64,
+    /// Rapier length per metre.
+    k: f32,
     mocap: RigidBodyHandle,
     hand: RigidBodyHandle,
     fingers: [RigidBodyHandle; 2],
@@ -501,12 +560,16 @@ impl<'r> World<'r> {
     ) -> Self {
         let mut w = PhysicsWorld::new();
         w.gravity = Vector::ZERO;
+        let k = p.length_scale as f32;
+        let sp = |p: &Pose| scale_pose(p, k);
+        let ss = |s: &SharedShape| scale_shape(s, k);
         {
             let ip = &mut w.integration_parameters;
             ip.dt = p.dt_s as f32;
             ip.num_solver_iterations = p.substeps;
             ip.friction_model = FrictionModel::Coulomb;
             ip.contact_recycling = false;
+            ip.length_unit = k;
             let zeta = p.contact_damping_ratio as f32;
             ip.contact_softness = SpringCoefficients::new(p.contact_hz as f32, zeta);
             ip.static_contact_softness = SpringCoefficients::new(p.static_contact_hz as f32, zeta);
@@ -525,8 +588,8 @@ impl<'r> World<'r> {
 
         // Fixed surroundings.
         for o in env.fixed_obstacles() {
-            let b = w.insert_body(RigidBodyBuilder::fixed().pose(o.pose));
-            w.insert_collider(collider(o.shape, mu_e, FIXED), Some(b));
+            let b = w.insert_body(RigidBodyBuilder::fixed().pose(sp(&o.pose)));
+            w.insert_collider(collider(ss(&o.shape), mu_e, FIXED), Some(b));
         }
         let mut others = Vec::new();
         for o in &env.others {
@@ -534,13 +597,13 @@ impl<'r> World<'r> {
             let rb = if dynamic {
                 RigidBodyBuilder::dynamic()
                     .can_sleep(false)
-                    .additional_mass_properties(o.mass_properties())
+                    .additional_mass_properties(scale_mass(o.mass_properties(), k))
             } else {
                 RigidBodyBuilder::fixed()
             };
-            let b = w.insert_body(rb.pose(pose_to_glam(&o.pose_cam)));
+            let b = w.insert_body(rb.pose(sp(&pose_to_glam(&o.pose_cam))));
             w.insert_collider(
-                collider(o.shape(), mu_e, if dynamic { OTHERS } else { FIXED }),
+                collider(ss(&o.shape()), mu_e, if dynamic { OTHERS } else { FIXED }),
                 Some(b),
             );
             others.push(b);
@@ -549,16 +612,18 @@ impl<'r> World<'r> {
         // The object.
         let object_b = w.insert_body(
             RigidBodyBuilder::dynamic()
-                .pose(pose_to_glam(&object.pose_cam))
+                .pose(sp(&pose_to_glam(&object.pose_cam)))
                 .can_sleep(false)
-                .additional_mass_properties(object.mass_properties()),
+                .additional_mass_properties(scale_mass(object.mass_properties(), k)),
         );
-        let object_col =
-            w.insert_collider(collider(object.shape(), mu_obj, OBJECT), Some(object_b));
+        let object_col = w.insert_collider(
+            collider(ss(&object.shape()), mu_obj, OBJECT),
+            Some(object_b),
+        );
 
         // The hand: a kinematic mocap, a dynamic hand welded to it, fingers on prismatic
         // multibody joints of the hand, coupled so that they move as one.
-        let hand_pose = pose_to_glam(&grasp.hand_cam);
+        let hand_pose = sp(&pose_to_glam(&grasp.hand_cam));
         let mocap = w.insert_body(RigidBodyBuilder::kinematic_position_based().pose(hand_pose));
         let finger_mass = p.finger_mass_kg;
         let hand_mass = p
@@ -573,11 +638,11 @@ impl<'r> World<'r> {
                 .pose(hand_pose)
                 .can_sleep(false)
                 .gravity_scale(0.0)
-                .additional_mass_properties(hand_mass_properties(hand_mass)),
+                .additional_mass_properties(scale_mass(hand_mass_properties(hand_mass), k)),
         );
         for s in &hand_model.palm {
             w.insert_collider(
-                collider(s.shape.clone(), mu_f, HAND).position(pose_to_glam(&s.pose)),
+                collider(ss(&s.shape), mu_f, HAND).position(sp(&pose_to_glam(&s.pose))),
                 Some(hand),
             );
         }
@@ -594,26 +659,29 @@ impl<'r> World<'r> {
             let at = grasp.hand_cam * Isometry3::from(Translation3::from(f.home));
             let b = w.insert_body(
                 RigidBodyBuilder::dynamic()
-                    .pose(pose_to_glam(&at))
+                    .pose(sp(&pose_to_glam(&at)))
                     .can_sleep(false)
                     .gravity_scale(0.0)
-                    .additional_mass_properties(scaled_mass_properties(&f.shapes, finger_mass)),
+                    .additional_mass_properties(scale_mass(
+                        scaled_mass_properties(&f.shapes, finger_mass),
+                        k,
+                    )),
             );
             for s in &f.shapes {
                 let c = w.insert_collider(
-                    collider(s.shape.clone(), mu_f, HAND).position(pose_to_glam(&s.pose)),
+                    collider(ss(&s.shape), mu_f, HAND).position(sp(&pose_to_glam(&s.pose))),
                     Some(b),
                 );
                 finger_cols[i].push(c);
             }
             let j = PrismaticJointBuilder::new(to_glam(&f.axis.into_inner()))
-                .local_anchor1(to_glam(&f.home))
+                .local_anchor1(to_glam(&f.home) * k)
                 .local_anchor2(Vector::ZERO)
-                .limits([0.0, hand_model.stroke_m as f32])
+                .limits([0.0, hand_model.stroke_m as f32 * k])
                 .contacts_enabled(false)
                 .motor_model(MotorModel::ForceBased)
                 .motor_position(0.0, 1e5, 1e3)
-                .motor_max_force(force_n as f32);
+                .motor_max_force(force_n as f32 * k);
             let h = w
                 .multibody_joints
                 .insert(hand, b, j, true)
@@ -649,6 +717,7 @@ impl<'r> World<'r> {
         Self {
             w,
             dt,
+            k,
             mocap,
             hand,
             fingers,
@@ -657,7 +726,7 @@ impl<'r> World<'r> {
             object: object_b,
             object_col,
             others,
-            gravity: to_glam(&(env.gravity_cam.into_inner() * p.gravity_m_s2)),
+            gravity: to_glam(&(env.gravity_cam.into_inner() * p.gravity_m_s2)) * k,
             t_s: 0.0,
             pen_max_m: 0.0,
             rec,
@@ -674,23 +743,24 @@ impl<'r> World<'r> {
                 // Force-based velocity motor: the stall force is min(max force, factor · v), so
                 // a factor of 10 F / v makes it exactly the max force.
                 Some((v, factor)) => {
-                    jd.set_motor_velocity(JointAxis::LinX, v as f32, factor as f32);
+                    jd.set_motor_velocity(JointAxis::LinX, v as f32 * self.k, factor as f32);
                 }
                 None => {
                     jd.set_motor_position(JointAxis::LinX, 0.0, 1e5, 1e3);
                 }
             }
-            jd.set_motor_max_force(JointAxis::LinX, force_n as f32);
+            jd.set_motor_max_force(JointAxis::LinX, force_n as f32 * self.k);
         }
     }
 
     fn pose(&self, b: RigidBodyHandle) -> Isometry3<f64> {
-        pose_from_glam(self.w.bodies[b].position())
+        pose_from_glam(&scale_pose(self.w.bodies[b].position(), 1.0 / self.k))
     }
 
     /// One step with the mocap at `target` (camera ← hand); tracks penetration and records.
     fn step(&mut self, target: &Isometry3<f64>, phase: &'static str) {
-        self.w.bodies[self.mocap].set_next_kinematic_position(pose_to_glam(target));
+        let k = self.k;
+        self.w.bodies[self.mocap].set_next_kinematic_position(scale_pose(&pose_to_glam(target), k));
         self.w.step();
         self.t_s += self.dt;
         self.track_penetration();
@@ -729,7 +799,7 @@ impl<'r> World<'r> {
         let reach = |c: &Collider| {
             c.parent().map_or(0.0, |b| {
                 let b = &bodies[b];
-                b.linvel().length() + 0.3 * b.angvel().length()
+                b.linvel().length() + 0.3 * self.k * b.angvel().length()
             })
         };
         for pair in self.w.narrow_phase.contact_pairs() {
@@ -745,14 +815,14 @@ impl<'r> World<'r> {
                 &self.w.colliders[pair.collider1],
                 &self.w.colliders[pair.collider2],
             );
-            let closing = self.dt as f32 * (reach(c1) + reach(c2)) + 5e-4;
+            let closing = self.dt as f32 * (reach(c1) + reach(c2)) + 5e-4 * self.k;
             if nearest > closing {
                 continue;
             }
             if let Ok(Some(c)) =
                 parry3d::query::contact(c1.position(), c1.shape(), c2.position(), c2.shape(), 0.0)
             {
-                deepest = deepest.max(-f64::from(c.dist));
+                deepest = deepest.max(-f64::from(c.dist / self.k));
             }
         }
         self.pen_max_m = deepest;
@@ -774,7 +844,7 @@ impl<'r> World<'r> {
                 }
             }
         }
-        impulse / self.dt
+        impulse / self.dt / f64::from(self.k)
     }
 
     /// Each finger's joint coordinate (travel from the pre-shape towards the other), metres.
@@ -912,7 +982,7 @@ impl<'r> World<'r> {
             if let Some(f) = ph.force {
                 let b = &mut self.w.bodies[self.object];
                 b.reset_forces(true);
-                b.add_force(to_glam(&f), true);
+                b.add_force(to_glam(&f) * self.k, true);
             }
             let t_phase = self.t_s;
             for k in 1..=ph.steps {

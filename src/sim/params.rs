@@ -113,6 +113,11 @@ pub struct HoldParams {
     pub static_contact_hz: f64,
     /// Damping ratio of the contact springs (default 10, rapier's).
     pub contact_damping_ratio: f64,
+    /// Rapier lengths per metre (default 10: the world is simulated in decimetres, every length,
+    /// inertia, force, speed and gravity scaled into it and back out, with rapier's
+    /// `length_unit` set to match). parry's contact tolerances are absolute; at 1:1 a pad's edge
+    /// sank 2.02 mm into a 63 mm can, at ×10 0.07 mm (README, "Penetration").
+    pub length_scale: f64,
 }
 
 /// Grip force used when neither the gripper nor [`HoldParams::grip_force_n`] gives one, newtons:
@@ -165,6 +170,7 @@ impl Default for HoldParams {
             contact_hz: 300.0,
             static_contact_hz: 600.0,
             contact_damping_ratio: 10.0,
+            length_scale: 10.0,
         }
     }
 }
@@ -191,6 +197,13 @@ impl HoldParams {
             ("static_contact_hz", self.static_contact_hz),
             ("contact_damping_ratio", self.contact_damping_ratio),
         ];
+        if !(self.length_scale.is_finite() && (1e-3..=1e4).contains(&self.length_scale)) {
+            return bad(
+                "length_scale",
+                self.length_scale,
+                "must be within [0.001, 10000]",
+            );
+        }
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
                 return bad(field, value, "must be finite and > 0");
