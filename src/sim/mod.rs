@@ -67,7 +67,10 @@
 //! 1/480 s steps × 4 substeps; Coulomb friction; contact recycling off (recycled pairs keep
 //! stale points and make held objects rotate and slip); contact springs at 300 Hz (600 Hz
 //! against fixed bodies), damping ratio 10, where rapier's 30/60 Hz let 70 N pads sink 10–30 mm;
-//! single-threaded, so that a trial repeats bit for bit. Penetration is measured after every step
+//! single-threaded, so that a trial repeats bit for bit. The rapier world is ×10
+//! ([`HoldParams::length_scale`]): every length, inertia, force, speed and gravity is scaled into
+//! it and back out, rapier's `length_unit` set to match, because parry's contact tolerances are
+//! absolute (at 1:1 a pad's edge sank 2.02 mm into a 63 mm can; ×10: 0.07 mm). Penetration is measured after every step
 //! with parry's exact contact query on every pair the narrow phase has points for (its manifold
 //! distances are from the start of the step). A pad's force is the sum of the normal impulses of
 //! its solver contacts with the object over the step, divided by the step.
