@@ -7,13 +7,20 @@
 //! squares (the smallest eigenvector of their covariance) gives `a` and `φ` at once, off the
 //! optical axis and through lens distortion alike. The depth at the centre's pixel is the front
 //! point's, `z_f = (c − R) a_z`, hence, as for a cross-section ([`super::section`]),
-//! `c = z_f / (a_z (1 − sin φ))`, `R = c sin φ`.
+//! `c = z_f / (a_z (1 − sin φ))`, `R = c sin φ`; every other pixel of the cap gives `c` the same
+//! way (below), and their median is used.
+//!
+//! The boundary where something nearer the camera hides the ball (the depth just outside jumps
+//! towards the camera, as [`super::ends`] judges a tip) or the image border cuts it is not the
+//! ball's outline and is left out of the fit; at least half the outline must remain.
 //!
 //! It is a sphere when (all three must hold):
 //! - the rays fit their circle to within 1.5 % of `φ` (RMS): the silhouette is a circle seen
 //!   through the camera (an ellipse in the image when off-axis), not a rod's or a box's outline;
 //! - the depth inside the silhouette's inner 70 % matches the sphere's cap to within
-//!   `max(3 mm, 0.1 R)` (RMS): a standing can's flat top has a circular outline but a flat depth;
+//!   `max(2 mm, 0.05 R)` (RMS): a standing can's flat top has a circular outline but a flat
+//!   depth; a cup seen into its opening read 2.8 mm on the fit scenes, fully visible balls
+//!   0.9–1.1 mm (D415 noise at 0.6 m);
 //! - at least 60 % of those pixels have depth.
 
 use nalgebra::{Matrix3, Point2, Point3, Vector3};
@@ -53,6 +60,42 @@ fn hit(dir: &Vector3<f64>, centre: &Vector3<f64>, r: f64) -> Option<f64> {
     (disc >= 0.0).then(|| b - disc.sqrt())
 }
 
+/// Whether the boundary at `p` (outward roughly along `out`) is where something nearer the camera
+/// hides the object, or the image border: the median depth 2–5 px outside is nearer than the
+/// object's nearest 2–5 px inside by `max(5 mm, 1 %)` (as [`super::ends`] judges a tip), or the
+/// outside runs off the image.
+fn occluding_edge(clean: &CleanMask, depth: &DepthMap, p: [f64; 2], out: [f64; 2]) -> bool {
+    let l = out[0].hypot(out[1]);
+    if l < 1e-9 {
+        return false;
+    }
+    let d = [out[0] / l, out[1] / l];
+    let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
+    let mut inside = Vec::new();
+    let mut outside = Vec::new();
+    for k in 2..=5 {
+        let k = f64::from(k);
+        let (ix, iy) = (p[0] - d[0] * k, p[1] - d[1] * k);
+        if clean.contains_f(ix, iy) {
+            inside.extend(depth.get_nearest(ix, iy).map(f64::from));
+        }
+        let (ox, oy) = (p[0] + d[0] * k, p[1] + d[1] * k);
+        if ox < -0.5 || oy < -0.5 || ox >= w - 0.5 || oy >= h - 0.5 {
+            return true;
+        }
+        if !clean.contains_f(ox, oy) {
+            outside.extend(depth.get_nearest(ox, oy).map(f64::from));
+        }
+    }
+    let (Some(z_in), Some(z_out)) = (
+        inside.iter().copied().reduce(f64::min),
+        median(&mut outside),
+    ) else {
+        return false;
+    };
+    z_out < z_in - (0.01 * z_in).max(0.005)
+}
+
 /// The sphere that `clean` and `depth` show, if they show one (see the module docs).
 pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<SphereFit> {
     let poly = &clean.polygon;
@@ -70,6 +113,12 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
         })
         .sum();
     let step = (perim / 256.0).max(0.5);
+    // The polygon's centroid (vertex mean; only a direction reference for "outward").
+    let (mx, my) = (
+        poly.iter().map(|p| p[0]).sum::<f64>() / n as f64,
+        poly.iter().map(|p| p[1]).sum::<f64>() / n as f64,
+    );
+    let (mut kept, mut total) = (0usize, 0usize);
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
         let l = (b[0] - a[0]).hypot(b[1] - a[1]);
@@ -77,10 +126,16 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
         for j in 0..k {
             let t = j as f64 / k as f64;
             let p = Point2::new(a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t);
+            total += 1;
+            if occluding_edge(clean, depth, [p.x, p.y], [p.x - mx, p.y - my]) {
+                continue;
+            }
+            kept += 1;
             rays.extend(camera.ray(p).map(|r| r.into_inner()));
         }
     }
-    if rays.len() < 16 {
+    // Half the outline must be the object's own: a ball mostly hidden is not judged.
+    if rays.len() < 16 || 2 * kept < total {
         return None;
     }
     let mean = rays.iter().sum::<Vector3<f64>>() / rays.len() as f64;
@@ -107,35 +162,14 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
     if rms_angle > SILHOUETTE_RMS * phi {
         return None;
     }
-    // Front depth: the median over a small disc about the centre's pixel.
-    let c_px = camera.project(&Point3::from(axis))?;
-    let r_px = {
-        let edge = Point2::new(poly[0][0], poly[0][1]);
-        (edge - c_px).norm()
-    };
-    let win = (0.1 * r_px).clamp(1.0, 6.0);
-    let mut zs = Vec::new();
-    let wi = win.ceil() as i64;
-    for dy in -wi..=wi {
-        for dx in -wi..=wi {
-            let (x, y) = (c_px.x.round() as i64 + dx, c_px.y.round() as i64 + dy);
-            if ((dx * dx + dy * dy) as f64) <= win * win && clean.contains(x, y) {
-                zs.extend(depth.get(x, y).map(f64::from));
-            }
-        }
-    }
-    let z_f = median(&mut zs)?;
+    // The distance to the centre from the visible cap: a pixel whose ray is `α` from the axis
+    // meets the sphere's front at `t = c (cos α − √(sin²φ − sin²α))`, so each pixel inside the
+    // inner 70 % of the cone with depth `z` gives `c = z / (r_z (cos α − √(sin²φ − sin²α)))`;
+    // the median of them is robust to the part of the cap a neighbour hides.
     let sin_phi = phi.sin();
-    let c = z_f / (axis.z * (1.0 - sin_phi));
-    let r = c * sin_phi;
-    let centre = axis * c;
-    if !(r.is_finite() && r > 0.0) {
-        return None;
-    }
-    // The cap: the depth inside the inner 70 % of the silhouette against the sphere's.
-    let (mut sq, mut count, mut with_depth) = (0.0, 0usize, 0usize);
-    let x0 = clean.x0 as i64;
-    let y0 = clean.y0 as i64;
+    let mut cap: Vec<(Vector3<f64>, f64)> = Vec::new();
+    let mut count = 0usize;
+    let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
     for (x, y, p) in clean.crop.enumerate_pixels() {
         if p.0[0] == 0 {
             continue;
@@ -149,18 +183,43 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
             continue;
         }
         count += 1;
-        let (Some(z), Some(t)) = (depth.get(fx, fy), hit(&ray, &centre, r)) else {
-            continue;
-        };
-        with_depth += 1;
-        sq += (f64::from(z) - t * ray.z).powi(2);
+        if let Some(z) = depth.get(fx, fy) {
+            cap.push((ray, f64::from(z)));
+        }
     }
-    if count < 12 || with_depth * 10 < count * 6 {
+    if count < 12 || cap.len() * 10 < count * 6 {
+        return None;
+    }
+    let mut cs: Vec<f64> = cap
+        .iter()
+        .map(|(ray, z)| {
+            let sa = ray.cross(&axis).norm();
+            let ca = ray.dot(&axis);
+            z / (ray.z * (ca - (sin_phi * sin_phi - sa * sa).max(0.0).sqrt()))
+        })
+        .filter(|c| c.is_finite() && *c > 0.0)
+        .collect();
+    let c = median(&mut cs)?;
+    let r = c * sin_phi;
+    let centre = axis * c;
+    if !(r.is_finite() && r > 0.0) {
+        return None;
+    }
+    // The cap must be the sphere's: RMS of the depths against it.
+    let mut sq = 0.0;
+    let mut with_depth = 0usize;
+    for (ray, z) in &cap {
+        if let Some(t) = hit(ray, &centre, r) {
+            sq += (z - t * ray.z).powi(2);
+            with_depth += 1;
+        }
+    }
+    if with_depth * 10 < count * 6 {
         return None;
     }
     let depth_rms_m = (sq / with_depth as f64).sqrt();
 
-    if depth_rms_m > (0.1 * r).max(0.003) {
+    if depth_rms_m > (0.05 * r).max(0.002) {
         return None;
     }
     Some(SphereFit {
