@@ -627,3 +627,46 @@ fn out_of_range_options_are_named_not_panicked_on() {
         Scene::from_depth(&depth, &cam, &prof, &g, Some(&mask), &[], &ok.scene, &nan).unwrap_err();
     assert!(e.to_string().contains("approach_m"), "{e}");
 }
+
+#[test]
+fn explain_names_every_term_and_its_shares_add_up_to_the_score() {
+    let cam = camera();
+    let obj = cylinder();
+    let (depth, mask) = render(&cam, &obj, &[]);
+    let prof = profile(&cam, &obj, N);
+    let g = franka_like();
+    let opts = PlanOptions::default();
+    let p = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &opts,
+    )
+    .unwrap();
+    let top = &p.grasps[0];
+    let text = top.explain(&opts.score);
+    // The logit of the score is the bias plus each term's share, as printed (3 decimals each).
+    let mut sum = 0.0;
+    let mut named = 0;
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.first() == Some(&"bias") {
+            sum += f[2].parse::<f64>().unwrap();
+        } else if f.len() == 4 && girth::grasp::score::HOLD_FEATURES.contains(&f[0]) {
+            sum += f[3].parse::<f64>().unwrap();
+            named += 1;
+        }
+    }
+    assert_eq!(named, girth::grasp::score::HOLD_FEATURES.len(), "{text}");
+    let logit = (top.scored.score / (1.0 - top.scored.score)).ln();
+    assert!((sum - logit).abs() < 0.006, "{sum} vs {logit}\n{text}");
+    assert!(
+        text.contains("pre-shape") && text.contains("clearance"),
+        "{text}"
+    );
+}

@@ -110,6 +110,10 @@ pub struct GraspArgs {
     /// of the pad height (0: anywhere on the pad, 0.5: only at its centre).
     #[arg(long, default_value_t = 0.25)]
     pad_margin: f64,
+    /// Print, for the grasp of this rank, each term of the score, the contacts, the pre-shape
+    /// and the clearance.
+    #[arg(long, value_name = "RANK")]
+    explain: Option<usize>,
     /// Straight approach checked before the grasp pose (the pre-grasp retreat), metres.
     #[arg(long, default_value_t = 0.05)]
     approach_m: f64,
@@ -184,6 +188,9 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     }
     if a.top_k == 0 {
         bail!("--top-k must be at least 1");
+    }
+    if a.explain == Some(0) {
+        bail!("--explain RANK: ranks start at 1");
     }
     for p in [a.overlay.as_deref(), a.ply.as_deref()]
         .into_iter()
@@ -279,6 +286,21 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     }
     if a.json.as_deref() != Some("-") {
         print_summary(&report);
+    }
+    if let Some(rank) = a.explain {
+        let Some(g) = report.plan.grasps.iter().find(|g| g.rank == rank) else {
+            bail!(
+                "--explain {rank}: there are {} grasps (ranks 1 to {})",
+                report.plan.grasps.len(),
+                report.plan.grasps.len()
+            );
+        };
+        let text = g.explain(&opts.plan.score);
+        if a.json.as_deref() == Some("-") {
+            eprint!("{text}");
+        } else {
+            print!("{text}");
+        }
     }
     Ok(if report.plan.grasps.is_empty() {
         ExitCode::from(1)

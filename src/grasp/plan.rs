@@ -221,6 +221,74 @@ impl Grasp {
     }
 }
 
+impl Grasp {
+    /// Why this grasp ranked where it did, in words (`girth grasp --explain RANK`): each term of
+    /// the hold model with its weight and share of the logit, the predicted hold probability,
+    /// eq. 1's `S` with [`ScoreOptions::weights`] for comparison, the contacts, the pre-shape, the
+    /// pad overlap and the clearance.
+    pub fn explain(&self, opts: &ScoreOptions) -> String {
+        use std::fmt::Write as _;
+        let mut o = String::new();
+        let t = &self.scored.terms;
+        let c = &self.clearance.candidate;
+        let cl = &self.clearance;
+        let w = &opts.hold_weights;
+        let _ = writeln!(
+            o,
+            "grasp #{}: P(hold) = {:.3} (threshold {:.3}), section {}",
+            self.rank,
+            self.scored.score,
+            opts.min_score,
+            format!("{:?}", c.section).to_lowercase()
+        );
+        let _ = writeln!(o, "  term           value    weight   share of the logit");
+        let _ = writeln!(o, "  bias                    {:+.3}   {:+.3}", w[0], w[0]);
+        for (k, (name, f)) in super::score::HOLD_FEATURES
+            .iter()
+            .zip(t.features())
+            .enumerate()
+        {
+            let _ = writeln!(
+                o,
+                "  {name:<13} {f:>6.3}   {:+.3}   {:+.3}",
+                w[k + 1],
+                w[k + 1] * f
+            );
+        }
+        let [w1, w2, w3] = opts.weights;
+        let _ = writeln!(
+            o,
+            "  eq. 1 S (paper, metres) = {:.3} ({w1} width + {w2} CoG + {w3} form closure)",
+            w1 * t.width + w2 * t.cog + w3 * t.form_closure
+        );
+        let p = |v: &nalgebra::Point3<f64>| format!("[{:.4}, {:.4}, {:.4}]", v.x, v.y, v.z);
+        let _ = writeln!(
+            o,
+            "  contacts {} and {} m, width {:.1} mm, widest chord under the pads {:.1} mm",
+            p(&c.contacts_m[0]),
+            p(&c.contacts_m[1]),
+            c.width_m * 1e3,
+            c.widest_m * 1e3
+        );
+        let _ = writeln!(
+            o,
+            "  pre-shape {:.1} mm; contact line {:.1} mm from the pad centre, {:.1} mm inside the pad",
+            cl.opening_m * 1e3,
+            cl.raise_m * 1e3,
+            cl.pad_overlap_m * 1e3
+        );
+        let _ = writeln!(
+            o,
+            "  approach turned {:.0}°, rolled {:.0}°, {:.0}° from the view; clearance ≥ {:.1} mm",
+            cl.turned_deg,
+            cl.roll_deg,
+            cl.approach.angle(&c.view).to_degrees(),
+            cl.clearance_m * 1e3
+        );
+        o
+    }
+}
+
 impl Plan {
     /// The grasps and rejections as JSON.
     pub fn json(&self) -> PlanJson {
