@@ -4,7 +4,7 @@
     cargo run --release --example grasp_study -- /tmp/fit --all --csv fit.csv
     python3 scripts/fit_hold.py fit.csv [more.csv ...]
 
-Logistic regression (L2, lambda 0.1 on the weights, not the bias) by gradient descent over the
+Logistic regression (L2, lambda 0.003 (env LAMBDA) on the weights, not the bias) by gradient descent over the
 feature columns of grasp_study's CSV; prints HOLD_WEIGHTS, the calibration table (hold rate per
 predicted-probability bin) and the threshold MIN_SCORE: the lowest predicted probability above
 which at least 85 % of the fit grasps held (or, when no threshold reaches that, the one with the
@@ -28,7 +28,7 @@ def load(paths):
     return rows
 
 
-def fit(rows, lam=0.1, steps=20000, lr=0.5):
+def fit(rows, lam=float(__import__("os").environ.get("LAMBDA", "0.003")), steps=20000, lr=0.5):
     n = len(FEATURES)
     w = [0.0] * (n + 1)
     for _ in range(steps):

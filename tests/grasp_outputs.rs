@@ -2,7 +2,7 @@
 
 use crate::grasp_common::*;
 use girth::grasp::overlay::{add_grasps_to_ply, draw_plan, pad_rectangles, rank_colour};
-use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+use girth::grasp::plan::{PlanInput, plan};
 use girth::io::ply::{PlyCloud, PlyFormat, read_ply, scene_points, write_ply};
 
 #[test]
@@ -21,7 +21,7 @@ fn ply_holds_the_scene_and_the_top_grasps_as_line_sets() {
             target: Some(&mask),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     let mut cloud = PlyCloud {
@@ -82,7 +82,7 @@ fn overlay_draws_the_pads_of_the_top_grasp_in_its_rank_colour() {
             target: Some(&mask),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     let bg = girth::draw::background(None, &mask);
@@ -118,7 +118,7 @@ fn rank_numbers_are_outlined_so_they_read_on_white() {
             target: Some(&mask),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     let white = image::RgbImage::from_pixel(1280, 720, image::Rgb([255, 255, 255]));

@@ -27,7 +27,7 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
             target: Some(&mask),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     let circle = |c: &girth::grasp::Candidate| c.section == Section::Circle;
@@ -229,7 +229,7 @@ fn object_wider_than_the_gripper_yields_no_grasp_and_says_why() {
             target: Some(&mask),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     assert!(p.grasps.is_empty());
@@ -260,7 +260,7 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
             roll: false,
             ..Default::default()
         },
-        ..Default::default()
+        ..geometry_opts()
     };
     let p = plan(
         &PlanInput {
@@ -318,7 +318,7 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
             target: Some(&mask0),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     assert!(p0.grasps[0].scored.candidate.centre_m.x.abs() < 1e-12);
@@ -345,7 +345,7 @@ fn a_blocked_approach_is_replaced_by_a_turned_free_one() {
             roll: false,
             ..Default::default()
         },
-        ..Default::default()
+        ..geometry_opts()
     };
     let scene = Scene::from_depth(
         &depth,
@@ -409,7 +409,7 @@ fn a_far_obstacle_outside_the_reach_region_cannot_matter() {
     let (depth, mask) = render(&cam, &obj, &[tower]);
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
-    let opts = PlanOptions::default();
+    let opts = geometry_opts();
     let region = Scene::from_depth(
         &depth,
         &cam,
@@ -565,7 +565,7 @@ fn out_of_range_options_are_named_not_panicked_on() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, 5);
     let g = franka_like();
-    let mut opts = PlanOptions::default();
+    let mut opts = geometry_opts();
     opts.score.mu = 0.0;
     let e = plan(
         &PlanInput {
@@ -580,7 +580,7 @@ fn out_of_range_options_are_named_not_panicked_on() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("mu = 0"), "{e}");
-    let mut opts = PlanOptions::default();
+    let mut opts = geometry_opts();
     opts.collide.step_deg = f64::NAN;
     let e = plan(
         &PlanInput {
@@ -605,7 +605,7 @@ fn out_of_range_options_are_named_not_panicked_on() {
         target: Some(&mask),
         container: &[],
     };
-    let ok = PlanOptions::default();
+    let ok = geometry_opts();
     let scene = Scene::from_depth(
         &depth,
         &cam,
@@ -635,7 +635,7 @@ fn explain_names_every_term_and_its_shares_add_up_to_the_score() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
-    let opts = PlanOptions::default();
+    let opts = geometry_opts();
     let p = plan(
         &PlanInput {
             profile: &prof,

@@ -16,7 +16,7 @@ fn opts(roll: bool, raise: bool) -> PlanOptions {
             raise,
             ..Default::default()
         },
-        ..Default::default()
+        ..geometry_opts()
     }
 }
 

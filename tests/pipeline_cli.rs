@@ -436,6 +436,9 @@ fn bundled_wine_bottle_is_grasped_across_its_body() {
             "grippers/franka_hand.urdf",
             "--label",
             "wine_bottle_7",
+            // The geometry is tested here, not the hold model's verdict.
+            "--min-score",
+            "0",
             "--json",
             "-",
         ])

@@ -110,6 +110,10 @@ pub struct GraspArgs {
     /// of the pad height (0: anywhere on the pad, 0.5: only at its centre).
     #[arg(long, default_value_t = 0.25)]
     pad_margin: f64,
+    /// Return only grasps whose predicted hold probability (the girth ranker's score) is at
+    /// least this [default: the threshold fitted with the hold model, see README].
+    #[arg(long, value_name = "P")]
+    min_score: Option<f64>,
     /// Print, for the grasp of this rank, each term of the score, the contacts, the pre-shape
     /// and the clearance.
     #[arg(long, value_name = "RANK")]
@@ -245,6 +249,9 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     opts.plan.collide.raise = !a.no_raise;
     opts.plan.collide.step_deg = a.step_deg;
     opts.plan.collide.pad_margin = a.pad_margin;
+    if let Some(p) = a.min_score {
+        opts.plan.score.min_score = p;
+    }
     opts.plan.collide.approach_m = a.approach_m;
     opts.plan.score.ranker = match a.ranker {
         RankerArg::Girth => Ranker::Girth,

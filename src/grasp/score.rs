@@ -98,11 +98,19 @@ fn default_density() -> f64 {
     600.0
 }
 
-/// Fitted by `examples/grasp_study.rs --csv` + `scripts/fit_hold.py` on seeds 5000–5019.
-pub const HOLD_WEIGHTS: [f64; 10] = [0.0, 0.2, 0.5, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+/// `[bias, width, cog, form_closure, friction, torque, pad_overlap, clearance, tilt, surface]`,
+/// fitted by `scripts/fit_hold.py` (L2 logistic regression) on the hold-test verdicts of every
+/// kept grasp of the scenes of seeds 5000–5049 (`examples/grasp_study.rs --all --csv`; 212
+/// grasps, 77 held). The torque ratio weighs most, then CoG, friction margin and clearance; a
+/// tilted approach holds less. Form closure got no weight: no waist grasp was kept in those
+/// scenes, so the data say nothing about it (it is 0 here, not evidence against it).
+pub const HOLD_WEIGHTS: [f64; 10] = [
+    -3.05, 0.141, 0.823, 0.0, 0.828, 2.38, -0.43, 0.905, -1.54, -0.438,
+];
 
-/// The threshold fitted with [`HOLD_WEIGHTS`].
-pub const MIN_SCORE: f64 = 0.0;
+/// The threshold fitted with [`HOLD_WEIGHTS`]: the lowest predicted probability above which at
+/// least 85 % of the fit grasps held (15 of 212 fit grasps pass it, 13 held).
+pub const MIN_SCORE: f64 = 0.641;
 
 fn default_hold_weights() -> [f64; 10] {
     HOLD_WEIGHTS

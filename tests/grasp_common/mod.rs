@@ -213,3 +213,12 @@ pub fn cylinder_r30(_: f64) -> f64 {
 pub fn cylinder() -> Revolution {
     Revolution::lying(-0.06, 0.06, 0.0, cylinder_r30, 0.03)
 }
+
+/// The planner's defaults without the hold model's threshold: tests of the geometry (contacts,
+/// collisions, approaches) keep every collision-free grasp, whatever the fitted model predicts.
+#[allow(dead_code)]
+pub fn geometry_opts() -> girth::grasp::plan::PlanOptions {
+    let mut o = girth::grasp::plan::PlanOptions::default();
+    o.score.min_score = 0.0;
+    o
+}
