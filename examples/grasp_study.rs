@@ -4,7 +4,7 @@
 //!
 //! ```sh
 //! target/release/girth scene generate --scenes 20 --seed 5000 --out /tmp/fit
-//! cargo run --release --example grasp_study -- /tmp/fit [--all] [--csv out.csv]
+//! cargo run --release --example grasp_study -- /tmp/fit [--all] [--csv out.csv] [--min-score P]
 //! ```
 //!
 //! Prints held / attempted / no-grasp, the failure stages, and with `--all` every kept grasp is
@@ -44,6 +44,11 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let root = PathBuf::from(args.first().map_or("/tmp/fit", String::as_str));
     let all = args.iter().any(|a| a == "--all");
+    let min_score: Option<f64> = args
+        .iter()
+        .position(|a| a == "--min-score")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok());
     let csv = args
         .iter()
         .position(|a| a == "--csv")
@@ -78,7 +83,7 @@ fn main() -> anyhow::Result<()> {
     let outcomes: Vec<Outcome> = jobs
         .par_iter()
         .map(|j| {
-            run(j, &hand, all).unwrap_or_else(|e| {
+            run(j, &hand, all, min_score).unwrap_or_else(|e| {
                 eprintln!("{} {}: {e:#}", j.dir.display(), j.label);
                 Outcome::default()
             })
@@ -146,16 +151,15 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-fn run(j: &Job, hand: &Gripper, all: bool) -> anyhow::Result<Outcome> {
+fn run(j: &Job, hand: &Gripper, all: bool, min_score: Option<f64>) -> anyhow::Result<Outcome> {
     let f = load_frame(&j.dir, &j.ts, &CalibrationSource::Presets)?;
     let truth = f.truth.clone().expect("generated frame");
     let frame = FrameInput::from_clubs(f);
-    let report = grasp(
-        &frame,
-        &Target::Label(j.label.clone()),
-        hand,
-        &GraspOptions::default(),
-    )?;
+    let mut opts = GraspOptions::default();
+    if let Some(m) = min_score {
+        opts.plan.score.min_score = m;
+    }
+    let report = grasp(&frame, &Target::Label(j.label.clone()), hand, &opts)?;
     let mut out = Outcome {
         kind: j.kind.clone(),
         label: format!("{}/{}", j.dir.display(), j.label),
