@@ -147,6 +147,17 @@ pub fn check(
             let rc = c.rolled(roll.to_radians(), scene.camera());
             let approach = rc.approach_turned(turn.to_radians());
             let hand = rc.hand_pose(&approach);
+            // The cheapest test first: the open hand at the pre-grasp pose, a static
+            // intersection. A contact there is a first impact at t = 0, which no raise frees, so
+            // the sweep below would reject the pose too.
+            if a_m > 0.0 {
+                let z = hand.rotation * Vector3::z();
+                let mut pre = hand;
+                pre.translation.vector -= z * a_m;
+                if scene.gripper_collides(gripper, &pre, opening, 0.0) {
+                    return None;
+                }
+            }
             let raise = if max_raise > margin {
                 match scene.first_impact(gripper, &hand, opening, a_m, t_min) {
                     None => 0.0,
