@@ -670,3 +670,51 @@ fn explain_names_every_term_and_its_shares_add_up_to_the_score() {
         "{text}"
     );
 }
+
+fn ball_r30(x: f64) -> f64 {
+    (0.03f64 * 0.03 - x * x).max(0.0).sqrt()
+}
+
+#[test]
+fn a_ball_is_grasped_through_its_centre_from_the_surface() {
+    let cam = camera();
+    // A 60 mm ball resting on the table, centre 30 mm above it, on the optical axis.
+    let obj = Revolution::lying(-0.03, 0.03, 0.0, ball_r30, 0.03);
+    let (depth, mask) = render(&cam, &obj, &[]);
+    let prof = profile(&cam, &obj, N);
+    let g = franka_like();
+    let p = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &geometry_opts(),
+    )
+    .unwrap();
+    let centre = Vector3::new(0.0, 0.0, TABLE_Z - 0.03);
+    let surface: Vec<_> = p
+        .grasps
+        .iter()
+        .filter(|gr| gr.scored.candidate.section == Section::Surface)
+        .collect();
+    assert!(!surface.is_empty(), "{:?}", p.rejected);
+    for gr in surface {
+        let c = &gr.scored.candidate;
+        // Through the centre: the contacts' midpoint lies on the vertical through it (the
+        // visible points' centroid is the centre's image, within a pixel, 0.8 mm). Along the
+        // view it sits at the depth of the outermost kept pixels, 1.5 px (1.2 mm) inside the
+        // silhouette, where the sphere is already sqrt(30² − 28.8²) = 8.4 mm above its equator:
+        // the equator is inside the 20 mm pad, not at its centre (README, Limits).
+        let mid = (c.contacts_m[0].coords + c.contacts_m[1].coords) / 2.0;
+        assert!((mid.xy() - centre.xy()).norm() < 0.0015, "{mid:?}");
+        assert!(mid.z < centre.z && centre.z - mid.z < 0.0085, "{mid:?}");
+        // Across the diameter: 60 mm within the 3 mm the sampling loses or gains.
+        assert!((c.width_m - 0.06).abs() < 0.003, "{}", c.width_m);
+        // Pre-shaped to the width plus the 10 mm clearance.
+        assert!((gr.clearance.opening_m - (c.width_m + 0.01)).abs() < 1e-9);
+    }
+}
