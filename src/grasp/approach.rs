@@ -9,8 +9,9 @@
 //! and normals turn round the section), each rolled grasp turned again, all while the approach
 //! stays within [`CollideOptions::max_tilt_deg`] of the viewing direction; the free one least
 //! tilted from the view is kept. A sweep whose first contact comes in its last few millimetres
-//! is stopped short by raising the TCP while the pads still hold the object within the
-//! friction cone (see [`check`]).
+//! is stopped short by raising the TCP, as long as the contact line stays inside the pad by
+//! [`CollideOptions::pad_margin`] of its height (see [`check`] and [`max_raise_m`]). The target's
+//! own visible surface is an obstacle too (see [`crate::collide::Scene`]).
 //!
 //!
 //! The sweeps themselves are [`crate::collide::sweep`]; this module chooses the poses and keeps
