@@ -27,7 +27,7 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
             target: Some(&mask),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     let circle = |c: &girth::grasp::Candidate| c.section == Section::Circle;
@@ -229,7 +229,7 @@ fn object_wider_than_the_gripper_yields_no_grasp_and_says_why() {
             target: Some(&mask),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     assert!(p.grasps.is_empty());
@@ -260,7 +260,7 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
             roll: false,
             ..Default::default()
         },
-        ..Default::default()
+        ..geometry_opts()
     };
     let p = plan(
         &PlanInput {
@@ -318,7 +318,7 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
             target: Some(&mask0),
             container: &[],
         },
-        &PlanOptions::default(),
+        &geometry_opts(),
     )
     .unwrap();
     assert!(p0.grasps[0].scored.candidate.centre_m.x.abs() < 1e-12);
@@ -345,7 +345,7 @@ fn a_blocked_approach_is_replaced_by_a_turned_free_one() {
             roll: false,
             ..Default::default()
         },
-        ..Default::default()
+        ..geometry_opts()
     };
     let scene = Scene::from_depth(
         &depth,
@@ -409,7 +409,7 @@ fn a_far_obstacle_outside_the_reach_region_cannot_matter() {
     let (depth, mask) = render(&cam, &obj, &[tower]);
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
-    let opts = PlanOptions::default();
+    let opts = geometry_opts();
     let region = Scene::from_depth(
         &depth,
         &cam,
@@ -565,7 +565,7 @@ fn out_of_range_options_are_named_not_panicked_on() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, 5);
     let g = franka_like();
-    let mut opts = PlanOptions::default();
+    let mut opts = geometry_opts();
     opts.score.mu = 0.0;
     let e = plan(
         &PlanInput {
@@ -580,7 +580,7 @@ fn out_of_range_options_are_named_not_panicked_on() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("mu = 0"), "{e}");
-    let mut opts = PlanOptions::default();
+    let mut opts = geometry_opts();
     opts.collide.step_deg = f64::NAN;
     let e = plan(
         &PlanInput {
@@ -605,7 +605,7 @@ fn out_of_range_options_are_named_not_panicked_on() {
         target: Some(&mask),
         container: &[],
     };
-    let ok = PlanOptions::default();
+    let ok = geometry_opts();
     let scene = Scene::from_depth(
         &depth,
         &cam,
@@ -626,4 +626,95 @@ fn out_of_range_options_are_named_not_panicked_on() {
     let e =
         Scene::from_depth(&depth, &cam, &prof, &g, Some(&mask), &[], &ok.scene, &nan).unwrap_err();
     assert!(e.to_string().contains("approach_m"), "{e}");
+}
+
+#[test]
+fn explain_names_every_term_and_its_shares_add_up_to_the_score() {
+    let cam = camera();
+    let obj = cylinder();
+    let (depth, mask) = render(&cam, &obj, &[]);
+    let prof = profile(&cam, &obj, N);
+    let g = franka_like();
+    let opts = geometry_opts();
+    let p = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &opts,
+    )
+    .unwrap();
+    let top = &p.grasps[0];
+    let text = top.explain(&opts.score);
+    // The logit of the score is the bias plus each term's share, as printed (3 decimals each).
+    let mut sum = 0.0;
+    let mut named = 0;
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.first() == Some(&"bias") {
+            sum += f[2].parse::<f64>().unwrap();
+        } else if f.len() == 4 && girth::grasp::score::HOLD_FEATURES.contains(&f[0]) {
+            sum += f[3].parse::<f64>().unwrap();
+            named += 1;
+        }
+    }
+    assert_eq!(named, girth::grasp::score::HOLD_FEATURES.len(), "{text}");
+    let logit = (top.scored.score / (1.0 - top.scored.score)).ln();
+    assert!((sum - logit).abs() < 0.006, "{sum} vs {logit}\n{text}");
+    assert!(
+        text.contains("pre-shape") && text.contains("clearance"),
+        "{text}"
+    );
+}
+
+fn ball_r30(x: f64) -> f64 {
+    (0.03f64 * 0.03 - x * x).max(0.0).sqrt()
+}
+
+#[test]
+fn a_ball_is_grasped_through_its_centre_from_the_surface() {
+    let cam = camera();
+    // A 60 mm ball resting on the table, centre 30 mm above it, on the optical axis.
+    let obj = Revolution::lying(-0.03, 0.03, 0.0, ball_r30, 0.03);
+    let (depth, mask) = render(&cam, &obj, &[]);
+    let prof = profile(&cam, &obj, N);
+    let g = franka_like();
+    let p = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &geometry_opts(),
+    )
+    .unwrap();
+    let centre = Vector3::new(0.0, 0.0, TABLE_Z - 0.03);
+    let surface: Vec<_> = p
+        .grasps
+        .iter()
+        .filter(|gr| gr.scored.candidate.section == Section::Surface)
+        .collect();
+    assert!(!surface.is_empty(), "{:?}", p.rejected);
+    for gr in surface {
+        let c = &gr.scored.candidate;
+        // Through the centre: the contacts' midpoint lies on the vertical through it (the
+        // visible points' centroid is the centre's image, within a pixel, 0.8 mm). Along the
+        // view it sits at the depth of the outermost kept pixels, 1.5 px (1.2 mm) inside the
+        // silhouette, where the sphere is already sqrt(30² − 28.8²) = 8.4 mm above its equator:
+        // the equator is inside the 20 mm pad, not at its centre (README, Limits).
+        let mid = (c.contacts_m[0].coords + c.contacts_m[1].coords) / 2.0;
+        assert!((mid.xy() - centre.xy()).norm() < 0.0015, "{mid:?}");
+        assert!(mid.z < centre.z && centre.z - mid.z < 0.0085, "{mid:?}");
+        // Across the diameter: 60 mm within the 3 mm the sampling loses or gains.
+        assert!((c.width_m - 0.06).abs() < 0.003, "{}", c.width_m);
+        // Pre-shaped to the width plus the 10 mm clearance.
+        assert!((gr.clearance.opening_m - (c.width_m + 0.01)).abs() < 1e-9);
+    }
 }

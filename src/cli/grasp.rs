@@ -120,6 +120,14 @@ pub struct GraspArgs {
     /// of the pad height (0: anywhere on the pad, 0.5: only at its centre).
     #[arg(long, default_value_t = 0.25)]
     pad_margin: f64,
+    /// Return only grasps whose predicted hold probability (the girth ranker's score) is at
+    /// least this [default: the threshold fitted with the hold model, see README].
+    #[arg(long, value_name = "P")]
+    min_score: Option<f64>,
+    /// Print, for the grasp of this rank, each term of the score, the contacts, the pre-shape
+    /// and the clearance.
+    #[arg(long, value_name = "RANK")]
+    explain: Option<usize>,
     /// Straight approach checked before the grasp pose (the pre-grasp retreat), metres.
     #[arg(long, default_value_t = 0.05)]
     approach_m: f64,
@@ -301,6 +309,9 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         std::fs::create_dir_all(d)
             .with_context(|| format!("--sim-video: cannot create {}", d.display()))?;
     }
+    if a.explain == Some(0) {
+        bail!("--explain RANK: ranks start at 1");
+    }
     for p in [a.overlay.as_deref(), a.ply.as_deref()]
         .into_iter()
         .flatten()
@@ -354,6 +365,9 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     opts.plan.collide.raise = !a.no_raise;
     opts.plan.collide.step_deg = a.step_deg;
     opts.plan.collide.pad_margin = a.pad_margin;
+    if let Some(p) = a.min_score {
+        opts.plan.score.min_score = p;
+    }
     opts.plan.collide.approach_m = a.approach_m;
     opts.plan.score.ranker = match a.ranker {
         RankerArg::Girth => Ranker::Girth,
@@ -438,6 +452,21 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
                     h.detail
                 );
             }
+        }
+    }
+    if let Some(rank) = a.explain {
+        let Some(g) = report.plan.grasps.iter().find(|g| g.rank == rank) else {
+            bail!(
+                "--explain {rank}: there are {} grasps (ranks 1 to {})",
+                report.plan.grasps.len(),
+                report.plan.grasps.len()
+            );
+        };
+        let text = g.explain(&opts.plan.score);
+        if a.json.as_deref() == Some("-") {
+            eprint!("{text}");
+        } else {
+            print!("{text}");
         }
     }
     Ok(if report.plan.grasps.is_empty() {

@@ -9,8 +9,9 @@
 //! and normals turn round the section), each rolled grasp turned again, all while the approach
 //! stays within [`CollideOptions::max_tilt_deg`] of the viewing direction; the free one least
 //! tilted from the view is kept. A sweep whose first contact comes in its last few millimetres
-//! is stopped short by raising the TCP while the pads still hold the object within the
-//! friction cone (see [`check`]).
+//! is stopped short by raising the TCP, as long as the contact line stays inside the pad by
+//! [`CollideOptions::pad_margin`] of its height (see [`check`] and [`max_raise_m`]). The target's
+//! own visible surface is an obstacle too (see [`crate::collide::Scene`]).
 //!
 //!
 //! The sweeps themselves are [`crate::collide::sweep`]; this module chooses the poses and keeps
@@ -147,6 +148,17 @@ pub fn check(
             let rc = c.rolled(roll.to_radians(), scene.camera());
             let approach = rc.approach_turned(turn.to_radians());
             let hand = rc.hand_pose(&approach);
+            // The cheapest test first: the open hand at the pre-grasp pose, a static
+            // intersection. A contact there is a first impact at t = 0, which no raise frees, so
+            // the sweep below would reject the pose too.
+            if a_m > 0.0 {
+                let z = hand.rotation * Vector3::z();
+                let mut pre = hand;
+                pre.translation.vector -= z * a_m;
+                if scene.gripper_collides(gripper, &pre, opening, 0.0) {
+                    return None;
+                }
+            }
             let raise = if max_raise > margin {
                 match scene.first_impact(gripper, &hand, opening, a_m, t_min) {
                     None => 0.0,
