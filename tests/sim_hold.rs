@@ -749,6 +749,8 @@ fn sim_video_writes_one_strip_per_grasp_of_a_generated_frame() {
             "grippers/franka_hand.urdf",
             "--top-k",
             "2",
+            "--min-score",
+            "0",
             "--validate",
             "--json",
             "-",
