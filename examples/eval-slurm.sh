@@ -20,7 +20,7 @@ set -euo pipefail
 DATA=${DATA:-$HOME/girth-data/set}
 OUT=${OUT:-$HOME/girth-data/results}
 GRIPPER=${GRIPPER:-$HOME/girth/grippers/franka_hand.urdf}
-SHARDS=8
+SHARDS=${SHARDS:-8}   # keep equal to the --array range above
 
 case "${1:-}" in
 merge)

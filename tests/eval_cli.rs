@@ -346,3 +346,105 @@ fn bad_flags_and_inputs_are_named() {
     assert_eq!(code, 2);
     assert!(err.contains("bad.json"), "{err}");
 }
+
+/// Runs `sh -c script` with `env`, `girth` on PATH; panics with its stderr on failure.
+fn shell(shell: &str, script: &str, args: &[&str], env: &[(&str, &str)]) {
+    let bin = Path::new(env!("CARGO_BIN_EXE_girth")).parent().unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let out = Command::new(shell)
+        .arg(if shell == "sh" { "-c" } else { "--" })
+        .arg(script)
+        .args(args)
+        .envs(env.iter().copied())
+        .env("PATH", path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{script}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn the_slurm_and_kubernetes_examples_shard_and_merge_to_the_unsharded_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = dataset().to_str().unwrap();
+    let h = hand();
+    // The examples' flags, unsharded.
+    let whole = eval(
+        &["--validate", "--ranker", "girth", "--seed", "9000"],
+        &tmp.path().join("whole.json"),
+    );
+    let read =
+        |p: &Path| -> Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+
+    // Slurm: the array's tasks and then the merge job, as the scheduler runs them (2 slices).
+    let slurm = root.join("examples/eval-slurm.sh");
+    let out = tmp.path().join("slurm");
+    let out_s = out.to_str().unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    for i in ["0", "1"] {
+        let env = [
+            ("SLURM_ARRAY_TASK_ID", i),
+            ("SHARDS", "2"),
+            ("DATA", ds),
+            ("OUT", out_s),
+            ("GRIPPER", h.as_str()),
+        ];
+        shell("bash", slurm.to_str().unwrap(), &["shard"], &env);
+    }
+    let env = [("OUT", out_s), ("DATA", ds), ("GRIPPER", h.as_str())];
+    shell("bash", slurm.to_str().unwrap(), &["merge"], &env);
+    let merged = read(&out.join("eval.json"));
+    assert_eq!(merged["config"]["dataset"], whole["config"]["dataset"]);
+    assert_eq!(timings_aside(&merged), timings_aside(&whole));
+
+    // Kubernetes: the Indexed Job's command for every index, then the merge Job's, with the
+    // volume at a temporary folder and the image's /girth at this repository.
+    let text = std::fs::read_to_string(root.join("examples/eval-k8s-job.yaml")).unwrap();
+    let docs: Vec<serde_yaml_ng::Value> = serde_yaml_ng::Deserializer::from_str(&text)
+        .map(|d| serde::Deserialize::deserialize(d).unwrap())
+        .collect();
+    assert_eq!(docs.len(), 2);
+    let spec = &docs[0]["spec"];
+    assert_eq!(spec["completionMode"], "Indexed");
+    let container = &spec["template"]["spec"]["containers"][0];
+    let shards = container["env"][0]["value"].as_str().unwrap();
+    assert_eq!(spec["completions"].as_u64().unwrap().to_string(), shards);
+    assert_eq!(spec["parallelism"].as_u64().unwrap().to_string(), shards);
+    let data = tmp.path().join("k8s");
+    std::fs::create_dir_all(&data).unwrap();
+    // The data set at the volume's /data/set.
+    std::os::unix::fs::symlink(dataset(), data.join("set")).unwrap();
+    let local = |s: &str| {
+        s.replace("/data", data.to_str().unwrap())
+            .replace("/girth/", &format!("{}/", root.display()))
+    };
+    let cmd = local(container["args"][0].as_str().unwrap());
+    assert!(
+        cmd.contains("--shard ${JOB_COMPLETION_INDEX}/${SHARDS}"),
+        "{cmd}"
+    );
+    for i in ["0", "1"] {
+        shell(
+            "sh",
+            &cmd,
+            &[],
+            &[("JOB_COMPLETION_INDEX", i), ("SHARDS", "2")],
+        );
+    }
+    let merge = &docs[1]["spec"]["template"]["spec"]["containers"][0];
+    let cmd = local(merge["args"][0].as_str().unwrap());
+    shell("sh", &cmd, &[], &[("SHARDS", "2")]);
+    let merged = read(&data.join("results/eval.json"));
+    // Only the data set's path differs (the volume's /data/set against the folder itself).
+    let mut m = timings_aside(&merged);
+    m["config"]["dataset"] = whole["config"]["dataset"].clone();
+    assert_eq!(m, timings_aside(&whole));
+}
