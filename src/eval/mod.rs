@@ -387,3 +387,34 @@ pub fn evaluate(
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slices_of_a_frame_list_cover_it_once_in_order() {
+        for n_frames in [0, 1, 3, 7, 20] {
+            for count in 1..=9 {
+                let mut covered = Vec::new();
+                for index in 0..count {
+                    let s: Shard = format!("{index}/{count}").parse().unwrap();
+                    covered.extend(s.range(n_frames));
+                }
+                assert_eq!(covered, (0..n_frames).collect::<Vec<_>>(), "{count}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_shard_is_i_of_n_with_i_below_n() {
+        assert_eq!(
+            "2/4".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 4 }
+        );
+        assert_eq!(Shard { index: 2, count: 4 }.to_string(), "2/4");
+        for bad in ["4/4", "1/0", "x/2", "1", "-1/2"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
+}

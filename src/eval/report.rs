@@ -433,3 +433,75 @@ fn config_difference(a: &EvalConfig, b: &EvalConfig) -> String {
         .collect();
     diff.join("; ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn object(graspable: bool, grasps: usize, held: Option<bool>, collided: usize) -> ObjectResult {
+        ObjectResult {
+            frame: "f".into(),
+            id: 1,
+            kind: "can".into(),
+            label: "can_1".into(),
+            visible_fraction: Some(1.0),
+            graspable: Some(graspable),
+            true_width_m: Some(0.06),
+            iou: Some(0.9),
+            diameter_rel_err: None,
+            length_rel_err: None,
+            volume_rel_err: None,
+            grasps: (0..grasps)
+                .map(|i| GraspResult {
+                    rank: i + 1,
+                    score: None,
+                    width_m: 0.06,
+                    tcp_m: [0.0; 3],
+                    approach: [0.0, 0.0, 1.0],
+                    hold: held.map(|h| if h { "ok" } else { "dropped_lift" }.into()),
+                    hold_detail: None,
+                    trial_ms: Some(100.0 * (i + 1) as f64),
+                })
+                .collect(),
+            collision_rejected: collided,
+            top1_hold: held,
+            topk_hold: held,
+            error: None,
+            ms: 10.0,
+            ms_stages: StageMs::default(),
+            profile: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_figures_are_over_the_graspable_objects() {
+        let objs = vec![
+            object(true, 2, Some(true), 0),
+            object(true, 1, Some(false), 3),
+            object(true, 0, None, 5),
+            // Not graspable: held, but outside every success figure.
+            object(false, 1, Some(true), 0),
+        ];
+        let s = summarize(2, &objs, true);
+        assert_eq!((s.frames, s.objects, s.objects_graspable), (2, 4, 3));
+        assert_eq!(s.objects_with_grasp, 2);
+        assert_eq!(s.objects_held, Some(1));
+        assert_eq!(s.coverage, Some(2.0 / 3.0));
+        assert_eq!(s.top1_success, Some(0.5));
+        assert_eq!(s.top1_success_of_graspable, Some(1.0 / 3.0));
+        // Only the object left without a grasp counts as rejected by collision.
+        assert_eq!(s.collision_rejected, 1);
+        // Trials of every object: 100, 200, 100, 100 ms.
+        assert_eq!(s.ms_per_trial_median, Some(100.0));
+        assert_eq!(s.iou_median, Some(0.9));
+        let s = summarize(2, &objs, false);
+        assert_eq!((s.top1_success, s.objects_held), (None, None));
+    }
+
+    #[test]
+    fn medians_of_odd_and_even_counts() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), Some(2.5));
+        assert_eq!(median(vec![f64::NAN]), None);
+    }
+}
