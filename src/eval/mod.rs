@@ -15,9 +15,9 @@
 //! the result does not depend on the thread count or on the slice a frame falls in.
 //!
 //! The population: an object is *graspable* when at least half of it is visible (truth
-//! `visible_fraction` ≥ 0.5) and its narrowest true width (the least diameter of its true
-//! profile; for a box its smallest extent; for a mug its body's diameter) is within the
-//! gripper's maximum opening. Every success figure is over the graspable objects (see
+//! `visible_fraction` ≥ 0.5) and its narrowest true width (the smallest of its drawn dimensions:
+//! diameter, neck, width/height/depth, length; not a mug's handle reach or a banana's bend) is
+//! within the gripper's maximum opening. Every success figure is over the graspable objects (see
 //! [`report::summarize`]).
 //!
 //! Modules: [`report`] (the JSON, its summary, markdown and merge), `object` (one object),
@@ -351,7 +351,7 @@ pub fn evaluate(
         budget: opts.budget,
         min_visible_fraction: MIN_VISIBLE_FRACTION,
         graspable_rule: format!(
-            "truth visible_fraction >= {MIN_VISIBLE_FRACTION} and the narrowest true width (least diameter of the true profile; a box's smallest extent; a mug's body diameter) <= the gripper's max opening"
+            "truth visible_fraction >= {MIN_VISIBLE_FRACTION} and the narrowest true width (the smallest drawn dimension: diameter, neck, width/height/depth, length; not a handle reach, bend radius or arc length) <= the gripper's max opening"
         ),
         hold: opts.hold.clone(),
     };

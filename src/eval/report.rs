@@ -311,7 +311,7 @@ pub fn markdown(report: &EvalReport) -> String {
         ("length rel. error median", pct(s.length_rel_err_median)),
         ("volume rel. error median", pct(s.volume_rel_err_median)),
         ("ms per object (median)", num(s.ms_per_object_median, 0)),
-        ("ms per hold trial (median)", num(s.ms_per_trial_median, 0)),
+        ("ms per hold trial (median)", num(s.ms_per_trial_median, 1)),
     ];
     for (k, v) in rows {
         let _ = writeln!(out, "| {k} | {v} |");
