@@ -62,7 +62,8 @@ pub struct CollideOptions {
     /// Opening beyond the grasp width, metres (default 0.01: 5 mm per side, above a D415's
     /// ~2 mm edge error at 0.7 m plus the fit's 0.7 %, so the open fingers clear the object).
     pub clearance_m: f64,
-    /// Straight approach distance checked before the grasp pose, metres (default 0.10).
+    /// Straight approach distance checked before the grasp pose, metres (default 0.05: the
+    /// pre-grasp of the hold protocol, `sim::HoldParams::pregrasp_m`, and of VGN's benchmark).
     pub approach_m: f64,
     /// Largest angle between a tried approach and the viewing direction, degrees (default 60).
     pub max_tilt_deg: f64,
@@ -71,20 +72,27 @@ pub struct CollideOptions {
     pub step_deg: f64,
     /// Also roll the whole grasp about the object's axis (round sections only; default true).
     pub roll: bool,
-    /// Stop short of a late contact by raising the TCP, while the pads still hold the object
-    /// within the friction cone (default true; see [`check`]).
+    /// Stop short of a late contact by raising the TCP, while the contact patch stays inside
+    /// the pads by [`CollideOptions::pad_margin`] (default true; see
+    /// the approach check (`grasp::approach::check`)).
     pub raise: bool,
+    /// How far inside the pad the contact line must stay, as a fraction of the pad height
+    /// (default 0.25: the contact in the pad's middle half; for the Franka's 17.5 mm pad a raise
+    /// of at most 4.4 mm). Grasps whose contact sat at the pad's edge (raised by half the pad)
+    /// held 36 % against 88 % at its centre: the pad rolls off a curved surface under the lift.
+    pub pad_margin: f64,
 }
 
 impl Default for CollideOptions {
     fn default() -> Self {
         Self {
             clearance_m: 0.01,
-            approach_m: 0.10,
+            approach_m: 0.05,
             max_tilt_deg: 60.0,
             step_deg: 10.0,
             roll: true,
             raise: true,
+            pad_margin: 0.25,
         }
     }
 }

@@ -17,8 +17,9 @@
 //!   [`super::gripper`]). Other approaches are `z₀` turned about `u` ([`Candidate::approach_turned`]):
 //!   the contacts and closing axis stay, only the hand turns about the grasp line. A round
 //!   section can also be held from any side: [`Candidate::rolled`] turns the whole grasp (closing
-//!   axis, approach, contacts, normals) about the object's axis, and [`Candidate::raised`] holds
-//!   it with the TCP moved back along the approach (the pads' edges on the circle).
+//!   axis, approach, contacts, normals) about the object's axis, and
+//!   [`Candidate::hand_pose_raised`] holds it with the TCP moved back along the approach, within
+//!   the pad (see [`super::approach::max_raise_m`]).
 //!
 //! **Contact normals** (outward, used by the friction test) come from the image and the depth map:
 //!
@@ -69,6 +70,18 @@ pub enum NormalSource {
     Model,
 }
 
+/// Which model gave a grasp's contacts and width.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Section {
+    /// The circular cross-section of a profile segment: contacts `c ± r u`.
+    Circle,
+    /// The observed depth surface along the closing line: its two extreme points.
+    Surface,
+    /// Two parallel faces of a box.
+    Box,
+}
+
 /// A parallel-jaw grasp candidate from one profile segment (camera frame, metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate {
@@ -96,6 +109,12 @@ pub struct Candidate {
     pub approach: Unit<Vector3<f64>>,
     /// Grasp width `D = 2r`, metres.
     pub width_m: f64,
+    /// The model that gave the contacts and the width.
+    pub section: Section,
+    /// The widest chord the open fingers must pass around, metres: the largest width of the
+    /// profile's sections under the pads (within half the pad width along the axis), or the
+    /// width itself. The pre-shape is this plus the clearance.
+    pub widest_m: f64,
 }
 
 impl Candidate {
@@ -108,7 +127,8 @@ impl Candidate {
     /// Whether the cross-section is taken as round: no contact normal came from a flat visible
     /// wall ([`NormalSource::DepthGradient`]). Only round sections may be rolled.
     pub fn is_round(&self) -> bool {
-        !self.normal_sources.contains(&NormalSource::DepthGradient)
+        self.section == Section::Circle
+            && !self.normal_sources.contains(&NormalSource::DepthGradient)
     }
 
     /// This grasp rolled by `angle_rad` (right-handed) about the object's axis `a` through the
@@ -144,45 +164,6 @@ impl Candidate {
                 .map(|n| Unit::new_normalize(rot * n.into_inner())),
             closing,
             approach,
-            ..*self
-        }
-    }
-
-    /// Largest distance the TCP may be raised along `−approach` from the section centre while
-    /// parallel pads of half height `pad_half_m` (along the approach) still hold the section of
-    /// radius `r = width/2` within the friction cone of `mu`: up to `pad_half_m` the pads still
-    /// cover the section's widest chord and nothing changes; beyond, the pad's edge holds the
-    /// circle `e = raise − pad_half_m` above that chord, where its normal makes
-    /// `α = asin(e / r)` with the closing axis, and the friction cone needs `α ≤ atan μ`:
-    /// `raise ≤ pad_half_m + r · sin(atan μ)`.
-    pub fn max_raise_m(&self, pad_half_m: f64, mu: f64) -> f64 {
-        pad_half_m.max(0.0) + self.width_m / 2.0 * mu.max(0.0).atan().sin()
-    }
-
-    /// This grasp held with the TCP raised by `raise_m` along `−approach` (see
-    /// [`Candidate::max_raise_m`]): within `pad_half_m` it is unchanged; beyond, the contacts move
-    /// to where the pads' edges hold the circle, `c ± r cos α u − r sin α z` with
-    /// `α = asin(min(1, (raise − pad_half) / r))`, the width becomes `2 r cos α` and the normals
-    /// tilt by `α` towards `−z`. The hand pose for it is [`Candidate::hand_pose_raised`].
-    pub fn raised(&self, raise_m: f64, pad_half_m: f64) -> Candidate {
-        let r = self.width_m / 2.0;
-        let e = raise_m - pad_half_m;
-        if e <= 0.0 || r <= 0.0 {
-            return *self;
-        }
-        let alpha = (e / r).min(1.0).asin();
-        let (u, z) = (self.closing.into_inner(), self.approach.into_inner());
-        let (ca, sa) = (alpha.cos(), alpha.sin());
-        let up = -z * (r * sa);
-        Candidate {
-            contacts_m: [
-                self.centre_m + u * (r * ca) + up,
-                self.centre_m - u * (r * ca) + up,
-            ],
-            normals: self
-                .normals
-                .map(|n| Unit::new_normalize(n.into_inner() * ca - z * sa)),
-            width_m: 2.0 * r * ca,
             ..*self
         }
     }
@@ -284,6 +265,148 @@ pub fn candidates(profile: &Profile, depth: &DepthMap, camera: &Camera) -> Vec<C
             view,
             approach,
             width_m: d,
+            section: Section::Circle,
+            widest_m: d,
+        });
+    }
+    out
+}
+
+/// Sets each circle candidate's [`Candidate::widest_m`] to the largest width among the circle
+/// candidates within `half_pad_m` of it along the axis (the sections the pads' footprint covers).
+pub fn widen_under_pads(cands: &mut [Candidate], half_pad_m: f64) {
+    let circ: Vec<(f64, f64)> = cands
+        .iter()
+        .filter(|c| c.section == Section::Circle)
+        .map(|c| (c.axis_position_m, c.width_m))
+        .collect();
+    for c in cands.iter_mut().filter(|c| c.section == Section::Circle) {
+        c.widest_m = circ
+            .iter()
+            .filter(|(a, _)| (a - c.axis_position_m).abs() <= half_pad_m + 1e-9)
+            .map(|(_, w)| *w)
+            .fold(c.width_m, f64::max);
+    }
+}
+
+/// Closing directions tried by [`surface_candidates`], evenly spread over 180°.
+pub const SURFACE_DIRECTIONS: usize = 12;
+
+/// Grasps from the observed depth surface, where the circular-section model does not hold (a
+/// standing can or bottle seen from above, a box, a ball): the target's visible points (the mask
+/// eroded by 1 px) are back-projected; through their centroid `g`, with the
+/// approach `v` along the camera ray through `g`, each closing direction `u` perpendicular to `v`
+/// (every 180° / [`SURFACE_DIRECTIONS`]) takes the points within half the pad width
+/// `pad_width_m / 2` of the closing line (across it, along `v × u`); their extent along `u`,
+/// `[s₀, s₁]`, grown by the 1.5 px the erosion and the pixel centres lose at each end, is the
+/// width, and the contacts are `g' ± (s₁ − s₀)/2 u` at the mean depth (along
+/// `v`) of the two extreme points, `g'` the extent's midpoint. The side wall under the extreme
+/// points is taken to continue along the approach (an extruded shape), so the pads' lower halves
+/// hold it; the contact normals are the model's `±u` ([`NormalSource::Model`]). Lines with fewer
+/// than 3 points on either side of `g'` are skipped. Each candidate's `axis` is `v × u` (the
+/// pads' width direction) and it is never rolled ([`Candidate::is_round`] is false).
+pub fn surface_candidates(
+    mask: &image::GrayImage,
+    depth: &DepthMap,
+    camera: &Camera,
+    pad_width_m: f64,
+) -> Vec<Candidate> {
+    let (w, h) = mask.dimensions();
+    let on = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && x < i64::from(w)
+            && y < i64::from(h)
+            && mask.get_pixel(x as u32, y as u32).0[0] > 0
+    };
+    let mut pts: Vec<Point3<f64>> = Vec::new();
+    let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
+    for (x, y, p) in mask.enumerate_pixels() {
+        if p.0[0] > 0 {
+            let (x, y) = (i64::from(x), i64::from(y));
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        }
+    }
+    if x0 > x1 {
+        return Vec::new();
+    }
+    let mut y = y0;
+    while y <= y1 {
+        let mut x = x0;
+        while x <= x1 {
+            if on(x, y)
+                && on(x - 1, y)
+                && on(x + 1, y)
+                && on(x, y - 1)
+                && on(x, y + 1)
+                && let Some(z) = depth.get(x, y)
+                && let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z))
+            {
+                pts.push(p);
+            }
+            x += 1;
+        }
+        y += 1;
+    }
+    if pts.len() < 12 {
+        return Vec::new();
+    }
+    let g = Point3::from(pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / pts.len() as f64);
+    let Some(v) = Unit::try_new(g.coords, 1e-9) else {
+        return Vec::new();
+    };
+    // Two directions perpendicular to the view.
+    let e1 = Unit::new_normalize(v.cross(&Vector3::y()).cross(&v));
+    let e2 = Unit::new_normalize(v.cross(&e1));
+    let half_pad = pad_width_m.max(0.002) / 2.0;
+    let mut out = Vec::new();
+    for k in 0..SURFACE_DIRECTIONS {
+        let th = std::f64::consts::PI * k as f64 / SURFACE_DIRECTIONS as f64;
+        let u = Unit::new_normalize(e1.into_inner() * th.cos() + e2.into_inner() * th.sin());
+        let across = Unit::new_normalize(v.cross(&u));
+        let band: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| (*p - g).dot(&across).abs() <= half_pad)
+            .map(|p| ((p - g).dot(&u), (p - g).dot(&v)))
+            .collect();
+        let (Some(lo), Some(hi)) = (
+            band.iter().min_by(|a, b| a.0.total_cmp(&b.0)),
+            band.iter().max_by(|a, b| a.0.total_cmp(&b.0)),
+        ) else {
+            continue;
+        };
+        // The extreme kept pixel lies 1 px (the erosion) plus half a pixel (the pixel centre)
+        // inside the silhouette: add that back, at each extreme point's depth.
+        let px_m = |d: f64| 1.5 * (g.z + d) / camera.fx;
+        let (lo, hi) = ((lo.0 - px_m(lo.1), lo.1), (hi.0 + px_m(hi.1), hi.1));
+        let mid = (lo.0 + hi.0) / 2.0;
+        if band.iter().filter(|b| b.0 < mid).count() < 3
+            || band.iter().filter(|b| b.0 > mid).count() < 3
+        {
+            continue;
+        }
+        let width = hi.0 - lo.0;
+        let centre = g + u.into_inner() * mid + v.into_inner() * ((lo.1 + hi.1) / 2.0);
+        let contacts = [
+            centre + u.into_inner() * (width / 2.0),
+            centre - u.into_inner() * (width / 2.0),
+        ];
+        let px = |p: &Point3<f64>| camera.project(p).map_or([0.0, 0.0], |q| [q.x, q.y]);
+        out.push(Candidate {
+            segment_index: usize::MAX - k,
+            axis_position_m: f64::NAN,
+            centre_m: centre,
+            contacts_m: contacts,
+            contacts_px: [px(&contacts[0]), px(&contacts[1])],
+            normals: [u, -u],
+            normal_sources: [NormalSource::Model; 2],
+            closing: u,
+            axis: across,
+            view: Unit::new_normalize(centre.coords),
+            approach: v,
+            width_m: width,
+            section: Section::Surface,
+            widest_m: width,
         });
     }
     out
@@ -453,6 +576,8 @@ mod tests {
             centroid_m: [mid.x, mid.y, mid.z],
             skeleton_px: vec![[640.0, 360.0]],
             outline_px: outline,
+            ends: Vec::new(),
+            shape: Default::default(),
         };
         (cam, depth, prof)
     }
@@ -496,32 +621,6 @@ mod tests {
             proptest::prop_assert!((local0 - Point3::new(0.0, c.width_m / 2.0, 0.0)).norm() < 1e-9);
             proptest::prop_assert!((local1 - Point3::new(0.0, -c.width_m / 2.0, 0.0)).norm() < 1e-9);
         }
-    }
-
-    #[test]
-    fn a_raise_past_the_pad_holds_the_circle_at_the_pad_edge_up_to_the_friction_cone() {
-        let (cam, depth, prof) = scene(false);
-        let c = candidates(&prof, &depth, &cam)[0];
-        let (pad_half, mu) = (0.008, 0.5);
-        let r = c.width_m / 2.0;
-        let alpha = f64::atan(mu);
-        // The limit: the pad edge r sin(atan μ) above the widest chord.
-        let max = c.max_raise_m(pad_half, mu);
-        assert!((max - (pad_half + r * alpha.sin())).abs() < 1e-15);
-        // Within the pad nothing moves.
-        assert_eq!(c.raised(pad_half, pad_half), c);
-        let h = c.raised(max, pad_half);
-        // The contact normals make exactly atan μ with the closing line, the contacts sit on the
-        // circle, r sin α towards the hand, and the width is the chord there.
-        for k in 0..2 {
-            let side = if k == 0 { 1.0 } else { -1.0 };
-            let ang = h.normals[k].angle(&(c.closing.into_inner() * side));
-            assert!((ang - alpha).abs() < 1e-9, "{ang}");
-            let d = h.contacts_m[k] - c.centre_m;
-            assert!((d.norm() - r).abs() < 1e-12);
-            assert!((d.dot(&c.approach) + r * alpha.sin()).abs() < 1e-12);
-        }
-        assert!((h.width_m - 2.0 * r * alpha.cos()).abs() < 1e-12);
     }
 
     #[test]

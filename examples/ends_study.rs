@@ -1,0 +1,204 @@
+//! How well girth tells a hidden end from a seen one on generated scenes (README, "Ends"):
+//!
+//! ```sh
+//! target/release/girth scene generate --scenes 8 --seed 9300 --out /tmp/ends
+//! cargo run --release --example ends_study -- /tmp/ends [OVERLAY_DIR]
+//! ```
+//!
+//! With `OVERLAY_DIR`, the measuring overlay of every object with a hidden end is written there.
+//!
+//! Every lying solid of revolution (a can, spray can, bottle, marker, cup…: the kinds whose truth
+//! has a length and an axis, balls aside; axis at least 50° from the line of sight, at least 20 %
+//! visible) is measured on its true instance mask and
+//! the registered depth. Partly visible (visible fraction < 0.98) objects that measure more than
+//! 5 % short should have a hidden end flagged; fully visible ones (≥ 0.98, mask off the border)
+//! should not, and should keep their length within 2 %.
+
+use std::path::Path;
+
+use girth::io::clubs::{CalibrationSource, instance_mask, list_scenes, load_frame, load_instances};
+use girth::measure::{EndState, MeasureOptions, measure};
+
+fn axis_to_ray_deg(t: [f64; 3], a: [f64; 3], l: f64) -> f64 {
+    let c = [0, 1, 2].map(|i| t[i] + a[i] * l / 2.0);
+    let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    ((a[0] * c[0] + a[1] * c[1] + a[2] * c[2]) / n)
+        .abs()
+        .acos()
+        .to_degrees()
+}
+
+fn main() {
+    let root = std::env::args()
+        .nth(1)
+        .expect("usage: ends_study DATASET_DIR [OVERLAY_DIR]");
+    let overlays = std::env::args().nth(2).map(std::path::PathBuf::from);
+    let (mut short, mut short_flagged) = (0usize, 0usize);
+    let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
+    let mut partly_ok = 0usize;
+    let (mut balls, mut balls_sphere, mut balls_within_3) = (0usize, 0usize, 0usize);
+    let (mut others, mut others_sphere) = (0usize, 0usize);
+    // Segments within one diameter of an end whose face points at the camera.
+    let (mut facing_segs, mut facing_wide, mut facing_left_out) = (0usize, 0usize, 0usize);
+    let mut worst_facing = 0.0f64;
+    for s in list_scenes(Path::new(&root)).expect("a Clubs-style folder") {
+        for sf in s.sensors {
+            for ts in &sf.timestamps {
+                let f = load_frame(&sf.dir, ts, &CalibrationSource::Presets).unwrap();
+                let inst =
+                    load_instances(&f.paths.instances, f.depth.width(), f.depth.height()).unwrap();
+                for o in f.truth.clone().unwrap().objects {
+                    if o.visible_fraction >= 0.5 {
+                        let m = instance_mask(&inst, o.id);
+                        if let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default())
+                        {
+                            let is_sphere = p.shape == girth::measure::ShapeModel::Sphere;
+                            if o.kind == "ball" {
+                                balls += 1;
+                                let d_true = o.length_m.unwrap_or(f64::NAN);
+                                let e =
+                                    p.diameters_m.first().map_or(f64::NAN, |d| d / d_true - 1.0);
+                                if is_sphere {
+                                    balls_sphere += 1;
+                                    balls_within_3 += usize::from(e.abs() <= 0.03);
+                                }
+                                println!(
+                                    "{}/{ts} {:<18} ball   visible {:.2} shape {:?} diameter {:+.1} %",
+                                    s.name,
+                                    o.label,
+                                    o.visible_fraction,
+                                    p.shape,
+                                    100.0 * e
+                                );
+                            } else {
+                                others += 1;
+                                others_sphere += usize::from(is_sphere);
+                                if is_sphere {
+                                    println!("{}/{ts} {:<18} called a sphere", s.name, o.label);
+                                }
+                            }
+                        }
+                    }
+                    let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
+                        continue;
+                    };
+                    // A ball has no axis to lie along: its "length" is a diameter.
+                    if o.kind == "ball"
+                        || axis_to_ray_deg(o.pose_cam.t_m, a, l) < 50.0
+                        || o.visible_fraction < 0.2
+                    {
+                        continue;
+                    }
+                    let m = instance_mask(&inst, o.id);
+                    let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()) else {
+                        continue;
+                    };
+                    if let Some(prof) = &o.diameter_profile {
+                        let t = o.pose_cam.t_m;
+                        let dot =
+                            |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+                        let d_at = |x: f64| {
+                            let i = prof
+                                .s_m
+                                .partition_point(|&q| q <= x)
+                                .clamp(1, prof.s_m.len() - 1);
+                            let (s0, s1) = (prof.s_m[i - 1], prof.s_m[i]);
+                            let (d0, d1) = (prof.diameter_m[i - 1], prof.diameter_m[i]);
+                            if s1 > s0 {
+                                d0 + (d1 - d0) * ((x - s0) / (s1 - s0)).clamp(0.0, 1.0)
+                            } else {
+                                d1
+                            }
+                        };
+                        let d_body = prof.diameter_m.iter().copied().fold(0.0, f64::max);
+                        let end1 = [t[0] + a[0] * l, t[1] + a[1] * l, t[2] + a[2] * l];
+                        // An end faces the camera when its outward normal points towards it.
+                        let faces = [dot(a, t) > 0.0, -dot(a, end1) > 0.0];
+                        for sg in &p.segments {
+                            let near_end =
+                                |x: f64| (x < d_body && faces[0]) || (x > l - d_body && faces[1]);
+                            if p.ends
+                                .iter()
+                                .any(|e| e.end_face_segments.contains(&sg.index))
+                            {
+                                facing_left_out += 1;
+                                continue;
+                            }
+                            let (Some(m), Some(dm)) = (sg.midpoint_m, sg.diameter_m) else {
+                                continue;
+                            };
+                            let x = dot([m[0] - t[0], m[1] - t[1], m[2] - t[2]], a);
+                            if !near_end(x) || !(0.0..=l).contains(&x) {
+                                continue;
+                            }
+                            let e = dm / d_at(x) - 1.0;
+                            facing_segs += 1;
+                            facing_wide += usize::from(e > 0.03);
+                            worst_facing = worst_facing.max(e);
+                        }
+                    }
+                    let err = p.length_m / l - 1.0;
+                    let flagged = p.length_is_lower_bound();
+                    if let (Some(dir), true) = (&overlays, flagged) {
+                        std::fs::create_dir_all(dir).unwrap();
+                        let img = girth::measure::overlay(&f.rgb, &p);
+                        img.save(dir.join(format!("{}_{}.png", s.name.replace('/', "_"), o.label)))
+                            .unwrap();
+                    }
+                    let states: Vec<&str> = p
+                        .ends
+                        .iter()
+                        .map(|e| match e.state {
+                            EndState::Visible => "visible",
+                            EndState::Occluded => "occluded",
+                            EndState::Border => "border",
+                        })
+                        .collect();
+                    let (w, h) = m.dimensions();
+                    let on_border = m.enumerate_pixels().any(|(x, y, q)| {
+                        q.0[0] != 0 && (x == 0 || y == 0 || x == w - 1 || y == h - 1)
+                    });
+                    let class = if o.visible_fraction >= 0.98 && !on_border {
+                        whole += 1;
+                        whole_flagged += usize::from(flagged);
+                        whole_within_2 += usize::from(err.abs() <= 0.02);
+                        "whole"
+                    } else if err < -0.05 {
+                        short += 1;
+                        short_flagged += usize::from(flagged);
+                        "short"
+                    } else {
+                        partly_ok += 1;
+                        "partly"
+                    };
+                    println!(
+                        "{}/{ts} {:<18} {class:<6} visible {:.2} length {:+6.1} % ends {:?}",
+                        s.name,
+                        o.label,
+                        o.visible_fraction,
+                        100.0 * err,
+                        states
+                    );
+                }
+            }
+        }
+    }
+    let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+    println!(
+        "partly visible and > 5 % short: {short_flagged}/{short} flagged ({:.0} %)",
+        pct(short_flagged, short)
+    );
+    println!(
+        "fully visible: {whole_flagged}/{whole} falsely flagged ({:.0} %), {whole_within_2}/{whole} length within 2 % ({:.0} %)",
+        pct(whole_flagged, whole),
+        pct(whole_within_2, whole)
+    );
+    println!("partly visible, length within 5 %: {partly_ok}");
+    println!(
+        "balls at least half visible: {balls_sphere}/{balls} called spheres, {balls_within_3} of those within 3 %; other objects called spheres: {others_sphere}/{others}"
+    );
+    println!(
+        "segments within one diameter of a camera-facing end: {facing_wide}/{facing_segs} over 3 % wide (worst {:+.1} %), {facing_left_out} left out as end faces",
+        100.0 * worst_facing
+    );
+}
