@@ -448,3 +448,60 @@ fn the_slurm_and_kubernetes_examples_shard_and_merge_to_the_unsharded_run() {
     m["config"]["dataset"] = whole["config"]["dataset"].clone();
     assert_eq!(m, timings_aside(&whole));
 }
+
+/// Copies `from` into `to`, leaving out every `truth` folder.
+fn copy_without_truth(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap();
+        if p.is_dir() {
+            if name != "truth" {
+                copy_without_truth(&p, &to.join(name));
+            }
+        } else {
+            std::fs::copy(&p, to.join(name)).unwrap();
+        }
+    }
+}
+
+#[test]
+fn frames_without_truth_are_validated_on_their_measured_solids() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let real = tmp.path().join("real");
+    copy_without_truth(&root.join("datasets/clubs-style/sample"), &real);
+    let h = hand();
+    let out = tmp.path().join("r.json");
+    let (code, _, err) = girth(&[
+        "eval",
+        real.to_str().unwrap(),
+        "--gripper",
+        &h,
+        "--validate",
+        "--top-k",
+        "2",
+        "--json",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let objs = v["objects"].as_array().unwrap();
+    assert!(!objs.is_empty());
+    let mut tried = 0;
+    for o in objs {
+        // No truth: no population rule, no IoU, no errors.
+        assert!(o["graspable"].is_null() && o["iou"].is_null(), "{o}");
+        assert!(o["diameter_rel_err"].is_null(), "{o}");
+        let gs = o["grasps"].as_array().unwrap();
+        if gs.is_empty() {
+            assert!(o["top1_hold"].is_null(), "{o}");
+        } else {
+            tried += 1;
+            // Every one of the top k ran, on the measured solid.
+            assert!(gs.iter().all(|g| g["hold"].is_string()), "{o}");
+            assert_eq!(o["top1_hold"].as_bool().unwrap(), gs[0]["hold"] == "ok");
+        }
+    }
+    assert!(tried > 0, "no object of the sample got a grasp");
+}

@@ -19,7 +19,9 @@ use crate::io::Mask;
 use crate::io::clubs::{instance_mask, load_frame, load_instances};
 use crate::io::truth::{ObjectTruth, Truth};
 use crate::measure::{MeasureOptions, measure};
-use crate::pipeline::{FrameInput, GraspOptions, Target, grasp};
+use crate::pipeline::{
+    FrameInput, GraspOptions, GraspReport, Target, ValidateOptions, grasp, validate_plan,
+};
 use crate::segment::{Prompts, RegionSegmenter, RgbdFrame, Segmenter};
 use crate::sim::{Environment, GraspPose};
 
@@ -170,7 +172,10 @@ impl Ctx<'_> {
             (None, p.map_err(|e| e.to_string()))
         } else {
             match self.plan(mask, &mut r) {
-                Ok((g, p)) => (Some(g), Ok(p)),
+                Ok((g, rep)) => {
+                    let p = rep.profile.clone();
+                    (Some((g, rep)), Ok(p))
+                }
                 Err(e) => (None, Err(e)),
             }
         };
@@ -203,8 +208,12 @@ impl Ctx<'_> {
                 }
             }
             (_, _, _) => {
-                if let Some(g) = grasps {
-                    self.validate(&g, found.map(|(k, _)| k), &mut r);
+                if let Some((g, rep)) = grasps {
+                    if self.truth.is_none() {
+                        self.validate_measured(&g, rep, &mut r);
+                    } else {
+                        self.validate(&g, found.map(|(k, _)| k), &mut r);
+                    }
                 }
             }
         }
@@ -236,11 +245,7 @@ impl Ctx<'_> {
 
     /// Plans with the ranker; `random` and `highest` reorder every gated, collision-free
     /// candidate of girth's planner and keep the first k.
-    fn plan(
-        &self,
-        mask: Mask,
-        r: &mut ObjectResult,
-    ) -> Result<(Ranked, crate::measure::Profile), String> {
+    fn plan(&self, mask: Mask, r: &mut ObjectResult) -> Result<(Ranked, GraspReport), String> {
         let (ranker, k) = match self.opts.ranker {
             EvalRanker::Paper => (Ranker::Paper, self.opts.top_k),
             EvalRanker::Girth => (Ranker::Girth, self.opts.top_k),
@@ -317,7 +322,7 @@ impl Ctx<'_> {
                 }
             })
             .collect();
-        Ok((gs, rep.profile))
+        Ok((gs, rep))
     }
 
     /// World up in the camera frame: from the truth, else from the support plane of the depth.
@@ -332,6 +337,39 @@ impl Ctx<'_> {
         )
         .map(|s| Unit::new_normalize(-s.gravity_cam.into_inner()))
         .unwrap_or_else(|_| Unit::new_normalize(-Vector3::z()))
+    }
+
+    /// A frame without truth (real CLUBS): the pipeline's validation on the measured solid
+    /// (`Object::from_profile`, 600 kg/m³) with the observed depth surface as the environment,
+    /// every one of the top k (`pipeline::validate_plan` runs them all).
+    fn validate_measured(
+        &self,
+        gs: &[(Grasp, Option<f64>)],
+        mut rep: GraspReport,
+        r: &mut ObjectResult,
+    ) {
+        if !self.opts.validate || gs.is_empty() {
+            return;
+        }
+        let t = Instant::now();
+        rep.plan.grasps = gs.iter().map(|(g, _)| g.clone()).collect();
+        let vopts = ValidateOptions {
+            hold: self.opts.hold.clone(),
+            ..ValidateOptions::default()
+        };
+        match validate_plan(self.input, None, &rep, self.gripper, &vopts) {
+            Ok(v) => {
+                for (g, h) in r.grasps.iter_mut().zip(&v.holds) {
+                    g.hold = Some(h.stage.name().to_string());
+                    g.hold_detail = Some(h.detail.clone());
+                    g.trial_ms = Some(h.wall_ms);
+                }
+                r.top1_hold = v.holds.first().map(|h| h.success);
+                r.topk_hold = Some(v.holds.iter().any(|h| h.success));
+            }
+            Err(e) => r.error = Some(format!("validating: {}", error_chain(&e))),
+        }
+        r.ms_stages.validate = ms(t);
     }
 
     /// Hold trials on the top k in order until one holds.
