@@ -15,9 +15,9 @@
 //! the result does not depend on the thread count or on the slice a frame falls in.
 //!
 //! The population: an object is *graspable* when at least half of it is visible (truth
-//! `visible_fraction` ≥ 0.5) and its narrowest true width (the least diameter of its true
-//! profile; for a box its smallest extent; for a mug its body's diameter) is within the
-//! gripper's maximum opening. Every success figure is over the graspable objects (see
+//! `visible_fraction` ≥ 0.5) and its narrowest true width (the smallest of its drawn dimensions:
+//! diameter, neck, width/height/depth, length; not a mug's handle reach or a banana's bend) is
+//! within the gripper's maximum opening. Every success figure is over the graspable objects (see
 //! [`report::summarize`]).
 //!
 //! Modules: [`report`] (the JSON, its summary, markdown and merge), `object` (one object),
@@ -351,7 +351,7 @@ pub fn evaluate(
         budget: opts.budget,
         min_visible_fraction: MIN_VISIBLE_FRACTION,
         graspable_rule: format!(
-            "truth visible_fraction >= {MIN_VISIBLE_FRACTION} and the narrowest true width (least diameter of the true profile; a box's smallest extent; a mug's body diameter) <= the gripper's max opening"
+            "truth visible_fraction >= {MIN_VISIBLE_FRACTION} and the narrowest true width (the smallest drawn dimension: diameter, neck, width/height/depth, length; not a handle reach, bend radius or arc length) <= the gripper's max opening"
         ),
         hold: opts.hold.clone(),
     };
@@ -386,4 +386,35 @@ pub fn evaluate(
             merged: 0,
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slices_of_a_frame_list_cover_it_once_in_order() {
+        for n_frames in [0, 1, 3, 7, 20] {
+            for count in 1..=9 {
+                let mut covered = Vec::new();
+                for index in 0..count {
+                    let s: Shard = format!("{index}/{count}").parse().unwrap();
+                    covered.extend(s.range(n_frames));
+                }
+                assert_eq!(covered, (0..n_frames).collect::<Vec<_>>(), "{count}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_shard_is_i_of_n_with_i_below_n() {
+        assert_eq!(
+            "2/4".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 4 }
+        );
+        assert_eq!(Shard { index: 2, count: 4 }.to_string(), "2/4");
+        for bad in ["4/4", "1/0", "x/2", "1", "-1/2"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
 }
