@@ -505,3 +505,58 @@ fn frames_without_truth_are_validated_on_their_measured_solids() {
     }
     assert!(tried > 0, "no object of the sample got a grasp");
 }
+
+/// `--segmenter sam` runs Segment Anything over ONNX Runtime from the same prompt as `rgbd` (the
+/// point deepest inside each true mask). The repo's tiny SAM 1 export answers a disk around the
+/// first positive point, so every object's mask overlaps its truth (IoU > 0) only if the prompt
+/// reached the model through the right transform and the mask came back in image coordinates.
+#[test]
+fn the_sam_segmenter_is_prompted_at_each_objects_deepest_point() {
+    let Some(ort) = girth::testing::onnxruntime() else {
+        eprintln!("skipped: no ONNX Runtime (scripts/setup-onnxruntime)");
+        return;
+    };
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/models");
+    let (enc, dec) = (
+        models.join("sam1_encoder.onnx"),
+        models.join("sam1_decoder.onnx"),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("sam.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_girth"))
+        .args(["eval", dataset().to_str().unwrap(), "--gripper", &hand()])
+        .args(["--segmenter", "sam", "--json", json.to_str().unwrap()])
+        .arg("--sam-encoder")
+        .arg(&enc)
+        .arg("--sam-decoder")
+        .arg(&dec)
+        .env("ORT_DYLIB_PATH", &ort)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["config"]["segmenter"], "sam");
+    let objects = v["objects"].as_array().unwrap();
+    assert!(!objects.is_empty());
+    for o in objects {
+        let iou = o["iou"].as_f64().unwrap_or_else(|| panic!("no IoU: {o}"));
+        assert!(iou > 0.0 && iou <= 1.0, "{}: IoU {iou}", o["label"]);
+    }
+    // The model flags without the SAM segmenter are refused, by name.
+    let ds = dataset().to_str().unwrap();
+    let h = hand();
+    let (code, _, err) = girth(&[
+        "eval",
+        ds,
+        "--gripper",
+        &h,
+        "--sam-encoder",
+        enc.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--sam-encoder needs --segmenter sam"), "{err}");
+}

@@ -71,6 +71,8 @@ enum SegmenterArg {
     /// girth's RGB-D region segmenter from one prompt at the point deepest inside the true
     /// instance mask.
     Rgbd,
+    /// Segment Anything (--sam-encoder, --sam-decoder) from the same prompt as `rgbd`.
+    Sam,
 }
 
 /// What the other objects are in the hold test.
@@ -105,6 +107,12 @@ struct RunArgs {
     /// Where the masks come from.
     #[arg(long, value_enum, default_value_t = SegmenterArg::Labels)]
     segmenter: SegmenterArg,
+    /// SAM encoder ONNX export, with --segmenter sam [default: $GIRTH_SAM_ENCODER].
+    #[arg(long, value_name = "E.onnx")]
+    sam_encoder: Option<PathBuf>,
+    /// SAM decoder ONNX export, with --segmenter sam [default: $GIRTH_SAM_DECODER].
+    #[arg(long, value_name = "D.onnx")]
+    sam_decoder: Option<PathBuf>,
     /// Run the hold test (sim::hold) on the top k of every object.
     #[arg(long)]
     validate: bool,
@@ -215,6 +223,30 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
         segmenter: match a.segmenter {
             SegmenterArg::Labels => EvalSegmenter::Labels,
             SegmenterArg::Rgbd => EvalSegmenter::Rgbd,
+            SegmenterArg::Sam => EvalSegmenter::Sam,
+        },
+        prompt_segmenter: match a.segmenter {
+            SegmenterArg::Sam => Some(
+                super::segment::SegmenterArgs {
+                    segmenter: Some(super::segment::SegmenterKind::Sam),
+                    sam_encoder: a.sam_encoder.clone(),
+                    sam_decoder: a.sam_decoder.clone(),
+                }
+                .build()?,
+            ),
+            _ => {
+                if let Some(flag) = [
+                    a.sam_encoder.as_ref().map(|_| "--sam-encoder"),
+                    a.sam_decoder.as_ref().map(|_| "--sam-decoder"),
+                ]
+                .into_iter()
+                .flatten()
+                .next()
+                {
+                    bail!("{flag} needs --segmenter sam");
+                }
+                None
+            }
         },
         validate: a.validate,
         seed: a.seed,

@@ -125,6 +125,9 @@ pub enum EvalSegmenter {
     /// girth's RGB-D region segmenter from one positive prompt at the point of the true
     /// instance mask deepest inside it (the label's mask without truth).
     Rgbd,
+    /// Segment Anything over ONNX Runtime ([`EvalOptions::prompt_segmenter`]) from the same
+    /// prompt as `rgbd`.
+    Sam,
 }
 
 impl EvalSegmenter {
@@ -133,6 +136,7 @@ impl EvalSegmenter {
         match self {
             EvalSegmenter::Labels => "labels",
             EvalSegmenter::Rgbd => "rgbd",
+            EvalSegmenter::Sam => "sam",
         }
     }
 }
@@ -235,6 +239,9 @@ pub struct EvalOptions {
     pub ranker: EvalRanker,
     /// The segmenter (default `labels`).
     pub segmenter: EvalSegmenter,
+    /// The segmenter of the one-prompt segmenters (`rgbd`, `sam`): `None` is girth's RGB-D region
+    /// segmenter; `sam` needs a loaded `segment::sam::SamSegmenter` here.
+    pub prompt_segmenter: Option<std::sync::Arc<dyn crate::segment::Segmenter>>,
     /// Run the hold test (default off).
     pub validate: bool,
     /// Seed (default 0).
@@ -257,6 +264,7 @@ impl Default for EvalOptions {
             top_k: 7,
             ranker: EvalRanker::Girth,
             segmenter: EvalSegmenter::Labels,
+            prompt_segmenter: None,
             validate: false,
             seed: 0,
             budget: 20,

@@ -149,7 +149,9 @@ impl Ctx<'_> {
         // Segment.
         let mask = match self.opts.segmenter {
             EvalSegmenter::Labels => Ok(label.mask.clone()),
-            EvalSegmenter::Rgbd => self.segment_rgbd(true_mask.as_ref().unwrap_or(&label.mask)),
+            EvalSegmenter::Rgbd | EvalSegmenter::Sam => {
+                self.segment_rgbd(true_mask.as_ref().unwrap_or(&label.mask))
+            }
         };
         let mask = match mask {
             Ok(m) => m,
@@ -237,10 +239,14 @@ impl Ctx<'_> {
             negative: Vec::new(),
             bbox: None,
         };
-        RegionSegmenter::default()
-            .segment(&view, &prompts)
-            .map(|s| s.mask)
-            .map_err(|e| e.to_string())
+        let segmented = match (&self.opts.prompt_segmenter, self.opts.segmenter) {
+            (Some(s), _) => s.segment(&view, &prompts),
+            (None, EvalSegmenter::Sam) => {
+                return Err("--segmenter sam needs a loaded SAM model".to_string());
+            }
+            (None, _) => RegionSegmenter::default().segment(&view, &prompts),
+        };
+        segmented.map(|s| s.mask).map_err(|e| e.to_string())
     }
 
     /// Plans with the ranker; `random` and `highest` reorder every gated, collision-free
