@@ -15,13 +15,12 @@ echo "== girth gripper info grippers/franka_hand.urdf"
 "$bin" gripper info grippers/franka_hand.urdf
 
 echo
-echo "== girth grasp --scene $scene --frame $ts --label spray_can_3 --min-score 0 --validate"
-# --min-score 0 shows every collision-free grasp, also those the hold model predicts to drop
-# (by default they are refused: "no grasp" rather than one that drops), and --validate closes
-# the hand on each in the hold simulation. Exit status 1 means "no grasp found", which is an
+echo "== girth grasp --scene $scene --frame $ts --label spray_can_3 --validate"
+# Every collision-free grasp, ranked by its predicted hold probability; --validate closes the
+# hand on each in the hold simulation. Exit status 1 means "no grasp found", which is an
 # answer, not a failure of the demo.
 "$bin" grasp --scene "$scene" --frame "$ts" --gripper grippers/franka_hand.urdf \
-  --label spray_can_3 --min-score 0 --validate --sim-video out/sim \
+  --label spray_can_3 --validate --sim-video out/sim \
   --json out/grasps.json --overlay out/grasps.png --ply out/grasps.ply \
   || [ $? -eq 1 ]
 

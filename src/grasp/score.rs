@@ -89,7 +89,10 @@ pub struct ScoreOptions {
     #[serde(default = "default_hold_weights")]
     pub hold_weights: [f64; 10],
     /// Grasps whose predicted hold probability is below this are not returned (counted as
-    /// `low_score`): "no grasp" rather than one that drops. Default fitted with the weights.
+    /// `low_score`): "no grasp" rather than one that drops. Default 0 (every collision-free
+    /// grasp, ranked by the probability); [`MIN_SCORE`] is the threshold fitted with the weights,
+    /// not the default because on held-out scenes it kept 6 of 145 objects and 3 of them held
+    /// (README, "Grasps").
     #[serde(default = "default_min_score")]
     pub min_score: f64,
 }
@@ -117,7 +120,7 @@ fn default_hold_weights() -> [f64; 10] {
 }
 
 fn default_min_score() -> f64 {
-    MIN_SCORE
+    0.0
 }
 
 impl Default for ScoreOptions {
@@ -132,7 +135,7 @@ impl Default for ScoreOptions {
             waist_min_drop_m: 0.002,
             density_kg_m3: default_density(),
             hold_weights: HOLD_WEIGHTS,
-            min_score: MIN_SCORE,
+            min_score: default_min_score(),
         }
     }
 }
