@@ -492,14 +492,16 @@ impl Scene {
     }
 }
 
-/// The back-projected grid over `region` with `stride`, target pixels removed.
-fn build_grid(
+/// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
+/// accepts becomes a node.
+fn grid_where(
     depth: &DepthMap,
     camera: &Camera,
-    target: Option<&GrayImage>,
     region: [u32; 4],
     stride: u32,
-    opts: &SceneOptions,
+    max_jump: f64,
+    close_shadows: bool,
+    keep: impl Fn(i64, i64) -> bool,
 ) -> Grid {
     let [x0, y0, x1, y1] = region;
     let (nx, ny) = if x1 > x0 && y1 > y0 {
@@ -510,6 +512,41 @@ fn build_grid(
     } else {
         (0, 0)
     };
+    let mut nodes = vec![None; nx * ny];
+    for j in 0..ny {
+        let y = i64::from(y0) + (j as i64) * i64::from(stride);
+        for i in 0..nx {
+            let x = i64::from(x0) + (i as i64) * i64::from(stride);
+            if !keep(x, y) {
+                continue;
+            }
+            let Some(z) = depth.get(x, y) else { continue };
+            if let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z)) {
+                nodes[j * nx + i] = Some(point_to_glam(&p));
+            }
+        }
+    }
+    Grid {
+        x0,
+        y0,
+        nx,
+        ny,
+        stride,
+        nodes,
+        max_jump: max_jump as f32,
+        close_shadows,
+    }
+}
+
+/// The back-projected grid over `region` with `stride`, target pixels removed.
+fn build_grid(
+    depth: &DepthMap,
+    camera: &Camera,
+    target: Option<&GrayImage>,
+    region: [u32; 4],
+    stride: u32,
+    opts: &SceneOptions,
+) -> Grid {
     let r = i64::from(opts.target_dilate_px);
     let is_target = |x: i64, y: i64| -> bool {
         let Some(m) = target else { return false };
@@ -523,30 +560,15 @@ fn build_grid(
         }
         false
     };
-    let mut nodes = vec![None; nx * ny];
-    for j in 0..ny {
-        let y = i64::from(y0) + (j as i64) * i64::from(stride);
-        for i in 0..nx {
-            let x = i64::from(x0) + (i as i64) * i64::from(stride);
-            let Some(z) = depth.get(x, y) else { continue };
-            if is_target(x, y) {
-                continue;
-            }
-            if let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z)) {
-                nodes[j * nx + i] = Some(point_to_glam(&p));
-            }
-        }
-    }
-    Grid {
-        x0,
-        y0,
-        nx,
-        ny,
+    grid_where(
+        depth,
+        camera,
+        region,
         stride,
-        nodes,
-        max_jump: opts.max_jump as f32,
-        close_shadows: opts.close_shadows,
-    }
+        opts.max_jump,
+        opts.close_shadows,
+        |x, y| !is_target(x, y),
+    )
 }
 
 /// The target's own visible surface on the same grid as [`build_grid`]: only pixels of the
@@ -561,15 +583,6 @@ fn build_target_grid(
     stride: u32,
     opts: &SceneOptions,
 ) -> Grid {
-    let [x0, y0, x1, y1] = region;
-    let (nx, ny) = if x1 > x0 && y1 > y0 {
-        (
-            ((x1 - x0 - 1) / stride + 1) as usize,
-            ((y1 - y0 - 1) / stride + 1) as usize,
-        )
-    } else {
-        (0, 0)
-    };
     let r = i64::from(opts.target_erode_px);
     let (w, h) = (i64::from(mask.width()), i64::from(mask.height()));
     let on = |x: i64, y: i64| {
@@ -577,30 +590,15 @@ fn build_target_grid(
     };
     let inside =
         |x: i64, y: i64| -> bool { (y - r..=y + r).all(|yy| (x - r..=x + r).all(|xx| on(xx, yy))) };
-    let mut nodes = vec![None; nx * ny];
-    for j in 0..ny {
-        let y = i64::from(y0) + (j as i64) * i64::from(stride);
-        for i in 0..nx {
-            let x = i64::from(x0) + (i as i64) * i64::from(stride);
-            if !on(x, y) || !inside(x, y) {
-                continue;
-            }
-            let Some(z) = depth.get(x, y) else { continue };
-            if let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z)) {
-                nodes[j * nx + i] = Some(point_to_glam(&p));
-            }
-        }
-    }
-    Grid {
-        x0,
-        y0,
-        nx,
-        ny,
+    grid_where(
+        depth,
+        camera,
+        region,
         stride,
-        nodes,
-        max_jump: opts.max_jump as f32,
-        close_shadows: false,
-    }
+        opts.max_jump,
+        false,
+        |x, y| on(x, y) && inside(x, y),
+    )
 }
 
 #[cfg(test)]
