@@ -786,3 +786,192 @@ fn sim_video_writes_one_strip_per_grasp_of_a_generated_frame() {
         .unwrap();
     assert!(!out.status.success());
 }
+
+/// A convex polytope in f64 for the separating-axis test: vertices, face normals, edges.
+struct Polytope {
+    v: Vec<Vector3<f64>>,
+    n: Vec<Vector3<f64>>,
+    e: Vec<Vector3<f64>>,
+}
+
+fn polytope(s: &SharedShape, pose: &Isometry3<f64>) -> Polytope {
+    let (v, t): (Vec<Vector3<f64>>, Vec<[u32; 3]>) = if let Some(c) = s.as_cuboid() {
+        let h = c.half_extents;
+        let (v, t) = parry3d::shape::Cuboid::new(h).to_trimesh();
+        (
+            v.iter()
+                .map(|p| Vector3::new(p.x, p.y, p.z).cast())
+                .collect(),
+            t,
+        )
+    } else {
+        let (v, t) = s
+            .as_convex_polyhedron()
+            .expect("boxes and hulls")
+            .to_trimesh();
+        (
+            v.iter()
+                .map(|p| Vector3::new(p.x, p.y, p.z).cast())
+                .collect(),
+            t,
+        )
+    };
+    let v: Vec<Vector3<f64>> = v.iter().map(|p| (pose * Point3::from(*p)).coords).collect();
+    let (mut n, mut e) = (Vec::new(), Vec::new());
+    for t in &t {
+        let [a, b, c] = t.map(|i| v[i as usize]);
+        n.push((b - a).cross(&(c - a)));
+        e.extend([b - a, c - b, a - c]);
+    }
+    Polytope { v, n, e }
+}
+
+/// Exact for convex polytopes: they intersect (or touch) when no face normal or edge-pair
+/// cross product separates their projections.
+fn sat_intersect(a: &Polytope, b: &Polytope) -> bool {
+    let separates = |ax: &Vector3<f64>| {
+        if ax.norm() < 1e-12 {
+            return false;
+        }
+        let span = |p: &Polytope| {
+            p.v.iter()
+                .map(|v| v.dot(ax))
+                .fold((f64::MAX, f64::MIN), |(lo, hi), d| (lo.min(d), hi.max(d)))
+        };
+        let ((a0, a1), (b0, b1)) = (span(a), span(b));
+        a1 < b0 || b1 < a0
+    };
+    !(a.n.iter().chain(&b.n).any(separates)
+        || a.e
+            .iter()
+            .any(|x| b.e.iter().any(|y| separates(&x.cross(y)))))
+}
+
+#[test]
+fn the_pre_check_touch_is_a_real_intersection_of_the_open_hand_and_the_object() {
+    // The pre-check used parry's `intersection_test`, whose f32 GJK said "touching" for the
+    // hand's boxes and the object's convex parts millimetres apart (up to 11 mm on the
+    // held-out scenes): a `collision` verdict for grasps a real hand closes freely. On every
+    // object of the three sample frames (the generator's collision parts, hulls of up to 400
+    // vertices) the open-hand poses of a sweep over rolls, tilts and raises at its centre of
+    // mass are judged here with an independent f64 separating-axis test over every hand box and
+    // every part, at the grasp and the pre-grasp pose: a `collision` must be a real
+    // intersection with the object, and a pose the pre-check lets through must touch no part.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let g = gripper("franka_hand.urdf");
+    let short = HoldParams {
+        close_max_s: 0.005,
+        lift_m: 0.0,
+        hold_s: 0.0,
+        tug_directions_hand: Vec::new(),
+        shake_s: 0.0,
+        ..Default::default()
+    };
+    let (mut collisions, mut free, mut parry_false, mut objects) = (0, 0, 0, 0);
+    for (scene, ts) in [
+        ("box_1", "1578926275"),
+        ("box_2", "1559562611"),
+        ("box_3", "1534055357"),
+    ] {
+        let dir = root.join(format!(
+            "datasets/clubs-style/sample/box_scenes/{scene}/realsense_d415"
+        ));
+        let truth =
+            girth::io::clubs::load_truth(&dir.join(format!("truth/{ts}_truth.json"))).unwrap();
+        for o in &truth.objects {
+            let obj = Object::from_truth(o, &dir).unwrap();
+            let parts: Vec<Polytope> = obj
+                .parts
+                .iter()
+                .map(|(p, s)| polytope(s, &(obj.pose_cam * p)))
+                .collect();
+            if parts.iter().any(|p| p.v.len() > 400) {
+                continue;
+            }
+            objects += 1;
+            // The object alone (the neighbours and the box would end most trials first).
+            let env = Environment::new(Environment::gravity_from_truth(&truth)).unwrap();
+            let down = env.gravity_cam.into_inner();
+            let a = o
+                .axis_cam
+                .map_or_else(|| down.cross(&Vector3::x()).normalize(), Vector3::from);
+            let a = (a - down * a.dot(&down))
+                .try_normalize(1e-9)
+                .unwrap_or(Vector3::x());
+            let opening = (o
+                .diameter_profile
+                .as_ref()
+                .map_or(0.05, |p| p.max_diameter_m())
+                + 0.01)
+                .min(g.max_width_m);
+            for tilt_deg in [0.0f64, 30.0, 60.0] {
+                for roll_deg in (0..180).step_by(30) {
+                    for raise in [0.0, 0.008] {
+                        let y0 = a.cross(&down).normalize();
+                        let turn = UnitQuaternion::from_axis_angle(
+                            &nalgebra::Unit::new_normalize(a),
+                            (roll_deg as f64).to_radians(),
+                        ) * UnitQuaternion::from_axis_angle(
+                            &nalgebra::Unit::new_normalize(y0),
+                            tilt_deg.to_radians(),
+                        );
+                        let z = turn * down;
+                        let y = turn * y0;
+                        let x = y.cross(&z);
+                        let rot = UnitQuaternion::from_rotation_matrix(
+                            &nalgebra::Rotation3::from_matrix_unchecked(
+                                nalgebra::Matrix3::from_columns(&[x, y, z]),
+                            ),
+                        );
+                        let tcp = obj.com_cam() - z * raise;
+                        let grasp = GraspPose {
+                            hand_cam: Isometry3::from_parts(Translation3::from(tcp.coords), rot),
+                            opening_m: opening,
+                        };
+                        let pre = Translation3::from(-z * short.pregrasp_m) * grasp.hand_cam;
+                        let hand = g.shapes_at(grasp.opening_m);
+                        let real = [grasp.hand_cam, pre].iter().any(|h| {
+                            hand.iter().any(|(sp, s)| {
+                                let box_ = polytope(s, &(h * sp));
+                                parts.iter().any(|p| sat_intersect(&box_, p))
+                            })
+                        });
+                        let parry_touch = [grasp.hand_cam, pre].iter().any(|h| {
+                            hand.iter().any(|(sp, s)| {
+                                parry3d::query::intersection_test(
+                                    &girth::math::pose_to_glam(&(h * sp)),
+                                    s.as_ref(),
+                                    &girth::math::pose_to_glam(&obj.pose_cam),
+                                    obj.shape().as_ref(),
+                                )
+                                .unwrap()
+                                .intersecting
+                            })
+                        });
+                        parry_false += usize::from(parry_touch && !real);
+                        let r = sim::hold(&grasp, &g, &obj, &env, &short).unwrap();
+                        let what = format!(
+                            "{} tilt {tilt_deg}°, roll {roll_deg}°, raise {raise}",
+                            o.label
+                        );
+                        if r.stage == Stage::Collision {
+                            collisions += 1;
+                            assert!(real, "{what}: {}", r.detail);
+                        } else {
+                            free += 1;
+                            assert!(
+                                !real,
+                                "{what}: touches, but the pre-check said {:?}",
+                                r.stage
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "pre-check on {objects} sample objects: {collisions} collisions, {free} free; parry's intersection_test called {parry_false} poses touching that are apart"
+    );
+    assert!(collisions > 0 && free > 0, "{collisions} / {free}");
+}

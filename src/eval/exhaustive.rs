@@ -23,7 +23,7 @@ use std::time::Instant;
 use nalgebra::{
     Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
 };
-use parry3d::query::{Ray, intersection_test};
+use parry3d::query::Ray;
 use parry3d::shape::SharedShape;
 
 use super::EvalOptions;
@@ -275,17 +275,17 @@ fn obstacles(
     k: usize,
     shape: &SharedShape,
     pose: &Isometry3<f64>,
-) -> Vec<(parry3d::math::Pose, SharedShape)> {
-    let mut v = vec![(pose_to_glam(pose), shape.clone())];
+) -> Vec<(Isometry3<f64>, SharedShape)> {
+    let mut v = vec![(*pose, shape.clone())];
     for (i, o) in sim.objects.iter().enumerate() {
         if i != k {
-            v.push((pose_to_glam(&o.pose_cam), o.shape()));
+            v.push((o.pose_cam, o.shape()));
         }
     }
     for b in &sim.container {
         let h = b.half_extents_m;
         v.push((
-            pose_to_glam(&b.pose),
+            b.pose,
             SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
         ));
     }
@@ -297,7 +297,7 @@ fn touches(
     gripper: &Gripper,
     p: &Pose,
     pregrasp_m: f64,
-    obstacles: &[(parry3d::math::Pose, SharedShape)],
+    obstacles: &[(Isometry3<f64>, SharedShape)],
 ) -> bool {
     let shapes = gripper.shapes_at(p.opening);
     let back = Isometry3::from_parts(
@@ -306,10 +306,10 @@ fn touches(
     ) * p.hand;
     [p.hand, back].iter().any(|h| {
         shapes.iter().any(|(sp, s)| {
-            let hp = pose_to_glam(&(h * sp));
-            obstacles.iter().any(|(op, o)| {
-                intersection_test(&hp, s.as_ref(), op, o.as_ref()).map_or(true, |r| r.intersecting)
-            })
+            let hp = h * sp;
+            obstacles
+                .iter()
+                .any(|(op, o)| crate::sim::exact::intersects(s, &hp, o, op))
         })
     })
 }

@@ -4,12 +4,10 @@
 use std::path::Path;
 
 use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
-use parry3d::math::Pose;
 use parry3d::shape::{SharedShape, TriMesh};
 
 use super::object::Object;
 use super::{ContainerBox, SimError, Truth};
-use crate::math::pose_to_glam;
 
 /// A table: the plane through `point_cam` with unit normal `up_cam` (pointing away from the
 /// table, into the free space), simulated as a 2 × 2 × 0.1 m slab under that plane.
@@ -55,7 +53,7 @@ impl std::fmt::Debug for Environment {
 pub(crate) struct Obstacle {
     /// For messages: `container box 2`, `table`, `depth surface`, `object 3 (can_3)`.
     pub name: String,
-    pub pose: Pose,
+    pub pose: Isometry3<f64>,
     pub shape: SharedShape,
 }
 
@@ -155,7 +153,7 @@ impl Environment {
             let h = b.half_extents_m;
             out.push(Obstacle {
                 name: format!("container box {i}"),
-                pose: pose_to_glam(&b.pose),
+                pose: b.pose,
                 shape: SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
             });
         }
@@ -167,14 +165,14 @@ impl Environment {
             let centre = t.point_cam - t.up_cam.into_inner() * TABLE_HALF_THICKNESS_M;
             out.push(Obstacle {
                 name: "table".into(),
-                pose: pose_to_glam(&Isometry3::from_parts(centre.coords.into(), rot)),
+                pose: Isometry3::from_parts(centre.coords.into(), rot),
                 shape: SharedShape::cuboid(1.0, 1.0, TABLE_HALF_THICKNESS_M as f32),
             });
         }
         for (i, m) in self.surface.iter().enumerate() {
             out.push(Obstacle {
                 name: format!("depth surface {i}"),
-                pose: Pose::IDENTITY,
+                pose: Isometry3::identity(),
                 shape: SharedShape::new(m.clone()),
             });
         }

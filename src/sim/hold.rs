@@ -4,12 +4,13 @@
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use parry3d::query::{ShapeCastOptions, cast_shapes, intersection_test};
+use parry3d::query::{ShapeCastOptions, cast_shapes};
 use rapier3d::geometry::NEW_CONTACT_BIT;
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::environment::{Environment, Obstacle};
+use super::exact;
 use super::hand::{BodyShape, HandModel};
 use super::object::Object;
 use super::params::{
@@ -299,17 +300,17 @@ fn run(
         warnings,
     };
 
-    // 1–2. Pre-check and approach, exactly, with parry (nothing moves before the hand touches).
+    // 1–2. Pre-check and approach, exactly (the f64 test of `exact`; nothing moves before the hand touches).
     let mut obstacles = env.fixed_obstacles();
     obstacles.push(Obstacle {
         name: format!("the object ({})", object.source),
-        pose: pose_to_glam(&object.pose_cam),
+        pose: object.pose_cam,
         shape: object.shape(),
     });
     for (i, o) in env.others.iter().enumerate() {
         obstacles.push(Obstacle {
             name: format!("neighbour {i} ({})", o.source),
-            pose: pose_to_glam(&o.pose_cam),
+            pose: o.pose_cam,
             shape: o.shape(),
         });
     }
@@ -365,12 +366,10 @@ fn first_touch(
     obstacles: &[Obstacle],
 ) -> Option<(String, String)> {
     for s in shapes {
-        let p = pose_to_glam(&(hand * s.pose));
+        let p = hand * s.pose;
         for o in obstacles {
-            // A pair parry cannot test counts as touching.
-            let touch = intersection_test(&p, s.shape.as_ref(), &o.pose, o.shape.as_ref())
-                .map_or(true, |r| r.intersecting);
-            if touch {
+            // Exact, in f64 (parry's GJK reports touches millimetres apart: see `exact`).
+            if exact::intersects(&s.shape, &p, &o.shape, &o.pose) {
                 return Some((s.name.clone(), o.name.clone()));
             }
         }
@@ -399,12 +398,13 @@ fn first_sweep_hit(
                 &p,
                 v,
                 s.shape.as_ref(),
-                &o.pose,
+                &pose_to_glam(&o.pose),
                 Vector::ZERO,
                 o.shape.as_ref(),
                 opts,
             )
-            .map_or(Some(0.0), |h| h.map(|h| f64::from(h.time_of_impact)));
+            .map_or(Some(0.0), |h| h.map(|h| f64::from(h.time_of_impact)))
+            .and_then(|t| confirm_sweep_hit(s, start, travel, o, t));
             if let Some(t) = toi
                 && best.as_ref().is_none_or(|b| t < b.2)
             {
@@ -413,6 +413,29 @@ fn first_sweep_hit(
         }
     }
     best
+}
+
+/// Sample spacing of [`confirm_sweep_hit`], metres.
+const SWEEP_CONFIRM_STEP_M: f64 = 5e-4;
+
+/// parry's shape cast shares the GJK that reports touches millimetres apart (see `exact`): a
+/// hit at fraction `t` is confirmed by the exact test at the poses from `t` to the end of the
+/// travel every 0.5 mm, and the first that touches is the hit (at most 0.5 mm late); none: no hit.
+fn confirm_sweep_hit(
+    s: &BodyShape,
+    start: &Isometry3<f64>,
+    travel: &Vector3<f64>,
+    o: &Obstacle,
+    t: f64,
+) -> Option<f64> {
+    let t = t.clamp(0.0, 1.0);
+    let n = (((1.0 - t) * travel.norm() / SWEEP_CONFIRM_STEP_M).ceil() as usize).max(1);
+    (0..=n)
+        .map(|i| t + (1.0 - t) * i as f64 / n as f64)
+        .find(|&u| {
+            let at = Translation3::from(travel * u) * start * s.pose;
+            exact::intersects(&s.shape, &at, &o.shape, &o.pose)
+        })
 }
 
 /// Interaction groups: the hand's bodies do not collide with each other.
@@ -588,7 +611,7 @@ impl<'r> World<'r> {
 
         // Fixed surroundings.
         for o in env.fixed_obstacles() {
-            let b = w.insert_body(RigidBodyBuilder::fixed().pose(sp(&o.pose)));
+            let b = w.insert_body(RigidBodyBuilder::fixed().pose(sp(&pose_to_glam(&o.pose))));
             w.insert_collider(collider(ss(&o.shape), mu_e, FIXED), Some(b));
         }
         let mut others = Vec::new();
