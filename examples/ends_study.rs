@@ -38,6 +38,10 @@ fn main() {
     let mut partly_ok = 0usize;
     let (mut balls, mut balls_sphere, mut balls_within_3) = (0usize, 0usize, 0usize);
     let (mut others, mut others_sphere) = (0usize, 0usize);
+    // Boxes: called boxes; fully visible ones' seen extents within 5 %; others called boxes.
+    let (mut boxes, mut boxes_box, mut boxes_whole, mut boxes_whole_ok) = (0, 0, 0, 0);
+    let (mut extents_seen, mut extents_ok, mut worst_extent) = (0usize, 0usize, 0.0f64);
+    let mut others_box = 0usize;
     // Segments within one diameter of an end whose face points at the camera.
     let (mut facing_segs, mut facing_wide, mut facing_left_out) = (0usize, 0usize, 0usize);
     let mut worst_facing = 0.0f64;
@@ -70,9 +74,59 @@ fn main() {
                                     p.shape,
                                     100.0 * e
                                 );
+                            } else if o.kind.ends_with("_box") {
+                                boxes += 1;
+                                let is_box = p.shape == girth::measure::ShapeModel::Box;
+                                boxes_box += usize::from(is_box);
+                                let whole = o.visible_fraction >= 0.98;
+                                boxes_whole += usize::from(whole);
+                                let mut line = String::new();
+                                let mut all_ok = is_box;
+                                if let Some(c) = p.cuboid.as_ref().filter(|_| is_box) {
+                                    // Truth: the mesh's x, y, z half extents are width/2,
+                                    // depth/2, height/2 in the object's frame.
+                                    let dims = [
+                                        o.params["width_m"],
+                                        o.params["depth_m"],
+                                        o.params["height_m"],
+                                    ];
+                                    let rot = o.pose_cam.to_iso().rotation;
+                                    for k in 0..3 {
+                                        let Some(e) = c.extents_m[k] else { continue };
+                                        let a = c.axis(k);
+                                        let j = (0..3)
+                                            .max_by(|&i, &j| {
+                                                let d = |i: usize| {
+                                                    (rot * nalgebra::Vector3::ith(i, 1.0))
+                                                        .dot(&a)
+                                                        .abs()
+                                                };
+                                                d(i).total_cmp(&d(j))
+                                            })
+                                            .unwrap();
+                                        let err = e / dims[j] - 1.0;
+                                        line += &format!(" {:.1}/{:.1}", 1e3 * e, 1e3 * dims[j]);
+                                        if whole {
+                                            extents_seen += 1;
+                                            extents_ok += usize::from(err.abs() <= 0.05);
+                                            worst_extent = worst_extent.max(err.abs());
+                                            all_ok &= err.abs() <= 0.05;
+                                        }
+                                    }
+                                }
+                                boxes_whole_ok += usize::from(whole && all_ok);
+                                println!(
+                                    "{}/{ts} {:<18} box    visible {:.2} shape {:?} extents mm{line}",
+                                    s.name, o.label, o.visible_fraction, p.shape
+                                );
                             } else {
                                 others += 1;
                                 others_sphere += usize::from(is_sphere);
+                                let is_box = p.shape == girth::measure::ShapeModel::Box;
+                                others_box += usize::from(is_box);
+                                if is_box {
+                                    println!("{}/{ts} {:<18} called a box", s.name, o.label);
+                                }
                                 if is_sphere {
                                     println!("{}/{ts} {:<18} called a sphere", s.name, o.label);
                                 }
@@ -196,6 +250,10 @@ fn main() {
     println!("partly visible, length within 5 %: {partly_ok}");
     println!(
         "balls at least half visible: {balls_sphere}/{balls} called spheres, {balls_within_3} of those within 3 %; other objects called spheres: {others_sphere}/{others}"
+    );
+    println!(
+        "boxes at least half visible: {boxes_box}/{boxes} called boxes; fully visible: {boxes_whole_ok}/{boxes_whole} with every seen extent within 5 % ({extents_ok}/{extents_seen} extents, worst {:.1} %); other objects called boxes: {others_box}/{others}",
+        100.0 * worst_extent
     );
     println!(
         "segments within one diameter of a camera-facing end: {facing_wide}/{facing_segs} over 3 % wide (worst {:+.1} %), {facing_left_out} left out as end faces",

@@ -190,8 +190,12 @@ pub struct ObjectJson {
     pub label: Option<String>,
     /// The skeleton construction used.
     pub mode: SkeletonMode,
-    /// The shape model: `rod`, `revolution` or `sphere`.
+    /// The shape model: `rod`, `revolution`, `sphere` or `box`.
     pub shape: crate::measure::ShapeModel,
+    /// With `"shape": "box"`, the box fit (axes, seen extents, centre), as `girth measure`
+    /// reports it.
+    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
+    pub cuboid: Option<crate::measure::CuboidFit>,
     /// Object pixels in the mask.
     pub mask_area_px: usize,
     /// The mask's bounding box `[x, y, width, height]`, px.
@@ -283,6 +287,7 @@ impl GraspReport {
                 label: self.label.clone(),
                 mode: p.mode,
                 shape: p.shape,
+                cuboid: p.cuboid.clone(),
                 mask_area_px: area,
                 bbox_px: [x0, y0, x1.saturating_sub(x0) + 1, y1.saturating_sub(y0) + 1],
                 segments: p.segments.len(),

@@ -294,3 +294,145 @@ fn a_ball_is_a_sphere_and_a_can_is_not() {
         assert_ne!(p.shape, ShapeModel::Sphere, "a standing can {noise:?}");
     }
 }
+
+/// A box for the shape-model tests: exact ray intersection (slabs in its own frame).
+struct Cuboid {
+    pose: nalgebra::Isometry3<f64>,
+    half: Vector3<f64>,
+}
+
+impl girth::testing::analytic::Shape for Cuboid {
+    fn intersect(&self, dir: &Vector3<f64>) -> Option<f64> {
+        let inv = self.pose.inverse();
+        let o = inv * Point3::origin();
+        let d = inv * dir;
+        let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for k in 0..3 {
+            if d[k].abs() < 1e-15 {
+                if o[k].abs() > self.half[k] {
+                    return None;
+                }
+                continue;
+            }
+            let (a, b) = ((-self.half[k] - o[k]) / d[k], (self.half[k] - o[k]) / d[k]);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+        (t0 <= t1 && t0 > 0.0).then_some(t0)
+    }
+    fn surface_samples(&self) -> Vec<Point3<f64>> {
+        let mut v = Vec::new();
+        for i in 0..8 {
+            let s = |b: usize| if i & (1 << b) != 0 { 1.0 } else { -1.0 };
+            v.push(
+                self.pose * Point3::new(s(0) * self.half.x, s(1) * self.half.y, s(2) * self.half.z),
+            );
+        }
+        v
+    }
+    fn truth(&self) -> girth::testing::analytic::Truth {
+        let e = self.half * 2.0;
+        girth::testing::analytic::Truth {
+            shape: "box".into(),
+            median_diameter_m: e.y,
+            length_m: e.max(),
+            volume_m3: e.x * e.y * e.z,
+            profile_m: vec![],
+        }
+    }
+}
+
+/// A tea box (140 × 75 × 65 mm) and a cereal box (240 × 190 × 55 mm) 0.65 m away, turned so
+/// that the camera sees two or three faces, with exact and D415-noisy depth: `box`, every seen
+/// extent within 3 % of the truth axis it lies along (measured worst printed with
+/// `--nocapture`), the largest face's two extents always seen. A lying cylinder, a 15 mm pen, a
+/// can standing under the camera and the wine bottle are not boxes.
+#[test]
+fn a_box_is_a_box_and_solids_of_revolution_are_not() {
+    use girth::measure::ShapeModel;
+    use girth::testing::analytic::bottle_case;
+    use nalgebra::{Isometry3, UnitQuaternion};
+    let cases = [
+        (
+            Vector3::new(0.070, 0.0375, 0.0325),
+            UnitQuaternion::from_euler_angles(0.5, 0.3, 0.4),
+        ),
+        (
+            Vector3::new(0.120, 0.095, 0.0275),
+            UnitQuaternion::from_euler_angles(0.35, -0.25, 1.1),
+        ),
+        (
+            Vector3::new(0.070, 0.0375, 0.0325),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, 0.6),
+        ),
+    ];
+    let mut worst = 0.0f64;
+    for (half, rot) in cases {
+        let b = Cuboid {
+            pose: Isometry3::from_parts(Vector3::new(0.02, -0.01, 0.65).into(), rot),
+            half,
+        };
+        let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        for noise in [None, Some(51), Some(52)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            assert_eq!(p.shape, ShapeModel::Box, "{half:?} {noise:?}");
+            let c = p.cuboid.as_ref().unwrap();
+            assert!(c.extents_m[1].is_some() && c.extents_m[2].is_some());
+            for k in 0..3 {
+                let Some(e) = c.extents_m[k] else { continue };
+                let a = c.axis(k);
+                let j = (0..3)
+                    .max_by(|&i, &j| {
+                        let d = |i: usize| (rot * Vector3::ith(i, 1.0)).dot(&a).abs();
+                        d(i).total_cmp(&d(j))
+                    })
+                    .unwrap();
+                let err = e / (2.0 * half[j]) - 1.0;
+                worst = worst.max(err.abs());
+                assert!(
+                    err.abs() < 0.03,
+                    "{half:?} {noise:?}: extent {k} {e} m against {} m",
+                    2.0 * half[j]
+                );
+            }
+            if let Some(v) = c.volume_m3() {
+                let truth = 8.0 * half.x * half.y * half.z;
+                assert!((v / truth - 1.0).abs() < 0.07, "volume {v} against {truth}");
+                assert!((p.volume_m3 - v).abs() < 1e-15);
+            }
+        }
+    }
+    eprintln!("boxes: worst extent error {:.2} %", 100.0 * worst);
+    let not_boxes = [
+        cylinder_case(30.0).render(),
+        Case {
+            shape: Box::new(Cylinder {
+                centre: Point3::new(0.0, 0.0, 0.6),
+                axis: nalgebra::Unit::new_normalize(Vector3::x()),
+                radius_m: 0.0075,
+                length_m: 0.14,
+            }),
+            ..cylinder_case(0.0)
+        }
+        .render(),
+        render(
+            &Cylinder {
+                centre: Point3::new(0.0, 0.0, 0.6),
+                axis: nalgebra::Unit::new_normalize(Vector3::z()),
+                radius_m: 0.033,
+                length_m: 0.12,
+            },
+            &standard_camera(),
+            1280,
+            720,
+            Some(BACKGROUND_M),
+        ),
+        bottle_case().render(),
+    ];
+    for (i, r) in not_boxes.iter().enumerate() {
+        for noise in [None, Some(53)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            assert_ne!(p.shape, ShapeModel::Box, "case {i} {noise:?}");
+        }
+    }
+}

@@ -15,6 +15,7 @@ pub(crate) fn empty_profile(z: f64) -> Profile {
         skeleton_px: vec![],
         outline_px: vec![],
         ends: Vec::new(),
+        cuboid: None,
         shape: Default::default(),
     }
 }

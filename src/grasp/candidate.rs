@@ -577,6 +577,7 @@ mod tests {
             skeleton_px: vec![[640.0, 360.0]],
             outline_px: outline,
             ends: Vec::new(),
+            cuboid: None,
             shape: Default::default(),
         };
         (cam, depth, prof)

@@ -671,6 +671,7 @@ mod tests {
             skeleton_px: vec![],
             outline_px: vec![],
             ends: Vec::new(),
+            cuboid: None,
             shape: Default::default(),
         }
     }

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::camera::Camera;
 use crate::io::{DepthMap, Mask};
 
+pub mod cuboid;
 pub mod ends;
 pub mod mask;
 pub mod overlay;
@@ -26,6 +27,7 @@ pub mod section;
 pub mod skeleton;
 pub mod sphere;
 
+pub use cuboid::CuboidFit;
 pub use ends::{End, EndState, Side};
 pub use overlay::overlay;
 pub use report::{ProfileReport, SegmentReport};
@@ -285,8 +287,11 @@ pub fn measure_timed(
         .then(|| sphere::detect(&clean, depth, camera))
         .flatten();
     let ends = if ball.is_some() { Vec::new() } else { ends };
-    let (shape, segments, diameters_m, length_m, volume_m3, centroid_m) = match ball {
-        Some(b) => {
+    let cuboid = (opts.mode == ModeChoice::Auto && ball.is_none())
+        .then(|| cuboid::detect(&clean, depth, camera))
+        .flatten();
+    let (shape, segments, diameters_m, length_m, volume_m3, centroid_m) = match (ball, &cuboid) {
+        (Some(b), _) => {
             let seg = sphere_segment(&clean, &skel, &b, camera, opts.window);
             let d = b.diameter_m;
             (
@@ -298,7 +303,22 @@ pub fn measure_timed(
                 b.centre.coords.into(),
             )
         }
-        None => (
+        (None, Some(c)) => {
+            let seen = c.seen_extents_m();
+            (
+                ShapeModel::Box,
+                segments,
+                summary.diameters_m,
+                seen[0],
+                c.volume_m3().unwrap_or(summary.volume_m3),
+                if c.volume_m3().is_some() {
+                    c.centre_m
+                } else {
+                    summary.centroid_m
+                },
+            )
+        }
+        (None, None) => (
             match mode {
                 SkeletonMode::Rod => ShapeModel::Rod,
                 SkeletonMode::General => ShapeModel::Revolution,
@@ -323,6 +343,7 @@ pub fn measure_timed(
         skeleton_px: skel,
         outline_px: clean.polygon,
         ends,
+        cuboid,
     };
     let timings = Timings {
         mask: ms(t0, t1),
@@ -392,6 +413,8 @@ pub enum ShapeModel {
     Revolution,
     /// A ball: one diameter, its centre ([`sphere`]).
     Sphere,
+    /// A box: its axes and the extents seen ([`cuboid`]).
+    Box,
 }
 
 /// The measured sizes must be finite and fit in the camera's view within the depth range: no
@@ -517,6 +540,9 @@ pub struct Profile {
     /// has no direction (a single point).
     #[serde(default)]
     pub ends: Vec<End>,
+    /// The box fit when the shape is [`ShapeModel::Box`] ([`cuboid`]).
+    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
+    pub cuboid: Option<CuboidFit>,
 }
 
 impl Profile {

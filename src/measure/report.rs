@@ -32,7 +32,7 @@ pub struct SegmentReport {
 pub struct ProfileReport {
     /// The skeleton construction used.
     pub mode: SkeletonMode,
-    /// The shape model: `rod`, `revolution` or `sphere`.
+    /// The shape model: `rod`, `revolution`, `sphere` or `box`.
     pub shape: ShapeModel,
     /// Every segment, bottom to top.
     pub segments: Vec<SegmentReport>,
@@ -51,6 +51,10 @@ pub struct ProfileReport {
     /// Both ends: `{"side": "start"|"end", "state": "visible"|"occluded"|"border", "point_m",
     /// "tip_px"}`.
     pub ends: Vec<End>,
+    /// With `"shape": "box"`: `{"axes_cam", "extents_m", "centre_m", "faces", "planar_fraction",
+    /// "rectangularity"}`.
+    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
+    pub cuboid: Option<super::CuboidFit>,
     /// Stage timings, milliseconds.
     pub timings_ms: Timings,
 }
@@ -85,6 +89,7 @@ impl ProfileReport {
             volume_is_lower_bound: p.length_is_lower_bound(),
             centroid_m: p.centroid_m,
             ends: p.ends.clone(),
+            cuboid: p.cuboid.clone(),
             timings_ms,
         }
     }

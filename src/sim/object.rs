@@ -584,6 +584,7 @@ mod tests {
             skeleton_px: vec![],
             outline_px: vec![],
             ends: Vec::new(),
+            cuboid: None,
             shape: Default::default(),
         };
         let o = Object::from_profile(&profile, 600.0).unwrap();

@@ -202,6 +202,7 @@ pub fn profile(cam: &Camera, object: &Revolution, n: usize) -> Profile {
         skeleton_px: segments.iter().map(|s| s.skeleton_px).collect(),
         outline_px: outline,
         ends: Vec::new(),
+        cuboid: None,
         shape: Default::default(),
         segments,
     }

@@ -1,0 +1,379 @@
+//! The box model: is the object a cuboid, and if so its axes and the extents the camera sees.
+//!
+//! A box shows the camera one to three planar faces, at right angles to each other. The mask's
+//! pixels (one pixel in from the silhouette, where stereo depth is mixed) are lifted to 3D and
+//! the faces found one after the other: the dominant plane by RANSAC ([`crate::plane::ransac`],
+//! inliers within `max(4 mm, 0.6 % of the depth)`, above a D415's noise), then the dominant plane
+//! of what is left, kept only when it stands within 12° of perpendicular to every face found
+//! before, and so on, up to three. It is a box when (all must hold):
+//!
+//! - the faces hold at least 88 % of the object's points (a lying cylinder's dominant plane holds
+//!   about half of its visible surface, and the rest is no plane at right angles to it);
+//! - the largest face fills its smallest enclosing rectangle: its points' convex hull, in the
+//!   face's plane, covers at least 90 % of the minimum-area rectangle around them (a disc, such
+//!   as a can's top seen from above, covers π/4 = 79 %);
+//! - every face found holds at least 6 % of the points and 60 of them.
+//!
+//! The axes are the faces' normals, made orthogonal in the order found (Gram–Schmidt); with one
+//! face, its rectangle's sides. An extent along an axis is *seen* when the points of a face that
+//! contains that direction span it: the largest face's two in-plane axes always are; the third
+//! only when a side face is seen, at least 10 mm of it. An in-plane extent is the span of every
+//! face's points projected on its axis between their 1st and 99th percentiles, divided by 0.98
+//! (a face's points fall uniformly along its sides, so those percentiles cut 2 % of the side),
+//! plus the pixel footprint at the face's depth (the points are pixel centres, half a pixel
+//! inside the silhouette on either side). The extent along the largest face's normal runs from
+//! that face's plane to the side faces' 1st percentile, divided by 0.99, plus half a footprint:
+//! the side faces are seen obliquely and hold few points, so percentiles over all the points
+//! would cut their run by several per cent.
+
+use nalgebra::{Point2, Point3, Unit, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::mask::CleanMask;
+use crate::camera::Camera;
+use crate::io::DepthMap;
+use crate::plane::{RansacOptions, ransac};
+
+/// A fitted box, camera frame, metres (`"box"` in the measure JSON).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CuboidFit {
+    /// The box's three unit axes: the first is the largest face's normal (towards the camera),
+    /// the second the next face's normal or the largest face's longer side; right-handed.
+    pub axes_cam: [[f64; 3]; 3],
+    /// The extent along each axis, metres, `null` where no seen face spans it.
+    pub extents_m: [Option<f64>; 3],
+    /// The middle of the seen spans along each axis (along an unseen one, the largest face's
+    /// plane), camera frame, metres.
+    pub centre_m: [f64; 3],
+    /// How many faces were found (1–3).
+    pub faces: usize,
+    /// The fraction of the object's points on the faces.
+    pub planar_fraction: f64,
+    /// The largest face's hull over its minimum-area rectangle.
+    pub rectangularity: f64,
+}
+
+impl CuboidFit {
+    /// The centre as a point.
+    pub fn centre(&self) -> Point3<f64> {
+        Point3::from(self.centre_m)
+    }
+
+    /// Axis `k` as a unit vector.
+    pub fn axis(&self, k: usize) -> Unit<Vector3<f64>> {
+        Unit::new_normalize(Vector3::from(self.axes_cam[k]))
+    }
+
+    /// The seen extents, largest first.
+    pub fn seen_extents_m(&self) -> Vec<f64> {
+        let mut e: Vec<f64> = self.extents_m.iter().flatten().copied().collect();
+        e.sort_by(|a, b| b.total_cmp(a));
+        e
+    }
+
+    /// The box's volume when all three extents are seen.
+    pub fn volume_m3(&self) -> Option<f64> {
+        match self.extents_m {
+            [Some(a), Some(b), Some(c)] => Some(a * b * c),
+            _ => None,
+        }
+    }
+}
+
+/// Least fraction of the object's points on the faces.
+pub const PLANAR_FRACTION: f64 = 0.88;
+/// Least hull-over-rectangle of the largest face.
+pub const RECTANGULARITY: f64 = 0.90;
+/// Least narrow side of the largest face, in inlier distances `t`: a cylinder of radius `r`
+/// puts `sin(acos(1 − 2t/r))` of its visible width within `±t` of a plane (the plane may sit `t`
+/// behind its front), all of it for `r ≤ 2t`; at `2r = 8t` that is 87 %, under
+/// [`PLANAR_FRACTION`], so a narrower face could be a pen's side.
+const NARROW_FACE: f64 = 8.0;
+/// Largest angle from perpendicular between two faces, degrees.
+const PERPENDICULAR_DEG: f64 = 12.0;
+/// Least share of the points, and least count, of every face.
+const FACE_FRACTION: f64 = 0.06;
+const FACE_POINTS: usize = 60;
+/// Least span of a side face along the largest face's normal for that extent to be seen, m.
+const SEEN_SPAN_M: f64 = 0.010;
+/// At most this many points enter the fit (every n-th pixel beyond it).
+const MAX_POINTS: usize = 6000;
+
+/// Tests the object in `clean` for a box (see the module docs); `None` when it is not one.
+pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<CuboidFit> {
+    let (w, h) = clean.crop.dimensions();
+    // Pixels with all four neighbours in the object, and depth.
+    let inner = |x: u32, y: u32| {
+        x > 0
+            && y > 0
+            && x + 1 < w
+            && y + 1 < h
+            && [(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1), (x, y)]
+                .iter()
+                .all(|&(a, b)| clean.crop.get_pixel(a, b).0[0] != 0)
+    };
+    let mut pixels = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            if inner(x, y) {
+                pixels.push((x, y));
+            }
+        }
+    }
+    let step = pixels.len().div_ceil(MAX_POINTS).max(1);
+    let mut points = Vec::with_capacity(pixels.len() / step + 1);
+    let mut zsum = 0.0;
+    for &(x, y) in pixels.iter().step_by(step) {
+        let (fx, fy) = (i64::from(x + clean.x0), i64::from(y + clean.y0));
+        let Some(z) = depth.get(fx, fy) else { continue };
+        if let Some(p) = camera.back_project(Point2::new(fx as f64, fy as f64), f64::from(z)) {
+            zsum += p.z;
+            points.push(p);
+        }
+    }
+    let n = points.len();
+    if n < 3 * FACE_POINTS {
+        return None;
+    }
+    let z_mean = zsum / n as f64;
+    let opts = RansacOptions {
+        iterations: 256,
+        inlier_m: (0.006 * z_mean).max(0.004),
+        seed: 0,
+    };
+    let mut remaining: Vec<usize> = (0..n).collect();
+    let mut faces: Vec<(Unit<Vector3<f64>>, Vec<usize>)> = Vec::new();
+    while faces.len() < 3 && remaining.len() >= FACE_POINTS {
+        let pts: Vec<Point3<f64>> = remaining.iter().map(|&i| points[i]).collect();
+        let Some(fit) = ransac(&pts, &opts) else {
+            break;
+        };
+        if fit.inliers.len() < FACE_POINTS || (fit.inliers.len() as f64) < FACE_FRACTION * n as f64
+        {
+            break;
+        }
+        let normal = fit.plane.oriented_towards(&Point3::origin()).normal;
+        let square = faces
+            .iter()
+            .all(|(m, _)| m.dot(&normal).abs() <= PERPENDICULAR_DEG.to_radians().sin());
+        if !square {
+            break;
+        }
+        let on: Vec<usize> = fit.inliers.iter().map(|&k| remaining[k]).collect();
+        let mut taken = vec![false; n];
+        for &i in &on {
+            taken[i] = true;
+        }
+        remaining.retain(|&i| !taken[i]);
+        faces.push((normal, on));
+    }
+    let on_faces: usize = faces.iter().map(|(_, f)| f.len()).sum();
+    let planar_fraction = on_faces as f64 / n as f64;
+    if faces.is_empty() || planar_fraction < PLANAR_FRACTION {
+        return None;
+    }
+    // The largest face first.
+    faces.sort_by_key(|(_, f)| std::cmp::Reverse(f.len()));
+    let a0 = faces[0].0;
+    let face0: Vec<Point3<f64>> = faces[0].1.iter().map(|&i| points[i]).collect();
+    let (rect_dir, rectangularity, narrow) = min_area_rectangle(&face0, &a0)?;
+    if rectangularity < RECTANGULARITY || narrow < NARROW_FACE * opts.inlier_m {
+        return None;
+    }
+    let a1 = if faces.len() >= 2 {
+        let v = faces[1].0.into_inner();
+        Unit::try_new(v - a0.into_inner() * a0.dot(&v), 1e-9)?
+    } else {
+        rect_dir
+    };
+    let a2 = Unit::new_normalize(a0.cross(&a1));
+    let axes = [a0, a1, a2];
+    let all: Vec<Point3<f64>> = faces
+        .iter()
+        .flat_map(|(_, f)| f.iter().map(|&i| points[i]))
+        .collect();
+    let sides: Vec<Point3<f64>> = faces[1..]
+        .iter()
+        .flat_map(|(_, f)| f.iter().map(|&i| points[i]))
+        .collect();
+    let footprint = z_mean / camera.fx.min(camera.fy);
+    let centre_face0 = mean(&face0);
+    let mut extents_m = [None; 3];
+    let mut centre = centre_face0.coords;
+    for (k, axis) in axes.iter().enumerate() {
+        let (lo, hi, extent) = if k == 0 {
+            // Along the largest face's normal (towards the camera) the box runs from that face's
+            // plane (the side faces' points within the inlier distance of it went to it) to the
+            // side faces' far end, their 1st percentile (1 % of their run). Seen only when the
+            // side faces span at least SEEN_SPAN_M.
+            let Some((lo, hi)) = span(&sides, axis) else {
+                continue;
+            };
+            let top = axis.dot(&centre_face0.coords);
+            if hi - lo < SEEN_SPAN_M || top - lo < SEEN_SPAN_M {
+                continue;
+            }
+            (lo, top, (top - lo) / 0.99 + 0.5 * footprint)
+        } else {
+            let Some((lo, hi)) = span(&all, axis) else {
+                continue;
+            };
+            (lo, hi, (hi - lo) / 0.98 + footprint)
+        };
+        let mid = 0.5 * (lo + hi);
+        centre += axis.into_inner() * (mid - axis.dot(&centre));
+        extents_m[k] = Some(extent);
+    }
+    Some(CuboidFit {
+        axes_cam: axes.map(|a| a.into_inner().into()),
+        extents_m,
+        centre_m: centre.into(),
+        faces: faces.len(),
+        planar_fraction,
+        rectangularity,
+    })
+}
+
+fn mean(p: &[Point3<f64>]) -> Point3<f64> {
+    Point3::from(p.iter().fold(Vector3::zeros(), |a, q| a + q.coords) / p.len().max(1) as f64)
+}
+
+/// The 1st and 99th percentiles of the points' projections on `axis`.
+fn span(points: &[Point3<f64>], axis: &Unit<Vector3<f64>>) -> Option<(f64, f64)> {
+    if points.len() < 2 {
+        return None;
+    }
+    let mut t: Vec<f64> = points.iter().map(|p| axis.dot(&p.coords)).collect();
+    t.sort_by(f64::total_cmp);
+    let k = (t.len() - 1) / 100;
+    Some((t[k], t[t.len() - 1 - k]))
+}
+
+/// The minimum-area rectangle around the points projected on the plane of normal `normal`:
+/// the direction of its longer side (in 3D), the points' convex hull area over its area, and
+/// its shorter side.
+fn min_area_rectangle(
+    points: &[Point3<f64>],
+    normal: &Unit<Vector3<f64>>,
+) -> Option<(Unit<Vector3<f64>>, f64, f64)> {
+    let helper = if normal.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = Unit::new_normalize(normal.cross(&helper));
+    let v = Unit::new_normalize(normal.cross(&u));
+    let flat: Vec<[f64; 2]> = points
+        .iter()
+        .map(|p| [u.dot(&p.coords), v.dot(&p.coords)])
+        .collect();
+    let hull = convex_hull(flat);
+    if hull.len() < 3 {
+        return None;
+    }
+    let area = polygon_area(&hull);
+    let mut best: Option<(f64, [f64; 2], f64, f64)> = None;
+    for i in 0..hull.len() {
+        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let len = e[0].hypot(e[1]);
+        if len < 1e-12 {
+            continue;
+        }
+        let d = [e[0] / len, e[1] / len];
+        let (mut s0, mut s1, mut t0, mut t1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in &hull {
+            let s = p[0] * d[0] + p[1] * d[1];
+            let t = -p[0] * d[1] + p[1] * d[0];
+            s0 = s0.min(s);
+            s1 = s1.max(s);
+            t0 = t0.min(t);
+            t1 = t1.max(t);
+        }
+        let r = (s1 - s0) * (t1 - t0);
+        if best.is_none_or(|b| r < b.0) {
+            best = Some((r, d, s1 - s0, t1 - t0));
+        }
+    }
+    let (rect, d, ls, lt) = best?;
+    if rect <= 0.0 {
+        return None;
+    }
+    let long = if ls >= lt { d } else { [-d[1], d[0]] };
+    let dir = Unit::new_normalize(u.into_inner() * long[0] + v.into_inner() * long[1]);
+    Some((dir, area / rect, ls.min(lt)))
+}
+
+/// Andrew's monotone chain; counter-clockwise, no collinear points.
+fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+fn polygon_area(p: &[[f64; 2]]) -> f64 {
+    let n = p.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            a[0] * b[1] - a[1] * b[0]
+        })
+        .sum::<f64>()
+        .abs()
+        / 2.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_and_rectangle_of_a_square_and_a_disc() {
+        let n = Unit::new_normalize(Vector3::z());
+        let mut sq = Vec::new();
+        let mut disc = Vec::new();
+        for i in 0..=40 {
+            for j in 0..=40 {
+                let (x, y) = (i as f64 / 40.0 - 0.5, j as f64 / 40.0 - 0.5);
+                // A rotated square.
+                let (c, s) = (0.5f64.cos(), 0.5f64.sin());
+                sq.push(Point3::new(c * x - s * y, s * x + c * y, 1.0));
+                if x * x + y * y <= 0.25 {
+                    disc.push(Point3::new(x, y, 1.0));
+                }
+            }
+        }
+        let (_, r_sq, side) = min_area_rectangle(&sq, &n).unwrap();
+        let (_, r_disc, _) = min_area_rectangle(&disc, &n).unwrap();
+        assert!((side - 1.0).abs() < 1e-9, "{side}");
+        assert!(r_sq > 0.999, "{r_sq}");
+        assert!(
+            (r_disc - std::f64::consts::FRAC_PI_4).abs() < 0.02,
+            "{r_disc}"
+        );
+    }
+}
