@@ -436,3 +436,47 @@ fn a_box_is_a_box_and_solids_of_revolution_are_not() {
         }
     }
 }
+
+/// A shampoo bottle (62 mm body, a 20 mm shoulder to a 25 mm cap 25 mm long; 180 mm) lying at
+/// 0.65 m, its axis turned up to 20° out of the image plane either way: the tip rays graze the
+/// cap's and the base chamfer's rims, not the body's; the length reads within 1 % up to 10° and
+/// 3 % at 20° (measured worst printed with `--nocapture`; at 35° it reads 4–6 % short).
+#[test]
+fn a_bottle_with_a_narrow_cap_keeps_its_length() {
+    use girth::testing::analytic::Revolution;
+    let mut worst = 0.0f64;
+    for tilt in [-20.0f64, -10.0, 0.0, 10.0, 20.0] {
+        let t = tilt.to_radians();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), -0.25, t.sin()));
+        let base = Point3::new(0.0, 0.0, 0.65) - axis.into_inner() * 0.09;
+        let bottle = Revolution {
+            base,
+            axis,
+            knots: vec![
+                (0.0, 0.027),
+                (0.005, 0.031),
+                (0.135, 0.031),
+                (0.155, 0.0125),
+                (0.178, 0.0125),
+                (0.180, 0.0105),
+            ],
+            step_m: 2e-4,
+        };
+        let r = render(&bottle, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        for noise in [None, Some(61)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            let e = p.length_m / 0.180 - 1.0;
+            eprintln!("shampoo at {tilt}° {noise:?}: length {:+.2} %", 100.0 * e);
+            worst = worst.max(e.abs());
+            // Measured worst: 0.84 % within 10° of the image plane, 2.46 % at 20° (the circle
+            // model's centres drift off the axis as the axis turns out of the image plane).
+            let tol = if tilt.abs() <= 10.0 { 0.01 } else { 0.03 };
+            assert!(
+                e.abs() < tol,
+                "tilt {tilt}° {noise:?}: length {} m",
+                p.length_m
+            );
+        }
+    }
+    eprintln!("shampoo: worst length error {:.2} %", 100.0 * worst);
+}

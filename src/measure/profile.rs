@@ -510,7 +510,58 @@ pub fn smooth_centres(segs: &[Segment]) -> Vec<(f64, f64, Point3<f64>)> {
 /// to [`end_extension`], as a cylinder of the end segment's radius: the segments start
 /// `end_zone_px` inside the ends, where a section across the end cap is not a cross-section of
 /// the body.
+///
+/// With `end_radius` (see [`silhouette_radius`]), an end narrower than its last segment (a
+/// bottle's cap, a chamfered base) is found: the tip ray grazes the end's own rim, not the
+/// body's, so the extension is solved again with the radius the silhouette shows just inside
+/// the end it gives, until that settles (at most four rounds, never wider than the segment), and
+/// its volume is a frustum from the segment's radius to the end's.
 pub fn summarise(segs: &[Segment], tips: [Option<Vector3<f64>>; 2]) -> Option<Summary> {
+    summarise_with(segs, tips, None)
+}
+
+/// The radius of the silhouette about an axis: the mean distance from the line `m + s u` to the
+/// viewing rays through the two silhouette points on the image line through `m`'s projection,
+/// perpendicular to the axis's image direction (a viewing ray tangent to a solid of revolution
+/// passes the axis at the local radius). `None` when `m` does not project inside the mask.
+pub fn silhouette_radius(
+    clean: &CleanMask,
+    camera: &Camera,
+    m: &Point3<f64>,
+    u: &Vector3<f64>,
+) -> Option<f64> {
+    let c = camera.project(m)?;
+    let c2 = camera.project(&(m + u * 1e-3))?;
+    let a = c2 - c;
+    let l = a.norm();
+    if l < 1e-9 || !clean.contains_f(c.x, c.y) {
+        return None;
+    }
+    let n = [-a.y / l, a.x / l];
+    let t1 = clean.ray_exit([c.x, c.y], [-n[0], -n[1]], 0.0)?;
+    let t2 = clean.ray_exit([c.x, c.y], n, 0.0)?;
+    let mut r = 0.0;
+    for (t, sgn) in [(t1, -1.0), (t2, 1.0)] {
+        let rho = camera.ray(Point2::new(c.x + sgn * n[0] * t, c.y + sgn * n[1] * t))?;
+        let w = rho.cross(u);
+        let wn = w.norm();
+        if wn < 1e-9 {
+            return None;
+        }
+        r += 0.5 * (m.coords.dot(&w) / wn).abs();
+    }
+    Some(r)
+}
+
+/// How far inside the end the silhouette's radius is read, metres: past the end's rim chamfer.
+const END_RADIUS_INSET_M: f64 = 0.002;
+
+/// [`summarise`] with the silhouette radius near each end (`clean`, `camera`).
+pub fn summarise_with(
+    segs: &[Segment],
+    tips: [Option<Vector3<f64>>; 2],
+    end_radius: Option<(&CleanMask, &Camera)>,
+) -> Option<Summary> {
     let smoothed = smooth_centres(segs);
     if smoothed.is_empty() {
         return None;
@@ -566,8 +617,25 @@ pub fn summarise(segs: &[Segment], tips: [Option<Vector3<f64>>; 2]) -> Option<Su
                 continue;
             }
             let u = u.normalize();
-            let s = end_extension(&m, &u, &rho, d / 2.0, length_m.max(0.01));
-            let v = std::f64::consts::PI * (d / 2.0).powi(2) * s;
+            let max_m = length_m.max(0.01);
+            let rb = d / 2.0;
+            let mut re = rb;
+            let mut s = end_extension(&m, &u, &rho, re, max_m);
+            if let Some((clean, camera)) = end_radius {
+                for _ in 0..4 {
+                    let at = m + u * (s - END_RADIUS_INSET_M).max(0.0);
+                    let Some(r) = silhouette_radius(clean, camera, &at, &u) else {
+                        break;
+                    };
+                    let r = r.clamp(0.25 * rb, rb);
+                    if (r - re).abs() < 2e-4 {
+                        break;
+                    }
+                    re = r;
+                    s = end_extension(&m, &u, &rho, re, max_m);
+                }
+            }
+            let v = std::f64::consts::PI * (rb * rb + rb * re + re * re) / 3.0 * s;
             length_m += s;
             volume_m3 += v;
             moment += (m.coords + u * (s / 2.0)) * v;
