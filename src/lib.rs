@@ -31,6 +31,7 @@
 //! - [`scene`] — synthetic Clubs-style scenes with ground truth.
 //! - [`pipeline`] — the end-to-end call.
 //! - [`eval`] — the pipeline over a data set, measured against its ground truth.
+//! - [`clear`] — the clutter-removal benchmark: generated bins grasped empty, one object at a time.
 //! - [`testing`] — fixtures for tests; [`error`] — the crate's error, wrapping every stage's.
 //!
 //! Units are SI (metres, kilograms, newtons) unless a name says otherwise (`_px`, `_ms`).
@@ -38,6 +39,7 @@
 #![warn(missing_docs)]
 
 pub mod camera;
+pub mod clear;
 pub mod collide;
 pub mod container;
 pub mod draw;

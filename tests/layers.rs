@@ -29,6 +29,7 @@ const LAYERS: &[&str] = &[
     "scene",
     "pipeline",
     "eval",
+    "clear",
     "testing",
     "error",
 ];

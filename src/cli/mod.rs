@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod clear;
 mod common;
 mod eval;
 mod grasp;
@@ -41,6 +42,10 @@ enum Command {
     /// Run the pipeline over a data set against its ground truth (`girth eval DATASET
     /// --gripper URDF`), or merge shards (`girth eval merge SHARD.json... --json OUT`).
     Eval(Box<eval::EvalArgs>),
+    /// The clutter-removal benchmark: generated bins grasped empty one object at a time
+    /// (`girth clear --out DIR --rounds N --seed S --gripper URDF`), or merge shards
+    /// (`girth clear merge SHARD.json... --json OUT`).
+    Clear(Box<clear::ClearArgs>),
 }
 
 /// Runs the parsed command line.
@@ -52,6 +57,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Scene(c) => scene::run(c),
         Command::Segment(args) => segment::run(*args),
         Command::Eval(args) => eval::run(*args),
+        Command::Clear(args) => clear::run(*args),
     }
 }
 

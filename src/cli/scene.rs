@@ -141,7 +141,7 @@ enum SensorArg {
     Primesense,
 }
 
-fn parse_range(s: &str) -> Result<(usize, usize), String> {
+pub(super) fn parse_range(s: &str) -> Result<(usize, usize), String> {
     let (a, b) = s
         .split_once("..")
         .ok_or_else(|| format!("{s:?}: expected MIN..MAX, e.g. 6..12"))?;

@@ -188,6 +188,54 @@ impl FromStr for Shard {
     }
 }
 
+/// The slices of one sharded run, checked: each shard's `"i/n"` (`None`: not a shard) parsed,
+/// every slice of one `n` once, none missing. Returns the indices into `shards` in slice order.
+/// `girth eval merge` and `girth clear merge` both check their shards with it.
+pub fn slice_order(shards: &[(&Path, Option<&str>)]) -> Result<Vec<usize>, EvalError> {
+    let mut slices: Vec<(Shard, &Path, usize)> = Vec::new();
+    for (k, &(p, s)) in shards.iter().enumerate() {
+        let Some(s) = s else {
+            return Err(EvalError::Merge(format!(
+                "{} is not a shard (its shard is null: a whole run or a merge)",
+                p.display()
+            )));
+        };
+        let s: Shard = s
+            .parse()
+            .map_err(|e| EvalError::Merge(format!("{}: shard: {e}", p.display())))?;
+        if let Some((o, op, _)) = slices.iter().find(|(o, _, _)| o.count != s.count) {
+            return Err(EvalError::Merge(format!(
+                "{} is slice {s} but {} is slice {o}: shards of one run share n",
+                p.display(),
+                op.display()
+            )));
+        }
+        if let Some((_, op, _)) = slices.iter().find(|(o, _, _)| o.index == s.index) {
+            return Err(EvalError::Merge(format!(
+                "{} and {} are both slice {s}: overlapping slices would count their items twice",
+                op.display(),
+                p.display()
+            )));
+        }
+        slices.push((s, p, k));
+    }
+    let Some(n) = slices.first().map(|s| s.0.count) else {
+        return Err(EvalError::Merge("no shard to merge".into()));
+    };
+    let missing: Vec<String> = (0..n)
+        .filter(|i| !slices.iter().any(|(s, _, _)| s.index == *i))
+        .map(|i| format!("{i}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(EvalError::Merge(format!(
+            "slices {} are missing: the merge of a part of the run is not the whole run",
+            missing.join(", ")
+        )));
+    }
+    slices.sort_by_key(|(s, _, _)| s.index);
+    Ok(slices.into_iter().map(|(_, _, k)| k).collect())
+}
+
 /// The gripper as the config records it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GripperConfig {

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{EvalConfig, EvalError, Shard};
+use super::{EvalConfig, EvalError};
 
 /// One grasp of an object as the evaluation saw it (for `exhaustive`: one trial, in order).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -349,7 +349,6 @@ pub fn merge(shards: Vec<(PathBuf, EvalReport)>) -> Result<EvalReport, EvalError
     let Some((first_path, first)) = shards.first() else {
         return Err(EvalError::Merge("no shard to merge".into()));
     };
-    let mut slices: Vec<(Shard, &Path, &EvalReport)> = Vec::new();
     for (p, r) in &shards {
         if r.config != first.config {
             return Err(EvalError::Merge(format!(
@@ -359,47 +358,19 @@ pub fn merge(shards: Vec<(PathBuf, EvalReport)>) -> Result<EvalReport, EvalError
                 config_difference(&first.config, &r.config)
             )));
         }
-        let Some(s) = r.run.shard.as_deref() else {
-            return Err(EvalError::Merge(format!(
-                "{} is not a shard (its run.shard is null: a whole run or a merge)",
-                p.display()
-            )));
-        };
-        let s: Shard = s
-            .parse()
-            .map_err(|e| EvalError::Merge(format!("{}: run.shard: {e}", p.display())))?;
-        if let Some((o, op, _)) = slices.iter().find(|(o, _, _)| o.count != s.count) {
-            return Err(EvalError::Merge(format!(
-                "{} is slice {s} but {} is slice {o}: shards of one run share n",
-                p.display(),
-                op.display()
-            )));
-        }
-        if let Some((_, op, _)) = slices.iter().find(|(o, _, _)| o.index == s.index) {
-            return Err(EvalError::Merge(format!(
-                "{} and {} are both slice {s}: overlapping slices would count their frames twice",
-                op.display(),
-                p.display()
-            )));
-        }
-        slices.push((s, p, r));
     }
-    let n = slices[0].0.count;
-    let missing: Vec<String> = (0..n)
-        .filter(|i| !slices.iter().any(|(s, _, _)| s.index == *i))
-        .map(|i| format!("{i}/{n}"))
+    let named: Vec<(&Path, Option<&str>)> = shards
+        .iter()
+        .map(|(p, r)| (p.as_path(), r.run.shard.as_deref()))
         .collect();
-    if !missing.is_empty() {
-        return Err(EvalError::Merge(format!(
-            "slices {} are missing: the merge of a part of the frames is not the whole run",
-            missing.join(", ")
-        )));
-    }
-    slices.sort_by_key(|(s, _, _)| s.index);
-    let frames = slices.iter().map(|(_, _, r)| r.summary.frames).sum();
+    let slices: Vec<&EvalReport> = super::slice_order(&named)?
+        .into_iter()
+        .map(|k| &shards[k].1)
+        .collect();
+    let frames = slices.iter().map(|r| r.summary.frames).sum();
     let objects: Vec<ObjectResult> = slices
         .iter()
-        .flat_map(|(_, _, r)| r.objects.iter().cloned())
+        .flat_map(|r| r.objects.iter().cloned())
         .collect();
     let summary = summarize(frames, &objects, first.config.validate);
     Ok(EvalReport {
@@ -409,13 +380,14 @@ pub fn merge(shards: Vec<(PathBuf, EvalReport)>) -> Result<EvalReport, EvalError
         run: RunInfo {
             shard: None,
             jobs: None,
-            wall_s: slices.iter().map(|(_, _, r)| r.run.wall_s).sum(),
+            wall_s: slices.iter().map(|r| r.run.wall_s).sum(),
             merged: slices.len(),
         },
     })
 }
 
-fn config_difference(a: &EvalConfig, b: &EvalConfig) -> String {
+/// The fields in which two configs differ, `key: a vs b; …` (for a merge's refusal).
+pub fn config_difference<T: Serialize>(a: &T, b: &T) -> String {
     let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) =
         (serde_json::to_value(a), serde_json::to_value(b))
     else {

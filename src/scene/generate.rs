@@ -250,6 +250,25 @@ pub fn setup_scene(
             failure: last.expect("a failed layout leaves its failure"),
         });
     };
+    let geometry = scene_geometry(&objects, &settled, &spec.box_spec)?;
+    Ok(SceneSetup {
+        objects,
+        settled,
+        geometry,
+        settle_wall_s,
+        box_spec: spec.box_spec,
+        layouts,
+        check,
+    })
+}
+
+/// The render geometry of settled objects: surface 0 the table, 1 the box, 2 + k the k-th kept
+/// object (instance id k + 1).
+pub fn scene_geometry(
+    objects: &[ObjectModel],
+    settled: &Settled,
+    box_spec: &BoxSpec,
+) -> Result<SceneGeometry, RenderError> {
     let mut items = Vec::new();
     let table = TriangleMesh::cuboid(Vector3::new(1.2, 1.2, 0.01))
         .transformed(&Isometry3::translation(0.0, 0.0, -0.01));
@@ -266,7 +285,7 @@ pub fn setup_scene(
         },
     ));
     items.push((
-        spec.box_spec.mesh_world(),
+        box_spec.mesh_world(),
         Surface {
             instance_id: 0,
             colour: [0.72, 0.6, 0.42],
@@ -286,16 +305,7 @@ pub fn setup_scene(
             },
         ));
     }
-    let geometry = SceneGeometry::new(items)?;
-    Ok(SceneSetup {
-        objects,
-        settled,
-        geometry,
-        settle_wall_s,
-        box_spec: spec.box_spec,
-        layouts,
-        check,
-    })
+    SceneGeometry::new(items)
 }
 
 /// A camera pose looking into the box (see the module docs).

@@ -438,11 +438,44 @@ pub fn settle<R: Rng>(
     // would pass any watch) and watched for `watch_time_s`: what moves more than
     // `max_rest_drift_m` is not at rest, what left the box or is wedged into another object or
     // into the box is removed, and the rest settles again.
+    final_passes(
+        &mut w,
+        objects,
+        &mut handles,
+        &order,
+        &fixed_cols,
+        bx,
+        params,
+        sim_time,
+    )
+}
+
+/// The settle's final passes (see [`settle`]) on `w`, which holds `objects[i]` as `handles[i]`
+/// (`order`: largest first); `sim_time` is the time simulated before them.
+#[allow(clippy::too_many_arguments)]
+fn final_passes(
+    w: &mut PhysicsWorld,
+    objects: &[ObjectModel],
+    handles: &mut [Option<(RigidBodyHandle, ColliderHandle)>],
+    order: &[usize],
+    fixed_cols: &[ColliderHandle],
+    bx: &BoxSpec,
+    params: &SettleParams,
+    mut sim_time: f64,
+) -> Settled {
+    let remove = |w: &mut PhysicsWorld, h: &mut Option<(RigidBodyHandle, ColliderHandle)>| {
+        if let Some((bh, _)) = h.take() {
+            w.remove_body_with_colliders(bh, true);
+        }
+    };
+    let outside = |w: &PhysicsWorld, i: usize, h: RigidBodyHandle| {
+        object_outside_by_m(&objects[i], &pose_of(w, h), bx).0 > params.inside_tol_m
+    };
     let mut kept: Vec<usize> = Vec::new();
     let mut poses_world: Vec<Isometry3<f64>> = Vec::new();
     let mut drift_per_object_m: Vec<f64> = Vec::new();
     let (mut max_v, mut max_w, mut max_pen) = (0.0f64, 0.0f64, 0.0f64);
-    at_rest = false;
+    let mut at_rest = false;
     for pass in 0..params.max_final_passes.max(1) {
         kept = order
             .iter()
@@ -450,15 +483,15 @@ pub fn settle<R: Rng>(
             .filter(|&i| handles[i].is_some())
             .collect();
         kept.sort_unstable();
-        wake_all(&mut w);
+        wake_all(w);
         let before: Vec<Isometry3<f64>> = kept
             .iter()
-            .map(|&i| pose_of(&w, handles[i].unwrap().0))
+            .map(|&i| pose_of(w, handles[i].unwrap().0))
             .collect();
-        sim_time += step_for(&mut w, params.watch_time_s, params);
+        sim_time += step_for(w, params.watch_time_s, params);
         poses_world = kept
             .iter()
-            .map(|&i| pose_of(&w, handles[i].unwrap().0))
+            .map(|&i| pose_of(w, handles[i].unwrap().0))
             .collect();
         drift_per_object_m = kept
             .iter()
@@ -472,12 +505,12 @@ pub fn settle<R: Rng>(
             max_w = max_w.max(f64::from(b.angvel().length()));
         }
         let cols: Vec<ColliderHandle> = kept.iter().map(|&i| handles[i].unwrap().1).collect();
-        let (pen, pair) = deepest_penetration(&w, &cols, &fixed_cols);
+        let (pen, pair) = deepest_penetration(w, &cols, fixed_cols);
         max_pen = pen;
         let mut gone: Vec<usize> = kept
             .iter()
             .copied()
-            .filter(|&i| outside(&w, i, handles[i].unwrap().0))
+            .filter(|&i| outside(w, i, handles[i].unwrap().0))
             .collect();
         if let (true, Some((a, b))) = (pen > params.max_penetration_m, pair) {
             // Wedged: the smaller of two objects, or an object sunk into the box.
@@ -502,23 +535,23 @@ pub fn settle<R: Rng>(
             break;
         }
         for &j in &gone {
-            remove(&mut w, &mut handles[j]);
+            remove(w, &mut handles[j]);
         }
-        wake_all(&mut w);
+        wake_all(w);
         if pass > 0 {
             // Settling on at normal damping did not stop it: bleed energy first.
-            set_damping(&mut w, 20.0, 20.0);
+            set_damping(w, 20.0, 20.0);
             sim_time += run_until_rest(
-                &mut w,
+                w,
                 &SettleParams {
                     max_time_s: 2.0,
                     ..*params
                 },
             )
             .0;
-            set_damping(&mut w, params.linear_damping, params.angular_damping);
+            set_damping(w, params.linear_damping, params.angular_damping);
         }
-        sim_time += run_until_rest(&mut w, params).0;
+        sim_time += run_until_rest(w, params).0;
     }
     Settled {
         drift_m: drift_per_object_m.iter().copied().fold(0.0, f64::max),
@@ -531,6 +564,60 @@ pub fn settle<R: Rng>(
         max_penetration_m: max_pen,
         drift_per_object_m,
     }
+}
+
+/// Lets objects already in the box settle again from the poses they are at (after one was lifted
+/// out, say): `present` lists `(index into objects, world pose)`. The same world, contacts and
+/// final passes as [`settle`] (what leaves the box or is wedged is removed), without the drop:
+/// every body is woken and stepped until at rest, heavily damped for a while if it creeps. No
+/// randomness: the same input gives the same result bit for bit.
+pub fn resettle(
+    objects: &[ObjectModel],
+    present: &[(usize, Isometry3<f64>)],
+    bx: &BoxSpec,
+    params: &SettleParams,
+) -> Settled {
+    let (mut w, fixed_cols) = new_world(bx, params);
+    let mut handles: Vec<Option<(RigidBodyHandle, ColliderHandle)>> = vec![None; objects.len()];
+    for (i, pose) in present {
+        let Some(shape) = physics_shape(&objects[*i].hull_parts) else {
+            continue;
+        };
+        handles[*i] = Some(insert_object(&mut w, &objects[*i], shape, pose, params));
+    }
+    let mut order: Vec<usize> = (0..objects.len())
+        .filter(|&i| handles[i].is_some())
+        .collect();
+    order.sort_by(|&a, &b| {
+        objects[b]
+            .mesh
+            .volume()
+            .total_cmp(&objects[a].mesh.volume())
+            .then(a.cmp(&b))
+    });
+    let (mut sim_time, rest) = run_until_rest(&mut w, params);
+    if !rest {
+        set_damping(&mut w, 20.0, 20.0);
+        sim_time += run_until_rest(
+            &mut w,
+            &SettleParams {
+                max_time_s: 2.0,
+                ..*params
+            },
+        )
+        .0;
+        set_damping(&mut w, params.linear_damping, params.angular_damping);
+    }
+    final_passes(
+        &mut w,
+        objects,
+        &mut handles,
+        &order,
+        &fixed_cols,
+        bx,
+        params,
+        sim_time,
+    )
 }
 
 /// Steps until every dynamic body is at rest for `rest_time_s` or `max_time_s` passes; returns
