@@ -5,6 +5,8 @@
 
 mod grasp_common;
 
+mod clear_cli;
+mod clear_settle;
 mod eval_cli;
 mod grasp_outputs;
 mod grasp_plan;
