@@ -23,6 +23,7 @@
 //! Modules: [`report`] (the JSON, its summary, markdown and merge), `object` (one object),
 //! `truth` (the true masks, widths and errors), `exhaustive` (the reference search), [`plots`].
 
+pub mod clicks;
 mod exhaustive;
 mod frame;
 mod object;

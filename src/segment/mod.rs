@@ -23,6 +23,7 @@ pub mod onnx;
 pub mod overlay;
 mod region;
 pub mod resize;
+pub mod rgbd;
 pub mod sam;
 
 use std::path::PathBuf;
@@ -33,6 +34,7 @@ use crate::camera::Camera;
 use crate::io::{DepthMap, Mask};
 
 pub use region::RegionSegmenter;
+pub use rgbd::RgbdSegmenter;
 
 /// Errors from segmenting, and from loading or running a model.
 #[derive(Debug, thiserror::Error)]
@@ -80,6 +82,17 @@ pub enum SegmentError {
         y: f64,
         /// How far around it was searched.
         radius_px: u32,
+    },
+    /// A positive prompt lies on the support (the floor, a wall or the table), not on an
+    /// object.
+    #[error(
+        "prompt ({x}, {y}) lies on the support (a floor, wall or table plane), not on an object"
+    )]
+    OnSupport {
+        /// Prompt x, px.
+        x: f64,
+        /// Prompt y, px.
+        y: f64,
     },
     /// The backend needs the colour image and the frame has none.
     #[error("the {0} segmenter needs the colour image (give --rgb)")]

@@ -1,0 +1,115 @@
+//! Issue 12's one-click protocol on generated scenes: per object (visible fraction ≥ 0.5) one
+//! positive click at the deepest point of its true mask, then plus one negative click at the
+//! nearest other object's deepest point, and whole-bin mode (`segment_all`).
+//!
+//! `girth scene generate --scenes 5 --seed 5000 --out /tmp/s`, then
+//! `cargo run --release --example segment_study -- /tmp/s [-v]`
+
+use girth::eval::clicks::{click_study, quantile};
+use girth::eval::frame_list;
+use girth::segment::rgbd::RgbdSegmenter;
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let root = args.get(1).map_or("/tmp/s", String::as_str);
+    let verbose = args.iter().any(|a| a == "-v");
+    let seg = RgbdSegmenter::default();
+    let (mut all, mut times) = (Vec::new(), Vec::new());
+    for f in frame_list(std::path::Path::new(root))? {
+        let (r, t) = click_study(&f.dir, &f.timestamp, &seg, true).map_err(anyhow::Error::msg)?;
+        if verbose {
+            for o in &r {
+                println!(
+                    "{}\t{}\tvis {:.2}\tiou {:.3}\tneg {}\tall {}\t{:.0} ms\t{}",
+                    f.name,
+                    o.label,
+                    o.visible_fraction,
+                    o.iou,
+                    o.iou_negative.map_or("-".into(), |v| format!("{v:.3}")),
+                    o.iou_all.map_or("-".into(), |v| format!("{v:.3}")),
+                    o.ms,
+                    o.error.as_deref().unwrap_or("")
+                );
+            }
+        }
+        if let Some(d) = args
+            .iter()
+            .position(|a| a == "-d")
+            .and_then(|i| args.get(i + 1))
+        {
+            let fr = girth::io::clubs::load_frame(
+                &f.dir,
+                &f.timestamp,
+                &girth::io::clubs::CalibrationSource::Presets,
+            )?;
+            let a = seg.analysis(&fr.depth, &fr.camera)?;
+            let out = format!("{d}/{}.png", f.name.replace('/', "_"));
+            dump(&a, &out);
+            for p in &a.planes {
+                println!(
+                    "  plane n {:?} pixels {} behind {:.2} support {}",
+                    p.plane.normal.into_inner().as_slice(),
+                    p.pixels,
+                    p.behind_share,
+                    p.support
+                );
+            }
+        }
+        all.extend(r);
+        times.extend(t.map(|t| t.all_ms));
+    }
+    let ious: Vec<f64> = all.iter().map(|o| o.iou).collect();
+    let neg: Vec<f64> = all.iter().filter_map(|o| o.iou_negative).collect();
+    let matched = all
+        .iter()
+        .filter(|o| o.iou_all.is_some_and(|v| v >= 0.7))
+        .count();
+    let ms: Vec<f64> = all.iter().map(|o| o.ms).collect();
+    println!(
+        "objects {}  median IoU {:.3}  10th percentile {:.3}  ≥0.70: {:.1} %  with a negative: median {:.3}  --all matched (IoU ≥ 0.7) {}/{} = {:.1} %  prompt ms median {:.1} max {:.1}  --all ms median {:.0} max {:.0}",
+        all.len(),
+        quantile(&ious, 0.5).unwrap_or(f64::NAN),
+        quantile(&ious, 0.1).unwrap_or(f64::NAN),
+        100.0 * ious.iter().filter(|v| **v >= 0.7).count() as f64 / ious.len().max(1) as f64,
+        quantile(&neg, 0.5).unwrap_or(f64::NAN),
+        matched,
+        all.len(),
+        100.0 * matched as f64 / all.len().max(1) as f64,
+        quantile(&ms, 0.5).unwrap_or(f64::NAN),
+        ms.iter().copied().fold(0.0, f64::max),
+        quantile(&times, 0.5).unwrap_or(f64::NAN),
+        times.iter().copied().fold(0.0, f64::max),
+    );
+    Ok(())
+}
+
+/// Writes the analysis of a frame as a colour PNG: segments in colours, support grey, nothing
+/// black; barriers (before the fill) darkened.
+#[allow(dead_code)]
+pub fn dump(a: &girth::segment::rgbd::Analysis, path: &str) {
+    use girth::segment::rgbd::{Barrier, NONE, SUPPORT};
+    let img = image::RgbImage::from_fn(a.w as u32, a.h as u32, |x, y| {
+        let k = y as usize * a.w + x as usize;
+        let l = a.label[k];
+        let mut c = match l {
+            NONE => [0u8, 0, 0],
+            SUPPORT => [110, 110, 110],
+            l => {
+                let v = l.wrapping_mul(2654435761);
+                [
+                    (v >> 24) as u8 | 64,
+                    (v >> 16) as u8 | 64,
+                    (v >> 8) as u8 | 64,
+                ]
+            }
+        };
+        match a.barrier[k] {
+            Barrier::Crease => c = [255, 0, 0],
+            Barrier::Jump => c = [255, 255, 0],
+            Barrier::Missing => c = [0, 0, 255],
+            _ => {}
+        }
+        image::Rgb(c)
+    });
+    img.save(path).unwrap();
+}
