@@ -13,10 +13,34 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let root = args.get(1).map_or("/tmp/s", String::as_str);
     let verbose = args.iter().any(|a| a == "-v");
-    let seg = RgbdSegmenter::default();
+    let mut o = girth::segment::rgbd::RgbdOptions::default();
+    for a in args.iter().filter_map(|a| a.strip_prefix("--")) {
+        let Some((k, v)) = a.split_once('=') else {
+            continue;
+        };
+        let f: f64 = v.parse()?;
+        match k {
+            "smooth_px" => o.smooth_px = f as u32,
+            "normal_px" => o.normal_px = f as u32,
+            "jump_m" => o.jump_m = f,
+            "jump_rel" => o.jump_rel = f,
+            "steep_ratio" => o.steep_ratio = f,
+            "crease" => o.crease_concavity = f,
+            "min_segment_px" => o.min_segment_px = f as usize,
+            "behind" => o.max_behind_share = f,
+            "behind_border" => o.max_behind_share_border = f,
+            "outline_step_m" => o.outline_step_m = f,
+            "outline_look_px" => o.outline_look_px = f as u32,
+            "plane_tol_m" => o.plane_tol_m = f,
+            "max_planes" => o.max_planes = f as usize,
+            _ => anyhow::bail!("unknown option {k}"),
+        }
+    }
+    let seg = RgbdSegmenter::new(o);
     let (mut all, mut times) = (Vec::new(), Vec::new());
     for f in frame_list(std::path::Path::new(root))? {
-        let (r, t) = click_study(&f.dir, &f.timestamp, &seg, true).map_err(anyhow::Error::msg)?;
+        let (r, t) =
+            click_study(&f.dir, &f.timestamp, &seg, Some(&seg)).map_err(anyhow::Error::msg)?;
         if verbose {
             for o in &r {
                 println!(

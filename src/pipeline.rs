@@ -22,7 +22,7 @@ use crate::gripper::Gripper;
 use crate::io::{DepthMap, IoError, Mask};
 use crate::measure::mask::bounding_box;
 use crate::measure::{MeasureError, MeasureOptions, Profile, SkeletonMode, measure};
-use crate::segment::{Prompts, RegionSegmenter, RgbdFrame, SegmentError, Segmenter};
+use crate::segment::{Prompts, RgbdFrame, RgbdSegmenter, SegmentError, Segmenter};
 
 /// Errors of the end-to-end call.
 #[derive(Debug, thiserror::Error)]
@@ -130,7 +130,7 @@ pub struct GraspOptions {
     pub measure: MeasureOptions,
     /// The planner (score, scene mesh, collision).
     pub plan: PlanOptions,
-    /// The segmenter used for [`Target::Prompts`] (default: [`RegionSegmenter`]); shared, so
+    /// The segmenter used for [`Target::Prompts`] (default: [`RgbdSegmenter`]); shared, so
     /// one loaded model serves every call.
     pub segmenter: Arc<dyn Segmenter>,
 }
@@ -140,7 +140,7 @@ impl Default for GraspOptions {
         Self {
             measure: MeasureOptions::default(),
             plan: PlanOptions::default(),
-            segmenter: Arc::new(RegionSegmenter::default()),
+            segmenter: RgbdSegmenter::shared(),
         }
     }
 }

@@ -15,9 +15,10 @@ use girth::io::{load_depth_png, load_rgb};
 use girth::pipeline::FrameInput;
 use girth::segment::instances::{deepest_point, mask_bbox, segment_detections};
 use girth::segment::keypoints::{Detector, DetectorOptions};
-use girth::segment::overlay::{instances_overlay, mask_overlay};
+use girth::segment::overlay::{bin_overlay, instances_overlay, mask_overlay};
+use girth::segment::rgbd::RgbdSegmenter;
 use girth::segment::sam::{SamOptions, SamSegmenter};
-use girth::segment::{Prompts, RegionSegmenter, RgbdFrame, Segmenter};
+use girth::segment::{Prompts, RgbdFrame, Segmenter};
 
 use super::common::{camera_from_flags, check_output_dir, image_bytes, write_all_atomic};
 
@@ -64,7 +65,7 @@ impl SegmenterArgs {
                 {
                     bail!("{flag} needs --segmenter sam");
                 }
-                Ok(Arc::new(RegionSegmenter::default()))
+                Ok(Arc::new(RgbdSegmenter::default()))
             }
             SegmenterKind::Sam => {
                 let path = |flag: &Option<PathBuf>, var: &str, form: &str| {
@@ -165,9 +166,10 @@ pub struct SegmentArgs {
     /// A box the object lies in, px `x0,y0,x1,y1` (top-left and bottom-right corners).
     #[arg(long = "box", id = "bbox", value_name = "x0,y0,x1,y1", value_parser = parse_box, conflicts_with = "all")]
     bbox: Option<[f64; 4]>,
-    /// Segment every object a keypoint model detects (needs --keypoints): --out is then a
-    /// 16-bit instance map (0 = background, 1, 2, ... best detection first).
-    #[arg(long, requires = "keypoints")]
+    /// Segment every object: with --keypoints, every object the model detects (best detection
+    /// first); without, every object above the support with no prompt (rgbd whole-bin mode,
+    /// largest first). --out is then a 16-bit instance map (0 = background, 1, 2, ...).
+    #[arg(long)]
     all: bool,
     /// YOLOv8-pose (or YOLOv8 detection) ONNX export whose detections prompt the segmenter:
     /// visible keypoints as points, boxes as box prompts. With --all.
@@ -249,6 +251,11 @@ pub fn run(a: SegmentArgs) -> anyhow::Result<ExitCode> {
     if let Some(j) = a.json.as_deref().filter(|j| *j != "-") {
         check_output_dir(Path::new(j))?;
     }
+    if a.all && a.keypoints.is_none() && a.seg.segmenter == Some(SegmenterKind::Sam) {
+        bail!(
+            "--all without --keypoints is the rgbd segmenter's whole-bin mode: drop --segmenter sam or give --keypoints M.onnx"
+        );
+    }
     let segmenter = a.seg.build()?;
     let detector = match &a.keypoints {
         Some(p) => Some(Detector::load(p, DetectorOptions::default())?),
@@ -288,6 +295,27 @@ pub fn run(a: SegmentArgs) -> anyhow::Result<ExitCode> {
             ms(t0, Instant::now())
         );
         (json, summary, !inst.objects.is_empty())
+    } else if a.all {
+        let rgbd = RgbdSegmenter::default();
+        let bin = rgbd.segment_all(&frame)?;
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let mut json = bin.json();
+        json["segmenter"] = "rgbd".into();
+        json["timings_ms"] = serde_json::json!({"segment": ms});
+        outputs.push((&a.out, png16(&bin.map)?));
+        if let Some(p) = &a.overlay {
+            let bg = input
+                .rgb
+                .clone()
+                .unwrap_or_else(|| image::RgbImage::new(input.depth.width(), input.depth.height()));
+            outputs.push((p, image_bytes(&bin_overlay(&bg, &bin), p)?));
+        }
+        let summary = format!(
+            "{} objects above {} support planes, segmenter rgbd  ({ms:.1} ms)",
+            bin.objects.len(),
+            bin.support_planes
+        );
+        (json, summary, !bin.objects.is_empty())
     } else {
         let prompts = Prompts {
             positive: a.prompt.clone(),

@@ -46,12 +46,12 @@ pub struct FrameTiming {
 }
 
 /// Runs the protocol on frame `ts` of the generated sensor folder `dir` with `segmenter`; with
-/// `all`, whole-bin mode too.
+/// `all`, whole-bin mode too (a clone of it, so the time includes the analysis).
 pub fn click_study(
     dir: &Path,
     ts: &str,
     segmenter: &dyn Segmenter,
-    all: bool,
+    all: Option<&RgbdSegmenter>,
 ) -> Result<(Vec<ClickResult>, Option<FrameTiming>), String> {
     let f = load_frame(dir, ts, &CalibrationSource::Presets).map_err(|e| e.to_string())?;
     let truth = f.truth.as_ref().ok_or("the frame has no truth")?;
@@ -73,8 +73,8 @@ pub fn click_study(
             (m, d)
         })
         .collect();
-    let (bin, timing) = if all {
-        let fresh = RgbdSegmenter::default();
+    let (bin, timing) = if let Some(s) = all {
+        let fresh = s.clone();
         let t = Instant::now();
         let b = fresh.segment_all(&frame).map_err(|e| e.to_string())?;
         let ms = t.elapsed().as_secs_f64() * 1e3;

@@ -1,6 +1,5 @@
 //! One frame's objects: segment, measure, plan (or search), hold.
 
-use std::sync::Arc;
 use std::time::Instant;
 
 use nalgebra::{Unit, Vector3};
@@ -22,7 +21,7 @@ use crate::measure::{MeasureOptions, measure};
 use crate::pipeline::{
     FrameInput, GraspOptions, GraspReport, Target, ValidateOptions, grasp, validate_plan,
 };
-use crate::segment::{Prompts, RegionSegmenter, RgbdFrame, Segmenter};
+use crate::segment::{Prompts, RgbdFrame, RgbdSegmenter, Segmenter};
 use crate::sim::{Environment, GraspPose};
 
 /// Grasps in the ranker's order, with the ranker's score.
@@ -244,7 +243,7 @@ impl Ctx<'_> {
             (None, EvalSegmenter::Sam) => {
                 return Err("--segmenter sam needs a loaded SAM model".to_string());
             }
-            (None, _) => RegionSegmenter::default().segment(&view, &prompts),
+            (None, _) => RgbdSegmenter::shared().segment(&view, &prompts),
         };
         segmented.map(|s| s.mask).map_err(|e| e.to_string())
     }
@@ -267,7 +266,7 @@ impl Ctx<'_> {
                 },
                 ..PlanOptions::default()
             },
-            segmenter: Arc::new(RegionSegmenter::default()),
+            segmenter: RgbdSegmenter::shared(),
         };
         let rep = grasp(self.input, &Target::Mask(mask), self.gripper, &gopts)
             .map_err(|e| error_chain(&e))?;

@@ -88,3 +88,34 @@ pub fn instances_overlay(
     }
     img
 }
+
+/// Whole-bin mode over the colour image: each object tinted in its own colour, its id at its
+/// deepest point.
+pub fn bin_overlay(rgb: &RgbImage, bin: &super::rgbd::BinSegmentation) -> RgbImage {
+    let mut img = rgb.clone();
+    let n = bin.objects.len().max(1) as f64;
+    for (i, o) in bin.objects.iter().enumerate() {
+        let colour = draw::turbo((i as f64 + 0.5) / n);
+        draw::tint(&mut img, &bin.mask(o.id), colour, 0.5);
+    }
+    for o in &bin.objects {
+        let [x, y] = o.deepest_px;
+        draw::dot(
+            &mut img,
+            [f64::from(x), f64::from(y)],
+            4.0,
+            Rgb([255, 255, 255]),
+        );
+        draw::text(
+            &mut img,
+            x as i32 + 6,
+            y as i32 - 8,
+            18.0,
+            Rgb([255, 255, 255]),
+            &o.id.to_string(),
+        );
+    }
+    let label = format!("rgbd --all: {} objects", bin.objects.len());
+    draw::legend(&mut img, &[(None, label)]);
+    img
+}

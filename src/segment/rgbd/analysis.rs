@@ -542,8 +542,15 @@ fn support_planes(
         if let Some((d, img)) = dbgimg {
             let _ = img.save(format!("{d}/plane{round}.png"));
         }
+        let touches_border = (0..w).any(|x| on_plane[x] || on_plane[(h - 1) * w + x])
+            || (0..h).any(|y| on_plane[y * w] || on_plane[y * w + w - 1]);
+        let steep_to_first = planes
+            .iter()
+            .find(|p: &&PlaneInfo| p.support)
+            .is_some_and(|p| p.plane.normal.dot(&plane.normal).abs() < 0.5);
         let support = (count as f64) >= o.min_support_share * total_valid as f64
-            && behind_share <= o.max_behind_share;
+            && (behind_share <= o.max_behind_share
+                || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
         if support {
             for k in 0..n {
                 if on_plane[k] {

@@ -24,10 +24,10 @@ pub struct RgbdOptions {
     /// Half-span of the central differences of the normals and of the crease test, px
     /// (default 5).
     pub normal_px: u32,
-    /// Absolute part of a depth jump between 4-neighbours, metres (default 10 mm: five times the
-    /// noise of a difference at 0.75 m).
+    /// Absolute part of a depth jump between 4-neighbours, metres (default 6 mm: twice the noise
+    /// of a D415 difference at 0.75 m; the stray jumps noise makes are single pixels, filled).
     pub jump_m: f64,
-    /// Relative part of a depth jump (default 1.5 % of the depth).
+    /// Relative part of a depth jump (default 0.8 % of the depth).
     pub jump_rel: f64,
     /// A span of `2 · normal_px` px whose smoothed points are farther apart than this many
     /// times its footprint is a jump (default 6: a surface seen at more than 80° from its
@@ -66,9 +66,13 @@ pub struct RgbdOptions {
     /// the outline pixel, metres (default 10 mm).
     pub outline_step_m: f64,
     /// A plane is support when at most this share of its decided outline drops behind it
-    /// (default 0.4).
+    /// (default 0.5).
     pub max_behind_share: f64,
-    /// Planes fitted at most (default 6: floor, four walls, table).
+    /// A plane that reaches the image border and is steep to the first support plane (a wall
+    /// beside a floor) is support with up to this share of its decided outline behind it
+    /// (default 0.75: a wall's rim drops to the table outside).
+    pub max_behind_share_border: f64,
+    /// Planes fitted at most (default 8: floor, four walls, table and two object faces).
     pub max_planes: usize,
     /// How far around a prompt to look for a segment's pixel, px (default 6).
     pub seed_radius_px: u32,
@@ -81,8 +85,8 @@ impl Default for RgbdOptions {
         Self {
             smooth_px: 5,
             normal_px: 5,
-            jump_m: 0.010,
-            jump_rel: 0.015,
+            jump_m: 0.006,
+            jump_rel: 0.008,
             steep_ratio: 6.0,
             crease_concavity: 0.3,
             min_segment_px: 150,
@@ -97,8 +101,9 @@ impl Default for RgbdOptions {
             min_plane_patch_px: 400,
             outline_look_px: 16,
             outline_step_m: 0.010,
-            max_behind_share: 0.4,
-            max_planes: 6,
+            max_behind_share: 0.5,
+            max_behind_share_border: 0.75,
+            max_planes: 8,
             seed_radius_px: 6,
             min_object_px: 600,
         }
@@ -235,6 +240,13 @@ impl RgbdSegmenter {
         }
     }
 
+    /// One process-wide segmenter with the default options (its cache shared by every caller
+    /// that has no segmenter of its own).
+    pub fn shared() -> Arc<Self> {
+        static SHARED: std::sync::OnceLock<Arc<RgbdSegmenter>> = std::sync::OnceLock::new();
+        Arc::clone(SHARED.get_or_init(|| Arc::new(Self::default())))
+    }
+
     /// Checks the options: every length and tolerance finite and > 0.
     pub fn validate(&self) -> Result<(), SegmentError> {
         let o = &self.options;
@@ -257,6 +269,7 @@ impl RgbdSegmenter {
             ("min_plane_share", o.min_plane_share),
             ("min_support_share", o.min_support_share),
             ("max_behind_share", o.max_behind_share),
+            ("max_behind_share_border", o.max_behind_share_border),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return bad(field, value, "must be finite and ≥ 0");
