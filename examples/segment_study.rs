@@ -26,6 +26,8 @@ fn main() -> anyhow::Result<()> {
             "jump_rel" => o.jump_rel = f,
             "steep_ratio" => o.steep_ratio = f,
             "crease" => o.crease_concavity = f,
+            "min_edge_px" => o.min_edge_px = f as usize,
+            "erode_px" => o.erode_px = f as u32,
             "min_segment_px" => o.min_segment_px = f as usize,
             "behind" => o.max_behind_share = f,
             "behind_border" => o.max_behind_share_border = f,

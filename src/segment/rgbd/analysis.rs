@@ -289,12 +289,81 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             label[k] = SUPPORT;
         }
     }
+    // Jumps and creases in small patches are noise (a D415 difference beyond 6 mm now and
+    // then), not edges: they go back to the surface.
+    {
+        let mut edge: Vec<bool> = barrier
+            .iter()
+            .map(|b| matches!(b, Barrier::Jump | Barrier::Crease))
+            .collect();
+        let mut kept = edge.iter().filter(|e| **e).count();
+        drop_small(&mut edge, w, h, o.min_edge_px, &mut kept);
+        for k in 0..n {
+            if matches!(barrier[k], Barrier::Jump | Barrier::Crease) && !edge[k] {
+                barrier[k] = Barrier::None;
+            }
+        }
+    }
+    // Cores: surface pixels more than `erode_px` from any barrier (chamfer distance, 3-4
+    // weights), so that objects touching over a narrow neck fall apart; the fill gives the
+    // eroded rim back to the nearest core.
+    let mut core = vec![false; n];
+    {
+        let mut d = vec![u16::MAX / 2; n];
+        for k in 0..n {
+            if barrier[k] != Barrier::None {
+                d[k] = 0;
+            }
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let k = y * w + x;
+                let mut v = d[k];
+                if x > 0 {
+                    v = v.min(d[k - 1] + 3);
+                }
+                if y > 0 {
+                    v = v.min(d[k - w] + 3);
+                    if x > 0 {
+                        v = v.min(d[k - w - 1] + 4);
+                    }
+                    if x + 1 < w {
+                        v = v.min(d[k - w + 1] + 4);
+                    }
+                }
+                d[k] = v;
+            }
+        }
+        for y in (0..h).rev() {
+            for x in (0..w).rev() {
+                let k = y * w + x;
+                let mut v = d[k];
+                if x + 1 < w {
+                    v = v.min(d[k + 1] + 3);
+                }
+                if y + 1 < h {
+                    v = v.min(d[k + w] + 3);
+                    if x + 1 < w {
+                        v = v.min(d[k + w + 1] + 4);
+                    }
+                    if x > 0 {
+                        v = v.min(d[k + w - 1] + 4);
+                    }
+                }
+                d[k] = v;
+            }
+        }
+        let e = (3 * o.erode_px).min(u32::from(u16::MAX / 4)) as u16;
+        for k in 0..n {
+            core[k] = d[k] > e;
+        }
+    }
     let mut area = vec![0usize, 0usize];
     let mut next = 2u32;
     let mut stack = Vec::new();
     let mut members = Vec::new();
     for s in 0..n {
-        if label[s] != NONE || barrier[s] != Barrier::None {
+        if label[s] != NONE || !core[s] {
             continue;
         }
         members.clear();
@@ -304,7 +373,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             members.push(k);
             let (x, y) = (k % w, k / w);
             let mut visit = |q: usize| {
-                if label[q] == NONE && barrier[q] == Barrier::None {
+                if label[q] == NONE && core[q] {
                     label[q] = next;
                     stack.push(q);
                 }
@@ -337,42 +406,12 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             *l = NONE;
         }
     }
-    // Geodesic fill: barrier and missing pixels go to the nearest labelled pixel.
-    let mut dist = vec![u16::MAX; n];
-    let mut queue = VecDeque::new();
-    for k in 0..n {
-        if label[k] != NONE {
-            dist[k] = 0;
-            queue.push_back(k);
-        }
-    }
+    // Geodesic fill, in two passes: first the eroded rims (surface pixels) go to the nearest
+    // core over surface pixels only, so no rim crosses a barrier; then barrier and missing
+    // pixels go to the nearest labelled pixel.
     let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
-    while let Some(k) = queue.pop_front() {
-        let dk = dist[k];
-        if dk >= max_fill {
-            continue;
-        }
-        let (x, y) = (k % w, k / w);
-        let mut visit = |q: usize| {
-            if dist[q] == u16::MAX {
-                dist[q] = dk + 1;
-                label[q] = label[k];
-                queue.push_back(q);
-            }
-        };
-        if x > 0 {
-            visit(k - 1);
-        }
-        if x + 1 < w {
-            visit(k + 1);
-        }
-        if y > 0 {
-            visit(k - w);
-        }
-        if y + 1 < h {
-            visit(k + w);
-        }
-    }
+    fill(&mut label, w, h, max_fill, |k| barrier[k] == Barrier::None);
+    fill(&mut label, w, h, max_fill, |_| true);
     lap("fill");
     for a in area.iter_mut() {
         *a = 0;
@@ -394,7 +433,8 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
 
 /// Sequential RANSAC on a subsample of the points; each plane's pixels (near it, normals
 /// agreeing) become support when its outline mostly meets things in front of it rather than
-/// drops behind it.
+/// drops behind it. Planes are classified on every second pixel (rows and columns); only the
+/// planes kept as support are marked at full resolution.
 fn support_planes(
     z: &[f32],
     pts: &[[f32; 3]],
@@ -404,7 +444,6 @@ fn support_planes(
     o: &RgbdOptions,
     barrier: &mut [Barrier],
 ) -> Vec<PlaneInfo> {
-    let n = w * h;
     let step = o.ransac_step_px.max(1) as usize;
     let mut sample: Vec<usize> = Vec::new();
     for y in (0..h).step_by(step) {
@@ -415,14 +454,21 @@ fn support_planes(
             }
         }
     }
-    let total_valid = z.iter().filter(|v| **v > 0.0).count().max(1);
+    // The half-resolution grid.
+    let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
+    let n2 = w2 * h2;
+    let full = |k2: usize| (k2 / w2) * 2 * w + (k2 % w2) * 2;
+    let total_valid = (0..n2).filter(|&k2| z[full(k2)] > 0.0).count().max(1);
     let tol = |zk: f32| {
         o.plane_tol_m
-            .max(3.0 * o.noise_per_m * f64::from(zk).powi(2))
+            .max(3.0 * o.noise_per_m * f64::from(zk).powi(2)) as f32
     };
     let cos_n = o.plane_normal_deg.to_radians().cos() as f32;
-    let mut planes = Vec::new();
-    let mut on_plane = vec![false; n];
+    let mut planes: Vec<PlaneInfo> = Vec::new();
+    let mut on_plane = vec![false; n2];
+    let mut taken = vec![false; n2];
+    let look = (o.outline_look_px / 2).max(2) as i64;
+    let step_m = o.outline_step_m as f32;
     for round in 0..o.max_planes {
         if sample.len() < 3 {
             break;
@@ -453,81 +499,52 @@ fn support_planes(
         let plane = fit.plane.oriented_towards(&Point3::origin());
         let pn = plane.normal.into_inner();
         let pnf = [pn.x as f32, pn.y as f32, pn.z as f32];
-        let dist = |k: usize| {
-            plane.distance(&Point3::new(
-                f64::from(pts[k][0]),
-                f64::from(pts[k][1]),
-                f64::from(pts[k][2]),
-            ))
-        };
-        // Its pixels.
-        let mut count = 0usize;
-        for k in 0..n {
-            on_plane[k] = z[k] > 0.0
-                && barrier[k] != Barrier::Support
+        let off = pn.dot(&plane.point.coords) as f32;
+        let dist = |k: usize| dot(pts[k], pnf) - off;
+        let member = |k: usize| {
+            z[k] > 0.0
                 && dist(k).abs() <= tol(z[k])
-                && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n);
-            count += usize::from(on_plane[k]);
+                && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n)
+        };
+        let mut count = 0usize;
+        for k2 in 0..n2 {
+            on_plane[k2] = !taken[k2] && member(full(k2));
+            count += usize::from(on_plane[k2]);
         }
         // Scattered pixels near the plane are noise, not a surface on it.
-        drop_small(&mut on_plane, w, h, o.min_plane_patch_px, &mut count);
+        drop_small(&mut on_plane, w2, h2, o.min_plane_patch_px / 4, &mut count);
         // Its outline: look a few pixels beyond each edge pixel for a surface in front of or
         // behind the plane.
         let (mut behind, mut front) = (0usize, 0usize);
-        let mut dbgimg = std::env::var("GIRTH_RGBD_DUMP").ok().map(|d| {
-            (
-                d,
-                image::RgbImage::from_fn(w as u32, h as u32, |x, y| {
-                    let k = y as usize * w + x as usize;
-                    let v = if on_plane[k] {
-                        200
-                    } else if z[k] > 0.0 {
-                        60
-                    } else {
-                        0
-                    };
-                    image::Rgb([v, v, v])
-                }),
-            )
-        });
-        for y in 1..h - 1 {
-            for x in 1..w - 1 {
-                let k = y * w + x;
-                if !on_plane[k] {
+        for y in 1..h2 - 1 {
+            for x in 1..w2 - 1 {
+                let k2 = y * w2 + x;
+                if !on_plane[k2] {
                     continue;
                 }
                 for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
-                    let q = (k as i64 + dx + dy * w as i64) as usize;
-                    if on_plane[q] {
+                    let q2 = (k2 as i64 + dx + dy * w2 as i64) as usize;
+                    if on_plane[q2] {
                         continue;
                     }
-                    for s in 2..=o.outline_look_px as i64 {
+                    for s in 1..=look {
                         let (qx, qy) = (x as i64 + dx * s, y as i64 + dy * s);
-                        if qx < 0 || qy < 0 || qx >= w as i64 || qy >= h as i64 {
+                        if qx < 0 || qy < 0 || qx >= w2 as i64 || qy >= h2 as i64 {
                             break;
                         }
-                        let q = qy as usize * w + qx as usize;
-                        if z[q] == 0.0 || on_plane[q] || barrier[q] == Barrier::Support {
+                        let q2 = qy as usize * w2 + qx as usize;
+                        let q = full(q2);
+                        if z[q] == 0.0 || on_plane[q2] || taken[q2] {
                             continue;
                         }
                         let d = dist(q);
-                        if d.abs() <= o.outline_step_m && s < o.outline_look_px as i64 {
+                        if d.abs() <= step_m && s < look {
                             continue;
                         }
-                        if d < -o.outline_step_m {
+                        if d < -step_m {
                             behind += 1;
-                        } else if d > o.outline_step_m {
+                        } else if d > step_m {
                             front += 1;
-                        }
-                        if let Some((_, img)) = dbgimg.as_mut() {
-                            let c = if d < -o.outline_step_m {
-                                [255, 0, 0]
-                            } else if d > o.outline_step_m {
-                                [0, 255, 0]
-                            } else {
-                                [0, 0, 255]
-                            };
-                            img.put_pixel(x as u32, y as u32, image::Rgb(c));
                         }
                         break;
                     }
@@ -539,37 +556,51 @@ fn support_planes(
         } else {
             behind as f64 / (behind + front) as f64
         };
-        if let Some((d, img)) = dbgimg {
-            let _ = img.save(format!("{d}/plane{round}.png"));
-        }
-        let touches_border = (0..w).any(|x| on_plane[x] || on_plane[(h - 1) * w + x])
-            || (0..h).any(|y| on_plane[y * w] || on_plane[y * w + w - 1]);
+        let touches_border = (0..w2).any(|x| on_plane[x] || on_plane[(h2 - 1) * w2 + x])
+            || (0..h2).any(|y| on_plane[y * w2] || on_plane[y * w2 + w2 - 1]);
         let steep_to_first = planes
             .iter()
-            .find(|p: &&PlaneInfo| p.support)
+            .find(|p| p.support)
             .is_some_and(|p| p.plane.normal.dot(&plane.normal).abs() < 0.5);
         let support = (count as f64) >= o.min_support_share * total_valid as f64
             && (behind_share <= o.max_behind_share
                 || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
         if support {
-            for k in 0..n {
-                if on_plane[k] {
-                    barrier[k] = Barrier::Support;
+            for k2 in 0..n2 {
+                taken[k2] |= on_plane[k2];
+            }
+            // Full resolution: the plane's pixels near a kept half-resolution pixel.
+            for y in 0..h {
+                for x in 0..w {
+                    let k = y * w + x;
+                    if barrier[k] == Barrier::Support || !member(k) {
+                        continue;
+                    }
+                    let (x2, y2) = (x / 2, y / 2);
+                    let near = on_plane[y2 * w2 + x2]
+                        || (x2 + 1 < w2 && on_plane[y2 * w2 + x2 + 1])
+                        || (y2 + 1 < h2 && on_plane[(y2 + 1) * w2 + x2]);
+                    if near {
+                        barrier[k] = Barrier::Support;
+                    }
                 }
             }
         }
         planes.push(PlaneInfo {
             plane,
-            pixels: count,
+            pixels: count * 4,
             behind_share,
             support,
         });
-        let inl: std::collections::HashSet<usize> = fit.inliers.iter().copied().collect();
+        let mut inl = vec![false; sample.len()];
+        for &i in &fit.inliers {
+            inl[i] = true;
+        }
         sample = sample
             .iter()
-            .enumerate()
-            .filter(|(i, _)| !inl.contains(i))
-            .map(|(_, &k)| k)
+            .zip(&inl)
+            .filter(|(_, t)| !**t)
+            .map(|(&k, _)| k)
             .collect();
     }
     planes
@@ -608,6 +639,46 @@ fn drop_small(on: &mut [bool], w: usize, h: usize, min: usize, count: &mut usize
                 on[k] = false;
             }
             *count -= members.len();
+        }
+    }
+}
+
+/// Multi-source BFS from the labelled pixels into the unlabelled ones that `open` admits, up to
+/// `max` steps: each gets the label of the nearest labelled pixel.
+fn fill(label: &mut [u32], w: usize, h: usize, max: u16, open: impl Fn(usize) -> bool) {
+    let n = w * h;
+    let mut dist = vec![u16::MAX; n];
+    let mut queue = VecDeque::new();
+    for k in 0..n {
+        if label[k] != NONE {
+            dist[k] = 0;
+            let (x, y) = (k % w, k / w);
+            let edge = (x > 0 && label[k - 1] == NONE)
+                || (x + 1 < w && label[k + 1] == NONE)
+                || (y > 0 && label[k - w] == NONE)
+                || (y + 1 < h && label[k + w] == NONE);
+            if edge {
+                queue.push_back(k);
+            }
+        }
+    }
+    while let Some(k) = queue.pop_front() {
+        let dk = dist[k];
+        if dk >= max {
+            continue;
+        }
+        let (x, y) = (k % w, k / w);
+        for (ok, q) in [
+            (x > 0, k.wrapping_sub(1)),
+            (x + 1 < w, k + 1),
+            (y > 0, k.wrapping_sub(w)),
+            (y + 1 < h, k + w),
+        ] {
+            if ok && dist[q] == u16::MAX && label[q] == NONE && open(q) {
+                dist[q] = dk + 1;
+                label[q] = label[k];
+                queue.push_back(q);
+            }
         }
     }
 }

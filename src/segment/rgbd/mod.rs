@@ -36,6 +36,12 @@ pub struct RgbdOptions {
     /// Concavity `(n_b − n_a) · (p_b − p_a)/|p_b − p_a|` below minus this is a crease
     /// (default 0.3: two surfaces meeting at ≥ 17° inwards).
     pub crease_concavity: f64,
+    /// Jump and crease pixels in 4-connected patches smaller than this are noise, px
+    /// (default 30).
+    pub min_edge_px: usize,
+    /// Surface pixels closer than this to a barrier are not part of a core, px (default 4):
+    /// objects touching over a neck narrower than twice this fall apart.
+    pub erode_px: u32,
     /// Connected cores smaller than this are not segments, px (default 150).
     pub min_segment_px: usize,
     /// How far the geodesic fill gives barrier and missing pixels to their nearest segment, px
@@ -89,6 +95,8 @@ impl Default for RgbdOptions {
             jump_rel: 0.008,
             steep_ratio: 6.0,
             crease_concavity: 0.3,
+            min_edge_px: 30,
+            erode_px: 4,
             min_segment_px: 150,
             fill_px: 40,
             ransac_step_px: 8,
