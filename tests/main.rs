@@ -32,5 +32,6 @@ mod scene_render;
 mod scene_sample;
 mod scene_settle;
 mod scene_truth;
+mod segment_rgbd;
 mod segment_sam;
 mod sim_hold;

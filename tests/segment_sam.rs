@@ -832,7 +832,8 @@ fn cli_without_onnx_runtime_says_how_to_get_it() {
         assert!(!err.contains("panicked"), "{err}");
         assert!(!out.exists(), "nothing written");
     }
-    // The region segmenter needs no library.
+    // The rgbd segmenter needs no library: on this frame (one plane, nothing on it) it
+    // answers that the prompt is on the support, not that ONNX Runtime is missing.
     let run = girth()
         .env_remove("ORT_DYLIB_PATH")
         .args(["segment", "--prompt", "100,100"])
@@ -840,10 +841,11 @@ fn cli_without_onnx_runtime_says_how_to_get_it() {
         .args(["--out".as_ref(), out.as_os_str()])
         .output()
         .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
     assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+        err.contains("lies on the support") && !err.contains("ONNX"),
+        "{err}"
     );
     // Flag errors: SAM paths without --segmenter sam, and sam without its models.
     let run = girth()

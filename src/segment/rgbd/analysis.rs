@@ -410,8 +410,15 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     // core over surface pixels only, so no rim crosses a barrier; then barrier and missing
     // pixels go to the nearest labelled pixel.
     let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
-    fill(&mut label, w, h, max_fill, |k| barrier[k] == Barrier::None);
-    fill(&mut label, w, h, max_fill, |_| true);
+    fill(&mut label, w, h, max_fill, |_, q| {
+        barrier[q] == Barrier::None
+    });
+    // Barrier pixels with depth join across depth-continuous steps only (each side of a jump
+    // goes to its own surface), the rest (missing depth) to the nearest label.
+    fill(&mut label, w, h, max_fill, |k, q| {
+        z[k] > 0.0 && z[q] > 0.0 && !jump(z[k], z[q])
+    });
+    fill(&mut label, w, h, max_fill, |_, _| true);
     lap("fill");
     for a in area.iter_mut() {
         *a = 0;
@@ -457,6 +464,9 @@ fn support_planes(
     // The half-resolution grid.
     let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
     let n2 = w2 * h2;
+    if w2 < 3 || h2 < 3 {
+        return Vec::new();
+    }
     let full = |k2: usize| (k2 / w2) * 2 * w + (k2 % w2) * 2;
     let total_valid = (0..n2).filter(|&k2| z[full(k2)] > 0.0).count().max(1);
     let tol = |zk: f32| {
@@ -643,9 +653,10 @@ fn drop_small(on: &mut [bool], w: usize, h: usize, min: usize, count: &mut usize
     }
 }
 
-/// Multi-source BFS from the labelled pixels into the unlabelled ones that `open` admits, up to
+/// Multi-source BFS from the labelled pixels into the unlabelled ones over the steps `k → q`
+/// that `open` admits, up to
 /// `max` steps: each gets the label of the nearest labelled pixel.
-fn fill(label: &mut [u32], w: usize, h: usize, max: u16, open: impl Fn(usize) -> bool) {
+fn fill(label: &mut [u32], w: usize, h: usize, max: u16, open: impl Fn(usize, usize) -> bool) {
     let n = w * h;
     let mut dist = vec![u16::MAX; n];
     let mut queue = VecDeque::new();
@@ -674,7 +685,7 @@ fn fill(label: &mut [u32], w: usize, h: usize, max: u16, open: impl Fn(usize) ->
             (y > 0, k.wrapping_sub(w)),
             (y + 1 < h, k + w),
         ] {
-            if ok && dist[q] == u16::MAX && label[q] == NONE && open(q) {
+            if ok && dist[q] == u16::MAX && label[q] == NONE && open(k, q) {
                 dist[q] = dk + 1;
                 label[q] = label[k];
                 queue.push_back(q);

@@ -84,6 +84,12 @@ pub struct RgbdOptions {
     pub seed_radius_px: u32,
     /// Whole-bin mode: smallest object, px (default 600).
     pub min_object_px: usize,
+    /// Whole-bin mode: an object's deepest pixel lies at least this far inside it, px
+    /// (default 5: a box's rim, 1 cm wide, is thinner).
+    pub min_object_radius_px: f64,
+    /// Whole-bin mode: an object fills at least this share of its bounding box (default 0.1:
+    /// a rim around the bin fills less).
+    pub min_object_fill: f64,
 }
 
 impl Default for RgbdOptions {
@@ -114,6 +120,8 @@ impl Default for RgbdOptions {
             max_planes: 8,
             seed_radius_px: 6,
             min_object_px: 600,
+            min_object_radius_px: 5.0,
+            min_object_fill: 0.1,
         }
     }
 }
@@ -357,10 +365,18 @@ impl RgbdSegmenter {
     }
 
     /// Every object above the support, with no prompt: the segments of at least
-    /// `min_object_px` that do not touch the image border (the border is background).
+    /// `min_object_px` that do not touch the image border (the border is background), are not
+    /// thin (`min_object_radius_px`) and fill their box (`min_object_fill`).
     pub fn segment_all(&self, frame: &RgbdFrame<'_>) -> Result<BinSegmentation, SegmentError> {
         let a = self.analysis(frame.depth, frame.camera)?;
         let (w, h) = (a.w, a.h);
+        if w == 0 || h == 0 {
+            return Ok(BinSegmentation {
+                map: ImageBuffer::new(w as u32, h as u32),
+                objects: Vec::new(),
+                support_planes: 0,
+            });
+        }
         let mut border = vec![false; a.area.len()];
         for x in 0..w {
             border[a.label[x] as usize] = true;
@@ -374,17 +390,21 @@ impl RgbdSegmenter {
             .filter(|&l| !border[l as usize] && a.area[l as usize] >= self.options.min_object_px)
             .collect();
         keep.sort_by_key(|&l| (Reverse(a.area[l as usize]), l));
-        let mut id_of = vec![0u16; a.area.len()];
-        for (i, &l) in keep.iter().enumerate() {
-            id_of[l as usize] = u16::try_from(i + 1).unwrap_or(u16::MAX);
+        // Boxes and deepest points; thin or sparse segments (a box's rim, a strip of wall the
+        // planes missed) are not objects.
+        let mut found = Vec::new();
+        for &l in &keep {
+            let (bbox, deepest, radius) = bbox_and_deepest(&a.label, w, h, l);
+            let fill = a.area[l as usize] as f64 / (f64::from(bbox[2]) * f64::from(bbox[3]));
+            if radius >= self.options.min_object_radius_px && fill >= self.options.min_object_fill {
+                found.push((l, bbox, deepest));
+            }
         }
-        let map = ImageBuffer::from_fn(w as u32, h as u32, |x, y| {
-            Luma([id_of[a.label[y as usize * w + x as usize] as usize]])
-        });
+        let mut id_of = vec![0u16; a.area.len()];
         let mut objects = Vec::new();
-        for (i, &l) in keep.iter().enumerate() {
-            let id = (i + 1) as u16;
-            let (bbox, deepest) = bbox_and_deepest(&a.label, w, h, l);
+        for (i, (l, bbox, deepest)) in found.into_iter().enumerate() {
+            let id = u16::try_from(i + 1).unwrap_or(u16::MAX);
+            id_of[l as usize] = id;
             objects.push(BinObject {
                 id,
                 area_px: a.area[l as usize],
@@ -392,6 +412,9 @@ impl RgbdSegmenter {
                 deepest_px: deepest,
             });
         }
+        let map = ImageBuffer::from_fn(w as u32, h as u32, |x, y| {
+            Luma([id_of[a.label[y as usize * w + x as usize] as usize]])
+        });
         Ok(BinSegmentation {
             map,
             objects,
@@ -534,9 +557,9 @@ fn split(
     side.iter().map(|s| *s == 2).collect()
 }
 
-/// Bounding box `[x, y, w, h]` and deepest pixel of label `l` (the distance transform on its
+/// Bounding box `[x, y, w, h]`, deepest pixel and its distance to the outline (px) of label `l` (the distance transform on its
 /// box with a one-pixel margin, so the image border counts as outline).
-fn bbox_and_deepest(label: &[u32], w: usize, h: usize, l: u32) -> ([u32; 4], [u32; 2]) {
+fn bbox_and_deepest(label: &[u32], w: usize, h: usize, l: u32) -> ([u32; 4], [u32; 2], f64) {
     let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
     for (k, &v) in label.iter().enumerate() {
         if v == l {
@@ -548,7 +571,7 @@ fn bbox_and_deepest(label: &[u32], w: usize, h: usize, l: u32) -> ([u32; 4], [u3
         }
     }
     if x1 < x0 {
-        return ([0; 4], [0; 2]);
+        return ([0; 4], [0; 2], 0.0);
     }
     let (bw, bh) = (x1 - x0 + 3, y1 - y0 + 3);
     let outside = image::GrayImage::from_fn(bw as u32, bh as u32, |x, y| {
@@ -575,6 +598,7 @@ fn bbox_and_deepest(label: &[u32], w: usize, h: usize, l: u32) -> ([u32; 4], [u3
             (y1 - y0 + 1) as u32,
         ],
         [best.1 + x0 as u32 - 1, best.2 + y0 as u32 - 1],
+        best.0.sqrt(),
     )
 }
 
