@@ -5,8 +5,12 @@
 //! per-run overhead, not the cost of a real SAM network, which adds its encoder (once per frame)
 //! and decoder (per prompt) on top.
 //!
-//! `scripts/setup-onnxruntime` first (or set ORT_DYLIB_PATH), then
-//! `cargo bench --bench segment`
+//! The embedded `rgbd` segmenter on a generated 1280×720 bin (seed 9000's first scene): a
+//! prompt on a new frame (the whole analysis: normals, planes, segments), a prompt on a frame
+//! already analysed (the cache), and whole-bin mode on a new frame.
+//!
+//! `scripts/setup-onnxruntime` first (or set ORT_DYLIB_PATH; the rgbd benches need nothing),
+//! then `cargo bench --bench segment`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use girth::camera::Camera;
@@ -30,7 +34,53 @@ fn image(seed: u32) -> RgbImage {
     })
 }
 
+fn bench_rgbd(c: &mut Criterion) {
+    use girth::io::clubs::{CalibrationSource, load_frame};
+    use girth::segment::instances::deepest_point;
+    use girth::segment::rgbd::RgbdSegmenter;
+    let dir = tempfile::tempdir().unwrap();
+    girth::scene::generate::generate(
+        dir.path(),
+        1,
+        9000,
+        &girth::scene::generate::SceneSpec::default(),
+    )
+    .unwrap();
+    let f = &girth::eval::frame_list(dir.path()).unwrap()[0];
+    let fr = load_frame(&f.dir, &f.timestamp, &CalibrationSource::Presets).unwrap();
+    let frame = RgbdFrame {
+        rgb: Some(&fr.rgb),
+        depth: &fr.depth,
+        camera: &fr.camera,
+    };
+    // The first object's deepest pixel.
+    let inst =
+        girth::io::clubs::load_instances(&fr.paths.instances, fr.depth.width(), fr.depth.height())
+            .unwrap();
+    let id = fr.truth.as_ref().unwrap().objects[0].id;
+    let [x, y] = deepest_point(&girth::io::clubs::instance_mask(&inst, id)).unwrap();
+    let prompt = Prompts {
+        positive: vec![[f64::from(x), f64::from(y)]],
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("rgbd");
+    g.sample_size(10);
+    g.bench_function("new_frame_prompt_1280x720", |bch| {
+        bch.iter(|| RgbdSegmenter::default().segment(&frame, &prompt).unwrap())
+    });
+    let s = RgbdSegmenter::default();
+    s.segment(&frame, &prompt).unwrap();
+    g.bench_function("cached_frame_prompt_1280x720", |bch| {
+        bch.iter(|| s.segment(&frame, &prompt).unwrap())
+    });
+    g.bench_function("all_new_frame_1280x720", |bch| {
+        bch.iter(|| RgbdSegmenter::default().segment_all(&frame).unwrap())
+    });
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
+    bench_rgbd(c);
     let (a, b) = (image(1), image(2));
     c.bench_function("sam1_preprocess_1280x720", |bch| {
         bch.iter(|| sam1_input(std::hint::black_box(&a)))

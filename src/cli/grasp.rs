@@ -89,6 +89,11 @@ pub struct GraspArgs {
     /// A point not on the object, px `x,y` (repeatable), with --prompt.
     #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., requires = "prompt")]
     negative: Vec<[f64; 2]>,
+    /// Whole-bin mode: segment every object above the support with no prompt (the rgbd
+    /// segmenter), plan grasps for each; the best grasp in the bin first, then the others,
+    /// each with its object's instance id.
+    #[arg(long, conflicts_with_all = ["mask", "label", "prompt", "bbox"])]
+    all: bool,
     /// A box the object lies in, px `x0,y0,x1,y1`, segmented by --segmenter (alone or with
     /// --prompt).
     #[arg(long = "box", id = "bbox", value_name = "x0,y0,x1,y1", value_parser = parse_box, conflicts_with_all = ["mask", "label"])]
@@ -283,8 +288,8 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         writeln!(std::io::stdout().lock(), "{}", json_text(&hold_params)?)?;
         return Ok(ExitCode::SUCCESS);
     }
-    if a.prompt.is_empty() && a.bbox.is_none() && a.mask.is_none() && a.label.is_none() {
-        bail!("give the target: --prompt, --box, --mask or --label");
+    if a.prompt.is_empty() && a.bbox.is_none() && a.mask.is_none() && a.label.is_none() && !a.all {
+        bail!("give the target: --prompt, --box, --mask, --label or --all");
     }
     let Some(gripper_path) = a.gripper.clone() else {
         bail!("--gripper URDF is required");
@@ -373,6 +378,13 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         RankerArg::Girth => Ranker::Girth,
         RankerArg::Paper => Ranker::Paper,
     };
+    if a.all {
+        let out = super::segment::GraspAllOutputs {
+            json: a.json.as_deref(),
+            overlay: a.overlay.as_deref(),
+        };
+        return super::segment::grasp_all(&input, &gripper, &opts, &out);
+    }
     let mut report = grasp(&input, &target, &gripper, &opts)?;
     let validation = if a.sim.validate {
         let vopts = ValidateOptions {

@@ -375,3 +375,120 @@ pub fn run(a: SegmentArgs) -> anyhow::Result<ExitCode> {
         ExitCode::from(1)
     })
 }
+
+/// Where `girth grasp --all` writes.
+#[derive(Debug)]
+pub struct GraspAllOutputs<'a> {
+    /// `--json OUT|-`.
+    pub json: Option<&'a str>,
+    /// `--overlay O.png`.
+    pub overlay: Option<&'a Path>,
+}
+
+/// `girth grasp --all`: every object of the bin segmented with no prompt (rgbd whole-bin mode),
+/// grasps planned for each, objects ordered by their best grasp's score (the best grasp in the
+/// bin first). JSON `{"segmenter", "objects": [{"instance_id", "area_px", "bbox_px",
+/// "deepest_px", "grasps": [...]}], "skipped": [{"instance_id", "reason"}], "timings_ms"}`.
+pub fn grasp_all(
+    input: &FrameInput,
+    gripper: &girth::gripper::Gripper,
+    opts: &girth::pipeline::GraspOptions,
+    out: &GraspAllOutputs<'_>,
+) -> anyhow::Result<ExitCode> {
+    use girth::pipeline::{Target, grasp};
+    let t0 = Instant::now();
+    let frame = RgbdFrame {
+        rgb: input.rgb.as_ref(),
+        depth: &input.depth,
+        camera: &input.camera,
+    };
+    let bin = RgbdSegmenter::shared().segment_all(&frame)?;
+    let t_seg = t0.elapsed().as_secs_f64() * 1e3;
+    let mut planned = Vec::new();
+    let mut skipped = Vec::new();
+    for o in &bin.objects {
+        let mask = bin.mask(o.id);
+        match grasp(input, &Target::Mask(mask.clone()), gripper, opts) {
+            Ok(r) if !r.plan.grasps.is_empty() => planned.push((o, mask, r)),
+            Ok(_) => skipped.push(serde_json::json!({
+                "instance_id": o.id, "reason": "no grasp passed the gates and the collision check",
+            })),
+            Err(e) => {
+                skipped.push(serde_json::json!({"instance_id": o.id, "reason": e.to_string()}))
+            }
+        }
+    }
+    planned.sort_by(|a, b| {
+        b.2.plan.grasps[0]
+            .scored
+            .score
+            .total_cmp(&a.2.plan.grasps[0].scored.score)
+    });
+    let objects: Vec<serde_json::Value> = planned
+        .iter()
+        .map(|(o, _, r)| {
+            serde_json::json!({
+                "instance_id": o.id,
+                "area_px": o.area_px,
+                "bbox_px": o.bbox_px,
+                "deepest_px": o.deepest_px,
+                "grasps": r.plan.json().grasps,
+            })
+        })
+        .collect();
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let json = serde_json::json!({
+        "segmenter": "rgbd",
+        "objects": objects,
+        "skipped": skipped,
+        "timings_ms": {"segment": t_seg, "total": ms},
+    });
+    let text = serde_json::to_string_pretty(&json)?;
+    let mut outputs: Vec<(&Path, Vec<u8>)> = Vec::new();
+    if let Some(p) = out.overlay {
+        let bg = input
+            .rgb
+            .clone()
+            .unwrap_or_else(|| image::RgbImage::new(input.depth.width(), input.depth.height()));
+        let mut img = bg;
+        // Worst first, so the best is drawn on top.
+        for (o, mask, r) in planned.iter().rev() {
+            img =
+                girth::grasp::overlay::draw_plan(&img, Some(mask), &r.plan, &input.camera, gripper);
+            let [x, y] = o.deepest_px;
+            girth::draw::text(
+                &mut img,
+                x as i32 + 6,
+                y as i32 - 8,
+                18.0,
+                image::Rgb([255, 255, 255]),
+                &format!("#{}", o.id),
+            );
+        }
+        outputs.push((p, image_bytes(&img, p)?));
+    }
+    if let Some(j) = out.json.filter(|j| *j != "-") {
+        outputs.push((Path::new(j), text.clone().into_bytes()));
+    }
+    let staged: Vec<(&Path, &[u8])> = outputs.iter().map(|(p, b)| (*p, b.as_slice())).collect();
+    write_all_atomic(&staged)?;
+    if out.json == Some("-") {
+        writeln!(std::io::stdout().lock(), "{text}")?;
+    } else {
+        println!(
+            "{} objects, {} with grasps ({} skipped){}  ({ms:.0} ms)",
+            bin.objects.len(),
+            planned.len(),
+            skipped.len(),
+            planned.first().map_or(String::new(), |(o, _, r)| format!(
+                "; pick next: instance {} (S = {:.3})",
+                o.id, r.plan.grasps[0].scored.score
+            ))
+        );
+    }
+    Ok(if planned.is_empty() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
