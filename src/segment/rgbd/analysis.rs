@@ -1,0 +1,695 @@
+//! The prompt-independent part of the RGB-D segmenter: back-projection, normals, support planes,
+//! barriers and the partition of the frame into surface segments.
+
+use std::collections::VecDeque;
+
+use nalgebra::{Point2, Point3};
+
+use super::RgbdOptions;
+use crate::camera::Camera;
+use crate::io::DepthMap;
+use crate::plane::{Plane, RansacOptions, ransac};
+
+/// Label of a pixel that belongs to nothing (missing depth far from any surface).
+pub const NONE: u32 = 0;
+/// Label of the support (the planes fitted and kept as floor, walls, table).
+pub const SUPPORT: u32 = 1;
+
+/// Why a pixel is not inside a segment's core (before the geodesic fill gives it to one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Barrier {
+    /// A surface pixel: inside a segment.
+    None = 0,
+    /// No depth.
+    Missing = 1,
+    /// A depth discontinuity (or a surface so steep it is one).
+    Jump = 2,
+    /// A concave crease: two surfaces meeting at an inward angle.
+    Crease = 3,
+    /// A support plane's pixel.
+    Support = 4,
+}
+
+/// A fitted plane and whether it was kept as support.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneInfo {
+    /// The plane, normal towards the camera.
+    pub plane: Plane,
+    /// Pixels on it (distance and normal agreeing).
+    pub pixels: usize,
+    /// Share of its outline's decided neighbours that lie behind it (drops): an object's face
+    /// ends in drops, a support surface in things standing on it.
+    pub behind_share: f64,
+    /// Kept as support.
+    pub support: bool,
+}
+
+/// Everything about a frame that does not depend on the prompts.
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    /// Width, px.
+    pub w: usize,
+    /// Height, px.
+    pub h: usize,
+    /// Per pixel: `NONE`, `SUPPORT`, or a segment id ≥ 2 (after the geodesic fill).
+    pub label: Vec<u32>,
+    /// Per pixel: the barrier class before the fill.
+    pub barrier: Vec<Barrier>,
+    /// Pixels per label (index = label).
+    pub area: Vec<usize>,
+    /// Per pixel: unit normal towards the camera (zero where there is none).
+    pub normal: Vec<[f32; 3]>,
+    /// Per pixel: depth, metres (0 = missing).
+    pub z: Vec<f32>,
+    /// The planes tried, in the order they were found.
+    pub planes: Vec<PlaneInfo>,
+}
+
+/// Normalised ray coordinates `(x/z, y/z)` of every pixel, interpolated bilinearly from the
+/// camera's exact undistortion on a grid every `STEP` px (the distortion is smooth: the error is
+/// far below a pixel's footprint).
+fn rays(camera: &Camera, w: usize, h: usize) -> Vec<[f32; 2]> {
+    const STEP: usize = 8;
+    let (gw, gh) = (w.div_ceil(STEP) + 1, h.div_ceil(STEP) + 1);
+    let pinhole = |x: f64, y: f64| {
+        [
+            ((x - camera.cx) / camera.fx) as f32,
+            ((y - camera.cy) / camera.fy) as f32,
+        ]
+    };
+    let mut grid = vec![[0f32; 2]; gw * gh];
+    for gy in 0..gh {
+        for gx in 0..gw {
+            let (x, y) = ((gx * STEP) as f64, (gy * STEP) as f64);
+            grid[gy * gw + gx] = camera
+                .pixel_to_normalized(Point2::new(x, y))
+                .map_or_else(|| pinhole(x, y), |(a, b)| [a as f32, b as f32]);
+        }
+    }
+    let mut out = vec![[0f32; 2]; w * h];
+    for y in 0..h {
+        let (gy, fy) = (y / STEP, (y % STEP) as f32 / STEP as f32);
+        for x in 0..w {
+            let (gx, fx) = (x / STEP, (x % STEP) as f32 / STEP as f32);
+            let g = |i: usize, j: usize| grid[(gy + j) * gw + gx + i];
+            let (a, b, c, d) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
+            let mut r = [0f32; 2];
+            for k in 0..2 {
+                let top = a[k] + (b[k] - a[k]) * fx;
+                let bot = c[k] + (d[k] - c[k]) * fx;
+                r[k] = top + (bot - top) * fy;
+            }
+            out[y * w + x] = r;
+        }
+    }
+    out
+}
+
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn norm(a: [f32; 3]) -> f32 {
+    dot(a, a).sqrt()
+}
+
+/// Analyses a frame (see the module docs and [`super::RgbdSegmenter`]).
+pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
+    let (w, h) = depth.dimensions();
+    let (w, h) = (w as usize, h as usize);
+    let n = w * h;
+    let t0 = std::time::Instant::now();
+    let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
+    let lap = |what: &str| {
+        if dbg {
+            eprintln!("rgbd {what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+        }
+    };
+    let ray = rays(camera, w, h);
+    lap("rays");
+    let mut z = vec![0f32; n];
+    let mut pts = vec![[0f32; 3]; n];
+    for y in 0..h {
+        for x in 0..w {
+            let k = y * w + x;
+            if let Some(d) = depth.get(x as i64, y as i64) {
+                z[k] = d;
+                pts[k] = [ray[k][0] * d, ray[k][1] * d, d];
+            }
+        }
+    }
+    // Box-filtered points (integral images over the valid pixels).
+    let hw = o.smooth_px as usize;
+    let (iw, ih) = (w + 1, h + 1);
+    let mut integ = vec![[0f64; 4]; iw * ih];
+    for y in 0..h {
+        let mut row = [0f64; 4];
+        for x in 0..w {
+            let k = y * w + x;
+            if z[k] > 0.0 {
+                for c in 0..3 {
+                    row[c] += f64::from(pts[k][c]);
+                }
+                row[3] += 1.0;
+            }
+            let above = integ[y * iw + x + 1];
+            let cell = &mut integ[(y + 1) * iw + x + 1];
+            for c in 0..4 {
+                cell[c] = above[c] + row[c];
+            }
+        }
+    }
+    let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
+    let mut smooth = vec![[f32::NAN; 3]; n];
+    for y in 0..h {
+        let (y0, y1) = (y.saturating_sub(hw), (y + hw + 1).min(h));
+        for x in 0..w {
+            if z[y * w + x] == 0.0 {
+                continue;
+            }
+            let (x0, x1) = (x.saturating_sub(hw), (x + hw + 1).min(w));
+            let (a, b, c, d) = (
+                integ[y1 * iw + x1],
+                integ[y0 * iw + x1],
+                integ[y1 * iw + x0],
+                integ[y0 * iw + x0],
+            );
+            let cnt = a[3] - b[3] - c[3] + d[3];
+            if cnt < min_count {
+                continue;
+            }
+            let mut s = [0f32; 3];
+            for i in 0..3 {
+                s[i] = ((a[i] - b[i] - c[i] + d[i]) / cnt) as f32;
+            }
+            smooth[y * w + x] = s;
+        }
+    }
+    lap("smooth");
+    // Normals from central differences of the smoothed points, towards the camera.
+    let r = o.normal_px as usize;
+    let mut normal = vec![[0f32; 3]; n];
+    let ok = |p: [f32; 3]| !p[0].is_nan();
+    for y in r..h.saturating_sub(r) {
+        for x in r..w.saturating_sub(r) {
+            let k = y * w + x;
+            let (l, rt, up, dn) = (
+                smooth[k - r],
+                smooth[k + r],
+                smooth[k - r * w],
+                smooth[k + r * w],
+            );
+            if !(ok(smooth[k]) && ok(l) && ok(rt) && ok(up) && ok(dn)) {
+                continue;
+            }
+            let mut nv = cross(sub(rt, l), sub(dn, up));
+            let len = norm(nv);
+            if len.is_nan() || len <= 0.0 {
+                continue;
+            }
+            if dot(nv, smooth[k]) > 0.0 {
+                nv = [-nv[0], -nv[1], -nv[2]];
+            }
+            normal[k] = [nv[0] / len, nv[1] / len, nv[2] / len];
+        }
+    }
+    let has_n = |k: usize| normal[k][2] != 0.0 || normal[k][0] != 0.0 || normal[k][1] != 0.0;
+    // Barriers: missing depth, jumps between 4-neighbours, steep spans and concave creases.
+    let mut barrier = vec![Barrier::None; n];
+    for k in 0..n {
+        if z[k] == 0.0 {
+            barrier[k] = Barrier::Missing;
+        }
+    }
+    let jump =
+        |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
+    for y in 0..h {
+        for x in 0..w {
+            let k = y * w + x;
+            if z[k] == 0.0 {
+                continue;
+            }
+            if x + 1 < w && z[k + 1] > 0.0 && jump(z[k], z[k + 1]) {
+                barrier[k] = Barrier::Jump;
+                barrier[k + 1] = Barrier::Jump;
+            }
+            if y + 1 < h && z[k + w] > 0.0 && jump(z[k], z[k + w]) {
+                barrier[k] = Barrier::Jump;
+                barrier[k + w] = Barrier::Jump;
+            }
+        }
+    }
+    let fpx = camera.fx.max(camera.fy) as f32;
+    let tau = o.crease_concavity as f32;
+    for y in r..h.saturating_sub(r) {
+        for x in r..w.saturating_sub(r) {
+            let k = y * w + x;
+            if barrier[k] != Barrier::None || !has_n(k) {
+                continue;
+            }
+            let footprint = 2.0 * r as f32 * z[k] / fpx;
+            for (a, b) in [(k - r, k + r), (k - r * w, k + r * w)] {
+                if !(has_n(a) && has_n(b)) {
+                    continue;
+                }
+                let d = sub(smooth[b], smooth[a]);
+                let dl = norm(d);
+                if dl > o.steep_ratio as f32 * footprint {
+                    barrier[k] = Barrier::Jump;
+                    break;
+                }
+                if dl > 0.0 && dot(sub(normal[b], normal[a]), d) / dl < -tau {
+                    barrier[k] = Barrier::Crease;
+                    break;
+                }
+            }
+        }
+    }
+    lap("barriers");
+    // Support planes.
+    let planes = support_planes(&z, &pts, &normal, w, h, o, &mut barrier);
+    lap("planes");
+    // Segments: connected cores.
+    let mut label = vec![NONE; n];
+    for k in 0..n {
+        if barrier[k] == Barrier::Support {
+            label[k] = SUPPORT;
+        }
+    }
+    // Jumps and creases in small patches are noise (a D415 difference beyond 6 mm now and
+    // then), not edges: they go back to the surface.
+    {
+        let mut edge: Vec<bool> = barrier
+            .iter()
+            .map(|b| matches!(b, Barrier::Jump | Barrier::Crease))
+            .collect();
+        let mut kept = edge.iter().filter(|e| **e).count();
+        drop_small(&mut edge, w, h, o.min_edge_px, &mut kept);
+        for k in 0..n {
+            if matches!(barrier[k], Barrier::Jump | Barrier::Crease) && !edge[k] {
+                barrier[k] = Barrier::None;
+            }
+        }
+    }
+    // Cores: surface pixels more than `erode_px` from any barrier (chamfer distance, 3-4
+    // weights), so that objects touching over a narrow neck fall apart; the fill gives the
+    // eroded rim back to the nearest core.
+    let mut core = vec![false; n];
+    {
+        let mut d = vec![u16::MAX / 2; n];
+        for k in 0..n {
+            if barrier[k] != Barrier::None {
+                d[k] = 0;
+            }
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let k = y * w + x;
+                let mut v = d[k];
+                if x > 0 {
+                    v = v.min(d[k - 1] + 3);
+                }
+                if y > 0 {
+                    v = v.min(d[k - w] + 3);
+                    if x > 0 {
+                        v = v.min(d[k - w - 1] + 4);
+                    }
+                    if x + 1 < w {
+                        v = v.min(d[k - w + 1] + 4);
+                    }
+                }
+                d[k] = v;
+            }
+        }
+        for y in (0..h).rev() {
+            for x in (0..w).rev() {
+                let k = y * w + x;
+                let mut v = d[k];
+                if x + 1 < w {
+                    v = v.min(d[k + 1] + 3);
+                }
+                if y + 1 < h {
+                    v = v.min(d[k + w] + 3);
+                    if x + 1 < w {
+                        v = v.min(d[k + w + 1] + 4);
+                    }
+                    if x > 0 {
+                        v = v.min(d[k + w - 1] + 4);
+                    }
+                }
+                d[k] = v;
+            }
+        }
+        let e = (3 * o.erode_px).min(u32::from(u16::MAX / 4)) as u16;
+        for k in 0..n {
+            core[k] = d[k] > e;
+        }
+    }
+    let mut area = vec![0usize, 0usize];
+    let mut next = 2u32;
+    let mut stack = Vec::new();
+    let mut members = Vec::new();
+    for s in 0..n {
+        if label[s] != NONE || !core[s] {
+            continue;
+        }
+        members.clear();
+        label[s] = next;
+        stack.push(s);
+        while let Some(k) = stack.pop() {
+            members.push(k);
+            let (x, y) = (k % w, k / w);
+            let mut visit = |q: usize| {
+                if label[q] == NONE && core[q] {
+                    label[q] = next;
+                    stack.push(q);
+                }
+            };
+            if x > 0 {
+                visit(k - 1);
+            }
+            if x + 1 < w {
+                visit(k + 1);
+            }
+            if y > 0 {
+                visit(k - w);
+            }
+            if y + 1 < h {
+                visit(k + w);
+            }
+        }
+        if members.len() < o.min_segment_px {
+            // Too small to be an object: its pixels go to their neighbours in the fill.
+            for &k in &members {
+                label[k] = u32::MAX;
+            }
+        } else {
+            area.push(members.len());
+            next += 1;
+        }
+    }
+    for l in &mut label {
+        if *l == u32::MAX {
+            *l = NONE;
+        }
+    }
+    // Geodesic fill, in two passes: first the eroded rims (surface pixels) go to the nearest
+    // core over surface pixels only, so no rim crosses a barrier; then barrier and missing
+    // pixels go to the nearest labelled pixel.
+    let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
+    fill(&mut label, w, h, max_fill, |_, q| {
+        barrier[q] == Barrier::None
+    });
+    // Barrier pixels with depth join across depth-continuous steps only (each side of a jump
+    // goes to its own surface), the rest (missing depth) to the nearest label.
+    fill(&mut label, w, h, max_fill, |k, q| {
+        z[k] > 0.0 && z[q] > 0.0 && !jump(z[k], z[q])
+    });
+    fill(&mut label, w, h, max_fill, |_, _| true);
+    lap("fill");
+    for a in area.iter_mut() {
+        *a = 0;
+    }
+    for &l in &label {
+        area[l as usize] += 1;
+    }
+    Analysis {
+        w,
+        h,
+        label,
+        barrier,
+        area,
+        normal,
+        z,
+        planes,
+    }
+}
+
+/// Sequential RANSAC on a subsample of the points; each plane's pixels (near it, normals
+/// agreeing) become support when its outline mostly meets things in front of it rather than
+/// drops behind it. Planes are classified on every second pixel (rows and columns); only the
+/// planes kept as support are marked at full resolution.
+fn support_planes(
+    z: &[f32],
+    pts: &[[f32; 3]],
+    normal: &[[f32; 3]],
+    w: usize,
+    h: usize,
+    o: &RgbdOptions,
+    barrier: &mut [Barrier],
+) -> Vec<PlaneInfo> {
+    let step = o.ransac_step_px.max(1) as usize;
+    let mut sample: Vec<usize> = Vec::new();
+    for y in (0..h).step_by(step) {
+        for x in (0..w).step_by(step) {
+            let k = y * w + x;
+            if z[k] > 0.0 && normal[k][2] != 0.0 {
+                sample.push(k);
+            }
+        }
+    }
+    // The half-resolution grid.
+    let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
+    let n2 = w2 * h2;
+    if w2 < 3 || h2 < 3 {
+        return Vec::new();
+    }
+    let full = |k2: usize| (k2 / w2) * 2 * w + (k2 % w2) * 2;
+    let total_valid = (0..n2).filter(|&k2| z[full(k2)] > 0.0).count().max(1);
+    let tol = |zk: f32| {
+        o.plane_tol_m
+            .max(3.0 * o.noise_per_m * f64::from(zk).powi(2)) as f32
+    };
+    let cos_n = o.plane_normal_deg.to_radians().cos() as f32;
+    let mut planes: Vec<PlaneInfo> = Vec::new();
+    let mut on_plane = vec![false; n2];
+    let mut taken = vec![false; n2];
+    let look = (o.outline_look_px / 2).max(2) as i64;
+    let step_m = o.outline_step_m as f32;
+    for round in 0..o.max_planes {
+        if sample.len() < 3 {
+            break;
+        }
+        let p3: Vec<Point3<f64>> = sample
+            .iter()
+            .map(|&k| {
+                Point3::new(
+                    f64::from(pts[k][0]),
+                    f64::from(pts[k][1]),
+                    f64::from(pts[k][2]),
+                )
+            })
+            .collect();
+        let Some(fit) = ransac(
+            &p3,
+            &RansacOptions {
+                iterations: o.ransac_iterations,
+                inlier_m: o.plane_tol_m,
+                seed: round as u64,
+            },
+        ) else {
+            break;
+        };
+        if (fit.inliers.len() as f64) < o.min_plane_share * sample.len() as f64 {
+            break;
+        }
+        let plane = fit.plane.oriented_towards(&Point3::origin());
+        let pn = plane.normal.into_inner();
+        let pnf = [pn.x as f32, pn.y as f32, pn.z as f32];
+        let off = pn.dot(&plane.point.coords) as f32;
+        let dist = |k: usize| dot(pts[k], pnf) - off;
+        let member = |k: usize| {
+            z[k] > 0.0
+                && dist(k).abs() <= tol(z[k])
+                && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n)
+        };
+        let mut count = 0usize;
+        for k2 in 0..n2 {
+            on_plane[k2] = !taken[k2] && member(full(k2));
+            count += usize::from(on_plane[k2]);
+        }
+        // Scattered pixels near the plane are noise, not a surface on it.
+        drop_small(&mut on_plane, w2, h2, o.min_plane_patch_px / 4, &mut count);
+        // Its outline: look a few pixels beyond each edge pixel for a surface in front of or
+        // behind the plane.
+        let (mut behind, mut front) = (0usize, 0usize);
+        for y in 1..h2 - 1 {
+            for x in 1..w2 - 1 {
+                let k2 = y * w2 + x;
+                if !on_plane[k2] {
+                    continue;
+                }
+                for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+                    let q2 = (k2 as i64 + dx + dy * w2 as i64) as usize;
+                    if on_plane[q2] {
+                        continue;
+                    }
+                    for s in 1..=look {
+                        let (qx, qy) = (x as i64 + dx * s, y as i64 + dy * s);
+                        if qx < 0 || qy < 0 || qx >= w2 as i64 || qy >= h2 as i64 {
+                            break;
+                        }
+                        let q2 = qy as usize * w2 + qx as usize;
+                        let q = full(q2);
+                        if z[q] == 0.0 || on_plane[q2] || taken[q2] {
+                            continue;
+                        }
+                        let d = dist(q);
+                        if d.abs() <= step_m && s < look {
+                            continue;
+                        }
+                        if d < -step_m {
+                            behind += 1;
+                        } else if d > step_m {
+                            front += 1;
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+        let behind_share = if behind + front == 0 {
+            0.0
+        } else {
+            behind as f64 / (behind + front) as f64
+        };
+        let touches_border = (0..w2).any(|x| on_plane[x] || on_plane[(h2 - 1) * w2 + x])
+            || (0..h2).any(|y| on_plane[y * w2] || on_plane[y * w2 + w2 - 1]);
+        let steep_to_first = planes
+            .iter()
+            .find(|p| p.support)
+            .is_some_and(|p| p.plane.normal.dot(&plane.normal).abs() < 0.5);
+        let support = (count as f64) >= o.min_support_share * total_valid as f64
+            && (behind_share <= o.max_behind_share
+                || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
+        if support {
+            for k2 in 0..n2 {
+                taken[k2] |= on_plane[k2];
+            }
+            // Full resolution: the plane's pixels near a kept half-resolution pixel.
+            for y in 0..h {
+                for x in 0..w {
+                    let k = y * w + x;
+                    if barrier[k] == Barrier::Support || !member(k) {
+                        continue;
+                    }
+                    let (x2, y2) = (x / 2, y / 2);
+                    let near = on_plane[y2 * w2 + x2]
+                        || (x2 + 1 < w2 && on_plane[y2 * w2 + x2 + 1])
+                        || (y2 + 1 < h2 && on_plane[(y2 + 1) * w2 + x2]);
+                    if near {
+                        barrier[k] = Barrier::Support;
+                    }
+                }
+            }
+        }
+        planes.push(PlaneInfo {
+            plane,
+            pixels: count * 4,
+            behind_share,
+            support,
+        });
+        let mut inl = vec![false; sample.len()];
+        for &i in &fit.inliers {
+            inl[i] = true;
+        }
+        sample = sample
+            .iter()
+            .zip(&inl)
+            .filter(|(_, t)| !**t)
+            .map(|(&k, _)| k)
+            .collect();
+    }
+    planes
+}
+
+/// Clears the 4-connected components of `on` smaller than `min` px (updating `count`).
+fn drop_small(on: &mut [bool], w: usize, h: usize, min: usize, count: &mut usize) {
+    let n = w * h;
+    let mut seen = vec![false; n];
+    let mut stack = Vec::new();
+    let mut members = Vec::new();
+    for s in 0..n {
+        if !on[s] || seen[s] {
+            continue;
+        }
+        members.clear();
+        seen[s] = true;
+        stack.push(s);
+        while let Some(k) = stack.pop() {
+            members.push(k);
+            let (x, y) = (k % w, k / w);
+            for (ok, q) in [
+                (x > 0, k.wrapping_sub(1)),
+                (x + 1 < w, k + 1),
+                (y > 0, k.wrapping_sub(w)),
+                (y + 1 < h, k + w),
+            ] {
+                if ok && on[q] && !seen[q] {
+                    seen[q] = true;
+                    stack.push(q);
+                }
+            }
+        }
+        if members.len() < min {
+            for &k in &members {
+                on[k] = false;
+            }
+            *count -= members.len();
+        }
+    }
+}
+
+/// Multi-source BFS from the labelled pixels into the unlabelled ones over the steps `k → q`
+/// that `open` admits, up to
+/// `max` steps: each gets the label of the nearest labelled pixel.
+fn fill(label: &mut [u32], w: usize, h: usize, max: u16, open: impl Fn(usize, usize) -> bool) {
+    let n = w * h;
+    let mut dist = vec![u16::MAX; n];
+    let mut queue = VecDeque::new();
+    for k in 0..n {
+        if label[k] != NONE {
+            dist[k] = 0;
+            let (x, y) = (k % w, k / w);
+            let edge = (x > 0 && label[k - 1] == NONE)
+                || (x + 1 < w && label[k + 1] == NONE)
+                || (y > 0 && label[k - w] == NONE)
+                || (y + 1 < h && label[k + w] == NONE);
+            if edge {
+                queue.push_back(k);
+            }
+        }
+    }
+    while let Some(k) = queue.pop_front() {
+        let dk = dist[k];
+        if dk >= max {
+            continue;
+        }
+        let (x, y) = (k % w, k / w);
+        for (ok, q) in [
+            (x > 0, k.wrapping_sub(1)),
+            (x + 1 < w, k + 1),
+            (y > 0, k.wrapping_sub(w)),
+            (y + 1 < h, k + w),
+        ] {
+            if ok && dist[q] == u16::MAX && label[q] == NONE && open(k, q) {
+                dist[q] = dk + 1;
+                label[q] = label[k];
+                queue.push_back(q);
+            }
+        }
+    }
+}
