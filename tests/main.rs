@@ -6,6 +6,7 @@
 mod grasp_common;
 
 mod eval_cli;
+mod grasp_families;
 mod grasp_outputs;
 mod grasp_plan;
 mod grasp_roll;

@@ -2,6 +2,8 @@
 //!
 //! - [`scene`] — [`Scene`]: the depth map of one frame as a tiled triangle mesh (the target's
 //!   pixels cut out, occlusion shadows closed), plus the container's boxes.
+//! - [`field`] — the cheapest test, the open hand's points against the depth grid as a height
+//!   field: a pose it rejects needs no sweep.
 //! - [`sweep`] — the gripper opened to a width and swept along a straight approach to a hand
 //!   pose: does it touch the scene ([`Scene::gripper_collides`]), where first
 //!   ([`Scene::first_impact`]), and what ([`Scene::explain`]).
@@ -9,6 +11,7 @@
 //! `collide` knows the hand, the scene and sweeps, never grasps: the search over approaches for a
 //! grasp candidate is [`crate::grasp::approach`].
 
+pub mod field;
 pub mod scene;
 pub mod sweep;
 

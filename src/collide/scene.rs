@@ -104,7 +104,7 @@ impl Default for SceneOptions {
 pub struct Scene {
     pub(super) camera: Camera,
     /// The depth mesh without the target.
-    mesh: Layer,
+    pub(super) mesh: Layer,
     /// The target's own visible surface (its mask eroded by
     /// [`SceneOptions::target_erode_px`]), when a target mask was given.
     target: Option<Layer>,
@@ -120,8 +120,8 @@ pub struct Scene {
 pub const TILE_CELLS: usize = 16;
 
 /// A grid meshed in tiles, each built on first use.
-struct Layer {
-    grid: Grid,
+pub(super) struct Layer {
+    pub(super) grid: Grid,
     tiles: Vec<OnceLock<Option<TriMesh>>>,
     tiles_x: usize,
 }
@@ -148,16 +148,16 @@ impl Layer {
 }
 
 /// The back-projected grid: node `(i, j)` is pixel `(x0 + i·stride, y0 + j·stride)`.
-struct Grid {
-    x0: u32,
-    y0: u32,
-    nx: usize,
-    ny: usize,
-    stride: u32,
+pub(super) struct Grid {
+    pub(super) x0: u32,
+    pub(super) y0: u32,
+    pub(super) nx: usize,
+    pub(super) ny: usize,
+    pub(super) stride: u32,
     /// Node positions (camera frame); `None` without depth or on the target.
-    nodes: Vec<Option<Vector>>,
-    max_jump: f32,
-    close_shadows: bool,
+    pub(super) nodes: Vec<Option<Vector>>,
+    pub(super) max_jump: f32,
+    pub(super) close_shadows: bool,
 }
 
 impl Grid {

@@ -21,7 +21,16 @@ use nalgebra::{Isometry3, Unit, Vector3};
 
 use super::candidate::Candidate;
 use crate::camera::Camera;
+use crate::collide::field::gripper_samples;
 use crate::collide::{CollideOptions, Scene};
+
+/// Spacing of the gripper's sample points for the height-field prune, metres.
+pub const FIELD_STEP_M: f64 = 0.006;
+
+/// How far behind the observed surface a sample point must lie for the prune to reject a pose,
+/// metres: 3 mm, above a D415's depth noise at 0.7 m (about 1 mm), so the prune rejects only
+/// what the exact sweep against the mesh rejects too (see [`crate::collide::field`]).
+pub const FIELD_MARGIN_M: f64 = 0.003;
 use crate::gripper::Gripper;
 
 /// The outcome of checking one candidate.
@@ -142,12 +151,30 @@ pub fn check(
     } else {
         1.0
     };
+    // The height-field prune's points, and its margins: at the grasp pose a raise may still
+    // pull the hand back by `max_raise`; elsewhere only the noise margin.
+    let samples = gripper_samples(gripper, opening, FIELD_STEP_M);
+    let z_margin = FIELD_MARGIN_M;
     approach_poses(c, scene.camera(), opts)
         .into_iter()
         .find_map(|(roll, turn)| {
             let rc = c.rolled(roll.to_radians(), scene.camera());
             let approach = rc.approach_turned(turn.to_radians());
             let hand = rc.hand_pose(&approach);
+            // The cheapest test: sample points of the open hand deep behind the observed
+            // surface at the grasp, half-way or at the pre-grasp pose (no parry query).
+            let back = |f: f64| {
+                let mut h = hand;
+                h.translation.vector -= approach.into_inner() * (a_m * f);
+                h
+            };
+            if scene.behind_surface(&samples, &hand, max_raise + z_margin)
+                || (a_m > 0.0
+                    && (scene.behind_surface(&samples, &back(1.0), z_margin)
+                        || scene.behind_surface(&samples, &back(0.5), z_margin)))
+            {
+                return None;
+            }
             // The cheapest test first: the open hand at the pre-grasp pose, a static
             // intersection. A contact there is a first impact at t = 0, which no raise frees, so
             // the sweep below would reject the pose too.

@@ -78,7 +78,9 @@ pub enum Section {
     Circle,
     /// The observed depth surface along the closing line: its two extreme points.
     Surface,
-    /// Two parallel faces of a box.
+    /// Two parallel faces of a box: a surface grasp across a visible face that is a plane
+    /// filling a rectangle (see [`surface_candidates`]), its side faces taken to run along the
+    /// view under the face's edges.
     Box,
 }
 
@@ -304,7 +306,10 @@ pub const SURFACE_DIRECTIONS: usize = 12;
 /// points is taken to continue along the approach (an extruded shape), so the pads' lower halves
 /// hold it; the contact normals are the model's `±u` ([`NormalSource::Model`]). Lines with fewer
 /// than 3 points on either side of `g'` are skipped. Each candidate's `axis` is `v × u` (the
-/// pads' width direction) and it is never rolled ([`Candidate::is_round`] is false).
+/// pads' width direction) and it is never rolled ([`Candidate::is_round`] is false). When the
+/// visible points are one box face (a plane filling a rotated rectangle, [`BOX_PLANE_RMS_M`],
+/// [`BOX_FILL`]) the candidates' section is [`Section::Box`], else [`Section::Surface`]; among
+/// a box's directions the narrowest is across its smaller visible extent.
 pub fn surface_candidates(
     mask: &image::GrayImage,
     depth: &DepthMap,
@@ -320,6 +325,7 @@ pub fn surface_candidates(
             && mask.get_pixel(x as u32, y as u32).0[0] > 0
     };
     let mut pts: Vec<Point3<f64>> = Vec::new();
+    let mut pxs: Vec<[f64; 2]> = Vec::new();
     let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
     for (x, y, p) in mask.enumerate_pixels() {
         if p.0[0] > 0 {
@@ -343,6 +349,7 @@ pub fn surface_candidates(
                 && let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z))
             {
                 pts.push(p);
+                pxs.push([x as f64, y as f64]);
             }
             x += 1;
         }
@@ -354,6 +361,11 @@ pub fn surface_candidates(
     let g = Point3::from(pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / pts.len() as f64);
     let Some(v) = Unit::try_new(g.coords, 1e-9) else {
         return Vec::new();
+    };
+    let section = if is_box_face(&pts, &g, &pxs) {
+        Section::Box
+    } else {
+        Section::Surface
     };
     // Two directions perpendicular to the view.
     let e1 = Unit::new_normalize(v.cross(&Vector3::y()).cross(&v));
@@ -405,11 +417,55 @@ pub fn surface_candidates(
             view: Unit::new_normalize(centre.coords),
             approach: v,
             width_m: width,
-            section: Section::Surface,
+            section,
             widest_m: width,
         });
     }
     out
+}
+
+/// Largest RMS distance of the visible points from their least-squares plane for a box face,
+/// metres: 1.5 mm, above a D415's depth noise at 0.7 m (about 1 mm), far below the sagitta of
+/// a 60 mm can's or ball's visible cap over 40 mm (7 mm).
+pub const BOX_PLANE_RMS_M: f64 = 0.0015;
+
+/// Smallest fill of the mask's best rotated bounding rectangle for a box face: a rectangle
+/// fills it wholly (less the pixel staircase), a disk to `π/4 = 0.785`.
+pub const BOX_FILL: f64 = 0.9;
+
+/// Whether the visible points are one box face: they lie on a plane (RMS within
+/// [`BOX_PLANE_RMS_M`]) and their pixels fill a rotated rectangle (one of 90 directions, every
+/// 2°) to at least [`BOX_FILL`]. Then the object is a box seen square to a face, its side faces
+/// continue along the view under the face's edges, and a surface grasp across the face closes
+/// on two parallel faces ([`Section::Box`]).
+fn is_box_face(pts: &[Point3<f64>], g: &Point3<f64>, pxs: &[[f64; 2]]) -> bool {
+    // The plane through the centroid: the eigenvector of the smallest eigenvalue of the
+    // scatter matrix.
+    let mut m = Matrix3::zeros();
+    for p in pts {
+        let d = p - g;
+        m += d * d.transpose();
+    }
+    let eig = m.symmetric_eigen();
+    let k = eig.eigenvalues.imin();
+    let rms = (eig.eigenvalues[k].max(0.0) / pts.len() as f64).sqrt();
+    if rms > BOX_PLANE_RMS_M {
+        return false;
+    }
+    let best = (0..90)
+        .map(|i| {
+            let th = (i as f64 * 2.0).to_radians();
+            let (c, s) = (th.cos(), th.sin());
+            let (mut a0, mut a1, mut b0, mut b1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+            for q in pxs {
+                let (a, b) = (q[0] * c + q[1] * s, -q[0] * s + q[1] * c);
+                (a0, a1, b0, b1) = (a0.min(a), a1.max(a), b0.min(b), b1.max(b));
+            }
+            // Pixel centres: each extent spans one more pixel than its centres' distance.
+            (a1 - a0 + 1.0) * (b1 - b0 + 1.0)
+        })
+        .fold(f64::INFINITY, f64::min);
+    pxs.len() as f64 / best >= BOX_FILL
 }
 
 fn pt(p: [f64; 2]) -> Point2<f64> {

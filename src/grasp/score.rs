@@ -170,7 +170,8 @@ pub struct Terms {
     /// The approach's tilt from the camera ray, as a fraction of 90°; 0 before the check.
     #[serde(default)]
     pub tilt: f64,
-    /// 1 for a grasp from the observed surface ([`Section::Surface`]), 0 for a profile circle.
+    /// 1 for a grasp from the observed surface ([`Section::Surface`] or [`Section::Box`]), 0 for a
+    /// profile circle.
     #[serde(default)]
     pub surface: f64,
 }
