@@ -1,5 +1,10 @@
 //! Profile → scored and collision-checked top 7 for one object in a 1280×720 frame.
 //!
+//! `grasp_sample/<box>/<label>`: `pipeline::grasp` (measure, candidates, scores, collision
+//! checks) on each of the 22 objects of the bundled Clubs-style sample with the Franka hand, the
+//! frame already loaded: the "per object on the bundled sample" figure is the median
+//! over these.
+//!
 //! The scene: the analytic 30 mm × 120 mm cylinder lying on a table 0.70 m below the camera, an
 //! 80 mm box beside it; the profile of 25 segments from the known geometry. Timed: building the
 //! scene mesh (its BVH), candidates, scores and the collision checks with turned approaches.
@@ -75,9 +80,50 @@ fn bench(c: &mut Criterion) {
     });
 }
 
+fn sample(c: &mut Criterion) {
+    use girth::gripper::{Gripper, UrdfOptions};
+    use girth::io::clubs::{CalibrationSource, load_frame};
+    use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let hand = Gripper::from_urdf(
+        &root.join("grippers/franka_hand.urdf"),
+        &UrdfOptions::default(),
+    )
+    .unwrap();
+    let opts = GraspOptions::default();
+    let mut group = c.benchmark_group("grasp_sample");
+    group.sample_size(10);
+    for b in 1..=3 {
+        let dir = root.join(format!(
+            "datasets/clubs-style/sample/box_scenes/box_{b}/realsense_d415"
+        ));
+        let ts = std::fs::read_dir(dir.join("rgb_images"))
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy()[..10].to_string())
+            .next()
+            .unwrap();
+        let frame =
+            FrameInput::from_clubs(load_frame(&dir, &ts, &CalibrationSource::Presets).unwrap());
+        let mut names: Vec<String> = Vec::new();
+        for l in &frame.labels {
+            if !names.contains(&l.name) {
+                names.push(l.name.clone());
+            }
+        }
+        for name in names {
+            let target = Target::Label(name.clone());
+            group.bench_function(format!("box_{b}/{name}"), |bch| {
+                bch.iter(|| grasp(&frame, &target, &hand, &opts).unwrap())
+            });
+        }
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
-    targets = bench
+    targets = bench, sample
 }
 criterion_main!(benches);
