@@ -16,7 +16,7 @@ use super::Scene;
 use crate::gripper::Gripper;
 
 /// Points of the gripper's shapes opened to `opening_m`, in the hand frame: a grid over each
-/// shape's local box with a spacing of `step_m` (or a twelfth of the box's longest side, if
+/// shape's local box with a spacing of `step_m` (or an eighth of the box's longest side, if
 /// larger), kept where the shape contains the point and a grid neighbour lies outside it (the
 /// shape's skin: the deepest point of a convex shape is on it), tips first (largest hand `z`:
 /// the finger tips reach deepest and decide most often). Every point is part of the gripper.
@@ -26,7 +26,7 @@ pub fn gripper_samples(gripper: &Gripper, opening_m: f64, step_m: f64) -> Vec<Po
         let aabb = shape.compute_local_aabb();
         let (lo, hi) = (aabb.mins, aabb.maxs);
         let longest = f64::from((hi - lo).max_element());
-        let step = step_m.max(1e-3).max(longest / 12.0);
+        let step = step_m.max(1e-3).max(longest / 8.0);
         let n = |a: f32, b: f32| ((f64::from(b - a) / step).ceil() as usize).max(1);
         let (nx, ny, nz) = (n(lo.x, hi.x), n(lo.y, hi.y), n(lo.z, hi.z));
         let at = |i: i64, j: i64, k: i64| {

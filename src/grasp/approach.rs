@@ -25,7 +25,7 @@ use crate::collide::field::gripper_samples;
 use crate::collide::{CollideOptions, Scene};
 
 /// Spacing of the gripper's sample points for the height-field prune, metres.
-pub const FIELD_STEP_M: f64 = 0.006;
+pub const FIELD_STEP_M: f64 = 0.01;
 
 /// How far behind the observed surface a sample point must lie for the prune to reject a pose,
 /// metres: 3 mm, above a D415's depth noise at 0.7 m (about 1 mm), so the prune rejects only
