@@ -8,6 +8,7 @@ mod grasp_common;
 mod clear_cli;
 mod clear_settle;
 mod eval_cli;
+mod grasp_families;
 mod grasp_outputs;
 mod grasp_plan;
 mod grasp_roll;
