@@ -116,7 +116,8 @@ fn mask_target_grasps_the_cylinder_across_its_middle() {
     );
 }
 
-/// A prompt on the object segments it with the region segmenter and gives the same grasp.
+/// A prompt on the object segments it with the rgbd segmenter (the default) and gives the same
+/// grasp.
 #[test]
 fn prompt_target_finds_the_same_object() {
     let dir = tempfile::tempdir().unwrap();
@@ -129,7 +130,7 @@ fn prompt_target_finds_the_same_object() {
         "-".into(),
     ]);
     let j = json_of(&girth().args(&args).output().unwrap());
-    assert_eq!(j["object"]["source"], "region");
+    assert_eq!(j["object"]["source"], "rgbd");
     let w = j["grasps"][0]["width_m"].as_f64().unwrap();
     assert!((w - 0.060).abs() < 0.0015, "width {w}");
     // The mask is the cylinder's silhouette: 120 mm × 60 mm at 0.67 m with f = 900 px is about
@@ -455,4 +456,53 @@ fn bundled_wine_bottle_is_grasped_across_its_body() {
         );
         assert!(g["clearance_m"].as_f64().unwrap() >= 0.0);
     }
+}
+
+/// `--explain` says where the CoG term's centre of gravity comes from: with both ends of the
+/// cylinder seen, the measured centroid; with one end hidden behind a bar 10 cm in front of it,
+/// only the visible part's, and which end is hidden (issue 16).
+#[test]
+fn explain_says_whether_the_centre_of_gravity_is_of_the_visible_part() {
+    let dir = tempfile::tempdir().unwrap();
+    write_frame(dir.path());
+    let mut args = frame_args(dir.path());
+    args.extend([
+        "--mask".into(),
+        dir.path().join("mask.png").to_string_lossy().into_owned(),
+        "--explain".into(),
+        "1".into(),
+    ]);
+    let out = girth().args(&args).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("centre of gravity (the CoG term)"), "{text}");
+    assert!(text.contains("both ends seen"), "{text}");
+
+    // A bar across the right quarter of the cylinder, 10 cm nearer the camera.
+    let mut mask = image::open(dir.path().join("mask.png")).unwrap().to_luma8();
+    let depth_path = dir.path().join("depth.png");
+    let mut depth = girth::io::load_depth_png(&depth_path, 1e-4).unwrap();
+    let [x0, _, x1, _] = girth::measure::mask::bounding_box(&mask).unwrap();
+    let cut = x1 - (x1 - x0) / 4;
+    for y in 0..mask.height() {
+        for x in cut..(cut + 40).min(mask.width()) {
+            mask.put_pixel(x, y, image::Luma([0]));
+            depth.set(x, y, 0.60);
+        }
+    }
+    mask.save(dir.path().join("mask.png")).unwrap();
+    girth::io::save_depth_png(&depth, &depth_path, 1e-4).unwrap();
+    let out = girth().args(&args).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("only its visible part"), "{text}");
+    assert!(text.contains("occluded"), "{text}");
 }

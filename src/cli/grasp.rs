@@ -474,7 +474,8 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
                 report.plan.grasps.len()
             );
         };
-        let text = g.explain(&opts.plan.score);
+        let mut text = g.explain(&opts.plan.score);
+        text += &centre_of_gravity_note(&report.profile);
         if a.json.as_deref() == Some("-") {
             eprint!("{text}");
         } else {
@@ -486,6 +487,35 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// Where the CoG term's centre of gravity comes from, for `--explain`: the centroid of what was
+/// measured, and whether an end is hidden so that the object's own may lie beyond it.
+fn centre_of_gravity_note(p: &girth::measure::Profile) -> String {
+    let c = p.centroid();
+    let mut o = format!(
+        "  centre of gravity (the CoG term): [{:.4}, {:.4}, {:.4}] m, the centroid of the measured {}",
+        c.x,
+        c.y,
+        c.z,
+        format!("{:?}", p.shape).to_lowercase()
+    );
+    let hidden: Vec<String> = p
+        .ends
+        .iter()
+        .filter(|e| e.state != girth::measure::EndState::Visible)
+        .map(|e| format!("{:?} end {:?}", e.side, e.state).to_lowercase())
+        .collect();
+    if hidden.is_empty() {
+        o += ", both ends seen\n";
+    } else {
+        o += &format!(
+            " — only its visible part: the {} (length ≥ {:.1} mm), so the object's centre of gravity may lie beyond this one, towards the hidden end\n",
+            hidden.join(" and the "),
+            p.length_m * 1e3
+        );
+    }
+    o
 }
 
 fn print_summary(r: &girth::pipeline::GraspReport) {

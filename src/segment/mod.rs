@@ -251,7 +251,7 @@ pub struct Segmentation {
 /// Object safe; `&self` and `Send + Sync` so one backend serves several threads (caches live
 /// behind interior locks).
 pub trait Segmenter: Send + Sync + std::fmt::Debug {
-    /// A short name for reports (`"region"`, `"sam1"`, `"sam2"`).
+    /// A short name for reports (`"rgbd"`, `"region"`, `"sam1"`, `"sam2"`).
     fn name(&self) -> &str;
 
     /// The object's mask (the frame's size; 255 = object) and the confidence in it.
