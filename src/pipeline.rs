@@ -22,7 +22,7 @@ use crate::gripper::Gripper;
 use crate::io::{DepthMap, IoError, Mask};
 use crate::measure::mask::bounding_box;
 use crate::measure::{MeasureError, MeasureOptions, Profile, SkeletonMode, measure};
-use crate::segment::{Prompts, RegionSegmenter, RgbdFrame, SegmentError, Segmenter};
+use crate::segment::{Prompts, RgbdFrame, RgbdSegmenter, SegmentError, Segmenter};
 
 /// Errors of the end-to-end call.
 #[derive(Debug, thiserror::Error)]
@@ -130,7 +130,7 @@ pub struct GraspOptions {
     pub measure: MeasureOptions,
     /// The planner (score, scene mesh, collision).
     pub plan: PlanOptions,
-    /// The segmenter used for [`Target::Prompts`] (default: [`RegionSegmenter`]); shared, so
+    /// The segmenter used for [`Target::Prompts`] (default: [`RgbdSegmenter`]); shared, so
     /// one loaded model serves every call.
     pub segmenter: Arc<dyn Segmenter>,
 }
@@ -140,7 +140,7 @@ impl Default for GraspOptions {
         Self {
             measure: MeasureOptions::default(),
             plan: PlanOptions::default(),
-            segmenter: Arc::new(RegionSegmenter::default()),
+            segmenter: RgbdSegmenter::shared(),
         }
     }
 }
@@ -190,8 +190,12 @@ pub struct ObjectJson {
     pub label: Option<String>,
     /// The skeleton construction used.
     pub mode: SkeletonMode,
-    /// The shape model: `rod`, `revolution` or `sphere`.
+    /// The shape model: `rod`, `revolution`, `sphere` or `box`.
     pub shape: crate::measure::ShapeModel,
+    /// With `"shape": "box"`, the box fit (axes, seen extents, centre), as `girth measure`
+    /// reports it.
+    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
+    pub cuboid: Option<crate::measure::CuboidFit>,
     /// Object pixels in the mask.
     pub mask_area_px: usize,
     /// The mask's bounding box `[x, y, width, height]`, px.
@@ -283,6 +287,7 @@ impl GraspReport {
                 label: self.label.clone(),
                 mode: p.mode,
                 shape: p.shape,
+                cuboid: p.cuboid.clone(),
                 mask_area_px: area,
                 bbox_px: [x0, y0, x1.saturating_sub(x0) + 1, y1.saturating_sub(y0) + 1],
                 segments: p.segments.len(),
