@@ -245,8 +245,8 @@ fn bad_flags_are_clear_errors() {
         (&["--rounds", "1", "--objects", "0..3"], "MIN"),
         (&["--rounds", "1", "--objects", "5..3"], "MIN ≤ MAX"),
         (&["--rounds", "1", "--objects", "70..80"], "60"),
-        (&["--rounds", "1", "--segmenter", "rgbd"], "whole-bin"),
         (&["--rounds", "1", "--ranker", "exhaustive"], "exhaustive"),
+        (&["--rounds", "1", "--segmenter", "sam"], "sam"),
         (&["--rounds", "2", "--shard", "2/2"], "0 ≤ i < n"),
         (&["--rounds", "1", "--jobs", "0"], "--jobs"),
         (
@@ -280,4 +280,24 @@ fn bad_flags_are_clear_errors() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("/no/such.urdf"), "{err}");
+}
+
+#[test]
+fn the_rgbd_segmenter_segments_the_bin_with_no_prompts() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = run(
+        dir.path(),
+        "clear-1-of-2",
+        &["--segmenter", "rgbd", "--shard", "1/2"],
+    );
+    assert_eq!(v["config"]["segmenter"], "rgbd");
+    let (_, labels) = whole();
+    // The same bin as the labels run's second round, segmented from the depth alone.
+    let (r, l) = (&v["rounds"][0], &labels["rounds"][1]);
+    assert_eq!(r["seed"], l["seed"]);
+    assert_eq!(r["objects"], l["objects"]);
+    let first = &r["attempts"][0];
+    // Segments that lie on an object (a split object gives two), and at least one planned.
+    assert!(first["segmented"].as_u64().unwrap() >= 1, "{first}");
+    assert!(first["with_grasp"].as_u64().unwrap() >= 1, "{first}");
 }

@@ -4,7 +4,8 @@
 //! round r (seed = scene_seed(S, r)): the scene generator's layout and settle ─► one camera pose
 //! repeat:
 //!     render the RGB-D frame of the bin as it is now (the generator's renderer and noise)
-//!     segment every visible object (labels: the rendered instance mask)
+//!     segment every visible object (labels: the rendered instance mask; rgbd: the RGB-D
+//!     segmenter's whole-bin mode, each segment matched to the object under most of it)
 //!     plan grasps on each (ranker girth | paper | random | highest)
 //!     take the best grasp in the bin, across objects
 //!     hold test (sim::replay) with the other objects dynamic
@@ -99,7 +100,8 @@ pub enum ClearSegmenter {
     /// The rendered instance mask of every visible object (default).
     #[default]
     Labels,
-    /// The RGB-D segmenter's whole-bin mode, with no prompts (not built yet: refused).
+    /// The RGB-D segmenter's whole-bin mode (`segment::RgbdSegmenter::segment_all`), with no
+    /// prompts; each segment grasped as the object that holds most of its pixels.
     Rgbd,
 }
 
@@ -339,14 +341,6 @@ pub fn clear(
     if opts.ranker == EvalRanker::Exhaustive {
         return Err(ClearError::BadOption(
             "--ranker exhaustive is not a planner; clear takes girth, paper, random or highest"
-                .into(),
-        ));
-    }
-    if opts.segmenter == ClearSegmenter::Rgbd {
-        return Err(ClearError::BadOption(
-            "--segmenter rgbd needs the RGB-D segmenter's whole-bin mode (every object of the \
-             frame with no prompts), which girth does not have yet; use --segmenter labels (the \
-             rendered instance masks)"
                 .into(),
         ));
     }

@@ -12,7 +12,8 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use super::{
-    Attempt, AttemptHold, ClearError, ClearOptions, MAX_CONSECUTIVE_FAILURES, RoundResult, Stop,
+    Attempt, AttemptHold, ClearError, ClearOptions, ClearSegmenter, MAX_CONSECUTIVE_FAILURES,
+    RoundResult, Stop,
 };
 use crate::camera::Camera;
 use crate::container::container_from_truth;
@@ -36,7 +37,8 @@ use crate::scene::generate::{
 use crate::scene::objects::ObjectModel;
 use crate::scene::render::RayGrid;
 use crate::scene::settle::resettle;
-use crate::segment::RegionSegmenter;
+use crate::segment::rgbd::RgbdOptions;
+use crate::segment::{RegionSegmenter, RgbdFrame, RgbdSegmenter};
 use crate::sim::{Environment, GraspPose, HoldParams, Object, replay};
 
 /// Candidates kept per object for `random` and `highest`, which choose among all of them.
@@ -109,6 +111,28 @@ fn sim_object(o: &ObjectModel, pose_cam: Isometry3<f64>, name: &str) -> Result<O
     Object::new(parts, pose_cam, o.mass_kg, o.com_local, name).map_err(|e| e.to_string())
 }
 
+/// The kept object (index) a segmented mask lies on: the one whose rendered instance holds
+/// most of its pixels, if that is at least half of them (`None`: mostly the box, the table or
+/// several objects, nothing a hold test can lift).
+fn on_object(
+    mask: &Mask,
+    instances: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>,
+) -> Option<usize> {
+    let mut count: std::collections::BTreeMap<u16, usize> = std::collections::BTreeMap::new();
+    let mut total = 0;
+    for (m, id) in mask.pixels().zip(instances.pixels()) {
+        if m.0[0] > 0 {
+            total += 1;
+            *count.entry(id.0[0]).or_default() += 1;
+        }
+    }
+    let (&id, &n) = count
+        .iter()
+        .filter(|(id, _)| **id > 0)
+        .max_by_key(|(id, n)| (**n, std::cmp::Reverse(**id)))?;
+    (2 * n >= total).then(|| usize::from(id - 1))
+}
+
 impl Ctx<'_> {
     /// Round `r` (0-based) of the run.
     pub fn round(&self, r: usize) -> Result<RoundResult, ClearError> {
@@ -153,6 +177,35 @@ impl Ctx<'_> {
                 &ts,
                 seed ^ (a as u64 + 1),
             );
+            // Segment every visible object, each mask with the kept object it lies on.
+            let masks: Vec<(usize, Mask)> = match self.opts.segmenter {
+                ClearSegmenter::Labels => (0..setup.settled.kept.len())
+                    .map(|k| (k, instance_mask(&fo.instances, (k + 1) as u16)))
+                    .filter(|(_, m)| m.pixels().any(|p| p.0[0] > 0))
+                    .collect(),
+                ClearSegmenter::Rgbd => {
+                    let view = RgbdFrame {
+                        rgb: Some(&fo.rgb),
+                        depth: &fo.registered_depth,
+                        camera: &self.view.camera,
+                    };
+                    let bin = RgbdSegmenter::new(RgbdOptions::default())
+                        .segment_all(&view)
+                        .map_err(|e| ClearError::Sim {
+                            round: r + 1,
+                            seed,
+                            attempt: a + 1,
+                            why: format!("segmenting the bin: {e}"),
+                        })?;
+                    bin.objects
+                        .iter()
+                        .filter_map(|o| {
+                            let m = bin.mask(o.id);
+                            on_object(&m, &fo.instances).map(|k| (k, m))
+                        })
+                        .collect()
+                }
+            };
             let truth = fo.truth;
             let input = FrameInput {
                 rgb: Some(fo.rgb),
@@ -161,11 +214,6 @@ impl Ctx<'_> {
                 labels: Vec::new(),
                 container: container_from_truth(&truth),
             };
-            // Segment: every object's rendered instance mask (the visible ones).
-            let masks: Vec<(usize, Mask)> = (0..setup.settled.kept.len())
-                .map(|k| (k, instance_mask(&fo.instances, (k + 1) as u16)))
-                .filter(|(_, m)| m.pixels().any(|p| p.0[0] > 0))
-                .collect();
             let planned: Vec<Planned> = masks
                 .par_iter()
                 .filter_map(|(k, m)| self.plan(&input, m, *k))

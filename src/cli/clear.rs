@@ -63,7 +63,7 @@ enum RankerArg {
 enum SegmenterArg {
     /// The rendered instance mask of every visible object.
     Labels,
-    /// The RGB-D segmenter's whole-bin mode (not built yet: refused with an error).
+    /// The RGB-D segmenter's whole-bin mode, with no prompts.
     Rgbd,
 }
 
