@@ -25,8 +25,9 @@
 //! own BVH, built the first time a swept volume reaches it (see [`Scene`]). Limits: the mesh is a
 //! surface, so a shape wholly behind it (below the table, inside a neighbour's shadow) without
 //! crossing it is not caught; the straight approach from outside always crosses it first. The
-//! target itself is not an obstacle (its far side is unseen), so a palm that would hit the
-//! object's top is not rejected here.
+//! target's own visible surface is a second layer ([`SceneOptions::target_obstacle`]); its far
+//! side is unseen. Before any of these parry queries, [`super::field`] rejects the poses whose
+//! open hand lies deep behind the observed surface.
 
 use std::sync::OnceLock;
 
