@@ -5,6 +5,8 @@
 
 mod grasp_common;
 
+mod clear_cli;
+mod clear_settle;
 mod eval_cli;
 mod grasp_families;
 mod grasp_outputs;
@@ -33,5 +35,6 @@ mod scene_render;
 mod scene_sample;
 mod scene_settle;
 mod scene_truth;
+mod segment_rgbd;
 mod segment_sam;
 mod sim_hold;
