@@ -116,7 +116,7 @@ fn mask_target_grasps_the_cylinder_across_its_middle() {
     );
 }
 
-/// A prompt on the object segments it with the region segmenter and gives the same grasp.
+/// A prompt on the object segments it with the rgbd segmenter and gives the same grasp.
 #[test]
 fn prompt_target_finds_the_same_object() {
     let dir = tempfile::tempdir().unwrap();
@@ -129,7 +129,7 @@ fn prompt_target_finds_the_same_object() {
         "-".into(),
     ]);
     let j = json_of(&girth().args(&args).output().unwrap());
-    assert_eq!(j["object"]["source"], "region");
+    assert_eq!(j["object"]["source"], "rgbd");
     let w = j["grasps"][0]["width_m"].as_f64().unwrap();
     assert!((w - 0.060).abs() < 0.0015, "width {w}");
     // The mask is the cylinder's silhouette: 120 mm × 60 mm at 0.67 m with f = 900 px is about

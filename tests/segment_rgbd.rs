@@ -207,3 +207,91 @@ fn rgbd_one_click_per_object_on_generated_bins() {
             .collect::<Vec<_>>()
     );
 }
+
+#[test]
+fn rgbd_cli_segment_all_and_grasp_all() {
+    let f = &frame_list(&bins().1).unwrap()[0];
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("inst.png");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_girth"))
+        .args(["segment", "--all", "--json", "-", "--scene"])
+        .arg(&f.dir)
+        .args(["--frame", &f.timestamp, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let objects = j["objects"].as_array().unwrap();
+    assert!(!objects.is_empty());
+    let map = image::open(&out).unwrap().into_luma16();
+    for o in objects {
+        let id = o["id"].as_u64().unwrap() as u16;
+        let area = map.pixels().filter(|p| p.0[0] == id).count();
+        assert_eq!(area as u64, o["area_px"].as_u64().unwrap());
+        let d = &o["deepest_px"];
+        let (x, y) = (d[0].as_u64().unwrap() as u32, d[1].as_u64().unwrap() as u32);
+        assert_eq!(map.get_pixel(x, y).0[0], id);
+    }
+    // Whole-bin grasping: objects by their best grasp's score, each with its instance id.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_girth"))
+        .args([
+            "grasp",
+            "--all",
+            "--json",
+            "-",
+            "--gripper",
+            "grippers/franka_hand.urdf",
+        ])
+        .arg("--scene")
+        .arg(&f.dir)
+        .args(["--frame", &f.timestamp])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(matches!(run.status.code(), Some(0 | 1)), "{err}");
+    let j: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let best: Vec<f64> = j["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["grasps"][0]["score"].as_f64().unwrap())
+        .collect();
+    assert!(best.windows(2).all(|w| w[0] >= w[1]), "{best:?}");
+    let ids = objects.len() as u64;
+    for o in j["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(j["skipped"].as_array().unwrap())
+    {
+        assert!(
+            (1..=ids).contains(&o["instance_id"].as_u64().unwrap()),
+            "{o}"
+        );
+    }
+    // --all with a one-object flag is refused.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_girth"))
+        .args([
+            "grasp",
+            "--all",
+            "--explain",
+            "1",
+            "--gripper",
+            "grippers/franka_hand.urdf",
+        ])
+        .arg("--scene")
+        .arg(&f.dir)
+        .args(["--frame", &f.timestamp])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains("for one object"), "{err}");
+}

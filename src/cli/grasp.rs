@@ -379,6 +379,11 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         RankerArg::Paper => Ranker::Paper,
     };
     if a.all {
+        if a.sim.validate || a.explain.is_some() || a.ply.is_some() {
+            bail!(
+                "--all plans every object of the bin: --validate, --explain and --ply are for one object"
+            );
+        }
         let out = super::segment::GraspAllOutputs {
             json: a.json.as_deref(),
             overlay: a.overlay.as_deref(),
