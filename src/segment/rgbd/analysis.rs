@@ -4,6 +4,7 @@
 use std::collections::VecDeque;
 
 use nalgebra::{Point2, Point3};
+use rayon::prelude::*;
 
 use super::RgbdOptions;
 use crate::camera::Camera;
@@ -174,58 +175,68 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     }
     let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
     let mut smooth = vec![[f32::NAN; 3]; n];
-    for y in 0..h {
-        let (y0, y1) = (y.saturating_sub(hw), (y + hw + 1).min(h));
-        for x in 0..w {
-            if z[y * w + x] == 0.0 {
-                continue;
+    // Rows are independent: one rayon task per row (the same values as a serial loop).
+    smooth
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let (y0, y1) = (y.saturating_sub(hw), (y + hw + 1).min(h));
+            for x in 0..w {
+                if z[y * w + x] == 0.0 {
+                    continue;
+                }
+                let (x0, x1) = (x.saturating_sub(hw), (x + hw + 1).min(w));
+                let (a, b, c, d) = (
+                    integ[y1 * iw + x1],
+                    integ[y0 * iw + x1],
+                    integ[y1 * iw + x0],
+                    integ[y0 * iw + x0],
+                );
+                let cnt = a[3] - b[3] - c[3] + d[3];
+                if cnt < min_count {
+                    continue;
+                }
+                let mut s = [0f32; 3];
+                for i in 0..3 {
+                    s[i] = ((a[i] - b[i] - c[i] + d[i]) / cnt) as f32;
+                }
+                row[x] = s;
             }
-            let (x0, x1) = (x.saturating_sub(hw), (x + hw + 1).min(w));
-            let (a, b, c, d) = (
-                integ[y1 * iw + x1],
-                integ[y0 * iw + x1],
-                integ[y1 * iw + x0],
-                integ[y0 * iw + x0],
-            );
-            let cnt = a[3] - b[3] - c[3] + d[3];
-            if cnt < min_count {
-                continue;
-            }
-            let mut s = [0f32; 3];
-            for i in 0..3 {
-                s[i] = ((a[i] - b[i] - c[i] + d[i]) / cnt) as f32;
-            }
-            smooth[y * w + x] = s;
-        }
-    }
+        });
     lap("smooth");
     // Normals from central differences of the smoothed points, towards the camera.
     let r = o.normal_px as usize;
     let mut normal = vec![[0f32; 3]; n];
     let ok = |p: [f32; 3]| !p[0].is_nan();
-    for y in r..h.saturating_sub(r) {
-        for x in r..w.saturating_sub(r) {
-            let k = y * w + x;
-            let (l, rt, up, dn) = (
-                smooth[k - r],
-                smooth[k + r],
-                smooth[k - r * w],
-                smooth[k + r * w],
-            );
-            if !(ok(smooth[k]) && ok(l) && ok(rt) && ok(up) && ok(dn)) {
-                continue;
+    normal
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            if y < r || y + r >= h {
+                return;
             }
-            let mut nv = cross(sub(rt, l), sub(dn, up));
-            let len = norm(nv);
-            if len.is_nan() || len <= 0.0 {
-                continue;
+            for (x, out) in row.iter_mut().enumerate().take(w.saturating_sub(r)).skip(r) {
+                let k = y * w + x;
+                let (l, rt, up, dn) = (
+                    smooth[k - r],
+                    smooth[k + r],
+                    smooth[k - r * w],
+                    smooth[k + r * w],
+                );
+                if !(ok(smooth[k]) && ok(l) && ok(rt) && ok(up) && ok(dn)) {
+                    continue;
+                }
+                let mut nv = cross(sub(rt, l), sub(dn, up));
+                let len = norm(nv);
+                if len.is_nan() || len <= 0.0 {
+                    continue;
+                }
+                if dot(nv, smooth[k]) > 0.0 {
+                    nv = [-nv[0], -nv[1], -nv[2]];
+                }
+                *out = [nv[0] / len, nv[1] / len, nv[2] / len];
             }
-            if dot(nv, smooth[k]) > 0.0 {
-                nv = [-nv[0], -nv[1], -nv[2]];
-            }
-            normal[k] = [nv[0] / len, nv[1] / len, nv[2] / len];
-        }
-    }
+        });
     let has_n = |k: usize| normal[k][2] != 0.0 || normal[k][0] != 0.0 || normal[k][1] != 0.0;
     // Barriers: missing depth, jumps between 4-neighbours, steep spans and concave creases.
     let mut barrier = vec![Barrier::None; n];
