@@ -12,7 +12,7 @@ use girth::gripper::package::search_path;
 use girth::gripper::{Gripper, UrdfOptions};
 use girth::sim::HoldParams;
 
-use super::common::{check_output_dir, json_text, write_all_atomic};
+use super::common::{MergeArgs, check_output_dir, json_text, write_all_atomic};
 
 /// `girth clear --out DIR --rounds N --seed S --gripper URDF [...]`, or `girth clear merge
 /// SHARD.json... --json OUT`.
@@ -30,19 +30,6 @@ enum ClearCommand {
     /// Combine the JSON of `--shard i/n` runs into the JSON one unsharded run writes (timings
     /// aside). Refuses shards of different configs, overlapping or missing slices.
     Merge(MergeArgs),
-}
-
-#[derive(Debug, Args)]
-struct MergeArgs {
-    /// The shards' JSON files (every slice 0/n … n−1/n once).
-    #[arg(value_name = "SHARD.json", required = true, num_args = 1..)]
-    shards: Vec<PathBuf>,
-    /// Write the merged JSON to this file, or to stdout with `-`.
-    #[arg(long, value_name = "OUT|-", required = true)]
-    json: String,
-    /// Write the summary as markdown tables, or to stdout with `-`.
-    #[arg(long, value_name = "OUT|-")]
-    markdown: Option<String>,
 }
 
 /// The ranking that picks the grasp in the bin.

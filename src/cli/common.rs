@@ -148,3 +148,17 @@ pub fn with_depth_range(depth: DepthMap, range: DepthRange, what: &str) -> Depth
     }
     d
 }
+
+/// The arguments of `girth eval merge` and `girth clear merge`: shards in, one document out.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The shards' JSON files (every slice 0/n … n−1/n once).
+    #[arg(value_name = "SHARD.json", required = true, num_args = 1..)]
+    pub shards: Vec<PathBuf>,
+    /// Write the merged JSON to this file, or to stdout with `-`.
+    #[arg(long, value_name = "OUT|-", required = true)]
+    pub json: String,
+    /// Write the summary as markdown tables, or to stdout with `-`.
+    #[arg(long, value_name = "OUT|-")]
+    pub markdown: Option<String>,
+}

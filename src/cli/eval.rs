@@ -15,7 +15,7 @@ use girth::gripper::{Gripper, UrdfOptions};
 use girth::io::clubs::CalibrationSource;
 use girth::sim::{Clutter, HoldParams};
 
-use super::common::{check_output_dir, json_text, write_all_atomic};
+use super::common::{MergeArgs, check_output_dir, json_text, write_all_atomic};
 
 /// `girth eval DATASET --gripper URDF [...]`, or `girth eval merge SHARD.json... --json OUT`.
 #[derive(Debug, Args)]
@@ -32,19 +32,6 @@ enum EvalCommand {
     /// Combine the JSON of `--shard i/n` runs into the JSON one unsharded run writes (timings
     /// aside). Refuses shards of different configs, overlapping or missing slices.
     Merge(MergeArgs),
-}
-
-#[derive(Debug, Args)]
-struct MergeArgs {
-    /// The shards' JSON files (every slice 0/n … n−1/n once).
-    #[arg(value_name = "SHARD.json", required = true, num_args = 1..)]
-    shards: Vec<PathBuf>,
-    /// Write the merged JSON to this file, or to stdout with `-`.
-    #[arg(long, value_name = "OUT|-", required = true)]
-    json: String,
-    /// Write the summary as a markdown table (with a per-kind breakdown), or to stdout with `-`.
-    #[arg(long, value_name = "OUT|-")]
-    markdown: Option<String>,
 }
 
 /// The ranking evaluated.
