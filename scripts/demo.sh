@@ -5,6 +5,8 @@
 # Outputs go to out/ (JSON, PNG overlays, PLY, out/sim/grasp_<rank>.png).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/devnull.sh
+empty_dev_null
 cargo build --release
 mkdir -p out
 bin="${CARGO_TARGET_DIR:-target}/release/girth"   # where cargo build put it

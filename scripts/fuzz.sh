@@ -5,12 +5,14 @@
 # bound. Usage: scripts/fuzz.sh [N]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/devnull.sh
 N="${1:-10000}"
 FULL=$(( N / 100 > 1 ? N / 100 : 1 ))
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 start=$(date +%s)
 status=0
+empty_dev_null
 ROBUST_CASES="$N" ROBUST_FULL_CASES="$FULL" ROBUST_LOG=1 \
     cargo test --release --test main robust_fuzz -- --nocapture --test-threads 2 \
     >"$log" 2>&1 || status=$?
