@@ -11,6 +11,7 @@
 //! `collide` knows the hand, the scene and sweeps, never grasps: the search over approaches for a
 //! grasp candidate is [`crate::grasp::approach`].
 
+pub mod exact;
 pub mod field;
 pub mod scene;
 pub mod sweep;

@@ -309,7 +309,7 @@ fn touches(
             let hp = h * sp;
             obstacles
                 .iter()
-                .any(|(op, o)| crate::sim::exact::intersects(s, &hp, o, op))
+                .any(|(op, o)| crate::collide::exact::intersects(s, &hp, o, op))
         })
     })
 }

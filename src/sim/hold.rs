@@ -10,13 +10,13 @@ use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::environment::{Environment, Obstacle};
-use super::exact;
 use super::hand::{BodyShape, HandModel};
 use super::object::Object;
 use super::params::{
     Clutter, DEFAULT_FINGER_SPEED_M_S, DEFAULT_GRIP_FORCE_N, DEFAULT_HAND_MASS_KG, HoldParams,
 };
 use super::{Gripper, SimError};
+use crate::collide::exact;
 use crate::math::{pose_from_glam, pose_to_glam, to_glam};
 
 /// A grasp as the simulation takes it: where the hand is and how far it is opened.

@@ -79,7 +79,6 @@
 //! bodies), `hold` (the trial), [`support`] (gravity from a depth map).
 
 pub mod environment;
-pub mod exact;
 mod hand;
 mod hold;
 pub mod object;

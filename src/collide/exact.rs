@@ -1,4 +1,5 @@
-//! Exact intersection tests in f64 for the hold test's pre-check (and the exhaustive search's).
+//! Exact intersection tests in f64: the hold test's pre-check, the exhaustive search, and any
+//! collision query that must not report a touch that is not there.
 //!
 //! Why not parry's `intersection_test`: in parry3d 0.31.1 its GJK (f32, `max_dist` 0,
 //! `exact_dist` false) reports "intersecting" for a box and a convex polyhedron that are
