@@ -3,7 +3,10 @@
      stroke 80 mm (0-40 mm per finger), continuous grasping force 70 N, mass 0.73 kg; the flange-to-
      finger-joint offset 58.4 mm and the standard fingertip (17.5 x 17.5 mm pad at the tip of a
      53.8 mm finger, TCP 103.4 mm from the flange) as in franka_description.
-     Collision geometry: boxes. Frame: the hand flange, +z toward the fingers, fingers close along y. -->
+     Collision geometry: the hand body and the finger bodies are convex polytopes fitted to the upstream
+     franka_description collision meshes (meshes/fit_franka_hand.py; each holds the upstream mesh's
+     convex hull, and is at most 3.8 mm / 1.4 mm bigger anywhere), the pads 17.5 mm boxes.
+     Frame: the hand flange, +z toward the fingers, fingers close along y. -->
 <robot name="franka_hand">
   <link name="hand">
     <inertial>
@@ -12,9 +15,10 @@
       <inertia ixx="0.0023" ixy="0" ixz="0" iyy="0.0005" iyz="0" izz="0.0024"/>
     </inertial>
     <collision>
-      <!-- the hand body: 63 x 204 mm, 58.4 mm from flange to the finger guides -->
-      <origin xyz="0 0 0.0292" rpy="0 0 0"/>
-      <geometry><box size="0.063 0.204 0.0584"/></geometry>
+      <!-- the hand body: 63 x 208 mm at the flange, tapering to 35 mm across at its face 66 mm
+           beyond the flange (the fingers slide out of it from 58.4 mm) -->
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/franka_hand_body.stl"/></geometry>
     </collision>
   </link>
   <link name="left_finger">
@@ -24,9 +28,10 @@
       <inertia ixx="1.2e-5" ixy="0" ixz="0" iyy="1.0e-5" iyz="0" izz="4.5e-6"/>
     </inertial>
     <collision>
-      <!-- finger body, its inner side 2 mm behind the pad -->
-      <origin xyz="0 0.0142 0.01815" rpy="0 0 0"/>
-      <geometry><box size="0.0208 0.0244 0.0363"/></geometry>
+      <!-- finger body, 21 x 26.4 mm at its base tapering to the tip; its inner side 0.6 mm
+           behind the pad -->
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/franka_finger_body.stl"/></geometry>
     </collision>
     <collision>
       <!-- fingertip: 17.5 mm wide pad from z = 36.3 to 53.8 mm, its inner face on the joint axis -->
@@ -41,8 +46,9 @@
       <inertia ixx="1.2e-5" ixy="0" ixz="0" iyy="1.0e-5" iyz="0" izz="4.5e-6"/>
     </inertial>
     <collision>
-      <origin xyz="0 -0.0142 0.01815" rpy="0 0 0"/>
-      <geometry><box size="0.0208 0.0244 0.0363"/></geometry>
+      <!-- the left finger's body turned half a turn about z, as upstream -->
+      <origin xyz="0 0 0" rpy="0 0 3.14159265359"/>
+      <geometry><mesh filename="meshes/franka_finger_body.stl"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 -0.006 0.04505" rpy="0 0 0"/>

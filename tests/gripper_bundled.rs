@@ -158,9 +158,11 @@ fn mimic_fingers_of_the_franka_hand_sit_at_half_the_opening() {
     }
     // TCP 103.45 mm from the flange (58.4 mm to the finger joint + the pad's centre 45.05 mm up).
     close(g.tcp_in_hand_link.translation.z, 0.10345, 1e-9, "TCP");
-    // Finger from the palm face (z = 58.4 mm) to the tip (112.2 mm); the palm face comes from an
-    // f32 ray cast (parry), good to ~1e-8 m at this range.
-    close(g.finger_length_m, 0.0538, 1e-6, "finger length");
+    // Finger from the palm face to the tip: the upstream hand mesh's face is 65.96 mm from the
+    // flange and its finger mesh's tip 54.02 mm beyond the finger joint (58.4 mm); the fitted
+    // polytopes' planes put them at 65.97 and 58.4 + 54.02 = 112.42 mm (offsets rounded up to
+    // 0.01 mm). The palm face comes from an f32 ray cast (parry), good to ~1e-8 m at this range.
+    close(g.finger_length_m, 0.11242 - 0.06597, 1e-6, "finger length");
     // Closed: the pads' faces meet; all shapes in the hand frame.
     assert_eq!(g.shapes_at(0.05).len(), 5);
 }

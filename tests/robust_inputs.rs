@@ -337,6 +337,11 @@ fn robust_inputs_no_grasp_says_why() {
     .replace(r#"upper="0.04""#, r#"upper="0.01""#);
     let g = dir.path().join("small.urdf");
     std::fs::write(&g, urdf).unwrap();
+    std::os::unix::fs::symlink(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("grippers/meshes"),
+        dir.path().join("meshes"),
+    )
+    .unwrap();
     let f = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
     let o = girth(&[
         "grasp",

@@ -41,11 +41,17 @@ fn error_of(dir: &Path, name: &str, text: &str) -> String {
 
 const JOINT2: &str = r#"<joint name="finger_joint2""#;
 const ORIGIN1: &str = "<origin xyz=\"0 0 0.0584\" rpy=\"0 0 0\"/>\n    <axis xyz=\"0 1 0\"/>";
-const HAND_BOX: &str = r#"<geometry><box size="0.063 0.204 0.0584"/></geometry>"#;
+const HAND_BOX: &str = r#"<geometry><mesh filename="meshes/franka_hand_body.stl"/></geometry>"#;
 
 #[test]
 fn robust_urdf_errors_name_the_real_cause() {
     let dir = tempfile::tempdir().unwrap();
+    // The bundled meshes/, so the hand's own meshes resolve beside the mutated copies.
+    std::os::unix::fs::symlink(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("grippers/meshes"),
+        dir.path().join("meshes"),
+    )
+    .unwrap();
     let b = franka();
     assert!(b.contains(JOINT2) && b.contains(ORIGIN1) && b.contains(HAND_BOX));
     let end = "</robot>";
@@ -100,8 +106,8 @@ fn robust_urdf_errors_name_the_real_cause() {
         ),
         (
             "bad_float",
-            b.replace(r#"size="0.063 0.204 0.0584""#, r#"size="0.063 0.2x04 0.0584""#),
-            &["line 17", "<box> size=\"0.063 0.2x04 0.0584\""],
+            b.replacen(r#"size="0.0175 0.012 0.0175""#, r#"size="0.0175 0.0x12 0.0175""#, 1),
+            &["line 39", "<box> size=\"0.0175 0.0x12 0.0175\""],
         ),
         (
             "bad_limit",
