@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::RgbdOptions;
 use crate::camera::Camera;
 use crate::io::DepthMap;
-use crate::plane::{Plane, RansacOptions, ransac};
+use crate::plane::{Plane, PlaneFit};
 
 /// Label of a pixel that belongs to nothing (missing depth far from any surface).
 pub const NONE: u32 = 0;
@@ -67,12 +67,13 @@ pub struct Analysis {
     pub planes: Vec<PlaneInfo>,
 }
 
-/// Normalised ray coordinates `(x/z, y/z)` of every pixel, interpolated bilinearly from the
-/// camera's exact undistortion on a grid every `STEP` px (the distortion is smooth: the error is
-/// far below a pixel's footprint).
-fn rays(camera: &Camera, w: usize, h: usize) -> Vec<[f32; 2]> {
-    const STEP: usize = 8;
-    let (gw, gh) = (w.div_ceil(STEP) + 1, h.div_ceil(STEP) + 1);
+/// The camera's normalised ray coordinates `(x/z, y/z)` on a grid every `RAY_STEP` px, from its
+/// exact undistortion (the distortion is smooth: interpolating it bilinearly errs far below a
+/// pixel's footprint).
+const RAY_STEP: usize = 8;
+
+fn ray_grid(camera: &Camera, w: usize, h: usize) -> (Vec<[f32; 2]>, usize) {
+    let (gw, gh) = (w.div_ceil(RAY_STEP) + 1, h.div_ceil(RAY_STEP) + 1);
     let pinhole = |x: f64, y: f64| {
         [
             ((x - camera.cx) / camera.fx) as f32,
@@ -82,29 +83,13 @@ fn rays(camera: &Camera, w: usize, h: usize) -> Vec<[f32; 2]> {
     let mut grid = vec![[0f32; 2]; gw * gh];
     for gy in 0..gh {
         for gx in 0..gw {
-            let (x, y) = ((gx * STEP) as f64, (gy * STEP) as f64);
+            let (x, y) = ((gx * RAY_STEP) as f64, (gy * RAY_STEP) as f64);
             grid[gy * gw + gx] = camera
                 .pixel_to_normalized(Point2::new(x, y))
                 .map_or_else(|| pinhole(x, y), |(a, b)| [a as f32, b as f32]);
         }
     }
-    let mut out = vec![[0f32; 2]; w * h];
-    for y in 0..h {
-        let (gy, fy) = (y / STEP, (y % STEP) as f32 / STEP as f32);
-        for x in 0..w {
-            let (gx, fx) = (x / STEP, (x % STEP) as f32 / STEP as f32);
-            let g = |i: usize, j: usize| grid[(gy + j) * gw + gx + i];
-            let (a, b, c, d) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
-            let mut r = [0f32; 2];
-            for k in 0..2 {
-                let top = a[k] + (b[k] - a[k]) * fx;
-                let bot = c[k] + (d[k] - c[k]) * fx;
-                r[k] = top + (bot - top) * fy;
-            }
-            out[y * w + x] = r;
-        }
-    }
-    out
+    (grid, gw)
 }
 
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -127,6 +112,19 @@ fn norm(a: [f32; 3]) -> f32 {
     dot(a, a).sqrt()
 }
 
+/// CPU time of every thread of this process so far, ms (Linux's per-thread schedstat; 0
+/// elsewhere): the stage timings of `GIRTH_RGBD_DEBUG` on a machine shared with other work.
+fn cpu_ms() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return 0.0;
+    };
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        / 1e6
+}
+
 /// Analyses a frame (see the module docs and [`super::RgbdSegmenter`]).
 pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     let (w, h) = depth.dimensions();
@@ -134,75 +132,133 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     let n = w * h;
     let t0 = std::time::Instant::now();
     let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
+    let cpu0 = if dbg { cpu_ms() } else { 0.0 };
     let lap = |what: &str| {
         if dbg {
-            eprintln!("rgbd {what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+            eprintln!(
+                "rgbd {what}: {:.1} ms wall, {:.1} ms cpu (all threads)",
+                t0.elapsed().as_secs_f64() * 1e3,
+                cpu_ms() - cpu0
+            );
         }
     };
-    let ray = rays(camera, w, h);
-    lap("rays");
+    // Back-projection, one rayon task per row: depth outside the map's range is missing.
+    let (grid, gw) = ray_grid(camera, w, h);
+    let range = depth.range();
+    let data = depth.as_slice();
     let mut z = vec![0f32; n];
     let mut pts = vec![[0f32; 3]; n];
-    for y in 0..h {
-        for x in 0..w {
-            let k = y * w + x;
-            if let Some(d) = depth.get(x as i64, y as i64) {
-                z[k] = d;
-                pts[k] = [ray[k][0] * d, ray[k][1] * d, d];
-            }
-        }
-    }
-    // Box-filtered points (integral images over the valid pixels).
-    let hw = o.smooth_px as usize;
-    let (iw, ih) = (w + 1, h + 1);
-    let mut integ = vec![[0f64; 4]; iw * ih];
-    for y in 0..h {
-        let mut row = [0f64; 4];
-        for x in 0..w {
-            let k = y * w + x;
-            if z[k] > 0.0 {
-                for c in 0..3 {
-                    row[c] += f64::from(pts[k][c]);
-                }
-                row[3] += 1.0;
-            }
-            let above = integ[y * iw + x + 1];
-            let cell = &mut integ[(y + 1) * iw + x + 1];
-            for c in 0..4 {
-                cell[c] = above[c] + row[c];
-            }
-        }
-    }
-    let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
-    let mut smooth = vec![[f32::NAN; 3]; n];
-    // Rows are independent: one rayon task per row (the same values as a serial loop).
-    smooth
-        .par_chunks_mut(w.max(1))
+    z.par_chunks_mut(w.max(1))
+        .zip(pts.par_chunks_mut(w.max(1)))
         .enumerate()
-        .for_each(|(y, row)| {
-            let (y0, y1) = (y.saturating_sub(hw), (y + hw + 1).min(h));
+        .for_each(|(y, (zr, pr))| {
+            let (gy, fy) = (y / RAY_STEP, (y % RAY_STEP) as f32 / RAY_STEP as f32);
             for x in 0..w {
-                if z[y * w + x] == 0.0 {
+                let d = data[y * w + x];
+                if !range.contains(d) {
                     continue;
                 }
-                let (x0, x1) = (x.saturating_sub(hw), (x + hw + 1).min(w));
-                let (a, b, c, d) = (
-                    integ[y1 * iw + x1],
-                    integ[y0 * iw + x1],
-                    integ[y1 * iw + x0],
-                    integ[y0 * iw + x0],
-                );
-                let cnt = a[3] - b[3] - c[3] + d[3];
-                if cnt < min_count {
-                    continue;
+                let (gx, fx) = (x / RAY_STEP, (x % RAY_STEP) as f32 / RAY_STEP as f32);
+                let g = |i: usize, j: usize| grid[(gy + j) * gw + gx + i];
+                let (a, b, c, e) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
+                let mut r = [0f32; 2];
+                for i in 0..2 {
+                    let top = a[i] + (b[i] - a[i]) * fx;
+                    let bot = c[i] + (e[i] - c[i]) * fx;
+                    r[i] = top + (bot - top) * fy;
                 }
-                let mut s = [0f32; 3];
-                for i in 0..3 {
-                    s[i] = ((a[i] - b[i] - c[i] + d[i]) / cnt) as f32;
-                }
-                row[x] = s;
+                zr[x] = d;
+                pr[x] = [r[0] * d, r[1] * d, d];
             }
         });
+    lap("back-projection");
+    // Box-filtered points over the valid pixels, separably: running sums over each row's
+    // window, then over the rows of each column's window (bands of rows, one rayon task each,
+    // the running sums in f64).
+    let hw = o.smooth_px as usize;
+    let mut hsum = vec![[0f32; 4]; n];
+    hsum.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let col = |x: usize| {
+                let k = y * w + x;
+                if z[k] > 0.0 {
+                    [
+                        f64::from(pts[k][0]),
+                        f64::from(pts[k][1]),
+                        f64::from(pts[k][2]),
+                        1.0,
+                    ]
+                } else {
+                    [0.0; 4]
+                }
+            };
+            let mut s = [0f64; 4];
+            for x in 0..hw.min(w) {
+                let c = col(x);
+                for i in 0..4 {
+                    s[i] += c[i];
+                }
+            }
+            for (x, out) in row.iter_mut().enumerate() {
+                if x + hw < w {
+                    let c = col(x + hw);
+                    for i in 0..4 {
+                        s[i] += c[i];
+                    }
+                }
+                for i in 0..4 {
+                    out[i] = s[i] as f32;
+                }
+                if x >= hw {
+                    let c = col(x - hw);
+                    for i in 0..4 {
+                        s[i] -= c[i];
+                    }
+                }
+            }
+        });
+    let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
+    let mut smooth = vec![[f32::NAN; 3]; n];
+    const BAND: usize = 24;
+    smooth
+        .par_chunks_mut((w * BAND).max(1))
+        .enumerate()
+        .for_each(|(b, band)| {
+            let y0 = b * BAND;
+            let mut acc = vec![[0f64; 4]; w];
+            let add = |acc: &mut [[f64; 4]], yy: usize, sign: f64| {
+                for (a, s) in acc.iter_mut().zip(&hsum[yy * w..(yy + 1) * w]) {
+                    for i in 0..4 {
+                        a[i] += sign * f64::from(s[i]);
+                    }
+                }
+            };
+            for yy in y0.saturating_sub(hw)..(y0 + hw).min(h) {
+                add(&mut acc, yy, 1.0);
+            }
+            for (dy, row) in band.chunks_mut(w).enumerate() {
+                let y = y0 + dy;
+                if y + hw < h {
+                    add(&mut acc, y + hw, 1.0);
+                }
+                for (x, out) in row.iter_mut().enumerate() {
+                    let a = acc[x];
+                    if z[y * w + x] == 0.0 || a[3] < min_count {
+                        continue;
+                    }
+                    *out = [
+                        (a[0] / a[3]) as f32,
+                        (a[1] / a[3]) as f32,
+                        (a[2] / a[3]) as f32,
+                    ];
+                }
+                if y >= hw {
+                    add(&mut acc, y - hw, -1.0);
+                }
+            }
+        });
+    drop(hsum);
     lap("smooth");
     // Normals from central differences of the smoothed points, towards the camera.
     let r = o.normal_px as usize;
@@ -237,58 +293,56 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
                 *out = [nv[0] / len, nv[1] / len, nv[2] / len];
             }
         });
+    lap("normals");
     let has_n = |k: usize| normal[k][2] != 0.0 || normal[k][0] != 0.0 || normal[k][1] != 0.0;
-    // Barriers: missing depth, jumps between 4-neighbours, steep spans and concave creases.
-    let mut barrier = vec![Barrier::None; n];
-    for k in 0..n {
-        if z[k] == 0.0 {
-            barrier[k] = Barrier::Missing;
-        }
-    }
+    // Barriers, one rayon task per row: missing depth, jumps between 4-neighbours (both pixels
+    // of a jump), steep spans and concave creases.
     let jump =
         |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
-    for y in 0..h {
-        for x in 0..w {
-            let k = y * w + x;
-            if z[k] == 0.0 {
-                continue;
-            }
-            if x + 1 < w && z[k + 1] > 0.0 && jump(z[k], z[k + 1]) {
-                barrier[k] = Barrier::Jump;
-                barrier[k + 1] = Barrier::Jump;
-            }
-            if y + 1 < h && z[k + w] > 0.0 && jump(z[k], z[k + w]) {
-                barrier[k] = Barrier::Jump;
-                barrier[k + w] = Barrier::Jump;
-            }
-        }
-    }
     let fpx = camera.fx.max(camera.fy) as f32;
     let tau = o.crease_concavity as f32;
-    for y in r..h.saturating_sub(r) {
-        for x in r..w.saturating_sub(r) {
-            let k = y * w + x;
-            if barrier[k] != Barrier::None || !has_n(k) {
-                continue;
-            }
-            let footprint = 2.0 * r as f32 * z[k] / fpx;
-            for (a, b) in [(k - r, k + r), (k - r * w, k + r * w)] {
-                if !(has_n(a) && has_n(b)) {
+    let mut barrier = vec![Barrier::None; n];
+    barrier
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, out) in row.iter_mut().enumerate() {
+                let k = y * w + x;
+                let zk = z[k];
+                if zk == 0.0 {
+                    *out = Barrier::Missing;
                     continue;
                 }
-                let d = sub(smooth[b], smooth[a]);
-                let dl = norm(d);
-                if dl > o.steep_ratio as f32 * footprint {
-                    barrier[k] = Barrier::Jump;
-                    break;
+                let j = |q: usize| z[q] > 0.0 && jump(zk, z[q]);
+                if (x > 0 && j(k - 1))
+                    || (x + 1 < w && j(k + 1))
+                    || (y > 0 && j(k - w))
+                    || (y + 1 < h && j(k + w))
+                {
+                    *out = Barrier::Jump;
+                    continue;
                 }
-                if dl > 0.0 && dot(sub(normal[b], normal[a]), d) / dl < -tau {
-                    barrier[k] = Barrier::Crease;
-                    break;
+                if x < r || x + r >= w || y < r || y + r >= h || !has_n(k) {
+                    continue;
+                }
+                let footprint = 2.0 * r as f32 * zk / fpx;
+                for (a, b) in [(k - r, k + r), (k - r * w, k + r * w)] {
+                    if !(has_n(a) && has_n(b)) {
+                        continue;
+                    }
+                    let d = sub(smooth[b], smooth[a]);
+                    let dl = norm(d);
+                    if dl > o.steep_ratio as f32 * footprint {
+                        *out = Barrier::Jump;
+                        break;
+                    }
+                    if dl > 0.0 && dot(sub(normal[b], normal[a]), d) / dl < -tau {
+                        *out = Barrier::Crease;
+                        break;
+                    }
                 }
             }
-        }
-    }
+        });
     lap("barriers");
     // Support planes.
     let planes = support_planes(&z, &pts, &normal, w, h, o, &mut barrier);
@@ -315,6 +369,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             }
         }
     }
+    lap("edges");
     // Cores: surface pixels more than `erode_px` from any barrier (chamfer distance, 3-4
     // weights), so that objects touching over a narrow neck fall apart; the fill gives the
     // eroded rim back to the nearest core.
@@ -369,6 +424,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             core[k] = d[k] > e;
         }
     }
+    lap("cores");
     let mut area = vec![0usize, 0usize];
     let mut next = 2u32;
     let mut stack = Vec::new();
@@ -420,6 +476,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     // Geodesic fill, in two passes: first the eroded rims (surface pixels) go to the nearest
     // core over surface pixels only, so no rim crosses a barrier; then barrier and missing
     // pixels go to the nearest labelled pixel.
+    lap("components");
     let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
     fill(&mut label, w, h, max_fill, |_, q| {
         barrier[q] == Barrier::None
@@ -490,28 +547,21 @@ fn support_planes(
     let mut taken = vec![false; n2];
     let look = (o.outline_look_px / 2).max(2) as i64;
     let step_m = o.outline_step_m as f32;
+    let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
+    let mut tt = [0f64; 5];
+    let mut tick = {
+        let mut t = std::time::Instant::now();
+        move |tt: &mut [f64; 5], i: usize| {
+            tt[i] += t.elapsed().as_secs_f64() * 1e3;
+            t = std::time::Instant::now();
+        }
+    };
     for round in 0..o.max_planes {
+        tick(&mut tt, 4);
         if sample.len() < 3 {
             break;
         }
-        let p3: Vec<Point3<f64>> = sample
-            .iter()
-            .map(|&k| {
-                Point3::new(
-                    f64::from(pts[k][0]),
-                    f64::from(pts[k][1]),
-                    f64::from(pts[k][2]),
-                )
-            })
-            .collect();
-        let Some(fit) = ransac(
-            &p3,
-            &RansacOptions {
-                iterations: o.ransac_iterations,
-                inlier_m: o.plane_tol_m,
-                seed: round as u64,
-            },
-        ) else {
+        let Some(fit) = fast_ransac(pts, &sample, o, round as u64) else {
             break;
         };
         if (fit.inliers.len() as f64) < o.min_plane_share * sample.len() as f64 {
@@ -527,13 +577,15 @@ fn support_planes(
                 && dist(k).abs() <= tol(z[k])
                 && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n)
         };
-        let mut count = 0usize;
-        for k2 in 0..n2 {
-            on_plane[k2] = !taken[k2] && member(full(k2));
-            count += usize::from(on_plane[k2]);
-        }
+        on_plane
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k2, on)| *on = !taken[k2] && member(full(k2)));
+        let mut count = on_plane.iter().filter(|v| **v).count();
         // Scattered pixels near the plane are noise, not a surface on it.
+        tick(&mut tt, 0);
         drop_small(&mut on_plane, w2, h2, o.min_plane_patch_px / 4, &mut count);
+        tick(&mut tt, 1);
         // Its outline: look a few pixels beyond each edge pixel for a surface in front of or
         // behind the plane.
         let (mut behind, mut front) = (0usize, 0usize);
@@ -572,6 +624,7 @@ fn support_planes(
                 }
             }
         }
+        tick(&mut tt, 2);
         let behind_share = if behind + front == 0 {
             0.0
         } else {
@@ -591,22 +644,22 @@ fn support_planes(
                 taken[k2] |= on_plane[k2];
             }
             // Full resolution: the plane's pixels near a kept half-resolution pixel.
-            for y in 0..h {
-                for x in 0..w {
+            let on = &on_plane;
+            barrier.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+                let y2 = y / 2;
+                for (x, b) in row.iter_mut().enumerate() {
                     let k = y * w + x;
-                    if barrier[k] == Barrier::Support || !member(k) {
-                        continue;
-                    }
-                    let (x2, y2) = (x / 2, y / 2);
-                    let near = on_plane[y2 * w2 + x2]
-                        || (x2 + 1 < w2 && on_plane[y2 * w2 + x2 + 1])
-                        || (y2 + 1 < h2 && on_plane[(y2 + 1) * w2 + x2]);
-                    if near {
-                        barrier[k] = Barrier::Support;
+                    let x2 = x / 2;
+                    let near = on[y2 * w2 + x2]
+                        || (x2 + 1 < w2 && on[y2 * w2 + x2 + 1])
+                        || (y2 + 1 < h2 && on[(y2 + 1) * w2 + x2]);
+                    if near && *b != Barrier::Support && member(k) {
+                        *b = Barrier::Support;
                     }
                 }
-            }
+            });
         }
+        tick(&mut tt, 3);
         planes.push(PlaneInfo {
             plane,
             pixels: count * 4,
@@ -624,7 +677,89 @@ fn support_planes(
             .map(|(&k, _)| k)
             .collect();
     }
+    if dbg {
+        eprintln!(
+            "rgbd planes ({}): ransac+members {:.1} ms, patches {:.1}, outline {:.1}, marking {:.1}, rest {:.1}",
+            planes.len(),
+            tt[0],
+            tt[1],
+            tt[2],
+            tt[3],
+            tt[4]
+        );
+    }
     planes
+}
+
+/// RANSAC on the subsample `sample` of `pts`: `ransac_iterations` triples, each scored on at
+/// most `SCORE` of the subsample's points spread evenly over it (a plane holding a few per cent
+/// of the frame still has tens of them, and the best one is refitted on all its inliers), the
+/// winner refitted by least squares on its inliers among the whole subsample.
+fn fast_ransac(pts: &[[f32; 3]], sample: &[usize], o: &RgbdOptions, seed: u64) -> Option<PlaneFit> {
+    use rand::{RngExt, SeedableRng};
+    const SCORE: usize = 2000;
+    let n = sample.len();
+    if n < 3 {
+        return None;
+    }
+    let stride = n.div_ceil(SCORE).max(1);
+    let scored: Vec<[f32; 3]> = sample.iter().step_by(stride).map(|&k| pts[k]).collect();
+    let tol = o.plane_tol_m as f32;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let mut best: Option<(usize, f32, [f32; 3], f32)> = None;
+    for _ in 0..o.ransac_iterations.max(1) {
+        let (a, b, c) = (
+            pts[sample[rng.random_range(0..n)]],
+            pts[sample[rng.random_range(0..n)]],
+            pts[sample[rng.random_range(0..n)]],
+        );
+        let nv = cross(sub(b, a), sub(c, a));
+        let len = norm(nv);
+        if len.is_nan() || len <= 1e-9 {
+            continue;
+        }
+        let nv = [nv[0] / len, nv[1] / len, nv[2] / len];
+        let off = dot(nv, a);
+        let (mut count, mut resid) = (0usize, 0f32);
+        for p in &scored {
+            let d = (dot(nv, *p) - off).abs();
+            if d <= tol {
+                count += 1;
+                resid += d;
+            }
+        }
+        if best.is_none_or(|(bc, br, _, _)| count > bc || (count == bc && resid < br)) {
+            best = Some((count, resid, nv, off));
+        }
+    }
+    let (_, _, nv, off) = best?;
+    let p64 = |k: usize| {
+        Point3::new(
+            f64::from(pts[k][0]),
+            f64::from(pts[k][1]),
+            f64::from(pts[k][2]),
+        )
+    };
+    let near: Vec<Point3<f64>> = sample
+        .iter()
+        .filter(|&&k| (dot(nv, pts[k]) - off).abs() <= tol)
+        .map(|&k| p64(k))
+        .collect();
+    let plane = crate::plane::fit(&near)?;
+    let inliers: Vec<usize> = (0..n)
+        .filter(|&i| plane.distance(&p64(sample[i])).abs() <= o.plane_tol_m)
+        .collect();
+    let rms_m = (inliers
+        .iter()
+        .map(|&i| plane.distance(&p64(sample[i])).powi(2))
+        .sum::<f64>()
+        / inliers.len().max(1) as f64)
+        .sqrt();
+    Some(PlaneFit {
+        plane,
+        inliers,
+        rms_m,
+    })
 }
 
 /// Clears the 4-connected components of `on` smaller than `min` px (updating `count`).
