@@ -20,6 +20,7 @@ fn main() -> anyhow::Result<()> {
         };
         let f: f64 = v.parse()?;
         match k {
+            "grid_px" => o.grid_px = f as u32,
             "smooth_px" => o.smooth_px = f as u32,
             "normal_px" => o.normal_px = f as u32,
             "jump_m" => o.jump_m = f,

@@ -59,12 +59,26 @@ pub struct Analysis {
     pub barrier: Vec<Barrier>,
     /// Pixels per label (index = label).
     pub area: Vec<usize>,
-    /// Per pixel: unit normal towards the camera (zero where there is none).
+    /// Per sample of the analysis grid (`grid_w` wide, one sample per `grid_px` × `grid_px`
+    /// block): unit normal towards the camera (zero where there is none); see
+    /// [`Analysis::normal_at`].
     pub normal: Vec<[f32; 3]>,
+    /// The analysis grid's block size, px (1: full resolution).
+    pub grid_px: usize,
+    /// The analysis grid's width, samples.
+    pub grid_w: usize,
     /// Per pixel: depth, metres (0 = missing).
     pub z: Vec<f32>,
     /// The planes tried, in the order they were found.
     pub planes: Vec<PlaneInfo>,
+}
+
+impl Analysis {
+    /// The normal at full-resolution pixel index `k` (its block's).
+    pub fn normal_at(&self, k: usize) -> [f32; 3] {
+        let (x, y) = (k % self.w, k / self.w);
+        self.normal[(y / self.grid_px) * self.grid_w + x / self.grid_px]
+    }
 }
 
 /// The camera's normalised ray coordinates `(x/z, y/z)` on a grid every `RAY_STEP` px, from its
@@ -142,36 +156,166 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             );
         }
     };
-    // Back-projection, one rayon task per row: depth outside the map's range is missing.
-    let (grid, gw) = ray_grid(camera, w, h);
+    let s = (o.grid_px.max(1) as usize).min(w.min(h).max(1));
+    // Depth, full resolution: outside the map's range is missing.
     let range = depth.range();
-    let data = depth.as_slice();
-    let mut z = vec![0f32; n];
-    let mut pts = vec![[0f32; 3]; n];
-    z.par_chunks_mut(w.max(1))
-        .zip(pts.par_chunks_mut(w.max(1)))
+    let z: Vec<f32> = depth
+        .as_slice()
+        .par_iter()
+        .map(|&d| if range.contains(d) { d } else { 0.0 })
+        .collect();
+    // The analysis grid: one sample per s × s block, the mean depth of the block when all of
+    // it has depth and no jump inside it (a quarter of the noise at s = 2), else its first
+    // pixel's (no phantom surface between two depths); back-projected through the camera's
+    // ray at the block's mean pixel.
+    let (gw, gh) = (w.div_ceil(s), h.div_ceil(s));
+    let (grid, rgw) = ray_grid(camera, w, h);
+    let ray = |x: f32, y: f32| {
+        let (ix, iy) = ((x as usize) / RAY_STEP, (y as usize) / RAY_STEP);
+        let (fx, fy) = (
+            (x - (ix * RAY_STEP) as f32) / RAY_STEP as f32,
+            (y - (iy * RAY_STEP) as f32) / RAY_STEP as f32,
+        );
+        let g = |i: usize, j: usize| grid[(iy + j) * rgw + ix + i];
+        let (a, b, c, e) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
+        let mut r = [0f32; 2];
+        for i in 0..2 {
+            let top = a[i] + (b[i] - a[i]) * fx;
+            let bot = c[i] + (e[i] - c[i]) * fx;
+            r[i] = top + (bot - top) * fy;
+        }
+        r
+    };
+    let jump_full =
+        |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
+    let mut zs = vec![0f32; gw * gh];
+    let mut ps = vec![[0f32; 3]; gw * gh];
+    zs.par_chunks_mut(gw)
+        .zip(ps.par_chunks_mut(gw))
         .enumerate()
-        .for_each(|(y, (zr, pr))| {
-            let (gy, fy) = (y / RAY_STEP, (y % RAY_STEP) as f32 / RAY_STEP as f32);
-            for x in 0..w {
-                let d = data[y * w + x];
-                if !range.contains(d) {
-                    continue;
+        .for_each(|(gy, (zr, pr))| {
+            for gx in 0..gw {
+                let (x0, y0) = (gx * s, gy * s);
+                let (x1, y1) = ((x0 + s).min(w), (y0 + s).min(h));
+                let first = z[y0 * w + x0];
+                let (mut sum, mut cnt, mut whole) = (0f32, 0usize, true);
+                let (mut sx, mut sy) = (0f32, 0f32);
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        let d = z[y * w + x];
+                        if d == 0.0 || (first > 0.0 && jump_full(first, d)) {
+                            whole = false;
+                        }
+                        sum += d;
+                        cnt += 1;
+                        sx += x as f32;
+                        sy += y as f32;
+                    }
                 }
-                let (gx, fx) = (x / RAY_STEP, (x % RAY_STEP) as f32 / RAY_STEP as f32);
-                let g = |i: usize, j: usize| grid[(gy + j) * gw + gx + i];
-                let (a, b, c, e) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
-                let mut r = [0f32; 2];
-                for i in 0..2 {
-                    let top = a[i] + (b[i] - a[i]) * fx;
-                    let bot = c[i] + (e[i] - c[i]) * fx;
-                    r[i] = top + (bot - top) * fy;
+                let (d, px, py) = if whole && first > 0.0 {
+                    (sum / cnt as f32, sx / cnt as f32, sy / cnt as f32)
+                } else {
+                    (first, x0 as f32, y0 as f32)
+                };
+                if d > 0.0 {
+                    let r = ray(px, py);
+                    zr[gx] = d;
+                    pr[gx] = [r[0] * d, r[1] * d, d];
                 }
-                zr[x] = d;
-                pr[x] = [r[0] * d, r[1] * d, d];
             }
         });
     lap("back-projection");
+    let fpx = camera.fx.max(camera.fy) as f32 / s as f32;
+    let mut g = analyse_grid(&zs, &ps, gw, gh, fpx, &o.on_grid(s as u32), &lap);
+    for p in &mut g.planes {
+        p.pixels *= s * s;
+    }
+    // Back to full resolution: each pixel takes its block's label unless a neighbouring
+    // block (towards the pixel's side of its own) holds a label whose sample depth is
+    // nearer to the pixel's depth (the outline follows the depth at full resolution).
+    let mut label = vec![NONE; n];
+    label
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let by = y / s;
+            let by2 = if (y % s) * 2 < s {
+                by.saturating_sub(1)
+            } else {
+                (by + 1).min(gh - 1)
+            };
+            for (x, out) in row.iter_mut().enumerate() {
+                let bx = x / s;
+                let own = g.label[by * gw + bx];
+                *out = own;
+                if s == 1 {
+                    continue;
+                }
+                let bx2 = if (x % s) * 2 < s {
+                    bx.saturating_sub(1)
+                } else {
+                    (bx + 1).min(gw - 1)
+                };
+                let cands = [by * gw + bx2, by2 * gw + bx, by2 * gw + bx2];
+                if cands.iter().all(|&c| g.label[c] == own) {
+                    continue;
+                }
+                let zk = z[y * w + x];
+                if zk == 0.0 {
+                    continue;
+                }
+                let gap = |c: usize| {
+                    if zs[c] > 0.0 {
+                        (zs[c] - zk).abs()
+                    } else {
+                        f32::INFINITY
+                    }
+                };
+                let mut best = (gap(by * gw + bx), own);
+                for c in cands {
+                    let d = gap(c);
+                    if d < best.0 {
+                        best = (d, g.label[c]);
+                    }
+                }
+                *out = best.1;
+            }
+        });
+    let barrier: Vec<Barrier> = (0..n)
+        .into_par_iter()
+        .map(|k| g.barrier[(k / w / s) * gw + (k % w) / s])
+        .collect();
+    let mut area = vec![0usize; g.area.len()];
+    for &l in &label {
+        area[l as usize] += 1;
+    }
+    lap("full resolution");
+    Analysis {
+        w,
+        h,
+        label,
+        barrier,
+        area,
+        normal: g.normal,
+        grid_px: s,
+        grid_w: gw,
+        z,
+        planes: g.planes,
+    }
+}
+
+/// The analysis on a grid of `w` × `h` samples (depth `z`, points `pts`; `fpx` its focal
+/// length in samples): labels, barriers, areas and normals on the grid.
+fn analyse_grid(
+    z: &[f32],
+    pts: &[[f32; 3]],
+    w: usize,
+    h: usize,
+    fpx: f32,
+    o: &RgbdOptions,
+    lap: &dyn Fn(&str),
+) -> Grid {
+    let n = w * h;
     // Box-filtered points over the valid pixels, separably: running sums over each row's
     // window, then over the rows of each column's window (bands of rows, one rayon task each,
     // the running sums in f64).
@@ -299,7 +443,6 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     // of a jump), steep spans and concave creases.
     let jump =
         |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
-    let fpx = camera.fx.max(camera.fy) as f32;
     let tau = o.crease_concavity as f32;
     let mut barrier = vec![Barrier::None; n];
     barrier
@@ -345,7 +488,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
         });
     lap("barriers");
     // Support planes.
-    let planes = support_planes(&z, &pts, &normal, w, h, o, &mut barrier);
+    let planes = support_planes(z, pts, &normal, w, h, o, &mut barrier);
     lap("planes");
     // Segments: connected cores.
     let mut label = vec![NONE; n];
@@ -494,16 +637,22 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     for &l in &label {
         area[l as usize] += 1;
     }
-    Analysis {
-        w,
-        h,
+    Grid {
         label,
         barrier,
         area,
         normal,
-        z,
         planes,
     }
+}
+
+/// [`analyse_grid`]'s result.
+struct Grid {
+    label: Vec<u32>,
+    barrier: Vec<Barrier>,
+    area: Vec<usize>,
+    normal: Vec<[f32; 3]>,
+    planes: Vec<PlaneInfo>,
 }
 
 /// Sequential RANSAC on a subsample of the points; each plane's pixels (near it, normals
@@ -588,7 +737,9 @@ fn support_planes(
         tick(&mut tt, 1);
         // Its outline: look a few pixels beyond each edge pixel for a surface in front of or
         // behind the plane.
-        let (mut behind, mut front) = (0usize, 0usize);
+        // Per 4-connected patch of the plane's pixels (index 0: none).
+        let (pid, patches) = patch_ids(&on_plane, w2, h2);
+        let mut outline = vec![[0usize; 2]; patches + 1];
         for y in 1..h2 - 1 {
             for x in 1..w2 - 1 {
                 let k2 = y * w2 + x;
@@ -614,10 +765,11 @@ fn support_planes(
                         if d.abs() <= step_m && s < look {
                             continue;
                         }
+                        let p = pid[k2] as usize;
                         if d < -step_m {
-                            behind += 1;
+                            outline[p][0] += 1;
                         } else if d > step_m {
-                            front += 1;
+                            outline[p][1] += 1;
                         }
                         break;
                     }
@@ -625,6 +777,9 @@ fn support_planes(
             }
         }
         tick(&mut tt, 2);
+        let (behind, front) = outline
+            .iter()
+            .fold((0, 0), |(b, f), o| (b + o[0], f + o[1]));
         let behind_share = if behind + front == 0 {
             0.0
         } else {
@@ -640,6 +795,32 @@ fn support_planes(
             && (behind_share <= o.max_behind_share
                 || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
         if support {
+            // A patch of a support plane inside the image whose outline mostly drops behind it
+            // is an object's face that happens to lie in the plane (a can's lid level with the
+            // table outside the bin), not support.
+            let mut border_patch = vec![false; patches + 1];
+            for x in 0..w2 {
+                border_patch[pid[x] as usize] = true;
+                border_patch[pid[(h2 - 1) * w2 + x] as usize] = true;
+            }
+            for y in 0..h2 {
+                border_patch[pid[y * w2] as usize] = true;
+                border_patch[pid[y * w2 + w2 - 1] as usize] = true;
+            }
+            let face: Vec<bool> = (0..=patches)
+                .map(|p| {
+                    let [b, f] = outline[p];
+                    p > 0
+                        && !border_patch[p]
+                        && b > MIN_DECIDED
+                        && b as f64 > o.max_behind_share * (b + f) as f64
+                })
+                .collect();
+            for k2 in 0..n2 {
+                if face[pid[k2] as usize] {
+                    on_plane[k2] = false;
+                }
+            }
             for k2 in 0..n2 {
                 taken[k2] |= on_plane[k2];
             }
@@ -760,6 +941,39 @@ fn fast_ransac(pts: &[[f32; 3]], sample: &[usize], o: &RgbdOptions, seed: u64) -
         inliers,
         rms_m,
     })
+}
+
+/// A patch's outline with fewer drops than this says nothing about it (noise at a corner).
+const MIN_DECIDED: usize = 8;
+
+/// The 4-connected components of `on` (ids 1..=count; 0 off) and their count.
+fn patch_ids(on: &[bool], w: usize, h: usize) -> (Vec<u32>, usize) {
+    let mut id = vec![0u32; w * h];
+    let mut next = 0u32;
+    let mut stack = Vec::new();
+    for s in 0..w * h {
+        if !on[s] || id[s] != 0 {
+            continue;
+        }
+        next += 1;
+        id[s] = next;
+        stack.push(s);
+        while let Some(k) = stack.pop() {
+            let (x, y) = (k % w, k / w);
+            for (ok, q) in [
+                (x > 0, k.wrapping_sub(1)),
+                (x + 1 < w, k + 1),
+                (y > 0, k.wrapping_sub(w)),
+                (y + 1 < h, k + w),
+            ] {
+                if ok && on[q] && id[q] == 0 {
+                    id[q] = next;
+                    stack.push(q);
+                }
+            }
+        }
+    }
+    (id, next as usize)
 }
 
 /// Clears the 4-connected components of `on` smaller than `min` px (updating `count`).
