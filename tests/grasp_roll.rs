@@ -181,7 +181,7 @@ fn a_thin_rod_is_held_with_the_tcp_raised_within_the_pad_margin() {
         let cl = &gr.clearance;
         let c = &gr.scored.candidate;
         // Raised by the 4 mm overlap plus the 1 mm stand-off, to within the mesh's f32 rounding
-        // and the shape cast's tolerance (well under 0.1 mm), on whatever pose was free.
+        // and the exact sweep's bisection step (TOI_STEP_M, 0.05 mm), on whatever pose was free.
         assert!((cl.raise_m - 0.005).abs() < 1e-4, "raise {}", cl.raise_m);
         let tcp = cl.hand.translation.vector;
         let mid = (c.contacts_m[0].coords + c.contacts_m[1].coords) / 2.0;

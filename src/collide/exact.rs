@@ -15,13 +15,23 @@
 //! intersecting, as in parry). A GJK that does not settle within [`MAX_ITERATIONS`] (a
 //! degenerate simplex) is decided by the separating-axis theorem over the face normals and edge
 //! pairs of two polytopes, which is exact for them. Compounds are tested part by part (an f64
-//! bounding-box test first). Any other shape (a triangle mesh, a cylinder) falls back to
-//! parry's `intersection_test`.
+//! bounding-box test first). A triangle mesh against convex pieces is tested triangle by
+//! triangle, each triangle a three-vertex polytope: parry's BVH picks the triangles whose boxes
+//! meet the piece's (its false positives cost time, never a wrong answer), the piece's extent
+//! along its own three axes culls most of them, and the GJK above decides the rest. Any other
+//! pair (mesh against mesh, a cylinder) falls back to parry's `intersection_test`.
+//!
+//! [`sweep_intersects`] asks the same of a shape moved along a straight line: the volume a convex
+//! piece sweeps under a translation is the convex hull of the piece at both ends (a ball's is a
+//! capsule), so the swept test is the same exact test on that hull.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d::shape::{Shape, SharedShape};
+use parry3d::bounding_volume::Aabb;
+use parry3d::math::Vector;
+use parry3d::query::ShapeCastOptions;
+use parry3d::shape::{Shape, SharedShape, TriMesh};
 
-use crate::math::pose_to_glam;
+use crate::math::{pose_to_glam, to_glam};
 
 /// GJK iterations before the separating-axis test decides.
 pub const MAX_ITERATIONS: usize = 64;
@@ -35,9 +45,51 @@ enum Convex {
         points: Vec<Vector3<f64>>,
         normals: Vec<Vector3<f64>>,
         edges: Vec<Vector3<f64>>,
+        /// The shape's own axes (its pose's rotation) and its extent `[lo, hi]` along each: a
+        /// separating-axis cull for triangles.
+        frame: Frame,
     },
     /// A ball.
     Ball { centre: Vector3<f64>, radius: f64 },
+    /// A ball swept from `a` to `b`.
+    Capsule {
+        a: Vector3<f64>,
+        b: Vector3<f64>,
+        radius: f64,
+    },
+    /// A triangle (of a mesh).
+    Tri([Vector3<f64>; 3]),
+}
+
+/// Three axes and a body's extent along each.
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    axes: [Vector3<f64>; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+impl Frame {
+    fn of(axes: [Vector3<f64>; 3], points: &[Vector3<f64>]) -> Self {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in points {
+            for k in 0..3 {
+                let v = axes[k].dot(p);
+                lo[k] = lo[k].min(v);
+                hi[k] = hi[k].max(v);
+            }
+        }
+        Self { axes, lo, hi }
+    }
+
+    /// Whether one of the axes separates the triangle from the body.
+    fn separates(&self, t: &[Vector3<f64>; 3]) -> bool {
+        (0..3).any(|k| {
+            let [a, b, c] = t.map(|p| self.axes[k].dot(&p));
+            a.max(b).max(c) < self.lo[k] || a.min(b).min(c) > self.hi[k]
+        })
+    }
 }
 
 impl Convex {
@@ -63,6 +115,25 @@ impl Convex {
                     *centre
                 }
             }
+            Convex::Capsule { a, b, radius } => {
+                let end = if (b - a).dot(d) > 0.0 { b } else { a };
+                let n = d.norm();
+                if n > 0.0 {
+                    end + d * (radius / n)
+                } else {
+                    *end
+                }
+            }
+            Convex::Tri(v) => {
+                let (da, db, dc) = (v[0].dot(d), v[1].dot(d), v[2].dot(d));
+                if da >= db && da >= dc {
+                    v[0]
+                } else if db >= dc {
+                    v[1]
+                } else {
+                    v[2]
+                }
+            }
         }
     }
 
@@ -72,6 +143,58 @@ impl Convex {
                 points.iter().sum::<Vector3<f64>>() / points.len() as f64
             }
             Convex::Ball { centre, .. } => *centre,
+            Convex::Capsule { a, b, .. } => (a + b) / 2.0,
+            Convex::Tri(v) => (v[0] + v[1] + v[2]) / 3.0,
+        }
+    }
+
+    /// The volume this piece sweeps moved by `travel` (the hull of both ends).
+    fn swept(&self, travel: &Vector3<f64>) -> Convex {
+        if travel.norm_squared() == 0.0 {
+            return self.clone();
+        }
+        match self {
+            Convex::Hull {
+                points,
+                normals,
+                edges,
+                frame,
+            } => {
+                let mut p = points.clone();
+                p.extend(points.iter().map(|q| q + travel));
+                let mut n = normals.clone();
+                n.extend(
+                    edges
+                        .iter()
+                        .map(|e| e.cross(travel))
+                        .filter(|v| v.norm() > 1e-12),
+                );
+                let mut e = edges.clone();
+                e.push(travel.normalize());
+                let f = Frame::of(frame.axes, &p);
+                Convex::Hull {
+                    points: p,
+                    normals: n,
+                    edges: e,
+                    frame: f,
+                }
+            }
+            Convex::Ball { centre, radius } => Convex::Capsule {
+                a: *centre,
+                b: centre + travel,
+                radius: *radius,
+            },
+            Convex::Capsule { .. } | Convex::Tri(_) => {
+                unreachable!("only a gripper's own pieces are swept")
+            }
+        }
+    }
+
+    /// Whether this piece's own axes prove it apart from a triangle (a cheap, exact cull).
+    fn culls(&self, t: &[Vector3<f64>; 3]) -> bool {
+        match self {
+            Convex::Hull { frame, .. } => frame.separates(t),
+            _ => false,
         }
     }
 
@@ -89,7 +212,37 @@ impl Convex {
                 centre - Vector3::repeat(*radius),
                 centre + Vector3::repeat(*radius),
             ),
+            Convex::Capsule { a, b, radius } => (
+                a.inf(b) - Vector3::repeat(*radius),
+                a.sup(b) + Vector3::repeat(*radius),
+            ),
+            Convex::Tri(v) => (v[0].inf(&v[1]).inf(&v[2]), v[0].sup(&v[1]).sup(&v[2])),
         }
+    }
+
+    /// Axis-aligned bounds in the frame `inv` maps to.
+    fn aabb_in(&self, inv: &Isometry3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let r = match self {
+            Convex::Ball { radius, .. } | Convex::Capsule { radius, .. } => *radius,
+            _ => 0.0,
+        };
+        let pts: Vec<Vector3<f64>> = match self {
+            Convex::Hull { points, .. } => points.clone(),
+            Convex::Ball { centre, .. } => vec![*centre],
+            Convex::Capsule { a, b, .. } => vec![*a, *b],
+            Convex::Tri(v) => v.to_vec(),
+        };
+        let (lo, hi) = pts.iter().fold(
+            (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| {
+                let q = (inv * Point3::from(*p)).coords;
+                (lo.inf(&q), hi.sup(&q))
+            },
+        );
+        (lo - Vector3::repeat(r), hi + Vector3::repeat(r))
     }
 }
 
@@ -111,10 +264,12 @@ fn convex_pieces(shape: &dyn Shape, pose: &Isometry3<f64>, out: &mut Vec<Convex>
             .iter()
             .map(|a| pose.rotation * a)
             .collect();
+        let frame = Frame::of([axes[0], axes[1], axes[2]], &points);
         out.push(Convex::Hull {
             points,
             normals: axes.clone(),
             edges: axes,
+            frame,
         });
         true
     } else if let Some(c) = shape.as_convex_polyhedron() {
@@ -137,10 +292,19 @@ fn convex_pieces(shape: &dyn Shape, pose: &Isometry3<f64>, out: &mut Vec<Convex>
                 }
             }
         }
+        let frame = Frame::of(
+            [
+                pose.rotation * Vector3::x(),
+                pose.rotation * Vector3::y(),
+                pose.rotation * Vector3::z(),
+            ],
+            &points,
+        );
         out.push(Convex::Hull {
             points,
             normals,
             edges,
+            frame,
         });
         true
     } else if let Some(b) = shape.as_ball() {
@@ -162,6 +326,24 @@ fn convex_pieces(shape: &dyn Shape, pose: &Isometry3<f64>, out: &mut Vec<Convex>
     }
 }
 
+/// A shape at a pose, as the exact tests take it.
+enum Placed<'a> {
+    Convex(Vec<Convex>),
+    Mesh(&'a TriMesh, Isometry3<f64>),
+    Other,
+}
+
+fn place<'a>(shape: &'a dyn Shape, pose: &Isometry3<f64>) -> Placed<'a> {
+    let mut pieces = Vec::new();
+    if convex_pieces(shape, pose, &mut pieces) {
+        Placed::Convex(pieces)
+    } else if let Some(m) = shape.as_trimesh() {
+        Placed::Mesh(m, *pose)
+    } else {
+        Placed::Other
+    }
+}
+
 /// Whether `a` at `pose_a` and `b` at `pose_b` intersect or touch (see the module docs).
 pub fn intersects(
     a: &SharedShape,
@@ -169,17 +351,73 @@ pub fn intersects(
     b: &SharedShape,
     pose_b: &Isometry3<f64>,
 ) -> bool {
-    let (mut pa, mut pb) = (Vec::new(), Vec::new());
-    if !convex_pieces(a.as_ref(), pose_a, &mut pa) || !convex_pieces(b.as_ref(), pose_b, &mut pb) {
+    intersects_dyn(a.as_ref(), pose_a, b.as_ref(), pose_b)
+}
+
+/// [`intersects`] for shapes by reference.
+pub fn intersects_dyn(
+    a: &dyn Shape,
+    pose_a: &Isometry3<f64>,
+    b: &dyn Shape,
+    pose_b: &Isometry3<f64>,
+) -> bool {
+    match (place(a, pose_a), place(b, pose_b)) {
+        (Placed::Convex(pa), Placed::Convex(pb)) => pieces_intersect(&pa, &pb),
+        (Placed::Convex(p), Placed::Mesh(m, at)) | (Placed::Mesh(m, at), Placed::Convex(p)) => {
+            pieces_touch_mesh(&p, m, &at)
+        }
         // A pair parry cannot test counts as touching.
-        return parry3d::query::intersection_test(
-            &pose_to_glam(pose_a),
-            a.as_ref(),
-            &pose_to_glam(pose_b),
-            b.as_ref(),
-        )
-        .map_or(true, |r| r.intersecting);
+        _ => parry3d::query::intersection_test(&pose_to_glam(pose_a), a, &pose_to_glam(pose_b), b)
+            .map_or(true, |r| r.intersecting),
     }
+}
+
+/// Whether `a`, moved from `start` by `travel` (a straight line, no turn), touches `b` at
+/// `pose_b` anywhere on the way, ends included (see the module docs). A shape that is not
+/// convex pieces, or a pair the exact test does not cover, is asked of parry's shape cast.
+pub fn sweep_intersects(
+    a: &dyn Shape,
+    start: &Isometry3<f64>,
+    travel: &Vector3<f64>,
+    b: &dyn Shape,
+    pose_b: &Isometry3<f64>,
+) -> bool {
+    let Placed::Convex(pa) = place(a, start) else {
+        return parry_sweep(a, start, travel, b, pose_b);
+    };
+    let swept: Vec<Convex> = pa.iter().map(|p| p.swept(travel)).collect();
+    match place(b, pose_b) {
+        Placed::Convex(pb) => pieces_intersect(&swept, &pb),
+        Placed::Mesh(m, at) => pieces_touch_mesh(&swept, m, &at),
+        Placed::Other => parry_sweep(a, start, travel, b, pose_b),
+    }
+}
+
+fn parry_sweep(
+    a: &dyn Shape,
+    start: &Isometry3<f64>,
+    travel: &Vector3<f64>,
+    b: &dyn Shape,
+    pose_b: &Isometry3<f64>,
+) -> bool {
+    let opts = ShapeCastOptions {
+        max_time_of_impact: 1.0,
+        ..Default::default()
+    };
+    parry3d::query::cast_shapes(
+        &pose_to_glam(start),
+        to_glam(travel),
+        a,
+        &pose_to_glam(pose_b),
+        Vector::ZERO,
+        b,
+        opts,
+    )
+    .map_or(true, |h| h.is_some())
+}
+
+/// Any piece of `pa` against any of `pb`, an f64 bounding-box test first.
+fn pieces_intersect(pa: &[Convex], pb: &[Convex]) -> bool {
     let boxes_b: Vec<_> = pb.iter().map(Convex::aabb).collect();
     pa.iter().any(|x| {
         let (lo, hi) = x.aabb();
@@ -188,6 +426,85 @@ pub fn intersects(
             !apart && convex_intersect(x, y)
         })
     })
+}
+
+/// f32 bounds that hold the f64 ones (rounded outward), for parry's BVH.
+fn outward(lo: &Vector3<f64>, hi: &Vector3<f64>) -> Aabb {
+    let down = |v: f64| {
+        let f = v as f32;
+        if f64::from(f) > v { f.next_down() } else { f }
+    };
+    let up = |v: f64| {
+        let f = v as f32;
+        if f64::from(f) < v { f.next_up() } else { f }
+    };
+    Aabb::new(
+        Vector::new(down(lo.x), down(lo.y), down(lo.z)),
+        Vector::new(up(hi.x), up(hi.y), up(hi.z)),
+    )
+}
+
+/// Whether any piece touches a triangle of `mesh` placed at `at` (see the module docs).
+fn pieces_touch_mesh(pieces: &[Convex], mesh: &TriMesh, at: &Isometry3<f64>) -> bool {
+    let inv = at.inverse();
+    let identity = *at == Isometry3::identity();
+    let vertex = |v: Vector| {
+        let p = Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z));
+        if identity {
+            p
+        } else {
+            (at * Point3::from(p)).coords
+        }
+    };
+    pieces.iter().any(|piece| {
+        let (lo, hi) = piece.aabb_in(&inv);
+        let query = outward(&lo, &hi);
+        mesh.bvh().intersect_aabb(&query).any(|i| {
+            let t = mesh.triangle(i);
+            let tri = [vertex(t.a), vertex(t.b), vertex(t.c)];
+            !piece.culls(&tri) && convex_intersect(piece, &Convex::Tri(tri))
+        })
+    })
+}
+
+/// The faces of a box or convex polyhedron as outward half-spaces `n·p ≤ d` in its own frame
+/// (f64; a point is inside when it satisfies all), `None` for any other shape. parry's
+/// `contains_local_point` decides a convex polyhedron by the same GJK projection as its
+/// distances, which was found millimetres off on the Franka hand's body.
+pub fn halfspaces(shape: &dyn Shape) -> Option<Vec<(Vector3<f64>, f64)>> {
+    if let Some(c) = shape.as_cuboid() {
+        let h = c.half_extents;
+        let h = [f64::from(h.x), f64::from(h.y), f64::from(h.z)];
+        let mut out = Vec::with_capacity(6);
+        for (k, hk) in h.iter().enumerate() {
+            out.push((Vector3::ith(k, 1.0), *hk));
+            out.push((Vector3::ith(k, -1.0), *hk));
+        }
+        return Some(out);
+    }
+    let c = shape.as_convex_polyhedron()?;
+    let (v, tris) = c.to_trimesh();
+    let pts: Vec<Vector3<f64>> = v
+        .iter()
+        .map(|p| Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z)))
+        .collect();
+    let centre = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
+    Some(
+        tris.iter()
+            .filter_map(|t| {
+                let [a, b, c] = t.map(|i| pts[i as usize]);
+                let n = (b - a).cross(&(c - a));
+                if n.norm() == 0.0 {
+                    return None;
+                }
+                let mut n = n.normalize();
+                if n.dot(&(centre - a)) > 0.0 {
+                    n = -n;
+                }
+                Some((n, n.dot(&a)))
+            })
+            .collect(),
+    )
 }
 
 /// Boolean GJK on the Minkowski difference `a − b`; the separating-axis test when it does not
@@ -301,6 +618,14 @@ fn sat(a: &Convex, b: &Convex) -> bool {
         match c {
             Convex::Hull { normals, edges, .. } => (normals.clone(), edges.clone()),
             Convex::Ball { .. } => (Vec::new(), Vec::new()),
+            Convex::Capsule { a, b, .. } => (Vec::new(), vec![b - a]),
+            Convex::Tri([a, b, c]) => {
+                let n = (b - a).cross(&(c - a));
+                let e = vec![b - a, c - b, a - c];
+                let mut ns = vec![n];
+                ns.extend(e.iter().map(|x| x.cross(&n)));
+                (ns, e)
+            }
         }
     };
     let (na, ea) = parts(a);
@@ -350,5 +675,177 @@ mod tests {
         let t = |x: f64| Isometry3::translation(x, 0.0, 0.0);
         assert!(!intersects(&ball, &id, &a, &t(0.0301)));
         assert!(intersects(&ball, &id, &a, &t(0.0299)));
+    }
+}
+
+#[cfg(test)]
+mod mesh_tests {
+    //! The convex-against-triangle-mesh test and the swept test against an independent
+    //! separating-axis test written here: a box (or a box swept along a straight line, a convex
+    //! polytope with the box's edges and the travel as edges) and a triangle are apart exactly
+    //! when one of the box's face normals, the swept faces' normals `eᵢ × t`, the triangle's
+    //! normal, or an edge of one crossed with an edge of the other separates their projections.
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+    use parry3d::math::Vector as V;
+
+    /// A small deterministic generator (xorshift64*), uniform in [lo, hi).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let u = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
+            lo + (hi - lo) * u
+        }
+        fn vec(&mut self, r: f64) -> Vector3<f64> {
+            Vector3::new(self.next(-r, r), self.next(-r, r), self.next(-r, r))
+        }
+    }
+
+    /// The separating-axis test of a box (half extents `h`, at `pose`) swept by `t` and a
+    /// triangle, from the definitions only.
+    fn sat_reference(
+        h: &Vector3<f64>,
+        pose: &Isometry3<f64>,
+        t: &Vector3<f64>,
+        tri: &[Vector3<f64>; 3],
+    ) -> bool {
+        let mut corners = Vec::new();
+        for i in 0..8 {
+            let s = |b: usize| if (i >> b) & 1 == 1 { 1.0 } else { -1.0 };
+            let p = (pose * Point3::new(s(0) * h.x, s(1) * h.y, s(2) * h.z)).coords;
+            corners.push(p);
+            corners.push(p + t);
+        }
+        let u: Vec<Vector3<f64>> = (0..3)
+            .map(|k| pose.rotation * Vector3::ith(k, 1.0))
+            .collect();
+        let e = [tri[1] - tri[0], tri[2] - tri[1], tri[0] - tri[2]];
+        let n = e[0].cross(&e[1]);
+        let mut box_edges = u.clone();
+        if t.norm() > 0.0 {
+            box_edges.push(*t);
+        }
+        let mut axes: Vec<Vector3<f64>> = u.clone();
+        axes.extend(u.iter().map(|a| a.cross(t)));
+        axes.push(n);
+        for a in &box_edges {
+            for b in &e {
+                axes.push(a.cross(b));
+            }
+        }
+        let apart = axes.iter().filter(|a| a.norm() > 1e-12).any(|a| {
+            let (blo, bhi) = corners
+                .iter()
+                .map(|p| p.dot(a))
+                .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
+            let (tlo, thi) = tri
+                .iter()
+                .map(|p| p.dot(a))
+                .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
+            bhi < tlo || thi < blo
+        });
+        !apart
+    }
+
+    fn mesh_of(tris: &[[Vector3<f64>; 3]], at: &Isometry3<f64>) -> SharedShape {
+        let inv = at.inverse();
+        let mut verts = Vec::new();
+        let mut idx = Vec::new();
+        for t in tris {
+            let base = verts.len() as u32;
+            for p in t {
+                let q = inv * Point3::from(*p);
+                verts.push(V::new(q.x as f32, q.y as f32, q.z as f32));
+            }
+            idx.push([base, base + 1, base + 2]);
+        }
+        SharedShape::new(TriMesh::new(verts, idx).unwrap())
+    }
+
+    /// The triangles as the f32 mesh stores them, back in the world frame (the reference
+    /// must test the same triangles).
+    fn stored(tris: &[[Vector3<f64>; 3]], at: &Isometry3<f64>) -> Vec<[Vector3<f64>; 3]> {
+        let inv = at.inverse();
+        tris.iter()
+            .map(|t| {
+                t.map(|p| {
+                    let q = inv * Point3::from(p);
+                    let q = Point3::new(
+                        f64::from(q.x as f32),
+                        f64::from(q.y as f32),
+                        f64::from(q.z as f32),
+                    );
+                    (at * q).coords
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn boxes_and_swept_boxes_against_meshes_agree_with_a_separating_axis_reference() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (mut hits, mut misses, mut swept_hits) = (0, 0, 0);
+        for case in 0..3000 {
+            let h = Vector3::new(
+                rng.next(0.002, 0.05),
+                rng.next(0.002, 0.05),
+                rng.next(0.002, 0.05),
+            );
+            let pose = Isometry3::from_parts(
+                Translation3::from(rng.vec(0.03)),
+                UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
+            );
+            let travel = if case % 2 == 0 {
+                Vector3::zeros()
+            } else {
+                rng.vec(0.06)
+            };
+            // A mesh of a few triangles around the box, in a turned frame for some cases.
+            let at = if case % 3 == 0 {
+                Isometry3::identity()
+            } else {
+                Isometry3::from_parts(
+                    Translation3::from(rng.vec(0.5)),
+                    UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
+                )
+            };
+            let tris: Vec<[Vector3<f64>; 3]> = (0..1 + case % 5)
+                .map(|_| {
+                    let c = rng.vec(0.08);
+                    [c + rng.vec(0.04), c + rng.vec(0.04), c + rng.vec(0.04)]
+                })
+                .collect();
+            let mesh = mesh_of(&tris, &at);
+            let exact_tris = stored(&tris, &at);
+            let cube = SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32);
+            let hf = Vector3::new(
+                f64::from(h.x as f32),
+                f64::from(h.y as f32),
+                f64::from(h.z as f32),
+            );
+            let expect = exact_tris
+                .iter()
+                .any(|t| sat_reference(&hf, &pose, &travel, t));
+            let got = if travel.norm() == 0.0 {
+                intersects(&cube, &pose, &mesh, &at)
+            } else {
+                sweep_intersects(cube.as_ref(), &pose, &travel, mesh.as_ref(), &at)
+            };
+            assert_eq!(got, expect, "case {case}");
+            if expect {
+                hits += 1;
+                swept_hits += usize::from(travel.norm() > 0.0);
+            } else {
+                misses += 1;
+            }
+        }
+        // Both answers, and swept hits, must be common for the agreement to mean anything.
+        assert!(
+            hits > 500 && misses > 500 && swept_hits > 200,
+            "{hits} {misses} {swept_hits}"
+        );
     }
 }

@@ -37,11 +37,20 @@ pub fn gripper_samples(gripper: &Gripper, opening_m: f64, step_m: f64) -> Vec<Po
                 f(lo.z, hi.z, k, nz),
             )
         };
+        // Exact in f64 for boxes and convex polyhedra (see `exact::halfspaces`).
+        let faces = super::exact::halfspaces(shape.as_ref());
+        let contains = |p: parry3d::math::Vector| match &faces {
+            Some(f) => {
+                let q = nalgebra::Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z));
+                f.iter().all(|(n, d)| n.dot(&q) <= *d)
+            }
+            None => shape.contains_local_point(p),
+        };
         let inside = |i: i64, j: i64, k: i64| {
             (0..=nx as i64).contains(&i)
                 && (0..=ny as i64).contains(&j)
                 && (0..=nz as i64).contains(&k)
-                && shape.contains_local_point(at(i, j, k))
+                && contains(at(i, j, k))
         };
         for i in 0..=nx as i64 {
             for j in 0..=ny as i64 {

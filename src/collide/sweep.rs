@@ -1,18 +1,27 @@
 //! Sweeps: the gripper opened to a width, moved along a straight approach from a retreated pose
 //! to a hand pose, against the [`Scene`].
 //!
-//! Each gripper shape is cast (parry `cast_shapes`, conservative advancement, exact) from the
-//! retreated pose along the approach to the grasp pose, so the whole swept volume is covered, not
-//! samples of it; with no approach the question is an intersection test at the hand pose.
+//! Each gripper shape's whole swept volume is tested, not samples of it: the volume a convex
+//! piece sweeps along the straight approach is the convex hull of the piece at both ends, and
+//! [`exact::sweep_intersects`] tests it exactly in f64 against the depth mesh's triangles and the
+//! container's boxes; with no approach the question is an intersection test at the hand pose.
+//! The first contact along the sweep ([`Scene::first_impact`]) is found by bisecting the
+//! travelled fraction with that exact test, to [`TOI_STEP_M`] of travel. parry's shape cast
+//! (`cast_shapes`) shares the GJK that reports touches millimetres apart (see [`exact`]); it is
+//! kept only for [`Scene::clearance`] (a score feature, a lower bound) and [`Scene::explain`]
+//! (diagnostics).
 
 use nalgebra::{Isometry3, Vector3};
 use parry3d::math::{Pose, Vector};
-use parry3d::query::{ShapeCastHit, ShapeCastOptions, Unsupported, cast_shapes, intersection_test};
+use parry3d::query::{ShapeCastHit, ShapeCastOptions, Unsupported, cast_shapes};
 use parry3d::shape::{Shape, SharedShape};
 
-use super::Scene;
+use super::{Scene, exact};
 use crate::gripper::Gripper;
-use crate::math::{pose_to_glam, to_glam};
+use crate::math::{pose_from_glam, pose_to_glam, to_glam};
+
+/// Resolution of [`Scene::first_impact`]'s bisection, metres of travel.
+pub const TOI_STEP_M: f64 = 5e-5;
 
 /// One gripper shape on the straight approach to a hand pose: it moves from `start` by `travel`
 /// (camera frame, metres) and ends at `end`, its pose at the grasp.
@@ -23,6 +32,9 @@ struct ShapeSweep {
     start: Pose,
     end: Pose,
     travel: Vector,
+    /// `start` and `travel` in f64, for the exact tests.
+    start64: Isometry3<f64>,
+    travel64: Vector3<f64>,
 }
 
 /// The sweep set-up every query shares: the gripper opened to `opening_m` at `hand`
@@ -45,7 +57,8 @@ fn sweeps(
         .into_iter()
         .enumerate()
         .map(|(index, (local, shape))| {
-            let start = pose_to_glam(&(back * local));
+            let start64 = back * local;
+            let start = pose_to_glam(&start64);
             let end = Pose::from_parts(start.translation + travel, start.rotation);
             ShapeSweep {
                 index,
@@ -53,6 +66,8 @@ fn sweeps(
                 start,
                 end,
                 travel,
+                start64,
+                travel64: z * approach_m,
             }
         })
         .collect()
@@ -85,21 +100,58 @@ impl ShapeSweep {
         )
     }
 
+    /// Whether the sweep's first `fraction` of the travel touches `other` at `pose2` (exact).
+    fn touches_within(&self, fraction: f64, pose2: &Isometry3<f64>, other: &dyn Shape) -> bool {
+        exact::sweep_intersects(
+            self.shape.as_ref(),
+            &self.start64,
+            &(self.travel64 * fraction),
+            other,
+            pose2,
+        )
+    }
+
+    /// Whether the whole sweep (the grasp pose included) touches `other` (exact).
+    fn touches(&self, pose2: &Pose, other: &dyn Shape) -> bool {
+        self.touches_within(1.0, &pose_from_glam(pose2), other)
+    }
+
     /// The fraction of the approach travelled at first contact with `other` (0 when it already
     /// touches at the start, or whenever the sweep does not move and it touches at the grasp),
-    /// `None` when free. A pair parry cannot test counts as touching at once.
-    fn time_of_impact(&self, pose2: &Pose, other: &dyn Shape) -> Option<f32> {
+    /// `None` when free: the exact test, bisected to [`TOI_STEP_M`] of travel, a fraction by
+    /// which the sweep touches (so at most that much late: a raise computed from it is re-checked
+    /// by the caller). A contact more than one step before `stop_below` ends the bisection there
+    /// (the caller has no use for the value), reported one step before `stop_below`.
+    fn time_of_impact(&self, pose2: &Pose, other: &dyn Shape, stop_below: f32) -> Option<f32> {
+        let at = pose_from_glam(pose2);
         if self.still() {
-            intersection_test(&self.end, self.shape.as_ref(), pose2, other)
-                .map_or(Some(0.0), |r| r.intersecting.then_some(0.0))
-        } else {
-            let opts = ShapeCastOptions {
-                max_time_of_impact: 1.0,
-                ..Default::default()
-            };
-            self.cast(pose2, other, opts)
-                .map_or(Some(0.0), |hit| hit.map(|h| h.time_of_impact))
+            return exact::intersects_dyn(self.shape.as_ref(), &self.start64, other, &at)
+                .then_some(0.0);
         }
+        if !self.touches_within(1.0, &at, other) {
+            return None;
+        }
+        if self.touches_within(0.0, &at, other) {
+            return Some(0.0);
+        }
+        let step = TOI_STEP_M / self.travel64.norm();
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let early = f64::from(stop_below) - step;
+        if early > 0.0 && early < 1.0 {
+            if self.touches_within(early, &at, other) {
+                return Some(early as f32);
+            }
+            lo = early;
+        }
+        while hi - lo > step {
+            let mid = 0.5 * (lo + hi);
+            if self.touches_within(mid, &at, other) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some(hi as f32)
     }
 }
 
@@ -157,7 +209,7 @@ impl Scene {
             .any(|s| {
                 self.obstacles(s, all)
                     .into_iter()
-                    .any(|(_, pose2, other)| s.time_of_impact(&pose2, other).is_some())
+                    .any(|(_, pose2, other)| s.touches(&pose2, other))
             })
     }
 
@@ -177,7 +229,13 @@ impl Scene {
         // Fingers first, as in `gripper_collides_with`.
         for s in sweeps(gripper, hand, opening_m, approach_m).iter().rev() {
             for (_, pose2, other) in self.obstacles(s, false) {
-                if let Some(t) = s.time_of_impact(&pose2, other) {
+                // Only a contact before the earliest found so far matters.
+                if let Some(f) = first
+                    && !s.touches_within(f64::from(f), &pose_from_glam(&pose2), other)
+                {
+                    continue;
+                }
+                if let Some(t) = s.time_of_impact(&pose2, other, stop_below) {
                     let t = first.map_or(t, |f| f.min(t));
                     first = Some(t);
                     if t < stop_below {
