@@ -393,6 +393,35 @@ pub fn sweep_intersects(
     }
 }
 
+/// A shape placed once as convex pieces, to be swept or tested many times (the bisection of a
+/// first contact asks the same shape at many fractions of its travel).
+#[derive(Debug, Clone)]
+pub struct Pieces(Vec<Convex>);
+
+impl Pieces {
+    /// `shape` at `pose` as convex pieces, `None` for a shape that is not (a mesh, a cylinder).
+    pub fn of(shape: &dyn Shape, pose: &Isometry3<f64>) -> Option<Self> {
+        let mut out = Vec::new();
+        convex_pieces(shape, pose, &mut out).then_some(Self(out))
+    }
+
+    /// [`sweep_intersects`] of these pieces moved by `travel` against `b` at `pose_b`; `None`
+    /// when `b` is neither convex pieces nor a triangle mesh (ask [`sweep_intersects`]).
+    pub fn sweep_touches(
+        &self,
+        travel: &Vector3<f64>,
+        b: &dyn Shape,
+        pose_b: &Isometry3<f64>,
+    ) -> Option<bool> {
+        let swept: Vec<Convex> = self.0.iter().map(|p| p.swept(travel)).collect();
+        match place(b, pose_b) {
+            Placed::Convex(pb) => Some(pieces_intersect(&swept, &pb)),
+            Placed::Mesh(m, at) => Some(pieces_touch_mesh(&swept, m, &at)),
+            Placed::Other => None,
+        }
+    }
+}
+
 fn parry_sweep(
     a: &dyn Shape,
     start: &Isometry3<f64>,

@@ -35,6 +35,8 @@ struct ShapeSweep {
     /// `start` and `travel` in f64, for the exact tests.
     start64: Isometry3<f64>,
     travel64: Vector3<f64>,
+    /// The shape at `start` as convex pieces (placed on first use), when it is convex.
+    pieces: std::cell::OnceCell<Option<exact::Pieces>>,
 }
 
 /// The sweep set-up every query shares: the gripper opened to `opening_m` at `hand`
@@ -66,6 +68,7 @@ fn sweeps(
                 start,
                 end,
                 travel,
+                pieces: std::cell::OnceCell::new(),
                 start64,
                 travel64: z * approach_m,
             }
@@ -102,6 +105,14 @@ impl ShapeSweep {
 
     /// Whether the sweep's first `fraction` of the travel touches `other` at `pose2` (exact).
     fn touches_within(&self, fraction: f64, pose2: &Isometry3<f64>, other: &dyn Shape) -> bool {
+        if let Some(hit) = self
+            .pieces
+            .get_or_init(|| exact::Pieces::of(self.shape.as_ref(), &self.start64))
+            .as_ref()
+            .and_then(|p| p.sweep_touches(&(self.travel64 * fraction), other, pose2))
+        {
+            return hit;
+        }
         exact::sweep_intersects(
             self.shape.as_ref(),
             &self.start64,
@@ -125,8 +136,7 @@ impl ShapeSweep {
     fn time_of_impact(&self, pose2: &Pose, other: &dyn Shape, stop_below: f32) -> Option<f32> {
         let at = pose_from_glam(pose2);
         if self.still() {
-            return exact::intersects_dyn(self.shape.as_ref(), &self.start64, other, &at)
-                .then_some(0.0);
+            return self.touches_within(0.0, &at, other).then_some(0.0);
         }
         if !self.touches_within(1.0, &at, other) {
             return None;
