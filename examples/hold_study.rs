@@ -5,6 +5,7 @@
 //! cargo run --release --example hold_study -- light   # a 20 g marker in fast fingers
 //! cargo run --release --example hold_study -- weld    # a welded hand whose mass is off the weld
 //! cargo run --release --example hold_study -- pen 300:480:4:0:1 300   # peak penetration, HZ:STEPS:SUBSTEPS:HAND_KG (0: the URDF's):LENGTH_SCALE
+//! cargo run --release --example hold_study -- diag e.json DATASET dropped_lift no_contact   # re-run exhaustive trials, classify
 //! ```
 
 use std::path::PathBuf;
@@ -338,6 +339,216 @@ fn main() {
         Some("light") => light(),
         Some("weld") => weld(),
         Some("pen") => pen(std::env::args().skip(2).collect()),
-        _ => eprintln!("usage: hold_study pivot|light|weld|pen HZ..."),
+        Some("diag") => diag(std::env::args().skip(2).collect()),
+        Some("patch") => patch(),
+        _ => eprintln!(
+            "usage: hold_study pivot|light|weld|pen HZ...|diag EVAL.json DATASET [STAGE...]"
+        ),
+    }
+}
+
+/// Re-runs the `exhaustive` trials of an eval JSON that ended in one of `stages` and classifies
+/// them: how the object moved in the hand (translation along the hand axes, rotation about the
+/// closing axis), the gravity moment about the closing line against the pads' torsional
+/// capacity, and the verdict with the neighbours removed, dynamic, with μ = 2 and with a 10 ×
+/// lighter object. One line per trial, tab separated.
+fn diag(args: Vec<String>) {
+    use girth::io::clubs::{CalibrationSource, load_frame};
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&args[0]).unwrap()).unwrap();
+    let root = PathBuf::from(&args[1]);
+    let stages: Vec<String> = args[2..].to_vec();
+    let frames = girth::eval::frame_list(&root).unwrap();
+    let g = gripper("franka_hand.urdf");
+    let params = HoldParams::default();
+    println!(
+        "frame\tid\tkind\tmass_kg\tstage\tdx_mm\tdy_mm\tdz_mm\trot_deg\trot_about_y\tcom_off_line_mm\tgrav_torque_nm\tgrip_n\topening_mm\tno_others\tdynamic\tmu2\tlight\tpatch5\talone\tpen_mm\tclose_motion_mm\tpads_x,z,gap,n\tdetail"
+    );
+    let objects = eval["objects"].as_array().unwrap();
+    let mut cache: Option<(String, girth::io::truth::Truth, PathBuf)> = None;
+    for o in objects {
+        let fname = o["frame"].as_str().unwrap();
+        let id = o["id"].as_u64().unwrap() as u16;
+        for t in o["grasps"].as_array().unwrap() {
+            let stage = t["hold"].as_str().unwrap_or("");
+            if !stages.is_empty() && !stages.iter().any(|s| s == stage) {
+                continue;
+            }
+            let Some(q) = t["quat_xyzw"].as_array() else {
+                continue;
+            };
+            if cache.as_ref().is_none_or(|c| c.0 != fname) {
+                let f = frames.iter().find(|f| f.name == fname).unwrap();
+                let fr = load_frame(&f.dir, &f.timestamp, &CalibrationSource::Presets).unwrap();
+                cache = Some((fname.to_string(), fr.truth.unwrap(), f.dir.clone()));
+            }
+            let (_, truth, dir) = cache.as_ref().unwrap();
+            let ot = truth.objects.iter().find(|x| x.id == id).unwrap();
+            let obj = Object::from_truth(ot, dir).unwrap();
+            let container = girth::container::container_from_truth(truth);
+            let env = Environment::from_truth(truth, dir, id, &container).unwrap();
+            let tcp = &t["tcp_m"];
+            let f = |v: &serde_json::Value, i: usize| v[i].as_f64().unwrap();
+            let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q[3].as_f64().unwrap(),
+                q[0].as_f64().unwrap(),
+                q[1].as_f64().unwrap(),
+                q[2].as_f64().unwrap(),
+            ));
+            let hand =
+                Isometry3::from_parts(Translation3::new(f(tcp, 0), f(tcp, 1), f(tcp, 2)), rot);
+            let grasp = GraspPose {
+                hand_cam: hand,
+                opening_m: t["opening_m"].as_f64().unwrap(),
+            };
+            let (r, frames_, _) = sim::replay(&grasp, &g, &obj, &env, &params, 0.01).unwrap();
+            // Motion in the hand from the start of the lift to the end.
+            let (mut d, mut ang, mut about_y) = (Vector3::zeros(), 0.0, 0.0);
+            if let (Some(a), Some(b)) = (frames_.iter().find(|s| s.phase == "lift"), frames_.last())
+            {
+                let ra = a.hand_cam.inverse() * a.object_cam;
+                let rb = b.hand_cam.inverse() * b.object_cam;
+                d = rb * obj.com_local_m - ra * obj.com_local_m;
+                let rel = rb.rotation * ra.rotation.inverse();
+                ang = rel.angle().to_degrees();
+                about_y = rel.axis().map_or(0.0, |a| a.y.abs());
+            }
+            // Gravity moment about the closing line through the TCP.
+            let com = obj.com_cam();
+            let y = hand.rotation * Vector3::y();
+            let rvec = com - hand.translation.vector;
+            let perp = rvec.coords - y * rvec.coords.dot(&y);
+            let gvec = env.gravity_cam.into_inner() * 9.81 * obj.mass_kg;
+            let torque = perp.cross(&gvec).dot(&y);
+            let mut variants = Vec::new();
+            let mut e1 = env.clone();
+            e1.others.clear();
+            variants.push(sim::hold(&grasp, &g, &obj, &e1, &params).unwrap());
+            let pd = HoldParams {
+                clutter: girth::sim::Clutter::Dynamic,
+                ..params.clone()
+            };
+            variants.push(sim::hold(&grasp, &g, &obj, &env, &pd).unwrap());
+            let pm = HoldParams {
+                friction: 2.0,
+                ..params.clone()
+            };
+            variants.push(sim::hold(&grasp, &g, &obj, &env, &pm).unwrap());
+            let mut light = obj.clone();
+            light.mass_kg *= 0.1;
+            variants.push(sim::hold(&grasp, &g, &light, &env, &params).unwrap());
+            let pp = HoldParams {
+                pad_patch_radius_m: 0.005,
+                ..params.clone()
+            };
+            variants.push(sim::hold(&grasp, &g, &obj, &env, &pp).unwrap());
+            let mut alone = e1.clone();
+            alone.container.clear();
+            variants.push(sim::hold(&grasp, &g, &obj, &alone, &params).unwrap());
+            let names: Vec<&str> = variants.iter().map(|v| v.stage.name()).collect();
+            // Where each closing pad first meets the object: rays across the pad face (11 × 11)
+            // from the open pad towards the other, the nearest hit.
+            let centres = g.pad_centres_at(grasp.opening_m);
+            let shape = obj.shape();
+            let opose = girth::math::pose_to_glam(&obj.pose_cam);
+            let mut pads = String::new();
+            for (i, c) in centres.iter().enumerate() {
+                let dir = if i == 0 { -Vector3::y() } else { Vector3::y() };
+                let mut best: Option<(f64, f64, f64)> = None;
+                let mut n_near = 0;
+                let mut hits = Vec::new();
+                for a in 0..=10 {
+                    for b in 0..=10 {
+                        let x = (a as f64 / 10.0 - 0.5) * g.pad_size_m[0];
+                        let z = (b as f64 / 10.0 - 0.5) * g.pad_size_m[1];
+                        let o = hand * (c + Vector3::new(x, 0.0, z));
+                        let ray = parry3d::query::Ray::new(
+                            girth::math::point_to_glam(&o),
+                            girth::math::to_glam(&(hand.rotation * dir)),
+                        );
+                        if let Some(t) = shape.cast_ray(&opose, &ray, grasp.opening_m as f32, true)
+                        {
+                            let t = f64::from(t);
+                            hits.push(t);
+                            if best.is_none_or(|bb| t < bb.2) {
+                                best = Some((x, z, t));
+                            }
+                        }
+                    }
+                }
+                if let Some((x, z, t)) = best {
+                    n_near = hits.iter().filter(|&&h| h < t + 5e-4).count();
+                    pads += &format!("{:.1},{:.1},{:.1},{}|", x * 1e3, z * 1e3, t * 1e3, n_near);
+                } else {
+                    pads += "miss|";
+                }
+                let _ = n_near;
+            }
+            println!(
+                "{fname}\t{id}\t{}\t{:.3}\t{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.2}\t{:.1}\t{:.3}\t{:.1}/{:.1}\t{:.1}\t{}\t{}\t{}\t{}\t{}\t{}\t{:.2}\t{:.1}\t{}\t{}",
+                o["kind"].as_str().unwrap_or(""),
+                obj.mass_kg,
+                r.stage.name(),
+                d.x * 1e3,
+                d.y * 1e3,
+                d.z * 1e3,
+                ang,
+                about_y,
+                perp.norm() * 1e3,
+                torque,
+                r.grip_force_n[0],
+                r.grip_force_n[1],
+                r.opening_m * 1e3,
+                names[0],
+                names[1],
+                names[2],
+                names[3],
+                names[4],
+                names[5],
+                r.penetration_max_m * 1e3,
+                r.object_motion_close_m * 1e3,
+                pads,
+                r.detail
+            );
+        }
+    }
+}
+
+/// The pad patch against pivoting: a Ø60 × 150 mm, 0.4 kg cylinder (and a Ø60 × 250 mm 1 kg one)
+/// gripped `d` off its centre, its axis `yaw` off perpendicular to the closing axis (two point
+/// contacts), with rigid pads (a = 0) and patches of 3, 5 and 8 mm. Prints the verdict, the
+/// slip, the rotation and the analytic moment against the patch's torsional friction.
+fn patch() {
+    let g = gripper("franka_hand.urdf");
+    println!("cyl\td_mm\tyaw_deg\ta_mm\tm_g_d_Nm\t2x(2/3)muFa_Nm\tstage\tslip_mm\trot_deg\tpen_mm");
+    for (len, mass) in [(0.15, 0.4), (0.25, 1.0)] {
+        for d in [0.0, 0.03, 0.05, 0.1] {
+            for yaw in [0.0f64, 0.05] {
+                for a in [0.0, 0.003, 0.005, 0.008] {
+                    let obj = cylinder(0.06, len, mass, yaw);
+                    let grasp = GraspPose {
+                        hand_cam: Isometry3::translation(d, 0.0, TABLE_Z - 0.03),
+                        opening_m: 0.07,
+                    };
+                    let p = HoldParams {
+                        pad_patch_radius_m: a,
+                        ..Default::default()
+                    };
+                    let r = sim::hold(&grasp, &g, &obj, &table(), &p).unwrap();
+                    println!(
+                        "{len}/{mass}\t{:.0}\t{:.1}\t{:.0}\t{:.3}\t{:.3}\t{}\t{:.1}\t{:.1}\t{:.2}",
+                        d * 1e3,
+                        yaw.to_degrees(),
+                        a * 1e3,
+                        mass * 9.81 * d,
+                        2.0 * (2.0 / 3.0) * 0.5 * 70.0 * a,
+                        r.stage.name(),
+                        r.slip_m * 1e3,
+                        r.rotation_rad.to_degrees(),
+                        r.penetration_max_m * 1e3
+                    );
+                }
+            }
+        }
     }
 }

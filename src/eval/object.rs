@@ -324,6 +324,8 @@ impl Ctx<'_> {
                     hold: None,
                     hold_detail: None,
                     trial_ms: None,
+                    quat_xyzw: None,
+                    opening_m: None,
                 }
             })
             .collect();

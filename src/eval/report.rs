@@ -48,6 +48,13 @@ pub struct GraspResult {
     pub hold_detail: Option<String>,
     /// Wall time of the hold trial, ms.
     pub trial_ms: Option<f64>,
+    /// The hand's orientation (camera ← hand, `x y z w`) and pre-shape opening (m) of an
+    /// `exhaustive` pose, so that a trial can be re-run (`examples/hold_study.rs -- diag`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quat_xyzw: Option<[f64; 4]>,
+    /// See [`GraspResult::quat_xyzw`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub opening_m: Option<f64>,
 }
 
 /// Wall time of an object's stages, ms.
@@ -433,6 +440,8 @@ mod tests {
                     hold: held.map(|h| if h { "ok" } else { "dropped_lift" }.into()),
                     hold_detail: None,
                     trial_ms: Some(100.0 * (i + 1) as f64),
+                    quat_xyzw: None,
+                    opening_m: None,
                 })
                 .collect(),
             collision_rejected: collided,

@@ -529,6 +529,120 @@ struct World<'r> {
     t_s: f64,
     pen_max_m: f64,
     rec: Option<&'r mut Recorder>,
+    patch: PadPatch,
+}
+
+/// The pads' contact patch ([`HoldParams::pad_patch_radius_m`]), as a rapier contact hook.
+///
+/// A rigid pad meets a curved object at one point (a ball, a cylinder whose axis is not exactly
+/// parallel to the pad) or along a line, and a point resists no turning about the contact
+/// normal: the object pivots between the pads under any moment about the closing axis. A real
+/// pad is soft and touches over an area. Here each pad–object manifold's touching points (those
+/// within [`PATCH_ACTIVE_M`] of the nearest) are replaced by the four corners of their bounding
+/// rectangle on the contact plane (along their longest spread and across it), each half side at
+/// least ρ = (√2/3) a, clamped into the pad's box, each with the separation of the touching point
+/// nearest to it (a flat patch, as a soft pad pressed on the object is). The normal force is
+/// shared by the corners; Coulomb friction at each then resists turning about the normal up to
+/// μ F √2 ρ = (2/3) μ F a for a point contact, a uniform disc patch's torsional friction, and
+/// rolling. A contact already wider than the patch keeps its extent.
+struct PadPatch {
+    pads: Vec<ColliderHandle>,
+    object: ColliderHandle,
+    /// ρ, rapier lengths.
+    half: f32,
+    /// [`PATCH_ACTIVE_M`], rapier lengths.
+    active: f32,
+}
+
+/// A manifold point farther than this beyond the nearest is not touching (metres): 0.3 mm, three
+/// times the penetration of a 70 N pad (0.1 mm, README "Penetration").
+const PATCH_ACTIVE_M: f64 = 3e-4;
+
+impl PhysicsHooks for PadPatch {
+    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        if self.half <= 0.0 {
+            return;
+        }
+        let (pad, pad_is_1) = if ctx.collider2 == self.object && self.pads.contains(&ctx.collider1)
+        {
+            (ctx.collider1, true)
+        } else if ctx.collider1 == self.object && self.pads.contains(&ctx.collider2) {
+            (ctx.collider2, false)
+        } else {
+            return;
+        };
+        let pad_col = &ctx.colliders[pad];
+        let pad_pose = *pad_col.position();
+        let pad_box = pad_col.shape().as_cuboid().map(|c| c.half_extents);
+        let Some(m) = ctx.rigid_mut() else {
+            return;
+        };
+        let n = *m.normal;
+        let cs = &mut *m.solver_contacts;
+        if cs.is_empty() || n.length_squared() < 0.5 {
+            return;
+        }
+        let anchor = |c: &SolverContact| if pad_is_1 { c.anchor1 } else { c.anchor2 };
+        let dmin = cs.iter().map(|c| c.dist).fold(f32::INFINITY, f32::min);
+        let act: Vec<SolverContact> = cs
+            .iter()
+            .filter(|c| c.dist <= dmin + self.active)
+            .cloned()
+            .collect();
+        let tangential = |v: Vector| v - n * v.dot(n);
+        let o = anchor(&act[0]);
+        // Along the touching points' longest spread, and across it.
+        let mut t1 = None;
+        let mut far = 0.0;
+        for a in &act {
+            for b in &act {
+                let d = tangential(anchor(b) - anchor(a));
+                if d.length() > far.max(1e-6) {
+                    far = d.length();
+                    t1 = Some(d / far);
+                }
+            }
+        }
+        let t1 = t1.unwrap_or_else(|| n.any_orthonormal_vector());
+        let t2 = n.cross(t1);
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        for a in &act {
+            let d = anchor(a) - o;
+            for (i, t) in [t1, t2].into_iter().enumerate() {
+                lo[i] = lo[i].min(d.dot(t));
+                hi[i] = hi[i].max(d.dot(t));
+            }
+        }
+        let centre = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+        let half = [
+            ((hi[0] - lo[0]) / 2.0).max(self.half),
+            ((hi[1] - lo[1]) / 2.0).max(self.half),
+        ];
+        cs.clear();
+        for (s1, s2) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let target = o + t1 * (centre[0] + s1 * half[0]) + t2 * (centre[1] + s2 * half[1]);
+            let near = act
+                .iter()
+                .min_by(|a, b| {
+                    let da = tangential(anchor(a) - target).length();
+                    let db = tangential(anchor(b) - target).length();
+                    da.total_cmp(&db)
+                })
+                .expect("at least the nearest point");
+            let mut c = *near;
+            let p = anchor(&c);
+            let mut q = p + tangential(target - p);
+            if let Some(h) = pad_box {
+                // Keep the point on the pad: clamp it into the pad's box.
+                let local = pad_pose.rotation.inverse() * (q - pad_pose.translation);
+                q = pad_pose.rotation * local.clamp(-h, h) + pad_pose.translation;
+            }
+            let d = tangential(q - p);
+            c.anchor1 += d;
+            c.anchor2 += d;
+            cs.push(c);
+        }
+    }
 }
 
 /// The hand body's mass properties: its mass at the TCP (the body origin, where the mocap's
@@ -692,7 +806,9 @@ impl<'r> World<'r> {
             );
             for s in &f.shapes {
                 let c = w.insert_collider(
-                    collider(ss(&s.shape), mu_f, HAND).position(sp(&pose_to_glam(&s.pose))),
+                    collider(ss(&s.shape), mu_f, HAND)
+                        .position(sp(&pose_to_glam(&s.pose)))
+                        .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
                     Some(b),
                 );
                 finger_cols[i].push(c);
@@ -737,6 +853,12 @@ impl<'r> World<'r> {
             }
         }
         let dt = f64::from(w.integration_parameters.dt);
+        let patch = PadPatch {
+            pads: finger_cols.iter().flatten().copied().collect(),
+            object: object_col,
+            half: (2f64.sqrt() / 3.0 * p.pad_patch_radius_m) as f32 * k,
+            active: PATCH_ACTIVE_M as f32 * k,
+        };
         Self {
             w,
             dt,
@@ -752,6 +874,7 @@ impl<'r> World<'r> {
             gravity: to_glam(&(env.gravity_cam.into_inner() * p.gravity_m_s2)) * k,
             t_s: 0.0,
             pen_max_m: 0.0,
+            patch,
             rec,
         }
     }
@@ -784,7 +907,7 @@ impl<'r> World<'r> {
     fn step(&mut self, target: &Isometry3<f64>, phase: &'static str) {
         let k = self.k;
         self.w.bodies[self.mocap].set_next_kinematic_position(scale_pose(&pose_to_glam(target), k));
-        self.w.step();
+        self.w.step_with_events(&self.patch, &());
         self.t_s += self.dt;
         self.track_penetration();
         self.record(phase, false);
