@@ -225,219 +225,106 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             }
         });
     lap("back-projection");
-    let fpx = camera.fx.max(camera.fy) as f32 / s as f32;
-    let mut g = analyse_grid(&zs, &ps, gw, gh, fpx, &o.on_grid(s as u32), &lap);
-    for p in &mut g.planes {
-        p.pixels *= s * s;
-    }
-    // Back to full resolution: each pixel takes its block's label unless a neighbouring
-    // block (towards the pixel's side of its own) holds a label whose sample depth is
-    // nearer to the pixel's depth (the outline follows the depth at full resolution).
-    let mut label = vec![NONE; n];
-    label
+    // Smoothed points and normals on the grid (they need no finer one: the normals are
+    // smoothed over ~11 px), each full-resolution pixel with depth taking its block's.
+    let (sg, ng) = smooth_and_normals(
+        &zs,
+        &ps,
+        gw,
+        gh,
+        o.smooth_px.div_ceil(s as u32) as usize,
+        o.normal_px.div_ceil(s as u32).max(1) as usize,
+    );
+    let mut smooth = vec![[f32::NAN; 3]; n];
+    let mut normal = vec![[0f32; 3]; n];
+    smooth
         .par_chunks_mut(w.max(1))
+        .zip(normal.par_chunks_mut(w.max(1)))
         .enumerate()
-        .for_each(|(y, row)| {
-            let by = y / s;
-            let by2 = if (y % s) * 2 < s {
-                by.saturating_sub(1)
-            } else {
-                (by + 1).min(gh - 1)
-            };
-            for (x, out) in row.iter_mut().enumerate() {
-                let bx = x / s;
-                let own = g.label[by * gw + bx];
-                *out = own;
-                if s == 1 {
-                    continue;
+        .for_each(|(y, (sr, nr))| {
+            let gy = y / s;
+            for x in 0..w {
+                if z[y * w + x] > 0.0 {
+                    let g = gy * gw + x / s;
+                    sr[x] = sg[g];
+                    nr[x] = ng[g];
                 }
-                let bx2 = if (x % s) * 2 < s {
-                    bx.saturating_sub(1)
-                } else {
-                    (bx + 1).min(gw - 1)
-                };
-                let cands = [by * gw + bx2, by2 * gw + bx, by2 * gw + bx2];
-                if cands.iter().all(|&c| g.label[c] == own) {
-                    continue;
-                }
-                let zk = z[y * w + x];
-                if zk == 0.0 {
-                    continue;
-                }
-                let gap = |c: usize| {
-                    if zs[c] > 0.0 {
-                        (zs[c] - zk).abs()
-                    } else {
-                        f32::INFINITY
-                    }
-                };
-                let mut best = (gap(by * gw + bx), own);
-                for c in cands {
-                    let d = gap(c);
-                    if d < best.0 {
-                        best = (d, g.label[c]);
-                    }
-                }
-                *out = best.1;
             }
         });
-    let barrier: Vec<Barrier> = (0..n)
-        .into_par_iter()
-        .map(|k| g.barrier[(k / w / s) * gw + (k % w) / s])
-        .collect();
-    let mut area = vec![0usize; g.area.len()];
-    for &l in &label {
-        area[l as usize] += 1;
-    }
-    lap("full resolution");
+    drop((sg, ng));
+    lap("normals");
+    // Full resolution: back-projection of every pixel.
+    let mut pts = vec![[0f32; 3]; n];
+    pts.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, pr)| {
+            for (x, p) in pr.iter_mut().enumerate() {
+                let d = z[y * w + x];
+                if d > 0.0 {
+                    let r = ray(x as f32, y as f32);
+                    *p = [r[0] * d, r[1] * d, d];
+                }
+            }
+        });
+    lap("points");
+    let fpx = camera.fx.max(camera.fy) as f32;
+    let g = segments(
+        Pixels {
+            z: &z,
+            pts: &pts,
+            smooth: &smooth,
+            normal,
+            w,
+            h,
+            fpx,
+        },
+        o,
+        &lap,
+    );
     Analysis {
         w,
         h,
-        label,
-        barrier,
-        area,
+        label: g.label,
+        barrier: g.barrier,
+        area: g.area,
         normal: g.normal,
-        grid_px: s,
-        grid_w: gw,
+        grid_px: 1,
+        grid_w: w,
         z,
         planes: g.planes,
     }
 }
 
-/// The analysis on a grid of `w` × `h` samples (depth `z`, points `pts`; `fpx` its focal
-/// length in samples): labels, barriers, areas and normals on the grid.
-fn analyse_grid(
-    z: &[f32],
-    pts: &[[f32; 3]],
+/// A frame's pixels for [`segments`].
+struct Pixels<'a> {
+    /// Depth, m (0: missing).
+    z: &'a [f32],
+    /// Back-projected points.
+    pts: &'a [[f32; 3]],
+    /// Smoothed points (NaN: none).
+    smooth: &'a [[f32; 3]],
+    /// Normals (zero: none).
+    normal: Vec<[f32; 3]>,
+    /// Width and height, px.
     w: usize,
     h: usize,
+    /// Focal length, px.
     fpx: f32,
-    o: &RgbdOptions,
-    lap: &dyn Fn(&str),
-) -> Grid {
+}
+
+/// Barriers, support planes and segments of a frame's pixels.
+fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
+    let Pixels {
+        z,
+        pts,
+        smooth,
+        normal,
+        w,
+        h,
+        fpx,
+    } = px;
     let n = w * h;
-    // Box-filtered points over the valid pixels, separably: running sums over each row's
-    // window, then over the rows of each column's window (bands of rows, one rayon task each,
-    // the running sums in f64).
-    let hw = o.smooth_px as usize;
-    let mut hsum = vec![[0f32; 4]; n];
-    hsum.par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(y, row)| {
-            let col = |x: usize| {
-                let k = y * w + x;
-                if z[k] > 0.0 {
-                    [
-                        f64::from(pts[k][0]),
-                        f64::from(pts[k][1]),
-                        f64::from(pts[k][2]),
-                        1.0,
-                    ]
-                } else {
-                    [0.0; 4]
-                }
-            };
-            let mut s = [0f64; 4];
-            for x in 0..hw.min(w) {
-                let c = col(x);
-                for i in 0..4 {
-                    s[i] += c[i];
-                }
-            }
-            for (x, out) in row.iter_mut().enumerate() {
-                if x + hw < w {
-                    let c = col(x + hw);
-                    for i in 0..4 {
-                        s[i] += c[i];
-                    }
-                }
-                for i in 0..4 {
-                    out[i] = s[i] as f32;
-                }
-                if x >= hw {
-                    let c = col(x - hw);
-                    for i in 0..4 {
-                        s[i] -= c[i];
-                    }
-                }
-            }
-        });
-    let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
-    let mut smooth = vec![[f32::NAN; 3]; n];
-    const BAND: usize = 24;
-    smooth
-        .par_chunks_mut((w * BAND).max(1))
-        .enumerate()
-        .for_each(|(b, band)| {
-            let y0 = b * BAND;
-            let mut acc = vec![[0f64; 4]; w];
-            let add = |acc: &mut [[f64; 4]], yy: usize, sign: f64| {
-                for (a, s) in acc.iter_mut().zip(&hsum[yy * w..(yy + 1) * w]) {
-                    for i in 0..4 {
-                        a[i] += sign * f64::from(s[i]);
-                    }
-                }
-            };
-            for yy in y0.saturating_sub(hw)..(y0 + hw).min(h) {
-                add(&mut acc, yy, 1.0);
-            }
-            for (dy, row) in band.chunks_mut(w).enumerate() {
-                let y = y0 + dy;
-                if y + hw < h {
-                    add(&mut acc, y + hw, 1.0);
-                }
-                for (x, out) in row.iter_mut().enumerate() {
-                    let a = acc[x];
-                    if z[y * w + x] == 0.0 || a[3] < min_count {
-                        continue;
-                    }
-                    *out = [
-                        (a[0] / a[3]) as f32,
-                        (a[1] / a[3]) as f32,
-                        (a[2] / a[3]) as f32,
-                    ];
-                }
-                if y >= hw {
-                    add(&mut acc, y - hw, -1.0);
-                }
-            }
-        });
-    drop(hsum);
-    lap("smooth");
-    // Normals from central differences of the smoothed points, towards the camera.
     let r = o.normal_px as usize;
-    let mut normal = vec![[0f32; 3]; n];
-    let ok = |p: [f32; 3]| !p[0].is_nan();
-    normal
-        .par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(y, row)| {
-            if y < r || y + r >= h {
-                return;
-            }
-            for (x, out) in row.iter_mut().enumerate().take(w.saturating_sub(r)).skip(r) {
-                let k = y * w + x;
-                let (l, rt, up, dn) = (
-                    smooth[k - r],
-                    smooth[k + r],
-                    smooth[k - r * w],
-                    smooth[k + r * w],
-                );
-                if !(ok(smooth[k]) && ok(l) && ok(rt) && ok(up) && ok(dn)) {
-                    continue;
-                }
-                let mut nv = cross(sub(rt, l), sub(dn, up));
-                let len = norm(nv);
-                if len.is_nan() || len <= 0.0 {
-                    continue;
-                }
-                if dot(nv, smooth[k]) > 0.0 {
-                    nv = [-nv[0], -nv[1], -nv[2]];
-                }
-                *out = [nv[0] / len, nv[1] / len, nv[2] / len];
-            }
-        });
-    lap("normals");
     let has_n = |k: usize| normal[k][2] != 0.0 || normal[k][0] != 0.0 || normal[k][1] != 0.0;
     // Barriers, one rayon task per row: missing depth, jumps between 4-neighbours (both pixels
     // of a jump), steep spans and concave creases.
@@ -646,7 +533,141 @@ fn analyse_grid(
     }
 }
 
-/// [`analyse_grid`]'s result.
+/// Box-filtered points (`(2 hw + 1)²` window over the valid samples, NaN where too few) and
+/// normals from their central differences `±r` samples away (zero where there is none) on a
+/// `w` × `h` grid.
+fn smooth_and_normals(
+    z: &[f32],
+    pts: &[[f32; 3]],
+    w: usize,
+    h: usize,
+    hw: usize,
+    r: usize,
+) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    let n = w * h;
+    // Box-filtered points over the valid pixels, separably: running sums over each row's
+    // window, then over the rows of each column's window (bands of rows, one rayon task each,
+    // the running sums in f64).
+
+    let mut hsum = vec![[0f32; 4]; n];
+    hsum.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let col = |x: usize| {
+                let k = y * w + x;
+                if z[k] > 0.0 {
+                    [
+                        f64::from(pts[k][0]),
+                        f64::from(pts[k][1]),
+                        f64::from(pts[k][2]),
+                        1.0,
+                    ]
+                } else {
+                    [0.0; 4]
+                }
+            };
+            let mut s = [0f64; 4];
+            for x in 0..hw.min(w) {
+                let c = col(x);
+                for i in 0..4 {
+                    s[i] += c[i];
+                }
+            }
+            for (x, out) in row.iter_mut().enumerate() {
+                if x + hw < w {
+                    let c = col(x + hw);
+                    for i in 0..4 {
+                        s[i] += c[i];
+                    }
+                }
+                for i in 0..4 {
+                    out[i] = s[i] as f32;
+                }
+                if x >= hw {
+                    let c = col(x - hw);
+                    for i in 0..4 {
+                        s[i] -= c[i];
+                    }
+                }
+            }
+        });
+    let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
+    let mut smooth = vec![[f32::NAN; 3]; n];
+    const BAND: usize = 24;
+    smooth
+        .par_chunks_mut((w * BAND).max(1))
+        .enumerate()
+        .for_each(|(b, band)| {
+            let y0 = b * BAND;
+            let mut acc = vec![[0f64; 4]; w];
+            let add = |acc: &mut [[f64; 4]], yy: usize, sign: f64| {
+                for (a, s) in acc.iter_mut().zip(&hsum[yy * w..(yy + 1) * w]) {
+                    for i in 0..4 {
+                        a[i] += sign * f64::from(s[i]);
+                    }
+                }
+            };
+            for yy in y0.saturating_sub(hw)..(y0 + hw).min(h) {
+                add(&mut acc, yy, 1.0);
+            }
+            for (dy, row) in band.chunks_mut(w).enumerate() {
+                let y = y0 + dy;
+                if y + hw < h {
+                    add(&mut acc, y + hw, 1.0);
+                }
+                for (x, out) in row.iter_mut().enumerate() {
+                    let a = acc[x];
+                    if z[y * w + x] == 0.0 || a[3] < min_count {
+                        continue;
+                    }
+                    *out = [
+                        (a[0] / a[3]) as f32,
+                        (a[1] / a[3]) as f32,
+                        (a[2] / a[3]) as f32,
+                    ];
+                }
+                if y >= hw {
+                    add(&mut acc, y - hw, -1.0);
+                }
+            }
+        });
+    drop(hsum);
+    // Normals from central differences of the smoothed points, towards the camera.
+    let mut normal = vec![[0f32; 3]; n];
+    let ok = |p: [f32; 3]| !p[0].is_nan();
+    normal
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            if y < r || y + r >= h {
+                return;
+            }
+            for (x, out) in row.iter_mut().enumerate().take(w.saturating_sub(r)).skip(r) {
+                let k = y * w + x;
+                let (l, rt, up, dn) = (
+                    smooth[k - r],
+                    smooth[k + r],
+                    smooth[k - r * w],
+                    smooth[k + r * w],
+                );
+                if !(ok(smooth[k]) && ok(l) && ok(rt) && ok(up) && ok(dn)) {
+                    continue;
+                }
+                let mut nv = cross(sub(rt, l), sub(dn, up));
+                let len = norm(nv);
+                if len.is_nan() || len <= 0.0 {
+                    continue;
+                }
+                if dot(nv, smooth[k]) > 0.0 {
+                    nv = [-nv[0], -nv[1], -nv[2]];
+                }
+                *out = [nv[0] / len, nv[1] / len, nv[2] / len];
+            }
+        });
+    (smooth, normal)
+}
+
+/// [`segments`]' result.
 struct Grid {
     label: Vec<u32>,
     barrier: Vec<Barrier>,

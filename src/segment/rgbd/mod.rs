@@ -18,11 +18,11 @@ use crate::io::{DepthMap, Mask};
 /// 0.5–1 m; none was tuned on evaluation seeds).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RgbdOptions {
-    /// The analysis grid: one sample per `grid_px` × `grid_px` block (default 1: full
-    /// resolution). 2 costs about a quarter of the time, the labels coming back to full
-    /// resolution following the depth, but on development seeds 5000-5004 and 5100-5109 it
-    /// lost objects (≥ 0.70: 87.9 % and 81.8 % against 97.0 % and 86.4 %). The lengths and
-    /// areas below are in full-resolution pixels.
+    /// The smoothed points and the normals are computed on a grid of one sample per
+    /// `grid_px` × `grid_px` block (the block's mean depth where it is one surface), every
+    /// pixel taking its block's (default 2: they are smoothed over ~11 px and need no finer
+    /// grid; a quarter of the samples). Jumps, creases, planes and segments are found at full
+    /// resolution; the lengths and areas below are in full-resolution pixels.
     pub grid_px: u32,
     /// Half-size of the box filter on the back-projected points before the normals, px
     /// (default 5: an 11 × 11 window, which takes a D415's 2 mm noise at 0.75 m to 0.2 mm).
@@ -101,7 +101,7 @@ pub struct RgbdOptions {
 impl Default for RgbdOptions {
     fn default() -> Self {
         Self {
-            grid_px: 1,
+            grid_px: 2,
             smooth_px: 5,
             normal_px: 5,
             jump_m: 0.006,
@@ -129,29 +129,6 @@ impl Default for RgbdOptions {
             min_object_px: 600,
             min_object_radius_px: 5.0,
             min_object_fill: 0.1,
-        }
-    }
-}
-
-impl RgbdOptions {
-    /// These options on a grid of one sample per `s` × `s` px: lengths divided by `s` (rounded
-    /// up, at least 1), areas by `s²`.
-    pub fn on_grid(&self, s: u32) -> Self {
-        let s = s.max(1);
-        let len = |v: u32| v.div_ceil(s).max(1);
-        let area = |v: usize| v.div_ceil((s * s) as usize).max(1);
-        Self {
-            grid_px: 1,
-            smooth_px: len(self.smooth_px),
-            normal_px: len(self.normal_px),
-            min_edge_px: self.min_edge_px.div_ceil(s as usize).max(1),
-            erode_px: len(self.erode_px),
-            min_segment_px: area(self.min_segment_px),
-            fill_px: len(self.fill_px),
-            ransac_step_px: len(self.ransac_step_px),
-            min_plane_patch_px: area(self.min_plane_patch_px),
-            outline_look_px: len(self.outline_look_px),
-            ..*self
         }
     }
 }
