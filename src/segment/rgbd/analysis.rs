@@ -258,11 +258,24 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     pts.par_chunks_mut(w.max(1))
         .enumerate()
         .for_each(|(y, pr)| {
+            // The ray grid's row interpolated to this row, then along it.
+            let (gy, fy) = (y / RAY_STEP, (y % RAY_STEP) as f32 / RAY_STEP as f32);
+            let rays: Vec<[f32; 2]> = (0..rgw)
+                .map(|gx| {
+                    let (a, b) = (grid[gy * rgw + gx], grid[(gy + 1) * rgw + gx]);
+                    [a[0] + (b[0] - a[0]) * fy, a[1] + (b[1] - a[1]) * fy]
+                })
+                .collect();
             for (x, p) in pr.iter_mut().enumerate() {
                 let d = z[y * w + x];
                 if d > 0.0 {
-                    let r = ray(x as f32, y as f32);
-                    *p = [r[0] * d, r[1] * d, d];
+                    let (gx, fx) = (x / RAY_STEP, (x % RAY_STEP) as f32 / RAY_STEP as f32);
+                    let (a, b) = (rays[gx], rays[gx + 1]);
+                    *p = [
+                        (a[0] + (b[0] - a[0]) * fx) * d,
+                        (a[1] + (b[1] - a[1]) * fx) * d,
+                        d,
+                    ];
                 }
             }
         });
@@ -715,6 +728,9 @@ fn support_planes(
     let mut planes: Vec<PlaneInfo> = Vec::new();
     let mut on_plane = vec![false; n2];
     let mut taken = vec![false; n2];
+    // Per half-resolution pixel: 1 + the index in `kept` of the support plane holding it.
+    let mut owner = vec![0u8; n2];
+    let mut kept: Vec<([f32; 3], f32)> = Vec::new();
     let look = (o.outline_look_px / 2).max(2) as i64;
     let step_m = o.outline_step_m as f32;
     let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
@@ -726,7 +742,7 @@ fn support_planes(
             t = std::time::Instant::now();
         }
     };
-    for round in 0..o.max_planes {
+    for round in 0..o.max_planes.min(usize::from(u8::MAX)) {
         tick(&mut tt, 4);
         if sample.len() < 3 {
             break;
@@ -845,21 +861,12 @@ fn support_planes(
             for k2 in 0..n2 {
                 taken[k2] |= on_plane[k2];
             }
-            // Full resolution: the plane's pixels near a kept half-resolution pixel.
-            let on = &on_plane;
-            barrier.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-                let y2 = y / 2;
-                for (x, b) in row.iter_mut().enumerate() {
-                    let k = y * w + x;
-                    let x2 = x / 2;
-                    let near = on[y2 * w2 + x2]
-                        || (x2 + 1 < w2 && on[y2 * w2 + x2 + 1])
-                        || (y2 + 1 < h2 && on[(y2 + 1) * w2 + x2]);
-                    if near && *b != Barrier::Support && member(k) {
-                        *b = Barrier::Support;
-                    }
+            kept.push((pnf, off));
+            for k2 in 0..n2 {
+                if on_plane[k2] {
+                    owner[k2] = kept.len() as u8;
                 }
-            });
+            }
         }
         tick(&mut tt, 3);
         planes.push(PlaneInfo {
@@ -879,6 +886,36 @@ fn support_planes(
             .map(|(&k, _)| k)
             .collect();
     }
+    // Full resolution: a pixel near a support plane's half-resolution pixel is support when it
+    // lies on that plane (the first such plane).
+    barrier.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let y2 = y / 2;
+        for (x, b) in row.iter_mut().enumerate() {
+            let k = y * w + x;
+            let x2 = x / 2;
+            let mut c = [owner[y2 * w2 + x2], 0, 0];
+            if x2 + 1 < w2 {
+                c[1] = owner[y2 * w2 + x2 + 1];
+            }
+            if y2 + 1 < h2 {
+                c[2] = owner[(y2 + 1) * w2 + x2];
+            }
+            if c == [0; 3] || z[k] == 0.0 {
+                continue;
+            }
+            c.sort_unstable();
+            for id in c.into_iter().filter(|&id| id > 0) {
+                let (pnf, off) = kept[id as usize - 1];
+                let on = (dot(pts[k], pnf) - off).abs() <= tol(z[k])
+                    && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n);
+                if on {
+                    *b = Barrier::Support;
+                    break;
+                }
+            }
+        }
+    });
+    tick(&mut tt, 3);
     if dbg {
         eprintln!(
             "rgbd planes ({}): ransac+members {:.1} ms, patches {:.1}, outline {:.1}, marking {:.1}, rest {:.1}",
