@@ -188,6 +188,18 @@ fn main() {
                             }
                             let e = dm / d_at(x) - 1.0;
                             facing_segs += 1;
+                            if e > 0.03 {
+                                println!(
+                                    "{}/{ts} {:<18} wide segment {} at {:.1} of {:.1} mm: {:.1} mm, truth {:.1} mm",
+                                    s.name,
+                                    o.label,
+                                    sg.index,
+                                    1e3 * x,
+                                    1e3 * l,
+                                    1e3 * dm,
+                                    1e3 * d_at(x)
+                                );
+                            }
                             facing_wide += usize::from(e > 0.03);
                             worst_facing = worst_facing.max(e);
                         }

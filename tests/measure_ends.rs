@@ -437,15 +437,65 @@ fn a_box_is_a_box_and_solids_of_revolution_are_not() {
     }
 }
 
+/// A 62 mm × 180 mm cylinder lying at 0.65 m with its axis turned 20°, 35° and 50° out of the
+/// image plane either way: the sections fitted to the 3D axis keep the length and the diameter
+/// (measured worst +0.27 % and −0.1 %, printed with `--nocapture`; with the circle model alone
+/// the length read −4.3 % at 50°).
+#[test]
+fn a_cylinder_tilted_out_of_the_image_plane_keeps_its_length() {
+    use girth::testing::analytic::Revolution;
+    let mut worst = (0.0f64, 0.0f64);
+    for tilt in [-50.0f64, -35.0, -20.0, 20.0, 35.0, 50.0] {
+        let t = tilt.to_radians();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), -0.25, t.sin()));
+        let base = Point3::new(0.0, 0.0, 0.65) - axis.into_inner() * 0.09;
+        let solid = Revolution {
+            base,
+            axis,
+            knots: vec![(0.0, 0.031), (0.180, 0.031)],
+            step_m: 2e-4,
+        };
+        let r = render(&solid, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        for noise in [None, Some(62)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            let e = p.length_m / 0.180 - 1.0;
+            let d = p.median_diameter_m().unwrap() / 0.062 - 1.0;
+            eprintln!(
+                "cylinder at {tilt}° {noise:?}: length {:+.2} %, diameter {:+.2} %",
+                100.0 * e,
+                100.0 * d
+            );
+            worst = (worst.0.max(e.abs()), worst.1.max(d.abs()));
+            // Twice the worst measured (0.27 %, 0.1 %), and not under 0.2 %.
+            assert!(
+                e.abs() < 0.006,
+                "tilt {tilt}° {noise:?}: length {} m",
+                p.length_m
+            );
+            assert!(
+                d.abs() < 0.003,
+                "tilt {tilt}° {noise:?}: diameter {:+.2} %",
+                100.0 * d
+            );
+        }
+    }
+    eprintln!(
+        "tilted cylinder: worst length {:.2} %, diameter {:.2} %",
+        100.0 * worst.0,
+        100.0 * worst.1
+    );
+}
+
 /// A shampoo bottle (62 mm body, a 20 mm shoulder to a 25 mm cap 25 mm long; 180 mm) lying at
 /// 0.65 m, its axis turned up to 20° out of the image plane either way: the tip rays graze the
 /// cap's and the base chamfer's rims, not the body's; the length reads within 1 % up to 10° and
-/// 3 % at 20° (measured worst printed with `--nocapture`; at 35° it reads 4–6 % short).
+/// 3 % at 20° and 35° (measured worst printed with `--nocapture`: 2.5 % at 35°, where it read
+/// 4–6 % short before the sections were fitted to the 3D axis).
 #[test]
 fn a_bottle_with_a_narrow_cap_keeps_its_length() {
     use girth::testing::analytic::Revolution;
     let mut worst = 0.0f64;
-    for tilt in [-20.0f64, -10.0, 0.0, 10.0, 20.0] {
+    for tilt in [-35.0f64, -20.0, -10.0, 0.0, 10.0, 20.0, 35.0] {
         let t = tilt.to_radians();
         let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), -0.25, t.sin()));
         let base = Point3::new(0.0, 0.0, 0.65) - axis.into_inner() * 0.09;
@@ -468,8 +518,9 @@ fn a_bottle_with_a_narrow_cap_keeps_its_length() {
             let e = p.length_m / 0.180 - 1.0;
             eprintln!("shampoo at {tilt}° {noise:?}: length {:+.2} %", 100.0 * e);
             worst = worst.max(e.abs());
-            // Measured worst: 0.84 % within 10° of the image plane, 2.46 % at 20° (the circle
-            // model's centres drift off the axis as the axis turns out of the image plane).
+            // Measured worst: 0.6 % within 10° of the image plane, 1.4 % at 20°, 2.5 % at 35°
+            // (the ends: the tip rays graze the base chamfer's and the cap's rounded rims, whose
+            // radius the silhouette 2 mm inside the end over-reads).
             let tol = if tilt.abs() <= 10.0 { 0.01 } else { 0.03 };
             assert!(
                 e.abs() < tol,

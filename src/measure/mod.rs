@@ -237,7 +237,9 @@ pub fn measure_timed(
     camera.check_plausible(depth.width(), depth.height())?;
     let mut segments = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
     let end_faces = if opts.section_correction {
-        profile::end_faces(&mut segments)
+        let faces = profile::end_faces(&mut segments);
+        profile::refit_along_axis(&mut segments, camera);
+        faces
     } else {
         [Vec::new(), Vec::new()]
     };

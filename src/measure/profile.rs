@@ -310,6 +310,260 @@ fn one_segment(
     }
 }
 
+/// How many rounds [`refit_along_axis`] alternates between the axis and the sections.
+pub const AXIS_ROUNDS: usize = 3;
+
+/// The local 3D axis direction at every valid segment: the slope of a weighted linear fit
+/// (triangular weights over `± half_px` of skeleton arc) of the segment centres against the
+/// skeleton arc. `None` for invalid segments and where fewer than three centres are in reach.
+fn local_axes(segs: &[Segment], half_px: f64) -> Vec<Option<Vector3<f64>>> {
+    let mut arc = Vec::with_capacity(segs.len());
+    let mut acc = 0.0;
+    for (k, s) in segs.iter().enumerate() {
+        if k > 0 {
+            let q = segs[k - 1].skeleton_px;
+            acc += (s.skeleton_px[0] - q[0]).hypot(s.skeleton_px[1] - q[1]);
+        }
+        arc.push(acc);
+    }
+    let pts: Vec<(f64, Vector3<f64>)> = segs
+        .iter()
+        .zip(&arc)
+        .filter_map(|(s, &a)| {
+            s.valid
+                .then_some(())
+                .and(s.midpoint())
+                .map(|m| (a, m.coords))
+        })
+        .collect();
+    segs.iter()
+        .zip(&arc)
+        .map(|(s, &a)| {
+            if !s.valid {
+                return None;
+            }
+            let (mut sw, mut sx, mut sxx, mut n) = (0.0, 0.0, 0.0, 0usize);
+            let (mut sy, mut sxy) = (Vector3::zeros(), Vector3::zeros());
+            for &(b, q) in &pts {
+                let x = b - a;
+                let w = 1.0 - x.abs() / half_px;
+                if w <= 0.0 {
+                    continue;
+                }
+                n += 1;
+                sw += w;
+                sx += w * x;
+                sxx += w * x * x;
+                sy += q * w;
+                sxy += q * (w * x);
+            }
+            let det = sw * sxx - sx * sx;
+            if n < 3 || det <= 1e-9 * sw * sw {
+                return None;
+            }
+            let slope: Vector3<f64> = (sxy * sw - sy * sx) / det;
+            (slope.norm() > 1e-12).then(|| slope.normalize())
+        })
+        .collect()
+}
+
+/// Re-solves every valid segment's cross-section with the object's 3D axis direction
+/// ([`section::fit_rays_axis`]) instead of assuming the axis perpendicular to the viewing plane:
+/// the axis is taken from the centres (their local slope along the skeleton over ± two visible
+/// diameters), the sections are fitted to it, and that is repeated [`AXIS_ROUNDS`] times. The
+/// front depth of each segment is the one its circle fit used (`z_f = (|C| − r) b_z`). A segment
+/// whose section cannot be fitted to the axis keeps its circle fit.
+///
+/// Why: with the axis turned out of the image plane by `θ`, the viewing plane cuts the body in an
+/// ellipse, and the circle fit's centre moves off the axis along the bisector by an amount that
+/// grows with the body's width and `θ`, so the centres near a narrowing end drift and the length
+/// reads short (a capped bottle at 35°: 4–6 %).
+///
+/// Then, when the object is straight ([`straighten`]), the sections are fitted once more to the
+/// straight axis's direction and put on it.
+pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) {
+    // Rays and front depths, from the circle fits.
+    type RaysAndFront = Option<(Vector3<f64>, Vector3<f64>, f64)>;
+    let base: Vec<RaysAndFront> = segs
+        .iter()
+        .map(|s| {
+            let m = s.midpoint()?.coords;
+            let d = s.diameter_m?;
+            let r1 = camera.ray(Point2::new(s.p1[0], s.p1[1]))?.into_inner();
+            let r2 = camera.ray(Point2::new(s.p2[0], s.p2[1]))?.into_inner();
+            let c = m.norm();
+            let z_f = (c - 0.5 * d) * m.z / c;
+            (s.valid && z_f > 0.0).then_some((r1, r2, z_f))
+        })
+        .collect();
+    let mut widths: Vec<f64> = segs
+        .iter()
+        .filter(|s| s.valid)
+        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
+        .collect();
+    let half_px = 2.0 * median(&mut widths).unwrap_or(0.0).max(2.0);
+    for round in 0..=AXIS_ROUNDS {
+        let axes = if round < AXIS_ROUNDS {
+            local_axes(segs, half_px)
+        } else {
+            // A straight object: once more with the straight axis's direction at every
+            // segment (the local slopes near a shoulder lean towards it), and straightened
+            // again.
+            match straighten(segs, camera) {
+                Some(u) => vec![Some(u); segs.len()],
+                None => return,
+            }
+        };
+        let fits: Vec<Option<section::Section>> = base
+            .iter()
+            .zip(&axes)
+            .map(|(b, u)| {
+                let ((r1, r2, z_f), u) = (b.as_ref()?, u.as_ref()?);
+                section::fit_rays_axis(r1, r2, *z_f, u)
+            })
+            .collect();
+        for (s, f) in segs.iter_mut().zip(fits) {
+            if let Some(sec) = f {
+                s.diameter_m = Some(2.0 * sec.radius_m);
+                s.midpoint_m = Some(sec.centre.coords.into());
+                s.ends_m = Some([sec.ends[0].coords.into(), sec.ends[1].coords.into()]);
+            }
+        }
+    }
+    straighten(segs, camera);
+}
+
+/// A centre within this of the straight axis (or 4 % of the median diameter, when larger) is on
+/// it, for [`straighten`], metres.
+pub const STRAIGHT_TOLERANCE_M: f64 = 0.002;
+/// The share of the valid centres that must lie on one line for [`straighten`] to call the
+/// object straight.
+pub const STRAIGHT_SHARE: f64 = 0.7;
+
+/// The 3D line (a point and a unit direction) through points, by least squares (PCA).
+fn line_fit(pts: &[Vector3<f64>]) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let mean = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
+    let cov = pts
+        .iter()
+        .map(|p| (p - mean) * (p - mean).transpose())
+        .sum::<nalgebra::Matrix3<f64>>();
+    let eig = cov.symmetric_eigen();
+    let u: Vector3<f64> = eig.eigenvectors.column(eig.eigenvalues.imax()).into_owned();
+    Some((mean, u))
+}
+
+/// Puts every valid segment of a straight object on one 3D axis: when at least
+/// [`STRAIGHT_SHARE`] of the centres lie within [`STRAIGHT_TOLERANCE_M`] (or 4 % of the median
+/// diameter) of one line (a trimmed least-squares fit, three rounds), each segment's centre
+/// becomes the point where that line crosses its viewing plane (through the camera and its two
+/// silhouette points) and its radius the mean distance from its two silhouette rays to the line
+/// (a ray tangent to a solid of revolution passes its axis at the local radius).
+///
+/// Why: the section fit's centre rests on the front depth at the bisector's pixel and assumes
+/// the body is locally a cylinder along the axis. On a shoulder or a cap (a taper) and next to
+/// an end face that faces the camera neither holds, and the centres there move millimetres to
+/// centimetres off the axis (a shampoo bottle's shoulder: 13 mm), which bends the ends of the
+/// length and widens the end segments. The silhouette rays do not depend on the depth at all;
+/// given the axis, they give the radius directly. Returns the axis's direction, or `None` when
+/// the object is not straight (nothing is changed then).
+pub fn straighten(segs: &mut [Segment], camera: &Camera) -> Option<Vector3<f64>> {
+    let valid: Vec<usize> = (0..segs.len())
+        .filter(|&k| segs[k].valid && segs[k].midpoint().is_some())
+        .collect();
+    if valid.len() < 5 {
+        return None;
+    }
+    let centres: Vec<Vector3<f64>> = valid
+        .iter()
+        .filter_map(|&k| segs[k].midpoint().map(|m| m.coords))
+        .collect();
+    let mut ds: Vec<f64> = valid.iter().filter_map(|&k| segs[k].diameter_m).collect();
+    let tol = (0.04 * median(&mut ds).unwrap_or(0.0)).max(STRAIGHT_TOLERANCE_M);
+    let off = |p: &Vector3<f64>, (a, u): (Vector3<f64>, Vector3<f64>)| {
+        let v = p - a;
+        (v - u * v.dot(&u)).norm()
+    };
+    // Started from the middle half of the centres (the ends are where the fit fails), then the
+    // points within three tolerances of that line, then within one, three times.
+    let n = centres.len();
+    let mut line = line_fit(&centres[n / 4..n - n / 4])?;
+    let mut inliers: Vec<Vector3<f64>> = Vec::new();
+    for t in [3.0 * tol, tol, tol, tol] {
+        inliers = centres
+            .iter()
+            .filter(|p| off(p, line) <= t)
+            .copied()
+            .collect();
+        if let Some(l) = line_fit(&inliers) {
+            line = l;
+        }
+    }
+    inliers.retain(|p| off(p, line) <= tol);
+    if (inliers.len() as f64) < STRAIGHT_SHARE * centres.len() as f64 {
+        return None;
+    }
+    let (a, u) = line;
+    type OnAxis = Option<(Point3<f64>, f64, [Point3<f64>; 2])>;
+    let fits: Vec<OnAxis> = valid
+        .iter()
+        .map(|&k| {
+            let s = &segs[k];
+            let r1 = camera.ray(Point2::new(s.p1[0], s.p1[1]))?.into_inner();
+            let r2 = camera.ray(Point2::new(s.p2[0], s.p2[1]))?.into_inner();
+            let n = r1.cross(&r2);
+            let nu = n.dot(&u);
+            if nu.abs() < 1e-9 * n.norm() {
+                return None;
+            }
+            let c = a - u * (n.dot(&a) / nu);
+            let perp = |v: &Vector3<f64>| v - u * v.dot(&u);
+            let (mut radius, mut axial) = (0.0, 0.0);
+            let mut ends = [Point3::origin(); 2];
+            for (i, rho) in [r1, r2].iter().enumerate() {
+                let w = rho.cross(&u);
+                let wn = w.norm();
+                if wn < 1e-9 {
+                    return None;
+                }
+                radius += 0.5 * (c.dot(&w) / wn).abs();
+                let rp = perp(rho);
+                let t = rp.dot(&perp(&c)) / rp.norm_squared().max(1e-18);
+                ends[i] = Point3::from(rho * t);
+                axial += 0.5 * (rho * t - c).dot(&u);
+            }
+            // The centre at the mean axial position of the two tangent points (where the rays
+            // pass the axis closest): on a cylinder close to where the viewing plane crosses
+            // the axis.
+            let mut c = c + u * axial;
+            let mut d = 2.0 * radius;
+            // Off the line, the section fit failed: a taper (a shoulder seen from its narrow
+            // side, whose silhouette rays graze the shoulder behind the point they pass the
+            // axis closest, so their radius lands too far towards the cap) or an end face (a
+            // wide fit). The narrower of the two, at the fit's own place on the axis.
+            if let (Some(m), Some(d_fit)) = (s.midpoint(), s.diameter_m) {
+                let v = m.coords - a;
+                if (v - u * v.dot(&u)).norm() > tol {
+                    c = a + u * v.dot(&u);
+                    d = d.min(d_fit);
+                }
+            }
+            (c.z > 0.0 && d > 0.0).then_some((Point3::from(c), d, ends))
+        })
+        .collect();
+    for (&k, f) in valid.iter().zip(fits) {
+        if let Some((c, d, e)) = f {
+            let s = &mut segs[k];
+            s.diameter_m = Some(d);
+            s.midpoint_m = Some(c.coords.into());
+            s.ends_m = Some([e[0].coords.into(), e[1].coords.into()]);
+        }
+    }
+    Some(u)
+}
+
 /// Segments next to each end, at most this many, that [`end_faces`] may leave out.
 pub const END_FACE_CANDIDATES: usize = 4;
 /// Valid segments just inside those that give the axis [`end_faces`] checks against.

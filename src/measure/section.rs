@@ -86,6 +86,77 @@ pub fn fit_rays(r1: &Vector3<f64>, r2: &Vector3<f64>, z_front_m: f64) -> Option<
     })
 }
 
+/// [`fit_rays`] for a cylinder whose axis has the direction `u` (unit, camera frame), which
+/// need not be perpendicular to the viewing plane of the two rays.
+///
+/// When the axis turns out of the image plane, the plane through the camera and the two
+/// silhouette points cuts the body in an ellipse, not a circle, and the circle tangent to both
+/// rays has its centre off the axis (on a shampoo bottle 35° out of the image plane the length
+/// read 4–6 % short). For a cylinder of radius `r` about the line `C + s u`, each silhouette
+/// ray `ρ_i` is tangent to it, so it passes the axis at distance `r`: `|C · w_i| = r` with
+/// `w_i = ρ_i × u / |ρ_i × u|`. With `C = a ρ1 + c ρ2` in the viewing plane (the ellipse's
+/// centre, inside the wedge: `a, c > 0`) that gives `C = r C₀`,
+/// `C₀ = ρ1 / |ρ1 · w2| + ρ2 / |ρ2 · w1|` (for `u` perpendicular to the plane, `b / sin φ`). The
+/// front point `F = t b` (`t = z_f / b_z`) lies on the surface, `|(F − r C₀)⊥| = r` (`⊥`: the
+/// part perpendicular to `u`), a quadratic in `r` whose larger root is the front surface (the
+/// smaller one would put `F` on the back). `None` when the geometry is degenerate (a ray along
+/// the axis) or the bisector's ray misses every such cylinder (then `u` is not the axis).
+pub fn fit_rays_axis(
+    r1: &Vector3<f64>,
+    r2: &Vector3<f64>,
+    z_front_m: f64,
+    u: &Vector3<f64>,
+) -> Option<Section> {
+    if !(z_front_m.is_finite() && z_front_m > 0.0) {
+        return None;
+    }
+    let sum = r1 + r2;
+    if sum.norm() < 1e-12 {
+        return None;
+    }
+    let b = sum.normalize();
+    if b.z <= 1e-9 {
+        return None;
+    }
+    let (w1, w2) = (r1.cross(u), r2.cross(u));
+    let (n1, n2) = (w1.norm(), w2.norm());
+    if n1 < 1e-6 || n2 < 1e-6 {
+        return None;
+    }
+    let (k1, k2) = (r1.dot(&w2).abs() / n2, r2.dot(&w1).abs() / n1);
+    if k1 < 1e-9 || k2 < 1e-9 {
+        return None;
+    }
+    let c0 = r1 / k1 + r2 / k2;
+    let f = b * (z_front_m / b.z);
+    let perp = |v: &Vector3<f64>| v - u * v.dot(u);
+    let (a, p) = (perp(&c0), perp(&f));
+    let qa = a.norm_squared() - 1.0;
+    let qb = p.dot(&a);
+    let qc = p.norm_squared();
+    let disc = qb * qb - qa * qc;
+    if qa <= 1e-12 || disc < 0.0 {
+        return None;
+    }
+    let radius_m = (qb + disc.sqrt()) / qa;
+    if !(radius_m.is_finite() && radius_m > 0.0) {
+        return None;
+    }
+    let centre = Point3::from(c0 * radius_m);
+    // Where each ray passes the axis closest: its tangent point on the cylinder.
+    let touch = |rho: &Vector3<f64>| {
+        let rp = perp(rho);
+        let t = rp.dot(&perp(&centre.coords)) / rp.norm_squared().max(1e-18);
+        Point3::from(rho * t)
+    };
+    Some(Section {
+        centre,
+        radius_m,
+        ends: [touch(r1), touch(r2)],
+        bisector: b,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -118,6 +189,57 @@ mod tests {
                 s.radius_m
             );
             assert!((s.centre.coords - c).norm() < 1e-9);
+        }
+    }
+
+    /// A cylinder whose axis is tilted out of the image plane: the axis-aware fit gives back its
+    /// radius and a centre on the axis; with `u` perpendicular to the viewing plane it is the
+    /// circle fit.
+    #[test]
+    fn axis_fit_recovers_a_tilted_cylinder() {
+        let axis_pt = Vector3::new(0.04, -0.02, 0.6);
+        let r = 0.031;
+        for tilt in [0.0f64, 20.0, 35.0, 50.0] {
+            let t = tilt.to_radians();
+            let u = Vector3::new(t.cos(), -0.25, t.sin()).normalize();
+            // Silhouette rays: planes through the origin tangent to the cylinder contain the
+            // axis direction; their normals n satisfy n·u = 0 and |n·axis_pt| = r.
+            let e1 = axis_pt.cross(&u).normalize();
+            let d = (axis_pt - u * axis_pt.dot(&u)).norm();
+            let (sa, ca) = ((r / d).clamp(-1.0, 1.0), (1.0 - (r / d).powi(2)).sqrt());
+            // Tangent planes have normals ca e1 ± sa t, t the unit direction towards the axis.
+            let to_axis = (axis_pt - u * axis_pt.dot(&u)).normalize();
+            let n_a = e1 * ca + to_axis * sa;
+            let n_b = -e1 * ca + to_axis * sa;
+            // A viewing plane across the axis's image direction: through the projected axis point
+            // with the image direction normal. Rays in it that lie in each tangent plane.
+            let v = nalgebra::Vector3::new(
+                920.0 * (u.x * axis_pt.z - u.z * axis_pt.x),
+                920.0 * (u.y * axis_pt.z - u.z * axis_pt.y),
+                0.0,
+            )
+            .normalize();
+            // Image line through the axis point's pixel perpendicular to v: its plane has normal m.
+            let ax_ray = axis_pt.normalize();
+            let line_dir = Vector3::new(-v.y, v.x, 0.0);
+            let m = ax_ray.cross(&line_dir).normalize();
+            let rho1 = n_a.cross(&m).normalize();
+            let rho2 = n_b.cross(&m).normalize();
+            let (rho1, rho2) = (
+                if rho1.z < 0.0 { -rho1 } else { rho1 },
+                if rho2.z < 0.0 { -rho2 } else { rho2 },
+            );
+            // Front depth along the bisector: intersect with the cylinder.
+            let b = (rho1 + rho2).normalize();
+            let bp = b - u * b.dot(&u);
+            let ap = axis_pt - u * axis_pt.dot(&u);
+            let (qa, qb, qc) = (bp.norm_squared(), bp.dot(&ap), ap.norm_squared() - r * r);
+            let tf = (qb - (qb * qb - qa * qc).sqrt()) / qa;
+            let s = fit_rays_axis(&rho1, &rho2, tf * b.z, &u).unwrap();
+            assert!((s.radius_m - r).abs() < 1e-9, "{tilt}°: r {}", s.radius_m);
+            let off = s.centre.coords - axis_pt;
+            let off = (off - u * off.dot(&u)).norm();
+            assert!(off < 1e-9, "{tilt}°: centre {off} m off the axis");
         }
     }
 
