@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::RgbdOptions;
 use crate::camera::Camera;
 use crate::io::DepthMap;
-use crate::plane::{Plane, RansacOptions, ransac};
+use crate::plane::{Plane, PlaneFit};
 
 /// Label of a pixel that belongs to nothing (missing depth far from any surface).
 pub const NONE: u32 = 0;
@@ -59,20 +59,35 @@ pub struct Analysis {
     pub barrier: Vec<Barrier>,
     /// Pixels per label (index = label).
     pub area: Vec<usize>,
-    /// Per pixel: unit normal towards the camera (zero where there is none).
+    /// Per sample of the analysis grid (`grid_w` wide, one sample per `grid_px` × `grid_px`
+    /// block): unit normal towards the camera (zero where there is none); see
+    /// [`Analysis::normal_at`].
     pub normal: Vec<[f32; 3]>,
+    /// The analysis grid's block size, px (1: full resolution).
+    pub grid_px: usize,
+    /// The analysis grid's width, samples.
+    pub grid_w: usize,
     /// Per pixel: depth, metres (0 = missing).
     pub z: Vec<f32>,
     /// The planes tried, in the order they were found.
     pub planes: Vec<PlaneInfo>,
 }
 
-/// Normalised ray coordinates `(x/z, y/z)` of every pixel, interpolated bilinearly from the
-/// camera's exact undistortion on a grid every `STEP` px (the distortion is smooth: the error is
-/// far below a pixel's footprint).
-fn rays(camera: &Camera, w: usize, h: usize) -> Vec<[f32; 2]> {
-    const STEP: usize = 8;
-    let (gw, gh) = (w.div_ceil(STEP) + 1, h.div_ceil(STEP) + 1);
+impl Analysis {
+    /// The normal at full-resolution pixel index `k` (its block's).
+    pub fn normal_at(&self, k: usize) -> [f32; 3] {
+        let (x, y) = (k % self.w, k / self.w);
+        self.normal[(y / self.grid_px) * self.grid_w + x / self.grid_px]
+    }
+}
+
+/// The camera's normalised ray coordinates `(x/z, y/z)` on a grid every `RAY_STEP` px, from its
+/// exact undistortion (the distortion is smooth: interpolating it bilinearly errs far below a
+/// pixel's footprint).
+const RAY_STEP: usize = 8;
+
+fn ray_grid(camera: &Camera, w: usize, h: usize) -> (Vec<[f32; 2]>, usize) {
+    let (gw, gh) = (w.div_ceil(RAY_STEP) + 1, h.div_ceil(RAY_STEP) + 1);
     let pinhole = |x: f64, y: f64| {
         [
             ((x - camera.cx) / camera.fx) as f32,
@@ -82,29 +97,13 @@ fn rays(camera: &Camera, w: usize, h: usize) -> Vec<[f32; 2]> {
     let mut grid = vec![[0f32; 2]; gw * gh];
     for gy in 0..gh {
         for gx in 0..gw {
-            let (x, y) = ((gx * STEP) as f64, (gy * STEP) as f64);
+            let (x, y) = ((gx * RAY_STEP) as f64, (gy * RAY_STEP) as f64);
             grid[gy * gw + gx] = camera
                 .pixel_to_normalized(Point2::new(x, y))
                 .map_or_else(|| pinhole(x, y), |(a, b)| [a as f32, b as f32]);
         }
     }
-    let mut out = vec![[0f32; 2]; w * h];
-    for y in 0..h {
-        let (gy, fy) = (y / STEP, (y % STEP) as f32 / STEP as f32);
-        for x in 0..w {
-            let (gx, fx) = (x / STEP, (x % STEP) as f32 / STEP as f32);
-            let g = |i: usize, j: usize| grid[(gy + j) * gw + gx + i];
-            let (a, b, c, d) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
-            let mut r = [0f32; 2];
-            for k in 0..2 {
-                let top = a[k] + (b[k] - a[k]) * fx;
-                let bot = c[k] + (d[k] - c[k]) * fx;
-                r[k] = top + (bot - top) * fy;
-            }
-            out[y * w + x] = r;
-        }
-    }
-    out
+    (grid, gw)
 }
 
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -127,6 +126,19 @@ fn norm(a: [f32; 3]) -> f32 {
     dot(a, a).sqrt()
 }
 
+/// CPU time of every thread of this process so far, ms (Linux's per-thread schedstat; 0
+/// elsewhere): the stage timings of `GIRTH_RGBD_DEBUG` on a machine shared with other work.
+fn cpu_ms() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return 0.0;
+    };
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        / 1e6
+}
+
 /// Analyses a frame (see the module docs and [`super::RgbdSegmenter`]).
 pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     let (w, h) = depth.dimensions();
@@ -134,75 +146,263 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     let n = w * h;
     let t0 = std::time::Instant::now();
     let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
+    let cpu0 = if dbg { cpu_ms() } else { 0.0 };
     let lap = |what: &str| {
         if dbg {
-            eprintln!("rgbd {what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+            eprintln!(
+                "rgbd {what}: {:.1} ms wall, {:.1} ms cpu (all threads)",
+                t0.elapsed().as_secs_f64() * 1e3,
+                cpu_ms() - cpu0
+            );
         }
     };
-    let ray = rays(camera, w, h);
-    lap("rays");
-    let mut z = vec![0f32; n];
-    let mut pts = vec![[0f32; 3]; n];
-    for y in 0..h {
-        for x in 0..w {
-            let k = y * w + x;
-            if let Some(d) = depth.get(x as i64, y as i64) {
-                z[k] = d;
-                pts[k] = [ray[k][0] * d, ray[k][1] * d, d];
-            }
+    let s = (o.grid_px.max(1) as usize).min(w.min(h).max(1));
+    // Depth, full resolution: outside the map's range is missing.
+    let range = depth.range();
+    let z: Vec<f32> = depth
+        .as_slice()
+        .par_iter()
+        .map(|&d| if range.contains(d) { d } else { 0.0 })
+        .collect();
+    // The analysis grid: one sample per s × s block, the mean depth of the block when all of
+    // it has depth and no jump inside it (a quarter of the noise at s = 2), else its first
+    // pixel's (no phantom surface between two depths); back-projected through the camera's
+    // ray at the block's mean pixel.
+    let (gw, gh) = (w.div_ceil(s), h.div_ceil(s));
+    let (grid, rgw) = ray_grid(camera, w, h);
+    let ray = |x: f32, y: f32| {
+        let (ix, iy) = ((x as usize) / RAY_STEP, (y as usize) / RAY_STEP);
+        let (fx, fy) = (
+            (x - (ix * RAY_STEP) as f32) / RAY_STEP as f32,
+            (y - (iy * RAY_STEP) as f32) / RAY_STEP as f32,
+        );
+        let g = |i: usize, j: usize| grid[(iy + j) * rgw + ix + i];
+        let (a, b, c, e) = (g(0, 0), g(1, 0), g(0, 1), g(1, 1));
+        let mut r = [0f32; 2];
+        for i in 0..2 {
+            let top = a[i] + (b[i] - a[i]) * fx;
+            let bot = c[i] + (e[i] - c[i]) * fx;
+            r[i] = top + (bot - top) * fy;
         }
-    }
-    // Box-filtered points (integral images over the valid pixels).
-    let hw = o.smooth_px as usize;
-    let (iw, ih) = (w + 1, h + 1);
-    let mut integ = vec![[0f64; 4]; iw * ih];
-    for y in 0..h {
-        let mut row = [0f64; 4];
-        for x in 0..w {
-            let k = y * w + x;
-            if z[k] > 0.0 {
-                for c in 0..3 {
-                    row[c] += f64::from(pts[k][c]);
+        r
+    };
+    let jump_full =
+        |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
+    let mut zs = vec![0f32; gw * gh];
+    let mut ps = vec![[0f32; 3]; gw * gh];
+    zs.par_chunks_mut(gw)
+        .zip(ps.par_chunks_mut(gw))
+        .enumerate()
+        .for_each(|(gy, (zr, pr))| {
+            for gx in 0..gw {
+                let (x0, y0) = (gx * s, gy * s);
+                let (x1, y1) = ((x0 + s).min(w), (y0 + s).min(h));
+                let first = z[y0 * w + x0];
+                let (mut sum, mut cnt, mut whole) = (0f32, 0usize, true);
+                let (mut sx, mut sy) = (0f32, 0f32);
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        let d = z[y * w + x];
+                        if d == 0.0 || (first > 0.0 && jump_full(first, d)) {
+                            whole = false;
+                        }
+                        sum += d;
+                        cnt += 1;
+                        sx += x as f32;
+                        sy += y as f32;
+                    }
                 }
-                row[3] += 1.0;
+                let (d, px, py) = if whole && first > 0.0 {
+                    (sum / cnt as f32, sx / cnt as f32, sy / cnt as f32)
+                } else {
+                    (first, x0 as f32, y0 as f32)
+                };
+                if d > 0.0 {
+                    let r = ray(px, py);
+                    zr[gx] = d;
+                    pr[gx] = [r[0] * d, r[1] * d, d];
+                }
             }
-            let above = integ[y * iw + x + 1];
-            let cell = &mut integ[(y + 1) * iw + x + 1];
-            for c in 0..4 {
-                cell[c] = above[c] + row[c];
-            }
-        }
+        });
+    lap("back-projection");
+    let fpx = camera.fx.max(camera.fy) as f32 / s as f32;
+    let mut g = analyse_grid(&zs, &ps, gw, gh, fpx, &o.on_grid(s as u32), &lap);
+    for p in &mut g.planes {
+        p.pixels *= s * s;
     }
-    let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
-    let mut smooth = vec![[f32::NAN; 3]; n];
-    // Rows are independent: one rayon task per row (the same values as a serial loop).
-    smooth
+    // Back to full resolution: each pixel takes its block's label unless a neighbouring
+    // block (towards the pixel's side of its own) holds a label whose sample depth is
+    // nearer to the pixel's depth (the outline follows the depth at full resolution).
+    let mut label = vec![NONE; n];
+    label
         .par_chunks_mut(w.max(1))
         .enumerate()
         .for_each(|(y, row)| {
-            let (y0, y1) = (y.saturating_sub(hw), (y + hw + 1).min(h));
-            for x in 0..w {
-                if z[y * w + x] == 0.0 {
+            let by = y / s;
+            let by2 = if (y % s) * 2 < s {
+                by.saturating_sub(1)
+            } else {
+                (by + 1).min(gh - 1)
+            };
+            for (x, out) in row.iter_mut().enumerate() {
+                let bx = x / s;
+                let own = g.label[by * gw + bx];
+                *out = own;
+                if s == 1 {
                     continue;
                 }
-                let (x0, x1) = (x.saturating_sub(hw), (x + hw + 1).min(w));
-                let (a, b, c, d) = (
-                    integ[y1 * iw + x1],
-                    integ[y0 * iw + x1],
-                    integ[y1 * iw + x0],
-                    integ[y0 * iw + x0],
-                );
-                let cnt = a[3] - b[3] - c[3] + d[3];
-                if cnt < min_count {
+                let bx2 = if (x % s) * 2 < s {
+                    bx.saturating_sub(1)
+                } else {
+                    (bx + 1).min(gw - 1)
+                };
+                let cands = [by * gw + bx2, by2 * gw + bx, by2 * gw + bx2];
+                if cands.iter().all(|&c| g.label[c] == own) {
                     continue;
                 }
-                let mut s = [0f32; 3];
-                for i in 0..3 {
-                    s[i] = ((a[i] - b[i] - c[i] + d[i]) / cnt) as f32;
+                let zk = z[y * w + x];
+                if zk == 0.0 {
+                    continue;
                 }
-                row[x] = s;
+                let gap = |c: usize| {
+                    if zs[c] > 0.0 {
+                        (zs[c] - zk).abs()
+                    } else {
+                        f32::INFINITY
+                    }
+                };
+                let mut best = (gap(by * gw + bx), own);
+                for c in cands {
+                    let d = gap(c);
+                    if d < best.0 {
+                        best = (d, g.label[c]);
+                    }
+                }
+                *out = best.1;
             }
         });
+    let barrier: Vec<Barrier> = (0..n)
+        .into_par_iter()
+        .map(|k| g.barrier[(k / w / s) * gw + (k % w) / s])
+        .collect();
+    let mut area = vec![0usize; g.area.len()];
+    for &l in &label {
+        area[l as usize] += 1;
+    }
+    lap("full resolution");
+    Analysis {
+        w,
+        h,
+        label,
+        barrier,
+        area,
+        normal: g.normal,
+        grid_px: s,
+        grid_w: gw,
+        z,
+        planes: g.planes,
+    }
+}
+
+/// The analysis on a grid of `w` × `h` samples (depth `z`, points `pts`; `fpx` its focal
+/// length in samples): labels, barriers, areas and normals on the grid.
+fn analyse_grid(
+    z: &[f32],
+    pts: &[[f32; 3]],
+    w: usize,
+    h: usize,
+    fpx: f32,
+    o: &RgbdOptions,
+    lap: &dyn Fn(&str),
+) -> Grid {
+    let n = w * h;
+    // Box-filtered points over the valid pixels, separably: running sums over each row's
+    // window, then over the rows of each column's window (bands of rows, one rayon task each,
+    // the running sums in f64).
+    let hw = o.smooth_px as usize;
+    let mut hsum = vec![[0f32; 4]; n];
+    hsum.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let col = |x: usize| {
+                let k = y * w + x;
+                if z[k] > 0.0 {
+                    [
+                        f64::from(pts[k][0]),
+                        f64::from(pts[k][1]),
+                        f64::from(pts[k][2]),
+                        1.0,
+                    ]
+                } else {
+                    [0.0; 4]
+                }
+            };
+            let mut s = [0f64; 4];
+            for x in 0..hw.min(w) {
+                let c = col(x);
+                for i in 0..4 {
+                    s[i] += c[i];
+                }
+            }
+            for (x, out) in row.iter_mut().enumerate() {
+                if x + hw < w {
+                    let c = col(x + hw);
+                    for i in 0..4 {
+                        s[i] += c[i];
+                    }
+                }
+                for i in 0..4 {
+                    out[i] = s[i] as f32;
+                }
+                if x >= hw {
+                    let c = col(x - hw);
+                    for i in 0..4 {
+                        s[i] -= c[i];
+                    }
+                }
+            }
+        });
+    let min_count = ((2 * hw + 1) * (2 * hw + 1) / 3).max(1) as f64;
+    let mut smooth = vec![[f32::NAN; 3]; n];
+    const BAND: usize = 24;
+    smooth
+        .par_chunks_mut((w * BAND).max(1))
+        .enumerate()
+        .for_each(|(b, band)| {
+            let y0 = b * BAND;
+            let mut acc = vec![[0f64; 4]; w];
+            let add = |acc: &mut [[f64; 4]], yy: usize, sign: f64| {
+                for (a, s) in acc.iter_mut().zip(&hsum[yy * w..(yy + 1) * w]) {
+                    for i in 0..4 {
+                        a[i] += sign * f64::from(s[i]);
+                    }
+                }
+            };
+            for yy in y0.saturating_sub(hw)..(y0 + hw).min(h) {
+                add(&mut acc, yy, 1.0);
+            }
+            for (dy, row) in band.chunks_mut(w).enumerate() {
+                let y = y0 + dy;
+                if y + hw < h {
+                    add(&mut acc, y + hw, 1.0);
+                }
+                for (x, out) in row.iter_mut().enumerate() {
+                    let a = acc[x];
+                    if z[y * w + x] == 0.0 || a[3] < min_count {
+                        continue;
+                    }
+                    *out = [
+                        (a[0] / a[3]) as f32,
+                        (a[1] / a[3]) as f32,
+                        (a[2] / a[3]) as f32,
+                    ];
+                }
+                if y >= hw {
+                    add(&mut acc, y - hw, -1.0);
+                }
+            }
+        });
+    drop(hsum);
     lap("smooth");
     // Normals from central differences of the smoothed points, towards the camera.
     let r = o.normal_px as usize;
@@ -237,61 +437,58 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
                 *out = [nv[0] / len, nv[1] / len, nv[2] / len];
             }
         });
+    lap("normals");
     let has_n = |k: usize| normal[k][2] != 0.0 || normal[k][0] != 0.0 || normal[k][1] != 0.0;
-    // Barriers: missing depth, jumps between 4-neighbours, steep spans and concave creases.
-    let mut barrier = vec![Barrier::None; n];
-    for k in 0..n {
-        if z[k] == 0.0 {
-            barrier[k] = Barrier::Missing;
-        }
-    }
+    // Barriers, one rayon task per row: missing depth, jumps between 4-neighbours (both pixels
+    // of a jump), steep spans and concave creases.
     let jump =
         |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
-    for y in 0..h {
-        for x in 0..w {
-            let k = y * w + x;
-            if z[k] == 0.0 {
-                continue;
-            }
-            if x + 1 < w && z[k + 1] > 0.0 && jump(z[k], z[k + 1]) {
-                barrier[k] = Barrier::Jump;
-                barrier[k + 1] = Barrier::Jump;
-            }
-            if y + 1 < h && z[k + w] > 0.0 && jump(z[k], z[k + w]) {
-                barrier[k] = Barrier::Jump;
-                barrier[k + w] = Barrier::Jump;
-            }
-        }
-    }
-    let fpx = camera.fx.max(camera.fy) as f32;
     let tau = o.crease_concavity as f32;
-    for y in r..h.saturating_sub(r) {
-        for x in r..w.saturating_sub(r) {
-            let k = y * w + x;
-            if barrier[k] != Barrier::None || !has_n(k) {
-                continue;
-            }
-            let footprint = 2.0 * r as f32 * z[k] / fpx;
-            for (a, b) in [(k - r, k + r), (k - r * w, k + r * w)] {
-                if !(has_n(a) && has_n(b)) {
+    let mut barrier = vec![Barrier::None; n];
+    barrier
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, out) in row.iter_mut().enumerate() {
+                let k = y * w + x;
+                let zk = z[k];
+                if zk == 0.0 {
+                    *out = Barrier::Missing;
                     continue;
                 }
-                let d = sub(smooth[b], smooth[a]);
-                let dl = norm(d);
-                if dl > o.steep_ratio as f32 * footprint {
-                    barrier[k] = Barrier::Jump;
-                    break;
+                let j = |q: usize| z[q] > 0.0 && jump(zk, z[q]);
+                if (x > 0 && j(k - 1))
+                    || (x + 1 < w && j(k + 1))
+                    || (y > 0 && j(k - w))
+                    || (y + 1 < h && j(k + w))
+                {
+                    *out = Barrier::Jump;
+                    continue;
                 }
-                if dl > 0.0 && dot(sub(normal[b], normal[a]), d) / dl < -tau {
-                    barrier[k] = Barrier::Crease;
-                    break;
+                if x < r || x + r >= w || y < r || y + r >= h || !has_n(k) {
+                    continue;
+                }
+                let footprint = 2.0 * r as f32 * zk / fpx;
+                for (a, b) in [(k - r, k + r), (k - r * w, k + r * w)] {
+                    if !(has_n(a) && has_n(b)) {
+                        continue;
+                    }
+                    let d = sub(smooth[b], smooth[a]);
+                    let dl = norm(d);
+                    if dl > o.steep_ratio as f32 * footprint {
+                        *out = Barrier::Jump;
+                        break;
+                    }
+                    if dl > 0.0 && dot(sub(normal[b], normal[a]), d) / dl < -tau {
+                        *out = Barrier::Crease;
+                        break;
+                    }
                 }
             }
-        }
-    }
+        });
     lap("barriers");
     // Support planes.
-    let planes = support_planes(&z, &pts, &normal, w, h, o, &mut barrier);
+    let planes = support_planes(z, pts, &normal, w, h, o, &mut barrier);
     lap("planes");
     // Segments: connected cores.
     let mut label = vec![NONE; n];
@@ -315,6 +512,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             }
         }
     }
+    lap("edges");
     // Cores: surface pixels more than `erode_px` from any barrier (chamfer distance, 3-4
     // weights), so that objects touching over a narrow neck fall apart; the fill gives the
     // eroded rim back to the nearest core.
@@ -369,6 +567,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
             core[k] = d[k] > e;
         }
     }
+    lap("cores");
     let mut area = vec![0usize, 0usize];
     let mut next = 2u32;
     let mut stack = Vec::new();
@@ -420,6 +619,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     // Geodesic fill, in two passes: first the eroded rims (surface pixels) go to the nearest
     // core over surface pixels only, so no rim crosses a barrier; then barrier and missing
     // pixels go to the nearest labelled pixel.
+    lap("components");
     let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
     fill(&mut label, w, h, max_fill, |_, q| {
         barrier[q] == Barrier::None
@@ -437,16 +637,22 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     for &l in &label {
         area[l as usize] += 1;
     }
-    Analysis {
-        w,
-        h,
+    Grid {
         label,
         barrier,
         area,
         normal,
-        z,
         planes,
     }
+}
+
+/// [`analyse_grid`]'s result.
+struct Grid {
+    label: Vec<u32>,
+    barrier: Vec<Barrier>,
+    area: Vec<usize>,
+    normal: Vec<[f32; 3]>,
+    planes: Vec<PlaneInfo>,
 }
 
 /// Sequential RANSAC on a subsample of the points; each plane's pixels (near it, normals
@@ -490,28 +696,21 @@ fn support_planes(
     let mut taken = vec![false; n2];
     let look = (o.outline_look_px / 2).max(2) as i64;
     let step_m = o.outline_step_m as f32;
+    let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
+    let mut tt = [0f64; 5];
+    let mut tick = {
+        let mut t = std::time::Instant::now();
+        move |tt: &mut [f64; 5], i: usize| {
+            tt[i] += t.elapsed().as_secs_f64() * 1e3;
+            t = std::time::Instant::now();
+        }
+    };
     for round in 0..o.max_planes {
+        tick(&mut tt, 4);
         if sample.len() < 3 {
             break;
         }
-        let p3: Vec<Point3<f64>> = sample
-            .iter()
-            .map(|&k| {
-                Point3::new(
-                    f64::from(pts[k][0]),
-                    f64::from(pts[k][1]),
-                    f64::from(pts[k][2]),
-                )
-            })
-            .collect();
-        let Some(fit) = ransac(
-            &p3,
-            &RansacOptions {
-                iterations: o.ransac_iterations,
-                inlier_m: o.plane_tol_m,
-                seed: round as u64,
-            },
-        ) else {
+        let Some(fit) = fast_ransac(pts, &sample, o, round as u64) else {
             break;
         };
         if (fit.inliers.len() as f64) < o.min_plane_share * sample.len() as f64 {
@@ -527,16 +726,20 @@ fn support_planes(
                 && dist(k).abs() <= tol(z[k])
                 && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n)
         };
-        let mut count = 0usize;
-        for k2 in 0..n2 {
-            on_plane[k2] = !taken[k2] && member(full(k2));
-            count += usize::from(on_plane[k2]);
-        }
+        on_plane
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k2, on)| *on = !taken[k2] && member(full(k2)));
+        let mut count = on_plane.iter().filter(|v| **v).count();
         // Scattered pixels near the plane are noise, not a surface on it.
+        tick(&mut tt, 0);
         drop_small(&mut on_plane, w2, h2, o.min_plane_patch_px / 4, &mut count);
+        tick(&mut tt, 1);
         // Its outline: look a few pixels beyond each edge pixel for a surface in front of or
         // behind the plane.
-        let (mut behind, mut front) = (0usize, 0usize);
+        // Per 4-connected patch of the plane's pixels (index 0: none).
+        let (pid, patches) = patch_ids(&on_plane, w2, h2);
+        let mut outline = vec![[0usize; 2]; patches + 1];
         for y in 1..h2 - 1 {
             for x in 1..w2 - 1 {
                 let k2 = y * w2 + x;
@@ -562,16 +765,21 @@ fn support_planes(
                         if d.abs() <= step_m && s < look {
                             continue;
                         }
+                        let p = pid[k2] as usize;
                         if d < -step_m {
-                            behind += 1;
+                            outline[p][0] += 1;
                         } else if d > step_m {
-                            front += 1;
+                            outline[p][1] += 1;
                         }
                         break;
                     }
                 }
             }
         }
+        tick(&mut tt, 2);
+        let (behind, front) = outline
+            .iter()
+            .fold((0, 0), |(b, f), o| (b + o[0], f + o[1]));
         let behind_share = if behind + front == 0 {
             0.0
         } else {
@@ -587,26 +795,52 @@ fn support_planes(
             && (behind_share <= o.max_behind_share
                 || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
         if support {
+            // A patch of a support plane inside the image whose outline mostly drops behind it
+            // is an object's face that happens to lie in the plane (a can's lid level with the
+            // table outside the bin), not support.
+            let mut border_patch = vec![false; patches + 1];
+            for x in 0..w2 {
+                border_patch[pid[x] as usize] = true;
+                border_patch[pid[(h2 - 1) * w2 + x] as usize] = true;
+            }
+            for y in 0..h2 {
+                border_patch[pid[y * w2] as usize] = true;
+                border_patch[pid[y * w2 + w2 - 1] as usize] = true;
+            }
+            let face: Vec<bool> = (0..=patches)
+                .map(|p| {
+                    let [b, f] = outline[p];
+                    p > 0
+                        && !border_patch[p]
+                        && b > MIN_DECIDED
+                        && b as f64 > o.max_behind_share * (b + f) as f64
+                })
+                .collect();
+            for k2 in 0..n2 {
+                if face[pid[k2] as usize] {
+                    on_plane[k2] = false;
+                }
+            }
             for k2 in 0..n2 {
                 taken[k2] |= on_plane[k2];
             }
             // Full resolution: the plane's pixels near a kept half-resolution pixel.
-            for y in 0..h {
-                for x in 0..w {
+            let on = &on_plane;
+            barrier.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+                let y2 = y / 2;
+                for (x, b) in row.iter_mut().enumerate() {
                     let k = y * w + x;
-                    if barrier[k] == Barrier::Support || !member(k) {
-                        continue;
-                    }
-                    let (x2, y2) = (x / 2, y / 2);
-                    let near = on_plane[y2 * w2 + x2]
-                        || (x2 + 1 < w2 && on_plane[y2 * w2 + x2 + 1])
-                        || (y2 + 1 < h2 && on_plane[(y2 + 1) * w2 + x2]);
-                    if near {
-                        barrier[k] = Barrier::Support;
+                    let x2 = x / 2;
+                    let near = on[y2 * w2 + x2]
+                        || (x2 + 1 < w2 && on[y2 * w2 + x2 + 1])
+                        || (y2 + 1 < h2 && on[(y2 + 1) * w2 + x2]);
+                    if near && *b != Barrier::Support && member(k) {
+                        *b = Barrier::Support;
                     }
                 }
-            }
+            });
         }
+        tick(&mut tt, 3);
         planes.push(PlaneInfo {
             plane,
             pixels: count * 4,
@@ -624,7 +858,122 @@ fn support_planes(
             .map(|(&k, _)| k)
             .collect();
     }
+    if dbg {
+        eprintln!(
+            "rgbd planes ({}): ransac+members {:.1} ms, patches {:.1}, outline {:.1}, marking {:.1}, rest {:.1}",
+            planes.len(),
+            tt[0],
+            tt[1],
+            tt[2],
+            tt[3],
+            tt[4]
+        );
+    }
     planes
+}
+
+/// RANSAC on the subsample `sample` of `pts`: `ransac_iterations` triples, each scored on at
+/// most `SCORE` of the subsample's points spread evenly over it (a plane holding a few per cent
+/// of the frame still has tens of them, and the best one is refitted on all its inliers), the
+/// winner refitted by least squares on its inliers among the whole subsample.
+fn fast_ransac(pts: &[[f32; 3]], sample: &[usize], o: &RgbdOptions, seed: u64) -> Option<PlaneFit> {
+    use rand::{RngExt, SeedableRng};
+    const SCORE: usize = 2000;
+    let n = sample.len();
+    if n < 3 {
+        return None;
+    }
+    let stride = n.div_ceil(SCORE).max(1);
+    let scored: Vec<[f32; 3]> = sample.iter().step_by(stride).map(|&k| pts[k]).collect();
+    let tol = o.plane_tol_m as f32;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let mut best: Option<(usize, f32, [f32; 3], f32)> = None;
+    for _ in 0..o.ransac_iterations.max(1) {
+        let (a, b, c) = (
+            pts[sample[rng.random_range(0..n)]],
+            pts[sample[rng.random_range(0..n)]],
+            pts[sample[rng.random_range(0..n)]],
+        );
+        let nv = cross(sub(b, a), sub(c, a));
+        let len = norm(nv);
+        if len.is_nan() || len <= 1e-9 {
+            continue;
+        }
+        let nv = [nv[0] / len, nv[1] / len, nv[2] / len];
+        let off = dot(nv, a);
+        let (mut count, mut resid) = (0usize, 0f32);
+        for p in &scored {
+            let d = (dot(nv, *p) - off).abs();
+            if d <= tol {
+                count += 1;
+                resid += d;
+            }
+        }
+        if best.is_none_or(|(bc, br, _, _)| count > bc || (count == bc && resid < br)) {
+            best = Some((count, resid, nv, off));
+        }
+    }
+    let (_, _, nv, off) = best?;
+    let p64 = |k: usize| {
+        Point3::new(
+            f64::from(pts[k][0]),
+            f64::from(pts[k][1]),
+            f64::from(pts[k][2]),
+        )
+    };
+    let near: Vec<Point3<f64>> = sample
+        .iter()
+        .filter(|&&k| (dot(nv, pts[k]) - off).abs() <= tol)
+        .map(|&k| p64(k))
+        .collect();
+    let plane = crate::plane::fit(&near)?;
+    let inliers: Vec<usize> = (0..n)
+        .filter(|&i| plane.distance(&p64(sample[i])).abs() <= o.plane_tol_m)
+        .collect();
+    let rms_m = (inliers
+        .iter()
+        .map(|&i| plane.distance(&p64(sample[i])).powi(2))
+        .sum::<f64>()
+        / inliers.len().max(1) as f64)
+        .sqrt();
+    Some(PlaneFit {
+        plane,
+        inliers,
+        rms_m,
+    })
+}
+
+/// A patch's outline with fewer drops than this says nothing about it (noise at a corner).
+const MIN_DECIDED: usize = 8;
+
+/// The 4-connected components of `on` (ids 1..=count; 0 off) and their count.
+fn patch_ids(on: &[bool], w: usize, h: usize) -> (Vec<u32>, usize) {
+    let mut id = vec![0u32; w * h];
+    let mut next = 0u32;
+    let mut stack = Vec::new();
+    for s in 0..w * h {
+        if !on[s] || id[s] != 0 {
+            continue;
+        }
+        next += 1;
+        id[s] = next;
+        stack.push(s);
+        while let Some(k) = stack.pop() {
+            let (x, y) = (k % w, k / w);
+            for (ok, q) in [
+                (x > 0, k.wrapping_sub(1)),
+                (x + 1 < w, k + 1),
+                (y > 0, k.wrapping_sub(w)),
+                (y + 1 < h, k + w),
+            ] {
+                if ok && on[q] && id[q] == 0 {
+                    id[q] = next;
+                    stack.push(q);
+                }
+            }
+        }
+    }
+    (id, next as usize)
 }
 
 /// Clears the 4-connected components of `on` smaller than `min` px (updating `count`).
