@@ -5,8 +5,9 @@
 //! cargo run --release --example ends_study -- /tmp/ends [OVERLAY_DIR]
 //! ```
 //!
-//! With `OVERLAY_DIR`, the measuring overlay of every object with a hidden end, and of every
-//! fully visible one whose length is off by more than 2 %, is written there.
+//! With `OVERLAY_DIR`, the measuring overlay of every object with a hidden end, of every
+//! fully visible one whose length is off by more than 2 %, and of every partly visible one more
+//! than 5 % short without a hidden end, is written there.
 //!
 //! Every lying solid of revolution (a can, spray can, bottle, marker, cup…: the kinds whose truth
 //! has a length and an axis, balls aside; axis at least 50° from the line of sight, at least 20 %
@@ -207,7 +208,8 @@ fn main() {
                     let err = p.length_m / l - 1.0;
                     let flagged = p.length_is_lower_bound();
                     let whole_short = o.visible_fraction >= 0.98 && err.abs() > 0.02;
-                    if let (Some(dir), true) = (&overlays, flagged || whole_short) {
+                    let missed = o.visible_fraction < 0.98 && err < -0.05 && !flagged;
+                    if let (Some(dir), true) = (&overlays, flagged || whole_short || missed) {
                         std::fs::create_dir_all(dir).unwrap();
                         let img = girth::measure::overlay(&f.rgb, &p);
                         img.save(dir.join(format!("{}_{}.png", s.name.replace('/', "_"), o.label)))

@@ -15,12 +15,15 @@
 //! ball's outline and is left out of the fit; at least half the outline must remain.
 //!
 //! It is a sphere when (all three must hold):
-//! - the rays fit their circle to within 1.5 % of `φ` (RMS): the silhouette is a circle seen
-//!   through the camera (an ellipse in the image when off-axis), not a rod's or a box's outline;
+//! - the rays fit their circle to within 1.5 % of `φ` (RMS), over the rays within 2.5 times
+//!   that of it (a trimmed fit), which are at least half the outline: the silhouette is a
+//!   circle seen through the camera (an ellipse in the image when off-axis), not a rod's or a
+//!   box's outline, where part of it may be cut by a neighbour at the ball's own depth;
 //! - the depth inside the silhouette's inner 70 % matches the sphere's cap to within
-//!   `max(2 mm, 0.05 R)` (RMS): a standing can's flat top has a circular outline but a flat
-//!   depth; a cup seen into its opening read 2.8 mm on the fit scenes, fully visible balls
-//!   0.9–1.1 mm (D415 noise at 0.6 m);
+//!   `max(2 mm, 0.05 R)` (RMS over the best-fitting 80 % of those pixels): a standing can's
+//!   flat top has a circular outline but a flat depth; a cup seen into its opening read 2.8 mm
+//!   on the fit scenes (over all pixels), fully visible balls 0.9–1.1 mm (D415 noise at
+//!   0.6 m);
 //! - at least 60 % of those pixels have depth.
 
 use nalgebra::{Matrix3, Point2, Point3, Vector3};
@@ -96,6 +99,84 @@ fn occluding_edge(clean: &CleanMask, depth: &DepthMap, p: [f64; 2], out: [f64; 2
     z_out < z_in - (0.01 * z_in).max(0.005)
 }
 
+/// A ray farther than this many [`SILHOUETTE_RMS`] tolerances from the fitted circle is not on
+/// the ball's outline.
+pub const TRIM: f64 = 2.5;
+/// Rounds of the trimmed circle fit.
+const TRIM_ROUNDS: usize = 3;
+
+/// The circle of the unit sphere that unit rays lie on: the plane through them by least squares
+/// (its normal the smallest eigenvector of their covariance, towards them) and the cone's
+/// half-angle `φ`, `cos φ = mean · axis`. `None` when it is degenerate or faces away.
+fn circle_of_rays(rays: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
+    if rays.len() < 3 {
+        return None;
+    }
+    let mean = rays.iter().sum::<Vector3<f64>>() / rays.len() as f64;
+    let cov: Matrix3<f64> = rays
+        .iter()
+        .map(|r| (r - mean) * (r - mean).transpose())
+        .sum();
+    let eig = cov.symmetric_eigen();
+    let mut axis: Vector3<f64> = eig.eigenvectors.column(eig.eigenvalues.imin()).into_owned();
+    if axis.dot(&mean) < 0.0 {
+        axis = -axis;
+    }
+    let phi = mean.dot(&axis).clamp(-1.0, 1.0).acos();
+    (phi > 1e-4 && phi < 1.2 && axis.z > 1e-6).then_some((axis, phi))
+}
+
+/// The circle through three of the rays that the most rays lie within [`TRIM`] RMS tolerances of,
+/// over [`RANSAC_TRIES`] triples drawn by a fixed generator (so reruns agree).
+fn ransac_circle(rays: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
+    let n = rays.len();
+    if n < 3 {
+        return None;
+    }
+    let mean = rays.iter().sum::<Vector3<f64>>();
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = |m: usize| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 33) % m as u64) as usize
+    };
+    let mut best: Option<((Vector3<f64>, f64), usize)> = None;
+    for _ in 0..RANSAC_TRIES {
+        let (a, b, c) = (next(n), next(n), next(n));
+        if a == b || b == c || a == c {
+            continue;
+        }
+        let normal = (rays[b] - rays[a]).cross(&(rays[c] - rays[a]));
+        if normal.norm() < 1e-12 {
+            continue;
+        }
+        let mut axis = normal.normalize();
+        if axis.dot(&mean) < 0.0 {
+            axis = -axis;
+        }
+        let phi = rays[a].dot(&axis).clamp(-1.0, 1.0).acos();
+        if !(phi > 1e-4 && phi < 1.2 && axis.z > 1e-6) {
+            continue;
+        }
+        let tol = TRIM * SILHOUETTE_RMS * phi;
+        let count = rays
+            .iter()
+            .filter(|r| (r.dot(&axis).clamp(-1.0, 1.0).acos() - phi).abs() <= tol)
+            .count();
+        if best.is_none_or(|(_, k)| count > k) {
+            best = Some(((axis, phi), count));
+        }
+    }
+    best.map(|(f, _)| f)
+}
+
+/// The share of the cap's pixels whose depth RMS is judged (the best-fitting ones).
+pub const CAP_SHARE: f64 = 0.8;
+
+/// Triples [`ransac_circle`] tries.
+const RANSAC_TRIES: usize = 300;
+
 /// The sphere that `clean` and `depth` show, if they show one (see the module docs).
 pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<SphereFit> {
     let poly = &clean.polygon;
@@ -138,27 +219,36 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
     if rays.len() < 16 || 2 * kept < total {
         return None;
     }
-    let mean = rays.iter().sum::<Vector3<f64>>() / rays.len() as f64;
-    let cov: Matrix3<f64> = rays
-        .iter()
-        .map(|r| (r - mean) * (r - mean).transpose())
-        .sum();
-    let eig = cov.symmetric_eigen();
-    let mut axis: Vector3<f64> = eig.eigenvectors.column(eig.eigenvalues.imin()).into_owned();
-    if axis.dot(&mean) < 0.0 {
-        axis = -axis;
+    // The circle of the rays, trimmed: the outline where a neighbour at nearly the ball's own
+    // depth cuts the mask is no depth jump, so the occlusion test keeps it, but it is no part
+    // of the ball's circle either. The circle through three rays that most rays lie near
+    // ([`ransac_circle`]), then [`TRIM_ROUNDS`] times the least-squares circle of the rays
+    // within [`TRIM`] RMS tolerances of the last one; those must be half the outline.
+    let mut fit = ransac_circle(&rays)?;
+    for _ in 0..TRIM_ROUNDS {
+        let (axis, phi) = fit;
+        let near: Vec<Vector3<f64>> = rays
+            .iter()
+            .filter(|r| {
+                (r.dot(&axis).clamp(-1.0, 1.0).acos() - phi).abs() <= TRIM * SILHOUETTE_RMS * phi
+            })
+            .copied()
+            .collect();
+        if near.len() < 16 || 2 * near.len() < total {
+            return None;
+        }
+        fit = circle_of_rays(&near)?;
     }
-    let cos_phi = mean.dot(&axis).clamp(-1.0, 1.0);
-    let phi = cos_phi.acos();
-    if !(phi > 1e-4 && phi < 1.2) || axis.z <= 1e-6 {
+    let (axis, phi) = fit;
+    let on_circle: Vec<f64> = rays
+        .iter()
+        .map(|r| r.dot(&axis).clamp(-1.0, 1.0).acos() - phi)
+        .filter(|e| e.abs() <= TRIM * SILHOUETTE_RMS * phi)
+        .collect();
+    if on_circle.len() < 16 || 2 * on_circle.len() < total {
         return None;
     }
-    let rms_angle = (rays
-        .iter()
-        .map(|r| (r.dot(&axis).clamp(-1.0, 1.0).acos() - phi).powi(2))
-        .sum::<f64>()
-        / rays.len() as f64)
-        .sqrt();
+    let rms_angle = (on_circle.iter().map(|e| e * e).sum::<f64>() / on_circle.len() as f64).sqrt();
     if rms_angle > SILHOUETTE_RMS * phi {
         return None;
     }
@@ -205,19 +295,20 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
     if !(r.is_finite() && r > 0.0) {
         return None;
     }
-    // The cap must be the sphere's: RMS of the depths against it.
-    let mut sq = 0.0;
-    let mut with_depth = 0usize;
-    for (ray, z) in &cap {
-        if let Some(t) = hit(ray, &centre, r) {
-            sq += (z - t * ray.z).powi(2);
-            with_depth += 1;
-        }
-    }
+    // The cap must be the sphere's: RMS of the depths against it, over the [`CAP_SHARE`] of the
+    // pixels that fit it best (a neighbour's edge or a specular patch over part of the cap is
+    // not the ball's shape; a flat top or a cup's opening misses the cap everywhere).
+    let mut sq: Vec<f64> = cap
+        .iter()
+        .filter_map(|(ray, z)| hit(ray, &centre, r).map(|t| (z - t * ray.z).powi(2)))
+        .collect();
+    let with_depth = sq.len();
     if with_depth * 10 < count * 6 {
         return None;
     }
-    let depth_rms_m = (sq / with_depth as f64).sqrt();
+    sq.sort_by(f64::total_cmp);
+    let keep = ((CAP_SHARE * with_depth as f64).ceil() as usize).clamp(1, with_depth);
+    let depth_rms_m = (sq[..keep].iter().sum::<f64>() / keep as f64).sqrt();
 
     if depth_rms_m > (0.05 * r).max(0.002) {
         return None;
