@@ -439,7 +439,7 @@ fn a_box_is_a_box_and_solids_of_revolution_are_not() {
 
 /// A 62 mm × 180 mm cylinder lying at 0.65 m with its axis turned 20°, 35° and 50° out of the
 /// image plane either way: the sections fitted to the 3D axis keep the length and the diameter
-/// (measured worst +0.27 % and −0.1 %, printed with `--nocapture`; with the circle model alone
+/// (measured worst 0.12 % and 0.05 %, printed with `--nocapture`; with the circle model alone
 /// the length read −4.3 % at 50°).
 #[test]
 fn a_cylinder_tilted_out_of_the_image_plane_keeps_its_length() {
@@ -466,14 +466,14 @@ fn a_cylinder_tilted_out_of_the_image_plane_keeps_its_length() {
                 100.0 * d
             );
             worst = (worst.0.max(e.abs()), worst.1.max(d.abs()));
-            // Twice the worst measured (0.27 %, 0.1 %), and not under 0.2 %.
+            // Twice the worst measured (0.12 %, 0.05 %), and not under 0.2 %.
             assert!(
-                e.abs() < 0.006,
+                e.abs() < 0.0025,
                 "tilt {tilt}° {noise:?}: length {} m",
                 p.length_m
             );
             assert!(
-                d.abs() < 0.003,
+                d.abs() < 0.002,
                 "tilt {tilt}° {noise:?}: diameter {:+.2} %",
                 100.0 * d
             );

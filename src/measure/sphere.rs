@@ -159,10 +159,15 @@ fn ransac_circle(rays: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
         if !(phi > 1e-4 && phi < 1.2 && axis.z > 1e-6) {
             continue;
         }
+        // |acos(r · axis) − φ| ≤ tol, without an acos per ray.
         let tol = TRIM * SILHOUETTE_RMS * phi;
+        let (lo, hi) = (
+            (phi + tol).min(std::f64::consts::PI).cos(),
+            (phi - tol).cos(),
+        );
         let count = rays
             .iter()
-            .filter(|r| (r.dot(&axis).clamp(-1.0, 1.0).acos() - phi).abs() <= tol)
+            .filter(|r| (lo..=hi).contains(&r.dot(&axis)))
             .count();
         if best.is_none_or(|(_, k)| count > k) {
             best = Some(((axis, phi), count));
