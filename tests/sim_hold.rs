@@ -975,3 +975,40 @@ fn the_pre_check_touch_is_a_real_intersection_of_the_open_hand_and_the_object() 
     );
     assert!(collisions > 0 && free > 0, "{collisions} / {free}");
 }
+
+#[test]
+fn pad_tips_on_the_upper_slope_of_a_lying_cylinder_squeeze_it_out() {
+    // Class "the object under the pads' tips": the TCP 24.75 mm above the axis of the lying
+    // Ø60 mm cylinder puts the pads' tips 16 mm above it, where the surface leans
+    // asin(16/30) = 32° from the closing axis, past the friction angle atan 0.5 = 26.6°: the
+    // squeeze pushes the cylinder down and out instead of gripping it, and the lift leaves it
+    // on the table (most of the exhaustive search's lift drops end so). 8.75 mm lower (the tips
+    // 7.25 mm above the axis, a lean of 14°, within the friction cone with room for the
+    // weight and the tugs: 2 F tan(26.6° − 14°) = 31 N against 7.8 N) it holds.
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let r = checked(
+        sim::hold(
+            &across(0.06, 0.0, 0.02475, &g),
+            &g,
+            &obj,
+            &table(),
+            &HoldParams::default(),
+        )
+        .unwrap(),
+        "tips 16 mm above the axis",
+    );
+    assert!(!r.success, "{r:?}");
+    let ok = checked(
+        sim::hold(
+            &across(0.06, 0.0, 0.016, &g),
+            &g,
+            &obj,
+            &table(),
+            &HoldParams::default(),
+        )
+        .unwrap(),
+        "tips 7.25 mm above the axis",
+    );
+    assert!(ok.success, "{ok:?}");
+}

@@ -43,11 +43,7 @@ const AZIMUTHS: usize = 8;
 /// Rolls of the closing axis over 180°.
 const ROLLS: usize = 6;
 /// TCP pulled back along the approach, metres.
-const RAISES: [f64; 5] = [0.0, 0.004, 0.008, 0.014, 0.02];
-/// Rays across each pad face (along its width, along its height) of the contact probe.
-const PROBE: (usize, usize) = (5, 7);
-/// A pad's interior rays this much farther than its border ones still touch, metres.
-const PROBE_FLAT_M: f64 = 1e-4;
+const RAISES: [f64; 3] = [0.0, 0.008, 0.02];
 /// Pre-shape margins over the true width, metres.
 const MARGINS: [f64; 2] = [0.010, 0.025];
 
@@ -61,7 +57,6 @@ pub(super) struct Search {
     pub error: Option<String>,
 }
 
-#[derive(Clone)]
 struct Pose {
     hand: Isometry3<f64>,
     opening: f64,
@@ -186,7 +181,7 @@ pub(super) fn search(
     // Stable: ties keep the generation order.
     poses.sort_by(|a, b| a.promise.total_cmp(&b.promise));
     let obstacles = obstacles(sim, k, &shape, &pose);
-    let mut tried: Vec<Pose> = Vec::new();
+    let mut tried: Vec<&Pose> = Vec::new();
     let mut trials = Vec::new();
     let mut error = None;
     let mut trial_ms = 0.0;
@@ -200,19 +195,10 @@ pub(super) fn search(
                 && q.approach.dot(&p.approach) > cos25
                 && q.closing.dot(&p.closing).abs() > cos25
         });
-        if similar {
-            continue;
-        }
-        // Where the closing pads first meet the object: inside their faces, or the pose is not
-        // a grasp (a pad's tip or edge on a slope squeezes the object out, it does not hold it).
-        let Some(p) = pad_contact(gripper, opts.hold.friction, p, &shape, &gpose) else {
-            continue;
-        };
-        if touches(gripper, &p, opts.hold.pregrasp_m, &obstacles) {
+        if similar || touches(gripper, p, opts.hold.pregrasp_m, &obstacles) {
             continue;
         }
         tried.push(p);
-        let p = tried.last().expect("just pushed");
         let t = p.hand.translation.vector;
         let mut g = GraspResult {
             rank: tried.len(),
@@ -266,74 +252,6 @@ pub(super) fn search(
         plan_ms: t0.elapsed().as_secs_f64() * 1e3 - trial_ms,
         error,
     }
-}
-
-/// `p` with its TCP moved along the closing axis to the middle of where the closing pads first
-/// meet the object, and its width (the distance of those two planes) and opening (the width plus
-/// `p`'s margin) from there, found by rays along the closing axis from a 5 × 7 grid over each
-/// pad face. `None` when a pad misses the object, when the width leaves the gripper's range, or
-/// when a pad first meets the object at its border (its tip, its base or a side edge: the
-/// object widens beyond the pad) on a slope steeper than half the friction angle
-/// (`tan(atan(μ)/2)`, 0.24 for μ = 0.5) from there to the nearest interior hit: pressed on
-/// such a slope the pad's force leans so far from the closing axis that friction cannot carry
-/// the weight and the tugs (on a slope past the friction angle the squeeze pushes the object
-/// out of the hand), which is what ended most of this search's trials in a lift slip before.
-fn pad_contact(
-    gripper: &Gripper,
-    mu: f64,
-    p: &Pose,
-    shape: &SharedShape,
-    pose: &parry3d::math::Pose,
-) -> Option<Pose> {
-    let centres = gripper.pad_centres_at(p.opening);
-    let [pw, ph] = gripper.pad_size_m;
-    let (na, nb) = PROBE;
-    let max_slope = (mu.atan() / 2.0).tan();
-    let mut t = [0.0; 2];
-    for (i, c) in centres.iter().enumerate() {
-        let dir = p.hand.rotation * if i == 0 { -Vector3::y() } else { Vector3::y() };
-        // The nearest hit over the border rays and over the interior ones: (gap, x, z).
-        let mut best = [(f64::INFINITY, 0.0, 0.0); 2];
-        for a in 0..na {
-            for b in 0..nb {
-                let x = (a as f64 / (na - 1) as f64 - 0.5) * pw;
-                let z = (b as f64 / (nb - 1) as f64 - 0.5) * ph;
-                let o = p.hand * (c + Vector3::new(x, 0.0, z));
-                let ray = Ray::new(point_to_glam(&o), to_glam(&dir));
-                if let Some(h) = shape.cast_ray(pose, &ray, p.opening as f32, true) {
-                    let border = usize::from(a == 0 || a == na - 1 || b == 0 || b == nb - 1);
-                    if f64::from(h) < best[border].0 {
-                        best[border] = (f64::from(h), x, z);
-                    }
-                }
-            }
-        }
-        let [(ti, xi, zi), (tb, xb, zb)] = best;
-        if !ti.is_finite() {
-            return None;
-        }
-        // Nearer at the border: the object widens beyond the pad; a hold only when the slope
-        // from there to the interior is within half the friction angle.
-        if tb + PROBE_FLAT_M < ti {
-            let run = ((xi - xb).powi(2) + (zi - zb).powi(2)).sqrt();
-            if (ti - tb) > max_slope * run {
-                return None;
-            }
-        }
-        t[i] = ti.min(tb);
-    }
-    let width = p.opening - t[0] - t[1];
-    let opening = width + (p.opening - p.width);
-    if width < gripper.min_width_m || width <= 0.0 || opening > gripper.max_width_m {
-        return None;
-    }
-    let shift = p.hand.rotation * Vector3::y() * ((t[1] - t[0]) / 2.0);
-    Some(Pose {
-        hand: Translation3::from(shift) * p.hand,
-        opening,
-        width,
-        ..p.clone()
-    })
 }
 
 /// Where the line through `c` along `y` enters the shape from both sides: the midpoint of the

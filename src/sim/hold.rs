@@ -573,7 +573,10 @@ impl PhysicsHooks for PadPatch {
         };
         let pad_col = &ctx.colliders[pad];
         let pad_pose = *pad_col.position();
-        let pad_box = pad_col.shape().as_cuboid().map(|c| c.half_extents);
+        // Pads are boxes (every bundled gripper's); other finger shapes keep rapier's points.
+        let Some(pad_box) = pad_col.shape().as_cuboid().map(|c| c.half_extents) else {
+            return;
+        };
         let Some(m) = ctx.rigid_mut() else {
             return;
         };
@@ -631,12 +634,10 @@ impl PhysicsHooks for PadPatch {
                 .expect("at least the nearest point");
             let mut c = *near;
             let p = anchor(&c);
-            let mut q = p + tangential(target - p);
-            if let Some(h) = pad_box {
-                // Keep the point on the pad: clamp it into the pad's box.
-                let local = pad_pose.rotation.inverse() * (q - pad_pose.translation);
-                q = pad_pose.rotation * local.clamp(-h, h) + pad_pose.translation;
-            }
+            let q = p + tangential(target - p);
+            // Keep the point on the pad: clamp it into the pad's box.
+            let local = pad_pose.rotation.inverse() * (q - pad_pose.translation);
+            let q = pad_pose.rotation * local.clamp(-pad_box, pad_box) + pad_pose.translation;
             let d = tangential(q - p);
             c.anchor1 += d;
             c.anchor2 += d;

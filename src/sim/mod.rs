@@ -75,6 +75,13 @@
 //! distances are from the start of the step). A pad's force is the sum of the normal impulses of
 //! its solver contacts with the object over the step, divided by the step.
 //!
+//! # Pads
+//!
+//! Rigid by default. With [`HoldParams::pad_patch_radius_m`] a > 0 each pad–object contact is
+//! spread over a patch by a rapier contact hook, so that a point contact resists turning about
+//! its normal up to (2/3) μ F a as a soft pad does (rigid point contacts resist none: a
+//! cylinder pivots between flat pads).
+//!
 //! Modules: [`params`] (the protocol), [`object`], [`environment`], `hand` (the gripper as
 //! bodies), `hold` (the trial), [`support`] (gravity from a depth map).
 

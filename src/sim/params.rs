@@ -101,12 +101,12 @@ pub struct HoldParams {
     /// Mass of the hand body without the fingers, kg; `None`: the URDF's total minus the two
     /// fingers, or 0.7 kg when it gives none.
     pub hand_mass_kg: Option<f64>,
-    /// Radius of the contact patch a pad makes on the object, metres (default 0.005; 0: rigid
+    /// Radius of the contact patch a pad makes on the object, metres (default 0: rigid
     /// pads, point and line contacts only). Real pads are soft and touch over an area, which
     /// resists turning about the contact normal (torsional friction up to (2/3) μ F a for a
     /// uniform patch of radius a) and rolling; rapier gives a curved object one contact point,
     /// which resists neither. Each pad–object contact of one or two points is spread over the
-    /// patch (see the module docs, "Pads").
+    /// patch (see the [module docs](super), "Pads").
     pub pad_patch_radius_m: f64,
 
     // ---- rapier
@@ -172,7 +172,7 @@ impl Default for HoldParams {
             finger_mass_kg: 0.05,
             finger_armature_kg: 0.15,
             hand_mass_kg: None,
-            pad_patch_radius_m: 0.005,
+            pad_patch_radius_m: 0.0,
             dt_s: 1.0 / 480.0,
             substeps: 4,
             contact_hz: 300.0,
