@@ -19,7 +19,7 @@ use crate::camera::Camera;
 use crate::container::container_from_truth;
 use crate::draw;
 use crate::eval::EvalRanker;
-use crate::grasp::overlay::{gripper_boxes, pad_rectangles};
+use crate::grasp::overlay::{BOX_EDGES, gripper_boxes, pad_rectangles};
 use crate::grasp::plan::{Grasp, PlanOptions};
 use crate::grasp::score::{Ranker, ScoreOptions};
 use crate::gripper::Gripper;
@@ -420,22 +420,6 @@ impl Ctx<'_> {
     }
 }
 
-/// The edges of a box from its 8 corners (corner `k` has bit 0 → x max, 1 → y, 2 → z).
-const BOX_EDGES: [[usize; 2]; 12] = [
-    [0, 1],
-    [2, 3],
-    [4, 5],
-    [6, 7],
-    [0, 2],
-    [1, 3],
-    [4, 6],
-    [5, 7],
-    [0, 4],
-    [1, 5],
-    [2, 6],
-    [3, 7],
-];
-
 /// The frame with the attempted grasp drawn: the gripper's boxes at the grasp pose, its pads,
 /// the contact line, and what happened.
 fn draw_attempt(
@@ -459,7 +443,7 @@ fn draw_attempt(
     for corners in gripper_boxes(gripper, &g.clearance.hand, g.clearance.opening_m) {
         let px: Vec<Option<[f64; 2]>> = corners.iter().map(project).collect();
         for e in BOX_EDGES {
-            if let (Some(p), Some(q)) = (px[e[0]], px[e[1]]) {
+            if let (Some(p), Some(q)) = (px[e[0] as usize], px[e[1] as usize]) {
                 draw::thick_line(&mut img, p, q, 1.0, colour);
             }
         }
