@@ -1,6 +1,6 @@
 //! `girth clear`: the clutter-removal benchmark on generated bins, and `girth clear merge`.
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -12,7 +12,7 @@ use girth::gripper::package::search_path;
 use girth::gripper::{Gripper, UrdfOptions};
 use girth::sim::HoldParams;
 
-use super::common::{MergeArgs, check_output_dir, json_text, write_all_atomic};
+use super::common::{MergeArgs, check_outputs, json_text, write_report};
 
 /// `girth clear --out DIR --rounds N --seed S --gripper URDF [...]`, or `girth clear merge
 /// SHARD.json... --json OUT`.
@@ -110,55 +110,14 @@ pub fn run(a: ClearArgs) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn out_path(o: &Option<String>) -> Option<&Path> {
-    o.as_deref().filter(|p| *p != "-").map(Path::new)
-}
-
-/// Writes the JSON and markdown (`extra`: more files, atomically with them; `-` to stdout);
-/// prints the markdown when nothing else goes to stdout.
+/// Writes the JSON and markdown (`extra`: more files, atomically with them; `-` to stdout).
 fn write_outputs(
     report: &ClearReport,
     json: &Option<String>,
     md: &Option<String>,
     extra: &[(&Path, bool)],
 ) -> anyhow::Result<()> {
-    let json_text = json_text(report)?;
-    let md_text = markdown(report);
-    let mut files: Vec<(&Path, &[u8])> = Vec::new();
-    for &(p, is_json) in extra {
-        files.push((
-            p,
-            if is_json {
-                json_text.as_bytes()
-            } else {
-                md_text.as_bytes()
-            },
-        ));
-    }
-    if let Some(p) = out_path(json) {
-        files.push((p, json_text.as_bytes()));
-    }
-    if let Some(p) = out_path(md) {
-        files.push((p, md_text.as_bytes()));
-    }
-    write_all_atomic(&files)?;
-    let mut out = std::io::stdout().lock();
-    if json.as_deref() == Some("-") {
-        writeln!(out, "{json_text}")?;
-    } else if md.as_deref() == Some("-") || md.is_none() {
-        write!(out, "{md_text}")?;
-    }
-    Ok(())
-}
-
-fn check_outputs(json: &Option<String>, md: &Option<String>) -> anyhow::Result<()> {
-    if json.as_deref() == Some("-") && md.as_deref() == Some("-") {
-        bail!("--json - and --markdown - would both write to stdout; give one a file");
-    }
-    for p in [out_path(json), out_path(md)].into_iter().flatten() {
-        check_output_dir(p)?;
-    }
-    Ok(())
+    write_report(&json_text(report)?, &markdown(report), json, md, extra)
 }
 
 fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {

@@ -162,3 +162,54 @@ pub struct MergeArgs {
     #[arg(long, value_name = "OUT|-")]
     pub markdown: Option<String>,
 }
+
+/// The file an output flag names: `None` when it is absent or `-` (stdout).
+pub fn out_path(o: &Option<String>) -> Option<&Path> {
+    o.as_deref().filter(|p| *p != "-").map(Path::new)
+}
+
+/// Refuses `--json -` together with `--markdown -`, and output files in folders that do not
+/// exist, before any work is done.
+pub fn check_outputs(json: &Option<String>, md: &Option<String>) -> anyhow::Result<()> {
+    if json.as_deref() == Some("-") && md.as_deref() == Some("-") {
+        bail!("--json - and --markdown - would both write to stdout; give one a file");
+    }
+    for p in [out_path(json), out_path(md)].into_iter().flatten() {
+        check_output_dir(p)?;
+    }
+    Ok(())
+}
+
+/// Writes a report's JSON and markdown texts: every file (`--json`, `--markdown` and `extra`,
+/// each `(path, is_json)`) atomically together, then `-` to stdout; with neither flag on stdout,
+/// the markdown is printed.
+pub fn write_report(
+    json_text: &str,
+    md_text: &str,
+    json: &Option<String>,
+    md: &Option<String>,
+    extra: &[(&Path, bool)],
+) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut files: Vec<(&Path, &[u8])> = extra
+        .iter()
+        .map(|&(p, is_json)| {
+            let text = if is_json { json_text } else { md_text };
+            (p, text.as_bytes())
+        })
+        .collect();
+    if let Some(p) = out_path(json) {
+        files.push((p, json_text.as_bytes()));
+    }
+    if let Some(p) = out_path(md) {
+        files.push((p, md_text.as_bytes()));
+    }
+    write_all_atomic(&files)?;
+    let mut out = std::io::stdout().lock();
+    if json.as_deref() == Some("-") {
+        writeln!(out, "{json_text}")?;
+    } else if md.as_deref() == Some("-") || md.is_none() {
+        write!(out, "{md_text}")?;
+    }
+    Ok(())
+}

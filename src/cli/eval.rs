@@ -1,6 +1,6 @@
 //! `girth eval`: the pipeline over a data set against its ground truth, and `girth eval merge`.
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -15,7 +15,7 @@ use girth::gripper::{Gripper, UrdfOptions};
 use girth::io::clubs::CalibrationSource;
 use girth::sim::{Clutter, HoldParams};
 
-use super::common::{MergeArgs, check_output_dir, json_text, write_all_atomic};
+use super::common::{MergeArgs, check_outputs, json_text, write_all_atomic, write_report};
 
 /// `girth eval DATASET --gripper URDF [...]`, or `girth eval merge SHARD.json... --json OUT`.
 #[derive(Debug, Args)]
@@ -141,34 +141,13 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn out_path(o: &Option<String>) -> Option<&Path> {
-    o.as_deref().filter(|p| *p != "-").map(Path::new)
-}
-
-/// Writes the JSON and markdown (files atomically, `-` to stdout); prints the markdown when
-/// nothing else goes to stdout.
+/// Writes the JSON and markdown (files atomically, `-` to stdout).
 fn write_outputs(
     report: &EvalReport,
     json: &Option<String>,
     md: &Option<String>,
 ) -> anyhow::Result<()> {
-    let json_text = json_text(report)?;
-    let md_text = markdown(report);
-    let mut files: Vec<(&Path, &[u8])> = Vec::new();
-    if let Some(p) = out_path(json) {
-        files.push((p, json_text.as_bytes()));
-    }
-    if let Some(p) = out_path(md) {
-        files.push((p, md_text.as_bytes()));
-    }
-    write_all_atomic(&files)?;
-    let mut out = std::io::stdout().lock();
-    if json.as_deref() == Some("-") {
-        writeln!(out, "{json_text}")?;
-    } else if md.as_deref() == Some("-") || md.is_none() {
-        write!(out, "{md_text}")?;
-    }
-    Ok(())
+    write_report(&json_text(report)?, &markdown(report), json, md, &[])
 }
 
 fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
@@ -178,15 +157,7 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
     if a.jobs == Some(0) {
         bail!("--jobs must be at least 1");
     }
-    if a.json.as_deref() == Some("-") && a.markdown.as_deref() == Some("-") {
-        bail!("--json - and --markdown - would both write to stdout; give one a file");
-    }
-    for p in [out_path(&a.json), out_path(&a.markdown)]
-        .into_iter()
-        .flatten()
-    {
-        check_output_dir(p)?;
-    }
+    check_outputs(&a.json, &a.markdown)?;
     let gripper = Gripper::from_urdf(
         urdf,
         &UrdfOptions {
@@ -298,15 +269,7 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn run_merge(m: MergeArgs) -> anyhow::Result<ExitCode> {
-    for p in [out_path(&Some(m.json.clone())), out_path(&m.markdown)]
-        .into_iter()
-        .flatten()
-    {
-        check_output_dir(p)?;
-    }
-    if m.json == "-" && m.markdown.as_deref() == Some("-") {
-        bail!("--json - and --markdown - would both write to stdout; give one a file");
-    }
+    check_outputs(&Some(m.json.clone()), &m.markdown)?;
     let mut shards = Vec::new();
     for p in &m.shards {
         let text =
