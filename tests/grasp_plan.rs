@@ -82,9 +82,9 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     assert!(top.clearance.approach.dot(&Vector3::z()) > 1.0 - 1e-9);
     assert_eq!(top.clearance.turned_deg, 0.0);
     // Its clearance: the finger tips, 10 mm past the TCP on the axis 30 mm above the table,
-    // are 20 mm above it, so the bound of powers of 2 is 16 mm.
+    // are 20 mm above it (exact, the mesh's f32 vertices aside: 0.7 m × 6e-8).
     assert!(
-        (top.clearance.clearance_m - 0.016).abs() < 1e-6,
+        (top.clearance.clearance_m - 0.020).abs() < 1e-6,
         "{}",
         top.clearance.clearance_m
     );

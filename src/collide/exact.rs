@@ -85,9 +85,14 @@ impl Frame {
 
     /// Whether one of the axes separates the triangle from the body.
     fn separates(&self, t: &[Vector3<f64>; 3]) -> bool {
+        self.separates_by(t, 0.0)
+    }
+
+    /// Whether one of the axes separates the triangle from the body by more than `gap`.
+    fn separates_by(&self, t: &[Vector3<f64>; 3], gap: f64) -> bool {
         (0..3).any(|k| {
             let [a, b, c] = t.map(|p| self.axes[k].dot(&p));
-            a.max(b).max(c) < self.lo[k] || a.min(b).min(c) > self.hi[k]
+            a.max(b).max(c) < self.lo[k] - gap || a.min(b).min(c) > self.hi[k] + gap
         })
     }
 }
@@ -194,6 +199,14 @@ impl Convex {
     fn culls(&self, t: &[Vector3<f64>; 3]) -> bool {
         match self {
             Convex::Hull { frame, .. } => frame.separates(t),
+            _ => false,
+        }
+    }
+
+    /// Whether this piece's own axes prove it farther than `gap` from a triangle.
+    fn culls_by(&self, t: &[Vector3<f64>; 3], gap: f64) -> bool {
+        match self {
+            Convex::Hull { frame, .. } => frame.separates_by(t, gap),
             _ => false,
         }
     }
@@ -420,6 +433,277 @@ impl Pieces {
             Placed::Other => None,
         }
     }
+    /// The nearest these pieces, moved by `travel` (their whole swept volume, both ends
+    /// included), come to `b` at `pose_b`: `Some(Some(_))` when within `max_m`, `Some(None)` when
+    /// farther, `None` when `b` is neither convex pieces nor a triangle mesh. Exact in f64 (see
+    /// [`convex_distance`]): 0 when they touch.
+    pub fn sweep_nearest(
+        &self,
+        travel: &Vector3<f64>,
+        b: &dyn Shape,
+        pose_b: &Isometry3<f64>,
+        max_m: f64,
+    ) -> Option<Option<Nearest>> {
+        let swept: Vec<Convex> = self.0.iter().map(|p| p.swept(travel)).collect();
+        match place(b, pose_b) {
+            Placed::Convex(pb) => Some(pieces_nearest(&swept, &pb, max_m)),
+            Placed::Mesh(m, at) => Some(pieces_nearest_mesh(&swept, m, &at, max_m)),
+            Placed::Other => None,
+        }
+    }
+
+    /// The pieces' centre (the mean of their centres).
+    pub fn centre(&self) -> Vector3<f64> {
+        self.0.iter().map(Convex::centre).sum::<Vector3<f64>>() / self.0.len().max(1) as f64
+    }
+}
+
+/// Where a body comes nearest an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearest {
+    /// The distance, metres (0 when they touch or overlap).
+    pub distance_m: f64,
+    /// The obstacle's point nearest the body, world frame (when they overlap: the obstacle's
+    /// point of the last GJK iterate, a point of the overlap's neighbourhood).
+    pub point: Vector3<f64>,
+}
+
+/// The nearest any of `pa` comes to any of `pb`, within `max_m`.
+fn pieces_nearest(pa: &[Convex], pb: &[Convex], max_m: f64) -> Option<Nearest> {
+    let mut best: Option<Nearest> = None;
+    let mut limit = max_m;
+    for x in pa {
+        let (lo, hi) = x.aabb();
+        for y in pb {
+            let (lo2, hi2) = y.aabb();
+            if (0..3).any(|i| hi[i] + limit < lo2[i] || hi2[i] + limit < lo[i]) {
+                continue;
+            }
+            let (d, point) = convex_distance(x, y);
+            if d <= limit {
+                limit = d;
+                best = Some(Nearest {
+                    distance_m: d,
+                    point,
+                });
+            }
+        }
+    }
+    best
+}
+
+/// The nearest any piece comes to a triangle of `mesh` placed at `at`, within `max_m`.
+fn pieces_nearest_mesh(
+    pieces: &[Convex],
+    mesh: &TriMesh,
+    at: &Isometry3<f64>,
+    max_m: f64,
+) -> Option<Nearest> {
+    let inv = at.inverse();
+    let vertex =
+        |v: Vector| (at * Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z))).coords;
+    let mut best: Option<Nearest> = None;
+    let mut limit = max_m;
+    for piece in pieces {
+        let (lo, hi) = piece.aabb_in(&inv);
+        let grow = Vector3::repeat(limit);
+        let query = outward(&(lo - grow), &(hi + grow));
+        for i in mesh.bvh().intersect_aabb(&query) {
+            let t = mesh.triangle(i);
+            let tri = [vertex(t.a), vertex(t.b), vertex(t.c)];
+            if piece.culls_by(&tri, limit) {
+                continue;
+            }
+            let (d, point) = convex_distance(piece, &Convex::Tri(tri));
+            if d <= limit {
+                limit = d;
+                best = Some(Nearest {
+                    distance_m: d,
+                    point,
+                });
+            }
+        }
+    }
+    best
+}
+
+/// The relative gap between GJK's upper and lower bounds on the distance at which it stops.
+const DISTANCE_REL_TOL: f64 = 1e-10;
+
+/// A point of the Minkowski difference `a − b` and the point of `b` it came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Vert {
+    w: Vector3<f64>,
+    b: Vector3<f64>,
+}
+
+/// The distance between two convex pieces and the point of `b` nearest `a`: GJK's distance
+/// algorithm in f64 on their support functions (the closest point of the Minkowski difference
+/// `a − b` to the origin, the simplex reduced to the feature that holds it, stopped when the
+/// upper and lower bounds agree to [`DISTANCE_REL_TOL`]). 0 when they touch or overlap.
+fn convex_distance(a: &Convex, b: &Convex) -> (f64, Vector3<f64>) {
+    let support = |d: &Vector3<f64>| {
+        let pb = b.support(&-d);
+        Vert {
+            w: a.support(d) - pb,
+            b: pb,
+        }
+    };
+    let mut d = b.centre() - a.centre();
+    if d.norm_squared() == 0.0 {
+        d = Vector3::x();
+    }
+    let first = support(&d);
+    let mut simplex = vec![first];
+    let mut weights = vec![1.0];
+    let mut v = first.w;
+    let point = |s: &[Vert], l: &[f64]| s.iter().zip(l).map(|(p, l)| p.b * *l).sum();
+    for _ in 0..MAX_ITERATIONS {
+        let vv = v.norm_squared();
+        if vv < 1e-24 {
+            return (0.0, point(&simplex, &weights));
+        }
+        let w = support(&-v);
+        // Upper bound |v|, lower bound v·w / |v|: stop when they agree.
+        if vv - v.dot(&w.w) <= DISTANCE_REL_TOL * vv || simplex.iter().any(|p| p.w == w.w) {
+            break;
+        }
+        let mut next = simplex.clone();
+        next.push(w);
+        let (nv, nl) = closest_on_simplex(&next);
+        if nl.is_empty() {
+            // The origin is inside the tetrahedron: they overlap.
+            return (0.0, point(&simplex, &weights));
+        }
+        if nv.norm_squared() >= vv {
+            // No progress (rounding): the current bound is the answer.
+            break;
+        }
+        let keep: Vec<usize> = (0..next.len()).filter(|&i| nl[i] > 0.0).collect();
+        simplex = keep.iter().map(|&i| next[i]).collect();
+        weights = keep.iter().map(|&i| nl[i]).collect();
+        v = nv;
+    }
+    (v.norm(), point(&simplex, &weights))
+}
+
+/// The point of the simplex's hull nearest the origin and its barycentric weights (one per
+/// point, zero for points off the nearest feature); no weights when a tetrahedron holds the
+/// origin.
+fn closest_on_simplex(s: &[Vert]) -> (Vector3<f64>, Vec<f64>) {
+    match s.len() {
+        1 => (s[0].w, vec![1.0]),
+        2 => {
+            let (a, b) = (s[0].w, s[1].w);
+            let ab = b - a;
+            let l = ab.norm_squared();
+            let t = if l > 0.0 {
+                (-a.dot(&ab) / l).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (a + ab * t, vec![1.0 - t, t])
+        }
+        3 => {
+            let (p, l) = closest_on_triangle(&[s[0].w, s[1].w, s[2].w]);
+            (p, l.to_vec())
+        }
+        4 => {
+            let p = [s[0].w, s[1].w, s[2].w, s[3].w];
+            let mut best: Option<(f64, Vector3<f64>, Vec<f64>)> = None;
+            let mut inside = true;
+            for skip in 0..4 {
+                let f: Vec<usize> = (0..4).filter(|&i| i != skip).collect();
+                let (a, b, c) = (p[f[0]], p[f[1]], p[f[2]]);
+                let n = (b - a).cross(&(c - a));
+                let side_o = -n.dot(&a);
+                let side_d = n.dot(&(p[skip] - a));
+                // The origin is beyond this face (opposite the fourth point), or the
+                // tetrahedron is flat: the nearest point may be on this face.
+                if side_o * side_d > 0.0 && side_d != 0.0 {
+                    continue;
+                }
+                inside = false;
+                let (q, l) = closest_on_triangle(&[a, b, c]);
+                let dq = q.norm_squared();
+                if best.as_ref().is_none_or(|(d, _, _)| dq < *d) {
+                    let mut full = vec![0.0; 4];
+                    for (k, &i) in f.iter().enumerate() {
+                        full[i] = l[k];
+                    }
+                    best = Some((dq, q, full));
+                }
+            }
+            match best {
+                Some((_, q, l)) if !inside => (q, l),
+                _ => (Vector3::zeros(), Vec::new()),
+            }
+        }
+        _ => unreachable!("a simplex has 1 to 4 points"),
+    }
+}
+
+/// The point of triangle `t` nearest the origin and its barycentric weights (Ericson,
+/// *Real-Time Collision Detection*, 5.1.5).
+fn closest_on_triangle(t: &[Vector3<f64>; 3]) -> (Vector3<f64>, [f64; 3]) {
+    let [a, b, c] = *t;
+    let (ab, ac) = (b - a, c - a);
+    let ap = -a;
+    let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, [1.0, 0.0, 0.0]);
+    }
+    let bp = -b;
+    let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, [0.0, 1.0, 0.0]);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (a + ab * v, [1.0 - v, v, 0.0]);
+    }
+    let cp = -c;
+    let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, [0.0, 0.0, 1.0]);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (a + ac * w, [1.0 - w, 0.0, w]);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + (c - b) * w, [0.0, 1.0 - w, w]);
+    }
+    let sum = va + vb + vc;
+    if sum == 0.0 || !sum.is_finite() {
+        // A flat (collinear) triangle: its nearest point is on an edge.
+        let edges = [(0, 1), (1, 2), (0, 2)];
+        let mut best = (f64::INFINITY, a, [1.0, 0.0, 0.0]);
+        for (i, j) in edges {
+            let (p, q) = (t[i], t[j]);
+            let e = q - p;
+            let l = e.norm_squared();
+            let s = if l > 0.0 {
+                (-p.dot(&e) / l).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let x = p + e * s;
+            if x.norm_squared() < best.0 {
+                let mut w = [0.0; 3];
+                w[i] = 1.0 - s;
+                w[j] += s;
+                best = (x.norm_squared(), x, w);
+            }
+        }
+        return (best.1, best.2);
+    }
+    let (v, w) = (vb / sum, vc / sum);
+    (a + ab * v + ac * w, [1.0 - v - w, v, w])
 }
 
 fn parry_sweep(
@@ -811,6 +1095,128 @@ mod mesh_tests {
                 })
             })
             .collect()
+    }
+
+    /// The distance from a point to a box (half extents `h` at `pose`), by clamping in the box's
+    /// frame.
+    fn point_box(q: &Vector3<f64>, h: &Vector3<f64>, pose: &Isometry3<f64>) -> f64 {
+        let p = pose.inverse() * Point3::from(*q);
+        Vector3::new(
+            (p.x.abs() - h.x).max(0.0),
+            (p.y.abs() - h.y).max(0.0),
+            (p.z.abs() - h.z).max(0.0),
+        )
+        .norm()
+    }
+
+    /// The minimum of a convex function on `[lo, hi]` by ternary search.
+    fn ternary(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+        let (mut a, mut b) = (lo, hi);
+        for _ in 0..45 {
+            let (m1, m2) = (a + (b - a) / 3.0, b - (b - a) / 3.0);
+            if f(m1) <= f(m2) { b = m2 } else { a = m1 }
+        }
+        f(0.5 * (a + b))
+    }
+
+    /// The distance from the box swept by `t` (the set `box + s·t`, `s ∈ [0, 1]`) to a triangle:
+    /// the minimum over `s` and the triangle's points of the point-to-box distance, a convex
+    /// function of `(s, u, v)`, minimised by nested ternary searches.
+    fn distance_reference(
+        h: &Vector3<f64>,
+        pose: &Isometry3<f64>,
+        t: &Vector3<f64>,
+        tri: &[Vector3<f64>; 3],
+    ) -> f64 {
+        let (a, ab, ac) = (tri[0], tri[1] - tri[0], tri[2] - tri[0]);
+        let at = |s: f64| {
+            ternary(0.0, 1.0, |u| {
+                ternary(0.0, 1.0 - u, |v| {
+                    point_box(&(a + ab * u + ac * v - t * s), h, pose)
+                })
+            })
+        };
+        if t.norm() == 0.0 {
+            at(0.0)
+        } else {
+            ternary(0.0, 1.0, at)
+        }
+    }
+
+    #[test]
+    fn distances_from_boxes_and_swept_boxes_to_meshes_agree_with_a_direct_minimisation() {
+        let mut rng = Rng(0x51_7cc1_b727_220a);
+        let (mut apart, mut touching) = (0, 0);
+        for case in 0..240 {
+            let h = Vector3::new(
+                rng.next(0.002, 0.05),
+                rng.next(0.002, 0.05),
+                rng.next(0.002, 0.05),
+            );
+            let pose = Isometry3::from_parts(
+                Translation3::from(rng.vec(0.03)),
+                UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
+            );
+            let travel = if case % 2 == 0 {
+                Vector3::zeros()
+            } else {
+                rng.vec(0.06)
+            };
+            let at = Isometry3::from_parts(
+                Translation3::from(rng.vec(0.5)),
+                UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
+            );
+            let tris: Vec<[Vector3<f64>; 3]> = (0..1 + case % 3)
+                .map(|_| {
+                    let c = rng.vec(0.1);
+                    [c + rng.vec(0.04), c + rng.vec(0.04), c + rng.vec(0.04)]
+                })
+                .collect();
+            let mesh = mesh_of(&tris, &at);
+            let exact_tris = stored(&tris, &at);
+            let cube = SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32);
+            let hf = h.map(|v| f64::from(v as f32));
+            let expect = exact_tris
+                .iter()
+                .map(|t| distance_reference(&hf, &pose, &travel, t))
+                .fold(f64::INFINITY, f64::min);
+            let pieces = Pieces::of(cube.as_ref(), &pose).unwrap();
+            let got = pieces
+                .sweep_nearest(&travel, mesh.as_ref(), &at, 1.0)
+                .unwrap()
+                .unwrap();
+            // The reference's searches end within 1e-8 of the minimiser; the GJK's relative
+            // stop is 1e-10: 1 µm is far above both.
+            assert!(
+                (got.distance_m - expect).abs() < 1e-6,
+                "case {case}: {} vs {expect}",
+                got.distance_m
+            );
+            if expect > 1e-6 {
+                apart += 1;
+                // The reported point is on the mesh and at that distance from the body.
+                let d = distance_reference(&hf, &pose, &travel, &[got.point; 3]);
+                assert!(
+                    (d - expect).abs() < 1e-6,
+                    "case {case}: point {d} vs {expect}"
+                );
+            } else {
+                touching += 1;
+            }
+            // Beyond the limit: nothing.
+            if expect > 2e-3 {
+                assert!(
+                    pieces
+                        .sweep_nearest(&travel, mesh.as_ref(), &at, expect - 1e-3)
+                        .unwrap()
+                        .is_none()
+                );
+            }
+        }
+        assert!(
+            apart > 100 && touching > 20,
+            "{apart} apart, {touching} touching"
+        );
     }
 
     #[test]

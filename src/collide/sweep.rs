@@ -6,10 +6,12 @@
 //! [`exact::sweep_intersects`] tests it exactly in f64 against the depth mesh's triangles and the
 //! container's boxes; with no approach the question is an intersection test at the hand pose.
 //! The first contact along the sweep ([`Scene::first_impact`]) is found by bisecting the
-//! travelled fraction with that exact test, to [`TOI_STEP_M`] of travel. parry's shape cast
-//! (`cast_shapes`) shares the GJK that reports touches millimetres apart (see [`exact`]); it is
-//! kept only for [`Scene::clearance`] (a score feature, a lower bound) and [`Scene::explain`]
-//! (diagnostics).
+//! travelled fraction with that exact test, to [`TOI_STEP_M`] of travel. The clearance
+//! ([`Scene::clearance`]) is the exact f64 distance from each piece's swept hull to the scene
+//! (GJK's distance algorithm, [`exact::Pieces::sweep_nearest`]), and [`Scene::explain`] reports
+//! the exact first impact and the obstacle's nearest point. parry's shape cast (`cast_shapes`)
+//! shares the GJK that reports touches millimetres apart (see [`exact`]); it is used only for a
+//! gripper shape that is not convex pieces (a cylinder).
 
 use nalgebra::{Isometry3, Vector3};
 use parry3d::math::{Pose, Vector};
@@ -103,12 +105,49 @@ impl ShapeSweep {
         )
     }
 
+    /// The shape at `start` as convex pieces, when it is convex.
+    fn pieces(&self) -> Option<&exact::Pieces> {
+        self.pieces
+            .get_or_init(|| exact::Pieces::of(self.shape.as_ref(), &self.start64))
+            .as_ref()
+    }
+
+    /// For a shape that is not convex pieces: the largest of 0.5, 1, 2, … mm below `cap` by
+    /// which its sweep stays apart from `other` (parry's shape cast), 0 when none.
+    fn cast_clearance(&self, pose2: &Pose, other: &dyn Shape, cap: f64) -> f64 {
+        let mut best = 0.0;
+        let mut d = 0.0005f32;
+        while f64::from(d) <= cap + 1e-9 {
+            let opts = ShapeCastOptions {
+                max_time_of_impact: 1.0,
+                target_distance: d,
+                ..Default::default()
+            };
+            if !matches!(self.cast(pose2, other, opts), Ok(None)) {
+                break;
+            }
+            best = f64::from(d);
+            d *= 2.0;
+        }
+        best
+    }
+
+    /// For a shape that is not convex pieces: parry's witness point on `other` at first contact.
+    fn cast_witness(&self, pose2: &Pose, other: &dyn Shape) -> Option<[f64; 3]> {
+        let opts = ShapeCastOptions {
+            max_time_of_impact: 1.0,
+            compute_impact_geometry_on_penetration: true,
+            ..Default::default()
+        };
+        let hit = self.cast(pose2, other, opts).ok()??;
+        let w = pose2.transform_point(hit.witness2);
+        Some([f64::from(w.x), f64::from(w.y), f64::from(w.z)])
+    }
+
     /// Whether the sweep's first `fraction` of the travel touches `other` at `pose2` (exact).
     fn touches_within(&self, fraction: f64, pose2: &Isometry3<f64>, other: &dyn Shape) -> bool {
         if let Some(hit) = self
-            .pieces
-            .get_or_init(|| exact::Pieces::of(self.shape.as_ref(), &self.start64))
-            .as_ref()
+            .pieces()
             .and_then(|p| p.sweep_touches(&(self.travel64 * fraction), other, pose2))
         {
             return hit;
@@ -257,11 +296,13 @@ impl Scene {
         first
     }
 
-    /// A lower bound on the smallest distance from the gripper opened to `opening_m` to the
-    /// scene other than the target (the depth mesh and the container's boxes) over the straight
-    /// approach from `approach_m` back to `hand`, metres: the largest of 0.5, 1, 2, … 32 mm
-    /// ([`CLEARANCE_CAP_M`]) by which every shape's sweep stays apart (parry's shape cast with
-    /// that target distance), 0 when none. Within a factor of 2 of the true distance.
+    /// The smallest distance from the gripper opened to `opening_m` to the scene other than
+    /// the target (the depth mesh and the container's boxes) over the straight approach from
+    /// `approach_m` back to `hand` (the whole swept volume, the grasp pose included), metres, at
+    /// most [`CLEARANCE_CAP_M`]: exact in f64 (GJK's distance on each convex piece's swept hull
+    /// against each triangle and box, [`exact::Pieces::sweep_nearest`]). A gripper shape that
+    /// is not convex pieces (a cylinder) is bounded from below by parry's shape cast instead (the
+    /// largest of 0.5, 1, 2, … mm it stays apart by).
     pub fn clearance(
         &self,
         gripper: &Gripper,
@@ -269,39 +310,39 @@ impl Scene {
         opening_m: f64,
         approach_m: f64,
     ) -> f64 {
-        let all = sweeps(gripper, hand, opening_m, approach_m);
-        let apart = |d: f32| {
-            let opts = ShapeCastOptions {
-                max_time_of_impact: 1.0,
-                target_distance: d,
-                ..Default::default()
-            };
-            all.iter().all(|s| {
-                let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
-                let grow = Vector::splat(d);
-                let (lo, hi) = (a.mins.min(b.mins) - grow, a.maxs.max(b.maxs) + grow);
-                let meshes = self
-                    .tiles_under(lo, hi, false)
-                    .into_iter()
-                    .map(|m| (Pose::IDENTITY, m as &dyn Shape));
-                let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
-                meshes
-                    .chain(boxes)
-                    .all(|(p2, other)| matches!(s.cast(&p2, other, opts), Ok(None)))
-            })
-        };
-        let mut best = 0.0;
-        let mut d = 0.0005f32;
-        while f64::from(d) <= CLEARANCE_CAP_M + 1e-9 && apart(d) {
-            best = f64::from(d);
-            d *= 2.0;
+        let mut best = CLEARANCE_CAP_M;
+        for s in sweeps(gripper, hand, opening_m, approach_m).iter().rev() {
+            let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
+            let grow = Vector::splat(best as f32);
+            let (lo, hi) = (a.mins.min(b.mins) - grow, a.maxs.max(b.maxs) + grow);
+            let meshes = self
+                .tiles_under(lo, hi, false)
+                .into_iter()
+                .map(|m| (Pose::IDENTITY, m as &dyn Shape));
+            let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
+            for (p2, other) in meshes.chain(boxes) {
+                let near = s
+                    .pieces()
+                    .and_then(|p| p.sweep_nearest(&s.travel64, other, &pose_from_glam(&p2), best));
+                match near {
+                    Some(Some(n)) => best = best.min(n.distance_m),
+                    Some(None) => {}
+                    None => best = best.min(s.cast_clearance(&p2, other, best)),
+                }
+                if best <= 0.0 {
+                    return 0.0;
+                }
+            }
         }
         best
     }
 
     /// Why a hand pose collides: for each gripper shape (in [`Gripper::shapes_at`] order) that
     /// touches the scene on the straight approach from `approach_m` back, the first contact
-    /// along the sweep. Diagnostics only (every obstacle is queried, nothing stops early).
+    /// along the sweep: the exact first impact of each obstacle ([`TOI_STEP_M`] of travel), and
+    /// the obstacle's point nearest the shape one step before it (exact; when the shape touches
+    /// already at the start, a point where they overlap). Diagnostics only (every obstacle is
+    /// queried, nothing stops early).
     pub fn explain(
         &self,
         gripper: &Gripper,
@@ -309,28 +350,44 @@ impl Scene {
         opening_m: f64,
         approach_m: f64,
     ) -> Vec<Hit> {
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            compute_impact_geometry_on_penetration: true,
-            ..Default::default()
-        };
         let mut out = Vec::new();
         for s in sweeps(gripper, hand, opening_m, approach_m) {
-            let mut best: Option<Hit> = None;
+            let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
             for (obstacle, pose2, other) in self.obstacles(&s, false) {
-                if let Ok(Some(hit)) = s.cast(&pose2, other, opts)
-                    && best.is_none_or(|b| hit.time_of_impact < b.time_of_impact)
+                if let Some(t) = s.time_of_impact(&pose2, other, 0.0)
+                    && best.is_none_or(|b| t < b.0)
                 {
-                    let w = pose2.transform_point(hit.witness2);
-                    best = Some(Hit {
-                        shape_index: s.index,
-                        obstacle,
-                        time_of_impact: hit.time_of_impact,
-                        point_m: [f64::from(w.x), f64::from(w.y), f64::from(w.z)],
-                    });
+                    best = Some((t, obstacle, pose2, other));
                 }
             }
-            out.extend(best);
+            let Some((t, obstacle, pose2, other)) = best else {
+                continue;
+            };
+            let before = if s.still() {
+                0.0
+            } else {
+                (f64::from(t) - TOI_STEP_M / s.travel64.norm()).max(0.0)
+            };
+            let mut at = s.start64;
+            at.translation.vector += s.travel64 * before;
+            let point = exact::Pieces::of(s.shape.as_ref(), &at)
+                .and_then(|p| {
+                    p.sweep_nearest(
+                        &Vector3::zeros(),
+                        other,
+                        &pose_from_glam(&pose2),
+                        f64::INFINITY,
+                    )
+                })
+                .flatten()
+                .map(|n| [n.point.x, n.point.y, n.point.z])
+                .or_else(|| s.cast_witness(&pose2, other));
+            out.push(Hit {
+                shape_index: s.index,
+                obstacle,
+                time_of_impact: t,
+                point_m: point.unwrap_or([f64::NAN; 3]),
+            });
         }
         out
     }
@@ -472,6 +529,60 @@ mod tests {
         .unwrap();
         assert!(closed.gripper_collides(&g, &hand, 0.02, 0.0));
         assert!(!open.gripper_collides(&g, &hand, 0.02, 0.0));
+    }
+
+    #[test]
+    fn clearance_over_a_table_is_the_gap_below_the_lowest_corner() {
+        // A flat table at 0.7 m; the box gripper's shapes are cuboids, so the swept volume's
+        // nearest approach to the plane is its deepest corner at either end of the approach:
+        // 0.7 − max z over the corners (independent of any GJK).
+        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+        let depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let s = Scene::from_depth(
+            &depth,
+            &cam,
+            &empty_profile(0.66),
+            &g,
+            None,
+            &[],
+            &SceneOptions::default(),
+            &CollideOptions::default(),
+        )
+        .unwrap();
+        let mut checked = 0;
+        for (k, tilt) in [0.0f64, 0.2, -0.35, 0.6].iter().enumerate() {
+            for z in [0.655, 0.665, 0.675, 0.69] {
+                let hand = Isometry3::new(
+                    Vector3::new(0.01 * k as f64, -0.02, z),
+                    Vector3::new(*tilt, 0.5 * tilt, 0.3),
+                );
+                let approach = 0.03;
+                let back = hand.rotation * Vector3::z() * approach;
+                let mut deepest = f64::MIN;
+                for (local, shape) in g.shapes_at(0.05) {
+                    let h = shape.as_cuboid().unwrap().half_extents;
+                    for i in 0..8 {
+                        let sg = |b: usize| if (i >> b) & 1 == 1 { 1.0 } else { -1.0 };
+                        let c = nalgebra::Point3::new(
+                            sg(0) * f64::from(h.x),
+                            sg(1) * f64::from(h.y),
+                            sg(2) * f64::from(h.z),
+                        );
+                        let p = hand * local * c;
+                        deepest = deepest.max(p.z).max(p.z - back.z);
+                    }
+                }
+                let expect = (0.7 - deepest).clamp(0.0, CLEARANCE_CAP_M);
+                let got = s.clearance(&g, &hand, 0.05, approach);
+                assert!(
+                    (got - expect).abs() < 1e-6,
+                    "tilt {tilt}, z {z}: {got} vs {expect}"
+                );
+                checked += usize::from(expect > 0.0 && expect < CLEARANCE_CAP_M);
+            }
+        }
+        assert!(checked >= 6, "only {checked} cases between 0 and the cap");
     }
 
     #[test]

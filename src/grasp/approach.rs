@@ -59,8 +59,8 @@ pub struct Clearance {
     /// (`pad_half − raise`): how far the contact patch is inside the pad.
     pub pad_overlap_m: f64,
     /// The smallest distance from the open hand to the scene other than the target (depth mesh
-    /// of the neighbours and the support, container), over the straight approach, metres (a
-    /// lower bound within a factor of 2, at most 32 mm; see [`Scene::clearance`]).
+    /// of the neighbours and the support, container), over the straight approach, metres (exact,
+    /// at most 32 mm; see [`Scene::clearance`]).
     pub clearance_m: f64,
 }
 

@@ -167,7 +167,7 @@ pub struct GraspJson {
     /// The model that gave the contacts and width: `"circle"`, `"surface"` or `"box"`.
     pub section: Section,
     /// The smallest distance from the open hand to the scene other than the target over the
-    /// approach, metres (a lower bound within a factor of 2: 0, 0.5, 1, 2, … 32 mm).
+    /// approach, metres (exact, at most 32 mm; see [`Scene::clearance`]).
     pub clearance_m: f64,
     /// Hand orientation (camera ← hand), `[x, y, z, w]`.
     pub quat_xyzw: [f64; 4],
@@ -279,7 +279,7 @@ impl Grasp {
         );
         let _ = writeln!(
             o,
-            "  approach turned {:.0}°, rolled {:.0}°, {:.0}° from the view; clearance ≥ {:.1} mm",
+            "  approach turned {:.0}°, rolled {:.0}°, {:.0}° from the view; clearance {:.1} mm",
             cl.turned_deg,
             cl.roll_deg,
             cl.approach.angle(&c.view).to_degrees(),
