@@ -39,14 +39,15 @@ pub const MAX_ITERATIONS: usize = 64;
 /// A convex shape placed in the world, as a support function in f64.
 #[derive(Debug, Clone)]
 enum Convex {
-    /// The convex hull of these points (a box's 8 corners, a polyhedron's vertices), with the
-    /// face normals and edge directions the separating-axis fallback needs.
+    /// The convex hull of a polytope's points (a box's 8 corners, a polyhedron's vertices)
+    /// swept by `travel` (zero: not swept), the hull of the points at both ends, kept implicit:
+    /// its support in `d` is the points' support plus `travel` when `travel · d > 0`.
     Hull {
-        points: Vec<Vector3<f64>>,
-        normals: Vec<Vector3<f64>>,
-        edges: Vec<Vector3<f64>>,
-        /// The shape's own axes (its pose's rotation) and its extent `[lo, hi]` along each: a
-        /// separating-axis cull for triangles.
+        /// The points, face normals and edge directions (shared by every sweep of the piece).
+        data: std::sync::Arc<HullData>,
+        travel: Vector3<f64>,
+        /// The shape's own axes (its pose's rotation) and the swept hull's extent `[lo, hi]`
+        /// along each: a separating-axis cull for triangles.
         frame: Frame,
     },
     /// A ball.
@@ -61,6 +62,30 @@ enum Convex {
     Tri([Vector3<f64>; 3]),
 }
 
+/// A placed polytope: its vertices, and the face normals and edge directions the
+/// separating-axis fallback needs.
+#[derive(Debug)]
+struct HullData {
+    points: Vec<Vector3<f64>>,
+    normals: Vec<Vector3<f64>>,
+    edges: Vec<Vector3<f64>>,
+}
+
+impl HullData {
+    fn support(&self, d: &Vector3<f64>) -> Vector3<f64> {
+        let mut best = self.points[0];
+        let mut best_dot = best.dot(d);
+        for p in &self.points[1..] {
+            let v = p.dot(d);
+            if v > best_dot {
+                best_dot = v;
+                best = *p;
+            }
+        }
+        best
+    }
+}
+
 /// Three axes and a body's extent along each.
 #[derive(Debug, Clone, Copy)]
 struct Frame {
@@ -70,6 +95,17 @@ struct Frame {
 }
 
 impl Frame {
+    /// The extent of the body moved by `travel` as well (the hull of both ends).
+    fn swept(&self, travel: &Vector3<f64>) -> Self {
+        let mut out = *self;
+        for k in 0..3 {
+            let s = self.axes[k].dot(travel);
+            out.lo[k] = self.lo[k].min(self.lo[k] + s);
+            out.hi[k] = self.hi[k].max(self.hi[k] + s);
+        }
+        out
+    }
+
     fn of(axes: [Vector3<f64>; 3], points: &[Vector3<f64>]) -> Self {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
@@ -100,17 +136,9 @@ impl Frame {
 impl Convex {
     fn support(&self, d: &Vector3<f64>) -> Vector3<f64> {
         match self {
-            Convex::Hull { points, .. } => {
-                let mut best = points[0];
-                let mut best_dot = best.dot(d);
-                for p in &points[1..] {
-                    let v = p.dot(d);
-                    if v > best_dot {
-                        best_dot = v;
-                        best = *p;
-                    }
-                }
-                best
+            Convex::Hull { data, travel, .. } => {
+                let p = data.support(d);
+                if travel.dot(d) > 0.0 { p + travel } else { p }
             }
             Convex::Ball { centre, radius } => {
                 let n = d.norm();
@@ -144,8 +172,8 @@ impl Convex {
 
     fn centre(&self) -> Vector3<f64> {
         match self {
-            Convex::Hull { points, .. } => {
-                points.iter().sum::<Vector3<f64>>() / points.len() as f64
+            Convex::Hull { data, travel, .. } => {
+                data.points.iter().sum::<Vector3<f64>>() / data.points.len() as f64 + travel / 2.0
             }
             Convex::Ball { centre, .. } => *centre,
             Convex::Capsule { a, b, .. } => (a + b) / 2.0,
@@ -160,28 +188,15 @@ impl Convex {
         }
         match self {
             Convex::Hull {
-                points,
-                normals,
-                edges,
+                data,
+                travel: t0,
                 frame,
             } => {
-                let mut p = points.clone();
-                p.extend(points.iter().map(|q| q + travel));
-                let mut n = normals.clone();
-                n.extend(
-                    edges
-                        .iter()
-                        .map(|e| e.cross(travel))
-                        .filter(|v| v.norm() > 1e-12),
-                );
-                let mut e = edges.clone();
-                e.push(travel.normalize());
-                let f = Frame::of(frame.axes, &p);
+                assert!(t0.norm_squared() == 0.0, "a swept piece is not swept again");
                 Convex::Hull {
-                    points: p,
-                    normals: n,
-                    edges: e,
-                    frame: f,
+                    data: data.clone(),
+                    travel: *travel,
+                    frame: frame.swept(travel),
                 }
             }
             Convex::Ball { centre, radius } => Convex::Capsule {
@@ -214,13 +229,16 @@ impl Convex {
     /// Axis-aligned bounds.
     fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
         match self {
-            Convex::Hull { points, .. } => points.iter().fold(
-                (
-                    Vector3::repeat(f64::INFINITY),
-                    Vector3::repeat(f64::NEG_INFINITY),
-                ),
-                |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-            ),
+            Convex::Hull { data, travel, .. } => {
+                let (lo, hi) = data.points.iter().fold(
+                    (
+                        Vector3::repeat(f64::INFINITY),
+                        Vector3::repeat(f64::NEG_INFINITY),
+                    ),
+                    |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+                );
+                (lo.inf(&(lo + travel)), hi.sup(&(hi + travel)))
+            }
             Convex::Ball { centre, radius } => (
                 centre - Vector3::repeat(*radius),
                 centre + Vector3::repeat(*radius),
@@ -240,7 +258,20 @@ impl Convex {
             _ => 0.0,
         };
         let pts: Vec<Vector3<f64>> = match self {
-            Convex::Hull { points, .. } => points.clone(),
+            Convex::Hull { data, travel, .. } => {
+                let (lo, hi) = data.points.iter().fold(
+                    (
+                        Vector3::repeat(f64::INFINITY),
+                        Vector3::repeat(f64::NEG_INFINITY),
+                    ),
+                    |(lo, hi), p| {
+                        let q = (inv * Point3::from(*p)).coords;
+                        (lo.inf(&q), hi.sup(&q))
+                    },
+                );
+                let t = inv.rotation * travel;
+                return (lo.inf(&(lo + t)), hi.sup(&(hi + t)));
+            }
             Convex::Ball { centre, .. } => vec![*centre],
             Convex::Capsule { a, b, .. } => vec![*a, *b],
             Convex::Tri(v) => v.to_vec(),
@@ -279,32 +310,37 @@ fn convex_pieces(shape: &dyn Shape, pose: &Isometry3<f64>, out: &mut Vec<Convex>
             .collect();
         let frame = Frame::of([axes[0], axes[1], axes[2]], &points);
         out.push(Convex::Hull {
-            points,
-            normals: axes.clone(),
-            edges: axes,
+            data: std::sync::Arc::new(HullData {
+                points,
+                normals: axes.clone(),
+                edges: axes,
+            }),
+            travel: Vector3::zeros(),
             frame,
         });
         true
     } else if let Some(c) = shape.as_convex_polyhedron() {
-        let (v, tris) = c.to_trimesh();
-        let points: Vec<Vector3<f64>> = v
+        let f = |v: &Vector| Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z));
+        let points: Vec<Vector3<f64>> = c
+            .points()
             .iter()
-            .map(|p| (pose * Point3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z))).coords)
+            .map(|p| (pose * Point3::from(f(p))).coords)
             .collect();
-        let mut normals = Vec::new();
-        let mut edges = Vec::new();
-        for t in &tris {
-            let [a, b, c] = t.map(|i| points[i as usize]);
-            let n = (b - a).cross(&(c - a));
-            if n.norm() > 0.0 {
-                normals.push(n.normalize());
-            }
-            for e in [b - a, c - b, a - c] {
-                if e.norm() > 0.0 {
-                    edges.push(e.normalize());
-                }
-            }
-        }
+        // parry's faces (coplanar triangles merged) and edges: the polytope's own, each once.
+        let normals: Vec<Vector3<f64>> = c
+            .faces()
+            .iter()
+            .map(|face| pose.rotation * f(&face.normal))
+            .filter(|n| n.norm() > 0.0)
+            .map(|n| n.normalize())
+            .collect();
+        let edges: Vec<Vector3<f64>> = c
+            .edges()
+            .iter()
+            .map(|e| pose.rotation * f(&e.dir))
+            .filter(|n| n.norm() > 0.0)
+            .map(|n| n.normalize())
+            .collect();
         let frame = Frame::of(
             [
                 pose.rotation * Vector3::x(),
@@ -314,9 +350,12 @@ fn convex_pieces(shape: &dyn Shape, pose: &Isometry3<f64>, out: &mut Vec<Convex>
             &points,
         );
         out.push(Convex::Hull {
-            points,
-            normals,
-            edges,
+            data: std::sync::Arc::new(HullData {
+                points,
+                normals,
+                edges,
+            }),
+            travel: Vector3::zeros(),
             frame,
         });
         true
@@ -929,7 +968,20 @@ fn triangle(s: &mut Vec<Vector3<f64>>) -> Vector3<f64> {
 fn sat(a: &Convex, b: &Convex) -> bool {
     let parts = |c: &Convex| -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
         match c {
-            Convex::Hull { normals, edges, .. } => (normals.clone(), edges.clone()),
+            Convex::Hull { data, travel, .. } => {
+                let mut n = data.normals.clone();
+                let mut e = data.edges.clone();
+                if travel.norm_squared() > 0.0 {
+                    n.extend(
+                        data.edges
+                            .iter()
+                            .map(|e| e.cross(travel))
+                            .filter(|v| v.norm() > 1e-12),
+                    );
+                    e.push(travel.normalize());
+                }
+                (n, e)
+            }
             Convex::Ball { .. } => (Vec::new(), Vec::new()),
             Convex::Capsule { a, b, .. } => (Vec::new(), vec![b - a]),
             Convex::Tri([a, b, c]) => {
