@@ -6,6 +6,8 @@
 //! cargo run --release --example hold_study -- weld    # a welded hand whose mass is off the weld
 //! cargo run --release --example hold_study -- pen 300:480:4:0:1 300   # peak penetration, HZ:STEPS:SUBSTEPS:HAND_KG (0: the URDF's):LENGTH_SCALE
 //! cargo run --release --example hold_study -- diag e.json DATASET dropped_lift no_contact   # re-run exhaustive trials, classify
+//! cargo run --release --example hold_study -- batch e.json DATASET dropped_lift   # pad forces, leans, tip share at the end of closing
+//! cargo run --release --example hold_study -- one e.json DATASET box_3 8 1 [alone|noothers|mu2|dynamic [EVERY_S]]   # one trial, every contact
 //! ```
 
 use std::path::PathBuf;
@@ -341,8 +343,10 @@ fn main() {
         Some("pen") => pen(std::env::args().skip(2).collect()),
         Some("diag") => diag(std::env::args().skip(2).collect()),
         Some("patch") => patch(),
+        Some("one") => one(std::env::args().skip(2).collect()),
+        Some("batch") => batch(std::env::args().skip(2).collect()),
         _ => eprintln!(
-            "usage: hold_study pivot|light|weld|pen HZ...|diag EVAL.json DATASET [STAGE...]"
+            "usage: hold_study pivot|light|weld|pen HZ...|patch|diag EVAL.json DATASET [STAGE...]|batch EVAL.json DATASET [STAGE...]|one EVAL.json DATASET FRAME ID RANK [VARIANT [EVERY_S]]"
         ),
     }
 }
@@ -549,6 +553,256 @@ fn patch() {
                     );
                 }
             }
+        }
+    }
+}
+
+/// One trial of an eval JSON: `one EVAL.json DATASET FRAME_SUBSTRING ID RANK [VARIANT [EVERY_S]]`
+/// (VARIANT `-`, `alone`, `noothers`, `mu2`, `dynamic`): the collider against the truth mesh,
+/// then the trial every EVERY_S (default 0.05 s): the fingers and the object's centre of mass in
+/// the hand frame and every pair that pushes (force, points and normals in the hand frame).
+fn one(args: Vec<String>) {
+    let t = Trial::load(&args);
+    let every: f64 = args.get(6).map_or(0.05, |a| a.parse().unwrap());
+    let (obj, hand) = (&t.object, t.grasp.hand_cam);
+    let hinv = hand.inverse();
+    println!(
+        "{} ({}), {:.3} kg, {}; opening {:.1} mm; centre of mass in the hand frame {:.1?} mm; gravity in the hand frame {:.2?}",
+        t.label,
+        t.kind,
+        obj.mass_kg,
+        obj.source,
+        t.grasp.opening_m * 1e3,
+        (hinv * obj.com_cam()).coords.map(|v| v * 1e3).as_slice(),
+        (hinv.rotation * t.env.gravity_cam.into_inner()).as_slice()
+    );
+    // The collider against the truth mesh: every mesh vertex's distance to the parts (local).
+    let shape = obj.shape();
+    let id = girth::math::pose_to_glam(&Isometry3::identity());
+    let mut ds: Vec<f64> = t
+        .mesh
+        .vertices
+        .iter()
+        .map(|v| {
+            let pp = shape.project_point(&id, girth::math::point_to_glam(v), false);
+            let d = (girth::math::point_from_glam(pp.point) - v).norm();
+            if pp.is_inside { -d } else { d }
+        })
+        .collect();
+    ds.sort_by(f64::total_cmp);
+    println!(
+        "truth mesh vertices against the collider (local frame, + outside): min {:.2} median {:.2} max {:.2} mm over {}; parts' centroid {:.2?} mm, centre of mass {:.2?} mm",
+        ds[0] * 1e3,
+        ds[ds.len() / 2] * 1e3,
+        ds[ds.len() - 1] * 1e3,
+        ds.len(),
+        obj.parts_centroid().coords.map(|v| v * 1e3).as_slice(),
+        obj.com_local_m.coords.map(|v| v * 1e3).as_slice()
+    );
+    let (r, snaps, _) = sim::replay(&t.grasp, &t.gripper, obj, &t.env, &t.params, every).unwrap();
+    for s in &snaps {
+        let h = s.hand_cam.inverse();
+        let f = |i: usize| (h * s.fingers_cam[i]).translation.vector.map(|v| v * 1e3);
+        let com = h * (s.object_cam * obj.com_local_m);
+        println!(
+            "t {:.3} {:5}  fingers y {:.1} / {:.1} mm  object centre of mass {:.1?} mm",
+            s.t_s,
+            s.phase,
+            f(0).y,
+            f(1).y,
+            com.coords.map(|v| v * 1e3).as_slice()
+        );
+        for c in s.contacts.iter().filter(|c| c.force_n > 0.05) {
+            let pts: Vec<String> = c
+                .points
+                .iter()
+                .filter(|p| p.2 > 0.05)
+                .map(|(p, d, f, n)| {
+                    let p = h * p;
+                    let n = h.rotation * n;
+                    format!(
+                        "({:.1},{:.1},{:.1}) d {:.2} mm {:.1} N n ({:.2},{:.2},{:.2})",
+                        p.x * 1e3,
+                        p.y * 1e3,
+                        p.z * 1e3,
+                        d * 1e3,
+                        f,
+                        n.x,
+                        n.y,
+                        n.z
+                    )
+                })
+                .collect();
+            println!(
+                "    {} - {}: {:.1} N  {}",
+                c.a,
+                c.b,
+                c.force_n,
+                pts.join("  ")
+            );
+        }
+    }
+    println!("{}: {}", r.stage.name(), r.detail);
+}
+
+/// A trial of an eval JSON, loaded.
+struct Trial {
+    label: String,
+    kind: String,
+    object: Object,
+    env: Environment,
+    grasp: GraspPose,
+    gripper: Gripper,
+    params: HoldParams,
+    mesh: girth::mesh::TriangleMesh,
+}
+
+impl Trial {
+    /// `EVAL.json DATASET FRAME_SUBSTRING ID RANK [VARIANT]`.
+    fn load(args: &[String]) -> Self {
+        use girth::io::clubs::{CalibrationSource, load_frame};
+        let eval: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&args[0]).unwrap()).unwrap();
+        let frames = girth::eval::frame_list(&PathBuf::from(&args[1])).unwrap();
+        let id: u16 = args[3].parse().unwrap();
+        let rank: usize = args[4].parse().unwrap();
+        let o = eval["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| {
+                o["frame"].as_str().unwrap().contains(&args[2])
+                    && o["id"].as_u64() == Some(u64::from(id))
+            })
+            .expect("the object in the JSON");
+        let fname = o["frame"].as_str().unwrap();
+        let g = &o["grasps"][rank - 1];
+        let f = frames.iter().find(|f| f.name == fname).unwrap();
+        let fr = load_frame(&f.dir, &f.timestamp, &CalibrationSource::Presets).unwrap();
+        let truth = fr.truth.unwrap();
+        let ot = truth.objects.iter().find(|x| x.id == id).unwrap();
+        let object = Object::from_truth(ot, &f.dir).unwrap();
+        let container = girth::container::container_from_truth(&truth);
+        let mut env = Environment::from_truth(&truth, &f.dir, id, &container).unwrap();
+        let v = |v: &serde_json::Value, i: usize| v[i].as_f64().unwrap();
+        let q = &g["quat_xyzw"];
+        let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            v(q, 3),
+            v(q, 0),
+            v(q, 1),
+            v(q, 2),
+        ));
+        let tcp = &g["tcp_m"];
+        let hand_cam =
+            Isometry3::from_parts(Translation3::new(v(tcp, 0), v(tcp, 1), v(tcp, 2)), rot);
+        let mut params = HoldParams::default();
+        match args.get(5).map_or("-", String::as_str) {
+            "alone" => {
+                env.others.clear();
+                env.container.clear();
+            }
+            "noothers" => env.others.clear(),
+            "mu2" => params.friction = 2.0,
+            "dynamic" => params.clutter = girth::sim::Clutter::Dynamic,
+            _ => {}
+        }
+        Self {
+            label: ot.label.clone(),
+            kind: ot.kind.clone(),
+            object,
+            env,
+            grasp: GraspPose {
+                hand_cam,
+                opening_m: g["opening_m"].as_f64().unwrap(),
+            },
+            gripper: gripper("franka_hand.urdf"),
+            params,
+            mesh: girth::mesh::TriangleMesh::from_obj_file(&f.dir.join(&ot.mesh)).unwrap(),
+        }
+    }
+}
+
+/// Every trial of an eval JSON that ended in one of STAGES: `batch EVAL.json DATASET [STAGE...]`,
+/// one line each at the end of closing: each pad's force on the object, the lean of its contact
+/// normal from the closing axis (force-weighted) and how much of that force is on the pad's tip
+/// row (within 1 mm of its tip), the force the environment puts on the object, and the verdict.
+fn batch(args: Vec<String>) {
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&args[0]).unwrap()).unwrap();
+    let stages = &args[2..];
+    println!(
+        "frame\tid\tkind\trank\tstage\tpad0_n\tlean0_deg\ttip0\tpad1_n\tlean1_deg\ttip1\tenv_n\tcom_off_mm\tclose_motion_mm\tdetail"
+    );
+    for o in eval["objects"].as_array().unwrap() {
+        let fname = o["frame"].as_str().unwrap();
+        let id = o["id"].as_u64().unwrap().to_string();
+        for (r, g) in o["grasps"].as_array().unwrap().iter().enumerate() {
+            let stage = g["hold"].as_str().unwrap_or("");
+            if g["quat_xyzw"].is_null()
+                || (!stages.is_empty() && !stages.iter().any(|s| s == stage))
+            {
+                continue;
+            }
+            let a = [
+                args[0].clone(),
+                args[1].clone(),
+                fname.to_string(),
+                id.clone(),
+                (r + 1).to_string(),
+            ];
+            let t = Trial::load(&a);
+            let (res, snaps, _) =
+                sim::replay(&t.grasp, &t.gripper, &t.object, &t.env, &t.params, 100.0).unwrap();
+            // The forced record at the end of closing: the second `close` snapshot.
+            let Some(s) = snaps.iter().filter(|s| s.phase == "close").nth(1) else {
+                continue;
+            };
+            let h = s.hand_cam.inverse();
+            let tip = t.gripper.pad_size_m[1] / 2.0 - 1e-3;
+            let mut cols = Vec::new();
+            for i in 0..2 {
+                let pre = format!("finger {i} ");
+                let (mut f, mut nw, mut ftip) = (0.0, Vector3::zeros(), 0.0);
+                for c in s.contacts.iter().filter(|c| {
+                    (c.a.starts_with(&pre) && c.b == "object")
+                        || (c.b.starts_with(&pre) && c.a == "object")
+                }) {
+                    for (p, _, fi, n) in &c.points {
+                        f += fi;
+                        nw += (h.rotation * n) * *fi;
+                        if (h * p).z > tip {
+                            ftip += fi;
+                        }
+                    }
+                }
+                let lean = if nw.norm() > 0.0 {
+                    nw.normalize().y.abs().acos().to_degrees()
+                } else {
+                    f64::NAN
+                };
+                cols.push(format!(
+                    "{f:.1}\t{lean:.1}\t{:.2}",
+                    if f > 0.0 { ftip / f } else { 0.0 }
+                ));
+            }
+            let env_n: f64 = s
+                .contacts
+                .iter()
+                .filter(|c| (c.a == "object") != (c.b == "object"))
+                .filter(|c| !c.a.starts_with("finger") && !c.b.starts_with("finger"))
+                .map(|c| c.force_n)
+                .sum();
+            let com = h * t.object.com_cam();
+            println!(
+                "{fname}\t{id}\t{}\t{}\t{}\t{}\t{env_n:.1}\t{:.1}\t{:.1}\t{}",
+                t.kind,
+                r + 1,
+                res.stage.name(),
+                cols.join("\t"),
+                (com.x * com.x + com.z * com.z).sqrt() * 1e3,
+                res.object_motion_close_m * 1e3,
+                res.detail
+            );
         }
     }
 }

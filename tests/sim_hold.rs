@@ -1012,3 +1012,68 @@ fn pad_tips_on_the_upper_slope_of_a_lying_cylinder_squeeze_it_out() {
     );
     assert!(ok.success, "{ok:?}");
 }
+
+/// The replay's contact records are the solver's forces: at the end of closing on the lone
+/// cylinder (gravity off) each pad pushes with its 70 N cap along the closing axis and the pads'
+/// forces balance, so the table carries nothing; held up after the lift, the table is gone and
+/// the pads' friction carries the weight. This is the instrument behind the diagnosis of
+/// dropped lifts (README "Why trials dropped").
+#[test]
+fn the_replays_contact_records_show_the_pads_pushing_along_the_closing_axis() {
+    let g = gripper("franka_hand.urdf");
+    let obj = lying_cylinder(0.06, 0.15, 0.4);
+    let grasp = across(0.06, 0.0, 0.0, &g);
+    let (r, snaps, _) =
+        sim::replay(&grasp, &g, &obj, &table(), &HoldParams::default(), 0.25).unwrap();
+    assert!(r.success, "{r:?}");
+    // The second `close` snapshot is the one taken when closing ended.
+    let closed = snaps.iter().filter(|s| s.phase == "close").nth(1).unwrap();
+    let pad = |s: &sim::Snapshot, i: usize| {
+        s.contacts
+            .iter()
+            .filter(|c| {
+                let f = format!("finger {i} ");
+                (c.a == "object" && c.b.starts_with(&f)) || (c.b == "object" && c.a.starts_with(&f))
+            })
+            .flat_map(|c| {
+                // The normal from the object towards the pad.
+                let sign = if c.a == "object" { 1.0 } else { -1.0 };
+                c.points.iter().map(move |p| (p.2, p.3 * sign))
+            })
+            .collect::<Vec<_>>()
+    };
+    for (i, y) in [(0, 1.0), (1, -1.0)] {
+        let pts = pad(closed, i);
+        let f: f64 = pts.iter().map(|p| p.0).sum();
+        // The motor's cap (the same 2 % as the grip force above).
+        assert!((f - 70.0).abs() < 0.02 * 70.0, "pad {i}: {f} N");
+        // Finger 0 is on the hand's +y side; the hand frame is the camera's axes here. The
+        // 32-gon's faces are 11.25° apart, so a face normal is within 5.7° of the axis.
+        for (fi, n) in &pts {
+            if *fi > 1.0 {
+                assert!(n.y * y > 5.7f64.to_radians().cos(), "pad {i} normal {n:?}");
+            }
+        }
+    }
+    let table_n = |s: &sim::Snapshot| -> f64 {
+        s.contacts
+            .iter()
+            .filter(|c| c.a.contains("table") || c.b.contains("table"))
+            .map(|c| c.force_n)
+            .sum()
+    };
+    // Gravity is off while closing and the pads' 70 N balance: the table carries (almost)
+    // nothing — under 1 N, 1.4 % of a pad's force.
+    assert!(table_n(closed) < 1.0, "table {} N", table_n(closed));
+    // After the lift the object is 0.1 m above the table: no table contact, and the pads carry
+    // the weight 0.4 × 9.81 = 3.9 N by friction while still squeezing with 70 N each.
+    let held = snaps.iter().rfind(|s| s.phase == "hold").unwrap();
+    assert_eq!(table_n(held), 0.0);
+    for i in 0..2 {
+        let f: f64 = pad(held, i).iter().map(|p| p.0).sum();
+        assert!(
+            (f - 70.0).abs() < 0.02 * 70.0,
+            "pad {i} after the lift: {f} N"
+        );
+    }
+}

@@ -1,8 +1,8 @@
 //! The `exhaustive` reference: not a planner, a search over hand poses on the object's true
 //! geometry, to tell how many objects a bin physically allows.
 //!
-//! Poses: TCP points along the object (a solid of revolution: at 10, 20, 35, 50, 65, 80 and
-//! 90 % of its axis; anything else: the same fractions along the longest side of its parts'
+//! Poses: TCP points along the object (a ball: its centre; a solid of revolution: at 10, 20,
+//! 35, 50, 65, 80 and 90 % of its axis; anything else: the same fractions along the longest side of its parts'
 //! local box, through the box's centre), approaches over the upper hemisphere (straight down
 //! and tilted 20°, 40°, 60°, 70° at eight azimuths), six rolls of the closing axis about the
 //! approach (every 30°), three TCP depths (at the point, and 8 mm and 20 mm back along the
@@ -83,6 +83,9 @@ pub(super) fn search(
     let com = obj.com_cam();
     // Points along the object, local frame, and its length.
     let (points, length): (Vec<Point3<f64>>, f64) = match o.length_m {
+        // A ball's grasps all pass through its centre (a chord off it is narrower than the
+        // ball, and the pads close on the ball's flanks beside it).
+        Some(l) if o.kind == "ball" => (vec![obj.com_local_m], l),
         Some(l) if o.diameter_profile.is_some() => (
             ALONG.iter().map(|f| Point3::new(0.0, 0.0, f * l)).collect(),
             l,

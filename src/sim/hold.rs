@@ -133,6 +133,23 @@ pub struct Snapshot {
     pub object_cam: Isometry3<f64>,
     /// The other objects, in [`Environment::others`] order.
     pub others_cam: Vec<Isometry3<f64>>,
+    /// Every touching pair the solver saw in the last step (what presses on what, and where).
+    pub contacts: Vec<ContactRecord>,
+}
+
+/// One touching pair of a [`Snapshot`]: the solver's contacts between two colliders in a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactRecord {
+    /// The first collider (`object`, `finger 0 (left_finger)`, `palm`, `neighbour 2`, `fixed 0
+    /// (container box 0)`, …).
+    pub a: String,
+    /// The second collider.
+    pub b: String,
+    /// Total normal force over the pair's solver contacts, newtons.
+    pub force_n: f64,
+    /// Each solver contact: point on `a` (camera frame), separation (metres, negative when
+    /// penetrating), normal force (newtons), unit normal from `a` towards `b` (camera frame).
+    pub points: Vec<(Point3<f64>, f64, f64, Vector3<f64>)>,
 }
 
 /// The hand's shapes as a replay draws them: palm shapes in the hand frame, each finger's in its
@@ -530,6 +547,8 @@ struct World<'r> {
     pen_max_m: f64,
     rec: Option<&'r mut Recorder>,
     patch: PadPatch,
+    /// Every collider's name, for [`ContactRecord`]s.
+    names: Vec<(ColliderHandle, String)>,
 }
 
 /// The pads' contact patch ([`HoldParams::pad_patch_radius_m`]), as a rapier contact hook.
@@ -724,10 +743,12 @@ impl<'r> World<'r> {
                 .collision_groups(groups(member))
         };
 
+        let mut names = Vec::new();
         // Fixed surroundings.
-        for o in env.fixed_obstacles() {
+        for (i, o) in env.fixed_obstacles().into_iter().enumerate() {
             let b = w.insert_body(RigidBodyBuilder::fixed().pose(sp(&pose_to_glam(&o.pose))));
-            w.insert_collider(collider(ss(&o.shape), mu_e, FIXED), Some(b));
+            let c = w.insert_collider(collider(ss(&o.shape), mu_e, FIXED), Some(b));
+            names.push((c, format!("fixed {i} ({})", o.name)));
         }
         let mut others = Vec::new();
         for o in &env.others {
@@ -740,10 +761,11 @@ impl<'r> World<'r> {
                 RigidBodyBuilder::fixed()
             };
             let b = w.insert_body(rb.pose(sp(&pose_to_glam(&o.pose_cam))));
-            w.insert_collider(
+            let c = w.insert_collider(
                 collider(ss(&o.shape()), mu_e, if dynamic { OTHERS } else { FIXED }),
                 Some(b),
             );
+            names.push((c, format!("neighbour {} ({})", others.len(), o.source)));
             others.push(b);
         }
 
@@ -758,6 +780,7 @@ impl<'r> World<'r> {
             collider(ss(&object.shape()), mu_obj, OBJECT),
             Some(object_b),
         );
+        names.push((object_col, "object".to_string()));
 
         // The hand: a kinematic mocap, a dynamic hand welded to it, fingers on prismatic
         // multibody joints of the hand, coupled so that they move as one.
@@ -779,10 +802,11 @@ impl<'r> World<'r> {
                 .additional_mass_properties(scale_mass(hand_mass_properties(hand_mass), k)),
         );
         for s in &hand_model.palm {
-            w.insert_collider(
+            let c = w.insert_collider(
                 collider(ss(&s.shape), mu_f, HAND).position(sp(&pose_to_glam(&s.pose))),
                 Some(hand),
             );
+            names.push((c, s.name.clone()));
         }
         w.impulse_joints.insert(
             mocap,
@@ -812,6 +836,7 @@ impl<'r> World<'r> {
                         .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
                     Some(b),
                 );
+                names.push((c, s.name.clone()));
                 finger_cols[i].push(c);
             }
             let j = PrismaticJointBuilder::new(to_glam(&f.axis.into_inner()))
@@ -877,6 +902,7 @@ impl<'r> World<'r> {
             pen_max_m: 0.0,
             patch,
             rec,
+            names,
         }
     }
 
@@ -929,10 +955,51 @@ impl<'r> World<'r> {
             fingers_cam: [self.pose(self.fingers[0]), self.pose(self.fingers[1])],
             object_cam: self.pose(self.object),
             others_cam: self.others.iter().map(|&b| self.pose(b)).collect(),
+            contacts: self.contacts(),
         };
         let rec = self.rec.as_deref_mut().expect("checked above");
         rec.next_s = next;
         rec.frames.push(snap);
+    }
+
+    /// Every pair with solver contacts in the last step, as [`ContactRecord`]s (camera frame).
+    fn contacts(&self) -> Vec<ContactRecord> {
+        let k = f64::from(self.k);
+        let name = |c: ColliderHandle| {
+            self.names
+                .iter()
+                .find(|(h, _)| *h == c)
+                .map_or_else(|| "?".to_string(), |(_, n)| n.clone())
+        };
+        let v64 = |v: Vector| Vector3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z));
+        let mut out = Vec::new();
+        for pair in self.w.narrow_phase.contact_pairs() {
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            let pos1 = *self.w.colliders[pair.collider1].position();
+            let mut rec = ContactRecord {
+                a: name(pair.collider1),
+                b: name(pair.collider2),
+                force_n: 0.0,
+                points: Vec::new(),
+            };
+            for m in pair.solver_manifolds() {
+                let n = v64(m.data.normal);
+                for sc in m.data.solver_contacts.iter() {
+                    let id = (sc.contact_id[0] & !NEW_CONTACT_BIT) as usize;
+                    let Some(pt) = m.points.get(id) else {
+                        continue;
+                    };
+                    let f = f64::from(pt.data.impulse) / self.dt / k;
+                    let p = Point3::from(v64(pos1 * pt.local_p1) / k);
+                    rec.force_n += f;
+                    rec.points.push((p, f64::from(pt.dist) / k, f, n));
+                }
+            }
+            out.push(rec);
+        }
+        out
     }
 
     /// The deepest penetration at the end of the step, exactly (parry's contact query), over

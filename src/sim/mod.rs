@@ -96,7 +96,7 @@ pub mod video;
 use std::path::PathBuf;
 
 pub use environment::{Environment, Table};
-pub use hold::{GraspPose, HandShapes, HoldResult, Snapshot, Stage, hold, replay};
+pub use hold::{ContactRecord, GraspPose, HandShapes, HoldResult, Snapshot, Stage, hold, replay};
 pub use object::Object;
 pub use params::{Clutter, HoldParams};
 
