@@ -102,6 +102,48 @@ fn a_cylinder_cut_by_a_bar_in_front_has_an_occluded_end() {
 }
 
 #[test]
+fn an_occluders_stereo_shadow_on_the_cut_end_leaves_it_occluded() {
+    // An active-stereo sensor (partner imager `B` = 55 mm to the right, f = 920 px) loses the
+    // cylinder's pixels left of the bar that the partner cannot see past the bar's left edge: at
+    // column x the ray to the partner clears the edge only when 700 − x ≥ f B (1/z_bar − 1/z)
+    // px, 2 px for the bar 15 mm in front, 18 px 100 mm in front, 26 px 135 mm in front. So
+    // the cylinder's own depth next to the cut is missing over that band, as on generated bins.
+    let r = cylinder_case(0.0).render();
+    let (f, b) = (920.0_f64, 0.055_f64);
+    for bar_z in [0.57_f32, 0.485, 0.45] {
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        occlude(&mut mask, &mut depth, 700, 760, bar_z);
+        let mut widest = 0.0_f64;
+        for y in 0..mask.height() {
+            for x in 600..700 {
+                let Some(z) = depth
+                    .get(i64::from(x), i64::from(y))
+                    .filter(|_| mask.get_pixel(x, y).0[0] != 0)
+                else {
+                    continue;
+                };
+                let band = f * b * (1.0 / f64::from(bar_z) - 1.0 / f64::from(z));
+                if f64::from(700 - x) < band {
+                    depth.set(x, y, 0.0);
+                    widest = widest.max(band);
+                }
+            }
+        }
+        assert!(widest > 1.5, "bar at {bar_z} m: a shadow of {widest:.1} px");
+        for noise in [None, Some(36), Some(37)] {
+            let p = measured(&mask, &depth, noise);
+            assert_eq!(
+                (state(&p, true), state(&p, false)),
+                (EndState::Occluded, EndState::Visible),
+                "bar at {bar_z} m, shadow {widest:.1} px, {noise:?}: {:?}",
+                p.ends
+            );
+            assert!(p.length_is_lower_bound());
+        }
+    }
+}
+
+#[test]
 fn a_farther_object_beyond_the_end_leaves_it_visible() {
     // The same columns filled by something behind the cylinder (a box top 5 cm below its back):
     // the cylinder's end is seen.

@@ -5,8 +5,13 @@
 //! polygon; outward direction `d`, across it `n`), girth looks at the depth jump across the
 //! boundary on the lines parallel to `d` at lateral offsets `|b| ≤ 0.4 w` (1 px apart; `w` the
 //! object's median visible width, px): on each, where it leaves the mask, the object's nearest
-//! depth 2–5 px inside (`z_in`) against the median depth 2–5 px outside (`z_out`; the first
-//! pixel either side is skipped, where stereo sensors lose depth at silhouettes). A jump towards
+//! depth over its first 4 valid pixels from 2 px inside, looking up to 40 px in (`z_in`),
+//! against the median depth over the first 4 valid pixels 2–5 px outside (`z_out`; the first
+//! pixel either side is skipped, where stereo sensors lose depth at silhouettes). Inside, the
+//! line looks past missing depth because an active-stereo sensor loses the farther surface next
+//! to a nearer one (a stereo shadow, [`INSIDE_PX`]): where an occluder lies over the object, the
+//! object's own pixels beside it have no depth, and a thin object (a pen) has none near any
+//! edge; taking only the first 4 px missed such ends. A jump towards
 //! the camera, `z_out < z_in − τ` with `τ = max(5 mm, 1 % of z_in)` (several times the sensor
 //! noise at bin distances, less than any occluder's thickness), means something in front of the
 //! object; a jump away means the support or an object behind. Only the jump right at the
@@ -106,6 +111,117 @@ fn tip(
     Some(([end[0] + d[0] * t, end[1] + d[1] * t], d))
 }
 
+/// One line of the test across the boundary at a tip: the object's depth just inside and what
+/// lies just outside, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// Lateral offset of the line from the tip, px.
+    pub offset_px: f64,
+    /// The object's nearest depth over its first [`SAMPLES`] valid pixels inside.
+    pub z_in: Option<f64>,
+    /// The median depth over the first [`SAMPLES`] valid pixels outside.
+    pub z_out: Option<f64>,
+    /// Pixels from the boundary to the first valid depth inside and outside.
+    pub gap_px: [Option<u32>; 2],
+}
+
+impl Crossing {
+    /// Whether what lies outside is nearer the camera than the object by more than the jump
+    /// threshold `max(5 mm, 1 % of the depth)`.
+    pub fn nearer(&self) -> Option<bool> {
+        let (z_in, z_out) = (self.z_in?, self.z_out?);
+        Some(z_out < z_in - (0.01 * z_in).max(0.005))
+    }
+}
+
+/// The lines across the boundary at `tip_px` (outward direction `d`) for an object of median
+/// visible width `width_px`, and whether half of them run off the image (see the module docs).
+pub fn crossings(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    tip_px: [f64; 2],
+    d: [f64; 2],
+    width_px: f64,
+) -> (Vec<Crossing>, bool) {
+    let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
+    let (tx, ty) = (tip_px[0], tip_px[1]);
+    let width_px = if width_px.is_finite() {
+        width_px.clamp(2.0, w.max(h))
+    } else {
+        2.0
+    };
+    let n = [-d[1], d[0]];
+    let half = 0.4 * width_px;
+    let on_image = |px: f64, py: f64| px >= -0.5 && py >= -0.5 && px < w - 0.5 && py < h - 0.5;
+    let (mut lines, mut off_image) = (0usize, 0usize);
+    let mut out = Vec::new();
+    let mut b = -half.floor();
+    while b <= half {
+        // Across the boundary along `d`, at lateral offset `b`: where the line leaves the mask,
+        // the object's nearest depth just inside and the median depth just outside.
+        let o = [tx + n[0] * b, ty + n[1] * b];
+        let offset_px = b;
+        b += 1.0;
+        let Some(exit) = clean.ray_exit([o[0] - d[0] * width_px, o[1] - d[1] * width_px], d, 0.0)
+        else {
+            continue;
+        };
+        let e = [
+            o[0] - d[0] * (width_px - exit),
+            o[1] - d[1] * (width_px - exit),
+        ];
+        lines += 1;
+        let at = |a: f64| (e[0] + d[0] * a, e[1] + d[1] * a);
+        let (mut inside, mut outside) = ([0.0; SAMPLES], [0.0; SAMPLES]);
+        let (mut ni, mut no) = (0usize, 0usize);
+        let mut gap_px = [None, None];
+        for k in SKIP_PX..=INSIDE_PX {
+            let (px, py) = at(-f64::from(k));
+            if !clean.contains_f(px, py) {
+                break;
+            }
+            if let Some(z) = depth.get_nearest(px, py) {
+                gap_px[0].get_or_insert(k);
+                inside[ni] = f64::from(z);
+                ni += 1;
+                if ni == SAMPLES {
+                    break;
+                }
+            }
+        }
+        let mut any_on_image = false;
+        for k in SKIP_PX..=OUTSIDE_PX {
+            let (px, py) = at(f64::from(k));
+            if !on_image(px, py) {
+                break;
+            }
+            any_on_image = true;
+            if clean.contains_f(px, py) {
+                continue;
+            }
+            if let Some(z) = depth.get_nearest(px, py) {
+                gap_px[1].get_or_insert(k);
+                outside[no] = f64::from(z);
+                no += 1;
+                if no == SAMPLES {
+                    break;
+                }
+            }
+        }
+        if !any_on_image {
+            off_image += 1;
+            continue;
+        }
+        out.push(Crossing {
+            offset_px,
+            z_in: inside[..ni].iter().copied().reduce(f64::min),
+            z_out: percentile(&mut outside[..no], 0.5),
+            gap_px,
+        });
+    }
+    (out, lines > 0 && 2 * off_image >= lines)
+}
+
 /// The state of the end at `tip_px` with outward direction `d` (see the module docs), for an
 /// object of median visible width `width_px`.
 pub fn state_at(
@@ -124,66 +240,10 @@ pub fn state_at(
     {
         return EndState::Border;
     }
-    let width_px = if width_px.is_finite() {
-        width_px.clamp(2.0, w.max(h))
-    } else {
-        2.0
-    };
-    let n = [-d[1], d[0]];
-    let half = 0.4 * width_px;
-    let on_image = |px: f64, py: f64| px >= -0.5 && py >= -0.5 && px < w - 0.5 && py < h - 0.5;
-    let (mut lines, mut off_image, mut pairs, mut nearer) = (0usize, 0usize, 0usize, 0usize);
-    let mut b = -half.floor();
-    while b <= half {
-        // Across the boundary along `d`, at lateral offset `b`: where the line leaves the mask,
-        // the object's nearest depth just inside and the median depth just outside.
-        let o = [tx + n[0] * b, ty + n[1] * b];
-        b += 1.0;
-        let Some(exit) = clean.ray_exit([o[0] - d[0] * width_px, o[1] - d[1] * width_px], d, 0.0)
-        else {
-            continue;
-        };
-        let e = [
-            o[0] - d[0] * (width_px - exit),
-            o[1] - d[1] * (width_px - exit),
-        ];
-        lines += 1;
-        let at = |a: f64| (e[0] + d[0] * a, e[1] + d[1] * a);
-        let mut inside: Vec<f64> = Vec::new();
-        let mut outside: Vec<f64> = Vec::new();
-        let mut any_on_image = false;
-        for k in INNER_PX.0..=INNER_PX.1 {
-            let (px, py) = at(-f64::from(k));
-            if clean.contains_f(px, py) {
-                inside.extend(depth.get_nearest(px, py).map(f64::from));
-            }
-        }
-        for k in OUTER_PX.0..=OUTER_PX.1 {
-            let (px, py) = at(f64::from(k));
-            if !on_image(px, py) {
-                continue;
-            }
-            any_on_image = true;
-            if !clean.contains_f(px, py) {
-                outside.extend(depth.get_nearest(px, py).map(f64::from));
-            }
-        }
-        if !any_on_image {
-            off_image += 1;
-            continue;
-        }
-        let (Some(z_in), Some(z_out)) = (
-            inside.iter().copied().reduce(f64::min),
-            percentile(&mut outside, 0.5),
-        ) else {
-            continue;
-        };
-        pairs += 1;
-        if z_out < z_in - (0.01 * z_in).max(0.005) {
-            nearer += 1;
-        }
-    }
-    if lines > 0 && 2 * off_image >= lines {
+    let (lines, off_image) = crossings(clean, depth, tip_px, d, width_px);
+    let judged: Vec<bool> = lines.iter().filter_map(Crossing::nearer).collect();
+    let (pairs, nearer) = (judged.len(), judged.iter().filter(|&&x| x).count());
+    if off_image {
         EndState::Border
     } else if nearer >= 3 && 5 * nearer >= 2 * pairs {
         EndState::Occluded
@@ -192,10 +252,19 @@ pub fn state_at(
     }
 }
 
-/// Pixels inside the boundary (from, to) whose depth is the object's at an end.
-const INNER_PX: (u8, u8) = (2, 5);
-/// Pixels outside the boundary (from, to) whose depth is what lies beyond an end.
-const OUTER_PX: (u8, u8) = (2, 5);
+/// Pixels skipped either side of the boundary (stereo sensors lose depth at silhouettes).
+const SKIP_PX: u32 = 2;
+/// Valid depths taken either side of the boundary on each line.
+pub const SAMPLES: usize = 4;
+/// How far inside the boundary each line looks for the object's depth, px: past a stereo
+/// shadow. An active-stereo sensor loses the farther surface beside a nearer one over
+/// `f b (1/z_far − 1/z_near)` px (`b` its baseline): the object's own pixels next to an occluder
+/// lying over it have no depth (about 18 px for a 55 mm baseline at f = 920 px and an occluder
+/// 0.1 m above an object at 0.585 m), and so have a thin object's (a pen) next to any edge.
+pub const INSIDE_PX: u32 = 40;
+/// How far outside the boundary each line looks for what lies beyond, px: no farther, since a
+/// box wall or a taller neighbour that the end touches rises towards the camera farther out.
+pub const OUTSIDE_PX: u32 = 5;
 
 /// Both ends of the skeleton `skel` of `clean`, judged on `depth`: `end_points_m` are where the
 /// measured axis ends at the start and at the end (camera frame, metres), `end_faces` the

@@ -1,0 +1,154 @@
+//! Why an end is judged as it is, on a generated dataset (README, "Stereo shadows at the tip"):
+//!
+//! ```sh
+//! cargo run --release --example ends_debug -- DATASET [SCENE_SUFFIX [LABEL]]
+//! ```
+//!
+//! For every lying solid of revolution (or the one named): the depth (mm − 500; `*` inside the
+//! mask) along five lines through each tip, the lines the end test uses (`z_in`, `z_out`, the
+//! pixels to the first valid depth inside/outside, `N` when the outside is nearer), and which
+//! truth instance lies beyond the tip.
+use std::path::Path;
+
+use girth::io::clubs::{CalibrationSource, instance_mask, list_scenes, load_frame, load_instances};
+use girth::measure::{MeasureOptions, measure};
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let root = &a[1];
+    let want_scene = a.get(2).cloned();
+    let want_label = a.get(3).cloned();
+    for s in list_scenes(Path::new(root)).unwrap() {
+        if want_scene
+            .as_ref()
+            .is_some_and(|w| !s.name.ends_with(w.as_str()))
+        {
+            continue;
+        }
+        for sf in s.sensors {
+            for ts in &sf.timestamps {
+                let f = load_frame(&sf.dir, ts, &CalibrationSource::Presets).unwrap();
+                let inst =
+                    load_instances(&f.paths.instances, f.depth.width(), f.depth.height()).unwrap();
+                let truth = f.truth.clone().unwrap();
+                let id_at = |x: i64, y: i64| -> String {
+                    if x < 0 || y < 0 || x >= inst.width() as i64 || y >= inst.height() as i64 {
+                        return "--".into();
+                    }
+                    let id = inst.get_pixel(x as u32, y as u32).0[0];
+                    truth
+                        .objects
+                        .iter()
+                        .find(|o| o.id as u64 == id as u64)
+                        .map(|o| {
+                            o.label.chars().take(6).collect::<String>()
+                                + &o.label[o.label.len() - 2..]
+                        })
+                        .unwrap_or_else(|| format!("#{id}"))
+                };
+                for o in &truth.objects {
+                    if want_label.as_ref().is_some_and(|w| &o.label != w) {
+                        continue;
+                    }
+                    if o.kind == "ball" || o.length_m.is_none() || o.kind.ends_with("_box") {
+                        continue;
+                    }
+                    let m = instance_mask(&inst, o.id);
+                    let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()) else {
+                        continue;
+                    };
+                    let err = p.length_m / o.length_m.unwrap() - 1.0;
+                    println!(
+                        "== {} {} visible {:.2} length {:+.1} % mode {:?} shape {:?} px {}",
+                        s.name,
+                        o.label,
+                        o.visible_fraction,
+                        100.0 * err,
+                        p.mode,
+                        p.shape,
+                        m.pixels().filter(|q| q.0[0] != 0).count()
+                    );
+                    let sk = &p.skeleton_px;
+                    for e in &p.ends {
+                        let end = match e.side {
+                            girth::measure::Side::Start => sk[0],
+                            girth::measure::Side::End => sk[sk.len() - 1],
+                        };
+                        let inner = match e.side {
+                            girth::measure::Side::Start => sk[25.min(sk.len() - 1)],
+                            girth::measure::Side::End => sk[sk.len().saturating_sub(26)],
+                        };
+                        let (dx, dy) = (end[0] - inner[0], end[1] - inner[1]);
+                        let l = dx.hypot(dy);
+                        let d = [dx / l, dy / l];
+                        println!(
+                            "  {:?} {:?} tip ({:.0},{:.0}) d ({:.2},{:.2})",
+                            e.side, e.state, e.tip_px[0], e.tip_px[1], d[0], d[1]
+                        );
+                        let n = [-d[1], d[0]];
+                        for b in [-6.0, -3.0, 0.0, 3.0, 6.0] {
+                            let mut line = format!("   b{b:+3.0}:");
+                            for k in -6..=14 {
+                                let x = e.tip_px[0] + d[0] * k as f64 + n[0] * b;
+                                let y = e.tip_px[1] + d[1] * k as f64 + n[1] * b;
+                                let z = f.depth.get_nearest(x, y).map_or(0.0, f64::from);
+                                let inm = m
+                                    .get_pixel_checked(x.round() as u32, y.round() as u32)
+                                    .is_some_and(|q| q.0[0] != 0);
+                                line += &format!(
+                                    " {}{:3.0}",
+                                    if inm { '*' } else { ' ' },
+                                    1e3 * z - 500.0
+                                );
+                            }
+                            println!("{line}");
+                        }
+                        let clean = girth::measure::mask::clean(&m, 64).unwrap();
+                        let widths: Vec<f64> = {
+                            let mut w: Vec<f64> = p
+                                .segments
+                                .iter()
+                                .filter(|s| s.valid)
+                                .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
+                                .collect();
+                            w.sort_by(f64::total_cmp);
+                            w
+                        };
+                        let wpx = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
+                        let (cr, _) =
+                            girth::measure::ends::crossings(&clean, &f.depth, e.tip_px, d, wpx);
+                        let mut line = format!("   w {wpx:.0}px:");
+                        for c in &cr {
+                            line += &format!(
+                                " [{:+.0} {} {} {:?}/{:?}{}]",
+                                c.offset_px,
+                                c.z_in.map_or("-".into(), |z| format!("{:.0}", 1e3 * z)),
+                                c.z_out.map_or("-".into(), |z| format!("{:.0}", 1e3 * z)),
+                                c.gap_px[0],
+                                c.gap_px[1],
+                                match c.nearer() {
+                                    Some(true) => "N",
+                                    Some(false) => "",
+                                    None => "?",
+                                }
+                            );
+                        }
+                        println!(
+                            "{}",
+                            line.replace("Some(", "")
+                                .replace(")", "")
+                                .replace("None", "_")
+                        );
+                        let mut ids = String::from("   ids:");
+                        for k in [-4, 0, 3, 6, 10, 14, 20] {
+                            let x = e.tip_px[0] + d[0] * k as f64;
+                            let y = e.tip_px[1] + d[1] * k as f64;
+                            ids += &format!(" {k}:{}", id_at(x.round() as i64, y.round() as i64));
+                        }
+                        println!("{ids}");
+                    }
+                }
+            }
+        }
+    }
+}
