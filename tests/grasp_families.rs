@@ -223,11 +223,29 @@ fn a_lying_box_is_grasped_across_its_smallest_visible_extent() {
             c.closing
         );
         assert!((c.width_m - 0.04).abs() < 0.002, "{}", c.width_m);
-        // The contacts at the top face's edges, 70 mm above the table.
+        // The contacts on the two 120 × 70 mm side faces (y = ±20 mm), from the top face's
+        // edges (70 mm above the table) down: the surface family's at the edges, the box fit's
+        // with the pads below them.
         for q in &c.contacts_m {
-            assert!((q.z - (TABLE_Z - 0.07)).abs() < 0.002, "{q:?}");
+            assert!((q.y.abs() - 0.02).abs() < 0.002, "{q:?}");
+            assert!(q.z > TABLE_Z - 0.07 - 0.002 && q.z < TABLE_Z, "{q:?}");
         }
     }
+    // The box fit's grasps hold the whole pad on the side faces: the contact line at least
+    // half a pad height below the top face.
+    assert!(
+        boxed.iter().any(|gr| gr
+            .clearance
+            .candidate
+            .contacts_m
+            .iter()
+            .all(|q| q.z >= TABLE_Z - 0.07 + g.pad_size_m[1] / 2.0)),
+        "{:?}",
+        boxed
+            .iter()
+            .map(|gr| gr.clearance.candidate.contacts_m)
+            .collect::<Vec<_>>()
+    );
     // The best box grasp is across the middle of the face, where the weight's moment is least.
     let best = &boxed[0].clearance.candidate;
     let mid = (best.contacts_m[0].coords + best.contacts_m[1].coords) / 2.0;

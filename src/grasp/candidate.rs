@@ -424,6 +424,123 @@ pub fn surface_candidates(
     out
 }
 
+/// Grasps across a measured box's parallel faces ([`Profile::cuboid`], the measuring core's
+/// box fit): for each axis `i` whose extent `e_i` was seen and fits `max_width_m`, the closing
+/// axis `u` is that face normal, the approach the view turned square to `u`
+/// (`z₀ = normalise(v − (v·u) u)`), and the contacts `t ± (e_i/2) u` lie on the two faces. The
+/// TCP `t` is placed at up to three depths below the box's near surface along `z₀` (half the
+/// pad height + 2 mm, so the whole pad is on the faces; the box's centre, or that shallow depth
+/// when the box's extent along the approach was not seen; half-way between)
+/// and at the middle of the third extent or a quarter of it to either side (when that is at
+/// least a pad width). What the visible surface's extreme points cannot give: a standing box's
+/// side faces run below the top face the camera sees, and the faces' distance is the fit's
+/// extent, not the projected width of the faces seen obliquely.
+pub fn box_candidates(
+    profile: &Profile,
+    camera: &Camera,
+    pad_size_m: [f64; 2],
+    max_width_m: f64,
+) -> Vec<Candidate> {
+    let Some(b) = &profile.cuboid else {
+        return Vec::new();
+    };
+    let c0 = b.centre();
+    let Some(view) = Unit::try_new(c0.coords, 1e-9) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for i in 0..3 {
+        let Some(e_i) = b.extents_m[i].filter(|e| e.is_finite() && *e > 0.0 && *e <= max_width_m)
+        else {
+            continue;
+        };
+        let u = b.axis(i);
+        let Some(z0) = Unit::try_new(view.into_inner() - u.into_inner() * u.dot(&view), 1e-9)
+        else {
+            continue;
+        };
+        let others: Vec<usize> = (0..3).filter(|&k| k != i).collect();
+        // From the centre to the near surface along the approach (an unseen extent: the centre
+        // is on the seen face).
+        let near: f64 = others
+            .iter()
+            .map(|&k| b.extents_m[k].map_or(0.0, |e| z0.dot(&b.axis(k)).abs() * e / 2.0))
+            .sum();
+        let lat = others
+            .iter()
+            .copied()
+            .min_by(|&a, &c| {
+                z0.dot(&b.axis(a))
+                    .abs()
+                    .total_cmp(&z0.dot(&b.axis(c)).abs())
+            })
+            .expect("two other axes");
+        let Some(across) = Unit::try_new(
+            b.axis(lat).into_inner() - z0.into_inner() * z0.dot(&b.axis(lat)),
+            1e-9,
+        ) else {
+            continue;
+        };
+        let lat_e = b.extents_m[lat].unwrap_or(0.0);
+        let shallow = pad_size_m[1].max(0.0) / 2.0 + 0.002;
+        // The axis nearest the approach: when its extent was not seen (only the face towards
+        // the camera), the centre is on that face and the box goes on behind it by at least
+        // the shallow depth (its side faces run down from the seen face's edges).
+        let deep_axis = others
+            .iter()
+            .copied()
+            .max_by(|&a, &c| {
+                z0.dot(&b.axis(a))
+                    .abs()
+                    .total_cmp(&z0.dot(&b.axis(c)).abs())
+            })
+            .expect("two other axes");
+        let deep = if b.extents_m[deep_axis].is_some() {
+            near
+        } else {
+            near + shallow
+        };
+        let mut depths = vec![deep];
+        if deep > shallow + 0.005 {
+            depths.push(shallow);
+            if deep > shallow + 0.015 {
+                depths.push((deep + shallow) / 2.0);
+            }
+        }
+        let mut sides = vec![0.0];
+        if lat_e / 4.0 >= pad_size_m[0] {
+            sides.extend([0.25, -0.25]);
+        }
+        for &d in &depths {
+            for &s in &sides {
+                let centre = c0 + z0.into_inner() * (d - near) + across.into_inner() * (s * lat_e);
+                let contacts = [
+                    centre + u.into_inner() * (e_i / 2.0),
+                    centre - u.into_inner() * (e_i / 2.0),
+                ];
+                out.push(Candidate {
+                    segment_index: usize::MAX - 1000 - out.len(),
+                    axis_position_m: f64::NAN,
+                    centre_m: centre,
+                    contacts_m: contacts,
+                    contacts_px: contacts
+                        .map(|p| camera.project(&p).map_or([0.0, 0.0], |q| [q.x, q.y])),
+                    normals: [u, -u],
+                    normal_sources: [NormalSource::Model; 2],
+                    closing: u,
+                    axis: across,
+                    view: Unit::new_normalize(centre.coords),
+                    approach: z0,
+                    width_m: e_i,
+                    section: Section::Box,
+                    widest_m: e_i,
+                });
+            }
+        }
+    }
+    out
+}
+
 /// Largest RMS distance of the visible points from their least-squares plane for a box face,
 /// metres: 1.5 mm, above a D415's depth noise at 0.7 m (about 1 mm), far below the sagitta of
 /// a 60 mm can's or ball's visible cap over 40 mm (7 mm).

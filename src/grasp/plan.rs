@@ -34,7 +34,9 @@ use image::GrayImage;
 use serde::Serialize;
 
 use super::approach::{Clearance, check};
-use super::candidate::{Candidate, Section, candidates, surface_candidates, widen_under_pads};
+use super::candidate::{
+    Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
+};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use crate::camera::Camera;
 use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
@@ -87,7 +89,8 @@ pub struct Grasp {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     /// Every candidate lifted from the profile, bottom to top, then (girth ranker, with a
-    /// target mask) those from the observed surface ([`surface_candidates`]).
+    /// target mask) those from the observed surface ([`surface_candidates`]), then (girth
+    /// ranker, a box fit) those across the box's faces ([`box_candidates`]).
     pub candidates: Vec<Candidate>,
     /// Candidates that passed the gates, best first (the overlay's heat map).
     pub ranked: Vec<Scored>,
@@ -335,6 +338,14 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             depth,
             camera,
             gripper.pad_size_m[0],
+        ));
+    }
+    if opts.score.ranker == Ranker::Girth {
+        cands.extend(box_candidates(
+            profile,
+            camera,
+            gripper.pad_size_m,
+            gripper.max_width_m,
         ));
     }
     let mut scoring = score(&cands, profile, gripper, &opts.score);
