@@ -6,7 +6,8 @@
 //! local box, through the box's centre), approaches over the upper hemisphere (straight down
 //! and tilted 20°, 40°, 60°, 70° at eight azimuths), six rolls of the closing axis about the
 //! approach (every 30°), three TCP depths (at the point, and 8 mm and 20 mm back along the
-//! approach, so that the fingertips clear a floor and the palm a standing object's top) and two
+//! approach, so that the fingertips clear a floor and the palm a standing object's top; a ball:
+//! at its centre only, its equator between the pads whatever the approach) and two
 //! pre-shapes (the true width along the closing line plus 10 mm, and plus 25 mm, within the
 //! maximum opening). The TCP is moved to the middle of the two points where the closing line
 //! enters the true shape, whose distance is the width.
@@ -23,6 +24,7 @@ use std::time::Instant;
 use nalgebra::{
     Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
 };
+use parry3d::bounding_volume::{Aabb, BoundingVolume};
 use parry3d::query::Ray;
 use parry3d::shape::SharedShape;
 
@@ -111,6 +113,8 @@ pub(super) fn search(
         }
     };
     let half = (length / 2.0).max(0.02);
+    // A ball is gripped at its equator whatever the approach: no raise.
+    let raises: &[f64] = if o.kind == "ball" { &[0.0] } else { &RAISES };
     // Two unit vectors perpendicular to up.
     let e1 = Unit::new_normalize(up.cross(&if up.x.abs() < 0.9 {
         Vector3::x()
@@ -143,7 +147,7 @@ pub(super) fn search(
             for r in 0..ROLLS {
                 let roll = r as f64 * std::f64::consts::PI / ROLLS as f64;
                 let y = Unit::new_normalize(f1.into_inner() * roll.cos() + f2 * roll.sin());
-                for &raise in &RAISES {
+                for &raise in raises {
                     let c = p_cam - z.into_inner() * raise;
                     let Some((mid, width)) = chord(&shape, &gpose, &c, &y) else {
                         continue;
@@ -278,21 +282,36 @@ fn chord(
     (w > 0.0 && (a - b).dot(y) > 0.0).then(|| (Point3::from((a.coords + b.coords) / 2.0), w))
 }
 
+/// An obstacle of the pre-check: its pose, its shape and its world bounding box (loosened).
+type Obstacle = (Isometry3<f64>, SharedShape, Aabb);
+
+/// Bounding boxes are loosened by this much before the cull, metres: parry computes them in
+/// f32 (rounding far below a micrometre here), so a box test that fails proves the exact test
+/// would.
+const CULL_MARGIN_M: f32 = 1e-3;
+
+fn with_box(pose: Isometry3<f64>, shape: SharedShape) -> Obstacle {
+    let b = shape
+        .compute_aabb(&pose_to_glam(&pose))
+        .loosened(CULL_MARGIN_M);
+    (pose, shape, b)
+}
+
 fn obstacles(
     sim: &FrameSim,
     k: usize,
     shape: &SharedShape,
     pose: &Isometry3<f64>,
-) -> Vec<(Isometry3<f64>, SharedShape)> {
-    let mut v = vec![(*pose, shape.clone())];
+) -> Vec<Obstacle> {
+    let mut v = vec![with_box(*pose, shape.clone())];
     for (i, o) in sim.objects.iter().enumerate() {
         if i != k {
-            v.push((o.pose_cam, o.shape()));
+            v.push(with_box(o.pose_cam, o.shape()));
         }
     }
     for b in &sim.container {
         let h = b.half_extents_m;
-        v.push((
+        v.push(with_box(
             b.pose,
             SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
         ));
@@ -300,13 +319,9 @@ fn obstacles(
     v
 }
 
-/// The open hand touches an obstacle at the grasp or at the pre-grasp pose.
-fn touches(
-    gripper: &Gripper,
-    p: &Pose,
-    pregrasp_m: f64,
-    obstacles: &[(Isometry3<f64>, SharedShape)],
-) -> bool {
+/// The open hand touches an obstacle at the grasp or at the pre-grasp pose (the exact test,
+/// asked only where the bounding boxes meet).
+fn touches(gripper: &Gripper, p: &Pose, pregrasp_m: f64, obstacles: &[Obstacle]) -> bool {
     let shapes = gripper.shapes_at(p.opening);
     let back = Isometry3::from_parts(
         Translation3::from(-p.approach * pregrasp_m),
@@ -315,9 +330,101 @@ fn touches(
     [p.hand, back].iter().any(|h| {
         shapes.iter().any(|(sp, s)| {
             let hp = h * sp;
-            obstacles
-                .iter()
-                .any(|(op, o)| crate::collide::exact::intersects(s, &hp, o, op))
+            let hb = s.compute_aabb(&pose_to_glam(&hp)).loosened(CULL_MARGIN_M);
+            obstacles.iter().any(|(op, o, ob)| {
+                hb.intersects(ob) && crate::collide::exact::intersects(s, &hp, o, op)
+            })
         })
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::truth::{DiameterProfile, PoseJson};
+    use crate::sim::Object;
+
+    /// A ball's grasps pass through its centre: a lone 60 mm ball (as the generator writes one:
+    /// a solid of revolution along local `z` with `length_m` its diameter) lying 0.5 m below a
+    /// camera that looks straight down; without `--validate` the search lists the poses it would
+    /// try, and each closing line passes through the centre (within the chord's ray-cast
+    /// rounding, 0.1 mm), where sampling 10–90 % of the ball's length put most of them off it.
+    #[test]
+    fn a_balls_poses_all_close_through_its_centre() {
+        let d = 0.06;
+        let n = 33;
+        // The truth's profile: rings at equal latitudes, as the generator writes a ball's.
+        let s_m: Vec<f64> = (0..n)
+            .map(|k| d / 2.0 * (1.0 - (std::f64::consts::PI * k as f64 / (n - 1) as f64).cos()))
+            .collect();
+        let diameter_m: Vec<f64> = s_m
+            .iter()
+            .map(|s| 2.0 * (s * (d - s)).max(0.0).sqrt())
+            .collect();
+        // Local +z along the camera's x, the ball's centre 0.5 m below the camera.
+        let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
+        let pose = Isometry3::from_parts(Translation3::new(-d / 2.0, 0.0, 0.5), rot);
+        // The collider a true sphere (parry's ball), centred on the profile's middle.
+        let ball = Object::new(
+            vec![(
+                Isometry3::translation(0.0, 0.0, d / 2.0),
+                SharedShape::ball((d / 2.0) as f32),
+            )],
+            pose,
+            0.05,
+            Point3::new(0.0, 0.0, d / 2.0),
+            "ball",
+        )
+        .unwrap();
+        let centre = pose * Point3::new(0.0, 0.0, d / 2.0);
+        let q = pose.rotation.coords;
+        let truth = ObjectTruth {
+            id: 1,
+            kind: "ball".into(),
+            label: "ball_1".into(),
+            params: Default::default(),
+            mass_kg: 0.05,
+            com_world_m: [0.0; 3],
+            pose_world: PoseJson {
+                t_m: [0.0; 3],
+                quat_xyzw: [0.0, 0.0, 0.0, 1.0],
+            },
+            pose_cam: PoseJson {
+                t_m: pose.translation.vector.into(),
+                quat_xyzw: [q.x, q.y, q.z, q.w],
+            },
+            mesh: String::new(),
+            collision_parts: None,
+            visible_fraction: 1.0,
+            length_m: Some(d),
+            diameter_profile: Some(DiameterProfile { s_m, diameter_m }),
+            axis_cam: None,
+        };
+        let sim = FrameSim {
+            gravity: Vector3::z(),
+            container: Vec::new(),
+            objects: vec![ball],
+        };
+        let gripper = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let opts = EvalOptions {
+            budget: 50,
+            ..Default::default()
+        };
+        let s = search(&truth, 0, &sim, &gripper, &opts);
+        assert!(s.trials.len() > 10, "{} poses", s.trials.len());
+        for t in &s.trials {
+            let [x, y, z, w] = t.quat_xyzw.unwrap();
+            let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+            let closing = rot * Vector3::y();
+            let tcp = Point3::from(Vector3::from(t.tcp_m));
+            let off = (tcp - centre) - closing * (tcp - centre).dot(&closing);
+            assert!(
+                off.norm() < 1e-4,
+                "closing line {:.2} mm off the centre",
+                off.norm() * 1e3
+            );
+            // Through the centre the chord is the diameter (f32 ray casts: 1 µm).
+            assert!((t.width_m - d).abs() < 1e-6, "width {}", t.width_m);
+        }
+    }
 }
