@@ -130,7 +130,7 @@ pub fn dump(a: &girth::segment::rgbd::Analysis, path: &str) {
                 ]
             }
         };
-        match a.barrier[k] {
+        match a.barrier_at(k) {
             Barrier::Crease => c = [255, 0, 0],
             Barrier::Jump => c = [255, 255, 0],
             Barrier::Missing => c = [0, 0, 255],

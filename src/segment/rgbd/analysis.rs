@@ -55,7 +55,8 @@ pub struct Analysis {
     pub h: usize,
     /// Per pixel: `NONE`, `SUPPORT`, or a segment id ≥ 2 (after the geodesic fill).
     pub label: Vec<u32>,
-    /// Per pixel: the barrier class before the fill.
+    /// Per sample of the analysis grid: the barrier class before the fill (see
+    /// [`Analysis::barrier_at`]).
     pub barrier: Vec<Barrier>,
     /// Pixels per label (index = label).
     pub area: Vec<usize>,
@@ -74,10 +75,20 @@ pub struct Analysis {
 }
 
 impl Analysis {
+    /// The analysis grid's sample holding full-resolution pixel index `k`.
+    pub fn grid_index(&self, k: usize) -> usize {
+        let (x, y) = (k % self.w, k / self.w);
+        (y / self.grid_px) * self.grid_w + x / self.grid_px
+    }
+
     /// The normal at full-resolution pixel index `k` (its block's).
     pub fn normal_at(&self, k: usize) -> [f32; 3] {
-        let (x, y) = (k % self.w, k / self.w);
-        self.normal[(y / self.grid_px) * self.grid_w + x / self.grid_px]
+        self.normal[self.grid_index(k)]
+    }
+
+    /// The barrier class at full-resolution pixel index `k` (its block's).
+    pub fn barrier_at(&self, k: usize) -> Barrier {
+        self.barrier[self.grid_index(k)]
     }
 }
 
@@ -139,6 +150,29 @@ fn cpu_ms() -> f64 {
         / 1e6
 }
 
+/// A depth jump between two depths (both > 0), `> max(jump_m, jump_rel · min)`.
+#[derive(Clone, Copy)]
+struct Jump {
+    abs: f32,
+    rel: f32,
+}
+
+impl Jump {
+    fn new(o: &RgbdOptions) -> Self {
+        Self {
+            abs: o.jump_m as f32,
+            rel: o.jump_rel as f32,
+        }
+    }
+
+    fn at(self, a: f32, b: f32) -> bool {
+        (a - b).abs() > self.abs.max(self.rel * a.min(b))
+    }
+}
+
+/// A label the full-resolution refinement has still to decide.
+const UNSET: u32 = u32::MAX;
+
 /// Analyses a frame (see the module docs and [`super::RgbdSegmenter`]).
 pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
     let (w, h) = depth.dimensions();
@@ -164,11 +198,14 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
         .par_iter()
         .map(|&d| if range.contains(d) { d } else { 0.0 })
         .collect();
-    // The analysis grid: one sample per s × s block, the mean depth of the block when all of
-    // it has depth and no jump inside it (a quarter of the noise at s = 2), else its first
-    // pixel's (no phantom surface between two depths); back-projected through the camera's
-    // ray at the block's mean pixel.
+    // The analysis grid: one sample per s × s block, the mean depth of the block's pixels with
+    // depth when they are one surface (a quarter of the noise variance at s = 2), else its
+    // first such pixel's (no phantom surface between two depths); back-projected through the
+    // camera's ray at their mean pixel. One surface: no two of them three jumps apart (a jump
+    // between two pixels is about two noise sigmas; three are beyond noise, and the generator,
+    // like a D415, loses depth along larger silhouettes anyway).
     let (gw, gh) = (w.div_ceil(s), h.div_ceil(s));
+    let ng = gw * gh;
     let (grid, rgw) = ray_grid(camera, w, h);
     let ray = |x: f32, y: f32| {
         let (ix, iy) = ((x as usize) / RAY_STEP, (y as usize) / RAY_STEP);
@@ -186,48 +223,59 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
         }
         r
     };
-    let jump_full =
-        |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
-    let mut zs = vec![0f32; gw * gh];
-    let mut ps = vec![[0f32; 3]; gw * gh];
+    let jump = Jump::new(o);
+    let one_surface = Jump {
+        abs: 3.0 * jump.abs,
+        rel: 3.0 * jump.rel,
+    };
+    let mut zs = vec![0f32; ng];
+    let mut ps = vec![[0f32; 3]; ng];
+    let mut holes = vec![false; ng];
     zs.par_chunks_mut(gw)
         .zip(ps.par_chunks_mut(gw))
+        .zip(holes.par_chunks_mut(gw))
         .enumerate()
-        .for_each(|(gy, (zr, pr))| {
+        .for_each(|(gy, ((zr, pr), hr))| {
+            let (y0, y1) = (gy * s, (gy * s + s).min(h));
             for gx in 0..gw {
-                let (x0, y0) = (gx * s, gy * s);
-                let (x1, y1) = ((x0 + s).min(w), (y0 + s).min(h));
-                let first = z[y0 * w + x0];
-                let (mut sum, mut cnt, mut whole) = (0f32, 0usize, true);
-                let (mut sx, mut sy) = (0f32, 0f32);
+                let (x0, x1) = (gx * s, (gx * s + s).min(w));
+                let mut first: Option<(f32, usize, usize)> = None;
+                let (mut sum, mut cnt, mut one) = (0f32, 0usize, true);
+                let (mut sx, mut sy) = (0usize, 0usize);
                 for y in y0..y1 {
-                    for x in x0..x1 {
-                        let d = z[y * w + x];
-                        if d == 0.0 || (first > 0.0 && jump_full(first, d)) {
-                            whole = false;
+                    for (x, &d) in z[y * w + x0..y * w + x1].iter().enumerate() {
+                        if d == 0.0 {
+                            continue;
+                        }
+                        match first {
+                            None => first = Some((d, x0 + x, y)),
+                            Some((f, _, _)) => one &= !one_surface.at(f, d),
                         }
                         sum += d;
                         cnt += 1;
-                        sx += x as f32;
-                        sy += y as f32;
+                        sx += x0 + x;
+                        sy += y;
                     }
                 }
-                let (d, px, py) = if whole && first > 0.0 {
-                    (sum / cnt as f32, sx / cnt as f32, sy / cnt as f32)
-                } else {
-                    (first, x0 as f32, y0 as f32)
+                hr[gx] = cnt < (x1 - x0) * (y1 - y0);
+                let Some((f, fx, fy)) = first else {
+                    continue;
                 };
-                if d > 0.0 {
-                    let r = ray(px, py);
-                    zr[gx] = d;
-                    pr[gx] = [r[0] * d, r[1] * d, d];
-                }
+                let (d, px, py) = if one {
+                    let c = cnt as f32;
+                    (sum / c, sx as f32 / c, sy as f32 / c)
+                } else {
+                    (f, fx as f32, fy as f32)
+                };
+                let r = ray(px, py);
+                zr[gx] = d;
+                pr[gx] = [r[0] * d, r[1] * d, d];
             }
         });
     lap("back-projection");
     // Smoothed points and normals on the grid (they need no finer one: the normals are
-    // smoothed over ~11 px), each full-resolution pixel with depth taking its block's.
-    let (sg, ng) = smooth_and_normals(
+    // smoothed over ~11 px).
+    let (sg, nrm) = smooth_and_normals(
         &zs,
         &ps,
         gw,
@@ -235,81 +283,93 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
         o.smooth_px.div_ceil(s as u32) as usize,
         o.normal_px.div_ceil(s as u32).max(1) as usize,
     );
-    let mut smooth = vec![[f32::NAN; 3]; n];
-    let mut normal = vec![[0f32; 3]; n];
-    smooth
-        .par_chunks_mut(w.max(1))
-        .zip(normal.par_chunks_mut(w.max(1)))
-        .enumerate()
-        .for_each(|(y, (sr, nr))| {
-            let gy = y / s;
-            for x in 0..w {
-                if z[y * w + x] > 0.0 {
-                    let g = gy * gw + x / s;
-                    sr[x] = sg[g];
-                    nr[x] = ng[g];
-                }
-            }
-        });
-    drop((sg, ng));
     lap("normals");
-    // Full resolution: back-projection of every pixel.
-    let mut pts = vec![[0f32; 3]; n];
-    pts.par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(y, pr)| {
-            // The ray grid's row interpolated to this row, then along it.
-            let (gy, fy) = (y / RAY_STEP, (y % RAY_STEP) as f32 / RAY_STEP as f32);
-            let rays: Vec<[f32; 2]> = (0..rgw)
-                .map(|gx| {
-                    let (a, b) = (grid[gy * rgw + gx], grid[(gy + 1) * rgw + gx]);
-                    [a[0] + (b[0] - a[0]) * fy, a[1] + (b[1] - a[1]) * fy]
-                })
-                .collect();
-            for (x, p) in pr.iter_mut().enumerate() {
-                let d = z[y * w + x];
-                if d > 0.0 {
-                    let (gx, fx) = (x / RAY_STEP, (x % RAY_STEP) as f32 / RAY_STEP as f32);
-                    let (a, b) = (rays[gx], rays[gx + 1]);
-                    *p = [
-                        (a[0] + (b[0] - a[0]) * fx) * d,
-                        (a[1] + (b[1] - a[1]) * fx) * d,
-                        d,
-                    ];
-                }
-            }
-        });
-    lap("points");
     let fpx = camera.fx.max(camera.fy) as f32;
     let g = segments(
-        Pixels {
-            z: &z,
-            pts: &pts,
-            smooth: &smooth,
-            normal,
-            w,
-            h,
+        Samples {
+            z: &zs,
+            pts: &ps,
+            smooth: &sg,
+            normal: nrm,
+            holes: &holes,
+            w: gw,
+            h: gh,
+            s,
             fpx,
         },
         o,
         &lap,
     );
+    drop(sg);
+    // Full resolution: every pixel of a block inside one label (the block and its eight
+    // neighbours alike) takes the block's label; the others — a band along
+    // every outline — are decided pixel by pixel, by a geodesic fill from the decided pixels
+    // over depth-continuous steps (each side of a jump to its own surface, at full resolution),
+    // then the rest (missing depth) to the nearest label.
+    let lg = &g.label;
+    let unsure: Vec<bool> = (0..ng)
+        .into_par_iter()
+        .map(|k| {
+            let (x, y) = (k % gw, k / gw);
+            let l = lg[k];
+            for yy in y.saturating_sub(1)..(y + 2).min(gh) {
+                for xx in x.saturating_sub(1)..(x + 2).min(gw) {
+                    if lg[yy * gw + xx] != l {
+                        return true;
+                    }
+                }
+            }
+            false
+        })
+        .collect();
+    let mut label = vec![NONE; n];
+    label
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let gy = y / s;
+            for (x, l) in row.iter_mut().enumerate() {
+                let k = gy * gw + x / s;
+                *l = if unsure[k] { UNSET } else { lg[k] };
+            }
+        });
+    let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
+    fill(&mut label, w, h, max_fill, UNSET, |k, q| {
+        z[k] > 0.0 && z[q] > 0.0 && !jump.at(z[k], z[q])
+    });
+    fill(&mut label, w, h, max_fill, UNSET, |_, _| true);
+    label
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let gy = y / s;
+            for (x, l) in row.iter_mut().enumerate() {
+                if *l == UNSET {
+                    *l = lg[gy * gw + x / s];
+                }
+            }
+        });
+    let mut area = vec![0usize; g.segments + 2];
+    for &l in &label {
+        area[l as usize] += 1;
+    }
+    lap("full resolution");
     Analysis {
         w,
         h,
-        label: g.label,
+        label,
         barrier: g.barrier,
-        area: g.area,
+        area,
         normal: g.normal,
-        grid_px: 1,
-        grid_w: w,
+        grid_px: s,
+        grid_w: gw,
         z,
         planes: g.planes,
     }
 }
 
-/// A frame's pixels for [`segments`].
-struct Pixels<'a> {
+/// The analysis grid's samples for [`segments`].
+struct Samples<'a> {
     /// Depth, m (0: missing).
     z: &'a [f32],
     /// Back-projected points.
@@ -318,31 +378,39 @@ struct Pixels<'a> {
     smooth: &'a [[f32; 3]],
     /// Normals (zero: none).
     normal: Vec<[f32; 3]>,
-    /// Width and height, px.
+    /// Some pixel of the block has no depth.
+    holes: &'a [bool],
+    /// Width and height, samples.
     w: usize,
     h: usize,
+    /// Block size, px.
+    s: usize,
     /// Focal length, px.
     fpx: f32,
 }
 
-/// Barriers, support planes and segments of a frame's pixels.
-fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
-    let Pixels {
+/// Barriers, support planes and segments of the grid's samples (every length and area of the
+/// options, in full-resolution pixels, scaled to the grid).
+fn segments(px: Samples<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
+    let Samples {
         z,
         pts,
         smooth,
         normal,
+        holes,
         w,
         h,
+        s,
         fpx,
     } = px;
     let n = w * h;
-    let r = o.normal_px as usize;
+    let s2 = s * s;
+    let r = o.normal_px.div_ceil(s as u32).max(1) as usize;
     let has_n = |k: usize| normal[k][2] != 0.0 || normal[k][0] != 0.0 || normal[k][1] != 0.0;
-    // Barriers, one rayon task per row: missing depth, jumps between 4-neighbours (both pixels
-    // of a jump), steep spans and concave creases.
-    let jump =
-        |a: f32, b: f32| f64::from((a - b).abs()) > o.jump_m.max(o.jump_rel * f64::from(a.min(b)));
+    // Barriers, one rayon task per row: missing depth, depth jumps between 4-neighbours (both
+    // samples; measured against each side's linear extrapolation, so that a steep surface is
+    // no jump: the grid's samples are `s` px apart), steep spans and concave creases.
+    let jump = Jump::new(o);
     let tau = o.crease_concavity as f32;
     let mut barrier = vec![Barrier::None; n];
     barrier
@@ -352,15 +420,49 @@ fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
             for (x, out) in row.iter_mut().enumerate() {
                 let k = y * w + x;
                 let zk = z[k];
-                if zk == 0.0 {
+                if zk == 0.0 || holes[k] {
+                    // A block with a pixel without depth is a barrier: sensors lose depth
+                    // along silhouettes, and that band is often the only trace of one.
                     *out = Barrier::Missing;
                     continue;
                 }
-                let j = |q: usize| z[q] > 0.0 && jump(zk, z[q]);
-                if (x > 0 && j(k - 1))
-                    || (x + 1 < w && j(k + 1))
-                    || (y > 0 && j(k - w))
-                    || (y + 1 < h && j(k + w))
+                // A jump from k to its neighbour q (p: k's other neighbour, t: q's), slope
+                // aside: each side's linear extrapolation misses the other by a jump.
+                let j = |q: usize, p: Option<usize>, t: Option<usize>| {
+                    let zq = z[q];
+                    if zq == 0.0 {
+                        return false;
+                    }
+                    let (zp, zt) = (p.map_or(0.0, |p| z[p]), t.map_or(0.0, |t| z[t]));
+                    let to_q = if zp > 0.0 { 2.0 * zk - zp } else { zk };
+                    let to_k = if zt > 0.0 { 2.0 * zq - zt } else { zq };
+                    jump.at(zq, to_q) && jump.at(zk, to_k)
+                };
+                let some = |ok: bool, q: usize| ok.then_some(q);
+                if (x > 0
+                    && j(
+                        k - 1,
+                        some(x + 1 < w, k + 1),
+                        some(x >= 2, k.wrapping_sub(2)),
+                    ))
+                    || (x + 1 < w
+                        && j(
+                            k + 1,
+                            some(x > 0, k.wrapping_sub(1)),
+                            some(x + 2 < w, k + 2),
+                        ))
+                    || (y > 0
+                        && j(
+                            k - w,
+                            some(y + 1 < h, k + w),
+                            some(y >= 2, k.wrapping_sub(2 * w)),
+                        ))
+                    || (y + 1 < h
+                        && j(
+                            k + w,
+                            some(y > 0, k.wrapping_sub(w)),
+                            some(y + 2 < h, k + 2 * w),
+                        ))
                 {
                     *out = Barrier::Jump;
                     continue;
@@ -368,7 +470,7 @@ fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
                 if x < r || x + r >= w || y < r || y + r >= h || !has_n(k) {
                     continue;
                 }
-                let footprint = 2.0 * r as f32 * zk / fpx;
+                let footprint = 2.0 * (r * s) as f32 * zk / fpx;
                 for (a, b) in [(k - r, k + r), (k - r * w, k + r * w)] {
                     if !(has_n(a) && has_n(b)) {
                         continue;
@@ -388,15 +490,19 @@ fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
         });
     lap("barriers");
     // Support planes.
-    let planes = support_planes(z, pts, &normal, w, h, o, &mut barrier);
+    let planes = support_planes(z, pts, &normal, w, h, s, o, &mut barrier);
     lap("planes");
     // Segments: connected cores.
-    let mut label = vec![NONE; n];
-    for k in 0..n {
-        if barrier[k] == Barrier::Support {
-            label[k] = SUPPORT;
-        }
-    }
+    let mut label: Vec<u32> = barrier
+        .par_iter()
+        .map(|b| {
+            if *b == Barrier::Support {
+                SUPPORT
+            } else {
+                NONE
+            }
+        })
+        .collect();
     // Jumps and creases in small patches are noise (a D415 difference beyond 6 mm now and
     // then), not edges: they go back to the surface.
     {
@@ -405,7 +511,7 @@ fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
             .map(|b| matches!(b, Barrier::Jump | Barrier::Crease))
             .collect();
         let mut kept = edge.iter().filter(|e| **e).count();
-        drop_small(&mut edge, w, h, o.min_edge_px, &mut kept);
+        drop_small(&mut edge, w, h, o.min_edge_px.div_ceil(s2), &mut kept);
         for k in 0..n {
             if matches!(barrier[k], Barrier::Jump | Barrier::Crease) && !edge[k] {
                 barrier[k] = Barrier::None;
@@ -413,17 +519,15 @@ fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
         }
     }
     lap("edges");
-    // Cores: surface pixels more than `erode_px` from any barrier (chamfer distance, 3-4
+    // Cores: surface samples more than `erode_px` from any barrier (chamfer distance, 3-4
     // weights), so that objects touching over a narrow neck fall apart; the fill gives the
     // eroded rim back to the nearest core.
     let mut core = vec![false; n];
     {
-        let mut d = vec![u16::MAX / 2; n];
-        for k in 0..n {
-            if barrier[k] != Barrier::None {
-                d[k] = 0;
-            }
-        }
+        let mut d: Vec<u16> = barrier
+            .iter()
+            .map(|b| if *b == Barrier::None { u16::MAX / 2 } else { 0 })
+            .collect();
         for y in 0..h {
             for x in 0..w {
                 let k = y * w + x;
@@ -462,23 +566,26 @@ fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
                 d[k] = v;
             }
         }
-        let e = (3 * o.erode_px).min(u32::from(u16::MAX / 4)) as u16;
+        // `erode_px` in chamfer units of the grid (3 per sample).
+        let e = (3 * o.erode_px)
+            .div_ceil(s as u32)
+            .min(u32::from(u16::MAX / 4)) as u16;
         for k in 0..n {
             core[k] = d[k] > e;
         }
     }
     lap("cores");
-    let mut area = vec![0usize, 0usize];
+    let min_segment = o.min_segment_px.div_ceil(s2).max(1);
     let mut next = 2u32;
     let mut stack = Vec::new();
     let mut members = Vec::new();
-    for s in 0..n {
-        if label[s] != NONE || !core[s] {
+    for start in 0..n {
+        if label[start] != NONE || !core[start] {
             continue;
         }
         members.clear();
-        label[s] = next;
-        stack.push(s);
+        label[start] = next;
+        stack.push(start);
         while let Some(k) = stack.pop() {
             members.push(k);
             let (x, y) = (k % w, k / w);
@@ -501,46 +608,39 @@ fn segments(px: Pixels<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
                 visit(k + w);
             }
         }
-        if members.len() < o.min_segment_px {
-            // Too small to be an object: its pixels go to their neighbours in the fill.
+        if members.len() < min_segment {
+            // Too small to be an object: its samples go to their neighbours in the fill.
             for &k in &members {
-                label[k] = u32::MAX;
+                label[k] = UNSET;
             }
         } else {
-            area.push(members.len());
             next += 1;
         }
     }
     for l in &mut label {
-        if *l == u32::MAX {
+        if *l == UNSET {
             *l = NONE;
         }
     }
-    // Geodesic fill, in two passes: first the eroded rims (surface pixels) go to the nearest
-    // core over surface pixels only, so no rim crosses a barrier; then barrier and missing
-    // pixels go to the nearest labelled pixel.
+    // Geodesic fill, in two passes: first the eroded rims (surface samples) go to the nearest
+    // core over surface samples only, so no rim crosses a barrier; then barrier and missing
+    // samples go to the nearest labelled sample.
     lap("components");
-    let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
-    fill(&mut label, w, h, max_fill, |_, q| {
+    let max_fill = o.fill_px.div_ceil(s as u32).min(u32::from(u16::MAX - 1)) as u16;
+    fill(&mut label, w, h, max_fill, NONE, |_, q| {
         barrier[q] == Barrier::None
     });
-    // Barrier pixels with depth join across depth-continuous steps only (each side of a jump
+    // Barrier samples with depth join across depth-continuous steps only (each side of a jump
     // goes to its own surface), the rest (missing depth) to the nearest label.
-    fill(&mut label, w, h, max_fill, |k, q| {
-        z[k] > 0.0 && z[q] > 0.0 && !jump(z[k], z[q])
+    fill(&mut label, w, h, max_fill, NONE, |k, q| {
+        z[k] > 0.0 && z[q] > 0.0 && !jump.at(z[k], z[q])
     });
-    fill(&mut label, w, h, max_fill, |_, _| true);
+    fill(&mut label, w, h, max_fill, NONE, |_, _| true);
     lap("fill");
-    for a in area.iter_mut() {
-        *a = 0;
-    }
-    for &l in &label {
-        area[l as usize] += 1;
-    }
     Grid {
         label,
         barrier,
-        area,
+        segments: (next - 2) as usize,
         normal,
         planes,
     }
@@ -684,25 +784,31 @@ fn smooth_and_normals(
 struct Grid {
     label: Vec<u32>,
     barrier: Vec<Barrier>,
-    area: Vec<usize>,
+    /// Segments found (labels 2..segments + 2).
+    segments: usize,
     normal: Vec<[f32; 3]>,
     planes: Vec<PlaneInfo>,
 }
 
-/// Sequential RANSAC on a subsample of the points; each plane's pixels (near it, normals
-/// agreeing) become support when its outline mostly meets things in front of it rather than
-/// drops behind it. Planes are classified on every second pixel (rows and columns); only the
-/// planes kept as support are marked at full resolution.
+/// Sequential RANSAC on a subsample of the grid's points; each plane's samples (near it,
+/// normals agreeing) become support when its outline mostly meets things in front of it
+/// rather than drops behind it.
+#[allow(clippy::too_many_arguments)]
 fn support_planes(
     z: &[f32],
     pts: &[[f32; 3]],
     normal: &[[f32; 3]],
     w: usize,
     h: usize,
+    s: usize,
     o: &RgbdOptions,
     barrier: &mut [Barrier],
 ) -> Vec<PlaneInfo> {
-    let step = o.ransac_step_px.max(1) as usize;
+    let n = w * h;
+    if w < 3 || h < 3 {
+        return Vec::new();
+    }
+    let step = (o.ransac_step_px as usize).div_ceil(s).max(1);
     let mut sample: Vec<usize> = Vec::new();
     for y in (0..h).step_by(step) {
         for x in (0..w).step_by(step) {
@@ -712,26 +818,16 @@ fn support_planes(
             }
         }
     }
-    // The half-resolution grid.
-    let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
-    let n2 = w2 * h2;
-    if w2 < 3 || h2 < 3 {
-        return Vec::new();
-    }
-    let full = |k2: usize| (k2 / w2) * 2 * w + (k2 % w2) * 2;
-    let total_valid = (0..n2).filter(|&k2| z[full(k2)] > 0.0).count().max(1);
+    let total_valid = z.par_iter().filter(|&&d| d > 0.0).count().max(1);
     let tol = |zk: f32| {
         o.plane_tol_m
             .max(3.0 * o.noise_per_m * f64::from(zk).powi(2)) as f32
     };
     let cos_n = o.plane_normal_deg.to_radians().cos() as f32;
     let mut planes: Vec<PlaneInfo> = Vec::new();
-    let mut on_plane = vec![false; n2];
-    let mut taken = vec![false; n2];
-    // Per half-resolution pixel: 1 + the index in `kept` of the support plane holding it.
-    let mut owner = vec![0u8; n2];
-    let mut kept: Vec<([f32; 3], f32)> = Vec::new();
-    let look = (o.outline_look_px / 2).max(2) as i64;
+    let mut on_plane = vec![false; n];
+    let mut taken = vec![false; n];
+    let look = (o.outline_look_px as usize).div_ceil(s).max(2) as i64;
     let step_m = o.outline_step_m as f32;
     let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
     let mut tt = [0f64; 5];
@@ -742,7 +838,7 @@ fn support_planes(
             t = std::time::Instant::now();
         }
     };
-    for round in 0..o.max_planes.min(usize::from(u8::MAX)) {
+    for round in 0..o.max_planes {
         tick(&mut tt, 4);
         if sample.len() < 3 {
             break;
@@ -766,43 +862,47 @@ fn support_planes(
         on_plane
             .par_iter_mut()
             .enumerate()
-            .for_each(|(k2, on)| *on = !taken[k2] && member(full(k2)));
+            .for_each(|(k, on)| *on = !taken[k] && member(k));
         let mut count = on_plane.iter().filter(|v| **v).count();
-        // Scattered pixels near the plane are noise, not a surface on it.
         tick(&mut tt, 0);
-        drop_small(&mut on_plane, w2, h2, o.min_plane_patch_px / 4, &mut count);
+        // Scattered samples near the plane are noise, not a surface on it.
+        drop_small(
+            &mut on_plane,
+            w,
+            h,
+            o.min_plane_patch_px.div_ceil(s * s),
+            &mut count,
+        );
         tick(&mut tt, 1);
-        // Its outline: look a few pixels beyond each edge pixel for a surface in front of or
-        // behind the plane.
-        // Per 4-connected patch of the plane's pixels (index 0: none).
-        let (pid, patches) = patch_ids(&on_plane, w2, h2);
+        // Its outline: look a few samples beyond each edge sample for a surface in front of or
+        // behind the plane, per 4-connected patch of the plane's samples (index 0: none).
+        let (pid, patches) = patch_ids(&on_plane, w, h);
         let mut outline = vec![[0usize; 2]; patches + 1];
-        for y in 1..h2 - 1 {
-            for x in 1..w2 - 1 {
-                let k2 = y * w2 + x;
-                if !on_plane[k2] {
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let k = y * w + x;
+                if !on_plane[k] {
                     continue;
                 }
                 for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
-                    let q2 = (k2 as i64 + dx + dy * w2 as i64) as usize;
-                    if on_plane[q2] {
+                    let q = (k as i64 + dx + dy * w as i64) as usize;
+                    if on_plane[q] {
                         continue;
                     }
-                    for s in 1..=look {
-                        let (qx, qy) = (x as i64 + dx * s, y as i64 + dy * s);
-                        if qx < 0 || qy < 0 || qx >= w2 as i64 || qy >= h2 as i64 {
+                    for st in 1..=look {
+                        let (qx, qy) = (x as i64 + dx * st, y as i64 + dy * st);
+                        if qx < 0 || qy < 0 || qx >= w as i64 || qy >= h as i64 {
                             break;
                         }
-                        let q2 = qy as usize * w2 + qx as usize;
-                        let q = full(q2);
-                        if z[q] == 0.0 || on_plane[q2] || taken[q2] {
+                        let q = qy as usize * w + qx as usize;
+                        if z[q] == 0.0 || on_plane[q] || taken[q] {
                             continue;
                         }
                         let d = dist(q);
-                        if d.abs() <= step_m && s < look {
+                        if d.abs() <= step_m && st < look {
                             continue;
                         }
-                        let p = pid[k2] as usize;
+                        let p = pid[k] as usize;
                         if d < -step_m {
                             outline[p][0] += 1;
                         } else if d > step_m {
@@ -822,13 +922,23 @@ fn support_planes(
         } else {
             behind as f64 / (behind + front) as f64
         };
-        let touches_border = (0..w2).any(|x| on_plane[x] || on_plane[(h2 - 1) * w2 + x])
-            || (0..h2).any(|y| on_plane[y * w2] || on_plane[y * w2 + w2 - 1]);
+        let touches_border = (0..w).any(|x| on_plane[x] || on_plane[(h - 1) * w + x])
+            || (0..h).any(|y| on_plane[y * w] || on_plane[y * w + w - 1]);
         let steep_to_first = planes
             .iter()
             .find(|p| p.support)
             .is_some_and(|p| p.plane.normal.dot(&plane.normal).abs() < 0.5);
-        let support = (count as f64) >= o.min_support_share * total_valid as f64
+        // A plane parallel to a support plane found before (a bin's floor below the table,
+        // mostly hidden by what lies on it) needs less of the frame.
+        let parallel = planes
+            .iter()
+            .any(|p| p.support && p.plane.normal.dot(&plane.normal).abs() >= PARALLEL_COS);
+        let share = if parallel {
+            o.min_support_share_parallel
+        } else {
+            o.min_support_share
+        };
+        let support = (count as f64) >= share * total_valid as f64
             && (behind_share <= o.max_behind_share
                 || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
         if support {
@@ -836,42 +946,34 @@ fn support_planes(
             // is an object's face that happens to lie in the plane (a can's lid level with the
             // table outside the bin), not support.
             let mut border_patch = vec![false; patches + 1];
-            for x in 0..w2 {
+            for x in 0..w {
                 border_patch[pid[x] as usize] = true;
-                border_patch[pid[(h2 - 1) * w2 + x] as usize] = true;
+                border_patch[pid[(h - 1) * w + x] as usize] = true;
             }
-            for y in 0..h2 {
-                border_patch[pid[y * w2] as usize] = true;
-                border_patch[pid[y * w2 + w2 - 1] as usize] = true;
+            for y in 0..h {
+                border_patch[pid[y * w] as usize] = true;
+                border_patch[pid[y * w + w - 1] as usize] = true;
             }
             let face: Vec<bool> = (0..=patches)
                 .map(|p| {
                     let [b, f] = outline[p];
                     p > 0
                         && !border_patch[p]
-                        && b > MIN_DECIDED
+                        && b > MIN_DECIDED.div_ceil(s)
                         && b as f64 > o.max_behind_share * (b + f) as f64
                 })
                 .collect();
-            for k2 in 0..n2 {
-                if face[pid[k2] as usize] {
-                    on_plane[k2] = false;
-                }
-            }
-            for k2 in 0..n2 {
-                taken[k2] |= on_plane[k2];
-            }
-            kept.push((pnf, off));
-            for k2 in 0..n2 {
-                if on_plane[k2] {
-                    owner[k2] = kept.len() as u8;
+            for k in 0..n {
+                if on_plane[k] && !face[pid[k] as usize] {
+                    taken[k] = true;
+                    barrier[k] = Barrier::Support;
                 }
             }
         }
         tick(&mut tt, 3);
         planes.push(PlaneInfo {
             plane,
-            pixels: count * 4,
+            pixels: count * s * s,
             behind_share,
             support,
         });
@@ -886,35 +988,6 @@ fn support_planes(
             .map(|(&k, _)| k)
             .collect();
     }
-    // Full resolution: a pixel near a support plane's half-resolution pixel is support when it
-    // lies on that plane (the first such plane).
-    barrier.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let y2 = y / 2;
-        for (x, b) in row.iter_mut().enumerate() {
-            let k = y * w + x;
-            let x2 = x / 2;
-            let mut c = [owner[y2 * w2 + x2], 0, 0];
-            if x2 + 1 < w2 {
-                c[1] = owner[y2 * w2 + x2 + 1];
-            }
-            if y2 + 1 < h2 {
-                c[2] = owner[(y2 + 1) * w2 + x2];
-            }
-            if c == [0; 3] || z[k] == 0.0 {
-                continue;
-            }
-            c.sort_unstable();
-            for id in c.into_iter().filter(|&id| id > 0) {
-                let (pnf, off) = kept[id as usize - 1];
-                let on = (dot(pts[k], pnf) - off).abs() <= tol(z[k])
-                    && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n);
-                if on {
-                    *b = Barrier::Support;
-                    break;
-                }
-            }
-        }
-    });
     tick(&mut tt, 3);
     if dbg {
         eprintln!(
@@ -1001,8 +1074,12 @@ fn fast_ransac(pts: &[[f32; 3]], sample: &[usize], o: &RgbdOptions, seed: u64) -
     })
 }
 
-/// A patch's outline with fewer drops than this says nothing about it (noise at a corner).
-const MIN_DECIDED: usize = 8;
+/// Two planes whose normals are within 10° are parallel.
+const PARALLEL_COS: f64 = 0.985;
+
+/// A patch's outline with fewer drops than this (full-resolution px) says nothing about it
+/// (noise at a corner).
+const MIN_DECIDED: usize = 16;
 
 /// The 4-connected components of `on` (ids 1..=count; 0 off) and their count.
 fn patch_ids(on: &[bool], w: usize, h: usize) -> (Vec<u32>, usize) {
@@ -1071,21 +1148,28 @@ fn drop_small(on: &mut [bool], w: usize, h: usize, min: usize, count: &mut usize
     }
 }
 
-/// Multi-source BFS from the labelled pixels into the unlabelled ones over the steps `k → q`
-/// that `open` admits, up to
-/// `max` steps: each gets the label of the nearest labelled pixel.
-fn fill(label: &mut [u32], w: usize, h: usize, max: u16, open: impl Fn(usize, usize) -> bool) {
+/// Multi-source BFS from the labelled pixels (neither `empty` nor [`NONE`]) into the `empty`
+/// ones over the steps `k → q` that `open` admits, up to `max` steps: each gets the label of
+/// the nearest labelled pixel.
+fn fill(
+    label: &mut [u32],
+    w: usize,
+    h: usize,
+    max: u16,
+    empty: u32,
+    open: impl Fn(usize, usize) -> bool,
+) {
     let n = w * h;
     let mut dist = vec![u16::MAX; n];
     let mut queue = VecDeque::new();
     for k in 0..n {
-        if label[k] != NONE {
+        if label[k] != empty && label[k] != NONE {
             dist[k] = 0;
             let (x, y) = (k % w, k / w);
-            let edge = (x > 0 && label[k - 1] == NONE)
-                || (x + 1 < w && label[k + 1] == NONE)
-                || (y > 0 && label[k - w] == NONE)
-                || (y + 1 < h && label[k + w] == NONE);
+            let edge = (x > 0 && label[k - 1] == empty)
+                || (x + 1 < w && label[k + 1] == empty)
+                || (y > 0 && label[k - w] == empty)
+                || (y + 1 < h && label[k + w] == empty);
             if edge {
                 queue.push_back(k);
             }
@@ -1103,7 +1187,7 @@ fn fill(label: &mut [u32], w: usize, h: usize, max: u16, open: impl Fn(usize, us
             (y > 0, k.wrapping_sub(w)),
             (y + 1 < h, k + w),
         ] {
-            if ok && dist[q] == u16::MAX && label[q] == NONE && open(k, q) {
+            if ok && dist[q] == u16::MAX && label[q] == empty && open(k, q) {
                 dist[q] = dk + 1;
                 label[q] = label[k];
                 queue.push_back(q);

@@ -70,6 +70,9 @@ pub struct RgbdOptions {
     pub min_plane_share: f64,
     /// A support plane holds at least this share of the frame's valid pixels (default 0.015).
     pub min_support_share: f64,
+    /// ... or this share when it is parallel (within 10°) to a support plane found before: a
+    /// bin's floor below the table, mostly hidden by what lies on it (default 0.004).
+    pub min_support_share_parallel: f64,
     /// A plane's pixels in 4-connected patches smaller than this are noise, px (default 400).
     pub min_plane_patch_px: usize,
     /// How far beyond a plane's outline to look for the surface that meets it, px (default 16).
@@ -119,6 +122,7 @@ impl Default for RgbdOptions {
             plane_normal_deg: 25.0,
             min_plane_share: 0.03,
             min_support_share: 0.015,
+            min_support_share_parallel: 0.004,
             min_plane_patch_px: 400,
             outline_look_px: 16,
             outline_step_m: 0.010,
@@ -291,6 +295,7 @@ impl RgbdSegmenter {
             ("noise_per_m", o.noise_per_m),
             ("min_plane_share", o.min_plane_share),
             ("min_support_share", o.min_support_share),
+            ("min_support_share_parallel", o.min_support_share_parallel),
             ("max_behind_share", o.max_behind_share),
             ("max_behind_share_border", o.max_behind_share_border),
         ] {
