@@ -60,6 +60,8 @@ pub struct Analysis {
     pub barrier: Vec<Barrier>,
     /// Pixels per label (index = label).
     pub area: Vec<usize>,
+    /// Per label: its pixels' box `[x0, y0, x1, y1]`, inclusive (`x0 > x1` when it has none).
+    pub bbox: Vec<[u32; 4]>,
     /// Per sample of the analysis grid (`grid_w` wide, one sample per `grid_px` × `grid_px`
     /// block): unit normal towards the camera (zero where there is none); see
     /// [`Analysis::normal_at`].
@@ -333,26 +335,60 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
                 *l = if unsure[k] { UNSET } else { lg[k] };
             }
         });
+    let band: Vec<usize> = (0..ng)
+        .filter(|&k| unsure[k])
+        .flat_map(|k| {
+            let (x0, y0) = ((k % gw) * s, (k / gw) * s);
+            let (x1, y1) = ((x0 + s).min(w), (y0 + s).min(h));
+            (y0..y1).flat_map(move |y| (x0..x1).map(move |x| y * w + x))
+        })
+        .collect();
     let max_fill = o.fill_px.min(u32::from(u16::MAX - 1)) as u16;
-    fill(&mut label, w, h, max_fill, UNSET, |k, q| {
+    let mut dist = vec![u16::MAX; n];
+    fill_band(&mut label, &mut dist, w, h, &band, max_fill, |k, q| {
         z[k] > 0.0 && z[q] > 0.0 && !jump.at(z[k], z[q])
     });
-    fill(&mut label, w, h, max_fill, UNSET, |_, _| true);
-    label
-        .par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(y, row)| {
-            let gy = y / s;
-            for (x, l) in row.iter_mut().enumerate() {
-                if *l == UNSET {
-                    *l = lg[gy * gw + x / s];
-                }
-            }
-        });
-    let mut area = vec![0usize; g.segments + 2];
-    for &l in &label {
-        area[l as usize] += 1;
+    fill_band(&mut label, &mut dist, w, h, &band, max_fill, |_, _| true);
+    for &k in &band {
+        if label[k] == UNSET {
+            label[k] = lg[((k / w) / s) * gw + (k % w) / s];
+        }
     }
+    drop(dist);
+    // Areas and boxes, per band of rows.
+    let labels = g.segments + 2;
+    let empty = || {
+        (
+            vec![0usize; labels],
+            vec![[u32::MAX, u32::MAX, 0, 0]; labels],
+        )
+    };
+    let (area, bbox) = label
+        .par_chunks(w.max(1) * 16)
+        .enumerate()
+        .fold(empty, |(mut area, mut bbox), (c, rows)| {
+            for (i, &l) in rows.iter().enumerate() {
+                let (x, y) = ((i % w) as u32, (c * 16 + i / w) as u32);
+                let l = l as usize;
+                area[l] += 1;
+                let b = &mut bbox[l];
+                *b = [b[0].min(x), b[1].min(y), b[2].max(x), b[3].max(y)];
+            }
+            (area, bbox)
+        })
+        .reduce(empty, |(mut a1, mut b1), (a2, b2)| {
+            for l in 0..labels {
+                a1[l] += a2[l];
+                let (p, q) = (b1[l], b2[l]);
+                b1[l] = [
+                    p[0].min(q[0]),
+                    p[1].min(q[1]),
+                    p[2].max(q[2]),
+                    p[3].max(q[3]),
+                ];
+            }
+            (a1, b1)
+        });
     lap("full resolution");
     Analysis {
         w,
@@ -360,6 +396,7 @@ pub fn analyse(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> Analysis {
         label,
         barrier: g.barrier,
         area,
+        bbox,
         normal: g.normal,
         grid_px: s,
         grid_w: gw,
@@ -1145,6 +1182,61 @@ fn drop_small(on: &mut [bool], w: usize, h: usize, min: usize, count: &mut usize
             }
             *count -= members.len();
         }
+    }
+}
+
+/// [`fill`] of the `UNSET` pixels among `band` only (no pass over the frame): from their
+/// labelled 4-neighbours, over the steps `open` admits, up to `max` steps; `dist` (all
+/// `u16::MAX` at first, as this leaves it outside the band's neighbourhood) is scratch.
+#[allow(clippy::too_many_arguments)]
+fn fill_band(
+    label: &mut [u32],
+    dist: &mut [u16],
+    w: usize,
+    h: usize,
+    band: &[usize],
+    max: u16,
+    open: impl Fn(usize, usize) -> bool,
+) {
+    let nbrs = |k: usize| {
+        let (x, y) = (k % w, k / w);
+        [
+            (x > 0, k.wrapping_sub(1)),
+            (x + 1 < w, k + 1),
+            (y > 0, k.wrapping_sub(w)),
+            (y + 1 < h, k + w),
+        ]
+    };
+    let mut queue = VecDeque::new();
+    let mut touched = Vec::new();
+    for &k in band {
+        if label[k] != UNSET {
+            continue;
+        }
+        for (ok, q) in nbrs(k) {
+            if ok && label[q] != UNSET && label[q] != NONE && dist[q] == u16::MAX {
+                dist[q] = 0;
+                touched.push(q);
+                queue.push_back(q);
+            }
+        }
+    }
+    while let Some(k) = queue.pop_front() {
+        let dk = dist[k];
+        if dk >= max {
+            continue;
+        }
+        for (ok, q) in nbrs(k) {
+            if ok && dist[q] == u16::MAX && label[q] == UNSET && open(k, q) {
+                dist[q] = dk + 1;
+                label[q] = label[k];
+                touched.push(q);
+                queue.push_back(q);
+            }
+        }
+    }
+    for k in touched {
+        dist[k] = u16::MAX;
     }
 }
 

@@ -406,7 +406,7 @@ impl RgbdSegmenter {
         // planes missed) are not objects.
         let mut found = Vec::new();
         for &l in &keep {
-            let (bbox, deepest, radius) = bbox_and_deepest(&a.label, w, h, l);
+            let (bbox, deepest, radius) = bbox_and_deepest(&a, l);
             let fill = a.area[l as usize] as f64 / (f64::from(bbox[2]) * f64::from(bbox[3]));
             if radius >= self.options.min_object_radius_px && fill >= self.options.min_object_fill {
                 found.push((l, bbox, deepest));
@@ -439,7 +439,7 @@ impl RgbdSegmenter {
         a: &Analysis,
         frame: &RgbdFrame<'_>,
         prompts: &Prompts,
-    ) -> Result<Vec<bool>, SegmentError> {
+    ) -> Result<(Vec<bool>, Option<[usize; 4]>), SegmentError> {
         let (w, h) = (a.w, a.h);
         let n = w * h;
         let inside_box = |k: usize| {
@@ -474,9 +474,17 @@ impl RgbdSegmenter {
         for (_, l) in &pos {
             chosen[*l as usize] = true;
         }
-        let mut mask: Vec<bool> = (0..n)
-            .map(|k| chosen[a.label[k] as usize] && inside_box(k))
-            .collect();
+        // Only the chosen segments' boxes can hold the mask.
+        let win = window(a, &chosen);
+        let mut mask = vec![false; n];
+        if let Some([x0, y0, x1, y1]) = win {
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let k = y * w + x;
+                    mask[k] = chosen[a.label[k] as usize] && inside_box(k);
+                }
+            }
+        }
         // Negative points inside a chosen segment split it.
         let neg: Vec<(usize, u32)> = prompts
             .negative
@@ -492,7 +500,7 @@ impl RgbdSegmenter {
                 }
             }
         }
-        Ok(mask)
+        Ok((mask, win))
     }
 }
 
@@ -569,19 +577,31 @@ fn split(
     side.iter().map(|s| *s == 2).collect()
 }
 
+/// The union `[x0, y0, x1, y1]` (inclusive) of the boxes of the labels `chosen`.
+fn window(a: &Analysis, chosen: &[bool]) -> Option<[usize; 4]> {
+    let mut win: Option<[usize; 4]> = None;
+    for (l, b) in a.bbox.iter().enumerate() {
+        if !chosen[l] || b[0] > b[2] {
+            continue;
+        }
+        let b = b.map(|v| v as usize);
+        win = Some(win.map_or(b, |u| {
+            [
+                u[0].min(b[0]),
+                u[1].min(b[1]),
+                u[2].max(b[2]),
+                u[3].max(b[3]),
+            ]
+        }));
+    }
+    win
+}
+
 /// Bounding box `[x, y, w, h]`, deepest pixel and its distance to the outline (px) of label `l` (the distance transform on its
 /// box with a one-pixel margin, so the image border counts as outline).
-fn bbox_and_deepest(label: &[u32], w: usize, h: usize, l: u32) -> ([u32; 4], [u32; 2], f64) {
-    let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
-    for (k, &v) in label.iter().enumerate() {
-        if v == l {
-            let (x, y) = (k % w, k / w);
-            x0 = x0.min(x);
-            y0 = y0.min(y);
-            x1 = x1.max(x);
-            y1 = y1.max(y);
-        }
-    }
+fn bbox_and_deepest(a: &Analysis, l: u32) -> ([u32; 4], [u32; 2], f64) {
+    let (label, w, h) = (&a.label, a.w, a.h);
+    let [x0, y0, x1, y1] = a.bbox[l as usize].map(|v| v as usize);
     if x1 < x0 {
         return ([0; 4], [0; 2], 0.0);
     }
@@ -633,43 +653,41 @@ impl Segmenter for RgbdSegmenter {
                 .check_same_size("the colour image", img.width(), img.height())?;
         }
         let a = self.analysis(frame.depth, frame.camera)?;
-        let sel = self.select(&a, frame, prompts)?;
+        let (sel, win) = self.select(&a, frame, prompts)?;
         let (wu, hu) = (a.w, a.h);
         // Confidence: outline edges onto another label vs all outline edges.
         let (mut closed, mut total) = (0usize, 0usize);
-        for y in 0..hu {
-            for x in 0..wu {
-                let k = y * wu + x;
-                if !sel[k] {
-                    continue;
-                }
-                let mut edge = |q: usize| {
-                    if !sel[q] {
-                        total += 1;
-                        closed += usize::from(a.label[q] != a.label[k]);
+        let mut raw = vec![0u8; wu * hu];
+        if let Some([x0, y0, x1, y1]) = win {
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let k = y * wu + x;
+                    if !sel[k] {
+                        continue;
                     }
-                };
-                if x > 0 {
-                    edge(k - 1);
-                }
-                if x + 1 < wu {
-                    edge(k + 1);
-                }
-                if y > 0 {
-                    edge(k - wu);
-                }
-                if y + 1 < hu {
-                    edge(k + wu);
+                    raw[k] = 255;
+                    let mut edge = |q: usize| {
+                        if !sel[q] {
+                            total += 1;
+                            closed += usize::from(a.label[q] != a.label[k]);
+                        }
+                    };
+                    if x > 0 {
+                        edge(k - 1);
+                    }
+                    if x + 1 < wu {
+                        edge(k + 1);
+                    }
+                    if y > 0 {
+                        edge(k - wu);
+                    }
+                    if y + 1 < hu {
+                        edge(k + wu);
+                    }
                 }
             }
         }
-        let mask = Mask::from_fn(w, h, |x, y| {
-            Luma([if sel[y as usize * wu + x as usize] {
-                255
-            } else {
-                0
-            }])
-        });
+        let mask = Mask::from_raw(w, h, raw).expect("the mask has the frame's size");
         Ok(Segmentation {
             mask,
             confidence: if total == 0 {
