@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use super::mask::CleanMask;
 use crate::camera::Camera;
 use crate::io::DepthMap;
-use crate::plane::{RansacOptions, ransac};
+use crate::plane::{RansacOptions, fit, ransac};
 
 /// A fitted box, camera frame, metres (`"box"` in the measure JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,26 +97,26 @@ const FACE_POINTS: usize = 60;
 /// Least span of a side face along the largest face's normal for that extent to be seen, m.
 const SEEN_SPAN_M: f64 = 0.010;
 /// At most this many points enter the fit (every n-th pixel beyond it).
-const MAX_POINTS: usize = 6000;
+const MAX_POINTS: usize = 2000;
+/// At most this many of them score each RANSAC hypothesis (every n-th beyond it).
+const SCORE_POINTS: usize = 300;
 
 /// Tests the object in `clean` for a box (see the module docs); `None` when it is not one.
 pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<CuboidFit> {
     let (w, h) = clean.crop.dimensions();
+    let (wu, hu) = (w as usize, h as usize);
     // Pixels with all four neighbours in the object, and depth.
-    let inner = |x: u32, y: u32| {
-        x > 0
-            && y > 0
-            && x + 1 < w
-            && y + 1 < h
-            && [(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1), (x, y)]
-                .iter()
-                .all(|&(a, b)| clean.crop.get_pixel(a, b).0[0] != 0)
-    };
-    let mut pixels = Vec::new();
-    for y in 0..h {
-        for x in 0..w {
-            if inner(x, y) {
-                pixels.push((x, y));
+    let src = clean.crop.as_raw();
+    let mut pixels: Vec<(u32, u32)> = Vec::new();
+    for y in 1..hu.saturating_sub(1) {
+        let (up, row, down) = (
+            &src[(y - 1) * wu..y * wu],
+            &src[y * wu..(y + 1) * wu],
+            &src[(y + 1) * wu..(y + 2) * wu],
+        );
+        for x in 1..wu - 1 {
+            if row[x] != 0 && row[x - 1] != 0 && row[x + 1] != 0 && up[x] != 0 && down[x] != 0 {
+                pixels.push((x as u32, y as u32));
             }
         }
     }
@@ -144,22 +144,35 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Cu
     let mut remaining: Vec<usize> = (0..n).collect();
     let mut faces: Vec<(Unit<Vector3<f64>>, Vec<usize>)> = Vec::new();
     while faces.len() < 3 && remaining.len() >= FACE_POINTS {
-        let pts: Vec<Point3<f64>> = remaining.iter().map(|&i| points[i]).collect();
-        let Some(fit) = ransac(&pts, &opts) else {
+        // The hypotheses are scored on an even subsample of what is left (the share of its
+        // points near a plane estimates the whole's within about 1/√SCORE_POINTS), the plane
+        // then refitted to every point within the inlier distance of it, as `ransac` does.
+        let step = remaining.len().div_ceil(SCORE_POINTS).max(1);
+        let sub: Vec<Point3<f64>> = remaining.iter().step_by(step).map(|&i| points[i]).collect();
+        let Some(rough) = ransac(&sub, &opts) else {
             break;
         };
-        if fit.inliers.len() < FACE_POINTS || (fit.inliers.len() as f64) < FACE_FRACTION * n as f64
-        {
+        let tol = opts.inlier_m;
+        let near: Vec<Point3<f64>> = remaining
+            .iter()
+            .map(|&i| points[i])
+            .filter(|p| rough.plane.distance(p).abs() <= tol)
+            .collect();
+        let plane = fit(&near).unwrap_or(rough.plane);
+        let inliers: Vec<usize> = (0..remaining.len())
+            .filter(|&k| plane.distance(&points[remaining[k]]).abs() <= tol)
+            .collect();
+        if inliers.len() < FACE_POINTS || (inliers.len() as f64) < FACE_FRACTION * n as f64 {
             break;
         }
-        let normal = fit.plane.oriented_towards(&Point3::origin()).normal;
+        let normal = plane.oriented_towards(&Point3::origin()).normal;
         let square = faces
             .iter()
             .all(|(m, _)| m.dot(&normal).abs() <= PERPENDICULAR_DEG.to_radians().sin());
         if !square {
             break;
         }
-        let on: Vec<usize> = fit.inliers.iter().map(|&k| remaining[k]).collect();
+        let on: Vec<usize> = inliers.iter().map(|&k| remaining[k]).collect();
         let mut taken = vec![false; n];
         for &i in &on {
             taken[i] = true;

@@ -142,13 +142,17 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
     let x1 = (xmax + MARGIN_PX).min(w - 1);
     let y1 = (ymax + MARGIN_PX).min(h - 1);
     let (cw, ch) = (x1 - x0 + 1, y1 - y0 + 1);
-    let crop = GrayImage::from_fn(cw, ch, |x, y| {
-        Luma([if mask.get_pixel(x + x0, y + y0).0[0] != 0 {
-            255
-        } else {
-            0
-        }])
-    });
+    let mut crop = GrayImage::new(cw, ch);
+    {
+        let (src, fw) = (mask.as_raw(), w as usize);
+        let (cwu, x0u) = (cw as usize, x0 as usize);
+        for (y, out) in crop.chunks_exact_mut(cwu).enumerate() {
+            let row = (y + y0 as usize) * fw + x0u;
+            for (o, &v) in out.iter_mut().zip(&src[row..row + cwu]) {
+                *o = if v != 0 { 255 } else { 0 };
+            }
+        }
+    }
 
     // Components: drop the small ones, keep the largest (ties: lowest label = first in raster order).
     let largest = largest_component(&crop, min_area_px).ok_or_else(empty)?;
@@ -160,13 +164,14 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
 
     // Outer contour of the largest region that survived. The tracer needs a background frame:
     // without one, a region in the first column is taken for a hole and the mask reads empty.
-    let framed = GrayImage::from_fn(cw + 2, ch + 2, |x, y| {
-        if x == 0 || y == 0 || x > cw || y > ch {
-            Luma([0])
-        } else {
-            *closed.get_pixel(x - 1, y - 1)
+    let mut framed = GrayImage::new(cw + 2, ch + 2);
+    {
+        let cwu = cw as usize;
+        for (y, row) in closed.as_raw().chunks_exact(cwu).enumerate() {
+            let o = (y + 1) * (cwu + 2) + 1;
+            framed.as_mut()[o..o + cwu].copy_from_slice(row);
         }
-    });
+    }
     let contours = find_contours::<i32>(&framed);
     let outer = contours
         .iter()
@@ -220,48 +225,52 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
 /// centre is the 5-7-11 chamfer distance (Borgefors 1986; within 2 % of Euclidean), two raster
 /// passes over the crop; the crop's border counts as background.
 fn inscribed_diameter(crop: &GrayImage) -> f64 {
+    // On a copy framed by 2 background pixels (the crop's border counts as background), so
+    // every neighbour of the masks exists and the passes need no bounds checks.
+    const PAD: usize = 2;
     let (w, h) = (crop.width() as usize, crop.height() as usize);
-    let src = crop.as_raw();
+    let pw = w + 2 * PAD;
     const INF: u32 = u32::MAX / 4;
-    let mut d: Vec<u32> = src.iter().map(|&v| if v != 0 { INF } else { 0 }).collect();
-    // (dx, dy, cost) of the forward mask; the backward one is its mirror.
-    const FWD: [(isize, isize, u32); 8] = [
-        (-1, 0, 5),
-        (-1, -1, 7),
-        (0, -1, 5),
-        (1, -1, 7),
-        (-1, -2, 11),
-        (1, -2, 11),
-        (-2, -1, 11),
-        (2, -1, 11),
+    let mut d = vec![0u32; pw * (h + 2 * PAD)];
+    for (y, row) in crop.as_raw().chunks_exact(w.max(1)).enumerate() {
+        let o = (y + PAD) * pw + PAD;
+        for (t, &v) in d[o..o + w].iter_mut().zip(row) {
+            *t = if v != 0 { INF } else { 0 };
+        }
+    }
+    // Offsets and costs of the forward mask; the backward one is its mirror.
+    let pwi = pw as isize;
+    let fwd: [(isize, u32); 8] = [
+        (-1, 5),
+        (-1 - pwi, 7),
+        (-pwi, 5),
+        (1 - pwi, 7),
+        (-1 - 2 * pwi, 11),
+        (1 - 2 * pwi, 11),
+        (-2 - pwi, 11),
+        (2 - pwi, 11),
     ];
-    let at = |x: isize, y: isize| -> Option<usize> {
-        (x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h)
-            .then(|| y as usize * w + x as usize)
-    };
-    for y in 0..h as isize {
-        for x in 0..w as isize {
-            let i = y as usize * w + x as usize;
+    for y in PAD..PAD + h {
+        for i in y * pw + PAD..y * pw + PAD + w {
             if d[i] == 0 {
                 continue;
             }
             let mut best = d[i];
-            for &(dx, dy, c) in &FWD {
-                best = best.min(at(x + dx, y + dy).map_or(c, |j| d[j] + c));
+            for &(o, c) in &fwd {
+                best = best.min(d[(i as isize + o) as usize] + c);
             }
             d[i] = best;
         }
     }
     let mut max = 0u32;
-    for y in (0..h as isize).rev() {
-        for x in (0..w as isize).rev() {
-            let i = y as usize * w + x as usize;
+    for y in (PAD..PAD + h).rev() {
+        for i in (y * pw + PAD..y * pw + PAD + w).rev() {
             if d[i] == 0 {
                 continue;
             }
             let mut best = d[i];
-            for &(dx, dy, c) in &FWD {
-                best = best.min(at(x - dx, y - dy).map_or(c, |j| d[j] + c));
+            for &(o, c) in &fwd {
+                best = best.min(d[(i as isize - o) as usize] + c);
             }
             d[i] = best;
             max = max.max(best);
@@ -326,52 +335,84 @@ fn filter3(img: &GrayImage, erode: bool) -> GrayImage {
 }
 
 /// The largest 8-connected component with at least `min_area_px` pixels, as a 0/255 image
-/// (ties: the component met first in raster order). A stack flood fill, equivalent to imageproc's
-/// `connected_components(.., Connectivity::Eight, ..)` followed by an area count, but faster on
-/// one small crop.
+/// (ties: the component met first in raster order). Labels runs of pixels rather than pixels
+/// (union–find over the runs of consecutive rows), equivalent to imageproc's
+/// `connected_components(.., Connectivity::Eight, ..)` followed by an area count.
 fn largest_component(crop: &GrayImage, min_area_px: u32) -> Option<GrayImage> {
     let (w, h) = (crop.width() as usize, crop.height() as usize);
-    let src = crop.as_raw();
-    let mut label = vec![0u32; w * h];
-    let mut stack: Vec<usize> = Vec::new();
-    let (mut best_label, mut best_area, mut next) = (0u32, 0u32, 0u32);
-    for start in 0..w * h {
-        if src[start] == 0 || label[start] != 0 {
-            continue;
-        }
-        next += 1;
-        let mut area = 0u32;
-        label[start] = next;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
-            area += 1;
-            let (x, y) = (i % w, i / w);
-            for dy in [-1isize, 0, 1] {
-                for dx in [-1isize, 0, 1] {
-                    let (nx, ny) = (x as isize + dx, y as isize + dy);
-                    if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
-                        continue;
-                    }
-                    let j = ny as usize * w + nx as usize;
-                    if src[j] != 0 && label[j] == 0 {
-                        label[j] = next;
-                        stack.push(j);
-                    }
-                }
-            }
-        }
-        if area >= min_area_px.max(1) && area > best_area {
-            best_area = area;
-            best_label = next;
-        }
-    }
-    if best_label == 0 {
+    if w == 0 {
         return None;
     }
-    let out = label
-        .iter()
-        .map(|&l| if l == best_label { 255 } else { 0 })
-        .collect();
+    let src = crop.as_raw();
+    // Runs of object pixels, row by row (raster order): (row, first x, last x).
+    let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+    let mut row_start = Vec::with_capacity(h + 1);
+    for (y, row) in src.chunks_exact(w).enumerate() {
+        row_start.push(runs.len());
+        let mut x = 0;
+        while x < w {
+            if row[x] == 0 {
+                x += 1;
+                continue;
+            }
+            let first = x;
+            while x < w && row[x] != 0 {
+                x += 1;
+            }
+            runs.push((y, first, x - 1));
+        }
+    }
+    row_start.push(runs.len());
+    // Union–find over the runs, each root the component's first run (its first pixel in raster
+    // order): runs of consecutive rows are 8-connected when their spans overlap or touch
+    // diagonally.
+    let mut parent: Vec<usize> = (0..runs.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for y in 1..h {
+        let (prev, cur) = (
+            row_start[y - 1]..row_start[y],
+            row_start[y]..row_start[y + 1],
+        );
+        let mut p = prev.start;
+        for c in cur {
+            let (_, c0, c1) = runs[c];
+            while p < prev.end && runs[p].2 + 1 < c0 {
+                p += 1;
+            }
+            let mut q = p;
+            while q < prev.end && runs[q].1 <= c1 + 1 {
+                let (a, b) = (root(&mut parent, q), root(&mut parent, c));
+                let (lo, hi) = (a.min(b), a.max(b));
+                parent[hi] = lo;
+                q += 1;
+            }
+        }
+    }
+    let mut area = vec![0u32; runs.len()];
+    for (i, &(_, x0, x1)) in runs.iter().enumerate() {
+        let r = root(&mut parent, i);
+        area[r] += (x1 - x0 + 1) as u32;
+    }
+    // The largest component of at least `min_area_px`; ties: the first in raster order.
+    let mut best: Option<(usize, u32)> = None;
+    for (i, &a) in area.iter().enumerate() {
+        if parent[i] == i && a >= min_area_px.max(1) && best.is_none_or(|(_, ba)| a > ba) {
+            best = Some((i, a));
+        }
+    }
+    let (best, _) = best?;
+    let mut out = vec![0u8; w * h];
+    for (i, &(y, x0, x1)) in runs.iter().enumerate() {
+        if parent[i] == best || root(&mut parent, i) == best {
+            out[y * w + x0..=y * w + x1].fill(255);
+        }
+    }
     GrayImage::from_raw(w as u32, h as u32, out)
 }
 

@@ -532,24 +532,35 @@ pub fn principal_extent_ratio(clean: &CleanMask) -> f64 {
 }
 
 fn moments(clean: &CleanMask) -> ([f64; 2], [f64; 2], [f64; 2], f64) {
-    let (mut n, mut sx, mut sy) = (0.0f64, 0.0f64, 0.0f64);
-    for (x, y, p) in clean.crop.enumerate_pixels() {
-        if p.0[0] != 0 {
-            n += 1.0;
-            sx += f64::from(x);
-            sy += f64::from(y);
+    // One pass over the crop's rows in exact integer sums (a 1280×720 mask's `Σ x²` is under
+    // 2⁵³), then the central moments from them.
+    let w = clean.crop.width() as usize;
+    let (mut n, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0u64, 0u64, 0u64, 0u64, 0u64, 0u64);
+    if w > 0 {
+        for (y, row) in clean.crop.as_raw().chunks_exact(w).enumerate() {
+            let (mut rn, mut rx, mut rxx) = (0u64, 0u64, 0u64);
+            for (x, &v) in row.iter().enumerate() {
+                if v != 0 {
+                    let x = x as u64;
+                    rn += 1;
+                    rx += x;
+                    rxx += x * x;
+                }
+            }
+            let y = y as u64;
+            n += rn;
+            sx += rx;
+            sxx += rxx;
+            sy += rn * y;
+            syy += rn * y * y;
+            sxy += rx * y;
         }
     }
-    let (mx, my) = (sx / n.max(1.0), sy / n.max(1.0));
-    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
-    for (x, y, p) in clean.crop.enumerate_pixels() {
-        if p.0[0] != 0 {
-            let (dx, dy) = (f64::from(x) - mx, f64::from(y) - my);
-            cxx += dx * dx;
-            cyy += dy * dy;
-            cxy += dx * dy;
-        }
-    }
+    let nf = (n as f64).max(1.0);
+    let (mx, my) = (sx as f64 / nf, sy as f64 / nf);
+    let cxx = sxx as f64 - sx as f64 * mx;
+    let cyy = syy as f64 - sy as f64 * my;
+    let cxy = sxy as f64 - sx as f64 * my;
     let th = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
     let e1 = [th.cos(), th.sin()];
     let e2 = [-th.sin(), th.cos()];
@@ -598,20 +609,24 @@ pub fn general(clean: &CleanMask) -> Result<Vec<[f64; 2]>, MeasureError> {
         mode: SkeletonMode::General,
         why: why.to_string(),
     };
-    let (c, e1, e2) = pca(clean);
+    let (c, e1, e2, ratio) = moments(clean);
     if !clean.contains_f(c[0], c[1]) {
         return Err(fail(
             "the centroid lies outside the mask (a bent object: use rod mode)",
         ));
     }
-    let ds1 = reflection_dissimilarity(clean, c, e1) as f64;
-    let ds2 = reflection_dissimilarity(clean, c, e2) as f64;
-    let (lo, hi) = (ds1.min(ds2), ds1.max(ds2));
-    let elongated = principal_extent_ratio(clean) >= ELONGATED_EXTENT_RATIO;
-    let axis = if elongated || hi == 0.0 || lo / hi > SYMMETRY_RATIO || ds1 <= ds2 {
+    // An elongated mask takes its long axis whatever the symmetry says (no need to count it).
+    let axis = if ratio >= ELONGATED_EXTENT_RATIO {
         e1
     } else {
-        e2
+        let ds1 = reflection_dissimilarity(clean, c, e1) as f64;
+        let ds2 = reflection_dissimilarity(clean, c, e2) as f64;
+        let (lo, hi) = (ds1.min(ds2), ds1.max(ds2));
+        if hi == 0.0 || lo / hi > SYMMETRY_RATIO || ds1 <= ds2 {
+            e1
+        } else {
+            e2
+        }
     };
     let march = |d: [f64; 2]| -> Vec<[f64; 2]> {
         let t = clean.ray_exit(c, d, 0.0).unwrap_or(0.0) - 0.5;
