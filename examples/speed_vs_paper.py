@@ -32,6 +32,8 @@ sys.path.insert(0, ref_root)
 sys.modules["pyzed"] = types.ModuleType("pyzed")
 sys.modules["pyzed.sl"] = types.ModuleType("pyzed.sl")
 sys.modules["pyzed"].sl = sys.modules["pyzed.sl"]
+# With a numpy depth array the reference still compares a status to sl.ERROR_CODE.SUCCESS.
+sys.modules["pyzed.sl"].ERROR_CODE = types.SimpleNamespace(SUCCESS=0)
 ultra = types.ModuleType("ultralytics")
 ultra.SAM = lambda *a, **k: None
 sys.modules["ultralytics"] = ultra

@@ -100,6 +100,8 @@ const SEEN_SPAN_M: f64 = 0.010;
 const MAX_POINTS: usize = 2000;
 /// At most this many of them score each RANSAC hypothesis (every n-th beyond it).
 const SCORE_POINTS: usize = 300;
+/// RANSAC hypotheses drawn first for each face (more when the best plane's share asks for it).
+const FIRST_TRIES: usize = 40;
 
 /// Tests the object in `clean` for a box (see the module docs); `None` when it is not one.
 pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<CuboidFit> {
@@ -149,7 +151,28 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Cu
         // then refitted to every point within the inlier distance of it, as `ransac` does.
         let step = remaining.len().div_ceil(SCORE_POINTS).max(1);
         let sub: Vec<Point3<f64>> = remaining.iter().step_by(step).map(|&i| points[i]).collect();
-        let Some(rough) = ransac(&sub, &opts) else {
+        // Adaptive RANSAC: enough hypotheses that an all-inlier triple of a plane holding the
+        // best share `w` found is drawn with 99 % probability, `ln 0.01 / ln(1 − w³)` (35 for
+        // half the points on one face), at most `opts.iterations`.
+        let mut tries = opts.iterations.min(FIRST_TRIES);
+        let rough = loop {
+            let Some(r) = ransac(
+                &sub,
+                &RansacOptions {
+                    iterations: tries,
+                    ..opts
+                },
+            ) else {
+                break None;
+            };
+            let w = r.inliers.len() as f64 / sub.len().max(1) as f64;
+            let need = (0.01f64.ln() / (1.0 - w.powi(3)).max(1e-12).ln()).ceil();
+            if need <= tries as f64 || tries >= opts.iterations {
+                break Some(r);
+            }
+            tries = (need as usize).min(opts.iterations);
+        };
+        let Some(rough) = rough else {
             break;
         };
         let tol = opts.inlier_m;

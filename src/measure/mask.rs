@@ -238,43 +238,50 @@ fn inscribed_diameter(crop: &GrayImage) -> f64 {
             *t = if v != 0 { INF } else { 0 };
         }
     }
-    // Offsets and costs of the forward mask; the backward one is its mirror.
-    let pwi = pw as isize;
-    let fwd: [(isize, u32); 8] = [
-        (-1, 5),
-        (-1 - pwi, 7),
-        (-pwi, 5),
-        (1 - pwi, 7),
-        (-1 - 2 * pwi, 11),
-        (1 - 2 * pwi, 11),
-        (-2 - pwi, 11),
-        (2 - pwi, 11),
-    ];
-    for y in PAD..PAD + h {
-        for i in y * pw + PAD..y * pw + PAD + w {
-            if d[i] == 0 {
-                continue;
+    // Each pass takes a row at a time: first the neighbours in the two rows already done
+    // (a pass over slices that vectorises), then the one before it in the row itself, in order.
+    // Forward: (−1, −1) 7, (0, −1) 5, (1, −1) 7, (±2, −1) 11, (±1, −2) 11, then (−1, 0) 5;
+    // backward the mirror image.
+    let mut tmp = vec![0u32; pw];
+    let rows = |d: &mut [u32], tmp: &mut [u32], y: usize, forward: bool| {
+        let (r1, r2) = if forward {
+            (y - 1, y - 2)
+        } else {
+            (y + 1, y + 2)
+        };
+        {
+            let (a, b) = (&d[r1 * pw..(r1 + 1) * pw], &d[r2 * pw..(r2 + 1) * pw]);
+            // Columns 2..pw − 2 (the pad keeps every object pixel among them).
+            for (x, t) in tmp.iter_mut().enumerate().take(pw - 2).skip(2) {
+                let m1 = (a[x - 1].min(a[x + 1]) + 7).min(a[x] + 5);
+                let m2 = (a[x - 2].min(a[x + 2]).min(b[x - 1]).min(b[x + 1])) + 11;
+                *t = m1.min(m2);
             }
-            let mut best = d[i];
-            for &(o, c) in &fwd {
-                best = best.min(d[(i as isize + o) as usize] + c);
-            }
-            d[i] = best;
         }
+        let row = &mut d[y * pw..(y + 1) * pw];
+        let mut max = 0u32;
+        if forward {
+            for x in PAD..PAD + w {
+                if row[x] != 0 {
+                    row[x] = row[x].min(tmp[x]).min(row[x - 1] + 5);
+                }
+            }
+        } else {
+            for x in (PAD..PAD + w).rev() {
+                if row[x] != 0 {
+                    row[x] = row[x].min(tmp[x]).min(row[x + 1] + 5);
+                    max = max.max(row[x]);
+                }
+            }
+        }
+        max
+    };
+    for y in PAD..PAD + h {
+        rows(&mut d, &mut tmp, y, true);
     }
     let mut max = 0u32;
     for y in (PAD..PAD + h).rev() {
-        for i in (y * pw + PAD..y * pw + PAD + w).rev() {
-            if d[i] == 0 {
-                continue;
-            }
-            let mut best = d[i];
-            for &(o, c) in &fwd {
-                best = best.min(d[(i as isize - o) as usize] + c);
-            }
-            d[i] = best;
-            max = max.max(best);
-        }
+        max = max.max(rows(&mut d, &mut tmp, y, false));
     }
     2.0 * (f64::from(max) / 5.0 - 0.5).max(0.5)
 }
