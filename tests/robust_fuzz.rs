@@ -591,10 +591,16 @@ proptest! {
     /// The CLI on mutated command lines: exit 0, 1 or 2 with a message, never a panic (exit 101).
     #[test]
     fn robust_fuzz_cli(seed in any::<u64>(), k in 1usize..4) {
-        let (_, files) = cli_case();
+        let (dir, files) = cli_case();
         let args = mutated_args(files, seed, k);
         let t = Instant::now();
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_girth")).args(&args).output().unwrap();
+        // In the case's folder: a mutation can turn a value into an output path (`--json 0.0001`),
+        // and that file must not land in the checkout.
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_girth"))
+            .args(&args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
         let took = t.elapsed();
         let err = String::from_utf8_lossy(&o.stderr);
         if std::env::var_os("ROBUST_LOG").is_some() {
