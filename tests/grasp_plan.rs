@@ -718,3 +718,46 @@ fn a_ball_is_grasped_through_its_centre_from_the_surface() {
         assert!((gr.clearance.opening_m - (c.width_m + 0.01)).abs() < 1e-9);
     }
 }
+
+#[test]
+fn a_measured_ball_is_pre_shaped_past_its_equator() {
+    let cam = camera();
+    // The 60 mm ball on the table, measured from its render (the sphere fit): every grasp, the
+    // surface ones whose contacts lie above the equator included, opens to the measured
+    // diameter plus the clearance, or the open fingers would land on the ball.
+    let obj = Revolution::lying(-0.03, 0.03, 0.0, ball_r30, 0.03);
+    let (depth, mask) = render(&cam, &obj, &[]);
+    let prof = girth::measure::measure(
+        &mask,
+        &depth,
+        &cam,
+        &girth::measure::MeasureOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(prof.shape, girth::measure::ShapeModel::Sphere);
+    let d = prof.diameters_m.iter().copied().fold(0.0, f64::max);
+    assert!((d - 0.06).abs() < 0.003, "{d}");
+    let g = franka_like();
+    let p = plan(
+        &PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        },
+        &geometry_opts(),
+    )
+    .unwrap();
+    assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
+    let clearance = geometry_opts().collide.clearance_m;
+    for gr in &p.grasps {
+        assert!(
+            gr.clearance.opening_m >= (d + clearance).min(g.max_width_m) - 1e-9,
+            "{:?} opens {} for a {d} m ball",
+            gr.scored.candidate.section,
+            gr.clearance.opening_m
+        );
+    }
+}

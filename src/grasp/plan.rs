@@ -44,7 +44,7 @@ use crate::container::ContainerBox;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
 use crate::math::quat_xyzw;
-use crate::measure::Profile;
+use crate::measure::{Profile, ShapeModel};
 
 /// What the planner plans on: one measured object in its frame, and the gripper.
 #[derive(Debug, Clone, Copy)]
@@ -347,6 +347,16 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             gripper.pad_size_m,
             gripper.max_width_m,
         ));
+    }
+    // A ball is widest at its equator, which any finger reaching round it must pass: the surface
+    // grasps' contacts lie above it (the outermost visible points), so their chord is not the
+    // widest one under the pads; the sphere fit's diameter is.
+    if profile.shape == ShapeModel::Sphere
+        && let Some(d) = profile.diameters_m.iter().copied().reduce(f64::max)
+    {
+        for c in &mut cands {
+            c.widest_m = c.widest_m.max(d);
+        }
     }
     let mut scoring = score(&cands, profile, gripper, &opts.score);
     // The open fingers must clear the widest chord under the pads by at least the depth
