@@ -176,10 +176,10 @@ fn rgbd_one_click_per_object_on_generated_bins() {
                 .0,
         );
     }
-    // Measured on these 24 objects: median IoU 0.917, 91.7 % (22) at ≥ 0.70, with the negative
-    // click median 0.917, whole-bin mode 22 of 24 matched at IoU ≥ 0.7 (before the normals
-    // moved to a 2 px grid: 0.911, 87.5 %, 0.911, 22). The bounds leave a margin of about 0.05
-    // on the median and two objects on the counts.
+    // Measured on these 24 objects: median IoU 0.907, 91.7 % (22) at ≥ 0.70, with the negative
+    // click median 0.907, whole-bin mode 22 of 24 matched at IoU ≥ 0.7 (the analysis on the
+    // 2 px grid; before it, with barriers and segments at full resolution: 0.917, 22, 0.917,
+    // 22). The bounds leave a margin of about 0.05 on the median and two objects on the counts.
     assert!(all.len() >= 20, "{} objects", all.len());
     let ious: Vec<f64> = all.iter().map(|o| o.iou).collect();
     let neg: Vec<f64> = all.iter().filter_map(|o| o.iou_negative).collect();

@@ -975,7 +975,14 @@ fn support_planes(
         } else {
             o.min_support_share
         };
-        let support = (count as f64) >= share * total_valid as f64
+        // A bin's floor, walls and the table are parallel or steep to each other: a plane a
+        // few degrees off the first support is one through objects' tops, not support.
+        let aligned = planes.iter().find(|p| p.support).is_none_or(|p| {
+            let c = p.plane.normal.dot(&plane.normal).abs();
+            !(0.5..PARALLEL_COS).contains(&c)
+        });
+        let support = aligned
+            && (count as f64) >= share * total_valid as f64
             && (behind_share <= o.max_behind_share
                 || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
         if support {
@@ -1111,8 +1118,8 @@ fn fast_ransac(pts: &[[f32; 3]], sample: &[usize], o: &RgbdOptions, seed: u64) -
     })
 }
 
-/// Two planes whose normals are within 10° are parallel.
-const PARALLEL_COS: f64 = 0.985;
+/// Two planes whose normals are within 5° are parallel.
+const PARALLEL_COS: f64 = 0.996;
 
 /// A patch's outline with fewer drops than this (full-resolution px) says nothing about it
 /// (noise at a corner).

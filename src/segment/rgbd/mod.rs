@@ -70,7 +70,7 @@ pub struct RgbdOptions {
     pub min_plane_share: f64,
     /// A support plane holds at least this share of the frame's valid pixels (default 0.015).
     pub min_support_share: f64,
-    /// ... or this share when it is parallel (within 10°) to a support plane found before: a
+    /// ... or this share when it is parallel (within 5°) to a support plane found before: a
     /// bin's floor below the table, mostly hidden by what lies on it (default 0.004).
     pub min_support_share_parallel: f64,
     /// A plane's pixels in 4-connected patches smaller than this are noise, px (default 400).
