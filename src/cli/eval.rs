@@ -55,8 +55,8 @@ enum RankerArg {
 enum SegmenterArg {
     /// The label polygons.
     Labels,
-    /// girth's RGB-D region segmenter from one prompt at the point deepest inside the true
-    /// instance mask.
+    /// girth's geometry-first RGB-D segmenter (depth jumps, concave creases, support planes)
+    /// from one prompt at the point deepest inside the true instance mask.
     Rgbd,
     /// Segment Anything (--sam-encoder, --sam-decoder) from the same prompt as `rgbd`.
     Sam,

@@ -83,7 +83,7 @@ pub struct GraspArgs {
     #[arg(long = "package-path", value_name = "DIR")]
     package_paths: Vec<PathBuf>,
     /// A point on the object, px `x,y` (repeatable), segmented by --segmenter (default: girth's
-    /// RGB-D region segmenter, no model file).
+    /// geometry-first RGB-D segmenter, no model file).
     #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., conflicts_with_all = ["mask", "label"])]
     prompt: Vec<[f64; 2]>,
     /// A point not on the object, px `x,y` (repeatable), with --prompt.

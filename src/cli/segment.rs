@@ -25,7 +25,8 @@ use super::common::{camera_from_flags, check_output_dir, image_bytes, write_all_
 /// A segmenter backend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum SegmenterKind {
-    /// girth's RGB-D region segmenter (no model file).
+    /// girth's geometry-first RGB-D segmenter: depth jumps, concave creases and support planes
+    /// (no model file).
     Rgbd,
     /// Segment Anything (SAM 1 or SAM 2 ONNX exports) over ONNX Runtime.
     Sam,
