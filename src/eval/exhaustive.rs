@@ -1,13 +1,14 @@
 //! The `exhaustive` reference: not a planner, a search over hand poses on the object's true
 //! geometry, to tell how many objects a bin physically allows.
 //!
-//! Poses: TCP points along the object (a ball: its centre; a solid of revolution: at 10, 20,
+//! Poses: TCP points along the object (a ball: about its centre; a solid of revolution: at 10, 20,
 //! 35, 50, 65, 80 and 90 % of its axis; anything else: the same fractions along the longest side of its parts'
 //! local box, through the box's centre), approaches over the upper hemisphere (straight down
 //! and tilted 20°, 40°, 60°, 70° at eight azimuths), six rolls of the closing axis about the
 //! approach (every 30°), three TCP depths (at the point, and 8 mm and 20 mm back along the
 //! approach, so that the fingertips clear a floor and the palm a standing object's top; a ball:
-//! at its centre only, its equator between the pads whatever the approach) and two
+//! its centre on the pads' faces, the TCP at most 6 mm from it along the approach and across the
+//! pads, so that the pads close on its equator) and two
 //! pre-shapes (the true width along the closing line plus 10 mm, and plus 25 mm, within the
 //! maximum opening). The TCP is moved to the middle of the two points where the closing line
 //! enters the true shape, whose distance is the width.
@@ -46,6 +47,8 @@ const AZIMUTHS: usize = 8;
 const ROLLS: usize = 6;
 /// TCP pulled back along the approach, metres.
 const RAISES: [f64; 3] = [0.0, 0.008, 0.02];
+/// A ball's TCP offsets from its centre along the approach and across the pads, metres.
+const BALL_OFFSETS: [f64; 3] = [-0.006, 0.0, 0.006];
 /// Pre-shape margins over the true width, metres.
 const MARGINS: [f64; 2] = [0.010, 0.025];
 
@@ -113,8 +116,12 @@ pub(super) fn search(
         }
     };
     let half = (length / 2.0).max(0.02);
-    // A ball is gripped at its equator whatever the approach: no raise.
-    let raises: &[f64] = if o.kind == "ball" { &[0.0] } else { &RAISES };
+    // A ball is gripped at its equator whatever the approach: its centre on the pads' faces,
+    // the TCP up to 6 mm from it across and along the pads (their half size is 8.75 mm on the
+    // Franka), never a chord beside the centre.
+    let ball = o.kind == "ball";
+    let raises: &[f64] = if ball { &BALL_OFFSETS } else { &RAISES };
+    let laterals: &[f64] = if ball { &BALL_OFFSETS } else { &[0.0] };
     // Two unit vectors perpendicular to up.
     let e1 = Unit::new_normalize(up.cross(&if up.x.abs() < 0.9 {
         Vector3::x()
@@ -147,8 +154,12 @@ pub(super) fn search(
             for r in 0..ROLLS {
                 let roll = r as f64 * std::f64::consts::PI / ROLLS as f64;
                 let y = Unit::new_normalize(f1.into_inner() * roll.cos() + f2 * roll.sin());
-                for &raise in raises {
-                    let c = p_cam - z.into_inner() * raise;
+                let x_dir = y.cross(z);
+                for (&raise, &lateral) in raises
+                    .iter()
+                    .flat_map(|r| laterals.iter().map(move |l| (r, l)))
+                {
+                    let c = p_cam - z.into_inner() * raise + x_dir * lateral;
                     let Some((mid, width)) = chord(&shape, &gpose, &c, &y) else {
                         continue;
                     };
@@ -344,11 +355,12 @@ mod tests {
     use crate::io::truth::{DiameterProfile, PoseJson};
     use crate::sim::Object;
 
-    /// A ball's grasps pass through its centre: a lone 60 mm ball (as the generator writes one:
-    /// a solid of revolution along local `z` with `length_m` its diameter) lying 0.5 m below a
+    /// A ball's grasps close on its equator: a lone 60 mm ball (its truth as the generator writes
+    /// one: a solid of revolution along local `z` with `length_m` its diameter) 0.5 m below a
     /// camera that looks straight down; without `--validate` the search lists the poses it would
-    /// try, and each closing line passes through the centre (within the chord's ray-cast
-    /// rounding, 0.1 mm), where sampling 10–90 % of the ball's length put most of them off it.
+    /// try, and each has the ball's centre on its closing plane (within the chord's ray-cast
+    /// rounding, 0.1 mm) and within 6 mm of its TCP across and along the pads, inside the pads'
+    /// faces; sampling 10–90 % of the ball's length put poses up to 24 mm off it.
     #[test]
     fn a_balls_poses_all_close_through_its_centre() {
         let d = 0.06;
@@ -418,13 +430,25 @@ mod tests {
             let closing = rot * Vector3::y();
             let tcp = Point3::from(Vector3::from(t.tcp_m));
             let off = (tcp - centre) - closing * (tcp - centre).dot(&closing);
+            let approach = rot * Vector3::z();
+            let across = rot * Vector3::x();
+            assert!(off.dot(&approach).abs() < 6e-3 + 1e-4, "{off:?}");
+            assert!(off.dot(&across).abs() < 6e-3 + 1e-4, "{off:?}");
             assert!(
-                off.norm() < 1e-4,
+                off.norm() < (2f64).sqrt() * 6e-3 + 1e-4,
                 "closing line {:.2} mm off the centre",
                 off.norm() * 1e3
             );
-            // Through the centre the chord is the diameter (f32 ray casts: 1 µm).
-            assert!((t.width_m - d).abs() < 1e-6, "width {}", t.width_m);
+            // The chord is the width of the ball's section 0–8.5 mm off its centre:
+            // 2 √(r² − h²) ≥ 57.5 mm; the pads' faces then meet the equator, 60 mm apart.
+            let h = off.norm();
+            let w = 2.0 * ((d / 2.0).powi(2) - h * h).sqrt();
+            assert!(
+                (t.width_m - w).abs() < 1e-6,
+                "width {} for {}",
+                t.width_m,
+                w
+            );
         }
     }
 }
