@@ -333,18 +333,7 @@ fn no_grasp_has_the_object_under_a_pads_edge_when_the_tips_must_clear_the_table(
     let (depth, mask) = render(&cam, &rod, &[]);
     let prof = profile(&cam, &rod, 25);
     let g = franka_like();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
     assert!(p.grasps.iter().any(|gr| gr.clearance.raise_m > 0.003));
     assert_on_the_pads(&p, &g);

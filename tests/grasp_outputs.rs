@@ -2,7 +2,6 @@
 
 use crate::grasp_common::*;
 use girth::grasp::overlay::{add_grasps_to_ply, draw_plan, pad_rectangles, rank_colour};
-use girth::grasp::plan::{PlanInput, plan};
 use girth::io::ply::{PlyCloud, PlyFormat, read_ply, scene_points, write_ply};
 
 #[test]
@@ -12,18 +11,7 @@ fn ply_holds_the_scene_and_the_top_grasps_as_line_sets() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, 25);
     let g = franka_like();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     let mut cloud = PlyCloud {
         vertices: scene_points(&depth, &cam, None, 8).unwrap(),
         edges: vec![],
@@ -73,18 +61,7 @@ fn overlay_draws_the_pads_of_the_top_grasp_in_its_rank_colour() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, 25);
     let g = franka_like();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     let bg = girth::draw::background(None, &mask);
     let img = draw_plan(&bg, Some(&mask), &p, &cam, &g);
     let top = &p.grasps[0];
@@ -109,18 +86,7 @@ fn rank_numbers_are_outlined_so_they_read_on_white() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, 25);
     let g = franka_like();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     let white = image::RgbImage::from_pixel(1280, 720, image::Rgb([255, 255, 255]));
     let img = draw_plan(&white, None, &p, &cam, &g);
     // Where draw_plan puts rank 1's number: above and right of its first contact.

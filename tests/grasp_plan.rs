@@ -18,18 +18,7 @@ fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     let circle = |c: &girth::grasp::Candidate| c.section == Section::Circle;
     assert_eq!(p.candidates.iter().filter(|c| circle(c)).count(), N);
     // The surface candidates through the visible centroid: the one across the axis measures
@@ -309,18 +298,7 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
     }
     // Without the box the same scene grasps at the centre.
     let (depth0, mask0) = render(&cam, &obj, &[]);
-    let p0 = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth0,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask0),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p0 = plan_alone(&prof, &depth0, &cam, &g, &mask0);
     assert!(p0.grasps[0].scored.candidate.centre_m.x.abs() < 1e-12);
 }
 
@@ -683,18 +661,7 @@ fn a_ball_is_grasped_through_its_centre_from_the_surface() {
     let (depth, mask) = render(&cam, &obj, &[]);
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     let centre = Vector3::new(0.0, 0.0, TABLE_Z - 0.03);
     let surface: Vec<_> = p
         .grasps
@@ -738,18 +705,7 @@ fn a_measured_ball_is_pre_shaped_past_its_equator() {
     let d = prof.diameters_m.iter().copied().fold(0.0, f64::max);
     assert!((d - 0.06).abs() < 0.003, "{d}");
     let g = franka_like();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &geometry_opts(),
-    )
-    .unwrap();
+    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
     let clearance = geometry_opts().collide.clearance_m;
     for gr in &p.grasps {

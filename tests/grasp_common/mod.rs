@@ -225,3 +225,22 @@ pub fn geometry_opts() -> girth::grasp::plan::PlanOptions {
     o.score.min_score = 0.0;
     o
 }
+
+/// The plan of one object alone on the table (no container) with [`geometry_opts`].
+pub fn plan_alone(
+    profile: &Profile,
+    depth: &DepthMap,
+    camera: &Camera,
+    gripper: &Gripper,
+    mask: &Mask,
+) -> girth::grasp::plan::Plan {
+    let input = girth::grasp::plan::PlanInput {
+        profile,
+        depth,
+        camera,
+        gripper,
+        target: Some(mask),
+        container: &[],
+    };
+    girth::grasp::plan::plan(&input, &geometry_opts()).unwrap()
+}
