@@ -1067,6 +1067,25 @@ mod mesh_tests {
         fn vec(&mut self, r: f64) -> Vector3<f64> {
             Vector3::new(self.next(-r, r), self.next(-r, r), self.next(-r, r))
         }
+        /// A random box (half extents 2–50 mm, near the origin, turned), and its travel: none
+        /// for even cases, up to 60 mm per axis for odd ones.
+        fn swept_box(&mut self, case: usize) -> (Vector3<f64>, Isometry3<f64>, Vector3<f64>) {
+            let h = Vector3::new(
+                self.next(0.002, 0.05),
+                self.next(0.002, 0.05),
+                self.next(0.002, 0.05),
+            );
+            let pose = Isometry3::from_parts(
+                Translation3::from(self.vec(0.03)),
+                UnitQuaternion::from_scaled_axis(self.vec(3.0)),
+            );
+            let travel = if case.is_multiple_of(2) {
+                Vector3::zeros()
+            } else {
+                self.vec(0.06)
+            };
+            (h, pose, travel)
+        }
     }
 
     /// The separating-axis test of a box (half extents `h`, at `pose`) swept by `t` and a
@@ -1200,20 +1219,7 @@ mod mesh_tests {
         let mut rng = Rng(0x51_7cc1_b727_220a);
         let (mut apart, mut touching) = (0, 0);
         for case in 0..240 {
-            let h = Vector3::new(
-                rng.next(0.002, 0.05),
-                rng.next(0.002, 0.05),
-                rng.next(0.002, 0.05),
-            );
-            let pose = Isometry3::from_parts(
-                Translation3::from(rng.vec(0.03)),
-                UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
-            );
-            let travel = if case % 2 == 0 {
-                Vector3::zeros()
-            } else {
-                rng.vec(0.06)
-            };
+            let (h, pose, travel) = rng.swept_box(case);
             let at = Isometry3::from_parts(
                 Translation3::from(rng.vec(0.5)),
                 UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
@@ -1276,20 +1282,7 @@ mod mesh_tests {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         let (mut hits, mut misses, mut swept_hits) = (0, 0, 0);
         for case in 0..3000 {
-            let h = Vector3::new(
-                rng.next(0.002, 0.05),
-                rng.next(0.002, 0.05),
-                rng.next(0.002, 0.05),
-            );
-            let pose = Isometry3::from_parts(
-                Translation3::from(rng.vec(0.03)),
-                UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
-            );
-            let travel = if case % 2 == 0 {
-                Vector3::zeros()
-            } else {
-                rng.vec(0.06)
-            };
+            let (h, pose, travel) = rng.swept_box(case);
             // A mesh of a few triangles around the box, in a turned frame for some cases.
             let at = if case % 3 == 0 {
                 Isometry3::identity()
