@@ -67,7 +67,12 @@ fn main() -> anyhow::Result<()> {
                 let labels: Vec<String> =
                     f.labels.iter().flatten().map(|l| l.name.clone()).collect();
                 for o in &truth.objects {
-                    if o.visible_fraction >= 0.5 && labels.contains(&o.label) {
+                    let only = std::env::var("STUDY_ONLY").ok();
+                    let wanted = only.as_ref().is_none_or(|w| {
+                        w.split(',')
+                            .any(|w| format!("{}/{}", s.dir.display(), o.label).contains(w))
+                    });
+                    if wanted && o.visible_fraction >= 0.5 && labels.contains(&o.label) {
                         jobs.push(Job {
                             dir: s.dir.clone(),
                             ts: ts.clone(),
@@ -189,8 +194,13 @@ fn run(j: &Job, hand: &Gripper, all: bool, min_score: Option<f64>) -> anyhow::Re
     let trial = |g: &girth::grasp::Grasp| -> anyhow::Result<sim::Stage> {
         let r = sim::hold(&GraspPose::from_planned(g), hand, &object, &env, &params)?;
         if g.rank == 1 {
+            let touched = if matches!(r.stage, sim::Stage::Collision | sim::Stage::Approach) {
+                where_it_touched(g, hand, &object, &env, &frame, &report.mask)
+            } else {
+                String::new()
+            };
             eprintln!(
-                "{} {}: {} {}",
+                "{} {}: {} {}\n    {touched}",
                 j.dir.display(),
                 j.label,
                 r.stage.name(),
@@ -226,4 +236,109 @@ fn run(j: &Job, hand: &Gripper, all: bool, min_score: Option<f64>) -> anyhow::Re
         }
     }
     Ok(out)
+}
+
+/// For a top-1 that collided in the hold test: the points of the open hand (at the grasp, along
+/// the approach and at the pre-grasp) inside a true shape, and what the camera saw along the
+/// ray through each: no depth (a stereo shadow), the surface in front of the point (occluded:
+/// by the target, whose pixels the collision mesh cuts out, or by a neighbour), or the point
+/// in front of the observed surface.
+fn where_it_touched(
+    g: &girth::grasp::Grasp,
+    hand: &Gripper,
+    object: &Object,
+    env: &Environment,
+    frame: &FrameInput,
+    mask: &girth::io::Mask,
+) -> String {
+    use nalgebra::{Point3, Vector3};
+    let pose = g.clearance.hand;
+    let z = pose.rotation * Vector3::z();
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    let n_palm = hand.palm.len();
+    let bodies: Vec<(String, &Object)> = std::iter::once(("target".to_string(), object))
+        .chain(
+            env.others
+                .iter()
+                .enumerate()
+                .map(|(i, o)| (format!("neighbour {i}"), o)),
+        )
+        .collect();
+    for (si, (local, shape)) in hand.shapes_at(g.clearance.opening_m).iter().enumerate() {
+        let part = if si < n_palm { "palm" } else { "finger" };
+        let aabb = shape.compute_local_aabb();
+        let step = 0.002f32;
+        let n = |a: f32, b: f32| ((b - a) / step).ceil() as i32;
+        for f in [0.0, 0.25, 0.5, 0.75, 1.0] {
+            let mut at = pose;
+            at.translation.vector -= z * (0.05 * f);
+            for i in 0..=n(aabb.mins.x, aabb.maxs.x) {
+                for jj in 0..=n(aabb.mins.y, aabb.maxs.y) {
+                    for k in 0..=n(aabb.mins.z, aabb.maxs.z) {
+                        let lp = parry3d::math::Vector::new(
+                            (aabb.mins.x + step * i as f32).min(aabb.maxs.x),
+                            (aabb.mins.y + step * jj as f32).min(aabb.maxs.y),
+                            (aabb.mins.z + step * k as f32).min(aabb.maxs.z),
+                        );
+                        if !shape.contains_local_point(lp) {
+                            continue;
+                        }
+                        let q = at
+                            * local
+                            * Point3::new(f64::from(lp.x), f64::from(lp.y), f64::from(lp.z));
+                        for (name, o) in &bodies {
+                            let inside = o.parts.iter().any(|(pp, s)| {
+                                let l = (o.pose_cam * pp).inverse() * q;
+                                s.contains_local_point(parry3d::math::Vector::new(
+                                    l.x as f32, l.y as f32, l.z as f32,
+                                ))
+                            });
+                            if !inside {
+                                continue;
+                            }
+                            let seen = frame
+                                .camera
+                                .project(&q)
+                                .map(|px| {
+                                    let (x, y) = (px.x.round() as i64, px.y.round() as i64);
+                                    let d = frame.depth.get(x, y);
+                                    let on_target = (-2..=2).any(|a| {
+                                        (-2..=2).any(|b| {
+                                            let (u, v) = (x + a, y + b);
+                                            u >= 0
+                                                && v >= 0
+                                                && (u as u32) < mask.width()
+                                                && (v as u32) < mask.height()
+                                                && mask.get_pixel(u as u32, v as u32).0[0] > 0
+                                        })
+                                    });
+                                    match d {
+                                        None => "no depth".to_string(),
+                                        Some(d) if q.z > f64::from(d) + 0.003 => {
+                                            if on_target {
+                                                "behind the target's pixels".into()
+                                            } else {
+                                                "behind a neighbour's surface".into()
+                                            }
+                                        }
+                                        Some(d) if q.z < f64::from(d) - 0.003 => {
+                                            "in front of the surface".into()
+                                        }
+                                        Some(_) => "on the surface".into(),
+                                    }
+                                })
+                                .unwrap_or_else(|| "off the image".into());
+                            *counts
+                                .entry(format!(
+                                    "{part} in {name} at {:.0}% back: {seen}",
+                                    f * 100.0
+                                ))
+                                .or_default() += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    format!("{counts:?}")
 }

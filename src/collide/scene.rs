@@ -70,6 +70,21 @@ pub struct SceneOptions {
     /// the silhouette's mixed depths are not surface).
     #[serde(default = "two")]
     pub target_erode_px: u32,
+    /// Fill missing depth between observed surfaces, grid nodes along the image row (default
+    /// 12, 0 = off). A stereo sensor loses depth where its second imager cannot see: the band
+    /// beside an occluding edge, exactly where [`SceneOptions::close_shadows`] would join the
+    /// edge to the surface behind it. Left as a hole, that band is a gap in the wall closing the
+    /// occluded volume, through which a finger reaches the hidden side of a neighbour. Each
+    /// missing node that has a neighbour's (not the target's) depth within this many nodes on
+    /// both sides along its row takes the nearer of the two (the occluder's): what the camera
+    /// did not measure is not known to be free, so the band counts as occupied up to the
+    /// occluding surface, and the walls close at its far side. Wider holes stay open.
+    #[serde(default = "twelve")]
+    pub fill_missing_nodes: u32,
+}
+
+fn twelve() -> u32 {
+    12
 }
 
 fn yes() -> bool {
@@ -90,6 +105,7 @@ impl Default for SceneOptions {
             close_shadows: true,
             target_obstacle: true,
             target_erode_px: 2,
+            fill_missing_nodes: 12,
         }
     }
 }
@@ -561,7 +577,7 @@ fn build_grid(
         }
         false
     };
-    grid_where(
+    let mut grid = grid_where(
         depth,
         camera,
         region,
@@ -569,7 +585,77 @@ fn build_grid(
         opts.max_jump,
         opts.close_shadows,
         |x, y| !is_target(x, y),
-    )
+    );
+    fill_missing(
+        &mut grid,
+        depth,
+        camera,
+        opts.fill_missing_nodes,
+        &|x, y| !is_target(x, y),
+    );
+    grid
+}
+
+/// Fills the missing nodes of `grid` (no depth, pixels of the layer: `of_layer`) that have a
+/// valid node within `window` nodes on both sides along their row, with the nearer of those two
+/// depths (see [`SceneOptions::fill_missing_nodes`]), back-projected through the node's own
+/// pixel. A scan stops at a pixel not of the layer (the target's pixels are cut out of the
+/// neighbours' mesh, not missing).
+fn fill_missing(
+    grid: &mut Grid,
+    depth: &DepthMap,
+    camera: &Camera,
+    window: u32,
+    of_layer: &dyn Fn(i64, i64) -> bool,
+) {
+    if window == 0 {
+        return;
+    }
+    let w = window as usize;
+    let s = i64::from(grid.stride);
+    let px = |g: &Grid, i: usize, j: usize| {
+        (
+            i64::from(g.x0) + i as i64 * s,
+            i64::from(g.y0) + j as i64 * s,
+        )
+    };
+    let mut fills = Vec::new();
+    for j in 0..grid.ny {
+        let row = j * grid.nx;
+        for i in 0..grid.nx {
+            if grid.nodes[row + i].is_some() {
+                continue;
+            }
+            let (x, y) = px(grid, i, j);
+            if depth.get(x, y).is_some() || !of_layer(x, y) {
+                continue;
+            }
+            // The nearest valid node on each side.
+            let side = |range: &mut dyn Iterator<Item = usize>| -> Option<f32> {
+                for k in range {
+                    if let Some(v) = grid.nodes[row + k] {
+                        return Some(v.z);
+                    }
+                    let (xx, yy) = px(grid, k, j);
+                    if depth.get(xx, yy).is_some() || !of_layer(xx, yy) {
+                        return None;
+                    }
+                }
+                None
+            };
+            let left = side(&mut (i.saturating_sub(w)..i).rev());
+            let right = side(&mut (i + 1..(i + 1 + w).min(grid.nx)));
+            if let (Some(a), Some(b)) = (left, right)
+                && let Some(p) =
+                    camera.back_project(Point2::new(x as f64, y as f64), f64::from(a.min(b)))
+            {
+                fills.push((row + i, point_to_glam(&p)));
+            }
+        }
+    }
+    for (k, p) in fills {
+        grid.nodes[k] = Some(p);
+    }
 }
 
 /// The target's own visible surface on the same grid as [`build_grid`]: only pixels of the
@@ -591,7 +677,7 @@ fn build_target_grid(
     };
     let inside =
         |x: i64, y: i64| -> bool { (y - r..=y + r).all(|yy| (x - r..=x + r).all(|xx| on(xx, yy))) };
-    grid_where(
+    let mut grid = grid_where(
         depth,
         camera,
         region,
@@ -599,7 +685,19 @@ fn build_target_grid(
         opts.max_jump,
         false,
         |x, y| on(x, y) && inside(x, y),
-    )
+    );
+    // The target's own missing depth (a cup's dark inside, its stereo shadow on itself) is not
+    // known to be free either: a finger may not dip into it, however wide the hole (it is
+    // bounded by the object's own surface on both sides).
+    let window = if opts.fill_missing_nodes > 0 {
+        u32::try_from(grid.nx).unwrap_or(u32::MAX)
+    } else {
+        0
+    };
+    fill_missing(&mut grid, depth, camera, window, &|x, y| {
+        on(x, y) && inside(x, y)
+    });
+    grid
 }
 
 #[cfg(test)]
