@@ -706,6 +706,69 @@ mod tests {
     use crate::collide::fixtures::{block_scene, empty_profile};
     use nalgebra::Isometry3;
 
+    /// The first hit of the camera ray through pixel `(x, y)` on the scene's depth mesh, as a
+    /// depth (camera z), metres.
+    fn ray_depth(scene: &Scene, cam: &Camera, x: f64, y: f64) -> Option<f64> {
+        use parry3d::query::{Ray, RayCast};
+        let d = cam.back_project(Point2::new(x, y), 1.0).unwrap();
+        let ray = Ray::new(
+            Vector::ZERO,
+            Vector::new(d.x as f32, d.y as f32, d.z as f32),
+        );
+        scene
+            .meshes_in_box([-1.0, -1.0, 0.3], [1.0, 1.0, 1.0])
+            .iter()
+            .filter_map(|m| m.cast_local_ray(&ray, 10.0, true))
+            .reduce(f32::min)
+            .map(|t| f64::from(t) * d.z)
+    }
+
+    /// A stereo shadow: 12 px of missing depth beside the block's +x edge (x ∈ [700, 712),
+    /// between its top at 0.6 m and the table at 0.7 m). Filled, the camera ray through the band
+    /// meets the occluder's depth (0.6 m: what the camera did not measure is not known to be
+    /// free); unfilled, it passes through the hole. A hole 100 px wide in the open table (25
+    /// grid nodes, beyond the 12-node window) stays open either way.
+    #[test]
+    fn missing_depth_beside_an_edge_is_filled_with_the_occluders_depth() {
+        let (cam, mut depth) = block_scene();
+        for y in 300..420 {
+            for x in (700..712).chain(900..1000) {
+                depth.set(x, y, 0.0);
+            }
+        }
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let build = |fill: u32| {
+            Scene::from_depth(
+                &depth,
+                &cam,
+                &empty_profile(0.65),
+                &g,
+                None,
+                &[],
+                &SceneOptions {
+                    region: false,
+                    fill_missing_nodes: fill,
+                    ..Default::default()
+                },
+                &CollideOptions::default(),
+            )
+            .unwrap()
+        };
+        let (filled, open) = (build(SceneOptions::default().fill_missing_nodes), build(0));
+        // The stride is 4 px here: nodes at x = 700, 704, 708 are missing, 696 (block) and 712
+        // (table) are not. Between nodes 696 and 708 the filled mesh is flat at 0.6 m.
+        assert_eq!(filled.stride_px, 4);
+        for x in [699.0, 702.0, 705.0] {
+            let z = ray_depth(&filled, &cam, x, 360.0).expect("the filled band is a surface");
+            assert!((z - 0.6).abs() < 1e-4, "x {x}: {z}");
+            assert_eq!(ray_depth(&open, &cam, x, 360.0), None, "x {x}");
+        }
+        assert_eq!(ray_depth(&filled, &cam, 950.0, 360.0), None);
+        // Away from the holes both meshes are the table.
+        let z = ray_depth(&filled, &cam, 800.0, 360.0).unwrap();
+        assert!((z - 0.7).abs() < 1e-4, "{z}");
+    }
+
     #[test]
     fn bad_inputs_are_named() {
         let (cam, depth) = block_scene();
