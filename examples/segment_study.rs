@@ -47,11 +47,16 @@ fn main() -> anyhow::Result<()> {
         if verbose {
             for o in &r {
                 println!(
-                    "{}\t{}\tvis {:.2}\tiou {:.3}\tneg {}\tall {}\t{:.0} ms\t{}",
+                    "{}\t{}\tvis {:.2}\tiou {:.3}\tprec {:.2} rec {:.2}{}\tneg {}\tall {}\t{:.0} ms\t{}",
                     f.name,
                     o.label,
                     o.visible_fraction,
                     o.iou,
+                    o.precision,
+                    o.recall,
+                    o.leak
+                        .as_ref()
+                        .map_or(String::new(), |(l, n)| format!(" (+{n} px of {l})")),
                     o.iou_negative.map_or("-".into(), |v| format!("{v:.3}")),
                     o.iou_all.map_or("-".into(), |v| format!("{v:.3}")),
                     o.ms,

@@ -26,6 +26,14 @@ pub struct ClickResult {
     pub visible_fraction: f64,
     /// IoU from one positive click (0 when the segmenter failed).
     pub iou: f64,
+    /// The share of that mask inside the true mask (low: under-segmentation, the mask took
+    /// in other things), 0 when it is empty.
+    pub precision: f64,
+    /// The share of the true mask that mask covers (low: over-segmentation, it lost part of
+    /// the object).
+    pub recall: f64,
+    /// The other object (label) that mask covers most pixels of, and how many, when any.
+    pub leak: Option<(String, usize)>,
     /// IoU with the negative click added (`None` without another object).
     pub iou_negative: Option<f64>,
     /// Whole-bin mode: the best IoU of one predicted instance (when run).
@@ -101,8 +109,31 @@ pub fn click_study(
             positive: vec![p],
             ..Prompts::default()
         };
+        let (mut precision, mut recall, mut leak) = (0.0, 0.0, None);
         let (iou1, error) = match segmenter.segment(&frame, &prompts) {
-            Ok(s) => (iou(&s.mask, mask), None),
+            Ok(s) => {
+                let (mut inter, mut pred, mut tm) = (0usize, 0usize, 0usize);
+                let mut other = vec![0usize; usize::from(u16::MAX) + 1];
+                for ((pm, tp), ip) in s.mask.pixels().zip(mask.pixels()).zip(inst.pixels()) {
+                    let (pm, tp) = (pm.0[0] > 0, tp.0[0] > 0);
+                    pred += usize::from(pm);
+                    tm += usize::from(tp);
+                    inter += usize::from(pm && tp);
+                    if pm && !tp {
+                        other[usize::from(ip.0[0])] += 1;
+                    }
+                }
+                precision = inter as f64 / pred.max(1) as f64;
+                recall = inter as f64 / tm.max(1) as f64;
+                leak = (1..other.len())
+                    .max_by_key(|&i| other[i])
+                    .filter(|&i| other[i] > 0)
+                    .map(|i| {
+                        let l = truth.objects.iter().find(|o| usize::from(o.id) == i);
+                        (l.map_or(format!("#{i}"), |o| o.label.clone()), other[i])
+                    });
+                (iou(&s.mask, mask), None)
+            }
             Err(e) => (0.0, Some(e.to_string())),
         };
         let ms = t.elapsed().as_secs_f64() * 1e3;
@@ -148,6 +179,9 @@ pub fn click_study(
             label: o.label.clone(),
             visible_fraction: o.visible_fraction,
             iou: iou1,
+            precision,
+            recall,
+            leak,
             iou_negative,
             iou_all,
             error,
