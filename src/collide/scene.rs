@@ -10,7 +10,10 @@
 //! default) it is still joined, as a wall that closes the volume hidden behind the occluding edge,
 //! so the unseen space counts as occupied and a finger cannot slip into a neighbour's occlusion
 //! shadow (unknown space is an obstacle, as safe planners treat it); without it such squares are
-//! left open. The target's own pixels are removed, the mask first dilated by
+//! left open. Missing depth (a stereo sensor's shadow band, which lies exactly at such jumps)
+//! would leave a gap in those walls: a hole up to [`SceneOptions::fill_missing_nodes`] nodes wide
+//! along a row is filled with its nearer side's depth (the occluder's), so it counts as occupied
+//! too. The target's own pixels are removed, the mask first dilated by
 //! [`SceneOptions::target_dilate_px`] so its silhouette edge (mixed pixels) goes too. An optional
 //! container (cuboids with poses) is added as parry cuboids.
 //!
@@ -25,8 +28,10 @@
 //! own BVH, built the first time a swept volume reaches it (see [`Scene`]). Limits: the mesh is a
 //! surface, so a shape wholly behind it (below the table, inside a neighbour's shadow) without
 //! crossing it is not caught; the straight approach from outside always crosses it first. The
-//! target's own visible surface is a second layer ([`SceneOptions::target_obstacle`]); its far
-//! side is unseen. Before any of these parry queries, [`super::field`] rejects the poses whose
+//! target's own visible surface is a second layer ([`SceneOptions::target_obstacle`]), its
+//! missing depth filled, and its outline extruded away from the camera
+//! ([`SceneOptions::target_shadow_m`]): its hidden back and whatever it covers are not known to
+//! be free, so no finger may slip under its silhouette. Before any of these parry queries, [`super::field`] rejects the poses whose
 //! open hand lies deep behind the observed surface.
 
 use std::sync::OnceLock;
@@ -81,6 +86,19 @@ pub struct SceneOptions {
     /// occluding surface, and the walls close at its far side. Wider holes stay open.
     #[serde(default = "twelve")]
     pub fill_missing_nodes: u32,
+    /// Depth of the walls that close the volume behind the target's visible surface, metres
+    /// (default 0.3, 0 = none). The camera sees the target's near side only: along the rays
+    /// through its silhouette (and through its own depth jumps) lies its hidden back, and
+    /// behind that whatever it covers — a neighbour tucked under it, the support. None of it
+    /// is known to be free, so the target's outline is extruded away from the camera along
+    /// those rays by this much, and a finger may not slip under the silhouette into it. The
+    /// open pads straddle the target outside the silhouette, where the camera sees the space.
+    #[serde(default = "target_shadow")]
+    pub target_shadow_m: f64,
+}
+
+fn target_shadow() -> f64 {
+    0.3
 }
 
 fn twelve() -> u32 {
@@ -106,6 +124,7 @@ impl Default for SceneOptions {
             target_obstacle: true,
             target_erode_px: 2,
             fill_missing_nodes: 12,
+            target_shadow_m: 0.3,
         }
     }
 }
@@ -175,9 +194,77 @@ pub(super) struct Grid {
     pub(super) nodes: Vec<Option<Vector>>,
     pub(super) max_jump: f32,
     pub(super) close_shadows: bool,
+    /// Extrude the layer's outline away from the camera by this much, metres (0: no walls).
+    pub(super) shadow_walls_m: f32,
 }
 
 impl Grid {
+    /// Whether grid square `(i, j)` is a surface square of the layer (all four nodes, and no
+    /// depth jump unless shadows are closed).
+    fn square_ok(&self, i: i64, j: i64) -> bool {
+        if i < 0 || j < 0 || i + 1 >= self.nx as i64 || j + 1 >= self.ny as i64 {
+            return false;
+        }
+        let (i, j) = (i as usize, j as usize);
+        let mut lo = f32::MAX;
+        let mut hi = f32::MIN;
+        for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
+            let Some(v) = self.nodes[b * self.nx + a] else {
+                return false;
+            };
+            lo = lo.min(v.z);
+            hi = hi.max(v.z);
+        }
+        self.close_shadows || hi - lo <= self.max_jump * lo
+    }
+
+    /// The walls extruding the layer's outline away from the camera by
+    /// [`Grid::shadow_walls_m`]: for every grid edge between two nodes of the layer that
+    /// borders a square which is not a surface square, the quad from the edge to the same edge
+    /// pushed back along the camera rays through its nodes. An edge belongs to the tile of its
+    /// first node, so each is meshed once; its far end projects onto the same pixels, inside
+    /// the tile's footprint.
+    fn walls(
+        &self,
+        i0: usize,
+        i1: usize,
+        j0: usize,
+        j1: usize,
+        verts: &mut Vec<Vector>,
+        tris: &mut Vec<[u32; 3]>,
+    ) {
+        let back = |v: Vector| v * (1.0 + self.shadow_walls_m / v.z.max(1e-3));
+        for j in j0..j1.min(self.ny) {
+            for i in i0..i1.min(self.nx) {
+                let Some(a) = self.nodes[j * self.nx + i] else {
+                    continue;
+                };
+                let (ii, jj) = (i as i64, j as i64);
+                // The edge to the right borders squares (i, j − 1) and (i, j); the edge down
+                // borders (i − 1, j) and (i, j).
+                let edges = [
+                    (i + 1 < self.nx, (i + 1, j), (ii, jj - 1)),
+                    (j + 1 < self.ny, (i, j + 1), (ii - 1, jj)),
+                ];
+                for (inside, (bi, bj), other) in edges {
+                    if !inside {
+                        continue;
+                    }
+                    let Some(b) = self.nodes[bj * self.nx + bi] else {
+                        continue;
+                    };
+                    if self.square_ok(other.0, other.1) && self.square_ok(ii, jj) {
+                        continue;
+                    }
+                    let k = verts.len() as u32;
+                    verts.extend([a, b, back(b), back(a)]);
+                    tris.push([k, k + 1, k + 2]);
+                    tris.push([k, k + 2, k + 3]);
+                }
+            }
+        }
+    }
+
     /// The triangles of grid squares `[i0, i1) × [j0, j1)` as a mesh.
     fn mesh(&self, i0: usize, i1: usize, j0: usize, j1: usize) -> Option<TriMesh> {
         let mut verts: Vec<Vector> = Vec::new();
@@ -212,6 +299,9 @@ impl Grid {
                 tris.push([id[0], id[2], id[1]]);
                 tris.push([id[1], id[2], id[3]]);
             }
+        }
+        if self.shadow_walls_m > 0.0 {
+            self.walls(i0, i1, j0, j1, &mut verts, &mut tris);
         }
         if tris.is_empty() {
             None
@@ -552,6 +642,7 @@ fn grid_where(
         nodes,
         max_jump: max_jump as f32,
         close_shadows,
+        shadow_walls_m: 0.0,
     }
 }
 
@@ -697,6 +788,7 @@ fn build_target_grid(
     fill_missing(&mut grid, depth, camera, window, &|x, y| {
         on(x, y) && inside(x, y)
     });
+    grid.shadow_walls_m = opts.target_shadow_m.max(0.0) as f32;
     grid
 }
 
@@ -767,6 +859,62 @@ mod tests {
         // Away from the holes both meshes are the table.
         let z = ray_depth(&filled, &cam, 800.0, 360.0).unwrap();
         assert!((z - 0.7).abs() < 1e-4, "{z}");
+    }
+
+    /// The block of the fixture as the target (its mask: x ∈ [600, 700), y ∈ [300, 420), top at
+    /// 0.6 m over the table at 0.7 m). A ray along the camera's x at 0.65 m depth, below the
+    /// block's top and above the table, crosses the volume hidden under the block's silhouette:
+    /// with the target's shadow walls it meets the wall through the outermost node of the eroded
+    /// mask (x = 604 px and 696 px, stride 4), from either side; without them, neither the
+    /// target's surface nor the depth mesh (the block's pixels cut out) stops it.
+    #[test]
+    fn the_volume_under_the_targets_silhouette_is_walled_off() {
+        use parry3d::query::{Ray, RayCast};
+        let (cam, depth) = block_scene();
+        let mut mask = GrayImage::new(1280, 720);
+        for y in 300..420 {
+            for x in 600..700 {
+                mask.put_pixel(x, y, image::Luma([255]));
+            }
+        }
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let build = |walls: f64| {
+            Scene::from_depth(
+                &depth,
+                &cam,
+                &empty_profile(0.65),
+                &g,
+                Some(&mask),
+                &[],
+                &SceneOptions {
+                    region: false,
+                    target_shadow_m: walls,
+                    ..Default::default()
+                },
+                &CollideOptions::default(),
+            )
+            .unwrap()
+        };
+        let (walled, open) = (build(SceneOptions::default().target_shadow_m), build(0.0));
+        assert_eq!(walled.stride_px, 4);
+        let z = 0.65f32;
+        let (lo, hi) = (Vector::new(-1.0, -1.0, 0.3), Vector::new(1.0, 1.0, 1.0));
+        let first_hit = |scene: &Scene, from: f32, dir: f32| {
+            let ray = Ray::new(Vector::new(from, 0.0, z), Vector::new(dir, 0.0, 0.0));
+            scene
+                .target_tiles_under(lo, hi)
+                .into_iter()
+                .chain(scene.tiles_under(lo, hi, true))
+                .filter_map(|m| m.cast_local_ray(&ray, 1.0, true))
+                .reduce(f32::min)
+                .map(|t| from + dir * t)
+        };
+        for (from, dir, px) in [(-0.1f32, 1.0f32, 604.0f64), (0.1, -1.0, 696.0)] {
+            let expect = (px - 639.5) / 900.0 * f64::from(z);
+            let x = first_hit(&walled, from, dir).expect("the wall");
+            assert!((f64::from(x) - expect).abs() < 1e-4, "{x} vs {expect}");
+            assert_eq!(first_hit(&open, from, dir), None);
+        }
     }
 
     #[test]
