@@ -36,6 +36,7 @@ fn main() -> anyhow::Result<()> {
             "outline_look_px" => o.outline_look_px = f as u32,
             "plane_tol_m" => o.plane_tol_m = f,
             "max_planes" => o.max_planes = f as usize,
+            "bridge_px" => o.bridge_px = f as u32,
             _ => anyhow::bail!("unknown option {k}"),
         }
     }

@@ -674,13 +674,200 @@ fn segments(px: Samples<'_>, o: &RgbdOptions, lap: &dyn Fn(&str)) -> Grid {
     });
     fill(&mut label, w, h, max_fill, NONE, |_, _| true);
     lap("fill");
+    let segments = bridge_occlusions(
+        &mut label,
+        (next - 2) as usize,
+        z,
+        pts,
+        &normal,
+        (w, h, s),
+        o,
+    );
+    lap("bridges");
     Grid {
         label,
         barrier,
-        segments: (next - 2) as usize,
+        segments,
         normal,
         planes,
     }
+}
+
+/// Bridges (see [`bridge_occlusions`]) two segments need to be one surface: 14 outline samples,
+/// 28 px of occlusion (the pieces of one surface an object in front cut apart had 15 to 250 on
+/// the development seeds, the pairs of different objects that passed the surface test 8 to 11).
+const MIN_BRIDGES: usize = 14;
+
+/// Pieces of one surface that an object in front cuts apart (a pen lying across a bottle, a
+/// bottle across a box) join again (issue 12's misses were mostly such pieces: one click took one
+/// piece). From every segment sample whose outline neighbour is in front of it (by a jump) or
+/// has no depth, a straight walk (eight directions) over at most `bridge_px` of samples that are
+/// in front of it, without depth or of the object in front (where it rests on the surface, a
+/// contact without a jump), at least two of them in front, that lands on another segment's
+/// sample on the continuation of the surface — each point within `jump + 0.1 · |Δp|` of the
+/// other's tangent plane (curvature allowance), the normals (taken inside the pieces, beyond
+/// their smoothing window) within 30° — is a bridge; two segments with at least
+/// [`MIN_BRIDGES`] bridges between them are one (union-find). Two objects side by side are not
+/// joined: between them nothing is in front. Labels are compacted; returns the number of
+/// segments.
+fn bridge_occlusions(
+    label: &mut [u32],
+    segments: usize,
+    z: &[f32],
+    pts: &[[f32; 3]],
+    normal: &[[f32; 3]],
+    (w, h, s): (usize, usize, usize),
+    o: &RgbdOptions,
+) -> usize {
+    let max_run = (o.bridge_px as usize).div_ceil(s);
+    if max_run == 0 || segments < 2 {
+        return segments;
+    }
+    let jump = Jump::new(o);
+    let cos_max = 30f32.to_radians().cos();
+    // The normals are smoothed over `smooth_px + normal_px`: the one that far inside a
+    // segment's outline is its own surface's.
+    let back = ((o.smooth_px + o.normal_px) as usize).div_ceil(s) + 1;
+    let has_n = |k: usize| normal[k] != [0.0; 3];
+    let inner_normal = |k: usize, dx: i64, dy: i64| {
+        let (x, y) = (
+            (k % w) as i64 - dx * back as i64,
+            (k / w) as i64 - dy * back as i64,
+        );
+        if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+            return None;
+        }
+        let q = y as usize * w + x as usize;
+        (label[q] == label[k] && has_n(q)).then_some(normal[q])
+    };
+    let dirs = [(1i64, 0i64), (0, 1), (1, 1), (-1, 1)];
+    let votes: std::collections::HashMap<(u32, u32), usize> = (0..h)
+        .into_par_iter()
+        .fold(std::collections::HashMap::new, |mut votes, y| {
+            for x in 0..w {
+                let k = y * w + x;
+                let a = label[k];
+                if a < 2 || z[k] == 0.0 {
+                    continue;
+                }
+                for sign in [1i64, -1] {
+                    for &(dx0, dy0) in &dirs {
+                        let (dx, dy) = (dx0 * sign, dy0 * sign);
+                        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                        if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                            continue;
+                        }
+                        // Only where the outline is an occlusion: the next sample is in front
+                        // or has no depth.
+                        let q1 = ny as usize * w + nx as usize;
+                        if label[q1] == a
+                            || (z[q1] > 0.0 && !(z[q1] < z[k] && jump.at(z[k], z[q1])))
+                        {
+                            continue;
+                        }
+                        let Some(na) = inner_normal(k, dx, dy) else {
+                            continue;
+                        };
+                        let mut front = 0usize;
+                        let mut occluder = None;
+                        let mut hit = None;
+                        for t in 1..=max_run as i64 + 1 {
+                            let (qx, qy) = (x as i64 + dx * t, y as i64 + dy * t);
+                            if qx < 0 || qy < 0 || qx >= w as i64 || qy >= h as i64 {
+                                break;
+                            }
+                            let q = qy as usize * w + qx as usize;
+                            let lq = label[q];
+                            if z[q] == 0.0 {
+                                continue;
+                            }
+                            if z[q] < z[k] && jump.at(z[k], z[q]) {
+                                front += 1;
+                                occluder.get_or_insert(lq);
+                                continue;
+                            }
+                            // Where the object in front rests on the surface, its samples
+                            // reach the surface's depth (a concave contact, no jump).
+                            if occluder == Some(lq) {
+                                continue;
+                            }
+                            if lq >= 2 && lq != a && t > 1 {
+                                hit = Some(q);
+                            }
+                            break;
+                        }
+                        let Some(q) = hit else {
+                            continue;
+                        };
+                        if front < 2 {
+                            continue;
+                        }
+                        let b = label[q];
+                        let Some(nb) = inner_normal(q, -dx, -dy) else {
+                            continue;
+                        };
+                        let d = sub(pts[q], pts[k]);
+                        let tol = jump.abs.max(jump.rel * z[k].min(z[q])) + 0.1 * norm(d);
+                        if dot(na, d).abs() <= tol
+                            && dot(nb, d).abs() <= tol
+                            && dot(na, nb) >= cos_max
+                        {
+                            *votes.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+                        }
+                    }
+                }
+            }
+            votes
+        })
+        .reduce(std::collections::HashMap::new, |mut v1, v2| {
+            for (k, n) in v2 {
+                *v1.entry(k).or_insert(0) += n;
+            }
+            v1
+        });
+    if std::env::var_os("GIRTH_RGBD_DEBUG").is_some() {
+        let mut v: Vec<_> = votes.iter().collect();
+        v.sort_by_key(|(_, n)| std::cmp::Reverse(**n));
+        eprintln!("rgbd bridges: {:?}", &v[..v.len().min(12)]);
+    }
+    let mut parent: Vec<u32> = (0..segments as u32 + 2).collect();
+    fn root(p: &mut [u32], mut i: u32) -> u32 {
+        while p[i as usize] != i {
+            p[i as usize] = p[p[i as usize] as usize];
+            i = p[i as usize];
+        }
+        i
+    }
+    let mut pairs: Vec<_> = votes
+        .into_iter()
+        .filter(|(_, n)| *n >= MIN_BRIDGES)
+        .collect();
+    if pairs.is_empty() {
+        return segments;
+    }
+    pairs.sort_unstable();
+    for ((a, b), _) in pairs {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        if ra != rb {
+            parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+    let mut new_id = vec![0u32; segments + 2];
+    new_id[SUPPORT as usize] = SUPPORT;
+    let mut next = 2u32;
+    for l in 2..segments as u32 + 2 {
+        let r = root(&mut parent, l);
+        if r == l {
+            new_id[l as usize] = next;
+            next += 1;
+        }
+    }
+    for l in 2..segments as u32 + 2 {
+        let r = root(&mut parent, l);
+        new_id[l as usize] = new_id[r as usize];
+    }
+    label.par_iter_mut().for_each(|l| *l = new_id[*l as usize]);
+    (next - 2) as usize
 }
 
 /// Box-filtered points (`(2 hw + 1)²` window over the valid samples, NaN where too few) and

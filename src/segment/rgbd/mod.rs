@@ -53,6 +53,10 @@ pub struct RgbdOptions {
     /// How far the geodesic fill gives barrier and missing pixels to their nearest segment, px
     /// (default 40).
     pub fill_px: u32,
+    /// Widest object in front that can cut one surface into pieces which are joined again
+    /// (occlusion bridges), px (default 200: a wine bottle lying across a box at 0.5 m; 0:
+    /// never).
+    pub bridge_px: u32,
     /// RANSAC subsample step, px (default 8).
     pub ransac_step_px: u32,
     /// RANSAC triples per plane (default 200).
@@ -115,6 +119,7 @@ impl Default for RgbdOptions {
             erode_px: 4,
             min_segment_px: 150,
             fill_px: 40,
+            bridge_px: 200,
             ransac_step_px: 8,
             ransac_iterations: 200,
             plane_tol_m: 0.006,
@@ -161,6 +166,9 @@ const CACHE: usize = 4;
 ///    geodesic fill gives every barrier and missing pixel to the nearest segment or the support
 ///    (missing depth inside an object goes with its neighbours; a crease is split down its
 ///    middle).
+/// 5. **Occlusion bridges**: pieces of one surface that an object in front cuts apart (a pen
+///    across a bottle) are joined when straight walks across the occluder land on the
+///    continuation of the surface (`bridge_px`).
 ///
 /// Per prompt: the mask is the union of the segments under the positive points. A negative
 /// point in a positive segment splits it by competitive growth (Dijkstra from every point; a
