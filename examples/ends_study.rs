@@ -34,7 +34,11 @@ fn main() {
     let root = std::env::args()
         .nth(1)
         .expect("usage: ends_study DATASET_DIR [OVERLAY_DIR]");
-    let overlays = std::env::args().nth(2).map(std::path::PathBuf::from);
+    let overlays = std::env::args()
+        .nth(2)
+        .filter(|a| a != "-v")
+        .map(std::path::PathBuf::from);
+    let verbose = std::env::args().any(|a| a == "-v");
     let (mut short, mut short_flagged) = (0usize, 0usize);
     let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
     let mut partly_ok = 0usize;
@@ -249,6 +253,52 @@ fn main() {
                         100.0 * err,
                         states
                     );
+                    if verbose && class == "whole" {
+                        // Where each measured end lies on the true axis: its axial error (outward
+                        // positive) and its distance off the axis; and the axis's tilt out of the
+                        // image plane, the median diameter against the body's.
+                        let t = o.pose_cam.t_m;
+                        let sub = |p: [f64; 3]| [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
+                        let dot =
+                            |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+                        let mut line = String::new();
+                        for e in &p.ends {
+                            let v = sub(e.point_m);
+                            let x = dot(v, a);
+                            let off = (dot(v, v) - x * x).max(0.0).sqrt();
+                            let ax = if x < 0.5 * l { -x } else { x - l };
+                            let face = if (x < 0.5 * l) == (dot(a, t) > 0.0) {
+                                "facing"
+                            } else {
+                                "away"
+                            };
+                            line += &format!(
+                                " {}@{:.0}: {:+.1} mm ({face}, {:.1} mm off)",
+                                match e.side {
+                                    girth::measure::Side::Start => "start",
+                                    girth::measure::Side::End => "end",
+                                },
+                                1e3 * x,
+                                1e3 * ax,
+                                1e3 * off
+                            );
+                        }
+                        let d_body = o.diameter_profile.as_ref().map_or(f64::NAN, |q| {
+                            q.diameter_m.iter().copied().fold(0.0, f64::max)
+                        });
+                        println!(
+                            "    tilt {:.0} deg, {:?} {:?}, {} of {} segments valid, median diameter {:.1} / {:.1} mm, length {:.1} / {:.1} mm;{line}",
+                            90.0 - axis_to_ray_deg(t, a, l),
+                            p.mode,
+                            p.shape,
+                            p.segments.iter().filter(|s| s.valid).count(),
+                            p.segments.len(),
+                            1e3 * p.median_diameter_m().unwrap_or(f64::NAN),
+                            1e3 * d_body,
+                            1e3 * p.length_m,
+                            1e3 * l
+                        );
+                    }
                 }
             }
         }

@@ -481,7 +481,7 @@ fn a_box_is_a_box_and_solids_of_revolution_are_not() {
 
 /// A 62 mm × 180 mm cylinder lying at 0.65 m with its axis turned 20°, 35° and 50° out of the
 /// image plane either way: the sections fitted to the 3D axis keep the length and the diameter
-/// (measured worst 0.12 % and 0.05 %, printed with `--nocapture`; with the circle model alone
+/// (measured worst 0.14 % and 0.05 %, printed with `--nocapture`; with the circle model alone
 /// the length read −4.3 % at 50°).
 #[test]
 fn a_cylinder_tilted_out_of_the_image_plane_keeps_its_length() {
@@ -508,7 +508,7 @@ fn a_cylinder_tilted_out_of_the_image_plane_keeps_its_length() {
                 100.0 * d
             );
             worst = (worst.0.max(e.abs()), worst.1.max(d.abs()));
-            // Twice the worst measured (0.12 %, 0.05 %), and not under 0.2 %.
+            // Twice the worst measured (0.14 %, 0.05 %), and not under 0.2 %.
             assert!(
                 e.abs() < 0.0025,
                 "tilt {tilt}° {noise:?}: length {} m",
@@ -560,10 +560,10 @@ fn a_bottle_with_a_narrow_cap_keeps_its_length() {
             let e = p.length_m / 0.180 - 1.0;
             eprintln!("shampoo at {tilt}° {noise:?}: length {:+.2} %", 100.0 * e);
             worst = worst.max(e.abs());
-            // Measured worst: 0.6 % within 10° of the image plane, 1.4 % at 20°, 2.5 % at 35°
-            // (the ends: the tip rays graze the base chamfer's and the cap's rounded rims, whose
-            // radius the silhouette 2 mm inside the end over-reads).
-            let tol = if tilt.abs() <= 10.0 { 0.01 } else { 0.03 };
+            // Measured worst: 0.27 % within 20° of the image plane, 1.32 % at 35° (the rims
+            // fitted to the silhouette; with the silhouette's radius read 2 mm inside the end
+            // instead, 0.6 %, 1.4 % and 2.5 %). Twice that within 20°; at 35° the 2 %.
+            let tol = if tilt.abs() <= 20.0 { 0.006 } else { 0.02 };
             assert!(
                 e.abs() < tol,
                 "tilt {tilt}° {noise:?}: length {} m",
@@ -572,4 +572,48 @@ fn a_bottle_with_a_narrow_cap_keeps_its_length() {
         }
     }
     eprintln!("shampoo: worst length error {:.2} %", 100.0 * worst);
+}
+
+/// A marker pen (the generator's: a 15.8 mm body with a 4 mm cone to 7.9 mm at one end, a
+/// 17.7 mm cap narrowing to 12.6 mm over 4 mm at the other) lying 25° and 35° out of the image
+/// plane: both tips are rims narrower than the body, and placing the ends at the body's radius
+/// read it 2.8 % short at 35° (`(r_b − r_e) tan θ` at each end), as fully visible pens on the
+/// generated fit scenes read 2.2–3.4 % short.
+#[test]
+fn a_tilted_pen_with_conical_ends_keeps_its_length() {
+    use girth::testing::analytic::Revolution;
+    let knots = vec![
+        (0.0, 0.00395),
+        (0.004, 0.0079),
+        (0.0867, 0.0079),
+        (0.0877, 0.00885),
+        (0.1294, 0.00885),
+        (0.1334, 0.0063),
+    ];
+    let mut worst = 0.0f64;
+    for tilt in [-35.0f64, -25.0, 25.0, 35.0] {
+        let t = tilt.to_radians();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), 0.3, t.sin()));
+        let base = Point3::new(0.01, -0.02, 0.62) - axis.into_inner() * 0.067;
+        let pen = Revolution {
+            base,
+            axis,
+            knots: knots.clone(),
+            step_m: 1e-4,
+        };
+        let r = render(&pen, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        for noise in [None, Some(63)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            let e = p.length_m / 0.1334 - 1.0;
+            eprintln!("pen at {tilt}° {noise:?}: length {:+.2} %", 100.0 * e);
+            worst = worst.max(e.abs());
+            // Measured worst 0.66 %; twice that, rounded up.
+            assert!(
+                e.abs() < 0.014,
+                "tilt {tilt}° {noise:?}: length {} m",
+                p.length_m
+            );
+        }
+    }
+    eprintln!("pen: worst length error {:.2} %", 100.0 * worst);
 }

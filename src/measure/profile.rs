@@ -765,52 +765,154 @@ pub fn smooth_centres(segs: &[Segment]) -> Vec<(f64, f64, Point3<f64>)> {
 /// `end_zone_px` inside the ends, where a section across the end cap is not a cross-section of
 /// the body.
 ///
-/// With `end_radius` (see [`silhouette_radius`]), an end narrower than its last segment (a
-/// bottle's cap, a chamfered base) is found: the tip ray grazes the end's own rim, not the
-/// body's, so the extension is solved again with the radius the silhouette shows just inside
-/// the end it gives, until that settles (at most four rounds, never wider than the segment), and
-/// its volume is a frustum from the segment's radius to the end's.
+/// With `end_radius` (the silhouette and the camera), an end narrower than its last segment (a
+/// bottle's cap, a chamfered base, a pen's cone) is found: the tip ray grazes the end's own
+/// rim, not the body's, so the end is the widest rim through the tip ray whose image fits the
+/// silhouette ([`rim_end`]; never wider than the segment), and the extension's volume is a
+/// frustum from the segment's radius to the rim's.
 pub fn summarise(segs: &[Segment], tips: [Option<Vector3<f64>>; 2]) -> Option<Summary> {
     summarise_with(segs, tips, None)
 }
 
-/// The radius of the silhouette about an axis: the mean distance from the line `m + s u` to the
-/// viewing rays through the two silhouette points on the image line through `m`'s projection,
-/// perpendicular to the axis's image direction (a viewing ray tangent to a solid of revolution
-/// passes the axis at the local radius). `None` when `m` does not project inside the mask.
-pub fn silhouette_radius(
+/// How far the image of an end's rim may cross the silhouette and still count as inside it, px:
+/// the boundary polygon's own error on a curved outline (its edges are chords within about half
+/// a pixel of the contour).
+pub const RIM_TOLERANCE_PX: f64 = 0.5;
+/// Points on a rim circle tested against the silhouette.
+const RIM_POINTS: usize = 32;
+/// The narrowest rim [`rim_end`] takes, as a share of the body's radius: when only narrower
+/// circles fit, the 3D axis does not run through the silhouette's tip (a tapered cup's axis off
+/// by a few millimetres), no circle about it is tangent there, and the end stays where the body's
+/// radius puts it.
+pub const RIM_MIN_SHARE: f64 = 0.25;
+/// Coarse steps along the tip ray before the bisection, in [`rim_end`].
+const RIM_STEPS: usize = 16;
+
+/// The end of a solid of revolution at its tip: the largest circle about the axis (`m`, outward
+/// unit `u`), no wider than `rb`, that passes through the tip ray `ρ` and whose image lies inside
+/// the silhouette (no boundary point more than [`RIM_TOLERANCE_PX`] inside it). Returns its axial offset from `m` (clamped to
+/// `[0, max_m]`) and its radius; `None` when the ray never comes within `rb` of the axis (the end
+/// is then where it comes closest, [`end_extension`]).
+///
+/// Why: the tip ray grazes the end's own rim, and a rim is often narrower than the body (a
+/// chamfered base, a pen's conical end, a bottle's cap). Taking the body's radius there places
+/// the end `(rb − r_e) tan θ` too far in for an axis `θ` out of the image plane (a 16 mm marker
+/// pen with a 4 mm cone at 35°: 2.8 mm, 2 %). Every circle through the tip ray is a rim that
+/// could make that tip; one wider than the real rim, being farther in, would show outside the
+/// silhouette beside the tip (for `k tan θ < 1`, a chamfer of slope `k`). So the end is the
+/// first circle that fits, going out along the tip ray from the body's radius. The silhouette
+/// alone cannot tell more: a steep chamfer (`k tan θ > 1`) hides behind the body's rim, which
+/// then makes the tip, and that is where the end is put.
+pub fn rim_end(
     clean: &CleanMask,
     camera: &Camera,
     m: &Point3<f64>,
     u: &Vector3<f64>,
-) -> Option<f64> {
-    let c = camera.project(m)?;
-    let c2 = camera.project(&(m + u * 1e-3))?;
-    let a = c2 - c;
-    let l = a.norm();
-    if l < 1e-9 || !clean.contains_f(c.x, c.y) {
+    rho: &Vector3<f64>,
+    rb: f64,
+    max_m: f64,
+) -> Option<(f64, f64)> {
+    let perp = |v: &Vector3<f64>| v - u * v.dot(u);
+    let (rp, mp) = (perp(rho), perp(&m.coords));
+    let a = rp.norm_squared();
+    if a < 1e-12 {
         return None;
     }
-    let n = [-a.y / l, a.x / l];
-    let t1 = clean.ray_exit([c.x, c.y], [-n[0], -n[1]], 0.0)?;
-    let t2 = clean.ray_exit([c.x, c.y], n, 0.0)?;
-    let mut r = 0.0;
-    for (t, sgn) in [(t1, -1.0), (t2, 1.0)] {
-        let rho = camera.ray(Point2::new(c.x + sgn * n[0] * t, c.y + sgn * n[1] * t))?;
-        let w = rho.cross(u);
-        let wn = w.norm();
-        if wn < 1e-9 {
-            return None;
-        }
-        r += 0.5 * (m.coords.dot(&w) / wn).abs();
+    let b = rp.dot(&mp);
+    let disc = b * b - a * (mp.norm_squared() - rb * rb);
+    if disc < 0.0 {
+        return None;
     }
-    Some(r)
+    let q = disc.sqrt();
+    let axial = |t: f64| (rho * t - m.coords).dot(u);
+    let (t1, t2) = ((b - q) / a, (b + q) / a);
+    // From the body's radius (the root nearer along the axis) to the ray's closest approach.
+    let t_lo = if axial(t1) <= axial(t2) { t1 } else { t2 };
+    let t_hi = b / a;
+    let tip = camera.project(&Point3::from(*rho * t_lo))?;
+    // The silhouette's boundary near the tip, sampled every half pixel.
+    let reach = 1.5 * clean.inscribed_diameter_px + 2.0;
+    let near = |p: &[f64; 2]| (p[0] - tip.x).hypot(p[1] - tip.y) <= reach;
+    let poly = &clean.polygon;
+    let mut boundary: Vec<[f64; 2]> = Vec::new();
+    for i in 0..poly.len() {
+        let (p, r) = (poly[i], poly[(i + 1) % poly.len()]);
+        if !near(&p) && !near(&r) {
+            continue;
+        }
+        let n = ((r[0] - p[0]).hypot(r[1] - p[1]) / 0.5).ceil().max(1.0) as usize;
+        for k in 0..n {
+            let f = k as f64 / n as f64;
+            boundary.push([p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f]);
+        }
+    }
+    // The circle through the tip ray's point at `t`: its axial offset, radius, and whether its
+    // image (shrunk by the tolerance) keeps every boundary sample outside.
+    let circle = |t: f64| -> (f64, f64, bool) {
+        let p = rho * t;
+        let s = (p - m.coords).dot(u);
+        let c = m.coords + u * s;
+        let r = (p - c).norm();
+        if r < 1e-9 {
+            return (s, r, true);
+        }
+        let e1 = (p - c) / r;
+        let e2 = u.cross(&e1);
+        let mut img = [[0.0f64; 2]; RIM_POINTS];
+        for (k, q) in img.iter_mut().enumerate() {
+            let ang = k as f64 * std::f64::consts::TAU / RIM_POINTS as f64;
+            let x = c + (e1 * ang.cos() + e2 * ang.sin()) * r;
+            let Some(pp) = camera.project(&Point3::from(x)) else {
+                return (s, r, false);
+            };
+            *q = [pp.x, pp.y];
+        }
+        let mut area = 0.0;
+        for k in 0..RIM_POINTS {
+            let (p0, p1) = (img[k], img[(k + 1) % RIM_POINTS]);
+            area += p0[0] * p1[1] - p1[0] * p0[1];
+        }
+        let sign = area.signum();
+        let len: [f64; RIM_POINTS] = std::array::from_fn(|k| {
+            let (p0, p1) = (img[k], img[(k + 1) % RIM_POINTS]);
+            (p1[0] - p0[0]).hypot(p1[1] - p0[1])
+        });
+        // A boundary sample deeper than the tolerance inside the rim's image.
+        let inside = |x: &[f64; 2]| {
+            (0..RIM_POINTS).all(|k| {
+                let (p0, p1) = (img[k], img[(k + 1) % RIM_POINTS]);
+                let cr = (p1[0] - p0[0]) * (x[1] - p0[1]) - (p1[1] - p0[1]) * (x[0] - p0[0]);
+                cr * sign > RIM_TOLERANCE_PX * len[k]
+            })
+        };
+        (s, r, !boundary.iter().any(inside))
+    };
+    let at = |l: f64| t_lo + (t_hi - t_lo) * l;
+    let first = (0..=RIM_STEPS).find(|&k| circle(at(k as f64 / RIM_STEPS as f64)).2)?;
+    if circle(at(first as f64 / RIM_STEPS as f64)).1 < RIM_MIN_SHARE * rb {
+        return None;
+    }
+    let (mut lo, mut hi) = (
+        (first.max(1) - 1) as f64 / RIM_STEPS as f64,
+        first as f64 / RIM_STEPS as f64,
+    );
+    if first == 0 {
+        hi = 0.0;
+    } else {
+        for _ in 0..10 {
+            let mid = 0.5 * (lo + hi);
+            if circle(at(mid)).2 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+    }
+    let (s, r, _) = circle(at(hi));
+    Some((s.clamp(0.0, max_m), r.min(rb)))
 }
 
-/// How far inside the end the silhouette's radius is read, metres: past the end's rim chamfer.
-const END_RADIUS_INSET_M: f64 = 0.002;
-
-/// [`summarise`] with the silhouette radius near each end (`clean`, `camera`).
+/// [`summarise`] with each end's rim fitted to the silhouette ([`rim_end`]; `clean`, `camera`).
 pub fn summarise_with(
     segs: &[Segment],
     tips: [Option<Vector3<f64>>; 2],
@@ -875,19 +977,11 @@ pub fn summarise_with(
             let rb = d / 2.0;
             let mut re = rb;
             let mut s = end_extension(&m, &u, &rho, re, max_m);
-            if let Some((clean, camera)) = end_radius {
-                for _ in 0..4 {
-                    let at = m + u * (s - END_RADIUS_INSET_M).max(0.0);
-                    let Some(r) = silhouette_radius(clean, camera, &at, &u) else {
-                        break;
-                    };
-                    let r = r.clamp(0.25 * rb, rb);
-                    if (r - re).abs() < 2e-4 {
-                        break;
-                    }
-                    re = r;
-                    s = end_extension(&m, &u, &rho, re, max_m);
-                }
+            if let Some((clean, camera)) = end_radius
+                && let Some((s_rim, r_rim)) = rim_end(clean, camera, &m, &u, &rho, rb, max_m)
+            {
+                s = s_rim;
+                re = r_rim;
             }
             let v = std::f64::consts::PI * (rb * rb + rb * re + re * re) / 3.0 * s;
             length_m += s;
