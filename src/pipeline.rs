@@ -434,6 +434,9 @@ pub struct ValidateOptions {
     pub hold: crate::sim::HoldParams,
     /// Density of the solid of revolution on a real frame, kg/m³ (default 600).
     pub density_kg_m3: f64,
+    /// Cell of the observed depth surface simulated on a real frame, metres (default 0.003,
+    /// the collision scene's).
+    pub surface_cell_m: f64,
 }
 
 impl Default for ValidateOptions {
@@ -441,6 +444,7 @@ impl Default for ValidateOptions {
         Self {
             hold: crate::sim::HoldParams::default(),
             density_kg_m3: 600.0,
+            surface_cell_m: crate::collide::SceneOptions::default().cell_m,
         }
     }
 }
@@ -468,8 +472,8 @@ pub struct Validation {
 /// the target mask (the frame's labels are the truth's), simulated from its truth geometry
 /// ([`crate::sim::Object::from_truth`]); every other object from the truth (fixed, or dynamic with
 /// [`crate::sim::Clutter::Dynamic`]), the container from the truth, gravity from the truth.
-/// Without (a real frame): the solid of revolution of the measured profile at
-/// `density_kg_m3` ([`crate::sim::Object::from_profile`]), the observed depth surface around it
+/// Without (a real frame): the measured object at `density_kg_m3`
+/// ([`crate::sim::Object::from_measured`]: the measured ball, box or solid of revolution), the observed depth surface around it
 /// (the collision scene's mesh, the target cut out) and the container as fixed colliders, and
 /// gravity against the depth map's support plane ([`crate::sim::support::gravity_from_depth`]).
 pub fn sim_scene(
@@ -505,12 +509,27 @@ pub fn sim_scene(
         let env = Environment::from_truth(truth, sensor_dir, target.id, &frame.container)?;
         return Ok((object, env, warnings));
     }
-    let object = Object::from_profile(&report.profile, opts.density_kg_m3)?;
     let support = crate::sim::support::gravity_from_depth(
         &frame.depth,
         &frame.camera,
         &crate::sim::support::SupportOptions::default(),
     )?;
+    let hidden = hidden_extension(&report.profile, &frame.depth, &frame.camera);
+    let object = Object::from_measured(
+        &report.profile,
+        opts.density_kg_m3,
+        Some(&support.plane),
+        hidden,
+    )?;
+    for (h, side) in hidden.iter().zip(["start", "end"]) {
+        if *h > 0.0 {
+            warnings.push(format!(
+                "the {side} end is occluded: the measured solid goes on {:.1} mm under what hides it",
+                h * 1e3
+            ));
+        }
+    }
+    warnings.extend(object.warnings.iter().cloned());
     let mut env = Environment::new(support.gravity_cam.into_inner())?;
     env.container = frame.container.clone();
     let scene = crate::collide::Scene::from_depth(
@@ -520,7 +539,10 @@ pub fn sim_scene(
         gripper,
         Some(&report.mask),
         &frame.container,
-        &crate::collide::SceneOptions::default(),
+        &crate::collide::SceneOptions {
+            cell_m: opts.surface_cell_m,
+            ..crate::collide::SceneOptions::default()
+        },
         &crate::collide::CollideOptions::default(),
     )?;
     // Everything the hand can reach: the object's centre ± the hand's radius, the pre-grasp,
@@ -537,12 +559,81 @@ pub fn sim_scene(
         [c[0] + reach, c[1] + reach, c[2] + reach],
     );
     warnings.push(format!(
-        "real frame: the object is the solid of revolution of the measured profile at {} kg/m³ ({:.3} kg), gravity {:.2}° from the camera axis (the depth map's support plane)",
+        "real frame: the object is the {} at {} kg/m³ ({:.3} kg), gravity {:.2}° from the camera axis (the depth map's support plane)",
+        object.source,
         opts.density_kg_m3,
         object.mass_kg,
         support.gravity_cam.angle(&nalgebra::Vector3::z()).to_degrees()
     ));
     Ok((object, env, warnings))
+}
+
+/// Step along the axis, metres, of [`hidden_extension`].
+const HIDDEN_STEP_M: f64 = 0.002;
+/// How much nearer than the object's top a surface must be seen to hide it, metres (depth
+/// noise 1 mm at 0.7 m, ×5).
+const HIDDEN_NEARER_M: f64 = 0.005;
+
+/// How far the measured object goes on under what hides each occluded end (`[start, end]`,
+/// metres; 0 at a seen end or one cut by the border): from the end's point along the axis
+/// there, as long as the depth map sees something at least [`HIDDEN_NEARER_M`] nearer than the
+/// object's top would be (its occluder), at most the measured length. Where the depth sees the
+/// object's top or beyond, the object would be seen, and it is not: it ended.
+fn hidden_extension(
+    profile: &Profile,
+    depth: &DepthMap,
+    camera: &crate::camera::Camera,
+) -> [f64; 2] {
+    use crate::measure::{EndState, Side};
+    let rings: Vec<(nalgebra::Point3<f64>, f64)> = profile
+        .valid_segments()
+        .filter_map(|s| Some((s.midpoint()?, s.diameter_m?)))
+        .collect();
+    let mut out = [0.0; 2];
+    if rings.len() < 2 || profile.shape == crate::measure::ShapeModel::Sphere {
+        return out;
+    }
+    for (k, side) in [Side::Start, Side::End].into_iter().enumerate() {
+        let Some(e) = profile
+            .ends
+            .iter()
+            .find(|e| e.side == side && e.state == EndState::Occluded)
+        else {
+            continue;
+        };
+        let n = rings.len();
+        let (last, inner) = if k == 0 {
+            (rings[0], rings[1])
+        } else {
+            (rings[n - 1], rings[n - 2])
+        };
+        let tip = nalgebra::Point3::from(e.point_m);
+        let dir = (last.0 - inner.0).normalize();
+        if !dir.iter().all(|v| v.is_finite()) {
+            continue;
+        }
+        let cap = profile.length_m.max(last.1);
+        let mut s = HIDDEN_STEP_M;
+        let mut ext = 0.0;
+        while s <= cap {
+            let q = tip + dir * s;
+            let top = q - q.coords.normalize() * (last.1 / 2.0);
+            let Some(px) = camera.project(&top) else {
+                break;
+            };
+            let Some(seen) = depth.get(px.x.round() as i64, px.y.round() as i64) else {
+                break;
+            };
+            if f64::from(seen) < top.z - HIDDEN_NEARER_M {
+                ext = s;
+                s += HIDDEN_STEP_M;
+            } else {
+                break;
+            }
+        }
+        out[k] = ext;
+    }
+    out
 }
 
 /// Runs the hold test ([`crate::sim::hold`]) on every grasp of `report`'s plan, in its order,
@@ -601,6 +692,161 @@ pub fn rank_held_first(report: &mut GraspReport, v: &mut Validation) {
     }
 }
 
+/// Options of [`verify_plan`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerifyOptions {
+    /// The hold protocol of the planner's own simulation.
+    pub hold: crate::sim::HoldParams,
+    /// Density of the measured solid, kg/m³ (default 600, as [`ValidateOptions`]).
+    pub density_kg_m3: f64,
+    /// Most grasps simulated, in the plan's order; the first that holds ends the search
+    /// (default 7, the planner's k).
+    pub budget: usize,
+    /// Return no grasp when none of the simulated ones held (default off).
+    pub abstain: bool,
+    /// Cell of the depth surface simulated, metres (default 0.006: twice the collision
+    /// scene's, still three cells across a 20 mm finger; the contacts of the multibody fingers
+    /// with every triangle near the hand are most of a trial's cost, 1.1 s against 2.2 s at
+    /// 3 mm on a fit frame).
+    pub surface_cell_m: f64,
+}
+
+impl Default for VerifyOptions {
+    fn default() -> Self {
+        Self {
+            hold: crate::sim::HoldParams::default(),
+            density_kg_m3: 600.0,
+            budget: 7,
+            abstain: false,
+            surface_cell_m: 0.006,
+        }
+    }
+}
+
+/// What the planner's own simulation said about a plan (see [`verify_plan`]).
+#[derive(Debug, Clone)]
+pub struct Verification {
+    /// One verdict per grasp of the plan after [`verify_plan`] reordered it (`None`: not
+    /// simulated, past the budget or after the first hold).
+    pub verdicts: Vec<Option<crate::sim::HoldResult>>,
+    /// The planner's rank of each grasp, in the same order.
+    pub planned_ranks: Vec<usize>,
+    /// The hand pose of each grasp, in the same order (to find a grasp's verdict after a
+    /// later reordering, [`Verification::of`]).
+    pub hands: Vec<nalgebra::Isometry3<f64>>,
+    /// Grasps simulated.
+    pub simulated: usize,
+    /// No simulated grasp held and [`VerifyOptions::abstain`] removed every grasp (they are
+    /// in `dropped`, planner's order).
+    pub abstained: bool,
+    /// With `abstained`: the removed grasps and their verdicts.
+    pub dropped: Vec<(crate::grasp::plan::Grasp, Option<crate::sim::HoldResult>)>,
+    /// What the object was simulated as (`"measured profile"`, `"measured ball"`, …), or why
+    /// the model could not be built (then nothing was simulated and the order is the planner's).
+    pub object_source: String,
+    /// What had to be assumed building the model.
+    pub warnings: Vec<String>,
+    /// Wall-clock time of building the model and every trial, milliseconds.
+    pub wall_ms: f64,
+}
+
+/// Model-based verification: simulates the plan's grasps, in its order, on girth's own model
+/// of the scene, never on ground truth — the measured object ([`crate::sim::Object::from_measured`])
+/// and the observed depth surface as a fixed environment, gravity from the support plane (what
+/// [`sim_scene`] builds without truth) — at most `budget` of them, stopping at the first that
+/// holds, and moves that one to rank 1 (the others keep their order: [`rank_held_first`] on
+/// the verdicts, an unsimulated grasp counting as not held). With `abstain`, a plan none of
+/// whose simulated grasps held is emptied. When the model cannot be built (too few valid
+/// segments for a solid), nothing is simulated, the plan is left as it is and the reason is in
+/// `object_source` and `warnings`. Deterministic like [`validate_plan`].
+pub fn verify_plan(
+    frame: &FrameInput,
+    report: &mut GraspReport,
+    gripper: &Gripper,
+    opts: &VerifyOptions,
+) -> Result<Verification, PipelineError> {
+    let t0 = Instant::now();
+    let n = report.plan.grasps.len();
+    let mut v = Verification {
+        verdicts: vec![None; n],
+        planned_ranks: report.plan.grasps.iter().map(|g| g.rank).collect(),
+        hands: report
+            .plan
+            .grasps
+            .iter()
+            .map(|g| g.clearance.hand)
+            .collect(),
+        simulated: 0,
+        abstained: false,
+        dropped: Vec::new(),
+        object_source: String::new(),
+        warnings: Vec::new(),
+        wall_ms: 0.0,
+    };
+    if n == 0 {
+        return Ok(v);
+    }
+    let vopts = ValidateOptions {
+        hold: opts.hold.clone(),
+        density_kg_m3: opts.density_kg_m3,
+        surface_cell_m: opts.surface_cell_m,
+    };
+    let (object, env, warnings) = match sim_scene(frame, None, report, gripper, &vopts) {
+        Ok(x) => x,
+        Err(PipelineError::Sim(e)) if !matches!(e, crate::sim::SimError::BadParam { .. }) => {
+            v.object_source = format!("no model: {e}");
+            v.warnings.push(format!(
+                "verification skipped, the plan is the planner's: {e}"
+            ));
+            v.wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+            return Ok(v);
+        }
+        Err(e) => return Err(e),
+    };
+    v.object_source = object.source.clone();
+    v.warnings = warnings;
+    let mut held = None;
+    for (i, g) in report.plan.grasps.iter().enumerate().take(opts.budget) {
+        let pose = crate::sim::GraspPose::from_planned(g);
+        let r = crate::sim::hold(&pose, gripper, &object, &env, &opts.hold)?;
+        v.simulated += 1;
+        let ok = r.success;
+        v.verdicts[i] = Some(r);
+        if ok {
+            held = Some(i);
+            break;
+        }
+    }
+    match held {
+        Some(i) if i > 0 => {
+            let g = report.plan.grasps.remove(i);
+            report.plan.grasps.insert(0, g);
+            let r = v.verdicts.remove(i);
+            v.verdicts.insert(0, r);
+            let p = v.planned_ranks.remove(i);
+            v.planned_ranks.insert(0, p);
+            let h = v.hands.remove(i);
+            v.hands.insert(0, h);
+            for (k, g) in report.plan.grasps.iter_mut().enumerate() {
+                g.rank = k + 1;
+            }
+        }
+        Some(_) => {}
+        None if opts.abstain => {
+            v.abstained = true;
+            v.dropped = std::mem::take(&mut report.plan.grasps)
+                .into_iter()
+                .zip(std::mem::take(&mut v.verdicts))
+                .collect();
+            v.planned_ranks.clear();
+            v.hands.clear();
+        }
+        None => {}
+    }
+    v.wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(v)
+}
+
 /// A hold result as `girth grasp --validate` writes it in each grasp's `"hold"`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HoldJson {
@@ -632,7 +878,73 @@ impl From<&crate::sim::HoldResult> for HoldJson {
     }
 }
 
+impl Verification {
+    /// The verdict and planner's rank of `g` (found by its hand pose), when `g` was in the
+    /// verified plan: `Some((planned_rank, verdict))`, the verdict `None` when not simulated.
+    pub fn of(
+        &self,
+        g: &crate::grasp::plan::Grasp,
+    ) -> Option<(usize, Option<&crate::sim::HoldResult>)> {
+        self.hands
+            .iter()
+            .position(|h| *h == g.clearance.hand)
+            .map(|i| (self.planned_ranks[i], self.verdicts[i].as_ref()))
+    }
+}
+
 impl GraspReport {
+    /// [`GraspReport::json_value`] with the planner's own simulation: `"verify"` (a verdict as
+    /// `"hold"` writes one, or null when the grasp was not simulated) and `"planned_rank"` in
+    /// every grasp, `"verify": {"object_source", "simulated", "abstained", "warnings"}` in the
+    /// document and `timings_ms.verify`.
+    pub fn json_value_verified(
+        &self,
+        v: Option<&Validation>,
+        ver: Option<&Verification>,
+    ) -> serde_json::Value {
+        let mut doc = self.json_value(v);
+        let Some(ver) = ver else {
+            return doc;
+        };
+        if let Some(gs) = doc.get_mut("grasps").and_then(|g| g.as_array_mut()) {
+            for (gj, g) in gs.iter_mut().zip(&self.plan.grasps) {
+                if let (Some(o), Some((planned, verdict))) = (gj.as_object_mut(), ver.of(g)) {
+                    o.insert("planned_rank".into(), serde_json::json!(planned));
+                    o.insert(
+                        "verify".into(),
+                        verdict.map_or(serde_json::Value::Null, |h| {
+                            serde_json::to_value(HoldJson::from(h)).expect("plain data")
+                        }),
+                    );
+                }
+            }
+        }
+        if let Some(o) = doc.as_object_mut() {
+            o.insert(
+                "verify".into(),
+                serde_json::json!({
+                    "object_source": ver.object_source,
+                    "simulated": ver.simulated,
+                    "abstained": ver.abstained,
+                    "warnings": ver.warnings,
+                }),
+            );
+            if ver.abstained {
+                o.insert(
+                    "no_grasp_reason".into(),
+                    serde_json::json!(format!(
+                        "none of the {} grasps simulated on girth's own model of the scene held (--verify abstains)",
+                        ver.simulated
+                    )),
+                );
+            }
+        }
+        if let Some(t) = doc.get_mut("timings_ms").and_then(|t| t.as_object_mut()) {
+            t.insert("verify".into(), serde_json::json!(ver.wall_ms));
+        }
+        doc
+    }
+
     /// [`GraspReport::json`] as a JSON value, with `"hold"` and `"planned_rank"` (the planner's
     /// rank, before [`rank_held_first`]) added to every grasp and `timings_ms.validate` when `v`
     /// is given (the grasps in `report`'s order).

@@ -38,3 +38,4 @@ mod scene_truth;
 mod segment_rgbd;
 mod segment_sam;
 mod sim_hold;
+mod verify_plan;

@@ -555,7 +555,7 @@ fn the_support_plane_of_a_generated_frame_gives_the_true_gravity() {
 
 // ---- `girth grasp --validate` end to end
 
-fn girth_cmd() -> std::process::Command {
+pub(crate) fn girth_cmd() -> std::process::Command {
     let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_girth"));
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
     c
@@ -563,7 +563,7 @@ fn girth_cmd() -> std::process::Command {
 
 /// The analytic real frame (no truth): the Ø60 × 120 mm cylinder lying on a table at 0.70 m,
 /// rendered exactly, with its mask; arguments of `girth grasp` on it.
-fn analytic_frame(dir: &Path) -> Vec<String> {
+pub(crate) fn analytic_frame(dir: &Path) -> Vec<String> {
     use crate::grasp_common::{camera, cylinder, render};
     let cam = camera();
     let (depth, mask) = render(&cam, &cylinder(), &[]);
@@ -598,7 +598,7 @@ fn analytic_frame(dir: &Path) -> Vec<String> {
     .to_vec()
 }
 
-fn run_json(args: &[String]) -> serde_json::Value {
+pub(crate) fn run_json(args: &[String]) -> serde_json::Value {
     let out = girth_cmd().args(args).output().unwrap();
     assert!(
         out.status.success(),

@@ -141,6 +141,9 @@ pub struct ClearConfig {
     pub max_consecutive_failures: usize,
     /// The hold protocol (the other objects dynamic).
     pub hold: HoldParams,
+    /// `--verify` (its budget per attempt; 0 without).
+    #[serde(default)]
+    pub verify_budget: usize,
     /// The slice of the rounds this run ran, `"i/n"`; null for a whole run or a merge.
     pub shard: Option<String>,
 }
@@ -208,6 +211,11 @@ pub struct Attempt {
     /// The ranker's score of the grasp: girth's or the paper's score; `highest`: the contact
     /// midpoint's height above the box floor, m; `random`: null.
     pub score: Option<f64>,
+    /// With `--verify`: the grasp held in the planner's own simulation of its model of the bin
+    /// (`false`: none of the simulated ones did, and the unverified best was taken); null
+    /// without `--verify`.
+    #[serde(default)]
+    pub verified: Option<bool>,
     /// The hold test.
     pub hold: AttemptHold,
     /// Objects in the bin before the attempt.
@@ -295,6 +303,11 @@ pub struct ClearOptions {
     pub jobs: Option<usize>,
     /// The hold protocol; its `clutter` is set to dynamic.
     pub hold: HoldParams,
+    /// Verify before choosing (`girth` and `paper`): the best-scored objects' grasps simulated
+    /// on girth's own model of the bin until one holds (default off).
+    pub verify: bool,
+    /// Most verification trials per attempt (default 7).
+    pub verify_budget: usize,
     /// Write each attempt's frame, the grasp drawn, to `<dir>/round_<r>/attempt_<a>.png`.
     pub frames_dir: Option<PathBuf>,
 }
@@ -310,6 +323,8 @@ impl Default for ClearOptions {
             shard: None,
             jobs: None,
             hold: HoldParams::default(),
+            verify: false,
+            verify_budget: 7,
             frames_dir: None,
         }
     }
@@ -370,6 +385,7 @@ pub fn clear(
         sensor: spec.sensor.name().to_string(),
         max_consecutive_failures: MAX_CONSECUTIVE_FAILURES,
         hold: hold.clone(),
+        verify_budget: if opts.verify { opts.verify_budget } else { 0 },
         shard: opts.shard.map(|s| s.to_string()),
     };
     let view = round::View::new(&spec).map_err(|source| ClearError::Scene {

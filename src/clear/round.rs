@@ -28,7 +28,9 @@ use crate::io::clubs::instance_mask;
 use crate::io::truth::Truth;
 use crate::math::point_to_glam;
 use crate::measure::MeasureOptions;
-use crate::pipeline::{FrameInput, GraspOptions, Target, grasp};
+use crate::pipeline::{
+    FrameInput, GraspOptions, GraspReport, Target, VerifyOptions, grasp, verify_plan,
+};
 use crate::scene::SceneSpec;
 use crate::scene::generate::{
     SceneError, object_label, random_camera_pose, registered_camera, render_frame, scene_geometry,
@@ -83,6 +85,8 @@ struct Planned {
     /// Index into the kept objects of the frame.
     k: usize,
     grasps: Vec<Grasp>,
+    /// With `--verify`: the planner's report (its model of the object) to verify on.
+    report: Option<GraspReport>,
 }
 
 /// The grasp chosen in the bin.
@@ -90,6 +94,9 @@ struct Choice {
     k: usize,
     grasp: Grasp,
     score: Option<f64>,
+    /// With `--verify`: it held in the planner's own simulation (`false`: no simulated grasp
+    /// held within the budget, the unverified best taken).
+    verified: Option<bool>,
 }
 
 fn ms(t: Instant) -> f64 {
@@ -219,7 +226,7 @@ impl Ctx<'_> {
                 .filter_map(|(k, m)| self.plan(&input, m, *k))
                 .collect();
             let in_bin = setup.settled.kept.len();
-            let Some(choice) = self.choose(&planned, &truth, seed, a) else {
+            let Some(choice) = self.choose(&planned, &truth, seed, a, &input) else {
                 break Stop::NoGrasp;
             };
             let i = setup.settled.kept[choice.k];
@@ -313,6 +320,7 @@ impl Ctx<'_> {
                 label,
                 kind: setup.objects[i].kind.name().to_string(),
                 score: choice.score,
+                verified: choice.verified,
                 hold: AttemptHold::from(&held),
                 in_bin,
                 segmented: masks.len(),
@@ -331,9 +339,16 @@ impl Ctx<'_> {
 
     /// The object's gated, collision-free grasps, best first for the ranker (`None`: none).
     fn plan(&self, input: &FrameInput, mask: &Mask, k: usize) -> Option<Planned> {
+        let verify =
+            self.opts.verify && matches!(self.opts.ranker, EvalRanker::Girth | EvalRanker::Paper);
+        let one = if verify {
+            self.opts.verify_budget.max(1)
+        } else {
+            1
+        };
         let (ranker, top_k) = match self.opts.ranker {
-            EvalRanker::Paper => (Ranker::Paper, 1),
-            EvalRanker::Girth => (Ranker::Girth, 1),
+            EvalRanker::Paper => (Ranker::Paper, one),
+            EvalRanker::Girth => (Ranker::Girth, one),
             _ => (Ranker::Girth, ALL),
         };
         let gopts = GraspOptions {
@@ -349,14 +364,72 @@ impl Ctx<'_> {
             segmenter: Arc::new(RegionSegmenter::default()),
         };
         let rep = grasp(input, &Target::Mask(mask.clone()), self.gripper, &gopts).ok()?;
-        (!rep.plan.grasps.is_empty()).then_some(Planned {
+        if rep.plan.grasps.is_empty() {
+            return None;
+        }
+        let grasps = rep.plan.grasps.clone();
+        Some(Planned {
             k,
-            grasps: rep.plan.grasps,
+            grasps,
+            report: verify.then_some(rep),
         })
     }
 
+    /// With `--verify`: the objects in the order of their best score, each object's grasps
+    /// simulated in order on girth's own model of the scene (`pipeline::verify_plan`, never the
+    /// truth), `verify_budget` trials in all for the bin; the first grasp that held.
+    fn verified_choice(&self, planned: &[Planned], input: &FrameInput) -> Option<Choice> {
+        let mut order: Vec<&Planned> = planned.iter().collect();
+        order.sort_by(|a, b| {
+            b.grasps[0]
+                .scored
+                .score
+                .total_cmp(&a.grasps[0].scored.score)
+                .then(a.k.cmp(&b.k))
+        });
+        let mut left = self.opts.verify_budget;
+        for p in order {
+            let Some(rep) = &p.report else { continue };
+            if left == 0 {
+                break;
+            }
+            let mut rep = rep.clone();
+            rep.plan.grasps = p.grasps.clone();
+            let vopts = VerifyOptions {
+                hold: self.opts.hold.clone(),
+                budget: left,
+                ..VerifyOptions::default()
+            };
+            let Ok(v) = verify_plan(input, &mut rep, self.gripper, &vopts) else {
+                continue;
+            };
+            left = left.saturating_sub(v.simulated);
+            if v.verdicts
+                .first()
+                .is_some_and(|h| h.as_ref().is_some_and(|h| h.success))
+            {
+                let g = rep.plan.grasps.swap_remove(0);
+                let score = Some(g.scored.score);
+                return Some(Choice {
+                    k: p.k,
+                    grasp: g,
+                    score,
+                    verified: Some(true),
+                });
+            }
+        }
+        None
+    }
+
     /// The grasp the ranker takes in the bin (see the [module docs](super)).
-    fn choose(&self, planned: &[Planned], truth: &Truth, seed: u64, a: usize) -> Option<Choice> {
+    fn choose(
+        &self,
+        planned: &[Planned],
+        truth: &Truth,
+        seed: u64,
+        a: usize,
+        input: &FrameInput,
+    ) -> Option<Choice> {
         let all = planned
             .iter()
             .flat_map(|p| p.grasps.iter().map(move |g| (p.k, g)));
@@ -372,6 +445,7 @@ impl Ctx<'_> {
                     k,
                     grasp: g.clone(),
                     score: None,
+                    verified: None,
                 })
             }
             EvalRanker::Highest => {
@@ -393,6 +467,7 @@ impl Ctx<'_> {
                             k,
                             grasp: g.clone(),
                             score: Some(h),
+                            verified: None,
                         });
                     }
                 }
@@ -411,7 +486,16 @@ impl Ctx<'_> {
                             k: p.k,
                             grasp: g.clone(),
                             score: Some(s),
+                            verified: None,
                         });
+                    }
+                }
+                if self.opts.verify {
+                    if let Some(c) = self.verified_choice(planned, input) {
+                        return Some(c);
+                    }
+                    if let Some(b) = &mut best {
+                        b.verified = Some(false);
                     }
                 }
                 best

@@ -78,6 +78,14 @@ struct RunArgs {
     /// The ranking that picks the grasp in the bin.
     #[arg(long, value_enum, default_value_t = RankerArg::Girth)]
     ranker: RankerArg,
+    /// Verify before each attempt (girth, paper): simulate the best-scored objects' grasps on
+    /// girth's own model of the bin (the measured objects, the observed depth surface; never
+    /// the truth) and take the first that held.
+    #[arg(long)]
+    verify: bool,
+    /// With --verify: most simulated grasps per attempt.
+    #[arg(long, value_name = "N", default_value_t = 7, requires = "verify")]
+    verify_budget: usize,
     /// Objects dropped per bin, MIN..MAX (inclusive).
     #[arg(long, value_name = "MIN..MAX", default_value = "5..12", value_parser = super::scene::parse_range)]
     objects: (usize, usize),
@@ -140,6 +148,12 @@ fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {
         },
     )
     .with_context(|| format!("reading the gripper {}", urdf.display()))?;
+    if a.verify && matches!(a.ranker, RankerArg::Random | RankerArg::Highest) {
+        bail!("--verify reorders girth's or the paper's grasps: not --ranker random or highest");
+    }
+    if a.verify && a.verify_budget == 0 {
+        bail!("--verify-budget must be at least 1");
+    }
     let opts = ClearOptions {
         rounds,
         seed,
@@ -157,6 +171,8 @@ fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {
         shard: a.shard,
         jobs: a.jobs,
         hold: HoldParams::default(),
+        verify: a.verify,
+        verify_budget: a.verify_budget,
         frames_dir: a.frames.then(|| out.clone()),
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;

@@ -103,6 +103,17 @@ struct RunArgs {
     /// Run the hold test (sim::hold) on the top k of every object.
     #[arg(long)]
     validate: bool,
+    /// Verify the top k in girth's own simulation of its model of the scene (the measured
+    /// object, the observed depth surface; never the truth) before the hold test, ranking the
+    /// first that held first.
+    #[arg(long)]
+    verify: bool,
+    /// With --verify: most grasps simulated per object.
+    #[arg(long, value_name = "N", default_value_t = 7, requires = "verify")]
+    verify_budget: usize,
+    /// With --verify: no grasp for an object none of whose simulated grasps held.
+    #[arg(long, requires = "verify")]
+    abstain: bool,
     /// Seed of the `random` ranker (per object: seed, frame and label).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -169,6 +180,9 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
         },
     )
     .with_context(|| format!("reading the gripper {}", urdf.display()))?;
+    if a.verify && a.ranker == RankerArg::Exhaustive {
+        bail!("--verify reorders a planner's grasps: --ranker exhaustive is not a planner");
+    }
     let opts = EvalOptions {
         top_k: a.top_k,
         ranker: match a.ranker {
@@ -207,6 +221,9 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
             }
         },
         validate: a.validate,
+        verify: a.verify,
+        verify_budget: a.verify_budget,
+        abstain: a.abstain,
         seed: a.seed,
         budget: a.budget,
         shard: a.shard,

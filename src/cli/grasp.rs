@@ -16,8 +16,8 @@ use girth::io::ply::{PlyCloud, PlyFormat, encode_ply, scene_points};
 use girth::io::{load_depth_png, load_mask_png, load_rgb};
 use girth::measure::MeasureOptions;
 use girth::pipeline::{
-    FrameInput, GraspOptions, SimTruth, Target, ValidateOptions, Validation, grasp,
-    rank_held_first, sim_scene, validate_plan,
+    FrameInput, GraspOptions, SimTruth, Target, ValidateOptions, Validation, VerifyOptions, grasp,
+    rank_held_first, sim_scene, validate_plan, verify_plan,
 };
 use girth::segment::Prompts;
 
@@ -184,6 +184,18 @@ pub struct ValidateArgs {
     /// every grasp, timings_ms.validate, marks in the overlay, and ranks held grasps first.
     #[arg(long)]
     validate: bool,
+    /// Verify before returning: simulate the top grasps in order on girth's own model of the
+    /// scene (the measured object, the observed depth surface, gravity from the support plane;
+    /// never ground truth) until one holds, and rank that one first. Adds "verify" to every
+    /// grasp and timings_ms.verify.
+    #[arg(long)]
+    verify: bool,
+    /// With --verify: most grasps simulated.
+    #[arg(long, value_name = "N", default_value_t = 7, requires = "verify")]
+    verify_budget: usize,
+    /// With --verify: return no grasp when none of the simulated ones held.
+    #[arg(long, requires = "verify")]
+    abstain: bool,
     /// Print the hold protocol (every number of a trial) as JSON and exit.
     #[arg(long)]
     validate_protocol: bool,
@@ -379,9 +391,9 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         RankerArg::Paper => Ranker::Paper,
     };
     if a.all {
-        if a.sim.validate || a.explain.is_some() || a.ply.is_some() {
+        if a.sim.validate || a.sim.verify || a.explain.is_some() || a.ply.is_some() {
             bail!(
-                "--all plans every object of the bin: --validate, --explain and --ply are for one object"
+                "--all plans every object of the bin: --validate, --verify, --explain and --ply are for one object"
             );
         }
         let out = super::segment::GraspAllOutputs {
@@ -391,10 +403,37 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         return super::segment::grasp_all(&input, &gripper, &opts, &out);
     }
     let mut report = grasp(&input, &target, &gripper, &opts)?;
+    let verification = if a.sim.verify {
+        if a.sim.verify_budget == 0 {
+            bail!("--verify-budget must be at least 1");
+        }
+        let vopts = VerifyOptions {
+            hold: hold_params.clone(),
+            density_kg_m3: a.sim.density,
+            budget: a.sim.verify_budget,
+            abstain: a.sim.abstain,
+            ..VerifyOptions::default()
+        };
+        let v = verify_plan(&input, &mut report, &gripper, &vopts)?;
+        let mut said = std::collections::BTreeSet::new();
+        for w in v
+            .warnings
+            .iter()
+            .chain(v.verdicts.iter().flatten().flat_map(|h| &h.warnings))
+        {
+            if said.insert(w.clone()) {
+                eprintln!("girth: warning: verify: {w}");
+            }
+        }
+        Some(v)
+    } else {
+        None
+    };
     let validation = if a.sim.validate {
         let vopts = ValidateOptions {
             hold: hold_params.clone(),
             density_kg_m3: a.sim.density,
+            ..ValidateOptions::default()
         };
         let sim_truth = truth
             .as_ref()
@@ -423,7 +462,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         None
     };
 
-    let json = json_text(&report.json_value(validation.as_ref()))?;
+    let json = json_text(&report.json_value_verified(validation.as_ref(), verification.as_ref()))?;
     let background = draw::background(input.rgb.as_ref(), &report.mask);
     // Encode every output in memory, then stage them all before renaming any into place.
     let mut outputs: Vec<(&Path, Vec<u8>)> = Vec::new();
@@ -460,6 +499,24 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     }
     if a.json.as_deref() != Some("-") {
         print_summary(&report);
+        if let Some(ver) = &verification {
+            if ver.abstained {
+                println!(
+                    "  verify: none of the {} grasps simulated on girth's own model held: no grasp (--abstain)",
+                    ver.simulated
+                );
+            }
+            for g in &report.plan.grasps {
+                if let Some((planned, Some(h))) = ver.of(g) {
+                    println!(
+                        "  verify #{} (planned #{planned}): {} ({})",
+                        g.rank,
+                        if h.success { "held" } else { h.stage.name() },
+                        h.detail
+                    );
+                }
+            }
+        }
         if let Some(v) = &validation {
             for (g, h) in report.plan.grasps.iter().zip(&v.holds) {
                 println!(

@@ -227,6 +227,7 @@ pub(super) fn search(
             hold: None,
             hold_detail: None,
             trial_ms: None,
+            verify: None,
             quat_xyzw: Some({
                 let q = p.hand.rotation.coords;
                 [q.x, q.y, q.z, q.w]

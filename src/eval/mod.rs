@@ -267,6 +267,15 @@ pub struct EvalConfig {
     pub segmenter: EvalSegmenter,
     /// Hold trials ran.
     pub validate: bool,
+    /// The planner's own simulation reordered the top k (`--verify`).
+    #[serde(default)]
+    pub verify: bool,
+    /// Its budget (most grasps simulated per object).
+    #[serde(default)]
+    pub verify_budget: usize,
+    /// No grasp when none held in it (`--abstain`).
+    #[serde(default)]
+    pub abstain: bool,
     /// Seed of every random choice.
     pub seed: u64,
     /// Most hold trials per object of the `exhaustive` search.
@@ -293,6 +302,13 @@ pub struct EvalOptions {
     pub prompt_segmenter: Option<std::sync::Arc<dyn crate::segment::Segmenter>>,
     /// Run the hold test (default off).
     pub validate: bool,
+    /// Verify the top k in girth's own simulation of its model of the scene before the hold
+    /// test, ranking the first that held first (`pipeline::verify_plan`; default off).
+    pub verify: bool,
+    /// Most grasps verified per object (default 7).
+    pub verify_budget: usize,
+    /// With `verify`: no grasp when none held in it (default off).
+    pub abstain: bool,
     /// Seed (default 0).
     pub seed: u64,
     /// `exhaustive`'s trial budget per object (default 20).
@@ -315,6 +331,9 @@ impl Default for EvalOptions {
             segmenter: EvalSegmenter::Labels,
             prompt_segmenter: None,
             validate: false,
+            verify: false,
+            verify_budget: 7,
+            abstain: false,
             seed: 0,
             budget: 20,
             shard: None,
@@ -381,6 +400,11 @@ pub fn evaluate(
     if opts.top_k == 0 {
         return Err(EvalError::BadOption("--top-k must be at least 1".into()));
     }
+    if opts.verify && opts.verify_budget == 0 {
+        return Err(EvalError::BadOption(
+            "--verify-budget must be at least 1".into(),
+        ));
+    }
     if opts.budget == 0 {
         return Err(EvalError::BadOption("--budget must be at least 1".into()));
     }
@@ -404,6 +428,9 @@ pub fn evaluate(
         ranker: opts.ranker,
         segmenter: opts.segmenter,
         validate: opts.validate,
+        verify: opts.verify,
+        verify_budget: if opts.verify { opts.verify_budget } else { 0 },
+        abstain: opts.verify && opts.abstain,
         seed: opts.seed,
         budget: opts.budget,
         min_visible_fraction: MIN_VISIBLE_FRACTION,

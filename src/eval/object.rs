@@ -19,7 +19,8 @@ use crate::io::clubs::{instance_mask, load_frame, load_instances};
 use crate::io::truth::{ObjectTruth, Truth};
 use crate::measure::{MeasureOptions, measure};
 use crate::pipeline::{
-    FrameInput, GraspOptions, GraspReport, Target, ValidateOptions, grasp, validate_plan,
+    FrameInput, GraspOptions, GraspReport, Target, ValidateOptions, VerifyOptions, grasp,
+    validate_plan, verify_plan,
 };
 use crate::segment::{Prompts, RgbdFrame, RgbdSegmenter, Segmenter};
 use crate::sim::{Environment, GraspPose};
@@ -138,6 +139,7 @@ impl Ctx<'_> {
             volume_rel_err: None,
             grasps: Vec::new(),
             collision_rejected: 0,
+            abstained: false,
             top1_hold: None,
             topk_hold: None,
             error: None,
@@ -268,7 +270,7 @@ impl Ctx<'_> {
             },
             segmenter: RgbdSegmenter::shared(),
         };
-        let rep = grasp(self.input, &Target::Mask(mask), self.gripper, &gopts)
+        let mut rep = grasp(self.input, &Target::Mask(mask), self.gripper, &gopts)
             .map_err(|e| error_chain(&e))?;
         r.ms_stages.measure = rep.timings_ms.measure;
         r.ms_stages.plan = rep.timings_ms.grasp + rep.timings_ms.collide;
@@ -309,10 +311,12 @@ impl Ctx<'_> {
             _ => {}
         }
         gs.truncate(self.opts.top_k);
+        let verdicts = self.verify(&mut gs, &mut rep, r);
         r.grasps = gs
             .iter()
             .enumerate()
-            .map(|(i, (g, score))| {
+            .zip(verdicts)
+            .map(|((i, (g, score)), verify)| {
                 let t = g.clearance.hand.translation.vector;
                 let a = g.clearance.approach;
                 GraspResult {
@@ -324,12 +328,60 @@ impl Ctx<'_> {
                     hold: None,
                     hold_detail: None,
                     trial_ms: None,
+                    verify,
                     quat_xyzw: None,
                     opening_m: None,
                 }
             })
             .collect();
         Ok((gs, rep))
+    }
+
+    /// With `--verify`: the planner's own simulation of `gs` (its model of the scene, never the
+    /// truth; `pipeline::verify_plan`), reordering `gs` (the first that held first; emptied
+    /// when it abstains). The verdicts in the new order.
+    fn verify(
+        &self,
+        gs: &mut Ranked,
+        rep: &mut GraspReport,
+        r: &mut ObjectResult,
+    ) -> Vec<Option<String>> {
+        if !self.opts.verify || gs.is_empty() {
+            return vec![None; gs.len()];
+        }
+        let t = Instant::now();
+        rep.plan.grasps = gs.iter().map(|(g, _)| g.clone()).collect();
+        let vopts = VerifyOptions {
+            hold: self.opts.hold.clone(),
+            budget: self.opts.verify_budget,
+            abstain: self.opts.abstain,
+            ..VerifyOptions::default()
+        };
+        let out = match verify_plan(self.input, rep, self.gripper, &vopts) {
+            Ok(v) => {
+                let mut old: Vec<Option<(Grasp, Option<f64>)>> =
+                    std::mem::take(gs).into_iter().map(Some).collect();
+                for h in &v.hands {
+                    if let Some(x) = old
+                        .iter_mut()
+                        .find(|x| x.as_ref().is_some_and(|(g, _)| g.clearance.hand == *h))
+                    {
+                        gs.push(x.take().expect("found"));
+                    }
+                }
+                r.abstained = v.abstained;
+                v.verdicts
+                    .iter()
+                    .map(|h| h.as_ref().map(|h| h.stage.name().to_string()))
+                    .collect()
+            }
+            Err(e) => {
+                r.error = Some(format!("verifying: {}", error_chain(&e)));
+                vec![None; gs.len()]
+            }
+        };
+        r.ms_stages.verify = ms(t);
+        out
     }
 
     /// World up in the camera frame: from the truth, else from the support plane of the depth.

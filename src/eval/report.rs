@@ -48,6 +48,11 @@ pub struct GraspResult {
     pub hold_detail: Option<String>,
     /// Wall time of the hold trial, ms.
     pub trial_ms: Option<f64>,
+    /// With `--verify`: where the planner's own simulation of this grasp ended (on girth's
+    /// model of the scene, not the truth: `"ok"`, `"dropped_lift"`, ...); null when it was not
+    /// simulated (past the first that held, or beyond the budget) or without `--verify`.
+    #[serde(default)]
+    pub verify: Option<String>,
     /// The hand's orientation (camera ← hand, `x y z w`) and pre-shape opening (m) of an
     /// `exhaustive` pose, so that a trial can be re-run (`examples/hold_study.rs -- diag`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -68,6 +73,9 @@ pub struct StageMs {
     pub plan: f64,
     /// Hold trials.
     pub validate: f64,
+    /// The planner's own simulation (`--verify`).
+    #[serde(default)]
+    pub verify: f64,
 }
 
 /// One labelled object of one frame.
@@ -101,6 +109,10 @@ pub struct ObjectResult {
     pub grasps: Vec<GraspResult>,
     /// Candidates that passed the gates but had no collision-free approach.
     pub collision_rejected: usize,
+    /// With `--verify --abstain`: the object got no grasp because none of its simulated grasps
+    /// held in the planner's own simulation (`grasps` is then empty).
+    #[serde(default)]
+    pub abstained: bool,
     /// The top-1 grasp held (`exhaustive`: the search found a hold); null without `--validate`
     /// or without a grasp.
     pub top1_hold: Option<bool>,
@@ -440,11 +452,13 @@ mod tests {
                     hold: held.map(|h| if h { "ok" } else { "dropped_lift" }.into()),
                     hold_detail: None,
                     trial_ms: Some(100.0 * (i + 1) as f64),
+                    verify: None,
                     quat_xyzw: None,
                     opening_m: None,
                 })
                 .collect(),
             collision_rejected: collided,
+            abstained: false,
             top1_hold: held,
             topk_hold: held,
             error: None,

@@ -6,7 +6,9 @@
 //!   otherwise a solid of revolution's truth diameter profile as a stack of convex frustums, or
 //!   the convex hull of the truth mesh (with a warning: a concave object is filled in).
 //! - [`Object::from_profile`]: the solid of revolution of a measured [`Profile`], a stack of
-//!   convex frustums between consecutive valid segments' axis points, at a stated density.
+//!   convex frustums between consecutive valid segments' axis points (straight runs within the
+//!   measuring noise merged), at a stated density; [`Object::from_measured`]: the measured
+//!   ball, box or solid of revolution, as the profile's shape model says.
 //! - [`Object::solid_of_revolution`], [`Object::new`]: analytic objects for tests and callers.
 //!
 //! A frustum is the convex hull of two rings of [`RING_VERTICES`] points on the true circles (an
@@ -233,10 +235,24 @@ impl Object {
     }
 
     /// The solid of revolution of a measured profile (see the module docs): frustums between
-    /// consecutive valid segments' axis points (their `midpoint_m`) with their diameters,
+    /// consecutive valid segments' axis points (their `midpoint_m`) with their diameters, a run
+    /// of segments merged into one frustum where every ring lies within
+    /// [`PROFILE_TOLERANCE_M`] of it,
     /// mass = volume × `density_kg_m3`, centre of mass the frustums'. The local frame is the
     /// camera's axes at the solid's centre of volume.
     pub fn from_profile(profile: &Profile, density_kg_m3: f64) -> Result<Self, SimError> {
+        Self::from_profile_extended(profile, density_kg_m3, [0.0, 0.0])
+    }
+
+    /// [`Object::from_profile`] going on `hidden_m[0]` beyond the profile's start end and
+    /// `hidden_m[1]` beyond its end (0: not at all) at that end's diameter: from the last
+    /// measured ring to the end's point (`End::point_m`) and on along the axis there, the part of
+    /// an occluded object its occluder hides.
+    pub fn from_profile_extended(
+        profile: &Profile,
+        density_kg_m3: f64,
+        hidden_m: [f64; 2],
+    ) -> Result<Self, SimError> {
         if !(density_kg_m3.is_finite() && density_kg_m3 > 0.0) {
             return Err(SimError::BadParam {
                 field: "density_kg_m3",
@@ -254,6 +270,47 @@ impl Object {
                 "the measured profile has {} valid segment(s) with an axis point; a solid needs two",
                 rings.len()
             )));
+        }
+        let mut rings = simplify_rings(&rings, PROFILE_TOLERANCE_M);
+        for (k, side) in [crate::measure::Side::Start, crate::measure::Side::End]
+            .into_iter()
+            .enumerate()
+        {
+            let ext = hidden_m[k];
+            let Some(e) = profile.ends.iter().find(|e| e.side == side) else {
+                continue;
+            };
+            if !(ext.is_finite() && ext > 0.0) {
+                continue;
+            }
+            let n = rings.len();
+            let (last, inner) = if k == 0 {
+                (rings[0], rings[1])
+            } else {
+                (rings[n - 1], rings[n - 2])
+            };
+            let tip = Point3::from(e.point_m);
+            let out = tip - last.0;
+            let dir = if out.norm() > 1e-6 {
+                out.normalize()
+            } else {
+                (last.0 - inner.0).normalize()
+            };
+            if !dir.iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            let far = (tip + dir * ext, last.1);
+            let mut add = vec![far];
+            if out.norm() > 1e-6 && out.dot(&(last.0 - inner.0)) > 0.0 {
+                add.insert(0, (tip, last.1));
+            }
+            if k == 0 {
+                for r in add {
+                    rings.insert(0, r);
+                }
+            } else {
+                rings.extend(add);
+            }
         }
         // Centre of volume of the analytic frustums (exact circles) for the local origin.
         let (mut vol, mut moment) = (0.0, Vector3::zeros());
@@ -291,6 +348,108 @@ impl Object {
         let mut o = Self::uniform(parts, pose, vol * density_kg_m3, "measured profile")?;
         o.source = "measured profile".into();
         Ok(o)
+    }
+
+    /// The measured object as its shape model says: a ball of the measured diameter at the
+    /// measured centre for [`ShapeModel::Sphere`](crate::measure::ShapeModel::Sphere), a cuboid
+    /// of the box fit for [`ShapeModel::Box`](crate::measure::ShapeModel::Box), otherwise the
+    /// solid of revolution ([`Object::from_profile_extended`], going on `hidden_m` beyond its
+    /// ends); mass = volume × `density_kg_m3`.
+    ///
+    /// A box's extent that no seen face spans (its depth along the front face's normal, away
+    /// from the camera) is the front face's height above `support` (the support plane, normal
+    /// up) when that is positive and at most the smallest seen extent, else the smallest seen
+    /// extent: a box at rest lies on one of its larger faces (said in the warnings).
+    pub fn from_measured(
+        profile: &Profile,
+        density_kg_m3: f64,
+        support: Option<&crate::plane::Plane>,
+        hidden_m: [f64; 2],
+    ) -> Result<Self, SimError> {
+        use crate::measure::ShapeModel;
+        if !(density_kg_m3.is_finite() && density_kg_m3 > 0.0) {
+            return Err(SimError::BadParam {
+                field: "density_kg_m3",
+                value: density_kg_m3,
+                why: "must be finite and > 0",
+            });
+        }
+        match (profile.shape, &profile.cuboid) {
+            (ShapeModel::Sphere, _) => {
+                let d = profile.diameters_m.first().copied().unwrap_or(f64::NAN);
+                if !(d.is_finite() && d > 0.0) {
+                    return Err(bad(format!("the measured ball has diameter {d} m")));
+                }
+                let c = profile.centroid();
+                let ball = SharedShape::ball((d / 2.0) as f32);
+                let v = std::f64::consts::PI * d * d * d / 6.0;
+                Self::new(
+                    vec![(Isometry3::identity(), ball)],
+                    Isometry3::translation(c.x, c.y, c.z),
+                    v * density_kg_m3,
+                    Point3::origin(),
+                    "measured ball",
+                )
+            }
+            (ShapeModel::Box, Some(b)) => {
+                let seen = b.seen_extents_m();
+                let Some(&smallest) = seen.last() else {
+                    return Self::from_profile(profile, density_kg_m3);
+                };
+                let mut centre = b.centre();
+                let mut warnings = Vec::new();
+                let mut e = [0.0; 3];
+                for (k, ek) in e.iter_mut().enumerate() {
+                    *ek = match b.extents_m[k] {
+                        Some(x) => x,
+                        None => {
+                            let a = b.axis(k);
+                            // The front face's plane holds the centre along an unseen axis;
+                            // the box goes on away from the camera (−a when a faces it).
+                            let back = if a.z < 0.0 {
+                                a.into_inner()
+                            } else {
+                                -a.into_inner()
+                            };
+                            let height = support
+                                .map(|p| p.distance(&centre))
+                                .filter(|h| h.is_finite() && *h > 0.0 && *h <= smallest);
+                            let depth = height.unwrap_or(smallest);
+                            warnings.push(format!(
+                                "measured box: its extent along axis {k} is not seen; taken as {:.1} mm ({})",
+                                depth * 1e3,
+                                if height.is_some() {
+                                    "its front face's height above the support plane"
+                                } else {
+                                    "its smallest seen extent"
+                                }
+                            ));
+                            centre += back * depth / 2.0;
+                            depth
+                        }
+                    };
+                }
+                let rot = nalgebra::Rotation3::from_basis_unchecked(&[
+                    b.axis(0).into_inner(),
+                    b.axis(1).into_inner(),
+                    b.axis(2).into_inner(),
+                ]);
+                let rot = UnitQuaternion::from_rotation_matrix(&rot);
+                let h = |x: f64| (x / 2.0) as f32;
+                let cuboid = SharedShape::cuboid(h(e[0]), h(e[1]), h(e[2]));
+                let v = e[0] * e[1] * e[2];
+                let mut o = Self::new(
+                    vec![(Isometry3::identity(), cuboid)],
+                    Isometry3::from_parts(centre.coords.into(), rot),
+                    v * density_kg_m3,
+                    Point3::origin(),
+                    "measured box",
+                )?;
+                o.warnings = warnings;
+                Ok(o)
+            }
+            _ => Self::from_profile_extended(profile, density_kg_m3, hidden_m),
+        }
     }
 
     /// Centre of volume of the parts (uniform density), local frame.
@@ -338,6 +497,48 @@ impl Object {
     pub fn com_cam(&self) -> Point3<f64> {
         self.pose_cam * self.com_local_m
     }
+}
+
+/// How far a measured ring may lie from the simplified solid of [`Object::from_profile`]
+/// (its axis point from the frustum's axis, its radius from the frustum's there), metres: the
+/// measured diameters scatter by about this much (depth noise of 1 mm at 0.7 m), so a straight
+/// stretch of rings within it is one frustum. Each frustum a pad touches is a contact manifold
+/// of its own, and the multibody fingers pay for every one (a ten-part cylinder simulated about
+/// five times slower than its two-part truth), while ridges of noise between parts are not
+/// the object's.
+pub const PROFILE_TOLERANCE_M: f64 = 0.001;
+
+/// The rings kept by a greedy simplification: from each kept ring, the farthest ring such
+/// that every ring between lies within `tol` of the frustum joining the two (its centre from
+/// the axis segment, its radius from the interpolated radius).
+fn simplify_rings(rings: &[(Point3<f64>, f64)], tol: f64) -> Vec<(Point3<f64>, f64)> {
+    let fits = |a: usize, b: usize| {
+        let ((p0, d0), (p1, d1)) = (rings[a], rings[b]);
+        let ax = p1 - p0;
+        let len2 = ax.norm_squared();
+        (a + 1..b).all(|k| {
+            let (p, d) = rings[k];
+            let t = if len2 > 0.0 {
+                ((p - p0).dot(&ax) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let off = (p - (p0 + ax * t)).norm();
+            let r = (d0 + t * (d1 - d0)) / 2.0;
+            off <= tol && (d / 2.0 - r).abs() <= tol
+        })
+    };
+    let mut out = vec![rings[0]];
+    let mut a = 0;
+    while a + 1 < rings.len() {
+        let mut b = a + 1;
+        while b + 1 < rings.len() && fits(a, b + 1) {
+            b += 1;
+        }
+        out.push(rings[b]);
+        a = b;
+    }
+    out
 }
 
 /// The convex hull of two rings of [`RING_VERTICES`] points: radius `r0` about `c0` and `r1`
