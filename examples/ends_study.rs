@@ -50,6 +50,9 @@ fn main() {
     let mut others_box = 0usize;
     // Segments within one diameter of an end whose face points at the camera.
     let (mut facing_segs, mut facing_wide, mut facing_left_out) = (0usize, 0usize, 0usize);
+    // Objects measured across their axis (the measured axis more than 30° from the true one):
+    // their segments are not sections, so they are counted apart.
+    let (mut across, mut across_segs, mut across_wide) = (0usize, 0usize, 0usize);
     let mut worst_facing = 0.0f64;
     for s in list_scenes(Path::new(&root)).expect("a Clubs-style folder") {
         for sf in s.sensors {
@@ -174,6 +177,15 @@ fn main() {
                         let end1 = [t[0] + a[0] * l, t[1] + a[1] * l, t[2] + a[2] * l];
                         // An end faces the camera when its outward normal points towards it.
                         let faces = [dot(a, t) > 0.0, -dot(a, end1) > 0.0];
+                        let measured_axis = (p.ends.len() == 2).then(|| {
+                            let (e0, e1) = (p.ends[0].point_m, p.ends[1].point_m);
+                            [e1[0] - e0[0], e1[1] - e0[1], e1[2] - e0[2]]
+                        });
+                        let is_across = measured_axis.is_some_and(|v| {
+                            let n = dot(v, v).sqrt();
+                            n > 0.0 && (dot(v, a) / n).abs() < 30f64.to_radians().cos()
+                        });
+                        across += usize::from(is_across);
                         for sg in &p.segments {
                             let near_end =
                                 |x: f64| (x < d_body && faces[0]) || (x > l - d_body && faces[1]);
@@ -192,6 +204,11 @@ fn main() {
                                 continue;
                             }
                             let e = dm / d_at(x) - 1.0;
+                            if is_across {
+                                across_segs += 1;
+                                across_wide += usize::from(e > 0.03);
+                                continue;
+                            }
                             facing_segs += 1;
                             if e > 0.03 {
                                 println!(
@@ -324,5 +341,8 @@ fn main() {
     println!(
         "segments within one diameter of a camera-facing end: {facing_wide}/{facing_segs} over 3 % wide (worst {:+.1} %), {facing_left_out} left out as end faces",
         100.0 * worst_facing
+    );
+    println!(
+        "objects measured across their axis (> 30° off): {across}, their {across_segs} segments near a camera-facing end not counted above ({across_wide} over 3 % wide)"
     );
 }

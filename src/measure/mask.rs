@@ -232,10 +232,20 @@ fn inscribed_diameter(crop: &GrayImage) -> f64 {
     let pw = w + 2 * PAD;
     const INF: u32 = u32::MAX / 4;
     let mut d = vec![0u32; pw * (h + 2 * PAD)];
+    // Each padded row's object span `[first, last]` (empty: first > last): only there does a
+    // pass change anything, so only there is it computed (a diagonal rod fills a third of its
+    // bounding box).
+    let mut span = vec![(usize::MAX, 0usize); h + 2 * PAD];
     for (y, row) in crop.as_raw().chunks_exact(w.max(1)).enumerate() {
         let o = (y + PAD) * pw + PAD;
         for (t, &v) in d[o..o + w].iter_mut().zip(row) {
             *t = if v != 0 { INF } else { 0 };
+        }
+        if let (Some(a), Some(b)) = (
+            row.iter().position(|&v| v != 0),
+            row.iter().rposition(|&v| v != 0),
+        ) {
+            span[y + PAD] = (a + PAD, b + PAD);
         }
     }
     // Each pass takes a row at a time: first the neighbours in the two rows already done
@@ -249,10 +259,14 @@ fn inscribed_diameter(crop: &GrayImage) -> f64 {
         } else {
             (y + 1, y + 2)
         };
+        let (first, last) = span[y];
+        if first > last {
+            return 0;
+        }
         {
             let (a, b) = (&d[r1 * pw..(r1 + 1) * pw], &d[r2 * pw..(r2 + 1) * pw]);
-            // Columns 2..pw − 2 (the pad keeps every object pixel among them).
-            for (x, t) in tmp.iter_mut().enumerate().take(pw - 2).skip(2) {
+            // The row's object span (the pad keeps it within columns 2..pw − 2).
+            for (x, t) in tmp.iter_mut().enumerate().take(last + 1).skip(first) {
                 let m1 = (a[x - 1].min(a[x + 1]) + 7).min(a[x] + 5);
                 let m2 = (a[x - 2].min(a[x + 2]).min(b[x - 1]).min(b[x + 1])) + 11;
                 *t = m1.min(m2);
@@ -261,13 +275,13 @@ fn inscribed_diameter(crop: &GrayImage) -> f64 {
         let row = &mut d[y * pw..(y + 1) * pw];
         let mut max = 0u32;
         if forward {
-            for x in PAD..PAD + w {
+            for x in first..=last {
                 if row[x] != 0 {
                     row[x] = row[x].min(tmp[x]).min(row[x - 1] + 5);
                 }
             }
         } else {
-            for x in (PAD..PAD + w).rev() {
+            for x in (first..=last).rev() {
                 if row[x] != 0 {
                     row[x] = row[x].min(tmp[x]).min(row[x + 1] + 5);
                     max = max.max(row[x]);

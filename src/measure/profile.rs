@@ -846,8 +846,12 @@ pub fn rim_end(
             boundary.push([p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f]);
         }
     }
+    let unit: [(f64, f64); RIM_POINTS] = std::array::from_fn(|k| {
+        let ang = k as f64 * std::f64::consts::TAU / RIM_POINTS as f64;
+        (ang.cos(), ang.sin())
+    });
     // The circle through the tip ray's point at `t`: its axial offset, radius, and whether its
-    // image (shrunk by the tolerance) keeps every boundary sample outside.
+    // image keeps every boundary sample outside (or less than the tolerance inside).
     let circle = |t: f64| -> (f64, f64, bool) {
         let p = rho * t;
         let s = (p - m.coords).dot(u);
@@ -859,13 +863,15 @@ pub fn rim_end(
         let e1 = (p - c) / r;
         let e2 = u.cross(&e1);
         let mut img = [[0.0f64; 2]; RIM_POINTS];
-        for (k, q) in img.iter_mut().enumerate() {
-            let ang = k as f64 * std::f64::consts::TAU / RIM_POINTS as f64;
-            let x = c + (e1 * ang.cos() + e2 * ang.sin()) * r;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for (q, &(cs, sn)) in img.iter_mut().zip(&unit) {
+            let x = c + (e1 * cs + e2 * sn) * r;
             let Some(pp) = camera.project(&Point3::from(x)) else {
                 return (s, r, false);
             };
             *q = [pp.x, pp.y];
+            lo = [lo[0].min(pp.x), lo[1].min(pp.y)];
+            hi = [hi[0].max(pp.x), hi[1].max(pp.y)];
         }
         let mut area = 0.0;
         for k in 0..RIM_POINTS {
@@ -873,17 +879,24 @@ pub fn rim_end(
             area += p0[0] * p1[1] - p1[0] * p0[1];
         }
         let sign = area.signum();
-        let len: [f64; RIM_POINTS] = std::array::from_fn(|k| {
+        // Each edge as a unit inward normal line: `n · x + off` is the depth inside it, px.
+        let lines: [[f64; 3]; RIM_POINTS] = std::array::from_fn(|k| {
             let (p0, p1) = (img[k], img[(k + 1) % RIM_POINTS]);
-            (p1[0] - p0[0]).hypot(p1[1] - p0[1])
+            let (ex, ey) = (p1[0] - p0[0], p1[1] - p0[1]);
+            let l = ex.hypot(ey).max(1e-12) * sign;
+            let (nx, ny) = (-ey / l, ex / l);
+            [nx, ny, -(nx * p0[0] + ny * p0[1])]
         });
-        // A boundary sample deeper than the tolerance inside the rim's image.
+        // A boundary sample deeper than the tolerance inside the rim's image (so inside its
+        // bounding box shrunk by the tolerance, tested first).
         let inside = |x: &[f64; 2]| {
-            (0..RIM_POINTS).all(|k| {
-                let (p0, p1) = (img[k], img[(k + 1) % RIM_POINTS]);
-                let cr = (p1[0] - p0[0]) * (x[1] - p0[1]) - (p1[1] - p0[1]) * (x[0] - p0[0]);
-                cr * sign > RIM_TOLERANCE_PX * len[k]
-            })
+            x[0] > lo[0] + RIM_TOLERANCE_PX
+                && x[0] < hi[0] - RIM_TOLERANCE_PX
+                && x[1] > lo[1] + RIM_TOLERANCE_PX
+                && x[1] < hi[1] - RIM_TOLERANCE_PX
+                && lines
+                    .iter()
+                    .all(|l| l[0] * x[0] + l[1] * x[1] + l[2] > RIM_TOLERANCE_PX)
         };
         (s, r, !boundary.iter().any(inside))
     };
