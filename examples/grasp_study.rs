@@ -9,6 +9,11 @@
 //!
 //! Prints held / attempted / no-grasp, the failure stages, and with `--all` every kept grasp is
 //! simulated (one CSV row per grasp: the score terms and the verdict, what the score is fitted on).
+//! On stderr, each top-1's verdict; for one that collided, the points of the open hand (at the
+//! grasp, along the approach, at the pre-grasp) inside a true shape, counted by what the camera
+//! saw along their rays (no depth, a neighbour's or the target's surface in front, the point in
+//! front of the surface). `STUDY_ONLY=box_6/realsense_d415/can_10,...` keeps only the objects
+//! whose `<sensor dir>/<label>` contains one of the comma-separated strings.
 
 use std::collections::BTreeMap;
 use std::io::Write;
