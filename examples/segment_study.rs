@@ -41,6 +41,60 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let seg = RgbdSegmenter::new(o);
+    // `-t N`: a prompt on a new frame (the first frame's analysis), N times; min and median ms.
+    if let Some(n) = args
+        .iter()
+        .position(|a| a == "-t")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        use girth::segment::{Prompts, RgbdFrame, Segmenter};
+        let f = &frame_list(std::path::Path::new(root))?[0];
+        let fr = girth::io::clubs::load_frame(
+            &f.dir,
+            &f.timestamp,
+            &girth::io::clubs::CalibrationSource::Presets,
+        )?;
+        let frame = RgbdFrame {
+            rgb: Some(&fr.rgb),
+            depth: &fr.depth,
+            camera: &fr.camera,
+        };
+        let p = Prompts {
+            positive: vec![[640.0, 360.0]],
+            ..Prompts::default()
+        };
+        // CPU time of every thread of this process, ms (wall time on a loaded machine says
+        // little).
+        let cpu = || -> f64 {
+            std::fs::read_dir("/proc/self/task")
+                .map(|d| {
+                    d.filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+                        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+                        .sum::<f64>()
+                        / 1e6
+                })
+                .unwrap_or(0.0)
+        };
+        let (mut ms, mut cpu_ms): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|_| {
+                let s = seg.clone();
+                let (t, c) = (std::time::Instant::now(), cpu());
+                let _ = s.segment(&frame, &p);
+                (t.elapsed().as_secs_f64() * 1e3, cpu() - c)
+            })
+            .unzip();
+        ms.sort_by(f64::total_cmp);
+        cpu_ms.sort_by(f64::total_cmp);
+        println!(
+            "new-frame prompt: wall min {:.1} ms, median {:.1}; cpu min {:.1} ms, median {:.1} ({n} runs)",
+            ms[0],
+            ms[n / 2],
+            cpu_ms[0],
+            cpu_ms[n / 2]
+        );
+        return Ok(());
+    }
     let (mut all, mut times) = (Vec::new(), Vec::new());
     for f in frame_list(std::path::Path::new(root))? {
         let (r, t) =

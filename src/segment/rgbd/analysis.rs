@@ -37,10 +37,12 @@ pub enum Barrier {
 pub struct PlaneInfo {
     /// The plane, normal towards the camera.
     pub plane: Plane,
-    /// Pixels on it (distance and normal agreeing).
+    /// Pixels on it (distance and normal agreeing; estimated from the RANSAC subsample for a
+    /// plane far too small to be support).
     pub pixels: usize,
     /// Share of its outline's decided neighbours that lie behind it (drops): an object's face
-    /// ends in drops, a support surface in things standing on it.
+    /// ends in drops, a support surface in things standing on it (NaN when not measured: the
+    /// plane was too small, or not aligned with the first support plane, to be support).
     pub behind_share: f64,
     /// Kept as support.
     pub support: bool,
@@ -108,14 +110,14 @@ fn ray_grid(camera: &Camera, w: usize, h: usize) -> (Vec<[f32; 2]>, usize) {
         ]
     };
     let mut grid = vec![[0f32; 2]; gw * gh];
-    for gy in 0..gh {
-        for gx in 0..gw {
+    grid.par_chunks_mut(gw).enumerate().for_each(|(gy, row)| {
+        for (gx, r) in row.iter_mut().enumerate() {
             let (x, y) = ((gx * RAY_STEP) as f64, (gy * RAY_STEP) as f64);
-            grid[gy * gw + gx] = camera
+            *r = camera
                 .pixel_to_normalized(Point2::new(x, y))
                 .map_or_else(|| pinhole(x, y), |(a, b)| [a as f32, b as f32]);
         }
-    }
+    });
     (grid, gw)
 }
 
@@ -1043,10 +1045,19 @@ fn support_planes(
         }
     }
     let total_valid = z.par_iter().filter(|&&d| d > 0.0).count().max(1);
-    let tol = |zk: f32| {
-        o.plane_tol_m
-            .max(3.0 * o.noise_per_m * f64::from(zk).powi(2)) as f32
-    };
+    let sample0 = sample.len();
+    // Per sample, its distance tolerance to a plane (0: no depth), once for every round.
+    let tol: Vec<f32> = z
+        .par_iter()
+        .map(|&zk| {
+            if zk > 0.0 {
+                o.plane_tol_m
+                    .max(3.0 * o.noise_per_m * f64::from(zk).powi(2)) as f32
+            } else {
+                0.0
+            }
+        })
+        .collect();
     let cos_n = o.plane_normal_deg.to_radians().cos() as f32;
     let mut planes: Vec<PlaneInfo> = Vec::new();
     let mut on_plane = vec![false; n];
@@ -1055,11 +1066,15 @@ fn support_planes(
     let step_m = o.outline_step_m as f32;
     let dbg = std::env::var_os("GIRTH_RGBD_DEBUG").is_some();
     let mut tt = [0f64; 5];
+    // CPU time (every thread's) per part, when debugging.
     let mut tick = {
-        let mut t = std::time::Instant::now();
+        let mut t = if dbg { cpu_ms() } else { 0.0 };
         move |tt: &mut [f64; 5], i: usize| {
-            tt[i] += t.elapsed().as_secs_f64() * 1e3;
-            t = std::time::Instant::now();
+            if dbg {
+                let now = cpu_ms();
+                tt[i] += now - t;
+                t = now;
+            }
         }
     };
     for round in 0..o.max_planes {
@@ -1077,81 +1092,9 @@ fn support_planes(
         let pn = plane.normal.into_inner();
         let pnf = [pn.x as f32, pn.y as f32, pn.z as f32];
         let off = pn.dot(&plane.point.coords) as f32;
-        let dist = |k: usize| dot(pts[k], pnf) - off;
-        let member = |k: usize| {
-            z[k] > 0.0
-                && dist(k).abs() <= tol(z[k])
-                && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n)
-        };
-        on_plane
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(k, on)| *on = !taken[k] && member(k));
-        let mut count = on_plane.iter().filter(|v| **v).count();
-        tick(&mut tt, 0);
-        // Scattered samples near the plane are noise, not a surface on it.
-        drop_small(
-            &mut on_plane,
-            w,
-            h,
-            o.min_plane_patch_px.div_ceil(s * s),
-            &mut count,
-        );
-        tick(&mut tt, 1);
-        // Its outline: look a few samples beyond each edge sample for a surface in front of or
-        // behind the plane, per 4-connected patch of the plane's samples (index 0: none).
-        let (pid, patches) = patch_ids(&on_plane, w, h);
-        let mut outline = vec![[0usize; 2]; patches + 1];
-        for y in 1..h - 1 {
-            for x in 1..w - 1 {
-                let k = y * w + x;
-                if !on_plane[k] {
-                    continue;
-                }
-                for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
-                    let q = (k as i64 + dx + dy * w as i64) as usize;
-                    if on_plane[q] {
-                        continue;
-                    }
-                    for st in 1..=look {
-                        let (qx, qy) = (x as i64 + dx * st, y as i64 + dy * st);
-                        if qx < 0 || qy < 0 || qx >= w as i64 || qy >= h as i64 {
-                            break;
-                        }
-                        let q = qy as usize * w + qx as usize;
-                        if z[q] == 0.0 || on_plane[q] || taken[q] {
-                            continue;
-                        }
-                        let d = dist(q);
-                        if d.abs() <= step_m && st < look {
-                            continue;
-                        }
-                        let p = pid[k] as usize;
-                        if d < -step_m {
-                            outline[p][0] += 1;
-                        } else if d > step_m {
-                            outline[p][1] += 1;
-                        }
-                        break;
-                    }
-                }
-            }
-        }
-        tick(&mut tt, 2);
-        let (behind, front) = outline
-            .iter()
-            .fold((0, 0), |(b, f), o| (b + o[0], f + o[1]));
-        let behind_share = if behind + front == 0 {
-            0.0
-        } else {
-            behind as f64 / (behind + front) as f64
-        };
-        let touches_border = (0..w).any(|x| on_plane[x] || on_plane[(h - 1) * w + x])
-            || (0..h).any(|y| on_plane[y * w] || on_plane[y * w + w - 1]);
-        let steep_to_first = planes
-            .iter()
-            .find(|p| p.support)
-            .is_some_and(|p| p.plane.normal.dot(&plane.normal).abs() < 0.5);
+        let first_support = planes.iter().find(|p| p.support);
+        let steep_to_first =
+            first_support.is_some_and(|p| p.plane.normal.dot(&plane.normal).abs() < 0.5);
         // A plane parallel to a support plane found before (a bin's floor below the table,
         // mostly hidden by what lies on it) needs less of the frame.
         let parallel = planes
@@ -1164,12 +1107,121 @@ fn support_planes(
         };
         // A bin's floor, walls and the table are parallel or steep to each other: a plane a
         // few degrees off the first support is one through objects' tops, not support.
-        let aligned = planes.iter().find(|p| p.support).is_none_or(|p| {
+        let aligned = first_support.is_none_or(|p| {
             let c = p.plane.normal.dot(&plane.normal).abs();
             !(0.5..PARALLEL_COS).contains(&c)
         });
-        let support = aligned
-            && (count as f64) >= share * total_valid as f64
+        // A plane whose inliers on the subsample (one sample in `step²`) hold less than half
+        // the share of the frame support needs cannot be support: neither its members nor its
+        // patches and outline are needed.
+        if !aligned || 2.0 * (fit.inliers.len() as f64) < share * sample0 as f64 {
+            planes.push(PlaneInfo {
+                plane,
+                pixels: fit.inliers.len() * total_valid / sample0.max(1) * s * s,
+                behind_share: f64::NAN,
+                support: false,
+            });
+            remove_inliers(&mut sample, &fit.inliers);
+            continue;
+        }
+        let dist = |k: usize| dot(pts[k], pnf) - off;
+        let member = |k: usize| {
+            tol[k] > 0.0
+                && dist(k).abs() <= tol[k]
+                && (normal[k][2] == 0.0 || dot(normal[k], pnf).abs() >= cos_n)
+        };
+        let mut count: usize = on_plane
+            .par_iter_mut()
+            .enumerate()
+            .map(|(k, on)| {
+                *on = !taken[k] && member(k);
+                usize::from(*on)
+            })
+            .sum();
+        tick(&mut tt, 0);
+        let enough = |count: usize| (count as f64) >= share * total_valid as f64;
+        if !enough(count) {
+            // It cannot be support (its samples before the patches are an upper bound): no
+            // patches, no outline.
+            planes.push(PlaneInfo {
+                plane,
+                pixels: count * s * s,
+                behind_share: f64::NAN,
+                support: false,
+            });
+            remove_inliers(&mut sample, &fit.inliers);
+            continue;
+        }
+        // Scattered samples near the plane are noise, not a surface on it; the rest in
+        // 4-connected patches (index 0: none).
+        let (pid, patches) = big_patches(
+            &mut on_plane,
+            w,
+            h,
+            o.min_plane_patch_px.div_ceil(s * s),
+            &mut count,
+        );
+        tick(&mut tt, 1);
+        // Its outline: look a few samples beyond each edge sample for a surface in front of or
+        // behind the plane, per patch (one rayon task per band of rows).
+        let empty = || vec![[0usize; 2]; patches + 1];
+        let outline = (1..h - 1)
+            .into_par_iter()
+            .fold(empty, |mut outline, y| {
+                for x in 1..w - 1 {
+                    let k = y * w + x;
+                    if !on_plane[k] {
+                        continue;
+                    }
+                    for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+                        let q = (k as i64 + dx + dy * w as i64) as usize;
+                        if on_plane[q] {
+                            continue;
+                        }
+                        for st in 1..=look {
+                            let (qx, qy) = (x as i64 + dx * st, y as i64 + dy * st);
+                            if qx < 0 || qy < 0 || qx >= w as i64 || qy >= h as i64 {
+                                break;
+                            }
+                            let q = qy as usize * w + qx as usize;
+                            if z[q] == 0.0 || on_plane[q] || taken[q] {
+                                continue;
+                            }
+                            let d = dist(q);
+                            if d.abs() <= step_m && st < look {
+                                continue;
+                            }
+                            let p = pid[k] as usize;
+                            if d < -step_m {
+                                outline[p][0] += 1;
+                            } else if d > step_m {
+                                outline[p][1] += 1;
+                            }
+                            break;
+                        }
+                    }
+                }
+                outline
+            })
+            .reduce(empty, |mut a, b| {
+                for (x, y) in a.iter_mut().zip(b) {
+                    x[0] += y[0];
+                    x[1] += y[1];
+                }
+                a
+            });
+        tick(&mut tt, 2);
+        let (behind, front) = outline
+            .iter()
+            .fold((0, 0), |(b, f), o| (b + o[0], f + o[1]));
+        let behind_share = if behind + front == 0 {
+            0.0
+        } else {
+            behind as f64 / (behind + front) as f64
+        };
+        let touches_border = (0..w).any(|x| on_plane[x] || on_plane[(h - 1) * w + x])
+            || (0..h).any(|y| on_plane[y * w] || on_plane[y * w + w - 1]);
+        let support = enough(count)
             && (behind_share <= o.max_behind_share
                 || (touches_border && steep_to_first && behind_share <= o.max_behind_share_border));
         if support {
@@ -1194,12 +1246,16 @@ fn support_planes(
                         && b as f64 > o.max_behind_share * (b + f) as f64
                 })
                 .collect();
-            for k in 0..n {
-                if on_plane[k] && !face[pid[k] as usize] {
-                    taken[k] = true;
-                    barrier[k] = Barrier::Support;
-                }
-            }
+            taken
+                .par_iter_mut()
+                .zip(barrier.par_iter_mut())
+                .enumerate()
+                .for_each(|(k, (t, b))| {
+                    if on_plane[k] && !face[pid[k] as usize] {
+                        *t = true;
+                        *b = Barrier::Support;
+                    }
+                });
         }
         tick(&mut tt, 3);
         planes.push(PlaneInfo {
@@ -1208,21 +1264,12 @@ fn support_planes(
             behind_share,
             support,
         });
-        let mut inl = vec![false; sample.len()];
-        for &i in &fit.inliers {
-            inl[i] = true;
-        }
-        sample = sample
-            .iter()
-            .zip(&inl)
-            .filter(|(_, t)| !**t)
-            .map(|(&k, _)| k)
-            .collect();
+        remove_inliers(&mut sample, &fit.inliers);
     }
     tick(&mut tt, 3);
     if dbg {
         eprintln!(
-            "rgbd planes ({}): ransac+members {:.1} ms, patches {:.1}, outline {:.1}, marking {:.1}, rest {:.1}",
+            "rgbd planes ({}), cpu: ransac+members {:.1} ms, patches {:.1}, outline {:.1}, marking {:.1}, rest {:.1}",
             planes.len(),
             tt[0],
             tt[1],
@@ -1303,6 +1350,50 @@ fn fast_ransac(pts: &[[f32; 3]], sample: &[usize], o: &RgbdOptions, seed: u64) -
         inliers,
         rms_m,
     })
+}
+
+/// Drops the positions `inliers` (ascending) from `sample`.
+fn remove_inliers(sample: &mut Vec<usize>, inliers: &[usize]) {
+    let mut inl = vec![false; sample.len()];
+    for &i in inliers {
+        inl[i] = true;
+    }
+    let mut i = 0;
+    sample.retain(|_| {
+        i += 1;
+        !inl[i - 1]
+    });
+}
+
+/// [`patch_ids`] of `on` without the patches smaller than `min` samples (cleared from `on`,
+/// their samples taken off `count`): ids `1..=patches`, 0 off.
+fn big_patches(
+    on: &mut [bool],
+    w: usize,
+    h: usize,
+    min: usize,
+    count: &mut usize,
+) -> (Vec<u32>, usize) {
+    let (mut id, all) = patch_ids(on, w, h);
+    let mut size = vec![0usize; all + 1];
+    for &i in &id {
+        size[i as usize] += 1;
+    }
+    let mut new_id = vec![0u32; all + 1];
+    let mut next = 0u32;
+    for p in 1..=all {
+        if size[p] >= min {
+            next += 1;
+            new_id[p] = next;
+        } else {
+            *count -= size[p];
+        }
+    }
+    id.par_iter_mut().zip(on.par_iter_mut()).for_each(|(i, o)| {
+        *i = new_id[*i as usize];
+        *o &= *i != 0;
+    });
+    (id, next as usize)
 }
 
 /// Two planes whose normals are within 5° are parallel.

@@ -241,7 +241,7 @@ impl BinSegmentation {
 }
 
 fn frame_key(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> u64 {
-    // FNV-1a over the depth values, the size, the camera and the options.
+    // FNV-1a over the size, the depth values, the camera and the options.
     let mut hsh: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |v: u64| {
         hsh ^= v;
@@ -249,8 +249,22 @@ fn frame_key(depth: &DepthMap, camera: &Camera, o: &RgbdOptions) -> u64 {
     };
     let (w, h) = depth.dimensions();
     eat(u64::from(w) << 32 | u64::from(h));
-    for v in depth.as_slice() {
-        eat(u64::from(v.to_bits()));
+    // The depth values two by two in four interleaved FNV-1a lanes (independent multiplies: a
+    // quarter of one lane's latency chain), the lanes' hashes then in order.
+    let d = depth.as_slice();
+    let mut lanes = [0xcbf2_9ce4_8422_2325u64; 4];
+    let mut quads = d.chunks_exact(8);
+    for c in &mut quads {
+        for (i, l) in lanes.iter_mut().enumerate() {
+            let v = u64::from(c[2 * i].to_bits()) << 32 | u64::from(c[2 * i + 1].to_bits());
+            *l = (*l ^ v).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    for v in quads.remainder() {
+        lanes[0] = (lanes[0] ^ u64::from(v.to_bits())).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    for l in lanes {
+        eat(l);
     }
     let r = depth.range();
     eat(format!("{r:?}").len() as u64);
