@@ -106,23 +106,38 @@ pub(crate) fn ray_polygon(poly: &[[f64; 2]], o: [f64; 2], d: [f64; 2], min_t: f6
 }
 
 /// The inclusive bounding box `[x_min, y_min, x_max, y_max]` of a mask's non-zero pixels, px;
-/// `None` for an empty mask. Rows without object pixels cost one vectorised OR each.
+/// `None` for an empty mask. Rows without object pixels cost one vectorised OR each, rows with
+/// them three.
 pub fn bounding_box(mask: &Mask) -> Option<[u32; 4]> {
     let w = mask.width() as usize;
     if w == 0 {
         return None;
     }
     let (mut xmin, mut ymin, mut xmax, mut ymax) = (u32::MAX, u32::MAX, 0u32, 0u32);
+    let any = |r: &[u8]| r.iter().fold(0u8, |a, &v| a | v) != 0;
     for (y, row) in mask.as_raw().chunks_exact(w).enumerate() {
-        if row.iter().fold(0u8, |a, &v| a | v) == 0 {
+        if !any(row) {
             continue;
         }
-        let Some(first) = row.iter().position(|&v| v != 0) else {
-            continue;
+        // Once a row has set the box, only pixels left of `xmin` or right of `xmax` can widen it:
+        // those stretches are OR-ed (vectorised) and searched pixel by pixel only when set.
+        let (lo, hi) = if xmin == u32::MAX {
+            (w, 0)
+        } else {
+            (xmin as usize, xmax as usize + 1)
         };
-        let last = row.iter().rposition(|&v| v != 0).unwrap_or(first);
-        xmin = xmin.min(first as u32);
-        xmax = xmax.max(last as u32);
+        if let Some(first) = any(&row[..lo])
+            .then(|| row[..lo].iter().position(|&v| v != 0))
+            .flatten()
+        {
+            xmin = first as u32;
+        }
+        if let Some(last) = any(&row[hi..])
+            .then(|| row[hi..].iter().rposition(|&v| v != 0))
+            .flatten()
+        {
+            xmax = xmax.max((hi + last) as u32);
+        }
         ymin = ymin.min(y as u32);
         ymax = ymax.max(y as u32);
     }
@@ -678,6 +693,37 @@ mod tests {
                 0
             }])
         })
+    }
+
+    /// The row-skipping bounding box against a plain scan, on scattered pixels (a pseudo-random
+    /// generator, so rows widen the box on either side in any order) and on empty masks.
+    #[test]
+    fn bounding_box_matches_a_plain_scan() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for case in 0..200 {
+            let (w, h) = (1 + case % 37, 1 + (case * 7) % 23);
+            let mut m = GrayImage::new(w, h);
+            for _ in 0..(case % 9) {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let (x, y) = (
+                    (state % u64::from(w)) as u32,
+                    ((state >> 32) % u64::from(h)) as u32,
+                );
+                m.put_pixel(x, y, Luma([1 + (state >> 56) as u8 % 255]));
+            }
+            let mut want: Option<[u32; 4]> = None;
+            for (x, y, p) in m.enumerate_pixels() {
+                if p.0[0] != 0 {
+                    want = Some(match want {
+                        None => [x, y, x, y],
+                        Some([a, b, c, d]) => [a.min(x), b.min(y), c.max(x), d.max(y)],
+                    });
+                }
+            }
+            assert_eq!(bounding_box(&m), want, "case {case}");
+        }
     }
 
     #[test]
