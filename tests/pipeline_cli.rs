@@ -390,6 +390,27 @@ fn bundled_scene_by_label_and_unknown_label() {
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["object"]["source"], "label");
     assert!(j["object"]["label"].is_string());
+    // `--segmenter labels` names the default of --label: the same plan, timings aside.
+    let named = girth()
+        .args(base)
+        .args(["--label", "0", "--segmenter", "labels", "--json", "-"])
+        .output()
+        .unwrap();
+    assert_eq!(named.status.code(), out.status.code());
+    let mut k: serde_json::Value = serde_json::from_slice(&named.stdout).unwrap();
+    let mut j = j;
+    j["timings_ms"] = serde_json::Value::Null;
+    k["timings_ms"] = serde_json::Value::Null;
+    assert_eq!(j, k);
+    // ... and has nothing to read without --label.
+    let out = girth()
+        .args(base)
+        .args(["--prompt", "300,200", "--segmenter", "labels"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--segmenter labels needs --label"), "{err}");
     let out = girth()
         .args(base)
         .args(["--label", "no_such_object"])

@@ -316,7 +316,16 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         bail!("--negative needs --prompt (it only steers the prompt segmenter)");
     }
     let prompted = !a.prompt.is_empty() || a.bbox.is_some();
-    if a.seg.given() && !prompted {
+    if a.seg.labels() {
+        if a.label.is_none() || prompted {
+            bail!(
+                "--segmenter labels needs --label NAME (the frame's label polygon) and no --prompt/--box"
+            );
+        }
+        if a.seg.sam_encoder.is_some() || a.seg.sam_decoder.is_some() {
+            bail!("--sam-encoder and --sam-decoder need --segmenter sam");
+        }
+    } else if a.seg.given() && !prompted {
         bail!("--segmenter, --sam-encoder and --sam-decoder need --prompt or --box");
     }
     if a.top_k == 0 {

@@ -30,12 +30,15 @@ pub enum SegmenterKind {
     Rgbd,
     /// Segment Anything (SAM 1 or SAM 2 ONNX exports) over ONNX Runtime.
     Sam,
+    /// The frame's own label polygon (`--label NAME` of `girth grasp`; the default there): no
+    /// segmenting at all.
+    Labels,
 }
 
 /// The segmenter flags of `girth segment`, `girth measure` and `girth grasp`.
 #[derive(Debug, Args, Clone)]
 pub struct SegmenterArgs {
-    /// The segmenter of --prompt/--box [default: rgbd].
+    /// The segmenter of --prompt/--box [default: rgbd], or `labels` with --label.
     #[arg(long, value_enum)]
     pub segmenter: Option<SegmenterKind>,
     /// SAM encoder ONNX export, with --segmenter sam [default: $GIRTH_SAM_ENCODER].
@@ -52,9 +55,17 @@ impl SegmenterArgs {
         self.segmenter.is_some() || self.sam_encoder.is_some() || self.sam_decoder.is_some()
     }
 
+    /// Whether `--segmenter labels` was given (the label polygon: only with `--label`).
+    pub fn labels(&self) -> bool {
+        self.segmenter == Some(SegmenterKind::Labels)
+    }
+
     /// The segmenter the flags choose (models are loaded here, so their errors come first).
     pub fn build(&self) -> anyhow::Result<Arc<dyn Segmenter>> {
         match self.segmenter.unwrap_or(SegmenterKind::Rgbd) {
+            SegmenterKind::Labels => bail!(
+                "--segmenter labels reads a labelled frame's polygon: give `girth grasp --scene DIR --frame TS --label NAME` (or `girth eval --segmenter labels`), not --prompt/--box"
+            ),
             SegmenterKind::Rgbd => {
                 if let Some(flag) = [
                     self.sam_encoder.as_ref().map(|_| "--sam-encoder"),
