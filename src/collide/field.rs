@@ -110,23 +110,8 @@ impl Scene {
             if fi < 0.0 || fj < 0.0 {
                 return false;
             }
-            let (i, j) = (fi as usize, fj as usize);
-            if i + 1 >= g.nx || j + 1 >= g.ny {
-                return false;
-            }
-            let mut lo = f32::MAX;
-            let mut hi = f32::MIN;
-            for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
-                let Some(v) = g.nodes[b * g.nx + a] else {
-                    return false;
-                };
-                lo = lo.min(v.z);
-                hi = hi.max(v.z);
-            }
-            if !g.close_shadows && hi - lo > g.max_jump * lo {
-                return false;
-            }
-            q.z as f32 > hi + margin
+            g.square_far_z(fi as i64, fj as i64)
+                .is_some_and(|hi| q.z as f32 > hi + margin)
         })
     }
 }

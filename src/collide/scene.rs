@@ -202,20 +202,24 @@ impl Grid {
     /// Whether grid square `(i, j)` is a surface square of the layer (all four nodes, and no
     /// depth jump unless shadows are closed).
     fn square_ok(&self, i: i64, j: i64) -> bool {
+        self.square_far_z(i, j).is_some()
+    }
+
+    /// The largest node depth of grid square `(i, j)` when it is a surface square of the layer
+    /// ([`Grid::square_ok`]), else `None`.
+    pub(super) fn square_far_z(&self, i: i64, j: i64) -> Option<f32> {
         if i < 0 || j < 0 || i + 1 >= self.nx as i64 || j + 1 >= self.ny as i64 {
-            return false;
+            return None;
         }
         let (i, j) = (i as usize, j as usize);
         let mut lo = f32::MAX;
         let mut hi = f32::MIN;
         for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
-            let Some(v) = self.nodes[b * self.nx + a] else {
-                return false;
-            };
+            let v = self.nodes[b * self.nx + a]?;
             lo = lo.min(v.z);
             hi = hi.max(v.z);
         }
-        self.close_shadows || hi - lo <= self.max_jump * lo
+        (self.close_shadows || hi - lo <= self.max_jump * lo).then_some(hi)
     }
 
     /// The walls extruding the layer's outline away from the camera by

@@ -68,6 +68,18 @@ fn bad(why: impl Into<String>) -> SimError {
     SimError::BadObject { why: why.into() }
 }
 
+fn check_density(density_kg_m3: f64) -> Result<(), SimError> {
+    if density_kg_m3.is_finite() && density_kg_m3 > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::BadParam {
+            field: "density_kg_m3",
+            value: density_kg_m3,
+            why: "must be finite and > 0",
+        })
+    }
+}
+
 fn finite_iso(iso: &Isometry3<f64>) -> bool {
     iso.translation.vector.iter().all(|v| v.is_finite())
         && iso.rotation.coords.iter().all(|v| v.is_finite())
@@ -253,13 +265,7 @@ impl Object {
         density_kg_m3: f64,
         hidden_m: [f64; 2],
     ) -> Result<Self, SimError> {
-        if !(density_kg_m3.is_finite() && density_kg_m3 > 0.0) {
-            return Err(SimError::BadParam {
-                field: "density_kg_m3",
-                value: density_kg_m3,
-                why: "must be finite and > 0",
-            });
-        }
+        check_density(density_kg_m3)?;
         let rings: Vec<(Point3<f64>, f64)> = profile
             .valid_segments()
             .filter_map(|s| Some((s.midpoint()?, s.diameter_m?)))
@@ -367,13 +373,7 @@ impl Object {
         hidden_m: [f64; 2],
     ) -> Result<Self, SimError> {
         use crate::measure::ShapeModel;
-        if !(density_kg_m3.is_finite() && density_kg_m3 > 0.0) {
-            return Err(SimError::BadParam {
-                field: "density_kg_m3",
-                value: density_kg_m3,
-                why: "must be finite and > 0",
-            });
-        }
+        check_density(density_kg_m3)?;
         match (profile.shape, &profile.cuboid) {
             (ShapeModel::Sphere, _) => {
                 let d = profile.diameters_m.first().copied().unwrap_or(f64::NAN);
