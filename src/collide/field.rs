@@ -119,8 +119,8 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collide::fixtures::{block_scene, empty_profile};
-    use crate::collide::{CollideOptions, SceneOptions};
+    use crate::collide::SceneOptions;
+    use crate::collide::fixtures::{block_scene, depth_scene};
     use nalgebra::Vector3;
 
     /// The prune never rejects a pose the exact sweep (from 0.1 m back, in front of the blocks)
@@ -130,20 +130,16 @@ mod tests {
     fn the_height_field_only_rejects_what_the_sweep_rejects() {
         let (cam, depth) = block_scene();
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-        let scene = Scene::from_depth(
+        let scene = depth_scene(
             &depth,
             &cam,
-            &empty_profile(0.65),
             &g,
             None,
-            &[],
             &SceneOptions {
                 region: false,
                 ..Default::default()
             },
-            &CollideOptions::default(),
-        )
-        .unwrap();
+        );
         let pts = gripper_samples(&g, 0.05, 0.004);
         assert!(pts.len() > 60, "{}", pts.len());
         let (mut pruned, mut swept) = (0, 0);

@@ -1,8 +1,34 @@
 //! Scenes shared by the collision tests.
 
+use image::GrayImage;
+
 use crate::camera::Camera;
+use crate::collide::{CollideOptions, Scene, SceneOptions};
+use crate::gripper::Gripper;
 use crate::io::DepthMap;
 use crate::measure::{Profile, SkeletonMode};
+
+/// The collision scene of `depth` for `hand` about a point at 0.65 m (the blocks' mid-height),
+/// with no container and the default collision options.
+pub(crate) fn depth_scene(
+    depth: &DepthMap,
+    cam: &Camera,
+    hand: &Gripper,
+    mask: Option<&GrayImage>,
+    opts: &SceneOptions,
+) -> Scene {
+    Scene::from_depth(
+        depth,
+        cam,
+        &empty_profile(0.65),
+        hand,
+        mask,
+        &[],
+        opts,
+        &CollideOptions::default(),
+    )
+    .unwrap()
+}
 
 pub(crate) fn empty_profile(z: f64) -> Profile {
     Profile {

@@ -799,7 +799,7 @@ fn build_target_grid(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collide::fixtures::{block_scene, empty_profile};
+    use crate::collide::fixtures::{block_scene, depth_scene, empty_profile};
     use nalgebra::Isometry3;
 
     /// The first hit of the camera ray through pixel `(x, y)` on the scene's depth mesh, as a
@@ -834,21 +834,17 @@ mod tests {
         }
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
         let build = |fill: u32| {
-            Scene::from_depth(
+            depth_scene(
                 &depth,
                 &cam,
-                &empty_profile(0.65),
                 &g,
                 None,
-                &[],
                 &SceneOptions {
                     region: false,
                     fill_missing_nodes: fill,
                     ..Default::default()
                 },
-                &CollideOptions::default(),
             )
-            .unwrap()
         };
         let (filled, open) = (build(SceneOptions::default().fill_missing_nodes), build(0));
         // The stride is 4 px here: nodes at x = 700, 704, 708 are missing, 696 (block) and 712
@@ -883,21 +879,17 @@ mod tests {
         }
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
         let build = |walls: f64| {
-            Scene::from_depth(
+            depth_scene(
                 &depth,
                 &cam,
-                &empty_profile(0.65),
                 &g,
                 Some(&mask),
-                &[],
                 &SceneOptions {
                     region: false,
                     target_shadow_m: walls,
                     ..Default::default()
                 },
-                &CollideOptions::default(),
             )
-            .unwrap()
         };
         let (walled, open) = (build(SceneOptions::default().target_shadow_m), build(0.0));
         assert_eq!(walled.stride_px, 4);

@@ -425,7 +425,7 @@ pub struct Hit {
 mod tests {
     use super::*;
     use crate::camera::Camera;
-    use crate::collide::fixtures::{block_depth, block_scene, empty_profile};
+    use crate::collide::fixtures::{block_depth, block_scene, depth_scene, empty_profile};
     use crate::collide::{CollideOptions, SceneOptions};
     use crate::container::ContainerBox;
     use crate::io::DepthMap;
@@ -450,17 +450,7 @@ mod tests {
                 region: false,
                 ..Default::default()
             };
-            let scene = Scene::from_depth(
-                &depth,
-                &cam,
-                &empty_profile(0.65),
-                &g,
-                None,
-                &[],
-                &opts,
-                &CollideOptions::default(),
-            )
-            .unwrap();
+            let scene = depth_scene(&depth, &cam, &g, None, &opts);
             let (mut hits, mut misses) = (0, 0);
             // Hands over and around each block's edges, tilted, at a few heights.
             for px in [Point2::new(700.0, 420.0), Point2::new(220.0, 160.0)] {
@@ -498,35 +488,27 @@ mod tests {
         // open: its −y finger (y ∈ [0.04, 0.05], z ∈ [0.63, 0.68]) stands across that shadow
         // boundary, below the top face; the palm (z ∈ [0.61, 0.63]) clears the top.
         let hand = Isometry3::new(Vector3::new(0.0, 0.06, 0.67), Vector3::zeros());
-        let closed = Scene::from_depth(
+        let closed = depth_scene(
             &depth,
             &cam,
-            &empty_profile(0.65),
             &g,
             None,
-            &[],
             &SceneOptions {
                 region: false,
                 ..Default::default()
             },
-            &CollideOptions::default(),
-        )
-        .unwrap();
-        let open = Scene::from_depth(
+        );
+        let open = depth_scene(
             &depth,
             &cam,
-            &empty_profile(0.65),
             &g,
             None,
-            &[],
             &SceneOptions {
                 region: false,
                 close_shadows: false,
                 ..Default::default()
             },
-            &CollideOptions::default(),
-        )
-        .unwrap();
+        );
         assert!(closed.gripper_collides(&g, &hand, 0.02, 0.0));
         assert!(!open.gripper_collides(&g, &hand, 0.02, 0.0));
     }
