@@ -8,6 +8,7 @@
 //! cargo run --release --example hold_study -- diag e.json DATASET dropped_lift no_contact   # re-run exhaustive trials, classify
 //! cargo run --release --example hold_study -- batch e.json DATASET dropped_lift   # pad forces, leans, tip share at the end of closing
 //! cargo run --release --example hold_study -- one e.json DATASET box_3 8 1 [alone|noothers|mu2|dynamic [EVERY_S]]   # one trial, every contact
+//! cargo run --release --example hold_study -- girth e.json DATASET [TOP_K] > rows.tsv   # girth's grasps re-planned: the judge's class beside girth's prediction
 //! ```
 
 use std::path::PathBuf;
@@ -345,6 +346,7 @@ fn main() {
         Some("patch") => patch(),
         Some("one") => one(std::env::args().skip(2).collect()),
         Some("batch") => batch(std::env::args().skip(2).collect()),
+        Some("girth") => girth_rows(std::env::args().skip(2).collect()),
         _ => eprintln!(
             "usage: hold_study pivot|light|weld|pen HZ...|patch|diag EVAL.json DATASET [STAGE...]|batch EVAL.json DATASET [STAGE...]|one EVAL.json DATASET FRAME ID RANK [VARIANT [EVERY_S]]"
         ),
@@ -802,6 +804,205 @@ fn batch(args: Vec<String>) {
                 (com.x * com.x + com.z * com.z).sqrt() * 1e3,
                 res.object_motion_close_m * 1e3,
                 res.detail
+            );
+        }
+    }
+}
+
+/// The judge's view of one trial at the end of closing (from [`sim::replay`]'s snapshots): each
+/// pad's force on the object, the force-weighted lean of its contact normal from the closing
+/// axis and the share of its force on the tip row (within 1 mm of the tip), the force the
+/// environment puts on the object, and the downward force the neighbours put on it before the
+/// hand touches it (it lies under them: "pinned").
+struct JudgeView {
+    pad_n: [f64; 2],
+    lean_deg: [f64; 2],
+    tip: [f64; 2],
+    env_n: f64,
+    pinned_n: f64,
+    com_off_mm: f64,
+}
+
+fn judge_view(
+    snaps: &[sim::Snapshot],
+    gripper: &Gripper,
+    object: &Object,
+    gravity: &Vector3<f64>,
+) -> Option<JudgeView> {
+    let s = snaps.iter().filter(|s| s.phase == "close").nth(1)?;
+    let h = s.hand_cam.inverse();
+    let tip = gripper.pad_size_m[1] / 2.0 - 1e-3;
+    let mut v = JudgeView {
+        pad_n: [0.0; 2],
+        lean_deg: [f64::NAN; 2],
+        tip: [0.0; 2],
+        env_n: 0.0,
+        pinned_n: 0.0,
+        com_off_mm: 0.0,
+    };
+    for i in 0..2 {
+        let pre = format!("finger {i} ");
+        let (mut f, mut nw, mut ftip) = (0.0, Vector3::zeros(), 0.0);
+        for c in s.contacts.iter().filter(|c| {
+            (c.a.starts_with(&pre) && c.b == "object") || (c.b.starts_with(&pre) && c.a == "object")
+        }) {
+            for (p, _, fi, n) in &c.points {
+                f += fi;
+                nw += (h.rotation * n) * *fi;
+                if (h * p).z > tip {
+                    ftip += fi;
+                }
+            }
+        }
+        v.pad_n[i] = f;
+        if nw.norm() > 0.0 {
+            v.lean_deg[i] = nw.normalize().y.abs().acos().to_degrees();
+        }
+        v.tip[i] = if f > 0.0 { ftip / f } else { 0.0 };
+    }
+    v.env_n = s
+        .contacts
+        .iter()
+        .filter(|c| (c.a == "object") != (c.b == "object"))
+        .filter(|c| !c.a.starts_with("finger") && !c.b.starts_with("finger"))
+        .map(|c| c.force_n)
+        .sum();
+    // Before the pads touch: the first snapshot with contacts, the neighbours' push on the
+    // object along gravity (a neighbour lying on it).
+    let g = gravity.normalize();
+    if let Some(s0) = snaps.iter().find(|s| !s.contacts.is_empty()) {
+        for c in s0.contacts.iter().filter(|c| {
+            (c.a == "object" && c.b.starts_with("neighbour"))
+                || (c.b == "object" && c.a.starts_with("neighbour"))
+        }) {
+            // The normal points from `a` to `b`: the force on the object is along −n when it
+            // is `a`, along +n when it is `b`.
+            let sign = if c.a == "object" { -1.0 } else { 1.0 };
+            for (_, _, f, n) in &c.points {
+                v.pinned_n += (sign * n.dot(&g) * f).max(0.0);
+            }
+        }
+    }
+    let com = h * (s.object_cam * object.com_local_m);
+    v.com_off_mm = (com.x * com.x + com.z * com.z).sqrt() * 1e3;
+    Some(v)
+}
+
+/// `girth EVAL.json DATASET [TOP_K]`: every object of a `girth eval` JSON that got a grasp is
+/// planned again as the evaluation plans it (its label's mask, default options, top k 7), and
+/// each of its grasps (the first TOP_K, default all) is run in the judge with its contacts
+/// recorded. One row per grasp: the judge's verdict and class at the end of closing, and
+/// girth's own prediction of the same grasp ([`girth::grasp::pads`]: where the pads touch the
+/// measured solid, the contact normal's lean, the weight's moment, a pinned end). The row's
+/// `tcp_match` says the re-planned top-1 is the JSON's.
+fn girth_rows(args: Vec<String>) {
+    use girth::io::clubs::{CalibrationSource, load_frame};
+    use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&args[0]).unwrap()).unwrap();
+    let frames = girth::eval::frame_list(&PathBuf::from(&args[1])).unwrap();
+    let top_k: usize = args.get(2).map_or(usize::MAX, |a| a.parse().unwrap());
+    let g = gripper("franka_hand.urdf");
+    let params = HoldParams::default();
+    let gopts = GraspOptions::default();
+    let mu = params.friction;
+    println!(
+        "frame\tid\tkind\tshape\tsection\trank\tscore\tstage\tclass\tpad0_n\tlean0\ttip0\tpad1_n\tlean1\ttip1\tenv_n\tpinned_n\tcom_off_mm\traise_mm\ttilt_deg\ttcp_match\t{}",
+        girth::grasp::pads::PREDICTION_HEADER
+    );
+    let objects = eval["objects"].as_array().unwrap();
+    let mut last: Option<(String, girth::io::clubs::Frame)> = None;
+    for o in objects {
+        let Some(jg) = o["grasps"].as_array().filter(|g| !g.is_empty()) else {
+            continue;
+        };
+        let fname = o["frame"].as_str().unwrap();
+        let id = o["id"].as_u64().unwrap() as u16;
+        if last.as_ref().is_none_or(|l| l.0 != fname) {
+            let f = frames.iter().find(|f| f.name == fname).unwrap();
+            let fr = load_frame(&f.dir, &f.timestamp, &CalibrationSource::Presets).unwrap();
+            last = Some((fname.to_string(), fr));
+        }
+        let (_, fr) = last.as_ref().unwrap();
+        let dir = frames.iter().find(|f| f.name == fname).unwrap().dir.clone();
+        let truth = fr.truth.clone().unwrap();
+        let ot = truth.objects.iter().find(|x| x.id == id).unwrap();
+        let input = FrameInput::from_clubs(fr.clone());
+        let Some(label) = input.labels.iter().find(|l| l.name == ot.label) else {
+            continue;
+        };
+        let rep = match grasp(&input, &Target::Mask(label.mask.clone()), &g, &gopts) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("{fname} {id}: {e}");
+                continue;
+            }
+        };
+        let object = Object::from_truth(ot, &dir).unwrap();
+        let container = girth::container::container_from_truth(&truth);
+        let env = Environment::from_truth(&truth, &dir, id, &container).unwrap();
+        let t0 = &jg[0]["tcp_m"];
+        for (r, pg) in rep.plan.grasps.iter().enumerate().take(top_k) {
+            let pose = sim::GraspPose::from_planned(pg);
+            let (res, snaps, _) = sim::replay(&pose, &g, &object, &env, &params, 100.0).unwrap();
+            let stage = res.stage.name();
+            let v = judge_view(&snaps, &g, &object, &env.gravity_cam.into_inner());
+            let class = match (&v, res.success) {
+                (_, true) => "held",
+                (None, _) => stage,
+                (Some(v), _) => {
+                    let slope = (0..2).any(|i| {
+                        v.pad_n[i] > 1.0
+                            && (v.tip[i] > 0.5 || v.lean_deg[i] > mu.atan().to_degrees())
+                    });
+                    if stage == "no_contact" || stage == "collision" || stage == "approach" {
+                        stage
+                    } else if v.pinned_n > 0.5 {
+                        "pinned"
+                    } else if slope {
+                        "tip_or_slope"
+                    } else if v.com_off_mm > 40.0 {
+                        "com_off"
+                    } else {
+                        "other"
+                    }
+                }
+            };
+            let t = pg.clearance.hand.translation.vector;
+            let tcp_match =
+                r > 0 || (0..3).all(|k| (t[k] - t0[k].as_f64().unwrap_or(f64::NAN)).abs() < 1e-6);
+            let cols = v.as_ref().map_or_else(
+                || vec!["nan".to_string(); 9].join("\t"),
+                |v| {
+                    format!(
+                        "{:.1}\t{:.1}\t{:.2}\t{:.1}\t{:.1}\t{:.2}\t{:.1}\t{:.2}\t{:.1}",
+                        v.pad_n[0],
+                        v.lean_deg[0],
+                        v.tip[0],
+                        v.pad_n[1],
+                        v.lean_deg[1],
+                        v.tip[1],
+                        v.env_n,
+                        v.pinned_n,
+                        v.com_off_mm
+                    )
+                },
+            );
+            let pred =
+                girth::grasp::pads::predict(&rep.profile, &input.depth, &g, pg, &gopts.plan.score);
+            println!(
+                "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}",
+                ot.kind,
+                rep.profile.shape,
+                pg.scored.candidate.section,
+                r + 1,
+                pg.scored.score,
+                pg.clearance.raise_m * 1e3,
+                pg.clearance
+                    .approach
+                    .angle(&pg.clearance.candidate.view)
+                    .to_degrees(),
+                pred.row()
             );
         }
     }

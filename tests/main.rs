@@ -10,6 +10,7 @@ mod clear_settle;
 mod eval_cli;
 mod grasp_families;
 mod grasp_outputs;
+mod grasp_pads;
 mod grasp_plan;
 mod grasp_roll;
 mod gripper_bundled;

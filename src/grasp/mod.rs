@@ -7,6 +7,7 @@
 //!   [`collide::Scene`](crate::collide::Scene).
 //! - [`plan`] — candidates → score → approach search → ranked top k, and their JSON.
 //! - [`overlay`] — the grasp overlay image.
+//! - [`pads`] — where the pads of a placed hand touch the measured solid, and what that predicts.
 //!
 //! The gripper itself is [`crate::gripper`]; the collision scene and sweeps are
 //! [`crate::collide`].
@@ -14,6 +15,7 @@
 pub mod approach;
 pub mod candidate;
 pub mod overlay;
+pub mod pads;
 pub mod plan;
 pub mod score;
 

@@ -1,0 +1,436 @@
+//! Where the pads of a placed hand will touch the *measured* solid, and what that predicts.
+//!
+//! The judge's diagnosis of dropped grasps (README, "Why trials dropped") found three causes at
+//! the end of closing: a pad touching on its tip row or on a slope steeper than the friction
+//! angle `atan μ` (the squeeze then pushes the object out of the pads or wedges it), the centre
+//! of mass far off the closing line (two line contacts resist little turning about it), and an
+//! object lying partly under a neighbour (lifting it lifts against the neighbour). This module
+//! predicts each of them for a grasp from what girth knows, never the truth:
+//!
+//! - **The measured solid** ([`MeasuredSolid`]): a solid of revolution's circles (each valid
+//!   segment's centre and diameter, in the plane perpendicular to the local axis through the
+//!   neighbouring centres), a ball (centre and diameter), or a box (the fit's centre, axes and
+//!   extents; an extent not seen is taken as the largest seen one), sampled as surface points
+//!   with outward normals.
+//! - **The pad contacts** ([`predict`]): each pad, a rectangle of the gripper's pad size
+//!   centred on [`Gripper::pad_centres_at`] the pre-shape, closes along the hand's `±y`. It first
+//!   meets the sample that lies farthest out towards it among those inside its rectangle (its
+//!   width along the hand's `x`, its height along the approach `z`). That point's distance from
+//!   the pad's tip edge ([`PadContact::from_tip_m`]; the judge's tip row is the last 1 mm) and the
+//!   angle of the surface normal there from the closing axis ([`PadContact::lean_rad`]) say
+//!   whether the squeeze holds the object or pushes it along the pad: a normal leaning more than
+//!   `atan μ` lets the pad slide on it. A round section whose widest chord (its equator) lies
+//!   beyond the finger tips is met by the tip row on its slope, `lean = asin(dz / r)` for an
+//!   equator `dz` past the tip.
+//! - **The weight's moment**: the distance from the measured centre of mass to the line through
+//!   the two predicted contacts.
+//! - **Pinned**: the object has an occluded end ([`crate::measure::EndState::Occluded`]: the depth
+//!   just beyond its tip jumps towards the camera), i.e. something lies over it there; the
+//!   judge's neighbours are fixed, so a lift pulls it against them.
+
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
+
+use super::plan::Grasp;
+use super::score::ScoreOptions;
+use crate::gripper::Gripper;
+use crate::io::DepthMap;
+use crate::measure::{EndState, Profile, ShapeModel};
+
+/// The spacing of the samples around each circle of a solid of revolution, metres (at least
+/// [`MIN_CIRCLE_SAMPLES`] a circle): 0.3 mm, so that the sample a pad's tip row meets first lies
+/// within 0.3 mm of the tip and its normal within 0.6° of the surface's there (on a 30 mm
+/// radius).
+pub const CIRCLE_SPACING_M: f64 = 0.0003;
+
+/// The fewest samples around a circle.
+pub const MIN_CIRCLE_SAMPLES: usize = 180;
+
+/// Samples over a ball (a Fibonacci lattice).
+pub const SPHERE_SAMPLES: usize = 4000;
+
+/// Samples along each edge of a box face.
+pub const BOX_FACE_SAMPLES: usize = 40;
+
+/// How far behind a pad's first contact a sample may lie and still count as part of the
+/// contact patch, metres: 0.1 mm. A face flat on the pad lies all within it (the patch spans the
+/// face); a slope met by the tip row only its last samples (0.1 mm of depth is 0.2 mm along a
+/// 30 mm circle 14° from its equator), so the patch's normal is the surface's at the first
+/// contact, where the squeeze acts.
+pub const PATCH_DEPTH_M: f64 = 0.0001;
+
+/// A pad contact within this of the pad's tip edge is on the tip row, metres (the judge's
+/// classification uses the same 1 mm).
+pub const TIP_ROW_M: f64 = 0.001;
+
+/// The measured solid as surface samples: points and outward unit normals, camera frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeasuredSolid {
+    /// Surface points, metres.
+    pub points: Vec<Point3<f64>>,
+    /// Their outward unit normals.
+    pub normals: Vec<Vector3<f64>>,
+}
+
+impl MeasuredSolid {
+    /// The solid a profile measured (see the module docs); empty without valid sections.
+    pub fn from_profile(p: &Profile) -> Self {
+        let mut s = Self::default();
+        match (p.shape, &p.cuboid) {
+            (ShapeModel::Sphere, _) => {
+                if let Some(d) = p.diameters_m.first() {
+                    s.add_sphere(p.centroid(), d / 2.0);
+                }
+            }
+            (ShapeModel::Box, Some(c)) => {
+                let seen: Vec<f64> = c.extents_m.iter().flatten().copied().collect();
+                let fill = seen.iter().copied().fold(0.0, f64::max);
+                let ext = c.extents_m.map(|e| e.unwrap_or(fill));
+                s.add_box(c.centre(), [c.axis(0), c.axis(1), c.axis(2)], ext);
+            }
+            _ => {
+                let secs: Vec<(Point3<f64>, f64)> = p
+                    .valid_segments()
+                    .filter_map(|sg| Some((sg.midpoint()?, sg.diameter_m?)))
+                    .filter(|(c, d)| c.coords.iter().all(|v| v.is_finite()) && d.is_finite())
+                    .collect();
+                for i in 0..secs.len() {
+                    let a = secs[(i + 1).min(secs.len() - 1)].0 - secs[i.saturating_sub(1)].0;
+                    if a.norm() < 1e-9 {
+                        continue;
+                    }
+                    s.add_circle(secs[i].0, Unit::new_normalize(a), secs[i].1 / 2.0);
+                }
+            }
+        }
+        s
+    }
+
+    fn add_circle(&mut self, c: Point3<f64>, axis: Unit<Vector3<f64>>, r: f64) {
+        let e1 = axis.cross(&Vector3::x());
+        let e1 = if e1.norm() < 1e-6 {
+            axis.cross(&Vector3::y()).normalize()
+        } else {
+            e1.normalize()
+        };
+        let e2 = axis.cross(&e1);
+        let n = ((std::f64::consts::TAU * r / CIRCLE_SPACING_M).ceil() as usize)
+            .clamp(MIN_CIRCLE_SAMPLES, 100_000);
+        for k in 0..n {
+            let t = k as f64 / n as f64 * std::f64::consts::TAU;
+            let n = e1 * t.cos() + e2 * t.sin();
+            self.points.push(c + n * r);
+            self.normals.push(n);
+        }
+    }
+
+    fn add_sphere(&mut self, c: Point3<f64>, r: f64) {
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        for k in 0..SPHERE_SAMPLES {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / SPHERE_SAMPLES as f64;
+            let rho = (1.0 - z * z).sqrt();
+            let t = golden * k as f64;
+            let n = Vector3::new(rho * t.cos(), rho * t.sin(), z);
+            self.points.push(c + n * r);
+            self.normals.push(n);
+        }
+    }
+
+    fn add_box(&mut self, c: Point3<f64>, axes: [Unit<Vector3<f64>>; 3], ext: [f64; 3]) {
+        let m = BOX_FACE_SAMPLES;
+        for k in 0..3 {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            for sign in [-1.0, 1.0] {
+                let n = axes[k].into_inner() * sign;
+                for a in 0..=m {
+                    for b in 0..=m {
+                        let u = (a as f64 / m as f64 - 0.5) * ext[i];
+                        let v = (b as f64 / m as f64 - 0.5) * ext[j];
+                        self.points.push(
+                            c + n * (ext[k] / 2.0)
+                                + axes[i].into_inner() * u
+                                + axes[j].into_inner() * v,
+                        );
+                        self.normals.push(n);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Where one pad first meets the measured solid.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PadContact {
+    /// Whether any of the solid lies in front of the pad's face at all.
+    pub found: bool,
+    /// The contact's distance from the pad's tip edge along the approach, metres (0: on the
+    /// tip; half the pad height: at its centre).
+    pub from_tip_m: f64,
+    /// The angle between the outward surface normal at the contact (the patch's mean) and the
+    /// closing axis, radians: above `atan μ` the squeeze slides the pad along the surface.
+    pub lean_rad: f64,
+    /// The contact in the hand frame, metres.
+    pub point_hand_m: Point3<f64>,
+}
+
+/// What [`predict`] says about a placed grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PadPrediction {
+    /// Each pad's first contact (finger 0, finger 1).
+    pub pads: [PadContact; 2],
+    /// Distance from the measured centre of mass to the line through the two contacts, metres
+    /// (NaN when a pad meets nothing).
+    pub com_line_m: f64,
+    /// The weight's moment about that line over the friction torque two pad contacts resist,
+    /// `m g d / (2 μ F r_c)` (as [`super::score::torque_term`]: `m` the measured volume × the
+    /// assumed density, `F` the grip force, `r_c` a quarter of the pad width); above 1 the
+    /// object turns in the pads. NaN when a pad meets nothing.
+    pub moment_ratio: f64,
+    /// How many of the object's ends are occluded (something nearer the camera lies over them).
+    pub occluded_ends: usize,
+    /// The fraction of the object's outline where something nearer the camera borders it
+    /// ([`occluded_outline`]): the object may continue under a neighbour there.
+    pub occluded_outline: f64,
+    /// `atan μ`, radians.
+    pub friction_angle_rad: f64,
+}
+
+/// The columns of [`PadPrediction::row`], tab separated.
+pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class";
+
+impl PadPrediction {
+    /// Whether either pad touches on its tip row ([`TIP_ROW_M`]).
+    pub fn tip_row(&self) -> bool {
+        self.pads
+            .iter()
+            .any(|p| p.found && p.from_tip_m < TIP_ROW_M)
+    }
+
+    /// Whether either pad's contact normal leans past the friction angle.
+    pub fn slope(&self) -> bool {
+        self.pads
+            .iter()
+            .any(|p| p.found && p.lean_rad > self.friction_angle_rad)
+    }
+
+    /// Whether both pads meet the solid.
+    pub fn both_touch(&self) -> bool {
+        self.pads.iter().all(|p| p.found)
+    }
+
+    /// The predicted class, in the judge's words: `miss` (a pad meets nothing), `tip_or_slope`,
+    /// `pinned`, `com_off` (more than 40 mm), or `ok`.
+    pub fn class(&self) -> &'static str {
+        if !self.both_touch() {
+            "miss"
+        } else if self.tip_row() || self.slope() {
+            "tip_or_slope"
+        } else if self.occluded_ends > 0 {
+            "pinned"
+        } else if self.com_line_m > 0.04 {
+            "com_off"
+        } else {
+            "ok"
+        }
+    }
+
+    /// The prediction as the tab-separated columns of [`PREDICTION_HEADER`].
+    pub fn row(&self) -> String {
+        let p = &self.pads;
+        format!(
+            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}",
+            u8::from(self.both_touch()),
+            p[0].from_tip_m * 1e3,
+            p[1].from_tip_m * 1e3,
+            p[0].lean_rad.to_degrees(),
+            p[1].lean_rad.to_degrees(),
+            self.com_line_m * 1e3,
+            self.moment_ratio,
+            self.occluded_ends,
+            self.occluded_outline,
+            self.class()
+        )
+    }
+}
+
+/// Where the pads of `hand` (camera ← hand) pre-shaped to `opening_m` first meet `solid`
+/// (see the module docs).
+pub fn pad_contacts(
+    solid: &MeasuredSolid,
+    gripper: &Gripper,
+    hand: &Isometry3<f64>,
+    opening_m: f64,
+) -> [PadContact; 2] {
+    let inv = hand.inverse();
+    let pts: Vec<(Point3<f64>, Vector3<f64>)> = solid
+        .points
+        .iter()
+        .zip(&solid.normals)
+        .map(|(p, n)| (inv * p, inv.rotation * n))
+        .collect();
+    let [pw, ph] = gripper.pad_size_m;
+    let centres = gripper.pad_centres_at(opening_m);
+    centres.map(|c| {
+        // The pad closes towards the hand's y = 0 plane: from +y downwards or from −y upwards.
+        let s = if c.y >= 0.0 { 1.0 } else { -1.0 };
+        let inside = |q: &Point3<f64>| {
+            (q.x - c.x).abs() <= pw / 2.0 && (q.z - c.z).abs() <= ph / 2.0 && s * q.y <= s * c.y
+        };
+        let Some(best) = pts
+            .iter()
+            .filter(|(q, _)| inside(q))
+            .map(|(q, _)| s * q.y)
+            .reduce(f64::max)
+        else {
+            return PadContact::default();
+        };
+        // The contact patch: the samples within PATCH_DEPTH_M of the first contact. Its distance
+        // from the tip is that of its sample farthest from it (a face flat on the pad reaches
+        // its centre; a slope met by the tip row stays within the last millimetre).
+        let (mut n_sum, mut p_sum, mut k) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+        let mut from_tip = 0.0f64;
+        for (q, n) in pts.iter().filter(|(q, _)| inside(q)) {
+            if s * q.y >= best - PATCH_DEPTH_M {
+                n_sum += n;
+                p_sum += q.coords;
+                k += 1.0;
+                from_tip = from_tip.max(c.z + ph / 2.0 - q.z);
+            }
+        }
+        let n = n_sum / k;
+        let lean = if n.norm() > 1e-9 {
+            (n.normalize().y * s).clamp(-1.0, 1.0).acos()
+        } else {
+            std::f64::consts::FRAC_PI_2
+        };
+        PadContact {
+            found: true,
+            from_tip_m: from_tip.min(ph),
+            lean_rad: lean,
+            point_hand_m: Point3::from(p_sum / k),
+        }
+    })
+}
+
+/// The prediction for a placed grasp (see the module docs), on the profile it was planned from
+/// (μ and the density from `opts`).
+pub fn predict(
+    profile: &Profile,
+    depth: &DepthMap,
+    gripper: &Gripper,
+    g: &Grasp,
+    opts: &ScoreOptions,
+) -> PadPrediction {
+    let solid = MeasuredSolid::from_profile(profile);
+    let occluded = occluded_outline(profile, depth);
+    predict_on(
+        &solid,
+        profile,
+        occluded,
+        gripper,
+        &g.clearance.hand,
+        g.clearance.opening_m,
+        opts,
+    )
+}
+
+/// [`predict`] on a solid already sampled, for a hand pose and pre-shape.
+pub fn predict_on(
+    solid: &MeasuredSolid,
+    profile: &Profile,
+    occluded_outline: f64,
+    gripper: &Gripper,
+    hand: &Isometry3<f64>,
+    opening_m: f64,
+    opts: &ScoreOptions,
+) -> PadPrediction {
+    let mu = opts.mu;
+    let pads = pad_contacts(solid, gripper, hand, opening_m);
+    let com_line_m = if pads.iter().all(|p| p.found) {
+        let a = pads[0].point_hand_m;
+        let b = pads[1].point_hand_m;
+        let g = hand.inverse() * profile.centroid();
+        let d = b - a;
+        if d.norm() < 1e-9 {
+            (g - a).norm()
+        } else {
+            let u = d.normalize();
+            let w = g - a;
+            (w - u * u.dot(&w)).norm()
+        }
+    } else {
+        f64::NAN
+    };
+    let mass = profile.volume_m3 * opts.density_kg_m3;
+    let tau_f = 2.0 * mu * gripper.max_force_n * gripper.pad_size_m[0] / 4.0;
+    PadPrediction {
+        pads,
+        com_line_m,
+        moment_ratio: mass * 9.81 * com_line_m / tau_f.max(1e-12),
+        occluded_ends: profile
+            .ends
+            .iter()
+            .filter(|e| e.state == EndState::Occluded)
+            .count(),
+        occluded_outline,
+        friction_angle_rad: mu.atan(),
+    }
+}
+
+/// The fraction of a profile's outline where the depth just outside jumps towards the camera:
+/// at each outline vertex, the object's nearest depth 2–5 px inside along the outline's inward
+/// normal against the median depth 2–5 px outside; a jump of more than `max(5 mm, 1 %)` towards
+/// the camera (as [`crate::measure::ends`] judges an end) means something nearer borders the
+/// object there. Vertices without depth on both sides do not count; 0 when none has.
+pub fn occluded_outline(profile: &Profile, depth: &DepthMap) -> f64 {
+    let poly = &profile.outline_px;
+    let n = poly.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let area: f64 = (0..n)
+        .map(|i| {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum();
+    let sign = if area >= 0.0 { 1.0 } else { -1.0 };
+    let at = |x: f64, y: f64| {
+        depth
+            .get(x.round() as i64, y.round() as i64)
+            .map(f64::from)
+            .filter(|d| d.is_finite() && *d > 0.0)
+    };
+    let (mut judged, mut jumps) = (0usize, 0usize);
+    for i in 0..n {
+        let (a, b) = (poly[(i + n - 1) % n], poly[(i + 1) % n]);
+        let t = [b[0] - a[0], b[1] - a[1]];
+        let len = t[0].hypot(t[1]);
+        if len < 1e-9 {
+            continue;
+        }
+        // Outward: right of the direction of travel for a positive shoelace area.
+        let out = [sign * t[1] / len, -sign * t[0] / len];
+        let p = poly[i];
+        let inside = (2..=5)
+            .filter_map(|k| at(p[0] - out[0] * k as f64, p[1] - out[1] * k as f64))
+            .reduce(f64::min);
+        let mut outside: Vec<f64> = (2..=5)
+            .filter_map(|k| at(p[0] + out[0] * k as f64, p[1] + out[1] * k as f64))
+            .collect();
+        let (Some(z_in), false) = (inside, outside.is_empty()) else {
+            continue;
+        };
+        outside.sort_by(f64::total_cmp);
+        let z_out = outside[outside.len() / 2];
+        judged += 1;
+        if z_out < z_in - (0.005f64).max(0.01 * z_in) {
+            jumps += 1;
+        }
+    }
+    if judged == 0 {
+        0.0
+    } else {
+        jumps as f64 / judged as f64
+    }
+}

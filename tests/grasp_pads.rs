@@ -1,0 +1,134 @@
+//! `grasp::pads`: where the pads of a placed hand touch the measured solid, checked against the
+//! analytic shape and against the judge (`sim::hold`) on the same grasp.
+
+use std::path::PathBuf;
+
+use girth::grasp::ScoreOptions;
+use girth::grasp::pads::{MeasuredSolid, predict_on};
+use girth::gripper::{Gripper, UrdfOptions};
+use girth::measure::{MeasureOptions, measure};
+use girth::sim::{self, Environment, GraspPose, HoldParams, Object};
+use girth::testing::analytic::{Case, Cylinder, in_image_axis, standard_camera};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+fn franka() -> Gripper {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("grippers")
+        .join("franka_hand.urdf");
+    Gripper::from_urdf(&path, &UrdfOptions::default()).unwrap()
+}
+
+/// The Ø60 × 150 mm cylinder lying across the view 0.6 m away along the image's x, the support
+/// (gravity along the view) touching its far side.
+const CENTRE_Z: f64 = 0.6;
+const D: f64 = 0.06;
+const LEN: f64 = 0.15;
+
+fn case() -> Case {
+    Case {
+        name: "lying_cylinder_60",
+        camera: standard_camera(),
+        shape: Box::new(Cylinder {
+            centre: Point3::new(0.0, 0.0, CENTRE_Z),
+            axis: in_image_axis(0.0),
+            radius_m: D / 2.0,
+            length_m: LEN,
+        }),
+    }
+}
+
+/// The same cylinder as the judge's object (0.4 kg) and its table.
+fn judge_world() -> (Object, Environment) {
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
+    let origin = Point3::new(-LEN / 2.0, 0.0, CENTRE_Z);
+    let pose = Isometry3::from_parts(Translation3::from(origin.coords), rot);
+    let obj = Object::solid_of_revolution(&[(0.0, D), (LEN, D)], pose, 0.4, "cylinder").unwrap();
+    let env =
+        Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, CENTRE_Z + D / 2.0)).unwrap();
+    (obj, env)
+}
+
+/// A grasp along the view across the cylinder, the TCP `raise_m` above its axis (towards the
+/// camera), the hand's x along the axis, pre-shaped to the diameter + 10 mm.
+fn top_down(raise_m: f64) -> GraspPose {
+    GraspPose {
+        hand_cam: Isometry3::translation(0.0, 0.0, CENTRE_Z - raise_m),
+        opening_m: D + 0.01,
+    }
+}
+
+#[test]
+fn a_lying_cylinder_gripped_above_its_equator_is_predicted_to_slide_and_the_judge_drops_it() {
+    // The Franka's pads are 17.5 mm high: the TCP 24.75 mm above the axis puts their tips
+    // 16 mm above it, where the surface leans asin(16/30) = 32.2° from the closing axis, past
+    // atan 0.5 = 26.6°; 16 mm above the axis, the tips 7.25 mm above it, a lean of 14.0°; at
+    // the axis the equator lies on the pads' centre row, no lean. The prediction reads the
+    // measured solid (the rendered cylinder measured by girth), never the truth; the
+    // tolerance, 2°, is the lean's change for the measured radius's ±0.5 mm (0.8°) and for
+    // the first sample lying up to 0.3 mm inside the tip (0.7°).
+    let g = franka();
+    let c = case();
+    let r = c.render();
+    let profile = measure(&r.mask, &r.depth, &c.camera, &MeasureOptions::default()).unwrap();
+    let solid = MeasuredSolid::from_profile(&profile);
+    let opts = ScoreOptions::default();
+    let (obj, env) = judge_world();
+    let mut verdicts = Vec::new();
+    for (raise, lean_deg) in [(0.02475, 32.2), (0.016, 14.0), (0.0, 0.0)] {
+        let pose = top_down(raise);
+        let p = predict_on(
+            &solid,
+            &profile,
+            0.0,
+            &g,
+            &pose.hand_cam,
+            pose.opening_m,
+            &opts,
+        );
+        assert!(p.both_touch(), "raise {raise}: {p:?}");
+        for pad in &p.pads {
+            assert!(
+                (pad.lean_rad.to_degrees() - lean_deg).abs() < 2.0,
+                "raise {raise}: lean {:.1}° against {lean_deg}°",
+                pad.lean_rad.to_degrees()
+            );
+        }
+        // The equator lies beyond the tips when the TCP is raised past half the pad.
+        assert_eq!(p.tip_row(), raise > g.pad_size_m[1] / 2.0, "{p:?}");
+        let held = sim::hold(&pose, &g, &obj, &env, &HoldParams::default()).unwrap();
+        verdicts.push((raise, p.slope(), held.success, held.stage.name()));
+    }
+    // Predicted to slide exactly where the judge drops it.
+    for (raise, slides, held, stage) in &verdicts {
+        assert_eq!(*slides, !*held, "raise {raise}: judge {stage}");
+    }
+    assert!(
+        verdicts[0].1 && !verdicts[1].1 && !verdicts[2].1,
+        "{verdicts:?}"
+    );
+}
+
+#[test]
+fn the_weights_line_distance_is_the_offset_along_the_axis() {
+    // The hand 40 mm along the axis from the centre: the measured centre of mass lies 40 mm
+    // from the contact line (within the measured length's error, about 2 % of 150 mm on each
+    // side: 3 mm), and the weight's moment ratio grows in proportion.
+    let g = franka();
+    let c = case();
+    let r = c.render();
+    let profile = measure(&r.mask, &r.depth, &c.camera, &MeasureOptions::default()).unwrap();
+    let solid = MeasuredSolid::from_profile(&profile);
+    let opts = ScoreOptions::default();
+    let at = |x: f64| {
+        let hand = Isometry3::translation(x, 0.0, CENTRE_Z);
+        predict_on(&solid, &profile, 0.0, &g, &hand, D + 0.01, &opts)
+    };
+    let (p0, p40) = (at(0.0), at(0.04));
+    assert!(p0.com_line_m < 0.003, "{p0:?}");
+    assert!((p40.com_line_m - 0.04).abs() < 0.003, "{p40:?}");
+    let ratio = p40.moment_ratio / p40.com_line_m;
+    assert!(
+        (at(0.02).moment_ratio / at(0.02).com_line_m - ratio).abs() < 1e-6 * ratio,
+        "the moment is linear in the distance"
+    );
+}
