@@ -245,7 +245,8 @@ impl GraspReport {
             return None;
         }
         let r = self.plan.rejected;
-        let rejected = r.too_wide + r.friction + r.collision + r.too_narrow + r.low_score;
+        let gated = r.slope + r.pinned + r.com_off;
+        let rejected = r.too_wide + r.friction + r.collision + r.too_narrow + r.low_score + gated;
         let (n, valid) = (self.profile.segments.len(), self.profile.diameters_m.len());
         Some(if self.plan.candidates.is_empty() {
             format!(
@@ -256,13 +257,15 @@ impl GraspReport {
             format!(
                 "all {} candidates were rejected: {} too wide, {} too narrow, {} outside the \
                  friction cone, {} without a collision-free approach, {} predicted to drop (score \
-                 below the minimum)",
+                 below the minimum), {} predicted to drop by the pads' contacts (a slope, an \
+                 occluded end or the centre of mass off the contact line)",
                 self.plan.candidates.len(),
                 r.too_wide,
                 r.too_narrow,
                 r.friction,
                 r.collision,
-                r.low_score
+                r.low_score,
+                gated
             )
         } else {
             format!(

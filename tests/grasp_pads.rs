@@ -132,3 +132,47 @@ fn the_weights_line_distance_is_the_offset_along_the_axis() {
         "the moment is linear in the distance"
     );
 }
+
+#[test]
+fn the_planner_refuses_the_end_grasps_of_a_long_cylinder_and_keeps_the_centre() {
+    // A Ø60 × 250 mm cylinder lying alone on the table: its circle grasps run along the whole
+    // length, and with the pad gates (the default) those whose contact line lies more than
+    // COM_OFF_M (40 mm) from the measured centre of mass are refused as `com_off`, so every kept
+    // grasp is within it and the centre grasp is kept. Without the gates the end grasps are kept.
+    use crate::grasp_common::*;
+    use girth::grasp::pads::{COM_OFF_M, predict};
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+    let cam = camera();
+    let obj = Revolution::lying(-0.125, 0.125, 0.0, cylinder_r30, 0.03);
+    let (depth, mask) = render(&cam, &obj, &[]);
+    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+    let g = franka();
+    let input = PlanInput {
+        profile: &prof,
+        depth: &depth,
+        camera: &cam,
+        gripper: &g,
+        target: Some(&mask),
+        container: &[],
+    };
+    let mut opts = PlanOptions::default();
+    opts.score.top_k = 1000;
+    let gated = plan(&input, &opts).unwrap();
+    opts.score.pad_gates = false;
+    let open = plan(&input, &opts).unwrap();
+    let off = |gr: &girth::grasp::plan::Grasp| {
+        let c = &gr.scored.candidate.contacts_m;
+        ((c[0].x + c[1].x) / 2.0).abs()
+    };
+    assert!(gated.rejected.com_off > 0, "{:?}", gated.rejected);
+    assert!(!gated.grasps.is_empty());
+    assert!(gated.grasps.iter().any(|gr| off(gr) < 0.01));
+    for gr in &gated.grasps {
+        let p = predict(&prof, &depth, &g, gr, &opts.score);
+        assert!(p.com_line_m <= COM_OFF_M, "{p:?}");
+        // The measured centre of mass is the true one within the measured length's error.
+        assert!(off(gr) < COM_OFF_M + 0.005, "{}", off(gr));
+    }
+    assert!(open.grasps.iter().any(|gr| off(gr) > 0.08));
+    assert_eq!(open.rejected.com_off, 0);
+}

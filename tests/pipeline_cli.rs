@@ -461,6 +461,7 @@ fn bundled_wine_bottle_is_grasped_across_its_body() {
             // The geometry is tested here, not the hold model's verdict.
             "--min-score",
             "0",
+            "--no-pad-gates",
             "--json",
             "-",
         ])
@@ -492,6 +493,9 @@ fn explain_says_whether_the_centre_of_gravity_is_of_the_visible_part() {
         dir.path().join("mask.png").to_string_lossy().into_owned(),
         "--explain".into(),
         "1".into(),
+        // The explanation is tested here: with the bar below over an end, the pad gates would
+        // refuse every grasp (an occluded end: something may lie on the object).
+        "--no-pad-gates".into(),
     ]);
     let out = girth().args(&args).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);

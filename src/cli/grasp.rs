@@ -129,6 +129,11 @@ pub struct GraspArgs {
     /// least this [default: the threshold fitted with the hold model, see README].
     #[arg(long, value_name = "P")]
     min_score: Option<f64>,
+    /// Keep collision-free grasps that the predicted pad contacts say will drop (a pad on a
+    /// slope past atan mu or meeting nothing, an occluded end, the centre of mass more than
+    /// 40 mm off the contact line; see README "Grasps that hold").
+    #[arg(long)]
+    no_pad_gates: bool,
     /// Print, for the grasp of this rank, each term of the score, the contacts, the pre-shape
     /// and the clearance.
     #[arg(long, value_name = "RANK")]
@@ -394,6 +399,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     if let Some(p) = a.min_score {
         opts.plan.score.min_score = p;
     }
+    opts.plan.score.pad_gates = !a.no_pad_gates;
     opts.plan.collide.approach_m = a.approach_m;
     opts.plan.score.ranker = match a.ranker {
         RankerArg::Girth => Ranker::Girth,

@@ -30,6 +30,7 @@
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
+use super::candidate::Section;
 use super::plan::Grasp;
 use super::score::ScoreOptions;
 use crate::gripper::Gripper;
@@ -195,6 +196,25 @@ pub struct PadPrediction {
     pub friction_angle_rad: f64,
 }
 
+/// How far the measured centre of mass may lie from the predicted contact line before the
+/// weight's moment is taken to turn the object in the pads, metres: 40 mm, where the judge's
+/// drops of the exhaustive search's poses with the pads on their faces began (README, "Why
+/// trials dropped"). On girth's own grasps of fit seeds 5300 and 5400, 13 of 69 grasps (19 %)
+/// with a larger offset held, 85 of 156 (54 %) with less.
+pub const COM_OFF_M: f64 = 0.04;
+
+/// Why a placed grasp is predicted to drop ([`PadPrediction::drop`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Drop {
+    /// A pad meets nothing, or meets the surface where its normal leans past `atan μ` from the
+    /// closing axis: the squeeze slides the pad along it.
+    Slope,
+    /// An end of the object is occluded: something lies over it.
+    Pinned,
+    /// The centre of mass lies more than [`COM_OFF_M`] from the contact line.
+    ComOff,
+}
+
 /// The columns of [`PadPrediction::row`], tab separated.
 pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class";
 
@@ -218,6 +238,33 @@ impl PadPrediction {
         self.pads.iter().all(|p| p.found)
     }
 
+    /// Why the grasp is predicted to drop, the first of [`Drop`]'s reasons that applies; `None`
+    /// when it is predicted to hold.
+    pub fn drop(&self) -> Option<Drop> {
+        self.drop_with(true)
+    }
+
+    fn drop_with(&self, slope_test: bool) -> Option<Drop> {
+        if slope_test && (!self.both_touch() || self.slope()) {
+            Some(Drop::Slope)
+        } else if self.occluded_ends > 0 {
+            Some(Drop::Pinned)
+        } else if self.com_line_m.is_nan() || self.com_line_m > COM_OFF_M {
+            Some(Drop::ComOff)
+        } else {
+            None
+        }
+    }
+
+    /// [`PadPrediction::drop`] for a grasp of `section` on a solid measured as `shape`: on a
+    /// ball, the slope test is left to the grasps through its centre ([`Section::Circle`]),
+    /// since a standing can or bottle seen along its axis is measured as a ball (its round
+    /// silhouette) and its grasps from the observed surface close on its rim, where the ball
+    /// would put a slope.
+    pub fn drop_for(&self, section: Section, shape: ShapeModel) -> Option<Drop> {
+        self.drop_with(shape != ShapeModel::Sphere || section == Section::Circle)
+    }
+
     /// The predicted class, in the judge's words: `miss` (a pad meets nothing), `tip_or_slope`,
     /// `pinned`, `com_off` (more than 40 mm), or `ok`.
     pub fn class(&self) -> &'static str {
@@ -227,7 +274,7 @@ impl PadPrediction {
             "tip_or_slope"
         } else if self.occluded_ends > 0 {
             "pinned"
-        } else if self.com_line_m > 0.04 {
+        } else if self.com_line_m > COM_OFF_M {
             "com_off"
         } else {
             "ok"

@@ -37,6 +37,7 @@ use super::approach::{Clearance, check};
 use super::candidate::{
     Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
 };
+use super::pads::{Drop, MeasuredSolid, predict_on};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use crate::camera::Camera;
 use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
@@ -370,14 +371,51 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     scoring.ranked.retain(fits);
     scoring.rejected.too_wide += before - scoring.ranked.len();
     let t1 = Instant::now();
+    // The pad gates (girth ranker): a collision-free grasp predicted to drop is refused like a
+    // collision, and the walk goes on to the next candidate; `gated` says which refusals.
+    let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates)
+        .then(|| MeasuredSolid::from_profile(profile));
+    let mut gated: Vec<Option<Drop>> = Vec::new();
     let (kept, refused) = select(
         &scoring.ranked,
         opts.score.top_k,
         scoring.min_separation,
-        |s| check(scene, gripper, &s.candidate, &opts.collide),
+        |s| {
+            let found = check(scene, gripper, &s.candidate, &opts.collide);
+            let drop = match (&found, &solid) {
+                (Some(cl), Some(solid)) => predict_on(
+                    solid,
+                    profile,
+                    0.0,
+                    gripper,
+                    &cl.hand,
+                    cl.opening_m,
+                    &opts.score,
+                )
+                .drop_for(s.candidate.section, profile.shape),
+                _ => None,
+            };
+            if found.is_none() || drop.is_some() {
+                gated.push(drop);
+            }
+            found.filter(|_| drop.is_none())
+        },
     );
     let mut rejected = scoring.rejected;
-    rejected.collision = refused.len();
+    for d in &gated {
+        match d {
+            None => rejected.collision += 1,
+            Some(Drop::Slope) => rejected.slope += 1,
+            Some(Drop::Pinned) => rejected.pinned += 1,
+            Some(Drop::ComOff) => rejected.com_off += 1,
+        }
+    }
+    let refused: Vec<usize> = refused
+        .into_iter()
+        .zip(&gated)
+        .filter(|(_, d)| d.is_none())
+        .map(|(i, _)| i)
+        .collect();
     let collided = refused
         .iter()
         .map(|&i| scoring.ranked[i].candidate.segment_index)

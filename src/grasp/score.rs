@@ -95,6 +95,16 @@ pub struct ScoreOptions {
     /// (README, "Grasps").
     #[serde(default = "default_min_score")]
     pub min_score: f64,
+    /// Girth ranker: refuse a collision-free grasp that [`super::pads::predict`] says will drop
+    /// (a pad on a slope past `atan μ` or meeting nothing, an occluded end, the centre of mass
+    /// far off the contact line) and try the next candidate; counted in [`Rejected::slope`],
+    /// [`Rejected::pinned`] and [`Rejected::com_off`]. Default on.
+    #[serde(default = "default_pad_gates")]
+    pub pad_gates: bool,
+}
+
+fn default_pad_gates() -> bool {
+    true
 }
 
 fn default_density() -> f64 {
@@ -136,6 +146,7 @@ impl Default for ScoreOptions {
             density_kg_m3: default_density(),
             hold_weights: HOLD_WEIGHTS,
             min_score: default_min_score(),
+            pad_gates: default_pad_gates(),
         }
     }
 }
@@ -251,6 +262,18 @@ pub struct Rejected {
     /// when non-zero).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub low_score: usize,
+    /// Collision-free, but a pad is predicted to meet nothing or a slope past `atan μ`
+    /// ([`super::pads::Drop::Slope`]; listed only when non-zero).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub slope: usize,
+    /// Collision-free, but an end of the object is occluded: something lies over it
+    /// ([`super::pads::Drop::Pinned`]; listed only when non-zero).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub pinned: usize,
+    /// Collision-free, but the centre of mass lies too far from the contact line
+    /// ([`super::pads::Drop::ComOff`]; listed only when non-zero).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub com_off: usize,
 }
 
 fn is_zero(n: &usize) -> bool {

@@ -217,12 +217,14 @@ pub fn cylinder() -> Revolution {
     Revolution::lying(-0.06, 0.06, 0.0, cylinder_r30, 0.03)
 }
 
-/// The planner's defaults without the hold model's threshold: tests of the geometry (contacts,
-/// collisions, approaches) keep every collision-free grasp, whatever the fitted model predicts.
+/// The planner's defaults without the hold model's threshold and the pad gates: tests of the
+/// geometry (contacts, collisions, approaches) keep every collision-free grasp, whatever the
+/// fitted model or the predicted pad contacts say (those are tests/grasp_pads.rs').
 #[allow(dead_code)]
 pub fn geometry_opts() -> girth::grasp::plan::PlanOptions {
     let mut o = girth::grasp::plan::PlanOptions::default();
     o.score.min_score = 0.0;
+    o.score.pad_gates = false;
     o
 }
 
