@@ -13,7 +13,6 @@
 //! last pixel centre inside and the first outside. That polygon is [`CleanMask::polygon`].
 
 use image::{GrayImage, Luma};
-use imageproc::contours::{BorderType, find_contours};
 use imageproc::geometry::{approximate_polygon_dp, arc_length};
 use imageproc::point::Point;
 
@@ -187,26 +186,13 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
             framed.as_mut()[o..o + cwu].copy_from_slice(row);
         }
     }
-    let contours = find_contours::<i32>(&framed);
-    let outer = contours
-        .iter()
-        .filter(|c| c.border_type == BorderType::Outer && c.parent.is_none() && c.points.len() >= 3)
-        .map(|c| (imageproc::geometry::contour_area(&c.points), c))
-        .fold(
-            None::<(f64, &imageproc::contours::Contour<i32>)>,
-            |best, (a, c)| match best {
-                Some((ba, _)) if ba >= a => best,
-                _ => Some((a, c)),
-            },
-        )
-        .ok_or_else(empty)?
-        .1;
-    let perimeter = arc_length(&outer.points, true);
-    let approx = approximate_polygon_dp(&outer.points, 0.001 * perimeter, true);
+    let outer = largest_outer_border(&framed).ok_or_else(empty)?;
+    let perimeter = arc_length(&outer, true);
+    let approx = approximate_polygon_dp(&outer, 0.001 * perimeter, true);
     let approx: Vec<Point<i32>> = if approx.len() >= 3 {
         approx
     } else {
-        outer.points.clone()
+        outer.clone()
     };
     // Contour points are in the framed crop, one pixel in from the crop.
     let to_full = |p: &Point<i32>| {
@@ -215,7 +201,7 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
             f64::from(p.y - 1) + f64::from(y0),
         ]
     };
-    let contour: Vec<[f64; 2]> = outer.points.iter().map(to_full).collect();
+    let contour: Vec<[f64; 2]> = outer.iter().map(to_full).collect();
     let vertices: Vec<[f64; 2]> = approx.iter().map(to_full).collect();
     let polygon = fit_edges(&contour, &vertices);
 
@@ -240,13 +226,62 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
 /// centre is the 5-7-11 chamfer distance (Borgefors 1986; within 2 % of Euclidean), two raster
 /// passes over the crop; the crop's border counts as background.
 fn inscribed_diameter(crop: &GrayImage) -> f64 {
+    // Every chamfer value is at most 5 × (its row + 1) (the forward pass's distance up to the
+    // background above the crop), so the passes' sums stay below 5 (h + PAD) + 11: 16 bits
+    // (twice the lanes of 32) for crops of up to 6500 rows.
+    let h = crop.height() as usize;
+    let max = if 5 * (h + CHAMFER_PAD) + 11 < i16::MAX as usize {
+        chamfer_max::<i16>(crop)
+    } else {
+        chamfer_max::<i32>(crop)
+    };
+    2.0 * (f64::from(max) / 5.0 - 0.5).max(0.5)
+}
+
+/// Background pixels around the crop in [`chamfer_max`]'s copy.
+const CHAMFER_PAD: usize = 2;
+
+/// A chamfer distance value: 16 or 32 bits.
+trait ChamferCell: Copy + Ord + std::ops::Add<Output = Self> + Default {
+    /// Any non-zero value, marking object pixels before a pass.
+    const OBJECT: Self;
+    fn cost(c: u8) -> Self;
+    fn to_i32(self) -> i32;
+    /// From a value known to fit.
+    fn from_i32(v: i32) -> Self;
+}
+
+macro_rules! chamfer_cell {
+    ($t:ty) => {
+        impl ChamferCell for $t {
+            const OBJECT: Self = <$t>::MAX;
+            #[inline]
+            fn cost(c: u8) -> Self {
+                Self::from(c)
+            }
+            #[inline]
+            fn to_i32(self) -> i32 {
+                i32::from(self)
+            }
+            #[inline]
+            fn from_i32(v: i32) -> Self {
+                v as $t
+            }
+        }
+    };
+}
+chamfer_cell!(i16);
+chamfer_cell!(i32);
+
+/// The largest 5-7-11 chamfer distance of an object pixel of `crop` to a background pixel (the
+/// crop's outside counting as background).
+fn chamfer_max<T: ChamferCell>(crop: &GrayImage) -> i32 {
     // On a copy framed by 2 background pixels (the crop's border counts as background), so
     // every neighbour of the masks exists and the passes need no bounds checks.
-    const PAD: usize = 2;
+    const PAD: usize = CHAMFER_PAD;
     let (w, h) = (crop.width() as usize, crop.height() as usize);
     let pw = w + 2 * PAD;
-    const INF: u32 = u32::MAX / 4;
-    let mut d = vec![0u32; pw * (h + 2 * PAD)];
+    let mut d = vec![T::default(); pw * (h + 2 * PAD)];
     // Each padded row's object span `[first, last]` (empty: first > last): only there does a
     // pass change anything, so only there is it computed (a diagonal rod fills a third of its
     // bounding box).
@@ -254,7 +289,7 @@ fn inscribed_diameter(crop: &GrayImage) -> f64 {
     for (y, row) in crop.as_raw().chunks_exact(w.max(1)).enumerate() {
         let o = (y + PAD) * pw + PAD;
         for (t, &v) in d[o..o + w].iter_mut().zip(row) {
-            *t = if v != 0 { INF } else { 0 };
+            *t = if v != 0 { T::OBJECT } else { T::default() };
         }
         if let (Some(a), Some(b)) = (
             row.iter().position(|&v| v != 0),
@@ -263,12 +298,16 @@ fn inscribed_diameter(crop: &GrayImage) -> f64 {
             span[y + PAD] = (a + PAD, b + PAD);
         }
     }
+    let (c5, c7, c11) = (T::cost(5), T::cost(7), T::cost(11));
     // Each pass takes a row at a time: first the neighbours in the two rows already done
     // (a pass over slices that vectorises), then the one before it in the row itself, in order.
     // Forward: (−1, −1) 7, (0, −1) 5, (1, −1) 7, (±2, −1) 11, (±1, −2) 11, then (−1, 0) 5;
-    // backward the mirror image.
-    let mut tmp = vec![0u32; pw];
-    let rows = |d: &mut [u32], tmp: &mut [u32], y: usize, forward: bool| {
+    // backward the mirror image. The in-row step `v[x] = min(t[x], v[x ∓ 1] + 5)` (`t` 0 on
+    // the background) is the running minimum `v[x] = min_j (t[j] ± 5 (x − j))`, kept as
+    // `min_j (t[j] ∓ 5 j)`: one comparison per pixel on the chain instead of an addition, a
+    // comparison and a branch.
+    let mut tmp = vec![T::default(); pw];
+    let mut rows = |d: &mut [T], y: usize, forward: bool| -> i32 {
         let (r1, r2) = if forward {
             (y - 1, y - 2)
         } else {
@@ -280,39 +319,73 @@ fn inscribed_diameter(crop: &GrayImage) -> f64 {
         }
         {
             let (a, b) = (&d[r1 * pw..(r1 + 1) * pw], &d[r2 * pw..(r2 + 1) * pw]);
+            let cur = &d[y * pw..(y + 1) * pw];
             // The row's object span (the pad keeps it within columns 2..pw − 2).
-            for (x, t) in tmp.iter_mut().enumerate().take(last + 1).skip(first) {
-                let m1 = (a[x - 1].min(a[x + 1]) + 7).min(a[x] + 5);
-                let m2 = (a[x - 2].min(a[x + 2]).min(b[x - 1]).min(b[x + 1])) + 11;
-                *t = m1.min(m2);
+            let r = first..last + 1;
+            let sh = |k: isize| {
+                let s = (first as isize + k) as usize;
+                s..s + (last + 1 - first)
+            };
+            for ((((((t, &v), &am), &al), &ar), (&all, &arr)), (&bl, &br)) in tmp[r.clone()]
+                .iter_mut()
+                .zip(&cur[r.clone()])
+                .zip(&a[r])
+                .zip(&a[sh(-1)])
+                .zip(&a[sh(1)])
+                .zip(a[sh(-2)].iter().zip(&a[sh(2)]))
+                .zip(b[sh(-1)].iter().zip(&b[sh(1)]))
+            {
+                let m1 = (al.min(ar) + c7).min(am + c5);
+                let m2 = all.min(arr).min(bl).min(br) + c11;
+                let m = m1.min(m2);
+                *t = if v == T::default() {
+                    T::default()
+                } else if forward {
+                    m
+                } else {
+                    m.min(v)
+                };
             }
         }
         let row = &mut d[y * pw..(y + 1) * pw];
-        let mut max = 0u32;
+        let mut max = 0i32;
         if forward {
-            for x in first..=last {
-                if row[x] != 0 {
-                    row[x] = row[x].min(tmp[x]).min(row[x - 1] + 5);
-                }
+            // row[first − 1] is background: v = 0 there.
+            let mut s = -5 * (first as i32 - 1);
+            for (x, (o, t)) in row[first..=last]
+                .iter_mut()
+                .zip(&tmp[first..=last])
+                .enumerate()
+            {
+                let x = (first + x) as i32;
+                s = s.min(t.to_i32() - 5 * x);
+                *o = T::from_i32(s + 5 * x);
             }
         } else {
-            for x in (first..=last).rev() {
-                if row[x] != 0 {
-                    row[x] = row[x].min(tmp[x]).min(row[x + 1] + 5);
-                    max = max.max(row[x]);
-                }
+            let mut s = 5 * (last as i32 + 1);
+            for (x, (o, t)) in row[first..=last]
+                .iter_mut()
+                .zip(&tmp[first..=last])
+                .enumerate()
+                .rev()
+            {
+                let x = (first + x) as i32;
+                s = s.min(t.to_i32() + 5 * x);
+                let v = s - 5 * x;
+                *o = T::from_i32(v);
+                max = max.max(v);
             }
         }
         max
     };
     for y in PAD..PAD + h {
-        rows(&mut d, &mut tmp, y, true);
+        rows(&mut d, y, true);
     }
-    let mut max = 0u32;
+    let mut max = 0i32;
     for y in (PAD..PAD + h).rev() {
-        max = max.max(rows(&mut d, &mut tmp, y, false));
+        max = max.max(rows(&mut d, y, false));
     }
-    2.0 * (f64::from(max) / 5.0 - 0.5).max(0.5)
+    max
 }
 
 /// 3×3 erosion; pixels outside the image count as object (as in imageproc).
@@ -370,86 +443,177 @@ fn filter3(img: &GrayImage, erode: bool) -> GrayImage {
     GrayImage::from_raw(w as u32, h as u32, out).expect("size matches")
 }
 
+/// The 8-connected components of a 0/non-zero image as runs of pixels: `runs` row by row in
+/// raster order, `(row, first x, last x)`, and a union–find forest over them whose roots are
+/// each component's first run (its first pixel in raster order).
+struct Components {
+    runs: Vec<(usize, usize, usize)>,
+    parent: Vec<usize>,
+}
+
+impl Components {
+    /// Labels `src` (`w` × `h`, row-major). Runs of consecutive rows are 8-connected when their
+    /// spans overlap or touch diagonally.
+    fn label(src: &[u8], w: usize, h: usize) -> Self {
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+        let mut row_start = Vec::with_capacity(h + 1);
+        for (y, row) in src.chunks_exact(w.max(1)).take(h).enumerate() {
+            row_start.push(runs.len());
+            let mut x = 0;
+            while let Some(first) = row[x..].iter().position(|&v| v != 0) {
+                let first = x + first;
+                let end = row[first..]
+                    .iter()
+                    .position(|&v| v == 0)
+                    .map_or(w, |e| first + e);
+                runs.push((y, first, end - 1));
+                x = end;
+                if x >= w {
+                    break;
+                }
+            }
+        }
+        row_start.push(runs.len());
+        let mut c = Self {
+            parent: (0..runs.len()).collect(),
+            runs,
+        };
+        for y in 1..h {
+            let (prev, cur) = (
+                row_start[y - 1]..row_start[y],
+                row_start[y]..row_start[y + 1],
+            );
+            let mut p = prev.start;
+            for k in cur {
+                let (_, c0, c1) = c.runs[k];
+                while p < prev.end && c.runs[p].2 + 1 < c0 {
+                    p += 1;
+                }
+                let mut q = p;
+                while q < prev.end && c.runs[q].1 <= c1 + 1 {
+                    let (a, b) = (c.root(q), c.root(k));
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    c.parent[hi] = lo;
+                    q += 1;
+                }
+            }
+        }
+        c
+    }
+
+    fn root(&mut self, mut i: usize) -> usize {
+        while self.parent[i] != i {
+            self.parent[i] = self.parent[self.parent[i]];
+            i = self.parent[i];
+        }
+        i
+    }
+
+    /// The roots, in raster order of the components' first pixels.
+    fn roots(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.runs.len()).filter(|&i| self.parent[i] == i)
+    }
+}
+
 /// The largest 8-connected component with at least `min_area_px` pixels, as a 0/255 image
 /// (ties: the component met first in raster order). Labels runs of pixels rather than pixels
-/// (union–find over the runs of consecutive rows), equivalent to imageproc's
-/// `connected_components(.., Connectivity::Eight, ..)` followed by an area count.
+/// ([`Components`]), equivalent to imageproc's `connected_components(.., Connectivity::Eight,
+/// ..)` followed by an area count.
 fn largest_component(crop: &GrayImage, min_area_px: u32) -> Option<GrayImage> {
     let (w, h) = (crop.width() as usize, crop.height() as usize);
     if w == 0 {
         return None;
     }
-    let src = crop.as_raw();
-    // Runs of object pixels, row by row (raster order): (row, first x, last x).
-    let mut runs: Vec<(usize, usize, usize)> = Vec::new();
-    let mut row_start = Vec::with_capacity(h + 1);
-    for (y, row) in src.chunks_exact(w).enumerate() {
-        row_start.push(runs.len());
-        let mut x = 0;
-        while x < w {
-            if row[x] == 0 {
-                x += 1;
-                continue;
-            }
-            let first = x;
-            while x < w && row[x] != 0 {
-                x += 1;
-            }
-            runs.push((y, first, x - 1));
-        }
-    }
-    row_start.push(runs.len());
-    // Union–find over the runs, each root the component's first run (its first pixel in raster
-    // order): runs of consecutive rows are 8-connected when their spans overlap or touch
-    // diagonally.
-    let mut parent: Vec<usize> = (0..runs.len()).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    for y in 1..h {
-        let (prev, cur) = (
-            row_start[y - 1]..row_start[y],
-            row_start[y]..row_start[y + 1],
-        );
-        let mut p = prev.start;
-        for c in cur {
-            let (_, c0, c1) = runs[c];
-            while p < prev.end && runs[p].2 + 1 < c0 {
-                p += 1;
-            }
-            let mut q = p;
-            while q < prev.end && runs[q].1 <= c1 + 1 {
-                let (a, b) = (root(&mut parent, q), root(&mut parent, c));
-                let (lo, hi) = (a.min(b), a.max(b));
-                parent[hi] = lo;
-                q += 1;
-            }
-        }
-    }
-    let mut area = vec![0u32; runs.len()];
-    for (i, &(_, x0, x1)) in runs.iter().enumerate() {
-        let r = root(&mut parent, i);
+    let mut c = Components::label(crop.as_raw(), w, h);
+    let mut area = vec![0u32; c.runs.len()];
+    for i in 0..c.runs.len() {
+        let (_, x0, x1) = c.runs[i];
+        let r = c.root(i);
         area[r] += (x1 - x0 + 1) as u32;
     }
     // The largest component of at least `min_area_px`; ties: the first in raster order.
     let mut best: Option<(usize, u32)> = None;
-    for (i, &a) in area.iter().enumerate() {
-        if parent[i] == i && a >= min_area_px.max(1) && best.is_none_or(|(_, ba)| a > ba) {
+    for i in c.roots() {
+        let a = area[i];
+        if a >= min_area_px.max(1) && best.is_none_or(|(_, ba)| a > ba) {
             best = Some((i, a));
         }
     }
     let (best, _) = best?;
     let mut out = vec![0u8; w * h];
-    for (i, &(y, x0, x1)) in runs.iter().enumerate() {
-        if parent[i] == best || root(&mut parent, i) == best {
+    for i in 0..c.runs.len() {
+        let (y, x0, x1) = c.runs[i];
+        if c.root(i) == best {
             out[y * w + x0..=y * w + x1].fill(255);
         }
     }
     GrayImage::from_raw(w as u32, h as u32, out)
+}
+
+/// The outer border of the component starting at index `start` of `img` (`w` wide, with a
+/// background frame of at least one pixel, `start` the component's first pixel in raster
+/// order): the pixels of the border in the order, and from the same first step, that
+/// imageproc's `find_contours` (Suzuki–Abe border following) gives them.
+fn trace_outer(img: &[u8], w: usize, start: usize) -> Vec<Point<i32>> {
+    let wi = w as isize;
+    // Directions in imageproc's order: W, NW, N, NE, E, SE, S, SW (clockwise on screen).
+    let off: [isize; 8] = [-1, -wi - 1, -wi, -wi + 1, 1, wi + 1, wi, wi - 1];
+    let at = |i: usize| Point::new((i % w) as i32, (i / w) as i32);
+    let step = |i: usize, k: usize| (i as isize + off[k]) as usize;
+    // The first neighbour clockwise from the west (the background pixel the scan came from).
+    let Some(k1) = (0..8).find(|&k| img[step(start, k)] != 0) else {
+        return vec![at(start)];
+    };
+    let pos1 = step(start, k1);
+    let mut points = Vec::new();
+    // `d`: the direction from the current pixel to the previous one.
+    let (mut cur, mut d) = (start, k1);
+    loop {
+        points.push(at(cur));
+        // Counter-clockwise from the one after the previous pixel, ending at it.
+        let k = (1..=8)
+            .map(|j| (d + 8 - j) % 8)
+            .find(|&k| img[step(cur, k)] != 0)
+            .expect("the previous pixel is an object pixel");
+        let next = step(cur, k);
+        if next == start && cur == pos1 {
+            break;
+        }
+        d = (k + 4) % 8;
+        cur = next;
+    }
+    points
+}
+
+/// The outer border, as imageproc's `find_contours` gives it, of the component of `img` (with
+/// a background frame of at least one pixel) whose outer border encloses the largest area (of
+/// those with at least 3 border pixels; ties: the first in raster order); `None` when no
+/// component has one. Equal to taking the largest outer border without a parent from
+/// `find_contours`, since a component inside another's hole has a smaller border; but only
+/// the outer borders are traced, not the holes'.
+fn largest_outer_border(img: &GrayImage) -> Option<Vec<Point<i32>>> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w == 0 {
+        return None;
+    }
+    let c = Components::label(img.as_raw(), w, h);
+    let mut best: Option<(f64, Vec<Point<i32>>)> = None;
+    let roots: Vec<usize> = c.roots().collect();
+    for &r in &roots {
+        let (y, x0, _) = c.runs[r];
+        let pts = trace_outer(img.as_raw(), w, y * w + x0);
+        if pts.len() < 3 {
+            continue;
+        }
+        if roots.len() == 1 {
+            return Some(pts);
+        }
+        let a = imageproc::geometry::contour_area(&pts);
+        if best.as_ref().is_none_or(|(ba, _)| a > *ba) {
+            best = Some((a, pts));
+        }
+    }
+    best.map(|b| b.1)
 }
 
 /// The sub-pixel silhouette polygon from the contour (boundary pixel centres, in order) and its
@@ -813,6 +977,28 @@ mod tests {
         assert_eq!(c.area_px, 100 * 60, "a mask filling the frame");
     }
 
+    /// A ring around a hole holding a smaller disc, next to a square of the ring's pixel count:
+    /// the tracer takes the border imageproc's `find_contours` takes (the ring's, the largest
+    /// enclosed area), not the disc inside the hole.
+    #[test]
+    fn outer_border_of_a_ring_around_a_disc_matches_imageproc() {
+        let img = GrayImage::from_fn(120, 70, |x, y| {
+            let r = (f64::from(x) - 35.0).hypot(f64::from(y) - 35.0);
+            let ring = (28.0..=31.0).contains(&r);
+            let disc = r <= 20.0;
+            let square = (80..110).contains(&x) && (20..50).contains(&y);
+            Luma([if ring || disc || square { 255 } else { 0 }])
+        });
+        let framed = frame(&img);
+        let got = largest_outer_border(&framed).unwrap();
+        assert_eq!(Some(got.clone()), imageproc_outer(&framed));
+        assert!(
+            got.iter().any(|p| p.x == 35 + 1 - 31),
+            "the ring's border: {:?}",
+            &got[..4]
+        );
+    }
+
     #[test]
     fn empty_and_too_small_masks_are_errors() {
         let m = GrayImage::new(10, 10);
@@ -843,6 +1029,89 @@ mod tests {
         img
     }
 
+    /// `img` framed by one pixel of background.
+    fn frame(img: &GrayImage) -> GrayImage {
+        let mut f = GrayImage::new(img.width() + 2, img.height() + 2);
+        for (x, y, p) in img.enumerate_pixels() {
+            f.put_pixel(x + 1, y + 1, *p);
+        }
+        f
+    }
+
+    /// The outer border as `clean` chose it from imageproc's `find_contours`.
+    fn imageproc_outer(framed: &GrayImage) -> Option<Vec<Point<i32>>> {
+        use imageproc::contours::{BorderType, find_contours};
+        let contours = find_contours::<i32>(framed);
+        contours
+            .iter()
+            .filter(|c| {
+                c.border_type == BorderType::Outer && c.parent.is_none() && c.points.len() >= 3
+            })
+            .map(|c| (imageproc::geometry::contour_area(&c.points), c))
+            .fold(
+                None::<(f64, &imageproc::contours::Contour<i32>)>,
+                |best, (a, c)| match best {
+                    Some((ba, _)) if ba >= a => best,
+                    _ => Some((a, c)),
+                },
+            )
+            .map(|(_, c)| c.points.clone())
+    }
+
+    /// The 5-7-11 chamfer distance's largest value by the textbook passes (Borgefors 1986),
+    /// pixel by pixel with bounds checks, the outside counting as background.
+    fn chamfer_reference(img: &GrayImage) -> i32 {
+        let (w, h) = (img.width() as i64, img.height() as i64);
+        let mut d: Vec<i64> = img
+            .pixels()
+            .map(|p| if p.0[0] != 0 { i64::MAX / 4 } else { 0 })
+            .collect();
+        let get = |d: &[i64], x: i64, y: i64| {
+            if x < 0 || y < 0 || x >= w || y >= h {
+                0
+            } else {
+                d[(y * w + x) as usize]
+            }
+        };
+        let fwd = [
+            (-1, -1, 7),
+            (0, -1, 5),
+            (1, -1, 7),
+            (-2, -1, 11),
+            (2, -1, 11),
+            (-1, -2, 11),
+            (1, -2, 11),
+            (-1, 0, 5),
+        ];
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                if d[i] != 0 {
+                    let m = fwd
+                        .iter()
+                        .map(|&(dx, dy, c)| get(&d, x + dx, y + dy) + c)
+                        .min()
+                        .unwrap();
+                    d[i] = d[i].min(m);
+                }
+            }
+        }
+        for y in (0..h).rev() {
+            for x in (0..w).rev() {
+                let i = (y * w + x) as usize;
+                if d[i] != 0 {
+                    let m = fwd
+                        .iter()
+                        .map(|&(dx, dy, c)| get(&d, x - dx, y - dy) + c)
+                        .min()
+                        .unwrap();
+                    d[i] = d[i].min(m);
+                }
+            }
+        }
+        d.into_iter().max().unwrap_or(0) as i32
+    }
+
     fn image_strategy() -> impl proptest::strategy::Strategy<Value = GrayImage> {
         use proptest::prelude::*;
         (3u32..40, 3u32..30).prop_flat_map(|(w, h)| {
@@ -851,6 +1120,22 @@ mod tests {
                 proptest::collection::vec((0..w, 0..h), 0..20),
             )
                 .prop_map(move |(r, n)| random_image(w, h, &r, &n))
+        })
+    }
+
+    /// Random images with about half the pixels set.
+    fn noise_strategy() -> impl proptest::strategy::Strategy<Value = GrayImage> {
+        use proptest::prelude::*;
+        (3usize..40, 3usize..30).prop_flat_map(|(w, h)| {
+            proptest::collection::vec(proptest::bool::ANY, w * h).prop_map(move |bits| {
+                GrayImage::from_fn(w as u32, h as u32, |x, y| {
+                    Luma([if bits[y as usize * w + x as usize] {
+                        255
+                    } else {
+                        0
+                    }])
+                })
+            })
         })
     }
 
@@ -889,6 +1174,32 @@ mod tests {
                 Luma([if labels.get_pixel(x, y).0[0] == b { 255 } else { 0 }])
             }));
             proptest::prop_assert_eq!(largest_component(&img, min_area), want);
+        }
+
+        /// The outer-border tracer picks the border imageproc's `find_contours` gives, point for
+        /// point: the largest-area outer border without a parent of at least 3 points (ties:
+        /// the first), on the image framed by background as `clean` frames it.
+        #[test]
+        fn outer_border_matches_imageproc(img in image_strategy()) {
+            let framed = frame(&img);
+            proptest::prop_assert_eq!(largest_outer_border(&framed), imageproc_outer(&framed));
+        }
+
+        /// As above on dense noise (about half the pixels set): many components, holes, and
+        /// components inside holes.
+        #[test]
+        fn outer_border_matches_imageproc_on_noise(img in noise_strategy()) {
+            let framed = frame(&img);
+            proptest::prop_assert_eq!(largest_outer_border(&framed), imageproc_outer(&framed));
+        }
+
+        /// The two-pass chamfer with running minima, in 16 and in 32 bits, equals the textbook
+        /// two-pass 5-7-11 chamfer distance.
+        #[test]
+        fn chamfer_matches_the_textbook_passes(img in image_strategy()) {
+            let want = chamfer_reference(&img);
+            proptest::prop_assert_eq!(chamfer_max::<i16>(&img), want);
+            proptest::prop_assert_eq!(chamfer_max::<i32>(&img), want);
         }
 
         /// The 5-7-11 chamfer distance of the deepest pixel is within 2.1 % of the Euclidean
