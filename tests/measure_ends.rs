@@ -617,3 +617,82 @@ fn a_tilted_pen_with_conical_ends_keeps_its_length() {
     }
     eprintln!("pen: worst length error {:.2} %", 100.0 * worst);
 }
+
+/// The face-on tea box of the test above (140 × 75 mm face, turned 0.6 rad in the image plane)
+/// with a bar in front covering everything right of 20 mm past its centre, and a 66 mm can
+/// standing under the camera with the same kind of bar over its right side. The box's visible
+/// face fills only 79 % of its smallest rectangle (the bar cuts it slantwise), so without
+/// counting what the bar hides it was no box; it is a box, its seen extents no longer than the
+/// truth's (+3 %, the extents' accuracy above) and the one along its long side shortened by the
+/// bar. The can's cut top is still not a box: what lies beyond its disc is the floor.
+#[test]
+fn a_box_cut_by_an_occluder_is_a_box_and_a_cut_can_top_is_not() {
+    use girth::measure::ShapeModel;
+    use nalgebra::{Isometry3, UnitQuaternion};
+    let half = Vector3::new(0.070, 0.0375, 0.0325);
+    let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.6);
+    let b = Cuboid {
+        pose: Isometry3::from_parts(Vector3::new(0.02, -0.01, 0.65).into(), rot),
+        half,
+    };
+    let cam = standard_camera();
+    let r = render(&b, &cam, 1280, 720, Some(BACKGROUND_M));
+    // The face's plane is z = 0.6175 m; 20 mm right of its centre (x = 0.04 m) is this column.
+    let x_cut = (cam.cx + cam.fx * 0.04 / 0.6175).round() as u32;
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    occlude(&mut mask, &mut depth, x_cut, 1280, 0.45);
+    for noise in [None, Some(54), Some(55)] {
+        let p = measured(&mask, &depth, noise);
+        assert_eq!(p.shape, ShapeModel::Box, "{noise:?}");
+        let c = p.cuboid.as_ref().unwrap();
+        eprintln!(
+            "cut box {noise:?}: filled {:.3}, extents {:?}",
+            c.rectangularity, c.extents_m
+        );
+        let mut long = 0.0f64;
+        for k in 0..3 {
+            let Some(e) = c.extents_m[k] else { continue };
+            let a = c.axis(k);
+            let j = (0..3)
+                .max_by(|&i, &j| {
+                    let d = |i: usize| (rot * Vector3::ith(i, 1.0)).dot(&a).abs();
+                    d(i).total_cmp(&d(j))
+                })
+                .unwrap();
+            assert!(
+                e < 1.03 * 2.0 * half[j],
+                "extent {k}: {e} m, truth {}",
+                2.0 * half[j]
+            );
+            if j == 0 {
+                long = e;
+            }
+        }
+        assert!(
+            long > 0.0 && long < 0.9 * 2.0 * half.x,
+            "long side {long} m"
+        );
+    }
+    let can = render(
+        &Cylinder {
+            centre: Point3::new(0.0, 0.0, 0.6),
+            axis: nalgebra::Unit::new_normalize(Vector3::z()),
+            radius_m: 0.033,
+            length_m: 0.12,
+        },
+        &cam,
+        1280,
+        720,
+        Some(BACKGROUND_M),
+    );
+    for cut_m in [0.0, 0.01] {
+        // The top is at z = 0.54 m.
+        let x = (cam.cx + cam.fx * cut_m / 0.54).round() as u32;
+        let (mut mask, mut depth) = (can.mask.clone(), can.depth.clone());
+        occlude(&mut mask, &mut depth, x, 1280, 0.45);
+        for noise in [None, Some(56)] {
+            let p = measured(&mask, &depth, noise);
+            assert_ne!(p.shape, ShapeModel::Box, "can cut at {cut_m} m, {noise:?}");
+        }
+    }
+}

@@ -9,22 +9,35 @@
 //!
 //! - the faces hold at least 88 % of the object's points (a lying cylinder's dominant plane holds
 //!   about half of its visible surface, and the rest is no plane at right angles to it);
-//! - the largest face fills its smallest enclosing rectangle: its points' convex hull, in the
-//!   face's plane, covers at least 90 % of the minimum-area rectangle around them (a disc, such
-//!   as a can's top seen from above, covers π/4 = 79 %);
+//! - the largest face fills its smallest enclosing rectangle where the camera can tell: of an
+//!   even grid over the minimum-area rectangle around its points (in the face's plane), at least
+//!   90 % lies inside the points' convex hull or is hidden, by something in front of it (depth
+//!   nearer by more than the inlier distance), by a stereo shadow (an object pixel without
+//!   depth) or by the image border. A disc, such as a can's top seen from above, fills π/4 =
+//!   79 %: its rectangle's corners show what lies behind them (the floor, the can's own side
+//!   below the top). A box whose face an occluder cuts fills all of it;
+//! - the largest face is at least 8 inlier distances across (a narrower "face" could be a pen's
+//!   side);
 //! - every face found holds at least 6 % of the points and 60 of them.
 //!
 //! The axes are the faces' normals, made orthogonal in the order found (Gram–Schmidt); with one
 //! face, its rectangle's sides. An extent along an axis is *seen* when the points of a face that
 //! contains that direction span it: the largest face's two in-plane axes always are; the third
-//! only when a side face is seen, at least 10 mm of it. An in-plane extent is the span of every
-//! face's points projected on its axis between their 1st and 99th percentiles, divided by 0.98
-//! (a face's points fall uniformly along its sides, so those percentiles cut 2 % of the side),
-//! plus the pixel footprint at the face's depth (the points are pixel centres, half a pixel
-//! inside the silhouette on either side). The extent along the largest face's normal runs from
-//! that face's plane to the side faces' 1st percentile, divided by 0.99, plus half a footprint:
-//! the side faces are seen obliquely and hold few points, so percentiles over all the points
-//! would cut their run by several per cent.
+//! only when a side face is seen, at least 10 mm of it.
+//!
+//! Extents come from the silhouette where it is unambiguous: every point of the boundary polygon
+//! (every half pixel) is lifted onto the face its ray enters the box through, for a convex solid
+//! the front-facing plane it meets last. The depth itself is lost just where the extents end (a
+//! stereo sensor drops the pixels of a steep side face next to the floor), the silhouette is
+//! not. The extent along the largest face's normal runs from that face's plane to the farthest
+//! lifted point of the side faces. With all three faces found, every boundary point lies on one
+//! of them and the in-plane extents are the lifted points' spans too; with fewer, a face may be
+//! in view but too thin to be found, and its band of outline, lifted onto a neighbouring face's
+//! plane, would run past that face's edge; so the in-plane extents are then the span of the
+//! faces' points between their 1st and 99th percentiles, divided by 0.98 (a face's points fall
+//! uniformly along its sides, so those percentiles cut 2 % of the side), plus the pixel
+//! footprint at the face's depth (the points are pixel centres, half a pixel inside the
+//! silhouette on either side).
 
 use nalgebra::{Point2, Point3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
@@ -49,7 +62,8 @@ pub struct CuboidFit {
     pub faces: usize,
     /// The fraction of the object's points on the faces.
     pub planar_fraction: f64,
-    /// The largest face's hull over its minimum-area rectangle.
+    /// The share of the largest face's minimum-area rectangle that its points' hull fills or
+    /// something hides (see the module docs).
     pub rectangularity: f64,
 }
 
@@ -82,7 +96,7 @@ impl CuboidFit {
 
 /// Least fraction of the object's points on the faces.
 pub const PLANAR_FRACTION: f64 = 0.88;
-/// Least hull-over-rectangle of the largest face.
+/// Least share of the largest face's rectangle filled or hidden.
 pub const RECTANGULARITY: f64 = 0.90;
 /// Least narrow side of the largest face, in inlier distances `t`: a cylinder of radius `r`
 /// puts `sin(acos(1 − 2t/r))` of its visible width within `±t` of a plane (the plane may sit `t`
@@ -103,8 +117,28 @@ const SCORE_POINTS: usize = 300;
 /// RANSAC hypotheses drawn first for each face (more when the best plane's share asks for it).
 const FIRST_TRIES: usize = 40;
 
+/// Why [`examine`] found the object not to be a box, with the figure that failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NotABox {
+    /// Fewer than three faces' worth of points with depth.
+    TooFewPoints(usize),
+    /// The faces found (this many) hold only this fraction of the points.
+    NotPlanar(usize, f64),
+    /// No rectangle could be fitted to the largest face.
+    NoRectangle,
+    /// The largest face's hull fills only this fraction of its rectangle.
+    NotRectangular(f64),
+    /// The largest face's narrow side, metres, is under [`NARROW_FACE`] inlier distances.
+    TooNarrow(f64),
+}
+
 /// Tests the object in `clean` for a box (see the module docs); `None` when it is not one.
 pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<CuboidFit> {
+    examine(clean, depth, camera).ok()
+}
+
+/// [`detect`], saying why when the object is not a box.
+pub fn examine(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Result<CuboidFit, NotABox> {
     let (w, h) = clean.crop.dimensions();
     let (wu, hu) = (w as usize, h as usize);
     // Pixels with all four neighbours in the object, and depth.
@@ -135,7 +169,7 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Cu
     }
     let n = points.len();
     if n < 3 * FACE_POINTS {
-        return None;
+        return Err(NotABox::TooFewPoints(n));
     }
     let z_mean = zsum / n as f64;
     let opts = RansacOptions {
@@ -206,19 +240,25 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Cu
     let on_faces: usize = faces.iter().map(|(_, f)| f.len()).sum();
     let planar_fraction = on_faces as f64 / n as f64;
     if faces.is_empty() || planar_fraction < PLANAR_FRACTION {
-        return None;
+        return Err(NotABox::NotPlanar(faces.len(), planar_fraction));
     }
     // The largest face first.
     faces.sort_by_key(|(_, f)| std::cmp::Reverse(f.len()));
     let a0 = faces[0].0;
     let face0: Vec<Point3<f64>> = faces[0].1.iter().map(|&i| points[i]).collect();
-    let (rect_dir, rectangularity, narrow) = min_area_rectangle(&face0, &a0)?;
-    if rectangularity < RECTANGULARITY || narrow < NARROW_FACE * opts.inlier_m {
-        return None;
+    let rect = min_area_rectangle(&face0, &a0).ok_or(NotABox::NoRectangle)?;
+    let (rect_dir, narrow) = (rect.long_dir(), rect.narrow());
+    let level = a0.dot(&mean(&face0).coords);
+    let rectangularity = rect.filled(&a0, level, clean, depth, camera, opts.inlier_m);
+    if rectangularity < RECTANGULARITY {
+        return Err(NotABox::NotRectangular(rectangularity));
+    }
+    if narrow < NARROW_FACE * opts.inlier_m {
+        return Err(NotABox::TooNarrow(narrow));
     }
     let a1 = if faces.len() >= 2 {
         let v = faces[1].0.into_inner();
-        Unit::try_new(v - a0.into_inner() * a0.dot(&v), 1e-9)?
+        Unit::try_new(v - a0.into_inner() * a0.dot(&v), 1e-9).ok_or(NotABox::NoRectangle)?
     } else {
         rect_dir
     };
@@ -234,14 +274,14 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Cu
         .collect();
     let footprint = z_mean / camera.fx.min(camera.fy);
     let centre_face0 = mean(&face0);
+    let sil = silhouette_spans(clean, camera, &faces, &points, &axes);
     let mut extents_m = [None; 3];
     let mut centre = centre_face0.coords;
     for (k, axis) in axes.iter().enumerate() {
         let (lo, hi, extent) = if k == 0 {
             // Along the largest face's normal (towards the camera) the box runs from that face's
-            // plane (the side faces' points within the inlier distance of it went to it) to the
-            // side faces' far end, their 1st percentile (1 % of their run). Seen only when the
-            // side faces span at least SEEN_SPAN_M.
+            // plane to the side faces' far end. Seen only when the side faces' points span at
+            // least SEEN_SPAN_M.
             let Some((lo, hi)) = span(&sides, axis) else {
                 continue;
             };
@@ -249,18 +289,24 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Cu
             if hi - lo < SEEN_SPAN_M || top - lo < SEEN_SPAN_M {
                 continue;
             }
-            (lo, top, (top - lo) / 0.99 + 0.5 * footprint)
+            match sil[0] {
+                Some((s_lo, _)) => (s_lo, top, top - s_lo),
+                None => (lo, top, (top - lo) / 0.99 + 0.5 * footprint),
+            }
         } else {
             let Some((lo, hi)) = span(&all, axis) else {
                 continue;
             };
-            (lo, hi, (hi - lo) / 0.98 + footprint)
+            match sil[k].filter(|_| faces.len() == 3) {
+                Some((s_lo, s_hi)) => (s_lo, s_hi, s_hi - s_lo),
+                None => (lo, hi, (hi - lo) / 0.98 + footprint),
+            }
         };
         let mid = 0.5 * (lo + hi);
         centre += axis.into_inner() * (mid - axis.dot(&centre));
         extents_m[k] = Some(extent);
     }
-    Some(CuboidFit {
+    Ok(CuboidFit {
         axes_cam: axes.map(|a| a.into_inner().into()),
         extents_m,
         centre_m: centre.into(),
@@ -268,6 +314,67 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Cu
         planar_fraction,
         rectangularity,
     })
+}
+
+/// The spans the silhouette gives: every point of the boundary polygon (every half pixel)
+/// lifted onto the face its ray enters the box through (for a convex solid, the front-facing
+/// plane it meets last), and the span of those points along each axis over the faces that
+/// contain it.
+fn silhouette_spans(
+    clean: &CleanMask,
+    camera: &Camera,
+    faces: &[(Unit<Vector3<f64>>, Vec<usize>)],
+    points: &[Point3<f64>],
+    axes: &[Unit<Vector3<f64>>; 3],
+) -> [Option<(f64, f64)>; 3] {
+    let planes: Vec<(Unit<Vector3<f64>>, f64)> = faces
+        .iter()
+        .map(|(n, on)| {
+            let pts: Vec<Point3<f64>> = on.iter().map(|&i| points[i]).collect();
+            (*n, n.dot(&mean(&pts).coords))
+        })
+        .collect();
+    let poly = &clean.polygon;
+    let mut lifted: Vec<Vec<Point3<f64>>> = vec![Vec::new(); planes.len()];
+    for i in 0..poly.len() {
+        let (p, r) = (poly[i], poly[(i + 1) % poly.len()]);
+        let n = ((r[0] - p[0]).hypot(r[1] - p[1]) / 0.5).ceil().max(1.0) as usize;
+        for k in 0..n {
+            let f = k as f64 / n as f64;
+            let px = Point2::new(p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f);
+            let Some(ray) = camera.ray(px) else { continue };
+            let best = planes
+                .iter()
+                .enumerate()
+                .filter_map(|(j, (nrm, c))| {
+                    let d = nrm.dot(&ray);
+                    (d < -1e-6).then(|| (j, c / d))
+                })
+                .filter(|(_, t)| *t > 0.0)
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((j, t)) = best {
+                lifted[j].push(Point3::from(ray.into_inner() * t));
+            }
+        }
+    }
+    let mut out = [None; 3];
+    for (k, axis) in axes.iter().enumerate() {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (j, (nrm, _)) in planes.iter().enumerate() {
+            if nrm.dot(axis).abs() > 0.5 {
+                continue;
+            }
+            for q in &lifted[j] {
+                let t = axis.dot(&q.coords);
+                lo = lo.min(t);
+                hi = hi.max(t);
+            }
+        }
+        if hi > lo {
+            out[k] = Some((lo, hi));
+        }
+    }
+    out
 }
 
 fn mean(p: &[Point3<f64>]) -> Point3<f64> {
@@ -285,13 +392,110 @@ fn span(points: &[Point3<f64>], axis: &Unit<Vector3<f64>>) -> Option<(f64, f64)>
     Some((t[k], t[t.len() - 1 - k]))
 }
 
-/// The minimum-area rectangle around the points projected on the plane of normal `normal`:
-/// the direction of its longer side (in 3D), the points' convex hull area over its area, and
-/// its shorter side.
-fn min_area_rectangle(
-    points: &[Point3<f64>],
-    normal: &Unit<Vector3<f64>>,
-) -> Option<(Unit<Vector3<f64>>, f64, f64)> {
+/// The minimum-area rectangle around a face's points, in the face's plane.
+#[derive(Debug, Clone)]
+struct Rectangle {
+    /// The plane's in-plane basis (3D).
+    u: Unit<Vector3<f64>>,
+    v: Unit<Vector3<f64>>,
+    /// The points' convex hull in `(u, v)` coordinates, counter-clockwise.
+    hull: Vec<[f64; 2]>,
+    /// The direction of one side in `(u, v)`, and the rectangle's spans along it (`s`) and
+    /// across it (`t`).
+    d: [f64; 2],
+    s: [f64; 2],
+    t: [f64; 2],
+}
+
+/// Samples per side of the rectangle in [`Rectangle::filled`].
+const FILL_SAMPLES: usize = 40;
+
+impl Rectangle {
+    /// The direction of the longer side, 3D.
+    fn long_dir(&self) -> Unit<Vector3<f64>> {
+        let (ls, lt) = (self.s[1] - self.s[0], self.t[1] - self.t[0]);
+        let long = if ls >= lt {
+            self.d
+        } else {
+            [-self.d[1], self.d[0]]
+        };
+        Unit::new_normalize(self.u.into_inner() * long[0] + self.v.into_inner() * long[1])
+    }
+
+    /// The shorter side.
+    fn narrow(&self) -> f64 {
+        (self.s[1] - self.s[0]).min(self.t[1] - self.t[0])
+    }
+
+    #[cfg(test)]
+    fn hull_area_share(&self) -> f64 {
+        polygon_area(&self.hull) / ((self.s[1] - self.s[0]) * (self.t[1] - self.t[0]))
+    }
+
+    /// The share of the rectangle that the face fills or that is hidden: a sample of it
+    /// (an even grid) counts when it lies inside the face's hull, or when the camera cannot see
+    /// whether the face is there: something lies in front of it (the depth at its pixel nearer
+    /// by more than `tol`), its pixel is the object's but without depth (a stereo shadow), or
+    /// it falls outside the image. A disc's corners show what lies behind them (the floor, the
+    /// can's own side below its top), so a can's top fills π/4 whatever occludes it; a box's
+    /// face cut by an occluder fills its rectangle.
+    fn filled(
+        &self,
+        normal: &Unit<Vector3<f64>>,
+        level: f64,
+        clean: &CleanMask,
+        depth: &DepthMap,
+        camera: &Camera,
+        tol: f64,
+    ) -> f64 {
+        let n = self.hull.len();
+        let in_hull = |q: [f64; 2]| {
+            (0..n).all(|i| {
+                let (a, b) = (self.hull[i], self.hull[(i + 1) % n]);
+                (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) >= 0.0
+            })
+        };
+        let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
+        let perp = [-self.d[1], self.d[0]];
+        let mut hit = 0usize;
+        for i in 0..FILL_SAMPLES {
+            for j in 0..FILL_SAMPLES {
+                let fs = (i as f64 + 0.5) / FILL_SAMPLES as f64;
+                let ft = (j as f64 + 0.5) / FILL_SAMPLES as f64;
+                let s = self.s[0] + (self.s[1] - self.s[0]) * fs;
+                let t = self.t[0] + (self.t[1] - self.t[0]) * ft;
+                let q = [s * self.d[0] + t * perp[0], s * self.d[1] + t * perp[1]];
+                if in_hull(q) {
+                    hit += 1;
+                    continue;
+                }
+                let p = Point3::from(
+                    self.u.into_inner() * q[0]
+                        + self.v.into_inner() * q[1]
+                        + normal.into_inner() * level,
+                );
+                let Some(px) = camera.project(&p) else {
+                    continue;
+                };
+                let (x, y) = (px.x.round() as i64, px.y.round() as i64);
+                let hidden = if x < 0 || y < 0 || x >= w || y >= h {
+                    true
+                } else {
+                    match depth.get(x, y) {
+                        Some(z) => f64::from(z) < p.z - tol,
+                        None => clean.contains(x, y),
+                    }
+                };
+                hit += usize::from(hidden);
+            }
+        }
+        hit as f64 / (FILL_SAMPLES * FILL_SAMPLES) as f64
+    }
+}
+
+/// The minimum-area rectangle around the points projected on the plane of normal `normal`
+/// (rotating calipers over their convex hull).
+fn min_area_rectangle(points: &[Point3<f64>], normal: &Unit<Vector3<f64>>) -> Option<Rectangle> {
     let helper = if normal.x.abs() < 0.9 {
         Vector3::x()
     } else {
@@ -307,8 +511,9 @@ fn min_area_rectangle(
     if hull.len() < 3 {
         return None;
     }
-    let area = polygon_area(&hull);
-    let mut best: Option<(f64, [f64; 2], f64, f64)> = None;
+    // (area, side direction, span along it, span across it)
+    type Candidate = (f64, [f64; 2], [f64; 2], [f64; 2]);
+    let mut best: Option<Candidate> = None;
     for i in 0..hull.len() {
         let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
         let e = [b[0] - a[0], b[1] - a[1]];
@@ -328,16 +533,21 @@ fn min_area_rectangle(
         }
         let r = (s1 - s0) * (t1 - t0);
         if best.is_none_or(|b| r < b.0) {
-            best = Some((r, d, s1 - s0, t1 - t0));
+            best = Some((r, d, [s0, s1], [t0, t1]));
         }
     }
-    let (rect, d, ls, lt) = best?;
+    let (rect, d, s, t) = best?;
     if rect <= 0.0 {
         return None;
     }
-    let long = if ls >= lt { d } else { [-d[1], d[0]] };
-    let dir = Unit::new_normalize(u.into_inner() * long[0] + v.into_inner() * long[1]);
-    Some((dir, area / rect, ls.min(lt)))
+    Some(Rectangle {
+        u,
+        v,
+        hull,
+        d,
+        s,
+        t,
+    })
 }
 
 /// Andrew's monotone chain; counter-clockwise, no collinear points.
@@ -371,6 +581,7 @@ fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     hull
 }
 
+#[cfg(test)]
 fn polygon_area(p: &[[f64; 2]]) -> f64 {
     let n = p.len();
     (0..n)
@@ -403,8 +614,9 @@ mod tests {
                 }
             }
         }
-        let (_, r_sq, side) = min_area_rectangle(&sq, &n).unwrap();
-        let (_, r_disc, _) = min_area_rectangle(&disc, &n).unwrap();
+        let r = min_area_rectangle(&sq, &n).unwrap();
+        let (r_sq, side) = (r.hull_area_share(), r.narrow());
+        let r_disc = min_area_rectangle(&disc, &n).unwrap().hull_area_share();
         assert!((side - 1.0).abs() < 1e-9, "{side}");
         assert!(r_sq > 0.999, "{r_sq}");
         assert!(
