@@ -54,6 +54,8 @@ fn main() {
     // their segments are not sections, so they are counted apart.
     let (mut across, mut across_segs, mut across_wide) = (0usize, 0usize, 0usize);
     let mut worst_facing = 0.0f64;
+    // The same against the truth over each section's axial span.
+    let (mut facing_wide_span, mut worst_facing_span) = (0usize, 0.0f64);
     for s in list_scenes(Path::new(&root)).expect("a Clubs-style folder") {
         for sf in s.sensors {
             for ts in &sf.timestamps {
@@ -204,6 +206,24 @@ fn main() {
                                 continue;
                             }
                             let e = dm / d_at(x) - 1.0;
+                            // The section is the viewing plane through the segment's two
+                            // silhouette rays; tilted to the axis by β it cuts the body over
+                            // `x ± r tan β`, and its rays graze the surface anywhere in that
+                            // span, so the truth there is the profile's widest over it.
+                            let ray = |q: [f64; 2]| {
+                                f.camera
+                                    .ray(nalgebra::Point2::new(q[0], q[1]))
+                                    .map(|r| r.into_inner())
+                            };
+                            let span_m = ray(sg.p1).zip(ray(sg.p2)).map_or(0.0, |(r1, r2)| {
+                                let n = r1.cross(&r2).normalize();
+                                let c = (n.x * a[0] + n.y * a[1] + n.z * a[2]).abs();
+                                0.5 * dm * (1.0 - c * c).max(0.0).sqrt() / c.max(1e-9)
+                            });
+                            let d_span = (0..=20)
+                                .map(|i| d_at(x - span_m + 2.0 * span_m * i as f64 / 20.0))
+                                .fold(0.0, f64::max);
+                            let e_span = dm / d_span - 1.0;
                             if is_across {
                                 across_segs += 1;
                                 across_wide += usize::from(e > 0.03);
@@ -212,18 +232,22 @@ fn main() {
                             facing_segs += 1;
                             if e > 0.03 {
                                 println!(
-                                    "{}/{ts} {:<18} wide segment {} at {:.1} of {:.1} mm: {:.1} mm, truth {:.1} mm",
+                                    "{}/{ts} {:<18} wide segment {} at {:.1} of {:.1} mm: {:.1} mm, truth {:.1} mm at its centre, {:.1} mm widest over its section's span ±{:.1} mm",
                                     s.name,
                                     o.label,
                                     sg.index,
                                     1e3 * x,
                                     1e3 * l,
                                     1e3 * dm,
-                                    1e3 * d_at(x)
+                                    1e3 * d_at(x),
+                                    1e3 * d_span,
+                                    1e3 * span_m
                                 );
                             }
                             facing_wide += usize::from(e > 0.03);
+                            facing_wide_span += usize::from(e_span > 0.03);
                             worst_facing = worst_facing.max(e);
+                            worst_facing_span = worst_facing_span.max(e_span);
                         }
                     }
                     let err = p.length_m / l - 1.0;
@@ -339,8 +363,9 @@ fn main() {
         100.0 * worst_extent
     );
     println!(
-        "segments within one diameter of a camera-facing end: {facing_wide}/{facing_segs} over 3 % wide (worst {:+.1} %), {facing_left_out} left out as end faces",
-        100.0 * worst_facing
+        "segments within one diameter of a camera-facing end: {facing_wide}/{facing_segs} over 3 % wide (worst {:+.1} %) against the truth at their centre, {facing_wide_span}/{facing_segs} (worst {:+.1} %) against the widest truth over their section's span; {facing_left_out} left out as end faces",
+        100.0 * worst_facing,
+        100.0 * worst_facing_span
     );
     println!(
         "objects measured across their axis (> 30° off): {across}, their {across_segs} segments near a camera-facing end not counted above ({across_wide} over 3 % wide)"
