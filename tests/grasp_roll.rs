@@ -3,6 +3,7 @@
 use crate::grasp_common::*;
 use girth::collide::{CollideOptions, Scene};
 use girth::grasp::approach::approach_poses;
+use girth::grasp::candidate::Section;
 use girth::grasp::plan::{PlanInput, PlanOptions, plan_in_scene};
 use nalgebra::{Point3, Vector3};
 
@@ -212,4 +213,117 @@ fn a_thin_rod_is_held_with_the_tcp_raised_within_the_pad_margin() {
     let p0 = plan_in_scene(&input, &scene, &opts(true, false)).unwrap();
     assert!(p0.grasps.is_empty());
     assert_eq!(p0.rejected.collision, p.ranked.len());
+}
+
+fn ball_r30(x: f64) -> f64 {
+    (0.03f64 * 0.03 - x * x).max(0.0).sqrt()
+}
+
+/// A 60 mm ball on the table between two 150 mm walls parallel to camera x, their inner faces at
+/// y = ±55 mm: the Franka hand's 204 mm palm lies along its closing axis, so a hand closing
+/// along y (the profile's grasps across the ball's x axis, rolled or turned however) meets a
+/// wall; closing along x, the palm lies along the gap and its fingers are ±40 mm along x from
+/// the centre, clear of both. On a ball every turn of the grasp about the approach through the
+/// centre is the same grasp (`approach::SPHERE_YAWS_DEG`), so with the sphere model the planner
+/// finds it, the contacts still on the ball, 60 mm apart; with the solid-of-revolution model
+/// (the same profile) it may not turn them and no profile grasp is free.
+#[test]
+fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
+    let cam = camera();
+    let obj = Revolution::lying(-0.03, 0.03, 0.0, ball_r30, 0.03);
+    let walls = [
+        Cuboid {
+            min: [-0.2, 0.055, TABLE_Z - 0.15],
+            max: [0.2, 0.075, TABLE_Z],
+        },
+        Cuboid {
+            min: [-0.2, -0.075, TABLE_Z - 0.15],
+            max: [0.2, -0.055, TABLE_Z],
+        },
+    ];
+    let (depth, mask) = render(&cam, &obj, &walls);
+    let mut prof = profile(&cam, &obj, N);
+    let centre = Point3::new(0.0, 0.0, TABLE_Z - 0.03);
+    let g = girth::gripper::Gripper::from_urdf(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("grippers/franka_hand.urdf"),
+        &girth::gripper::UrdfOptions::default(),
+    )
+    .unwrap();
+    let o = geometry_opts();
+    let mut circle = |shape| {
+        prof.shape = shape;
+        let scene = Scene::from_depth(
+            &depth,
+            &cam,
+            &prof,
+            &g,
+            Some(&mask),
+            &[],
+            &o.scene,
+            &o.collide,
+        )
+        .unwrap();
+        let p = plan_in_scene(
+            &PlanInput {
+                profile: &prof,
+                depth: &depth,
+                camera: &cam,
+                gripper: &g,
+                target: Some(&mask),
+                container: &[],
+            },
+            &scene,
+            &o,
+        )
+        .unwrap();
+        let kept: Vec<_> = p
+            .grasps
+            .into_iter()
+            .filter(|gr| gr.scored.candidate.section == Section::Circle)
+            .collect();
+        (kept, scene, p.candidates)
+    };
+    let (unturned, _, _) = circle(girth::measure::ShapeModel::Revolution);
+    assert!(unturned.is_empty(), "{:?}", unturned[0].clearance);
+    let (kept, scene, cands) = circle(girth::measure::ShapeModel::Sphere);
+    assert!(!kept.is_empty());
+    for gr in &kept {
+        let cl = &gr.clearance;
+        let c = &cl.candidate;
+        assert_ne!(cl.yaw_deg, 0.0);
+        assert!(!scene.gripper_collides(&g, &cl.hand, cl.opening_m, o.collide.approach_m));
+        assert!(cl.approach.angle(&c.view).to_degrees() <= 60.0 + 1e-6);
+        // The hand's closing axis is the candidate's; the palm lies along the gap (within the
+        // 30° steps: the walls leave the palm's ±102 mm no more than 30° from x).
+        let y = cl.hand.rotation * Vector3::y();
+        assert!((c.closing.into_inner() - y).norm() < 1e-9);
+        assert!(y.x.abs() > 30f64.to_radians().cos() - 1e-9, "closing {y:?}");
+        // The same grasp of the same ball: the profile's section through the centre turned
+        // about the line through it, so the contacts stay on the ball (its section at the
+        // candidate's place along the axis, within the segment spacing: the chord is
+        // `width` wide at `|centre − c|` from the ball's centre) and antipodal along the
+        // closing axis, the normals turned with them.
+        let half = c.width_m / 2.0;
+        for (k, q) in c.contacts_m.iter().enumerate() {
+            let r = (q - centre).norm();
+            let off = (c.centre_m - centre).norm();
+            assert!((r - half.hypot(off)).abs() < 1e-9, "contact {k} {r} m");
+            assert!(r <= 0.03 + 1e-9);
+        }
+        let line = (c.contacts_m[0] - c.contacts_m[1]).normalize();
+        assert!(line.dot(&y) > 1.0 - 1e-12);
+        // The friction angles do not change.
+        let orig = cands
+            .iter()
+            .find(|k| k.segment_index == c.segment_index && k.section == Section::Circle)
+            .unwrap();
+        for k in 0..2 {
+            let (a, b) = (
+                c.normals[k].dot(&c.closing),
+                orig.normals[k].dot(&orig.closing),
+            );
+            assert!((a - b).abs() < 1e-9, "normal {k}: {a} vs {b}");
+        }
+        assert!((c.width_m - orig.width_m).abs() < 1e-12);
+    }
 }

@@ -17,7 +17,7 @@
 //! The sweeps themselves are [`crate::collide::sweep`]; this module chooses the poses and keeps
 //! the first free one.
 
-use nalgebra::{Isometry3, Unit, Vector3};
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
 use super::candidate::Candidate;
 use crate::camera::Camera;
@@ -52,6 +52,9 @@ pub struct Clearance {
     pub turned_deg: f64,
     /// The angle the grasp was rolled about the object's axis, degrees.
     pub roll_deg: f64,
+    /// The angle the grasp was turned about the approach through a ball's centre, degrees
+    /// ([`SPHERE_YAWS_DEG`]; 0 on anything but a ball).
+    pub yaw_deg: f64,
     /// How far the TCP was raised along `−approach` from the contacts' midpoint, metres: the
     /// contact line sits this far from the pad centre towards the finger tips.
     pub raise_m: f64,
@@ -120,6 +123,14 @@ pub fn approach_poses(c: &Candidate, camera: &Camera, opts: &CollideOptions) -> 
     out.into_iter().map(|(_, r, t)| (r, t)).collect()
 }
 
+/// The turns of a grasp about its approach through a ball's centre, degrees, tried for each
+/// approach of [`approach_poses`] ([`check_about`]): the closing axis, and with it the palm's
+/// 204 mm long side on a Franka hand, 30° apart over the half turn (exhaustive's six rolls),
+/// unturned first. On a ball each is the same grasp of the same solid (its width and friction
+/// margin do not change), so the palm may lie along a gap between neighbours the unturned hand
+/// would hit.
+pub const SPHERE_YAWS_DEG: [f64; 6] = [0.0, 30.0, -30.0, 60.0, -60.0, 90.0];
+
 /// Checks a candidate: the first collision-free pose in [`approach_poses`] order, or `None`.
 ///
 /// Each pose is swept from [`CollideOptions::approach_m`] back, against the scene and the
@@ -136,6 +147,25 @@ pub fn check(
     c: &Candidate,
     opts: &CollideOptions,
 ) -> Option<Clearance> {
+    check_about(scene, gripper, c, opts, None)
+}
+
+/// [`check`]; on a ball (`ball_centre`: its measured centre), each approach is also tried with
+/// the grasp turned about it through the centre by [`SPHERE_YAWS_DEG`]
+/// ([`Candidate::turned_about`]): every pose of [`approach_poses`] unturned first (so a ball's
+/// grasp free without a turn is the one [`check`] finds), then each turn in that order.
+pub fn check_about(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    ball_centre: Option<Point3<f64>>,
+) -> Option<Clearance> {
+    let yaws: &[f64] = if ball_centre.is_some() {
+        &SPHERE_YAWS_DEG
+    } else {
+        &[0.0]
+    };
     let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
     let pad_half = gripper.pad_size_m[1].max(0.0) / 2.0;
     let a_m = opts.approach_m;
@@ -155,11 +185,18 @@ pub fn check(
     // pull the hand back by `max_raise`; elsewhere only the noise margin.
     let samples = gripper_samples(gripper, opening, FIELD_STEP_M);
     let z_margin = FIELD_MARGIN_M;
-    approach_poses(c, scene.camera(), opts)
-        .into_iter()
-        .find_map(|(roll, turn)| {
-            let rc = c.rolled(roll.to_radians(), scene.camera());
-            let approach = rc.approach_turned(turn.to_radians());
+    let poses = approach_poses(c, scene.camera(), opts);
+    yaws.iter()
+        .flat_map(|&yaw| poses.iter().map(move |&(roll, turn)| (roll, turn, yaw)))
+        .find_map(|(roll, turn, yaw)| {
+            let rolled = c.rolled(roll.to_radians(), scene.camera());
+            let approach = rolled.approach_turned(turn.to_radians());
+            let rc = match ball_centre {
+                Some(o) if yaw != 0.0 => {
+                    rolled.turned_about(&o, &approach, yaw.to_radians(), scene.camera())
+                }
+                _ => rolled,
+            };
             let hand = rc.hand_pose(&approach);
             // The cheapest test: sample points of the open hand deep behind the observed
             // surface at the grasp, half-way or at the pre-grasp pose (no parry query).
@@ -212,6 +249,7 @@ pub fn check(
                 opening_m: opening,
                 turned_deg: turn,
                 roll_deg: roll,
+                yaw_deg: yaw,
                 raise_m: raise,
                 pad_overlap_m: pad_half - raise,
                 clearance_m: scene.clearance(gripper, &hand, opening, a_m - raise),

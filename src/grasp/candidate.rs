@@ -170,6 +170,46 @@ impl Candidate {
         }
     }
 
+    /// This grasp turned rigidly by `angle_rad` (right-handed) about the line through `pivot`
+    /// along `about`: centre, contacts, closing axis, approach, axis and normals together, the
+    /// view re-taken through the new centre. On a ball whose centre is `pivot` every such turn is
+    /// the same grasp of the same solid (its width, and the angles between the normals and the
+    /// closing line, do not change); with `about` the approach, it turns the closing axis, and
+    /// with it the palm's long side, about the approach ([`crate::grasp::approach`]'s yaws).
+    pub fn turned_about(
+        &self,
+        pivot: &Point3<f64>,
+        about: &Unit<Vector3<f64>>,
+        angle_rad: f64,
+        camera: &Camera,
+    ) -> Candidate {
+        if angle_rad == 0.0 {
+            return *self;
+        }
+        let rot = UnitQuaternion::from_axis_angle(about, angle_rad);
+        let turn = |p: &Point3<f64>| pivot + rot * (p - pivot);
+        let turn_dir = |v: &Unit<Vector3<f64>>| Unit::new_normalize(rot * v.into_inner());
+        let centre_m = turn(&self.centre_m);
+        let contacts_m = self.contacts_m.map(|p| turn(&p));
+        let mut contacts_px = self.contacts_px;
+        for (px, p) in contacts_px.iter_mut().zip(&contacts_m) {
+            if let Some(q) = camera.project(p) {
+                *px = [q.x, q.y];
+            }
+        }
+        Candidate {
+            centre_m,
+            contacts_m,
+            contacts_px,
+            normals: self.normals.map(|n| turn_dir(&n)),
+            closing: turn_dir(&self.closing),
+            axis: turn_dir(&self.axis),
+            view: Unit::try_new(centre_m.coords, 1e-12).unwrap_or(self.view),
+            approach: turn_dir(&self.approach),
+            ..*self
+        }
+    }
+
     /// [`Candidate::hand_pose`] with the TCP moved by `raise_m` along `−approach`.
     pub fn hand_pose_raised(&self, approach: &Unit<Vector3<f64>>, raise_m: f64) -> Isometry3<f64> {
         let mut h = self.hand_pose(approach);

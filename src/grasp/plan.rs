@@ -33,7 +33,7 @@ use std::time::Instant;
 use image::GrayImage;
 use serde::Serialize;
 
-use super::approach::{Clearance, check};
+use super::approach::{Clearance, check_about};
 use super::candidate::{
     Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
 };
@@ -282,9 +282,10 @@ impl Grasp {
         );
         let _ = writeln!(
             o,
-            "  approach turned {:.0}°, rolled {:.0}°, {:.0}° from the view; clearance {:.1} mm",
+            "  approach turned {:.0}°, rolled {:.0}°, turned about the approach {:.0}°, {:.0}° from the view; clearance {:.1} mm",
             cl.turned_deg,
             cl.roll_deg,
+            cl.yaw_deg,
             cl.approach.angle(&c.view).to_degrees(),
             cl.clearance_m * 1e3
         );
@@ -370,11 +371,15 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     scoring.ranked.retain(fits);
     scoring.rejected.too_wide += before - scoring.ranked.len();
     let t1 = Instant::now();
+    // A ball's grasps may also turn about their approach through its centre (the sphere fit's
+    // centre, the profile's centroid).
+    let ball_centre =
+        (profile.shape == ShapeModel::Sphere).then(|| nalgebra::Point3::from(profile.centroid_m));
     let (kept, refused) = select(
         &scoring.ranked,
         opts.score.top_k,
         scoring.min_separation,
-        |s| check(scene, gripper, &s.candidate, &opts.collide),
+        |s| check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre),
     );
     let mut rejected = scoring.rejected;
     rejected.collision = refused.len();

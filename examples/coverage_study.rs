@@ -1,0 +1,397 @@
+//! Why does girth give no grasp (or one that drops) where `exhaustive` finds a hold? For every
+//! object whose exhaustive search held and whose girth top-1 did not, the holding pose of the
+//! exhaustive run is checked in girth's own collision scene (the depth scene the planner builds),
+//! and, when that scene refuses it, in the same scene with one of its conservative parts left
+//! out, to name what blocks it; when the scene lets it through, girth's candidates are searched
+//! for one near it (TCP within 15 mm, closing axis within 25°, exhaustive's own notion of "the
+//! same pose"): generated and gated, ranked but no free approach found, or not generated.
+//!
+//! ```sh
+//! girth eval /tmp/g --gripper grippers/franka_hand.urdf --validate --json gi.json
+//! girth eval /tmp/g --gripper grippers/franka_hand.urdf --validate --ranker exhaustive --json ex.json
+//! cargo run --release --example coverage_study -- /tmp/g ex.json gi.json [-v]
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use girth::collide::{CollideOptions, Obstacle, Scene, SceneOptions};
+use girth::eval::{EvalReport, GraspResult, ObjectResult, frame_list};
+use girth::grasp::approach::check;
+use girth::gripper::{Gripper, UrdfOptions};
+use girth::io::clubs::{CalibrationSource, load_frame};
+use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let verbose = args.iter().any(|a| a == "-v");
+    let root = PathBuf::from(&args[0]);
+    let ex: EvalReport = serde_json::from_reader(std::fs::File::open(&args[1])?)?;
+    let gi: EvalReport = serde_json::from_reader(std::fs::File::open(&args[2])?)?;
+    let hand = Gripper::from_urdf(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("grippers/franka_hand.urdf"),
+        &UrdfOptions::default(),
+    )?;
+    let frames: BTreeMap<String, (PathBuf, String)> = frame_list(&root)?
+        .into_iter()
+        .map(|f| (f.name, (f.dir, f.timestamp)))
+        .collect();
+    let girth_of = |o: &ObjectResult| {
+        gi.objects
+            .iter()
+            .find(|g| g.frame == o.frame && g.id == o.id)
+    };
+    // Held by exhaustive, not by girth (its holding pose); or with `--coverage`: a collision-free
+    // pose found by exhaustive, no grasp from girth (every pose exhaustive tried; the object's
+    // class is the first pose's that is free in girth's scene, else the first pose's).
+    let coverage = args.iter().any(|a| a == "--coverage");
+    let jobs: Vec<(&ObjectResult, Option<&ObjectResult>, Vec<&GraspResult>)> = ex
+        .objects
+        .iter()
+        .filter(|o| o.in_population())
+        .filter_map(|o| {
+            let g = girth_of(o);
+            if coverage {
+                if g.is_some_and(|g| !g.grasps.is_empty()) || o.grasps.is_empty() {
+                    return None;
+                }
+                return Some((o, g, o.grasps.iter().collect()));
+            }
+            if o.top1_hold != Some(true) || g.is_some_and(|g| g.top1_hold == Some(true)) {
+                return None;
+            }
+            let held = o.grasps.iter().find(|t| t.hold.as_deref() == Some("ok"))?;
+            Some((o, g, vec![held]))
+        })
+        .collect();
+    let rows: Vec<(String, String)> = jobs
+        .par_iter()
+        .map(|(o, g, poses)| {
+            let (dir, ts) = &frames[&o.frame];
+            let what = classify(dir, ts, o, poses, &hand).unwrap_or_else(|e| format!("error {e}"));
+            let girth = match g {
+                Some(g) if g.grasps.is_empty() => "no grasp".to_string(),
+                Some(g) => format!(
+                    "top-1 {}",
+                    g.grasps[0].hold.clone().unwrap_or_else(|| "-".into())
+                ),
+                None => "not evaluated".to_string(),
+            };
+            (
+                format!("{} {} {} ({girth})", o.frame, o.label, o.kind),
+                what,
+            )
+        })
+        .collect();
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    for (who, what) in &rows {
+        let class = what.split(':').next().unwrap_or("").to_string();
+        *counts.entry(class).or_default() += 1;
+        if verbose {
+            println!("{who}\n    {what}");
+        }
+    }
+    println!(
+        "exhaustive held, girth did not: {} objects (girth: {} no grasp)",
+        rows.len(),
+        rows.iter().filter(|r| r.0.contains("no grasp")).count()
+    );
+    for (k, v) in &counts {
+        println!("  {v:3}  {k}");
+    }
+    Ok(())
+}
+
+fn hand_pose(t: &GraspResult) -> Isometry3<f64> {
+    let q = t
+        .quat_xyzw
+        .expect("exhaustive poses carry their orientation");
+    Isometry3::from_parts(
+        Translation3::new(t.tcp_m[0], t.tcp_m[1], t.tcp_m[2]),
+        UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2])),
+    )
+}
+
+fn classify(
+    dir: &Path,
+    ts: &str,
+    o: &ObjectResult,
+    poses: &[&GraspResult],
+    hand: &Gripper,
+) -> anyhow::Result<String> {
+    let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
+    let true_axis = f
+        .truth
+        .as_ref()
+        .and_then(|t| t.objects.iter().find(|t| t.id == o.id))
+        .and_then(|t| t.axis_cam)
+        .map(|a| Vector3::new(a[0], a[1], a[2]).normalize());
+    let frame = FrameInput::from_clubs(f);
+    let report = grasp(
+        &frame,
+        &Target::Label(o.label.clone()),
+        hand,
+        &GraspOptions::default(),
+    )?;
+    let copts = CollideOptions::default();
+    let build = |s: SceneOptions, container: bool| {
+        Scene::from_depth(
+            &frame.depth,
+            &frame.camera,
+            &report.profile,
+            hand,
+            Some(&report.mask),
+            if container { &frame.container } else { &[] },
+            &s,
+            &copts,
+        )
+    };
+    let d = SceneOptions::default();
+    let scene = build(d, true)?;
+    let variants: Vec<(&str, Scene)> = vec![
+        (
+            "target extrusion",
+            build(
+                SceneOptions {
+                    target_shadow_m: 0.0,
+                    ..d
+                },
+                true,
+            )?,
+        ),
+        (
+            "shadow fill",
+            build(
+                SceneOptions {
+                    fill_missing_nodes: 0,
+                    ..d
+                },
+                true,
+            )?,
+        ),
+        (
+            "target surface",
+            build(
+                SceneOptions {
+                    target_obstacle: false,
+                    ..d
+                },
+                true,
+            )?,
+        ),
+        (
+            "closed shadows",
+            build(
+                SceneOptions {
+                    close_shadows: false,
+                    ..d
+                },
+                true,
+            )?,
+        ),
+        ("container", build(d, false)?),
+    ];
+    let everything = build(
+        SceneOptions {
+            target_shadow_m: 0.0,
+            fill_missing_nodes: 0,
+            target_obstacle: false,
+            close_shadows: false,
+            ..d
+        },
+        false,
+    )?;
+    let mut first_blocked = None;
+    for held in poses {
+        let mut r = classify_pose(
+            &report,
+            &frame.depth,
+            &scene,
+            &variants,
+            &everything,
+            held,
+            hand,
+            &copts,
+        );
+        if let (Some(a), Some(q)) = (true_axis, held.quat_xyzw) {
+            let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
+            let up = -Vector3::new(0.0, 0.0, 1.0);
+            let _ = up;
+            let ang = (rot * Vector3::y()).angle(&a).to_degrees();
+            let ap = (rot * Vector3::z()).angle(&a).to_degrees();
+            let view = Vector3::new(held.tcp_m[0], held.tcp_m[1], held.tcp_m[2]).normalize();
+            r.push_str(&format!(
+                "; true axis {:.0}° from the view; closing {:.0}° and approach {:.0}° from the true axis; {} ; rejected {:?}",
+                a.angle(&view).to_degrees().min(180.0 - a.angle(&view).to_degrees()),
+                ang.min(180.0 - ang),
+                ap.min(180.0 - ap),
+                held.hold.clone().unwrap_or_default(),
+                report.plan.rejected
+            ));
+            if let Some(c) = report.plan.collisions.first() {
+                r.push_str(&format!(
+                    "; girth's best collided: {:?} {:?}",
+                    c.section, c.reasons
+                ));
+            }
+        }
+        if r.starts_with('a') {
+            first_blocked.get_or_insert(r);
+        } else {
+            return Ok(r);
+        }
+    }
+    Ok(first_blocked.unwrap_or_default())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn classify_pose(
+    report: &girth::pipeline::GraspReport,
+    report_depth: &girth::io::DepthMap,
+    scene: &Scene,
+    variants: &[(&str, Scene)],
+    everything: &Scene,
+    held: &GraspResult,
+    hand: &Gripper,
+    copts: &CollideOptions,
+) -> String {
+    let pose = hand_pose(held);
+    let opening = held.opening_m.unwrap_or(held.width_m + 0.01);
+    let a_m = copts.approach_m;
+    let approach = pose.rotation * Vector3::z();
+    let closing = pose.rotation * Vector3::y();
+    let c = pose.translation.vector;
+    let view = c.normalize();
+    let tilt = approach.angle(&view).to_degrees();
+    // The measured axis at the nearest candidate, to tell the closing axis against it.
+    let nearest = report.plan.candidates.iter().min_by(|a, b| {
+        (a.centre_m.coords - c)
+            .norm()
+            .total_cmp(&(b.centre_m.coords - c).norm())
+    });
+    let geom = match nearest {
+        Some(n) => {
+            let off = c - n.centre_m.coords;
+            let ang = closing.angle(&n.axis).to_degrees();
+            format!(
+                "tilt {tilt:.0}° from view, closing {:.0}° from the axis, approach {:.0}° from the axis; TCP from the nearest candidate: {:.0} mm back along the approach, {:.0} mm along the axis, {:.0} mm in all; width {:.0} mm",
+                ang.min(180.0 - ang),
+                approach.angle(&n.axis).to_degrees(),
+                -off.dot(&approach) * 1e3,
+                off.dot(&n.axis) * 1e3,
+                off.norm() * 1e3,
+                held.width_m * 1e3
+            )
+        }
+        None => format!("tilt {tilt:.0}° from view, no candidate"),
+    };
+    if scene.gripper_collides(hand, &pose, opening, a_m) {
+        let hits = scene.explain(hand, &pose, opening, a_m);
+        let first = hits
+            .iter()
+            .min_by(|a, b| a.time_of_impact.total_cmp(&b.time_of_impact));
+        let hit = first.map_or("?".to_string(), |h| {
+            let p = pose.inverse()
+                * nalgebra::Point3::new(h.point_m[0], h.point_m[1], h.point_m[2]);
+            format!(
+                "shape {} at hand [{:.0} {:.0} {:.0}] mm (opening {:.0} mm, width {:.0}) {} at {:.0} %",
+                h.shape_index,
+                p.x * 1e3,
+                p.y * 1e3,
+                p.z * 1e3,
+                opening * 1e3,
+                held.width_m * 1e3,
+                match h.obstacle {
+                    Obstacle::Target => "target".to_string(),
+                    Obstacle::Mesh => "mesh".to_string(),
+                    Obstacle::Box(i) => format!("box {i}"),
+                },
+                h.time_of_impact * 100.0
+            )
+        });
+        if std::env::var_os("COVERAGE_PATCH").is_some()
+            && let Some(h) = first
+            && h.obstacle == Obstacle::Target
+        {
+            let p = nalgebra::Point3::new(h.point_m[0], h.point_m[1], h.point_m[2]);
+            if let Some(q) = scene.camera().project(&p) {
+                let (w, _) = report_depth.dimensions();
+                let d = report_depth.as_slice();
+                let mut t = format!(
+                    "\n      hit at px ({:.0},{:.0}) z {:.1} mm; depth (mm, * = mask):",
+                    q.x,
+                    q.y,
+                    p.z * 1e3
+                );
+                for j in -4i64..=4 {
+                    t.push_str("\n       ");
+                    for i in -4i64..=4 {
+                        let (x, y) = (q.x.round() as i64 + i, q.y.round() as i64 + j);
+                        let z = d[(y * i64::from(w) + x) as usize];
+                        let m = report.mask.get_pixel(x as u32, y as u32)[0] > 0;
+                        t.push_str(&format!(" {:6.1}{}", z * 1e3, if m { '*' } else { ' ' }));
+                    }
+                }
+                eprintln!("{t}");
+            }
+        }
+        let mut freed = Vec::new();
+        for (name, sc) in variants {
+            if !sc.gripper_collides(hand, &pose, opening, a_m) {
+                freed.push(*name);
+            }
+        }
+        let class = if freed.len() == 1 {
+            format!("a blocked by {}", freed[0])
+        } else if freed.len() > 1 {
+            format!("a blocked by any of {}", freed.join("/"))
+        } else if everything.gripper_collides(hand, &pose, opening, a_m) {
+            "a blocked by the depth surface".to_string()
+        } else {
+            "a blocked by several parts together".to_string()
+        };
+        return format!("{class}: first hit {hit}; {geom}");
+    }
+    // Free in girth's scene: did girth generate something like it?
+    let near = |cand: &girth::grasp::Candidate| {
+        let dc = (cand.centre_m.coords - c).norm();
+        let ang = cand.closing.angle(&closing).to_degrees();
+        dc <= 0.015 && ang.min(180.0 - ang) <= 25.0
+    };
+    let generated = report.plan.candidates.iter().filter(|c| near(c)).count();
+    let ranked: Vec<_> = report
+        .plan
+        .ranked
+        .iter()
+        .filter(|s| near(&s.candidate))
+        .collect();
+    let kept = report
+        .plan
+        .grasps
+        .iter()
+        .filter(|g| near(&g.scored.candidate))
+        .count();
+    let class = if generated == 0 {
+        "b free, not generated".to_string()
+    } else if ranked.is_empty() {
+        "c free, generated, gated (width/friction)".to_string()
+    } else if kept > 0 {
+        "c free, generated and kept (ranked below the top-1)".to_string()
+    } else if ranked
+        .iter()
+        .any(|s| check(scene, hand, &s.candidate, copts).is_some())
+    {
+        "c free, generated, a free approach exists but not kept (top-k/separation/score)"
+            .to_string()
+    } else if ranked.iter().any(|s| !s.eligible) {
+        "c free, generated, not eligible".to_string()
+    } else {
+        "b free, generated, its pose not in girth's search".to_string()
+    };
+    format!(
+        "{class}: {generated} near candidates, {} ranked; {geom}",
+        ranked.len()
+    )
+}
