@@ -812,8 +812,10 @@ fn batch(args: Vec<String>) {
 /// The judge's view of one trial at the end of closing (from [`sim::replay`]'s snapshots): each
 /// pad's force on the object, the force-weighted lean of its contact normal from the closing
 /// axis and the share of its force on the tip row (within 1 mm of the tip), the force the
-/// environment puts on the object, and the downward force the neighbours put on it before the
-/// hand touches it (it lies under them: "pinned").
+/// environment puts on the object, and the force along gravity the neighbours put on it (it lies
+/// under one, or the squeeze wedges it under one: "pinned"), from the first snapshot with
+/// contacts: the end of closing, as the world is not stepped before the close and gravity is off
+/// while the pads close.
 struct JudgeView {
     pad_n: [f64; 2],
     lean_deg: [f64; 2],
@@ -867,8 +869,8 @@ fn judge_view(
         .filter(|c| !c.a.starts_with("finger") && !c.b.starts_with("finger"))
         .map(|c| c.force_n)
         .sum();
-    // Before the pads touch: the first snapshot with contacts, the neighbours' push on the
-    // object along gravity (a neighbour lying on it).
+    // The first snapshot with contacts (the end of closing), the neighbours' push on the
+    // object along gravity (a neighbour over it).
     let g = gravity.normalize();
     if let Some(s0) = snaps.iter().find(|s| !s.contacts.is_empty()) {
         for c in s0.contacts.iter().filter(|c| {

@@ -199,8 +199,8 @@ pub struct PadPrediction {
 /// How far the measured centre of mass may lie from the predicted contact line before the
 /// weight's moment is taken to turn the object in the pads, metres: 40 mm, where the judge's
 /// drops of the exhaustive search's poses with the pads on their faces began (README, "Why
-/// trials dropped"). On girth's own grasps of fit seeds 5300 and 5400, 13 of 69 grasps (19 %)
-/// with a larger offset held, 85 of 156 (54 %) with less.
+/// trials dropped"). On girth's own kept grasps of fit seeds 5300 and 5400 (`hold_study --
+/// girth`), 16 of 68 with a larger offset held (24 %), 99 of 155 with less (64 %).
 pub const COM_OFF_M: f64 = 0.04;
 
 /// Why a placed grasp is predicted to drop ([`PadPrediction::drop`]).
