@@ -81,15 +81,34 @@ const RING: [(i32, i32); 8] = [
 ];
 
 impl Grid {
+    #[cfg(test)]
     fn from_crop(crop: &GrayImage) -> Self {
-        let (w, h) = (crop.width() as usize + 2, crop.height() as usize + 2);
-        let mut v = vec![0u8; w * h];
-        for (x, y, p) in crop.enumerate_pixels() {
-            if p.0[0] != 0 {
-                v[(y as usize + 1) * w + x as usize + 1] = 1;
+        Self::from_crop_with_pixels(crop).0
+    }
+
+    /// The grid and its object pixels in raster order.
+    fn from_crop_with_pixels(crop: &GrayImage) -> (Self, Vec<usize>) {
+        let (cw, ch) = (crop.width() as usize, crop.height() as usize);
+        let w = cw + 2;
+        let mut v = vec![0u8; w * (ch + 2)];
+        let mut fg = Vec::new();
+        for (y, row) in crop.as_raw().chunks_exact(cw.max(1)).take(ch).enumerate() {
+            let o = (y + 1) * w + 1;
+            for (x, (t, &p)) in v[o..o + cw].iter_mut().zip(row).enumerate() {
+                if p != 0 {
+                    *t = 1;
+                    fg.push(o + x);
+                }
             }
         }
-        Self { w, v }
+        (Self { w, v }, fg)
+    }
+
+    /// Index offsets of the 8 neighbours in ring order ([`RING`]).
+    #[inline]
+    fn offsets(&self) -> [isize; 8] {
+        let w = self.w as isize;
+        RING.map(|(dx, dy)| dy as isize * w + dx as isize)
     }
 
     #[inline]
@@ -107,7 +126,7 @@ impl Grid {
     }
 
     /// The 8 neighbours as bits, bit `k` = ring position `k`.
-    #[inline]
+    #[inline(always)]
     fn code(&self, i: usize) -> u8 {
         let w = self.w;
         let v = &self.v;
@@ -134,73 +153,87 @@ impl Grid {
     }
 }
 
+/// Deletion tables of the two Zhang–Suen sub-iterations, indexed by the neighbour code.
+fn thinning_tables() -> &'static [[bool; 256]; 2] {
+    static TABLES: std::sync::OnceLock<[[bool; 256]; 2]> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let table = |pass: usize| -> [bool; 256] {
+            let mut t = [false; 256];
+            for (code, out) in t.iter_mut().enumerate() {
+                let n: [u8; 8] = std::array::from_fn(|k| ((code >> k) & 1) as u8);
+                let b: u8 = n.iter().sum();
+                let a = (0..8).filter(|&k| n[k] == 0 && n[(k + 1) % 8] == 1).count();
+                // P2 = N, P4 = E, P6 = S, P8 = W.
+                let (p2, p4, p6, p8) = (n[0], n[2], n[4], n[6]);
+                let ok = if pass == 0 {
+                    p2 * p4 * p6 == 0 && p4 * p6 * p8 == 0
+                } else {
+                    p2 * p4 * p8 == 0 && p2 * p6 * p8 == 0
+                };
+                *out = (2..=6).contains(&b) && a == 1 && ok;
+            }
+            t
+        };
+        [table(0), table(1)]
+    })
+}
+
 /// Zhang–Suen thinning in place (T. Y. Zhang, C. Y. Suen, CACM 27(3), 1984), visiting only the
 /// current foreground, then removal of the pixels that keep the line two pixels thick at
 /// diagonal steps, so every non-junction pixel has exactly two neighbours.
+#[cfg(test)]
 fn thin(g: &mut Grid) {
-    // Deletion tables of the two sub-iterations, indexed by the neighbour code.
-    let table = |pass: usize| -> [bool; 256] {
-        let mut t = [false; 256];
-        for (code, out) in t.iter_mut().enumerate() {
-            let n: [u8; 8] = std::array::from_fn(|k| ((code >> k) & 1) as u8);
-            let b: u8 = n.iter().sum();
-            let a = (0..8).filter(|&k| n[k] == 0 && n[(k + 1) % 8] == 1).count();
-            // P2 = N, P4 = E, P6 = S, P8 = W.
-            let (p2, p4, p6, p8) = (n[0], n[2], n[4], n[6]);
-            let ok = if pass == 0 {
-                p2 * p4 * p6 == 0 && p4 * p6 * p8 == 0
-            } else {
-                p2 * p4 * p8 == 0 && p2 * p6 * p8 == 0
-            };
-            *out = (2..=6).contains(&b) && a == 1 && ok;
-        }
-        t
-    };
-    let tables = [table(0), table(1)];
     let fg: Vec<usize> = (0..g.v.len()).filter(|&i| g.v[i] != 0).collect();
-    // Only pixels with a background neighbour can be deleted: start from those, and after each
-    // pass add the object neighbours of what was deleted. The same result as scanning all.
-    let mut cand: Vec<usize> = fg.iter().copied().filter(|&i| g.code(i) != 0xff).collect();
+    thin_pixels(g, fg);
+}
+
+/// [`thin`] given the object pixels `fg` in raster order; returns the skeleton's pixels, in
+/// raster order.
+fn thin_pixels(g: &mut Grid, fg: Vec<usize>) -> Vec<usize> {
+    let tables = thinning_tables();
+    let off = g.offsets();
+    // Which pixels a pass must look at: only one whose neighbour code has changed since the
+    // last pass with the same table can be deleted by it (the first two passes look at every
+    // pixel with a background neighbour: a pixel without one is never deleted). So the pixels
+    // of a pass are the object neighbours of what the two passes before deleted: the result
+    // is that of scanning every pixel in every pass.
+    // `fresh`: pixels looked at so far only with the other table.
+    let mut fresh: Vec<usize> = fg.iter().copied().filter(|&i| g.code(i) != 0xff).collect();
+    let mut cand: Vec<usize> = fresh.clone();
+    let mut next_fresh: Vec<usize> = Vec::new();
     let mut stamp = vec![0u32; g.v.len()];
     let mut generation = 0u32;
     let mut del: Vec<usize> = Vec::new();
-    let mut idle_passes = 0;
     let mut pass = 0usize;
-    while idle_passes < 2 {
+    while !cand.is_empty() {
         let t = &tables[pass % 2];
         pass += 1;
+        // Every pixel of `cand` is an object pixel (the lists are filtered after deleting).
         del.clear();
-        del.extend(
-            cand.iter()
-                .copied()
-                .filter(|&i| g.v[i] != 0 && t[g.code(i) as usize]),
-        );
+        del.extend(cand.iter().copied().filter(|&i| t[g.code(i) as usize]));
         for &i in &del {
             g.v[i] = 0;
         }
-        if del.is_empty() {
-            idle_passes += 1;
-            continue;
-        }
-        idle_passes = 0;
         generation += 1;
-        let mut next: Vec<usize> = Vec::with_capacity(cand.len() + del.len());
-        for &i in &cand {
-            if g.v[i] != 0 && stamp[i] != generation {
-                stamp[i] = generation;
-                next.push(i);
-            }
-        }
+        next_fresh.clear();
         for &i in &del {
-            for k in 0..8 {
-                let j = g.nb_index(i, k);
+            for &o in &off {
+                let j = (i as isize + o) as usize;
                 if g.v[j] != 0 && stamp[j] != generation {
                     stamp[j] = generation;
-                    next.push(j);
+                    next_fresh.push(j);
                 }
             }
         }
-        cand = next;
+        cand.clear();
+        cand.extend_from_slice(&next_fresh);
+        cand.extend(
+            fresh
+                .iter()
+                .copied()
+                .filter(|&i| g.v[i] != 0 && stamp[i] != generation),
+        );
+        std::mem::swap(&mut fresh, &mut next_fresh);
     }
     // Raster order for the clean-up below.
     let fg: Vec<usize> = fg.into_iter().filter(|&i| g.v[i] != 0).collect();
@@ -219,6 +252,7 @@ fn thin(g: &mut Grid) {
             g.v[i] = 0;
         }
     }
+    fg.into_iter().filter(|&i| g.v[i] != 0).collect()
 }
 
 /// Number of 8-connected groups among the occupied neighbours of a pixel (without the pixel).
@@ -352,10 +386,10 @@ fn dijkstra(g: &Grid, pix: &[usize], id: &[u32], src: usize) -> (Vec<f64>, Vec<u
     (dist, prev)
 }
 
-/// Prunes branches from an endpoint to a junction shorter than `d_px`, until none is left.
-fn prune(g: &mut Grid, d_px: f64) {
+/// Prunes branches from an endpoint to a junction shorter than `d_px`, until none is left;
+/// `pixels` are the skeleton's in raster order, and so is what is returned.
+fn prune(g: &mut Grid, d_px: f64, mut pixels: Vec<usize>) -> Vec<usize> {
     for _round in 0..32 {
-        let pixels: Vec<usize> = (0..g.v.len()).filter(|&i| g.v[i] != 0).collect();
         let mut removed = false;
         for &e in &pixels {
             if g.v[e] == 0 || g.connectivity(e) != 11 {
@@ -369,16 +403,21 @@ fn prune(g: &mut Grid, d_px: f64) {
                 if cur != e && g.connectivity(cur) > 12 {
                     break true;
                 }
-                let next: Vec<(usize, usize)> = (0..8)
-                    .map(|k| (k, g.nb_index(cur, k)))
-                    .filter(|&(_, j)| g.v[j] != 0 && j != prev)
-                    .collect();
-                // Prefer stepping onto a junction pixel if one touches (merged junctions).
-                let Some(&(k, j)) = next
-                    .iter()
-                    .find(|&&(_, j)| g.connectivity(j) > 12)
-                    .or(next.first())
-                else {
+                // The first object neighbour in ring order other than the one came from,
+                // but a junction pixel if one touches (merged junctions).
+                let (mut first, mut junction) = (None, None);
+                for k in 0..8 {
+                    let j = g.nb_index(cur, k);
+                    if g.v[j] == 0 || j == prev {
+                        continue;
+                    }
+                    first = first.or(Some((k, j)));
+                    if g.connectivity(j) > 12 {
+                        junction = Some((k, j));
+                        break;
+                    }
+                }
+                let Some((k, j)) = junction.or(first) else {
                     break false;
                 };
                 len += if k % 2 == 0 {
@@ -404,8 +443,10 @@ fn prune(g: &mut Grid, d_px: f64) {
             break;
         }
         // Removing a branch can leave a junction two pixels thick; thin it again.
-        thin(g);
+        pixels.retain(|&i| g.v[i] != 0);
+        pixels = thin_pixels(g, pixels);
     }
+    pixels
 }
 
 /// The rod-like skeleton, ordered bottom → top, px.
@@ -414,11 +455,10 @@ pub fn rod(clean: &CleanMask, window: usize) -> Result<Vec<[f64; 2]>, MeasureErr
         mode: SkeletonMode::Rod,
         why: why.to_string(),
     };
-    let mut g = Grid::from_crop(&clean.crop);
-    thin(&mut g);
+    let (mut g, fg) = Grid::from_crop_with_pixels(&clean.crop);
+    let pixels = thin_pixels(&mut g, fg);
     let d_px = max_inscribed_diameter_px(clean);
-    prune(&mut g, d_px);
-    let pixels: Vec<usize> = (0..g.v.len()).filter(|&i| g.v[i] != 0).collect();
+    let pixels = prune(&mut g, d_px, pixels);
     if pixels.is_empty() {
         return Err(fail("the medial axis is empty"));
     }
@@ -747,9 +787,9 @@ mod tests {
             Luma([if bar || arm { 255 } else { 0 }])
         });
         let c = clean(&m, 1).unwrap();
-        let mut g = Grid::from_crop(&c.crop);
-        thin(&mut g);
-        prune(&mut g, c.inscribed_diameter_px);
+        let (mut g, fg) = Grid::from_crop_with_pixels(&c.crop);
+        let pixels = thin_pixels(&mut g, fg);
+        prune(&mut g, c.inscribed_diameter_px, pixels);
         let ends = (0..g.v.len())
             .filter(|&i| g.v[i] != 0 && g.connectivity(i) == 11)
             .count();
@@ -837,7 +877,105 @@ mod tests {
         assert_eq!(auto_mode(&c), SkeletonMode::General);
     }
 
+    /// Zhang–Suen thinning as first written: every candidate kept while it is an object pixel,
+    /// the grid scanned for the object pixels; the reference of [`thin_pixels`].
+    fn thin_reference(g: &mut Grid) {
+        let tables = thinning_tables();
+        let fg: Vec<usize> = (0..g.v.len()).filter(|&i| g.v[i] != 0).collect();
+        let mut cand: Vec<usize> = fg.iter().copied().filter(|&i| g.code(i) != 0xff).collect();
+        let mut stamp = vec![0u32; g.v.len()];
+        let mut generation = 0u32;
+        let mut idle_passes = 0;
+        let mut pass = 0usize;
+        while idle_passes < 2 {
+            let t = &tables[pass % 2];
+            pass += 1;
+            let del: Vec<usize> = cand
+                .iter()
+                .copied()
+                .filter(|&i| g.v[i] != 0 && t[g.code(i) as usize])
+                .collect();
+            for &i in &del {
+                g.v[i] = 0;
+            }
+            if del.is_empty() {
+                idle_passes += 1;
+                continue;
+            }
+            idle_passes = 0;
+            generation += 1;
+            let mut next: Vec<usize> = Vec::new();
+            for &i in &cand {
+                if g.v[i] != 0 && stamp[i] != generation {
+                    stamp[i] = generation;
+                    next.push(i);
+                }
+            }
+            for &i in &del {
+                for k in 0..8 {
+                    let j = g.nb_index(i, k);
+                    if g.v[j] != 0 && stamp[j] != generation {
+                        stamp[j] = generation;
+                        next.push(j);
+                    }
+                }
+            }
+            cand = next;
+        }
+        let fg: Vec<usize> = fg.into_iter().filter(|&i| g.v[i] != 0).collect();
+        for &i in &fg {
+            if g.v[i] == 0 {
+                continue;
+            }
+            let n = g.nb(i);
+            let count: u8 = n.iter().sum();
+            if (2..=4).contains(&count) && ring_components(&n) == 1 {
+                g.v[i] = 0;
+            }
+        }
+    }
+
+    /// Random blobs (discs and rectangles, with holes) on a 60 × 40 crop.
+    fn blob(shapes: &[(u32, u32, u32, u32, bool)]) -> GrayImage {
+        GrayImage::from_fn(60, 40, |x, y| {
+            let mut on = false;
+            for &(cx, cy, a, b, disc) in shapes {
+                let inside = if disc {
+                    (f64::from(x) - f64::from(cx)).hypot(f64::from(y) - f64::from(cy))
+                        <= f64::from(a.max(b))
+                } else {
+                    x.abs_diff(cx) <= a && y.abs_diff(cy) <= b
+                };
+                // Odd shapes add, even ones (after the first) cut holes.
+                if inside {
+                    on = !on || shapes.len() < 3;
+                }
+            }
+            Luma([if on { 255 } else { 0 }])
+        })
+    }
+
     proptest::proptest! {
+        /// The thinning that looks only at the neighbours of the last two passes' deletions
+        /// leaves the skeleton that the first-written thinning leaves, pixel for pixel, and
+        /// says which pixels those are in raster order; and so does pruning after it.
+        #[test]
+        fn thinning_matches_the_reference(
+            shapes in proptest::collection::vec((0u32..60, 0u32..40, 1u32..20, 1u32..14, proptest::bool::ANY), 1..5),
+        ) {
+            let crop = blob(&shapes);
+            let (mut g, fg) = Grid::from_crop_with_pixels(&crop);
+            let mut want = Grid::from_crop(&crop);
+            thin_reference(&mut want);
+            let pixels = thin_pixels(&mut g, fg);
+            proptest::prop_assert_eq!(&g.v, &want.v);
+            let listed: Vec<usize> = (0..g.v.len()).filter(|&i| g.v[i] != 0).collect();
+            proptest::prop_assert_eq!(&pixels, &listed);
+            let pruned = prune(&mut g, 6.0, pixels);
+            let listed: Vec<usize> = (0..g.v.len()).filter(|&i| g.v[i] != 0).collect();
+            proptest::prop_assert_eq!(pruned, listed);
+        }
+
         /// Thinning invariants on random blobs: the skeleton is a subset of the object, thinning
         /// it again changes nothing, and it is one pixel thin (no 2 × 2 block survives).
         #[test]
