@@ -198,7 +198,15 @@ fn thin_pixels(g: &mut Grid, fg: Vec<usize>) -> Vec<usize> {
     // of a pass are the object neighbours of what the two passes before deleted: the result
     // is that of scanning every pixel in every pass.
     // `fresh`: pixels looked at so far only with the other table.
-    let mut fresh: Vec<usize> = fg.iter().copied().filter(|&i| g.code(i) != 0xff).collect();
+    // Each object pixel's neighbour code, kept up to date as pixels go (a look is one load).
+    let mut nc = vec![0u8; g.v.len()];
+    for &i in &fg {
+        nc[i] = g.code(i);
+    }
+    // Going, a pixel clears its bit in the code of its neighbour in direction `k`, where it is
+    // that neighbour's neighbour in direction `k + 4`.
+    let clear: [u8; 8] = std::array::from_fn(|k| !(1u8 << ((k + 4) % 8)));
+    let mut fresh: Vec<usize> = fg.iter().copied().filter(|&i| nc[i] != 0xff).collect();
     let mut cand: Vec<usize> = fresh.clone();
     let mut next_fresh: Vec<usize> = Vec::new();
     let mut stamp = vec![0u32; g.v.len()];
@@ -210,15 +218,16 @@ fn thin_pixels(g: &mut Grid, fg: Vec<usize>) -> Vec<usize> {
         pass += 1;
         // Every pixel of `cand` is an object pixel (the lists are filtered after deleting).
         del.clear();
-        del.extend(cand.iter().copied().filter(|&i| t[g.code(i) as usize]));
+        del.extend(cand.iter().copied().filter(|&i| t[nc[i] as usize]));
         for &i in &del {
             g.v[i] = 0;
         }
         generation += 1;
         next_fresh.clear();
         for &i in &del {
-            for &o in &off {
+            for (&o, &c) in off.iter().zip(&clear) {
                 let j = (i as isize + o) as usize;
+                nc[j] &= c;
                 if g.v[j] != 0 && stamp[j] != generation {
                     stamp[j] = generation;
                     next_fresh.push(j);
