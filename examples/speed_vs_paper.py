@@ -11,7 +11,8 @@ Each round runs the reference's measuring steps once per case (mask processing, 
 slopes, segments and depth, diameters, volume and length, as its interactive_demo_clubs_3d.py
 calls them; SAM and the ZED camera are stubbed out, the mask is given) and then girth's
 `measure_profile` example for 50 runs of the same case (`measure` in-process; its median),
-alternating so both see the same machine load. Times exclude reading the files. The cylinder
+alternating so both see the same machine load. Times exclude reading the files; the wall
+clock of both, and the CPU time of both (the reference's process, girth's measuring thread). The cylinder
 runs the reference with thin_and_long (its rod skeleton) and girth in auto mode (default); the
 bottle the reference's symmetry axis and girth with --mode general.
 """
@@ -48,7 +49,7 @@ def reference_once(case, thin_and_long):
     mask = cv2.imread(f"{d}/mask.png", cv2.IMREAD_UNCHANGED) > 0
     depth = cv2.imread(f"{d}/depth.png", cv2.IMREAD_UNCHANGED).astype(np.float64) * 0.001
     k = json.load(open(f"{d}/intrinsics.json"))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     o = MeasureAnything(zed=None, stride=10, thin_and_long=thin_and_long, window=25)
     o.depth = depth
     o.fx, o.fy, o.cx, o.cy = k["fx"], k["fy"], k["cx"], k["cy"]
@@ -65,29 +66,34 @@ def reference_once(case, thin_and_long):
     diam = o.calculate_diameter(seg, dep)
     volume, length = o.calculate_volume_and_length(seg, dep)
     ms = (time.perf_counter() - t0) * 1e3
-    return ms, float(np.median(diam)), float(length)
+    cpu = (time.process_time() - c0) * 1e3
+    return ms, cpu, float(np.median(diam)), float(length)
 
 
 def girth_once(case, mode):
     out = subprocess.run(
         ["target/release/examples/measure_profile", f"datasets/analytic/{case}", mode, "50"],
         capture_output=True, text=True, check=True).stdout
-    # "... total MEDIAN (MIN)"
-    return float(out.split("total ")[1].split()[0])
+    # "... total MEDIAN (MIN)  cpu per run CPU"
+    return float(out.split("total ")[1].split()[0]), float(out.split("cpu per run ")[1].split()[0])
 
 
-res = {c: ([], []) for c, _, _ in CASES}
+res = {c: ([], [], [], []) for c, _, _ in CASES}
 for r in range(rounds):
     for case, thin, mode in CASES:
-        ms, d, l = reference_once(case, thin)
-        g = girth_once(case, mode)
-        res[case][0].append(ms)
-        res[case][1].append(g)
-        print(f"round {r} {case:8} reference {ms:8.1f} ms (diameter {1e3 * d:.1f} mm, length "
-              f"{1e3 * l:.1f} mm)  girth {g:6.3f} ms  ratio {ms / g:6.0f}x", flush=True)
+        ms, cpu, d, l = reference_once(case, thin)
+        g, gcpu = girth_once(case, mode)
+        for v, x in zip(res[case], (ms, g, cpu, gcpu)):
+            v.append(x)
+        print(f"round {r} {case:8} reference {ms:8.1f} ms (CPU {cpu:8.1f}; diameter "
+              f"{1e3 * d:.1f} mm, length {1e3 * l:.1f} mm)  girth {g:6.3f} ms (CPU {gcpu:6.3f})  "
+              f"ratio {ms / g:6.0f}x (CPU {cpu / gcpu:6.0f}x)", flush=True)
 for case, _, _ in CASES:
-    ref, g = res[case]
+    ref, g, rc, gc = res[case]
     ratios = [a / b for a, b in zip(ref, g)]
+    cratios = [a / b for a, b in zip(rc, gc)]
     print(f"{case:8} reference median {statistics.median(ref):.1f} ms (range {min(ref):.1f}-"
           f"{max(ref):.1f}), girth median {statistics.median(g):.3f} ms (range {min(g):.3f}-"
-          f"{max(g):.3f}), ratio per round {min(ratios):.0f}-{max(ratios):.0f}x")
+          f"{max(g):.3f}), ratio per round {min(ratios):.0f}-{max(ratios):.0f}x; CPU time: "
+          f"reference median {statistics.median(rc):.1f} ms, girth {statistics.median(gc):.3f} ms, "
+          f"ratio per round {min(cratios):.0f}-{max(cratios):.0f}x")
