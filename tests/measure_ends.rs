@@ -696,3 +696,100 @@ fn a_box_cut_by_an_occluder_is_a_box_and_a_cut_can_top_is_not() {
         }
     }
 }
+
+/// Issue 16: "the bundled wine bottle's profile is flat to its base". The sample's
+/// `wine_bottle_7` (box_2), measured on its instance mask and the noisy registered depth: every
+/// valid segment where the truth's profile is the body's diameter (within 1 % of its widest)
+/// over its section (the viewing plane cuts the tilted body over `x ± r tan β`) reads within
+/// 3 % of the truth (the issue's bound for segments next to an end; measured worst printed
+/// with `--nocapture`),
+/// and the body is measured down to the base: a valid segment lies within one body diameter of
+/// it. (Before the end-face rule its base read 81 mm on 70.)
+#[test]
+fn the_bundled_wine_bottle_is_flat_to_its_base() {
+    use girth::io::clubs::{
+        CalibrationSource, instance_mask, list_scenes, load_frame, load_instances,
+    };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/clubs-style/sample");
+    let mut checked = false;
+    for s in list_scenes(&root).unwrap() {
+        for sf in s.sensors {
+            for ts in &sf.timestamps {
+                let f = load_frame(&sf.dir, ts, &CalibrationSource::Presets).unwrap();
+                let truth = f.truth.clone().unwrap();
+                let Some(o) = truth.objects.iter().find(|o| o.label == "wine_bottle_7") else {
+                    continue;
+                };
+                let inst =
+                    load_instances(&f.paths.instances, f.depth.width(), f.depth.height()).unwrap();
+                let m = instance_mask(&inst, o.id);
+                let p = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()).unwrap();
+                let (t, a, l) = (o.pose_cam.t_m, o.axis_cam.unwrap(), o.length_m.unwrap());
+                let prof = o.diameter_profile.as_ref().unwrap();
+                let d_at = |x: f64| {
+                    let i = prof
+                        .s_m
+                        .partition_point(|&q| q <= x)
+                        .clamp(1, prof.s_m.len() - 1);
+                    let (s0, s1) = (prof.s_m[i - 1], prof.s_m[i]);
+                    let (d0, d1) = (prof.diameter_m[i - 1], prof.diameter_m[i]);
+                    d0 + (d1 - d0) * ((x - s0) / (s1 - s0).max(1e-12)).clamp(0.0, 1.0)
+                };
+                let d_body = prof.diameter_m.iter().copied().fold(0.0, f64::max);
+                let (mut n, mut nearest_base, mut worst) = (0, f64::INFINITY, 0.0f64);
+                for sg in p.valid_segments() {
+                    let (Some(c), Some(d)) = (sg.midpoint_m, sg.diameter_m) else {
+                        continue;
+                    };
+                    let x: f64 = (0..3).map(|k| (c[k] - t[k]) * a[k]).sum();
+                    // The segment's viewing plane, tilted to the axis by β, cuts the body over
+                    // x ± r tan β: the body's there when the truth is the body over all of it.
+                    let ray = |q: [f64; 2]| {
+                        f.camera
+                            .ray(nalgebra::Point2::new(q[0], q[1]))
+                            .unwrap()
+                            .into_inner()
+                    };
+                    let nrm = ray(sg.p1).cross(&ray(sg.p2)).normalize();
+                    let cb = (nrm.x * a[0] + nrm.y * a[1] + nrm.z * a[2]).abs();
+                    let span = 0.5 * d * (1.0 - cb * cb).max(0.0).sqrt() / cb.max(1e-9);
+                    let body = (0..=20)
+                        .map(|i| d_at(x - span + 2.0 * span * f64::from(i) / 20.0))
+                        .all(|q| q >= 0.99 * d_body);
+                    if !(0.0..=l).contains(&x) || !body {
+                        continue;
+                    }
+                    let e = d / d_at(x) - 1.0;
+                    eprintln!(
+                        "segment {} at {:.1} mm: {:.1} mm, truth {:.1} mm",
+                        sg.index,
+                        1e3 * x,
+                        1e3 * d,
+                        1e3 * d_at(x)
+                    );
+                    assert!(
+                        e.abs() < 0.03,
+                        "segment {} at {x} m reads {d} m, truth {} m",
+                        sg.index,
+                        d_at(x)
+                    );
+                    worst = worst.max(e.abs());
+                    nearest_base = nearest_base.min(x);
+                    n += 1;
+                }
+                eprintln!(
+                    "wine_bottle_7: {n} body segments, worst {:.2} %, nearest the base at {:.1} mm",
+                    100.0 * worst,
+                    1e3 * nearest_base
+                );
+                assert!(n >= 5, "{n} body segments");
+                assert!(
+                    nearest_base < d_body,
+                    "no segment within {d_body} m of the base: {nearest_base} m"
+                );
+                checked = true;
+            }
+        }
+    }
+    assert!(checked, "the sample holds wine_bottle_7");
+}
