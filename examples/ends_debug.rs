@@ -68,6 +68,25 @@ fn main() {
                         p.shape,
                         m.pixels().filter(|q| q.0[0] != 0).count()
                     );
+                    // The length with each end continued at the end segment's radius only, and
+                    // with the rims fitted to the silhouette (what `measure` does).
+                    let clean = girth::measure::mask::clean(&m, 64).unwrap();
+                    let tips =
+                        girth::measure::profile::tip_rays(&clean, &p.skeleton_px, 25, &f.camera);
+                    let plain = girth::measure::profile::summarise(&p.segments, tips);
+                    let rims = girth::measure::profile::summarise_with(
+                        &p.segments,
+                        tips,
+                        Some((&clean, &f.camera)),
+                    );
+                    if let (Some(a), Some(b), Some(l)) = (plain, rims, o.length_m) {
+                        println!(
+                            "   length at the end radius {:+.1} %, with the rims {:+.1} % (truth {:.1} mm)",
+                            100.0 * (a.length_m / l - 1.0),
+                            100.0 * (b.length_m / l - 1.0),
+                            1e3 * l
+                        );
+                    }
                     let sk = &p.skeleton_px;
                     for e in &p.ends {
                         let end = match e.side {

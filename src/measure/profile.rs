@@ -925,7 +925,106 @@ pub fn rim_end(
     Some((s.clamp(0.0, max_m), r.min(rb)))
 }
 
-/// [`summarise`] with each end's rim fitted to the silhouette ([`rim_end`]; `clean`, `camera`).
+/// [`end_extension`] for a cone: the end radius `rb + k s` at axial offset `s` (`k` the radius's
+/// change per length outward). The tip ray grazes the end's rim where its distance from the axis
+/// equals the radius there, `|v⊥|² = (rb + k s)²` with `v = tρ − m`, `s = v · u` (a quadratic in
+/// `t`); the end is the root of smaller axial offset with a positive radius, clamped to
+/// `[0, max_m]`; `None` when the ray never reaches the cone.
+pub fn cone_extension(
+    m: &Point3<f64>,
+    u: &Vector3<f64>,
+    rho: &Vector3<f64>,
+    rb: f64,
+    k: f64,
+    max_m: f64,
+) -> Option<f64> {
+    let (a1, c1) = (rho.dot(u), m.coords.dot(u));
+    let rm = rho.dot(&m.coords);
+    let qa = rho.norm_squared() - a1 * a1 - k * k * a1 * a1;
+    let qb = -2.0 * rm + 2.0 * a1 * c1 - 2.0 * rb * k * a1 + 2.0 * k * k * a1 * c1;
+    let qc = m.coords.norm_squared() - c1 * c1 - rb * rb + 2.0 * rb * k * c1 - k * k * c1 * c1;
+    let roots: Vec<f64> = if qa.abs() < 1e-12 {
+        if qb.abs() < 1e-12 {
+            return None;
+        }
+        vec![-qc / qb]
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc < 0.0 {
+            return None;
+        }
+        let q = disc.sqrt();
+        vec![(-qb - q) / (2.0 * qa), (-qb + q) / (2.0 * qa)]
+    };
+    roots
+        .into_iter()
+        .filter(|&t| t > 0.0)
+        .map(|t| a1 * t - c1)
+        .filter(|&s| rb + k * s > 0.0 && s.is_finite())
+        .min_by(f64::total_cmp)
+        .map(|s| s.clamp(0.0, max_m))
+}
+
+/// Least diameter change per unit length of a [`is_cone`] body (a half-angle of 2.9°).
+pub const CONE_SLOPE: f64 = 0.1;
+/// Largest RMS departure of the diameters from their line, as a share of their median, for
+/// [`is_cone`].
+pub const CONE_RMS: f64 = 0.02;
+
+/// Whether the measured body is a cone (a cup, a frustum): its diameters (`valid`: diameter and
+/// smoothed centre of each valid segment, bottom to top) lie on one line against the position
+/// along the axis, within [`CONE_RMS`] of their median, with a slope of at least
+/// [`CONE_SLOPE`], over at least 5 segments. Returns that slope (diameter per length, from the
+/// first segment towards the last).
+///
+/// [`rim_end`] assumes a body that is a cylinder up to the last segment, its axis through the
+/// tip, and an end rim no wider than that segment (a cap, a chamfer, a pen's point, all beyond
+/// the last segment). A cone breaks each: the section fit, which takes each section for a
+/// cylinder's, puts the centres a few millimetres off the axis, and the wide end's rim is wider
+/// than its last segment, so the widest circle that fits the silhouette is a narrower one
+/// farther out (the fit scenes' cups read +0.2 to +3.3 % long with it, −1.1 to 0 % without).
+/// A bottle's shoulder or cap narrows only over its last segments, off the line of its body.
+/// So a cone's ends are continued along its taper instead ([`cone_extension`]).
+pub fn is_cone(valid: &[(f64, Point3<f64>)]) -> Option<f64> {
+    let n = valid.len();
+    if n < 5 {
+        return None;
+    }
+    let axis = valid[n - 1].1 - valid[0].1;
+    let len = axis.norm();
+    if len < 1e-9 {
+        return None;
+    }
+    let u = axis / len;
+    let xs: Vec<f64> = valid.iter().map(|v| (v.1 - valid[0].1).dot(&u)).collect();
+    let nf = n as f64;
+    let (mx, my) = (
+        xs.iter().sum::<f64>() / nf,
+        valid.iter().map(|v| v.0).sum::<f64>() / nf,
+    );
+    let (mut sxx, mut sxy) = (0.0, 0.0);
+    for (x, v) in xs.iter().zip(valid) {
+        sxx += (x - mx) * (x - mx);
+        sxy += (x - mx) * (v.0 - my);
+    }
+    if sxx <= 0.0 {
+        return None;
+    }
+    let b = sxy / sxx;
+    let rms = (xs
+        .iter()
+        .zip(valid)
+        .map(|(x, v)| (v.0 - my - b * (x - mx)).powi(2))
+        .sum::<f64>()
+        / nf)
+        .sqrt();
+    let mut ds: Vec<f64> = valid.iter().map(|v| v.0).collect();
+    let med = median(&mut ds).unwrap_or(0.0);
+    (b.abs() >= CONE_SLOPE && rms <= CONE_RMS * med).then_some(b)
+}
+
+/// [`summarise`] with each end's rim fitted to the silhouette ([`rim_end`]; `clean`, `camera`),
+/// unless the body is a cone ([`is_cone`]).
 pub fn summarise_with(
     segs: &[Segment],
     tips: [Option<Vector3<f64>>; 2],
@@ -979,6 +1078,7 @@ pub fn summarise_with(
             (valid[0], valid[lo].1, tips[0]),
             (valid[n - 1], valid[hi].1, tips[1]),
         ];
+        let cone = is_cone(&valid);
         for (k, ((d, m), inner, tip)) in ends.into_iter().enumerate() {
             let Some(rho) = tip else { continue };
             let u = m - inner;
@@ -990,7 +1090,13 @@ pub fn summarise_with(
             let rb = d / 2.0;
             let mut re = rb;
             let mut s = end_extension(&m, &u, &rho, re, max_m);
-            if let Some((clean, camera)) = end_radius
+            if let Some(b) = cone {
+                // The radius changes by b/2 per length from the first segment towards the
+                // last: outward at the start end that is −b/2.
+                let k = if k == 0 { -b / 2.0 } else { b / 2.0 };
+                s = cone_extension(&m, &u, &rho, rb, k, max_m).unwrap_or(s);
+                re = (rb + k * s).max(0.0);
+            } else if let Some((clean, camera)) = end_radius
                 && let Some((s_rim, r_rim)) = rim_end(clean, camera, &m, &u, &rho, rb, max_m)
             {
                 s = s_rim;
@@ -1060,6 +1166,46 @@ mod tests {
                 "u {u:?}: end at {s} m, truth 0.05 m"
             );
         }
+    }
+
+    /// A cup's flat ends: the rim of a frustum whose radius grows (or shrinks) by `k` per length
+    /// outward, 25–40 mm, facing the camera and away. `cone_extension` puts the end where the
+    /// tip ray grazes that rim; the cylinder model (`end_extension` at the last radius) does not.
+    #[test]
+    fn cone_extension_finds_a_frustums_flat_end() {
+        let m = Point3::new(0.02, -0.01, 0.6);
+        for u in [Vector3::new(1.0, 0.2, -0.5), Vector3::new(1.0, 0.2, 0.5)] {
+            let u = u.normalize();
+            for k in [0.15, -0.15] {
+                let (rb, s_true) = (0.032, 0.04);
+                let rho = tip_ray(m, u, rb + k * s_true, s_true);
+                let s = cone_extension(&m, &u, &rho, rb, k, 1.0).unwrap();
+                assert!(
+                    (s - s_true).abs() < 1e-5,
+                    "u {u:?} k {k}: end at {s} m, truth {s_true} m"
+                );
+                let c = end_extension(&m, &u, &rho, rb, 1.0);
+                assert!((c - s_true).abs() > 1e-3, "u {u:?} k {k}: cylinder {c} m");
+            }
+        }
+    }
+
+    /// A frustum's diameters (a cup: 54 → 80 mm over 86 mm) are a cone; a cylinder's, and a
+    /// bottle's body with its narrowing shoulder over the last two segments, are not.
+    #[test]
+    fn a_cups_profile_is_a_cone_and_a_bottles_is_not() {
+        let line = |d: &dyn Fn(f64) -> f64| -> Vec<(f64, Point3<f64>)> {
+            (0..9)
+                .map(|i| {
+                    let x = 0.01 * i as f64;
+                    (d(x), Point3::new(x, 0.0, 0.6))
+                })
+                .collect()
+        };
+        let b = is_cone(&line(&|x| 0.054 + 0.3 * x)).unwrap();
+        assert!((b - 0.3).abs() < 1e-9, "{b}");
+        assert!(is_cone(&line(&|_| 0.062)).is_none());
+        assert!(is_cone(&line(&|x| if x > 0.065 { 0.045 } else { 0.062 })).is_none());
     }
 
     fn seg(index: usize, d: Option<f64>, z: f64) -> Segment {
