@@ -226,7 +226,8 @@ fn ball_r30(x: f64) -> f64 {
 /// the centre, clear of both. On a ball every turn of the grasp about the approach through the
 /// centre is the same grasp (`approach::SPHERE_YAWS_DEG`), so with the sphere model the planner
 /// finds it, the contacts still on the ball, 60 mm apart; with the solid-of-revolution model
-/// (the same profile) it may not turn them and no profile grasp is free.
+/// (the same profile) it may not turn them and no profile grasp is free. (No target mask: the
+/// profile's grasps alone, no surface grasps, which close in 12 directions of their own.)
 #[test]
 fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
     let cam = camera();
@@ -241,7 +242,7 @@ fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
             max: [0.2, -0.055, TABLE_Z],
         },
     ];
-    let (depth, mask) = render(&cam, &obj, &walls);
+    let (depth, _) = render(&cam, &obj, &walls);
     let mut prof = profile(&cam, &obj, N);
     let centre = Point3::new(0.0, 0.0, TABLE_Z - 0.03);
     let g = girth::gripper::Gripper::from_urdf(
@@ -257,7 +258,7 @@ fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
             &cam,
             &prof,
             &g,
-            Some(&mask),
+            None,
             &[],
             &o.scene,
             &o.collide,
@@ -269,7 +270,7 @@ fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
                 depth: &depth,
                 camera: &cam,
                 gripper: &g,
-                target: Some(&mask),
+                target: None,
                 container: &[],
             },
             &scene,

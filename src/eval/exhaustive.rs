@@ -1,14 +1,14 @@
 //! The `exhaustive` reference: not a planner, a search over hand poses on the object's true
 //! geometry, to tell how many objects a bin physically allows.
 //!
-//! Poses: TCP points along the object (a ball: about its centre; a solid of revolution: at 10, 20,
-//! 35, 50, 65, 80 and 90 % of its axis; anything else: the same fractions along the longest side of its parts'
-//! local box, through the box's centre), approaches over the upper hemisphere (straight down
+//! Poses: TCP points along the object (a solid of revolution: at 10, 20, 35, 50, 65, 80 and 90 %
+//! of its axis; anything else: the same fractions along the longest side of its parts' local
+//! box, through the box's centre; a ball: those, and also about its centre), approaches over the upper hemisphere (straight down
 //! and tilted 20°, 40°, 60°, 70° at eight azimuths), six rolls of the closing axis about the
 //! approach (every 30°), three TCP depths (at the point, and 8 mm and 20 mm back along the
-//! approach, so that the fingertips clear a floor and the palm a standing object's top; a ball:
-//! its centre on the pads' faces, the TCP at most 6 mm from it along the approach and across the
-//! pads, so that the pads close on its equator) and two
+//! approach, so that the fingertips clear a floor and the palm a standing object's top; about a
+//! ball's centre: its centre on the pads' faces, the TCP at most 6 mm from it along the approach
+//! and across the pads, so that the pads close on its equator) and two
 //! pre-shapes (the true width along the closing line plus 10 mm, and plus 25 mm, within the
 //! maximum opening). The TCP is moved to the middle of the two points where the closing line
 //! enters the true shape, whose distance is the width.
@@ -87,10 +87,7 @@ pub(super) fn search(
     let up = Unit::new_normalize(-sim.gravity);
     let com = obj.com_cam();
     // Points along the object, local frame, and its length.
-    let (points, length): (Vec<Point3<f64>>, f64) = match o.length_m {
-        // A ball's grasps all pass through its centre (a chord off it is narrower than the
-        // ball, and the pads close on the ball's flanks beside it).
-        Some(l) if o.kind == "ball" => (vec![obj.com_local_m], l),
+    let (along, length): (Vec<Point3<f64>>, f64) = match o.length_m {
         Some(l) if o.diameter_profile.is_some() => (
             ALONG.iter().map(|f| Point3::new(0.0, 0.0, f * l)).collect(),
             l,
@@ -116,12 +113,18 @@ pub(super) fn search(
         }
     };
     let half = (length / 2.0).max(0.02);
-    // A ball is gripped at its equator whatever the approach: its centre on the pads' faces,
+    // Where the TCPs go: the points along the object, each with the raises back along the
+    // approach and no offset across the pads. A ball also gets its centre on the pads' faces,
     // the TCP up to 6 mm from it across and along the pads (their half size is 8.75 mm on the
-    // Franka), never a chord beside the centre.
+    // Franka): its equator between the pads' centres. Both, because each holds balls the other
+    // misses (README, `girth eval`): the centre holds at the pads' centres, the chords beside
+    // it (pads' edges on a light ball's flank) let the palm clear the neighbours.
     let ball = o.kind == "ball";
-    let raises: &[f64] = if ball { &BALL_OFFSETS } else { &RAISES };
-    let laterals: &[f64] = if ball { &BALL_OFFSETS } else { &[0.0] };
+    let mut places: Vec<(Point3<f64>, &[f64], &[f64])> = Vec::new();
+    if ball {
+        places.push((obj.com_local_m, &BALL_OFFSETS, &BALL_OFFSETS));
+    }
+    places.extend(along.iter().map(|p| (*p, &RAISES[..], &[0.0][..])));
     // Two unit vectors perpendicular to up.
     let e1 = Unit::new_normalize(up.cross(&if up.x.abs() < 0.9 {
         Vector3::x()
@@ -142,7 +145,7 @@ pub(super) fn search(
         }
     }
     let mut poses = Vec::new();
-    for p in &points {
+    for &(p, raises, laterals) in &places {
         let p_cam = pose * p;
         for (tilt, z) in &approaches {
             let f1 = Unit::new_normalize(z.cross(&if z.x.abs() < 0.9 {

@@ -371,16 +371,22 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     scoring.ranked.retain(fits);
     scoring.rejected.too_wide += before - scoring.ranked.len();
     let t1 = Instant::now();
-    // A ball's grasps may also turn about their approach through its centre (the sphere fit's
-    // centre, the profile's centroid).
-    let ball_centre =
-        (profile.shape == ShapeModel::Sphere).then(|| nalgebra::Point3::from(profile.centroid_m));
-    let (kept, refused) = select(
-        &scoring.ranked,
-        opts.score.top_k,
-        scoring.min_separation,
-        |s| check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre),
-    );
+    let search = |ball_centre| {
+        select(
+            &scoring.ranked,
+            opts.score.top_k,
+            scoring.min_separation,
+            |s: &Scored| check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre),
+        )
+    };
+    let (mut kept, mut refused) = search(None);
+    // A ball with no free grasp: its grasps may also turn about their approach through its
+    // centre (the sphere fit's centre, the profile's centroid), the palm along a gap. Only
+    // then: on the fit seeds, turned grasps preferred wherever they were free changed the top-1
+    // of balls that had a grasp, and held fewer (README, Grasps that hold).
+    if kept.is_empty() && profile.shape == ShapeModel::Sphere {
+        (kept, refused) = search(Some(nalgebra::Point3::from(profile.centroid_m)));
+    }
     let mut rejected = scoring.rejected;
     rejected.collision = refused.len();
     let collided = refused
