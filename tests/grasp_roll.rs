@@ -253,17 +253,8 @@ fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
     let o = geometry_opts();
     let mut circle = |shape| {
         prof.shape = shape;
-        let scene = Scene::from_depth(
-            &depth,
-            &cam,
-            &prof,
-            &g,
-            None,
-            &[],
-            &o.scene,
-            &o.collide,
-        )
-        .unwrap();
+        let scene =
+            Scene::from_depth(&depth, &cam, &prof, &g, None, &[], &o.scene, &o.collide).unwrap();
         let p = plan_in_scene(
             &PlanInput {
                 profile: &prof,
