@@ -376,36 +376,43 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     // collision, and the walk goes on to the next candidate; `gated` says which refusals.
     let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates)
         .then(|| MeasuredSolid::from_profile(profile));
-    let mut gated: Vec<Option<Drop>> = Vec::new();
-    // A ball's grasps may also turn about their approach through its centre (the sphere fit's
-    // centre, the profile's centroid).
-    let ball_centre =
-        (profile.shape == ShapeModel::Sphere).then(|| nalgebra::Point3::from(profile.centroid_m));
-    let (kept, refused) = select(
-        &scoring.ranked,
-        opts.score.top_k,
-        scoring.min_separation,
-        |s| {
-            let found = check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre);
-            let drop = match (&found, &solid) {
-                (Some(cl), Some(solid)) => predict_on(
-                    solid,
-                    profile,
-                    0.0,
-                    gripper,
-                    &cl.hand,
-                    cl.opening_m,
-                    &opts.score,
-                )
-                .drop_for(s.candidate.section, profile.shape),
-                _ => None,
-            };
-            if found.is_none() || drop.is_some() {
-                gated.push(drop);
-            }
-            found.filter(|_| drop.is_none())
-        },
-    );
+    let search = |ball_centre: Option<nalgebra::Point3<f64>>| {
+        let mut gated: Vec<Option<Drop>> = Vec::new();
+        let (kept, refused) = select(
+            &scoring.ranked,
+            opts.score.top_k,
+            scoring.min_separation,
+            |s: &Scored| {
+                let found = check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre);
+                let drop = match (&found, &solid) {
+                    (Some(cl), Some(solid)) => predict_on(
+                        solid,
+                        profile,
+                        0.0,
+                        gripper,
+                        &cl.hand,
+                        cl.opening_m,
+                        &opts.score,
+                    )
+                    .drop_for(s.candidate.section, profile.shape),
+                    _ => None,
+                };
+                if found.is_none() || drop.is_some() {
+                    gated.push(drop);
+                }
+                found.filter(|_| drop.is_none())
+            },
+        );
+        (kept, refused, gated)
+    };
+    let (mut kept, mut refused, mut gated) = search(None);
+    // A ball with no free grasp: its grasps may also turn about their approach through its
+    // centre (the sphere fit's centre, the profile's centroid), the palm along a gap. Only
+    // then: on the fit seeds, turned grasps preferred wherever they were free changed the top-1
+    // of balls that had a grasp, and held fewer (README, Grasps that hold).
+    if kept.is_empty() && profile.shape == ShapeModel::Sphere {
+        (kept, refused, gated) = search(Some(nalgebra::Point3::from(profile.centroid_m)));
+    }
     let mut rejected = scoring.rejected;
     for d in &gated {
         match d {
