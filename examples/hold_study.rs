@@ -990,8 +990,13 @@ fn girth_rows(args: Vec<String>) {
                     )
                 },
             );
-            let pred =
-                girth::grasp::pads::predict(&rep.profile, &input.depth, &g, pg, &gopts.plan.score);
+            let pred = girth::grasp::pads::predict(
+                &rep.profile,
+                &input.depth,
+                &g,
+                &pg.clearance,
+                &gopts.plan.score,
+            );
             println!(
                 "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}",
                 ot.kind,

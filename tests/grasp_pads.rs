@@ -168,7 +168,7 @@ fn the_planner_refuses_the_end_grasps_of_a_long_cylinder_and_keeps_the_centre() 
     assert!(!gated.grasps.is_empty());
     assert!(gated.grasps.iter().any(|gr| off(gr) < 0.01));
     for gr in &gated.grasps {
-        let p = predict(&prof, &depth, &g, gr, &opts.score);
+        let p = predict(&prof, &depth, &g, &gr.clearance, &opts.score);
         assert!(p.com_line_m <= COM_OFF_M, "{p:?}");
         // The measured centre of mass is the true one within the measured length's error.
         assert!(off(gr) < COM_OFF_M + 0.005, "{}", off(gr));

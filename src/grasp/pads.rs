@@ -30,8 +30,8 @@
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
+use super::approach::Clearance;
 use super::candidate::Section;
-use super::plan::Grasp;
 use super::score::ScoreOptions;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
@@ -359,13 +359,14 @@ pub fn pad_contacts(
     })
 }
 
-/// The prediction for a placed grasp (see the module docs), on the profile it was planned from
-/// (μ and the density from `opts`).
+/// The prediction for a placed grasp (see the module docs): its clearance (`Grasp::clearance`:
+/// the hand pose and pre-shape), on the profile it was planned from (μ and the density from
+/// `opts`).
 pub fn predict(
     profile: &Profile,
     depth: &DepthMap,
     gripper: &Gripper,
-    g: &Grasp,
+    clearance: &Clearance,
     opts: &ScoreOptions,
 ) -> PadPrediction {
     let solid = MeasuredSolid::from_profile(profile);
@@ -375,8 +376,8 @@ pub fn predict(
         profile,
         occluded,
         gripper,
-        &g.clearance.hand,
-        g.clearance.opening_m,
+        &clearance.hand,
+        clearance.opening_m,
         opts,
     )
 }
