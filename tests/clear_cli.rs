@@ -83,6 +83,8 @@ fn keys(v: &Value) -> Vec<&str> {
 fn two_small_rounds_end_to_end() {
     let (dir, v) = whole();
     assert_eq!(keys(v), ["config", "rounds", "summary"]);
+    // The girth ranker's pad gates are on unless `--no-pad-gates`.
+    assert_eq!(v["config"]["pad_gates"], true);
     let s = &v["summary"];
     assert_eq!(
         keys(s),

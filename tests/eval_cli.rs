@@ -291,6 +291,44 @@ fn shards_merged_and_any_thread_count_give_the_same_document() {
     assert!(!p("x.json").exists());
 }
 
+/// The pad gates only refuse collision-free grasps (README "Grasps that hold"): every object that
+/// gets a grasp with them gets one without them (`--no-pad-gates`), the config says which, and
+/// the merge will not mix the two.
+#[test]
+fn no_pad_gates_keeps_every_object_the_gates_kept_and_the_config_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |n: &str| tmp.path().join(n);
+    let gated = eval(&["--shard", "0/2"], &p("g.json"));
+    let open = eval(&["--shard", "0/2", "--no-pad-gates"], &p("o.json"));
+    assert_eq!(gated["config"]["pad_gates"], true);
+    assert_eq!(open["config"]["pad_gates"], false);
+    let with_grasp = |v: &Value| -> Vec<(String, String)> {
+        v["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|o| !o["grasps"].as_array().unwrap().is_empty())
+            .map(|o| (o["frame"].to_string(), o["label"].to_string()))
+            .collect()
+    };
+    let (g, o) = (with_grasp(&gated), with_grasp(&open));
+    assert!(!o.is_empty());
+    for k in &g {
+        assert!(o.contains(k), "{k:?} has a grasp only with the gates");
+    }
+    eval(&["--shard", "1/2"], &p("g1.json"));
+    let (code, _, err) = girth(&[
+        "eval",
+        "merge",
+        p("o.json").to_str().unwrap(),
+        p("g1.json").to_str().unwrap(),
+        "--json",
+        p("m.json").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("pad_gates"), "{err}");
+}
+
 #[test]
 fn the_exhaustive_search_stops_at_the_first_hold_within_its_budget() {
     let tmp = tempfile::tempdir().unwrap();

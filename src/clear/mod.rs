@@ -139,6 +139,9 @@ pub struct ClearConfig {
     pub sensor: String,
     /// Consecutive failures that end a round.
     pub max_consecutive_failures: usize,
+    /// The girth ranker's pad gates (`ScoreOptions::pad_gates`; off with `--no-pad-gates`).
+    #[serde(default = "crate::eval::yes")]
+    pub pad_gates: bool,
     /// The hold protocol (the other objects dynamic).
     pub hold: HoldParams,
     /// `--verify` (its budget per attempt; 0 without).
@@ -308,6 +311,8 @@ pub struct ClearOptions {
     pub verify: bool,
     /// Most verification trials per attempt (default 7).
     pub verify_budget: usize,
+    /// The girth ranker's pad gates (`ScoreOptions::pad_gates`, default on).
+    pub pad_gates: bool,
     /// Write each attempt's frame, the grasp drawn, to `<dir>/round_<r>/attempt_<a>.png`.
     pub frames_dir: Option<PathBuf>,
 }
@@ -325,6 +330,7 @@ impl Default for ClearOptions {
             hold: HoldParams::default(),
             verify: false,
             verify_budget: 7,
+            pad_gates: true,
             frames_dir: None,
         }
     }
@@ -384,6 +390,7 @@ pub fn clear(
         objects_max: hi,
         sensor: spec.sensor.name().to_string(),
         max_consecutive_failures: MAX_CONSECUTIVE_FAILURES,
+        pad_gates: opts.pad_gates,
         hold: hold.clone(),
         verify_budget: if opts.verify { opts.verify_budget } else { 0 },
         shard: opts.shard.map(|s| s.to_string()),

@@ -357,6 +357,7 @@ impl Ctx<'_> {
                 score: ScoreOptions {
                     ranker,
                     top_k,
+                    pad_gates: self.opts.pad_gates,
                     ..ScoreOptions::default()
                 },
                 ..PlanOptions::default()

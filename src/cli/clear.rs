@@ -86,6 +86,10 @@ struct RunArgs {
     /// With --verify: most simulated grasps per attempt.
     #[arg(long, value_name = "N", default_value_t = 7, requires = "verify")]
     verify_budget: usize,
+    /// Keep collision-free grasps that the predicted pad contacts say will drop (girth ranker;
+    /// see README "Grasps that hold").
+    #[arg(long)]
+    no_pad_gates: bool,
     /// Objects dropped per bin, MIN..MAX (inclusive).
     #[arg(long, value_name = "MIN..MAX", default_value = "5..12", value_parser = super::scene::parse_range)]
     objects: (usize, usize),
@@ -173,6 +177,7 @@ fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {
         hold: HoldParams::default(),
         verify: a.verify,
         verify_budget: a.verify_budget,
+        pad_gates: !a.no_pad_gates,
         frames_dir: a.frames.then(|| out.clone()),
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;

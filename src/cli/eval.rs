@@ -114,6 +114,10 @@ struct RunArgs {
     /// With --verify: no grasp for an object none of whose simulated grasps held.
     #[arg(long, requires = "verify")]
     abstain: bool,
+    /// Keep collision-free grasps that the predicted pad contacts say will drop (girth ranker;
+    /// see README "Grasps that hold").
+    #[arg(long)]
+    no_pad_gates: bool,
     /// Seed of the `random` ranker (per object: seed, frame and label).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -224,6 +228,7 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
         verify: a.verify,
         verify_budget: a.verify_budget,
         abstain: a.abstain,
+        pad_gates: !a.no_pad_gates,
         seed: a.seed,
         budget: a.budget,
         shard: a.shard,

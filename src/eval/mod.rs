@@ -276,6 +276,9 @@ pub struct EvalConfig {
     /// No grasp when none held in it (`--abstain`).
     #[serde(default)]
     pub abstain: bool,
+    /// The girth ranker's pad gates (`ScoreOptions::pad_gates`; off with `--no-pad-gates`).
+    #[serde(default = "crate::eval::yes")]
+    pub pad_gates: bool,
     /// Seed of every random choice.
     pub seed: u64,
     /// Most hold trials per object of the `exhaustive` search.
@@ -309,6 +312,8 @@ pub struct EvalOptions {
     pub verify_budget: usize,
     /// With `verify`: no grasp when none held in it (default off).
     pub abstain: bool,
+    /// The girth ranker's pad gates (`ScoreOptions::pad_gates`, default on).
+    pub pad_gates: bool,
     /// Seed (default 0).
     pub seed: u64,
     /// `exhaustive`'s trial budget per object (default 20).
@@ -334,6 +339,7 @@ impl Default for EvalOptions {
             verify: false,
             verify_budget: 7,
             abstain: false,
+            pad_gates: true,
             seed: 0,
             budget: 20,
             shard: None,
@@ -356,6 +362,11 @@ pub struct FrameRef {
     pub dir: PathBuf,
     /// The timestamp.
     pub timestamp: String,
+}
+
+/// `true`, for serde defaults of options that are on unless turned off (an older JSON has none).
+pub(crate) fn yes() -> bool {
+    true
 }
 
 /// Every frame under `root`, sorted by scene, sensor and timestamp.
@@ -431,6 +442,7 @@ pub fn evaluate(
         verify: opts.verify,
         verify_budget: if opts.verify { opts.verify_budget } else { 0 },
         abstain: opts.verify && opts.abstain,
+        pad_gates: opts.pad_gates,
         seed: opts.seed,
         budget: opts.budget,
         min_visible_fraction: MIN_VISIBLE_FRACTION,

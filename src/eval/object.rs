@@ -264,6 +264,7 @@ impl Ctx<'_> {
                 score: ScoreOptions {
                     ranker,
                     top_k: k,
+                    pad_gates: self.opts.pad_gates,
                     ..ScoreOptions::default()
                 },
                 ..PlanOptions::default()
