@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use girth::grasp::ScoreOptions;
 use girth::grasp::pads::{MeasuredSolid, predict_on};
 use girth::gripper::{Gripper, UrdfOptions};
-use girth::measure::{MeasureOptions, measure};
+use girth::measure::{MeasureOptions, Profile, measure};
 use girth::sim::{self, Environment, GraspPose, HoldParams, Object};
 use girth::testing::analytic::{Case, Cylinder, in_image_axis, standard_camera};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -57,6 +57,15 @@ fn top_down(raise_m: f64) -> GraspPose {
     }
 }
 
+/// The rendered cylinder as girth measures it, and its solid: what the predictions read.
+fn measured_case() -> (Profile, MeasuredSolid) {
+    let c = case();
+    let r = c.render();
+    let profile = measure(&r.mask, &r.depth, &c.camera, &MeasureOptions::default()).unwrap();
+    let solid = MeasuredSolid::from_profile(&profile);
+    (profile, solid)
+}
+
 #[test]
 fn a_lying_cylinder_gripped_above_its_equator_is_predicted_to_slide_and_the_judge_drops_it() {
     // The Franka's pads are 17.5 mm high: the TCP 24.75 mm above the axis puts their tips
@@ -67,10 +76,7 @@ fn a_lying_cylinder_gripped_above_its_equator_is_predicted_to_slide_and_the_judg
     // tolerance, 2°, is the lean's change for the measured radius's ±0.5 mm (0.8°) and for
     // the first sample lying up to 0.3 mm inside the tip (0.7°).
     let g = franka();
-    let c = case();
-    let r = c.render();
-    let profile = measure(&r.mask, &r.depth, &c.camera, &MeasureOptions::default()).unwrap();
-    let solid = MeasuredSolid::from_profile(&profile);
+    let (profile, solid) = measured_case();
     let opts = ScoreOptions::default();
     let (obj, env) = judge_world();
     let mut verdicts = Vec::new();
@@ -114,10 +120,7 @@ fn the_weights_line_distance_is_the_offset_along_the_axis() {
     // from the contact line (within the measured length's error, about 2 % of 150 mm on each
     // side: 3 mm), and the weight's moment ratio grows in proportion.
     let g = franka();
-    let c = case();
-    let r = c.render();
-    let profile = measure(&r.mask, &r.depth, &c.camera, &MeasureOptions::default()).unwrap();
-    let solid = MeasuredSolid::from_profile(&profile);
+    let (profile, solid) = measured_case();
     let opts = ScoreOptions::default();
     let at = |x: f64| {
         let hand = Isometry3::translation(x, 0.0, CENTRE_Z);

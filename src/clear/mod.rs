@@ -140,7 +140,7 @@ pub struct ClearConfig {
     /// Consecutive failures that end a round.
     pub max_consecutive_failures: usize,
     /// The girth ranker's pad gates (`ScoreOptions::pad_gates`; off with `--no-pad-gates`).
-    #[serde(default = "crate::eval::yes")]
+    #[serde(default = "crate::grasp::score::default_pad_gates")]
     pub pad_gates: bool,
     /// The hold protocol (the other objects dynamic).
     pub hold: HoldParams,

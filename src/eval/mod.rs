@@ -277,7 +277,7 @@ pub struct EvalConfig {
     #[serde(default)]
     pub abstain: bool,
     /// The girth ranker's pad gates (`ScoreOptions::pad_gates`; off with `--no-pad-gates`).
-    #[serde(default = "crate::eval::yes")]
+    #[serde(default = "crate::grasp::score::default_pad_gates")]
     pub pad_gates: bool,
     /// Seed of every random choice.
     pub seed: u64,
@@ -362,11 +362,6 @@ pub struct FrameRef {
     pub dir: PathBuf,
     /// The timestamp.
     pub timestamp: String,
-}
-
-/// `true`, for serde defaults of options that are on unless turned off (an older JSON has none).
-pub(crate) fn yes() -> bool {
-    true
 }
 
 /// Every frame under `root`, sorted by scene, sensor and timestamp.

@@ -103,7 +103,9 @@ pub struct ScoreOptions {
     pub pad_gates: bool,
 }
 
-fn default_pad_gates() -> bool {
+/// The pad gates' default (on), also the default of `config.pad_gates` in eval and clear JSON
+/// written before the option existed.
+pub(crate) fn default_pad_gates() -> bool {
     true
 }
 
