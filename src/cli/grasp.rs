@@ -628,15 +628,7 @@ fn print_summary(r: &girth::pipeline::GraspReport) {
     if let Some(why) = r.no_grasp_reason() {
         println!("  no grasp: {why}");
     }
-    let gated = r_.slope + r_.pinned + r_.com_off;
-    let pads = if gated > 0 {
-        format!(
-            ", {gated} predicted to drop ({} slope, {} pinned, {} centre of mass off)",
-            r_.slope, r_.pinned, r_.com_off
-        )
-    } else {
-        String::new()
-    };
+    let pads = r_.pads_summary();
     println!(
         "rejected: {} too wide, {} friction, {} collision{pads}  ({:.1} ms)",
         r_.too_wide, r_.friction, r_.collision, r.timings_ms.total

@@ -198,10 +198,11 @@ pub fn draw_plan(
     lines.push((
         None,
         format!(
-            "rejected: {} too wide, {} friction, {} collision",
+            "rejected: {} too wide, {} friction, {} collision{}",
             r.too_wide + r.too_narrow,
             r.friction,
-            r.collision
+            r.collision,
+            r.pads_summary()
         ),
     ));
     draw::legend(&mut img, &lines);

@@ -278,6 +278,21 @@ pub struct Rejected {
     pub com_off: usize,
 }
 
+impl Rejected {
+    /// The pad gates' refusals as a suffix for a one-line summary, `""` when there were none:
+    /// `", 3 predicted to drop (0 slope, 0 pinned, 3 centre of mass off)"`.
+    pub fn pads_summary(&self) -> String {
+        let gated = self.slope + self.pinned + self.com_off;
+        if gated == 0 {
+            return String::new();
+        }
+        format!(
+            ", {gated} predicted to drop ({} slope, {} pinned, {} centre of mass off)",
+            self.slope, self.pinned, self.com_off
+        )
+    }
+}
+
 fn is_zero(n: &usize) -> bool {
     *n == 0
 }
