@@ -8,7 +8,7 @@
 //! cargo run --release --example hold_study -- diag e.json DATASET dropped_lift no_contact   # re-run exhaustive trials, classify
 //! cargo run --release --example hold_study -- batch e.json DATASET dropped_lift   # pad forces, leans, tip share at the end of closing
 //! cargo run --release --example hold_study -- one e.json DATASET box_3 8 1 [alone|noothers|mu2|dynamic [EVERY_S]]   # one trial, every contact
-//! cargo run --release --example hold_study -- girth e.json DATASET [TOP_K] > rows.tsv   # girth's grasps re-planned: the judge's class beside girth's prediction
+//! cargo run --release --example hold_study -- girth e.json DATASET [TOP_K] [--no-pad-gates] > rows.tsv   # girth's grasps re-planned: the judge's class beside girth's prediction
 //! ```
 
 use std::path::PathBuf;
@@ -896,8 +896,13 @@ fn judge_view(
 /// recorded. One row per grasp: the judge's verdict and class at the end of closing, and
 /// girth's own prediction of the same grasp ([`girth::grasp::pads`]: where the pads touch the
 /// measured solid, the contact normal's lean, the weight's moment, a pinned end). The row's
-/// `tcp_match` says the re-planned top-1 is the JSON's.
+/// `tcp_match` says the re-planned top-1 is the JSON's. With `--no-pad-gates` the grasps are
+/// planned as `girth eval --no-pad-gates` plans them (every collision-free grasp, whatever the
+/// prediction), so each gate's precision and recall can be read off the rows. The hold model's
+/// features ([`girth::grasp::score::HOLD_FEATURES`], prefixed `f_`) close the row.
 fn girth_rows(args: Vec<String>) {
+    let no_gates = args.iter().any(|a| a == "--no-pad-gates");
+    let args: Vec<String> = args.into_iter().filter(|a| a != "--no-pad-gates").collect();
     use girth::io::clubs::{CalibrationSource, load_frame};
     use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
     let eval: serde_json::Value =
@@ -906,11 +911,15 @@ fn girth_rows(args: Vec<String>) {
     let top_k: usize = args.get(2).map_or(usize::MAX, |a| a.parse().unwrap());
     let g = gripper("franka_hand.urdf");
     let params = HoldParams::default();
-    let gopts = GraspOptions::default();
+    let mut gopts = GraspOptions::default();
+    gopts.plan.score.pad_gates = !no_gates;
     let mu = params.friction;
     println!(
-        "frame\tid\tkind\tshape\tsection\trank\tscore\tstage\tclass\tpad0_n\tlean0\ttip0\tpad1_n\tlean1\ttip1\tenv_n\tpinned_n\tcom_off_mm\traise_mm\ttilt_deg\ttcp_match\t{}",
-        girth::grasp::pads::PREDICTION_HEADER
+        "frame\tid\tkind\tshape\tsection\trank\tscore\tstage\tclass\tpad0_n\tlean0\ttip0\tpad1_n\tlean1\ttip1\tenv_n\tpinned_n\tcom_off_mm\traise_mm\ttilt_deg\ttcp_match\t{}\t{}",
+        girth::grasp::pads::PREDICTION_HEADER,
+        girth::grasp::score::HOLD_FEATURES
+            .map(|f| format!("f_{f}"))
+            .join("\t")
     );
     let objects = eval["objects"].as_array().unwrap();
     let mut last: Option<(String, girth::io::clubs::Frame)> = None;
@@ -993,12 +1002,20 @@ fn girth_rows(args: Vec<String>) {
             let pred = girth::grasp::pads::predict(
                 &rep.profile,
                 &input.depth,
+                &input.camera,
                 &g,
                 &pg.clearance,
                 &gopts.plan.score,
             );
+            let feats: Vec<String> = pg
+                .scored
+                .terms
+                .features()
+                .iter()
+                .map(|f| format!("{f:.4}"))
+                .collect();
             println!(
-                "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}",
+                "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}\t{}",
                 ot.kind,
                 rep.profile.shape,
                 pg.scored.candidate.section,
@@ -1009,7 +1026,8 @@ fn girth_rows(args: Vec<String>) {
                     .approach
                     .angle(&pg.clearance.candidate.view)
                     .to_degrees(),
-                pred.row()
+                pred.row(),
+                feats.join("\t")
             );
         }
     }

@@ -86,6 +86,7 @@ fn a_lying_cylinder_gripped_above_its_equator_is_predicted_to_slide_and_the_judg
             &solid,
             &profile,
             0.0,
+            f64::NAN,
             &g,
             &pose.hand_cam,
             pose.opening_m,
@@ -124,7 +125,7 @@ fn the_weights_line_distance_is_the_offset_along_the_axis() {
     let opts = ScoreOptions::default();
     let at = |x: f64| {
         let hand = Isometry3::translation(x, 0.0, CENTRE_Z);
-        predict_on(&solid, &profile, 0.0, &g, &hand, D + 0.01, &opts)
+        predict_on(&solid, &profile, 0.0, f64::NAN, &g, &hand, D + 0.01, &opts)
     };
     let (p0, p40) = (at(0.0), at(0.04));
     assert!(p0.com_line_m < 0.003, "{p0:?}");
@@ -171,11 +172,144 @@ fn the_planner_refuses_the_end_grasps_of_a_long_cylinder_and_keeps_the_centre() 
     assert!(!gated.grasps.is_empty());
     assert!(gated.grasps.iter().any(|gr| off(gr) < 0.01));
     for gr in &gated.grasps {
-        let p = predict(&prof, &depth, &g, &gr.clearance, &opts.score);
+        let p = predict(&prof, &depth, &cam, &g, &gr.clearance, &opts.score);
         assert!(p.com_line_m <= COM_OFF_M, "{p:?}");
         // The measured centre of mass is the true one within the measured length's error.
         assert!(off(gr) < COM_OFF_M + 0.005, "{}", off(gr));
     }
     assert!(open.grasps.iter().any(|gr| off(gr) > 0.08));
     assert_eq!(open.rejected.com_off, 0);
+}
+
+/// A Ø60 × 250 mm cylinder lying along the image's x on the table at x ∈ [−0.35, −0.10], its
+/// end at −0.10 hidden by a box over it: lying on its top (20 mm thick, across the end), or
+/// standing on the table just beyond the end (5 mm from it, 120 mm tall, its top 60 mm above
+/// the cylinder's), which the camera straight above the origin sees over the end.
+fn end_scene(lying: bool) -> (girth::grasp::plan::Plan, girth::grasp::plan::Plan, f64) {
+    use crate::grasp_common::*;
+    use girth::grasp::pads::lowest_occluder;
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+    let cam = camera();
+    let obj = Revolution::lying(-0.35, -0.10, 0.0, cylinder_r30, 0.03);
+    let top = TABLE_Z - 0.06;
+    let occluder = if lying {
+        Cuboid {
+            min: [-0.14, -0.04, top - 0.02],
+            max: [-0.06, 0.04, top],
+        }
+    } else {
+        Cuboid {
+            min: [-0.095, -0.04, TABLE_Z - 0.12],
+            max: [-0.02, 0.04, TABLE_Z],
+        }
+    };
+    let (depth, mask) = render(&cam, &obj, &[occluder]);
+    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+    let g = franka();
+    let input = PlanInput {
+        profile: &prof,
+        depth: &depth,
+        camera: &cam,
+        gripper: &g,
+        target: Some(&mask),
+        container: &[],
+    };
+    let mut opts = PlanOptions::default();
+    let gated = plan(&input, &opts).unwrap();
+    opts.score.pad_gates = false;
+    let open = plan(&input, &opts).unwrap();
+    (gated, open, lowest_occluder(&prof, &depth, &cam))
+}
+
+/// The judge's world of [`end_scene`]: the cylinder (0.4 kg), the table, the box fixed.
+fn end_world(lying: bool) -> (Object, Environment) {
+    use crate::grasp_common::TABLE_Z;
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
+    let origin = Point3::new(-0.35, 0.0, TABLE_Z - 0.03);
+    let pose = Isometry3::from_parts(Translation3::from(origin.coords), rot);
+    let obj =
+        Object::solid_of_revolution(&[(0.0, 0.06), (0.25, 0.06)], pose, 0.4, "cylinder").unwrap();
+    let mut env = Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, TABLE_Z)).unwrap();
+    let (c, h) = if lying {
+        (
+            Point3::new(-0.10, 0.0, TABLE_Z - 0.07),
+            Vector3::new(0.04, 0.04, 0.01),
+        )
+    } else {
+        (
+            Point3::new(-0.0575, 0.0, TABLE_Z - 0.06),
+            Vector3::new(0.0375, 0.04, 0.06),
+        )
+    };
+    let part = (
+        Isometry3::identity(),
+        parry3d::shape::SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
+    );
+    env.others.push(
+        Object::uniform(
+            vec![part],
+            Isometry3::translation(c.x, c.y, c.z),
+            0.2,
+            "box",
+        )
+        .unwrap(),
+    );
+    (obj, env)
+}
+
+#[test]
+fn an_occluder_lying_on_an_end_pins_and_one_standing_beside_it_does_not() {
+    // The box lying on the cylinder's end: its seen top 20 mm above the cylinder's (within the
+    // depth's 1 mm), pinned; the judge, the box fixed as the generated scenes' neighbours are,
+    // drops the cylinder the planner would grasp without the gate, and holds it with the box
+    // gone. The box standing beyond the
+    // end: its top 60 mm above the cylinder's, past PIN_MAX_M, not pinned; the planner keeps a
+    // grasp and the judge holds it.
+    use girth::grasp::pads::PIN_MAX_M;
+    let params = HoldParams::default();
+    let (gated, open, h) = end_scene(true);
+    assert!((h - 0.02).abs() < 0.002, "lying occluder {h}");
+    assert!(gated.rejected.pinned > 0, "{:?}", gated.rejected);
+    assert!(gated.grasps.is_empty(), "{:?}", gated.rejected);
+    let (obj, env) = end_world(true);
+    let top = &open.grasps[0];
+    let r = sim::hold(
+        &GraspPose::from_planned(top),
+        &franka(),
+        &obj,
+        &env,
+        &params,
+    )
+    .unwrap();
+    assert!(!r.success, "the pinned cylinder held: {}", r.stage.name());
+    // The box is what drops it: the same grasp holds with the box gone.
+    let mut alone = env.clone();
+    alone.others.clear();
+    let r = sim::hold(
+        &GraspPose::from_planned(top),
+        &franka(),
+        &obj,
+        &alone,
+        &params,
+    )
+    .unwrap();
+    assert!(r.success, "without the box: {}", r.stage.name());
+
+    let (gated, _, h) = end_scene(false);
+    assert!(
+        h > PIN_MAX_M && (h - 0.06).abs() < 0.002,
+        "standing occluder {h}"
+    );
+    assert_eq!(gated.rejected.pinned, 0, "{:?}", gated.rejected);
+    let (obj, env) = end_world(false);
+    let top = &gated.grasps[0];
+    let r = sim::hold(
+        &GraspPose::from_planned(top),
+        &franka(),
+        &obj,
+        &env,
+        &params,
+    )
+    .unwrap();
+    assert!(r.success, "beside the standing box: {}", r.stage.name());
 }

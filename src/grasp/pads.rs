@@ -25,14 +25,18 @@
 //! - **The weight's moment**: the distance from the measured centre of mass to the line through
 //!   the two predicted contacts.
 //! - **Pinned**: the object has an occluded end ([`crate::measure::EndState::Occluded`]: the depth
-//!   just beyond its tip jumps towards the camera), i.e. something lies over it there; the
-//!   judge's neighbours are fixed, so a lift pulls it against them.
+//!   just beyond its tip jumps towards the camera) and the occluder's seen surface there is at
+//!   most [`PIN_MAX_M`] above the measured solid's top ([`occluder_heights`]): something lies on
+//!   it there; the judge's neighbours are fixed, so a lift pulls it against them. An occluder
+//!   seen higher than that is a neighbour standing beside the end, which the oblique view sees
+//!   over it, not one lying on it.
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
 use super::approach::Clearance;
 use super::candidate::Section;
 use super::score::ScoreOptions;
+use crate::camera::Camera;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
 use crate::measure::{EndState, Profile, ShapeModel};
@@ -189,6 +193,10 @@ pub struct PadPrediction {
     pub moment_ratio: f64,
     /// How many of the object's ends are occluded (something nearer the camera lies over them).
     pub occluded_ends: usize,
+    /// The lowest of the occluders' seen surfaces over the occluded ends, above the measured
+    /// solid's top there ([`occluder_heights`]), metres; NaN without an occluded end, or when
+    /// one of them shows no depth beyond its tip.
+    pub occluder_height_m: f64,
     /// The fraction of the object's outline where something nearer the camera borders it
     /// ([`occluded_outline`]): the object may continue under a neighbour there.
     pub occluded_outline: f64,
@@ -203,20 +211,30 @@ pub struct PadPrediction {
 /// girth`), 16 of 68 with a larger offset held (24 %), 99 of 155 with less (64 %).
 pub const COM_OFF_M: f64 = 0.04;
 
+/// How far above the measured solid's top the occluder's seen surface over an occluded end may
+/// lie and still be taken to lie on the object (pinning it), metres: 46 mm. Fitted on girth's
+/// kept grasps of fit seeds 5300, 5400 and 5600 (`hold_study -- girth ... --no-pad-gates`):
+/// every occluder up to 45.3 mm above pinned the object in the judge (it pushed it down at the
+/// end of closing) in 9 of the 11 objects with one 0–46 mm above, and none of the 8 objects
+/// whose occluder was 46.7 mm or more above (standing neighbours seen over the end) was pinned.
+/// An occluder below the solid's top counts as lying on it: its surface lies lower than the top
+/// only where it slopes down over the end.
+pub const PIN_MAX_M: f64 = 0.046;
+
 /// Why a placed grasp is predicted to drop ([`PadPrediction::drop`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Drop {
     /// A pad meets nothing, or meets the surface where its normal leans past `atan μ` from the
     /// closing axis: the squeeze slides the pad along it.
     Slope,
-    /// An end of the object is occluded: something lies over it.
+    /// An end of the object is occluded by something lying on it ([`PadPrediction::pinned`]).
     Pinned,
     /// The centre of mass lies more than [`COM_OFF_M`] from the contact line.
     ComOff,
 }
 
 /// The columns of [`PadPrediction::row`], tab separated.
-pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class";
+pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm";
 
 impl PadPrediction {
     /// Whether either pad touches on its tip row ([`TIP_ROW_M`]).
@@ -233,6 +251,13 @@ impl PadPrediction {
             .any(|p| p.found && p.lean_rad > self.friction_angle_rad)
     }
 
+    /// Whether an occluded end is pinned: the occluder over it lies on the object (its seen
+    /// surface at most [`PIN_MAX_M`] above the solid's top, or not seen).
+    pub fn pinned(&self) -> bool {
+        self.occluded_ends > 0
+            && (self.occluder_height_m.is_nan() || self.occluder_height_m <= PIN_MAX_M)
+    }
+
     /// Whether both pads meet the solid.
     pub fn both_touch(&self) -> bool {
         self.pads.iter().all(|p| p.found)
@@ -247,7 +272,7 @@ impl PadPrediction {
     fn drop_with(&self, slope_test: bool) -> Option<Drop> {
         if slope_test && (!self.both_touch() || self.slope()) {
             Some(Drop::Slope)
-        } else if self.occluded_ends > 0 {
+        } else if self.pinned() {
             Some(Drop::Pinned)
         } else if self.com_line_m.is_nan() || self.com_line_m > COM_OFF_M {
             Some(Drop::ComOff)
@@ -272,7 +297,7 @@ impl PadPrediction {
             "miss"
         } else if self.tip_row() || self.slope() {
             "tip_or_slope"
-        } else if self.occluded_ends > 0 {
+        } else if self.pinned() {
             "pinned"
         } else if self.com_line_m > COM_OFF_M {
             "com_off"
@@ -285,7 +310,7 @@ impl PadPrediction {
     pub fn row(&self) -> String {
         let p = &self.pads;
         format!(
-            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}",
+            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}\t{:.1}",
             u8::from(self.both_touch()),
             p[0].from_tip_m * 1e3,
             p[1].from_tip_m * 1e3,
@@ -295,7 +320,8 @@ impl PadPrediction {
             self.moment_ratio,
             self.occluded_ends,
             self.occluded_outline,
-            self.class()
+            self.class(),
+            self.occluder_height_m * 1e3
         )
     }
 }
@@ -360,11 +386,12 @@ pub fn pad_contacts(
 }
 
 /// The prediction for a placed grasp (see the module docs): its clearance (`Grasp::clearance`:
-/// the hand pose and pre-shape), on the profile it was planned from (μ and the density from
-/// `opts`).
+/// the hand pose and pre-shape), on the profile it was planned from and the frame's depth and
+/// camera (μ and the density from `opts`).
 pub fn predict(
     profile: &Profile,
     depth: &DepthMap,
+    camera: &Camera,
     gripper: &Gripper,
     clearance: &Clearance,
     opts: &ScoreOptions,
@@ -375,6 +402,7 @@ pub fn predict(
         &solid,
         profile,
         occluded,
+        lowest_occluder(profile, depth, camera),
         gripper,
         &clearance.hand,
         clearance.opening_m,
@@ -382,11 +410,14 @@ pub fn predict(
     )
 }
 
-/// [`predict`] on a solid already sampled, for a hand pose and pre-shape.
+/// [`predict`] on a solid already sampled, for a hand pose and pre-shape, with the profile's
+/// [`occluded_outline`] and [`lowest_occluder`].
+#[allow(clippy::too_many_arguments)]
 pub fn predict_on(
     solid: &MeasuredSolid,
     profile: &Profile,
     occluded_outline: f64,
+    occluder_height_m: f64,
     gripper: &Gripper,
     hand: &Isometry3<f64>,
     opening_m: f64,
@@ -420,6 +451,7 @@ pub fn predict_on(
             .iter()
             .filter(|e| e.state == EndState::Occluded)
             .count(),
+        occluder_height_m,
         occluded_outline,
         friction_angle_rad: mu.atan(),
     }
@@ -481,4 +513,78 @@ pub fn occluded_outline(profile: &Profile, depth: &DepthMap) -> f64 {
     } else {
         jumps as f64 / judged as f64
     }
+}
+
+/// The lowest of [`occluder_heights`], metres: NaN without an occluded end or when one of them
+/// shows no depth beyond its tip (an unseen occluder may lie on the object).
+pub fn lowest_occluder(profile: &Profile, depth: &DepthMap, camera: &Camera) -> f64 {
+    let h = occluder_heights(profile, depth, camera);
+    if h.is_empty() || h.iter().any(|v| v.is_nan()) {
+        f64::NAN
+    } else {
+        h.into_iter().fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// For each occluded end of a profile, how far the surface just beyond its tip lies nearer the
+/// camera than the measured solid's top there, metres (NaN where no depth is seen beyond it).
+///
+/// The end's measured point (where the axis ends) and the radius of the nearest valid section
+/// give the solid's top at the end, the point nearest the camera along the ray through it; the
+/// occluder's surface is the median depth 2–8 px beyond the silhouette tip along the axis's
+/// image direction, on 5 lines 1 px apart across it. The judge's neighbours are fixed, so an
+/// occluder pins the object only when it lies on it: its underside is then at the solid's top,
+/// and its seen surface no farther above it than the occluder is thick.
+pub fn occluder_heights(profile: &Profile, depth: &DepthMap, camera: &Camera) -> Vec<f64> {
+    let secs: Vec<(Point3<f64>, f64)> = profile
+        .valid_segments()
+        .filter_map(|sg| Some((sg.midpoint()?, sg.diameter_m?)))
+        .filter(|(c, d)| c.coords.iter().all(|v| v.is_finite()) && d.is_finite())
+        .collect();
+    profile
+        .ends
+        .iter()
+        .filter(|e| e.state == EndState::Occluded)
+        .map(|e| {
+            let p = Point3::from(e.point_m);
+            let Some((c, d)) = secs
+                .iter()
+                .min_by(|a, b| (a.0 - p).norm().total_cmp(&(b.0 - p).norm()))
+            else {
+                return f64::NAN;
+            };
+            let r = d / 2.0;
+            let top = p - p.coords.normalize() * r;
+            // The axis's outward direction at the end, in the image.
+            let out = p - c;
+            let (Some(a), Some(b)) = (
+                camera.project(&p),
+                camera.project(&(p + out.normalize() * 0.01)),
+            ) else {
+                return f64::NAN;
+            };
+            let dir = b - a;
+            if !(out.norm() > 1e-6 && dir.norm() > 1e-6) {
+                return f64::NAN;
+            }
+            let dir = dir.normalize();
+            let across = nalgebra::Vector2::new(-dir.y, dir.x);
+            let mut zs: Vec<f64> = Vec::new();
+            for l in -2..=2 {
+                for k in 2..=8 {
+                    let q = nalgebra::Point2::new(e.tip_px[0], e.tip_px[1])
+                        + dir * f64::from(k)
+                        + across * f64::from(l);
+                    if let Some(z) = depth.get_nearest(q.x, q.y) {
+                        zs.push(f64::from(z));
+                    }
+                }
+            }
+            if zs.is_empty() {
+                return f64::NAN;
+            }
+            zs.sort_by(f64::total_cmp);
+            top.z - zs[zs.len() / 2]
+        })
+        .collect()
 }

@@ -37,7 +37,7 @@ use super::approach::{Clearance, check_about};
 use super::candidate::{
     Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
 };
-use super::pads::{Drop, MeasuredSolid, predict_on};
+use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use crate::camera::Camera;
 use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
@@ -374,8 +374,12 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     let t1 = Instant::now();
     // The pad gates (girth ranker): a collision-free grasp predicted to drop is refused like a
     // collision, and the walk goes on to the next candidate; `gated` says which refusals.
-    let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates)
-        .then(|| MeasuredSolid::from_profile(profile));
+    let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates).then(|| {
+        (
+            MeasuredSolid::from_profile(profile),
+            lowest_occluder(profile, depth, camera),
+        )
+    });
     let search = |ball_centre: Option<nalgebra::Point3<f64>>| {
         let mut gated: Vec<Option<Drop>> = Vec::new();
         let (kept, refused) = select(
@@ -385,10 +389,11 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             |s: &Scored| {
                 let found = check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre);
                 let drop = match (&found, &solid) {
-                    (Some(cl), Some(solid)) => predict_on(
+                    (Some(cl), Some((solid, occluder))) => predict_on(
                         solid,
                         profile,
                         0.0,
+                        *occluder,
                         gripper,
                         &cl.hand,
                         cl.opening_m,
