@@ -161,6 +161,7 @@ fn a_validated_run_reports_every_object_with_the_issues_keys() {
     assert_eq!(objs.len(), n_truth);
     assert_eq!(s["objects"], n_truth);
     let max_w = v["config"]["gripper"]["max_width_m"].as_f64().unwrap();
+    let mut n_grasps = 0;
     for o in objs {
         for k in [
             "frame",
@@ -197,6 +198,29 @@ fn a_validated_run_reports_every_object_with_the_issues_keys() {
         // Trials stop at the first hold; the top-1 held exactly when its trial ended "ok".
         let gs = o["grasps"].as_array().unwrap();
         assert!(gs.len() <= 2);
+        // The hand pose is whole: the orientation turns the hand's +z onto `approach`, and the
+        // pre-shape fits the grasp's width and the gripper.
+        for g in gs {
+            let f = |k: &str| -> Vec<f64> {
+                let a = g[k]
+                    .as_array()
+                    .unwrap_or_else(|| panic!("grasp without {k}: {g}"));
+                a.iter().map(|x| x.as_f64().unwrap()).collect()
+            };
+            let (q, a) = (f("quat_xyzw"), f("approach"));
+            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q[3], q[0], q[1], q[2],
+            ));
+            let z = q * nalgebra::Vector3::z();
+            assert!(
+                (z - nalgebra::Vector3::new(a[0], a[1], a[2])).norm() < 1e-6,
+                "{g}"
+            );
+            let open = g["opening_m"].as_f64().unwrap();
+            let w = g["width_m"].as_f64().unwrap();
+            assert!(open >= w && open <= max_w + 1e-9, "{g}");
+            n_grasps += 1;
+        }
         if let Some(g) = gs.first() {
             assert_eq!(o["top1_hold"].as_bool().unwrap(), g["hold"] == "ok", "{o}");
             let any = gs.iter().any(|g| g["hold"] == "ok");
@@ -205,6 +229,7 @@ fn a_validated_run_reports_every_object_with_the_issues_keys() {
             assert!(o["top1_hold"].is_null());
         }
     }
+    assert!(n_grasps > 0, "no grasp in the whole run: nothing checked");
     // The summary is the objects' counts.
     let pop: Vec<&Value> = objs.iter().filter(|o| o["graspable"] == true).collect();
     let with: Vec<&&Value> = pop

@@ -319,6 +319,7 @@ impl Ctx<'_> {
             .zip(verdicts)
             .map(|((i, (g, score)), verify)| {
                 let t = g.clearance.hand.translation.vector;
+                let q = g.clearance.hand.rotation;
                 let a = g.clearance.approach;
                 GraspResult {
                     rank: i + 1,
@@ -330,8 +331,8 @@ impl Ctx<'_> {
                     hold_detail: None,
                     trial_ms: None,
                     verify,
-                    quat_xyzw: None,
-                    opening_m: None,
+                    quat_xyzw: Some([q.coords.x, q.coords.y, q.coords.z, q.coords.w]),
+                    opening_m: Some(g.clearance.opening_m),
                 }
             })
             .collect();

@@ -53,8 +53,9 @@ pub struct GraspResult {
     /// simulated (past the first that held, or beyond the budget) or without `--verify`.
     #[serde(default)]
     pub verify: Option<String>,
-    /// The hand's orientation (camera ← hand, `x y z w`) and pre-shape opening (m) of an
-    /// `exhaustive` pose, so that a trial can be re-run (`examples/hold_study.rs -- diag`).
+    /// The hand's orientation (camera ← hand, `x y z w`) and pre-shape opening (m), so that a
+    /// grasp can be executed or its trial re-run (`examples/hold_study.rs -- diag`); with
+    /// `tcp_m` the whole hand pose. Absent only in reports written before every ranker had it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quat_xyzw: Option<[f64; 4]>,
     /// See [`GraspResult::quat_xyzw`].

@@ -180,6 +180,9 @@ pub fn draw_plan(
             if cl.roll_deg != 0.0 {
                 turned += &format!(" roll {:+.0}°", cl.roll_deg);
             }
+            if cl.yaw_deg != 0.0 {
+                turned += &format!(" turn {:+.0}°", cl.yaw_deg);
+            }
             if cl.raise_m != 0.0 {
                 turned += &format!(" up {:.0} mm", cl.raise_m * 1000.0);
             }
