@@ -915,7 +915,7 @@ fn girth_rows(args: Vec<String>) {
     gopts.plan.score.pad_gates = !no_gates;
     let mu = params.friction;
     println!(
-        "frame\tid\tkind\tshape\tsection\trank\tscore\tstage\tclass\tpad0_n\tlean0\ttip0\tpad1_n\tlean1\ttip1\tenv_n\tpinned_n\tcom_off_mm\traise_mm\ttilt_deg\ttcp_match\t{}\t{}",
+        "frame\tid\tkind\tshape\tsection\trank\tscore\tstage\tclass\tpad0_n\tlean0\ttip0\tpad1_n\tlean1\ttip1\tenv_n\tpinned_n\tcom_off_mm\traise_mm\ttilt_deg\ttcp_match\t{}\t{}\tp_slean0_deg\tp_slean1_deg",
         girth::grasp::pads::PREDICTION_HEADER,
         girth::grasp::score::HOLD_FEATURES
             .map(|f| format!("f_{f}"))
@@ -1007,6 +1007,12 @@ fn girth_rows(args: Vec<String>) {
                 &pg.clearance,
                 &gopts.plan.score,
             );
+            let sl = girth::grasp::pads::surface_leans(
+                &input.depth,
+                &input.camera,
+                &pg.clearance.hand,
+                &pred.pads,
+            );
             let feats: Vec<String> = pg
                 .scored
                 .terms
@@ -1015,7 +1021,7 @@ fn girth_rows(args: Vec<String>) {
                 .map(|f| format!("{f:.4}"))
                 .collect();
             println!(
-                "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}\t{}",
+                "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}\t{}\t{:.1}\t{:.1}",
                 ot.kind,
                 rep.profile.shape,
                 pg.scored.candidate.section,
@@ -1027,7 +1033,9 @@ fn girth_rows(args: Vec<String>) {
                     .angle(&pg.clearance.candidate.view)
                     .to_degrees(),
                 pred.row(),
-                feats.join("\t")
+                feats.join("\t"),
+                sl[0].to_degrees(),
+                sl[1].to_degrees()
             );
         }
     }

@@ -313,3 +313,42 @@ fn an_occluder_lying_on_an_end_pins_and_one_standing_beside_it_does_not() {
     .unwrap();
     assert!(r.success, "beside the standing box: {}", r.stage.name());
 }
+
+#[test]
+fn the_depth_maps_lean_at_a_seen_contact_is_the_surfaces() {
+    // The lying Ø60 mm cylinder's rendered depth map, the pads' contacts 16 mm and 7.25 mm
+    // above its axis (the tips of a hand raised 24.75 mm and 16 mm): the plane fitted to the
+    // depth points within 4 mm of each contact leans as the cylinder's surface there, 32.2° and
+    // 14.0° from the closing axis. Tolerance 3°: the arc within 4 mm of the contact spans
+    // ±7.6°, whose plane's normal would be the contact's by symmetry, but the depth map samples
+    // it unevenly: its pixels per millimetre of arc grow with the sine of the elevation from the
+    // equator (3.3× across the patch at 14°, 1.6× at 32°), which tilts the fit towards the
+    // camera by up to about 2.5°.
+    use girth::grasp::pads::surface_leans;
+    let g = franka();
+    let c = case();
+    let r = c.render();
+    let (profile, solid) = measured_case();
+    let opts = ScoreOptions::default();
+    for (raise, lean_deg) in [(0.02475, 32.2), (0.016, 14.0)] {
+        let pose = top_down(raise);
+        let p = predict_on(
+            &solid,
+            &profile,
+            0.0,
+            f64::NAN,
+            &g,
+            &pose.hand_cam,
+            pose.opening_m,
+            &opts,
+        );
+        let leans = surface_leans(&r.depth, &c.camera, &pose.hand_cam, &p.pads);
+        for l in leans {
+            assert!(
+                (l.to_degrees() - lean_deg).abs() < 3.0,
+                "raise {raise}: {:.1}° against {lean_deg}°",
+                l.to_degrees()
+            );
+        }
+    }
+}

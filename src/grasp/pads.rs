@@ -588,3 +588,76 @@ pub fn occluder_heights(profile: &Profile, depth: &DepthMap, camera: &Camera) ->
         })
         .collect()
 }
+
+/// How far from a pad's predicted contact the depth map's points may lie and count for the
+/// local plane fit of [`surface_leans`], metres: 4 mm, a little under half the Franka's pad
+/// height, the patch a pad presses on.
+pub const PLANE_RADIUS_M: f64 = 0.004;
+
+/// The fewest depth points a local plane fit needs.
+pub const PLANE_MIN_POINTS: usize = 8;
+
+/// Each pad's lean from the observed depth surface: the normal of the plane fitted (least
+/// squares) to the depth map's points within [`PLANE_RADIUS_M`] of the pad's predicted contact
+/// (`pads`, hand frame; the hand pose `hand`, camera ← hand), turned to face the pad, against
+/// the pad's closing axis. NaN for a pad that meets nothing, or where fewer than
+/// [`PLANE_MIN_POINTS`] depth points lie that near (the contact on the hidden side).
+///
+/// A measurement (`hold_study -- girth` prints it), not a gate: on the fit seeds it saw 8 of
+/// the 28 pad contacts of the 14 surface grasps the solid's slope test refused (the others lie
+/// on the hidden side), and put 7 of them on the same side of `atan μ` as the solid; used in
+/// place of the solid's lean where it sees the contact, the planner kept one more object on the
+/// fit seeds, and it dropped (README, "Grasps that hold").
+pub fn surface_leans(
+    depth: &DepthMap,
+    camera: &Camera,
+    hand: &Isometry3<f64>,
+    pads: &[PadContact; 2],
+) -> [f64; 2] {
+    let mut out = [f64::NAN; 2];
+    for (i, pad) in pads.iter().enumerate() {
+        if !pad.found {
+            continue;
+        }
+        let c = hand * pad.point_hand_m;
+        let Some(px) = camera.project(&c) else {
+            continue;
+        };
+        let r_px = (camera.fx * PLANE_RADIUS_M / c.z.max(1e-3)).ceil() as i64 + 1;
+        let mut pts: Vec<Point3<f64>> = Vec::new();
+        let (u0, v0) = (px.x.round() as i64, px.y.round() as i64);
+        for v in v0 - r_px..=v0 + r_px {
+            for u in u0 - r_px..=u0 + r_px {
+                let Some(z) = depth.get(u, v) else {
+                    continue;
+                };
+                let Some(p) =
+                    camera.back_project(nalgebra::Point2::new(u as f64, v as f64), f64::from(z))
+                else {
+                    continue;
+                };
+                if (p - c).norm() <= PLANE_RADIUS_M {
+                    pts.push(p);
+                }
+            }
+        }
+        if pts.len() < PLANE_MIN_POINTS {
+            continue;
+        }
+        let n = pts.len() as f64;
+        let mean = pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n;
+        let mut cov = nalgebra::Matrix3::zeros();
+        for p in &pts {
+            let d = p.coords - mean;
+            cov += d * d.transpose();
+        }
+        let eig = nalgebra::SymmetricEigen::new(cov);
+        let k = (0..3)
+            .min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))
+            .unwrap_or(0);
+        let normal = hand.inverse().rotation * eig.eigenvectors.column(k).into_owned();
+        // The plane's normal either way: the pad touches the side that faces it.
+        out[i] = normal.y.abs().clamp(0.0, 1.0).acos();
+    }
+    out
+}
