@@ -152,10 +152,20 @@ fn classify(
     let scene = build(d, true)?;
     let variants: Vec<(&str, Scene)> = vec![
         (
-            "target extrusion",
+            "target hidden side",
             build(
                 SceneOptions {
-                    target_shadow_m: 0.0,
+                    target_hidden: false,
+                    ..d
+                },
+                true,
+            )?,
+        ),
+        (
+            "space under the target",
+            build(
+                SceneOptions {
+                    hidden_depth_m: 0.0,
                     ..d
                 },
                 true,
@@ -195,7 +205,7 @@ fn classify(
     ];
     let everything = build(
         SceneOptions {
-            target_shadow_m: 0.0,
+            target_hidden: false,
             fill_missing_nodes: 0,
             target_obstacle: false,
             close_shadows: false,
@@ -305,6 +315,7 @@ fn classify_pose(
                 held.width_m * 1e3,
                 match h.obstacle {
                     Obstacle::Target => "target".to_string(),
+                    Obstacle::Hidden => "hidden side".to_string(),
                     Obstacle::Mesh => "mesh".to_string(),
                     Obstacle::Box(i) => format!("box {i}"),
                 },

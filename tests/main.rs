@@ -7,6 +7,7 @@ mod grasp_common;
 
 mod clear_cli;
 mod clear_settle;
+mod collide_hidden;
 mod eval_cli;
 mod grasp_families;
 mod grasp_outputs;

@@ -2,6 +2,7 @@
 //!
 //! - [`scene`] — [`Scene`]: the depth map of one frame as a tiled triangle mesh (the target's
 //!   pixels cut out, occlusion shadows closed), plus the container's boxes.
+//! - [`hidden`] — the target's hidden side: the measured solid, and what it may cover below it.
 //! - [`field`] — the cheapest test, the open hand's points against the depth grid as a height
 //!   field: a pose it rejects needs no sweep.
 //! - [`sweep`] — the gripper opened to a width and swept along a straight approach to a hand
@@ -13,6 +14,7 @@
 
 pub mod exact;
 pub mod field;
+pub mod hidden;
 pub mod scene;
 pub mod sweep;
 

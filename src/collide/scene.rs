@@ -39,7 +39,7 @@ use std::sync::OnceLock;
 use image::GrayImage;
 use nalgebra::Point2;
 use parry3d::math::{Pose, Vector};
-use parry3d::shape::{SharedShape, TriMesh};
+use parry3d::shape::{Shape, SharedShape, TriMesh};
 use serde::Serialize;
 
 use super::{CollideError, CollideOptions};
@@ -86,18 +86,37 @@ pub struct SceneOptions {
     /// occluding surface, and the walls close at its far side. Wider holes stay open.
     #[serde(default = "twelve")]
     pub fill_missing_nodes: u32,
-    /// Depth of the walls that close the volume behind the target's visible surface, metres
-    /// (default 0.3, 0 = none). The camera sees the target's near side only: along the rays
-    /// through its silhouette (and through its own depth jumps) lies its hidden back, and
-    /// behind that whatever it covers — a neighbour tucked under it, the support. None of it
-    /// is known to be free, so the target's outline is extruded away from the camera along
-    /// those rays by this much, and a finger may not slip under the silhouette into it. The
-    /// open pads straddle the target outside the silhouette, where the camera sees the space.
-    #[serde(default = "target_shadow")]
+    /// Depth of walls extruding the target's outline away from the camera along the rays
+    /// through it, metres (default 0: none; the target's hidden side is
+    /// [`SceneOptions::target_hidden`]). The older, coarser model of the hidden side: every
+    /// ray through the silhouette is blocked to this depth behind the visible surface, so a
+    /// finger beside a lying cylinder's hidden flank, where the camera rays pass behind the
+    /// visible surface, collides though the solid is elsewhere.
+    #[serde(default)]
     pub target_shadow_m: f64,
+    /// The target's hidden side is an obstacle (default true, see [`super::hidden`]): the
+    /// measured solid grown by [`SceneOptions::hidden_grow_m`], and what it may cover: below it
+    /// along gravity (to [`SceneOptions::hidden_depth_m`]) and behind it along the camera rays.
+    #[serde(default = "yes")]
+    pub target_hidden: bool,
+    /// Growth of the measured solid for the hidden side, metres (default 0.0015: two pixels
+    /// at 0.7 m with a D415's 900 px focal length, the silhouette's error). The solid's extent
+    /// across the camera rays, where the open fingers pass it, is measured from the
+    /// silhouette; along the rays, behind the visible surface, the space it may cover is an
+    /// obstacle anyway (see [`super::hidden`]).
+    #[serde(default = "hidden_grow")]
+    pub hidden_grow_m: f64,
+    /// How far below the measured solid along gravity the space it may cover reaches, metres
+    /// (default 0.3: through the support of anything in a bin; 0 = the solid alone).
+    #[serde(default = "hidden_depth")]
+    pub hidden_depth_m: f64,
 }
 
-fn target_shadow() -> f64 {
+fn hidden_grow() -> f64 {
+    0.0015
+}
+
+fn hidden_depth() -> f64 {
     0.3
 }
 
@@ -124,7 +143,10 @@ impl Default for SceneOptions {
             target_obstacle: true,
             target_erode_px: 2,
             fill_missing_nodes: 12,
-            target_shadow_m: 0.3,
+            target_shadow_m: 0.0,
+            target_hidden: true,
+            hidden_grow_m: hidden_grow(),
+            hidden_depth_m: hidden_depth(),
         }
     }
 }
@@ -144,6 +166,10 @@ pub struct Scene {
     /// The target's own visible surface (its mask eroded by
     /// [`SceneOptions::target_erode_px`]), when a target mask was given.
     target: Option<Layer>,
+    /// The target's hidden side ([`super::hidden`]): convex pieces in the camera frame.
+    pub(super) hidden: Vec<SharedShape>,
+    /// Gravity in the camera frame, as the hidden side used it.
+    pub gravity: nalgebra::Unit<nalgebra::Vector3<f64>>,
     /// Container boxes.
     pub boxes: Vec<(Pose, SharedShape)>,
     /// Meshed pixel region `[x0, y0, x1, y1]` (inclusive-exclusive).
@@ -324,6 +350,7 @@ impl std::fmt::Debug for Scene {
                 &self.mesh.tiles.iter().filter(|t| t.get().is_some()).count(),
             )
             .field("target", &self.target.is_some())
+            .field("hidden", &self.hidden.len())
             .field("boxes", &self.boxes.len())
             .field("region_px", &self.region_px)
             .field("stride_px", &self.stride_px)
@@ -458,6 +485,19 @@ impl Scene {
                 });
             }
         }
+        for (field, value) in [
+            ("hidden_grow_m", scene_opts.hidden_grow_m),
+            ("hidden_depth_m", scene_opts.hidden_depth_m),
+            ("target_shadow_m", scene_opts.target_shadow_m),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(CollideError::BadOption {
+                    field,
+                    value,
+                    why: "must be finite and ≥ 0",
+                });
+            }
+        }
         let mut boxes = Vec::with_capacity(container.len());
         for (index, b) in container.iter().enumerate() {
             let he = b.half_extents_m;
@@ -499,10 +539,27 @@ impl Scene {
                 depth, camera, m, region, stride, scene_opts,
             ))
         });
+        let view = nalgebra::Vector3::from(profile.centroid_m);
+        let view = nalgebra::Unit::try_new(view, 1e-9)
+            .filter(|v| v.iter().all(|c| c.is_finite()))
+            .unwrap_or_else(nalgebra::Vector3::z_axis);
+        let gravity = super::hidden::gravity_from_nodes(&support_sample(&grid), &view);
+        let hidden = if target.is_some() && scene_opts.target_hidden {
+            super::hidden::hidden_pieces(
+                profile,
+                &gravity,
+                scene_opts.hidden_grow_m,
+                scene_opts.hidden_depth_m,
+            )
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             camera: *camera,
             mesh: Layer::new(grid),
             target: target_layer,
+            hidden,
+            gravity,
             boxes,
             region_px: region,
             stride_px: stride,
@@ -576,6 +633,29 @@ impl Scene {
         out
     }
 
+    /// The hidden side's pieces whose bounding boxes meet the camera-frame box `[mins, maxs]`.
+    pub(super) fn hidden_under(
+        &self,
+        mins: Vector,
+        maxs: Vector,
+    ) -> impl Iterator<Item = &dyn Shape> {
+        self.hidden.iter().filter_map(move |h| {
+            let b = h.compute_local_aabb();
+            let apart = b.mins.x > maxs.x
+                || b.mins.y > maxs.y
+                || b.mins.z > maxs.z
+                || b.maxs.x < mins.x
+                || b.maxs.y < mins.y
+                || b.maxs.z < mins.z;
+            (!apart).then_some(h.as_ref())
+        })
+    }
+
+    /// The hidden side's pieces (see [`super::hidden`]), camera frame.
+    pub fn hidden_pieces(&self) -> &[SharedShape] {
+        &self.hidden
+    }
+
     /// The depth mesh's tiles under the image of a camera-frame box `[mins, maxs]` (metres),
     /// built on first use and cloned: the observed surface as another stage (the hold
     /// simulation) collides with it.
@@ -602,6 +682,20 @@ impl Scene {
         self.target.is_some()
     }
 }
+
+/// At most [`SUPPORT_SAMPLES`] of the grid's nodes, evenly spaced, for the support plane.
+fn support_sample(grid: &Grid) -> Vec<nalgebra::Point3<f64>> {
+    let nodes: Vec<&Vector> = grid.nodes.iter().flatten().collect();
+    let step = nodes.len().div_ceil(SUPPORT_SAMPLES).max(1);
+    nodes
+        .iter()
+        .step_by(step)
+        .map(|v| nalgebra::Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)))
+        .collect()
+}
+
+/// The most depth nodes the support plane is fitted to (see [`super::hidden::gravity_from_nodes`]).
+pub const SUPPORT_SAMPLES: usize = 2000;
 
 /// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
 /// accepts becomes a node.
@@ -891,7 +985,7 @@ mod tests {
                 },
             )
         };
-        let (walled, open) = (build(SceneOptions::default().target_shadow_m), build(0.0));
+        let (walled, open) = (build(0.3), build(0.0));
         assert_eq!(walled.stride_px, 4);
         let z = 0.65f32;
         let (lo, hi) = (Vector::new(-1.0, -1.0, 0.3), Vector::new(1.0, 1.0, 1.0));

@@ -216,6 +216,10 @@ impl Scene {
             .into_iter()
             .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape))
             .chain(
+                self.hidden_under(lo, hi)
+                    .map(|h| (Obstacle::Hidden, Pose::IDENTITY, h)),
+            )
+            .chain(
                 meshes
                     .into_iter()
                     .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape)),
@@ -401,6 +405,9 @@ pub const CLEARANCE_CAP_M: f64 = 0.032;
 pub enum Obstacle {
     /// The target's own visible surface.
     Target,
+    /// The target's hidden side: its measured solid and what it may cover
+    /// ([`super::hidden`]).
+    Hidden,
     /// The depth mesh (neighbours, support).
     Mesh,
     /// Container box `i`.

@@ -509,6 +509,7 @@ fn explain_collision(
             };
             let what = match h.obstacle {
                 Obstacle::Target => "the target".to_string(),
+                Obstacle::Hidden => "the target's hidden side".to_string(),
                 Obstacle::Mesh => "the scene (depth mesh)".to_string(),
                 Obstacle::Box(i) => format!("container box {i}"),
             };

@@ -1,0 +1,410 @@
+//! The target's hidden side: the part of the target the camera cannot see, and what it may
+//! cover, as convex obstacles ([`hidden_pieces`]).
+//!
+//! The camera sees the target's near side only. Its back is not unknown, though: the measuring
+//! core measured the whole solid (a solid of revolution's circles, a ball, a box fit). So the
+//! obstacle for the target's hidden side is
+//!
+//! - **the measured solid**, grown by the measurement's error ([`super::SceneOptions::hidden_grow_m`]),
+//!   as convex pieces: the frustum between consecutive circles (a circle whose grown section lies
+//!   within [`MERGE_TOL_M`] of the frustum between its neighbours is merged into it), the ball, the
+//!   box; each circle a circumscribed polygon, so the pieces hold the grown solid;
+//! - **what it may cover**: an object the target hides lies between it and the support, that is
+//!   below it along gravity, and behind it along the camera rays (the camera sees the space beside
+//!   it). For each convex piece `P` that is the intersection of its column along gravity
+//!   (`hull(P ∪ (P + L g)))`, `L` = [`super::SceneOptions::hidden_depth_m`]) with its shadow along
+//!   the camera rays (`hull(P ∪ Λ P)`, the points `λ p`, `p ∈ P`, `1 ≤ λ ≤ Λ`, which is convex,
+//!   `Λ` reaching `2 L` behind the piece): convex again. The piece itself lies in both, so the
+//!   obstacle is that intersection alone.
+//!
+//! What lies behind the target along the camera rays but not below it (a finger beside a lying
+//! cylinder's flank, tilted away from the view) is free: nothing rests there unseen without
+//! resting on the support beside the target, where the camera sees it. Gravity comes from the
+//! support plane of the scene's depth ([`gravity_from_nodes`]).
+
+use nalgebra::{Point3, Unit, Vector3};
+use parry3d::math::Vector;
+use parry3d::shape::{ConvexPolyhedron, Shape, SharedShape};
+
+use crate::measure::{Profile, ShapeModel};
+
+/// Sides of the polygon that stands for each circle of a solid of revolution (circumscribed:
+/// its edges touch the circle, so the polygon holds it).
+pub const CIRCLE_SIDES: usize = 24;
+
+/// How far a circle's grown section may stick out of the frustum between its kept neighbours
+/// for it to be merged into that frustum, metres: 1 mm, two thirds of the default growth, so the
+/// merged pieces still hold the solid grown by half a millimetre.
+pub const MERGE_TOL_M: f64 = 0.001;
+
+/// Largest angle between the support plane's downward normal and the view ray through the
+/// target for it to count as gravity, degrees: the camera sees the support from above.
+pub const MAX_GRAVITY_FROM_VIEW_DEG: f64 = 75.0;
+
+/// Points on the sphere's hull (a Fibonacci lattice, scaled so the hull holds the ball).
+pub const SPHERE_POINTS: usize = 240;
+
+/// One section of a solid of revolution: centre, local axis, radius (grown).
+#[derive(Debug, Clone, Copy)]
+struct Circle {
+    c: Point3<f64>,
+    axis: Unit<Vector3<f64>>,
+    r: f64,
+}
+
+/// The measured solid grown by `grow` metres as convex point sets (camera frame), each set's
+/// hull a piece (see the module docs); empty without a measured solid.
+pub fn solid_pieces(p: &Profile, grow: f64) -> Vec<Vec<Point3<f64>>> {
+    let grow = grow.max(0.0);
+    match (p.shape, &p.cuboid) {
+        (ShapeModel::Sphere, _) => {
+            let c = p.centroid();
+            match p.diameters_m.first() {
+                Some(d) if d.is_finite() && *d > 0.0 && c.coords.iter().all(|v| v.is_finite()) => {
+                    vec![sphere_points(c, d / 2.0 + grow)]
+                }
+                _ => Vec::new(),
+            }
+        }
+        (ShapeModel::Box, Some(b)) => {
+            let seen: Vec<f64> = b.extents_m.iter().flatten().copied().collect();
+            let fill = seen.iter().copied().fold(0.0, f64::max);
+            let ext = b.extents_m.map(|e| e.unwrap_or(fill));
+            let c = b.centre();
+            if !(fill > 0.0 && c.coords.iter().all(|v| v.is_finite())) {
+                return Vec::new();
+            }
+            let axes = [b.axis(0), b.axis(1), b.axis(2)];
+            // Along an unseen axis the fit's centre lies on the seen face's plane: the box goes
+            // on from there away from the camera, not towards it.
+            let mut c = c;
+            for (k, a) in axes.iter().enumerate() {
+                if b.extents_m[k].is_none() {
+                    let away = if a.dot(&c.coords) >= 0.0 { 1.0 } else { -1.0 };
+                    c += a.into_inner() * (away * ext[k] / 2.0);
+                }
+            }
+            let mut pts = Vec::with_capacity(8);
+            for i in 0..8 {
+                let mut q = c;
+                for (k, a) in axes.iter().enumerate() {
+                    let s = if (i >> k) & 1 == 1 { 1.0 } else { -1.0 };
+                    q += a.into_inner() * (s * (ext[k] / 2.0 + grow));
+                }
+                pts.push(q);
+            }
+            vec![pts]
+        }
+        _ => revolution_pieces(p, grow),
+    }
+}
+
+fn revolution_pieces(p: &Profile, grow: f64) -> Vec<Vec<Point3<f64>>> {
+    let secs: Vec<(Point3<f64>, f64)> = p
+        .valid_segments()
+        .filter_map(|s| Some((s.midpoint()?, s.diameter_m?)))
+        .filter(|(c, d)| c.coords.iter().all(|v| v.is_finite()) && d.is_finite() && *d > 0.0)
+        .collect();
+    if secs.is_empty() {
+        return Vec::new();
+    }
+    if secs.len() == 1 {
+        // One section and no axis: the ball of its diameter.
+        return vec![sphere_points(secs[0].0, secs[0].1 / 2.0 + grow)];
+    }
+    let n = secs.len();
+    let mut circles: Vec<Circle> = (0..n)
+        .filter_map(|i| {
+            let a = secs[(i + 1).min(n - 1)].0 - secs[i.saturating_sub(1)].0;
+            let axis = Unit::try_new(a, 1e-9)?;
+            Some(Circle {
+                c: secs[i].0,
+                axis,
+                r: secs[i].1 / 2.0 + grow,
+            })
+        })
+        .collect();
+    if circles.len() < 2 {
+        return circles.iter().map(|c| sphere_points(c.c, c.r)).collect();
+    }
+    // The ends grown along the axis too.
+    let last = circles.len() - 1;
+    let (a0, a1) = (circles[0].axis, circles[last].axis);
+    circles[0].c -= a0.into_inner() * grow;
+    circles[last].c += a1.into_inner() * grow;
+    // Keep a circle only where the frustum between its kept neighbours would not hold it.
+    let mut kept = vec![0usize];
+    let mut i = 0;
+    while i < last {
+        let mut j = i + 1;
+        while j < last
+            && (i + 1..=j).all(|k| inside_frustum(&circles[i], &circles[j + 1], &circles[k]))
+        {
+            j += 1;
+        }
+        kept.push(j);
+        i = j;
+    }
+    kept.windows(2)
+        .map(|w| {
+            let mut pts = polygon(&circles[w[0]]);
+            pts.extend(polygon(&circles[w[1]]));
+            pts
+        })
+        .collect()
+}
+
+/// Whether circle `k` lies within [`MERGE_TOL_M`] of the frustum between circles `a` and `b`:
+/// its centre's distance from their axis line plus its radius at most the frustum's radius
+/// there.
+fn inside_frustum(a: &Circle, b: &Circle, k: &Circle) -> bool {
+    let ab = b.c - a.c;
+    let len2 = ab.norm_squared();
+    if len2 < 1e-12 {
+        return false;
+    }
+    let t = (k.c - a.c).dot(&ab) / len2;
+    if !(0.0..=1.0).contains(&t) {
+        return false;
+    }
+    let off = (k.c - (a.c + ab * t)).norm();
+    off + k.r <= a.r + (b.r - a.r) * t + MERGE_TOL_M
+}
+
+/// The circumscribed polygon of a circle.
+fn polygon(c: &Circle) -> Vec<Point3<f64>> {
+    let e1 = c.axis.cross(&Vector3::x());
+    let e1 = if e1.norm() < 1e-6 {
+        c.axis.cross(&Vector3::y()).normalize()
+    } else {
+        e1.normalize()
+    };
+    let e2 = c.axis.cross(&e1);
+    let rr = c.r / (std::f64::consts::PI / CIRCLE_SIDES as f64).cos();
+    (0..CIRCLE_SIDES)
+        .map(|k| {
+            let t = k as f64 / CIRCLE_SIDES as f64 * std::f64::consts::TAU;
+            c.c + (e1 * t.cos() + e2 * t.sin()) * rr
+        })
+        .collect()
+}
+
+/// Points on a sphere about `c` whose hull holds the ball of radius `r`: a Fibonacci lattice
+/// scaled by the ratio of `r` to the unit lattice hull's inradius.
+fn sphere_points(c: Point3<f64>, r: f64) -> Vec<Point3<f64>> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let unit: Vec<Vector3<f64>> = (0..SPHERE_POINTS)
+        .map(|k| {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / SPHERE_POINTS as f64;
+            let rho = (1.0 - z * z).sqrt();
+            let t = golden * k as f64;
+            Vector3::new(rho * t.cos(), rho * t.sin(), z)
+        })
+        .collect();
+    let inradius = hull_of(&unit.iter().map(|v| Point3::from(*v)).collect::<Vec<_>>())
+        .and_then(|h| halfspaces_of(&h))
+        .map(|hs| hs.iter().map(|(_, d)| *d).fold(f64::INFINITY, f64::min))
+        .filter(|d| *d > 0.5)
+        .unwrap_or(0.9);
+    // f32 hull vertices: a hair more.
+    let s = r / inradius * (1.0 + 1e-5);
+    unit.iter().map(|v| c + v * s).collect()
+}
+
+fn hull_of(points: &[Point3<f64>]) -> Option<ConvexPolyhedron> {
+    let v: Vec<Vector> = points
+        .iter()
+        .map(|p| Vector::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
+    ConvexPolyhedron::from_convex_hull(&v)
+}
+
+fn halfspaces_of(h: &ConvexPolyhedron) -> Option<Vec<(Vector3<f64>, f64)>> {
+    super::exact::halfspaces(h as &dyn Shape)
+}
+
+/// The hull's triangle edges and vertices in f64.
+fn edges_of(h: &ConvexPolyhedron) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    let (v, tris) = h.to_trimesh();
+    let f = |i: u32| {
+        let p = v[i as usize];
+        Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z))
+    };
+    let mut out = Vec::with_capacity(tris.len() * 3);
+    for t in &tris {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            if a < b {
+                out.push((f(a), f(b)));
+            }
+        }
+    }
+    out
+}
+
+/// The part of segment `a → b` inside every half-space `n·p ≤ d` (+ `tol`), as its end points.
+fn clip(
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    hs: &[(Vector3<f64>, f64)],
+    tol: f64,
+) -> Option<[Vector3<f64>; 2]> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    let d = b - a;
+    for (n, off) in hs {
+        let num = off + tol - n.dot(&a);
+        let den = n.dot(&d);
+        if den.abs() < 1e-15 {
+            if num < 0.0 {
+                return None;
+            }
+            continue;
+        }
+        let t = num / den;
+        if den > 0.0 {
+            t1 = t1.min(t);
+        } else {
+            t0 = t0.max(t);
+        }
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some([a + d * t0, a + d * t1])
+}
+
+/// The intersection of two convex polytopes: the hull of every edge of each clipped to the
+/// other (the vertices of each inside the other, and where the edges of each cross the faces
+/// of the other). `None` when they do not overlap in a solid.
+fn intersect(a: &ConvexPolyhedron, b: &ConvexPolyhedron) -> Option<ConvexPolyhedron> {
+    let (ha, hb) = (halfspaces_of(a)?, halfspaces_of(b)?);
+    let tol = 1e-7;
+    let mut pts = Vec::new();
+    for (e, hs) in [(edges_of(a), &hb), (edges_of(b), &ha)] {
+        for (p, q) in e {
+            if let Some(s) = clip(p, q, hs, tol) {
+                pts.extend(s.map(Point3::from));
+            }
+        }
+    }
+    if pts.len() < 4 {
+        return None;
+    }
+    hull_of(&pts)
+}
+
+/// The obstacles of the target's hidden side (see the module docs): each convex piece of the
+/// measured solid grown by `grow`, and with `depth > 0` what it may cover below it along
+/// `gravity` (camera frame, unit) and behind it along the camera rays (from the origin).
+pub fn hidden_pieces(
+    profile: &Profile,
+    gravity: &Unit<Vector3<f64>>,
+    grow: f64,
+    depth: f64,
+) -> Vec<SharedShape> {
+    let mut out = Vec::new();
+    for piece in solid_pieces(profile, grow) {
+        let shape = if depth > 0.0 {
+            let down: Vec<Point3<f64>> = piece
+                .iter()
+                .flat_map(|p| [*p, p + gravity.into_inner() * depth])
+                .collect();
+            let near = piece
+                .iter()
+                .map(|p| p.coords.norm())
+                .fold(f64::INFINITY, f64::min);
+            let scale = 1.0 + 2.0 * depth / near.max(1e-3);
+            let behind: Vec<Point3<f64>> = piece.iter().flat_map(|p| [*p, p * scale]).collect();
+            match (hull_of(&down), hull_of(&behind)) {
+                (Some(g), Some(r)) => intersect(&g, &r).or_else(|| hull_of(&piece)),
+                _ => hull_of(&piece),
+            }
+        } else {
+            hull_of(&piece)
+        };
+        if let Some(h) = shape {
+            out.push(SharedShape::new(h));
+        }
+    }
+    out
+}
+
+/// Gravity in the camera frame from back-projected depth nodes around the target: the downward
+/// normal of their dominant plane ([`crate::plane::ransac`], the support), when it lies within
+/// [`MAX_GRAVITY_FROM_VIEW_DEG`] of `view` (the camera ray through the target) and holds a
+/// fifth of the nodes; else `view` itself.
+pub fn gravity_from_nodes(nodes: &[Point3<f64>], view: &Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
+    let opts = crate::plane::RansacOptions::default();
+    let Some(fit) = crate::plane::ransac(nodes, &opts) else {
+        return *view;
+    };
+    if (fit.inliers.len() as f64) < 0.2 * nodes.len() as f64 {
+        return *view;
+    }
+    let up = fit.plane.oriented_towards(&Point3::origin()).normal;
+    let g = -up;
+    if g.angle(view).to_degrees() <= MAX_GRAVITY_FROM_VIEW_DEG {
+        g
+    } else {
+        *view
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inside(h: &ConvexPolyhedron, p: Vector3<f64>) -> bool {
+        halfspaces_of(h)
+            .unwrap()
+            .iter()
+            .all(|(n, d)| n.dot(&p) <= d + 1e-6)
+    }
+
+    /// Two cubes overlapping in a box: the intersection's vertices are that box's corners.
+    #[test]
+    fn the_intersection_of_two_cubes_is_their_overlap() {
+        let cube = |o: [f64; 3], s: f64| {
+            let mut v = Vec::new();
+            for i in 0..8 {
+                let b = |k: usize| if (i >> k) & 1 == 1 { s } else { 0.0 };
+                v.push(Point3::new(o[0] + b(0), o[1] + b(1), o[2] + b(2)));
+            }
+            hull_of(&v).unwrap()
+        };
+        let a = cube([0.0, 0.0, 0.0], 1.0);
+        let b = cube([0.5, 0.25, -0.5], 1.0);
+        let i = intersect(&a, &b).unwrap();
+        let aabb = i.local_aabb();
+        for (k, (l, h)) in [(0.5, 1.0), (0.25, 1.0), (0.0, 0.5)].iter().enumerate() {
+            assert!((f64::from(aabb.mins[k]) - l).abs() < 1e-6, "{aabb:?}");
+            assert!((f64::from(aabb.maxs[k]) - h).abs() < 1e-6, "{aabb:?}");
+        }
+        assert!(inside(&i, Vector3::new(0.75, 0.5, 0.25)));
+        assert!(!inside(&i, Vector3::new(0.25, 0.5, 0.25)));
+        assert!(intersect(&a, &cube([2.0, 0.0, 0.0], 1.0)).is_none());
+    }
+
+    /// The sphere's hull holds the ball: every point at radius r is inside, and the hull
+    /// reaches no farther than 2 % beyond it.
+    #[test]
+    fn the_sphere_hull_holds_the_ball() {
+        let c = Point3::new(0.1, -0.05, 0.7);
+        let h = hull_of(&sphere_points(c, 0.03)).unwrap();
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        for k in 0..2000 {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / 2000.0;
+            let rho = (1.0 - z * z).sqrt();
+            let t = golden * k as f64 * 1.37;
+            let p = c.coords + Vector3::new(rho * t.cos(), rho * t.sin(), z) * 0.03;
+            assert!(inside(&h, p), "{p:?}");
+        }
+        let far = h
+            .points()
+            .iter()
+            .map(|p| {
+                (Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z)) - c.coords).norm()
+            })
+            .fold(0.0, f64::max);
+        assert!(far < 0.03 * 1.02, "{far}");
+    }
+}
