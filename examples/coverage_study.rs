@@ -11,6 +11,11 @@
 //! girth eval /tmp/g --gripper grippers/franka_hand.urdf --validate --ranker exhaustive --json ex.json
 //! cargo run --release --example coverage_study -- /tmp/g ex.json gi.json [-v]
 //! ```
+//!
+//! With `--blockers`, every graspable object girth gave no grasp is planned again (girth's own
+//! candidates, default options) in its scene with one conservative part left out, or the
+//! pre-grasp travel, or the tilt limit changed, to count how many each part alone keeps from a
+//! grasp.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -43,6 +48,9 @@ fn main() -> anyhow::Result<()> {
             .iter()
             .find(|g| g.frame == o.frame && g.id == o.id)
     };
+    if args.iter().any(|a| a == "--blockers") {
+        return blockers(&gi, &frames, &hand);
+    }
     // Held by exhaustive, not by girth (its holding pose); or with `--coverage`: a collision-free
     // pose found by exhaustive, no grasp from girth (every pose exhaustive tried; the object's
     // class is the first pose's that is free in girth's scene, else the first pose's).
@@ -405,4 +413,174 @@ fn classify_pose(
         "{class}: {generated} near candidates, {} ranked; {geom}",
         ranked.len()
     )
+}
+
+/// `--blockers`: for every graspable object without a girth grasp, which single change of the
+/// scene or the search would give it one (see the module docs).
+fn blockers(
+    gi: &EvalReport,
+    frames: &BTreeMap<String, (PathBuf, String)>,
+    hand: &Gripper,
+) -> anyhow::Result<()> {
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan_in_scene};
+    let d = SceneOptions::default();
+    let c = CollideOptions::default();
+    let variants: Vec<(&str, SceneOptions, CollideOptions, bool)> = vec![
+        (
+            "no target hidden side",
+            SceneOptions {
+                target_hidden: false,
+                ..d
+            },
+            c,
+            true,
+        ),
+        (
+            "no space under the target",
+            SceneOptions {
+                hidden_depth_m: 0.0,
+                ..d
+            },
+            c,
+            true,
+        ),
+        (
+            "no shadow fill",
+            SceneOptions {
+                fill_missing_nodes: 0,
+                ..d
+            },
+            c,
+            true,
+        ),
+        (
+            "no closed shadows",
+            SceneOptions {
+                close_shadows: false,
+                ..d
+            },
+            c,
+            true,
+        ),
+        (
+            "no target surface",
+            SceneOptions {
+                target_obstacle: false,
+                ..d
+            },
+            c,
+            true,
+        ),
+        ("no container boxes", d, c, false),
+        (
+            "no pre-grasp travel",
+            d,
+            CollideOptions {
+                approach_m: 0.0,
+                ..c
+            },
+            true,
+        ),
+        (
+            "pre-grasp 20 mm",
+            d,
+            CollideOptions {
+                approach_m: 0.02,
+                ..c
+            },
+            true,
+        ),
+        (
+            "tilt to 75 deg",
+            d,
+            CollideOptions {
+                max_tilt_deg: 75.0,
+                ..c
+            },
+            true,
+        ),
+        (
+            "clearance 6 mm",
+            d,
+            CollideOptions {
+                clearance_m: 0.006,
+                ..c
+            },
+            true,
+        ),
+        (
+            "all scene parts out",
+            SceneOptions {
+                target_hidden: false,
+                fill_missing_nodes: 0,
+                close_shadows: false,
+                target_obstacle: false,
+                ..d
+            },
+            c,
+            false,
+        ),
+    ];
+    let objs: Vec<&ObjectResult> = gi
+        .objects
+        .iter()
+        .filter(|o| o.in_population() && o.grasps.is_empty())
+        .collect();
+    let rows: Vec<Vec<bool>> = objs
+        .par_iter()
+        .map(|o| {
+            let (dir, ts) = &frames[&o.frame];
+            let run = || -> anyhow::Result<Vec<bool>> {
+                let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
+                let frame = FrameInput::from_clubs(f);
+                let report = grasp(
+                    &frame,
+                    &Target::Label(o.label.clone()),
+                    hand,
+                    &GraspOptions::default(),
+                )?;
+                let mut out = Vec::new();
+                for (_, so, co, container) in &variants {
+                    let boxes: &[_] = if *container { &frame.container } else { &[] };
+                    let scene = Scene::from_depth(
+                        &frame.depth,
+                        &frame.camera,
+                        &report.profile,
+                        hand,
+                        Some(&report.mask),
+                        boxes,
+                        so,
+                        co,
+                    )?;
+                    let input = PlanInput {
+                        profile: &report.profile,
+                        depth: &frame.depth,
+                        camera: &frame.camera,
+                        gripper: hand,
+                        target: Some(&report.mask),
+                        container: boxes,
+                    };
+                    let opts = PlanOptions {
+                        collide: *co,
+                        scene: *so,
+                        ..GraspOptions::default().plan
+                    };
+                    out.push(!plan_in_scene(&input, &scene, &opts)?.grasps.is_empty());
+                }
+                Ok(out)
+            };
+            run().unwrap_or_else(|e| {
+                eprintln!("{} {}: {e}", o.frame, o.label);
+                vec![false; variants.len()]
+            })
+        })
+        .collect();
+    println!(
+        "{} graspable objects without a girth grasp; a grasp with one change:",
+        objs.len()
+    );
+    for (k, (name, ..)) in variants.iter().enumerate() {
+        println!("  {:3}  {name}", rows.iter().filter(|r| r[k]).count());
+    }
+    Ok(())
 }
