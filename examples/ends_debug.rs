@@ -134,8 +134,14 @@ fn main() {
                             w
                         };
                         let wpx = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
-                        let (cr, _) =
-                            girth::measure::ends::crossings(&clean, &f.depth, e.tip_px, d, wpx);
+                        let (cr, _) = girth::measure::ends::crossings(
+                            &clean,
+                            &f.depth,
+                            e.tip_px,
+                            d,
+                            wpx,
+                            0.5 * girth::measure::skeleton::skeleton_length_px(sk),
+                        );
                         let mut line = format!("   w {wpx:.0}px:");
                         for c in &cr {
                             line += &format!(

@@ -158,6 +158,19 @@ fn main() {
                     let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()) else {
                         continue;
                     };
+                    // The measured axis (between the two measured ends) against the true one.
+                    let off_axis_deg = (p.ends.len() == 2)
+                        .then(|| {
+                            let (e0, e1) = (p.ends[0].point_m, p.ends[1].point_m);
+                            let v = [e1[0] - e0[0], e1[1] - e0[1], e1[2] - e0[2]];
+                            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                            ((v[0] * a[0] + v[1] * a[1] + v[2] * a[2]) / n)
+                                .abs()
+                                .min(1.0)
+                                .acos()
+                                .to_degrees()
+                        })
+                        .filter(|d| d.is_finite());
                     if let Some(prof) = &o.diameter_profile {
                         let t = o.pose_cam.t_m;
                         let dot =
@@ -179,14 +192,7 @@ fn main() {
                         let end1 = [t[0] + a[0] * l, t[1] + a[1] * l, t[2] + a[2] * l];
                         // An end faces the camera when its outward normal points towards it.
                         let faces = [dot(a, t) > 0.0, -dot(a, end1) > 0.0];
-                        let measured_axis = (p.ends.len() == 2).then(|| {
-                            let (e0, e1) = (p.ends[0].point_m, p.ends[1].point_m);
-                            [e1[0] - e0[0], e1[1] - e0[1], e1[2] - e0[2]]
-                        });
-                        let is_across = measured_axis.is_some_and(|v| {
-                            let n = dot(v, v).sqrt();
-                            n > 0.0 && (dot(v, a) / n).abs() < 30f64.to_radians().cos()
-                        });
+                        let is_across = off_axis_deg.is_some_and(|d| d > 30.0);
                         across += usize::from(is_across);
                         for sg in &p.segments {
                             let near_end =
@@ -287,12 +293,16 @@ fn main() {
                         "partly"
                     };
                     println!(
-                        "{}/{ts} {:<18} {class:<6} visible {:.2} length {:+6.1} % ends {:?}",
+                        "{}/{ts} {:<18} {class:<6} visible {:.2} length {:+6.1} % ends {:?}{}",
                         s.name,
                         o.label,
                         o.visible_fraction,
                         100.0 * err,
-                        states
+                        states,
+                        match off_axis_deg {
+                            Some(d) if d > 30.0 => format!(" ACROSS ({d:.0} deg off the axis)"),
+                            _ => String::new(),
+                        }
                     );
                     if verbose && class == "whole" {
                         // Where each measured end lies on the true axis: its axial error (outward

@@ -793,3 +793,74 @@ fn the_bundled_wine_bottle_is_flat_to_its_base() {
     }
     assert!(checked, "the sample holds wine_bottle_7");
 }
+
+/// A short can (Ø66 mm, 46 mm long: 0.7 × its diameter) lying across the view at 0.6 m, its axis
+/// along the image's x. Its silhouette's long side runs across the axis (101 × 71 px; half
+/// covered, 101 × 36 px), so only the depth (straight along the axis, a circle across it) says
+/// which way it runs: it is measured along its true axis, whole with two visible ends and its
+/// length within 2 % (the bound for fully visible lying solids), and with a bar 17 mm in
+/// front of it over its right half, with that end occluded and the left one seen.
+#[test]
+fn a_short_can_is_measured_along_its_axis_and_its_covered_end_is_occluded() {
+    let can = Cylinder {
+        centre: Point3::new(0.0, 0.0, 0.6),
+        axis: nalgebra::Unit::new_normalize(Vector3::x()),
+        radius_m: 0.033,
+        length_m: 0.7 * 0.066,
+    };
+    let r = render(&can, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+    // The measured axis (between the two measured ends) against the true one, degrees.
+    let off_axis_deg = |p: &Profile| {
+        let v = Vector3::from(p.ends[1].point_m) - Vector3::from(p.ends[0].point_m);
+        (v.x.abs() / v.norm()).min(1.0).acos().to_degrees()
+    };
+    for noise in [None, Some(41), Some(42)] {
+        let p = measured(&r.mask, &r.depth, noise);
+        assert_eq!(p.ends.len(), 2, "{noise:?}: {:?}", p.ends);
+        assert!(
+            off_axis_deg(&p) < 10.0,
+            "{noise:?}: measured {:.0}° off the axis, ends {:?}",
+            off_axis_deg(&p),
+            p.ends
+        );
+        assert!(
+            p.ends.iter().all(|e| e.state == EndState::Visible),
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!(
+            (p.length_m / can.length_m - 1.0).abs() <= 0.02,
+            "{noise:?}: length {:.4} m, truth {:.4} m",
+            p.length_m,
+            can.length_m
+        );
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        occlude(&mut mask, &mut depth, 640, 720, 0.55);
+        let p = measured(&mask, &depth, noise);
+        assert_eq!(p.ends.len(), 2, "covered {noise:?}: {:?}", p.ends);
+        assert!(
+            off_axis_deg(&p) < 10.0,
+            "covered {noise:?}: measured {:.0}° off the axis, ends {:?}",
+            off_axis_deg(&p),
+            p.ends
+        );
+        assert_eq!(
+            state(&p, true),
+            EndState::Occluded,
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert_eq!(
+            state(&p, false),
+            EndState::Visible,
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!(p.length_is_lower_bound());
+        assert!(
+            p.length_m < 0.6 * can.length_m,
+            "covered {noise:?}: length {:.4} m",
+            p.length_m
+        );
+    }
+}

@@ -4,8 +4,10 @@
 //! At a tip `T` (where the skeleton, continued along its local slope, leaves the boundary
 //! polygon; outward direction `d`, across it `n`), girth looks at the depth jump across the
 //! boundary on the lines parallel to `d` at lateral offsets `|b| ≤ 0.4 w` (1 px apart; `w` the
-//! object's median visible width, px): on each, where it leaves the mask, the object's nearest
-//! depth over its first 4 valid pixels from 2 px inside, looking up to 40 px in (`z_in`),
+//! object's median visible width, px; each line starts `min(w, L/2)` inside the tip, `L` the
+//! skeleton's length, so that a short can's start inside it): on each, where it leaves the
+//! mask, the object's nearest depth over its first 4 valid pixels from 2 px inside, looking up
+//! to 40 px in (`z_in`),
 //! against the median depth over the first 4 valid pixels 2–5 px outside (`z_out`; the first
 //! pixel either side is skipped, where stereo sensors lose depth at silhouettes). Inside, the
 //! line looks past missing depth because an active-stereo sensor loses the farther surface next
@@ -136,12 +138,15 @@ impl Crossing {
 
 /// The lines across the boundary at `tip_px` (outward direction `d`) for an object of median
 /// visible width `width_px`, and whether half of them run off the image (see the module docs).
+/// Each line starts `min(width_px, back_px)` inside the tip: `back_px` is half the skeleton's
+/// length, so that a short object's lines start inside it.
 pub fn crossings(
     clean: &CleanMask,
     depth: &DepthMap,
     tip_px: [f64; 2],
     d: [f64; 2],
     width_px: f64,
+    back_px: f64,
 ) -> (Vec<Crossing>, bool) {
     let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
     let (tx, ty) = (tip_px[0], tip_px[1]);
@@ -152,6 +157,13 @@ pub fn crossings(
     };
     let n = [-d[1], d[0]];
     let half = 0.4 * width_px;
+    // Each line starts inside, one width back from the tip, or half the skeleton back when it
+    // is shorter than that (a short can's end).
+    let back = if back_px.is_finite() && back_px > 0.0 {
+        width_px.min(back_px)
+    } else {
+        width_px
+    };
     let on_image = |px: f64, py: f64| px >= -0.5 && py >= -0.5 && px < w - 0.5 && py < h - 0.5;
     let (mut lines, mut off_image) = (0usize, 0usize);
     let mut out = Vec::new();
@@ -162,14 +174,10 @@ pub fn crossings(
         let o = [tx + n[0] * b, ty + n[1] * b];
         let offset_px = b;
         b += 1.0;
-        let Some(exit) = clean.ray_exit([o[0] - d[0] * width_px, o[1] - d[1] * width_px], d, 0.0)
-        else {
+        let Some(exit) = clean.ray_exit([o[0] - d[0] * back, o[1] - d[1] * back], d, 0.0) else {
             continue;
         };
-        let e = [
-            o[0] - d[0] * (width_px - exit),
-            o[1] - d[1] * (width_px - exit),
-        ];
+        let e = [o[0] - d[0] * (back - exit), o[1] - d[1] * (back - exit)];
         lines += 1;
         let at = |a: f64| (e[0] + d[0] * a, e[1] + d[1] * a);
         let (mut inside, mut outside) = ([0.0; SAMPLES], [0.0; SAMPLES]);
@@ -223,13 +231,14 @@ pub fn crossings(
 }
 
 /// The state of the end at `tip_px` with outward direction `d` (see the module docs), for an
-/// object of median visible width `width_px`.
+/// object of median visible width `width_px` (`back_px` as for [`crossings`]).
 pub fn state_at(
     clean: &CleanMask,
     depth: &DepthMap,
     tip_px: [f64; 2],
     d: [f64; 2],
     width_px: f64,
+    back_px: f64,
 ) -> EndState {
     let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
     let (tx, ty) = (tip_px[0], tip_px[1]);
@@ -240,7 +249,7 @@ pub fn state_at(
     {
         return EndState::Border;
     }
-    let (lines, off_image) = crossings(clean, depth, tip_px, d, width_px);
+    let (lines, off_image) = crossings(clean, depth, tip_px, d, width_px, back_px);
     let judged: Vec<bool> = lines.iter().filter_map(Crossing::nearer).collect();
     let (pairs, nearer) = (judged.len(), judged.iter().filter(|&&x| x).count());
     if off_image {
@@ -279,6 +288,7 @@ pub fn classify(
     end_faces: [Vec<usize>; 2],
 ) -> Vec<End> {
     let [f0, f1] = end_faces;
+    let back_px = 0.5 * super::skeleton::skeleton_length_px(skel);
     [
         (Side::Start, end_points_m[0], f0),
         (Side::End, end_points_m[1], f1),
@@ -288,7 +298,7 @@ pub fn classify(
         let (tip_px, d) = tip(clean, skel, side, window)?;
         Some(End {
             side,
-            state: state_at(clean, depth, tip_px, d, width_px),
+            state: state_at(clean, depth, tip_px, d, width_px, back_px),
             point_m,
             tip_px,
             end_face_segments,

@@ -4,7 +4,8 @@
 //! - [`mask`] — clean-up (minimum area, largest component, opening then closing, outer contour,
 //!   Ramer–Douglas–Peucker polygon, fill), keeping the polygon as the sub-pixel boundary.
 //! - [`skeleton`] — the ordered skeleton, rod-like (medial axis, pruning, path, extension) or
-//!   general (PCA symmetry axis).
+//!   general (PCA symmetry axis; [`axis`] lets the depth choose between the two principal
+//!   directions when the silhouette runs across the solid).
 //! - [`profile`] — perpendicular segments with depth (Algorithm 1), the cross-section fit, and
 //!   diameters, length and volume.
 //!
@@ -18,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::camera::Camera;
 use crate::io::{DepthMap, Mask};
 
+pub mod axis;
 pub mod cuboid;
 pub mod ends;
 pub mod mask;
@@ -226,7 +228,16 @@ pub fn measure_timed(
     let skel = match (mode, auto_rod) {
         (SkeletonMode::Rod, Some(r)) => r?,
         (SkeletonMode::Rod, None) => skeleton::rod(&clean, opts.window)?,
-        (SkeletonMode::General, _) => skeleton::general(&clean)?,
+        (SkeletonMode::General, _) => {
+            // A squat silhouette's long side may run across the solid: the depth decides.
+            let g = skeleton::general_axes(&clean)?;
+            let axis = if camera.validated(None).is_ok() {
+                axis::choose(&clean, depth, camera, g.centre, g.axis, g.other)
+            } else {
+                g.axis
+            };
+            skeleton::general_along(&clean, g.centre, axis)?
+        }
     };
     let t2 = Instant::now();
     // Segments start half the largest medial diameter inside the ends (see profile::summarise).

@@ -16,7 +16,9 @@
 //! the axis of lower score, or the first principal axis when `min/max > 0.9` or when the mask is
 //! clearly elongated (principal extents `√(λ1/λ2) ≥ 2.5`; a bent elongated mask is more symmetric
 //! about its short axis, which the paper's rule then wrongly picks); marched from the centroid
-//! both ways in 1 px steps to the boundary polygon.
+//! both ways in 1 px steps to the boundary polygon. [`super::measure`] lets the depth overrule
+//! that choice ([`super::axis`]): a short or half-covered lying can's silhouette is longer
+//! across its axis than along it, but its depth is straight along the axis and round across.
 //!
 //! **Order** ([`order_bottom_to_top`]): the first point is the end lower in the image (larger
 //! `y`); when the two ends are within half a pixel of the same row, the left one (smaller `x`).
@@ -652,31 +654,71 @@ pub fn reflection_dissimilarity(clean: &CleanMask, c: [f64; 2], a: [f64; 2]) -> 
     count
 }
 
-/// The general (symmetry-axis) skeleton, ordered bottom → top, px.
-pub fn general(clean: &CleanMask) -> Result<Vec<[f64; 2]>, MeasureError> {
-    let fail = |why: &str| MeasureError::Skeleton {
+fn general_fail(why: &str) -> MeasureError {
+    MeasureError::Skeleton {
         mode: SkeletonMode::General,
         why: why.to_string(),
-    };
+    }
+}
+
+/// The general construction's candidate axes ([`general_axes`]), px.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeneralAxes {
+    /// The mask's centroid.
+    pub centre: [f64; 2],
+    /// The symmetry axis the silhouette chooses (unit).
+    pub axis: [f64; 2],
+    /// The other principal direction (unit).
+    pub other: [f64; 2],
+}
+
+/// The general construction's centroid, its symmetry axis by the silhouette (see the module
+/// docs) and the other principal direction, which [`super::axis::choose`] may take instead
+/// from the depth (a lying can half covered shows a silhouette 3 × longer across its axis than
+/// along it).
+pub fn general_axes(clean: &CleanMask) -> Result<GeneralAxes, MeasureError> {
     let (c, e1, e2, ratio) = moments(clean);
     if !clean.contains_f(c[0], c[1]) {
-        return Err(fail(
+        return Err(general_fail(
             "the centroid lies outside the mask (a bent object: use rod mode)",
         ));
     }
     // An elongated mask takes its long axis whatever the symmetry says (no need to count it).
-    let axis = if ratio >= ELONGATED_EXTENT_RATIO {
-        e1
+    if ratio >= ELONGATED_EXTENT_RATIO {
+        return Ok(GeneralAxes {
+            centre: c,
+            axis: e1,
+            other: e2,
+        });
+    }
+    let ds1 = reflection_dissimilarity(clean, c, e1) as f64;
+    let ds2 = reflection_dissimilarity(clean, c, e2) as f64;
+    let (lo, hi) = (ds1.min(ds2), ds1.max(ds2));
+    let (axis, other) = if hi == 0.0 || lo / hi > SYMMETRY_RATIO || ds1 <= ds2 {
+        (e1, e2)
     } else {
-        let ds1 = reflection_dissimilarity(clean, c, e1) as f64;
-        let ds2 = reflection_dissimilarity(clean, c, e2) as f64;
-        let (lo, hi) = (ds1.min(ds2), ds1.max(ds2));
-        if hi == 0.0 || lo / hi > SYMMETRY_RATIO || ds1 <= ds2 {
-            e1
-        } else {
-            e2
-        }
+        (e2, e1)
     };
+    Ok(GeneralAxes {
+        centre: c,
+        axis,
+        other,
+    })
+}
+
+/// The general (symmetry-axis) skeleton, ordered bottom → top, px.
+pub fn general(clean: &CleanMask) -> Result<Vec<[f64; 2]>, MeasureError> {
+    let g = general_axes(clean)?;
+    general_along(clean, g.centre, g.axis)
+}
+
+/// The general skeleton through the centroid `c` along the unit direction `axis`, marched both
+/// ways in 1 px steps to the boundary polygon, ordered bottom → top, px.
+pub fn general_along(
+    clean: &CleanMask,
+    c: [f64; 2],
+    axis: [f64; 2],
+) -> Result<Vec<[f64; 2]>, MeasureError> {
     let march = |d: [f64; 2]| -> Vec<[f64; 2]> {
         let t = clean.ray_exit(c, d, 0.0).unwrap_or(0.0) - 0.5;
         let mut out = Vec::new();
@@ -694,7 +736,7 @@ pub fn general(clean: &CleanMask) -> Result<Vec<[f64; 2]>, MeasureError> {
     pts.push(c);
     pts.extend(march(axis));
     if pts.len() < 2 {
-        return Err(fail("the symmetry axis is shorter than a pixel"));
+        return Err(general_fail("the symmetry axis is shorter than a pixel"));
     }
     Ok(order_bottom_to_top(pts))
 }
