@@ -864,3 +864,70 @@ fn a_short_can_is_measured_along_its_axis_and_its_covered_end_is_occluded() {
         );
     }
 }
+
+/// Puts a wall across the view beyond the standard cylinder's right end (its end face in the
+/// plane `x = 0.1 m`, its front 0.585 m from the camera): the wall's face towards the cylinder
+/// is the plane `x = 0.1 − lean (0.615 − z)` from the cylinder's back (`z = 0.615 m`) up to its
+/// top at `z = 0.435 m` (150 mm above the cylinder's front), 10 mm thick with a flat top. With
+/// `lean = 0` it is vertical and touches the end; leaning (`lean > 0`), its top reaches over
+/// the end. Where the wall is nearer than the cylinder it hides it (mask cleared).
+fn add_wall(mask: &mut Mask, depth: &mut DepthMap, lean: f64) {
+    let camera = standard_camera();
+    let (top, back, thick) = (0.435_f64, 0.615_f64, 0.01_f64);
+    for y in 0..mask.height() {
+        for x in 0..mask.width() {
+            let r = camera
+                .ray(nalgebra::Point2::new(f64::from(x), f64::from(y)))
+                .unwrap();
+            let a = r.x / r.z;
+            // The face: x = a z = 0.1 − lean (back − z), for z in [top, back].
+            let mut best = f64::INFINITY;
+            if (a - lean).abs() > 1e-12 {
+                let z = (0.1 - lean * back) / (a - lean);
+                if (top..=back).contains(&z) {
+                    best = z;
+                }
+            }
+            // The flat top: z = top, x in [face, face + thick] at that height.
+            let x0 = 0.1 - lean * (back - top);
+            if (x0..=x0 + thick).contains(&(a * top)) {
+                best = best.min(top);
+            }
+            // Below the cylinder's back the vertical wall runs on down to the background.
+            if lean == 0.0 && a > 0.0 && (back..BACKGROUND_M).contains(&(0.1 / a)) {
+                best = best.min(0.1 / a);
+            }
+            let current = depth
+                .get(i64::from(x), i64::from(y))
+                .map_or(f64::INFINITY, f64::from);
+            if best < current {
+                depth.set(x, y, best as f32);
+                mask.put_pixel(x, y, Luma([0]));
+            }
+        }
+    }
+}
+
+/// Issue 16's false flags at a touching wall: a jump towards the camera at the tip that is a
+/// side rising from the end (the wall's face, seen 10° from the view, rising 150 mm above the
+/// cylinder's front) does not hide the end, which stays `visible`; the same wall leaning over
+/// the end (its top 45 mm in from the end face, over the cylinder) hides it: `occluded`.
+#[test]
+fn an_end_touching_a_wall_is_visible_and_under_a_leaning_wall_occluded() {
+    let r = cylinder_case(0.0).render();
+    for (lean, want) in [(0.0, EndState::Visible), (0.25, EndState::Occluded)] {
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        add_wall(&mut mask, &mut depth, lean);
+        for noise in [None, Some(43), Some(44)] {
+            let p = measured(&mask, &depth, noise);
+            assert_eq!(state(&p, true), want, "lean {lean} {noise:?}: {:?}", p.ends);
+            assert_eq!(
+                state(&p, false),
+                EndState::Visible,
+                "lean {lean} {noise:?}: {:?}",
+                p.ends
+            );
+            assert_eq!(p.length_is_lower_bound(), want != EndState::Visible);
+        }
+    }
+}

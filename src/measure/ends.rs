@@ -18,7 +18,12 @@
 //! noise at bin distances, less than any occluder's thickness), means something in front of the
 //! object; a jump away means the support or an object behind. Only the jump right at the
 //! boundary counts: a box wall or a taller neighbour that the end touches rises towards the
-//! camera farther out, not at the contact. Then:
+//! camera farther out, not at the contact. Where it rises right at the contact (the end
+//! touches a wall whose face the camera sees), the jump is a side rising, not an occluder over
+//! the end: a line whose outside surface runs towards the camera within 15° of the view from
+//! the boundary out to one object radius and on to two ([`Crossing::side_rising`]) does not
+//! count as nearer. An occluder over the end lies across the view above where the object
+//! would continue (flat, or round and flattening within a radius of its edge). Then:
 //!
 //! - **`border`**: the tip is within 2 px of the image edge (the mask runs into the edge: its
 //!   boundary polygon lies half a pixel outside the last pixel centres), or half the lines run
@@ -32,7 +37,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use nalgebra::{Point2, Vector3};
+
 use super::mask::CleanMask;
+use crate::camera::Camera;
 use crate::io::DepthMap;
 
 /// Which end of the skeleton (the profile runs bottom to top, from `start` to `end`).
@@ -125,6 +133,11 @@ pub struct Crossing {
     pub z_out: Option<f64>,
     /// Pixels from the boundary to the first valid depth inside and outside.
     pub gap_px: [Option<u32>; 2],
+    /// Where the outside samples lie: the pixel between the first and the last of them.
+    pub out_px: [f64; 2],
+    /// Farther out, one and two object radii beyond the boundary ([`FAR_PX`] at least): the
+    /// median depth over the first [`SAMPLES`] valid pixels outside the mask, and where they lie.
+    pub far: [Option<(f64, [f64; 2])>; 2],
 }
 
 impl Crossing {
@@ -134,7 +147,45 @@ impl Crossing {
         let (z_in, z_out) = (self.z_in?, self.z_out?);
         Some(z_out < z_in - (0.01 * z_in).max(0.005))
     }
+
+    /// Whether the surface outside is a side rising from the end (a wall, or a taller
+    /// neighbour's flank): from the outside samples to the far ones, and on to the farthest, it
+    /// runs towards the camera within [`SIDE_DEG`] of the view, so it does not continue over the
+    /// object's axis (`axis_out`, the measured axis's outward unit direction at this end).
+    /// `false` without the far samples.
+    pub fn side_rising(&self, camera: &Camera, axis_out: &Vector3<f64>) -> bool {
+        let lift = |s: Option<(f64, [f64; 2])>| -> Option<Vector3<f64>> {
+            let (z, p) = s?;
+            let r = camera.ray(Point2::new(p[0], p[1]))?.into_inner();
+            Some(r * (z / r.z))
+        };
+        let (Some(q0), Some(q1), Some(q2)) = (
+            lift(self.z_out.map(|z| (z, self.out_px))),
+            lift(self.far[0]),
+            lift(self.far[1]),
+        ) else {
+            return false;
+        };
+        // Towards the camera (from the samples to the camera centre) and outward along the axis.
+        let steep = |a: Vector3<f64>, b: Vector3<f64>| {
+            let v = b - a;
+            let toward = v.dot(&(-a.normalize()));
+            toward > 0.0 && v.dot(axis_out).atan2(toward).abs() <= SIDE_DEG.to_radians()
+        };
+        steep(q0, q1) && steep(q1, q2)
+    }
 }
+
+/// A surface outside the tip that runs within this angle of the view, towards the camera, over
+/// two object radii, is a side rising from the end ([`Crossing::side_rising`]): "nearly along
+/// the view". A bin wall or a standing neighbour's flank seen from a camera above it runs 5–15°
+/// from the rays near the image centre; a round occluder lying over the end flattens within a
+/// radius of its grazing edge (a wine bottle on the fit scenes: 24° over the first radius,
+/// more beyond), a flat one is 90° from them.
+pub const SIDE_DEG: f64 = 15.0;
+
+/// The far samples ([`Crossing::far`]) start at least this many pixels outside the boundary.
+pub const FAR_PX: u32 = 8;
 
 /// The lines across the boundary at `tip_px` (outward direction `d`) for an object of median
 /// visible width `width_px`, and whether half of them run off the image (see the module docs).
@@ -157,6 +208,7 @@ pub fn crossings(
     };
     let n = [-d[1], d[0]];
     let half = 0.4 * width_px;
+    let far_px = FAR_PX.max((0.5 * width_px).round() as u32);
     // Each line starts inside, one width back from the tip, or half the skeleton back when it
     // is shorter than that (a short can's end).
     let back = if back_px.is_finite() && back_px > 0.0 {
@@ -198,6 +250,7 @@ pub fn crossings(
             }
         }
         let mut any_on_image = false;
+        let (mut k_first, mut k_last) = (None, 0u32);
         for k in SKIP_PX..=OUTSIDE_PX {
             let (px, py) = at(f64::from(k));
             if !on_image(px, py) {
@@ -209,6 +262,8 @@ pub fn crossings(
             }
             if let Some(z) = depth.get_nearest(px, py) {
                 gap_px[1].get_or_insert(k);
+                k_first.get_or_insert(k);
+                k_last = k;
                 outside[no] = f64::from(z);
                 no += 1;
                 if no == SAMPLES {
@@ -220,25 +275,58 @@ pub fn crossings(
             off_image += 1;
             continue;
         }
+        let mid = |k0: u32, k1: u32| {
+            let (x, y) = at(0.5 * f64::from(k0 + k1));
+            [x, y]
+        };
+        // Farther out, one and two radii beyond the boundary: where the surface outside goes.
+        let far_at = |k0: u32| {
+            let (mut far, mut nf, mut kf) = ([0.0; SAMPLES], 0usize, [0u32; 2]);
+            for k in k0..=k0 + OUTSIDE_PX {
+                let (px, py) = at(f64::from(k));
+                if !on_image(px, py) || clean.contains_f(px, py) {
+                    break;
+                }
+                if let Some(z) = depth.get_nearest(px, py) {
+                    if nf == 0 {
+                        kf[0] = k;
+                    }
+                    kf[1] = k;
+                    far[nf] = f64::from(z);
+                    nf += 1;
+                    if nf == SAMPLES {
+                        break;
+                    }
+                }
+            }
+            percentile(&mut far[..nf], 0.5).map(|z| (z, mid(kf[0], kf[1])))
+        };
         out.push(Crossing {
             offset_px,
             z_in: inside[..ni].iter().copied().reduce(f64::min),
             z_out: percentile(&mut outside[..no], 0.5),
             gap_px,
+            out_px: mid(k_first.unwrap_or(SKIP_PX), k_last.max(SKIP_PX)),
+            far: [far_at(far_px), far_at(2 * far_px)],
         });
     }
     (out, lines > 0 && 2 * off_image >= lines)
 }
 
 /// The state of the end at `tip_px` with outward direction `d` (see the module docs), for an
-/// object of median visible width `width_px` (`back_px` as for [`crossings`]).
+/// object of median visible width `width_px` (`back_px` as for [`crossings`]); with the
+/// measured axis's outward direction `axis_out`, a line whose outside is a side rising from the
+/// end ([`Crossing::side_rising`]) does not count as nearer.
+#[allow(clippy::too_many_arguments)]
 pub fn state_at(
     clean: &CleanMask,
     depth: &DepthMap,
+    camera: &Camera,
     tip_px: [f64; 2],
     d: [f64; 2],
     width_px: f64,
     back_px: f64,
+    axis_out: Option<Vector3<f64>>,
 ) -> EndState {
     let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
     let (tx, ty) = (tip_px[0], tip_px[1]);
@@ -250,7 +338,13 @@ pub fn state_at(
         return EndState::Border;
     }
     let (lines, off_image) = crossings(clean, depth, tip_px, d, width_px, back_px);
-    let judged: Vec<bool> = lines.iter().filter_map(Crossing::nearer).collect();
+    let judged: Vec<bool> = lines
+        .iter()
+        .filter_map(|c| {
+            let near = c.nearer()?;
+            Some(near && !axis_out.is_some_and(|a| c.side_rising(camera, &a)))
+        })
+        .collect();
     let (pairs, nearer) = (judged.len(), judged.iter().filter(|&&x| x).count());
     if off_image {
         EndState::Border
@@ -278,17 +372,24 @@ pub const OUTSIDE_PX: u32 = 5;
 /// Both ends of the skeleton `skel` of `clean`, judged on `depth`: `end_points_m` are where the
 /// measured axis ends at the start and at the end (camera frame, metres), `end_faces` the
 /// segments left out there as end faces.
+#[allow(clippy::too_many_arguments)]
 pub fn classify(
     clean: &CleanMask,
     skel: &[[f64; 2]],
     window: usize,
     depth: &DepthMap,
+    camera: &Camera,
     width_px: f64,
     end_points_m: [[f64; 3]; 2],
     end_faces: [Vec<usize>; 2],
 ) -> Vec<End> {
     let [f0, f1] = end_faces;
     let back_px = 0.5 * super::skeleton::skeleton_length_px(skel);
+    let (p0, p1) = (
+        Vector3::from(end_points_m[0]),
+        Vector3::from(end_points_m[1]),
+    );
+    let axis = (p1 - p0).try_normalize(1e-9);
     [
         (Side::Start, end_points_m[0], f0),
         (Side::End, end_points_m[1], f1),
@@ -296,9 +397,10 @@ pub fn classify(
     .into_iter()
     .filter_map(|(side, point_m, end_face_segments)| {
         let (tip_px, d) = tip(clean, skel, side, window)?;
+        let axis_out = axis.map(|a| if side == Side::Start { -a } else { a });
         Some(End {
             side,
-            state: state_at(clean, depth, tip_px, d, width_px, back_px),
+            state: state_at(clean, depth, camera, tip_px, d, width_px, back_px, axis_out),
             point_m,
             tip_px,
             end_face_segments,

@@ -292,6 +292,7 @@ pub fn measure_timed(
         &skel,
         opts.window,
         depth,
+        camera,
         width_px,
         summary.end_points_m,
         end_faces,
