@@ -793,3 +793,141 @@ fn the_bundled_wine_bottle_is_flat_to_its_base() {
     }
     assert!(checked, "the sample holds wine_bottle_7");
 }
+
+/// A short can (Ø66 mm, 46 mm long: 0.7 × its diameter) lying across the view at 0.6 m, its axis
+/// along the image's x. Its silhouette's long side runs across the axis (101 × 71 px; half
+/// covered, 101 × 36 px), so only the depth (straight along the axis, a circle across it) says
+/// which way it runs: it is measured along its true axis, whole with two visible ends and its
+/// length within 2 % (the issue's bound for fully visible lying solids), and with a bar 17 mm in
+/// front of it over its right half, with that end occluded and the left one seen.
+#[test]
+fn a_short_can_is_measured_along_its_axis_and_its_covered_end_is_occluded() {
+    let can = Cylinder {
+        centre: Point3::new(0.0, 0.0, 0.6),
+        axis: nalgebra::Unit::new_normalize(Vector3::x()),
+        radius_m: 0.033,
+        length_m: 0.7 * 0.066,
+    };
+    let r = render(&can, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+    // The measured axis (between the two measured ends) against the true one, degrees.
+    let off_axis_deg = |p: &Profile| {
+        let v = Vector3::from(p.ends[1].point_m) - Vector3::from(p.ends[0].point_m);
+        (v.x.abs() / v.norm()).min(1.0).acos().to_degrees()
+    };
+    for noise in [None, Some(41), Some(42)] {
+        let p = measured(&r.mask, &r.depth, noise);
+        assert_eq!(p.ends.len(), 2, "{noise:?}: {:?}", p.ends);
+        assert!(
+            off_axis_deg(&p) < 10.0,
+            "{noise:?}: measured {:.0}° off the axis, ends {:?}",
+            off_axis_deg(&p),
+            p.ends
+        );
+        assert!(
+            p.ends.iter().all(|e| e.state == EndState::Visible),
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!(
+            (p.length_m / can.length_m - 1.0).abs() <= 0.02,
+            "{noise:?}: length {:.4} m, truth {:.4} m",
+            p.length_m,
+            can.length_m
+        );
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        occlude(&mut mask, &mut depth, 640, 720, 0.55);
+        let p = measured(&mask, &depth, noise);
+        assert_eq!(p.ends.len(), 2, "covered {noise:?}: {:?}", p.ends);
+        assert!(
+            off_axis_deg(&p) < 10.0,
+            "covered {noise:?}: measured {:.0}° off the axis, ends {:?}",
+            off_axis_deg(&p),
+            p.ends
+        );
+        assert_eq!(
+            state(&p, true),
+            EndState::Occluded,
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert_eq!(
+            state(&p, false),
+            EndState::Visible,
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!(p.length_is_lower_bound());
+        assert!(
+            p.length_m < 0.6 * can.length_m,
+            "covered {noise:?}: length {:.4} m",
+            p.length_m
+        );
+    }
+}
+
+/// Puts a wall across the view beyond the standard cylinder's right end (its end face in the
+/// plane `x = 0.1 m`, its front 0.585 m from the camera): the wall's face towards the cylinder
+/// is the plane `x = 0.1 − lean (0.615 − z)` from the cylinder's back (`z = 0.615 m`) up to its
+/// top at `z = 0.435 m` (150 mm above the cylinder's front), 10 mm thick with a flat top. With
+/// `lean = 0` it is vertical and touches the end; leaning (`lean > 0`), its top reaches over
+/// the end. Where the wall is nearer than the cylinder it hides it (mask cleared).
+fn add_wall(mask: &mut Mask, depth: &mut DepthMap, lean: f64) {
+    let camera = standard_camera();
+    let (top, back, thick) = (0.435_f64, 0.615_f64, 0.01_f64);
+    for y in 0..mask.height() {
+        for x in 0..mask.width() {
+            let r = camera
+                .ray(nalgebra::Point2::new(f64::from(x), f64::from(y)))
+                .unwrap();
+            let a = r.x / r.z;
+            // The face: x = a z = 0.1 − lean (back − z), for z in [top, back].
+            let mut best = f64::INFINITY;
+            if (a - lean).abs() > 1e-12 {
+                let z = (0.1 - lean * back) / (a - lean);
+                if (top..=back).contains(&z) {
+                    best = z;
+                }
+            }
+            // The flat top: z = top, x in [face, face + thick] at that height.
+            let x0 = 0.1 - lean * (back - top);
+            if (x0..=x0 + thick).contains(&(a * top)) {
+                best = best.min(top);
+            }
+            // Below the cylinder's back the vertical wall runs on down to the background.
+            if lean == 0.0 && a > 0.0 && (back..BACKGROUND_M).contains(&(0.1 / a)) {
+                best = best.min(0.1 / a);
+            }
+            let current = depth
+                .get(i64::from(x), i64::from(y))
+                .map_or(f64::INFINITY, f64::from);
+            if best < current {
+                depth.set(x, y, best as f32);
+                mask.put_pixel(x, y, Luma([0]));
+            }
+        }
+    }
+}
+
+/// Issue 16's false flags at a touching wall: a jump towards the camera at the tip that is a
+/// side rising from the end (the wall's face, seen 10° from the view, rising 150 mm above the
+/// cylinder's front) does not hide the end, which stays `visible`; the same wall leaning over
+/// the end (its top 45 mm in from the end face, over the cylinder) hides it: `occluded`.
+#[test]
+fn an_end_touching_a_wall_is_visible_and_under_a_leaning_wall_occluded() {
+    let r = cylinder_case(0.0).render();
+    for (lean, want) in [(0.0, EndState::Visible), (0.25, EndState::Occluded)] {
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        add_wall(&mut mask, &mut depth, lean);
+        for noise in [None, Some(43), Some(44)] {
+            let p = measured(&mask, &depth, noise);
+            assert_eq!(state(&p, true), want, "lean {lean} {noise:?}: {:?}", p.ends);
+            assert_eq!(
+                state(&p, false),
+                EndState::Visible,
+                "lean {lean} {noise:?}: {:?}",
+                p.ends
+            );
+            assert_eq!(p.length_is_lower_bound(), want != EndState::Visible);
+        }
+    }
+}
