@@ -71,6 +71,24 @@ fn main() {
                     // The length with each end continued at the end segment's radius only, and
                     // with the rims fitted to the silhouette (what `measure` does).
                     let clean = girth::measure::mask::clean(&m, 64).unwrap();
+                    // The depth's curvature along the silhouette's axis and across it (`axis`).
+                    if let Ok(g) = girth::measure::skeleton::general_axes(&clean) {
+                        let k = |u: [f64; 2]| {
+                            girth::measure::axis::curvature(
+                                &clean, &f.depth, &f.camera, g.centre, u,
+                            )
+                            .map_or("-".to_string(), |(k, h)| {
+                                format!("κ {k:.1}/m h {:.1} mm κh {:.2}", 1e3 * h, k * h)
+                            })
+                        };
+                        println!(
+                            "   silhouette axis ({:.2},{:.2}): {}; other: {}",
+                            g.axis[0],
+                            g.axis[1],
+                            k(g.axis),
+                            k(g.other)
+                        );
+                    }
                     let tips =
                         girth::measure::profile::tip_rays(&clean, &p.skeleton_px, 25, &f.camera);
                     let plain = girth::measure::profile::summarise(&p.segments, tips);

@@ -16,22 +16,34 @@
 //! noise scatters `s` both ways, so the median is not biased by it; a kink (a cap meeting the
 //! side) bends only the windows over it.
 //!
-//! [`choose`] keeps the silhouette's choice `a` unless its lines are clearly curved and the
-//! other direction's clearly straight: `κ(a) · h(a) ≥` [`CURVED`] (a circular section spanning
-//! the visible half-width `h` has `κ h ≈ 1`), and `|κ(b)| ≤` [`STRAIGHT_SHARE`] `· κ(a)`. A
-//! sphere is curved both ways and a box's faces are straight both ways, so neither changes.
+//! [`choose`] keeps the silhouette's choice `a` unless its lines are curved
+//! (`κ(a) · h(a) ≥` [`CURVED_ALONG`]; a circular section spanning the visible half-width `h`
+//! has `κ h ≈ 1`); then it looks for the straightest direction (the other principal direction,
+//! every 15°, then 2.5° steps about the best) and takes it when the depth is round in some
+//! direction (`κ h ≥` [`CURVED`]), it is at least [`MIN_TURN_DEG`] from `a`, and
+//! `|κ| ≤` [`STRAIGHT_SHARE`] `· κ(a)` along it. A sphere is curved every way and a box's
+//! faces are straight every way, so neither changes; a lying solid seen obliquely to its
+//! silhouette's axes (partly covered) is measured along its own.
 
 use super::mask::CleanMask;
 use crate::camera::Camera;
 use crate::io::DepthMap;
 use nalgebra::{Point2, Vector3};
 
-/// `κ(a) · h(a)` at and above which the silhouette's choice counts as measured across a round
-/// section: a third of what a circle of the visible half-width gives.
+/// `κ h` at and above which the depth counts as round in some direction (a circular section
+/// spanning the visible half-width `h` gives about 1): a third of that.
 pub const CURVED: f64 = 0.35;
 
-/// The other direction is straight when its curvature is at most this share of the first's.
+/// `κ(a) · h(a)` at and above which the silhouette's choice `a` counts as curved, so that the
+/// straightest direction is looked for: a lying solid measured along its axis shows 0.03–0.1
+/// on the fit scenes (noise, a shoulder), one measured 40° off it 0.28.
+pub const CURVED_ALONG: f64 = 0.2;
+
+/// The straightest direction is taken when its curvature is at most this share of `a`'s.
 pub const STRAIGHT_SHARE: f64 = 0.3;
+
+/// ... and when it turns from `a` by more than this (closer, `a` is kept).
+pub const MIN_TURN_DEG: f64 = 20.0;
 
 /// Lines with fewer valid depths than this are not judged.
 const MIN_POINTS: usize = 10;
@@ -114,8 +126,8 @@ pub fn curvature(
 }
 
 /// The skeleton direction for the general construction: the silhouette's choice `a`, or the
-/// other principal direction `b` when the depth is curved along `a` and straight along `b` (see
-/// the module docs).
+/// direction along which the depth is straightest when it is clearly curved along `a` (see the
+/// module docs; `b` is the other principal direction, tried first).
 pub fn choose(
     clean: &CleanMask,
     depth: &DepthMap,
@@ -124,14 +136,41 @@ pub fn choose(
     a: [f64; 2],
     b: [f64; 2],
 ) -> [f64; 2] {
-    let Some((ka, ha)) = curvature(clean, depth, camera, c, a) else {
+    let k = |u: [f64; 2]| curvature(clean, depth, camera, c, u);
+    let Some((ka, ha)) = k(a) else {
         return a;
     };
-    if ka * ha < CURVED {
+    if ka * ha < CURVED_ALONG {
         return a;
     }
-    match curvature(clean, depth, camera, c, b) {
-        Some((kb, _)) if kb.abs() <= STRAIGHT_SHARE * ka => b,
-        _ => a,
+    // The straightest direction: `b`, then every 15°, then ±7.5° about the best in 2.5° steps.
+    let dir = |deg: f64| {
+        let r = deg.to_radians();
+        [r.cos(), r.sin()]
+    };
+    let mut round = ka * ha;
+    let mut best = (a, ka.abs());
+    let mut consider = |u: [f64; 2], best: &mut ([f64; 2], f64)| {
+        if let Some((ku, hu)) = k(u) {
+            round = round.max(ku * hu);
+            if ku.abs() < best.1 {
+                *best = (u, ku.abs());
+            }
+        }
+    };
+    consider(b, &mut best);
+    for i in 0..12 {
+        consider(dir(15.0 * f64::from(i)), &mut best);
+    }
+    let base = best.0[1].atan2(best.0[0]).to_degrees();
+    for step in [-3.0, -2.0, -1.0, 1.0, 2.0, 3.0] {
+        consider(dir(base + 2.5 * step), &mut best);
+    }
+    let (u, ku) = best;
+    let turned = (u[0] * a[0] + u[1] * a[1]).abs() < MIN_TURN_DEG.to_radians().cos();
+    if round >= CURVED && turned && ku <= STRAIGHT_SHARE * ka {
+        u
+    } else {
+        a
     }
 }
