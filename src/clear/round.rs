@@ -360,6 +360,8 @@ impl Ctx<'_> {
                     pad_gates: self.opts.pad_gates,
                     ..ScoreOptions::default()
                 },
+                // The collided candidates' explanations are never read here.
+                explain: 0,
                 ..PlanOptions::default()
             },
             segmenter: Arc::new(RegionSegmenter::default()),

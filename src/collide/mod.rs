@@ -13,6 +13,7 @@
 
 pub mod exact;
 pub mod field;
+mod rays;
 pub mod scene;
 pub mod sweep;
 

@@ -37,7 +37,6 @@
 use std::sync::OnceLock;
 
 use image::GrayImage;
-use nalgebra::Point2;
 use parry3d::math::{Pose, Vector};
 use parry3d::shape::{SharedShape, TriMesh};
 use serde::Serialize;
@@ -159,17 +158,27 @@ pub const TILE_CELLS: usize = 16;
 pub(super) struct Layer {
     pub(super) grid: Grid,
     tiles: Vec<OnceLock<Option<TriMesh>>>,
+    /// Each tile's bounds `[mins, maxs]` (camera frame): every vertex its mesh can have, the
+    /// walls' far ends included; `None` when it has no node.
+    bounds: Vec<OnceLock<Option<[Vector; 2]>>>,
     tiles_x: usize,
 }
+
+/// How far apart a query's box and a tile's bounds must be for the tile to be skipped, metres:
+/// far above the f32 rounding of either box, so no triangle the exact tests could touch is left
+/// out.
+const CULL_MARGIN_M: f32 = 1e-3;
 
 impl Layer {
     fn new(grid: Grid) -> Self {
         let tiles_x = grid.nx.div_ceil(TILE_CELLS).max(1);
         let tiles_y = grid.ny.div_ceil(TILE_CELLS).max(1);
         let tiles = (0..tiles_x * tiles_y).map(|_| OnceLock::new()).collect();
+        let bounds = (0..tiles_x * tiles_y).map(|_| OnceLock::new()).collect();
         Self {
             grid,
             tiles,
+            bounds,
             tiles_x,
         }
     }
@@ -267,6 +276,29 @@ impl Grid {
                 }
             }
         }
+    }
+
+    /// The bounds of every vertex [`Grid::mesh`] can give grid squares `[i0, i1) × [j0, j1)`:
+    /// its nodes `[i0, i1] × [j0, j1]` and, with walls, their far ends.
+    fn node_bounds(&self, i0: usize, i1: usize, j0: usize, j1: usize) -> Option<[Vector; 2]> {
+        let back = |v: Vector| v * (1.0 + self.shadow_walls_m / v.z.max(1e-3));
+        let mut out: Option<[Vector; 2]> = None;
+        for j in j0..(j1 + 1).min(self.ny) {
+            for i in i0..(i1 + 1).min(self.nx) {
+                let Some(v) = self.nodes[j * self.nx + i] else {
+                    continue;
+                };
+                let [lo, hi] = out.get_or_insert([v, v]);
+                *lo = lo.min(v);
+                *hi = hi.max(v);
+                if self.shadow_walls_m > 0.0 {
+                    let b = back(v);
+                    *lo = lo.min(b);
+                    *hi = hi.max(b);
+                }
+            }
+        }
+        out
     }
 
     /// The triangles of grid squares `[i0, i1) × [j0, j1)` as a mesh.
@@ -511,13 +543,29 @@ impl Scene {
 
     /// The tile meshes under the image of a camera-frame box `[mins, maxs]`, built on first use.
     pub(super) fn tiles_under(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
-        self.layer_tiles_under(&self.mesh, mins, maxs, all)
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, false)
     }
 
     /// The target surface's tile meshes under the image of a camera-frame box.
+    #[cfg(test)]
     pub(super) fn target_tiles_under(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
         match &self.target {
-            Some(l) => self.layer_tiles_under(l, mins, maxs, false),
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, false),
+            None => Vec::new(),
+        }
+    }
+
+    /// [`Scene::tiles_under`] without the tiles whose bounds lie more than [`CULL_MARGIN_M`]
+    /// outside the box (no triangle of theirs can meet what the box holds; they are not
+    /// built): what a query of a shape within the box needs. Every tile when `all`.
+    pub(super) fn tiles_meeting(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, !all)
+    }
+
+    /// [`Scene::target_tiles_under`], culled as [`Scene::tiles_meeting`].
+    pub(super) fn target_tiles_meeting(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
+        match &self.target {
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, true),
             None => Vec::new(),
         }
     }
@@ -528,6 +576,7 @@ impl Scene {
         mins: Vector,
         maxs: Vector,
         all: bool,
+        cull: bool,
     ) -> Vec<&'a TriMesh> {
         let g = &layer.grid;
         let (tx, ty) = (layer.tiles_x, layer.tiles.len() / layer.tiles_x);
@@ -564,10 +613,23 @@ impl Scene {
         let mut out = Vec::new();
         for tj in range.2..range.3 {
             for ti in range.0..range.1 {
-                let tile = layer.tiles[tj * tx + ti].get_or_init(|| {
-                    let (i0, j0) = (ti * TILE_CELLS, tj * TILE_CELLS);
-                    g.mesh(i0, i0 + TILE_CELLS, j0, j0 + TILE_CELLS)
-                });
+                let (i0, j0) = (ti * TILE_CELLS, tj * TILE_CELLS);
+                if cull {
+                    let b = layer.bounds[tj * tx + ti]
+                        .get_or_init(|| g.node_bounds(i0, i0 + TILE_CELLS, j0, j0 + TILE_CELLS));
+                    match b {
+                        None => continue,
+                        Some([lo, hi]) => {
+                            if (*lo - maxs).max_element() > CULL_MARGIN_M
+                                || (mins - *hi).max_element() > CULL_MARGIN_M
+                            {
+                                continue;
+                            }
+                        }
+                    }
+                }
+                let tile = layer.tiles[tj * tx + ti]
+                    .get_or_init(|| g.mesh(i0, i0 + TILE_CELLS, j0, j0 + TILE_CELLS));
                 if let Some(m) = tile {
                     out.push(m);
                 }
@@ -632,7 +694,9 @@ fn grid_where(
                 continue;
             }
             let Some(z) = depth.get(x, y) else { continue };
-            if let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z)) {
+            if let Some(p) =
+                super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(z))
+            {
                 nodes[j * nx + i] = Some(point_to_glam(&p));
             }
         }
@@ -660,8 +724,16 @@ fn build_grid(
     opts: &SceneOptions,
 ) -> Grid {
     let r = i64::from(opts.target_dilate_px);
+    // The target's pixels' bounds near the region (only nodes of the region are asked): a node
+    // farther than `r` from them is not the target's, without looking at its neighbourhood.
+    let near = target.and_then(|m| mask_bounds(m, region, r));
     let is_target = |x: i64, y: i64| -> bool {
         let Some(m) = target else { return false };
+        match near {
+            Some([bx0, by0, bx1, by1])
+                if x + r >= bx0 && x - r <= bx1 && y + r >= by0 && y - r <= by1 => {}
+            _ => return false,
+        }
         let (w, h) = (i64::from(m.width()), i64::from(m.height()));
         for yy in (y - r).max(0)..=(y + r).min(h - 1) {
             for xx in (x - r).max(0)..=(x + r).min(w - 1) {
@@ -689,6 +761,36 @@ fn build_grid(
         &|x, y| !is_target(x, y),
     );
     grid
+}
+
+/// The bounds `[x0, y0, x1, y1]` (inclusive) of the mask's set pixels within `region` grown by
+/// `r` px (clipped to the image), `None` when there are none there.
+fn mask_bounds(m: &GrayImage, region: [u32; 4], r: i64) -> Option<[i64; 4]> {
+    let (w, h) = (i64::from(m.width()), i64::from(m.height()));
+    let xa = (i64::from(region[0]) - r).clamp(0, w);
+    let xb = (i64::from(region[2]) + r).clamp(0, w);
+    let ya = (i64::from(region[1]) - r).clamp(0, h);
+    let yb = (i64::from(region[3]) + r).clamp(0, h);
+    let raw = m.as_raw();
+    let mut out: Option<[i64; 4]> = None;
+    for y in ya..yb {
+        let row = &raw[(y * w + xa) as usize..(y * w + xb) as usize];
+        if row.iter().fold(0u8, |a, &v| a | v) == 0 {
+            continue;
+        }
+        let (Some(first), Some(last)) = (
+            row.iter().position(|&v| v > 0),
+            row.iter().rposition(|&v| v > 0),
+        ) else {
+            continue;
+        };
+        let (fx, lx) = (xa + first as i64, xa + last as i64);
+        out = Some(match out {
+            None => [fx, y, lx, y],
+            Some([x0, y0, x1, _]) => [x0.min(fx), y0, x1.max(lx), y],
+        });
+    }
+    out
 }
 
 /// Fills the missing nodes of `grid` (no depth, pixels of the layer: `of_layer`) that have a
@@ -742,7 +844,7 @@ fn fill_missing(
             let right = side(&mut (i + 1..(i + 1 + w).min(grid.nx)));
             if let (Some(a), Some(b)) = (left, right)
                 && let Some(p) =
-                    camera.back_project(Point2::new(x as f64, y as f64), f64::from(a.min(b)))
+                    super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(a.min(b)))
             {
                 fills.push((row + i, point_to_glam(&p)));
             }
@@ -800,7 +902,7 @@ fn build_target_grid(
 mod tests {
     use super::*;
     use crate::collide::fixtures::{block_scene, depth_scene, empty_profile};
-    use nalgebra::Isometry3;
+    use nalgebra::{Isometry3, Point2};
 
     /// The first hit of the camera ray through pixel `(x, y)` on the scene's depth mesh, as a
     /// depth (camera z), metres.

@@ -210,9 +210,9 @@ impl Scene {
     fn obstacles(&self, s: &ShapeSweep, all: bool) -> Vec<(Obstacle, Pose, &dyn Shape)> {
         let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
         let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
-        let meshes = self.tiles_under(lo, hi, all);
+        let meshes = self.tiles_meeting(lo, hi, all);
         // The target's surface first: it is nearest the grasp, so it decides most often.
-        self.target_tiles_under(lo, hi)
+        self.target_tiles_meeting(lo, hi)
             .into_iter()
             .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape))
             .chain(
@@ -316,7 +316,7 @@ impl Scene {
             let grow = Vector::splat(best as f32);
             let (lo, hi) = (a.mins.min(b.mins) - grow, a.maxs.max(b.maxs) + grow);
             let meshes = self
-                .tiles_under(lo, hi, false)
+                .tiles_meeting(lo, hi, false)
                 .into_iter()
                 .map(|m| (Pose::IDENTITY, m as &dyn Shape));
             let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
@@ -354,6 +354,16 @@ impl Scene {
         for s in sweeps(gripper, hand, opening_m, approach_m) {
             let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
             for (obstacle, pose2, other) in self.obstacles(&s, false) {
+                // An obstacle the sweep does not touch within the best fraction so far has its
+                // first contact later (touching is monotone in the fraction, and the bisection
+                // reports a fraction at or past the contact), so it cannot be the earliest: one
+                // exact test instead of a bisection (as in `first_impact`).
+                if let Some(b) = &best
+                    && !s.still()
+                    && !s.touches_within(f64::from(b.0), &pose_from_glam(&pose2), other)
+                {
+                    continue;
+                }
                 if let Some(t) = s.time_of_impact(&pose2, other, 0.0)
                     && best.is_none_or(|b| t < b.0)
                 {

@@ -161,11 +161,42 @@ pub fn check_about(
     opts: &CollideOptions,
     ball_centre: Option<Point3<f64>>,
 ) -> Option<Clearance> {
-    let yaws: &[f64] = if ball_centre.is_some() {
-        &SPHERE_YAWS_DEG
-    } else {
-        &[0.0]
-    };
+    match ball_centre {
+        Some(o) => check_yaws(scene, gripper, c, opts, Some(o), &SPHERE_YAWS_DEG),
+        None => check_yaws(scene, gripper, c, opts, None, &[0.0]),
+    }
+}
+
+/// [`check_about`] on a ball without its unturned poses: the first free pose of the turns
+/// [`SPHERE_YAWS_DEG`]`[1..]`, for a candidate [`check`] already found no free pose for (then
+/// `check_about(.., Some(ball_centre))` finds exactly this, and the unturned poses need not be
+/// swept again).
+pub fn check_turned_about(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    ball_centre: Point3<f64>,
+) -> Option<Clearance> {
+    check_yaws(
+        scene,
+        gripper,
+        c,
+        opts,
+        Some(ball_centre),
+        &SPHERE_YAWS_DEG[1..],
+    )
+}
+
+/// The first free pose over `yaws` (each over every pose of [`approach_poses`]).
+fn check_yaws(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    ball_centre: Option<Point3<f64>>,
+    yaws: &[f64],
+) -> Option<Clearance> {
     let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
     let pad_half = gripper.pad_size_m[1].max(0.0) / 2.0;
     let a_m = opts.approach_m;

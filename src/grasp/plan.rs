@@ -33,7 +33,7 @@ use std::time::Instant;
 use image::GrayImage;
 use serde::Serialize;
 
-use super::approach::{Clearance, check_about};
+use super::approach::{Clearance, check_about, check_turned_about};
 use super::candidate::{
     Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
 };
@@ -65,7 +65,7 @@ pub struct PlanInput<'a> {
 }
 
 /// Everything the planner can be told.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlanOptions {
     /// Scoring (ranker, weights, μ, top k, separation).
     pub score: ScoreOptions,
@@ -73,6 +73,22 @@ pub struct PlanOptions {
     pub scene: SceneOptions,
     /// Collision check (clearance, approach distance, tilt, step).
     pub collide: CollideOptions,
+    /// How many collided candidates [`Plan::collisions`] explains (default [`MAX_EXPLAINED`];
+    /// each costs a full sweep query of every gripper shape against every obstacle). A caller
+    /// that never reads the explanations (`girth eval`) sets 0; nothing else in the plan
+    /// depends on them.
+    pub explain: usize,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self {
+            score: ScoreOptions::default(),
+            scene: SceneOptions::default(),
+            collide: CollideOptions::default(),
+            explain: MAX_EXPLAINED,
+        }
+    }
 }
 
 /// One kept grasp.
@@ -102,7 +118,7 @@ pub struct Plan {
     /// Segment indices of the candidates checked and found without a collision-free approach.
     pub collided: Vec<usize>,
     /// The candidates checked and found without a collision-free approach, best first, with
-    /// what their preferred pose hits (the first [`MAX_EXPLAINED`] of them).
+    /// what their preferred pose hits (the first [`PlanOptions::explain`] of them).
     pub collisions: Vec<Collided>,
 }
 
@@ -189,7 +205,7 @@ pub struct PlanJson {
 }
 
 /// The rejections as JSON: the counts of [`Rejected`] and `"collided"`, the candidates the
-/// collision check refused (the best [`MAX_EXPLAINED`]) with their reasons.
+/// collision check refused (the best [`PlanOptions::explain`]) with their reasons.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RejectedJson {
     /// Counts by reason.
@@ -376,26 +392,51 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     // collision, and the walk goes on to the next candidate; `gated` says which refusals.
     let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates)
         .then(|| MeasuredSolid::from_profile(profile));
-    let search = |ball_centre: Option<nalgebra::Point3<f64>>| {
+    let drop_of = |found: &Option<Clearance>, s: &Scored| match (found, &solid) {
+        (Some(cl), Some(solid)) => predict_on(
+            solid,
+            profile,
+            0.0,
+            gripper,
+            &cl.hand,
+            cl.opening_m,
+            &opts.score,
+        )
+        .drop_for(s.candidate.section, profile.shape),
+        _ => None,
+    };
+    // What the first (unturned) search found for each ranked candidate: the turned ball search
+    // finds the same for a candidate that had a free pose (its unturned poses come first), and
+    // sweeps only the turned poses of one that had none.
+    let mut first: Vec<Option<(Option<Clearance>, Option<Drop>)>> =
+        vec![None; scoring.ranked.len()];
+    let mut search = |ball_centre: Option<nalgebra::Point3<f64>>| {
         let mut gated: Vec<Option<Drop>> = Vec::new();
         let (kept, refused) = select(
             &scoring.ranked,
             opts.score.top_k,
             scoring.min_separation,
             |s: &Scored| {
-                let found = check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre);
-                let drop = match (&found, &solid) {
-                    (Some(cl), Some(solid)) => predict_on(
-                        solid,
-                        profile,
-                        0.0,
-                        gripper,
-                        &cl.hand,
-                        cl.opening_m,
-                        &opts.score,
-                    )
-                    .drop_for(s.candidate.section, profile.shape),
-                    _ => None,
+                let i = scoring.ranked.iter().position(|r| std::ptr::eq(r, s));
+                let seen = i.and_then(|i| first[i]);
+                let (found, drop) = match (seen, ball_centre) {
+                    (Some((Some(cl), drop)), Some(_)) => (Some(cl), drop),
+                    (Some((None, _)), Some(o)) => {
+                        let found =
+                            check_turned_about(scene, gripper, &s.candidate, &opts.collide, o);
+                        (found, drop_of(&found, s))
+                    }
+                    _ => {
+                        let found =
+                            check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre);
+                        let drop = drop_of(&found, s);
+                        if ball_centre.is_none()
+                            && let Some(i) = i
+                        {
+                            first[i] = Some((found, drop));
+                        }
+                        (found, drop)
+                    }
                 };
                 if found.is_none() || drop.is_some() {
                     gated.push(drop);
@@ -434,7 +475,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         .collect();
     let collisions = refused
         .iter()
-        .take(MAX_EXPLAINED)
+        .take(opts.explain)
         .map(|&i| explain_collision(scene, gripper, &scoring.ranked[i], &opts.collide))
         .collect();
     let pad_half = gripper.pad_size_m[1].max(1e-9) / 2.0;
