@@ -37,9 +37,8 @@
 use std::sync::OnceLock;
 
 use image::GrayImage;
-use nalgebra::Point2;
 use parry3d::math::{Pose, Vector};
-use parry3d::shape::{SharedShape, TriMesh};
+use parry3d::shape::{Shape, SharedShape, TriMesh};
 use serde::Serialize;
 
 use super::{CollideError, CollideOptions};
@@ -86,18 +85,37 @@ pub struct SceneOptions {
     /// occluding surface, and the walls close at its far side. Wider holes stay open.
     #[serde(default = "twelve")]
     pub fill_missing_nodes: u32,
-    /// Depth of the walls that close the volume behind the target's visible surface, metres
-    /// (default 0.3, 0 = none). The camera sees the target's near side only: along the rays
-    /// through its silhouette (and through its own depth jumps) lies its hidden back, and
-    /// behind that whatever it covers — a neighbour tucked under it, the support. None of it
-    /// is known to be free, so the target's outline is extruded away from the camera along
-    /// those rays by this much, and a finger may not slip under the silhouette into it. The
-    /// open pads straddle the target outside the silhouette, where the camera sees the space.
-    #[serde(default = "target_shadow")]
+    /// Depth of walls extruding the target's outline away from the camera along the rays
+    /// through it, metres (default 0: none; the target's hidden side is
+    /// [`SceneOptions::target_hidden`]). The older, coarser model of the hidden side: every
+    /// ray through the silhouette is blocked to this depth behind the visible surface, so a
+    /// finger beside a lying cylinder's hidden flank, where the camera rays pass behind the
+    /// visible surface, collides though the solid is elsewhere.
+    #[serde(default)]
     pub target_shadow_m: f64,
+    /// The target's hidden side is an obstacle (default true, see [`super::hidden`]): the
+    /// measured solid grown by [`SceneOptions::hidden_grow_m`], and what it may cover: below it
+    /// along gravity (to [`SceneOptions::hidden_depth_m`]) and behind it along the camera rays.
+    #[serde(default = "yes")]
+    pub target_hidden: bool,
+    /// Growth of the measured solid for the hidden side, metres (default 0.0015: two pixels
+    /// at 0.7 m with a D415's 900 px focal length, the silhouette's error). The solid's extent
+    /// across the camera rays, where the open fingers pass it, is measured from the
+    /// silhouette; along the rays, behind the visible surface, the space it may cover is an
+    /// obstacle anyway (see [`super::hidden`]).
+    #[serde(default = "hidden_grow")]
+    pub hidden_grow_m: f64,
+    /// How far below the measured solid along gravity the space it may cover reaches, metres
+    /// (default 0.3: through the support of anything in a bin; 0 = the solid alone).
+    #[serde(default = "hidden_depth")]
+    pub hidden_depth_m: f64,
 }
 
-fn target_shadow() -> f64 {
+fn hidden_grow() -> f64 {
+    0.0015
+}
+
+fn hidden_depth() -> f64 {
     0.3
 }
 
@@ -124,7 +142,10 @@ impl Default for SceneOptions {
             target_obstacle: true,
             target_erode_px: 2,
             fill_missing_nodes: 12,
-            target_shadow_m: 0.3,
+            target_shadow_m: 0.0,
+            target_hidden: true,
+            hidden_grow_m: hidden_grow(),
+            hidden_depth_m: hidden_depth(),
         }
     }
 }
@@ -144,6 +165,12 @@ pub struct Scene {
     /// The target's own visible surface (its mask eroded by
     /// [`SceneOptions::target_erode_px`]), when a target mask was given.
     target: Option<Layer>,
+    /// The target's hidden side ([`super::hidden`]): convex pieces in the camera frame.
+    pub(super) hidden: Vec<SharedShape>,
+    /// [`Scene::hidden`] placed as the exact tests take them, once (every sweep meets them).
+    pub(super) hidden_placed: Vec<Option<super::exact::Pieces>>,
+    /// Gravity in the camera frame, as the hidden side used it.
+    pub gravity: nalgebra::Unit<nalgebra::Vector3<f64>>,
     /// Container boxes.
     pub boxes: Vec<(Pose, SharedShape)>,
     /// Meshed pixel region `[x0, y0, x1, y1]` (inclusive-exclusive).
@@ -159,17 +186,27 @@ pub const TILE_CELLS: usize = 16;
 pub(super) struct Layer {
     pub(super) grid: Grid,
     tiles: Vec<OnceLock<Option<TriMesh>>>,
+    /// Each tile's bounds `[mins, maxs]` (camera frame): every vertex its mesh can have, the
+    /// walls' far ends included; `None` when it has no node.
+    bounds: Vec<OnceLock<Option<[Vector; 2]>>>,
     tiles_x: usize,
 }
+
+/// How far apart a query's box and a tile's bounds must be for the tile to be skipped, metres:
+/// far above the f32 rounding of either box, so no triangle the exact tests could touch is left
+/// out.
+const CULL_MARGIN_M: f32 = 1e-3;
 
 impl Layer {
     fn new(grid: Grid) -> Self {
         let tiles_x = grid.nx.div_ceil(TILE_CELLS).max(1);
         let tiles_y = grid.ny.div_ceil(TILE_CELLS).max(1);
         let tiles = (0..tiles_x * tiles_y).map(|_| OnceLock::new()).collect();
+        let bounds = (0..tiles_x * tiles_y).map(|_| OnceLock::new()).collect();
         Self {
             grid,
             tiles,
+            bounds,
             tiles_x,
         }
     }
@@ -269,6 +306,29 @@ impl Grid {
         }
     }
 
+    /// The bounds of every vertex [`Grid::mesh`] can give grid squares `[i0, i1) × [j0, j1)`:
+    /// its nodes `[i0, i1] × [j0, j1]` and, with walls, their far ends.
+    fn node_bounds(&self, i0: usize, i1: usize, j0: usize, j1: usize) -> Option<[Vector; 2]> {
+        let back = |v: Vector| v * (1.0 + self.shadow_walls_m / v.z.max(1e-3));
+        let mut out: Option<[Vector; 2]> = None;
+        for j in j0..(j1 + 1).min(self.ny) {
+            for i in i0..(i1 + 1).min(self.nx) {
+                let Some(v) = self.nodes[j * self.nx + i] else {
+                    continue;
+                };
+                let [lo, hi] = out.get_or_insert([v, v]);
+                *lo = lo.min(v);
+                *hi = hi.max(v);
+                if self.shadow_walls_m > 0.0 {
+                    let b = back(v);
+                    *lo = lo.min(b);
+                    *hi = hi.max(b);
+                }
+            }
+        }
+        out
+    }
+
     /// The triangles of grid squares `[i0, i1) × [j0, j1)` as a mesh.
     fn mesh(&self, i0: usize, i1: usize, j0: usize, j1: usize) -> Option<TriMesh> {
         let mut verts: Vec<Vector> = Vec::new();
@@ -324,6 +384,7 @@ impl std::fmt::Debug for Scene {
                 &self.mesh.tiles.iter().filter(|t| t.get().is_some()).count(),
             )
             .field("target", &self.target.is_some())
+            .field("hidden", &self.hidden.len())
             .field("boxes", &self.boxes.len())
             .field("region_px", &self.region_px)
             .field("stride_px", &self.stride_px)
@@ -458,6 +519,19 @@ impl Scene {
                 });
             }
         }
+        for (field, value) in [
+            ("hidden_grow_m", scene_opts.hidden_grow_m),
+            ("hidden_depth_m", scene_opts.hidden_depth_m),
+            ("target_shadow_m", scene_opts.target_shadow_m),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(CollideError::BadOption {
+                    field,
+                    value,
+                    why: "must be finite and ≥ 0",
+                });
+            }
+        }
         let mut boxes = Vec::with_capacity(container.len());
         for (index, b) in container.iter().enumerate() {
             let he = b.half_extents_m;
@@ -499,10 +573,33 @@ impl Scene {
                 depth, camera, m, region, stride, scene_opts,
             ))
         });
+        let view = nalgebra::Vector3::from(profile.centroid_m);
+        let view = nalgebra::Unit::try_new(view, 1e-9)
+            .filter(|v| v.iter().all(|c| c.is_finite()))
+            .unwrap_or_else(nalgebra::Vector3::z_axis);
+        let gravity = super::hidden::gravity_from_nodes(&support_sample(&grid), &view);
+        let hidden = if target.is_some() && scene_opts.target_hidden {
+            super::hidden::hidden_pieces(
+                profile,
+                &gravity,
+                scene_opts.hidden_grow_m,
+                scene_opts.hidden_depth_m,
+            )
+        } else {
+            Vec::new()
+        };
+        let identity = crate::math::pose_from_glam(&Pose::IDENTITY);
+        let hidden_placed = hidden
+            .iter()
+            .map(|h| super::exact::Pieces::of(h.as_ref(), &identity))
+            .collect();
         Ok(Self {
             camera: *camera,
             mesh: Layer::new(grid),
             target: target_layer,
+            hidden,
+            hidden_placed,
+            gravity,
             boxes,
             region_px: region,
             stride_px: stride,
@@ -511,13 +608,29 @@ impl Scene {
 
     /// The tile meshes under the image of a camera-frame box `[mins, maxs]`, built on first use.
     pub(super) fn tiles_under(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
-        self.layer_tiles_under(&self.mesh, mins, maxs, all)
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, false)
     }
 
     /// The target surface's tile meshes under the image of a camera-frame box.
+    #[cfg(test)]
     pub(super) fn target_tiles_under(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
         match &self.target {
-            Some(l) => self.layer_tiles_under(l, mins, maxs, false),
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, false),
+            None => Vec::new(),
+        }
+    }
+
+    /// [`Scene::tiles_under`] without the tiles whose bounds lie more than [`CULL_MARGIN_M`]
+    /// outside the box (no triangle of theirs can meet what the box holds; they are not
+    /// built): what a query of a shape within the box needs. Every tile when `all`.
+    pub(super) fn tiles_meeting(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, !all)
+    }
+
+    /// [`Scene::target_tiles_under`], culled as [`Scene::tiles_meeting`].
+    pub(super) fn target_tiles_meeting(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
+        match &self.target {
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, true),
             None => Vec::new(),
         }
     }
@@ -528,6 +641,7 @@ impl Scene {
         mins: Vector,
         maxs: Vector,
         all: bool,
+        cull: bool,
     ) -> Vec<&'a TriMesh> {
         let g = &layer.grid;
         let (tx, ty) = (layer.tiles_x, layer.tiles.len() / layer.tiles_x);
@@ -564,16 +678,55 @@ impl Scene {
         let mut out = Vec::new();
         for tj in range.2..range.3 {
             for ti in range.0..range.1 {
-                let tile = layer.tiles[tj * tx + ti].get_or_init(|| {
-                    let (i0, j0) = (ti * TILE_CELLS, tj * TILE_CELLS);
-                    g.mesh(i0, i0 + TILE_CELLS, j0, j0 + TILE_CELLS)
-                });
+                let (i0, j0) = (ti * TILE_CELLS, tj * TILE_CELLS);
+                if cull {
+                    let b = layer.bounds[tj * tx + ti]
+                        .get_or_init(|| g.node_bounds(i0, i0 + TILE_CELLS, j0, j0 + TILE_CELLS));
+                    match b {
+                        None => continue,
+                        Some([lo, hi]) => {
+                            if (*lo - maxs).max_element() > CULL_MARGIN_M
+                                || (mins - *hi).max_element() > CULL_MARGIN_M
+                            {
+                                continue;
+                            }
+                        }
+                    }
+                }
+                let tile = layer.tiles[tj * tx + ti]
+                    .get_or_init(|| g.mesh(i0, i0 + TILE_CELLS, j0, j0 + TILE_CELLS));
                 if let Some(m) = tile {
                     out.push(m);
                 }
             }
         }
         out
+    }
+
+    /// The hidden side's pieces whose bounding boxes meet the camera-frame box `[mins, maxs]`.
+    pub(super) fn hidden_under(
+        &self,
+        mins: Vector,
+        maxs: Vector,
+    ) -> impl Iterator<Item = (&dyn Shape, Option<&super::exact::Pieces>)> {
+        self.hidden
+            .iter()
+            .zip(&self.hidden_placed)
+            .filter_map(move |(h, placed)| {
+                let b = h.compute_local_aabb();
+                let apart = b.mins.x > maxs.x
+                    || b.mins.y > maxs.y
+                    || b.mins.z > maxs.z
+                    || b.maxs.x < mins.x
+                    || b.maxs.y < mins.y
+                    || b.maxs.z < mins.z;
+                (!apart).then_some((h.as_ref(), placed.as_ref()))
+            })
+    }
+
+    /// The hidden side's pieces (see [`super::hidden`]), camera frame.
+    pub fn hidden_pieces(&self) -> &[SharedShape] {
+        &self.hidden
     }
 
     /// The depth mesh's tiles under the image of a camera-frame box `[mins, maxs]` (metres),
@@ -602,6 +755,20 @@ impl Scene {
         self.target.is_some()
     }
 }
+
+/// At most [`SUPPORT_SAMPLES`] of the grid's nodes, evenly spaced, for the support plane.
+fn support_sample(grid: &Grid) -> Vec<nalgebra::Point3<f64>> {
+    let nodes: Vec<&Vector> = grid.nodes.iter().flatten().collect();
+    let step = nodes.len().div_ceil(SUPPORT_SAMPLES).max(1);
+    nodes
+        .iter()
+        .step_by(step)
+        .map(|v| nalgebra::Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)))
+        .collect()
+}
+
+/// The most depth nodes the support plane is fitted to (see [`super::hidden::gravity_from_nodes`]).
+pub const SUPPORT_SAMPLES: usize = 2000;
 
 /// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
 /// accepts becomes a node.
@@ -632,7 +799,9 @@ fn grid_where(
                 continue;
             }
             let Some(z) = depth.get(x, y) else { continue };
-            if let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z)) {
+            if let Some(p) =
+                super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(z))
+            {
                 nodes[j * nx + i] = Some(point_to_glam(&p));
             }
         }
@@ -660,8 +829,16 @@ fn build_grid(
     opts: &SceneOptions,
 ) -> Grid {
     let r = i64::from(opts.target_dilate_px);
+    // The target's pixels' bounds near the region (only nodes of the region are asked): a node
+    // farther than `r` from them is not the target's, without looking at its neighbourhood.
+    let near = target.and_then(|m| mask_bounds(m, region, r));
     let is_target = |x: i64, y: i64| -> bool {
         let Some(m) = target else { return false };
+        match near {
+            Some([bx0, by0, bx1, by1])
+                if x + r >= bx0 && x - r <= bx1 && y + r >= by0 && y - r <= by1 => {}
+            _ => return false,
+        }
         let (w, h) = (i64::from(m.width()), i64::from(m.height()));
         for yy in (y - r).max(0)..=(y + r).min(h - 1) {
             for xx in (x - r).max(0)..=(x + r).min(w - 1) {
@@ -689,6 +866,36 @@ fn build_grid(
         &|x, y| !is_target(x, y),
     );
     grid
+}
+
+/// The bounds `[x0, y0, x1, y1]` (inclusive) of the mask's set pixels within `region` grown by
+/// `r` px (clipped to the image), `None` when there are none there.
+fn mask_bounds(m: &GrayImage, region: [u32; 4], r: i64) -> Option<[i64; 4]> {
+    let (w, h) = (i64::from(m.width()), i64::from(m.height()));
+    let xa = (i64::from(region[0]) - r).clamp(0, w);
+    let xb = (i64::from(region[2]) + r).clamp(0, w);
+    let ya = (i64::from(region[1]) - r).clamp(0, h);
+    let yb = (i64::from(region[3]) + r).clamp(0, h);
+    let raw = m.as_raw();
+    let mut out: Option<[i64; 4]> = None;
+    for y in ya..yb {
+        let row = &raw[(y * w + xa) as usize..(y * w + xb) as usize];
+        if row.iter().fold(0u8, |a, &v| a | v) == 0 {
+            continue;
+        }
+        let (Some(first), Some(last)) = (
+            row.iter().position(|&v| v > 0),
+            row.iter().rposition(|&v| v > 0),
+        ) else {
+            continue;
+        };
+        let (fx, lx) = (xa + first as i64, xa + last as i64);
+        out = Some(match out {
+            None => [fx, y, lx, y],
+            Some([x0, y0, x1, _]) => [x0.min(fx), y0, x1.max(lx), y],
+        });
+    }
+    out
 }
 
 /// Fills the missing nodes of `grid` (no depth, pixels of the layer: `of_layer`) that have a
@@ -742,7 +949,7 @@ fn fill_missing(
             let right = side(&mut (i + 1..(i + 1 + w).min(grid.nx)));
             if let (Some(a), Some(b)) = (left, right)
                 && let Some(p) =
-                    camera.back_project(Point2::new(x as f64, y as f64), f64::from(a.min(b)))
+                    super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(a.min(b)))
             {
                 fills.push((row + i, point_to_glam(&p)));
             }
@@ -800,7 +1007,7 @@ fn build_target_grid(
 mod tests {
     use super::*;
     use crate::collide::fixtures::{block_scene, depth_scene, empty_profile};
-    use nalgebra::Isometry3;
+    use nalgebra::{Isometry3, Point2};
 
     /// The first hit of the camera ray through pixel `(x, y)` on the scene's depth mesh, as a
     /// depth (camera z), metres.
@@ -891,7 +1098,7 @@ mod tests {
                 },
             )
         };
-        let (walled, open) = (build(SceneOptions::default().target_shadow_m), build(0.0));
+        let (walled, open) = (build(0.3), build(0.0));
         assert_eq!(walled.stride_px, 4);
         let z = 0.65f32;
         let (lo, hi) = (Vector::new(-1.0, -1.0, 0.3), Vector::new(1.0, 1.0, 1.0));

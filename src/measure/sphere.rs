@@ -74,25 +74,32 @@ fn occluding_edge(clean: &CleanMask, depth: &DepthMap, p: [f64; 2], out: [f64; 2
     }
     let d = [out[0] / l, out[1] / l];
     let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
-    let mut inside = Vec::new();
-    let mut outside = Vec::new();
+    // At most four samples each side (no allocation: this runs for every outline sample).
+    let (mut inside, mut n_in) = ([0.0f64; 4], 0);
+    let (mut outside, mut n_out) = ([0.0f64; 4], 0);
     for k in 2..=5 {
         let k = f64::from(k);
         let (ix, iy) = (p[0] - d[0] * k, p[1] - d[1] * k);
-        if clean.contains_f(ix, iy) {
-            inside.extend(depth.get_nearest(ix, iy).map(f64::from));
+        if clean.contains_f(ix, iy)
+            && let Some(z) = depth.get_nearest(ix, iy)
+        {
+            inside[n_in] = f64::from(z);
+            n_in += 1;
         }
         let (ox, oy) = (p[0] + d[0] * k, p[1] + d[1] * k);
         if ox < -0.5 || oy < -0.5 || ox >= w - 0.5 || oy >= h - 0.5 {
             return true;
         }
-        if !clean.contains_f(ox, oy) {
-            outside.extend(depth.get_nearest(ox, oy).map(f64::from));
+        if !clean.contains_f(ox, oy)
+            && let Some(z) = depth.get_nearest(ox, oy)
+        {
+            outside[n_out] = f64::from(z);
+            n_out += 1;
         }
     }
     let (Some(z_in), Some(z_out)) = (
-        inside.iter().copied().reduce(f64::min),
-        median(&mut outside),
+        inside[..n_in].iter().copied().reduce(f64::min),
+        median(&mut outside[..n_out]),
     ) else {
         return false;
     };
@@ -165,10 +172,18 @@ fn ransac_circle(rays: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
             (phi + tol).min(std::f64::consts::PI).cos(),
             (phi - tol).cos(),
         );
-        let count = rays
-            .iter()
-            .filter(|r| (lo..=hi).contains(&r.dot(&axis)))
-            .count();
+        // Only a count above the best so far replaces it: stop once the rays left cannot
+        // lift this one above it (the kept circle is the same).
+        let beat = best.map_or(0, |(_, k)| k + 1);
+        let mut count = 0usize;
+        for (j, r) in rays.iter().enumerate() {
+            if count + (n - j) < beat {
+                break;
+            }
+            if (lo..=hi).contains(&r.dot(&axis)) {
+                count += 1;
+            }
+        }
         if best.is_none_or(|(_, k)| count > k) {
             best = Some(((axis, phi), count));
         }
