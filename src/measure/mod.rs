@@ -297,13 +297,35 @@ pub fn measure_timed(
         summary.end_points_m,
         end_faces,
     );
+    // A ball or box fit replaces the revolution model's numbers only when they pass the same
+    // plausibility bound (a fit on corrupted depth can put a centre tens of metres away).
     let ball = (opts.mode == ModeChoice::Auto)
         .then(|| sphere::detect(&clean, depth, camera))
-        .flatten();
+        .flatten()
+        .filter(|b| {
+            let d = b.diameter_m;
+            let v = std::f64::consts::PI * d * d * d / 6.0;
+            plausible(d, &[d], v, b.centre.coords.into(), depth, camera).is_ok()
+        });
     let ends = if ball.is_some() { Vec::new() } else { ends };
     let cuboid = (opts.mode == ModeChoice::Auto && ball.is_none())
         .then(|| cuboid::detect(&clean, depth, camera))
-        .flatten();
+        .flatten()
+        .filter(|c| {
+            let (v, centre) = match c.volume_m3() {
+                Some(v) => (v, c.centre_m),
+                None => (summary.volume_m3, summary.centroid_m),
+            };
+            plausible(
+                c.seen_extents_m()[0],
+                &summary.diameters_m,
+                v,
+                centre,
+                depth,
+                camera,
+            )
+            .is_ok()
+        });
     let (shape, segments, diameters_m, length_m, volume_m3, centroid_m) = match (ball, &cuboid) {
         (Some(b), _) => {
             let seg = sphere_segment(&clean, &skel, &b, camera, opts.window);
@@ -439,6 +461,25 @@ fn check_plausible(
     depth: &DepthMap,
     camera: &Camera,
 ) -> Result<(), MeasureError> {
+    plausible(
+        s.length_m,
+        &s.diameters_m,
+        s.volume_m3,
+        s.centroid_m,
+        depth,
+        camera,
+    )
+}
+
+/// [`check_plausible`] on the numbers of any shape model.
+fn plausible(
+    length_m: f64,
+    diameters_m: &[f64],
+    volume_m3: f64,
+    centroid_m: [f64; 3],
+    depth: &DepthMap,
+    camera: &Camera,
+) -> Result<(), MeasureError> {
     let range = depth.range();
     let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
     let (near, far) = (f64::from(range.min_m), f64::from(range.max_m));
@@ -449,25 +490,30 @@ fn check_plausible(
         limit_m,
         range,
     };
-    if !(s.length_m.is_finite() && s.length_m <= limit_m) {
-        return Err(bad("length_m", s.length_m));
+    if !(length_m.is_finite() && length_m <= limit_m) {
+        return Err(bad("length_m", length_m));
     }
-    if let Some(d) = s
-        .diameters_m
+    if let Some(d) = diameters_m
         .iter()
         .find(|d| !(d.is_finite() && **d <= limit_m))
     {
         return Err(bad("diameters_m", *d));
     }
-    if !s.volume_m3.is_finite() {
-        return Err(bad("volume_m3", s.volume_m3));
+    if !volume_m3.is_finite() {
+        return Err(bad("volume_m3", volume_m3));
     }
-    if let Some(c) = s
-        .centroid_m
+    if let Some(c) = centroid_m
         .iter()
         .find(|c| !(c.is_finite() && c.abs() <= limit_m + far))
     {
         return Err(bad("centroid_m", *c));
+    }
+    // The centre of a seen object lies in front of the camera, and behind the farthest depth
+    // seen by at most the object's own size.
+    let size = diameters_m.iter().copied().fold(length_m, f64::max);
+    let z = centroid_m[2];
+    if !(z > 0.0 && z <= far + size) {
+        return Err(bad("centroid_m", z));
     }
     Ok(())
 }
