@@ -472,6 +472,13 @@ impl Pieces {
             Placed::Other => None,
         }
     }
+    /// [`Pieces::sweep_touches`] against `b` already placed as convex pieces (the same test
+    /// without converting `b` again: the scene places its fixed convex obstacles once).
+    pub fn sweep_touches_pieces(&self, travel: &Vector3<f64>, b: &Pieces) -> bool {
+        let swept: Vec<Convex> = self.0.iter().map(|p| p.swept(travel)).collect();
+        pieces_intersect(&swept, &b.0)
+    }
+
     /// The nearest these pieces, moved by `travel` (their whole swept volume, both ends
     /// included), come to `b` at `pose_b`: `Some(Some(_))` when within `max_m`, `Some(None)` when
     /// farther, `None` when `b` is neither convex pieces nor a triangle mesh. Exact in f64 (see

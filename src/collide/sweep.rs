@@ -144,8 +144,18 @@ impl ShapeSweep {
         Some([f64::from(w.x), f64::from(w.y), f64::from(w.z)])
     }
 
-    /// Whether the sweep's first `fraction` of the travel touches `other` at `pose2` (exact).
-    fn touches_within(&self, fraction: f64, pose2: &Isometry3<f64>, other: &dyn Shape) -> bool {
+    /// Whether the sweep's first `fraction` of the travel touches `other` at `pose2` (exact);
+    /// `placed`: `other` at `pose2` already as convex pieces.
+    fn touches_within(
+        &self,
+        fraction: f64,
+        pose2: &Isometry3<f64>,
+        other: &dyn Shape,
+        placed: Option<&exact::Pieces>,
+    ) -> bool {
+        if let (Some(p), Some(b)) = (self.pieces(), placed) {
+            return p.sweep_touches_pieces(&(self.travel64 * fraction), b);
+        }
         if let Some(hit) = self
             .pieces()
             .and_then(|p| p.sweep_touches(&(self.travel64 * fraction), other, pose2))
@@ -162,8 +172,8 @@ impl ShapeSweep {
     }
 
     /// Whether the whole sweep (the grasp pose included) touches `other` (exact).
-    fn touches(&self, pose2: &Pose, other: &dyn Shape) -> bool {
-        self.touches_within(1.0, &pose_from_glam(pose2), other)
+    fn touches(&self, pose2: &Pose, other: &dyn Shape, placed: Option<&exact::Pieces>) -> bool {
+        self.touches_within(1.0, &pose_from_glam(pose2), other, placed)
     }
 
     /// The fraction of the approach travelled at first contact with `other` (0 when it already
@@ -172,29 +182,35 @@ impl ShapeSweep {
     /// which the sweep touches (so at most that much late: a raise computed from it is re-checked
     /// by the caller). A contact more than one step before `stop_below` ends the bisection there
     /// (the caller has no use for the value), reported one step before `stop_below`.
-    fn time_of_impact(&self, pose2: &Pose, other: &dyn Shape, stop_below: f32) -> Option<f32> {
+    fn time_of_impact(
+        &self,
+        pose2: &Pose,
+        other: &dyn Shape,
+        placed: Option<&exact::Pieces>,
+        stop_below: f32,
+    ) -> Option<f32> {
         let at = pose_from_glam(pose2);
         if self.still() {
-            return self.touches_within(0.0, &at, other).then_some(0.0);
+            return self.touches_within(0.0, &at, other, placed).then_some(0.0);
         }
-        if !self.touches_within(1.0, &at, other) {
+        if !self.touches_within(1.0, &at, other, placed) {
             return None;
         }
-        if self.touches_within(0.0, &at, other) {
+        if self.touches_within(0.0, &at, other, placed) {
             return Some(0.0);
         }
         let step = TOI_STEP_M / self.travel64.norm();
         let (mut lo, mut hi) = (0.0f64, 1.0f64);
         let early = f64::from(stop_below) - step;
         if early > 0.0 && early < 1.0 {
-            if self.touches_within(early, &at, other) {
+            if self.touches_within(early, &at, other, placed) {
                 return Some(early as f32);
             }
             lo = early;
         }
         while hi - lo > step {
             let mid = 0.5 * (lo + hi);
-            if self.touches_within(mid, &at, other) {
+            if self.touches_within(mid, &at, other, placed) {
                 hi = mid;
             } else {
                 lo = mid;
@@ -207,28 +223,33 @@ impl ShapeSweep {
 impl Scene {
     /// What a sweep can touch: the mesh tiles under the image of its swept box (built on first
     /// use; every tile when `all`), then the container's boxes.
-    fn obstacles(&self, s: &ShapeSweep, all: bool) -> Vec<(Obstacle, Pose, &dyn Shape)> {
+    #[allow(clippy::type_complexity)]
+    fn obstacles(
+        &self,
+        s: &ShapeSweep,
+        all: bool,
+    ) -> Vec<(Obstacle, Pose, &dyn Shape, Option<&exact::Pieces>)> {
         let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
         let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
-        let meshes = self.tiles_under(lo, hi, all);
+        let meshes = self.tiles_meeting(lo, hi, all);
         // The target's surface first: it is nearest the grasp, so it decides most often.
-        self.target_tiles_under(lo, hi)
+        self.target_tiles_meeting(lo, hi)
             .into_iter()
-            .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape))
+            .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape, None))
             .chain(
                 self.hidden_under(lo, hi)
-                    .map(|h| (Obstacle::Hidden, Pose::IDENTITY, h)),
+                    .map(|(h, placed)| (Obstacle::Hidden, Pose::IDENTITY, h, placed)),
             )
             .chain(
                 meshes
                     .into_iter()
-                    .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape)),
+                    .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape, None)),
             )
             .chain(
                 self.boxes
                     .iter()
                     .enumerate()
-                    .map(|(i, (p, s))| (Obstacle::Box(i), *p, s.as_ref())),
+                    .map(|(i, (p, s))| (Obstacle::Box(i), *p, s.as_ref(), None)),
             )
             .collect()
     }
@@ -262,7 +283,7 @@ impl Scene {
             .any(|s| {
                 self.obstacles(s, all)
                     .into_iter()
-                    .any(|(_, pose2, other)| s.touches(&pose2, other))
+                    .any(|(_, pose2, other, placed)| s.touches(&pose2, other, placed))
             })
     }
 
@@ -281,14 +302,14 @@ impl Scene {
         let mut first: Option<f32> = None;
         // Fingers first, as in `gripper_collides_with`.
         for s in sweeps(gripper, hand, opening_m, approach_m).iter().rev() {
-            for (_, pose2, other) in self.obstacles(s, false) {
+            for (_, pose2, other, placed) in self.obstacles(s, false) {
                 // Only a contact before the earliest found so far matters.
                 if let Some(f) = first
-                    && !s.touches_within(f64::from(f), &pose_from_glam(&pose2), other)
+                    && !s.touches_within(f64::from(f), &pose_from_glam(&pose2), other, placed)
                 {
                     continue;
                 }
-                if let Some(t) = s.time_of_impact(&pose2, other, stop_below) {
+                if let Some(t) = s.time_of_impact(&pose2, other, placed, stop_below) {
                     let t = first.map_or(t, |f| f.min(t));
                     first = Some(t);
                     if t < stop_below {
@@ -320,7 +341,7 @@ impl Scene {
             let grow = Vector::splat(best as f32);
             let (lo, hi) = (a.mins.min(b.mins) - grow, a.maxs.max(b.maxs) + grow);
             let meshes = self
-                .tiles_under(lo, hi, false)
+                .tiles_meeting(lo, hi, false)
                 .into_iter()
                 .map(|m| (Pose::IDENTITY, m as &dyn Shape));
             let boxes = self.boxes.iter().map(|(p, b)| (*p, b.as_ref()));
@@ -357,8 +378,18 @@ impl Scene {
         let mut out = Vec::new();
         for s in sweeps(gripper, hand, opening_m, approach_m) {
             let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
-            for (obstacle, pose2, other) in self.obstacles(&s, false) {
-                if let Some(t) = s.time_of_impact(&pose2, other, 0.0)
+            for (obstacle, pose2, other, placed) in self.obstacles(&s, false) {
+                // An obstacle the sweep does not touch within the best fraction so far has its
+                // first contact later (touching is monotone in the fraction, and the bisection
+                // reports a fraction at or past the contact), so it cannot be the earliest: one
+                // exact test instead of a bisection (as in `first_impact`).
+                if let Some(b) = &best
+                    && !s.still()
+                    && !s.touches_within(f64::from(b.0), &pose_from_glam(&pose2), other, placed)
+                {
+                    continue;
+                }
+                if let Some(t) = s.time_of_impact(&pose2, other, placed, 0.0)
                     && best.is_none_or(|b| t < b.0)
                 {
                     best = Some((t, obstacle, pose2, other));
