@@ -931,3 +931,45 @@ fn an_end_touching_a_wall_is_visible_and_under_a_leaning_wall_occluded() {
         }
     }
 }
+
+/// A can (Ø66 × 120 mm) lying at 0.6 m with its axis 35° from the image's x, its right part
+/// under a bar (columns 660..760, 17 mm in front of its front): the visible part's silhouette
+/// is a slanted piece whose principal axes are neither along the can's axis nor across it, so
+/// the depth's straightest direction ([`girth::measure::axis::choose`]) sets the skeleton: it is
+/// measured within 10° of its true axis, its covered end occluded, the other seen.
+#[test]
+fn a_covered_can_oblique_to_its_silhouette_is_measured_along_its_axis() {
+    let axis = girth::testing::analytic::in_image_axis(35.0);
+    let can = Cylinder {
+        centre: Point3::new(0.0, 0.0, 0.6),
+        axis,
+        radius_m: 0.033,
+        length_m: 0.12,
+    };
+    let r = render(&can, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    occlude(&mut mask, &mut depth, 660, 760, 0.55);
+    for noise in [None, Some(45), Some(46)] {
+        let p = measured(&mask, &depth, noise);
+        assert_eq!(p.ends.len(), 2, "{noise:?}: {:?}", p.ends);
+        let v = Vector3::from(p.ends[1].point_m) - Vector3::from(p.ends[0].point_m);
+        let off = (v.dot(&axis).abs() / v.norm()).min(1.0).acos().to_degrees();
+        assert!(
+            off < 10.0,
+            "{noise:?}: {off:.0}° off the axis: {:?}",
+            p.ends
+        );
+        assert_eq!(
+            state(&p, true),
+            EndState::Occluded,
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert_eq!(
+            state(&p, false),
+            EndState::Visible,
+            "{noise:?}: {:?}",
+            p.ends
+        );
+    }
+}
