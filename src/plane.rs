@@ -165,6 +165,39 @@ pub fn ransac(points: &[Point3<f64>], opts: &RansacOptions) -> Option<PlaneFit> 
     })
 }
 
+/// Why [`support`] found no support plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SupportMiss {
+    /// Fewer than three points, or no triple spans a plane.
+    NoPlane,
+    /// The dominant plane holds only this fraction of the points.
+    TooFew {
+        /// Its share of the points.
+        fraction: f64,
+    },
+}
+
+/// The support plane (bin floor or table) of a point set seen from `viewpoint`: the
+/// [`ransac`] plane when it holds at least `min_fraction` of the points, its normal turned
+/// towards the viewpoint ("up"; gravity is its negation). In a bin the floor, or the table
+/// around it, holds the most points; walls are seen edge-on and hold few.
+pub fn support(
+    points: &[Point3<f64>],
+    opts: &RansacOptions,
+    min_fraction: f64,
+    viewpoint: &Point3<f64>,
+) -> Result<PlaneFit, SupportMiss> {
+    let fit = ransac(points, opts).ok_or(SupportMiss::NoPlane)?;
+    let fraction = fit.inliers.len() as f64 / points.len() as f64;
+    if fraction < min_fraction {
+        return Err(SupportMiss::TooFew { fraction });
+    }
+    Ok(PlaneFit {
+        plane: fit.plane.oriented_towards(viewpoint),
+        ..fit
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -202,6 +235,38 @@ mod tests {
         assert!(f.plane.distance(&o).abs() < 5e-4);
         assert!(f.rms_m < 8e-4, "{}", f.rms_m);
         assert_eq!(ransac(&pts, &RansacOptions::default()), Some(f));
+    }
+
+    /// A floor under scattered clutter, seen from a camera above it: `support` turns the
+    /// normal up (towards the camera) whatever sign the fit gave, and refuses a set whose
+    /// dominant plane holds less than the asked share.
+    #[test]
+    fn support_is_the_floor_turned_towards_the_viewer() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        let mut pts = Vec::new();
+        for k in 0..1000 {
+            let (x, y): (f64, f64) = (rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3));
+            // The floor at z = 0.8 (camera at the origin looking along +z); 30 % clutter above it.
+            let z = if k % 10 < 7 {
+                0.8
+            } else {
+                rng.random_range(0.6..0.78)
+            };
+            pts.push(Point3::new(x, y, z));
+        }
+        let eye = Point3::origin();
+        let f = support(&pts, &RansacOptions::default(), 0.2, &eye).unwrap();
+        assert!(f.plane.normal.z < -0.9999, "{:?}", f.plane.normal);
+        assert!((f.plane.point.z - 0.8).abs() < 1e-9);
+        assert_eq!(f.inliers.len(), 700);
+        match support(&pts, &RansacOptions::default(), 0.75, &eye) {
+            Err(SupportMiss::TooFew { fraction }) => assert!((fraction - 0.7).abs() < 1e-12),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            support(&pts[..2], &RansacOptions::default(), 0.2, &eye),
+            Err(SupportMiss::NoPlane)
+        );
     }
 
     #[test]

@@ -334,14 +334,10 @@ pub fn hidden_pieces(
 /// fifth of the nodes; else `view` itself.
 pub fn gravity_from_nodes(nodes: &[Point3<f64>], view: &Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
     let opts = crate::plane::RansacOptions::default();
-    let Some(fit) = crate::plane::ransac(nodes, &opts) else {
+    let Ok(fit) = crate::plane::support(nodes, &opts, 0.2, &Point3::origin()) else {
         return *view;
     };
-    if (fit.inliers.len() as f64) < 0.2 * nodes.len() as f64 {
-        return *view;
-    }
-    let up = fit.plane.oriented_towards(&Point3::origin()).normal;
-    let g = -up;
+    let g = -fit.plane.normal;
     if g.angle(view).to_degrees() <= MAX_GRAVITY_FROM_VIEW_DEG {
         g
     } else {

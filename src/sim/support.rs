@@ -10,7 +10,7 @@ use nalgebra::{Point2, Point3, Unit, Vector3};
 use super::SimError;
 use crate::camera::Camera;
 use crate::io::DepthMap;
-use crate::plane::{Plane, RansacOptions, ransac};
+use crate::plane::{Plane, RansacOptions, SupportMiss, support};
 
 /// Options of [`gravity_from_depth`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,21 +67,21 @@ pub fn gravity_from_depth(
         }
     }
     let none = |why: String| SimError::BadEnvironment { why };
-    let fit = ransac(&pts, &opts.ransac).ok_or_else(|| {
-        none(format!(
-            "no support plane: {} depth samples on a {stride} px grid span no plane",
-            pts.len()
-        ))
-    })?;
+    let fit = support(&pts, &opts.ransac, opts.min_inlier_fraction, &Point3::origin()).map_err(
+        |miss| match miss {
+            SupportMiss::NoPlane => none(format!(
+                "no support plane: {} depth samples on a {stride} px grid span no plane",
+                pts.len()
+            )),
+            SupportMiss::TooFew { fraction } => none(format!(
+                "no support plane: the largest plane holds {:.0} % of the depth samples (at least {:.0} % needed)",
+                fraction * 100.0,
+                opts.min_inlier_fraction * 100.0
+            )),
+        },
+    )?;
     let frac = fit.inliers.len() as f64 / pts.len() as f64;
-    if frac < opts.min_inlier_fraction {
-        return Err(none(format!(
-            "no support plane: the largest plane holds {:.0} % of the depth samples (at least {:.0} % needed)",
-            frac * 100.0,
-            opts.min_inlier_fraction * 100.0
-        )));
-    }
-    let plane = fit.plane.oriented_towards(&Point3::origin());
+    let plane = fit.plane;
     Ok(Support {
         gravity_cam: -plane.normal,
         plane,
