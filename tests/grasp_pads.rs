@@ -352,3 +352,91 @@ fn the_depth_maps_lean_at_a_seen_contact_is_the_surfaces() {
         }
     }
 }
+
+/// A tea box (129 × 77 × 64 mm, as the generated scenes' `tea_box_1` of seed 5600) on the
+/// table (the background plane, gravity along the view), seen from above: standing on its end
+/// the camera sees only its 77 × 64 mm top, lying flat its 129 × 77 mm face; either way its
+/// depth along the view is not seen. The measured box takes it from the support
+/// (`CuboidFit::unseen_extent_m`), so the measured centre of mass lies within 5 mm of the
+/// box's centre (before, the unseen depth was the largest seen extent, 77 mm of the standing
+/// box's 129, and on the scene the centre of mass lay 30 mm off; now 2 mm). Top-down grasps
+/// across the 64 mm side, the pads on the top 17.5 mm and 0–30 mm along the box: the predicted
+/// distance from the centre of mass to the contact line is the judge's (`sim::hold`'s object,
+/// its centre of mass and the pads' contacts at the end of closing, the same box) within
+/// 5 mm (the centre's 5 mm; the contacts lie on the flat faces, exact). The judge holds all of
+/// them, the standing box's too, 55–63 mm off: a 116 g box turns little in the pads, so the
+/// 40 mm `com_off` refuses grasps of it that hold (README, Grasps that hold).
+#[test]
+fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge_has_it() {
+    use crate::measure_ends::Cuboid;
+    use girth::testing::analytic::{BACKGROUND_M, render};
+    let g = franka();
+    let opts = ScoreOptions::default();
+    for (name, half) in [
+        ("standing", Vector3::new(0.0385, 0.032, 0.0645)),
+        ("lying", Vector3::new(0.0645, 0.032, 0.0385)),
+    ] {
+        let centre = Point3::new(0.0, 0.0, BACKGROUND_M - half.z);
+        let b = Cuboid {
+            pose: Isometry3::translation(centre.x, centre.y, centre.z),
+            half,
+        };
+        let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        let profile = measure(
+            &r.mask,
+            &r.depth,
+            &standard_camera(),
+            &MeasureOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(profile.shape, girth::measure::ShapeModel::Box, "{name}");
+        let com = Point3::from(profile.centroid_m);
+        assert!(
+            (com - centre).norm() < 0.005,
+            "{name}: centre of mass {com} against {centre}"
+        );
+        let solid = MeasuredSolid::from_profile(&profile);
+        let top = BACKGROUND_M - 2.0 * half.z;
+        let part = (
+            Isometry3::identity(),
+            parry3d::shape::SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
+        );
+        let obj = Object::uniform(vec![part], b.pose, 0.116, "tea_box").unwrap();
+        let env = Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, BACKGROUND_M)).unwrap();
+        for dx in [0.0, 0.015, 0.03] {
+            let pose = GraspPose {
+                hand_cam: Isometry3::translation(dx, 0.0, top + 0.009),
+                opening_m: 2.0 * half.y + 0.01,
+            };
+            let p = predict_on(
+                &solid,
+                &profile,
+                0.0,
+                f64::NAN,
+                &g,
+                &pose.hand_cam,
+                pose.opening_m,
+                &opts,
+            );
+            assert!(p.both_touch(), "{name} {dx}: {p:?}");
+            // The judge's: its object's centre of mass from the line through the pads'
+            // contacts (the hand's y axis through the pad centres at the top + 9 mm).
+            let c = b.pose * obj.com_local_m;
+            let judge = ((c.x - dx).powi(2) + (c.z - (top + 0.009)).powi(2)).sqrt();
+            assert!(
+                (p.com_line_m - judge).abs() < 0.005,
+                "{name} {dx}: {} m against the judge's {judge} m",
+                p.com_line_m
+            );
+            let held = sim::hold(&pose, &g, &obj, &env, &HoldParams::default()).unwrap();
+            eprintln!(
+                "{name} box, {dx} m along: predicted {:?} ({:.1} mm, the judge's {:.1}), judge {}",
+                p.drop(),
+                p.com_line_m * 1e3,
+                judge * 1e3,
+                held.stage.name()
+            );
+            assert!(held.success, "{name} {dx}: {}", held.stage.name());
+        }
+    }
+}

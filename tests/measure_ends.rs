@@ -338,9 +338,9 @@ fn a_ball_is_a_sphere_and_a_can_is_not() {
 }
 
 /// A box for the shape-model tests: exact ray intersection (slabs in its own frame).
-struct Cuboid {
-    pose: nalgebra::Isometry3<f64>,
-    half: Vector3<f64>,
+pub(crate) struct Cuboid {
+    pub(crate) pose: nalgebra::Isometry3<f64>,
+    pub(crate) half: Vector3<f64>,
 }
 
 impl girth::testing::analytic::Shape for Cuboid {
@@ -972,4 +972,91 @@ fn a_covered_can_oblique_to_its_silhouette_is_measured_along_its_axis() {
             p.ends
         );
     }
+}
+
+/// A box lying on the support face-on shows one face; its depth (the extent along the face's
+/// normal) is not seen. It rests on the support, so its far face lies no lower than the support
+/// plane ([`girth::measure::cuboid::support_plane`], the dominant plane of the depth around it):
+/// a tea box (140 × 75 × 65 mm) and a cereal box (240 × 190 × 55 mm) on the background plane,
+/// turned about the view, exact and D415-noisy depth. The unseen extent reads within 5 % of the
+/// truth (the support's plane fit and the face's plane each within a millimetre or so of the
+/// truth under the noise: 2 mm of 55 mm is 3.6 %), the seen extents stay within 3 % as before,
+/// the centre of mass (`centroid_m`) lies within 3 mm of the box's centre and the volume within
+/// 7 % (the seen extents' 3 % and the depth's 5 % less their overlap). Floating in front of
+/// the plane (its back 0.3 m off it), the support bounds the depth at the plane, never
+/// nearer; with no depth around it (no support), the extent stays unknown.
+#[test]
+fn a_box_face_on_takes_its_unseen_depth_from_the_support() {
+    use girth::measure::ShapeModel;
+    use nalgebra::{Isometry3, UnitQuaternion};
+    let cases = [
+        (Vector3::new(0.070, 0.0375, 0.0325), 0.6),
+        (Vector3::new(0.120, 0.095, 0.0275), -0.3),
+    ];
+    let mut worst = 0.0f64;
+    for (half, yaw) in cases {
+        let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        let centre = Vector3::new(0.02, -0.01, BACKGROUND_M - half.z);
+        let b = Cuboid {
+            pose: Isometry3::from_parts(centre.into(), rot),
+            half,
+        };
+        let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        for noise in [None, Some(61), Some(62)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            assert_eq!(p.shape, ShapeModel::Box, "{half:?} {noise:?}");
+            let c = p.cuboid.as_ref().unwrap();
+            assert!(c.extents_m[0].is_none(), "{:?}", c.extents_m);
+            let e = c.unseen_extent_m.expect("the support bounds the depth");
+            let err = e / (2.0 * half.z) - 1.0;
+            worst = worst.max(err.abs());
+            assert!(
+                err.abs() < 0.05,
+                "{half:?} {noise:?}: depth {e} m, truth {}",
+                2.0 * half.z
+            );
+            for k in 1..3 {
+                let s = c.extents_m[k].unwrap();
+                let a = c.axis(k);
+                let j = (0..2)
+                    .max_by(|&i, &j| {
+                        let d = |i: usize| (rot * Vector3::ith(i, 1.0)).dot(&a).abs();
+                        d(i).total_cmp(&d(j))
+                    })
+                    .unwrap();
+                assert!((s / (2.0 * half[j]) - 1.0).abs() < 0.03, "extent {k}: {s}");
+            }
+            let com = Point3::from(p.centroid_m);
+            assert!(
+                (com - Point3::from(centre)).norm() < 0.003,
+                "{half:?} {noise:?}: centre {com} against {centre}"
+            );
+            let truth = 8.0 * half.x * half.y * half.z;
+            assert!(
+                (p.volume_m3 / truth - 1.0).abs() < 0.07,
+                "volume {}",
+                p.volume_m3
+            );
+        }
+    }
+    eprintln!(
+        "face-on boxes: worst unseen-depth error {:.2} %",
+        100.0 * worst
+    );
+    let half = Vector3::new(0.070, 0.0375, 0.0325);
+    let floating = Cuboid {
+        pose: Isometry3::from_parts(
+            Vector3::new(0.02, -0.01, BACKGROUND_M - 0.3 - half.z).into(),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, 0.6),
+        ),
+        half,
+    };
+    let r = render(&floating, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+    let p = measured(&r.mask, &r.depth, None);
+    let e = p.cuboid.as_ref().unwrap().unseen_extent_m.unwrap();
+    assert!((e - (0.3 + 2.0 * half.z)).abs() < 0.003, "floating: {e} m");
+    let r = render(&floating, &standard_camera(), 1280, 720, None);
+    let p = measured(&r.mask, &r.depth, None);
+    assert_eq!(p.shape, ShapeModel::Box);
+    assert_eq!(p.cuboid.as_ref().unwrap().unseen_extent_m, None);
 }

@@ -10,8 +10,9 @@
 //! - **The measured solid** ([`MeasuredSolid`]): a solid of revolution's circles (each valid
 //!   segment's centre and diameter, in the plane perpendicular to the local axis through the
 //!   neighbouring centres), a ball (centre and diameter), or a box (the fit's centre, axes and
-//!   extents; an extent not seen is taken as the largest seen one), sampled as surface points
-//!   with outward normals.
+//!   extents; an extent not seen is the one the support allows,
+//!   [`crate::measure::CuboidFit::unseen_extent_m`], else the largest seen one, behind the seen
+//!   face), sampled as surface points with outward normals.
 //! - **The pad contacts** ([`predict`]): each pad, a rectangle of the gripper's pad size
 //!   centred on [`Gripper::pad_centres_at`] the pre-shape, closes along the hand's `±y`. It first
 //!   meets the sample that lies farthest out towards it among those inside its rectangle (its
@@ -87,10 +88,25 @@ impl MeasuredSolid {
                 }
             }
             (ShapeModel::Box, Some(c)) => {
-                let seen: Vec<f64> = c.extents_m.iter().flatten().copied().collect();
-                let fill = seen.iter().copied().fold(0.0, f64::max);
-                let ext = c.extents_m.map(|e| e.unwrap_or(fill));
-                s.add_box(c.centre(), [c.axis(0), c.axis(1), c.axis(2)], ext);
+                // The whole box (an unseen extent from the support), else the seen extents with
+                // the largest seen one along an unseen axis, behind the seen face.
+                let (ext, centre) = match (c.solid_extents_m(), c.solid_centre()) {
+                    (Some(e), Some(m)) => (e, m),
+                    _ => {
+                        let fill = c.seen_extents_m().first().copied().unwrap_or(0.0);
+                        let ext = c.extents_m.map(|e| e.unwrap_or(fill));
+                        let mut m = c.centre();
+                        for (k, e) in c.extents_m.iter().enumerate() {
+                            if e.is_none() {
+                                let a = c.axis(k);
+                                let away = if a.dot(&m.coords) >= 0.0 { 1.0 } else { -1.0 };
+                                m += a.into_inner() * (away * fill / 2.0);
+                            }
+                        }
+                        (ext, m)
+                    }
+                };
+                s.add_box(centre, [c.axis(0), c.axis(1), c.axis(2)], ext);
             }
             _ => {
                 let secs: Vec<(Point3<f64>, f64)> = p

@@ -65,6 +65,12 @@ pub struct CuboidFit {
     /// The share of the largest face's minimum-area rectangle that its points' hull fills or
     /// something hides (see the module docs).
     pub rectangularity: f64,
+    /// Along the first axis when no seen face spans it, the extent the support allows: a box
+    /// rests on the support, so its far face lies no lower than the support plane (the
+    /// dominant plane of the depth around the object, [`support_plane`]); `null` when that
+    /// extent is seen, or the support is not found or does not bound it (see the module docs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unseen_extent_m: Option<f64>,
 }
 
 impl CuboidFit {
@@ -91,6 +97,35 @@ impl CuboidFit {
             [Some(a), Some(b), Some(c)] => Some(a * b * c),
             _ => None,
         }
+    }
+
+    /// The whole box's three extents: the seen ones, and along the first axis, when not seen,
+    /// [`CuboidFit::unseen_extent_m`]; `None` when an extent is neither.
+    pub fn solid_extents_m(&self) -> Option<[f64; 3]> {
+        match self.extents_m {
+            [Some(a), Some(b), Some(c)] => Some([a, b, c]),
+            [None, Some(b), Some(c)] => Some([self.unseen_extent_m?, b, c]),
+            _ => None,
+        }
+    }
+
+    /// The whole box's centre: [`CuboidFit::centre_m`] moved, along an unseen first axis, half
+    /// of [`CuboidFit::unseen_extent_m`] away from the camera (the box lies behind its seen
+    /// face); `None` where [`CuboidFit::solid_extents_m`] is.
+    pub fn solid_centre(&self) -> Option<Point3<f64>> {
+        let ext = self.solid_extents_m()?;
+        let c = self.centre();
+        if self.extents_m[0].is_some() {
+            return Some(c);
+        }
+        let a = self.axis(0);
+        let away = if a.dot(&c.coords) >= 0.0 { 1.0 } else { -1.0 };
+        Some(c + a.into_inner() * (away * ext[0] / 2.0))
+    }
+
+    /// The whole box's volume ([`CuboidFit::solid_extents_m`]).
+    pub fn solid_volume_m3(&self) -> Option<f64> {
+        self.solid_extents_m().map(|[a, b, c]| a * b * c)
     }
 }
 
@@ -306,6 +341,11 @@ pub fn examine(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Result<C
         centre += axis.into_inner() * (mid - axis.dot(&centre));
         extents_m[k] = Some(extent);
     }
+    let unseen_extent_m = match extents_m {
+        [None, Some(e1), Some(e2)] => support_plane(clean, depth, camera, opts.inlier_m)
+            .and_then(|plane| extent_to_support(&plane, &Point3::from(centre), &axes, [e1, e2])),
+        _ => None,
+    };
     Ok(CuboidFit {
         axes_cam: axes.map(|a| a.into_inner().into()),
         extents_m,
@@ -313,7 +353,100 @@ pub fn examine(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Result<C
         faces: faces.len(),
         planar_fraction,
         rectangularity,
+        unseen_extent_m,
     })
+}
+
+/// Least cosine between the support's normal and an unseen first axis for the support to bound
+/// its extent: cos 60°. Past that the far face runs nearly along the support, which bounds it
+/// little (a small tilt of the fitted plane would move it far).
+const SUPPORT_BOUNDS_COS: f64 = 0.5;
+/// Least share of the sampled depth around the object on the support plane.
+const SUPPORT_SHARE: f64 = 0.2;
+/// Largest angle between the support's normal (towards the camera) and the ray to the object,
+/// degrees: the camera sees the support from above (as `collide::hidden` takes gravity).
+const SUPPORT_FROM_VIEW_DEG: f64 = 75.0;
+
+/// The support plane under an object: the dominant plane ([`ransac`], inliers within
+/// `inlier_m`) of the depth points outside its mask within a window around it (its bounding box
+/// grown by its larger side on every side, at most [`MAX_POINTS`] samples), its normal towards
+/// the camera. `None` unless it holds [`SUPPORT_SHARE`] of the samples and faces the camera
+/// within [`SUPPORT_FROM_VIEW_DEG`] of the ray to the object's middle.
+pub fn support_plane(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    inlier_m: f64,
+) -> Option<crate::plane::Plane> {
+    let (w, h) = clean.crop.dimensions();
+    let (dw, dh) = depth.dimensions();
+    let grow = i64::from(w.max(h));
+    let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
+    let (xa, xb) = (
+        (x0 - grow).max(0),
+        (x0 + i64::from(w) + grow).min(i64::from(dw)),
+    );
+    let (ya, yb) = (
+        (y0 - grow).max(0),
+        (y0 + i64::from(h) + grow).min(i64::from(dh)),
+    );
+    if xb <= xa || yb <= ya {
+        return None;
+    }
+    let area = ((xb - xa) * (yb - ya)) as f64;
+    let stride = ((area / MAX_POINTS as f64).sqrt().ceil() as i64).max(1);
+    let mut pts = Vec::new();
+    for y in (ya..yb).step_by(stride as usize) {
+        for x in (xa..xb).step_by(stride as usize) {
+            if clean.contains(x, y) {
+                continue;
+            }
+            let Some(z) = depth.get(x, y) else { continue };
+            if let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z)) {
+                pts.push(p);
+            }
+        }
+    }
+    let fit = ransac(
+        &pts,
+        &RansacOptions {
+            iterations: 256,
+            inlier_m,
+            seed: 0,
+        },
+    )?;
+    if (fit.inliers.len() as f64) < SUPPORT_SHARE * pts.len() as f64 {
+        return None;
+    }
+    let plane = fit.plane.oriented_towards(&Point3::origin());
+    let mid = camera.ray(Point2::new(
+        (x0 as f64) + f64::from(w) / 2.0,
+        (y0 as f64) + f64::from(h) / 2.0,
+    ))?;
+    (plane.normal.dot(&-mid.into_inner()) >= SUPPORT_FROM_VIEW_DEG.to_radians().cos())
+        .then_some(plane)
+}
+
+/// The extent along `axes[0]` (unseen, towards the camera) of a box whose seen face's middle is
+/// `centre` and whose in-plane extents along `axes[1]`, `axes[2]` are `seen`, when it rests on
+/// `support` (normal towards the camera): its lowest corner on the plane. `None` when the axis
+/// runs within 60° of the plane ([`SUPPORT_BOUNDS_COS`]) or the face lies less than
+/// [`SEEN_SPAN_M`] above the plane at its lowest corner (the plane is not under the box).
+pub fn extent_to_support(
+    support: &crate::plane::Plane,
+    centre: &Point3<f64>,
+    axes: &[Unit<Vector3<f64>>; 3],
+    seen: [f64; 2],
+) -> Option<f64> {
+    let n = support.normal;
+    let cos = n.dot(&axes[0]);
+    if cos < SUPPORT_BOUNDS_COS {
+        return None;
+    }
+    let lowest = support.distance(centre)
+        - n.dot(&axes[1]).abs() * seen[0] / 2.0
+        - n.dot(&axes[2]).abs() * seen[1] / 2.0;
+    (lowest >= SEEN_SPAN_M).then(|| lowest / cos)
 }
 
 /// The spans the silhouette gives: every point of the boundary polygon (every half pixel)

@@ -346,12 +346,9 @@ pub fn measure_timed(
                 segments,
                 summary.diameters_m,
                 seen[0],
-                c.volume_m3().unwrap_or(summary.volume_m3),
-                if c.volume_m3().is_some() {
-                    c.centre_m
-                } else {
-                    summary.centroid_m
-                },
+                c.solid_volume_m3().unwrap_or(summary.volume_m3),
+                c.solid_centre()
+                    .map_or(summary.centroid_m, |p| p.coords.into()),
             )
         }
         (None, None) => (
