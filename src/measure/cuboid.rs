@@ -367,7 +367,7 @@ const SUPPORT_SHARE: f64 = 0.2;
 /// degrees: the camera sees the support from above (as `collide::hidden` takes gravity).
 const SUPPORT_FROM_VIEW_DEG: f64 = 75.0;
 
-/// The support plane under an object: the dominant plane ([`ransac`], inliers within
+/// The support plane under an object: the dominant plane ([`crate::plane::support`], inliers within
 /// `inlier_m`) of the depth points outside its mask within a window around it (its bounding box
 /// grown by its larger side on every side, at most [`MAX_POINTS`] samples), its normal towards
 /// the camera. `None` unless it holds [`SUPPORT_SHARE`] of the samples and faces the camera
@@ -407,18 +407,18 @@ pub fn support_plane(
             }
         }
     }
-    let fit = ransac(
+    let plane = crate::plane::support(
         &pts,
         &RansacOptions {
             iterations: 256,
             inlier_m,
             seed: 0,
         },
-    )?;
-    if (fit.inliers.len() as f64) < SUPPORT_SHARE * pts.len() as f64 {
-        return None;
-    }
-    let plane = fit.plane.oriented_towards(&Point3::origin());
+        SUPPORT_SHARE,
+        &Point3::origin(),
+    )
+    .ok()?
+    .plane;
     let mid = camera.ray(Point2::new(
         (x0 as f64) + f64::from(w) / 2.0,
         (y0 as f64) + f64::from(h) / 2.0,
