@@ -1006,6 +1006,11 @@ fn girth_rows(args: Vec<String>) {
                 &g,
                 &pg.clearance,
                 &gopts.plan.score,
+            )
+            .with_gravity(
+                &pg.clearance.hand,
+                &rep.profile.centroid(),
+                &rep.plan.gravity_cam,
             );
             let sl = girth::grasp::pads::surface_leans(
                 &input.depth,

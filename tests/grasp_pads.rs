@@ -365,7 +365,9 @@ fn the_depth_maps_lean_at_a_seen_contact_is_the_surfaces() {
 /// its centre of mass and the pads' contacts at the end of closing, the same box) within
 /// 5 mm (the centre's 5 mm; the contacts lie on the flat faces, exact). The judge holds all of
 /// them, the standing box's too, 55–63 mm off: a 116 g box turns little in the pads, so the
-/// 40 mm `com_off` refuses grasps of it that hold (README, Grasps that hold).
+/// 40 mm `com_off` refuses grasps of it that hold (README, Grasps that hold). The weight's lever
+/// arm about the contact line (`PadPrediction::com_arm_m`, gravity along the view) is the offset
+/// along the box within 5 mm.
 #[test]
 fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge_has_it() {
     use crate::measure_ends::Cuboid;
@@ -428,6 +430,12 @@ fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge
                 "{name} {dx}: {} m against the judge's {judge} m",
                 p.com_line_m
             );
+            // The weight's lever arm about the contact line under gravity (along the view):
+            // the offset along the box, the depth below the line pulling along the pads.
+            let arm = p
+                .with_gravity(&pose.hand_cam, &com, &Vector3::z_axis())
+                .com_arm_m;
+            assert!((arm - dx).abs() < 0.005, "{name} {dx}: arm {arm} m");
             let held = sim::hold(&pose, &g, &obj, &env, &HoldParams::default()).unwrap();
             eprintln!(
                 "{name} box, {dx} m along: predicted {:?} ({:.1} mm, the judge's {:.1}), judge {}",

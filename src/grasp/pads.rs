@@ -202,6 +202,13 @@ pub struct PadPrediction {
     /// Distance from the measured centre of mass to the line through the two contacts, metres
     /// (NaN when a pad meets nothing).
     pub com_line_m: f64,
+    /// The weight's lever arm about that line: the distance from the measured centre of mass to
+    /// the plane through the line along gravity, `|((c − a) × ĝ) · û|` (0 with the centre of
+    /// mass straight below the line, where the weight pulls the object along the pads' normal
+    /// and does not turn it about the line); NaN until [`PadPrediction::with_gravity`] sets it,
+    /// or when a pad meets nothing. A measurement (`hold_study -- girth` prints it), not the
+    /// gate's figure ([`PadPrediction::com_off`]).
+    pub com_arm_m: f64,
     /// The weight's moment about that line over the friction torque two pad contacts resist,
     /// `m g d / (2 μ F r_c)` (as [`super::score::torque_term`]: `m` the measured volume × the
     /// assumed density, `F` the grip force, `r_c` a quarter of the pad width); above 1 the
@@ -228,14 +235,15 @@ pub struct PadPrediction {
 pub const COM_OFF_M: f64 = 0.04;
 
 /// How far above the measured solid's top the occluder's seen surface over an occluded end may
-/// lie and still be taken to lie on the object (pinning it), metres: 46 mm. Fitted on girth's
-/// kept grasps of fit seeds 5300, 5400 and 5600 (`hold_study -- girth ... --no-pad-gates`):
-/// every occluder up to 45.3 mm above pinned the object in the judge (it pushed it down at the
-/// end of closing) in 9 of the 11 objects with one 0–46 mm above, and none of the 8 objects
-/// whose occluder was 46.7 mm or more above (standing neighbours seen over the end) was pinned.
+/// lie and still be taken to lie on the object (pinning it), metres: 50 mm. Fitted on girth's
+/// kept grasps of fit seeds 5300, 5400, 5600 and 9990 (`hold_study -- girth ...
+/// --no-pad-gates`): occluders up to 49.5 mm above pinned the object in the judge (it pushed it
+/// down at the end of closing; a shampoo bottle of 9990 at 49.5 mm), and of the objects whose
+/// occluder was seen 51.9 mm or more above (standing neighbours seen over the end) none was
+/// pinned; the one between, 46.7 mm, dropped too (a banana). (46 mm before 9990 was fit data.)
 /// An occluder below the solid's top counts as lying on it: its surface lies lower than the top
 /// only where it slopes down over the end.
-pub const PIN_MAX_M: f64 = 0.046;
+pub const PIN_MAX_M: f64 = 0.050;
 
 /// Why a placed grasp is predicted to drop ([`PadPrediction::drop`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -250,7 +258,7 @@ pub enum Drop {
 }
 
 /// The columns of [`PadPrediction::row`], tab separated.
-pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm";
+pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm\tp_com_arm_mm";
 
 impl PadPrediction {
     /// Whether either pad touches on its tip row ([`TIP_ROW_M`]).
@@ -290,11 +298,38 @@ impl PadPrediction {
             Some(Drop::Slope)
         } else if self.pinned() {
             Some(Drop::Pinned)
-        } else if self.com_line_m.is_nan() || self.com_line_m > COM_OFF_M {
+        } else if self.com_off() {
             Some(Drop::ComOff)
         } else {
             None
         }
+    }
+
+    /// Whether the centre of mass lies more than [`COM_OFF_M`] from the contact line (or a pad
+    /// meets nothing). Its distance, not its lever arm under gravity
+    /// ([`PadPrediction::com_arm_m`]): in place of the distance, on the fit seeds, the arm kept
+    /// 9 objects more of which 4 held (README, Grasps that hold).
+    pub fn com_off(&self) -> bool {
+        self.com_line_m.is_nan() || self.com_line_m > COM_OFF_M
+    }
+
+    /// The prediction with [`PadPrediction::com_arm_m`] for a hand pose (camera ← hand), the
+    /// measured centre of mass and gravity (camera frame).
+    pub fn with_gravity(
+        mut self,
+        hand: &Isometry3<f64>,
+        com: &Point3<f64>,
+        gravity: &Unit<Vector3<f64>>,
+    ) -> Self {
+        self.com_arm_m = f64::NAN;
+        if self.both_touch() {
+            let a = hand * self.pads[0].point_hand_m;
+            let b = hand * self.pads[1].point_hand_m;
+            if let Some(u) = Unit::try_new(b - a, 1e-9) {
+                self.com_arm_m = (com - a).cross(gravity).dot(&u).abs();
+            }
+        }
+        self
     }
 
     /// [`PadPrediction::drop`] for a grasp of `section` on a solid measured as `shape`: on a
@@ -315,7 +350,7 @@ impl PadPrediction {
             "tip_or_slope"
         } else if self.pinned() {
             "pinned"
-        } else if self.com_line_m > COM_OFF_M {
+        } else if self.com_off() {
             "com_off"
         } else {
             "ok"
@@ -326,7 +361,7 @@ impl PadPrediction {
     pub fn row(&self) -> String {
         let p = &self.pads;
         format!(
-            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}\t{:.1}",
+            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}\t{:.1}\t{:.1}",
             u8::from(self.both_touch()),
             p[0].from_tip_m * 1e3,
             p[1].from_tip_m * 1e3,
@@ -337,7 +372,8 @@ impl PadPrediction {
             self.occluded_ends,
             self.occluded_outline,
             self.class(),
-            self.occluder_height_m * 1e3
+            self.occluder_height_m * 1e3,
+            self.com_arm_m * 1e3
         )
     }
 }
@@ -461,6 +497,7 @@ pub fn predict_on(
     PadPrediction {
         pads,
         com_line_m,
+        com_arm_m: f64::NAN,
         moment_ratio: mass * 9.81 * com_line_m / tau_f.max(1e-12),
         occluded_ends: profile
             .ends

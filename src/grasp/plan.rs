@@ -120,6 +120,9 @@ pub struct Plan {
     /// The candidates checked and found without a collision-free approach, best first, with
     /// what their preferred pose hits (the first [`PlanOptions::explain`] of them).
     pub collisions: Vec<Collided>,
+    /// Gravity in the camera frame as the collision scene took it (the support plane's
+    /// downward normal, else the view ray; [`crate::collide::Scene::gravity`]).
+    pub gravity_cam: nalgebra::Unit<nalgebra::Vector3<f64>>,
 }
 
 /// The least the pre-shape must exceed the widest chord under the pads, metres (default
@@ -407,6 +410,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             cl.opening_m,
             &opts.score,
         )
+        .with_gravity(&cl.hand, &profile.centroid(), &scene.gravity)
         .drop_for(s.candidate.section, profile.shape),
         _ => None,
     };
@@ -522,6 +526,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         rejected,
         collided,
         collisions,
+        gravity_cam: scene.gravity,
     };
     let timings = PlanTimings {
         grasp: (t1 - t0).as_secs_f64() * 1e3,
