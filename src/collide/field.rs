@@ -10,10 +10,16 @@
 //! (no depth, the target's own pixels, outside the meshed region) say nothing, and so do squares
 //! that span a depth jump when shadows are left open.
 
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 use super::Scene;
 use crate::gripper::Gripper;
+use crate::math::pose_from_glam;
+
+/// How far inside a container box a sample point must come for
+/// [`Scene::points_enter_boxes`] to count it, metres: 0.1 mm, far above the f32 rounding of the
+/// box's pose and size at a metre (about 0.1 µm), so the exact tests see the contact too.
+pub const BOX_MARGIN_M: f64 = 1e-4;
 
 /// Points of the gripper's shapes opened to `opening_m`, in the hand frame: a grid over each
 /// shape's local box with a spacing of `step_m` (or an eighth of the box's longest side, if
@@ -92,14 +98,52 @@ impl Scene {
         hand: &Isometry3<f64>,
         margin_m: f64,
     ) -> bool {
+        self.behind_surface_at(points, &hand.rotation, &hand.translation.vector, margin_m)
+    }
+
+    /// [`Scene::behind_surface`] with the hand given by its rotation and translation, bit for bit
+    /// (`hand * p` is `rotation * p + translation`).
+    pub fn behind_surface_at(
+        &self,
+        points: &[Point3<f64>],
+        rotation: &UnitQuaternion<f64>,
+        translation: &Vector3<f64>,
+        margin_m: f64,
+    ) -> bool {
+        self.behind_surface_rotated(
+            points.iter().map(|p| rotation.transform_point(p)),
+            translation,
+            margin_m,
+        )
+    }
+
+    /// [`Scene::behind_surface`] of points already rotated into the camera's axes
+    /// (`hand.rotation * p`), placed by adding `translation` (`hand.translation`): one rotation
+    /// of the hand's points serves every pose along the approach.
+    ///
+    /// A point no deeper than the nearest node of the grid plus the margin is in front of every
+    /// square, so it is passed over before it is projected (the same answer: `hi ≥` that node's
+    /// depth in every square, and f32 rounding is monotone).
+    pub fn behind_surface_rotated(
+        &self,
+        rotated: impl IntoIterator<Item = Point3<f64>>,
+        translation: &Vector3<f64>,
+        margin_m: f64,
+    ) -> bool {
         let g = &self.mesh.grid;
         if g.nx < 2 || g.ny < 2 {
             return false;
         }
         let s = f64::from(g.stride);
         let margin = margin_m as f32;
-        points.iter().any(|p| {
-            let q = hand * p;
+        let nearest = self.mesh.nearest_z();
+        let shallow = nearest + margin;
+        rotated.into_iter().any(|r| {
+            let q = r + translation;
+            // A NaN is passed over, as `project` passes it over.
+            if q.z.is_nan() || q.z as f32 <= shallow {
+                return false;
+            }
             let Some(px) = self.camera.project(&q) else {
                 return false;
             };
@@ -112,6 +156,54 @@ impl Scene {
             }
             g.square_far_z(fi as i64, fj as i64)
                 .is_some_and(|hi| q.z as f32 > hi + margin)
+        })
+    }
+
+    /// Whether any of the `rotated` points (hand frame, turned into the camera's axes), placed
+    /// at `start` and moved by `travel · f` for some `f` in `[0, 1]`, comes more than
+    /// [`BOX_MARGIN_M`] inside one of the container's boxes: then the gripper (each point is
+    /// part of it) meets that box on that stretch of the approach, and the exact sweep finds
+    /// the contact too. Exact: a slab test of each point's segment against each box.
+    pub fn points_enter_boxes(
+        &self,
+        rotated: &[Point3<f64>],
+        start: &Vector3<f64>,
+        travel: &Vector3<f64>,
+    ) -> bool {
+        self.boxes.iter().any(|(pose, shape)| {
+            let Some(cuboid) = shape.as_cuboid() else {
+                return false;
+            };
+            let he = cuboid.half_extents;
+            let h = [
+                f64::from(he.x) - BOX_MARGIN_M,
+                f64::from(he.y) - BOX_MARGIN_M,
+                f64::from(he.z) - BOX_MARGIN_M,
+            ];
+            if h.iter().any(|h| *h <= 0.0) {
+                return false;
+            }
+            let iso = pose_from_glam(pose);
+            let d = iso.rotation.inverse_transform_vector(travel);
+            rotated.iter().any(|r| {
+                let p = iso.inverse_transform_point(&(r + start));
+                let (mut lo, mut hi) = (0.0f64, 1.0f64);
+                for k in 0..3 {
+                    if d[k] == 0.0 {
+                        if p[k].abs() >= h[k] {
+                            return false;
+                        }
+                        continue;
+                    }
+                    let (a, b) = ((-h[k] - p[k]) / d[k], (h[k] - p[k]) / d[k]);
+                    lo = lo.max(a.min(b));
+                    hi = hi.min(a.max(b));
+                    if lo >= hi {
+                        return false;
+                    }
+                }
+                true
+            })
         })
     }
 }
@@ -169,5 +261,65 @@ mod tests {
             pruned > swept / 3 && pruned > 50,
             "{pruned} pruned of {swept}"
         );
+    }
+
+    /// The box prune never rejects a pose whose exact sweep is free, and it rejects most of
+    /// those whose sweep meets a wall: hands at many places, depths and tilts beside and into
+    /// two walls of a container on the fixture's table, each point's whole stretch of the
+    /// approach tested.
+    #[test]
+    fn the_box_prune_only_rejects_what_the_sweep_rejects() {
+        use crate::container::ContainerBox;
+        let (cam, depth) = block_scene();
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let walls = [
+            ContainerBox {
+                pose: Isometry3::new(Vector3::new(0.05, 0.0, 0.66), Vector3::new(0.0, 0.0, 0.3)),
+                half_extents_m: [0.005, 0.12, 0.04],
+            },
+            ContainerBox {
+                pose: Isometry3::new(Vector3::new(-0.09, 0.03, 0.65), Vector3::zeros()),
+                half_extents_m: [0.1, 0.004, 0.05],
+            },
+        ];
+        let scene = Scene::from_depth(
+            &depth,
+            &cam,
+            &crate::collide::fixtures::empty_profile(0.65),
+            &g,
+            None,
+            &walls,
+            &SceneOptions {
+                region: false,
+                ..Default::default()
+            },
+            &crate::collide::CollideOptions::default(),
+        )
+        .unwrap();
+        let pts = gripper_samples(&g, 0.05, 0.004);
+        let (mut pruned, mut swept) = (0, 0);
+        for ix in -8..=8 {
+            for iy in -5..=5 {
+                for (tilt, z) in [(0.0, 0.58), (0.0, 0.64), (0.4, 0.62), (-0.6, 0.66)] {
+                    let hand = Isometry3::new(
+                        Vector3::new(f64::from(ix) * 0.015, f64::from(iy) * 0.015, z),
+                        Vector3::new(tilt, 0.2 * tilt, 0.0),
+                    );
+                    let a_m = 0.1;
+                    let zax = hand.rotation * Vector3::z();
+                    let rotated: Vec<_> = pts
+                        .iter()
+                        .map(|p| hand.rotation.transform_point(p))
+                        .collect();
+                    let start = hand.translation.vector - zax * a_m;
+                    let prune = scene.points_enter_boxes(&rotated, &start, &(zax * a_m));
+                    let exact = scene.gripper_collides(&g, &hand, 0.05, a_m);
+                    assert!(!prune || exact, "pruned a free pose {hand:?}");
+                    pruned += usize::from(prune);
+                    swept += usize::from(exact);
+                }
+            }
+        }
+        assert!(pruned > 100 && swept > pruned, "{pruned} pruned of {swept}");
     }
 }

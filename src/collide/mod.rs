@@ -15,7 +15,7 @@
 pub mod exact;
 pub mod field;
 pub mod hidden;
-mod rays;
+pub mod rays;
 pub mod scene;
 pub mod sweep;
 

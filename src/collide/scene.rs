@@ -190,6 +190,8 @@ pub(super) struct Layer {
     /// walls' far ends included; `None` when it has no node.
     bounds: Vec<OnceLock<Option<[Vector; 2]>>>,
     tiles_x: usize,
+    /// The smallest node depth of the grid (`+∞` without nodes), on first use.
+    nearest_z: OnceLock<f32>,
 }
 
 /// How far apart a query's box and a tile's bounds must be for the tile to be skipped, metres:
@@ -208,7 +210,21 @@ impl Layer {
             tiles,
             bounds,
             tiles_x,
+            nearest_z: OnceLock::new(),
         }
+    }
+
+    /// The smallest node depth of the grid, `+∞` when it has no node: no square's far corner
+    /// is nearer ([`Grid::square_far_z`]).
+    pub(super) fn nearest_z(&self) -> f32 {
+        *self.nearest_z.get_or_init(|| {
+            self.grid
+                .nodes
+                .iter()
+                .flatten()
+                .map(|v| v.z)
+                .fold(f32::INFINITY, f32::min)
+        })
     }
 
     fn triangles_built(&self) -> usize {

@@ -22,6 +22,7 @@ use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use super::candidate::Candidate;
 use crate::camera::Camera;
 use crate::collide::field::gripper_samples;
+use crate::collide::sweep::TOI_STEP_M;
 use crate::collide::{CollideOptions, Scene};
 
 /// Spacing of the gripper's sample points for the height-field prune, metres.
@@ -161,10 +162,14 @@ pub fn check_about(
     opts: &CollideOptions,
     ball_centre: Option<Point3<f64>>,
 ) -> Option<Clearance> {
-    match ball_centre {
-        Some(o) => check_yaws(scene, gripper, c, opts, Some(o), &SPHERE_YAWS_DEG),
-        None => check_yaws(scene, gripper, c, opts, None, &[0.0]),
-    }
+    check_about_with(
+        scene,
+        gripper,
+        c,
+        opts,
+        ball_centre,
+        &mut Samples::default(),
+    )
 }
 
 /// [`check_about`] on a ball without its unturned poses: the first free pose of the turns
@@ -178,6 +183,125 @@ pub fn check_turned_about(
     opts: &CollideOptions,
     ball_centre: Point3<f64>,
 ) -> Option<Clearance> {
+    check_turned_about_with(
+        scene,
+        gripper,
+        c,
+        opts,
+        ball_centre,
+        &mut Samples::default(),
+    )
+}
+
+/// The height-field prune's sample points of one gripper ([`gripper_samples`] at
+/// [`FIELD_STEP_M`]), kept per opening: the candidates of one object mostly share an opening
+/// (the maximum, or the same chord plus clearance), and the points need computing once. Use one
+/// `Samples` with one gripper only. Behind it, each thread keeps the last [`SHARED_SAMPLES`]
+/// point sets it computed, keyed by everything [`gripper_samples`] reads (each shape's pose and
+/// bounding box bit for bit, and its faces), so that the objects of a frame and the frames of a
+/// data set share them too.
+#[derive(Debug, Clone, Default)]
+pub struct Samples {
+    by_opening: Vec<(u64, Vec<Point3<f64>>)>,
+}
+
+/// How many point sets each thread keeps for [`Samples`].
+pub const SHARED_SAMPLES: usize = 64;
+
+/// Point sets by [`samples_key`], oldest first.
+type SharedSets = std::collections::VecDeque<(Vec<u64>, Vec<Point3<f64>>)>;
+
+thread_local! {
+    static SHARED: std::cell::RefCell<SharedSets> =
+        const { std::cell::RefCell::new(std::collections::VecDeque::new()) };
+}
+
+/// Everything [`gripper_samples`] reads of the gripper opened to `opening_m`, as bits: per
+/// shape its pose, its local bounding box and its faces (`None` for a shape without faces,
+/// whose points are then not shared).
+fn samples_key(gripper: &Gripper, opening_m: f64) -> Option<Vec<u64>> {
+    let mut key = vec![FIELD_STEP_M.to_bits()];
+    for (pose, shape) in gripper.shapes_at(opening_m) {
+        let t = pose.translation.vector;
+        let q = pose.rotation.coords;
+        key.extend([t.x, t.y, t.z, q.x, q.y, q.z, q.w].map(f64::to_bits));
+        let aabb = shape.compute_local_aabb();
+        let (lo, hi) = (aabb.mins, aabb.maxs);
+        key.extend([lo.x, lo.y, lo.z, hi.x, hi.y, hi.z].map(|v| u64::from(v.to_bits())));
+        let faces = crate::collide::exact::halfspaces(shape.as_ref())?;
+        key.push(faces.len() as u64);
+        for (n, d) in faces {
+            key.extend([n.x, n.y, n.z, d].map(f64::to_bits));
+        }
+    }
+    Some(key)
+}
+
+impl Samples {
+    /// The points of `gripper` opened to `opening_m`.
+    fn of(&mut self, gripper: &Gripper, opening_m: f64) -> &[Point3<f64>] {
+        let key = opening_m.to_bits();
+        let i = match self.by_opening.iter().position(|(k, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                let pts = shared_samples(gripper, opening_m);
+                self.by_opening.push((key, pts));
+                self.by_opening.len() - 1
+            }
+        };
+        &self.by_opening[i].1
+    }
+}
+
+/// [`gripper_samples`] at [`FIELD_STEP_M`], from this thread's shared sets when it has them.
+fn shared_samples(gripper: &Gripper, opening_m: f64) -> Vec<Point3<f64>> {
+    let Some(key) = samples_key(gripper, opening_m) else {
+        return gripper_samples(gripper, opening_m, FIELD_STEP_M);
+    };
+    if let Some(pts) = SHARED.with(|s| {
+        s.borrow()
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, p)| p.clone())
+    }) {
+        return pts;
+    }
+    let pts = gripper_samples(gripper, opening_m, FIELD_STEP_M);
+    SHARED.with(|s| {
+        let mut s = s.borrow_mut();
+        if s.len() >= SHARED_SAMPLES {
+            s.pop_front();
+        }
+        s.push_back((key, pts.clone()));
+    });
+    pts
+}
+
+/// [`check_about`], the prune's points from `samples` (one gripper's; see [`Samples`]): the same
+/// answer.
+pub fn check_about_with(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    ball_centre: Option<Point3<f64>>,
+    samples: &mut Samples,
+) -> Option<Clearance> {
+    match ball_centre {
+        Some(o) => check_yaws(scene, gripper, c, opts, Some(o), &SPHERE_YAWS_DEG, samples),
+        None => check_yaws(scene, gripper, c, opts, None, &[0.0], samples),
+    }
+}
+
+/// [`check_turned_about`], the prune's points from `samples` (see [`Samples`]): the same answer.
+pub fn check_turned_about_with(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    ball_centre: Point3<f64>,
+    samples: &mut Samples,
+) -> Option<Clearance> {
     check_yaws(
         scene,
         gripper,
@@ -185,6 +309,7 @@ pub fn check_turned_about(
         opts,
         Some(ball_centre),
         &SPHERE_YAWS_DEG[1..],
+        samples,
     )
 }
 
@@ -196,6 +321,7 @@ fn check_yaws(
     opts: &CollideOptions,
     ball_centre: Option<Point3<f64>>,
     yaws: &[f64],
+    samples: &mut Samples,
 ) -> Option<Clearance> {
     let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
     let pad_half = gripper.pad_size_m[1].max(0.0) / 2.0;
@@ -214,8 +340,10 @@ fn check_yaws(
     };
     // The height-field prune's points, and its margins: at the grasp pose a raise may still
     // pull the hand back by `max_raise`; elsewhere only the noise margin.
-    let samples = gripper_samples(gripper, opening, FIELD_STEP_M);
+    let samples = samples.of(gripper, opening);
     let z_margin = FIELD_MARGIN_M;
+    // The prune's points turned with the hand, once per pose for its three tests.
+    let mut rotated: Vec<Point3<f64>> = Vec::with_capacity(samples.len());
     let poses = approach_poses(c, scene.camera(), opts);
     yaws.iter()
         .flat_map(|&yaw| poses.iter().map(move |&(roll, turn)| (roll, turn, yaw)))
@@ -236,12 +364,48 @@ fn check_yaws(
                 h.translation.vector -= approach.into_inner() * (a_m * f);
                 h
             };
-            if scene.behind_surface(&samples, &hand, max_raise + z_margin)
-                || (a_m > 0.0
-                    && (scene.behind_surface(&samples, &back(1.0), z_margin)
-                        || scene.behind_surface(&samples, &back(0.5), z_margin)))
-            {
+            // Rotated as the grasp pose's test goes: when it passes, it has turned every point
+            // (`any` ran to the end), and the other two take them from `rotated`.
+            rotated.clear();
+            let t = hand.translation.vector;
+            let at_grasp = scene.behind_surface_rotated(
+                samples.iter().map(|p| {
+                    let r = hand.rotation.transform_point(p);
+                    rotated.push(r);
+                    r
+                }),
+                &t,
+                max_raise + z_margin,
+            );
+            if at_grasp {
                 return None;
+            }
+            if a_m > 0.0 {
+                let behind = |f: f64| {
+                    let t = back(f).translation.vector;
+                    scene.behind_surface_rotated(rotated.iter().copied(), &t, z_margin)
+                };
+                if behind(1.0) {
+                    return None;
+                }
+                if behind(0.5) {
+                    return None;
+                }
+            }
+            // Points of the open hand inside a container box on the stretch of the approach
+            // where a contact cannot be raised out of (before `t_min`, less two bisection
+            // steps; anywhere without a raise): the sweep below would reject the pose too.
+            let f_max = if max_raise > margin && a_m > 0.0 {
+                f64::from(t_min) - 2.0 * TOI_STEP_M / a_m
+            } else {
+                1.0
+            };
+            if f_max >= 0.0 {
+                let z = hand.rotation * Vector3::z();
+                let start = hand.translation.vector - z * a_m;
+                if scene.points_enter_boxes(&rotated, &start, &(z * (a_m * f_max))) {
+                    return None;
+                }
             }
             // The cheapest test first: the open hand at the pre-grasp pose, a static
             // intersection. A contact there is a first impact at t = 0, which no raise frees, so

@@ -386,7 +386,13 @@ pub fn surface_candidates(
                 && on(x, y - 1)
                 && on(x, y + 1)
                 && let Some(z) = depth.get(x, y)
-                && let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), f64::from(z))
+                && let Some(p) = crate::collide::rays::back_project(
+                    camera,
+                    depth.dimensions(),
+                    x,
+                    y,
+                    f64::from(z),
+                )
             {
                 pts.push(p);
                 pxs.push([x as f64, y as f64]);

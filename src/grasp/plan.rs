@@ -33,7 +33,7 @@ use std::time::Instant;
 use image::GrayImage;
 use serde::Serialize;
 
-use super::approach::{Clearance, check_about, check_turned_about};
+use super::approach::{Clearance, Samples, check_about_with, check_turned_about_with};
 use super::candidate::{
     Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
 };
@@ -415,6 +415,8 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     // sweeps only the turned poses of one that had none.
     let mut first: Vec<Option<(Option<Clearance>, Option<Drop>)>> =
         vec![None; scoring.ranked.len()];
+    // The prune's points of the gripper, per opening, for every candidate of this object.
+    let mut samples = Samples::default();
     let mut search = |ball_centre: Option<nalgebra::Point3<f64>>| {
         let mut gated: Vec<Option<Drop>> = Vec::new();
         let (kept, refused) = select(
@@ -427,13 +429,25 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                 let (found, drop) = match (seen, ball_centre) {
                     (Some((Some(cl), drop)), Some(_)) => (Some(cl), drop),
                     (Some((None, _)), Some(o)) => {
-                        let found =
-                            check_turned_about(scene, gripper, &s.candidate, &opts.collide, o);
+                        let found = check_turned_about_with(
+                            scene,
+                            gripper,
+                            &s.candidate,
+                            &opts.collide,
+                            o,
+                            &mut samples,
+                        );
                         (found, drop_of(&found, s))
                     }
                     _ => {
-                        let found =
-                            check_about(scene, gripper, &s.candidate, &opts.collide, ball_centre);
+                        let found = check_about_with(
+                            scene,
+                            gripper,
+                            &s.candidate,
+                            &opts.collide,
+                            ball_centre,
+                            &mut samples,
+                        );
                         let drop = drop_of(&found, s);
                         if ball_centre.is_none()
                             && let Some(i) = i

@@ -48,12 +48,15 @@ pub const MIN_TURN_DEG: f64 = 20.0;
 /// Lines with fewer valid depths than this are not judged.
 const MIN_POINTS: usize = 10;
 
+/// The element at `len / 2` in `total_cmp` order (the upper median), by selection: the value a
+/// full sort puts there, bit for bit (`total_cmp` is a total order, so that element is one
+/// value), without sorting. `v` is left reordered.
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(f64::total_cmp);
-    Some(v[v.len() / 2])
+    let mid = v.len() / 2;
+    Some(*v.select_nth_unstable_by(mid, f64::total_cmp).1)
 }
 
 /// The depth surface's signed curvature along lines parallel to the unit image direction `u`
@@ -75,6 +78,8 @@ pub fn curvature(
         Some(r * (z / r.z))
     };
     let (mut kappas, mut halves) = (Vec::new(), Vec::new());
+    // One buffer each for every line's points and local curvatures.
+    let (mut pts, mut local): (Vec<Vector3<f64>>, Vec<f64>) = (Vec::new(), Vec::new());
     let mut b = -0.6 * lo;
     while b <= 0.6 * hi {
         let o = [c[0] + n[0] * b, c[1] + n[1] * b];
@@ -88,7 +93,7 @@ pub fn curvature(
         ) else {
             continue;
         };
-        let mut pts = Vec::new();
+        pts.clear();
         let mut t = -t0 + 3.0;
         while t <= t1 - 3.0 {
             if let Some(p) = lift([o[0] + u[0] * t, o[1] + u[1] * t]) {
@@ -100,20 +105,19 @@ pub fn curvature(
             continue;
         }
         let k = (pts.len() / 5).max(2);
-        let mut local: Vec<f64> = (k..pts.len() - k)
-            .filter_map(|i| {
-                let (a, m, e) = (pts[i - k], pts[i], pts[i + k]);
-                let v = e - a;
-                let c2 = v.norm_squared();
-                if c2 <= 1e-12 {
-                    return None;
-                }
-                let w = (m - a) - v * (v.dot(&(m - a)) / c2);
-                let toward = -m.normalize();
-                let s = w.norm().copysign(w.dot(&toward));
-                Some(8.0 * s / c2)
-            })
-            .collect();
+        local.clear();
+        local.extend((k..pts.len() - k).filter_map(|i| {
+            let (a, m, e) = (pts[i - k], pts[i], pts[i + k]);
+            let v = e - a;
+            let c2 = v.norm_squared();
+            if c2 <= 1e-12 {
+                return None;
+            }
+            let w = (m - a) - v * (v.dot(&(m - a)) / c2);
+            let toward = -m.normalize();
+            let s = w.norm().copysign(w.dot(&toward));
+            Some(8.0 * s / c2)
+        }));
         if let Some(kl) = median(&mut local) {
             kappas.push(kl);
             halves.push(0.5 * (pts[pts.len() - 1] - pts[0]).norm());
