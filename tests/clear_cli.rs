@@ -247,7 +247,15 @@ fn bad_flags_are_clear_errors() {
         (&["--rounds", "1", "--objects", "0..3"], "MIN"),
         (&["--rounds", "1", "--objects", "5..3"], "MIN ≤ MAX"),
         (&["--rounds", "1", "--objects", "70..80"], "60"),
-        (&["--rounds", "1", "--ranker", "exhaustive"], "exhaustive"),
+        (&["--rounds", "1", "--budget", "3"], "--ranker exhaustive"),
+        (
+            &["--rounds", "1", "--ranker", "exhaustive", "--budget", "0"],
+            "--budget must be at least 1",
+        ),
+        (
+            &["--rounds", "1", "--ranker", "exhaustive", "--verify"],
+            "not --ranker exhaustive",
+        ),
         (&["--rounds", "1", "--segmenter", "sam"], "sam"),
         (&["--rounds", "2", "--shard", "2/2"], "0 ≤ i < n"),
         (&["--rounds", "1", "--jobs", "0"], "--jobs"),

@@ -6,6 +6,7 @@
 mod grasp_common;
 
 mod clear_cli;
+mod clear_exhaustive;
 mod clear_settle;
 mod collide_hidden;
 mod eval_cli;

@@ -29,6 +29,16 @@
 //! grasp, `highest` the gated, collision-free grasp whose contact midpoint is highest above the
 //! box floor, `random` one of every object's gated, collision-free grasps uniformly (seeded by
 //! the round and the attempt).
+//!
+//! `exhaustive` is not a planner but the reference of what this hand can physically clear: it
+//! reads the truth (the bodies themselves, every object in the bin, seen or not), lists each
+//! object's first `budget` collision-free poses of `girth eval --ranker exhaustive`'s search
+//! ([`crate::eval::exhaustive::candidates`]), orders the objects by their highest such pose
+//! (the TCP's height above the box floor, highest first), and runs the hold test on each
+//! object's poses in turn, the bin as it is (what-if trials), until one holds; that trial is
+//! the attempt, and its outcome is applied as for a planner. When none holds the attempt fails
+//! and the round ends: the what-if trials left the bin as it was, so a second attempt would
+//! repeat the first.
 
 mod round;
 
@@ -147,6 +157,9 @@ pub struct ClearConfig {
     /// `--verify` (its budget per attempt; 0 without).
     #[serde(default)]
     pub verify_budget: usize,
+    /// `exhaustive`: most hold trials per object (`--budget`); absent for the planners.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub budget: Option<usize>,
     /// The slice of the rounds this run ran, `"i/n"`; null for a whole run or a merge.
     pub shard: Option<String>,
 }
@@ -229,6 +242,10 @@ pub struct Attempt {
     pub with_grasp: usize,
     /// Objects that left the box (pushed or dropped out) in the trial and the settle after it.
     pub lost: usize,
+    /// `exhaustive`: the hold trials simulated for the attempt (every object's what-if trials
+    /// up to the one that held); absent for the planners.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trials: Option<usize>,
     /// Wall time of the attempt: render, segment, plan, hold, settle, ms.
     pub ms: f64,
 }
@@ -239,9 +256,10 @@ pub struct Attempt {
 pub enum Stop {
     /// The bin is empty.
     Empty,
-    /// Two consecutive attempts failed.
+    /// Two consecutive attempts failed (`exhaustive`: one, see the [module docs](self)).
     Failures,
-    /// No object has a gated, collision-free grasp (or none is visible).
+    /// No object has a gated, collision-free grasp (or none is visible; `exhaustive`: no object
+    /// has a collision-free pose).
     NoGrasp,
 }
 
@@ -294,7 +312,7 @@ pub struct ClearOptions {
     pub rounds: usize,
     /// Seed (default 0).
     pub seed: u64,
-    /// The ranker (default `girth`; not `exhaustive`).
+    /// The ranker (default `girth`; `exhaustive`: the reference, see the [module docs](self)).
     pub ranker: EvalRanker,
     /// The segmenter (default `labels`).
     pub segmenter: ClearSegmenter,
@@ -311,6 +329,8 @@ pub struct ClearOptions {
     pub verify: bool,
     /// Most verification trials per attempt (default 7).
     pub verify_budget: usize,
+    /// `exhaustive`: most hold trials per object (default 20, as `girth eval`'s).
+    pub budget: usize,
     /// The girth ranker's pad gates (`ScoreOptions::pad_gates`, default on).
     pub pad_gates: bool,
     /// Write each attempt's frame, the grasp drawn, to `<dir>/round_<r>/attempt_<a>.png`.
@@ -330,6 +350,7 @@ impl Default for ClearOptions {
             hold: HoldParams::default(),
             verify: false,
             verify_budget: 7,
+            budget: 20,
             pad_gates: true,
             frames_dir: None,
         }
@@ -359,11 +380,8 @@ pub fn clear(
             "--objects {lo}..{hi}: need 1 ≤ MIN ≤ MAX ≤ 60"
         )));
     }
-    if opts.ranker == EvalRanker::Exhaustive {
-        return Err(ClearError::BadOption(
-            "--ranker exhaustive is not a planner; clear takes girth, paper, random or highest"
-                .into(),
-        ));
+    if opts.ranker == EvalRanker::Exhaustive && opts.budget == 0 {
+        return Err(ClearError::BadOption("--budget must be at least 1".into()));
     }
     let hold = HoldParams {
         clutter: Clutter::Dynamic,
@@ -393,6 +411,7 @@ pub fn clear(
         pad_gates: opts.pad_gates,
         hold: hold.clone(),
         verify_budget: if opts.verify { opts.verify_budget } else { 0 },
+        budget: (opts.ranker == EvalRanker::Exhaustive).then_some(opts.budget),
         shard: opts.shard.map(|s| s.to_string()),
     };
     let view = round::View::new(&spec).map_err(|source| ClearError::Scene {
@@ -553,6 +572,19 @@ pub fn markdown(report: &ClearReport) -> String {
     ];
     for (k, v) in rows {
         let _ = writeln!(out, "| {k} | {v} |");
+    }
+    let trials: Vec<usize> = report
+        .rounds
+        .iter()
+        .flat_map(|r| &r.attempts)
+        .filter_map(|a| a.trials)
+        .collect();
+    if !trials.is_empty() {
+        let _ = writeln!(
+            out,
+            "| hold trials simulated (what-if, `exhaustive`) | {} |",
+            trials.iter().sum::<usize>()
+        );
     }
     let mut stages: BTreeMap<&str, usize> = BTreeMap::new();
     for a in report.rounds.iter().flat_map(|r| &r.attempts) {

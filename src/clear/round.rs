@@ -19,6 +19,7 @@ use crate::camera::Camera;
 use crate::container::container_from_truth;
 use crate::draw;
 use crate::eval::EvalRanker;
+use crate::eval::exhaustive::{Bin, Candidate, candidates};
 use crate::grasp::overlay::{BOX_EDGES, gripper_boxes, pad_rectangles};
 use crate::grasp::plan::{Grasp, PlanOptions};
 use crate::grasp::score::{Ranker, ScoreOptions};
@@ -34,14 +35,15 @@ use crate::pipeline::{
 use crate::scene::SceneSpec;
 use crate::scene::generate::{
     SceneError, object_label, random_camera_pose, registered_camera, render_frame, scene_geometry,
-    scene_seed, setup_scene,
+    scene_seed, setup_scene, write_frame,
 };
 use crate::scene::objects::ObjectModel;
+use crate::scene::parts::collision_parts_obj;
 use crate::scene::render::RayGrid;
 use crate::scene::settle::resettle;
 use crate::segment::rgbd::RgbdOptions;
 use crate::segment::{RegionSegmenter, RgbdFrame, RgbdSegmenter};
-use crate::sim::{Environment, GraspPose, HoldParams, Object, replay};
+use crate::sim::{Environment, GraspPose, HoldParams, HoldResult, Object, Snapshot, replay};
 
 /// Candidates kept per object for `random` and `highest`, which choose among all of them.
 const ALL: usize = 10_000;
@@ -98,6 +100,31 @@ struct Choice {
     /// held within the budget, the unverified best taken).
     verified: Option<bool>,
 }
+
+/// The attempt a ranker made: the object, the pose, the hold test, and what the frame showed.
+struct Picked {
+    /// Index into the kept objects of the frame.
+    k: usize,
+    /// The hand pose and pre-shape tried.
+    pose: GraspPose,
+    /// The contact line drawn on the frame, pixels.
+    line_px: Option<([f64; 2], [f64; 2])>,
+    width_m: f64,
+    score: Option<f64>,
+    verified: Option<bool>,
+    held: HoldResult,
+    /// The trial's snapshots (the last one: where it left every body).
+    snaps: Vec<Snapshot>,
+    segmented: usize,
+    with_grasp: usize,
+    /// `exhaustive`: hold trials simulated.
+    trials: Option<usize>,
+    /// The frame the attempt was made on.
+    rgb: RgbImage,
+}
+
+/// The environment of kept object `k`: every other body (dynamic), the box, gravity.
+type EnvWithout<'e> = dyn Fn(usize, &[Object]) -> Result<Environment, ClearError> + 'e;
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
@@ -184,54 +211,11 @@ impl Ctx<'_> {
                 &ts,
                 seed ^ (a as u64 + 1),
             );
-            // Segment every visible object, each mask with the kept object it lies on.
-            let masks: Vec<(usize, Mask)> = match self.opts.segmenter {
-                ClearSegmenter::Labels => (0..setup.settled.kept.len())
-                    .map(|k| (k, instance_mask(&fo.instances, (k + 1) as u16)))
-                    .filter(|(_, m)| m.pixels().any(|p| p.0[0] > 0))
-                    .collect(),
-                ClearSegmenter::Rgbd => {
-                    let view = RgbdFrame {
-                        rgb: Some(&fo.rgb),
-                        depth: &fo.registered_depth,
-                        camera: &self.view.camera,
-                    };
-                    let bin = RgbdSegmenter::new(RgbdOptions::default())
-                        .segment_all(&view)
-                        .map_err(|e| ClearError::Sim {
-                            round: r + 1,
-                            seed,
-                            attempt: a + 1,
-                            why: format!("segmenting the bin: {e}"),
-                        })?;
-                    bin.objects
-                        .iter()
-                        .filter_map(|o| {
-                            let m = bin.mask(o.id);
-                            on_object(&m, &fo.instances).map(|k| (k, m))
-                        })
-                        .collect()
-                }
-            };
+            if let Some(dir) = &self.opts.frames_dir {
+                write_bin_frame(dir, (r, a), self.spec, &setup, &fo)?;
+            }
             let truth = fo.truth;
-            let input = FrameInput {
-                rgb: Some(fo.rgb),
-                depth: fo.registered_depth,
-                camera: self.view.camera,
-                labels: Vec::new(),
-                container: container_from_truth(&truth),
-            };
-            let planned: Vec<Planned> = masks
-                .par_iter()
-                .filter_map(|(k, m)| self.plan(&input, m, *k))
-                .collect();
             let in_bin = setup.settled.kept.len();
-            let Some(choice) = self.choose(&planned, &truth, seed, a, &input) else {
-                break Stop::NoGrasp;
-            };
-            let i = setup.settled.kept[choice.k];
-            let label = label_of[i].clone();
-            // The hold test, every other object a dynamic body where it lies.
             let cam_from_world = world_from_camera.inverse();
             let body = |k: usize| {
                 let j = setup.settled.kept[k];
@@ -247,27 +231,56 @@ impl Ctx<'_> {
                 attempt: a + 1,
                 why,
             };
-            let target = body(choice.k).map_err(sim_err)?;
-            let mut env = Environment::new(Environment::gravity_from_truth(&truth))
-                .map_err(|e| sim_err(e.to_string()))?;
-            env.container = input.container.clone();
-            let others: Vec<usize> = (0..in_bin).filter(|&k| k != choice.k).collect();
-            for &k in &others {
-                env.others.push(body(k).map_err(sim_err)?);
-            }
-            let pose = GraspPose::from_planned(&choice.grasp);
-            let (held, snaps, _) = replay(&pose, self.gripper, &target, &env, self.hold, 1e9)
-                .map_err(|e| sim_err(e.to_string()))?;
-            if let Some(dir) = &self.opts.frames_dir {
-                let img = draw_attempt(
-                    input.rgb.as_ref().expect("rendered"),
-                    &choice,
-                    &label,
-                    &held,
-                    &self.view.camera,
-                    self.gripper,
+            let container = container_from_truth(&truth);
+            let gravity = Environment::gravity_from_truth(&truth);
+            // Every other object a dynamic body where it lies, the box, gravity.
+            let env_without = |k: usize, bodies: &[Object]| -> Result<Environment, ClearError> {
+                let mut env = Environment::new(gravity).map_err(|e| sim_err(e.to_string()))?;
+                env.container = container.clone();
+                env.others = (0..in_bin)
+                    .filter(|&j| j != k)
+                    .map(|j| bodies[j].clone())
+                    .collect();
+                Ok(env)
+            };
+            let bodies = (0..in_bin)
+                .map(body)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(sim_err)?;
+            let picked = if self.opts.ranker == EvalRanker::Exhaustive {
+                self.exhaustive_pick(
+                    fo.rgb,
+                    &fo.instances,
+                    &truth,
+                    &bodies,
+                    &container,
+                    gravity,
+                    &env_without,
+                    &sim_err,
+                )?
+            } else {
+                self.planner_pick(
+                    fo.rgb,
+                    fo.registered_depth,
+                    &fo.instances,
+                    &truth,
+                    container.clone(),
+                    seed,
                     (r, a),
-                );
+                    &bodies,
+                    &env_without,
+                )?
+            };
+            let Some(picked) = picked else {
+                break Stop::NoGrasp;
+            };
+            let i = setup.settled.kept[picked.k];
+            let label = label_of[i].clone();
+            let held = &picked.held;
+            let snaps = &picked.snaps;
+            let others: Vec<usize> = (0..in_bin).filter(|&k| k != picked.k).collect();
+            if let Some(dir) = &self.opts.frames_dir {
+                let img = draw_attempt(&picked, &label, &self.view.camera, self.gripper, (r, a));
                 let sub = dir.join(format!("round_{}", r + 1));
                 let path = sub.join(format!("attempt_{}.png", a + 1));
                 std::fs::create_dir_all(&sub)
@@ -319,15 +332,21 @@ impl Ctx<'_> {
             attempts.push(Attempt {
                 label,
                 kind: setup.objects[i].kind.name().to_string(),
-                score: choice.score,
-                verified: choice.verified,
-                hold: AttemptHold::from(&held),
+                score: picked.score,
+                verified: picked.verified,
+                hold: AttemptHold::from(held),
                 in_bin,
-                segmented: masks.len(),
-                with_grasp: planned.len(),
+                segmented: picked.segmented,
+                with_grasp: picked.with_grasp,
                 lost,
+                trials: picked.trials,
                 ms: ms(t0),
             });
+            // A failed `exhaustive` attempt ran every what-if trial on a bin it left as it was:
+            // a second would repeat it.
+            if self.opts.ranker == EvalRanker::Exhaustive && !held.success {
+                break Stop::Failures;
+            }
         };
         Ok(RoundResult {
             seed,
@@ -335,6 +354,200 @@ impl Ctx<'_> {
             attempts,
             stop,
         })
+    }
+
+    /// A planner's attempt: segment, plan every object, take the ranker's grasp in the bin,
+    /// and run its hold test (`None`: no object has a grasp).
+    #[allow(clippy::too_many_arguments)]
+    fn planner_pick(
+        &self,
+        rgb: RgbImage,
+        depth: crate::io::DepthMap,
+        instances: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>,
+        truth: &Truth,
+        container: Vec<crate::container::ContainerBox>,
+        seed: u64,
+        (r, a): (usize, usize),
+        bodies: &[Object],
+        env_without: &EnvWithout<'_>,
+    ) -> Result<Option<Picked>, ClearError> {
+        let sim_err = |why: String| ClearError::Sim {
+            round: r + 1,
+            seed,
+            attempt: a + 1,
+            why,
+        };
+        // Segment every visible object, each mask with the kept object it lies on.
+        let masks: Vec<(usize, Mask)> = match self.opts.segmenter {
+            ClearSegmenter::Labels => (0..bodies.len())
+                .map(|k| (k, instance_mask(instances, (k + 1) as u16)))
+                .filter(|(_, m)| m.pixels().any(|p| p.0[0] > 0))
+                .collect(),
+            ClearSegmenter::Rgbd => {
+                let view = RgbdFrame {
+                    rgb: Some(&rgb),
+                    depth: &depth,
+                    camera: &self.view.camera,
+                };
+                let bin = RgbdSegmenter::new(RgbdOptions::default())
+                    .segment_all(&view)
+                    .map_err(|e| sim_err(format!("segmenting the bin: {e}")))?;
+                bin.objects
+                    .iter()
+                    .filter_map(|o| {
+                        let m = bin.mask(o.id);
+                        on_object(&m, instances).map(|k| (k, m))
+                    })
+                    .collect()
+            }
+        };
+        let input = FrameInput {
+            rgb: Some(rgb),
+            depth,
+            camera: self.view.camera,
+            labels: Vec::new(),
+            container,
+        };
+        let planned: Vec<Planned> = masks
+            .par_iter()
+            .filter_map(|(k, m)| self.plan(&input, m, *k))
+            .collect();
+        let Some(choice) = self.choose(&planned, truth, seed, a, &input) else {
+            return Ok(None);
+        };
+        let env = env_without(choice.k, bodies)?;
+        let pose = GraspPose::from_planned(&choice.grasp);
+        let (held, snaps, _) = replay(&pose, self.gripper, &bodies[choice.k], &env, self.hold, 1e9)
+            .map_err(|e| sim_err(e.to_string()))?;
+        let c = &choice.grasp.scored.candidate;
+        Ok(Some(Picked {
+            k: choice.k,
+            pose,
+            line_px: Some((c.contacts_px[0], c.contacts_px[1])),
+            width_m: c.width_m,
+            score: choice.score,
+            verified: choice.verified,
+            held,
+            snaps,
+            segmented: masks.len(),
+            with_grasp: planned.len(),
+            trials: None,
+            rgb: input.rgb.expect("rendered"),
+        }))
+    }
+
+    /// `exhaustive`'s attempt (see the [module docs](super)): every object's collision-free
+    /// poses of the search on the true bodies, the objects by their highest pose, what-if hold
+    /// trials until one holds (`None`: no object has a collision-free pose).
+    #[allow(clippy::too_many_arguments)]
+    fn exhaustive_pick(
+        &self,
+        rgb: RgbImage,
+        instances: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>,
+        truth: &Truth,
+        bodies: &[Object],
+        container: &[crate::container::ContainerBox],
+        gravity: nalgebra::Vector3<f64>,
+        env_without: &EnvWithout<'_>,
+        sim_err: &dyn Fn(String) -> ClearError,
+    ) -> Result<Option<Picked>, ClearError> {
+        let bin = Bin {
+            gravity,
+            container,
+            objects: bodies,
+        };
+        let mut seen = vec![false; bodies.len()];
+        for id in instances.pixels() {
+            if let Some(s) = usize::from(id.0[0])
+                .checked_sub(1)
+                .and_then(|k| seen.get_mut(k))
+            {
+                *s = true;
+            }
+        }
+        // Heights in the box's frame: its inner floor at z = 0, z up.
+        let box_from_camera =
+            truth.box_.pose_world.to_iso().inverse() * truth.world_from_camera.to_iso();
+        let height =
+            |c: &Candidate| (box_from_camera * Point3::from(c.pose.hand_cam.translation.vector)).z;
+        let mut listed: Vec<(usize, Vec<Candidate>, f64)> = (0..bodies.len())
+            .into_par_iter()
+            .map(|k| {
+                let c = candidates(
+                    &truth.objects[k],
+                    k,
+                    bin,
+                    self.gripper,
+                    self.opts.budget,
+                    self.hold.pregrasp_m,
+                );
+                let top = c.iter().map(height).fold(f64::NEG_INFINITY, f64::max);
+                (k, c, top)
+            })
+            .filter(|(_, c, _)| !c.is_empty())
+            .collect();
+        if listed.is_empty() {
+            return Ok(None);
+        }
+        // Highest first; ties by index.
+        listed.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
+        let with_grasp = listed.len();
+        let mut trials = 0;
+        let mut first_fail: Option<Picked> = None;
+        for (k, cands, top) in &listed {
+            let env = env_without(*k, bodies)?;
+            for c in cands {
+                let (held, snaps, _) =
+                    replay(&c.pose, self.gripper, &bodies[*k], &env, self.hold, 1e9)
+                        .map_err(|e| sim_err(e.to_string()))?;
+                trials += 1;
+                let success = held.success;
+                let line = self.line_px(c);
+                let picked = Picked {
+                    k: *k,
+                    pose: c.pose,
+                    line_px: line,
+                    width_m: c.width_m,
+                    score: Some(*top),
+                    verified: None,
+                    held,
+                    snaps,
+                    segmented: seen.iter().filter(|s| **s).count(),
+                    with_grasp,
+                    trials: None,
+                    rgb: RgbImage::new(0, 0),
+                };
+                if success {
+                    return Ok(Some(Picked {
+                        trials: Some(trials),
+                        rgb,
+                        ..picked
+                    }));
+                }
+                if first_fail.is_none() {
+                    first_fail = Some(picked);
+                }
+            }
+        }
+        // None held: the first object's first trial stands for the attempt; the bin unchanged.
+        Ok(first_fail.map(|p| Picked {
+            trials: Some(trials),
+            snaps: Vec::new(),
+            rgb,
+            ..p
+        }))
+    }
+
+    /// A candidate's contact line in the frame: its chord's ends, projected.
+    fn line_px(&self, c: &Candidate) -> Option<([f64; 2], [f64; 2])> {
+        let h = &c.pose.hand_cam;
+        let y = h.rotation * nalgebra::Vector3::y() * (c.width_m / 2.0);
+        let o = Point3::from(h.translation.vector);
+        let (p, q) = (
+            self.view.camera.project(&(o - y))?,
+            self.view.camera.project(&(o + y))?,
+        );
+        Some(([p.x, p.y], [q.x, q.y]))
     }
 
     /// The object's gated, collision-free grasps, best first for the ranker (`None`: none).
@@ -507,18 +720,77 @@ impl Ctx<'_> {
     }
 }
 
+/// Writes the frame of attempt `a` of round `r` in the generated data set's layout, as `girth
+/// scene generate` writes a scene (its meshes under this frame's labels, the RGB, depth, labels,
+/// instances and truth), to `<dir>/bins/round_<r>/frame_<a>/<sensor>/`: the bin as the attempt
+/// saw it, for `girth eval` and the studies to read.
+fn write_bin_frame(
+    dir: &std::path::Path,
+    (r, a): (usize, usize),
+    spec: &SceneSpec,
+    setup: &crate::scene::generate::SceneSetup,
+    fo: &crate::scene::generate::FrameOutput,
+) -> Result<(), ClearError> {
+    let sensor_dir = dir
+        .join("bins")
+        .join(format!("round_{}", r + 1))
+        .join(format!("frame_{}", a + 1))
+        .join(spec.sensor.name());
+    let write = |path: std::path::PathBuf, text: String| {
+        std::fs::write(&path, text).map_err(|e| ClearError::Write {
+            path,
+            why: e.to_string(),
+        })
+    };
+    for sub in [
+        "rgb_images",
+        "depth_images",
+        "registered_depth_images",
+        "labels/rgb_images",
+        "truth/meshes",
+    ] {
+        let p = sensor_dir.join(sub);
+        std::fs::create_dir_all(&p).map_err(|e| ClearError::Write {
+            path: p.clone(),
+            why: e.to_string(),
+        })?;
+    }
+    for (k, &i) in setup.settled.kept.iter().enumerate() {
+        let o = &setup.objects[i];
+        let label = object_label(o.kind, k);
+        let what = format!("girth clear object {} ({})", k + 1, o.kind.name());
+        write(
+            sensor_dir.join(format!("truth/meshes/{label}.obj")),
+            o.mesh.to_obj(&format!("{what}, local frame, metres")),
+        )?;
+        write(
+            sensor_dir.join(format!("truth/meshes/{label}_parts.obj")),
+            collision_parts_obj(
+                &o.hull_parts,
+                &format!(
+                    "{what}: its {} convex physics parts, local frame, metres",
+                    o.hull_parts.len()
+                ),
+            ),
+        )?;
+    }
+    write_frame(&sensor_dir, spec, fo).map_err(|e| ClearError::Write {
+        path: sensor_dir.clone(),
+        why: e.to_string(),
+    })
+}
+
 /// The frame with the attempted grasp drawn: the gripper's boxes at the grasp pose, its pads,
 /// the contact line, and what happened.
 fn draw_attempt(
-    rgb: &RgbImage,
-    choice: &Choice,
+    picked: &Picked,
     label: &str,
-    held: &crate::sim::HoldResult,
     camera: &Camera,
     gripper: &Gripper,
     (r, a): (usize, usize),
 ) -> RgbImage {
-    let mut img = rgb.clone();
+    let mut img = picked.rgb.clone();
+    let held = &picked.held;
     let colour = if held.success {
         Rgb([40, 220, 60])
     } else {
@@ -526,8 +798,8 @@ fn draw_attempt(
     };
     let thick = (f64::from(img.height()) / 360.0).max(1.0);
     let project = |p: &Point3<f64>| camera.project(p).map(|q| [q.x, q.y]);
-    let g = &choice.grasp;
-    for corners in gripper_boxes(gripper, &g.clearance.hand, g.clearance.opening_m) {
+    let (hand, opening) = (&picked.pose.hand_cam, picked.pose.opening_m);
+    for corners in gripper_boxes(gripper, hand, opening) {
         let px: Vec<Option<[f64; 2]>> = corners.iter().map(project).collect();
         for e in BOX_EDGES {
             if let (Some(p), Some(q)) = (px[e[0] as usize], px[e[1] as usize]) {
@@ -535,20 +807,15 @@ fn draw_attempt(
             }
         }
     }
-    for pad in pad_rectangles(gripper, &g.clearance.hand, g.clearance.opening_m) {
+    for pad in pad_rectangles(gripper, hand, opening) {
         if let Some(px) = pad.iter().map(project).collect::<Option<Vec<_>>>() {
             draw::polygon(&mut img, &px, thick * 1.5, colour);
         }
     }
-    let c = &g.scored.candidate;
-    draw::thick_line(
-        &mut img,
-        c.contacts_px[0],
-        c.contacts_px[1],
-        thick * 2.0,
-        colour,
-    );
-    let score = choice.score.map_or("–".into(), |s| format!("{s:.3}"));
+    if let Some((p, q)) = picked.line_px {
+        draw::thick_line(&mut img, p, q, thick * 2.0, colour);
+    }
+    let score = picked.score.map_or("–".into(), |s| format!("{s:.3}"));
     draw::legend(
         &mut img,
         &[
@@ -558,7 +825,7 @@ fn draw_attempt(
             ),
             (
                 None,
-                format!("score {score}, width {:.1} mm", c.width_m * 1e3),
+                format!("score {score}, width {:.1} mm", picked.width_m * 1e3),
             ),
             (None, format!("hold: {}", held.stage.name())),
         ],

@@ -43,6 +43,11 @@ enum RankerArg {
     Random,
     /// The gated, collision-free grasp with the highest contact midpoint in the bin.
     Highest,
+    /// Not a planner: the reference of what the hand can clear. It reads the truth, searches
+    /// every object's true geometry with `girth eval --ranker exhaustive`'s poses and runs
+    /// what-if hold trials, the objects with the highest collision-free pose first, until one
+    /// holds.
+    Exhaustive,
 }
 
 /// Where the masks come from.
@@ -86,6 +91,9 @@ struct RunArgs {
     /// With --verify: most simulated grasps per attempt.
     #[arg(long, value_name = "N", default_value_t = 7, requires = "verify")]
     verify_budget: usize,
+    /// With --ranker exhaustive: most hold trials per object [default: 20, as girth eval's].
+    #[arg(long, value_name = "N")]
+    budget: Option<usize>,
     /// Keep collision-free grasps that the predicted pad contacts say will drop (girth ranker;
     /// see README "Grasps that hold").
     #[arg(long)]
@@ -155,6 +163,17 @@ fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {
     if a.verify && matches!(a.ranker, RankerArg::Random | RankerArg::Highest) {
         bail!("--verify reorders girth's or the paper's grasps: not --ranker random or highest");
     }
+    if a.verify && a.ranker == RankerArg::Exhaustive {
+        bail!("--verify reorders girth's or the paper's grasps: not --ranker exhaustive");
+    }
+    if a.budget.is_some() && a.ranker != RankerArg::Exhaustive {
+        bail!(
+            "--budget is the exhaustive reference's trial budget: give it with --ranker exhaustive"
+        );
+    }
+    if a.budget == Some(0) {
+        bail!("--budget must be at least 1");
+    }
     if a.verify && a.verify_budget == 0 {
         bail!("--verify-budget must be at least 1");
     }
@@ -166,6 +185,7 @@ fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {
             RankerArg::Paper => EvalRanker::Paper,
             RankerArg::Random => EvalRanker::Random,
             RankerArg::Highest => EvalRanker::Highest,
+            RankerArg::Exhaustive => EvalRanker::Exhaustive,
         },
         segmenter: match a.segmenter {
             SegmenterArg::Labels => ClearSegmenter::Labels,
@@ -177,6 +197,7 @@ fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {
         hold: HoldParams::default(),
         verify: a.verify,
         verify_budget: a.verify_budget,
+        budget: a.budget.unwrap_or(20),
         pad_gates: !a.no_pad_gates,
         frames_dir: a.frames.then(|| out.clone()),
     };

@@ -32,10 +32,11 @@ use parry3d::shape::SharedShape;
 use super::EvalOptions;
 use super::frame::{FrameSim, hold_trial};
 use super::report::GraspResult;
+use crate::container::ContainerBox;
 use crate::gripper::Gripper;
 use crate::io::truth::ObjectTruth;
 use crate::math::{point_to_glam, pose_to_glam, to_glam};
-use crate::sim::GraspPose;
+use crate::sim::{GraspPose, Object};
 
 /// Fractions along the object where TCPs are placed.
 const ALONG: [f64; 7] = [0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9];
@@ -71,6 +72,86 @@ struct Pose {
     closing: Vector3<f64>,
 }
 
+/// The bin a search runs in: gravity (camera frame), the box, and every object by truth index
+/// (the searched one among them). Borrowed, so that `girth clear` can search its own bodies.
+#[derive(Clone, Copy)]
+pub struct Bin<'a> {
+    /// Gravity in the camera frame, m/s².
+    pub gravity: Vector3<f64>,
+    /// The box's walls and floor.
+    pub container: &'a [ContainerBox],
+    /// Every object, by truth index.
+    pub objects: &'a [Object],
+}
+
+/// A pose of the search that passed the pre-check (the open hand touches nothing at the grasp
+/// and at the pre-grasp pose), in the order the search tries them.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// The hand pose and pre-shape.
+    pub pose: GraspPose,
+    /// The true width along the closing line, metres.
+    pub width_m: f64,
+    /// The search's order key (lower first; see the module docs).
+    pub promise: f64,
+}
+
+/// The first `budget` distinct poses on truth object `k` (`o`) of `bin` that pass the hold
+/// test's pre-check (`pregrasp_m` back along the approach), in the order the search tries them:
+/// the poses `girth eval --ranker exhaustive` would simulate, had none of them held.
+pub fn candidates(
+    o: &ObjectTruth,
+    k: usize,
+    bin: Bin<'_>,
+    gripper: &Gripper,
+    budget: usize,
+    pregrasp_m: f64,
+) -> Vec<Candidate> {
+    let (poses, obstacles) = sampled(o, k, bin, gripper);
+    pruned(&poses, &obstacles, gripper, budget, pregrasp_m)
+        .map(|p| Candidate {
+            pose: GraspPose {
+                hand_cam: p.hand,
+                opening_m: p.opening,
+            },
+            width_m: p.width,
+            promise: p.promise,
+        })
+        .collect()
+}
+
+/// The poses in `poses` order that pass the pre-check, skipping one similar to a pose already
+/// yielded, at most `budget` (lazily: a caller that stops early pre-checks no further).
+fn pruned<'p>(
+    poses: &'p [Pose],
+    obstacles: &'p [Obstacle],
+    gripper: &'p Gripper,
+    budget: usize,
+    pregrasp_m: f64,
+) -> impl Iterator<Item = &'p Pose> + 'p {
+    let cos25 = 25f64.to_radians().cos();
+    let mut tried: Vec<&'p Pose> = Vec::new();
+    let mut rest = poses.iter();
+    std::iter::from_fn(move || {
+        if tried.len() >= budget {
+            return None;
+        }
+        for p in rest.by_ref() {
+            let similar = tried.iter().any(|q| {
+                (q.hand.translation.vector - p.hand.translation.vector).norm() < 0.015
+                    && q.approach.dot(&p.approach) > cos25
+                    && q.closing.dot(&p.closing).abs() > cos25
+            });
+            if similar || touches(gripper, p, pregrasp_m, obstacles) {
+                continue;
+            }
+            tried.push(p);
+            return Some(p);
+        }
+        None
+    })
+}
+
 /// Searches truth object `k` (`o`) of the frame for a hold.
 pub(super) fn search(
     o: &ObjectTruth,
@@ -80,11 +161,93 @@ pub(super) fn search(
     opts: &EvalOptions,
 ) -> Search {
     let t0 = Instant::now();
-    let obj = &sim.objects[k];
+    let bin = Bin {
+        gravity: sim.gravity,
+        container: &sim.container,
+        objects: &sim.objects,
+    };
+    let (poses, obstacles) = sampled(o, k, bin, gripper);
+    let mut trials = Vec::new();
+    let mut error = None;
+    let mut trial_ms = 0.0;
+    for (n, p) in pruned(
+        &poses,
+        &obstacles,
+        gripper,
+        opts.budget,
+        opts.hold.pregrasp_m,
+    )
+    .enumerate()
+    {
+        let t = p.hand.translation.vector;
+        let mut g = GraspResult {
+            rank: n + 1,
+            score: Some(p.promise),
+            width_m: p.width,
+            tcp_m: [t.x, t.y, t.z],
+            approach: [p.approach.x, p.approach.y, p.approach.z],
+            hold: None,
+            hold_detail: None,
+            trial_ms: None,
+            verify: None,
+            quat_xyzw: Some({
+                let q = p.hand.rotation.coords;
+                [q.x, q.y, q.z, q.w]
+            }),
+            opening_m: Some(p.opening),
+        };
+        if opts.validate {
+            let t1 = Instant::now();
+            let res = hold_trial(
+                &GraspPose {
+                    hand_cam: p.hand,
+                    opening_m: p.opening,
+                },
+                gripper,
+                sim,
+                k,
+                opts,
+            );
+            let dt = t1.elapsed().as_secs_f64() * 1e3;
+            trial_ms += dt;
+            g.trial_ms = Some(dt);
+            match res {
+                Ok(h) => {
+                    g.hold = Some(h.stage.name().to_string());
+                    g.hold_detail = Some(h.detail);
+                }
+                Err(e) => {
+                    g.hold = Some(format!("error: {e}"));
+                    error.get_or_insert_with(|| format!("hold trial: {e}"));
+                }
+            }
+        }
+        let held = g.hold.as_deref() == Some("ok");
+        trials.push(g);
+        if held {
+            break;
+        }
+    }
+    Search {
+        trials,
+        plan_ms: t0.elapsed().as_secs_f64() * 1e3 - trial_ms,
+        error,
+    }
+}
+
+/// Every pose of the search on object `k` of `bin`, most promising first, and the obstacles of
+/// its pre-check.
+fn sampled(
+    o: &ObjectTruth,
+    k: usize,
+    bin: Bin<'_>,
+    gripper: &Gripper,
+) -> (Vec<Pose>, Vec<Obstacle>) {
+    let obj = &bin.objects[k];
     let shape = obj.shape();
     let pose = obj.pose_cam;
     let gpose = pose_to_glam(&pose);
-    let up = Unit::new_normalize(-sim.gravity);
+    let up = Unit::new_normalize(-bin.gravity);
     let com = obj.com_cam();
     // Points along the object, local frame, and its length.
     let (along, length): (Vec<Point3<f64>>, f64) = match o.length_m {
@@ -201,79 +364,8 @@ pub(super) fn search(
     }
     // Stable: ties keep the generation order.
     poses.sort_by(|a, b| a.promise.total_cmp(&b.promise));
-    let obstacles = obstacles(sim, k, &shape, &pose);
-    let mut tried: Vec<&Pose> = Vec::new();
-    let mut trials = Vec::new();
-    let mut error = None;
-    let mut trial_ms = 0.0;
-    let cos25 = 25f64.to_radians().cos();
-    for p in &poses {
-        if tried.len() >= opts.budget {
-            break;
-        }
-        let similar = tried.iter().any(|q| {
-            (q.hand.translation.vector - p.hand.translation.vector).norm() < 0.015
-                && q.approach.dot(&p.approach) > cos25
-                && q.closing.dot(&p.closing).abs() > cos25
-        });
-        if similar || touches(gripper, p, opts.hold.pregrasp_m, &obstacles) {
-            continue;
-        }
-        tried.push(p);
-        let t = p.hand.translation.vector;
-        let mut g = GraspResult {
-            rank: tried.len(),
-            score: Some(p.promise),
-            width_m: p.width,
-            tcp_m: [t.x, t.y, t.z],
-            approach: [p.approach.x, p.approach.y, p.approach.z],
-            hold: None,
-            hold_detail: None,
-            trial_ms: None,
-            verify: None,
-            quat_xyzw: Some({
-                let q = p.hand.rotation.coords;
-                [q.x, q.y, q.z, q.w]
-            }),
-            opening_m: Some(p.opening),
-        };
-        if opts.validate {
-            let t1 = Instant::now();
-            let res = hold_trial(
-                &GraspPose {
-                    hand_cam: p.hand,
-                    opening_m: p.opening,
-                },
-                gripper,
-                sim,
-                k,
-                opts,
-            );
-            let dt = t1.elapsed().as_secs_f64() * 1e3;
-            trial_ms += dt;
-            g.trial_ms = Some(dt);
-            match res {
-                Ok(h) => {
-                    g.hold = Some(h.stage.name().to_string());
-                    g.hold_detail = Some(h.detail);
-                }
-                Err(e) => {
-                    g.hold = Some(format!("error: {e}"));
-                    error.get_or_insert_with(|| format!("hold trial: {e}"));
-                }
-            }
-        }
-        let held = g.hold.as_deref() == Some("ok");
-        trials.push(g);
-        if held {
-            break;
-        }
-    }
-    Search {
-        trials,
-        plan_ms: t0.elapsed().as_secs_f64() * 1e3 - trial_ms,
-        error,
-    }
+    let obstacles = obstacles(bin, k, &shape, &pose);
+    (poses, obstacles)
 }
 
 /// Where the line through `c` along `y` enters the shape from both sides: the midpoint of the
@@ -312,19 +404,14 @@ fn with_box(pose: Isometry3<f64>, shape: SharedShape) -> Obstacle {
     (pose, shape, b)
 }
 
-fn obstacles(
-    sim: &FrameSim,
-    k: usize,
-    shape: &SharedShape,
-    pose: &Isometry3<f64>,
-) -> Vec<Obstacle> {
+fn obstacles(sim: Bin<'_>, k: usize, shape: &SharedShape, pose: &Isometry3<f64>) -> Vec<Obstacle> {
     let mut v = vec![with_box(*pose, shape.clone())];
     for (i, o) in sim.objects.iter().enumerate() {
         if i != k {
             v.push(with_box(o.pose_cam, o.shape()));
         }
     }
-    for b in &sim.container {
+    for b in sim.container {
         let h = b.half_extents_m;
         v.push(with_box(
             b.pose,

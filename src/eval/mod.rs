@@ -21,10 +21,11 @@
 //! [`report::summarize`]).
 //!
 //! Modules: [`report`] (the JSON, its summary, markdown and merge), `object` (one object),
-//! `truth` (the true masks, widths and errors), `exhaustive` (the reference search), [`plots`].
+//! `truth` (the true masks, widths and errors), [`exhaustive`] (the reference search; `girth clear
+//! --ranker exhaustive` runs it on its own bodies), [`plots`].
 
 pub mod clicks;
-mod exhaustive;
+pub mod exhaustive;
 mod frame;
 mod object;
 pub mod plots;
