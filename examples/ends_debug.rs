@@ -50,11 +50,36 @@ fn main() {
                     if want_label.as_ref().is_some_and(|w| &o.label != w) {
                         continue;
                     }
-                    if o.kind == "ball" || o.length_m.is_none() || o.kind.ends_with("_box") {
+                    if o.kind == "ball" {
+                        // Why a ball is or is not a sphere (`sphere::diagnose`).
+                        let m = instance_mask(&inst, o.id);
+                        let Ok(clean) = girth::measure::mask::clean(&m, 64) else {
+                            continue;
+                        };
+                        let why = girth::measure::sphere::diagnose(&clean, &f.depth, &f.camera);
+                        println!(
+                            "== {} {} ball visible {:.2} diameter {:.1} mm: {:?}",
+                            s.name,
+                            o.label,
+                            o.visible_fraction,
+                            1e3 * o.length_m.unwrap_or(f64::NAN),
+                            why.map(|b| format!(
+                                "sphere {:.1} mm, cap RMS {:.2} mm",
+                                1e3 * b.diameter_m,
+                                1e3 * b.depth_rms_m
+                            ))
+                        );
+                        continue;
+                    }
+                    if o.length_m.is_none() || o.kind.ends_with("_box") {
                         continue;
                     }
                     let m = instance_mask(&inst, o.id);
-                    let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()) else {
+                    let opts = MeasureOptions {
+                        container: girth::container::container_from_truth(&truth),
+                        ..MeasureOptions::default()
+                    };
+                    let Ok(p) = measure(&m, &f.depth, &f.camera, &opts) else {
                         continue;
                     };
                     let err = p.length_m / o.length_m.unwrap() - 1.0;
@@ -68,6 +93,12 @@ fn main() {
                         p.shape,
                         m.pixels().filter(|q| q.0[0] != 0).count()
                     );
+                    if want_label.is_some()
+                        && let Ok(clean) = girth::measure::mask::clean(&m, 64)
+                    {
+                        let why = girth::measure::sphere::diagnose(&clean, &f.depth, &f.camera);
+                        println!("   sphere test: {:?}", why.map(|b| b.depth_rms_m));
+                    }
                     // The length with each end continued at the end segment's radius only, and
                     // with the rims fitted to the silhouette (what `measure` does).
                     let clean = girth::measure::mask::clean(&m, 64).unwrap();
@@ -118,9 +149,82 @@ fn main() {
                         let (dx, dy) = (end[0] - inner[0], end[1] - inner[1]);
                         let l = dx.hypot(dy);
                         let d = [dx / l, dy / l];
+                        // The continuation test: where the solid, continued past this end, would
+                        // enter the container or be seen (mm), with and without the container.
+                        let (p0, p1) = (p.ends[0].point_m, p.ends[p.ends.len() - 1].point_m);
+                        let ax = nalgebra::Vector3::from(p1) - nalgebra::Vector3::from(p0);
+                        let ax = if e.side == girth::measure::Side::Start {
+                            -ax
+                        } else {
+                            ax
+                        };
+                        let r = 0.5
+                            * match e.side {
+                                girth::measure::Side::Start => p.diameters_m.first(),
+                                girth::measure::Side::End => p.diameters_m.last(),
+                            }
+                            .copied()
+                            .unwrap_or(0.0);
+                        let reach = girth::measure::ends::reach_m(r, p.length_m);
+                        let cont = |c: &[girth::container::ContainerBox]| {
+                            ax.try_normalize(1e-9).and_then(|a| {
+                                girth::measure::ends::continuation(
+                                    &clean,
+                                    &f.depth,
+                                    &f.camera,
+                                    &girth::measure::ends::seen_to(
+                                        &f.camera,
+                                        e.tip_px,
+                                        &nalgebra::Vector3::from(e.point_m),
+                                        &a,
+                                        r,
+                                    ),
+                                    &a,
+                                    r,
+                                    reach,
+                                    c,
+                                )
+                            })
+                        };
                         println!(
-                            "  {:?} {:?} tip ({:.0},{:.0}) d ({:.2},{:.2})",
-                            e.side, e.state, e.tip_px[0], e.tip_px[1], d[0], d[1]
+                            "  {:?} {:?} tip ({:.0},{:.0}) d ({:.2},{:.2}); continuation over {:.1} mm stopped at {:?} mm, without the container {:?} mm",
+                            e.side,
+                            e.state,
+                            e.tip_px[0],
+                            e.tip_px[1],
+                            d[0],
+                            d[1],
+                            1e3 * reach,
+                            cont(&opts.container).map(|s| (1e3 * s).round()),
+                            cont(&[]).map(|s| (1e3 * s).round())
+                        );
+                        // Where the end lies against the container's boxes (floor, walls): the
+                        // end point's and the surface just outside the tip's offsets from each
+                        // box's faces, mm (negative inside).
+                        let outside_box = |q: nalgebra::Point3<f64>| -> String {
+                            opts.container
+                                .iter()
+                                .map(|b| {
+                                    let l = b.pose.inverse_transform_point(&q);
+                                    let o = (0..3)
+                                        .map(|i| l[i].abs() - b.half_extents_m[i])
+                                        .fold(f64::NEG_INFINITY, f64::max);
+                                    format!("{:.0}", 1e3 * o)
+                                })
+                                .collect::<Vec<_>>()
+                                .join(",")
+                        };
+                        let px_out = [e.tip_px[0] + 4.0 * d[0], e.tip_px[1] + 4.0 * d[1]];
+                        let q_out = f.depth.get_nearest(px_out[0], px_out[1]).and_then(|z| {
+                            f.camera.back_project(
+                                nalgebra::Point2::new(px_out[0], px_out[1]),
+                                f64::from(z),
+                            )
+                        });
+                        println!(
+                            "   container offsets: end point [{}], 4 px outside [{}]",
+                            outside_box(nalgebra::Point3::from(e.point_m)),
+                            q_out.map_or("-".into(), outside_box)
                         );
                         let n = [-d[1], d[0]];
                         for b in [-6.0, -3.0, 0.0, 3.0, 6.0] {

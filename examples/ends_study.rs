@@ -2,8 +2,11 @@
 //!
 //! ```sh
 //! target/release/girth scene generate --scenes 8 --seed 9300 --out /tmp/ends
-//! cargo run --release --example ends_study -- /tmp/ends [OVERLAY_DIR]
+//! cargo run --release --example ends_study -- /tmp/ends [OVERLAY_DIR] [-v] [--no-container]
 //! ```
+//!
+//! The tote's walls and floor come from the truth, as `girth grasp` has them on generated scenes;
+//! `--no-container` measures without them, as on a real frame.
 //!
 //! With `OVERLAY_DIR`, the measuring overlay of every object with a hidden end, of every
 //! fully visible one whose length is off by more than 2 %, and of every partly visible one more
@@ -18,6 +21,7 @@
 
 use std::path::Path;
 
+use girth::container::container_from_truth;
 use girth::io::clubs::{CalibrationSource, instance_mask, list_scenes, load_frame, load_instances};
 use girth::measure::{EndState, MeasureOptions, measure};
 
@@ -36,9 +40,12 @@ fn main() {
         .expect("usage: ends_study DATASET_DIR [OVERLAY_DIR]");
     let overlays = std::env::args()
         .nth(2)
-        .filter(|a| a != "-v")
+        .filter(|a| !a.starts_with('-'))
         .map(std::path::PathBuf::from);
     let verbose = std::env::args().any(|a| a == "-v");
+    // The tote's walls and floor from the truth, as `girth grasp` has them on generated scenes
+    // (`--no-container`: without them, as on a real frame).
+    let with_container = !std::env::args().any(|a| a == "--no-container");
     let (mut short, mut short_flagged) = (0usize, 0usize);
     let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
     let mut partly_ok = 0usize;
@@ -62,11 +69,19 @@ fn main() {
                 let f = load_frame(&sf.dir, ts, &CalibrationSource::Presets).unwrap();
                 let inst =
                     load_instances(&f.paths.instances, f.depth.width(), f.depth.height()).unwrap();
-                for o in f.truth.clone().unwrap().objects {
+                let truth = f.truth.clone().unwrap();
+                let opts = MeasureOptions {
+                    container: if with_container {
+                        container_from_truth(&truth)
+                    } else {
+                        Vec::new()
+                    },
+                    ..MeasureOptions::default()
+                };
+                for o in truth.objects {
                     if o.visible_fraction >= 0.5 {
                         let m = instance_mask(&inst, o.id);
-                        if let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default())
-                        {
+                        if let Ok(p) = measure(&m, &f.depth, &f.camera, &opts) {
                             let is_sphere = p.shape == girth::measure::ShapeModel::Sphere;
                             if o.kind == "ball" {
                                 balls += 1;
@@ -155,7 +170,7 @@ fn main() {
                         continue;
                     }
                     let m = instance_mask(&inst, o.id);
-                    let Ok(p) = measure(&m, &f.depth, &f.camera, &MeasureOptions::default()) else {
+                    let Ok(p) = measure(&m, &f.depth, &f.camera, &opts) else {
                         continue;
                     };
                     // The measured axis (between the two measured ends) against the true one.

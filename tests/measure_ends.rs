@@ -973,3 +973,146 @@ fn a_covered_can_oblique_to_its_silhouette_is_measured_along_its_axis() {
         );
     }
 }
+
+/// A ball far from the camera, where the sensor's noise is large: 61 mm at 0.9 m, D415 noise
+/// (σ = 3.2 mm per pixel there; over single pixels its cap read 2.0–2.1 mm RMS on generated
+/// bins, over the 2 mm then allowed, and it was measured as a solid of revolution): a sphere,
+/// its diameter within 1.5 % (the noisy depth sets the distance; measured worst printed with
+/// `--nocapture`). The standing can under the camera stays no sphere (the test above).
+#[test]
+fn a_far_ball_in_noisy_depth_is_a_sphere() {
+    use girth::measure::ShapeModel;
+    let centre = Point3::new(-0.05, 0.08, 0.9);
+    let ball = Ball { centre, r: 0.0305 };
+    let cam = standard_camera();
+    let r = render(&ball, &cam, 1280, 720, Some(BACKGROUND_M + 0.2));
+    for seed in [71, 72, 73, 74] {
+        let depth = DepthNoise::d415().apply(&r.depth, seed);
+        let clean = girth::measure::mask::clean(&r.mask, 64).unwrap();
+        let why = girth::measure::sphere::diagnose(&clean, &depth, &cam);
+        let p = measure(&r.mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+        eprintln!("far ball, noise {seed}: {why:?}");
+        assert_eq!(p.shape, ShapeModel::Sphere, "noise {seed}: {why:?}");
+        let d = p.diameters_m[0];
+        assert!((d / 0.061 - 1.0).abs() < 0.015, "noise {seed}: D {d}");
+    }
+}
+
+/// Puts a box (axis-aligned in the camera frame, `lo..hi`) into the frame: where its exact ray
+/// hit is nearer than what is there, it hides it (mask cleared).
+fn add_box(mask: &mut Mask, depth: &mut DepthMap, lo: [f64; 3], hi: [f64; 3]) {
+    let camera = standard_camera();
+    for y in 0..mask.height() {
+        for x in 0..mask.width() {
+            let r = camera
+                .ray(nalgebra::Point2::new(f64::from(x), f64::from(y)))
+                .unwrap();
+            let (mut t0, mut t1) = (0.0_f64, f64::INFINITY);
+            for k in 0..3 {
+                let (a, b) = (lo[k] / r[k], hi[k] / r[k]);
+                t0 = t0.max(a.min(b));
+                t1 = t1.min(a.max(b));
+            }
+            if t0 > t1 {
+                continue;
+            }
+            let z = t0 * r.z;
+            let current = depth
+                .get(i64::from(x), i64::from(y))
+                .map_or(f64::INFINITY, f64::from);
+            if z < current {
+                depth.set(x, y, z as f32);
+                mask.put_pixel(x, y, Luma([0]));
+            }
+        }
+    }
+}
+
+/// Issue 16's false flags at the tote: a cylinder (Ø30 × 200 mm, x 0.15..0.35 m at 0.6 m)
+/// whose left end touches a tote wall on the camera's side of it (x 0.14..0.15 m, its rim
+/// 15 mm nearer the camera than the cylinder's front, down to the floor at 1 m). The camera
+/// looks over the rim, which hides the cylinder's last 4 mm: a flat surface nearer the camera
+/// right at the tip, as over an occluded end. From the depth alone the cylinder could go on
+/// under the rim (the rim and the wall's outer face hide the space beyond it over about
+/// 20 mm), so without the container the end is `occluded`; given the tote's wall, the solid
+/// continued past the tip would enter the wall within 10 mm, so the end is `visible`. The
+/// other end is seen either way.
+#[test]
+fn an_end_under_the_tote_rim_is_visible_when_the_tote_is_known() {
+    use girth::container::ContainerBox;
+    let cyl = Cylinder {
+        centre: Point3::new(0.25, 0.0, 0.6),
+        axis: nalgebra::Unit::new_normalize(Vector3::x()),
+        radius_m: 0.015,
+        length_m: 0.2,
+    };
+    let r = render(&cyl, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+    let (lo, hi) = ([0.14, -0.3, 0.57], [0.15, 0.3, BACKGROUND_M]);
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    add_box(&mut mask, &mut depth, lo, hi);
+    let wall = ContainerBox {
+        pose: nalgebra::Isometry3::translation(
+            0.5 * (lo[0] + hi[0]),
+            0.5 * (lo[1] + hi[1]),
+            0.5 * (lo[2] + hi[2]),
+        ),
+        half_extents_m: [
+            0.5 * (hi[0] - lo[0]),
+            0.5 * (hi[1] - lo[1]),
+            0.5 * (hi[2] - lo[2]),
+        ],
+    };
+    for noise in [None, Some(75), Some(76)] {
+        let depth = match noise {
+            Some(seed) => DepthNoise::d415().apply(&depth, seed),
+            None => depth.clone(),
+        };
+        for (container, want) in [
+            (vec![], EndState::Occluded),
+            (vec![wall], EndState::Visible),
+        ] {
+            let known = !container.is_empty();
+            let opts = MeasureOptions {
+                container,
+                ..MeasureOptions::default()
+            };
+            let p = measure(&mask, &depth, &standard_camera(), &opts).unwrap();
+            assert_eq!(
+                (state(&p, false), state(&p, true)),
+                (want, EndState::Visible),
+                "container {known} {noise:?}: {:?}",
+                p.ends
+            );
+        }
+    }
+}
+
+/// The depth's own evidence past a tip: a bar 20 mm in front of the cylinder's front over its
+/// right tip, and beyond the bar the background, 0.4 m behind. Over a narrow bar (10 px,
+/// 6 mm; it hides the cylinder's last 4.5 mm) the solid continued past the tip would have
+/// been seen beyond the bar within 5 % of the length, so the end is `visible` (the length
+/// within 3 %); over a wide one (30 px, 19 mm) it could go on hidden: `occluded`.
+#[test]
+fn an_end_beside_a_narrow_bar_is_visible_and_under_a_wide_one_occluded() {
+    let r = cylinder_case(0.0).render();
+    for (x1, want) in [(800, EndState::Visible), (820, EndState::Occluded)] {
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        occlude(&mut mask, &mut depth, 790, x1, 0.565);
+        for noise in [None, Some(77), Some(78)] {
+            let p = measured(&mask, &depth, noise);
+            assert_eq!(
+                (state(&p, true), state(&p, false)),
+                (want, EndState::Visible),
+                "bar to {x1} px {noise:?}: {:?}",
+                p.ends
+            );
+            if want == EndState::Visible {
+                assert!(
+                    (p.length_m / 0.2 - 1.0).abs() < 0.03,
+                    "bar to {x1} px {noise:?}: length {} m",
+                    p.length_m
+                );
+            }
+        }
+    }
+}

@@ -37,10 +37,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use nalgebra::{Point2, Vector3};
+use nalgebra::{Point2, Point3, Vector3};
 
 use super::mask::CleanMask;
 use crate::camera::Camera;
+use crate::container::ContainerBox;
 use crate::io::DepthMap;
 
 /// Which end of the skeleton (the profile runs bottom to top, from `start` to `end`).
@@ -369,9 +370,128 @@ pub const INSIDE_PX: u32 = 40;
 /// box wall or a taller neighbour that the end touches rises towards the camera farther out.
 pub const OUTSIDE_PX: u32 = 5;
 
-/// Both ends of the skeleton `skel` of `clean`, judged on `depth`: `end_points_m` are where the
-/// measured axis ends at the start and at the end (camera frame, metres), `end_faces` the
-/// segments left out there as end faces.
+/// What the measured solid is, for the continuation test at its ends ([`continuation`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Solid<'a> {
+    /// Where the measured axis ends at the start and at the end (camera frame, metres).
+    pub end_points_m: [[f64; 3]; 2],
+    /// The measured radius at the start and at the end (half the end segments' diameters),
+    /// metres.
+    pub radius_m: [f64; 2],
+    /// The measured length, metres.
+    pub length_m: f64,
+    /// The container's walls and floor, camera frame, when known.
+    pub container: &'a [ContainerBox],
+}
+
+/// How far past an end the object's solid must be able to continue unseen for the end to count
+/// as hidden: its radius, and no more than [`REACH_OF_LENGTH`] of its length.
+pub fn reach_m(radius_m: f64, length_m: f64) -> f64 {
+    radius_m.min(REACH_OF_LENGTH * length_m)
+}
+
+/// The hidden continuation an end must allow, as a share of the measured length (see
+/// [`reach_m`]): a hidden part shorter than this leaves the length short by less.
+pub const REACH_OF_LENGTH: f64 = 0.05;
+
+/// Whether `p` lies inside one of the container's boxes.
+fn in_container(container: &[ContainerBox], p: &Point3<f64>) -> bool {
+    container.iter().any(|b| {
+        let q = b.pose.inverse_transform_point(p);
+        (0..3).all(|i| q[i].abs() <= b.half_extents_m[i])
+    })
+}
+
+/// Where the object's solid, continued past its end `end_m` along `axis_out` (outward unit) as a
+/// cylinder of `radius_m`, meets something that says it does not go on: the first distance
+/// `s ≤ reach_m` (metres, 1 mm steps) at which its axis enters a box of the container (a tote's
+/// wall or floor: the object cannot lie inside it), or its front (the point of the cylinder's
+/// surface nearest the camera) would have been seen in front of the surface the depth map shows
+/// there (that surface is farther by more than the jump threshold `max(5 mm, 1 %)`: nothing
+/// hides the continuation there, and it is not seen). `None` when nothing does within `reach_m`
+/// (or the continuation leaves the image): the object may go on hidden. Pixels of the object's
+/// own mask are not evidence either way.
+#[allow(clippy::too_many_arguments)]
+pub fn continuation(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    end_m: &Vector3<f64>,
+    axis_out: &Vector3<f64>,
+    radius_m: f64,
+    reach_m: f64,
+    container: &[ContainerBox],
+) -> Option<f64> {
+    if !(reach_m.is_finite() && reach_m > 0.0 && radius_m.is_finite() && radius_m >= 0.0) {
+        return None;
+    }
+    let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
+    let steps = (reach_m / 0.001).ceil().clamp(1.0, 400.0) as usize;
+    for i in 1..=steps {
+        let s = reach_m * i as f64 / steps as f64;
+        let q = end_m + axis_out * s;
+        if in_container(container, &Point3::from(q)) {
+            return Some(s);
+        }
+        // Towards the camera, across the axis.
+        let toward = -q;
+        let f = (toward - axis_out * toward.dot(axis_out)).try_normalize(1e-9);
+        let front = match f {
+            Some(f) => q + f * radius_m,
+            None => q,
+        };
+        let px = camera.project(&Point3::from(front))?;
+        if px.x < -0.5 || px.y < -0.5 || px.x >= w - 0.5 || px.y >= h - 0.5 {
+            return None;
+        }
+        if clean.contains_f(px.x, px.y) {
+            continue;
+        }
+        let Some(z) = depth.get_nearest(px.x, px.y).map(f64::from) else {
+            continue;
+        };
+        if z > front.z + (0.01 * front.z).max(0.005) {
+            return Some(s);
+        }
+    }
+    None
+}
+
+/// How far out along the axis the solid is seen at a tip: the measured end `end_m` puts the end
+/// where the tip ray first comes within `radius_m` of the axis (its rim grazes the ray), but
+/// where something in front cuts the silhouette the solid is seen up to where the tip ray
+/// leaves its cylinder, farther out (the front surface at the occluder's edge). That point on
+/// the axis (at most two radii out; `end_m` when the ray misses the cylinder), camera frame.
+pub fn seen_to(
+    camera: &Camera,
+    tip_px: [f64; 2],
+    end_m: &Vector3<f64>,
+    axis_out: &Vector3<f64>,
+    radius_m: f64,
+) -> Vector3<f64> {
+    let Some(rho) = camera.ray(Point2::new(tip_px[0], tip_px[1])) else {
+        return *end_m;
+    };
+    let rho = rho.into_inner();
+    let perp = |v: &Vector3<f64>| v - axis_out * v.dot(axis_out);
+    let (rp, mp) = (perp(&rho), perp(end_m));
+    let a = rp.norm_squared();
+    let b = rp.dot(&mp);
+    let disc = b * b - a * (mp.norm_squared() - radius_m * radius_m);
+    if a < 1e-12 || disc < 0.0 {
+        return *end_m;
+    }
+    let q = disc.sqrt();
+    let axial = |t: f64| (rho * t - end_m).dot(axis_out);
+    let s = axial((b - q) / a).max(axial((b + q) / a));
+    end_m + axis_out * s.clamp(0.0, 2.0 * radius_m)
+}
+
+/// Both ends of the skeleton `skel` of `clean`, judged on `depth` (`solid`: where the measured
+/// axis ends, its radius and length, the container), `end_faces` the segments left out there as
+/// end faces. An end the depth jump calls occluded stays so only when the solid can continue
+/// unseen by [`reach_m`] past where it is seen ([`continuation`] from [`seen_to`]); otherwise
+/// it is visible.
 #[allow(clippy::too_many_arguments)]
 pub fn classify(
     clean: &CleanMask,
@@ -380,9 +500,10 @@ pub fn classify(
     depth: &DepthMap,
     camera: &Camera,
     width_px: f64,
-    end_points_m: [[f64; 3]; 2],
+    solid: &Solid<'_>,
     end_faces: [Vec<usize>; 2],
 ) -> Vec<End> {
+    let end_points_m = solid.end_points_m;
     let [f0, f1] = end_faces;
     let back_px = 0.5 * super::skeleton::skeleton_length_px(skel);
     let (p0, p1) = (
@@ -391,16 +512,33 @@ pub fn classify(
     );
     let axis = (p1 - p0).try_normalize(1e-9);
     [
-        (Side::Start, end_points_m[0], f0),
-        (Side::End, end_points_m[1], f1),
+        (Side::Start, end_points_m[0], f0, solid.radius_m[0]),
+        (Side::End, end_points_m[1], f1, solid.radius_m[1]),
     ]
     .into_iter()
-    .filter_map(|(side, point_m, end_face_segments)| {
+    .filter_map(|(side, point_m, end_face_segments, radius_m)| {
         let (tip_px, d) = tip(clean, skel, side, window)?;
         let axis_out = axis.map(|a| if side == Side::Start { -a } else { a });
+        let mut state = state_at(clean, depth, camera, tip_px, d, width_px, back_px, axis_out);
+        if state == EndState::Occluded
+            && let Some(a) = axis_out
+            && continuation(
+                clean,
+                depth,
+                camera,
+                &seen_to(camera, tip_px, &Vector3::from(point_m), &a, radius_m),
+                &a,
+                radius_m,
+                reach_m(radius_m, solid.length_m),
+                solid.container,
+            )
+            .is_some()
+        {
+            state = EndState::Visible;
+        }
         Some(End {
             side,
-            state: state_at(clean, depth, camera, tip_px, d, width_px, back_px, axis_out),
+            state,
             point_m,
             tip_px,
             end_face_segments,

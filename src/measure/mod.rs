@@ -143,6 +143,9 @@ pub struct MeasureOptions {
     pub section_correction: bool,
     /// Components of the mask smaller than this are removed, px (default 64).
     pub min_area_px: u32,
+    /// The container's walls and floor in the camera frame, when known (default none): an end
+    /// whose solid, continued, would enter them is not hidden ([`ends::continuation`]).
+    pub container: Vec<crate::container::ContainerBox>,
 }
 
 impl Default for MeasureOptions {
@@ -153,6 +156,7 @@ impl Default for MeasureOptions {
             window: 25,
             section_correction: true,
             min_area_px: 64,
+            container: Vec::new(),
         }
     }
 }
@@ -287,6 +291,16 @@ pub fn measure_timed(
         .collect();
     widths.sort_by(f64::total_cmp);
     let width_px = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
+    let ds = &summary.diameters_m;
+    let solid = ends::Solid {
+        end_points_m: summary.end_points_m,
+        radius_m: [
+            0.5 * ds.first().copied().unwrap_or(0.0),
+            0.5 * ds.last().copied().unwrap_or(0.0),
+        ],
+        length_m: summary.length_m,
+        container: &opts.container,
+    };
     let ends = ends::classify(
         &clean,
         &skel,
@@ -294,7 +308,7 @@ pub fn measure_timed(
         depth,
         camera,
         width_px,
-        summary.end_points_m,
+        &solid,
         end_faces,
     );
     // A ball or box fit replaces the revolution model's numbers only when they pass the same

@@ -20,10 +20,13 @@
 //!   circle seen through the camera (an ellipse in the image when off-axis), not a rod's or a
 //!   box's outline, where part of it may be cut by a neighbour at the ball's own depth;
 //! - the depth inside the silhouette's inner 70 % matches the sphere's cap to within
-//!   `max(2 mm, 0.05 R)` (RMS over the best-fitting 80 % of those pixels): a standing can's
-//!   flat top has a circular outline but a flat depth; a cup seen into its opening read 2.8 mm
-//!   on the fit scenes (over all pixels), fully visible balls 0.9–1.1 mm (D415 noise at
-//!   0.6 m);
+//!   `max(1 mm, 0.03 R)`: the RMS of the residuals averaged over 4 × 4 px blocks, over the
+//!   best-fitting 80 % of the blocks. A standing can's flat top has a circular outline but a
+//!   flat depth, about `0.08 R` from the cap (RMS; a standing can under the camera on the fit
+//!   scenes read 1.9 mm); the blocks' means carry a quarter of the sensor's noise, which
+//!   per pixel is 3.2 mm at 0.9 m for a D415 and made two fully visible balls there read
+//!   2.0–2.1 mm over single pixels, over the 2 mm allowed then (31 balls of the fit scenes
+//!   read 0.15–0.52 mm over blocks);
 //! - at least 60 % of those pixels have depth.
 
 use nalgebra::{Matrix3, Point2, Point3, Vector3};
@@ -41,7 +44,8 @@ pub struct SphereFit {
     pub diameter_m: f64,
     /// The unit ray to the centre.
     pub axis: Vector3<f64>,
-    /// RMS of the depth inside the silhouette against the sphere's cap, metres.
+    /// RMS of the depth inside the silhouette against the sphere's cap (over
+    /// [`CAP_BLOCK_PX`]² blocks' mean residuals, the best-fitting [`CAP_SHARE`] of them), metres.
     pub depth_rms_m: f64,
 }
 
@@ -191,17 +195,80 @@ fn ransac_circle(rays: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
     best.map(|(f, _)| f)
 }
 
-/// The share of the cap's pixels whose depth RMS is judged (the best-fitting ones).
+/// The share of the cap's blocks whose depth RMS is judged (the best-fitting ones).
 pub const CAP_SHARE: f64 = 0.8;
+
+/// The largest RMS of the cap's block residuals, metres, and as a share of the radius (the
+/// larger counts; see [`diagnose`]).
+pub const CAP_RMS_M: f64 = 0.001;
+/// See [`CAP_RMS_M`].
+pub const CAP_RMS_OF_RADIUS: f64 = 0.03;
+
+/// The cap's depth residuals are averaged over blocks of this many pixels square before their
+/// RMS is taken (see [`diagnose`]).
+pub const CAP_BLOCK_PX: u32 = 4;
 
 /// Triples [`ransac_circle`] tries.
 const RANSAC_TRIES: usize = 300;
 
+/// Why [`diagnose`] found no sphere: the first test that failed, with its numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NotSphere {
+    /// Too few outline points, or fewer than half of the outline is the object's own (not
+    /// hidden by something nearer, not at the image border).
+    Outline {
+        /// Outline samples kept.
+        kept: usize,
+        /// Outline samples in all.
+        total: usize,
+    },
+    /// No circle of rays (degenerate), or fewer than half of the outline lies on it.
+    Circle {
+        /// Rays within the trim of the circle.
+        on_circle: usize,
+        /// Outline samples in all.
+        total: usize,
+    },
+    /// The rays lie on their circle, but not closely enough.
+    Silhouette {
+        /// RMS of the rays about their circle, as a fraction of `φ`.
+        rms_rel: f64,
+    },
+    /// Too little of the cap has depth.
+    CapDepth {
+        /// Cap pixels with depth.
+        with_depth: usize,
+        /// Cap pixels.
+        count: usize,
+    },
+    /// The cap's depth is not the sphere's.
+    Cap {
+        /// RMS of the depth about the cap, metres.
+        rms_m: f64,
+        /// The tolerance, metres.
+        tol_m: f64,
+        /// The radius the fit gave, metres.
+        radius_m: f64,
+    },
+}
+
 /// The sphere that `clean` and `depth` show, if they show one (see the module docs).
 pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<SphereFit> {
+    diagnose(clean, depth, camera).ok()
+}
+
+/// [`detect`], saying which test failed when it finds no sphere.
+pub fn diagnose(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+) -> Result<SphereFit, NotSphere> {
     let poly = &clean.polygon;
     if poly.len() < 8 {
-        return None;
+        return Err(NotSphere::Outline {
+            kept: 0,
+            total: poly.len(),
+        });
     }
     // Rays through the boundary, resampled evenly along it so that RDP's uneven vertices do not
     // weight the fit.
@@ -237,14 +304,15 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
     }
     // Half the outline must be the object's own: a ball mostly hidden is not judged.
     if rays.len() < 16 || 2 * kept < total {
-        return None;
+        return Err(NotSphere::Outline { kept, total });
     }
+    let no_circle = |on_circle: usize| NotSphere::Circle { on_circle, total };
     // The circle of the rays, trimmed: the outline where a neighbour at nearly the ball's own
     // depth cuts the mask is no depth jump, so the occlusion test keeps it, but it is no part
     // of the ball's circle either. The circle through three rays that most rays lie near
     // ([`ransac_circle`]), then [`TRIM_ROUNDS`] times the least-squares circle of the rays
     // within [`TRIM`] RMS tolerances of the last one; those must be half the outline.
-    let mut fit = ransac_circle(&rays)?;
+    let mut fit = ransac_circle(&rays).ok_or(no_circle(0))?;
     for _ in 0..TRIM_ROUNDS {
         let (axis, phi) = fit;
         let near: Vec<Vector3<f64>> = rays
@@ -255,9 +323,9 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
             .copied()
             .collect();
         if near.len() < 16 || 2 * near.len() < total {
-            return None;
+            return Err(no_circle(near.len()));
         }
-        fit = circle_of_rays(&near)?;
+        fit = circle_of_rays(&near).ok_or(no_circle(near.len()))?;
     }
     let (axis, phi) = fit;
     let on_circle: Vec<f64> = rays
@@ -266,18 +334,20 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
         .filter(|e| e.abs() <= TRIM * SILHOUETTE_RMS * phi)
         .collect();
     if on_circle.len() < 16 || 2 * on_circle.len() < total {
-        return None;
+        return Err(no_circle(on_circle.len()));
     }
     let rms_angle = (on_circle.iter().map(|e| e * e).sum::<f64>() / on_circle.len() as f64).sqrt();
     if rms_angle > SILHOUETTE_RMS * phi {
-        return None;
+        return Err(NotSphere::Silhouette {
+            rms_rel: rms_angle / phi,
+        });
     }
     // The distance to the centre from the visible cap: a pixel whose ray is `α` from the axis
     // meets the sphere's front at `t = c (cos α − √(sin²φ − sin²α))`, so each pixel inside the
     // inner 70 % of the cone with depth `z` gives `c = z / (r_z (cos α − √(sin²φ − sin²α)))`;
     // the median of them is robust to the part of the cap a neighbour hides.
     let sin_phi = phi.sin();
-    let mut cap: Vec<(Vector3<f64>, f64)> = Vec::new();
+    let mut cap: Vec<(Vector3<f64>, f64, [u32; 2])> = Vec::new();
     let mut count = 0usize;
     let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
     for (x, y, p) in clean.crop.enumerate_pixels() {
@@ -294,46 +364,74 @@ pub fn detect(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Sp
         }
         count += 1;
         if let Some(z) = depth.get(fx, fy) {
-            cap.push((ray, f64::from(z)));
+            cap.push((ray, f64::from(z), [x, y]));
         }
     }
+    let cap_depth = |with_depth: usize| NotSphere::CapDepth { with_depth, count };
     if count < 12 || cap.len() * 10 < count * 6 {
-        return None;
+        return Err(cap_depth(cap.len()));
     }
     let mut cs: Vec<f64> = cap
         .iter()
-        .map(|(ray, z)| {
+        .map(|(ray, z, _)| {
             let sa = ray.cross(&axis).norm();
             let ca = ray.dot(&axis);
             z / (ray.z * (ca - (sin_phi * sin_phi - sa * sa).max(0.0).sqrt()))
         })
         .filter(|c| c.is_finite() && *c > 0.0)
         .collect();
-    let c = median(&mut cs)?;
+    let c = median(&mut cs).ok_or(cap_depth(0))?;
     let r = c * sin_phi;
     let centre = axis * c;
     if !(r.is_finite() && r > 0.0) {
-        return None;
+        return Err(cap_depth(0));
     }
     // The cap must be the sphere's: RMS of the depths against it, over the [`CAP_SHARE`] of the
-    // pixels that fit it best (a neighbour's edge or a specular patch over part of the cap is
-    // not the ball's shape; a flat top or a cup's opening misses the cap everywhere).
-    let mut sq: Vec<f64> = cap
-        .iter()
-        .filter_map(|(ray, z)| hit(ray, &centre, r).map(|t| (z - t * ray.z).powi(2)))
-        .collect();
-    let with_depth = sq.len();
+    // blocks that fit it best (a neighbour's edge or a specular patch over part of the cap is
+    // not the ball's shape; a flat top or a cup's opening misses the cap everywhere). The
+    // residuals are averaged over [`CAP_BLOCK_PX`]² blocks first, so that the sensor's noise
+    // (3.2 mm per pixel at 0.9 m for a D415) does not hide the shape: a block's mean has
+    // `1/CAP_BLOCK_PX` of it, while a flat top's misfit to the cap (about 0.08 R) stays.
+    let (bw, bh) = (
+        clean.crop.width().div_ceil(CAP_BLOCK_PX) as usize,
+        clean.crop.height().div_ceil(CAP_BLOCK_PX) as usize,
+    );
+    let mut blocks = vec![(0.0f64, 0u32); bw * bh];
+    let mut with_depth = 0usize;
+    for (ray, z, [x, y]) in &cap {
+        if let Some(t) = hit(ray, &centre, r) {
+            with_depth += 1;
+            let b = &mut blocks[(y / CAP_BLOCK_PX) as usize * bw + (x / CAP_BLOCK_PX) as usize];
+            b.0 += z - t * ray.z;
+            b.1 += 1;
+        }
+    }
     if with_depth * 10 < count * 6 {
-        return None;
+        return Err(cap_depth(with_depth));
+    }
+    // Blocks with at least half their pixels on the cap with depth.
+    let half_block = CAP_BLOCK_PX * CAP_BLOCK_PX / 2;
+    let mut sq: Vec<f64> = blocks
+        .iter()
+        .filter(|b| b.1 >= half_block.max(1))
+        .map(|b| (b.0 / f64::from(b.1)).powi(2))
+        .collect();
+    if sq.is_empty() {
+        return Err(cap_depth(with_depth));
     }
     sq.sort_by(f64::total_cmp);
-    let keep = ((CAP_SHARE * with_depth as f64).ceil() as usize).clamp(1, with_depth);
+    let keep = ((CAP_SHARE * sq.len() as f64).ceil() as usize).clamp(1, sq.len());
     let depth_rms_m = (sq[..keep].iter().sum::<f64>() / keep as f64).sqrt();
 
-    if depth_rms_m > (0.05 * r).max(0.002) {
-        return None;
+    let tol_m = (CAP_RMS_OF_RADIUS * r).max(CAP_RMS_M);
+    if depth_rms_m > tol_m {
+        return Err(NotSphere::Cap {
+            rms_m: depth_rms_m,
+            tol_m,
+            radius_m: r,
+        });
     }
-    Some(SphereFit {
+    Ok(SphereFit {
         centre: Point3::from(centre),
         diameter_m: 2.0 * r,
         axis,
