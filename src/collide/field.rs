@@ -88,6 +88,66 @@ pub fn gripper_samples(gripper: &Gripper, opening_m: f64, step_m: f64) -> Vec<Po
     out
 }
 
+/// A convex obstacle for [`points_enter_convex`], camera frame: its bounding box and its faces
+/// (`n · p ≤ d` inside, `n` a unit normal).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexFaces {
+    /// Bounding box, lower corner.
+    pub lo: Vector3<f64>,
+    /// Bounding box, upper corner.
+    pub hi: Vector3<f64>,
+    /// The faces `(n, d)`.
+    pub faces: Vec<(Vector3<f64>, f64)>,
+}
+
+/// Whether any of the `rotated` points (hand frame, turned into the camera's axes), placed at
+/// `start` and moved by `travel · f` for some `f` in `[0, 1]`, comes more than [`BOX_MARGIN_M`]
+/// inside one of `pieces` (behind every face by that much): then the gripper meets that piece
+/// on that stretch of the approach, and the exact sweep finds the contact too. Exact: each
+/// point's segment clipped by each face.
+pub fn points_enter_convex(
+    pieces: &[ConvexFaces],
+    rotated: &[Point3<f64>],
+    start: &Vector3<f64>,
+    travel: &Vector3<f64>,
+) -> bool {
+    if pieces.is_empty() {
+        return false;
+    }
+    rotated.iter().any(|r| {
+        let p0 = r + start;
+        let p1 = p0 + travel;
+        let (lo, hi) = (p0.coords.inf(&p1.coords), p0.coords.sup(&p1.coords));
+        pieces.iter().any(|c| {
+            if (0..3).any(|k| lo[k] > c.hi[k] || hi[k] < c.lo[k]) {
+                return false;
+            }
+            let (mut f0, mut f1) = (0.0f64, 1.0f64);
+            for (n, d) in &c.faces {
+                // n · (p0 + travel f) < d − margin
+                let s0 = n.dot(&p0.coords) - (d - BOX_MARGIN_M);
+                let ds = n.dot(travel);
+                if ds == 0.0 {
+                    if s0 >= 0.0 {
+                        return false;
+                    }
+                    continue;
+                }
+                let f = -s0 / ds;
+                if ds > 0.0 {
+                    f1 = f1.min(f);
+                } else {
+                    f0 = f0.max(f);
+                }
+                if f0 >= f1 {
+                    return false;
+                }
+            }
+            true
+        })
+    })
+}
+
 impl Scene {
     /// Whether any of `points` (hand frame), placed at `hand` (camera ← hand), lies more than
     /// `margin_m` behind every corner of the depth grid square it projects into (see the module
@@ -130,15 +190,28 @@ impl Scene {
         translation: &Vector3<f64>,
         margin_m: f64,
     ) -> bool {
+        self.first_behind_surface(rotated, translation, margin_m)
+            .is_some()
+    }
+
+    /// [`Scene::behind_surface_rotated`], saying which point (its index in `rotated`) was
+    /// found first behind the surface: a caller trying many similar poses can try that point
+    /// first next time (the answer does not depend on the order of the points).
+    pub fn first_behind_surface(
+        &self,
+        rotated: impl IntoIterator<Item = Point3<f64>>,
+        translation: &Vector3<f64>,
+        margin_m: f64,
+    ) -> Option<usize> {
         let g = &self.mesh.grid;
         if g.nx < 2 || g.ny < 2 {
-            return false;
+            return None;
         }
         let s = f64::from(g.stride);
         let margin = margin_m as f32;
         let nearest = self.mesh.nearest_z();
         let shallow = nearest + margin;
-        rotated.into_iter().any(|r| {
+        rotated.into_iter().position(|r| {
             let q = r + translation;
             // A NaN is passed over, as `project` passes it over.
             if q.z.is_nan() || q.z as f32 <= shallow {
@@ -157,6 +230,27 @@ impl Scene {
             g.square_far_z(fi as i64, fj as i64)
                 .is_some_and(|hi| q.z as f32 > hi + margin)
         })
+    }
+
+    /// The target's hidden pieces ([`Scene::hidden_pieces`]) as [`ConvexFaces`], for
+    /// [`points_enter_convex`]; a piece without faces is left out (the prune then says nothing
+    /// about it).
+    pub fn hidden_faces(&self) -> Vec<ConvexFaces> {
+        self.hidden
+            .iter()
+            .filter_map(|h| {
+                let faces = super::exact::halfspaces(h.as_ref())?;
+                let b = h.compute_local_aabb();
+                let v = |p: parry3d::math::Vector| {
+                    Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z))
+                };
+                Some(ConvexFaces {
+                    lo: v(b.mins),
+                    hi: v(b.maxs),
+                    faces,
+                })
+            })
+            .collect()
     }
 
     /// Whether any of the `rotated` points (hand frame, turned into the camera's axes), placed
@@ -321,5 +415,65 @@ mod tests {
             }
         }
         assert!(pruned > 100 && swept > pruned, "{pruned} pruned of {swept}");
+    }
+
+    /// The convex prune against a dense walk along each segment: a point that comes 0.2 mm
+    /// inside a tilted box on its way is always found, and every point found comes at least
+    /// 0.1 mm inside somewhere, less the walk's 0.05 mm step (segments through, beside and
+    /// ending inside the box).
+    #[test]
+    fn the_convex_prune_finds_exactly_the_segments_that_enter() {
+        let pose = Isometry3::new(Vector3::new(0.01, -0.02, 0.6), Vector3::new(0.3, -0.2, 0.5));
+        let he = [0.03, 0.02, 0.05];
+        let mut verts = Vec::new();
+        for k in 0..8 {
+            let s = |b: usize, h: f64| if (k >> b) & 1 == 1 { h } else { -h };
+            verts.push(pose * Point3::new(s(0, he[0]), s(1, he[1]), s(2, he[2])));
+        }
+        let hull = parry3d::shape::ConvexPolyhedron::from_convex_hull(
+            &verts
+                .iter()
+                .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let faces = crate::collide::exact::halfspaces(&hull).unwrap();
+        let depth_inside = |q: &Point3<f64>| {
+            faces
+                .iter()
+                .map(|(n, d)| d - n.dot(&q.coords))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let piece = ConvexFaces {
+            lo: Vector3::new(-1.0, -1.0, 0.0),
+            hi: Vector3::new(1.0, 1.0, 2.0),
+            faces: faces.clone(),
+        };
+        let (mut found, mut n) = (0, 0);
+        for i in 0..40 {
+            for j in 0..40 {
+                let start = Vector3::new(
+                    -0.08 + 0.004 * f64::from(i),
+                    -0.1 + 0.005 * f64::from(j),
+                    0.45,
+                );
+                let travel = Vector3::new(0.02 * (f64::from(i) - 20.0) / 20.0, 0.01, 0.15);
+                let p = Point3::origin();
+                let prune =
+                    points_enter_convex(std::slice::from_ref(&piece), &[p], &start, &travel);
+                let deepest = (0..=3000)
+                    .map(|k| depth_inside(&(p + start + travel * (f64::from(k) / 3000.0))))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if deepest > 2e-4 {
+                    assert!(prune, "missed a segment {start:?} + {travel:?} ({deepest})");
+                }
+                if prune {
+                    assert!(deepest > 1e-4 - 6e-5, "{start:?} {deepest}");
+                    found += 1;
+                }
+                n += 1;
+            }
+        }
+        assert!(found > 100 && found < n - 100, "{found} of {n}");
     }
 }

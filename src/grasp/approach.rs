@@ -21,7 +21,7 @@ use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
 use super::candidate::Candidate;
 use crate::camera::Camera;
-use crate::collide::field::gripper_samples;
+use crate::collide::field::{gripper_samples, points_enter_convex};
 use crate::collide::sweep::TOI_STEP_M;
 use crate::collide::{CollideOptions, Scene};
 
@@ -339,12 +339,16 @@ fn check_yaws(
         1.0
     };
     // The height-field prune's points, and its margins: at the grasp pose a raise may still
-    // pull the hand back by `max_raise`; elsewhere only the noise margin.
-    let samples = samples.of(gripper, opening);
+    // pull the hand back by `max_raise`; elsewhere only the noise margin. The points are
+    // reordered as it goes: the one found behind the surface moves to the front, as the next
+    // pose (a small turn or roll away) most often has that same point behind it. Any order
+    // gives the same answer.
+    let mut samples: Vec<Point3<f64>> = samples.of(gripper, opening).to_vec();
     let z_margin = FIELD_MARGIN_M;
     // The prune's points turned with the hand, once per pose for its three tests.
     let mut rotated: Vec<Point3<f64>> = Vec::with_capacity(samples.len());
     let poses = approach_poses(c, scene.camera(), opts);
+    let hidden = scene.hidden_faces();
     yaws.iter()
         .flat_map(|&yaw| poses.iter().map(move |&(roll, turn)| (roll, turn, yaw)))
         .find_map(|(roll, turn, yaw)| {
@@ -365,10 +369,10 @@ fn check_yaws(
                 h
             };
             // Rotated as the grasp pose's test goes: when it passes, it has turned every point
-            // (`any` ran to the end), and the other two take them from `rotated`.
+            // (the search ran to the end), and the other two take them from `rotated`.
             rotated.clear();
             let t = hand.translation.vector;
-            let at_grasp = scene.behind_surface_rotated(
+            let at_grasp = scene.first_behind_surface(
                 samples.iter().map(|p| {
                     let r = hand.rotation.transform_point(p);
                     rotated.push(r);
@@ -377,24 +381,25 @@ fn check_yaws(
                 &t,
                 max_raise + z_margin,
             );
-            if at_grasp {
+            if let Some(i) = at_grasp {
+                samples[..=i].rotate_right(1);
                 return None;
             }
             if a_m > 0.0 {
-                let behind = |f: f64| {
+                for f in [1.0, 0.5] {
                     let t = back(f).translation.vector;
-                    scene.behind_surface_rotated(rotated.iter().copied(), &t, z_margin)
-                };
-                if behind(1.0) {
-                    return None;
-                }
-                if behind(0.5) {
-                    return None;
+                    if let Some(i) =
+                        scene.first_behind_surface(rotated.iter().copied(), &t, z_margin)
+                    {
+                        samples[..=i].rotate_right(1);
+                        return None;
+                    }
                 }
             }
-            // Points of the open hand inside a container box on the stretch of the approach
-            // where a contact cannot be raised out of (before `t_min`, less two bisection
-            // steps; anywhere without a raise): the sweep below would reject the pose too.
+            // Points of the open hand inside a container box or a piece of the target's hidden
+            // side on the stretch of the approach where a contact cannot be raised out of
+            // (before `t_min`, less two bisection steps; anywhere without a raise): the sweep
+            // below would reject the pose too.
             let f_max = if max_raise > margin && a_m > 0.0 {
                 f64::from(t_min) - 2.0 * TOI_STEP_M / a_m
             } else {
@@ -403,7 +408,10 @@ fn check_yaws(
             if f_max >= 0.0 {
                 let z = hand.rotation * Vector3::z();
                 let start = hand.translation.vector - z * a_m;
-                if scene.points_enter_boxes(&rotated, &start, &(z * (a_m * f_max))) {
+                let travel = z * (a_m * f_max);
+                if scene.points_enter_boxes(&rotated, &start, &travel)
+                    || points_enter_convex(&hidden, &rotated, &start, &travel)
+                {
                     return None;
                 }
             }
