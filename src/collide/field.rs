@@ -279,8 +279,25 @@ impl Scene {
             }
             let iso = pose_from_glam(pose);
             let d = iso.rotation.inverse_transform_vector(travel);
+            // The box's bounding box in the camera frame (|R| h about its centre), to pass over
+            // the points whose segment's bounding box is apart from it before turning them.
+            let m = iso.rotation.to_rotation_matrix().into_inner().abs();
+            let reach = m * Vector3::new(h[0], h[1], h[2]);
+            let (blo, bhi) = (
+                iso.translation.vector - reach,
+                iso.translation.vector + reach,
+            );
             rotated.iter().any(|r| {
-                let p = iso.inverse_transform_point(&(r + start));
+                let p0 = r + start;
+                let p1 = p0 + travel;
+                let apart = (0..3).any(|k| {
+                    p0[k].min(p1[k]) > bhi[k] + BOX_MARGIN_M
+                        || p0[k].max(p1[k]) < blo[k] - BOX_MARGIN_M
+                });
+                if apart {
+                    return false;
+                }
+                let p = iso.inverse_transform_point(&p0);
                 let (mut lo, mut hi) = (0.0f64, 1.0f64);
                 for k in 0..3 {
                     if d[k] == 0.0 {

@@ -220,7 +220,8 @@ thread_local! {
 /// shape its pose, its local bounding box and its faces (`None` for a shape without faces,
 /// whose points are then not shared).
 fn samples_key(gripper: &Gripper, opening_m: f64) -> Option<Vec<u64>> {
-    let mut key = vec![FIELD_STEP_M.to_bits()];
+    // The opening first: keys of other openings differ there, not after the palm's faces.
+    let mut key = vec![opening_m.to_bits(), FIELD_STEP_M.to_bits()];
     for (pose, shape) in gripper.shapes_at(opening_m) {
         let t = pose.translation.vector;
         let q = pose.rotation.coords;
