@@ -1203,3 +1203,31 @@ fn a_box_face_on_takes_its_unseen_depth_from_the_support() {
     assert_eq!(p.shape, ShapeModel::Box);
     assert_eq!(p.cuboid.as_ref().unwrap().unseen_extent_m, None);
 }
+
+/// A nearer surface beyond the tip that starts only past a band without depth (4 px: the floor
+/// in its stereo shadow, as generated bins show between an end and a neighbour lying higher a
+/// few millimetres away) does not cover the end: `visible`. The same surface meeting the mask
+/// right at the tip could: `occluded`. (The cylinder's right tip is at column 796.8; the
+/// surface is 35 mm in front of its front, columns from `x0` to 900.)
+#[test]
+fn a_nearer_surface_past_a_shadow_band_leaves_the_end_visible() {
+    let r = cylinder_case(0.0).render();
+    for (x0, want) in [(801, EndState::Visible), (797, EndState::Occluded)] {
+        let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+        occlude(&mut mask, &mut depth, x0, 900, 0.55);
+        for y in 0..mask.height() {
+            for x in 797..x0 {
+                depth.set(x, y, 0.0);
+            }
+        }
+        for noise in [None, Some(79), Some(80)] {
+            let p = measured(&mask, &depth, noise);
+            assert_eq!(
+                (state(&p, true), state(&p, false)),
+                (want, EndState::Visible),
+                "surface from {x0} px {noise:?}: {:?}",
+                p.ends
+            );
+        }
+    }
+}

@@ -149,6 +149,17 @@ impl Crossing {
         Some(z_out < z_in - (0.01 * z_in).max(0.005))
     }
 
+    /// Whether the nearer surface outside starts only past a band without depth wider than the
+    /// sensor's dropouts at a silhouette (its first valid depth more than [`SHADOW_GAP_PX`] px
+    /// out): an active-stereo sensor loses the farther surface beside a nearer one, never the
+    /// nearer one, so that band is something farther than the nearer surface lying between it
+    /// and the object (the floor in its shadow), and the nearer surface does not cover the end
+    /// at the boundary. An occluder lying over the end meets the mask with its own depth, and
+    /// its shadow falls on the object, inside the mask.
+    pub fn beyond_shadow(&self) -> bool {
+        self.gap_px[1].is_some_and(|g| g > SHADOW_GAP_PX)
+    }
+
     /// Whether the surface outside is a side rising from the end (a wall, or a taller
     /// neighbour's flank): from the outside samples to the far ones, and on to the farthest, it
     /// runs towards the camera within [`SIDE_DEG`] of the view, so it does not continue over the
@@ -343,7 +354,7 @@ pub fn state_at(
         .iter()
         .filter_map(|c| {
             let near = c.nearer()?;
-            Some(near && !axis_out.is_some_and(|a| c.side_rising(camera, &a)))
+            Some(near && !c.beyond_shadow() && !axis_out.is_some_and(|a| c.side_rising(camera, &a)))
         })
         .collect();
     let (pairs, nearer) = (judged.len(), judged.iter().filter(|&&x| x).count());
@@ -355,6 +366,12 @@ pub fn state_at(
         EndState::Visible
     }
 }
+
+/// Pixels from the boundary within which an occluder's first valid depth lies: the first is
+/// skipped ([`SKIP_PX`]: the sensor drops a pixel either side of every discontinuity), and the
+/// boundary polygon lies up to a pixel from the last pixel centres (see
+/// [`Crossing::beyond_shadow`]).
+pub const SHADOW_GAP_PX: u32 = 3;
 
 /// Pixels skipped either side of the boundary (stereo sensors lose depth at silhouettes).
 const SKIP_PX: u32 = 2;
