@@ -390,7 +390,19 @@ pub fn grasp(
     }
     debug_assert_eq!(mask.dimensions(), (w, h));
     let t1 = Instant::now();
-    let profile = measure(&mask, &frame.depth, &frame.camera, &opts.measure)?;
+    // The tote's walls and floor, where the frame knows them, let the ends tell an end
+    // against the tote from one under an occluder (`MeasureOptions::container`).
+    let with_container;
+    let measure_opts = if opts.measure.container.is_empty() && !frame.container.is_empty() {
+        with_container = MeasureOptions {
+            container: frame.container.clone(),
+            ..opts.measure.clone()
+        };
+        &with_container
+    } else {
+        &opts.measure
+    };
+    let profile = measure(&mask, &frame.depth, &frame.camera, measure_opts)?;
     let t2 = Instant::now();
     let input = PlanInput {
         profile: &profile,

@@ -169,7 +169,10 @@ impl Ctx<'_> {
                 &mask,
                 &self.input.depth,
                 &self.input.camera,
-                &MeasureOptions::default(),
+                &MeasureOptions {
+                    container: self.input.container.clone(),
+                    ..MeasureOptions::default()
+                },
             );
             r.ms_stages.measure = ms(t1);
             (None, p.map_err(|e| e.to_string()))
