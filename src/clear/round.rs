@@ -38,7 +38,6 @@ use crate::scene::generate::{
     scene_seed, setup_scene, write_frame,
 };
 use crate::scene::objects::ObjectModel;
-use crate::scene::parts::collision_parts_obj;
 use crate::scene::render::RayGrid;
 use crate::scene::settle::resettle;
 use crate::segment::rgbd::RgbdOptions;
@@ -736,48 +735,12 @@ fn write_bin_frame(
         .join(format!("round_{}", r + 1))
         .join(format!("frame_{}", a + 1))
         .join(spec.sensor.name());
-    let write = |path: std::path::PathBuf, text: String| {
-        std::fs::write(&path, text).map_err(|e| ClearError::Write {
-            path,
-            why: e.to_string(),
-        })
-    };
-    for sub in [
-        "rgb_images",
-        "depth_images",
-        "registered_depth_images",
-        "labels/rgb_images",
-        "truth/meshes",
-    ] {
-        let p = sensor_dir.join(sub);
-        std::fs::create_dir_all(&p).map_err(|e| ClearError::Write {
-            path: p.clone(),
-            why: e.to_string(),
-        })?;
-    }
-    for (k, &i) in setup.settled.kept.iter().enumerate() {
-        let o = &setup.objects[i];
-        let label = object_label(o.kind, k);
-        let what = format!("girth clear object {} ({})", k + 1, o.kind.name());
-        write(
-            sensor_dir.join(format!("truth/meshes/{label}.obj")),
-            o.mesh.to_obj(&format!("{what}, local frame, metres")),
-        )?;
-        write(
-            sensor_dir.join(format!("truth/meshes/{label}_parts.obj")),
-            collision_parts_obj(
-                &o.hull_parts,
-                &format!(
-                    "{what}: its {} convex physics parts, local frame, metres",
-                    o.hull_parts.len()
-                ),
-            ),
-        )?;
-    }
-    write_frame(&sensor_dir, spec, fo).map_err(|e| ClearError::Write {
+    let why = |e: crate::scene::SceneError| ClearError::Write {
         path: sensor_dir.clone(),
         why: e.to_string(),
-    })
+    };
+    crate::scene::generate::write_layout(&sensor_dir, setup, "girth clear").map_err(why)?;
+    write_frame(&sensor_dir, spec, fo).map_err(why)
 }
 
 /// The frame with the attempted grasp drawn: the gripper's boxes at the grasp pose, its pads,

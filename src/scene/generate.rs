@@ -652,6 +652,37 @@ pub fn generate_each(
     Ok(())
 }
 
+/// Creates a sensor folder's layout (`rgb_images`, `depth_images`, `registered_depth_images`,
+/// `labels/rgb_images`, `truth/meshes`) and writes every kept object's truth mesh and convex
+/// physics parts under its label; `tool` names the writer in the OBJ comments (`"girth scene"`).
+pub fn write_layout(sensor_dir: &Path, setup: &SceneSetup, tool: &str) -> Result<(), SceneError> {
+    for sub in [
+        "rgb_images",
+        "depth_images",
+        "registered_depth_images",
+        "labels/rgb_images",
+        "truth/meshes",
+    ] {
+        let p = sensor_dir.join(sub);
+        std::fs::create_dir_all(&p).map_err(write_err(&p))?;
+    }
+    for (k, &i) in setup.settled.kept.iter().enumerate() {
+        let o = &setup.objects[i];
+        let label = object_label(o.kind, k);
+        let what = format!("{tool} object {} ({})", k + 1, o.kind.name());
+        let p = sensor_dir.join(format!("truth/meshes/{label}.obj"));
+        let comment = format!("{what}, local frame, metres");
+        std::fs::write(&p, o.mesh.to_obj(&comment)).map_err(write_err(&p))?;
+        let p = sensor_dir.join(format!("truth/meshes/{label}_parts.obj"));
+        let comment = format!(
+            "{what}: its {} convex physics parts, local frame, metres",
+            o.hull_parts.len()
+        );
+        std::fs::write(&p, collision_parts_obj(&o.hull_parts, &comment)).map_err(write_err(&p))?;
+    }
+    Ok(())
+}
+
 /// Writes one set-up scene into `sensor_dir` (meshes, collision parts, then each frame rendered,
 /// checked against its labels and written), drawing the camera poses from `rng`. Returns the
 /// timestamps and the smallest label IoU.
@@ -666,35 +697,7 @@ fn write_scene(
     (cam, rays): (&Camera, &RayGrid),
     raw: Option<(&Camera, &RayGrid)>,
 ) -> Result<(Vec<String>, f64), SceneError> {
-    for sub in [
-        "rgb_images",
-        "depth_images",
-        "registered_depth_images",
-        "labels/rgb_images",
-        "truth/meshes",
-    ] {
-        let p = sensor_dir.join(sub);
-        std::fs::create_dir_all(&p).map_err(write_err(&p))?;
-    }
-    for (k, &i) in setup.settled.kept.iter().enumerate() {
-        let o = &setup.objects[i];
-        let label = object_label(o.kind, k);
-        let p = sensor_dir.join(format!("truth/meshes/{label}.obj"));
-        let comment = format!(
-            "girth scene object {} ({}), local frame, metres",
-            k + 1,
-            o.kind.name()
-        );
-        std::fs::write(&p, o.mesh.to_obj(&comment)).map_err(write_err(&p))?;
-        let p = sensor_dir.join(format!("truth/meshes/{label}_parts.obj"));
-        let comment = format!(
-            "girth scene object {} ({}): its {} convex physics parts, local frame, metres",
-            k + 1,
-            o.kind.name(),
-            o.hull_parts.len()
-        );
-        std::fs::write(&p, collision_parts_obj(&o.hull_parts, &comment)).map_err(write_err(&p))?;
-    }
+    write_layout(sensor_dir, setup, "girth scene")?;
     let base_ts = 1_500_000_000 + seed % 90_000_000;
     let mut timestamps = Vec::with_capacity(spec.frames);
     let mut min_iou = 1.0f64;
