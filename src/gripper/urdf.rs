@@ -70,6 +70,10 @@ use self::tree::Tree;
 use super::model::{CollisionShape, Finger, Gripper};
 use crate::mesh::MeshError;
 
+/// The widest opening girth accepts from a URDF, metres: no parallel-jaw hand opens wider, so a
+/// larger one comes from a broken joint limit or mesh scale (the fuzz suite found 2e300 m).
+const MAX_OPENING_M: f64 = 2.0;
+
 /// How many configurations the drivers' ranges are sampled at.
 pub const SAMPLES: usize = 41;
 /// Geometry within this distance of a finger's inner face counts as the pad, metres (0.5 mm:
@@ -574,6 +578,11 @@ fn read(
         return Err(degenerate(format!(
             "their inner faces never part (largest opening {:.1} mm)",
             max_open * 1e3
+        )));
+    }
+    if !max_open.is_finite() || max_open > MAX_OPENING_M {
+        return Err(degenerate(format!(
+            "their largest opening is {max_open:.3e} m, more than any parallel-jaw hand's {MAX_OPENING_M} m (a joint limit or a mesh scale out of range)"
         )));
     }
     if min_open < -PAD_SLAB_M {
