@@ -13,8 +13,61 @@ use std::path::Path;
 use girth::io::clubs::{CalibrationSource, instance_mask, list_scenes, load_frame, load_instances};
 use girth::measure::{MeasureOptions, measure};
 
+/// `ends_debug pen`: the analytic tilted pen of `tests/measure_ends.rs` (conical ends), its
+/// length with the rod skeleton as the thinning gives it and with [`straight_ends`]' ends.
+fn pen() {
+    use girth::measure::{profile, skeleton};
+    use girth::testing::analytic::{BACKGROUND_M, Revolution, render, standard_camera};
+    use nalgebra::{Point3, Vector3};
+    let knots = vec![
+        (0.0, 0.00395),
+        (0.004, 0.0079),
+        (0.0867, 0.0079),
+        (0.0877, 0.00885),
+        (0.1294, 0.00885),
+        (0.1334, 0.0063),
+    ];
+    for tilt in [-35.0f64, -25.0, 25.0, 35.0] {
+        let t = tilt.to_radians();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), 0.3, t.sin()));
+        let base = Point3::new(0.01, -0.02, 0.62) - axis.into_inner() * 0.067;
+        let pen = Revolution {
+            base,
+            axis,
+            knots: knots.clone(),
+            step_m: 1e-4,
+        };
+        let cam = standard_camera();
+        let r = render(&pen, &cam, 1280, 720, Some(BACKGROUND_M));
+        let clean = girth::measure::mask::clean(&r.mask, 64).unwrap();
+        let opts = MeasureOptions::default();
+        let raw = skeleton::rod(&clean, 25).unwrap();
+        let straight = skeleton::straight_ends(&clean, raw.clone(), 25);
+        for (name, sk) in [("raw", raw), ("straight", straight)] {
+            let end_zone = 0.5 * skeleton::max_inscribed_diameter_px(&clean);
+            let mut segs = profile::segments(&clean, &sk, &r.depth, &cam, &opts, end_zone);
+            profile::end_faces(&mut segs);
+            profile::refit_along_axis(&mut segs, &cam);
+            let tips = profile::tip_rays(&clean, &sk, 25, &cam);
+            let s = profile::summarise_with(&segs, tips, Some((&clean, &cam))).unwrap();
+            println!(
+                "tilt {tilt}: {name}: {} points {:?} .. {:?}; length {:+.2} %, ends {:?}",
+                sk.len(),
+                sk.first(),
+                sk.last(),
+                100.0 * (s.length_m / 0.1334 - 1.0),
+                s.end_points_m
+            );
+        }
+    }
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().collect();
+    if a.get(1).is_some_and(|x| x == "pen") {
+        pen();
+        return;
+    }
     let root = &a[1];
     let want_scene = a.get(2).cloned();
     let want_label = a.get(3).cloned();
@@ -102,6 +155,49 @@ fn main() {
                     // The length with each end continued at the end segment's radius only, and
                     // with the rims fitted to the silhouette (what `measure` does).
                     let clean = girth::measure::mask::clean(&m, 64).unwrap();
+                    // With ENDS_ASCII set: the cleaned mask every 2 px (`#` object, `o` the
+                    // skeleton, `.` background) and the rod skeleton's point count.
+                    if std::env::var_os("ENDS_ASCII").is_some() {
+                        let sk = &p.skeleton_px;
+                        println!(
+                            "   crop at ({}, {}), {}x{}; skeleton {} points {:?} .. {:?}",
+                            clean.x0,
+                            clean.y0,
+                            clean.crop.width(),
+                            clean.crop.height(),
+                            sk.len(),
+                            sk.first(),
+                            sk.last()
+                        );
+                        for y in (0..clean.crop.height()).step_by(2) {
+                            let mut row = String::from("   ");
+                            for x in (0..clean.crop.width()).step_by(2) {
+                                let (fx, fy) = (f64::from(x + clean.x0), f64::from(y + clean.y0));
+                                let on_skel = sk.iter().any(|q| {
+                                    (q[0] - fx - 0.5).abs() <= 1.0 && (q[1] - fy - 0.5).abs() <= 1.0
+                                });
+                                row.push(if on_skel {
+                                    'o'
+                                } else if clean.crop.get_pixel(x, y).0[0] != 0 {
+                                    '#'
+                                } else {
+                                    '.'
+                                });
+                            }
+                            println!("{row}");
+                        }
+                        for sg in &p.segments {
+                            println!(
+                                "   seg {} at ({:.0},{:.0}) valid {} d {:?} mm centre {:?}",
+                                sg.index,
+                                sg.skeleton_px[0],
+                                sg.skeleton_px[1],
+                                sg.valid,
+                                sg.diameter_m.map(|d| (1e4 * d).round() / 10.0),
+                                sg.midpoint_m.map(|m| m.map(|v| (1e4 * v).round() / 10.0))
+                            );
+                        }
+                    }
                     // The depth's curvature along the silhouette's axis and across it (`axis`).
                     if let Ok(g) = girth::measure::skeleton::general_axes(&clean) {
                         let k = |u: [f64; 2]| {

@@ -207,6 +207,92 @@ fn a_cylinder_leaving_the_image_has_a_border_end() {
     }
 }
 
+/// A cylinder lying along the image's bottom edge with its axis 5 mm below the edge's view
+/// (so a 15 px sliver of its top shows, the sensor's 2 px silhouette dropouts aside): the
+/// outline runs along the edge up to each tip, so the frame cuts it and neither end is seen
+/// whole; both are `border` and the length a lower bound. (A can on the fresh scenes of seed
+/// 9972 showed only such a sliver, measured 31 % short with both ends called visible.)
+#[test]
+fn a_cylinder_cut_along_its_side_by_the_image_edge_has_border_ends() {
+    let cam = standard_camera();
+    let z = 0.6;
+    // The bottom edge of the image (row 719.5) at depth z, and the axis 5 mm below it.
+    let y_edge = (719.5 - cam.cy) / cam.fy * z;
+    let case = Case {
+        name: "cylinder_along_the_edge",
+        camera: cam,
+        shape: Box::new(Cylinder {
+            centre: Point3::new(0.0, y_edge + 0.005, z),
+            axis: nalgebra::Unit::new_normalize(Vector3::x()),
+            radius_m: 0.015,
+            length_m: 0.2,
+        }),
+    };
+    let r = render(case.shape.as_ref(), &cam, 1280, 720, Some(BACKGROUND_M));
+    for noise in [None, Some(37)] {
+        let p = measured(&r.mask, &r.depth, noise);
+        assert_eq!(p.ends.len(), 2, "{noise:?}: {:?}", p.ends);
+        assert!(
+            p.ends.iter().all(|e| e.state == EndState::Border),
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!(p.length_is_lower_bound());
+    }
+}
+
+/// A cylinder (Ø30 × 200 mm, 30° in the image) whose depth is missing on all but its first
+/// 25 % (a thin object in stereo shadows keeps depth on a few sections only): the valid
+/// sections span a quarter of it, and its far end was put no farther out than that span
+/// again (the extension's bound was the measured length), so it read about half its length.
+/// The bound is now also twice the tip ray's distance from the end's centre: the length is
+/// within 2 % (the tilted cylinder's accuracy, README "Tilted axes", with a margin for the
+/// axis direction taken from a quarter of the body).
+#[test]
+fn a_cylinder_with_depth_on_a_quarter_of_it_keeps_its_length() {
+    let r = cylinder_case(30.0).render();
+    // The image direction of the axis and the pixels past a quarter of the way along it.
+    let (mut xs, mut ys, mut n) = (0.0, 0.0, 0.0);
+    for (x, y, p) in r.mask.enumerate_pixels() {
+        if p.0[0] != 0 {
+            xs += f64::from(x);
+            ys += f64::from(y);
+            n += 1.0;
+        }
+    }
+    let c = [xs / n, ys / n];
+    let a = 30f64.to_radians();
+    let u = [a.cos(), -a.sin()];
+    let along = |x: u32, y: u32| (f64::from(x) - c[0]) * u[0] + (f64::from(y) - c[1]) * u[1];
+    let lo = r
+        .mask
+        .enumerate_pixels()
+        .filter(|(_, _, p)| p.0[0] != 0)
+        .map(|(x, y, _)| along(x, y))
+        .fold(f64::INFINITY, f64::min);
+    let hi = r
+        .mask
+        .enumerate_pixels()
+        .filter(|(_, _, p)| p.0[0] != 0)
+        .map(|(x, y, _)| along(x, y))
+        .fold(f64::NEG_INFINITY, f64::max);
+    // Which end of the image axis is the start does not matter: depth is kept on one quarter.
+    let cut = lo + 0.25 * (hi - lo);
+    let mut depth = r.depth.clone();
+    for y in 0..depth.height() {
+        for x in 0..depth.width() {
+            if r.mask.get_pixel(x, y).0[0] != 0 && along(x, y) > cut {
+                depth.set(x, y, 0.0);
+            }
+        }
+    }
+    for noise in [None, Some(38)] {
+        let p = measured(&r.mask, &depth, noise);
+        let e = p.length_m / 0.2 - 1.0;
+        assert!(e.abs() < 0.02, "{noise:?}: length {:.4} m", p.length_m);
+    }
+}
+
 /// A can lying with its flat end towards the camera (axis 55° and 65° from the line of sight,
 /// 66 mm × 120 mm at 0.6 m): every segment of the profile reads within 3 % of 66 mm (the issue's
 /// bound; measured worst −1.4 %), with exact and noisy depth. (The segments start half the

@@ -25,9 +25,10 @@
 //! count as nearer. An occluder over the end lies across the view above where the object
 //! would continue (flat, or round and flattening within a radius of its edge). Then:
 //!
-//! - **`border`**: the tip is within 2 px of the image edge (the mask runs into the edge: its
-//!   boundary polygon lies half a pixel outside the last pixel centres), or half the lines run
-//!   off the image: the frame cuts the object off;
+//! - **`border`**: the tip, or the boundary polygon within one width `w` of it, is within 2 px
+//!   of the image edge (the mask runs into the edge: its boundary polygon lies half a pixel
+//!   outside the last pixel centres), or half the lines run off the image: the frame cuts the
+//!   object off;
 //! - **`occluded`**: at least 40 % of the lines with depth on both sides (and at least 3) jump
 //!   towards the camera: something in front of the object hides its end;
 //! - **`visible`** otherwise: the end is seen.
@@ -341,11 +342,21 @@ pub fn state_at(
     axis_out: Option<Vector3<f64>>,
 ) -> EndState {
     let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
-    let (tx, ty) = (tip_px[0], tip_px[1]);
-    if tx < BORDER_PX - 0.5
-        || ty < BORDER_PX - 0.5
-        || tx > w - 0.5 - BORDER_PX
-        || ty > h - 0.5 - BORDER_PX
+    let at_edge = |p: &[f64; 2]| {
+        p[0] < BORDER_PX - 0.5
+            || p[1] < BORDER_PX - 0.5
+            || p[0] > w - 0.5 - BORDER_PX
+            || p[1] > h - 0.5 - BORDER_PX
+    };
+    // The tip, or the outline within one object width of it, on the image edge: the frame cuts
+    // the object off there (a can whose body runs out of the image along its side shows a
+    // sliver whose tips lie off the edge, but the object goes on past it).
+    let near = width_px.max(BORDER_PX);
+    if at_edge(&tip_px)
+        || clean
+            .polygon
+            .iter()
+            .any(|p| at_edge(p) && (p[0] - tip_px[0]).hypot(p[1] - tip_px[1]) <= near)
     {
         return EndState::Border;
     }

@@ -230,8 +230,12 @@ pub fn measure_timed(
         ),
     };
     let skel = match (mode, auto_rod) {
-        (SkeletonMode::Rod, Some(r)) => r?,
-        (SkeletonMode::Rod, None) => skeleton::rod(&clean, opts.window)?,
+        // The medial axis's forks into the corners of the ends are cut back (auto judged the
+        // bend on the skeleton as the thinning gives it).
+        (SkeletonMode::Rod, Some(r)) => skeleton::straight_ends(&clean, r?, opts.window),
+        (SkeletonMode::Rod, None) => {
+            skeleton::straight_ends(&clean, skeleton::rod(&clean, opts.window)?, opts.window)
+        }
         (SkeletonMode::General, _) => {
             // A squat silhouette's long side may run across the solid: the depth decides.
             let g = skeleton::general_axes(&clean)?;

@@ -214,10 +214,16 @@ fn one_segment(
     let d0 = match at(0.0) {
         Some(d) => d,
         None => {
+            // The object's own pixels only: the last step can land on the pixel beyond the
+            // boundary, and where the object has no depth (a stereo shadow) that pixel's
+            // background made a section at the background's depth.
             let mut all: Vec<f64> = Vec::new();
             let mut t = -t1.floor();
             while t <= t2 {
-                all.extend(at(t));
+                let (x, y) = (s[0] + n[0] * t, s[1] + n[1] * t);
+                if clean.contains_f(x, y) {
+                    all.extend(at(t));
+                }
                 t += 1.0;
             }
             match median(&mut all) {
@@ -1086,7 +1092,12 @@ pub fn summarise_with(
                 continue;
             }
             let u = u.normalize();
-            let max_m = length_m.max(0.01);
+            // No farther than the measured length (a tip ray nearly along the axis would run
+            // away), or than twice the tip ray's distance from the end centre: where depth is
+            // missing on most sections (a thin pen in stereo shadows) the valid ones span only
+            // part of what the silhouette shows, and the rest is up to the tip.
+            let to_ray = (m.coords - rho * rho.dot(&m.coords)).norm();
+            let max_m = length_m.max(0.01).max(2.0 * to_ray);
             let rb = d / 2.0;
             let mut re = rb;
             let mut s = end_extension(&m, &u, &rho, re, max_m);

@@ -519,6 +519,12 @@ pub fn rod(clean: &CleanMask, window: usize) -> Result<Vec<[f64; 2]>, MeasureErr
 /// Extends both ends along their local slope (over `window` points) to half a pixel short of the
 /// boundary polygon, in 1 px steps.
 fn extend(clean: &CleanMask, pts: Vec<[f64; 2]>, window: usize) -> Vec<[f64; 2]> {
+    extend_with(clean, pts, [Some(window), Some(window)])
+}
+
+/// [`extend`] with the slope over `window[0]` points at the first end and `window[1]` at the
+/// last; an end whose window is `None` is left as it is.
+fn extend_with(clean: &CleanMask, pts: Vec<[f64; 2]>, window: [Option<usize>; 2]) -> Vec<[f64; 2]> {
     let n = pts.len();
     let dir_at_end = |from: [f64; 2], to: [f64; 2]| {
         let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
@@ -545,13 +551,114 @@ fn extend(clean: &CleanMask, pts: Vec<[f64; 2]>, window: usize) -> Vec<[f64; 2]>
     if n == 1 {
         return pts;
     }
-    let k = window.min(n - 1);
-    let head = ray(pts[0], dir_at_end(pts[k], pts[0]));
-    let tail = ray(pts[n - 1], dir_at_end(pts[n - 1 - k], pts[n - 1]));
+    let k = |w: usize| w.max(1).min(n - 1);
+    let head = window[0].map_or_else(Vec::new, |w| ray(pts[0], dir_at_end(pts[k(w)], pts[0])));
+    let tail = window[1].map_or_else(Vec::new, |w| {
+        ray(pts[n - 1], dir_at_end(pts[n - 1 - k(w)], pts[n - 1]))
+    });
     let mut out: Vec<[f64; 2]> = head.into_iter().rev().collect();
     out.extend(pts);
     out.extend(tail);
     out
+}
+
+/// Where [`straight_ends`] cuts a rod skeleton back: at the first point, from each end, where
+/// the distance to the silhouette grows by less than this much per pixel of arc over the last
+/// half-width. Along the branch into a corner of angle `α` it grows by `sin(α/2)` (0.38 for a
+/// 45° corner an occluder's edge makes, 0.71 for a right angle); past the fork, along the
+/// body, by nothing.
+pub const END_FORK_GROWTH: f64 = 0.25;
+
+/// Distance from `p` to the polygon's edges, px.
+fn distance_to_polygon(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let n = poly.len();
+    let mut best = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let l2 = e[0] * e[0] + e[1] * e[1];
+        let t = if l2 > 0.0 {
+            (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let q = [a[0] + e[0] * t - p[0], a[1] + e[1] * t - p[1]];
+        best = best.min(q[0].hypot(q[1]));
+    }
+    best
+}
+
+/// A rod skeleton `skel` (ordered, as [`rod`] gives it) whose ends run along the body, not into
+/// the corners of the object's ends: the thinning's medial axis forks where an end begins and
+/// the longest path takes one branch to a corner (of a flat end, or of one an occluder cuts
+/// slantwise), so the extension along its slope left the silhouette through a side or near a
+/// corner, and the tip was there. Each end is cut back to the first point past the fork (where
+/// the distance to the silhouette has stopped growing over the last half-width,
+/// [`END_FORK_GROWTH`]; at most a quarter of the skeleton's length in) and, when the end lay more than a quarter of the local width off the
+/// line from there, extended again along the slope over one local width (at least `window`
+/// points) to the boundary polygon; reordered bottom to top.
+pub fn straight_ends(clean: &CleanMask, skel: Vec<[f64; 2]>, window: usize) -> Vec<[f64; 2]> {
+    let n = skel.len();
+    if n < 3 {
+        return skel;
+    }
+    let max_trim = 0.25 * skeleton_length_px(&skel);
+    // The first index past the fork from one end (`idx` runs from that end inward), and the
+    // object's local width there (twice its distance to the silhouette), px.
+    let past_fork = |idx: &mut dyn Iterator<Item = usize>| -> (usize, f64) {
+        let mut s = 0.0;
+        // (arc, distance to the silhouette) of the points walked so far.
+        let mut walked: Vec<(f64, f64)> = Vec::new();
+        let mut last = (0, 0.0);
+        let mut prev: Option<usize> = None;
+        for i in idx {
+            if let Some(p) = prev {
+                s += (skel[i][0] - skel[p][0]).hypot(skel[i][1] - skel[p][1]);
+            }
+            prev = Some(i);
+            let dt = distance_to_polygon(&clean.polygon, skel[i]);
+            last = (i, 2.0 * dt);
+            // The point half a local width (at least 2 px) back towards the end.
+            let back = s - dt.max(2.0);
+            let stalled = walked
+                .iter()
+                .rev()
+                .find(|w| w.0 <= back)
+                .is_some_and(|&(s0, dt0)| dt - dt0 < END_FORK_GROWTH * (s - s0));
+            if s >= max_trim || stalled {
+                break;
+            }
+            walked.push((s, dt));
+        }
+        last
+    };
+    let (a, wa) = past_fork(&mut (0..n));
+    let (b, wb) = past_fork(&mut (0..n).rev());
+    if b <= a + 1 {
+        return skel;
+    }
+    // The slope over one local width at least: the body's direction, not the fork's.
+    let win = |w: f64| (window as f64).max(w.round()).max(1.0) as usize;
+    let (ka, kb) = (win(wa).min(b - a), win(wb).min(b - a));
+    // Whether the end `e` lies off the line from the cut point `c` away from the inner point
+    // `i` by more than a quarter of the local width `w`: the path ran into a corner. A tip
+    // closer to the line is on the end's own face (a pen's narrow conical end) and stays.
+    let forked = |e: [f64; 2], c: [f64; 2], i: [f64; 2], w: f64| {
+        let (dx, dy) = (c[0] - i[0], c[1] - i[1]);
+        let l = dx.hypot(dy);
+        l > 1e-9 && ((e[0] - c[0]) * dy - (e[1] - c[1]) * dx).abs() / l > 0.25 * w
+    };
+    let cut_start = forked(skel[0], skel[a], skel[a + ka], wa);
+    let cut_end = forked(skel[n - 1], skel[b], skel[b - kb], wb);
+    if !cut_start && !cut_end {
+        return skel;
+    }
+    let (a, b) = (
+        if cut_start { a } else { 0 },
+        if cut_end { b } else { n - 1 },
+    );
+    let windows = [cut_start.then_some(ka), cut_end.then_some(kb)];
+    order_bottom_to_top(extend_with(clean, skel[a..=b].to_vec(), windows))
 }
 
 /// Reverses the points if needed so the first is lower in the image (larger `y`), or, with both
@@ -793,6 +900,49 @@ mod tests {
             s.iter().all(|p| (p[0] - 49.5).abs() <= 1.0),
             "on the centre line"
         );
+    }
+
+    /// A wide bar (600 × 80 px, flat ends), and the same with its right end cut slantwise (an
+    /// occluder's edge at 45°, leaving a 45° corner): the thinning's path runs into a corner
+    /// of that end, so the extended skeleton left the silhouette there, over 30 px off the
+    /// centre line; with [`straight_ends`] it runs along the centre line to where that meets
+    /// the cut. The flat ends, which the path already meets in their middle, stay as they were.
+    #[test]
+    fn straight_ends_run_a_wide_bars_skeleton_to_the_middle_of_its_ends() {
+        for slant in [false, true] {
+            // Rows 60..140 (centre line y = 99.5), columns 40..640; the slant removes x + (y −
+            // 60) ≥ 660, so the centre line meets it at x = 660 − 39.5 = 620.5.
+            let m = GrayImage::from_fn(700, 200, |x, y| {
+                let inside = (40..640).contains(&x) && (60..140).contains(&y);
+                let cut = slant && y >= 60 && x + (y - 60) >= 660;
+                Luma([if inside && !cut { 255 } else { 0 }])
+            });
+            let c = clean(&m, 1).unwrap();
+            let by_x = |s: &[[f64; 2]]| {
+                let (p, q) = (s[0], s[s.len() - 1]);
+                if p[0] < q[0] { (p, q) } else { (q, p) }
+            };
+            let raw = rod(&c, 25).unwrap();
+            let s = straight_ends(&c, raw.clone(), 25);
+            let ((ra, rb), (a, b)) = (by_x(&raw), by_x(&s));
+            let off = |p: [f64; 2]| (p[1] - 99.5).abs();
+            if slant {
+                assert!(off(rb) > 10.0, "the raw path ends in the corner: {rb:?}");
+            } else {
+                assert_eq!(raw, s, "flat ends met in their middle stay");
+            }
+            // On the centre line (±1.5 px: the path's pixels are whole, the polygon is moved
+            // onto the expected silhouette), half a pixel short of the boundary.
+            let right_x = if slant { 620.5 } else { 639.5 };
+            assert!(
+                off(a) <= 1.5 && off(b) <= 1.5,
+                "slant {slant}: ends {a:?} {b:?} (raw {ra:?} {rb:?})"
+            );
+            assert!(
+                (a[0] - 40.0).abs() <= 1.5 && (b[0] - right_x).abs() <= 1.5,
+                "slant {slant}: ends {a:?} {b:?} (raw {ra:?} {rb:?})"
+            );
+        }
     }
 
     #[test]
