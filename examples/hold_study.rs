@@ -915,7 +915,7 @@ fn girth_rows(args: Vec<String>) {
     gopts.plan.score.pad_gates = !no_gates;
     let mu = params.friction;
     println!(
-        "frame\tid\tkind\tshape\tsection\trank\tscore\tstage\tclass\tpad0_n\tlean0\ttip0\tpad1_n\tlean1\ttip1\tenv_n\tpinned_n\tcom_off_mm\traise_mm\ttilt_deg\ttcp_match\t{}\t{}\tp_slean0_deg\tp_slean1_deg",
+        "frame\tid\tkind\tshape\tsection\trank\tscore\tstage\tclass\tpad0_n\tlean0\ttip0\tpad1_n\tlean1\ttip1\tenv_n\tpinned_n\tcom_off_mm\traise_mm\ttilt_deg\ttcp_match\t{}\t{}\tp_slean0_deg\tp_slean1_deg\tp_side_pts",
         girth::grasp::pads::PREDICTION_HEADER,
         girth::grasp::score::HOLD_FEATURES
             .map(|f| format!("f_{f}"))
@@ -953,6 +953,36 @@ fn girth_rows(args: Vec<String>) {
         let container = girth::container::container_from_truth(&truth);
         let env = Environment::from_truth(&truth, &dir, id, &container).unwrap();
         let t0 = &jg[0]["tcp_m"];
+        // The occluders along the outline, once per object: (inside the footprint, above the
+        // solid's top, above its surface there), mm.
+        let solid = girth::grasp::pads::MeasuredSolid::from_profile(&rep.profile);
+        let side = girth::grasp::pads::side_occluders(
+            &rep.profile,
+            &solid,
+            &input.depth,
+            &input.camera,
+            &rep.plan.gravity_cam,
+        );
+        let side_n = side
+            .iter()
+            .filter(|o| girth::grasp::pads::rests_on(o))
+            .count();
+        let side_pts: Vec<String> = side
+            .iter()
+            .map(|o| {
+                format!(
+                    "{:.0},{:.0},{:.0}",
+                    o.inside_m * 1e3,
+                    o.above_top_m * 1e3,
+                    o.above_surface_m * 1e3
+                )
+            })
+            .collect();
+        let side_pts = if side_pts.is_empty() {
+            "-".to_string()
+        } else {
+            side_pts.join(";")
+        };
         for (r, pg) in rep.plan.grasps.iter().enumerate().take(top_k) {
             let pose = sim::GraspPose::from_planned(pg);
             let (res, snaps, _) = sim::replay(&pose, &g, &object, &env, &params, 100.0).unwrap();
@@ -1011,7 +1041,8 @@ fn girth_rows(args: Vec<String>) {
                 &pg.clearance.hand,
                 &rep.profile.centroid(),
                 &rep.plan.gravity_cam,
-            );
+            )
+            .with_side_pin(side_n);
             let sl = girth::grasp::pads::surface_leans(
                 &input.depth,
                 &input.camera,
@@ -1026,7 +1057,7 @@ fn girth_rows(args: Vec<String>) {
                 .map(|f| format!("{f:.4}"))
                 .collect();
             println!(
-                "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}\t{}\t{:.1}\t{:.1}",
+                "{fname}\t{id}\t{}\t{:?}\t{:?}\t{}\t{:.3}\t{stage}\t{class}\t{cols}\t{:.1}\t{:.1}\t{tcp_match}\t{}\t{}\t{:.1}\t{:.1}\t{side_pts}",
                 ot.kind,
                 rep.profile.shape,
                 pg.scored.candidate.section,

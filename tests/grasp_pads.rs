@@ -314,6 +314,166 @@ fn an_occluder_lying_on_an_end_pins_and_one_standing_beside_it_does_not() {
     assert!(r.success, "beside the standing box: {}", r.stage.name());
 }
 
+/// The cylinder of [`end_scene`] with a 60 × 80 mm box over x −0.33 to −0.27 (its middle is at
+/// −0.225, where the grasps that keep the centre of mass near the contact line lie), both ends
+/// seen: lying over its side (the box's underside on the cylinder's top line, the box
+/// reaching from above the axis 80 mm out across the +y side), or standing on the table beside
+/// it (2 mm from its side, its top 20 mm above the cylinder's, below [`SIDE_ABOVE_MAX_M`]). The gated
+/// plan, the plan without the gates, the resting occluder points, and the first grasp of the
+/// open plan that the other gates pass.
+fn side_scene(
+    over: bool,
+) -> (
+    girth::grasp::plan::Plan,
+    girth::grasp::plan::Plan,
+    usize,
+    Option<usize>,
+) {
+    use crate::grasp_common::*;
+    use girth::grasp::pads::side_resting;
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+    let cam = camera();
+    let obj = Revolution::lying(-0.35, -0.10, 0.0, cylinder_r30, 0.03);
+    let top = TABLE_Z - 0.06;
+    let occluder = if over {
+        Cuboid {
+            min: [-0.33, 0.0, top - 0.02],
+            max: [-0.27, 0.08, top],
+        }
+    } else {
+        Cuboid {
+            min: [-0.33, 0.032, top - 0.02],
+            max: [-0.27, 0.112, TABLE_Z],
+        }
+    };
+    let (depth, mask) = render(&cam, &obj, &[occluder]);
+    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+    let g = franka();
+    let input = PlanInput {
+        profile: &prof,
+        depth: &depth,
+        camera: &cam,
+        gripper: &g,
+        target: Some(&mask),
+        container: &[],
+    };
+    let mut opts = PlanOptions::default();
+    let gated = plan(&input, &opts).unwrap();
+    opts.score.pad_gates = false;
+    let open = plan(&input, &opts).unwrap();
+    assert!(
+        prof.ends
+            .iter()
+            .all(|e| e.state != girth::measure::EndState::Occluded),
+        "an end reads occluded: {:?}",
+        prof.ends
+    );
+    let solid = MeasuredSolid::from_profile(&prof);
+    let n = side_resting(&prof, &solid, &depth, &cam, &open.gravity_cam);
+    // The grasp the gates would return without the side test: the first of the open plan's
+    // that every other gate passes.
+    let first = open.grasps.iter().position(|gr| {
+        girth::grasp::pads::predict(&prof, &depth, &cam, &g, &gr.clearance, &opts.score)
+            .with_gravity(&gr.clearance.hand, &prof.centroid(), &open.gravity_cam)
+            .drop_for(gr.scored.candidate.section, prof.shape)
+            .is_none()
+    });
+    (gated, open, n, first)
+}
+
+/// The judge's world of [`side_scene`]: the cylinder (0.4 kg), the table, the box fixed.
+fn side_world(over: bool) -> (Object, Environment) {
+    use crate::grasp_common::TABLE_Z;
+    let (obj, mut env) = end_world(true);
+    env.others.clear();
+    let top = TABLE_Z - 0.06;
+    let (c, h) = if over {
+        (
+            Point3::new(-0.30, 0.04, top - 0.01),
+            Vector3::new(0.03, 0.04, 0.01),
+        )
+    } else {
+        (
+            Point3::new(-0.30, 0.072, (top - 0.02 + TABLE_Z) / 2.0),
+            Vector3::new(0.03, 0.04, 0.04),
+        )
+    };
+    let part = (
+        Isometry3::identity(),
+        parry3d::shape::SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
+    );
+    env.others.push(
+        Object::uniform(
+            vec![part],
+            Isometry3::translation(c.x, c.y, c.z),
+            0.2,
+            "box",
+        )
+        .unwrap(),
+    );
+    (obj, env)
+}
+
+#[test]
+fn a_box_lying_over_the_side_pins_and_one_standing_beside_it_does_not() {
+    // Both ends seen, so only the side test can tell. The box lying over the cylinder's side:
+    // the depth outside the outline jumps to its top, 20 mm above the cylinder's, over the
+    // footprint: pinned, every grasp refused; the judge (the box fixed, as the generated
+    // scenes' neighbours are) drops the grasp the planner would return without the side test,
+    // and holds it with the box gone. The box standing 2 mm beside the cylinder, as high: its points
+    // project outside the footprint, nothing refused as pinned, and the judge holds the
+    // planner's grasp with the box there.
+    use girth::grasp::pads::SIDE_PIN_MIN_POINTS;
+    let params = HoldParams::default();
+    let (gated, open, n, first) = side_scene(true);
+    assert!(
+        n >= SIDE_PIN_MIN_POINTS,
+        "lying over the side: {n} resting points"
+    );
+    assert!(gated.rejected.pinned > 0, "{:?}", gated.rejected);
+    assert!(gated.grasps.is_empty(), "{:?}", gated.rejected);
+    let (obj, env) = side_world(true);
+    let top = &open.grasps[first.expect("a grasp the other gates pass")];
+    let r = sim::hold(
+        &GraspPose::from_planned(top),
+        &franka(),
+        &obj,
+        &env,
+        &params,
+    )
+    .unwrap();
+    assert!(!r.success, "the pinned cylinder held: {}", r.stage.name());
+    let mut alone = env.clone();
+    alone.others.clear();
+    let r = sim::hold(
+        &GraspPose::from_planned(top),
+        &franka(),
+        &obj,
+        &alone,
+        &params,
+    )
+    .unwrap();
+    assert!(r.success, "without the box: {}", r.stage.name());
+
+    let (gated, _, n, _) = side_scene(false);
+    assert!(
+        n < SIDE_PIN_MIN_POINTS,
+        "standing beside: {n} resting points"
+    );
+    assert_eq!(gated.rejected.pinned, 0, "{:?}", gated.rejected);
+    let (obj, env) = side_world(false);
+    let top = &gated.grasps[0];
+    let r = sim::hold(
+        &GraspPose::from_planned(top),
+        &franka(),
+        &obj,
+        &env,
+        &params,
+    )
+    .unwrap();
+    assert!(r.success, "beside the standing box: {}", r.stage.name());
+}
+
 #[test]
 fn the_depth_maps_lean_at_a_seen_contact_is_the_surfaces() {
     // The lying Ø60 mm cylinder's rendered depth map, the pads' contacts 16 mm and 7.25 mm
@@ -447,4 +607,67 @@ fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge
             assert!(held.success, "{name} {dx}: {}", held.stage.name());
         }
     }
+}
+
+/// The lever arm decides between 40 and 50 mm (`PadPrediction::com_off`). A 100 mm tall tea box
+/// (77 × 64 mm, 116 g) standing on the table, gripped from above across its 64 mm side with the
+/// pads on its top 17.5 mm: its measured centre of mass lies 41 mm below the contact line, past
+/// `COM_OFF_M`, but straight below it (arm under 5 mm, the measured centre's error): not
+/// `com_off` (it was with the distance alone), and the judge holds it. (The Ø60 × 150 mm
+/// cylinder of 0.4 kg lying on the table, gripped from above 45 mm from its middle, 45 mm
+/// beside the line under gravity, is still `com_off`, and the judge holds it too: the 40 mm's
+/// refusals with a long arm are the fit seeds' choice, 4 of 8 such top-1s dropped there.)
+#[test]
+fn a_centre_of_mass_41_mm_straight_below_the_contact_line_is_kept_and_holds() {
+    use crate::measure_ends::Cuboid;
+    use girth::grasp::pads::{COM_FAR_M, COM_OFF_M};
+    use girth::testing::analytic::{BACKGROUND_M, render};
+    let g = franka();
+    let opts = ScoreOptions::default();
+    let half = Vector3::new(0.0385, 0.032, 0.05);
+    let centre = Point3::new(0.0, 0.0, BACKGROUND_M - half.z);
+    let b = Cuboid {
+        pose: Isometry3::translation(centre.x, centre.y, centre.z),
+        half,
+    };
+    let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+    let profile = measure(
+        &r.mask,
+        &r.depth,
+        &standard_camera(),
+        &MeasureOptions::default(),
+    )
+    .unwrap();
+    let solid = MeasuredSolid::from_profile(&profile);
+    let top = BACKGROUND_M - 2.0 * half.z;
+    let pose = GraspPose {
+        hand_cam: Isometry3::translation(0.0, 0.0, top + 0.009),
+        opening_m: 2.0 * half.y + 0.01,
+    };
+    let p = predict_on(
+        &solid,
+        &profile,
+        0.0,
+        f64::NAN,
+        &g,
+        &pose.hand_cam,
+        pose.opening_m,
+        &opts,
+    )
+    .with_gravity(&pose.hand_cam, &profile.centroid(), &Vector3::z_axis());
+    assert!(
+        p.com_line_m > COM_OFF_M && p.com_line_m < COM_FAR_M,
+        "standing box: {} m off the line",
+        p.com_line_m
+    );
+    assert!(p.com_arm_m < 0.005, "{p:?}");
+    assert_eq!(p.drop(), None, "{p:?}");
+    let part = (
+        Isometry3::identity(),
+        parry3d::shape::SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
+    );
+    let obj = Object::uniform(vec![part], b.pose, 0.116, "tea_box").unwrap();
+    let env = Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, BACKGROUND_M)).unwrap();
+    let held = sim::hold(&pose, &g, &obj, &env, &HoldParams::default()).unwrap();
+    assert!(held.success, "standing box: {}", held.stage.name());
 }

@@ -130,8 +130,9 @@ pub struct GraspArgs {
     #[arg(long, value_name = "P")]
     min_score: Option<f64>,
     /// Keep collision-free grasps that the predicted pad contacts say will drop (a pad on a
-    /// slope past atan mu or meeting nothing, an occluded end, the centre of mass more than
-    /// 40 mm off the contact line; see README "Grasps that hold").
+    /// slope past atan mu or meeting nothing, a neighbour lying on an occluded end or over the
+    /// side, the centre of mass more than 40 mm off the contact line, 50 mm when it lies
+    /// nearly straight below or above it; see README "Grasps that hold").
     #[arg(long)]
     no_pad_gates: bool,
     /// Print, for the grasp of this rank, each term of the score, the contacts, the pre-shape

@@ -30,7 +30,11 @@
 //!   most [`PIN_MAX_M`] above the measured solid's top ([`occluder_heights`]): something lies on
 //!   it there; the judge's neighbours are fixed, so a lift pulls it against them. An occluder
 //!   seen higher than that is a neighbour standing beside the end, which the oblique view sees
-//!   over it, not one lying on it.
+//!   over it, not one lying on it. Or a neighbour lies over the object's side
+//!   ([`side_resting`]): where the depth just outside the outline jumps towards the camera, the
+//!   occluder's seen surface, back-projected, projects along gravity inside the measured
+//!   solid's footprint and lies at most [`SIDE_ABOVE_MAX_M`] above its top; a neighbour
+//!   standing beside the object projects onto its own footprint, beside the object's.
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
@@ -206,8 +210,8 @@ pub struct PadPrediction {
     /// the plane through the line along gravity, `|((c − a) × ĝ) · û|` (0 with the centre of
     /// mass straight below the line, where the weight pulls the object along the pads' normal
     /// and does not turn it about the line); NaN until [`PadPrediction::with_gravity`] sets it,
-    /// or when a pad meets nothing. A measurement (`hold_study -- girth` prints it), not the
-    /// gate's figure ([`PadPrediction::com_off`]).
+    /// or when a pad meets nothing. The gate reads it for a centre of mass 40–50 mm off the line
+    /// ([`PadPrediction::com_off`]).
     pub com_arm_m: f64,
     /// The weight's moment about that line over the friction torque two pad contacts resist,
     /// `m g d / (2 μ F r_c)` (as [`super::score::torque_term`]: `m` the measured volume × the
@@ -223,6 +227,10 @@ pub struct PadPrediction {
     /// The fraction of the object's outline where something nearer the camera borders it
     /// ([`occluded_outline`]): the object may continue under a neighbour there.
     pub occluded_outline: f64,
+    /// How many occluder points along the outline rest on the measured solid ([`side_resting`]):
+    /// a neighbour lying over the object's side; 0 until [`PadPrediction::with_side_pin`] sets
+    /// it.
+    pub side_resting: usize,
     /// `atan μ`, radians.
     pub friction_angle_rad: f64,
 }
@@ -233,6 +241,19 @@ pub struct PadPrediction {
 /// trials dropped"). On girth's own kept grasps of fit seeds 5300 and 5400 (`hold_study --
 /// girth`), 16 of 68 with a larger offset held (24 %), 99 of 155 with less (64 %).
 pub const COM_OFF_M: f64 = 0.04;
+
+/// Beyond this distance from the contact line the centre of mass is taken to turn the object
+/// whatever its lever arm under gravity, metres: 50 mm. Between [`COM_OFF_M`] and this, only a
+/// lever arm over [`COM_ARM_M`] does. Fitted on girth's top-1s of the fit seeds 5300, 5400,
+/// 5600, 9990, 9991 and 9992 (`hold_study -- girth ... --no-pad-gates`): between 40 and 50 mm
+/// the 3 top-1s with an arm of at most 30 mm held (two tea boxes, a toothpaste tube; 5.7–24.8
+/// mm), of the 8 with more 4 dropped; beyond 50 mm as many with a short arm dropped as held
+/// (3 and 3, tea boxes on their tip rows).
+pub const COM_FAR_M: f64 = 0.050;
+
+/// The lever arm under gravity past which a centre of mass [`COM_OFF_M`]–[`COM_FAR_M`] off the
+/// contact line turns the object, metres: 30 mm (see [`COM_FAR_M`]).
+pub const COM_ARM_M: f64 = 0.030;
 
 /// How far above the measured solid's top the occluder's seen surface over an occluded end may
 /// lie and still be taken to lie on the object (pinning it), metres: 50 mm. Fitted on girth's
@@ -253,12 +274,12 @@ pub enum Drop {
     Slope,
     /// An end of the object is occluded by something lying on it ([`PadPrediction::pinned`]).
     Pinned,
-    /// The centre of mass lies more than [`COM_OFF_M`] from the contact line.
+    /// The centre of mass lies too far from the contact line ([`PadPrediction::com_off`]).
     ComOff,
 }
 
 /// The columns of [`PadPrediction::row`], tab separated.
-pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm\tp_com_arm_mm";
+pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm\tp_com_arm_mm\tp_side";
 
 impl PadPrediction {
     /// Whether either pad touches on its tip row ([`TIP_ROW_M`]).
@@ -275,11 +296,20 @@ impl PadPrediction {
             .any(|p| p.found && p.lean_rad > self.friction_angle_rad)
     }
 
-    /// Whether an occluded end is pinned: the occluder over it lies on the object (its seen
-    /// surface at most [`PIN_MAX_M`] above the solid's top, or not seen).
+    /// Whether the object is pinned: an occluded end whose occluder lies on the object (its seen
+    /// surface at most [`PIN_MAX_M`] above the solid's top, or not seen), or at least
+    /// [`SIDE_PIN_MIN_POINTS`] occluder points resting on its side ([`side_resting`]).
     pub fn pinned(&self) -> bool {
-        self.occluded_ends > 0
-            && (self.occluder_height_m.is_nan() || self.occluder_height_m <= PIN_MAX_M)
+        (self.occluded_ends > 0
+            && (self.occluder_height_m.is_nan() || self.occluder_height_m <= PIN_MAX_M))
+            || self.side_resting >= SIDE_PIN_MIN_POINTS
+    }
+
+    /// The prediction with [`PadPrediction::side_resting`] (from [`side_resting`], once per
+    /// object).
+    pub fn with_side_pin(mut self, resting: usize) -> Self {
+        self.side_resting = resting;
+        self
     }
 
     /// Whether both pads meet the solid.
@@ -305,12 +335,16 @@ impl PadPrediction {
         }
     }
 
-    /// Whether the centre of mass lies more than [`COM_OFF_M`] from the contact line (or a pad
-    /// meets nothing). Its distance, not its lever arm under gravity
-    /// ([`PadPrediction::com_arm_m`]): in place of the distance, on the fit seeds, the arm kept
-    /// 9 objects more of which 4 held (README, Grasps that hold).
+    /// Whether the weight turns the object in the pads (or a pad meets nothing): the centre of
+    /// mass lies more than [`COM_FAR_M`] from the contact line, or more than [`COM_OFF_M`] with
+    /// a lever arm under gravity ([`PadPrediction::com_arm_m`]; NaN counts as long) over
+    /// [`COM_ARM_M`]. A centre of mass 40–50 mm off the line but nearly straight below or above
+    /// it pulls the object along the pads' normal and barely turns it.
     pub fn com_off(&self) -> bool {
-        self.com_line_m.is_nan() || self.com_line_m > COM_OFF_M
+        self.com_line_m.is_nan()
+            || self.com_line_m > COM_FAR_M
+            || (self.com_line_m > COM_OFF_M
+                && (self.com_arm_m.is_nan() || self.com_arm_m > COM_ARM_M))
     }
 
     /// The prediction with [`PadPrediction::com_arm_m`] for a hand pose (camera ← hand), the
@@ -342,7 +376,7 @@ impl PadPrediction {
     }
 
     /// The predicted class, in the judge's words: `miss` (a pad meets nothing), `tip_or_slope`,
-    /// `pinned`, `com_off` (more than 40 mm), or `ok`.
+    /// `pinned`, `com_off` ([`PadPrediction::com_off`]), or `ok`.
     pub fn class(&self) -> &'static str {
         if !self.both_touch() {
             "miss"
@@ -361,7 +395,7 @@ impl PadPrediction {
     pub fn row(&self) -> String {
         let p = &self.pads;
         format!(
-            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}\t{:.1}\t{:.1}",
+            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}\t{:.1}\t{:.1}\t{}",
             u8::from(self.both_touch()),
             p[0].from_tip_m * 1e3,
             p[1].from_tip_m * 1e3,
@@ -373,7 +407,8 @@ impl PadPrediction {
             self.occluded_outline,
             self.class(),
             self.occluder_height_m * 1e3,
-            self.com_arm_m * 1e3
+            self.com_arm_m * 1e3,
+            self.side_resting
         )
     }
 }
@@ -506,6 +541,7 @@ pub fn predict_on(
             .count(),
         occluder_height_m,
         occluded_outline,
+        side_resting: 0,
         friction_angle_rad: mu.atan(),
     }
 }
@@ -713,4 +749,240 @@ pub fn surface_leans(
         out[i] = normal.y.abs().clamp(0.0, 1.0).acos();
     }
     out
+}
+
+/// An occluder point beside the object's outline ([`side_occluders`]): where the depth just
+/// outside the mask jumps towards the camera, the occluder's seen surface there, against the
+/// measured solid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SideOccluder {
+    /// How far its projection along gravity lies inside the measured solid's footprint (the
+    /// convex hull of the solid's samples projected along gravity), metres; negative outside.
+    pub inside_m: f64,
+    /// Its height above the measured solid's top (along −gravity), metres.
+    pub above_top_m: f64,
+    /// Its height above the solid's highest sample within [`SURFACE_RADIUS_M`] of it across
+    /// gravity, metres (NaN where no sample is that near): below 0 the occluder lies under the
+    /// solid's overhang, not on it.
+    pub above_surface_m: f64,
+}
+
+/// The radius across gravity within which [`SideOccluder::above_surface_m`] takes the solid's
+/// highest sample, metres: 5 mm.
+pub const SURFACE_RADIUS_M: f64 = 0.005;
+
+/// How far inside the measured solid's footprint an occluder point must project to be taken to
+/// rest on the solid, metres (negative: the footprint grown). A neighbour standing against the
+/// object's side projects at the footprint's edge (the occluder's point is taken 3.5 px
+/// beyond the outline, nearer the camera than the object's silhouette, so up to a few
+/// millimetres over the edge); one lying on it reaches over the solid. Fitted on the fit seeds
+/// (README, "Grasps that hold").
+pub const SIDE_INSIDE_M: f64 = 0.002;
+
+/// How far above the measured solid's top an occluder point may lie and still be taken to rest
+/// on it, metres: 30 mm. Fitted on the fit seeds (README, "Grasps that hold"): at 50 mm (the
+/// end's [`PIN_MAX_M`]) a banana of 9992 that held reads pinned, its neighbour seen 48 mm above
+/// it; none of the pinned drops' resting points lies more than 14 mm above.
+pub const SIDE_ABOVE_MAX_M: f64 = 0.030;
+
+/// How far below the solid's surface there an occluder point may lie and still be taken to rest
+/// on it (the depth's noise), metres.
+pub const SIDE_BELOW_M: f64 = 0.003;
+
+/// The fewest resting occluder points ([`side_resting`]) that pin the object along its side.
+pub const SIDE_PIN_MIN_POINTS: usize = 5;
+
+/// The most samples of the solid the footprint is built from (a stride over them).
+const FOOTPRINT_SAMPLES: usize = 3000;
+
+/// The occluders along the object's outline (see [`SideOccluder`]): walking the outline in 1 px
+/// steps, the object's nearest depth 2–5 px inside along the inward normal against the median
+/// depth 2–5 px outside; a jump of more than `max(5 mm, 1 %)` towards the camera (as
+/// [`occluded_outline`]) is an occluder, whose point is the outside median depth back-projected
+/// 3.5 px outside. Points projecting more than 15 mm outside the footprint are left out (they
+/// cannot rest on the solid). Empty without a solid or a gravity to project along.
+pub fn side_occluders(
+    profile: &Profile,
+    solid: &MeasuredSolid,
+    depth: &DepthMap,
+    camera: &Camera,
+    gravity: &Unit<Vector3<f64>>,
+) -> Vec<SideOccluder> {
+    let poly = &profile.outline_px;
+    let n = poly.len();
+    if n < 3 || solid.points.is_empty() {
+        return Vec::new();
+    }
+    let g = gravity.into_inner();
+    let e1 = {
+        let t = g.cross(&Vector3::x());
+        if t.norm() < 1e-6 {
+            g.cross(&Vector3::y()).normalize()
+        } else {
+            t.normalize()
+        }
+    };
+    let e2 = g.cross(&e1);
+    let flat = |p: &Point3<f64>| nalgebra::Point2::new(p.coords.dot(&e1), p.coords.dot(&e2));
+    let height = |p: &Point3<f64>| -p.coords.dot(&g);
+    let stride = (solid.points.len() / FOOTPRINT_SAMPLES).max(1);
+    let samples: Vec<(nalgebra::Point2<f64>, f64)> = solid
+        .points
+        .iter()
+        .step_by(stride)
+        .map(|p| (flat(p), height(p)))
+        .collect();
+    let top = solid
+        .points
+        .iter()
+        .map(height)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let hull = convex_hull(samples.iter().map(|s| s.0).collect());
+    if hull.len() < 3 {
+        return Vec::new();
+    }
+    let area: f64 = (0..n)
+        .map(|i| {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum();
+    let sign = if area >= 0.0 { 1.0 } else { -1.0 };
+    let at = |x: f64, y: f64| {
+        depth
+            .get(x.round() as i64, y.round() as i64)
+            .map(f64::from)
+            .filter(|d| d.is_finite() && *d > 0.0)
+    };
+    let mut out = Vec::new();
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let t = [b[0] - a[0], b[1] - a[1]];
+        let len = t[0].hypot(t[1]);
+        if len < 1e-9 {
+            continue;
+        }
+        let o = [sign * t[1] / len, -sign * t[0] / len];
+        let steps = len.ceil() as usize;
+        for s in 0..steps {
+            let f = s as f64 / steps as f64;
+            let p = [a[0] + t[0] * f, a[1] + t[1] * f];
+            let inside = (2..=5)
+                .filter_map(|k| at(p[0] - o[0] * k as f64, p[1] - o[1] * k as f64))
+                .reduce(f64::min);
+            let mut outside: Vec<f64> = (2..=5)
+                .filter_map(|k| at(p[0] + o[0] * k as f64, p[1] + o[1] * k as f64))
+                .collect();
+            let (Some(z_in), false) = (inside, outside.is_empty()) else {
+                continue;
+            };
+            outside.sort_by(f64::total_cmp);
+            let z_out = outside[outside.len() / 2];
+            if z_out >= z_in - (0.005f64).max(0.01 * z_in) {
+                continue;
+            }
+            let Some(q) = camera.back_project(
+                nalgebra::Point2::new(p[0] + o[0] * 3.5, p[1] + o[1] * 3.5),
+                z_out,
+            ) else {
+                continue;
+            };
+            let fq = flat(&q);
+            let inside_m = hull_depth(&hull, &fq);
+            if inside_m < -0.015 {
+                continue;
+            }
+            let hq = height(&q);
+            let local = samples
+                .iter()
+                .filter(|(s, _)| (s - fq).norm() <= SURFACE_RADIUS_M)
+                .map(|s| s.1)
+                .fold(f64::NEG_INFINITY, f64::max);
+            out.push(SideOccluder {
+                inside_m,
+                above_top_m: hq - top,
+                above_surface_m: if local.is_finite() {
+                    hq - local
+                } else {
+                    f64::NAN
+                },
+            });
+        }
+    }
+    out
+}
+
+/// Whether an occluder point rests on the solid: it projects at least [`SIDE_INSIDE_M`] inside
+/// the footprint, at most [`SIDE_ABOVE_MAX_M`] above the solid's top, and not under its overhang
+/// (at most [`SIDE_BELOW_M`] below the surface there).
+pub fn rests_on(o: &SideOccluder) -> bool {
+    o.inside_m >= SIDE_INSIDE_M
+        && o.above_top_m <= SIDE_ABOVE_MAX_M
+        && (o.above_surface_m.is_nan() || o.above_surface_m >= -SIDE_BELOW_M)
+}
+
+/// How many of [`side_occluders`] rest on the solid ([`rests_on`]): with at least
+/// [`SIDE_PIN_MIN_POINTS`] of them a neighbour lies over the object's side (or leans on it),
+/// and the lift pulls it against that neighbour as against one over an occluded end.
+pub fn side_resting(
+    profile: &Profile,
+    solid: &MeasuredSolid,
+    depth: &DepthMap,
+    camera: &Camera,
+    gravity: &Unit<Vector3<f64>>,
+) -> usize {
+    side_occluders(profile, solid, depth, camera, gravity)
+        .iter()
+        .filter(|o| rests_on(o))
+        .count()
+}
+
+/// The convex hull of 2D points, counter-clockwise (Andrew's monotone chain).
+fn convex_hull(mut pts: Vec<nalgebra::Point2<f64>>) -> Vec<nalgebra::Point2<f64>> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross =
+        |o: &nalgebra::Point2<f64>, a: &nalgebra::Point2<f64>, b: &nalgebra::Point2<f64>| {
+            (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+        };
+    let mut h: Vec<nalgebra::Point2<f64>> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let order: Vec<nalgebra::Point2<f64>> = if pass == 0 {
+            pts.clone()
+        } else {
+            pts.iter().rev().copied().collect()
+        };
+        for p in &order {
+            while h.len() >= start + 2 && cross(&h[h.len() - 2], &h[h.len() - 1], p) <= 0.0 {
+                h.pop();
+            }
+            h.push(*p);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// The signed distance of `p` into a counter-clockwise convex polygon: positive inside (to the
+/// nearest edge), negative outside (minus the distance to the polygon).
+fn hull_depth(hull: &[nalgebra::Point2<f64>], p: &nalgebra::Point2<f64>) -> f64 {
+    let n = hull.len();
+    let mut inside = true;
+    let mut nearest = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (hull[i], hull[(i + 1) % n]);
+        let d = b - a;
+        let w = p - a;
+        let l2 = d.norm_squared().max(1e-18);
+        if d.x * w.y - d.y * w.x < 0.0 {
+            inside = false;
+        }
+        let t = (w.dot(&d) / l2).clamp(0.0, 1.0);
+        nearest = nearest.min((w - d * t).norm());
+    }
+    if inside { nearest } else { -nearest }
 }

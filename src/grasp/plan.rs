@@ -37,7 +37,7 @@ use super::approach::{Clearance, Samples, check_about_with, check_turned_about_w
 use super::candidate::{
     Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
 };
-use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on};
+use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on, side_resting};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use crate::camera::Camera;
 use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
@@ -394,13 +394,12 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     // The pad gates (girth ranker): a collision-free grasp predicted to drop is refused like a
     // collision, and the walk goes on to the next candidate; `gated` says which refusals.
     let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates).then(|| {
-        (
-            MeasuredSolid::from_profile(profile),
-            lowest_occluder(profile, depth, camera),
-        )
+        let solid = MeasuredSolid::from_profile(profile);
+        let side = side_resting(profile, &solid, depth, camera, &scene.gravity);
+        (solid, lowest_occluder(profile, depth, camera), side)
     });
     let drop_of = |found: &Option<Clearance>, s: &Scored| match (found, &solid) {
-        (Some(cl), Some((solid, occluder))) => predict_on(
+        (Some(cl), Some((solid, occluder, side))) => predict_on(
             solid,
             profile,
             0.0,
@@ -411,6 +410,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             &opts.score,
         )
         .with_gravity(&cl.hand, &profile.centroid(), &scene.gravity)
+        .with_side_pin(*side)
         .drop_for(s.candidate.section, profile.shape),
         _ => None,
     };
