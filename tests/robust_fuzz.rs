@@ -44,6 +44,22 @@ const SMALL_LIMIT: Duration = Duration::from_secs(3);
 
 /// With `ROBUST_LOG` set, one line per case on stderr (`robust <property> ok|err <message>`),
 /// for `scripts/fuzz.sh` to count outcomes.
+/// A full frame's planner CPU time must stay under the robustness issue's 1 s.
+const FULL_FRAME_CPU_LIMIT: Duration = Duration::from_secs(1);
+
+/// Wall-clock bound for a full frame: a hang, not a slow machine (the CPU bound above is the
+/// real one; under a load of 10 on 2 cores a 1 s job takes about 5 s of wall).
+const FULL_FRAME_WALL_LIMIT: Duration = Duration::from_secs(30);
+
+/// This thread's CPU time so far (Linux's `/proc/thread-self/schedstat`, first field, ns);
+/// `None` where it cannot be read.
+fn thread_cpu() -> Option<Duration> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(Duration::from_nanos(
+        s.split_whitespace().next()?.parse().ok()?,
+    ))
+}
+
 fn log<T, E: std::fmt::Display>(property: &str, r: &Result<T, E>, took: Duration) {
     if std::env::var_os("ROBUST_LOG").is_some() {
         match r {
@@ -486,19 +502,25 @@ proptest! {
         ..config(12)
     })]
 
-    /// Full-size frames (1280 × 720) through the planner: each under the 1 s bound
-    /// (asserted at 4 s here for a loaded machine; `scripts/fuzz.sh` reports the slowest).
+    /// Full-size frames (1280 × 720) through the planner: each under the 1 s bound, in
+    /// the thread's CPU time (`scripts/fuzz.sh` reports the slowest).
     #[test]
     fn robust_fuzz_grasp_plan_full_frame(seed in any::<u64>(), cseed in any::<u64>()) {
         let (w, h) = (1280, 720);
         let (mask, depth) = frame(w, h, seed);
         let cam = camera(w, h, cseed);
         let input = FrameInput { rgb: None, depth, camera: cam, labels: Vec::new(), container: Vec::new() };
-        let t = Instant::now();
+        let (t, cpu0) = (Instant::now(), thread_cpu());
         let r = grasp(&input, &Target::Mask(mask), franka(), &GraspOptions::default());
-        let took = t.elapsed();
-        log("grasp_plan_full_frame", &r, took);
-        prop_assert!(took < Duration::from_secs(4), "took {took:?}");
+        let (wall, cpu) = (t.elapsed(), thread_cpu().zip(cpu0).map(|(b, a)| b.saturating_sub(a)));
+        log("grasp_plan_full_frame", &r, cpu.unwrap_or(wall));
+        // The planner runs on this thread alone: its CPU time is the work, whatever else the
+        // machine (or the other tests of this binary) is doing; the wall-clock bound only
+        // catches a hang.
+        if let Some(cpu) = cpu {
+            prop_assert!(cpu < FULL_FRAME_CPU_LIMIT, "took {cpu:?} of CPU");
+        }
+        prop_assert!(wall < FULL_FRAME_WALL_LIMIT, "took {wall:?}");
         if let Ok(rep) = r {
             let j = serde_json::to_value(rep.json()).unwrap();
             if let Err(e) = no_nulls(&j["grasps"], "grasps") { prop_assert!(false, "{}", e); }
