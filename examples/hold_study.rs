@@ -899,7 +899,10 @@ fn judge_view(
 /// `tcp_match` says the re-planned top-1 is the JSON's. With `--no-pad-gates` the grasps are
 /// planned as `girth eval --no-pad-gates` plans them (every collision-free grasp, whatever the
 /// prediction), so each gate's precision and recall can be read off the rows. The hold model's
-/// features ([`girth::grasp::score::HOLD_FEATURES`], prefixed `f_`) close the row.
+/// features ([`girth::grasp::score::HOLD_FEATURES`], prefixed `f_`) follow, and `p_side_pts`
+/// closes the row: the object's occluder points along its outline
+/// ([`girth::grasp::pads::side_occluders`]), `inside,above_top,above_surface` in mm each,
+/// `;`-separated (`-` for none); `p_side` counts those resting on the solid.
 fn girth_rows(args: Vec<String>) {
     let no_gates = args.iter().any(|a| a == "--no-pad-gates");
     let args: Vec<String> = args.into_iter().filter(|a| a != "--no-pad-gates").collect();

@@ -762,7 +762,8 @@ pub struct SideOccluder {
     /// Its height above the measured solid's top (along −gravity), metres.
     pub above_top_m: f64,
     /// Its height above the solid's highest sample within [`SURFACE_RADIUS_M`] of it across
-    /// gravity, metres (NaN where no sample is that near): below 0 the occluder lies under the
+    /// gravity, metres (NaN where no sample is that near, or where the point lies outside the
+    /// footprint or too high to rest on the solid anyway): below 0 the occluder lies under the
     /// solid's overhang, not on it.
     pub above_surface_m: f64,
 }
@@ -893,11 +894,16 @@ pub fn side_occluders(
                 continue;
             }
             let hq = height(&q);
-            let local = samples
-                .iter()
-                .filter(|(s, _)| (s - fq).norm() <= SURFACE_RADIUS_M)
-                .map(|s| s.1)
-                .fold(f64::NEG_INFINITY, f64::max);
+            // The surface there only where the point could rest (the search is the costly part).
+            let local = if inside_m >= SIDE_INSIDE_M && hq - top <= SIDE_ABOVE_MAX_M {
+                samples
+                    .iter()
+                    .filter(|(s, _)| (s - fq).norm() <= SURFACE_RADIUS_M)
+                    .map(|s| s.1)
+                    .fold(f64::NEG_INFINITY, f64::max)
+            } else {
+                f64::NAN
+            };
             out.push(SideOccluder {
                 inside_m,
                 above_top_m: hq - top,
