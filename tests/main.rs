@@ -10,6 +10,7 @@ mod clear_exhaustive;
 mod clear_settle;
 mod collide_hidden;
 mod eval_cli;
+mod grasp_coverage;
 mod grasp_families;
 mod grasp_outputs;
 mod grasp_pads;

@@ -289,8 +289,26 @@ pub fn check_about_with(
     samples: &mut Samples,
 ) -> Option<Clearance> {
     match ball_centre {
-        Some(o) => check_yaws(scene, gripper, c, opts, Some(o), &SPHERE_YAWS_DEG, samples),
-        None => check_yaws(scene, gripper, c, opts, None, &[0.0], samples),
+        Some(o) => check_yaws(
+            scene,
+            gripper,
+            c,
+            opts,
+            Some(o),
+            &SPHERE_YAWS_DEG,
+            &approach_poses(c, scene.camera(), opts),
+            samples,
+        ),
+        None => check_yaws(
+            scene,
+            gripper,
+            c,
+            opts,
+            None,
+            &[0.0],
+            &approach_poses(c, scene.camera(), opts),
+            samples,
+        ),
     }
 }
 
@@ -310,11 +328,46 @@ pub fn check_turned_about_with(
         opts,
         Some(ball_centre),
         &SPHERE_YAWS_DEG[1..],
+        &approach_poses(c, scene.camera(), opts),
         samples,
     )
 }
 
-/// The first free pose over `yaws` (each over every pose of [`approach_poses`]).
+/// The poses tried for a candidate whose preferred approach is not the one closest to the view
+/// (the gravity family, [`super::candidate::gravity_candidates`]): its approach turned about its
+/// closing axis, unturned first, then by ±`step`, ±2 `step`, … ([`approach_angles`]: within
+/// [`CollideOptions::max_tilt_deg`] of the view), that is least turned from the preferred approach
+/// first; never rolled.
+pub fn poses_about_approach(c: &Candidate, opts: &CollideOptions) -> Vec<(f64, f64)> {
+    approach_angles(c, opts)
+        .into_iter()
+        .map(|t| (0.0, t))
+        .collect()
+}
+
+/// [`check`] over [`poses_about_approach`] (the first free one), the prune's points from
+/// `samples` (see [`Samples`]).
+pub fn check_about_approach_with(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    samples: &mut Samples,
+) -> Option<Clearance> {
+    check_yaws(
+        scene,
+        gripper,
+        c,
+        opts,
+        None,
+        &[0.0],
+        &poses_about_approach(c, opts),
+        samples,
+    )
+}
+
+/// The first free pose over `yaws` (each over every `(roll, turn)` of `poses`).
+#[allow(clippy::too_many_arguments)]
 fn check_yaws(
     scene: &Scene,
     gripper: &Gripper,
@@ -322,6 +375,7 @@ fn check_yaws(
     opts: &CollideOptions,
     ball_centre: Option<Point3<f64>>,
     yaws: &[f64],
+    poses: &[(f64, f64)],
     samples: &mut Samples,
 ) -> Option<Clearance> {
     let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
@@ -348,7 +402,6 @@ fn check_yaws(
     let z_margin = FIELD_MARGIN_M;
     // The prune's points turned with the hand, once per pose for its three tests.
     let mut rotated: Vec<Point3<f64>> = Vec::with_capacity(samples.len());
-    let poses = approach_poses(c, scene.camera(), opts);
     let hidden = scene.hidden_faces();
     yaws.iter()
         .flat_map(|&yaw| poses.iter().map(move |&(roll, turn)| (roll, turn, yaw)))

@@ -356,6 +356,101 @@ pub fn surface_candidates(
     camera: &Camera,
     pad_width_m: f64,
 ) -> Vec<Candidate> {
+    let (pts, pxs) = visible_points(mask, depth, camera);
+    if pts.len() < 12 {
+        return Vec::new();
+    }
+    let g = centroid(&pts);
+    let Some(v) = Unit::try_new(g.coords, 1e-9) else {
+        return Vec::new();
+    };
+    let section = if is_box_face(&pts, &g, &pxs) {
+        Section::Box
+    } else {
+        Section::Surface
+    };
+    extent_candidates(&pts, camera, &g, &v, pad_width_m, section, usize::MAX)
+}
+
+/// Where [`gravity_candidates`]' segment indices start (counting down; the surface family's
+/// start at `usize::MAX`, the box family's at `usize::MAX - 1000`).
+///
+/// The extent candidates with this base measure each extreme point's pixel at its own depth.
+pub const GRAVITY_INDEX_BASE: usize = usize::MAX - 2000;
+
+/// The surface grasps of [`surface_candidates`] with the approach along gravity instead of the
+/// camera ray: each of [`SURFACE_DIRECTIONS`] closing directions perpendicular to `gravity` (the
+/// support plane's downward normal, [`crate::collide::Scene::gravity`]) takes the visible points
+/// within half the pad width of a closing line through the middle of their extent across it
+/// (seen along gravity); their extent along the line is the width and the mean height of its
+/// two extreme points along gravity the contacts' (`"section": "surface"`, never rolled). On a standing can seen obliquely the visible top and
+/// the visible side wall both lie within its circle seen along gravity, so every direction
+/// measures the diameter, where along the camera ray the side wall adds to the width in the
+/// directions the can leans in the image. Where the visible points reach at least a pad height
+/// below the contacts along gravity (a side wall seen that deep), the grasp is also placed
+/// half a pad height lower, so that the whole pad is on the wall. `pad_size_m` is the pad `[width, height]`. Empty when
+/// gravity is the camera ray itself (no support plane seen), where [`surface_candidates`] are
+/// the same grasps.
+pub fn gravity_candidates(
+    mask: &image::GrayImage,
+    depth: &DepthMap,
+    camera: &Camera,
+    pad_size_m: [f64; 2],
+    gravity: &Unit<Vector3<f64>>,
+) -> Vec<Candidate> {
+    let (pts, _) = visible_points(mask, depth, camera);
+    if pts.len() < 12 {
+        return Vec::new();
+    }
+    let g = centroid(&pts);
+    let Some(view) = Unit::try_new(g.coords, 1e-9) else {
+        return Vec::new();
+    };
+    // Gravity along the view ray (to a degree): the surface family already holds these.
+    if gravity.angle(&view) < 1f64.to_radians() {
+        return Vec::new();
+    }
+    let mut out = extent_candidates(
+        &pts,
+        camera,
+        &g,
+        gravity,
+        pad_size_m[0],
+        Section::Surface,
+        GRAVITY_INDEX_BASE,
+    );
+    let drop = pad_size_m[1].max(0.0) / 2.0;
+    let lowest = pts
+        .iter()
+        .map(|p| (p - g).dot(gravity))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let deeper: Vec<Candidate> = out
+        .iter()
+        .filter(|c| drop > 0.0 && (c.centre_m - g).dot(gravity) + 2.0 * drop <= lowest)
+        .map(|c| {
+            let d = gravity.into_inner() * drop;
+            let contacts_m = c.contacts_m.map(|p| p + d);
+            Candidate {
+                segment_index: c.segment_index - SURFACE_DIRECTIONS,
+                centre_m: c.centre_m + d,
+                contacts_m,
+                contacts_px: contacts_m
+                    .map(|p| camera.project(&p).map_or([0.0, 0.0], |q| [q.x, q.y])),
+                view: Unit::new_normalize((c.centre_m + d).coords),
+                ..*c
+            }
+        })
+        .collect();
+    out.extend(deeper);
+    out
+}
+
+/// The target's visible points (the mask eroded by 1 px, back-projected) and their pixels.
+fn visible_points(
+    mask: &image::GrayImage,
+    depth: &DepthMap,
+    camera: &Camera,
+) -> (Vec<Point3<f64>>, Vec<[f64; 2]>) {
     let (w, h) = mask.dimensions();
     let on = |x: i64, y: i64| {
         x >= 0
@@ -374,7 +469,7 @@ pub fn surface_candidates(
         }
     }
     if x0 > x1 {
-        return Vec::new();
+        return (pts, pxs);
     }
     let mut y = y0;
     while y <= y1 {
@@ -401,20 +496,30 @@ pub fn surface_candidates(
         }
         y += 1;
     }
-    if pts.len() < 12 {
-        return Vec::new();
-    }
-    let g = Point3::from(pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / pts.len() as f64);
-    let Some(v) = Unit::try_new(g.coords, 1e-9) else {
-        return Vec::new();
-    };
-    let section = if is_box_face(&pts, &g, &pxs) {
-        Section::Box
-    } else {
-        Section::Surface
-    };
-    // Two directions perpendicular to the view.
-    let e1 = Unit::new_normalize(v.cross(&Vector3::y()).cross(&v));
+    (pts, pxs)
+}
+
+fn centroid(pts: &[Point3<f64>]) -> Point3<f64> {
+    Point3::from(pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / pts.len() as f64)
+}
+
+/// The extent grasps through `g` with the approach `v` (see [`surface_candidates`]): for each
+/// of [`SURFACE_DIRECTIONS`] closing directions `u` perpendicular to `v`, the points within half
+/// the pad width of the closing line, their extent along `u` the width. Segment indices count
+/// down from `index_base`.
+fn extent_candidates(
+    pts: &[Point3<f64>],
+    camera: &Camera,
+    g: &Point3<f64>,
+    v: &Unit<Vector3<f64>>,
+    pad_width_m: f64,
+    section: Section,
+    index_base: usize,
+) -> Vec<Candidate> {
+    let g = *g;
+    // Two directions perpendicular to the approach (image y lifted, else x).
+    let e1 = Unit::try_new(v.cross(&Vector3::y()).cross(v), 1e-6)
+        .unwrap_or_else(|| Unit::new_normalize(v.cross(&Vector3::x()).cross(v)));
     let e2 = Unit::new_normalize(v.cross(&e1));
     let half_pad = pad_width_m.max(0.002) / 2.0;
     let mut out = Vec::new();
@@ -422,10 +527,23 @@ pub fn surface_candidates(
         let th = std::f64::consts::PI * k as f64 / SURFACE_DIRECTIONS as f64;
         let u = Unit::new_normalize(e1.into_inner() * th.cos() + e2.into_inner() * th.sin());
         let across = Unit::new_normalize(v.cross(&u));
+        // Along the camera ray the band goes through the centroid (as it always did); along
+        // gravity through the middle of the points' extent across it, where a round section's
+        // diameter lies (a seen side wall pulls the centroid towards the camera).
+        let along_view = index_base == usize::MAX;
+        let mid_across = if along_view {
+            0.0
+        } else {
+            let (lo, hi) = pts.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+                let a = (p - g).dot(&across);
+                (lo.min(a), hi.max(a))
+            });
+            (lo + hi) / 2.0
+        };
         let band: Vec<(f64, f64)> = pts
             .iter()
-            .filter(|p| (*p - g).dot(&across).abs() <= half_pad)
-            .map(|p| ((p - g).dot(&u), (p - g).dot(&v)))
+            .filter(|p| ((*p - g).dot(&across) - mid_across).abs() <= half_pad)
+            .map(|p| ((p - g).dot(&u), (p - g).dot(v)))
             .collect();
         let (Some(lo), Some(hi)) = (
             band.iter().min_by(|a, b| a.0.total_cmp(&b.0)),
@@ -435,8 +553,20 @@ pub fn surface_candidates(
         };
         // The extreme kept pixel lies 1 px (the erosion) plus half a pixel (the pixel centre)
         // inside the silhouette: add that back, at each extreme point's depth.
-        let px_m = |d: f64| 1.5 * (g.z + d) / camera.fx;
-        let (lo, hi) = ((lo.0 - px_m(lo.1), lo.1), (hi.0 + px_m(hi.1), hi.1));
+        // Along the camera ray the depth is the centroid's plus the offset along it (as it
+        // always was); along gravity, the extreme point's own depth.
+        let px_m = |s: f64, d: f64| {
+            let z = if along_view {
+                g.z + d
+            } else {
+                (g + u.into_inner() * s + v.into_inner() * d).z
+            };
+            1.5 * z / camera.fx
+        };
+        let (lo, hi) = (
+            (lo.0 - px_m(lo.0, lo.1), lo.1),
+            (hi.0 + px_m(hi.0, hi.1), hi.1),
+        );
         let mid = (lo.0 + hi.0) / 2.0;
         if band.iter().filter(|b| b.0 < mid).count() < 3
             || band.iter().filter(|b| b.0 > mid).count() < 3
@@ -444,14 +574,17 @@ pub fn surface_candidates(
             continue;
         }
         let width = hi.0 - lo.0;
-        let centre = g + u.into_inner() * mid + v.into_inner() * ((lo.1 + hi.1) / 2.0);
+        let centre = g
+            + u.into_inner() * mid
+            + v.into_inner() * ((lo.1 + hi.1) / 2.0)
+            + across.into_inner() * mid_across;
         let contacts = [
             centre + u.into_inner() * (width / 2.0),
             centre - u.into_inner() * (width / 2.0),
         ];
         let px = |p: &Point3<f64>| camera.project(p).map_or([0.0, 0.0], |q| [q.x, q.y]);
         out.push(Candidate {
-            segment_index: usize::MAX - k,
+            segment_index: index_base - k,
             axis_position_m: f64::NAN,
             centre_m: centre,
             contacts_m: contacts,
@@ -461,7 +594,7 @@ pub fn surface_candidates(
             closing: u,
             axis: across,
             view: Unit::new_normalize(centre.coords),
-            approach: v,
+            approach: *v,
             width_m: width,
             section,
             widest_m: width,

@@ -33,9 +33,12 @@ use std::time::Instant;
 use image::GrayImage;
 use serde::Serialize;
 
-use super::approach::{Clearance, Samples, check_about_with, check_turned_about_with};
+use super::approach::{
+    Clearance, Samples, check_about_approach_with, check_about_with, check_turned_about_with,
+};
 use super::candidate::{
-    Candidate, Section, box_candidates, candidates, surface_candidates, widen_under_pads,
+    Candidate, Section, box_candidates, candidates, gravity_candidates, surface_candidates,
+    widen_under_pads,
 };
 use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
@@ -107,9 +110,12 @@ pub struct Grasp {
 pub struct Plan {
     /// Every candidate lifted from the profile, bottom to top, then (girth ranker, with a
     /// target mask) those from the observed surface ([`surface_candidates`]), then (girth
-    /// ranker, a box fit) those across the box's faces ([`box_candidates`]).
+    /// ranker, a box fit) those across the box's faces ([`box_candidates`]), then (girth ranker,
+    /// a target mask, and none of those free) the surface grasps along gravity
+    /// ([`gravity_candidates`]).
     pub candidates: Vec<Candidate>,
-    /// Candidates that passed the gates, best first (the overlay's heat map).
+    /// Candidates that passed the gates, best first (the overlay's heat map); the gravity
+    /// family's, when it was tried, after the others, best first among themselves.
     pub ranked: Vec<Scored>,
     /// The top k, collision-free, best first.
     pub grasps: Vec<Grasp>,
@@ -476,6 +482,51 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     // of balls that had a grasp, and held fewer (README, Grasps that hold).
     if kept.is_empty() && profile.shape == ShapeModel::Sphere {
         (kept, refused, gated) = search(Some(nalgebra::Point3::from(profile.centroid_m)));
+    }
+    // Still nothing free (girth ranker, a target mask): the gravity family, the surface grasps
+    // approached along the support's normal ([`gravity_candidates`]), scored and gated like the
+    // others, each tried over its own turns only ([`check_about_approach_with`]). Only then: it
+    // costs its sweeps only where the view's families found nothing.
+    if kept.is_empty()
+        && opts.score.ranker == Ranker::Girth
+        && let Some(mask) = input.target
+    {
+        let extra = gravity_candidates(mask, depth, camera, gripper.pad_size_m, &scene.gravity);
+        if !extra.is_empty() {
+            let mut more = score(&extra, profile, gripper, &opts.score);
+            let before = more.ranked.len();
+            more.ranked.retain(fits);
+            let r = &mut scoring.rejected;
+            r.too_wide += more.rejected.too_wide + before - more.ranked.len();
+            r.friction += more.rejected.friction;
+            r.too_narrow += more.rejected.too_narrow;
+            let mut gated_more: Vec<Option<Drop>> = Vec::new();
+            let (kept_more, refused_more) = select(
+                &more.ranked,
+                opts.score.top_k,
+                scoring.min_separation,
+                |s: &Scored| {
+                    let found = check_about_approach_with(
+                        scene,
+                        gripper,
+                        &s.candidate,
+                        &opts.collide,
+                        &mut samples,
+                    );
+                    let drop = drop_of(&found, s);
+                    if found.is_none() || drop.is_some() {
+                        gated_more.push(drop);
+                    }
+                    found.filter(|_| drop.is_none())
+                },
+            );
+            let base = scoring.ranked.len();
+            kept = kept_more.into_iter().map(|(i, c)| (base + i, c)).collect();
+            refused.extend(refused_more.into_iter().map(|i| base + i));
+            gated.extend(gated_more);
+            scoring.ranked.extend(more.ranked);
+            cands.extend(extra);
+        }
     }
     let mut rejected = scoring.rejected;
     for d in &gated {

@@ -1,0 +1,200 @@
+//! The gravity family (`grasp::candidate::gravity_candidates`): surface grasps approached along
+//! the support's normal, tried only where the view's families found nothing free. On analytic
+//! scenes, ray-cast in closed form through a camera tilted from the vertical: a standing can,
+//! alone or in a slot between two walls 12 mm from it, whose top and side wall seen along the
+//! camera ray are wider than the can in the directions it leans in the image, and which along
+//! gravity is its own circle.
+
+use std::path::PathBuf;
+
+use girth::camera::Camera;
+use girth::container::ContainerBox;
+use girth::grasp::candidate::{
+    GRAVITY_INDEX_BASE, SURFACE_DIRECTIONS, gravity_candidates, surface_candidates,
+};
+use girth::gripper::{Gripper, UrdfOptions};
+use girth::io::{DepthMap, Mask};
+use girth::testing::analytic::{Cylinder, Shape};
+use nalgebra::{Isometry3, Point2, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+
+fn franka() -> Gripper {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("grippers")
+        .join("franka_hand.urdf");
+    Gripper::from_urdf(&path, &UrdfOptions::default()).unwrap()
+}
+
+fn camera() -> Camera {
+    Camera::pinhole(920.0, 920.0, 639.5, 359.5)
+        .unwrap()
+        .with_size(1280, 720)
+}
+
+/// The can's radius, metres.
+const R: f64 = 0.03;
+/// The gap between the can and each wall, metres.
+const GAP: f64 = 0.012;
+
+struct World {
+    /// Down, camera frame.
+    g: Unit<Vector3<f64>>,
+    /// The table point under the can's axis.
+    q: Point3<f64>,
+    can: Cylinder,
+    walls: Vec<ContainerBox>,
+}
+
+/// The camera tilted `tilt_deg` from the vertical; the table 0.75 m from it along its optical
+/// axis; a can `h` tall on it there, its axis along gravity; two walls (20 mm thick, 200 mm
+/// long along the slot, as tall as the can) `gap` from it at ±x.
+fn world_with(tilt_deg: f64, h: f64, gap: f64) -> World {
+    let t = tilt_deg.to_radians();
+    let g = Unit::new_normalize(Vector3::new(0.0, t.sin(), t.cos()));
+    let q = Point3::new(0.0, 0.0, 0.75);
+    let centre = q - g.into_inner() * (h / 2.0);
+    let can = Cylinder {
+        centre,
+        axis: g,
+        radius_m: R,
+        length_m: h,
+    };
+    // The box frame: x across the slot, y along it (horizontal), z up.
+    let x = Vector3::x();
+    let up = -g.into_inner();
+    let along = up.cross(&x);
+    let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+        nalgebra::Matrix3::from_columns(&[x, along, up]),
+    ));
+    let walls = [-1.0, 1.0]
+        .iter()
+        .map(|s| ContainerBox {
+            pose: Isometry3::from_parts(
+                Translation3::from(centre.coords + x * (s * (R + gap + 0.01))),
+                rot,
+            ),
+            half_extents_m: [0.01, 0.10, h / 2.0],
+        })
+        .collect();
+    World { g, q, can, walls }
+}
+
+/// Where the unit ray `t d` enters a box, if it does.
+fn box_entry(d: &Vector3<f64>, b: &ContainerBox) -> Option<f64> {
+    let inv = b.pose.inverse();
+    let o = inv * Point3::origin();
+    let dl = inv.rotation * d;
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for k in 0..3 {
+        let (lo, hi) = (-b.half_extents_m[k], b.half_extents_m[k]);
+        if dl[k].abs() < 1e-15 {
+            if o[k] < lo || o[k] > hi {
+                return None;
+            }
+            continue;
+        }
+        let (a, c) = ((lo - o[k]) / dl[k], (hi - o[k]) / dl[k]);
+        t0 = t0.max(a.min(c));
+        t1 = t1.min(a.max(c));
+    }
+    (t0 <= t1).then_some(t0)
+}
+
+/// Exact depth and the can's mask.
+fn render(cam: &Camera, w: &World) -> (DepthMap, Mask) {
+    let (wd, ht) = (cam.width.unwrap(), cam.height.unwrap());
+    let mut depth = DepthMap::empty(wd, ht);
+    let mut mask = Mask::new(wd, ht);
+    for v in 0..ht {
+        for u in 0..wd {
+            let d = cam.ray(Point2::new(f64::from(u), f64::from(v))).unwrap();
+            let d = d.normalize();
+            let mut best = w.q.coords.dot(&w.g) / d.dot(&w.g);
+            for b in &w.walls {
+                if let Some(t) = box_entry(&d, b) {
+                    best = best.min(t);
+                }
+            }
+            if let Some(t) = w.can.intersect(&d)
+                && t < best
+            {
+                best = t;
+                mask.put_pixel(u, v, image::Luma([255]));
+            }
+            depth.set(u, v, (best * d.z) as f32);
+        }
+    }
+    (depth, mask)
+}
+
+#[test]
+fn along_gravity_every_closing_direction_measures_a_standing_cans_diameter() {
+    let cam = camera();
+    let g = franka();
+    for (tilt, h, walls) in [(25.0, 0.06, false), (35.0, 0.10, false), (45.0, 0.08, true)] {
+        let mut w = world_with(tilt, h, GAP);
+        if !walls {
+            w.walls.clear();
+        }
+        let (depth, mask) = render(&cam, &w);
+        let grav = gravity_candidates(&mask, &depth, &cam, g.pad_size_m, &w.g);
+        let view = surface_candidates(&mask, &depth, &cam, g.pad_size_m[0]);
+        // Every direction, and each a half pad lower where the seen side wall reaches a pad
+        // height below the rim (here always: the seen wall is 40–100 mm tall).
+        assert_eq!(grav.len(), 2 * SURFACE_DIRECTIONS, "tilt {tilt}");
+        for c in &grav {
+            assert!(
+                c.segment_index <= GRAVITY_INDEX_BASE
+                    && c.segment_index > GRAVITY_INDEX_BASE - 2 * SURFACE_DIRECTIONS
+            );
+            // The 60 mm diameter within the 1.5 px (1.1–1.3 mm at 0.66–0.78 m) each extreme
+            // point's pixel may misplace, on each side.
+            assert!(
+                (c.width_m - 2.0 * R).abs() < 0.0025,
+                "tilt {tilt}: {}",
+                c.width_m
+            );
+            assert!(c.approach.angle(&w.g) < 1e-9);
+            assert!(c.closing.dot(&w.g).abs() < 1e-9);
+            // Each pad's plane (through its contact, across the closing axis) touches the can:
+            // the contact lies the radius from the axis along the closing axis (to the pixel
+            // error), within half a pad width of it across (the band the width was measured
+            // in), and between the can's top and the table.
+            for (k, q) in c.contacts_m.iter().enumerate() {
+                let rel = q - w.can.centre;
+                let along = rel.dot(&w.g);
+                let out = rel.dot(&c.closing) * if k == 0 { 1.0 } else { -1.0 };
+                let across = rel.dot(&c.axis);
+                assert!((out - R).abs() < 0.0025, "tilt {tilt}: {out}");
+                assert!(
+                    across.abs() <= g.pad_size_m[0] / 2.0,
+                    "tilt {tilt}: {across}"
+                );
+                assert!(along.abs() <= h / 2.0 + 0.002, "tilt {tilt}: {along}");
+            }
+        }
+        // The lower twins: half a pad height below the upper ones, the same width.
+        for (a, b) in grav.iter().zip(&grav[SURFACE_DIRECTIONS..]) {
+            let d = b.centre_m - a.centre_m;
+            assert!((d - w.g.into_inner() * (g.pad_size_m[1] / 2.0)).norm() < 1e-9);
+            assert_eq!(a.width_m, b.width_m);
+        }
+        // The highest contacts are on the rim, to the 2 mm its pixels leave between the rim and
+        // the extreme points.
+        let rim = w.can.centre - w.g.into_inner() * (h / 2.0);
+        let highest = grav
+            .iter()
+            .map(|c| (c.centre_m - rim).dot(&w.g))
+            .fold(f64::INFINITY, f64::min);
+        assert!(highest.abs() < 0.002, "tilt {tilt}: {highest}");
+        // Along the camera ray the side wall adds to the width where the can leans in the
+        // image: by `h sin(tilt) − D (1 − cos(tilt))` at most (the wall's projection less the
+        // top's foreshortening), within the same pixel error.
+        let widest = view.iter().map(|c| c.width_m).fold(0.0, f64::max);
+        let t = tilt.to_radians();
+        let lean = 2.0 * R * t.cos() + h * t.sin();
+        assert!(
+            widest > 2.0 * R + 0.01 && widest < lean + 0.0025,
+            "tilt {tilt}: {widest} vs {lean}"
+        );
+    }
+}
