@@ -118,6 +118,10 @@ struct RunArgs {
     /// see README "Grasps that hold").
     #[arg(long)]
     no_pad_gates: bool,
+    /// Where no other family has a free grasp, try surface grasps approached along gravity
+    /// (girth ranker; see README "Where girth misses what `exhaustive` holds").
+    #[arg(long)]
+    gravity_family: bool,
     /// Seed of the `random` ranker (per object: seed, frame and label).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -229,6 +233,7 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
         verify_budget: a.verify_budget,
         abstain: a.abstain,
         pad_gates: !a.no_pad_gates,
+        gravity_family: a.gravity_family,
         seed: a.seed,
         budget: a.budget,
         shard: a.shard,

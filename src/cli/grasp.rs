@@ -134,6 +134,10 @@ pub struct GraspArgs {
     /// 40 mm off the contact line; see README "Grasps that hold").
     #[arg(long)]
     no_pad_gates: bool,
+    /// Where no other family has a free grasp, try surface grasps approached along gravity
+    /// (girth ranker; see README "Where girth misses what `exhaustive` holds").
+    #[arg(long)]
+    gravity_family: bool,
     /// Print, for the grasp of this rank, each term of the score, the contacts, the pre-shape
     /// and the clearance.
     #[arg(long, value_name = "RANK")]
@@ -400,6 +404,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         opts.plan.score.min_score = p;
     }
     opts.plan.score.pad_gates = !a.no_pad_gates;
+    opts.plan.gravity_family = a.gravity_family;
     opts.plan.collide.approach_m = a.approach_m;
     opts.plan.score.ranker = match a.ranker {
         RankerArg::Girth => Ranker::Girth,

@@ -280,6 +280,10 @@ pub struct EvalConfig {
     /// The girth ranker's pad gates (`ScoreOptions::pad_gates`; off with `--no-pad-gates`).
     #[serde(default = "crate::grasp::score::default_pad_gates")]
     pub pad_gates: bool,
+    /// The gravity family tried where nothing else was free (`PlanOptions::gravity_family`,
+    /// `--gravity-family`).
+    #[serde(default)]
+    pub gravity_family: bool,
     /// Seed of every random choice.
     pub seed: u64,
     /// Most hold trials per object of the `exhaustive` search.
@@ -315,6 +319,8 @@ pub struct EvalOptions {
     pub abstain: bool,
     /// The girth ranker's pad gates (`ScoreOptions::pad_gates`, default on).
     pub pad_gates: bool,
+    /// The gravity family (`PlanOptions::gravity_family`, default off).
+    pub gravity_family: bool,
     /// Seed (default 0).
     pub seed: u64,
     /// `exhaustive`'s trial budget per object (default 20).
@@ -341,6 +347,7 @@ impl Default for EvalOptions {
             verify_budget: 7,
             abstain: false,
             pad_gates: true,
+            gravity_family: false,
             seed: 0,
             budget: 20,
             shard: None,
@@ -439,6 +446,7 @@ pub fn evaluate(
         verify_budget: if opts.verify { opts.verify_budget } else { 0 },
         abstain: opts.verify && opts.abstain,
         pad_gates: opts.pad_gates,
+        gravity_family: opts.gravity_family,
         seed: opts.seed,
         budget: opts.budget,
         min_visible_fraction: MIN_VISIBLE_FRACTION,

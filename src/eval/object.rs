@@ -272,6 +272,7 @@ impl Ctx<'_> {
                 },
                 // The collided candidates' explanations are never read here.
                 explain: 0,
+                gravity_family: self.opts.gravity_family,
                 ..PlanOptions::default()
             },
             segmenter: RgbdSegmenter::shared(),

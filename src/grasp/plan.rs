@@ -81,6 +81,11 @@ pub struct PlanOptions {
     /// that never reads the explanations (`girth eval`) sets 0; nothing else in the plan
     /// depends on them.
     pub explain: usize,
+    /// Try the gravity family ([`gravity_candidates`]) where no other family has a free,
+    /// ungated grasp (girth ranker, a target mask; default off, `--gravity-family`: on five
+    /// fit seeds it held 4 more objects and dropped 3, README "Where girth misses what
+    /// `exhaustive` holds").
+    pub gravity_family: bool,
 }
 
 impl Default for PlanOptions {
@@ -90,6 +95,7 @@ impl Default for PlanOptions {
             scene: SceneOptions::default(),
             collide: CollideOptions::default(),
             explain: MAX_EXPLAINED,
+            gravity_family: false,
         }
     }
 }
@@ -111,8 +117,8 @@ pub struct Plan {
     /// Every candidate lifted from the profile, bottom to top, then (girth ranker, with a
     /// target mask) those from the observed surface ([`surface_candidates`]), then (girth
     /// ranker, a box fit) those across the box's faces ([`box_candidates`]), then (girth ranker,
-    /// a target mask, and none of those free) the surface grasps along gravity
-    /// ([`gravity_candidates`]).
+    /// a target mask, [`PlanOptions::gravity_family`], and none of those free) the surface
+    /// grasps along gravity ([`gravity_candidates`]).
     pub candidates: Vec<Candidate>,
     /// Candidates that passed the gates, best first (the overlay's heat map); the gravity
     /// family's, when it was tried, after the others, best first among themselves.
@@ -483,11 +489,12 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     if kept.is_empty() && profile.shape == ShapeModel::Sphere {
         (kept, refused, gated) = search(Some(nalgebra::Point3::from(profile.centroid_m)));
     }
-    // Still nothing free (girth ranker, a target mask): the gravity family, the surface grasps
+    // Still nothing free (girth ranker, a target mask, asked for): the gravity family, the surface grasps
     // approached along the support's normal ([`gravity_candidates`]), scored and gated like the
     // others, each tried over its own turns only ([`check_about_approach_with`]). Only then: it
     // costs its sweeps only where the view's families found nothing.
     if kept.is_empty()
+        && opts.gravity_family
         && opts.score.ranker == Ranker::Girth
         && let Some(mask) = input.target
     {
