@@ -3,7 +3,8 @@
 //! scenes, ray-cast in closed form through a camera tilted from the vertical: a standing can,
 //! alone or in a slot between two walls 12 mm from it, whose top and side wall seen along the
 //! camera ray are wider than the can in the directions it leans in the image, and which along
-//! gravity is its own circle.
+//! gravity is its own circle; and the planner tries the family only when asked for
+//! (`PlanOptions::gravity_family`) and only where no other family has a free grasp.
 
 use std::path::PathBuf;
 
@@ -197,4 +198,69 @@ fn along_gravity_every_closing_direction_measures_a_standing_cans_diameter() {
             "tilt {tilt}: {widest} vs {lean}"
         );
     }
+}
+
+#[test]
+fn the_gravity_family_is_tried_only_when_asked_for_and_nothing_else_is_free() {
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+    use girth::measure::{MeasureOptions, measure};
+    let cam = camera();
+    let g = franka();
+    let mut branches = [false; 2];
+    // A squat can seen 25° off its axis, and a taller one seen 35° off (no walls).
+    for (tilt, h) in [(25.0, 0.06), (35.0, 0.06)] {
+        let mut w = world_with(tilt, h, GAP);
+        w.walls.clear();
+        let (depth, mask) = render(&cam, &w);
+        let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+        let input = PlanInput {
+            profile: &prof,
+            depth: &depth,
+            camera: &cam,
+            gripper: &g,
+            target: Some(&mask),
+            container: &[],
+        };
+        let off = plan(&input, &PlanOptions::default()).unwrap();
+        let on = plan(
+            &input,
+            &PlanOptions {
+                gravity_family: true,
+                ..PlanOptions::default()
+            },
+        )
+        .unwrap();
+        let family = |p: &girth::grasp::plan::Plan| {
+            p.candidates
+                .iter()
+                .filter(|c| in_gravity_family(c.segment_index))
+                .count()
+        };
+        assert_eq!(family(&off), 0, "tilt {tilt}");
+        if off.grasps.is_empty() {
+            // Tried: all 24 (every direction, and each half a pad lower on the seen wall).
+            branches[1] = true;
+            assert_eq!(family(&on), 2 * SURFACE_DIRECTIONS, "tilt {tilt}");
+            for gr in &on.grasps {
+                assert!(in_gravity_family(gr.clearance.candidate.segment_index));
+            }
+        } else {
+            // Not tried: the same plan.
+            branches[0] = true;
+            assert_eq!(family(&on), 0, "tilt {tilt}");
+            // (As printed: the surface grasps' `axis_position_m` is NaN, never equal.)
+            assert_eq!(
+                format!("{:?}", on.grasps),
+                format!("{:?}", off.grasps),
+                "tilt {tilt}"
+            );
+        }
+    }
+    // Both cases met.
+    assert_eq!(branches, [true, true]);
+}
+
+/// Whether a candidate's segment index is one the gravity family gives.
+fn in_gravity_family(i: usize) -> bool {
+    i <= GRAVITY_INDEX_BASE && i > GRAVITY_INDEX_BASE - 2 * SURFACE_DIRECTIONS
 }
