@@ -111,14 +111,54 @@ pub fn points_enter_convex(
     start: &Vector3<f64>,
     travel: &Vector3<f64>,
 ) -> bool {
-    if pieces.is_empty() {
-        return false;
+    first_point_entering_convex(pieces, rotated, start, travel).is_some()
+}
+
+/// The bounding box of the segments from `r + start` to `r + start + travel` of all `rotated`
+/// points (each segment's bounding box lies inside it).
+fn segments_bounds(
+    rotated: &[Point3<f64>],
+    start: &Vector3<f64>,
+    travel: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
+    for r in rotated {
+        let p0 = r + start;
+        let p1 = p0 + travel;
+        lo = lo.inf(&p0.coords.inf(&p1.coords));
+        hi = hi.sup(&p0.coords.sup(&p1.coords));
     }
-    rotated.iter().any(|r| {
+    (lo, hi)
+}
+
+/// [`points_enter_convex`], with the index of the first point (in `rotated`'s order) that
+/// enters a piece. Only the pieces whose bounding box meets that of all the points' segments
+/// are tried (the others cannot meet any one segment's).
+pub fn first_point_entering_convex(
+    pieces: &[ConvexFaces],
+    rotated: &[Point3<f64>],
+    start: &Vector3<f64>,
+    travel: &Vector3<f64>,
+) -> Option<usize> {
+    if pieces.is_empty() || rotated.is_empty() {
+        return None;
+    }
+    let (all_lo, all_hi) = segments_bounds(rotated, start, travel);
+    let near: Vec<&ConvexFaces> = pieces
+        .iter()
+        .filter(|c| !(0..3).any(|k| all_lo[k] > c.hi[k] || all_hi[k] < c.lo[k]))
+        .collect();
+    if near.is_empty() {
+        return None;
+    }
+    rotated.iter().position(|r| {
         let p0 = r + start;
         let p1 = p0 + travel;
         let (lo, hi) = (p0.coords.inf(&p1.coords), p0.coords.sup(&p1.coords));
-        pieces.iter().any(|c| {
+        near.iter().any(|c| {
             if (0..3).any(|k| lo[k] > c.hi[k] || hi[k] < c.lo[k]) {
                 return false;
             }
@@ -264,10 +304,24 @@ impl Scene {
         start: &Vector3<f64>,
         travel: &Vector3<f64>,
     ) -> bool {
-        self.boxes.iter().any(|(pose, shape)| {
-            let Some(cuboid) = shape.as_cuboid() else {
-                return false;
-            };
+        self.first_point_entering_box(rotated, start, travel)
+            .is_some()
+    }
+
+    /// [`Scene::points_enter_boxes`], with the index of a point (in `rotated`) that enters a
+    /// box: the first one in `rotated`'s order that enters the first box any point enters.
+    pub fn first_point_entering_box(
+        &self,
+        rotated: &[Point3<f64>],
+        start: &Vector3<f64>,
+        travel: &Vector3<f64>,
+    ) -> Option<usize> {
+        if self.boxes.is_empty() || rotated.is_empty() {
+            return None;
+        }
+        let (all_lo, all_hi) = segments_bounds(rotated, start, travel);
+        self.boxes.iter().find_map(|(pose, shape)| {
+            let cuboid = shape.as_cuboid()?;
             let he = cuboid.half_extents;
             let h = [
                 f64::from(he.x) - BOX_MARGIN_M,
@@ -275,7 +329,7 @@ impl Scene {
                 f64::from(he.z) - BOX_MARGIN_M,
             ];
             if h.iter().any(|h| *h <= 0.0) {
-                return false;
+                return None;
             }
             let iso = pose_from_glam(pose);
             let d = iso.rotation.inverse_transform_vector(travel);
@@ -287,7 +341,13 @@ impl Scene {
                 iso.translation.vector - reach,
                 iso.translation.vector + reach,
             );
-            rotated.iter().any(|r| {
+            // No point's segment meets the box's bounding box when all of them together miss it.
+            if (0..3)
+                .any(|k| all_lo[k] > bhi[k] + BOX_MARGIN_M || all_hi[k] < blo[k] - BOX_MARGIN_M)
+            {
+                return None;
+            }
+            rotated.iter().position(|r| {
                 let p0 = r + start;
                 let p1 = p0 + travel;
                 let apart = (0..3).any(|k| {
@@ -468,6 +528,12 @@ mod tests {
         };
         let (mut found, mut n) = (0, 0);
         for i in 0..40 {
+            // This row's points as one set about the row's first start: the first found is the
+            // first of them found alone.
+            let base = Vector3::new(-0.08 + 0.004 * f64::from(i), -0.1, 0.45);
+            let mut row_points = Vec::new();
+            let mut first_alone = None;
+            let row_travel = Vector3::new(0.02 * (f64::from(i) - 20.0) / 20.0, 0.01, 0.15);
             for j in 0..40 {
                 let start = Vector3::new(
                     -0.08 + 0.004 * f64::from(i),
@@ -489,7 +555,24 @@ mod tests {
                     found += 1;
                 }
                 n += 1;
+                let r = Point3::from(start - base);
+                if first_alone.is_none()
+                    && points_enter_convex(std::slice::from_ref(&piece), &[r], &base, &travel)
+                {
+                    first_alone = Some(j as usize);
+                }
+                row_points.push(r);
             }
+            assert_eq!(
+                first_point_entering_convex(
+                    std::slice::from_ref(&piece),
+                    &row_points,
+                    &base,
+                    &row_travel
+                ),
+                first_alone,
+                "row {i}"
+            );
         }
         assert!(found > 100 && found < n - 100, "{found} of {n}");
     }

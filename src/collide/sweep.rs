@@ -299,10 +299,60 @@ impl Scene {
         approach_m: f64,
         stop_below: f32,
     ) -> Option<f32> {
+        let sweeps = sweeps(gripper, hand, opening_m, approach_m);
+        let obstacles: Vec<_> = sweeps.iter().map(|s| self.obstacles(s, false)).collect();
+        Self::first_impact_of(&sweeps, &obstacles, stop_below)
+    }
+
+    /// [`Scene::first_impact`] when it is `stop_below` or later; otherwise some fraction below
+    /// `stop_below` (not always the first contact's). A sweep that touches the scene within its
+    /// first `stop_below − ` [`TOI_STEP_M`] of travel (one exact test per obstacle of that
+    /// shorter sweep) makes `first_impact` return a contact before `stop_below` too: its
+    /// bisection tests that same fraction and returns it. Only when none does is the bisection
+    /// run, the same as [`Scene::first_impact`]'s.
+    pub fn first_impact_unless_before(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+        stop_below: f32,
+    ) -> Option<f32> {
+        let sweeps = sweeps(gripper, hand, opening_m, approach_m);
+        // The obstacles of each sweep, fingers first (the order of `first_impact`'s loop).
+        let mut obstacles: Vec<_> = Vec::with_capacity(sweeps.len());
+        // `time_of_impact`'s early fraction (the same travel for every shape).
+        let early = sweeps
+            .first()
+            .filter(|s| !s.still())
+            .map(|s| f64::from(stop_below) - TOI_STEP_M / s.travel64.norm())
+            .filter(|&e| e > 0.0 && e < 1.0);
+        for s in sweeps.iter().rev() {
+            let obs = self.obstacles(s, false);
+            if let Some(early) = early
+                && obs.iter().any(|(_, pose2, other, placed)| {
+                    s.touches_within(early, &pose_from_glam(pose2), *other, *placed)
+                })
+            {
+                return Some(early as f32);
+            }
+            obstacles.push(obs);
+        }
+        obstacles.reverse();
+        Self::first_impact_of(&sweeps, &obstacles, stop_below)
+    }
+
+    /// [`Scene::first_impact`] of these sweeps, each against its obstacles.
+    #[allow(clippy::type_complexity)]
+    fn first_impact_of(
+        sweeps: &[ShapeSweep],
+        obstacles: &[Vec<(Obstacle, Pose, &dyn Shape, Option<&exact::Pieces>)>],
+        stop_below: f32,
+    ) -> Option<f32> {
         let mut first: Option<f32> = None;
         // Fingers first, as in `gripper_collides_with`.
-        for s in sweeps(gripper, hand, opening_m, approach_m).iter().rev() {
-            for (_, pose2, other, placed) in self.obstacles(s, false) {
+        for (s, obs) in sweeps.iter().zip(obstacles).rev() {
+            for &(_, pose2, other, placed) in obs {
                 // Only a contact before the earliest found so far matters.
                 if let Some(f) = first
                     && !s.touches_within(f64::from(f), &pose_from_glam(&pose2), other, placed)
@@ -658,5 +708,55 @@ mod tests {
         }
         assert_eq!(s0.first_impact(&g, &hand, 0.05, 0.1, 0.0), None);
         assert!(s0.explain(&g, &hand, 0.05, 0.1).is_empty());
+    }
+
+    /// `first_impact_unless_before` against `first_impact`, the wall moved through the fingers'
+    /// path (first contact at t ≈ 0.05–0.95) and `stop_below` from 0 to 1: the same fraction
+    /// whenever `first_impact` finds none or one at or after `stop_below`, and one below
+    /// `stop_below` exactly when `first_impact` does.
+    #[test]
+    fn the_early_test_agrees_with_the_bisection() {
+        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+        let depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let hand = Isometry3::translation(0.0, 0.0, 0.6);
+        let mut cases = [0usize; 3];
+        for wall_z in [0.515, 0.53, 0.545, 0.56, 0.58, 0.6, 0.605, 0.62, 0.65] {
+            let wall = ContainerBox {
+                pose: Isometry3::translation(0.0, 0.0, wall_z + 0.005),
+                half_extents_m: [0.1, 0.1, 0.005],
+            };
+            let s = Scene::from_depth(
+                &depth,
+                &cam,
+                &empty_profile(0.6),
+                &g,
+                None,
+                &[wall],
+                &SceneOptions::default(),
+                &CollideOptions::default(),
+            )
+            .unwrap();
+            for k in 0..=20 {
+                let stop = k as f32 / 20.0;
+                let want = s.first_impact(&g, &hand, 0.05, 0.1, stop);
+                let got = s.first_impact_unless_before(&g, &hand, 0.05, 0.1, stop);
+                match want {
+                    Some(t) if t < stop => {
+                        assert!(
+                            got.is_some_and(|u| u < stop),
+                            "{wall_z} {stop}: {got:?} {t}"
+                        );
+                        cases[0] += 1;
+                    }
+                    _ => {
+                        assert_eq!(got, want, "wall at {wall_z}, stop below {stop}");
+                        cases[usize::from(want.is_some()) + 1] += 1;
+                    }
+                }
+            }
+        }
+        // Contacts before and after `stop_below`, and sweeps that stay free.
+        assert!(cases.iter().all(|&n| n >= 10), "{cases:?}");
     }
 }

@@ -21,7 +21,7 @@ use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
 use super::candidate::Candidate;
 use crate::camera::Camera;
-use crate::collide::field::{gripper_samples, points_enter_convex};
+use crate::collide::field::{first_point_entering_convex, gripper_samples};
 use crate::collide::sweep::TOI_STEP_M;
 use crate::collide::{CollideOptions, Scene};
 
@@ -345,6 +345,12 @@ fn check_yaws(
     // pose (a small turn or roll away) most often has that same point behind it. Any order
     // gives the same answer.
     let mut samples: Vec<Point3<f64>> = samples.of(gripper, opening).to_vec();
+    // Whether the raise's sweep starts with the test of its first `t_min` of travel (its
+    // fraction `t_min − TOI_STEP_M / a_m` strictly inside (0, 1), with room for rounding).
+    let early_sweep = max_raise > margin && a_m > 0.0 && {
+        let e = f64::from(t_min) - TOI_STEP_M / a_m;
+        e > 1e-6 && e < 1.0 - 1e-6
+    };
     let z_margin = FIELD_MARGIN_M;
     // The prune's points turned with the hand, once per pose for its three tests.
     let mut rotated: Vec<Point3<f64>> = Vec::with_capacity(samples.len());
@@ -410,16 +416,21 @@ fn check_yaws(
                 let z = hand.rotation * Vector3::z();
                 let start = hand.translation.vector - z * a_m;
                 let travel = z * (a_m * f_max);
-                if scene.points_enter_boxes(&rotated, &start, &travel)
-                    || points_enter_convex(&hidden, &rotated, &start, &travel)
+                // The point found goes first, as for the height field.
+                if let Some(i) = scene
+                    .first_point_entering_box(&rotated, &start, &travel)
+                    .or_else(|| first_point_entering_convex(&hidden, &rotated, &start, &travel))
                 {
+                    samples[..=i].rotate_right(1);
                     return None;
                 }
             }
-            // The cheapest test first: the open hand at the pre-grasp pose, a static
-            // intersection. A contact there is a first impact at t = 0, which no raise frees, so
-            // the sweep below would reject the pose too.
-            if a_m > 0.0 {
+            // The open hand at the pre-grasp pose, a static intersection. A contact there is a
+            // first impact at t = 0, which no raise frees, so the sweep below would reject the
+            // pose too. With a raise, the sweep's first test (its first `t_min` of travel, the
+            // pre-grasp pose included; see `Scene::first_impact_unless_before`) finds that
+            // contact itself, and this test would repeat it on every pose that passes.
+            if a_m > 0.0 && !early_sweep {
                 let z = hand.rotation * Vector3::z();
                 let mut pre = hand;
                 pre.translation.vector -= z * a_m;
@@ -428,7 +439,8 @@ fn check_yaws(
                 }
             }
             let raise = if max_raise > margin {
-                match scene.first_impact(gripper, &hand, opening, a_m, t_min) {
+                // A contact before `t_min` rejects the pose whichever it is: the first found.
+                match scene.first_impact_unless_before(gripper, &hand, opening, a_m, t_min) {
                     None => 0.0,
                     Some(t) if t >= t_min => {
                         let raise = (1.0 - f64::from(t)) * a_m + margin;

@@ -119,28 +119,44 @@ pub fn bounding_box(mask: &Mask) -> Option<[u32; 4]> {
             continue;
         }
         // Once a row has set the box, only pixels left of `xmin` or right of `xmax` can widen it:
-        // those stretches are OR-ed (vectorised) and searched pixel by pixel only when set.
+        // those stretches are searched a block of 32 pixels at a time (OR-ed, vectorised), and
+        // pixel by pixel only inside the first set block.
         let (lo, hi) = if xmin == u32::MAX {
             (w, 0)
         } else {
             (xmin as usize, xmax as usize + 1)
         };
-        if let Some(first) = any(&row[..lo])
-            .then(|| row[..lo].iter().position(|&v| v != 0))
-            .flatten()
-        {
+        if let Some(first) = first_set(&row[..lo]) {
             xmin = first as u32;
         }
-        if let Some(last) = any(&row[hi..])
-            .then(|| row[hi..].iter().rposition(|&v| v != 0))
-            .flatten()
-        {
+        if let Some(last) = last_set(&row[hi..]) {
             xmax = xmax.max((hi + last) as u32);
         }
         ymin = ymin.min(y as u32);
         ymax = ymax.max(y as u32);
     }
     (xmin != u32::MAX).then_some([xmin, ymin, xmax, ymax])
+}
+
+/// Pixels per block of [`first_set`] and [`last_set`].
+const SCAN_BLOCK: usize = 32;
+
+/// The index of the first non-zero byte of `r` (`position`, found a block at a time).
+fn first_set(r: &[u8]) -> Option<usize> {
+    let any = |b: &[u8]| b.iter().fold(0u8, |a, &v| a | v) != 0;
+    let (k, block) = r.chunks(SCAN_BLOCK).enumerate().find(|(_, b)| any(b))?;
+    block
+        .iter()
+        .position(|&v| v != 0)
+        .map(|i| k * SCAN_BLOCK + i)
+}
+
+/// The index of the last non-zero byte of `r` (`rposition`, found a block at a time).
+fn last_set(r: &[u8]) -> Option<usize> {
+    let any = |b: &[u8]| b.iter().fold(0u8, |a, &v| a | v) != 0;
+    let (k, block) = r.rchunks(SCAN_BLOCK).enumerate().find(|(_, b)| any(b))?;
+    let start = r.len().saturating_sub((k + 1) * SCAN_BLOCK);
+    block.iter().rposition(|&v| v != 0).map(|i| start + i)
 }
 
 /// Cleans a mask as section III-B describes and returns it with its boundary polygon.
@@ -887,6 +903,31 @@ mod tests {
                 }
             }
             assert_eq!(bounding_box(&m), want, "case {case}");
+        }
+    }
+
+    /// The block-wise searches against `position` / `rposition`, on sparse random rows of every
+    /// length up to three blocks and a half.
+    #[test]
+    fn block_searches_match_position() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for len in 0..(3 * SCAN_BLOCK + SCAN_BLOCK / 2) {
+            for density in [0u64, 1, 3, 20] {
+                let row: Vec<u8> = (0..len)
+                    .map(|_| {
+                        state ^= state << 13;
+                        state ^= state >> 7;
+                        state ^= state << 17;
+                        if state % 100 < density {
+                            1 + (state >> 40) as u8 % 255
+                        } else {
+                            0
+                        }
+                    })
+                    .collect();
+                assert_eq!(first_set(&row), row.iter().position(|&v| v != 0), "{row:?}");
+                assert_eq!(last_set(&row), row.iter().rposition(|&v| v != 0), "{row:?}");
+            }
         }
     }
 
