@@ -101,6 +101,9 @@ pub struct PlaneFit {
     pub rms_m: f64,
 }
 
+/// Points [`ransac`] counts between its checks that a hypothesis can still win.
+const RANSAC_BLOCK: usize = 64;
+
 /// The plane with the most points within `opts.inlier_m` (see the module docs); `None` with
 /// fewer than three points or when no triple spans a plane.
 pub fn ransac(points: &[Point3<f64>], opts: &RansacOptions) -> Option<PlaneFit> {
@@ -123,12 +126,25 @@ pub fn ransac(points: &[Point3<f64>], opts: &RansacOptions) -> Option<PlaneFit> 
         };
         let plane = Plane { point: pa, normal };
         let (mut count, mut resid) = (0usize, 0.0);
-        for p in points {
-            let d = plane.distance(p).abs();
-            if d <= tol {
-                count += 1;
-                resid += d;
+        // A plane that cannot reach the best count even if every point left were an inlier is
+        // not kept whatever its residual: its count stops there (a block of points at a time).
+        let need = best.as_ref().map_or(0, |(bc, _, _)| *bc);
+        let mut left = n;
+        for block in points.chunks(RANSAC_BLOCK) {
+            if count + left < need {
+                break;
             }
+            left -= block.len();
+            for p in block {
+                let d = plane.distance(p).abs();
+                if d <= tol {
+                    count += 1;
+                    resid += d;
+                }
+            }
+        }
+        if count + left < need {
+            continue;
         }
         let better = match &best {
             None => true,

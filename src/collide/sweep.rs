@@ -310,6 +310,10 @@ impl Scene {
     /// shorter sweep) makes `first_impact` return a contact before `stop_below` too: its
     /// bisection tests that same fraction and returns it. Only when none does is the bisection
     /// run, the same as [`Scene::first_impact`]'s.
+    ///
+    /// `hint`: the shape and obstacle whose contact this found last (kept by the caller across
+    /// similar poses), tried first; whether any contact comes that early does not depend on the
+    /// order of the tests.
     pub fn first_impact_unless_before(
         &self,
         gripper: &Gripper,
@@ -317,28 +321,56 @@ impl Scene {
         opening_m: f64,
         approach_m: f64,
         stop_below: f32,
+        hint: &mut ContactHint,
     ) -> Option<f32> {
         let sweeps = sweeps(gripper, hand, opening_m, approach_m);
-        // The obstacles of each sweep, fingers first (the order of `first_impact`'s loop).
-        let mut obstacles: Vec<_> = Vec::with_capacity(sweeps.len());
+        // The obstacles of each sweep, found when first needed.
+        let mut obstacles: Vec<Option<Vec<_>>> = vec![None; sweeps.len()];
         // `time_of_impact`'s early fraction (the same travel for every shape).
         let early = sweeps
             .first()
             .filter(|s| !s.still())
             .map(|s| f64::from(stop_below) - TOI_STEP_M / s.travel64.norm())
             .filter(|&e| e > 0.0 && e < 1.0);
-        for s in sweeps.iter().rev() {
-            let obs = self.obstacles(s, false);
-            if let Some(early) = early
-                && obs.iter().any(|(_, pose2, other, placed)| {
-                    s.touches_within(early, &pose_from_glam(pose2), *other, *placed)
-                })
-            {
-                return Some(early as f32);
+        if let Some(early) = early {
+            let hinted = hint.0.filter(|(i, _)| *i < sweeps.len());
+            let touches = |s: &ShapeSweep,
+                           (_, pose2, other, placed): &(
+                Obstacle,
+                Pose,
+                &dyn Shape,
+                Option<&exact::Pieces>,
+            )| {
+                s.touches_within(early, &pose_from_glam(pose2), *other, *placed)
+            };
+            if let Some((i, kind)) = hinted {
+                let obs = self.obstacles(&sweeps[i], false);
+                let hit = obs
+                    .iter()
+                    .any(|o| o.0.same_kind(&kind) && touches(&sweeps[i], o));
+                obstacles[i] = Some(obs);
+                if hit {
+                    return Some(early as f32);
+                }
             }
-            obstacles.push(obs);
+            // Fingers first, as in `first_impact`.
+            for (i, s) in sweeps.iter().enumerate().rev() {
+                let obs = obstacles[i]
+                    .take()
+                    .unwrap_or_else(|| self.obstacles(s, false));
+                let skip = |o: &Obstacle| hinted.is_some_and(|(h, k)| h == i && o.same_kind(&k));
+                if let Some(o) = obs.iter().find(|o| !skip(&o.0) && touches(s, o)) {
+                    hint.0 = Some((i, o.0));
+                    return Some(early as f32);
+                }
+                obstacles[i] = Some(obs);
+            }
         }
-        obstacles.reverse();
+        let obstacles: Vec<_> = sweeps
+            .iter()
+            .zip(obstacles)
+            .map(|(s, o)| o.unwrap_or_else(|| self.obstacles(s, false)))
+            .collect();
         Self::first_impact_of(&sweeps, &obstacles, stop_below)
     }
 
@@ -494,6 +526,21 @@ pub enum Obstacle {
     /// Container box `i`.
     Box(usize),
 }
+
+impl Obstacle {
+    /// The same kind of obstacle: both the target's surface, both its hidden side, both the
+    /// depth mesh (any tiles), or the same box.
+    fn same_kind(&self, o: &Obstacle) -> bool {
+        std::mem::discriminant(self) == std::mem::discriminant(o)
+            && (!matches!(self, Obstacle::Box(_)) || self == o)
+    }
+}
+
+/// The gripper shape (its index in [`Gripper::shapes_at`]) and the kind of obstacle of the last
+/// early contact [`Scene::first_impact_unless_before`] found; keep one per search over similar
+/// poses (`Default` to start).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactHint(Option<(usize, Obstacle)>);
 
 /// One gripper shape's first contact along its approach sweep.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -721,6 +768,8 @@ mod tests {
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
         let hand = Isometry3::translation(0.0, 0.0, 0.6);
         let mut cases = [0usize; 3];
+        // One hint over every case, so that some cases start from a stale one.
+        let mut hint = ContactHint::default();
         for wall_z in [0.515, 0.53, 0.545, 0.56, 0.58, 0.6, 0.605, 0.62, 0.65] {
             let wall = ContainerBox {
                 pose: Isometry3::translation(0.0, 0.0, wall_z + 0.005),
@@ -740,7 +789,7 @@ mod tests {
             for k in 0..=20 {
                 let stop = k as f32 / 20.0;
                 let want = s.first_impact(&g, &hand, 0.05, 0.1, stop);
-                let got = s.first_impact_unless_before(&g, &hand, 0.05, 0.1, stop);
+                let got = s.first_impact_unless_before(&g, &hand, 0.05, 0.1, stop, &mut hint);
                 match want {
                     Some(t) if t < stop => {
                         assert!(

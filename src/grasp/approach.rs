@@ -22,7 +22,7 @@ use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use super::candidate::Candidate;
 use crate::camera::Camera;
 use crate::collide::field::{first_point_entering_convex, gripper_samples};
-use crate::collide::sweep::TOI_STEP_M;
+use crate::collide::sweep::{ContactHint, TOI_STEP_M};
 use crate::collide::{CollideOptions, Scene};
 
 /// Spacing of the gripper's sample points for the height-field prune, metres.
@@ -356,6 +356,8 @@ fn check_yaws(
     let mut rotated: Vec<Point3<f64>> = Vec::with_capacity(samples.len());
     let poses = approach_poses(c, scene.camera(), opts);
     let hidden = scene.hidden_faces();
+    // The shape and obstacle of the last early contact, tried first at the next pose.
+    let mut hint = ContactHint::default();
     yaws.iter()
         .flat_map(|&yaw| poses.iter().map(move |&(roll, turn)| (roll, turn, yaw)))
         .find_map(|(roll, turn, yaw)| {
@@ -440,7 +442,9 @@ fn check_yaws(
             }
             let raise = if max_raise > margin {
                 // A contact before `t_min` rejects the pose whichever it is: the first found.
-                match scene.first_impact_unless_before(gripper, &hand, opening, a_m, t_min) {
+                match scene
+                    .first_impact_unless_before(gripper, &hand, opening, a_m, t_min, &mut hint)
+                {
                     None => 0.0,
                     Some(t) if t >= t_min => {
                         let raise = (1.0 - f64::from(t)) * a_m + margin;

@@ -211,7 +211,14 @@ fn thin_pixels(g: &mut Grid, fg: Vec<usize>) -> Vec<usize> {
     let mut fresh: Vec<usize> = fg.iter().copied().filter(|&i| nc[i] != 0xff).collect();
     let mut cand: Vec<usize> = fresh.clone();
     let mut next_fresh: Vec<usize> = Vec::new();
-    let mut stamp = vec![0u32; g.v.len()];
+    // Per pixel: `GONE` for the background and deleted pixels, else the last pass (generation)
+    // that listed it, so "an object pixel not listed yet in this pass" is one comparison,
+    // `stamp < generation`.
+    const GONE: u32 = u32::MAX;
+    let mut stamp = vec![GONE; g.v.len()];
+    for &i in &fg {
+        stamp[i] = 0;
+    }
     let mut generation = 0u32;
     let mut del: Vec<usize> = Vec::new();
     let mut pass = 0usize;
@@ -219,18 +226,27 @@ fn thin_pixels(g: &mut Grid, fg: Vec<usize>) -> Vec<usize> {
         let t = &tables[pass % 2];
         pass += 1;
         // Every pixel of `cand` is an object pixel (the lists are filtered after deleting).
+        // Written without a branch: each pixel is stored, and kept when the table says so.
         del.clear();
-        del.extend(cand.iter().copied().filter(|&i| t[nc[i] as usize]));
+        del.resize(cand.len(), 0);
+        let mut n = 0;
+        for &i in &cand {
+            del[n] = i;
+            n += usize::from(t[nc[i] as usize]);
+        }
+        del.truncate(n);
         for &i in &del {
             g.v[i] = 0;
+            stamp[i] = GONE;
         }
         generation += 1;
         next_fresh.clear();
+        let (nc, stamp) = (&mut nc[..], &mut stamp[..]);
         for &i in &del {
             for (&o, &c) in off.iter().zip(&clear) {
                 let j = (i as isize + o) as usize;
                 nc[j] &= c;
-                if g.v[j] != 0 && stamp[j] != generation {
+                if stamp[j] < generation {
                     stamp[j] = generation;
                     next_fresh.push(j);
                 }
@@ -238,12 +254,7 @@ fn thin_pixels(g: &mut Grid, fg: Vec<usize>) -> Vec<usize> {
         }
         cand.clear();
         cand.extend_from_slice(&next_fresh);
-        cand.extend(
-            fresh
-                .iter()
-                .copied()
-                .filter(|&i| g.v[i] != 0 && stamp[i] != generation),
-        );
+        cand.extend(fresh.iter().copied().filter(|&i| stamp[i] < generation));
         std::mem::swap(&mut fresh, &mut next_fresh);
     }
     // Raster order for the clean-up below.
