@@ -130,10 +130,15 @@ pub struct GraspArgs {
     #[arg(long, value_name = "P")]
     min_score: Option<f64>,
     /// Keep collision-free grasps that the predicted pad contacts say will drop (a pad on a
-    /// slope past atan mu or meeting nothing, an occluded end, the centre of mass more than
-    /// 40 mm off the contact line; see README "Grasps that hold").
+    /// slope past atan mu or meeting nothing, a neighbour lying on an occluded end or over the
+    /// side, the centre of mass more than 40 mm off the contact line, 50 mm when it lies
+    /// nearly straight below or above it; see README "Grasps that hold").
     #[arg(long)]
     no_pad_gates: bool,
+    /// Where no other family has a free grasp, try surface grasps approached along gravity
+    /// (girth ranker; see README "Where girth misses what `exhaustive` holds").
+    #[arg(long)]
+    gravity_family: bool,
     /// Print, for the grasp of this rank, each term of the score, the contacts, the pre-shape
     /// and the clearance.
     #[arg(long, value_name = "RANK")]
@@ -400,6 +405,7 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
         opts.plan.score.min_score = p;
     }
     opts.plan.score.pad_gates = !a.no_pad_gates;
+    opts.plan.gravity_family = a.gravity_family;
     opts.plan.collide.approach_m = a.approach_m;
     opts.plan.score.ranker = match a.ranker {
         RankerArg::Girth => Ranker::Girth,
