@@ -21,8 +21,8 @@ use nalgebra::{Isometry3, Point3, Unit, Vector3};
 
 use super::candidate::Candidate;
 use crate::camera::Camera;
-use crate::collide::field::{gripper_samples, points_enter_convex};
-use crate::collide::sweep::TOI_STEP_M;
+use crate::collide::field::{first_point_entering_convex, gripper_samples};
+use crate::collide::sweep::{ContactHint, TOI_STEP_M};
 use crate::collide::{CollideOptions, Scene};
 
 /// Spacing of the gripper's sample points for the height-field prune, metres.
@@ -289,8 +289,26 @@ pub fn check_about_with(
     samples: &mut Samples,
 ) -> Option<Clearance> {
     match ball_centre {
-        Some(o) => check_yaws(scene, gripper, c, opts, Some(o), &SPHERE_YAWS_DEG, samples),
-        None => check_yaws(scene, gripper, c, opts, None, &[0.0], samples),
+        Some(o) => check_yaws(
+            scene,
+            gripper,
+            c,
+            opts,
+            Some(o),
+            &SPHERE_YAWS_DEG,
+            &approach_poses(c, scene.camera(), opts),
+            samples,
+        ),
+        None => check_yaws(
+            scene,
+            gripper,
+            c,
+            opts,
+            None,
+            &[0.0],
+            &approach_poses(c, scene.camera(), opts),
+            samples,
+        ),
     }
 }
 
@@ -310,11 +328,46 @@ pub fn check_turned_about_with(
         opts,
         Some(ball_centre),
         &SPHERE_YAWS_DEG[1..],
+        &approach_poses(c, scene.camera(), opts),
         samples,
     )
 }
 
-/// The first free pose over `yaws` (each over every pose of [`approach_poses`]).
+/// The poses tried for a candidate whose preferred approach is not the one closest to the view
+/// (the gravity family, [`super::candidate::gravity_candidates`]): its approach turned about its
+/// closing axis, unturned first, then by ±`step`, ±2 `step`, … ([`approach_angles`]: within
+/// [`CollideOptions::max_tilt_deg`] of the view), that is least turned from the preferred approach
+/// first; never rolled.
+pub fn poses_about_approach(c: &Candidate, opts: &CollideOptions) -> Vec<(f64, f64)> {
+    approach_angles(c, opts)
+        .into_iter()
+        .map(|t| (0.0, t))
+        .collect()
+}
+
+/// [`check`] over [`poses_about_approach`] (the first free one), the prune's points from
+/// `samples` (see [`Samples`]).
+pub fn check_about_approach_with(
+    scene: &Scene,
+    gripper: &Gripper,
+    c: &Candidate,
+    opts: &CollideOptions,
+    samples: &mut Samples,
+) -> Option<Clearance> {
+    check_yaws(
+        scene,
+        gripper,
+        c,
+        opts,
+        None,
+        &[0.0],
+        &poses_about_approach(c, opts),
+        samples,
+    )
+}
+
+/// The first free pose over `yaws` (each over every `(roll, turn)` of `poses`).
+#[allow(clippy::too_many_arguments)]
 fn check_yaws(
     scene: &Scene,
     gripper: &Gripper,
@@ -322,6 +375,7 @@ fn check_yaws(
     opts: &CollideOptions,
     ball_centre: Option<Point3<f64>>,
     yaws: &[f64],
+    poses: &[(f64, f64)],
     samples: &mut Samples,
 ) -> Option<Clearance> {
     let opening = (c.widest_m.max(c.width_m) + opts.clearance_m).min(gripper.max_width_m);
@@ -345,11 +399,18 @@ fn check_yaws(
     // pose (a small turn or roll away) most often has that same point behind it. Any order
     // gives the same answer.
     let mut samples: Vec<Point3<f64>> = samples.of(gripper, opening).to_vec();
+    // Whether the raise's sweep starts with the test of its first `t_min` of travel (its
+    // fraction `t_min − TOI_STEP_M / a_m` strictly inside (0, 1), with room for rounding).
+    let early_sweep = max_raise > margin && a_m > 0.0 && {
+        let e = f64::from(t_min) - TOI_STEP_M / a_m;
+        e > 1e-6 && e < 1.0 - 1e-6
+    };
     let z_margin = FIELD_MARGIN_M;
     // The prune's points turned with the hand, once per pose for its three tests.
     let mut rotated: Vec<Point3<f64>> = Vec::with_capacity(samples.len());
-    let poses = approach_poses(c, scene.camera(), opts);
     let hidden = scene.hidden_faces();
+    // The shape and obstacle of the last early contact, tried first at the next pose.
+    let mut hint = ContactHint::default();
     yaws.iter()
         .flat_map(|&yaw| poses.iter().map(move |&(roll, turn)| (roll, turn, yaw)))
         .find_map(|(roll, turn, yaw)| {
@@ -410,16 +471,21 @@ fn check_yaws(
                 let z = hand.rotation * Vector3::z();
                 let start = hand.translation.vector - z * a_m;
                 let travel = z * (a_m * f_max);
-                if scene.points_enter_boxes(&rotated, &start, &travel)
-                    || points_enter_convex(&hidden, &rotated, &start, &travel)
+                // The point found goes first, as for the height field.
+                if let Some(i) = scene
+                    .first_point_entering_box(&rotated, &start, &travel)
+                    .or_else(|| first_point_entering_convex(&hidden, &rotated, &start, &travel))
                 {
+                    samples[..=i].rotate_right(1);
                     return None;
                 }
             }
-            // The cheapest test first: the open hand at the pre-grasp pose, a static
-            // intersection. A contact there is a first impact at t = 0, which no raise frees, so
-            // the sweep below would reject the pose too.
-            if a_m > 0.0 {
+            // The open hand at the pre-grasp pose, a static intersection. A contact there is a
+            // first impact at t = 0, which no raise frees, so the sweep below would reject the
+            // pose too. With a raise, the sweep's first test (its first `t_min` of travel, the
+            // pre-grasp pose included; see `Scene::first_impact_unless_before`) finds that
+            // contact itself, and this test would repeat it on every pose that passes.
+            if a_m > 0.0 && !early_sweep {
                 let z = hand.rotation * Vector3::z();
                 let mut pre = hand;
                 pre.translation.vector -= z * a_m;
@@ -428,7 +494,10 @@ fn check_yaws(
                 }
             }
             let raise = if max_raise > margin {
-                match scene.first_impact(gripper, &hand, opening, a_m, t_min) {
+                // A contact before `t_min` rejects the pose whichever it is: the first found.
+                match scene
+                    .first_impact_unless_before(gripper, &hand, opening, a_m, t_min, &mut hint)
+                {
                     None => 0.0,
                     Some(t) if t >= t_min => {
                         let raise = (1.0 - f64::from(t)) * a_m + margin;
