@@ -232,9 +232,9 @@ pub fn measure_timed(
     let skel = match (mode, auto_rod) {
         // The medial axis's forks into the corners of the ends are cut back (auto judged the
         // bend on the skeleton as the thinning gives it).
-        (SkeletonMode::Rod, Some(r)) => skeleton::straight_ends(&clean, r?, opts.window),
+        (SkeletonMode::Rod, Some(r)) => straight_unless_bent(&clean, r?, opts.window),
         (SkeletonMode::Rod, None) => {
-            skeleton::straight_ends(&clean, skeleton::rod(&clean, opts.window)?, opts.window)
+            straight_unless_bent(&clean, skeleton::rod(&clean, opts.window)?, opts.window)
         }
         (SkeletonMode::General, _) => {
             // A squat silhouette's long side may run across the solid: the depth decides.
@@ -403,6 +403,22 @@ pub fn measure_timed(
         total: ms(t0, t3),
     };
     Ok((profile, timings))
+}
+
+/// [`skeleton::straight_ends`], unless the skeleton is still bent with its ends' forks cut
+/// ([`skeleton::turning_angle`] at least [`skeleton::BENT_TURN_RAD`]): a curved rod's ends
+/// follow its curve (a banana), and only a straight body's ends run straight on.
+fn straight_unless_bent(
+    clean: &mask::CleanMask,
+    raw: Vec<[f64; 2]>,
+    window: usize,
+) -> Vec<[f64; 2]> {
+    let s = skeleton::straight_ends(clean, raw.clone(), window);
+    if skeleton::turning_angle(&s) >= skeleton::BENT_TURN_RAD {
+        raw
+    } else {
+        s
+    }
 }
 
 /// The one segment of a sphere: the chord through the centre's pixel, perpendicular to the
