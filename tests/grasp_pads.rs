@@ -609,18 +609,17 @@ fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge
     }
 }
 
-/// The lever arm decides between 40 and 50 mm (`PadPrediction::com_off`). A 100 mm tall tea box
-/// (77 × 64 mm, 116 g) standing on the table, gripped from above across its 64 mm side with the
-/// pads on its top 17.5 mm: its measured centre of mass lies 41 mm below the contact line, past
-/// `COM_OFF_M`, but straight below it (arm under 5 mm, the measured centre's error): not
-/// `com_off` (it was with the distance alone), and the judge holds it. (The Ø60 × 150 mm
-/// cylinder of 0.4 kg lying on the table, gripped from above 45 mm from its middle, 45 mm
-/// beside the line under gravity, is still `com_off`, and the judge holds it too: the 40 mm's
-/// refusals with a long arm are the fit seeds' choice, 4 of 8 such top-1s dropped there.)
+/// The 40 mm `com_off` is a distance, not a moment, and costs holds on light objects: a 100 mm
+/// tall tea box (77 × 64 mm, 116 g) standing on the table, gripped from above across its 64 mm
+/// side with the pads on its top 17.5 mm, has its measured centre of mass 41 mm below the
+/// contact line and straight below it (arm under gravity under 5 mm, the measured centre's
+/// error): girth refuses it as `com_off`, and the judge holds it. The test keeps both facts, so
+/// a change to the rule shows here (a band that kept such grasps admitted 4 drops on held-out
+/// seeds; README, Grasps that hold).
 #[test]
-fn a_centre_of_mass_41_mm_straight_below_the_contact_line_is_kept_and_holds() {
+fn a_centre_of_mass_41_mm_straight_below_the_contact_line_is_refused_though_it_holds() {
     use crate::measure_ends::Cuboid;
-    use girth::grasp::pads::{COM_FAR_M, COM_OFF_M};
+    use girth::grasp::pads::{COM_OFF_M, Drop};
     use girth::testing::analytic::{BACKGROUND_M, render};
     let g = franka();
     let opts = ScoreOptions::default();
@@ -656,12 +655,12 @@ fn a_centre_of_mass_41_mm_straight_below_the_contact_line_is_kept_and_holds() {
     )
     .with_gravity(&pose.hand_cam, &profile.centroid(), &Vector3::z_axis());
     assert!(
-        p.com_line_m > COM_OFF_M && p.com_line_m < COM_FAR_M,
+        p.com_line_m > COM_OFF_M && p.com_line_m < COM_OFF_M + 0.01,
         "standing box: {} m off the line",
         p.com_line_m
     );
     assert!(p.com_arm_m < 0.005, "{p:?}");
-    assert_eq!(p.drop(), None, "{p:?}");
+    assert_eq!(p.drop(), Some(Drop::ComOff), "{p:?}");
     let part = (
         Isometry3::identity(),
         parry3d::shape::SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),

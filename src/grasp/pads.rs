@@ -242,19 +242,6 @@ pub struct PadPrediction {
 /// girth`), 16 of 68 with a larger offset held (24 %), 99 of 155 with less (64 %).
 pub const COM_OFF_M: f64 = 0.04;
 
-/// Beyond this distance from the contact line the centre of mass is taken to turn the object
-/// whatever its lever arm under gravity, metres: 50 mm. Between [`COM_OFF_M`] and this, only a
-/// lever arm over [`COM_ARM_M`] does. Fitted on girth's top-1s of the fit seeds 5300, 5400,
-/// 5600, 9990, 9991 and 9992 (`hold_study -- girth ... --no-pad-gates`): between 40 and 50 mm
-/// the 3 top-1s with an arm of at most 30 mm held (two tea boxes, a toothpaste tube; 5.7–24.8
-/// mm), of the 8 with more 4 dropped; beyond 50 mm as many with a short arm dropped as held
-/// (3 and 3, tea boxes on their tip rows).
-pub const COM_FAR_M: f64 = 0.050;
-
-/// The lever arm under gravity past which a centre of mass [`COM_OFF_M`]–[`COM_FAR_M`] off the
-/// contact line turns the object, metres: 30 mm (see [`COM_FAR_M`]).
-pub const COM_ARM_M: f64 = 0.030;
-
 /// How far above the measured solid's top the occluder's seen surface over an occluded end may
 /// lie and still be taken to lie on the object (pinning it), metres: 50 mm. Fitted on girth's
 /// kept grasps of fit seeds 5300, 5400, 5600 and 9990 (`hold_study -- girth ...
@@ -336,15 +323,12 @@ impl PadPrediction {
     }
 
     /// Whether the weight turns the object in the pads (or a pad meets nothing): the centre of
-    /// mass lies more than [`COM_FAR_M`] from the contact line, or more than [`COM_OFF_M`] with
-    /// a lever arm under gravity ([`PadPrediction::com_arm_m`]; NaN counts as long) over
-    /// [`COM_ARM_M`]. A centre of mass 40–50 mm off the line but nearly straight below or above
-    /// it pulls the object along the pads' normal and barely turns it.
+    /// mass lies more than [`COM_OFF_M`] from the contact line. (A band that kept 40–50 mm with
+    /// a lever arm under gravity ([`PadPrediction::com_arm_m`]) of at most 30 mm was fitted on 3
+    /// top-1s of the fit seeds; on the held-out seeds 9973 and 9996 it admitted 4 grasps and all
+    /// 4 dropped, so it is out: README, Grasps that hold.)
     pub fn com_off(&self) -> bool {
-        self.com_line_m.is_nan()
-            || self.com_line_m > COM_FAR_M
-            || (self.com_line_m > COM_OFF_M
-                && (self.com_arm_m.is_nan() || self.com_arm_m > COM_ARM_M))
+        self.com_line_m.is_nan() || self.com_line_m > COM_OFF_M
     }
 
     /// The prediction with [`PadPrediction::com_arm_m`] for a hand pose (camera ← hand), the
