@@ -222,6 +222,21 @@ fn end_scene(lying: bool) -> (girth::grasp::plan::Plan, girth::grasp::plan::Plan
 }
 
 /// The judge's world of [`end_scene`]: the cylinder (0.4 kg), the table, the box fixed.
+/// A 0.2 kg box neighbour centred at `c` with half extents `h`, axis-aligned.
+fn fixed_box(c: Point3<f64>, h: Vector3<f64>) -> Object {
+    let part = (
+        Isometry3::identity(),
+        parry3d::shape::SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
+    );
+    Object::uniform(
+        vec![part],
+        Isometry3::translation(c.x, c.y, c.z),
+        0.2,
+        "box",
+    )
+    .unwrap()
+}
+
 fn end_world(lying: bool) -> (Object, Environment) {
     use crate::grasp_common::TABLE_Z;
     let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
@@ -241,19 +256,7 @@ fn end_world(lying: bool) -> (Object, Environment) {
             Vector3::new(0.0375, 0.04, 0.06),
         )
     };
-    let part = (
-        Isometry3::identity(),
-        parry3d::shape::SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
-    );
-    env.others.push(
-        Object::uniform(
-            vec![part],
-            Isometry3::translation(c.x, c.y, c.z),
-            0.2,
-            "box",
-        )
-        .unwrap(),
-    );
+    env.others.push(fixed_box(c, h));
     (obj, env)
 }
 
@@ -398,19 +401,7 @@ fn side_world(over: bool) -> (Object, Environment) {
             Vector3::new(0.03, 0.04, 0.04),
         )
     };
-    let part = (
-        Isometry3::identity(),
-        parry3d::shape::SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
-    );
-    env.others.push(
-        Object::uniform(
-            vec![part],
-            Isometry3::translation(c.x, c.y, c.z),
-            0.2,
-            "box",
-        )
-        .unwrap(),
-    );
+    env.others.push(fixed_box(c, h));
     (obj, env)
 }
 

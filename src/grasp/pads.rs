@@ -530,6 +530,59 @@ pub fn predict_on(
     }
 }
 
+/// The sign that turns an outline's travel direction into its outward normal: +1 for a
+/// positive shoelace area (the outward normal then lies right of the direction of travel).
+fn outward_sign(poly: &[[f64; 2]]) -> f64 {
+    let n = poly.len();
+    let area: f64 = (0..n)
+        .map(|i| {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum();
+    if area >= 0.0 { 1.0 } else { -1.0 }
+}
+
+/// The depth across an outline point: the object's nearest depth 2–5 px inside along the
+/// inward normal and the median depth 2–5 px outside, metres.
+struct OutlineJump {
+    inside_m: f64,
+    outside_m: f64,
+}
+
+impl OutlineJump {
+    /// A jump of more than `max(5 mm, 1 %)` towards the camera, as [`crate::measure::ends`]
+    /// judges an end: something nearer borders the object there.
+    fn towards_camera(&self) -> bool {
+        self.outside_m < self.inside_m - (0.005f64).max(0.01 * self.inside_m)
+    }
+}
+
+/// [`OutlineJump`] at outline point `p` with unit outward normal `out` (pixels); `None` without
+/// depth on both sides.
+fn outline_jump(depth: &DepthMap, p: [f64; 2], out: [f64; 2]) -> Option<OutlineJump> {
+    let at = |x: f64, y: f64| {
+        depth
+            .get(x.round() as i64, y.round() as i64)
+            .map(f64::from)
+            .filter(|d| d.is_finite() && *d > 0.0)
+    };
+    let inside_m = (2..=5)
+        .filter_map(|k| at(p[0] - out[0] * k as f64, p[1] - out[1] * k as f64))
+        .reduce(f64::min)?;
+    let mut outside: Vec<f64> = (2..=5)
+        .filter_map(|k| at(p[0] + out[0] * k as f64, p[1] + out[1] * k as f64))
+        .collect();
+    if outside.is_empty() {
+        return None;
+    }
+    outside.sort_by(f64::total_cmp);
+    Some(OutlineJump {
+        inside_m,
+        outside_m: outside[outside.len() / 2],
+    })
+}
+
 /// The fraction of a profile's outline where the depth just outside jumps towards the camera:
 /// at each outline vertex, the object's nearest depth 2–5 px inside along the outline's inward
 /// normal against the median depth 2–5 px outside; a jump of more than `max(5 mm, 1 %)` towards
@@ -541,19 +594,7 @@ pub fn occluded_outline(profile: &Profile, depth: &DepthMap) -> f64 {
     if n < 3 {
         return 0.0;
     }
-    let area: f64 = (0..n)
-        .map(|i| {
-            let (p, q) = (poly[i], poly[(i + 1) % n]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum();
-    let sign = if area >= 0.0 { 1.0 } else { -1.0 };
-    let at = |x: f64, y: f64| {
-        depth
-            .get(x.round() as i64, y.round() as i64)
-            .map(f64::from)
-            .filter(|d| d.is_finite() && *d > 0.0)
-    };
+    let sign = outward_sign(poly);
     let (mut judged, mut jumps) = (0usize, 0usize);
     for i in 0..n {
         let (a, b) = (poly[(i + n - 1) % n], poly[(i + 1) % n]);
@@ -564,20 +605,11 @@ pub fn occluded_outline(profile: &Profile, depth: &DepthMap) -> f64 {
         }
         // Outward: right of the direction of travel for a positive shoelace area.
         let out = [sign * t[1] / len, -sign * t[0] / len];
-        let p = poly[i];
-        let inside = (2..=5)
-            .filter_map(|k| at(p[0] - out[0] * k as f64, p[1] - out[1] * k as f64))
-            .reduce(f64::min);
-        let mut outside: Vec<f64> = (2..=5)
-            .filter_map(|k| at(p[0] + out[0] * k as f64, p[1] + out[1] * k as f64))
-            .collect();
-        let (Some(z_in), false) = (inside, outside.is_empty()) else {
+        let Some(jump) = outline_jump(depth, poly[i], out) else {
             continue;
         };
-        outside.sort_by(f64::total_cmp);
-        let z_out = outside[outside.len() / 2];
         judged += 1;
-        if z_out < z_in - (0.005f64).max(0.01 * z_in) {
+        if jump.towards_camera() {
             jumps += 1;
         }
     }
@@ -826,19 +858,7 @@ pub fn side_occluders(
     if hull.len() < 3 {
         return Vec::new();
     }
-    let area: f64 = (0..n)
-        .map(|i| {
-            let (p, q) = (poly[i], poly[(i + 1) % n]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum();
-    let sign = if area >= 0.0 { 1.0 } else { -1.0 };
-    let at = |x: f64, y: f64| {
-        depth
-            .get(x.round() as i64, y.round() as i64)
-            .map(f64::from)
-            .filter(|d| d.is_finite() && *d > 0.0)
-    };
+    let sign = outward_sign(poly);
     let mut out = Vec::new();
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
@@ -852,20 +872,13 @@ pub fn side_occluders(
         for s in 0..steps {
             let f = s as f64 / steps as f64;
             let p = [a[0] + t[0] * f, a[1] + t[1] * f];
-            let inside = (2..=5)
-                .filter_map(|k| at(p[0] - o[0] * k as f64, p[1] - o[1] * k as f64))
-                .reduce(f64::min);
-            let mut outside: Vec<f64> = (2..=5)
-                .filter_map(|k| at(p[0] + o[0] * k as f64, p[1] + o[1] * k as f64))
-                .collect();
-            let (Some(z_in), false) = (inside, outside.is_empty()) else {
+            let Some(jump) = outline_jump(depth, p, o) else {
                 continue;
             };
-            outside.sort_by(f64::total_cmp);
-            let z_out = outside[outside.len() / 2];
-            if z_out >= z_in - (0.005f64).max(0.01 * z_in) {
+            if !jump.towards_camera() {
                 continue;
             }
+            let z_out = jump.outside_m;
             let Some(q) = camera.back_project(
                 nalgebra::Point2::new(p[0] + o[0] * 3.5, p[1] + o[1] * 3.5),
                 z_out,
