@@ -26,6 +26,7 @@ mod measure_analytic;
 mod measure_cli;
 mod measure_ends;
 mod measure_projection;
+mod measure_standing;
 mod pipeline_cli;
 mod robust_fuzz;
 mod robust_inputs;

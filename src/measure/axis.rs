@@ -28,7 +28,7 @@
 use super::mask::CleanMask;
 use crate::camera::Camera;
 use crate::io::DepthMap;
-use nalgebra::{Point2, Vector3};
+use nalgebra::{Point2, Unit, Vector3};
 
 /// `κ h` at and above which the depth counts as round in some direction (a circular section
 /// spanning the visible half-width `h` gives about 1): a third of that.
@@ -176,5 +176,464 @@ pub fn choose(
         u
     } else {
         a
+    }
+}
+
+/// Surface samples at most this many (the mask's pixels on a grid with the stride that gives
+/// about this many).
+pub const STANDING_SAMPLES: usize = 600;
+
+/// Half the side of the patch each sample's normal is fitted over, px (5 × 5 points 3 px apart).
+const PATCH_STEP_PX: i64 = 3;
+
+/// A normal within this angle of a candidate axis says nothing of it (a cap's), degrees: its
+/// line meets every axis parallel to it.
+const NORMAL_OFF_AXIS_DEG: f64 = 30.0;
+
+/// At least this many samples with a normal off the support's normal by
+/// [`NORMAL_OFF_AXIS_DEG`] (a seen side wall) for the standing axis to be judged.
+pub const MIN_WALL_SAMPLES: usize = 40;
+
+/// The standing axis is taken when its miss (see [`standing`]) is at most this share of the
+/// silhouette's choice's (the best of its plane) ...
+pub const STANDING_SHARE: f64 = 0.5;
+
+/// ... and at most this share of the object's visible half-width across it.
+pub const STANDING_MISS_OF_RADIUS: f64 = 0.25;
+
+/// The standing axis is judged only when its image turns from the silhouette's choice by more
+/// than this, degrees, and the view ray is at least this far from the support's normal (seen
+/// along it, a standing solid's axis has no direction in the image).
+pub const STANDING_MIN_DEG: f64 = 10.0;
+
+/// The silhouette's choice is judged over the directions in its plane at least this far from
+/// the support's normal, degrees (the nearer ones are the standing axis's, or lean on it).
+pub const CHOICE_OFF_STANDING_DEG: f64 = 45.0;
+
+/// A segment whose viewing plane crosses the standing axis above the highest surface sample by
+/// more than this share of the radius (and 3 mm) sees the cap, not the side: it is left out.
+const ABOVE_TOP_OF_RADIUS: f64 = 0.1;
+
+/// A surface sample: a point of the depth surface and its unit normal, camera frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceSample {
+    /// The point, metres.
+    pub p: Vector3<f64>,
+    /// The unit normal of the depth surface there (sign arbitrary).
+    pub n: Vector3<f64>,
+}
+
+/// The depth surface under the mask, sampled: on a grid of the mask's pixels (at most about
+/// [`STANDING_SAMPLES`]), each point with the normal of the least-squares plane through the
+/// 5 × 5 patch of pixels 3 px apart about it (all inside the mask, at least 20 with depth; the
+/// rays are interpolated linearly across the patch from three exact ones).
+pub fn surface_samples(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Vec<SurfaceSample> {
+    let (w, h) = (
+        i64::from(clean.crop.width()),
+        i64::from(clean.crop.height()),
+    );
+    let area = f64::from(clean.area_px.max(1));
+    let stride = ((area / STANDING_SAMPLES as f64).sqrt().ceil() as i64).max(2);
+    let inside = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < w && y < h && clean.crop.get_pixel(x as u32, y as u32).0[0] != 0
+    };
+    let norm_ray = |x: f64, y: f64| -> Option<Vector3<f64>> {
+        let r = camera.ray(Point2::new(x, y))?.into_inner();
+        (r.z > 1e-9).then(|| r / r.z)
+    };
+    let k = PATCH_STEP_PX;
+    let mut out = Vec::new();
+    let mut y = stride / 2;
+    while y < h {
+        let mut x = stride / 2;
+        while x < w {
+            let here = (x, y);
+            x += stride;
+            let (cx, cy) = here;
+            if !inside(cx - 2 * k, cy - 2 * k)
+                || !inside(cx + 2 * k, cy - 2 * k)
+                || !inside(cx - 2 * k, cy + 2 * k)
+                || !inside(cx + 2 * k, cy + 2 * k)
+                || !inside(cx, cy)
+            {
+                continue;
+            }
+            let (gx, gy) = (cx + i64::from(clean.x0), cy + i64::from(clean.y0));
+            let (fx, fy) = (gx as f64, gy as f64);
+            let (Some(r0), Some(rx), Some(ry)) = (
+                norm_ray(fx, fy),
+                norm_ray(fx + (2 * k) as f64, fy),
+                norm_ray(fx, fy + (2 * k) as f64),
+            ) else {
+                continue;
+            };
+            let (dx, dy) = ((rx - r0) / (2 * k) as f64, (ry - r0) / (2 * k) as f64);
+            // Least squares P ≈ P0 + i Tx + j Ty over the valid points (i, j in patch steps).
+            let mut m = nalgebra::Matrix3::<f64>::zeros();
+            let mut rhs = nalgebra::Matrix3::<f64>::zeros();
+            let mut count = 0;
+            for j in -2..=2 {
+                for i in -2..=2 {
+                    let (px, py) = (cx + i * k, cy + j * k);
+                    if !inside(px, py) {
+                        continue;
+                    }
+                    let Some(z) = depth.get(gx + i * k, gy + j * k) else {
+                        continue;
+                    };
+                    let ray = r0 + dx * (i * k) as f64 + dy * (j * k) as f64;
+                    let p = ray * f64::from(z);
+                    let v = Vector3::new(1.0, i as f64, j as f64);
+                    m += v * v.transpose();
+                    rhs += v * p.transpose();
+                    count += 1;
+                }
+            }
+            if count < 20 {
+                continue;
+            }
+            let Some(sol) = m.try_inverse().map(|inv| inv * rhs) else {
+                continue;
+            };
+            let (p0, tx, ty) = (
+                sol.row(0).transpose(),
+                sol.row(1).transpose(),
+                sol.row(2).transpose(),
+            );
+            let Some(n) = Unit::try_new(tx.cross(&ty), 1e-15) else {
+                continue;
+            };
+            out.push(SurfaceSample {
+                p: p0,
+                n: n.into_inner(),
+            });
+        }
+        y += stride;
+    }
+    out
+}
+
+/// How far the samples' normal lines pass from the best axis along `d` (unit, camera frame),
+/// metres: the median distance between each normal line and the axis, over the samples whose
+/// normal is at least [`NORMAL_OFF_AXIS_DEG`] off `d`, and their count. A surface of
+/// revolution's normals all meet its axis (a cylinder's, a cone's, a bottle's shoulder's), and
+/// a cap's lie along it, so about its own axis the miss is the depth noise's; about another,
+/// the normal lines of one height or of one section pass it by up to the object's size. The
+/// axis (through `o`, along `d`) minimises `Σ ((p − o) · (n × d))²` (closed form in the plane
+/// across `d`), refitted once without the samples beyond three medians (the patches over a
+/// cap's rim). `None` with fewer than 3 samples off `d`.
+pub fn axis_miss(
+    samples: &[SurfaceSample],
+    d: &Vector3<f64>,
+) -> Option<(f64, usize, Vector3<f64>)> {
+    let min_sin = NORMAL_OFF_AXIS_DEG.to_radians().sin();
+    let helper = if d.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = d.cross(&helper).normalize();
+    let e2 = d.cross(&e1);
+    let used: Vec<(Vector3<f64>, Vector3<f64>)> = samples
+        .iter()
+        .filter_map(|s| {
+            let m = s.n.cross(d);
+            (m.norm() >= min_sin).then_some((s.p, m))
+        })
+        .collect();
+    if used.len() < 3 {
+        return None;
+    }
+    let solve = |keep: &dyn Fn(usize) -> bool| -> Option<Vector3<f64>> {
+        let (mut a11, mut a12, mut a22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (i, (p, m)) in used.iter().enumerate() {
+            if !keep(i) {
+                continue;
+            }
+            let (u, v, t) = (m.dot(&e1), m.dot(&e2), m.dot(p));
+            a11 += u * u;
+            a12 += u * v;
+            a22 += v * v;
+            b1 += u * t;
+            b2 += v * t;
+        }
+        let det = a11 * a22 - a12 * a12;
+        if det.abs() <= 1e-18 || !det.is_finite() {
+            return None;
+        }
+        let x = (a22 * b1 - a12 * b2) / det;
+        let y = (a11 * b2 - a12 * b1) / det;
+        Some(e1 * x + e2 * y)
+    };
+    let misses = |o: &Vector3<f64>| -> Vec<f64> {
+        used.iter()
+            .map(|(p, m)| ((p - o).dot(m) / m.norm()).abs())
+            .collect()
+    };
+    let o = solve(&|_| true)?;
+    let first = misses(&o);
+    let mut sorted = first.clone();
+    let med = median(&mut sorted)?;
+    let o = solve(&|i| first[i] <= 3.0 * med).unwrap_or(o);
+    let mut m = misses(&o);
+    Some((median(&mut m)?, used.len(), o))
+}
+
+/// The support's downward normal (gravity), camera frame, from the depth around the mask: the
+/// dominant plane ([`crate::plane::support`]: a fifth of the points within 5 mm) of at most
+/// 1500 pixels on a grid over the mask's box grown by its size each way, outside the mask, when
+/// it lies within 75° of the view ray through the mask's centre (the collision scene's rule,
+/// `collide::hidden::gravity_from_nodes`).
+pub fn support_down(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+) -> Option<(Unit<Vector3<f64>>, Vector3<f64>)> {
+    let (cw, ch) = (
+        i64::from(clean.crop.width()),
+        i64::from(clean.crop.height()),
+    );
+    let grow = cw.max(ch);
+    let (x0, y0) = (i64::from(clean.x0) - grow, i64::from(clean.y0) - grow);
+    let (x1, y1) = (
+        (i64::from(clean.x0) + cw + grow).min(i64::from(depth.width())),
+        (i64::from(clean.y0) + ch + grow).min(i64::from(depth.height())),
+    );
+    let (x0, y0) = (x0.max(0), y0.max(0));
+    if x1 <= x0 || y1 <= y0 {
+        return None;
+    }
+    let area = ((x1 - x0) * (y1 - y0)) as f64;
+    let stride = ((area / 1500.0).sqrt().ceil() as i64).max(1);
+    let mut pts = Vec::new();
+    let mut y = y0;
+    while y < y1 {
+        let mut x = x0;
+        while x < x1 {
+            let (cx, cy) = (x - i64::from(clean.x0), y - i64::from(clean.y0));
+            let in_mask = cx >= 0
+                && cy >= 0
+                && cx < cw
+                && cy < ch
+                && clean.crop.get_pixel(cx as u32, cy as u32).0[0] != 0;
+            if !in_mask
+                && let Some(z) = depth.get(x, y)
+                && let Some(r) = camera.ray(Point2::new(x as f64, y as f64))
+            {
+                let r = r.into_inner();
+                pts.push(nalgebra::Point3::from(r * (f64::from(z) / r.z)));
+            }
+            x += stride;
+        }
+        y += stride;
+    }
+    let fit = crate::plane::support(
+        &pts,
+        &crate::plane::RansacOptions::default(),
+        0.2,
+        &nalgebra::Point3::origin(),
+    )
+    .ok()?;
+    let g = -fit.plane.normal;
+    let c = [
+        f64::from(clean.x0) + 0.5 * cw as f64,
+        f64::from(clean.y0) + 0.5 * ch as f64,
+    ];
+    let view = camera.ray(Point2::new(c[0], c[1]))?;
+    (g.angle(&view).to_degrees() <= 75.0).then_some((g, fit.plane.point.coords))
+}
+
+/// What [`standing`] judged, for studies and tests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StandingJudgement {
+    /// The support's downward normal, camera frame.
+    pub down: Unit<Vector3<f64>>,
+    /// The image direction of the standing axis at the mask's centre.
+    pub image_dir: [f64; 2],
+    /// [`axis_miss`] about the support's normal, metres, and the samples it judged.
+    pub miss_standing_m: f64,
+    /// Samples off the support's normal (a seen side wall).
+    pub wall_samples: usize,
+    /// The smallest [`axis_miss`] over the directions in the plane of the view ray and the
+    /// silhouette's choice, metres.
+    pub miss_choice_m: f64,
+    /// The visible half-width across the standing axis, metres.
+    pub half_width_m: f64,
+    /// A point of the standing axis, camera frame, metres.
+    pub axis_point_m: Vector3<f64>,
+    /// The highest surface sample's height above `axis_point_m` along the support's normal,
+    /// metres (the cap, when it is seen).
+    pub top_m: f64,
+    /// The support plane's height there, metres (−∞ when the plane lies above the lowest
+    /// surface sample: not this solid's support).
+    pub support_m: f64,
+    /// Whether the standing axis was taken.
+    pub taken: bool,
+}
+
+/// Whether a solid standing on the support explains the depth better than the silhouette's
+/// choice `a` (unit image direction through the mask's centre `c`), and the standing axis's
+/// image direction then. See the module docs. `None` when it is not judged (no support plane,
+/// seen along the support's normal, `a` already within [`STANDING_MIN_DEG`] of the standing
+/// axis's image, or too few samples).
+pub fn standing(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    c: [f64; 2],
+    a: [f64; 2],
+) -> Option<StandingJudgement> {
+    let (down, support_point) = support_down(clean, depth, camera)?;
+    let view = camera.ray(Point2::new(c[0], c[1]))?.into_inner();
+    if down.angle(&view).to_degrees() < STANDING_MIN_DEG {
+        return None;
+    }
+    let samples = surface_samples(clean, depth, camera);
+    let (miss_g, wall, o) = axis_miss(&samples, &down)?;
+    if wall < MIN_WALL_SAMPLES {
+        return None;
+    }
+    // The axis's image through the point of it nearest the view ray through the centre.
+    let g = down.into_inner();
+    let (vv, vg, gg) = (view.dot(&view), view.dot(&g), 1.0);
+    let (wv, wg) = (o.dot(&view), o.dot(&g));
+    let det = vv * gg - vg * vg;
+    let s = if det.abs() > 1e-12 {
+        (vv * wg - vg * wv) / det
+    } else {
+        0.0
+    };
+    let q = o - g * s;
+    let (p0, p1) = (
+        camera.project(&nalgebra::Point3::from(q - g * 0.01))?,
+        camera.project(&nalgebra::Point3::from(q + g * 0.01))?,
+    );
+    let (ux, uy) = (p1.x - p0.x, p1.y - p0.y);
+    let len = ux.hypot(uy);
+    if len.is_nan() || len <= 1e-9 {
+        return None;
+    }
+    let u = [ux / len, uy / len];
+    // The silhouette's choice: the best direction in the plane of the view ray and `a`.
+    let ra = camera
+        .ray(Point2::new(c[0] + a[0], c[1] + a[1]))?
+        .into_inner();
+    let vn = view.normalize();
+    let t = (ra - vn * ra.dot(&vn)).normalize();
+    let miss_a = (-6..=6)
+        .filter_map(|i| {
+            let th = (15.0 * f64::from(i)).to_radians();
+            let d = t * th.cos() + vn * th.sin();
+            // Not the standing axis again: a direction that lies down, or leans.
+            (d.dot(&g).abs() <= CHOICE_OFF_STANDING_DEG.to_radians().cos())
+                .then(|| axis_miss(&samples, &d).map(|m| m.0))
+                .flatten()
+        })
+        .fold(f64::INFINITY, f64::min);
+    // The half-width across the standing axis, at the depth of its nearest point.
+    let n = [-u[1], u[0]];
+    let across = clean.ray_exit(c, n, 0.0)? + clean.ray_exit(c, [-n[0], -n[1]], 0.0)?;
+    let half = 0.5 * across * q.z.max(1e-3) / camera.fx.max(camera.fy);
+    let taken = miss_g <= STANDING_SHARE * miss_a && miss_g <= STANDING_MISS_OF_RADIUS * half;
+    let heights = || samples.iter().map(|s| (o - s.p).dot(&g));
+    let top_m = heights().fold(f64::NEG_INFINITY, f64::max);
+    // The support plane bounds the solid below only when the solid stands above it (not when
+    // the plane found is another object's face, or a wall).
+    let lowest = heights().fold(f64::INFINITY, f64::min);
+    let support_m = (o - support_point).dot(&g);
+    let support_m = if support_m <= lowest + 0.003 {
+        support_m
+    } else {
+        f64::NEG_INFINITY
+    };
+    Some(StandingJudgement {
+        axis_point_m: o,
+        top_m,
+        support_m,
+        down,
+        image_dir: u,
+        miss_standing_m: miss_g,
+        wall_samples: wall,
+        miss_choice_m: miss_a,
+        half_width_m: half,
+        taken,
+    })
+}
+
+/// Puts every valid segment on the standing axis of `s` (the line through
+/// [`StandingJudgement::axis_point_m`] along the support's normal), as
+/// [`super::profile::straighten`] puts a straight object's on its fitted line: the centre where
+/// the axis crosses the segment's viewing plane, the radius the mean distance of its two
+/// silhouette rays from the axis (a ray tangent to a solid of revolution passes its axis at the
+/// local radius), the ends where they pass it closest. A segment whose plane crosses the axis
+/// above the highest surface sample by more than [`ABOVE_TOP_OF_RADIUS`] of the radius (and
+/// 3 mm) spans the cap seen from above, not a section, and one that crosses it as far below the
+/// support plane spans the bottom's rim: they are left out (`valid` false).
+///
+/// Returns whether at least [`MIN_PLACED`] segments are left valid; when not, the segments are
+/// as they were (the caller measures them as before).
+pub fn place_on_axis(segs: &mut [super::Segment], camera: &Camera, s: &StandingJudgement) -> bool {
+    let before = segs.to_vec();
+    place(segs, camera, s);
+    if segs.iter().filter(|seg| seg.valid).count() >= MIN_PLACED {
+        return true;
+    }
+    segs.clone_from_slice(&before);
+    false
+}
+
+/// [`place_on_axis`] leaves at least this many valid segments, or changes nothing.
+pub const MIN_PLACED: usize = 2;
+
+fn place(segs: &mut [super::Segment], camera: &Camera, s: &StandingJudgement) {
+    let u = s.down.into_inner();
+    let a = s.axis_point_m;
+    for seg in segs.iter_mut().filter(|seg| seg.valid) {
+        let (Some(r1), Some(r2)) = (
+            camera.ray(Point2::new(seg.p1[0], seg.p1[1])),
+            camera.ray(Point2::new(seg.p2[0], seg.p2[1])),
+        ) else {
+            continue;
+        };
+        let (r1, r2) = (r1.into_inner(), r2.into_inner());
+        let n = r1.cross(&r2);
+        let nu = n.dot(&u);
+        if nu.abs() < 1e-9 * n.norm() {
+            continue;
+        }
+        let c = a - u * (n.dot(&a) / nu);
+        let perp = |v: &Vector3<f64>| v - u * v.dot(&u);
+        let (mut radius, mut axial) = (0.0, 0.0);
+        let mut ends = [[0.0; 3]; 2];
+        let mut ok = true;
+        for (i, rho) in [r1, r2].iter().enumerate() {
+            let w = rho.cross(&u);
+            let wn = w.norm();
+            if wn < 1e-9 {
+                ok = false;
+                break;
+            }
+            radius += 0.5 * (c.dot(&w) / wn).abs();
+            let rp = perp(rho);
+            let t = rp.dot(&perp(&c)) / rp.norm_squared().max(1e-18);
+            ends[i] = (rho * t).into();
+            axial += 0.5 * (rho * t - c).dot(&u);
+        }
+        let c = c + u * axial;
+        let height = (a - c).dot(&u);
+        if !ok || c.z <= 0.0 || radius <= 0.0 {
+            continue;
+        }
+        let tol = (ABOVE_TOP_OF_RADIUS * radius).max(0.003);
+        if height > s.top_m + tol || height < s.support_m - tol {
+            seg.valid = false;
+            seg.diameter_m = None;
+            seg.midpoint_m = None;
+            seg.ends_m = None;
+            continue;
+        }
+        seg.diameter_m = Some(2.0 * radius);
+        seg.midpoint_m = Some(c.into());
+        seg.ends_m = Some(ends);
     }
 }

@@ -229,6 +229,8 @@ pub fn measure_timed(
             r.as_ref().and_then(|r| r.as_ref().ok()).map(|v| &v[..]),
         ),
     };
+    // The standing axis, when the depth says the solid stands on the support (see below).
+    let mut standing = None;
     let skel = match (mode, auto_rod) {
         // The medial axis's forks into the corners of the ends are cut back (auto judged the
         // bend on the skeleton as the thinning gives it).
@@ -239,8 +241,19 @@ pub fn measure_timed(
         (SkeletonMode::General, _) => {
             // A squat silhouette's long side may run across the solid: the depth decides.
             let g = skeleton::general_axes(&clean)?;
+            // A solid standing on the support, seen obliquely, may show an ellipse-topped
+            // silhouette whose depth runs straight across it (the cap): the support's normal is
+            // judged as its axis too ([`axis::standing`]).
             let axis = if camera.validated(None).is_ok() {
-                axis::choose(&clean, depth, camera, g.centre, g.axis, g.other)
+                let a = axis::choose(&clean, depth, camera, g.centre, g.axis, g.other);
+                match axis::standing(&clean, depth, camera, g.centre, a) {
+                    Some(s) if s.taken => {
+                        let u = s.image_dir;
+                        standing = Some(s);
+                        u
+                    }
+                    _ => a,
+                }
             } else {
                 g.axis
             };
@@ -257,7 +270,14 @@ pub fn measure_timed(
     let mut segments = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
     let end_faces = if opts.section_correction {
         let faces = profile::end_faces(&mut segments);
-        profile::refit_along_axis(&mut segments, camera);
+        // A standing solid's axis is known in 3D (the support's normal through the line its
+        // normals meet): its sections are put on it rather than inferred from their centres.
+        let placed = standing
+            .as_ref()
+            .is_some_and(|s| axis::place_on_axis(&mut segments, camera, s));
+        if !placed {
+            profile::refit_along_axis(&mut segments, camera);
+        }
         faces
     } else {
         [Vec::new(), Vec::new()]

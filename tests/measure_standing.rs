@@ -1,0 +1,176 @@
+//! Standing solids seen obliquely (issues 9, 10: the target's hidden side): a can, a cup and a
+//! bottle standing on a table under a camera tilted 10–45° from the vertical, ray cast in closed
+//! form (`girth::testing::analytic` shapes, the table a plane), exact depth and the D415 noise
+//! model. The measuring core must read them standing: the axis along gravity, the diameter, and
+//! the visible height as the length; and a can lying on the same table keeps its lying axis.
+//!
+//! The tolerances are twice the worst error measured over the same shapes at tilts 10–45° in two
+//! azimuths with exact depth and noise seed 21 (`cargo run --release --example standing_study`,
+//! README "Standing objects seen obliquely"); these tests use other azimuths and noise seeds.
+
+use girth::camera::Camera;
+use girth::io::{DepthMap, Mask};
+use girth::measure::{MeasureOptions, Profile, measure};
+use girth::scene::noise::DepthNoise;
+use girth::testing::analytic::{Cylinder, Revolution, Shape};
+use nalgebra::{Point2, Point3, Unit, Vector3};
+
+fn camera() -> Camera {
+    Camera::pinhole(920.0, 920.0, 639.5, 359.5)
+        .unwrap()
+        .with_size(1280, 720)
+}
+
+/// Gravity tilted `tilt` degrees from the optical axis towards the image direction `az`.
+fn gravity(tilt: f64, az: f64) -> Unit<Vector3<f64>> {
+    let (t, a) = (tilt.to_radians(), az.to_radians());
+    Unit::new_normalize(Vector3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos()))
+}
+
+/// The table through `q` across `g`, and `s` on it: exact depth and `s`'s mask.
+fn render(
+    cam: &Camera,
+    g: &Unit<Vector3<f64>>,
+    q: &Point3<f64>,
+    s: &dyn Shape,
+) -> (DepthMap, Mask) {
+    let (wd, ht) = (cam.width.unwrap(), cam.height.unwrap());
+    let mut depth = DepthMap::empty(wd, ht);
+    let mut mask = Mask::new(wd, ht);
+    for v in 0..ht {
+        for u in 0..wd {
+            let d = cam
+                .ray(Point2::new(f64::from(u), f64::from(v)))
+                .unwrap()
+                .into_inner();
+            let mut best = q.coords.dot(g) / d.dot(g);
+            if let Some(t) = s.intersect(&d)
+                && t < best
+            {
+                best = t;
+                mask.put_pixel(u, v, image::Luma([255]));
+            }
+            depth.set(u, v, (best * d.z) as f32);
+        }
+    }
+    (depth, mask)
+}
+
+/// The measured axis (between the two ends' points) and its angle to `g`, degrees.
+fn axis_angle(p: &Profile, g: &Unit<Vector3<f64>>) -> f64 {
+    assert_eq!(p.ends.len(), 2);
+    let d = Vector3::from(p.ends[1].point_m) - Vector3::from(p.ends[0].point_m);
+    let a = d.angle(g).to_degrees();
+    a.min(180.0 - a)
+}
+
+/// What stands on the table at `q` with its axis along `-g`: `(name, shape, diameter, height)`.
+fn standing_shapes(
+    g: &Unit<Vector3<f64>>,
+    q: &Point3<f64>,
+) -> Vec<(&'static str, Box<dyn Shape>, f64, f64)> {
+    let up = -g.into_inner();
+    let can = |r: f64, h: f64| -> Box<dyn Shape> {
+        Box::new(Cylinder {
+            centre: q + up * (h / 2.0),
+            axis: *g,
+            radius_m: r,
+            length_m: h,
+        })
+    };
+    vec![
+        ("can 60 × 60", can(0.03, 0.06), 0.06, 0.06),
+        ("can 60 × 100", can(0.03, 0.10), 0.06, 0.10),
+        ("cup 80 × 90", can(0.04, 0.09), 0.08, 0.09),
+        (
+            "wine bottle",
+            Box::new(Revolution::wine_bottle(*q, Unit::new_normalize(up))),
+            0.075,
+            0.298,
+        ),
+    ]
+}
+
+/// Standing at 10–45°: measured (exact, seed 21, azimuths 90° and 30°) the axis within 0.1° of
+/// gravity, diameters within 1.5 % (59.1 mm for 60 at 10°), so 3° and 3 %. The visible height
+/// at 20–45° within 7.7 % (a 66 × 120 mm can at 35°; the others within 4.4 %), so 10 % at 20°
+/// and over; at 10° the side wall spans 17 px for 100 mm and the rim's ellipse the rest, and
+/// lengths read up to 17 % long: not asserted there.
+#[test]
+fn standing_cans_cups_and_bottles_are_measured_along_gravity() {
+    let cam = camera();
+    let q = Point3::new(0.02, -0.01, 0.75);
+    let mut judged = 0;
+    for tilt in [10.0, 20.0, 30.0, 40.0, 45.0] {
+        for az in [60.0, 135.0] {
+            let g = gravity(tilt, az);
+            for (name, shape, d, h) in standing_shapes(&g, &q) {
+                let (depth, mask) = render(&cam, &g, &q, shape.as_ref());
+                for noise in [None, Some(31u64)] {
+                    let depth = match noise {
+                        Some(s) => DepthNoise::d415().apply(&depth, s),
+                        None => depth.clone(),
+                    };
+                    let p = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+                    let what = format!("{name}, tilt {tilt}°, azimuth {az}°, noise {noise:?}");
+                    // A squat can or a cup seen 10° off its axis shows too little wall to judge
+                    // (fewer than `MIN_WALL_SAMPLES`): the old reading stays, not asserted.
+                    if tilt < 15.0 && h < 0.095 {
+                        continue;
+                    }
+                    judged += 1;
+                    let a = axis_angle(&p, &g);
+                    assert!(a < 3.0, "{what}: axis {a:.1}° off gravity");
+                    let md = p.median_diameter_m().unwrap();
+                    assert!((md / d - 1.0).abs() < 0.03, "{what}: diameter {md}");
+                    if tilt >= 20.0 {
+                        assert!(
+                            (p.length_m / h - 1.0).abs() < 0.10,
+                            "{what}: length {}",
+                            p.length_m
+                        );
+                    }
+                }
+            }
+        }
+    }
+    // 5 tilts × 2 azimuths × 4 shapes × 2 depths, less the squat can and the cup at 10°.
+    assert_eq!(judged, 5 * 2 * 4 * 2 - 2 * 2 * 2);
+}
+
+/// A can lying on the same table, its axis across gravity in several directions: the standing
+/// axis explains its depth worse than its own (the normals of a lying side wall pass a vertical
+/// line by up to half the can's length), so the axis stays lying: within 3° of the truth (the
+/// measuring core's figure for lying cylinders is under 1°).
+#[test]
+fn a_can_lying_on_the_table_keeps_its_lying_axis() {
+    let cam = camera();
+    let q = Point3::new(0.0, 0.0, 0.75);
+    for tilt in [20.0, 35.0] {
+        let g = gravity(tilt, 90.0);
+        for turn in [0.0f64, 50.0, 90.0] {
+            // A horizontal direction: the camera's x axis turned about gravity.
+            let x = (Vector3::x() - g.into_inner() * g.x).normalize();
+            let y = g.cross(&x);
+            let t = turn.to_radians();
+            let axis = Unit::new_normalize(x * t.cos() + y * t.sin());
+            let can = Cylinder {
+                centre: q - g.into_inner() * 0.033,
+                axis,
+                radius_m: 0.033,
+                length_m: 0.12,
+            };
+            let (depth, mask) = render(&cam, &g, &q, &can);
+            for noise in [None, Some(32u64)] {
+                let depth = match noise {
+                    Some(s) => DepthNoise::d415().apply(&depth, s),
+                    None => depth.clone(),
+                };
+                let p = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+                let what = format!("tilt {tilt}°, turned {turn}°, noise {noise:?}");
+                let off = axis_angle(&p, &axis);
+                assert!(off < 3.0, "{what}: axis {off:.1}° off the can's");
+            }
+        }
+    }
+}
