@@ -49,6 +49,11 @@ struct World {
 /// axis; a can `h` tall on it there, its axis along gravity; two walls (20 mm thick, 200 mm
 /// long along the slot, as tall as the can) `gap` from it at ±x.
 fn world_with(tilt_deg: f64, h: f64, gap: f64) -> World {
+    world_of_radius(tilt_deg, h, gap, R)
+}
+
+/// [`world_with`] with a can of radius `radius`, metres.
+fn world_of_radius(tilt_deg: f64, h: f64, gap: f64, radius: f64) -> World {
     let t = tilt_deg.to_radians();
     let g = Unit::new_normalize(Vector3::new(0.0, t.sin(), t.cos()));
     let q = Point3::new(0.0, 0.0, 0.75);
@@ -56,7 +61,7 @@ fn world_with(tilt_deg: f64, h: f64, gap: f64) -> World {
     let can = Cylinder {
         centre,
         axis: g,
-        radius_m: R,
+        radius_m: radius,
         length_m: h,
     };
     // The box frame: x across the slot, y along it (horizontal), z up.
@@ -70,7 +75,7 @@ fn world_with(tilt_deg: f64, h: f64, gap: f64) -> World {
         .iter()
         .map(|s| ContainerBox {
             pose: Isometry3::from_parts(
-                Translation3::from(centre.coords + x * (s * (R + gap + 0.01))),
+                Translation3::from(centre.coords + x * (s * (radius + gap + 0.01))),
                 rot,
             ),
             half_extents_m: [0.01, 0.10, h / 2.0],
@@ -207,9 +212,12 @@ fn the_gravity_family_is_tried_only_when_asked_for_and_nothing_else_is_free() {
     let cam = camera();
     let g = franka();
     let mut branches = [false; 2];
-    // A squat can seen 25° off its axis, and a taller one seen 35° off (no walls).
-    for (tilt, h) in [(25.0, 0.06), (35.0, 0.06)] {
-        let mut w = world_with(tilt, h, GAP);
+    // A squat 60 mm can seen 25° off its axis, and a 90 mm one seen 35° off, wider than the
+    // hand opens (no walls). (A 60 mm can at 35° once read 78–95 mm wide with its axis across
+    // the image, which left it without a free grasp; measured along gravity it has one:
+    // `measure::axis::standing`.)
+    for (tilt, h, radius) in [(25.0, 0.06, R), (35.0, 0.06, 0.045)] {
+        let mut w = world_of_radius(tilt, h, GAP, radius);
         w.walls.clear();
         let (depth, mask) = render(&cam, &w);
         let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
@@ -263,4 +271,54 @@ fn the_gravity_family_is_tried_only_when_asked_for_and_nothing_else_is_free() {
 /// Whether a candidate's segment index is one the gravity family gives.
 fn in_gravity_family(i: usize) -> bool {
     i <= GRAVITY_INDEX_BASE && i > GRAVITY_INDEX_BASE - 2 * SURFACE_DIRECTIONS
+}
+
+/// A 60 mm can standing on the table under a camera tilted 25–35° (60 and 100 mm tall): the
+/// measured solid stands where the can does. Its axis along gravity (within 3°), its diameter
+/// within 2 mm of 60 (these read 75–95 mm with the axis across the image before
+/// `measure::axis::standing`), its length the height within 10 %, its axis's points on the can's
+/// axis within 3 mm; and the planner finds a grasp free of the can's own hidden side (which the
+/// solid lying across the image blocked).
+#[test]
+fn a_standing_can_seen_obliquely_is_measured_standing_and_has_a_free_grasp() {
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+    use girth::measure::{MeasureOptions, measure};
+    let cam = camera();
+    let g = franka();
+    for tilt in [25.0, 30.0, 35.0] {
+        for h in [0.06, 0.10] {
+            let mut w = world_with(tilt, h, GAP);
+            w.walls.clear();
+            let (depth, mask) = render(&cam, &w);
+            let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+            let what = format!("tilt {tilt}°, height {h} m");
+            let d = prof.median_diameter_m().unwrap();
+            assert!((d - 2.0 * R).abs() < 0.002, "{what}: diameter {d}");
+            assert!(
+                (prof.length_m / h - 1.0).abs() < 0.10,
+                "{what}: length {}",
+                prof.length_m
+            );
+            assert_eq!(prof.ends.len(), 2, "{what}");
+            let e: Vec<Vector3<f64>> = prof.ends.iter().map(|e| Vector3::from(e.point_m)).collect();
+            let axis = e[1] - e[0];
+            let a = axis.angle(&w.g).to_degrees();
+            assert!(a.min(180.0 - a) < 3.0, "{what}: axis {a:.1}° off gravity");
+            for p in &e {
+                let rel = Point3::from(*p) - w.can.centre;
+                let off = (rel - w.g.into_inner() * rel.dot(&w.g)).norm();
+                assert!(off < 0.003, "{what}: end {off} m off the can's axis");
+            }
+            let input = PlanInput {
+                profile: &prof,
+                depth: &depth,
+                camera: &cam,
+                gripper: &g,
+                target: Some(&mask),
+                container: &[],
+            };
+            let p = plan(&input, &PlanOptions::default()).unwrap();
+            assert!(!p.grasps.is_empty(), "{what}: no free grasp");
+        }
+    }
 }
