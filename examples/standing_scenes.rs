@@ -1,16 +1,18 @@
 //! On generated scenes: for every can, cup, mug and bottle the truth's axis against gravity
 //! (standing or lying), what `measure::axis::standing` judges and the measured axis's angle to
-//! the truth's. `cargo run --release --example standing_scenes -- DIR`.
+//! the truth's. `cargo run --release --example standing_scenes -- DIR [--timing]`.
 
 use std::path::PathBuf;
 
 use girth::eval::frame_list;
 use girth::io::clubs::{CalibrationSource, load_frame};
-use girth::measure::{MeasureOptions, axis, mask, measure, skeleton};
+use girth::measure::{MeasureOptions, axis, mask, measure, measure_timed, skeleton};
 use nalgebra::Vector3;
 
 fn main() -> anyhow::Result<()> {
     let root = PathBuf::from(std::env::args().nth(1).expect("DIR"));
+    // `--timing`: every object, the time of `axis::standing` and of the whole measuring.
+    let timing = std::env::args().any(|a| a == "--timing");
     for f in frame_list(&root)? {
         let fr = load_frame(&f.dir, &f.timestamp, &CalibrationSource::Presets)?;
         let Some(truth) = fr.truth.as_ref() else {
@@ -22,6 +24,33 @@ fn main() -> anyhow::Result<()> {
             let Some(t) = truth.objects.iter().find(|o| o.label == l.name) else {
                 continue;
             };
+            if timing {
+                let Ok(clean) = mask::clean(&l.mask, 64) else {
+                    continue;
+                };
+                let Ok(g) = skeleton::general_axes(&clean) else {
+                    continue;
+                };
+                let t0 = std::time::Instant::now();
+                let s = axis::standing(&clean, &fr.depth, &fr.camera, g.centre, g.axis);
+                let t1 = t0.elapsed().as_secs_f64() * 1e3;
+                let m = measure_timed(&l.mask, &fr.depth, &fr.camera, &MeasureOptions::default())
+                    .map(|(_, t)| t.total)
+                    .unwrap_or(f64::NAN);
+                let t2 = std::time::Instant::now();
+                let _ = axis::support_down(&clean, &fr.depth, &fr.camera);
+                let t3 = t2.elapsed().as_secs_f64() * 1e3;
+                let t4 = std::time::Instant::now();
+                let _ = axis::surface_samples(&clean, &fr.depth, &fr.camera);
+                let t5 = t4.elapsed().as_secs_f64() * 1e3;
+                println!(
+                    "{} {} standing {t1:.2} ms (support {t3:.2}, samples {t5:.2}) (judged {}), measure {m:.2} ms",
+                    f.name,
+                    l.name,
+                    s.is_some()
+                );
+                continue;
+            }
             if ![
                 "can",
                 "cup",
