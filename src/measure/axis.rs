@@ -24,6 +24,19 @@
 //! `|κ| ≤` [`STRAIGHT_SHARE`] `· κ(a)` along it. A sphere is curved every way and a box's
 //! faces are straight every way, so neither changes; a lying solid seen obliquely to its
 //! silhouette's axes (partly covered) is measured along its own.
+//!
+//! [`standing`] then asks whether the solid stands on the support, seen obliquely (an
+//! ellipse-topped silhouette whose cap's depth runs straight across the image, so that the
+//! silhouette's axis, or the straightest direction, lies across it). A surface of revolution's
+//! normals all meet its axis and a cap's run along it, so the depth's normals
+//! ([`surface_samples`]) are asked how far their lines pass from the best axis along gravity
+//! (the support's downward normal, [`support_down`]) and from the best along any lying
+//! direction in the plane of the view ray and the choice ([`axis_miss`]); a standing can misses
+//! the first by about 1 mm and the second by 7–13 mm, a lying solid the other way round. When
+//! gravity wins (at most [`STANDING_SHARE`] of the other's miss and [`STANDING_MISS_OF_RADIUS`]
+//! of the half-width), the skeleton runs along gravity's image and the sections are put on the
+//! 3D axis ([`place_on_axis`]). A solid leaning on a neighbour (28–50° off gravity on the fit
+//! scenes) misses both and keeps the choice.
 
 use super::mask::CleanMask;
 use crate::camera::Camera;
