@@ -105,58 +105,124 @@ pub(crate) fn ray_polygon(poly: &[[f64; 2]], o: [f64; 2], d: [f64; 2], min_t: f6
 }
 
 /// The inclusive bounding box `[x_min, y_min, x_max, y_max]` of a mask's non-zero pixels, px;
-/// `None` for an empty mask. Rows without object pixels cost one vectorised OR each, rows with
-/// them three.
+/// `None` for an empty mask. Every pixel is looked at once, 32 at a time (four 8-byte words
+/// OR-ed): before the first object row by a search from the left and one from the right that
+/// stop at the first set block; after it, only the stretches left of `xmin` and right of `xmax`
+/// are searched for a pixel that widens the box, and the stretch between them only for whether
+/// the row has any object pixel (for `ymax`).
 pub fn bounding_box(mask: &Mask) -> Option<[u32; 4]> {
     let w = mask.width() as usize;
     if w == 0 {
         return None;
     }
-    let (mut xmin, mut ymin, mut xmax, mut ymax) = (u32::MAX, u32::MAX, 0u32, 0u32);
-    let any = |r: &[u8]| r.iter().fold(0u8, |a, &v| a | v) != 0;
+    let (mut xmin, mut ymin, mut xmax, mut ymax) = (usize::MAX, usize::MAX, 0usize, 0usize);
     for (y, row) in mask.as_raw().chunks_exact(w).enumerate() {
-        if !any(row) {
+        if xmin == usize::MAX {
+            let Some(first) = first_set(row) else {
+                continue;
+            };
+            xmin = first;
+            xmax = last_set(row).expect("the row has a set pixel");
+            ymin = y;
+            ymax = y;
             continue;
         }
-        // Once a row has set the box, only pixels left of `xmin` or right of `xmax` can widen it:
-        // those stretches are searched a block of 32 pixels at a time (OR-ed, vectorised), and
-        // pixel by pixel only inside the first set block.
-        let (lo, hi) = if xmin == u32::MAX {
-            (w, 0)
-        } else {
-            (xmin as usize, xmax as usize + 1)
-        };
-        if let Some(first) = first_set(&row[..lo]) {
-            xmin = first as u32;
+        let left = first_set(&row[..xmin]);
+        let right = last_set(&row[xmax + 1..]);
+        if left.is_none() && right.is_none() && !any_set(&row[xmin..=xmax]) {
+            continue;
         }
-        if let Some(last) = last_set(&row[hi..]) {
-            xmax = xmax.max((hi + last) as u32);
+        if let Some(first) = left {
+            xmin = first;
         }
-        ymin = ymin.min(y as u32);
-        ymax = ymax.max(y as u32);
+        if let Some(last) = right {
+            xmax += 1 + last;
+        }
+        ymax = y;
     }
-    (xmin != u32::MAX).then_some([xmin, ymin, xmax, ymax])
+    (xmin != usize::MAX).then(|| [xmin as u32, ymin as u32, xmax as u32, ymax as u32])
 }
 
-/// Pixels per block of [`first_set`] and [`last_set`].
+/// Pixels per block of [`first_set`], [`last_set`], [`first_clear`] and [`any_set`].
 const SCAN_BLOCK: usize = 32;
+
+/// The block's four 8-byte words, little-endian (byte `i` of a word is pixel `i` of it).
+#[inline]
+fn words(b: &[u8]) -> [u64; 4] {
+    std::array::from_fn(|k| u64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes")))
+}
+
+/// Per 8-byte word, a bit 7 of byte `i` set for the zero bytes, exact for the lowest one
+/// (bytes above a zero one may be flagged too): the classic `haszero` test.
+#[inline]
+fn zero_bytes(v: u64) -> u64 {
+    const LO: u64 = 0x0101_0101_0101_0101;
+    const HI: u64 = 0x8080_8080_8080_8080;
+    v.wrapping_sub(LO) & !v & HI
+}
+
+/// Whether any byte of `r` is non-zero, 32 at a time.
+fn any_set(r: &[u8]) -> bool {
+    let blocks = r.chunks_exact(SCAN_BLOCK);
+    let tail = blocks.remainder();
+    blocks
+        .map(|b| words(b).iter().fold(0, |a, &v| a | v))
+        .fold(0, |a, v| a | v)
+        != 0
+        || tail.iter().any(|&v| v != 0)
+}
+
+/// How many bytes of `r` are non-zero: per block of 128, a sum of 0/1 bytes (which fits a
+/// byte, so the sum takes 16 or 32 bytes an instruction).
+fn count_set(r: &[u8]) -> u32 {
+    r.chunks(128)
+        .map(|b| u32::from(b.iter().map(|&v| u8::from(v != 0)).fold(0u8, |a, v| a + v)))
+        .sum()
+}
 
 /// The index of the first non-zero byte of `r` (`position`, found a block at a time).
 fn first_set(r: &[u8]) -> Option<usize> {
-    let any = |b: &[u8]| b.iter().fold(0u8, |a, &v| a | v) != 0;
-    let (k, block) = r.chunks(SCAN_BLOCK).enumerate().find(|(_, b)| any(b))?;
-    block
-        .iter()
-        .position(|&v| v != 0)
-        .map(|i| k * SCAN_BLOCK + i)
+    let blocks = r.chunks_exact(SCAN_BLOCK);
+    let tail = blocks.remainder();
+    for (k, b) in blocks.enumerate() {
+        let ws = words(b);
+        if ws.iter().fold(0, |a, &v| a | v) != 0 {
+            let (j, v) = ws.iter().enumerate().find(|(_, v)| **v != 0)?;
+            return Some(k * SCAN_BLOCK + 8 * j + (v.trailing_zeros() / 8) as usize);
+        }
+    }
+    let start = r.len() - tail.len();
+    tail.iter().position(|&v| v != 0).map(|i| start + i)
 }
 
 /// The index of the last non-zero byte of `r` (`rposition`, found a block at a time).
 fn last_set(r: &[u8]) -> Option<usize> {
-    let any = |b: &[u8]| b.iter().fold(0u8, |a, &v| a | v) != 0;
-    let (k, block) = r.rchunks(SCAN_BLOCK).enumerate().find(|(_, b)| any(b))?;
-    let start = r.len().saturating_sub((k + 1) * SCAN_BLOCK);
-    block.iter().rposition(|&v| v != 0).map(|i| start + i)
+    let blocks = r.rchunks_exact(SCAN_BLOCK);
+    let head = blocks.remainder();
+    for (k, b) in blocks.enumerate() {
+        let ws = words(b);
+        if ws.iter().fold(0, |a, &v| a | v) != 0 {
+            let (j, v) = ws.iter().enumerate().rev().find(|(_, v)| **v != 0)?;
+            let start = r.len() - (k + 1) * SCAN_BLOCK;
+            return Some(start + 8 * j + 7 - (v.leading_zeros() / 8) as usize);
+        }
+    }
+    head.iter().rposition(|&v| v != 0)
+}
+
+/// The index of the first zero byte of `r` (`position(|&v| v == 0)`, found a block at a time).
+fn first_clear(r: &[u8]) -> Option<usize> {
+    let blocks = r.chunks_exact(SCAN_BLOCK);
+    let tail = blocks.remainder();
+    for (k, b) in blocks.enumerate() {
+        let zs = words(b).map(zero_bytes);
+        if zs.iter().fold(0, |a, &v| a | v) != 0 {
+            let (j, z) = zs.iter().enumerate().find(|(_, z)| **z != 0)?;
+            return Some(k * SCAN_BLOCK + 8 * j + (z.trailing_zeros() / 8) as usize);
+        }
+    }
+    let start = r.len() - tail.len();
+    tail.iter().position(|&v| v == 0).map(|i| start + i)
 }
 
 /// Cleans a mask as section III-B describes and returns it with its boundary polygon.
@@ -223,7 +289,7 @@ pub fn clean(mask: &Mask, min_area_px: u32) -> Result<CleanMask, MeasureError> {
 
     // Fill: a pixel is in when its centre is inside the polygon (even–odd rule, scanlines).
     let filled = crate::draw::fill_polygons(&[&polygon[..]], x0, y0, cw, ch);
-    let area_px = filled.pixels().filter(|p| p.0[0] != 0).count() as u32;
+    let area_px = count_set(filled.as_raw());
     if area_px == 0 {
         return Err(empty());
     }
@@ -307,10 +373,7 @@ fn chamfer_max<T: ChamferCell>(crop: &GrayImage) -> i32 {
         for (t, &v) in d[o..o + w].iter_mut().zip(row) {
             *t = if v != 0 { T::OBJECT } else { T::default() };
         }
-        if let (Some(a), Some(b)) = (
-            row.iter().position(|&v| v != 0),
-            row.iter().rposition(|&v| v != 0),
-        ) {
+        if let (Some(a), Some(b)) = (first_set(row), last_set(row)) {
             span[y + PAD] = (a + PAD, b + PAD);
         }
     }
@@ -406,21 +469,22 @@ fn chamfer_max<T: ChamferCell>(crop: &GrayImage) -> i32 {
 
 /// 3×3 erosion; pixels outside the image count as object (as in imageproc).
 fn erode3(img: &GrayImage) -> GrayImage {
-    filter3(img, true)
+    filter3::<true>(img)
 }
 
 /// 3×3 dilation; pixels outside the image count as background.
 fn dilate3(img: &GrayImage) -> GrayImage {
-    filter3(img, false)
+    filter3::<false>(img)
 }
 
-/// Separable 3×3 min (`erode`) or max filter of a 0/255 image; `pad` stands for the pixels
-/// outside.
-fn filter3(img: &GrayImage, erode: bool) -> GrayImage {
+/// Separable 3×3 min (`ERODE`) or max filter of a 0/255 image; `pad` stands for the pixels
+/// outside. The choice is a constant so that each filter's loops are compiled without it
+/// (and vectorise).
+fn filter3<const ERODE: bool>(img: &GrayImage) -> GrayImage {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let src = img.as_raw();
-    let pad = if erode { 255u8 } else { 0 };
-    let pick = |a: u8, b: u8| if erode { a.min(b) } else { a.max(b) };
+    let pad = if ERODE { 255u8 } else { 0 };
+    let pick = |a: u8, b: u8| if ERODE { a.min(b) } else { a.max(b) };
     // Rows: out[x] = pick(row[x − 1], row[x], row[x + 1]), slices zipped so it vectorises.
     let mut tmp = vec![pad; w * h];
     let mut padded = vec![pad; w + 2];
@@ -476,12 +540,9 @@ impl Components {
         for (y, row) in src.chunks_exact(w.max(1)).take(h).enumerate() {
             row_start.push(runs.len());
             let mut x = 0;
-            while let Some(first) = row[x..].iter().position(|&v| v != 0) {
+            while let Some(first) = first_set(&row[x..]) {
                 let first = x + first;
-                let end = row[first..]
-                    .iter()
-                    .position(|&v| v == 0)
-                    .map_or(w, |e| first + e);
+                let end = first_clear(&row[first..]).map_or(w, |e| first + e);
                 runs.push((y, first, end - 1));
                 x = end;
                 if x >= w {
@@ -906,13 +967,13 @@ mod tests {
         }
     }
 
-    /// The block-wise searches against `position` / `rposition`, on sparse random rows of every
-    /// length up to three blocks and a half.
+    /// The block-wise searches against `position` / `rposition` / `any`, on sparse to full
+    /// random rows of every length up to three blocks and a half.
     #[test]
     fn block_searches_match_position() {
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        for len in 0..(3 * SCAN_BLOCK + SCAN_BLOCK / 2) {
-            for density in [0u64, 1, 3, 20] {
+        for len in (0..(3 * SCAN_BLOCK + SCAN_BLOCK / 2)).chain([127, 128, 129, 256, 1000]) {
+            for density in [0u64, 1, 3, 20, 80, 97, 99, 100] {
                 let row: Vec<u8> = (0..len)
                     .map(|_| {
                         state ^= state << 13;
@@ -927,6 +988,14 @@ mod tests {
                     .collect();
                 assert_eq!(first_set(&row), row.iter().position(|&v| v != 0), "{row:?}");
                 assert_eq!(last_set(&row), row.iter().rposition(|&v| v != 0), "{row:?}");
+                assert_eq!(
+                    first_clear(&row),
+                    row.iter().position(|&v| v == 0),
+                    "{row:?}"
+                );
+                assert_eq!(any_set(&row), row.iter().any(|&v| v != 0), "{row:?}");
+                let count = row.iter().filter(|&&v| v != 0).count() as u32;
+                assert_eq!(count_set(&row), count, "{row:?}");
             }
         }
     }
