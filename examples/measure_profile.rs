@@ -6,7 +6,8 @@
 //! ```
 //!
 //! Arguments: the case's folder (`mask.png`, `depth.png`, `intrinsics.json`), the mode
-//! (`auto`, `rod`, `general`), the number of runs. Prints the median of the runs' timings and
+//! (`auto`, `rod`, `general`), the number of runs; or `frame SENSOR_DIR TIMESTAMP ID MODE RUNS`
+//! for instance `ID` of a generated frame (`…/box_6/realsense_d415 1516009187 3 auto 5`). Prints the median of the runs' timings and
 //! the thread's CPU time per run (from `/proc/thread-self/schedstat`: steadier than the wall
 //! clock on a shared machine).
 //!
@@ -117,6 +118,18 @@ fn main() {
         }
         return;
     }
+    // `frame SENSOR_DIR TIMESTAMP ID MODE RUNS`: one object (instance `ID`) of a generated frame.
+    let (a, frame) = if a.get(1).map(String::as_str) == Some("frame") {
+        use girth::io::clubs::{CalibrationSource, instance_mask, load_frame, load_instances};
+        let f = load_frame(Path::new(&a[2]), &a[3], &CalibrationSource::Presets).unwrap();
+        let (w, h) = f.depth.dimensions();
+        let inst = load_instances(&f.paths.instances, w, h).unwrap();
+        let m = instance_mask(&inst, a[4].parse().unwrap());
+        let rest = [&a[..1], &a[4..]].concat();
+        (rest, Some((m, f.depth, f.camera)))
+    } else {
+        (a, None)
+    };
     let dir = Path::new(a.get(1).map_or("datasets/analytic/bottle", String::as_str));
     let mode = match a.get(2).map_or("auto", String::as_str) {
         "rod" => ModeChoice::Rod,
@@ -124,9 +137,13 @@ fn main() {
         _ => ModeChoice::Auto,
     };
     let runs: usize = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(100);
-    let mask = girth::io::image::load_mask_png(&dir.join("mask.png")).unwrap();
-    let depth = girth::io::image::load_depth_png(&dir.join("depth.png"), 0.001).unwrap();
-    let camera = girth::camera::Camera::from_json_file(&dir.join("intrinsics.json")).unwrap();
+    let (mask, depth, camera) = frame.unwrap_or_else(|| {
+        (
+            girth::io::image::load_mask_png(&dir.join("mask.png")).unwrap(),
+            girth::io::image::load_depth_png(&dir.join("depth.png"), 0.001).unwrap(),
+            girth::camera::Camera::from_json_file(&dir.join("intrinsics.json")).unwrap(),
+        )
+    });
     let opts = MeasureOptions {
         mode,
         ..MeasureOptions::default()

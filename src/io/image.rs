@@ -459,12 +459,73 @@ where
 /// NaN cast to an integer would be pixel 0).
 #[inline]
 pub fn pixel_of(x: f64, y: f64) -> Option<(i64, i64)> {
-    (x.is_finite() && y.is_finite()).then(|| (x.round() as i64, y.round() as i64))
+    (x.is_finite() && y.is_finite()).then(|| (round_to_i64(x), round_to_i64(y)))
+}
+
+/// `x.round() as i64` (half away from zero, saturating) for a finite `x`, without the libm
+/// call `round` is on x86-64 without SSE4.1: below 2⁵² the truncation and the fraction
+/// `x − trunc(x)` are exact, so the comparison with ½ decides as `round` does; above it every
+/// double is already an integer.
+#[inline]
+fn round_to_i64(x: f64) -> i64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = x as i64;
+        let f = x - t as f64;
+        if f >= 0.5 {
+            t + 1
+        } else if f <= -0.5 {
+            t - 1
+        } else {
+            t
+        }
+    } else {
+        x as i64
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The inline rounding against `f64::round` on halves, their neighbours one ulp either
+    /// side, large and saturating values, both signs.
+    #[test]
+    fn rounding_to_a_pixel_is_rounds_own() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            1e15 + 0.5,
+            2f64.powi(52),
+            2f64.powi(52) - 0.5,
+            2f64.powi(53) + 2.0,
+        ];
+        xs.extend([
+            1e19,
+            9.3e18,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            0.49999999999999994,
+        ]);
+        for k in -3000..3000 {
+            let h = f64::from(k) * 0.5;
+            xs.extend([h, h.next_up(), h.next_down(), f64::from(k) * 0.37 + 0.013]);
+        }
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..20000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Any double, and thousandths over ±1000 px.
+            xs.push(f64::from_bits(state));
+            xs.push((state % 2_000_001) as f64 / 1000.0 - 1000.0);
+        }
+        for x in xs.iter().flat_map(|&x| [x, -x]).filter(|x| x.is_finite()) {
+            assert_eq!(round_to_i64(x), x.round() as i64, "{x:e}");
+        }
+    }
 
     #[test]
     fn a_nan_position_names_no_pixel() {

@@ -37,16 +37,24 @@ use crate::io::DepthMap;
 /// Relative half-width of the depth band around the centre depth (Algorithm 1).
 pub const DEPTH_BAND: f64 = 0.1;
 
+/// The median (the mean of the two middle values for an even count) in `total_cmp` order, by
+/// selection: the values a full sort puts at `n / 2` (and `n / 2 − 1`: the largest of the
+/// elements selection leaves below it), bit for bit, without sorting. `v` is left reordered.
 fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
+    let n = v.len();
+    if n == 0 {
         return None;
     }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
+    let (below, &mut mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
     Some(if n % 2 == 1 {
-        v[n / 2]
+        mid
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        let lower = below
+            .iter()
+            .copied()
+            .max_by(f64::total_cmp)
+            .expect("an even count of at least 2 leaves one below");
+        0.5 * (lower + mid)
     })
 }
 
@@ -233,7 +241,7 @@ fn one_segment(
         }
     };
     let side = |sign: f64, t_max: f64| -> Vec<f64> {
-        let mut v = Vec::new();
+        let mut v = Vec::with_capacity((t_max.max(0.0) as usize).min(4096));
         let mut t = 1.0;
         while t <= t_max {
             match at(sign * t) {
@@ -261,7 +269,8 @@ fn one_segment(
                 // Along the skeleton too: ±half the stride (at most 5 px), where the surface's
                 // depth changes only with the object's taper.
                 let along = ((opts.stride / 2).min(5)) as i32;
-                let mut v: Vec<f64> = Vec::new();
+                let per_line = ((2.0 * r) as usize + 2).min(4096);
+                let mut v: Vec<f64> = Vec::with_capacity((2 * along as usize + 1) * per_line);
                 for k in -along..=along {
                     let o = [s[0] + u[0] * f64::from(k), s[1] + u[1] * f64::from(k)];
                     let mut t = (tb - r).ceil();
@@ -907,27 +916,31 @@ pub fn rim_end(
         (s, r, !boundary.iter().any(inside))
     };
     let at = |l: f64| t_lo + (t_hi - t_lo) * l;
-    let first = (0..=RIM_STEPS).find(|&k| circle(at(k as f64 / RIM_STEPS as f64)).2)?;
-    if circle(at(first as f64 / RIM_STEPS as f64)).1 < RIM_MIN_SHARE * rb {
+    // `fits`: the circle at `hi`, the last one found to fit (each circle is computed once).
+    let (first, mut fits) = (0..=RIM_STEPS).find_map(|k| {
+        let c = circle(at(k as f64 / RIM_STEPS as f64));
+        c.2.then_some((k, c))
+    })?;
+    if fits.1 < RIM_MIN_SHARE * rb {
         return None;
     }
     let (mut lo, mut hi) = (
         (first.max(1) - 1) as f64 / RIM_STEPS as f64,
         first as f64 / RIM_STEPS as f64,
     );
-    if first == 0 {
-        hi = 0.0;
-    } else {
+    if first > 0 {
         for _ in 0..10 {
             let mid = 0.5 * (lo + hi);
-            if circle(at(mid)).2 {
+            let c = circle(at(mid));
+            if c.2 {
                 hi = mid;
+                fits = c;
             } else {
                 lo = mid;
             }
         }
     }
-    let (s, r, _) = circle(at(hi));
+    let (s, r, _) = fits;
     Some((s.clamp(0.0, max_m), r.min(rb)))
 }
 
