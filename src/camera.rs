@@ -458,7 +458,14 @@ impl Camera {
     }
 
     /// Inverts the distortion: the undistorted normalised point `(a, b)` whose distortion is
-    /// `(a_d, b_d)`, by Newton's method on the 2×2 system (damped, from the distorted point).
+    /// `(a_d, b_d)`, re-distorting to within [`UNDISTORT_TOLERANCE_PX`] of it.
+    ///
+    /// The first step is a fixed-point one, `x₁ = x_d − (D(x_d) − x_d)` (the Jacobian taken as
+    /// the identity: a lens moves a point by a few pixels, and that displacement changes by a
+    /// percent or two across them), which brings the CLUBS lenses within about 0.1 px; damped
+    /// Newton steps on the 2×2 system follow, usually one. When the first step does not lower
+    /// the residual (a strong lens far out), Newton starts from the distorted point itself, as
+    /// it always did before: about one Jacobian fewer per point on the real calibrations.
     ///
     /// Returns `None` when it fails to converge (a point far outside the calibrated field of a
     /// strongly distorting lens, where the model folds back on itself).
@@ -468,11 +475,23 @@ impl Camera {
         }
         // Convergence in normalised units equivalent to the pixel tolerance.
         let tol = UNDISTORT_TOLERANCE_PX / self.fx.max(self.fy);
-        let (mut a, mut b) = (a_d, b_d);
+        let converged = |ea: f64, eb: f64| ea.abs() < tol && eb.abs() < tol;
+        let (fa, fb) = self.dist.apply(a_d, b_d);
+        let (ea0, eb0) = (fa - a_d, fb - b_d);
+        if converged(ea0, eb0) {
+            return Some((a_d, b_d));
+        }
+        let (a1, b1) = (a_d - ea0, b_d - eb0);
+        let (ga, gb) = self.dist.apply(a1, b1);
+        let (ea1, eb1) = (ga - a_d, gb - b_d);
+        let (mut a, mut b, mut ea, mut eb) = if ea1.abs().max(eb1.abs()) < ea0.abs().max(eb0.abs())
+        {
+            (a1, b1, ea1, eb1)
+        } else {
+            (a_d, b_d, ea0, eb0)
+        };
         for _ in 0..50 {
-            let (fa, fb) = self.dist.apply(a, b);
-            let (ea, eb) = (fa - a_d, fb - b_d);
-            if ea.abs() < tol && eb.abs() < tol {
+            if converged(ea, eb) {
                 return Some((a, b));
             }
             let j = self.dist.jacobian(a, b);
@@ -487,9 +506,10 @@ impl Camera {
             let scale = if step > 0.5 { 0.5 / step } else { 1.0 };
             a -= da * scale;
             b -= db * scale;
+            let (fa, fb) = self.dist.apply(a, b);
+            (ea, eb) = (fa - a_d, fb - b_d);
         }
-        let (fa, fb) = self.dist.apply(a, b);
-        ((fa - a_d).abs() < tol * 10.0 && (fb - b_d).abs() < tol * 10.0).then_some((a, b))
+        (ea.abs() < tol * 10.0 && eb.abs() < tol * 10.0).then_some((a, b))
     }
 
     /// Undistorted normalised coordinates `(x/z, y/z)` of the point seen at pixel `px`.
@@ -870,6 +890,85 @@ mod tests {
         assert_eq!((c.rgb.width, c.rgb.height), (Some(1920), Some(1080)));
         assert!((c.rgb.dist.k1 - 0.135775752283).abs() < 1e-12);
         assert!((c.depth_scale_m - 1e-4).abs() < 1e-15);
+    }
+
+    /// The exact inverse of a lens at `(a_d, b_d)`: plain Newton from the distorted point (the
+    /// method before the fixed-point first step), run until the residual is below 1e-12 px.
+    fn reference_inverse(cam: &Camera, a_d: f64, b_d: f64) -> (f64, f64) {
+        let tol = 1e-12 / cam.fx.max(cam.fy);
+        let (mut a, mut b) = (a_d, b_d);
+        for _ in 0..100 {
+            let (fa, fb) = cam.dist.apply(a, b);
+            let (ea, eb) = (fa - a_d, fb - b_d);
+            if ea.abs() < tol && eb.abs() < tol {
+                return (a, b);
+            }
+            let j = cam.dist.jacobian(a, b);
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            a -= (j[1][1] * ea - j[0][1] * eb) / det;
+            b -= (-j[1][0] * ea + j[0][0] * eb) / det;
+        }
+        panic!("the reference did not converge at ({a_d}, {b_d})");
+    }
+
+    /// On the real CLUBS colour calibrations (`shared/clubs/*.yaml`, at their own size and, for
+    /// the 1920×1080 ones, at the 1280×720 the generated scenes use), over every 5th pixel and
+    /// a sub-pixel offset: the undistorted point re-distorts to within
+    /// [`UNDISTORT_TOLERANCE_PX`] of the pixel, and lies within 1e-5 px of the exact inverse
+    /// (two points whose residuals are below 1e-6 px differ by at most that over the Jacobian's
+    /// smallest singular value, which these lenses keep above 0.9).
+    #[test]
+    fn undistortion_matches_the_exact_inverse_on_real_calibrations() {
+        let Some(shared) = crate::testing::shared_dir() else {
+            eprintln!("skipping: shared/ not present");
+            return;
+        };
+        for name in [
+            "realsense_d415_device_depth.yaml",
+            "realsense_d435_device_depth.yaml",
+            "primesense.yaml",
+        ] {
+            let c = ClubsCalibration::from_yaml_file(&shared.join("clubs").join(name)).unwrap();
+            let (w, h) = (c.rgb.width.unwrap(), c.rgb.height.unwrap());
+            let mut cams = vec![c.rgb];
+            if (w, h) == (1920, 1080) {
+                cams.push(c.rgb.for_image_size(1280, 720).unwrap());
+            }
+            for cam in cams {
+                assert!(!cam.dist.is_zero(), "{name}");
+                let (w, h) = (cam.width.unwrap(), cam.height.unwrap());
+                let (mut worst_back, mut worst_ref, mut worst_disp) = (0.0f64, 0.0f64, 0.0f64);
+                for v in (0..h).step_by(5) {
+                    for u in (0..w).step_by(5) {
+                        let px = Point2::new(f64::from(u) + 0.37, f64::from(v) + 0.81);
+                        let (a_d, b_d) = cam.pixel_to_distorted_normalized(px);
+                        let (a, b) = cam.undistort_normalized(a_d, b_d).unwrap();
+                        let (ra, rb) = cam.dist.apply(a, b);
+                        let back = ((ra - a_d) * cam.fx).hypot((rb - b_d) * cam.fy);
+                        let (ea, eb) = reference_inverse(&cam, a_d, b_d);
+                        let off = ((a - ea) * cam.fx).hypot((b - eb) * cam.fy);
+                        let disp = ((a - a_d) * cam.fx).hypot((b - b_d) * cam.fy);
+                        worst_back = worst_back.max(back);
+                        worst_ref = worst_ref.max(off);
+                        worst_disp = worst_disp.max(disp);
+                    }
+                }
+                // Each axis is within the tolerance, so the distance within √2 of it.
+                assert!(
+                    worst_back < UNDISTORT_TOLERANCE_PX * std::f64::consts::SQRT_2,
+                    "{name} {w}x{h}: re-distorts {worst_back} px off"
+                );
+                assert!(
+                    worst_ref < 1e-5,
+                    "{name} {w}x{h}: {worst_ref} px from the exact inverse"
+                );
+                // The lens does move points (the test is not on a trivial lens).
+                assert!(
+                    worst_disp > 1.0,
+                    "{name} {w}x{h}: largest displacement {worst_disp} px"
+                );
+            }
+        }
     }
 
     proptest! {

@@ -140,7 +140,7 @@ pub fn bounding_box(mask: &Mask) -> Option<[u32; 4]> {
         }
         ymax = y;
     }
-    (xmin != usize::MAX).then(|| [xmin as u32, ymin as u32, xmax as u32, ymax as u32])
+    (xmin != usize::MAX).then_some([xmin as u32, ymin as u32, xmax as u32, ymax as u32])
 }
 
 /// Pixels per block of [`first_set`], [`last_set`], [`first_clear`] and [`any_set`].
@@ -176,7 +176,7 @@ fn any_set(r: &[u8]) -> bool {
 /// byte, so the sum takes 16 or 32 bytes an instruction).
 fn count_set(r: &[u8]) -> u32 {
     r.chunks(128)
-        .map(|b| u32::from(b.iter().map(|&v| u8::from(v != 0)).fold(0u8, |a, v| a + v)))
+        .map(|b| u32::from(b.iter().map(|&v| u8::from(v != 0)).sum::<u8>()))
         .sum()
 }
 
