@@ -458,14 +458,7 @@ impl Camera {
     }
 
     /// Inverts the distortion: the undistorted normalised point `(a, b)` whose distortion is
-    /// `(a_d, b_d)`, re-distorting to within [`UNDISTORT_TOLERANCE_PX`] of it.
-    ///
-    /// The first step is a fixed-point one, `x₁ = x_d − (D(x_d) − x_d)` (the Jacobian taken as
-    /// the identity: a lens moves a point by a few pixels, and that displacement changes by a
-    /// percent or two across them), which brings the CLUBS lenses within about 0.1 px; damped
-    /// Newton steps on the 2×2 system follow, usually one. When the first step does not lower
-    /// the residual (a strong lens far out), Newton starts from the distorted point itself, as
-    /// it always did before: about one Jacobian fewer per point on the real calibrations.
+    /// `(a_d, b_d)`, by Newton's method on the 2×2 system (damped, from the distorted point).
     ///
     /// Returns `None` when it fails to converge (a point far outside the calibrated field of a
     /// strongly distorting lens, where the model folds back on itself).
@@ -475,23 +468,11 @@ impl Camera {
         }
         // Convergence in normalised units equivalent to the pixel tolerance.
         let tol = UNDISTORT_TOLERANCE_PX / self.fx.max(self.fy);
-        let converged = |ea: f64, eb: f64| ea.abs() < tol && eb.abs() < tol;
-        let (fa, fb) = self.dist.apply(a_d, b_d);
-        let (ea0, eb0) = (fa - a_d, fb - b_d);
-        if converged(ea0, eb0) {
-            return Some((a_d, b_d));
-        }
-        let (a1, b1) = (a_d - ea0, b_d - eb0);
-        let (ga, gb) = self.dist.apply(a1, b1);
-        let (ea1, eb1) = (ga - a_d, gb - b_d);
-        let (mut a, mut b, mut ea, mut eb) = if ea1.abs().max(eb1.abs()) < ea0.abs().max(eb0.abs())
-        {
-            (a1, b1, ea1, eb1)
-        } else {
-            (a_d, b_d, ea0, eb0)
-        };
+        let (mut a, mut b) = (a_d, b_d);
         for _ in 0..50 {
-            if converged(ea, eb) {
+            let (fa, fb) = self.dist.apply(a, b);
+            let (ea, eb) = (fa - a_d, fb - b_d);
+            if ea.abs() < tol && eb.abs() < tol {
                 return Some((a, b));
             }
             let j = self.dist.jacobian(a, b);
@@ -506,10 +487,9 @@ impl Camera {
             let scale = if step > 0.5 { 0.5 / step } else { 1.0 };
             a -= da * scale;
             b -= db * scale;
-            let (fa, fb) = self.dist.apply(a, b);
-            (ea, eb) = (fa - a_d, fb - b_d);
         }
-        (ea.abs() < tol * 10.0 && eb.abs() < tol * 10.0).then_some((a, b))
+        let (fa, fb) = self.dist.apply(a, b);
+        ((fa - a_d).abs() < tol * 10.0 && (fb - b_d).abs() < tol * 10.0).then_some((a, b))
     }
 
     /// Undistorted normalised coordinates `(x/z, y/z)` of the point seen at pixel `px`.
@@ -892,8 +872,8 @@ mod tests {
         assert!((c.depth_scale_m - 1e-4).abs() < 1e-15);
     }
 
-    /// The exact inverse of a lens at `(a_d, b_d)`: plain Newton from the distorted point (the
-    /// method before the fixed-point first step), run until the residual is below 1e-12 px.
+    /// The exact inverse of a lens at `(a_d, b_d)`: undamped Newton from the distorted point,
+    /// run until the residual is below 1e-12 px.
     fn reference_inverse(cam: &Camera, a_d: f64, b_d: f64) -> (f64, f64) {
         let tol = 1e-12 / cam.fx.max(cam.fy);
         let (mut a, mut b) = (a_d, b_d);
