@@ -872,6 +872,85 @@ mod tests {
         assert!((c.depth_scale_m - 1e-4).abs() < 1e-15);
     }
 
+    /// The exact inverse of a lens at `(a_d, b_d)`: undamped Newton from the distorted point,
+    /// run until the residual is below 1e-12 px.
+    fn reference_inverse(cam: &Camera, a_d: f64, b_d: f64) -> (f64, f64) {
+        let tol = 1e-12 / cam.fx.max(cam.fy);
+        let (mut a, mut b) = (a_d, b_d);
+        for _ in 0..100 {
+            let (fa, fb) = cam.dist.apply(a, b);
+            let (ea, eb) = (fa - a_d, fb - b_d);
+            if ea.abs() < tol && eb.abs() < tol {
+                return (a, b);
+            }
+            let j = cam.dist.jacobian(a, b);
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            a -= (j[1][1] * ea - j[0][1] * eb) / det;
+            b -= (-j[1][0] * ea + j[0][0] * eb) / det;
+        }
+        panic!("the reference did not converge at ({a_d}, {b_d})");
+    }
+
+    /// On the real CLUBS colour calibrations (`shared/clubs/*.yaml`, at their own size and, for
+    /// the 1920×1080 ones, at the 1280×720 the generated scenes use), over every 5th pixel and
+    /// a sub-pixel offset: the undistorted point re-distorts to within
+    /// [`UNDISTORT_TOLERANCE_PX`] of the pixel, and lies within 1e-5 px of the exact inverse
+    /// (two points whose residuals are below 1e-6 px differ by at most that over the Jacobian's
+    /// smallest singular value, which these lenses keep above 0.9).
+    #[test]
+    fn undistortion_matches_the_exact_inverse_on_real_calibrations() {
+        let Some(shared) = crate::testing::shared_dir() else {
+            eprintln!("skipping: shared/ not present");
+            return;
+        };
+        for name in [
+            "realsense_d415_device_depth.yaml",
+            "realsense_d435_device_depth.yaml",
+            "primesense.yaml",
+        ] {
+            let c = ClubsCalibration::from_yaml_file(&shared.join("clubs").join(name)).unwrap();
+            let (w, h) = (c.rgb.width.unwrap(), c.rgb.height.unwrap());
+            let mut cams = vec![c.rgb];
+            if (w, h) == (1920, 1080) {
+                cams.push(c.rgb.for_image_size(1280, 720).unwrap());
+            }
+            for cam in cams {
+                assert!(!cam.dist.is_zero(), "{name}");
+                let (w, h) = (cam.width.unwrap(), cam.height.unwrap());
+                let (mut worst_back, mut worst_ref, mut worst_disp) = (0.0f64, 0.0f64, 0.0f64);
+                for v in (0..h).step_by(5) {
+                    for u in (0..w).step_by(5) {
+                        let px = Point2::new(f64::from(u) + 0.37, f64::from(v) + 0.81);
+                        let (a_d, b_d) = cam.pixel_to_distorted_normalized(px);
+                        let (a, b) = cam.undistort_normalized(a_d, b_d).unwrap();
+                        let (ra, rb) = cam.dist.apply(a, b);
+                        let back = ((ra - a_d) * cam.fx).hypot((rb - b_d) * cam.fy);
+                        let (ea, eb) = reference_inverse(&cam, a_d, b_d);
+                        let off = ((a - ea) * cam.fx).hypot((b - eb) * cam.fy);
+                        let disp = ((a - a_d) * cam.fx).hypot((b - b_d) * cam.fy);
+                        worst_back = worst_back.max(back);
+                        worst_ref = worst_ref.max(off);
+                        worst_disp = worst_disp.max(disp);
+                    }
+                }
+                // Each axis is within the tolerance, so the distance within √2 of it.
+                assert!(
+                    worst_back < UNDISTORT_TOLERANCE_PX * std::f64::consts::SQRT_2,
+                    "{name} {w}x{h}: re-distorts {worst_back} px off"
+                );
+                assert!(
+                    worst_ref < 1e-5,
+                    "{name} {w}x{h}: {worst_ref} px from the exact inverse"
+                );
+                // The lens does move points (the test is not on a trivial lens).
+                assert!(
+                    worst_disp > 1.0,
+                    "{name} {w}x{h}: largest displacement {worst_disp} px"
+                );
+            }
+        }
+    }
+
     proptest! {
         /// Undistortion converges to < 1e-4 px over the whole 1280×720 image of a strong lens.
         #[test]
