@@ -104,7 +104,14 @@ fn main() {
                                 boxes += 1;
                                 let is_box = p.shape == girth::measure::ShapeModel::Box;
                                 boxes_box += usize::from(is_box);
-                                let whole = o.visible_fraction >= 0.98;
+                                // Fully visible: not hidden, and not cut by the image border
+                                // (as the lying solids below), where the extent along the
+                                // border's side is not seen.
+                                let (w, h) = m.dimensions();
+                                let cut = m.enumerate_pixels().any(|(x, y, q)| {
+                                    q.0[0] != 0 && (x == 0 || y == 0 || x == w - 1 || y == h - 1)
+                                });
+                                let whole = o.visible_fraction >= 0.98 && !cut;
                                 boxes_whole += usize::from(whole);
                                 let mut line = String::new();
                                 let mut all_ok = is_box;
@@ -142,8 +149,12 @@ fn main() {
                                 }
                                 boxes_whole_ok += usize::from(whole && all_ok);
                                 println!(
-                                    "{}/{ts} {:<18} box    visible {:.2} shape {:?} extents mm{line}",
-                                    s.name, o.label, o.visible_fraction, p.shape
+                                    "{}/{ts} {:<18} box    visible {:.2}{} shape {:?} extents mm{line}",
+                                    s.name,
+                                    o.label,
+                                    o.visible_fraction,
+                                    if cut { " (cut by the border)" } else { "" },
+                                    p.shape
                                 );
                             } else {
                                 others += 1;

@@ -1317,3 +1317,164 @@ fn a_nearer_surface_past_a_shadow_band_leaves_the_end_visible() {
         }
     }
 }
+
+/// The generator's can (a 60 mm body, its base chamfered 4 mm over 6 mm, its top rolled in 5 mm
+/// over 6 mm to a 3 mm lip; 108 mm long) lying at 0.65 m, its axis 37° out of the image plane,
+/// its base facing the camera.
+fn tilted_can() -> (girth::testing::analytic::Revolution, f64) {
+    let (r, h) = (0.030, 0.108);
+    let t = 37.0f64.to_radians();
+    let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), 0.3, t.sin()));
+    let base = Point3::new(0.01, -0.02, 0.65) - axis.into_inner() * (h / 2.0);
+    let can = girth::testing::analytic::Revolution {
+        base,
+        axis,
+        knots: vec![
+            (0.0, r - 0.004),
+            (0.006, r),
+            (h - 0.009, r),
+            (h - 0.003, r - 0.005),
+            (h, r - 0.005),
+        ],
+        step_m: 1e-4,
+    };
+    (can, h)
+}
+
+/// The rim fit (`profile::rim_end`) takes the widest circle through the tip's ray whose image
+/// stays inside the silhouette within half a pixel; a tip ray that misses the true rim by a
+/// little puts the end millimetres off (on the generated fit scenes the silhouettes lie
+/// 0.3–0.75 px off their objects' true rims, and the tip is where the skeleton's line leaves the
+/// mask: a can's base facing the camera read 6 mm long on fit seed 5900, +6.0 %). Here the
+/// base's tip ray is moved 2 px inward along the axis's image: the rim fit alone puts the base
+/// more than 2 mm off (−2.6 mm), and with the depth of the base's face, which the camera sees
+/// (`profile::face_reach`), it stays within 1.2 mm (`FACE_SLACK_M` and the face's noise), with
+/// exact and D415-noisy depth. The far end, facing away, has no face to see: unchanged.
+#[test]
+fn a_facing_end_stays_at_its_faces_depth_when_the_tip_ray_misses_its_rim() {
+    use girth::measure::{mask, profile, skeleton};
+    let (can, h) = tilted_can();
+    let cam = standard_camera();
+    let rd = render(&can, &cam, 1280, 720, Some(BACKGROUND_M));
+    let opts = MeasureOptions::default();
+    let clean = mask::clean(&rd.mask, opts.min_area_px).unwrap();
+    let g = skeleton::general_axes(&clean).unwrap();
+    let skel = skeleton::general_along(&clean, g.centre, g.axis).unwrap();
+    let zone = 0.5 * skeleton::max_inscribed_diameter_px(&clean);
+    // Which skeleton end is the base: the one nearer the base's image.
+    let b = cam.project(&can.base).unwrap();
+    let near = |p: [f64; 2]| (p[0] - b.x).hypot(p[1] - b.y);
+    let base_first = near(skel[0]) < near(skel[skel.len() - 1]);
+    let (k_base, k_top) = if base_first { (0, 1) } else { (1, 0) };
+    // The axial offset of a measured end from the base (outward positive) or from the top.
+    let axial = |e: [f64; 3]| (Vector3::from(e) - can.base.coords).dot(&can.axis);
+    for noise in [None, Some(66)] {
+        let depth = match noise {
+            Some(seed) => DepthNoise::d415().apply(&rd.depth, seed),
+            None => rd.depth.clone(),
+        };
+        let mut segs = profile::segments(&clean, &skel, &depth, &cam, &opts, zone);
+        profile::end_faces(&mut segs);
+        profile::refit_along_axis(&mut segs, &cam);
+        let mut tips = profile::tip_rays(&clean, &skel, opts.window, &cam);
+        let plain =
+            profile::summarise_seen(&segs, tips, Some((&clean, &cam)), Some(&depth)).unwrap();
+        // The base's tip 2 px inward along the axis's image.
+        let rho = tips[k_base].unwrap();
+        let tip = cam.project(&Point3::from(rho)).unwrap();
+        let a0 = cam.project(&can.base).unwrap();
+        let a1 = cam
+            .project(&(can.base + can.axis.into_inner() * h))
+            .unwrap();
+        let d = (a0 - a1).normalize();
+        let moved = nalgebra::Point2::new(tip.x - 2.0 * d.x, tip.y - 2.0 * d.y);
+        tips[k_base] = Some(cam.ray(moved).unwrap().into_inner());
+        let rim = profile::summarise_with(&segs, tips, Some((&clean, &cam))).unwrap();
+        let seen =
+            profile::summarise_seen(&segs, tips, Some((&clean, &cam)), Some(&depth)).unwrap();
+        let (e_plain, e_rim, e_seen) = (
+            -axial(plain.end_points_m[k_base]),
+            -axial(rim.end_points_m[k_base]),
+            -axial(seen.end_points_m[k_base]),
+        );
+        eprintln!(
+            "can base {noise:?}: {:+.2} mm; tip 2 px in: rim alone {:+.2} mm, with the face's depth {:+.2} mm",
+            1e3 * e_plain,
+            1e3 * e_rim,
+            1e3 * e_seen
+        );
+        assert!(
+            e_plain.abs() < 0.0012,
+            "{noise:?}: base {:+.2} mm",
+            1e3 * e_plain
+        );
+        assert!(
+            e_rim.abs() > 0.002,
+            "{noise:?}: the moved tip misleads the rim fit: {:+.2} mm",
+            1e3 * e_rim
+        );
+        assert!(
+            e_seen.abs() < 0.0012,
+            "{noise:?}: base {:+.2} mm",
+            1e3 * e_seen
+        );
+        // The top faces away: no face to see, the same end as the rim fit's.
+        let (t_rim, t_seen) = (
+            axial(rim.end_points_m[k_top]),
+            axial(seen.end_points_m[k_top]),
+        );
+        assert_eq!(t_rim, t_seen, "{noise:?}: the far end moved");
+    }
+}
+
+/// A can (the generator's profile: a 60 mm body, its base chamfered 4 mm over 6 mm, its top
+/// rolled in 5 mm over 6 mm to a 3 mm lip; 108 mm long) lying at 0.65 m, its axis turned up to
+/// 40° out of the image plane either way, keeps its length within the 2 % (measured
+/// worst 1.55 %, at 40°, exact and D415-noisy depth).
+#[test]
+fn a_tilted_can_with_chamfered_ends_keeps_its_length() {
+    use girth::testing::analytic::Revolution;
+    let (r, h) = (0.030, 0.108);
+    let knots = vec![
+        (0.0, r - 0.004),
+        (0.006, r),
+        (h - 0.009, r),
+        (h - 0.003, r - 0.005),
+        (h, r - 0.005),
+    ];
+    let mut worst = 0.0f64;
+    for tilt in [-40.0f64, -30.0, -20.0, -10.0, 10.0, 20.0, 30.0, 40.0] {
+        let t = tilt.to_radians();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), 0.3, t.sin()));
+        let base = Point3::new(0.01, -0.02, 0.65) - axis.into_inner() * (h / 2.0);
+        let can = Revolution {
+            base,
+            axis,
+            knots: knots.clone(),
+            step_m: 1e-4,
+        };
+        let rd = render(&can, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        for noise in [None, Some(64)] {
+            let p = measured(&rd.mask, &rd.depth, noise);
+            let e = p.length_m / h - 1.0;
+            let ends: Vec<String> = p
+                .ends
+                .iter()
+                .map(|e| {
+                    let v = Vector3::from(e.point_m) - base.coords;
+                    let x = v.dot(&axis);
+                    format!("{:+.1} mm", 1e3 * if x < h / 2.0 { -x } else { x - h })
+                })
+                .collect();
+            eprintln!(
+                "can at {tilt}° {noise:?}: length {:+.2} %, {:?} {:?}, ends {ends:?}",
+                100.0 * e,
+                p.mode,
+                p.shape
+            );
+            worst = worst.max(e.abs());
+        }
+    }
+    eprintln!("can: worst length error {:.2} %", 100.0 * worst);
+    assert!(worst < 0.02, "worst {:.2} %", 100.0 * worst);
+}

@@ -263,7 +263,9 @@ pub fn measure_timed(
         [Vec::new(), Vec::new()]
     };
     let tips = profile::tip_rays(&clean, &skel, opts.window, camera);
-    let Some(summary) = profile::summarise_with(&segments, tips, Some((&clean, camera))) else {
+    let Some(summary) =
+        profile::summarise_seen(&segments, tips, Some((&clean, camera)), Some(depth))
+    else {
         let (mut object_px, mut valid_px, mut out_of_range_px) = (0, 0, 0);
         let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
         for (x, y, p) in clean.crop.enumerate_pixels() {

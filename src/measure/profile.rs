@@ -1036,6 +1036,132 @@ pub fn summarise_with(
     tips: [Option<Vector3<f64>>; 2],
     end_radius: Option<(&CleanMask, &Camera)>,
 ) -> Option<Summary> {
+    summarise_seen(segs, tips, end_radius, None)
+}
+
+/// Least cosine between a flat end's outward normal and the direction to the camera for
+/// [`face_reach`] to place the end (0.2: the face seen at most 78° from face-on). More oblique,
+/// the face is a thin sliver whose top points are mostly the rim's and the side's.
+pub const FACE_VIEW_COS: f64 = 0.2;
+/// Least number of pixels the end face is expected to cover for [`face_reach`].
+pub const FACE_MIN_PX: f64 = 100.0;
+/// How far from [`face_reach`] an end may stay where its rim put it, m. On the fit scenes (seeds
+/// 5800 and 5900, 40 scenes each) the face's estimate of the 70 fully visible solids' ends that
+/// face the camera at `cos ≥ 0.2` lay within −0.4 to +0.7 mm of the truth for all but three
+/// (−1.1 to −2.2 mm, the faces of caps narrower than the segment next to them), the rims'
+/// between −4.7 and +6.1 mm.
+pub const FACE_SLACK_M: f64 = 0.001;
+/// Largest number of pixels [`face_reach`] lifts to 3D (an even subsample beyond it).
+const FACE_SAMPLES: usize = 600;
+
+/// Where the end face that the camera sees lies along the axis: the axial offset from the end
+/// centre `m` (outward unit `u`) of the object's seen surface at its far end. `None` unless the
+/// end faces the camera (`−u · m̂ ≥ FACE_VIEW_COS`) and its face, a disc of radius `r`, is
+/// expected to cover at least [`FACE_MIN_PX`] pixels.
+///
+/// The pixels at least 2 px inside the silhouette (stereo depth is mixed at it) within reach of
+/// `tip_px` (the end's image) are lifted to 3D; the face's pixels are the farthest out along `u`, so of
+/// the `K` farthest (`K` half the pixels the face is expected to cover, `π r² cos φ` over the
+/// pixel's footprint squared: robust to half the face lost to the inset or to dropouts), the
+/// median is the face's level, biased outward by about 0.7 of the depth noise's axial share.
+///
+/// Why: the rim fit ([`rim_end`]) asks whether a circle's image stays inside the silhouette
+/// within half a pixel, and on generated scenes the true rim's image crosses the silhouette by
+/// 0.3–0.75 px: the true rim was refused and a narrower circle farther out taken (a can's base
+/// facing the camera at 37° read 6 mm long). A face that faces the camera is seen, and its depth
+/// says where it is.
+pub fn face_reach(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    tip_px: [f64; 2],
+    m: &Point3<f64>,
+    u: &Vector3<f64>,
+    r: f64,
+) -> Option<f64> {
+    let dist = m.coords.norm();
+    if dist <= 0.0 || r <= 0.0 {
+        return None;
+    }
+    let cos_phi = -u.dot(&m.coords) / dist;
+    if cos_phi < FACE_VIEW_COS {
+        return None;
+    }
+    let pixel_m = m.z / camera.fx.min(camera.fy);
+    if pixel_m <= 0.0 {
+        return None;
+    }
+    let expected = std::f64::consts::PI * r * r * cos_phi / (pixel_m * pixel_m);
+    if expected < FACE_MIN_PX {
+        return None;
+    }
+    // The face lies within one end diameter (plus a margin) of the tip in the image.
+    let reach = 2.0 * r / pixel_m + 4.0;
+    let (w, h) = clean.crop.dimensions();
+    let (x0, y0) = (f64::from(clean.x0), f64::from(clean.y0));
+    let lo = |c: f64, o: f64| ((c - reach - o).floor().max(2.0)) as u32;
+    let hi =
+        |c: f64, o: f64, n: u32| ((c + reach - o).ceil().max(0.0) as u32).min(n.saturating_sub(2));
+    let (xa, xb) = (lo(tip_px[0], x0), hi(tip_px[0], x0, w));
+    let (ya, yb) = (lo(tip_px[1], y0), hi(tip_px[1], y0, h));
+    if xb <= xa || yb <= ya {
+        return None;
+    }
+    let area = f64::from(xb - xa) * f64::from(yb - ya);
+    let step = ((area / FACE_SAMPLES as f64).sqrt().ceil() as usize).max(1);
+    let inside = |x: u32, y: u32| clean.crop.get_pixel(x, y).0[0] != 0;
+    let mut ax: Vec<f64> = Vec::new();
+    let mut taken = 0usize;
+    for y in (ya..yb).step_by(step) {
+        for x in (xa..xb).step_by(step) {
+            let near = (f64::from(x) + x0 - tip_px[0]).hypot(f64::from(y) + y0 - tip_px[1]);
+            if near > reach || !inside(x, y) {
+                continue;
+            }
+            // At least 2 px inside: the pixels 2 px away along the axes and 1 px diagonally.
+            let inset = [
+                (2, 0),
+                (-2, 0),
+                (0, 2),
+                (0, -2),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ]
+            .iter()
+            .all(|&(dx, dy)| inside((x as i32 + dx) as u32, (y as i32 + dy) as u32));
+            if !inset {
+                continue;
+            }
+            taken += 1;
+            let (fx, fy) = (i64::from(x + clean.x0), i64::from(y + clean.y0));
+            let Some(z) = depth.get(fx, fy) else { continue };
+            if let Some(p) = camera.back_project(Point2::new(fx as f64, fy as f64), f64::from(z)) {
+                ax.push((p - m).dot(u));
+            }
+        }
+    }
+    // The face's expected count among the sampled pixels.
+    let k = (0.5 * expected / (step * step) as f64).floor() as usize;
+    if ax.len() < 10 || k < 5 || taken == 0 {
+        return None;
+    }
+    let k = k.min(ax.len());
+    // The median of the k farthest out: the (k/2)-th largest.
+    let nth = ax.len() - 1 - k / 2;
+    let (_, v, _) = ax.select_nth_unstable_by(nth, f64::total_cmp);
+    Some(*v)
+}
+
+/// [`summarise_with`], and with `seen` (the depth map) an end whose face the camera sees is kept within [`FACE_SLACK_M`] of where that face's depth puts it
+/// ([`face_reach`]).
+pub fn summarise_seen(
+    segs: &[Segment],
+    tips: [Option<Vector3<f64>>; 2],
+    end_radius: Option<(&CleanMask, &Camera)>,
+    seen: Option<&DepthMap>,
+) -> Option<Summary> {
     let smoothed = smooth_centres(segs);
     if smoothed.is_empty() {
         return None;
@@ -1112,6 +1238,12 @@ pub fn summarise_with(
             {
                 s = s_rim;
                 re = r_rim;
+            }
+            if let (Some((clean, camera)), Some(depth)) = (end_radius, seen)
+                && let Some(tip) = camera.project(&(m + u * s))
+                && let Some(face) = face_reach(clean, depth, camera, [tip.x, tip.y], &m, &u, rb)
+            {
+                s = s.clamp(face - FACE_SLACK_M, face + FACE_SLACK_M).max(0.0);
             }
             let v = std::f64::consts::PI * (rb * rb + rb * re + re * re) / 3.0 * s;
             length_m += s;
