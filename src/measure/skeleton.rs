@@ -1219,3 +1219,64 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod diagonal_tests {
+    use super::*;
+    use image::Luma;
+
+    /// Zhang–Suen thinning is known to erase two-pixel-thick diagonal lines; this one keeps a
+    /// thin diagonal bridge whole: two 20 px bars joined by a strip 1–4 px wide at 30°, 45° and
+    /// 60° thin to one connected skeleton (issue 16 found a marker pen's diagonal branch gone
+    /// on seed 9972; on the fit seeds no such loss was found, and plain diagonal bands and
+    /// bridges keep their skeleton).
+    #[test]
+    fn a_thin_diagonal_bridge_keeps_its_skeleton_connected() {
+        for w in [1.0f64, 2.0, 3.0, 4.0] {
+            for deg in [30.0f64, 45.0, 60.0] {
+                let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+                let (bx, by) = (100.0 + 150.0 * c, 50.0 + 150.0 * s);
+                let m = GrayImage::from_fn(300, 300, |x, y| {
+                    let (fx, fy) = (f64::from(x), f64::from(y));
+                    let a = (20.0..100.0).contains(&fx) && (40.0..60.0).contains(&fy);
+                    let b = (bx..bx + 80.0).contains(&fx) && (by - 10.0..by + 10.0).contains(&fy);
+                    let (dx, dy) = (fx - 100.0, fy - 50.0);
+                    let (u, v) = (dx * c + dy * s, -dx * s + dy * c);
+                    let strip = (0.0..=150.0).contains(&u) && v.abs() <= w / 2.0;
+                    Luma([if a || b || strip { 255 } else { 0 }])
+                });
+                let (mut g, fg) = Grid::from_crop_with_pixels(&m);
+                let px = thin_pixels(&mut g, fg);
+                // The skeleton's 8-connected pieces.
+                let on: std::collections::HashSet<usize> = px.iter().copied().collect();
+                let mut seen = std::collections::HashSet::new();
+                let mut pieces = 0;
+                for &p in &px {
+                    if !seen.insert(p) {
+                        continue;
+                    }
+                    pieces += 1;
+                    let mut stack = vec![p];
+                    while let Some(q) = stack.pop() {
+                        for k in 0..8 {
+                            let j = g.nb_index(q, k);
+                            if on.contains(&j) && seen.insert(j) {
+                                stack.push(j);
+                            }
+                        }
+                    }
+                }
+                assert_eq!(pieces, 1, "strip {w} px at {deg}°: {pieces} pieces");
+                // It reaches both bars.
+                let xs: Vec<f64> = px.iter().map(|&i| g.px(i, 0, 0)[0]).collect();
+                let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &x| {
+                    (a.0.min(x), a.1.max(x))
+                });
+                assert!(
+                    lo < 45.0 && hi > bx + 40.0,
+                    "strip {w} px at {deg}°: {lo}..{hi}"
+                );
+            }
+        }
+    }
+}
