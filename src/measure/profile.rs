@@ -1046,10 +1046,10 @@ pub const FACE_VIEW_COS: f64 = 0.2;
 /// Least number of pixels the end face is expected to cover for [`face_reach`].
 pub const FACE_MIN_PX: f64 = 100.0;
 /// How far from [`face_reach`] an end may stay where its rim put it, m. On the fit scenes (seeds
-/// 5800 and 5900, 40 scenes each) the face's estimate of the 70 fully visible solids' ends that
-/// face the camera at `cos ≥ 0.2` lay within −0.4 to +0.7 mm of the truth for all but three
-/// (−1.1 to −2.2 mm, the faces of caps narrower than the segment next to them), the rims'
-/// between −4.7 and +6.1 mm.
+/// 5800 and 5900, 40 scenes each) the face's estimate of the 39 fully visible solids' ends that
+/// face the camera at `cos ≥ 0.2` lay within −0.4 to +0.7 mm of the truth for all but four
+/// (−0.9 to −2.2 mm: two shampoo caps narrower than the segment next to them, a pen's cone, a
+/// toothpaste tube's crimp), the rims' between −4.7 and +6.1 mm.
 pub const FACE_SLACK_M: f64 = 0.001;
 /// Largest number of pixels [`face_reach`] lifts to 3D (an even subsample beyond it).
 const FACE_SAMPLES: usize = 600;
