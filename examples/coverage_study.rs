@@ -21,12 +21,16 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use girth::collide::{CollideOptions, Obstacle, Scene, SceneOptions};
+use girth::container::container_from_truth;
 use girth::eval::{EvalReport, GraspResult, ObjectResult, frame_list};
 use girth::grasp::approach::check;
 use girth::gripper::{Gripper, UrdfOptions};
 use girth::io::clubs::{CalibrationSource, load_frame};
+use girth::io::truth::Truth;
 use girth::pipeline::{FrameInput, GraspOptions, Target, grasp};
+use girth::sim::Object;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use parry3d::shape::SharedShape;
 use rayon::prelude::*;
 
 fn main() -> anyhow::Result<()> {
@@ -112,6 +116,83 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
+fn obstacle_name(o: Obstacle) -> String {
+    match o {
+        Obstacle::Target => "target".to_string(),
+        Obstacle::Hidden => "hidden side".to_string(),
+        Obstacle::Mesh => "mesh".to_string(),
+        Obstacle::Box(i) => format!("box {i}"),
+    }
+}
+
+/// The generator's true solids of a frame (every object's convex parts, the box's walls and
+/// floor), to tell a false refusal from a true one.
+struct TruthSolids {
+    solids: Vec<(Isometry3<f64>, SharedShape, String)>,
+}
+
+impl TruthSolids {
+    fn new(t: &Truth, dir: &Path, target: u16) -> anyhow::Result<Self> {
+        let mut solids = Vec::new();
+        for o in &t.objects {
+            let obj = Object::from_truth(o, dir)?;
+            let who = if o.id == target {
+                "target".to_string()
+            } else {
+                o.label.clone()
+            };
+            solids.push((obj.pose_cam, obj.shape(), who));
+        }
+        for (i, b) in container_from_truth(t).iter().enumerate() {
+            let h = b.half_extents_m;
+            solids.push((
+                b.pose,
+                SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
+                format!("box {i}"),
+            ));
+        }
+        Ok(Self { solids })
+    }
+
+    /// Whether the gripper opened to `opening_m` touches a true solid at `hand` or at the
+    /// pre-grasp pose `approach_m` back along its approach (the hold test's pre-check, as the
+    /// exhaustive search does it).
+    fn touches(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> bool {
+        let back = Isometry3::from_parts(
+            Translation3::from(-(hand.rotation * Vector3::z()) * approach_m),
+            UnitQuaternion::identity(),
+        ) * hand;
+        let shapes = gripper.shapes_at(opening_m);
+        [*hand, back].iter().any(|h| {
+            shapes.iter().any(|(sp, s)| {
+                self.solids
+                    .iter()
+                    .any(|(op, o, _)| girth::collide::exact::intersects(s, &(h * sp), o, op))
+            })
+        })
+    }
+
+    /// The distance from `p` (camera frame) to the nearest true solid, metres (0 inside one),
+    /// and which.
+    fn clearance(&self, p: &nalgebra::Point3<f64>) -> (f64, String) {
+        let q = girth::math::point_to_glam(p);
+        self.solids
+            .iter()
+            .map(|(pose, s, who)| {
+                let d = s.distance_to_point(&girth::math::pose_to_glam(pose), q, true);
+                (f64::from(d), who.clone())
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap_or((f64::INFINITY, "nothing".to_string()))
+    }
+}
+
 fn hand_pose(t: &GraspResult) -> Isometry3<f64> {
     let q = t
         .quat_xyzw
@@ -136,6 +217,11 @@ fn classify(
         .and_then(|t| t.objects.iter().find(|t| t.id == o.id))
         .and_then(|t| t.axis_cam)
         .map(|a| Vector3::new(a[0], a[1], a[2]).normalize());
+    let truth = f
+        .truth
+        .as_ref()
+        .map(|t| TruthSolids::new(t, dir, o.id))
+        .transpose()?;
     let frame = FrameInput::from_clubs(f);
     let report = grasp(
         &frame,
@@ -232,6 +318,7 @@ fn classify(
             held,
             hand,
             &copts,
+            truth.as_ref(),
         );
         if let (Some(a), Some(q)) = (true_axis, held.quat_xyzw) {
             let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
@@ -274,6 +361,7 @@ fn classify_pose(
     held: &GraspResult,
     hand: &Gripper,
     copts: &CollideOptions,
+    truth: Option<&TruthSolids>,
 ) -> String {
     let pose = hand_pose(held);
     let opening = held.opening_m.unwrap_or(held.width_m + 0.01);
@@ -307,6 +395,24 @@ fn classify_pose(
     };
     if scene.gripper_collides(hand, &pose, opening, a_m) {
         let hits = scene.explain(hand, &pose, opening, a_m);
+        // Each shape's first contact, and how far the scene's obstacle point there lies from
+        // the true solids: a refusal whose point is clear of every true solid by more than the
+        // depth noise is false, one inside a true solid is right.
+        let truth_of_hits = truth.map(|t| {
+            hits.iter()
+                .map(|h| {
+                    let p = nalgebra::Point3::new(h.point_m[0], h.point_m[1], h.point_m[2]);
+                    let (d, what) = t.clearance(&p);
+                    format!(
+                        "{} {} {:+.1} mm ({what})",
+                        h.shape_index,
+                        obstacle_name(h.obstacle),
+                        d * 1e3
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        });
         let first = hits
             .iter()
             .min_by(|a, b| a.time_of_impact.total_cmp(&b.time_of_impact));
@@ -321,12 +427,7 @@ fn classify_pose(
                 p.z * 1e3,
                 opening * 1e3,
                 held.width_m * 1e3,
-                match h.obstacle {
-                    Obstacle::Target => "target".to_string(),
-                    Obstacle::Hidden => "hidden side".to_string(),
-                    Obstacle::Mesh => "mesh".to_string(),
-                    Obstacle::Box(i) => format!("box {i}"),
-                },
+                obstacle_name(h.obstacle),
                 h.time_of_impact * 100.0
             )
         });
@@ -371,7 +472,10 @@ fn classify_pose(
         } else {
             "a blocked by several parts together".to_string()
         };
-        return format!("{class}: first hit {hit}; {geom}");
+        let truth_of_hits = truth_of_hits
+            .map(|t| format!("; hits' clearance from the truth (shape obstacle ±mm): {t}"))
+            .unwrap_or_default();
+        return format!("{class}: first hit {hit}; {geom}{truth_of_hits}");
     }
     // Free in girth's scene: did girth generate something like it?
     let near = |cand: &girth::grasp::Candidate| {
@@ -526,12 +630,18 @@ fn blockers(
         .iter()
         .filter(|o| o.in_population() && o.grasps.is_empty())
         .collect();
-    let rows: Vec<Vec<bool>> = objs
+    // Per object and variant: no grasp (None), or whether its top-1's pose is free in the truth.
+    let rows: Vec<Vec<Option<bool>>> = objs
         .par_iter()
         .map(|o| {
             let (dir, ts) = &frames[&o.frame];
-            let run = || -> anyhow::Result<Vec<bool>> {
+            let run = || -> anyhow::Result<Vec<Option<bool>>> {
                 let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
+                let truth = f
+                    .truth
+                    .as_ref()
+                    .map(|t| TruthSolids::new(t, dir, o.id))
+                    .transpose()?;
                 let frame = FrameInput::from_clubs(f);
                 let report = grasp(
                     &frame,
@@ -565,22 +675,34 @@ fn blockers(
                         scene: *so,
                         ..GraspOptions::default().plan
                     };
-                    out.push(!plan_in_scene(&input, &scene, &opts)?.grasps.is_empty());
+                    let plan = plan_in_scene(&input, &scene, &opts)?;
+                    out.push(plan.grasps.first().map(|g| {
+                        let c = &g.clearance;
+                        truth
+                            .as_ref()
+                            .is_none_or(|t| !t.touches(hand, &c.hand, c.opening_m, co.approach_m))
+                    }));
                 }
                 Ok(out)
             };
             run().unwrap_or_else(|e| {
                 eprintln!("{} {}: {e}", o.frame, o.label);
-                vec![false; variants.len()]
+                vec![None; variants.len()]
             })
         })
         .collect();
     println!(
-        "{} graspable objects without a girth grasp; a grasp with one change:",
+        "{} graspable objects without a girth grasp; a grasp with one change (its top-1's pose \
+         free in the truth at the grasp and the pre-grasp pose / touching a true solid):",
         objs.len()
     );
     for (k, (name, ..)) in variants.iter().enumerate() {
-        println!("  {:3}  {name}", rows.iter().filter(|r| r[k]).count());
+        let free = rows.iter().filter(|r| r[k] == Some(true)).count();
+        let touching = rows.iter().filter(|r| r[k] == Some(false)).count();
+        println!(
+            "  {:3}  {name} ({free} free / {touching} touching)",
+            free + touching
+        );
     }
     Ok(())
 }
