@@ -55,6 +55,9 @@ fn main() -> anyhow::Result<()> {
     if args.iter().any(|a| a == "--blockers") {
         return blockers(&gi, &frames, &hand);
     }
+    if args.iter().any(|a| a == "--top1-collisions") {
+        return top1_collisions(&gi, &frames, &hand);
+    }
     // Held by exhaustive, not by girth (its holding pose); or with `--coverage`: a collision-free
     // pose found by exhaustive, no grasp from girth (every pose exhaustive tried; the object's
     // class is the first pose's that is free in girth's scene, else the first pose's).
@@ -296,6 +299,26 @@ fn classify(
             )?,
         ),
         ("container", build(d, false)?),
+        (
+            "median nodes (each node its own pixel's depth instead)",
+            build(
+                SceneOptions {
+                    depth_noise_per_m: 0.0,
+                    ..d
+                },
+                true,
+            )?,
+        ),
+        (
+            "stereo-bounded fill (the nearer side's depth instead)",
+            build(
+                SceneOptions {
+                    stereo_baseline_m: 0.0,
+                    ..d
+                },
+                true,
+            )?,
+        ),
     ];
     let everything = build(
         SceneOptions {
@@ -403,8 +426,26 @@ fn classify_pose(
                 .map(|h| {
                     let p = nalgebra::Point3::new(h.point_m[0], h.point_m[1], h.point_m[2]);
                     let (d, what) = t.clearance(&p);
+                    let part = if h.obstacle == Obstacle::Mesh {
+                        scene.mesh_square_at(&p).map_or(String::new(), |q| {
+                            let zs: Vec<String> = q
+                                .nodes
+                                .iter()
+                                .zip(q.filled)
+                                .map(|(n, f)| match n {
+                                    Some(v) => {
+                                        format!("{:.0}{}", v[2] * 1e3, if f { "f" } else { "" })
+                                    }
+                                    None => "-".to_string(),
+                                })
+                                .collect();
+                            format!(" [{}{}]", if q.jump { "wall " } else { "" }, zs.join(" "))
+                        })
+                    } else {
+                        String::new()
+                    };
                     format!(
-                        "{} {} {:+.1} mm ({what})",
+                        "{} {}{part} {:+.1} mm ({what})",
                         h.shape_index,
                         obstacle_name(h.obstacle),
                         d * 1e3
@@ -529,7 +570,8 @@ fn blockers(
     use girth::grasp::plan::{PlanInput, PlanOptions, plan_in_scene};
     let d = SceneOptions::default();
     let c = CollideOptions::default();
-    let variants: Vec<(&str, SceneOptions, CollideOptions, bool)> = vec![
+    // (name, scene, collision options, container, the exact depth instead of the sensor's)
+    let variants: Vec<(&str, SceneOptions, CollideOptions, bool, bool)> = vec![
         (
             "no target hidden side",
             SceneOptions {
@@ -538,6 +580,7 @@ fn blockers(
             },
             c,
             true,
+            false,
         ),
         (
             "no space under the target",
@@ -547,6 +590,7 @@ fn blockers(
             },
             c,
             true,
+            false,
         ),
         (
             "no shadow fill",
@@ -556,6 +600,7 @@ fn blockers(
             },
             c,
             true,
+            false,
         ),
         (
             "no closed shadows",
@@ -565,6 +610,7 @@ fn blockers(
             },
             c,
             true,
+            false,
         ),
         (
             "no target surface",
@@ -574,8 +620,36 @@ fn blockers(
             },
             c,
             true,
+            false,
         ),
-        ("no container boxes", d, c, false),
+        ("no container boxes", d, c, false, false),
+        (
+            "each node its own pixel's depth (older)",
+            SceneOptions {
+                depth_noise_per_m: 0.0,
+                ..d
+            },
+            c,
+            true,
+            false,
+        ),
+        (
+            "fill at the nearer side's depth (older)",
+            SceneOptions {
+                stereo_baseline_m: 0.0,
+                ..d
+            },
+            c,
+            true,
+            false,
+        ),
+        (
+            "the exact depth (no stereo shadow, dropout or noise)",
+            d,
+            c,
+            true,
+            true,
+        ),
         (
             "no pre-grasp travel",
             d,
@@ -584,6 +658,7 @@ fn blockers(
                 ..c
             },
             true,
+            false,
         ),
         (
             "pre-grasp 20 mm",
@@ -593,6 +668,7 @@ fn blockers(
                 ..c
             },
             true,
+            false,
         ),
         (
             "tilt to 75 deg",
@@ -602,6 +678,7 @@ fn blockers(
                 ..c
             },
             true,
+            false,
         ),
         (
             "clearance 6 mm",
@@ -611,6 +688,7 @@ fn blockers(
                 ..c
             },
             true,
+            false,
         ),
         (
             "all scene parts out",
@@ -622,6 +700,7 @@ fn blockers(
                 ..d
             },
             c,
+            false,
             false,
         ),
     ];
@@ -642,6 +721,7 @@ fn blockers(
                     .as_ref()
                     .map(|t| TruthSolids::new(t, dir, o.id))
                     .transpose()?;
+                let frame_truth_scale = f.truth.as_ref().map(|t| t.depth_scale_m);
                 let frame = FrameInput::from_clubs(f);
                 let report = grasp(
                     &frame,
@@ -650,10 +730,21 @@ fn blockers(
                     &GraspOptions::default(),
                 )?;
                 let mut out = Vec::new();
-                for (_, so, co, container) in &variants {
+                let exact = match &frame_truth_scale {
+                    Some(scale) => Some(girth::io::load_depth_png(
+                        &dir.join("truth").join(format!("{ts}_depth_exact.png")),
+                        *scale,
+                    )?),
+                    None => None,
+                };
+                for (_, so, co, container, use_exact) in &variants {
                     let boxes: &[_] = if *container { &frame.container } else { &[] };
+                    let depth = match (&exact, use_exact) {
+                        (Some(e), true) => e,
+                        _ => &frame.depth,
+                    };
                     let scene = Scene::from_depth(
-                        &frame.depth,
+                        depth,
                         &frame.camera,
                         &report.profile,
                         hand,
@@ -664,7 +755,7 @@ fn blockers(
                     )?;
                     let input = PlanInput {
                         profile: &report.profile,
-                        depth: &frame.depth,
+                        depth,
                         camera: &frame.camera,
                         gripper: hand,
                         target: Some(&report.mask),
@@ -702,6 +793,86 @@ fn blockers(
         println!(
             "  {:3}  {name} ({free} free / {touching} touching)",
             free + touching
+        );
+    }
+    Ok(())
+}
+
+/// `--top1-collisions`: every girth top-1 the hold test's pre-check found touching a true solid,
+/// checked again in girth's scene with each of the newer parts of its depth surface set back to
+/// the older rule: which of them would have refused it.
+fn top1_collisions(
+    gi: &EvalReport,
+    frames: &BTreeMap<String, (PathBuf, String)>,
+    hand: &Gripper,
+) -> anyhow::Result<()> {
+    let d = SceneOptions::default();
+    let variants = [
+        ("default", d),
+        (
+            "own-pixel nodes",
+            SceneOptions {
+                depth_noise_per_m: 0.0,
+                ..d
+            },
+        ),
+        (
+            "nearer-side fill",
+            SceneOptions {
+                stereo_baseline_m: 0.0,
+                ..d
+            },
+        ),
+        (
+            "both older",
+            SceneOptions {
+                depth_noise_per_m: 0.0,
+                stereo_baseline_m: 0.0,
+                ..d
+            },
+        ),
+    ];
+    let copts = CollideOptions::default();
+    for o in gi.objects.iter().filter(|o| o.in_population()) {
+        let Some(t) = o.grasps.first() else { continue };
+        if t.hold.as_deref() != Some("collision") {
+            continue;
+        }
+        let (dir, ts) = &frames[&o.frame];
+        let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
+        let frame = FrameInput::from_clubs(f);
+        let report = grasp(
+            &frame,
+            &Target::Label(o.label.clone()),
+            hand,
+            &GraspOptions::default(),
+        )?;
+        let pose = hand_pose(t);
+        let opening = t.opening_m.unwrap_or(t.width_m + 0.01);
+        let mut out = Vec::new();
+        for (name, so) in &variants {
+            let scene = Scene::from_depth(
+                &frame.depth,
+                &frame.camera,
+                &report.profile,
+                hand,
+                Some(&report.mask),
+                &frame.container,
+                so,
+                &copts,
+            )?;
+            let refused = scene.gripper_collides(hand, &pose, opening, copts.approach_m);
+            out.push(format!(
+                "{name}: {}",
+                if refused { "refused" } else { "free" }
+            ));
+        }
+        println!(
+            "{} {}: {}\n    {}",
+            o.frame,
+            o.label,
+            t.hold_detail.clone().unwrap_or_default(),
+            out.join("; ")
         );
     }
     Ok(())

@@ -9,6 +9,7 @@ mod clear_cli;
 mod clear_exhaustive;
 mod clear_settle;
 mod collide_hidden;
+mod collide_surface;
 mod eval_cli;
 mod grasp_coverage;
 mod grasp_families;

@@ -67,22 +67,29 @@ pub fn solid_pieces(p: &Profile, grow: f64) -> Vec<Vec<Point3<f64>>> {
             }
         }
         (ShapeModel::Box, Some(b)) => {
-            let seen: Vec<f64> = b.extents_m.iter().flatten().copied().collect();
-            let fill = seen.iter().copied().fold(0.0, f64::max);
-            let ext = b.extents_m.map(|e| e.unwrap_or(fill));
-            let c = b.centre();
-            if !(fill > 0.0 && c.coords.iter().all(|v| v.is_finite())) {
-                return Vec::new();
-            }
             let axes = [b.axis(0), b.axis(1), b.axis(2)];
-            // Along an unseen axis the fit's centre lies on the seen face's plane: the box goes
-            // on from there away from the camera, not towards it.
-            let mut c = c;
-            for (k, a) in axes.iter().enumerate() {
-                if b.extents_m[k].is_none() {
-                    let away = if a.dot(&c.coords) >= 0.0 { 1.0 } else { -1.0 };
-                    c += a.into_inner() * (away * ext[k] / 2.0);
+            // The whole box as the fit has it (its unseen extent the one the support allows,
+            // behind the seen face); else every unseen extent the largest seen one, the box
+            // going on from the seen face's plane away from the camera, not towards it.
+            let (ext, c) = match (b.solid_extents_m(), b.solid_centre()) {
+                (Some(e), Some(c)) => (e, c),
+                _ => {
+                    let fill = b.extents_m.iter().flatten().copied().fold(0.0, f64::max);
+                    let ext = b.extents_m.map(|e| e.unwrap_or(fill));
+                    let mut c = b.centre();
+                    for (k, a) in axes.iter().enumerate() {
+                        if b.extents_m[k].is_none() {
+                            let away = if a.dot(&c.coords) >= 0.0 { 1.0 } else { -1.0 };
+                            c += a.into_inner() * (away * ext[k] / 2.0);
+                        }
+                    }
+                    (ext, c)
                 }
+            };
+            if !(ext.iter().all(|e| e.is_finite() && *e > 0.0)
+                && c.coords.iter().all(|v| v.is_finite()))
+            {
+                return Vec::new();
             }
             let mut pts = Vec::with_capacity(8);
             for i in 0..8 {

@@ -21,7 +21,7 @@ pub mod sweep;
 
 use serde::Serialize;
 
-pub use scene::{Scene, SceneOptions, TILE_CELLS, gripper_radius_m, reach_region};
+pub use scene::{MeshSquare, Scene, SceneOptions, TILE_CELLS, gripper_radius_m, reach_region};
 pub use sweep::{Hit, Obstacle};
 
 /// Errors building the collision scene or checking grasps against it.

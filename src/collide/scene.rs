@@ -85,6 +85,25 @@ pub struct SceneOptions {
     /// occluding surface, and the walls close at its far side. Wider holes stay open.
     #[serde(default = "twelve")]
     pub fill_missing_nodes: u32,
+    /// The stereo partner's distance from the depth imager along the camera's `x`, metres
+    /// (default 0.055, a D415's; 0 = fill at the nearer side's depth, the older rule). A pixel a
+    /// stereo sensor misses for its partner's sake is hidden from the partner: something
+    /// observed along its row, towards the partner, stands in front of the straight line from the
+    /// pixel's surface point to the partner. So that point lies no nearer than the line from the
+    /// partner grazing the nearest such blocker, which falls away from the occluder at
+    /// `Δ(1/z) = Δu / b` (`u` the normalised image `x`): missing depth is filled at that bound
+    /// ([`stereo_fill_depth`]), between the depths of the two sides, and the band beside an
+    /// occluding edge is a ramp from the occluder down to the surface behind, not a shelf at the
+    /// occluder's height. A larger baseline is the safer error (the bound comes nearer).
+    #[serde(default = "d415_baseline")]
+    pub stereo_baseline_m: f64,
+    /// The depth sensor's noise, `σ_z = c · z²`, as `c` in 1/m (default 0.004: a D415 at
+    /// 1280×720, 1 mm at 0.5 m, the generator's model; 0 = every node at its own pixel's depth).
+    /// Each grid node takes the median depth of its cell where the cell is one smooth surface
+    /// (see `cell_median`): a single pixel's noise, standing several millimetres proud of the
+    /// surface, is not an obstacle.
+    #[serde(default = "d415_noise")]
+    pub depth_noise_per_m: f64,
     /// Depth of walls extruding the target's outline away from the camera along the rays
     /// through it, metres (default 0: none; the target's hidden side is
     /// [`SceneOptions::target_hidden`]). The older, coarser model of the hidden side: every
@@ -119,6 +138,14 @@ fn hidden_depth() -> f64 {
     0.3
 }
 
+fn d415_noise() -> f64 {
+    0.004
+}
+
+fn d415_baseline() -> f64 {
+    0.055
+}
+
 fn twelve() -> u32 {
     12
 }
@@ -142,6 +169,8 @@ impl Default for SceneOptions {
             target_obstacle: true,
             target_erode_px: 2,
             fill_missing_nodes: 12,
+            stereo_baseline_m: d415_baseline(),
+            depth_noise_per_m: d415_noise(),
             target_shadow_m: 0.0,
             target_hidden: true,
             hidden_grow_m: hidden_grow(),
@@ -181,6 +210,18 @@ pub struct Scene {
 
 /// Grid squares per tile side.
 pub const TILE_CELLS: usize = 16;
+
+/// One grid square of the depth mesh ([`Scene::mesh_square_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshSquare {
+    /// Its nodes (camera frame, metres), `(i, j)`, `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`;
+    /// `None` without depth or on the target.
+    pub nodes: [Option<[f64; 3]>; 4],
+    /// Which nodes were filled, not measured ([`SceneOptions::fill_missing_nodes`]).
+    pub filled: [bool; 4],
+    /// All four nodes, depths more than [`SceneOptions::max_jump`] apart: a wall.
+    pub jump: bool,
+}
 
 /// A grid meshed in tiles, each built on first use.
 pub(super) struct Layer {
@@ -249,6 +290,8 @@ pub(super) struct Grid {
     pub(super) close_shadows: bool,
     /// Extrude the layer's outline away from the camera by this much, metres (0: no walls).
     pub(super) shadow_walls_m: f32,
+    /// Per node: its depth was filled ([`SceneOptions::fill_missing_nodes`]), not measured.
+    pub(super) filled: Vec<bool>,
 }
 
 impl Grid {
@@ -539,6 +582,8 @@ impl Scene {
             ("hidden_grow_m", scene_opts.hidden_grow_m),
             ("hidden_depth_m", scene_opts.hidden_depth_m),
             ("target_shadow_m", scene_opts.target_shadow_m),
+            ("stereo_baseline_m", scene_opts.stereo_baseline_m),
+            ("depth_noise_per_m", scene_opts.depth_noise_per_m),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(CollideError::BadOption {
@@ -766,6 +811,37 @@ impl Scene {
         self.mesh.triangles_built() + self.target.as_ref().map_or(0, Layer::triangles_built)
     }
 
+    /// The depth mesh's grid square under the image of `p` (camera frame), for diagnostics:
+    /// its four nodes, which of them were filled, and whether it spans a depth jump (a wall
+    /// closing an occlusion shadow); `None` outside the grid.
+    pub fn mesh_square_at(&self, p: &nalgebra::Point3<f64>) -> Option<MeshSquare> {
+        let g = &self.mesh.grid;
+        let px = self.camera.project(p)?;
+        let s = f64::from(g.stride);
+        let (fi, fj) = (
+            ((px.x - f64::from(g.x0)) / s).floor(),
+            ((px.y - f64::from(g.y0)) / s).floor(),
+        );
+        if fi < 0.0 || fj < 0.0 || fi + 1.0 >= g.nx as f64 || fj + 1.0 >= g.ny as f64 {
+            return None;
+        }
+        let (i, j) = (fi as usize, fj as usize);
+        let q = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
+        let nodes = q.map(|(a, b)| {
+            g.nodes[b * g.nx + a].map(|v| [f64::from(v.x), f64::from(v.y), f64::from(v.z)])
+        });
+        let filled = q.map(|(a, b)| g.filled[b * g.nx + a]);
+        let zs: Vec<f64> = nodes.iter().flatten().map(|v| v[2]).collect();
+        let (lo, hi) = zs
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), z| (l.min(*z), h.max(*z)));
+        Some(MeshSquare {
+            nodes,
+            filled,
+            jump: zs.len() == 4 && hi - lo > f64::from(g.max_jump) * lo,
+        })
+    }
+
     /// Whether the target's own surface is an obstacle in this scene.
     pub fn has_target(&self) -> bool {
         self.target.is_some()
@@ -786,8 +862,63 @@ fn support_sample(grid: &Grid) -> Vec<nalgebra::Point3<f64>> {
 /// The most depth nodes the support plane is fitted to (see [`super::hidden::gravity_from_nodes`]).
 pub const SUPPORT_SAMPLES: usize = 2000;
 
+/// Least share of a node's cell that must have depth (and be of the layer) for
+/// [`cell_median`] to stand for it.
+const CELL_MEDIAN_SHARE: f64 = 0.5;
+
+/// How many noise deviations the depths of a node's cell may spread over for it to count as
+/// one smooth surface ([`cell_median`]): the range of 16 normal samples passes 6σ about once in
+/// 400 cells, and an edge between two surfaces further apart than that keeps its own pixel.
+pub const CELL_SMOOTH_SIGMAS: f64 = 6.0;
+
+/// The median depth of the `stride × stride` cell about pixel `(x, y)` (the pixels with depth
+/// that `keep` accepts), when they are at least [`CELL_MEDIAN_SHARE`] of it and spread over at
+/// most [`CELL_SMOOTH_SIGMAS`] of the sensor's noise `σ = noise_per_m · z²` at that depth (a
+/// smooth surface, not an edge); else `None` (the node keeps its own pixel's depth). One
+/// pixel's noise is not surface: a node at a pixel 2.5σ nearer than the surface (one in 160)
+/// makes the mesh stand 5 mm proud of a floor at 0.8 m, and a finger over a few dozen nodes
+/// meets one such; the median of a cell's 16 pixels is within a third of σ.
+fn cell_median(
+    depth: &DepthMap,
+    x: i64,
+    y: i64,
+    stride: u32,
+    noise_per_m: f64,
+    keep: &impl Fn(i64, i64) -> bool,
+) -> Option<f32> {
+    let s = i64::from(stride);
+    if s < 2 {
+        return None;
+    }
+    let lo = -(s / 2);
+    let mut zs: Vec<f32> = Vec::with_capacity((s * s) as usize);
+    for yy in y + lo..y + lo + s {
+        for xx in x + lo..x + lo + s {
+            if let Some(z) = depth.get(xx, yy)
+                && keep(xx, yy)
+            {
+                zs.push(z);
+            }
+        }
+    }
+    if (zs.len() as f64) < CELL_MEDIAN_SHARE * (s * s) as f64 {
+        return None;
+    }
+    zs.sort_by(f32::total_cmp);
+    let n = zs.len();
+    let med = if n % 2 == 1 {
+        zs[n / 2]
+    } else {
+        0.5 * (zs[n / 2 - 1] + zs[n / 2])
+    };
+    let sigma = noise_per_m * f64::from(med).powi(2);
+    (f64::from(zs[n - 1] - zs[0]) <= CELL_SMOOTH_SIGMAS * sigma).then_some(med)
+}
+
 /// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
-/// accepts becomes a node.
+/// accepts becomes a node, at its cell's median depth ([`cell_median`]) with
+/// `noise_per_m > 0`.
+#[allow(clippy::too_many_arguments)]
 fn grid_where(
     depth: &DepthMap,
     camera: &Camera,
@@ -795,6 +926,7 @@ fn grid_where(
     stride: u32,
     max_jump: f64,
     close_shadows: bool,
+    noise_per_m: f64,
     keep: impl Fn(i64, i64) -> bool,
 ) -> Grid {
     let [x0, y0, x1, y1] = region;
@@ -807,6 +939,7 @@ fn grid_where(
         (0, 0)
     };
     let mut nodes = vec![None; nx * ny];
+    let filled = vec![false; nx * ny];
     for j in 0..ny {
         let y = i64::from(y0) + (j as i64) * i64::from(stride);
         for i in 0..nx {
@@ -815,6 +948,11 @@ fn grid_where(
                 continue;
             }
             let Some(z) = depth.get(x, y) else { continue };
+            let z = if noise_per_m > 0.0 {
+                cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
+            } else {
+                z
+            };
             if let Some(p) =
                 super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(z))
             {
@@ -832,6 +970,7 @@ fn grid_where(
         max_jump: max_jump as f32,
         close_shadows,
         shadow_walls_m: 0.0,
+        filled,
     }
 }
 
@@ -872,6 +1011,7 @@ fn build_grid(
         stride,
         opts.max_jump,
         opts.close_shadows,
+        opts.depth_noise_per_m,
         |x, y| !is_target(x, y),
     );
     fill_missing(
@@ -879,6 +1019,7 @@ fn build_grid(
         depth,
         camera,
         opts.fill_missing_nodes,
+        opts.stereo_baseline_m,
         &|x, y| !is_target(x, y),
     );
     grid
@@ -915,15 +1056,17 @@ fn mask_bounds(m: &GrayImage, region: [u32; 4], r: i64) -> Option<[i64; 4]> {
 }
 
 /// Fills the missing nodes of `grid` (no depth, pixels of the layer: `of_layer`) that have a
-/// valid node within `window` nodes on both sides along their row, with the nearer of those two
-/// depths (see [`SceneOptions::fill_missing_nodes`]), back-projected through the node's own
-/// pixel. A scan stops at a pixel not of the layer (the target's pixels are cut out of the
-/// neighbours' mesh, not missing).
+/// valid node within `window` nodes on both sides along their row (see
+/// [`SceneOptions::fill_missing_nodes`]): with `baseline_m > 0` at the stereo bound
+/// ([`stereo_fill_depth`]) between those two depths, else at the nearer of the two;
+/// back-projected through the node's own pixel. A scan stops at a pixel not of the layer (the
+/// target's pixels are cut out of the neighbours' mesh, not missing).
 fn fill_missing(
     grid: &mut Grid,
     depth: &DepthMap,
     camera: &Camera,
     window: u32,
+    baseline_m: f64,
     of_layer: &dyn Fn(i64, i64) -> bool,
 ) {
     if window == 0 {
@@ -963,16 +1106,80 @@ fn fill_missing(
             };
             let left = side(&mut (i.saturating_sub(w)..i).rev());
             let right = side(&mut (i + 1..(i + 1 + w).min(grid.nx)));
-            if let (Some(a), Some(b)) = (left, right)
-                && let Some(p) =
-                    super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(a.min(b)))
-            {
+            let (Some(a), Some(b)) = (left, right) else {
+                continue;
+            };
+            let (near, far) = (f64::from(a.min(b)), f64::from(a.max(b)));
+            let z = if baseline_m > 0.0 {
+                let reach = i64::try_from(w).unwrap_or(i64::MAX) * s;
+                stereo_fill_depth(
+                    depth,
+                    camera,
+                    (x, y),
+                    reach,
+                    STEREO_SLACK_PX + s,
+                    baseline_m,
+                )
+                .clamp(near, far)
+            } else {
+                near
+            };
+            if let Some(p) = super::rays::back_project(camera, depth.dimensions(), x, y, z) {
                 fills.push((row + i, point_to_glam(&p)));
             }
         }
     }
     for (k, p) in fills {
         grid.nodes[k] = Some(p);
+        grid.filled[k] = true;
+    }
+}
+
+/// Pixels of slack in [`stereo_fill_depth`] on top of the grid's stride: the sensor also drops
+/// a pixel on each side of every depth discontinuity (the occluder's own edge among them), which
+/// its partner does see; with one stride more the mesh between the last measured node and the
+/// first filled one still covers the occluder's true edge.
+pub const STEREO_SLACK_PX: i64 = 2;
+
+/// Rows on either side of a missing pixel's own that [`stereo_fill_depth`] also asks: the
+/// partner's epipolar lines are the image rows only in an undistorted image, and the sensor
+/// drops a pixel above and below every hole too.
+pub const STEREO_ROWS: i64 = 2;
+
+/// The nearest depth the surface at missing pixel `(x, y)` can have if the stereo partner,
+/// `baseline_m` along the camera's `±x`, could not see it (see
+/// [`SceneOptions::stereo_baseline_m`]): `1 / max(1/z' − max(0, |u' − u| − slack) / b)` over the
+/// measured pixels `x'` within `reach_px` on either side, in its row and [`STEREO_ROWS`] rows
+/// about it (`u` the normalised image `x`, `slack` `slack_px` pixels in those units). Both sides are asked, so the partner's side
+/// need not be known; every measured pixel may be the blocker, so taking them all only brings
+/// the bound nearer. `+∞` when no pixel bounds it.
+pub fn stereo_fill_depth(
+    depth: &DepthMap,
+    camera: &Camera,
+    (x, y): (i64, i64),
+    reach_px: i64,
+    slack_px: i64,
+    baseline_m: f64,
+) -> f64 {
+    let size = depth.dimensions();
+    let u = |xx: i64| super::rays::back_project(camera, size, xx, y, 1.0).map(|p| p.x);
+    let (Some(u0), true) = (u(x), baseline_m > 0.0) else {
+        return f64::INFINITY;
+    };
+    let slack = slack_px.max(0) as f64 / camera.fx.max(1e-9);
+    let mut best = 0.0f64;
+    for yy in y - STEREO_ROWS..=y + STEREO_ROWS {
+        for xx in (x - reach_px).max(0)..=(x + reach_px).min(i64::from(size.0) - 1) {
+            let Some(z) = depth.get(xx, yy) else { continue };
+            let Some(ux) = u(xx) else { continue };
+            let inv = 1.0 / f64::from(z) - ((ux - u0).abs() - slack).max(0.0) / baseline_m;
+            best = best.max(inv);
+        }
+    }
+    if best > 0.0 {
+        1.0 / best
+    } else {
+        f64::INFINITY
     }
 }
 
@@ -1002,6 +1209,7 @@ fn build_target_grid(
         stride,
         opts.max_jump,
         false,
+        opts.depth_noise_per_m,
         |x, y| on(x, y) && inside(x, y),
     );
     // The target's own missing depth (a cup's dark inside, its stereo shadow on itself) is not
@@ -1012,9 +1220,14 @@ fn build_target_grid(
     } else {
         0
     };
-    fill_missing(&mut grid, depth, camera, window, &|x, y| {
-        on(x, y) && inside(x, y)
-    });
+    fill_missing(
+        &mut grid,
+        depth,
+        camera,
+        window,
+        opts.stereo_baseline_m,
+        &|x, y| on(x, y) && inside(x, y),
+    );
     grid.shadow_walls_m = opts.target_shadow_m.max(0.0) as f32;
     grid
 }
