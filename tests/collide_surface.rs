@@ -177,10 +177,10 @@ fn truth_touches(g: &Gripper, hand: &Isometry3<f64>, opening: f64, approach_m: f
     })
 }
 
-/// Fingertips 2.5 mm above the noisy table (1.3σ of the noise at 0.7 m), at three places: free
-/// in the truth, refused by a mesh whose every node is its own pixel's depth (a finger spans some
-/// 30 nodes, and one in ten stands that proud), accepted with each node its cell's median (a
-/// third of σ). One millimetre into the table they are refused either way.
+/// Fingertips 4 mm above the noisy table (2σ of the noise at 0.7 m), at ten places: free in the
+/// truth; a mesh whose every node is its own pixel's depth refuses most of them (a finger spans
+/// some 30 nodes, and one in 45 stands that proud); with each node its cell's median, stood
+/// 0.94σ (1.8 mm) proud, none. One millimetre into the table they are refused either way.
 #[test]
 fn a_finger_over_the_noisy_table_is_not_refused_by_its_noise() {
     let cam = camera();
@@ -201,10 +201,12 @@ fn a_finger_over_the_noisy_table_is_not_refused_by_its_noise() {
     );
     let (opening, approach) = (0.08, 0.05);
     let tip = tip_beyond_tcp(&g, opening);
-    for x in [-0.1, 0.0, 0.1] {
-        let above = down([x, 0.05, TABLE_Z - 0.0025 - tip]);
+    let mut refused_own = 0;
+    for k in 0..10 {
+        let x = -0.2 + 0.04 * f64::from(k);
+        let above = down([x, 0.05, TABLE_Z - 0.004 - tip]);
         assert!(!truth_touches(&g, &above, opening, approach));
-        assert!(own.gripper_collides(&g, &above, opening, approach), "x {x}");
+        refused_own += usize::from(own.gripper_collides(&g, &above, opening, approach));
         assert!(
             !median.gripper_collides(&g, &above, opening, approach),
             "x {x}"
@@ -217,6 +219,7 @@ fn a_finger_over_the_noisy_table_is_not_refused_by_its_noise() {
             "x {x}"
         );
     }
+    assert!(refused_own >= 5, "{refused_own} of 10");
 }
 
 /// The block's stereo shadow: the table beside its `−x` face (the side away from the partner)

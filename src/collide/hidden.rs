@@ -387,6 +387,48 @@ mod tests {
         assert!(intersect(&a, &cube([2.0, 0.0, 0.0], 1.0)).is_none());
     }
 
+    /// A box seen from above, its top 80 × 50 mm at 0.6 m and its height not seen: the hidden
+    /// side is the box the fit has, its height the 30 mm the support allows
+    /// (`unseen_extent_m`, the box standing on a support at 0.63 m), behind the top, grown by
+    /// `grow` on every side; without that extent, the largest seen one (80 mm) stands for it.
+    #[test]
+    fn a_box_s_hidden_side_is_its_solid_down_to_the_support() {
+        use crate::measure::{CuboidFit, ShapeModel};
+        let fit = |unseen: Option<f64>| {
+            let mut p = crate::collide::fixtures::empty_profile(0.6);
+            p.shape = ShapeModel::Box;
+            p.cuboid = Some(CuboidFit {
+                axes_cam: [[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+                extents_m: [None, Some(0.08), Some(0.05)],
+                centre_m: [0.01, -0.02, 0.6],
+                faces: 1,
+                planar_fraction: 1.0,
+                rectangularity: 1.0,
+                unseen_extent_m: unseen,
+            });
+            p
+        };
+        let grow = 0.0015;
+        let bounds = |p: &Profile| {
+            let pieces = solid_pieces(p, grow);
+            assert_eq!(pieces.len(), 1);
+            let (mut lo, mut hi) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
+            for q in &pieces[0] {
+                lo = lo.inf(&q.coords);
+                hi = hi.sup(&q.coords);
+            }
+            (lo, hi)
+        };
+        let (lo, hi) = bounds(&fit(Some(0.03)));
+        let want_lo = Vector3::new(0.01 - 0.04 - grow, -0.02 - 0.025 - grow, 0.6 - grow);
+        let want_hi = Vector3::new(0.01 + 0.04 + grow, -0.02 + 0.025 + grow, 0.63 + grow);
+        assert!((lo - want_lo).norm() < 1e-9, "{lo:?}");
+        assert!((hi - want_hi).norm() < 1e-9, "{hi:?}");
+        let (lo, hi) = bounds(&fit(None));
+        assert!((lo.z - (0.6 - grow)).abs() < 1e-9, "{lo:?}");
+        assert!((hi.z - (0.68 + grow)).abs() < 1e-9, "{hi:?}");
+    }
+
     /// The sphere's hull holds the ball: every point at radius r is inside, and the hull
     /// reaches no farther than 2 % beyond it.
     #[test]

@@ -874,10 +874,13 @@ pub const CELL_SMOOTH_SIGMAS: f64 = 6.0;
 /// The median depth of the `stride × stride` cell about pixel `(x, y)` (the pixels with depth
 /// that `keep` accepts), when they are at least [`CELL_MEDIAN_SHARE`] of it and spread over at
 /// most [`CELL_SMOOTH_SIGMAS`] of the sensor's noise `σ = noise_per_m · z²` at that depth (a
-/// smooth surface, not an edge); else `None` (the node keeps its own pixel's depth). One
-/// pixel's noise is not surface: a node at a pixel 2.5σ nearer than the surface (one in 160)
-/// makes the mesh stand 5 mm proud of a floor at 0.8 m, and a finger over a few dozen nodes
-/// meets one such; the median of a cell's 16 pixels is within a third of σ.
+/// smooth surface, not an edge), less [`MEDIAN_PROUD_SIGMAS`] of the median's own error; else
+/// `None` (the node keeps its own pixel's depth). One pixel's noise is not surface: a node at a
+/// pixel 2.5σ nearer than the surface (one in 160) makes the mesh stand 5 mm proud of a floor at
+/// 0.8 m, and a finger over a few dozen nodes meets one such; the median of a cell's 16 pixels
+/// errs by a third of σ, and the node stands three of those proud (0.94σ: 1.8 mm at 0.7 m), so
+/// that the surface still errs towards occupied, as the truth's neighbours ask (a finger that
+/// grazed a mug where each node was its pixel's depth refused it, fit seed 5703).
 fn cell_median(
     depth: &DepthMap,
     x: i64,
@@ -912,8 +915,17 @@ fn cell_median(
         0.5 * (zs[n / 2 - 1] + zs[n / 2])
     };
     let sigma = noise_per_m * f64::from(med).powi(2);
-    (f64::from(zs[n - 1] - zs[0]) <= CELL_SMOOTH_SIGMAS * sigma).then_some(med)
+    // The median's own error is `√(π/2) σ / √n`; the node stands that, three times, nearer the
+    // camera, so that it errs towards occupied as one pixel's spikes did, by 2 mm at 0.7 m.
+    let proud =
+        MEDIAN_PROUD_SIGMAS * (std::f64::consts::FRAC_PI_2).sqrt() * sigma / (n as f64).sqrt();
+    (f64::from(zs[n - 1] - zs[0]) <= CELL_SMOOTH_SIGMAS * sigma)
+        .then_some((f64::from(med) - proud) as f32)
 }
+
+/// How many of the median's own deviations a node of [`cell_median`] stands nearer the camera
+/// than the median.
+pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
 
 /// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
 /// accepts becomes a node, at its cell's median depth ([`cell_median`]) with
@@ -1112,15 +1124,7 @@ fn fill_missing(
             let (near, far) = (f64::from(a.min(b)), f64::from(a.max(b)));
             let z = if baseline_m > 0.0 {
                 let reach = i64::try_from(w).unwrap_or(i64::MAX) * s;
-                stereo_fill_depth(
-                    depth,
-                    camera,
-                    (x, y),
-                    reach,
-                    STEREO_SLACK_PX + s,
-                    baseline_m,
-                )
-                .clamp(near, far)
+                stereo_fill_depth(depth, camera, (x, y), reach, s, baseline_m).clamp(near, far)
             } else {
                 near
             };
@@ -1135,30 +1139,35 @@ fn fill_missing(
     }
 }
 
-/// Pixels of slack in [`stereo_fill_depth`] on top of the grid's stride: the sensor also drops
-/// a pixel on each side of every depth discontinuity (the occluder's own edge among them), which
-/// its partner does see; with one stride more the mesh between the last measured node and the
-/// first filled one still covers the occluder's true edge.
+/// Pixels of slack in [`stereo_fill_depth`]'s line: the sensor also drops a pixel on each side
+/// of every depth discontinuity (the occluder's own edge among them), which its partner does see,
+/// so the occluder's true edge may lie that far beyond its last measured pixel.
 pub const STEREO_SLACK_PX: i64 = 2;
 
-/// Rows on either side of a missing pixel's own that [`stereo_fill_depth`] also asks: the
+/// Rows on either side of a missing pixel's own that [`stereo_fill_depth`] asks at least: the
 /// partner's epipolar lines are the image rows only in an undistorted image, and the sensor
 /// drops a pixel above and below every hole too.
 pub const STEREO_ROWS: i64 = 2;
 
 /// The nearest depth the surface at missing pixel `(x, y)` can have if the stereo partner,
 /// `baseline_m` along the camera's `±x`, could not see it (see
-/// [`SceneOptions::stereo_baseline_m`]): `1 / max(1/z' − max(0, |u' − u| − slack) / b)` over the
-/// measured pixels `x'` within `reach_px` on either side, in its row and [`STEREO_ROWS`] rows
-/// about it (`u` the normalised image `x`, `slack` `slack_px` pixels in those units). Both sides are asked, so the partner's side
-/// need not be known; every measured pixel may be the blocker, so taking them all only brings
-/// the bound nearer. `+∞` when no pixel bounds it.
+/// [`SceneOptions::stereo_baseline_m`]), for a node of a grid of stride `near_px`:
+/// `1 / max(t)` over the measured pixels within `reach_px` on either side, in its row and
+/// `max(near_px − 1,` [`STEREO_ROWS`]`)` rows about it, where a pixel of depth `z'` gives
+/// `t = 1/z'` when it lies within one stride (both ways) and else
+/// `t = 1/z' − max(0, |u' − u| − slack) / b` (`u` the normalised image `x`, `slack`
+/// [`STEREO_SLACK_PX`] pixels in those units). Beyond a stride, that is the line from the
+/// partner grazing the pixel, moved out by the slack. Within one, the mesh is linear between
+/// this node and the next, and the occluder's true edge may lie anywhere between them: only the
+/// occluder's own depth at this node keeps the square between covering that edge. Both sides
+/// are asked, so the partner's side need not be known; every measured pixel may be the
+/// blocker, so taking them all only brings the bound nearer. `+∞` when no pixel bounds it.
 pub fn stereo_fill_depth(
     depth: &DepthMap,
     camera: &Camera,
     (x, y): (i64, i64),
     reach_px: i64,
-    slack_px: i64,
+    near_px: i64,
     baseline_m: f64,
 ) -> f64 {
     let size = depth.dimensions();
@@ -1166,13 +1175,18 @@ pub fn stereo_fill_depth(
     let (Some(u0), true) = (u(x), baseline_m > 0.0) else {
         return f64::INFINITY;
     };
-    let slack = slack_px.max(0) as f64 / camera.fx.max(1e-9);
+    let slack = STEREO_SLACK_PX as f64 / camera.fx.max(1e-9);
+    let rows = (near_px - 1).max(STEREO_ROWS);
     let mut best = 0.0f64;
-    for yy in y - STEREO_ROWS..=y + STEREO_ROWS {
+    for yy in y - rows..=y + rows {
         for xx in (x - reach_px).max(0)..=(x + reach_px).min(i64::from(size.0) - 1) {
             let Some(z) = depth.get(xx, yy) else { continue };
-            let Some(ux) = u(xx) else { continue };
-            let inv = 1.0 / f64::from(z) - ((ux - u0).abs() - slack).max(0.0) / baseline_m;
+            let inv = if (xx - x).abs() < near_px && (yy - y).abs() < near_px {
+                1.0 / f64::from(z)
+            } else {
+                let Some(ux) = u(xx) else { continue };
+                1.0 / f64::from(z) - ((ux - u0).abs() - slack).max(0.0) / baseline_m
+            };
             best = best.max(inv);
         }
     }
@@ -1256,12 +1270,16 @@ mod tests {
     }
 
     /// A stereo shadow: 12 px of missing depth beside the block's +x edge (x ∈ [700, 712),
-    /// between its top at 0.6 m and the table at 0.7 m). Filled, the camera ray through the band
-    /// meets the occluder's depth (0.6 m: what the camera did not measure is not known to be
-    /// free); unfilled, it passes through the hole. A hole 100 px wide in the open table (25
-    /// grid nodes, beyond the 12-node window) stays open either way.
+    /// between its top at 0.6 m and the table at 0.7 m: the partner's disparity difference,
+    /// `900 · 0.055 · (1/0.6 − 1/0.7)` = 11.8 px). With the older rule (`stereo_baseline_m` 0)
+    /// the camera ray through the band meets the occluder's depth (0.6 m) all across: a shelf.
+    /// With the partner's bound it meets 0.6 m up to the first filled node (within a stride of
+    /// the block's last pixel, x = 699) and a ramp beyond it, deeper than the block's top and
+    /// nearer than the table (the band's true surface); unfilled, it passes through the hole. A
+    /// hole 100 px wide in the open table (25 grid nodes, beyond the 12-node window) stays open
+    /// either way.
     #[test]
-    fn missing_depth_beside_an_edge_is_filled_with_the_occluders_depth() {
+    fn missing_depth_beside_an_edge_is_filled_within_the_stereo_bound() {
         let (cam, mut depth) = block_scene();
         for y in 300..420 {
             for x in (700..712).chain(900..1000) {
@@ -1269,7 +1287,7 @@ mod tests {
             }
         }
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-        let build = |fill: u32| {
+        let build = |fill: u32, baseline: f64| {
             depth_scene(
                 &depth,
                 &cam,
@@ -1278,23 +1296,60 @@ mod tests {
                 &SceneOptions {
                     region: false,
                     fill_missing_nodes: fill,
+                    stereo_baseline_m: baseline,
                     ..Default::default()
                 },
             )
         };
-        let (filled, open) = (build(SceneOptions::default().fill_missing_nodes), build(0));
+        let d = SceneOptions::default();
+        let (stereo, shelf, open) = (
+            build(d.fill_missing_nodes, d.stereo_baseline_m),
+            build(d.fill_missing_nodes, 0.0),
+            build(0, 0.0),
+        );
         // The stride is 4 px here: nodes at x = 700, 704, 708 are missing, 696 (block) and 712
-        // (table) are not. Between nodes 696 and 708 the filled mesh is flat at 0.6 m.
-        assert_eq!(filled.stride_px, 4);
-        for x in [699.0, 702.0, 705.0] {
-            let z = ray_depth(&filled, &cam, x, 360.0).expect("the filled band is a surface");
+        // (table) are not.
+        assert_eq!(stereo.stride_px, 4);
+        for x in [699.0, 702.0, 705.0, 709.0] {
+            let z = ray_depth(&shelf, &cam, x, 360.0).expect("the filled band is a surface");
             assert!((z - 0.6).abs() < 1e-4, "x {x}: {z}");
             assert_eq!(ray_depth(&open, &cam, x, 360.0), None, "x {x}");
         }
-        assert_eq!(ray_depth(&filled, &cam, 950.0, 360.0), None);
-        // Away from the holes both meshes are the table.
-        let z = ray_depth(&filled, &cam, 800.0, 360.0).unwrap();
+        let z = ray_depth(&stereo, &cam, 699.0, 360.0).unwrap();
+        assert!((z - 0.6).abs() < 1e-4, "{z}");
+        for x in [702.0, 705.0, 709.0, 711.0] {
+            let z = ray_depth(&stereo, &cam, x, 360.0).unwrap();
+            assert!(z > 0.6 + 1e-3 && z < 0.7, "x {x}: {z}");
+        }
+        assert_eq!(ray_depth(&stereo, &cam, 950.0, 360.0), None);
+        // Away from the holes the meshes are the table.
+        let z = ray_depth(&stereo, &cam, 800.0, 360.0).unwrap();
         assert!((z - 0.7).abs() < 1e-4, "{z}");
+    }
+
+    /// The partner's bound of a pixel beside a 0.1 m step, by hand: the step's edge 10 px
+    /// away, less 2 px of slack, so 8 px of the line's fall at 1/(f·b) per px in 1/z; within a
+    /// stride (4 px) of it, the step's own depth.
+    #[test]
+    fn the_stereo_bound_falls_from_the_occluder_at_the_partners_rate() {
+        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+        let mut depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        for y in 0..720 {
+            for x in 0..1280 {
+                if x >= 650 {
+                    depth.set(x, y, 0.6);
+                } else if x >= 630 {
+                    depth.set(x, y, 0.0);
+                }
+            }
+        }
+        let z = stereo_fill_depth(&depth, &cam, (640, 360), 48, 4, 0.055);
+        let want = 1.0 / (1.0 / 0.6 - 8.0 / 900.0 / 0.055);
+        assert!((z - want).abs() < 1e-6, "{z} vs {want}");
+        // Within a stride, the occluder's depth; without a baseline, no bound.
+        let z = stereo_fill_depth(&depth, &cam, (647, 360), 48, 4, 0.055);
+        assert!((z - 0.6).abs() < 1e-6, "{z}");
+        assert!(stereo_fill_depth(&depth, &cam, (640, 360), 48, 4, 0.0).is_infinite());
     }
 
     /// The block of the fixture as the target (its mask: x ∈ [600, 700), y ∈ [300, 420), top at
