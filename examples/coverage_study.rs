@@ -310,10 +310,10 @@ fn classify(
             )?,
         ),
         (
-            "stereo-bounded fill (the nearer side's depth instead)",
+            "nearer-side fill (the stereo bound instead)",
             build(
                 SceneOptions {
-                    stereo_baseline_m: 0.0,
+                    stereo_baseline_m: 0.055,
                     ..d
                 },
                 true,
@@ -634,9 +634,9 @@ fn blockers(
             false,
         ),
         (
-            "fill at the nearer side's depth (older)",
+            "fill at the stereo bound (off by default)",
             SceneOptions {
-                stereo_baseline_m: 0.0,
+                stereo_baseline_m: 0.055,
                 ..d
             },
             c,
@@ -817,17 +817,9 @@ fn top1_collisions(
             },
         ),
         (
-            "nearer-side fill",
+            "stereo-bounded fill",
             SceneOptions {
-                stereo_baseline_m: 0.0,
-                ..d
-            },
-        ),
-        (
-            "both older",
-            SceneOptions {
-                depth_noise_per_m: 0.0,
-                stereo_baseline_m: 0.0,
+                stereo_baseline_m: 0.055,
                 ..d
             },
         ),

@@ -186,8 +186,10 @@ fn a_finger_over_the_noisy_table_is_not_refused_by_its_noise() {
     let cam = camera();
     let depth = noisy(&depth_of(&cam, false), 7);
     let g = franka_like();
-    let d = SceneOptions::default();
-    assert_eq!(d.depth_noise_per_m, NOISE_PER_M);
+    let d = SceneOptions {
+        depth_noise_per_m: NOISE_PER_M,
+        ..SceneOptions::default()
+    };
     let (median, own) = (
         scene(&cam, &depth, &d),
         scene(
@@ -245,6 +247,7 @@ fn the_stereo_band_beside_a_block_is_a_ramp_not_a_shelf() {
     let g = franka_like();
     let d = SceneOptions {
         depth_noise_per_m: 0.0,
+        stereo_baseline_m: BASELINE_M,
         ..SceneOptions::default()
     };
     let (stereo, nearer) = (

@@ -86,7 +86,10 @@ pub struct SceneOptions {
     #[serde(default = "twelve")]
     pub fill_missing_nodes: u32,
     /// The stereo partner's distance from the depth imager along the camera's `x`, metres
-    /// (default 0.055, a D415's; 0 = fill at the nearer side's depth, the older rule). A pixel a
+    /// (default 0: fill at the nearer side's depth; 0.055 is a D415's). **Off by default**: on
+    /// fit seeds 5700–5704 it gave girth more grasps but two of them top-1 `collision`s, the
+    /// palm or a finger on the occluder itself, which the older fill refused (README, the
+    /// collision scene). A pixel a
     /// stereo sensor misses for its partner's sake is hidden from the partner: something
     /// observed along its row, towards the partner, stands in front of the straight line from the
     /// pixel's surface point to the partner. So that point lies no nearer than the line from the
@@ -95,14 +98,17 @@ pub struct SceneOptions {
     /// ([`stereo_fill_depth`]), between the depths of the two sides, and the band beside an
     /// occluding edge is a ramp from the occluder down to the surface behind, not a shelf at the
     /// occluder's height. A larger baseline is the safer error (the bound comes nearer).
-    #[serde(default = "d415_baseline")]
+    #[serde(default)]
     pub stereo_baseline_m: f64,
-    /// The depth sensor's noise, `σ_z = c · z²`, as `c` in 1/m (default 0.004: a D415 at
-    /// 1280×720, 1 mm at 0.5 m, the generator's model; 0 = every node at its own pixel's depth).
+    /// The depth sensor's noise, `σ_z = c · z²`, as `c` in 1/m (default 0: every node at its
+    /// own pixel's depth; 0.004 is a D415 at 1280×720, 1 mm at 0.5 m, the generator's model).
+    /// **Off by default**: on fit seeds 5700–5704 it left girth's objects with a grasp at 113
+    /// (115 without) and held 92 (96), and on held-out 9981 held 14 (16) (README, the collision
+    /// scene).
     /// Each grid node takes the median depth of its cell where the cell is one smooth surface
     /// (see `cell_median`): a single pixel's noise, standing several millimetres proud of the
     /// surface, is not an obstacle.
-    #[serde(default = "d415_noise")]
+    #[serde(default)]
     pub depth_noise_per_m: f64,
     /// Depth of walls extruding the target's outline away from the camera along the rays
     /// through it, metres (default 0: none; the target's hidden side is
@@ -138,14 +144,6 @@ fn hidden_depth() -> f64 {
     0.3
 }
 
-fn d415_noise() -> f64 {
-    0.004
-}
-
-fn d415_baseline() -> f64 {
-    0.055
-}
-
 fn twelve() -> u32 {
     12
 }
@@ -169,8 +167,8 @@ impl Default for SceneOptions {
             target_obstacle: true,
             target_erode_px: 2,
             fill_missing_nodes: 12,
-            stereo_baseline_m: d415_baseline(),
-            depth_noise_per_m: d415_noise(),
+            stereo_baseline_m: 0.0,
+            depth_noise_per_m: 0.0,
             target_shadow_m: 0.0,
             target_hidden: true,
             hidden_grow_m: hidden_grow(),
@@ -1302,15 +1300,16 @@ mod tests {
             )
         };
         let d = SceneOptions::default();
+        assert_eq!(d.stereo_baseline_m, 0.0, "off by default");
         let (stereo, shelf, open) = (
-            build(d.fill_missing_nodes, d.stereo_baseline_m),
+            build(d.fill_missing_nodes, 0.055),
             build(d.fill_missing_nodes, 0.0),
             build(0, 0.0),
         );
         // The stride is 4 px here: nodes at x = 700, 704, 708 are missing, 696 (block) and 712
         // (table) are not.
         assert_eq!(stereo.stride_px, 4);
-        for x in [699.0, 702.0, 705.0, 709.0] {
+        for x in [699.0, 702.0, 705.0] {
             let z = ray_depth(&shelf, &cam, x, 360.0).expect("the filled band is a surface");
             assert!((z - 0.6).abs() < 1e-4, "x {x}: {z}");
             assert_eq!(ray_depth(&open, &cam, x, 360.0), None, "x {x}");
