@@ -67,22 +67,29 @@ pub fn solid_pieces(p: &Profile, grow: f64) -> Vec<Vec<Point3<f64>>> {
             }
         }
         (ShapeModel::Box, Some(b)) => {
-            let seen: Vec<f64> = b.extents_m.iter().flatten().copied().collect();
-            let fill = seen.iter().copied().fold(0.0, f64::max);
-            let ext = b.extents_m.map(|e| e.unwrap_or(fill));
-            let c = b.centre();
-            if !(fill > 0.0 && c.coords.iter().all(|v| v.is_finite())) {
-                return Vec::new();
-            }
             let axes = [b.axis(0), b.axis(1), b.axis(2)];
-            // Along an unseen axis the fit's centre lies on the seen face's plane: the box goes
-            // on from there away from the camera, not towards it.
-            let mut c = c;
-            for (k, a) in axes.iter().enumerate() {
-                if b.extents_m[k].is_none() {
-                    let away = if a.dot(&c.coords) >= 0.0 { 1.0 } else { -1.0 };
-                    c += a.into_inner() * (away * ext[k] / 2.0);
+            // The whole box as the fit has it (its unseen extent the one the support allows,
+            // behind the seen face); else every unseen extent the largest seen one, the box
+            // going on from the seen face's plane away from the camera, not towards it.
+            let (ext, c) = match (b.solid_extents_m(), b.solid_centre()) {
+                (Some(e), Some(c)) => (e, c),
+                _ => {
+                    let fill = b.extents_m.iter().flatten().copied().fold(0.0, f64::max);
+                    let ext = b.extents_m.map(|e| e.unwrap_or(fill));
+                    let mut c = b.centre();
+                    for (k, a) in axes.iter().enumerate() {
+                        if b.extents_m[k].is_none() {
+                            let away = if a.dot(&c.coords) >= 0.0 { 1.0 } else { -1.0 };
+                            c += a.into_inner() * (away * ext[k] / 2.0);
+                        }
+                    }
+                    (ext, c)
                 }
+            };
+            if !(ext.iter().all(|e| e.is_finite() && *e > 0.0)
+                && c.coords.iter().all(|v| v.is_finite()))
+            {
+                return Vec::new();
             }
             let mut pts = Vec::with_capacity(8);
             for i in 0..8 {
@@ -378,6 +385,48 @@ mod tests {
         assert!(inside(&i, Vector3::new(0.75, 0.5, 0.25)));
         assert!(!inside(&i, Vector3::new(0.25, 0.5, 0.25)));
         assert!(intersect(&a, &cube([2.0, 0.0, 0.0], 1.0)).is_none());
+    }
+
+    /// A box seen from above, its top 80 × 50 mm at 0.6 m and its height not seen: the hidden
+    /// side is the box the fit has, its height the 30 mm the support allows
+    /// (`unseen_extent_m`, the box standing on a support at 0.63 m), behind the top, grown by
+    /// `grow` on every side; without that extent, the largest seen one (80 mm) stands for it.
+    #[test]
+    fn a_box_s_hidden_side_is_its_solid_down_to_the_support() {
+        use crate::measure::{CuboidFit, ShapeModel};
+        let fit = |unseen: Option<f64>| {
+            let mut p = crate::collide::fixtures::empty_profile(0.6);
+            p.shape = ShapeModel::Box;
+            p.cuboid = Some(CuboidFit {
+                axes_cam: [[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+                extents_m: [None, Some(0.08), Some(0.05)],
+                centre_m: [0.01, -0.02, 0.6],
+                faces: 1,
+                planar_fraction: 1.0,
+                rectangularity: 1.0,
+                unseen_extent_m: unseen,
+            });
+            p
+        };
+        let grow = 0.0015;
+        let bounds = |p: &Profile| {
+            let pieces = solid_pieces(p, grow);
+            assert_eq!(pieces.len(), 1);
+            let (mut lo, mut hi) = (Vector3::repeat(f64::MAX), Vector3::repeat(f64::MIN));
+            for q in &pieces[0] {
+                lo = lo.inf(&q.coords);
+                hi = hi.sup(&q.coords);
+            }
+            (lo, hi)
+        };
+        let (lo, hi) = bounds(&fit(Some(0.03)));
+        let want_lo = Vector3::new(0.01 - 0.04 - grow, -0.02 - 0.025 - grow, 0.6 - grow);
+        let want_hi = Vector3::new(0.01 + 0.04 + grow, -0.02 + 0.025 + grow, 0.63 + grow);
+        assert!((lo - want_lo).norm() < 1e-9, "{lo:?}");
+        assert!((hi - want_hi).norm() < 1e-9, "{hi:?}");
+        let (lo, hi) = bounds(&fit(None));
+        assert!((lo.z - (0.6 - grow)).abs() < 1e-9, "{lo:?}");
+        assert!((hi.z - (0.68 + grow)).abs() < 1e-9, "{hi:?}");
     }
 
     /// The sphere's hull holds the ball: every point at radius r is inside, and the hull

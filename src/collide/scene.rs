@@ -85,6 +85,31 @@ pub struct SceneOptions {
     /// occluding surface, and the walls close at its far side. Wider holes stay open.
     #[serde(default = "twelve")]
     pub fill_missing_nodes: u32,
+    /// The stereo partner's distance from the depth imager along the camera's `x`, metres
+    /// (default 0: fill at the nearer side's depth; 0.055 is a D415's). **Off by default**: on
+    /// fit seeds 5700–5704 it gave girth more grasps but two of them top-1 `collision`s, the
+    /// palm or a finger on the occluder itself, which the older fill refused (README, the
+    /// collision scene). A pixel a
+    /// stereo sensor misses for its partner's sake is hidden from the partner: something
+    /// observed along its row, towards the partner, stands in front of the straight line from the
+    /// pixel's surface point to the partner. So that point lies no nearer than the line from the
+    /// partner grazing the nearest such blocker, which falls away from the occluder at
+    /// `Δ(1/z) = Δu / b` (`u` the normalised image `x`): missing depth is filled at that bound
+    /// ([`stereo_fill_depth`]), between the depths of the two sides, and the band beside an
+    /// occluding edge is a ramp from the occluder down to the surface behind, not a shelf at the
+    /// occluder's height. A larger baseline is the safer error (the bound comes nearer).
+    #[serde(default)]
+    pub stereo_baseline_m: f64,
+    /// The depth sensor's noise, `σ_z = c · z²`, as `c` in 1/m (default 0: every node at its
+    /// own pixel's depth; 0.004 is a D415 at 1280×720, 1 mm at 0.5 m, the generator's model).
+    /// **Off by default**: on fit seeds 5700–5704 it left girth's objects with a grasp at 113
+    /// (115 without) and held 92 (96), and on held-out 9981 held 14 (16) (README, the collision
+    /// scene).
+    /// Each grid node takes the median depth of its cell where the cell is one smooth surface
+    /// (see `cell_median`): a single pixel's noise, standing several millimetres proud of the
+    /// surface, is not an obstacle.
+    #[serde(default)]
+    pub depth_noise_per_m: f64,
     /// Depth of walls extruding the target's outline away from the camera along the rays
     /// through it, metres (default 0: none; the target's hidden side is
     /// [`SceneOptions::target_hidden`]). The older, coarser model of the hidden side: every
@@ -142,6 +167,8 @@ impl Default for SceneOptions {
             target_obstacle: true,
             target_erode_px: 2,
             fill_missing_nodes: 12,
+            stereo_baseline_m: 0.0,
+            depth_noise_per_m: 0.0,
             target_shadow_m: 0.0,
             target_hidden: true,
             hidden_grow_m: hidden_grow(),
@@ -181,6 +208,18 @@ pub struct Scene {
 
 /// Grid squares per tile side.
 pub const TILE_CELLS: usize = 16;
+
+/// One grid square of the depth mesh ([`Scene::mesh_square_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshSquare {
+    /// Its nodes (camera frame, metres), `(i, j)`, `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`;
+    /// `None` without depth or on the target.
+    pub nodes: [Option<[f64; 3]>; 4],
+    /// Which nodes were filled, not measured ([`SceneOptions::fill_missing_nodes`]).
+    pub filled: [bool; 4],
+    /// All four nodes, depths more than [`SceneOptions::max_jump`] apart: a wall.
+    pub jump: bool,
+}
 
 /// A grid meshed in tiles, each built on first use.
 pub(super) struct Layer {
@@ -249,6 +288,8 @@ pub(super) struct Grid {
     pub(super) close_shadows: bool,
     /// Extrude the layer's outline away from the camera by this much, metres (0: no walls).
     pub(super) shadow_walls_m: f32,
+    /// Per node: its depth was filled ([`SceneOptions::fill_missing_nodes`]), not measured.
+    pub(super) filled: Vec<bool>,
 }
 
 impl Grid {
@@ -539,6 +580,8 @@ impl Scene {
             ("hidden_grow_m", scene_opts.hidden_grow_m),
             ("hidden_depth_m", scene_opts.hidden_depth_m),
             ("target_shadow_m", scene_opts.target_shadow_m),
+            ("stereo_baseline_m", scene_opts.stereo_baseline_m),
+            ("depth_noise_per_m", scene_opts.depth_noise_per_m),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(CollideError::BadOption {
@@ -766,6 +809,37 @@ impl Scene {
         self.mesh.triangles_built() + self.target.as_ref().map_or(0, Layer::triangles_built)
     }
 
+    /// The depth mesh's grid square under the image of `p` (camera frame), for diagnostics:
+    /// its four nodes, which of them were filled, and whether it spans a depth jump (a wall
+    /// closing an occlusion shadow); `None` outside the grid.
+    pub fn mesh_square_at(&self, p: &nalgebra::Point3<f64>) -> Option<MeshSquare> {
+        let g = &self.mesh.grid;
+        let px = self.camera.project(p)?;
+        let s = f64::from(g.stride);
+        let (fi, fj) = (
+            ((px.x - f64::from(g.x0)) / s).floor(),
+            ((px.y - f64::from(g.y0)) / s).floor(),
+        );
+        if fi < 0.0 || fj < 0.0 || fi + 1.0 >= g.nx as f64 || fj + 1.0 >= g.ny as f64 {
+            return None;
+        }
+        let (i, j) = (fi as usize, fj as usize);
+        let q = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
+        let nodes = q.map(|(a, b)| {
+            g.nodes[b * g.nx + a].map(|v| [f64::from(v.x), f64::from(v.y), f64::from(v.z)])
+        });
+        let filled = q.map(|(a, b)| g.filled[b * g.nx + a]);
+        let zs: Vec<f64> = nodes.iter().flatten().map(|v| v[2]).collect();
+        let (lo, hi) = zs
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), z| (l.min(*z), h.max(*z)));
+        Some(MeshSquare {
+            nodes,
+            filled,
+            jump: zs.len() == 4 && hi - lo > f64::from(g.max_jump) * lo,
+        })
+    }
+
     /// Whether the target's own surface is an obstacle in this scene.
     pub fn has_target(&self) -> bool {
         self.target.is_some()
@@ -786,8 +860,75 @@ fn support_sample(grid: &Grid) -> Vec<nalgebra::Point3<f64>> {
 /// The most depth nodes the support plane is fitted to (see [`super::hidden::gravity_from_nodes`]).
 pub const SUPPORT_SAMPLES: usize = 2000;
 
+/// Least share of a node's cell that must have depth (and be of the layer) for
+/// [`cell_median`] to stand for it.
+const CELL_MEDIAN_SHARE: f64 = 0.5;
+
+/// How many noise deviations the depths of a node's cell may spread over for it to count as
+/// one smooth surface ([`cell_median`]): the range of 16 normal samples passes 6σ about once in
+/// 400 cells, and an edge between two surfaces further apart than that keeps its own pixel.
+pub const CELL_SMOOTH_SIGMAS: f64 = 6.0;
+
+/// The median depth of the `stride × stride` cell about pixel `(x, y)` (the pixels with depth
+/// that `keep` accepts), when they are at least [`CELL_MEDIAN_SHARE`] of it and spread over at
+/// most [`CELL_SMOOTH_SIGMAS`] of the sensor's noise `σ = noise_per_m · z²` at that depth (a
+/// smooth surface, not an edge), less [`MEDIAN_PROUD_SIGMAS`] of the median's own error; else
+/// `None` (the node keeps its own pixel's depth). One pixel's noise is not surface: a node at a
+/// pixel 2.5σ nearer than the surface (one in 160) makes the mesh stand 5 mm proud of a floor at
+/// 0.8 m, and a finger over a few dozen nodes meets one such; the median of a cell's 16 pixels
+/// errs by a third of σ, and the node stands three of those proud (0.94σ: 1.8 mm at 0.7 m), so
+/// that the surface still errs towards occupied, as the truth's neighbours ask (a finger that
+/// grazed a mug where each node was its pixel's depth refused it, fit seed 5703).
+fn cell_median(
+    depth: &DepthMap,
+    x: i64,
+    y: i64,
+    stride: u32,
+    noise_per_m: f64,
+    keep: &impl Fn(i64, i64) -> bool,
+) -> Option<f32> {
+    let s = i64::from(stride);
+    if s < 2 {
+        return None;
+    }
+    let lo = -(s / 2);
+    let mut zs: Vec<f32> = Vec::with_capacity((s * s) as usize);
+    for yy in y + lo..y + lo + s {
+        for xx in x + lo..x + lo + s {
+            if let Some(z) = depth.get(xx, yy)
+                && keep(xx, yy)
+            {
+                zs.push(z);
+            }
+        }
+    }
+    if (zs.len() as f64) < CELL_MEDIAN_SHARE * (s * s) as f64 {
+        return None;
+    }
+    zs.sort_by(f32::total_cmp);
+    let n = zs.len();
+    let med = if n % 2 == 1 {
+        zs[n / 2]
+    } else {
+        0.5 * (zs[n / 2 - 1] + zs[n / 2])
+    };
+    let sigma = noise_per_m * f64::from(med).powi(2);
+    // The median's own error is `√(π/2) σ / √n`; the node stands that, three times, nearer the
+    // camera, so that it errs towards occupied as one pixel's spikes did, by 2 mm at 0.7 m.
+    let proud =
+        MEDIAN_PROUD_SIGMAS * (std::f64::consts::FRAC_PI_2).sqrt() * sigma / (n as f64).sqrt();
+    (f64::from(zs[n - 1] - zs[0]) <= CELL_SMOOTH_SIGMAS * sigma)
+        .then_some((f64::from(med) - proud) as f32)
+}
+
+/// How many of the median's own deviations a node of [`cell_median`] stands nearer the camera
+/// than the median.
+pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
+
 /// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
-/// accepts becomes a node.
+/// accepts becomes a node, at its cell's median depth ([`cell_median`]) with
+/// `noise_per_m > 0`.
+#[allow(clippy::too_many_arguments)]
 fn grid_where(
     depth: &DepthMap,
     camera: &Camera,
@@ -795,6 +936,7 @@ fn grid_where(
     stride: u32,
     max_jump: f64,
     close_shadows: bool,
+    noise_per_m: f64,
     keep: impl Fn(i64, i64) -> bool,
 ) -> Grid {
     let [x0, y0, x1, y1] = region;
@@ -807,6 +949,7 @@ fn grid_where(
         (0, 0)
     };
     let mut nodes = vec![None; nx * ny];
+    let filled = vec![false; nx * ny];
     for j in 0..ny {
         let y = i64::from(y0) + (j as i64) * i64::from(stride);
         for i in 0..nx {
@@ -815,6 +958,11 @@ fn grid_where(
                 continue;
             }
             let Some(z) = depth.get(x, y) else { continue };
+            let z = if noise_per_m > 0.0 {
+                cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
+            } else {
+                z
+            };
             if let Some(p) =
                 super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(z))
             {
@@ -832,6 +980,7 @@ fn grid_where(
         max_jump: max_jump as f32,
         close_shadows,
         shadow_walls_m: 0.0,
+        filled,
     }
 }
 
@@ -872,6 +1021,7 @@ fn build_grid(
         stride,
         opts.max_jump,
         opts.close_shadows,
+        opts.depth_noise_per_m,
         |x, y| !is_target(x, y),
     );
     fill_missing(
@@ -879,6 +1029,7 @@ fn build_grid(
         depth,
         camera,
         opts.fill_missing_nodes,
+        opts.stereo_baseline_m,
         &|x, y| !is_target(x, y),
     );
     grid
@@ -915,15 +1066,17 @@ fn mask_bounds(m: &GrayImage, region: [u32; 4], r: i64) -> Option<[i64; 4]> {
 }
 
 /// Fills the missing nodes of `grid` (no depth, pixels of the layer: `of_layer`) that have a
-/// valid node within `window` nodes on both sides along their row, with the nearer of those two
-/// depths (see [`SceneOptions::fill_missing_nodes`]), back-projected through the node's own
-/// pixel. A scan stops at a pixel not of the layer (the target's pixels are cut out of the
-/// neighbours' mesh, not missing).
+/// valid node within `window` nodes on both sides along their row (see
+/// [`SceneOptions::fill_missing_nodes`]): with `baseline_m > 0` at the stereo bound
+/// ([`stereo_fill_depth`]) between those two depths, else at the nearer of the two;
+/// back-projected through the node's own pixel. A scan stops at a pixel not of the layer (the
+/// target's pixels are cut out of the neighbours' mesh, not missing).
 fn fill_missing(
     grid: &mut Grid,
     depth: &DepthMap,
     camera: &Camera,
     window: u32,
+    baseline_m: f64,
     of_layer: &dyn Fn(i64, i64) -> bool,
 ) {
     if window == 0 {
@@ -963,16 +1116,82 @@ fn fill_missing(
             };
             let left = side(&mut (i.saturating_sub(w)..i).rev());
             let right = side(&mut (i + 1..(i + 1 + w).min(grid.nx)));
-            if let (Some(a), Some(b)) = (left, right)
-                && let Some(p) =
-                    super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(a.min(b)))
-            {
+            let (Some(a), Some(b)) = (left, right) else {
+                continue;
+            };
+            let (near, far) = (f64::from(a.min(b)), f64::from(a.max(b)));
+            let z = if baseline_m > 0.0 {
+                let reach = i64::try_from(w).unwrap_or(i64::MAX) * s;
+                stereo_fill_depth(depth, camera, (x, y), reach, s, baseline_m).clamp(near, far)
+            } else {
+                near
+            };
+            if let Some(p) = super::rays::back_project(camera, depth.dimensions(), x, y, z) {
                 fills.push((row + i, point_to_glam(&p)));
             }
         }
     }
     for (k, p) in fills {
         grid.nodes[k] = Some(p);
+        grid.filled[k] = true;
+    }
+}
+
+/// Pixels of slack in [`stereo_fill_depth`]'s line: the sensor also drops a pixel on each side
+/// of every depth discontinuity (the occluder's own edge among them), which its partner does see,
+/// so the occluder's true edge may lie that far beyond its last measured pixel.
+pub const STEREO_SLACK_PX: i64 = 2;
+
+/// Rows on either side of a missing pixel's own that [`stereo_fill_depth`] asks at least: the
+/// partner's epipolar lines are the image rows only in an undistorted image, and the sensor
+/// drops a pixel above and below every hole too.
+pub const STEREO_ROWS: i64 = 2;
+
+/// The nearest depth the surface at missing pixel `(x, y)` can have if the stereo partner,
+/// `baseline_m` along the camera's `±x`, could not see it (see
+/// [`SceneOptions::stereo_baseline_m`]), for a node of a grid of stride `near_px`:
+/// `1 / max(t)` over the measured pixels within `reach_px` on either side, in its row and
+/// `max(near_px − 1,` [`STEREO_ROWS`]`)` rows about it, where a pixel of depth `z'` gives
+/// `t = 1/z'` when it lies within one stride (both ways) and else
+/// `t = 1/z' − max(0, |u' − u| − slack) / b` (`u` the normalised image `x`, `slack`
+/// [`STEREO_SLACK_PX`] pixels in those units). Beyond a stride, that is the line from the
+/// partner grazing the pixel, moved out by the slack. Within one, the mesh is linear between
+/// this node and the next, and the occluder's true edge may lie anywhere between them: only the
+/// occluder's own depth at this node keeps the square between covering that edge. Both sides
+/// are asked, so the partner's side need not be known; every measured pixel may be the
+/// blocker, so taking them all only brings the bound nearer. `+∞` when no pixel bounds it.
+pub fn stereo_fill_depth(
+    depth: &DepthMap,
+    camera: &Camera,
+    (x, y): (i64, i64),
+    reach_px: i64,
+    near_px: i64,
+    baseline_m: f64,
+) -> f64 {
+    let size = depth.dimensions();
+    let u = |xx: i64| super::rays::back_project(camera, size, xx, y, 1.0).map(|p| p.x);
+    let (Some(u0), true) = (u(x), baseline_m > 0.0) else {
+        return f64::INFINITY;
+    };
+    let slack = STEREO_SLACK_PX as f64 / camera.fx.max(1e-9);
+    let rows = (near_px - 1).max(STEREO_ROWS);
+    let mut best = 0.0f64;
+    for yy in y - rows..=y + rows {
+        for xx in (x - reach_px).max(0)..=(x + reach_px).min(i64::from(size.0) - 1) {
+            let Some(z) = depth.get(xx, yy) else { continue };
+            let inv = if (xx - x).abs() < near_px && (yy - y).abs() < near_px {
+                1.0 / f64::from(z)
+            } else {
+                let Some(ux) = u(xx) else { continue };
+                1.0 / f64::from(z) - ((ux - u0).abs() - slack).max(0.0) / baseline_m
+            };
+            best = best.max(inv);
+        }
+    }
+    if best > 0.0 {
+        1.0 / best
+    } else {
+        f64::INFINITY
     }
 }
 
@@ -1002,6 +1221,7 @@ fn build_target_grid(
         stride,
         opts.max_jump,
         false,
+        opts.depth_noise_per_m,
         |x, y| on(x, y) && inside(x, y),
     );
     // The target's own missing depth (a cup's dark inside, its stereo shadow on itself) is not
@@ -1012,9 +1232,14 @@ fn build_target_grid(
     } else {
         0
     };
-    fill_missing(&mut grid, depth, camera, window, &|x, y| {
-        on(x, y) && inside(x, y)
-    });
+    fill_missing(
+        &mut grid,
+        depth,
+        camera,
+        window,
+        opts.stereo_baseline_m,
+        &|x, y| on(x, y) && inside(x, y),
+    );
     grid.shadow_walls_m = opts.target_shadow_m.max(0.0) as f32;
     grid
 }
@@ -1043,12 +1268,16 @@ mod tests {
     }
 
     /// A stereo shadow: 12 px of missing depth beside the block's +x edge (x ∈ [700, 712),
-    /// between its top at 0.6 m and the table at 0.7 m). Filled, the camera ray through the band
-    /// meets the occluder's depth (0.6 m: what the camera did not measure is not known to be
-    /// free); unfilled, it passes through the hole. A hole 100 px wide in the open table (25
-    /// grid nodes, beyond the 12-node window) stays open either way.
+    /// between its top at 0.6 m and the table at 0.7 m: the partner's disparity difference,
+    /// `900 · 0.055 · (1/0.6 − 1/0.7)` = 11.8 px). With the older rule (`stereo_baseline_m` 0)
+    /// the camera ray through the band meets the occluder's depth (0.6 m) all across: a shelf.
+    /// With the partner's bound it meets 0.6 m up to the first filled node (within a stride of
+    /// the block's last pixel, x = 699) and a ramp beyond it, deeper than the block's top and
+    /// nearer than the table (the band's true surface); unfilled, it passes through the hole. A
+    /// hole 100 px wide in the open table (25 grid nodes, beyond the 12-node window) stays open
+    /// either way.
     #[test]
-    fn missing_depth_beside_an_edge_is_filled_with_the_occluders_depth() {
+    fn missing_depth_beside_an_edge_is_filled_within_the_stereo_bound() {
         let (cam, mut depth) = block_scene();
         for y in 300..420 {
             for x in (700..712).chain(900..1000) {
@@ -1056,7 +1285,7 @@ mod tests {
             }
         }
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-        let build = |fill: u32| {
+        let build = |fill: u32, baseline: f64| {
             depth_scene(
                 &depth,
                 &cam,
@@ -1065,23 +1294,66 @@ mod tests {
                 &SceneOptions {
                     region: false,
                     fill_missing_nodes: fill,
+                    stereo_baseline_m: baseline,
                     ..Default::default()
                 },
             )
         };
-        let (filled, open) = (build(SceneOptions::default().fill_missing_nodes), build(0));
+        let d = SceneOptions::default();
+        assert_eq!(d.stereo_baseline_m, 0.0, "off by default");
+        let (stereo, shelf, open) = (
+            build(d.fill_missing_nodes, 0.055),
+            build(d.fill_missing_nodes, 0.0),
+            build(0, 0.0),
+        );
         // The stride is 4 px here: nodes at x = 700, 704, 708 are missing, 696 (block) and 712
-        // (table) are not. Between nodes 696 and 708 the filled mesh is flat at 0.6 m.
-        assert_eq!(filled.stride_px, 4);
+        // (table) are not.
+        assert_eq!(stereo.stride_px, 4);
         for x in [699.0, 702.0, 705.0] {
-            let z = ray_depth(&filled, &cam, x, 360.0).expect("the filled band is a surface");
+            let z = ray_depth(&shelf, &cam, x, 360.0).expect("the filled band is a surface");
             assert!((z - 0.6).abs() < 1e-4, "x {x}: {z}");
             assert_eq!(ray_depth(&open, &cam, x, 360.0), None, "x {x}");
         }
-        assert_eq!(ray_depth(&filled, &cam, 950.0, 360.0), None);
-        // Away from the holes both meshes are the table.
-        let z = ray_depth(&filled, &cam, 800.0, 360.0).unwrap();
+        let z = ray_depth(&stereo, &cam, 699.0, 360.0).unwrap();
+        assert!((z - 0.6).abs() < 1e-4, "{z}");
+        let ramp: Vec<Option<f64>> = [702.0, 705.0, 709.0]
+            .iter()
+            .map(|&x| ray_depth(&stereo, &cam, x, 361.0))
+            .collect();
+        assert!(
+            ramp.iter()
+                .all(|z| z.is_some_and(|z| z > 0.6 + 1e-3 && z < 0.7)),
+            "{ramp:?}"
+        );
+        assert_eq!(ray_depth(&stereo, &cam, 950.0, 360.0), None);
+        // Away from the holes the meshes are the table.
+        let z = ray_depth(&stereo, &cam, 800.0, 360.0).unwrap();
         assert!((z - 0.7).abs() < 1e-4, "{z}");
+    }
+
+    /// The partner's bound of a pixel beside a 0.1 m step, by hand: the step's edge 10 px
+    /// away, less 2 px of slack, so 8 px of the line's fall at 1/(f·b) per px in 1/z; within a
+    /// stride (4 px) of it, the step's own depth.
+    #[test]
+    fn the_stereo_bound_falls_from_the_occluder_at_the_partners_rate() {
+        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+        let mut depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        for y in 0..720 {
+            for x in 0..1280 {
+                if x >= 650 {
+                    depth.set(x, y, 0.6);
+                } else if x >= 630 {
+                    depth.set(x, y, 0.0);
+                }
+            }
+        }
+        let z = stereo_fill_depth(&depth, &cam, (640, 360), 48, 4, 0.055);
+        let want = 1.0 / (1.0 / 0.6 - 8.0 / 900.0 / 0.055);
+        assert!((z - want).abs() < 1e-6, "{z} vs {want}");
+        // Within a stride, the occluder's depth; without a baseline, no bound.
+        let z = stereo_fill_depth(&depth, &cam, (647, 360), 48, 4, 0.055);
+        assert!((z - 0.6).abs() < 1e-6, "{z}");
+        assert!(stereo_fill_depth(&depth, &cam, (640, 360), 48, 4, 0.0).is_infinite());
     }
 
     /// The block of the fixture as the target (its mask: x ∈ [600, 700), y ∈ [300, 420), top at
