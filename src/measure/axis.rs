@@ -250,9 +250,11 @@ pub fn surface_samples(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> 
     let inside = |x: i64, y: i64| {
         x >= 0 && y >= 0 && x < w && y < h && clean.crop.get_pixel(x as u32, y as u32).0[0] != 0
     };
-    let norm_ray = |x: f64, y: f64| -> Option<Vector3<f64>> {
-        let r = camera.ray(Point2::new(x, y))?.into_inner();
-        (r.z > 1e-9).then(|| r / r.z)
+    // The viewing ray scaled to unit depth (z = 1).
+    let norm_ray = |x: f64, y: f64| {
+        camera
+            .back_project(Point2::new(x, y), 1.0)
+            .map(|p| p.coords)
     };
     let k = PATCH_STEP_PX;
     let mut out = Vec::new();
@@ -392,69 +394,23 @@ pub fn axis_miss(
     Some((median(&mut m)?, used.len(), o))
 }
 
-/// The support's downward normal (gravity), camera frame, from the depth around the mask: the
-/// dominant plane ([`crate::plane::support`]: a fifth of the points within 5 mm) of at most
-/// 1500 pixels on a grid over the mask's box grown by its size each way, outside the mask, when
-/// it lies within 75° of the view ray through the mask's centre (the collision scene's rule,
+/// The support's downward normal (gravity), camera frame, and a point of the support, from the
+/// depth around the mask: [`super::cuboid::support_plane`] over at most
+/// [`SUPPORT_SAMPLES`] pixels, inliers within 5 mm (the dominant plane, a fifth of the points,
+/// within 75° of the view ray through the mask's centre: the collision scene's rule,
 /// `collide::hidden::gravity_from_nodes`).
 pub fn support_down(
     clean: &CleanMask,
     depth: &DepthMap,
     camera: &Camera,
 ) -> Option<(Unit<Vector3<f64>>, Vector3<f64>)> {
-    let (cw, ch) = (
-        i64::from(clean.crop.width()),
-        i64::from(clean.crop.height()),
-    );
-    let grow = cw.max(ch);
-    let (x0, y0) = (i64::from(clean.x0) - grow, i64::from(clean.y0) - grow);
-    let (x1, y1) = (
-        (i64::from(clean.x0) + cw + grow).min(i64::from(depth.width())),
-        (i64::from(clean.y0) + ch + grow).min(i64::from(depth.height())),
-    );
-    let (x0, y0) = (x0.max(0), y0.max(0));
-    if x1 <= x0 || y1 <= y0 {
-        return None;
-    }
-    let area = ((x1 - x0) * (y1 - y0)) as f64;
-    let stride = ((area / 1500.0).sqrt().ceil() as i64).max(1);
-    let mut pts = Vec::new();
-    let mut y = y0;
-    while y < y1 {
-        let mut x = x0;
-        while x < x1 {
-            let (cx, cy) = (x - i64::from(clean.x0), y - i64::from(clean.y0));
-            let in_mask = cx >= 0
-                && cy >= 0
-                && cx < cw
-                && cy < ch
-                && clean.crop.get_pixel(cx as u32, cy as u32).0[0] != 0;
-            if !in_mask
-                && let Some(z) = depth.get(x, y)
-                && let Some(r) = camera.ray(Point2::new(x as f64, y as f64))
-            {
-                let r = r.into_inner();
-                pts.push(nalgebra::Point3::from(r * (f64::from(z) / r.z)));
-            }
-            x += stride;
-        }
-        y += stride;
-    }
-    let fit = crate::plane::support(
-        &pts,
-        &crate::plane::RansacOptions::default(),
-        0.2,
-        &nalgebra::Point3::origin(),
-    )
-    .ok()?;
-    let g = -fit.plane.normal;
-    let c = [
-        f64::from(clean.x0) + 0.5 * cw as f64,
-        f64::from(clean.y0) + 0.5 * ch as f64,
-    ];
-    let view = camera.ray(Point2::new(c[0], c[1]))?;
-    (g.angle(&view).to_degrees() <= 75.0).then_some((g, fit.plane.point.coords))
+    let inlier_m = crate::plane::RansacOptions::default().inlier_m;
+    let plane = super::cuboid::support_plane(clean, depth, camera, inlier_m, SUPPORT_SAMPLES)?;
+    Some((-plane.normal, plane.point.coords))
 }
+
+/// The most depth pixels [`support_down`] fits the support plane to.
+pub const SUPPORT_SAMPLES: usize = 1500;
 
 /// What [`standing`] judged, for studies and tests.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -342,8 +342,10 @@ pub fn examine(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Result<C
         extents_m[k] = Some(extent);
     }
     let unseen_extent_m = match extents_m {
-        [None, Some(e1), Some(e2)] => support_plane(clean, depth, camera, opts.inlier_m)
-            .and_then(|plane| extent_to_support(&plane, &Point3::from(centre), &axes, [e1, e2])),
+        [None, Some(e1), Some(e2)] => {
+            support_plane(clean, depth, camera, opts.inlier_m, MAX_POINTS)
+                .and_then(|plane| extent_to_support(&plane, &Point3::from(centre), &axes, [e1, e2]))
+        }
         _ => None,
     };
     Ok(CuboidFit {
@@ -369,14 +371,15 @@ const SUPPORT_FROM_VIEW_DEG: f64 = 75.0;
 
 /// The support plane under an object: the dominant plane ([`crate::plane::support`], inliers within
 /// `inlier_m`) of the depth points outside its mask within a window around it (its bounding box
-/// grown by its larger side on every side, at most [`MAX_POINTS`] samples), its normal towards
-/// the camera. `None` unless it holds [`SUPPORT_SHARE`] of the samples and faces the camera
+/// grown by its larger side on every side, at most `max_points` samples on a grid), its normal
+/// towards the camera. `None` unless it holds [`SUPPORT_SHARE`] of the samples and faces the camera
 /// within [`SUPPORT_FROM_VIEW_DEG`] of the ray to the object's middle.
 pub fn support_plane(
     clean: &CleanMask,
     depth: &DepthMap,
     camera: &Camera,
     inlier_m: f64,
+    max_points: usize,
 ) -> Option<crate::plane::Plane> {
     let (w, h) = clean.crop.dimensions();
     let (dw, dh) = depth.dimensions();
@@ -394,7 +397,7 @@ pub fn support_plane(
         return None;
     }
     let area = ((xb - xa) * (yb - ya)) as f64;
-    let stride = ((area / MAX_POINTS as f64).sqrt().ceil() as i64).max(1);
+    let stride = ((area / max_points as f64).sqrt().ceil() as i64).max(1);
     let mut pts = Vec::new();
     for y in (ya..yb).step_by(stride as usize) {
         for x in (xa..xb).step_by(stride as usize) {
