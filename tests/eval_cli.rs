@@ -355,6 +355,59 @@ fn no_pad_gates_keeps_every_object_the_gates_kept_and_the_config_says_so() {
 }
 
 #[test]
+fn the_vgn_protocol_holds_every_grasp_the_issues_protocol_holds_and_the_config_says_so() {
+    // VGN's protocol is the issue's up to the end of the lift-and-hold (the same deterministic
+    // trial), then stops, with a looser slip limit: a top-1 that survives the tug and shake
+    // too must hold under it; the reverse need not be true.
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |n: &str| tmp.path().join(n);
+    let issue = eval(&["--validate"], &p("i.json"));
+    let vgn = eval(&["--validate", "--protocol", "vgn"], &p("v.json"));
+    let hold = &vgn["config"]["hold"];
+    assert_eq!(hold["tug_directions_hand"].as_array().unwrap().len(), 0);
+    assert_eq!(hold["shake_s"], 0.0);
+    assert_eq!(hold["max_slip_m"], hold["lift_m"]);
+    assert!(
+        !issue["config"]["hold"]["tug_directions_hand"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+    let (io, vo) = (
+        issue["objects"].as_array().unwrap(),
+        vgn["objects"].as_array().unwrap(),
+    );
+    assert_eq!(io.len(), vo.len());
+    let mut held = 0;
+    for (i, v) in io.iter().zip(vo) {
+        assert_eq!(i["label"], v["label"]);
+        // The same plan: the protocol is only the judge.
+        assert_eq!(
+            i["grasps"].as_array().unwrap().len(),
+            v["grasps"].as_array().unwrap().len()
+        );
+        if i["top1_hold"] == true {
+            held += 1;
+            assert_eq!(
+                v["top1_hold"], true,
+                "held under the issue's protocol only: {v}"
+            );
+        }
+    }
+    assert!(held > 0, "no top-1 held: the comparison says nothing");
+    let (code, _, err) = girth(&[
+        "eval",
+        "merge",
+        p("v.json").to_str().unwrap(),
+        p("i.json").to_str().unwrap(),
+        "--json",
+        p("m.json").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("hold"), "{err}");
+}
+
+#[test]
 fn the_exhaustive_search_stops_at_the_first_hold_within_its_budget() {
     let tmp = tempfile::tempdir().unwrap();
     let v = eval(

@@ -10,9 +10,8 @@ use girth::clear::{ClearOptions, ClearReport, ClearSegmenter, clear, markdown, m
 use girth::eval::{EvalRanker, Shard};
 use girth::gripper::package::search_path;
 use girth::gripper::{Gripper, UrdfOptions};
-use girth::sim::HoldParams;
 
-use super::common::{MergeArgs, check_outputs, json_text, write_report};
+use super::common::{MergeArgs, ProtocolArg, check_outputs, json_text, write_report};
 
 /// `girth clear --out DIR --rounds N --seed S --gripper URDF [...]`, or `girth clear merge
 /// SHARD.json... --json OUT`.
@@ -98,6 +97,10 @@ struct RunArgs {
     /// see README "Grasps that hold").
     #[arg(long)]
     no_pad_gates: bool,
+    /// The hold protocol: `issue` (close, lift, tug, shake) or `vgn` (close and lift; held while
+    /// both pads touch the object), echoed in the JSON's config.
+    #[arg(long, value_enum, default_value_t = ProtocolArg::Issue)]
+    protocol: ProtocolArg,
     /// Objects dropped per bin, MIN..MAX (inclusive).
     #[arg(long, value_name = "MIN..MAX", default_value = "5..12", value_parser = super::scene::parse_range)]
     objects: (usize, usize),
@@ -194,7 +197,7 @@ fn run_clear(a: RunArgs) -> anyhow::Result<ExitCode> {
         objects: a.objects,
         shard: a.shard,
         jobs: a.jobs,
-        hold: HoldParams::default(),
+        hold: a.protocol.hold_params(),
         verify: a.verify,
         verify_budget: a.verify_budget,
         budget: a.budget.unwrap_or(20),

@@ -7,6 +7,25 @@ use girth::camera::{Camera, ClubsCalibration};
 use girth::io::clubs::CalibrationSource;
 use girth::io::{DepthMap, DepthRange};
 
+/// The hold protocol preset of `--protocol` (grasp, eval, clear).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProtocolArg {
+    /// The issue's: close, lift, tug, shake, the object within 2 cm of where the pads closed.
+    Issue,
+    /// VGN's: close and lift, no tug, no shake; held while both pads still touch the object.
+    Vgn,
+}
+
+impl ProtocolArg {
+    /// The protocol's [`girth::sim::HoldParams`].
+    pub fn hold_params(self) -> girth::sim::HoldParams {
+        match self {
+            ProtocolArg::Issue => girth::sim::HoldParams::default(),
+            ProtocolArg::Vgn => girth::sim::HoldParams::vgn(),
+        }
+    }
+}
+
 /// The camera from `--intrinsics K.json` or `--calib C.yaml`, and the depth scale the
 /// calibration implies (`None` for a plain intrinsics file).
 pub fn camera_from_flags(

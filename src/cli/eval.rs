@@ -15,7 +15,9 @@ use girth::gripper::{Gripper, UrdfOptions};
 use girth::io::clubs::CalibrationSource;
 use girth::sim::{Clutter, HoldParams};
 
-use super::common::{MergeArgs, check_outputs, json_text, write_all_atomic, write_report};
+use super::common::{
+    MergeArgs, ProtocolArg, check_outputs, json_text, write_all_atomic, write_report,
+};
 
 /// `girth eval DATASET --gripper URDF [...]`, or `girth eval merge SHARD.json... --json OUT`.
 #[derive(Debug, Args)]
@@ -131,6 +133,10 @@ struct RunArgs {
     /// The other objects in the hold test.
     #[arg(long, value_enum, default_value_t = ClutterArg::Fixed)]
     clutter: ClutterArg,
+    /// The hold protocol: `issue` (close, lift, tug, shake) or `vgn` (close and lift; held while
+    /// both pads touch the object), echoed in the JSON's config.
+    #[arg(long, value_enum, default_value_t = ProtocolArg::Issue)]
+    protocol: ProtocolArg,
     /// Folder of CLUBS calibration YAMLs for real frames (default: the built-in ones).
     #[arg(long, value_name = "DIR")]
     calib_dir: Option<PathBuf>,
@@ -243,7 +249,7 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
                 ClutterArg::Fixed => Clutter::Fixed,
                 ClutterArg::Dynamic => Clutter::Dynamic,
             },
-            ..HoldParams::default()
+            ..a.protocol.hold_params()
         },
         calibration: match &a.calib_dir {
             Some(d) => CalibrationSource::Dir(d.clone()),

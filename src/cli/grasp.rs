@@ -22,7 +22,7 @@ use girth::pipeline::{
 use girth::segment::Prompts;
 
 use super::common::{
-    camera_from_flags, check_output_dir, image_bytes, json_text, write_all_atomic,
+    ProtocolArg, camera_from_flags, check_output_dir, image_bytes, json_text, write_all_atomic,
 };
 use super::measure::Mode;
 use super::segment::{SegmenterArgs, parse_box, parse_point};
@@ -169,15 +169,6 @@ pub struct GraspArgs {
     sim: ValidateArgs,
 }
 
-/// The hold protocol preset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ProtocolArg {
-    /// The issue's: close, lift, tug, shake.
-    Issue,
-    /// VGN's: close and lift, no tug, no shake.
-    Vgn,
-}
-
 /// Other objects in the hold simulation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ClutterArg {
@@ -236,7 +227,7 @@ pub struct ValidateArgs {
 impl ValidateArgs {
     /// The hold protocol these flags give.
     fn hold_params(&self) -> anyhow::Result<girth::sim::HoldParams> {
-        let mut p = girth::sim::HoldParams {
+        let p = girth::sim::HoldParams {
             friction: self.friction,
             grip_force_n: self.force,
             finger_speed_m_s: self.finger_speed,
@@ -244,12 +235,8 @@ impl ValidateArgs {
                 ClutterArg::Fixed => girth::sim::Clutter::Fixed,
                 ClutterArg::Dynamic => girth::sim::Clutter::Dynamic,
             },
-            ..Default::default()
+            ..self.protocol.hold_params()
         };
-        if self.protocol == ProtocolArg::Vgn {
-            p.tug_directions_hand.clear();
-            p.shake_s = 0.0;
-        }
         p.validate()
             .context("--friction, --force or --finger-speed")?;
         if !(self.density.is_finite() && self.density > 0.0) {

@@ -184,6 +184,20 @@ impl Default for HoldParams {
 }
 
 impl HoldParams {
+    /// VGN's protocol (`girth ... --protocol vgn`): the same close and 10 cm lift, no tug and no
+    /// shake, and VGN's success, the object still between both pads after the lift however far
+    /// it slid in them (`max_slip_m` = the lift: an object the pads leave behind loses pad
+    /// contact and fails on that). The physics setup is this module's default.
+    pub fn vgn() -> Self {
+        let d = Self::default();
+        Self {
+            tug_directions_hand: Vec::new(),
+            shake_s: 0.0,
+            max_slip_m: d.lift_m,
+            ..d
+        }
+    }
+
     /// Checks every number against its range; the error names the field.
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |field: &'static str, value: f64, why: &'static str| {
