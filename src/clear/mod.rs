@@ -15,6 +15,12 @@
 //! ─► ClearReport {config, summary, rounds}
 //! ```
 //!
+//! A planner does not try again a pose that the hold test's pre-check refused (the open hand
+//! touched something at the grasp or pre-grasp pose, or on the approach): nothing moved, so the
+//! next frame would give the same plan. Until the bin next moves, its next plans leave out
+//! grasps within 15 mm and 25° of every refused pose (the object's next best grasp, or another
+//! object's); the refusal still counts as a failure.
+//!
 //! Rounds run in parallel (rayon, `jobs` threads) and are reported in round order; every random
 //! choice of a round (its objects, layout, camera, depth noise, the `random` ranker's pick) is
 //! drawn from its own seed, so a round's result does not depend on the thread count or the

@@ -125,6 +125,26 @@ struct Picked {
 /// The environment of kept object `k`: every other body (dynamic), the box, gravity.
 type EnvWithout<'e> = dyn Fn(usize, &[Object]) -> Result<Environment, ClearError> + 'e;
 
+/// Whether hand pose `h` is one of `refused` again: its TCP within 15 mm of one's, its approach
+/// and closing axis within 25° of that one's (the closing axis either way round), as
+/// `girth eval --ranker exhaustive` tells two poses apart.
+fn near_refused(h: &Isometry3<f64>, refused: &[Isometry3<f64>]) -> bool {
+    let cos25 = 25f64.to_radians().cos();
+    let axes = |p: &Isometry3<f64>| {
+        (
+            p.rotation * nalgebra::Vector3::z(),
+            p.rotation * nalgebra::Vector3::y(),
+        )
+    };
+    let (z, y) = axes(h);
+    refused.iter().any(|q| {
+        let (qz, qy) = axes(q);
+        (q.translation.vector - h.translation.vector).norm() < 0.015
+            && qz.dot(&z) > cos25
+            && qy.dot(&y).abs() > cos25
+    })
+}
+
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
@@ -190,6 +210,12 @@ impl Ctx<'_> {
         let base_ts = 1_500_000_000 + seed % 90_000_000;
         let mut attempts = Vec::new();
         let mut failures = 0;
+        // Hand poses whose attempt the pre-check refused (the open hand touched something at
+        // the grasp or pre-grasp pose, or on the approach) since the bin last moved: nothing
+        // moved, so the same frame would give the same plan and the same refusal. An executor
+        // that felt the touch does not try that pose again; the next plan leaves out grasps
+        // near it ([`near_refused`]).
+        let mut refused: Vec<Isometry3<f64>> = Vec::new();
         let stop = loop {
             if setup.settled.kept.is_empty() {
                 break Stop::Empty;
@@ -268,6 +294,7 @@ impl Ctx<'_> {
                     (r, a),
                     &bodies,
                     &env_without,
+                    &refused,
                 )?
             };
             let Some(picked) = picked else {
@@ -328,6 +355,11 @@ impl Ctx<'_> {
             }
             let lost = before - setup.settled.kept.len();
             failures = if held.success { 0 } else { failures + 1 };
+            if !held.success && snaps.is_empty() {
+                refused.push(picked.pose.hand_cam);
+            } else {
+                refused.clear();
+            }
             attempts.push(Attempt {
                 label,
                 kind: setup.objects[i].kind.name().to_string(),
@@ -369,6 +401,7 @@ impl Ctx<'_> {
         (r, a): (usize, usize),
         bodies: &[Object],
         env_without: &EnvWithout<'_>,
+        refused: &[Isometry3<f64>],
     ) -> Result<Option<Picked>, ClearError> {
         let sim_err = |why: String| ClearError::Sim {
             round: r + 1,
@@ -409,7 +442,7 @@ impl Ctx<'_> {
         };
         let planned: Vec<Planned> = masks
             .par_iter()
-            .filter_map(|(k, m)| self.plan(&input, m, *k))
+            .filter_map(|(k, m)| self.plan(&input, m, *k, refused))
             .collect();
         let Some(choice) = self.choose(&planned, truth, seed, a, &input) else {
             return Ok(None);
@@ -549,8 +582,15 @@ impl Ctx<'_> {
         Some(([p.x, p.y], [q.x, q.y]))
     }
 
-    /// The object's gated, collision-free grasps, best first for the ranker (`None`: none).
-    fn plan(&self, input: &FrameInput, mask: &Mask, k: usize) -> Option<Planned> {
+    /// The object's gated, collision-free grasps, best first for the ranker, but those near a
+    /// `refused` pose (`None`: none).
+    fn plan(
+        &self,
+        input: &FrameInput,
+        mask: &Mask,
+        k: usize,
+        refused: &[Isometry3<f64>],
+    ) -> Option<Planned> {
         let verify =
             self.opts.verify && matches!(self.opts.ranker, EvalRanker::Girth | EvalRanker::Paper);
         let one = if verify {
@@ -558,9 +598,11 @@ impl Ctx<'_> {
         } else {
             1
         };
+        // With refused poses every grasp is ranked, so that the best one not near them is kept.
+        let keep = if refused.is_empty() { one } else { ALL };
         let (ranker, top_k) = match self.opts.ranker {
-            EvalRanker::Paper => (Ranker::Paper, one),
-            EvalRanker::Girth => (Ranker::Girth, one),
+            EvalRanker::Paper => (Ranker::Paper, keep),
+            EvalRanker::Girth => (Ranker::Girth, keep),
             _ => (Ranker::Girth, ALL),
         };
         let gopts = GraspOptions {
@@ -578,7 +620,15 @@ impl Ctx<'_> {
             },
             segmenter: Arc::new(RegionSegmenter::default()),
         };
-        let rep = grasp(input, &Target::Mask(mask.clone()), self.gripper, &gopts).ok()?;
+        let mut rep = grasp(input, &Target::Mask(mask.clone()), self.gripper, &gopts).ok()?;
+        if !refused.is_empty() {
+            rep.plan
+                .grasps
+                .retain(|g| !near_refused(&g.clearance.hand, refused));
+            if matches!(self.opts.ranker, EvalRanker::Girth | EvalRanker::Paper) {
+                rep.plan.grasps.truncate(one);
+            }
+        }
         if rep.plan.grasps.is_empty() {
             return None;
         }
@@ -794,4 +844,44 @@ fn draw_attempt(
         ],
     );
     img
+}
+
+#[cfg(test)]
+mod tests {
+    use super::near_refused;
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+    #[test]
+    fn a_refused_pose_is_the_same_within_15_mm_and_25_degrees_either_way_round() {
+        let q = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+        let h = Isometry3::from_parts(Translation3::new(0.1, -0.05, 0.7), q);
+        let refused = [h];
+        let moved = |d: Vector3<f64>| {
+            Isometry3::from_parts(Translation3::from(h.translation.vector + d), q)
+        };
+        let turned = |axis: Vector3<f64>, deg: f64| {
+            let r = UnitQuaternion::from_axis_angle(
+                &nalgebra::Unit::new_normalize(axis),
+                deg.to_radians(),
+            );
+            Isometry3::from_parts(h.translation, q * r)
+        };
+        assert!(near_refused(&h, &refused));
+        assert!(near_refused(
+            &moved(Vector3::new(0.0, 0.014, 0.0)),
+            &refused
+        ));
+        assert!(!near_refused(
+            &moved(Vector3::new(0.0, 0.016, 0.0)),
+            &refused
+        ));
+        // About the approach (z): the closing axis turns; 180° is the same pad pair swapped.
+        assert!(near_refused(&turned(Vector3::z(), 20.0), &refused));
+        assert!(!near_refused(&turned(Vector3::z(), 30.0), &refused));
+        assert!(near_refused(&turned(Vector3::z(), 180.0), &refused));
+        // About the closing axis (y): the approach tilts.
+        assert!(near_refused(&turned(Vector3::y(), 24.0), &refused));
+        assert!(!near_refused(&turned(Vector3::y(), 26.0), &refused));
+        assert!(!near_refused(&h, &[]));
+    }
 }
