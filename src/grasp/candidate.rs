@@ -46,7 +46,7 @@ use serde::Serialize;
 
 use crate::camera::Camera;
 use crate::io::DepthMap;
-use crate::measure::{Profile, Segment};
+use crate::measure::{EndState, Profile, Segment, ShapeModel, Side};
 
 /// Two depth-gradient normals (2 px and 6 px inside the boundary) that agree within this angle
 /// (degrees) are taken to lie on one plane. On a cylinder of radius 300 px (larger than any
@@ -82,6 +82,9 @@ pub enum Section {
     /// filling a rectangle (see [`surface_candidates`]), its side faces taken to run along the
     /// view under the face's edges.
     Box,
+    /// A standing solid's measured section, closed across from above along its axis
+    /// ([`axial_candidates`]).
+    Axial,
 }
 
 /// A parallel-jaw grasp candidate from one profile segment (camera frame, metres).
@@ -715,6 +718,157 @@ pub fn box_candidates(
                     widest_m: e_i,
                 });
             }
+        }
+    }
+    out
+}
+
+/// Where [`axial_candidates`]' segment indices start (counting down; below the gravity
+/// family's [`GRAVITY_INDEX_BASE`]).
+pub const AXIAL_INDEX_BASE: usize = usize::MAX - 3000;
+
+/// A measured axis within this angle of the support's upward normal is a standing solid's, to
+/// [`axial_candidates`], degrees.
+pub const AXIAL_STANDING_DEG: f64 = 20.0;
+
+/// Closing directions of [`axial_candidates`], evenly spread over 180° (30° apart, as the
+/// `exhaustive` reference's rolls).
+pub const AXIAL_DIRECTIONS: usize = 6;
+
+/// Top-down grasps of a standing solid along its measured axis: where the profile's axis (from
+/// its first to its last valid section) lies within [`AXIAL_STANDING_DEG`] of the support's
+/// upward normal `−gravity` and its upper end is seen ([`EndState::Visible`]), the hand comes
+/// down the axis onto that end (approach `−a`, `a` the axis pointing up) and closes across it
+/// at the section `d` below the top end, for `d` = half the pad height + 2 mm (the whole pad on
+/// the side wall) and that + half the pad height, each in [`AXIAL_DIRECTIONS`] closing
+/// directions `u ⊥ a`. The section there is the profile's, interpolated along the axis
+/// (centre and diameter); the width is the largest diameter the pads' span covers
+/// (`d ± pad_h/2`) and [`Candidate::widest_m`] the largest from the top down to the pads'
+/// lower edge (the fingers pass it all). The contacts are `c ± (w/2) u`, their normals the
+/// circle's `±u` ([`NormalSource::Model`]; a taper under the pads is the pad gates' slope
+/// test). Nothing wider than `max_width_m`, and no section below the solid's lower end, is
+/// generated. `"section": "axial"`; never rolled (the directions are the rolls).
+///
+/// What the view's families cannot give: a standing can or bottle seen obliquely has its
+/// circle candidates' approaches across its axis, 60–90° from the view and into its
+/// neighbours, and its surface grasps along the camera ray close across the top and the seen
+/// side wall at once (`too_wide`); seen along gravity the gravity family measures the visible
+/// points, this one the measured solid.
+pub fn axial_candidates(
+    profile: &Profile,
+    camera: &Camera,
+    pad_size_m: [f64; 2],
+    max_width_m: f64,
+    gravity: &Unit<Vector3<f64>>,
+) -> Vec<Candidate> {
+    if !matches!(profile.shape, ShapeModel::Revolution | ShapeModel::Rod) {
+        return Vec::new();
+    }
+    let secs: Vec<(Point3<f64>, f64)> = profile
+        .valid_segments()
+        .filter_map(|s| Some((s.midpoint()?, s.diameter_m?)))
+        .filter(|(c, d)| d.is_finite() && *d > 0.0 && c.coords.iter().all(|v| v.is_finite()))
+        .collect();
+    if secs.len() < 2 {
+        return Vec::new();
+    }
+    let Some(a) = Unit::try_new(secs[secs.len() - 1].0 - secs[0].0, 1e-6) else {
+        return Vec::new();
+    };
+    let up = -gravity.into_inner();
+    let (a, top_side) = if a.dot(&up) >= 0.0 {
+        (a, Side::End)
+    } else {
+        (-a, Side::Start)
+    };
+    if a.angle(&up).to_degrees() > AXIAL_STANDING_DEG {
+        return Vec::new();
+    }
+    // The upper end: where the measured axis ends there, seen.
+    let Some(top) = profile
+        .ends
+        .iter()
+        .find(|e| e.side == top_side && e.state == EndState::Visible)
+        .map(|e| Point3::from(e.point_m))
+    else {
+        return Vec::new();
+    };
+    // The sections by their height below the top along the axis (0 at the top, growing down).
+    let mut by_depth: Vec<(f64, Point3<f64>, f64)> = secs
+        .iter()
+        .map(|(c, d)| ((top - c).dot(&a), *c, *d))
+        .collect();
+    by_depth.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let bottom = by_depth[by_depth.len() - 1].0;
+    // The section at depth `s` (linear between the two nearest, held at the ends).
+    let at = |s: f64| -> (Point3<f64>, f64) {
+        let k = by_depth.partition_point(|x| x.0 < s);
+        if k == 0 {
+            let (h, c, d) = by_depth[0];
+            return (c + a.into_inner() * (h - s), d);
+        }
+        if k == by_depth.len() {
+            let (h, c, d) = by_depth[k - 1];
+            return (c + a.into_inner() * (h - s), d);
+        }
+        let (h0, c0, d0) = by_depth[k - 1];
+        let (h1, c1, d1) = by_depth[k];
+        let t = if h1 > h0 { (s - h0) / (h1 - h0) } else { 0.0 };
+        (c0 + (c1 - c0) * t, d0 + (d1 - d0) * t)
+    };
+    let widest_over = |lo: f64, hi: f64| -> f64 {
+        let (_, d_lo) = at(lo);
+        let (_, d_hi) = at(hi);
+        by_depth
+            .iter()
+            .filter(|x| x.0 >= lo && x.0 <= hi)
+            .map(|x| x.2)
+            .fold(d_lo.max(d_hi), f64::max)
+    };
+    let pad_h = pad_size_m[1].max(0.0);
+    let shallow = pad_h / 2.0 + 0.002;
+    let e1 = Unit::new_normalize(if a.x.abs() < 0.9 {
+        a.cross(&Vector3::x())
+    } else {
+        a.cross(&Vector3::y())
+    });
+    let e2 = Unit::new_normalize(a.cross(&e1));
+    let approach = -a;
+    let mut out = Vec::new();
+    for d in [shallow, shallow + pad_h / 2.0] {
+        if d + pad_h / 2.0 > bottom + 1e-9 {
+            continue;
+        }
+        let (centre, _) = at(d);
+        let width = widest_over(d - pad_h / 2.0, d + pad_h / 2.0);
+        let widest = widest_over(0.0, d + pad_h / 2.0);
+        if widest > max_width_m {
+            continue;
+        }
+        for k in 0..AXIAL_DIRECTIONS {
+            let th = std::f64::consts::PI * k as f64 / AXIAL_DIRECTIONS as f64;
+            let u = Unit::new_normalize(e1.into_inner() * th.cos() + e2.into_inner() * th.sin());
+            let contacts = [
+                centre + u.into_inner() * (width / 2.0),
+                centre - u.into_inner() * (width / 2.0),
+            ];
+            out.push(Candidate {
+                segment_index: AXIAL_INDEX_BASE - out.len(),
+                axis_position_m: f64::NAN,
+                centre_m: centre,
+                contacts_m: contacts,
+                contacts_px: contacts
+                    .map(|p| camera.project(&p).map_or([0.0, 0.0], |q| [q.x, q.y])),
+                normals: [u, -u],
+                normal_sources: [NormalSource::Model; 2],
+                closing: u,
+                axis: a,
+                view: Unit::new_normalize(centre.coords),
+                approach,
+                width_m: width,
+                section: Section::Axial,
+                widest_m: widest,
+            });
         }
     }
     out

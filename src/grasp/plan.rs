@@ -37,8 +37,8 @@ use super::approach::{
     Clearance, Samples, check_about_approach_with, check_about_with, check_turned_about_with,
 };
 use super::candidate::{
-    Candidate, Section, box_candidates, candidates, gravity_candidates, surface_candidates,
-    widen_under_pads,
+    Candidate, Section, axial_candidates, box_candidates, candidates, gravity_candidates,
+    surface_candidates, widen_under_pads,
 };
 use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on, side_resting};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
@@ -86,6 +86,10 @@ pub struct PlanOptions {
     /// fit seeds it held 4 more objects and dropped 3, README "Where girth misses what
     /// `exhaustive` holds").
     pub gravity_family: bool,
+    /// Try the axial family ([`axial_candidates`]: top-down grasps of a standing solid along
+    /// its measured axis) where no other candidate family has a free, ungated grasp (girth
+    /// ranker; before the gravity family).
+    pub axial_family: bool,
 }
 
 impl Default for PlanOptions {
@@ -96,6 +100,7 @@ impl Default for PlanOptions {
             collide: CollideOptions::default(),
             explain: MAX_EXPLAINED,
             gravity_family: false,
+            axial_family: true,
         }
     }
 }
@@ -489,51 +494,81 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     if kept.is_empty() && profile.shape == ShapeModel::Sphere {
         (kept, refused, gated) = search(Some(nalgebra::Point3::from(profile.centroid_m)));
     }
-    // Still nothing free (girth ranker, a target mask, asked for): the gravity family, the surface grasps
-    // approached along the support's normal ([`gravity_candidates`]), scored and gated like the
-    // others, each tried over its own turns only ([`check_about_approach_with`]). Only then: it
-    // costs its sweeps only where the view's families found nothing.
-    if kept.is_empty()
-        && opts.gravity_family
-        && opts.score.ranker == Ranker::Girth
-        && let Some(mask) = input.target
-    {
-        let extra = gravity_candidates(mask, depth, camera, gripper.pad_size_m, &scene.gravity);
-        if !extra.is_empty() {
-            let mut more = score(&extra, profile, gripper, &opts.score);
-            let before = more.ranked.len();
-            more.ranked.retain(fits);
-            let r = &mut scoring.rejected;
-            r.too_wide += more.rejected.too_wide + before - more.ranked.len();
-            r.friction += more.rejected.friction;
-            r.too_narrow += more.rejected.too_narrow;
-            let mut gated_more: Vec<Option<Drop>> = Vec::new();
-            let (kept_more, refused_more) = select(
-                &more.ranked,
-                opts.score.top_k,
-                scoring.min_separation,
-                |s: &Scored| {
-                    let found = check_about_approach_with(
-                        scene,
-                        gripper,
-                        &s.candidate,
-                        &opts.collide,
-                        &mut samples,
-                    );
-                    let drop = drop_of(&found, s);
-                    if found.is_none() || drop.is_some() {
-                        gated_more.push(drop);
-                    }
-                    found.filter(|_| drop.is_none())
-                },
+    // Still nothing free (girth ranker): the fallback families, each scored and gated like the
+    // others and tried over its own turns only ([`check_about_approach_with`]), in order, until
+    // one has a free grasp: the top-down grasps of a standing solid along its measured axis
+    // ([`axial_candidates`], [`PlanOptions::axial_family`]), then (a target mask, asked for) the
+    // surface grasps approached along the support's normal ([`gravity_candidates`]). Only then:
+    // they cost their sweeps only where the view's families found nothing, and rank below them.
+    let mut fallbacks: Vec<Vec<Candidate>> = Vec::new();
+    if opts.score.ranker == Ranker::Girth {
+        if opts.axial_family {
+            let max_tilt = opts.collide.max_tilt_deg.to_radians() + 1e-9;
+            fallbacks.push(
+                axial_candidates(
+                    profile,
+                    camera,
+                    gripper.pad_size_m,
+                    gripper.max_width_m,
+                    &scene.gravity,
+                )
+                .into_iter()
+                .filter(|c| c.approach.angle(&c.view) <= max_tilt)
+                .collect(),
             );
-            let base = scoring.ranked.len();
-            kept = kept_more.into_iter().map(|(i, c)| (base + i, c)).collect();
-            refused.extend(refused_more.into_iter().map(|i| base + i));
-            gated.extend(gated_more);
-            scoring.ranked.extend(more.ranked);
-            cands.extend(extra);
         }
+        if opts.gravity_family
+            && let Some(mask) = input.target
+        {
+            fallbacks.push(gravity_candidates(
+                mask,
+                depth,
+                camera,
+                gripper.pad_size_m,
+                &scene.gravity,
+            ));
+        }
+    }
+    for extra in fallbacks {
+        if !kept.is_empty() {
+            break;
+        }
+        if extra.is_empty() {
+            continue;
+        }
+        let mut more = score(&extra, profile, gripper, &opts.score);
+        let before = more.ranked.len();
+        more.ranked.retain(fits);
+        let r = &mut scoring.rejected;
+        r.too_wide += more.rejected.too_wide + before - more.ranked.len();
+        r.friction += more.rejected.friction;
+        r.too_narrow += more.rejected.too_narrow;
+        let mut gated_more: Vec<Option<Drop>> = Vec::new();
+        let (kept_more, refused_more) = select(
+            &more.ranked,
+            opts.score.top_k,
+            scoring.min_separation,
+            |s: &Scored| {
+                let found = check_about_approach_with(
+                    scene,
+                    gripper,
+                    &s.candidate,
+                    &opts.collide,
+                    &mut samples,
+                );
+                let drop = drop_of(&found, s);
+                if found.is_none() || drop.is_some() {
+                    gated_more.push(drop);
+                }
+                found.filter(|_| drop.is_none())
+            },
+        );
+        let base = scoring.ranked.len();
+        kept = kept_more.into_iter().map(|(i, c)| (base + i, c)).collect();
+        refused.extend(refused_more.into_iter().map(|i| base + i));
+        gated.extend(gated_more);
+        scoring.ranked.extend(more.ranked);
+        cands.extend(extra);
     }
     let mut rejected = scoring.rejected;
     for d in &gated {
