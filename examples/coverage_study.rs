@@ -58,6 +58,9 @@ fn main() -> anyhow::Result<()> {
     if args.iter().any(|a| a == "--top1-collisions") {
         return top1_collisions(&gi, &frames, &hand);
     }
+    if args.iter().any(|a| a == "--families") {
+        return families(&gi, &frames, &hand, verbose);
+    }
     // Held by exhaustive, not by girth (its holding pose); or with `--coverage`: a collision-free
     // pose found by exhaustive, no grasp from girth (every pose exhaustive tried; the object's
     // class is the first pose's that is free in girth's scene, else the first pose's).
@@ -866,6 +869,78 @@ fn top1_collisions(
             t.hold_detail.clone().unwrap_or_default(),
             out.join("; ")
         );
+    }
+    Ok(())
+}
+
+/// Every graspable object planned again (default options): per candidate family, the objects
+/// with a candidate, with one past the gates (ranked) and with the top-1, and the objects whose
+/// top-1 is in the family.
+fn families(
+    gi: &EvalReport,
+    frames: &BTreeMap<String, (PathBuf, String)>,
+    hand: &Gripper,
+    verbose: bool,
+) -> anyhow::Result<()> {
+    use girth::grasp::candidate::Section;
+    let objs: Vec<&ObjectResult> = gi.objects.iter().filter(|o| o.in_population()).collect();
+    let sections = [
+        Section::Circle,
+        Section::Surface,
+        Section::Box,
+        Section::Axial,
+    ];
+    let rows: Vec<(String, [usize; 4], [usize; 4], Option<Section>)> = objs
+        .par_iter()
+        .filter_map(|o| {
+            let (dir, ts) = &frames[&o.frame];
+            let f = load_frame(dir, ts, &CalibrationSource::Presets).ok()?;
+            let frame = FrameInput::from_clubs(f);
+            let r = grasp(
+                &frame,
+                &Target::Label(o.label.clone()),
+                hand,
+                &GraspOptions::default(),
+            )
+            .ok()?;
+            let count = |f: &dyn Fn(Section) -> usize| sections.map(f);
+            let made = count(&|s| r.plan.candidates.iter().filter(|c| c.section == s).count());
+            let ranked = count(&|s| {
+                r.plan
+                    .ranked
+                    .iter()
+                    .filter(|c| c.candidate.section == s)
+                    .count()
+            });
+            let top = r.plan.grasps.first().map(|g| g.scored.candidate.section);
+            let who = format!(
+                "{} {} {} {:?} (eval top-1 {})",
+                o.frame,
+                o.label,
+                o.kind,
+                r.profile.shape,
+                o.grasps
+                    .first()
+                    .and_then(|g| g.hold.clone())
+                    .unwrap_or_else(|| "none".into())
+            );
+            Some((who, made, ranked, top))
+        })
+        .collect();
+    for (k, s) in sections.iter().enumerate() {
+        let with = rows.iter().filter(|r| r.1[k] > 0).count();
+        let ranked = rows.iter().filter(|r| r.2[k] > 0).count();
+        let top = rows.iter().filter(|r| r.3 == Some(*s)).count();
+        println!(
+            "{s:?}: {with} objects with a candidate, {ranked} with one ranked, {top} with the top-1"
+        );
+    }
+    if verbose {
+        for (who, g, r, t) in &rows {
+            if g[3] > 0 {
+                println!("{who}: generated {g:?}, ranked {r:?}, top-1 {t:?}");
+            }
+        }
     }
     Ok(())
 }

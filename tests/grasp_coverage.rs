@@ -229,12 +229,19 @@ fn the_gravity_family_is_tried_only_when_asked_for_and_nothing_else_is_free() {
             target: Some(&mask),
             container: &[],
         };
-        let off = plan(&input, &PlanOptions::default()).unwrap();
+        // The other fallbacks (tried before it) off, so that "nothing else is free" is the
+        // view's families'.
+        let base = PlanOptions {
+            axial_family: false,
+            axis_yaws: false,
+            ..PlanOptions::default()
+        };
+        let off = plan(&input, &base).unwrap();
         let on = plan(
             &input,
             &PlanOptions {
                 gravity_family: true,
-                ..PlanOptions::default()
+                ..base.clone()
             },
         )
         .unwrap();
@@ -321,4 +328,93 @@ fn a_standing_can_seen_obliquely_is_measured_standing_and_has_a_free_grasp() {
             assert!(!p.grasps.is_empty(), "{what}: no free grasp");
         }
     }
+}
+
+/// The axial family (`grasp::candidate::axial_candidates`): a 60 mm can 100 mm tall standing
+/// in a slot between two walls 12 mm from it and as tall as it, under a camera tilted 30°.
+/// Across the axis (the circle family) and along the camera ray (the surface family, whose
+/// seen side wall widens the can in the directions it leans) the fingers meet a wall or the
+/// can's own side; from above along its measured axis, closing along the slot, they pass. The
+/// grasp's contacts lie on the can (their distance from its true axis its true radius, within
+/// the measured diameter's 2 mm of the test above, at most 1 mm more than half of it), a pad's
+/// half height + 2 mm below its true top (within 3 mm: the measured top's error, the length's
+/// 10 % of the test above is 10 mm, at most 2 mm seen on these cans), the width the true
+/// diameter within 2 mm, and the judge (`sim::hold`, walls and table fixed) holds it.
+#[test]
+fn a_standing_can_in_a_slot_is_grasped_from_above_along_its_axis_and_held() {
+    use girth::grasp::candidate::Section;
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+    use girth::measure::{MeasureOptions, measure};
+    use girth::sim::{self, Environment, GraspPose, HoldParams, Object};
+    let cam = camera();
+    let g = franka();
+    let h = 0.10;
+    let w = world_with(30.0, h, GAP);
+    let (depth, mask) = render(&cam, &w);
+    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+    let input = PlanInput {
+        profile: &prof,
+        depth: &depth,
+        camera: &cam,
+        gripper: &g,
+        target: Some(&mask),
+        container: &[],
+    };
+    let off = plan(
+        &input,
+        &PlanOptions {
+            axial_family: false,
+            ..PlanOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(off.grasps.is_empty(), "{:?}", off.grasps.first());
+    let on = plan(
+        &input,
+        &PlanOptions {
+            axial_family: true,
+            ..PlanOptions::default()
+        },
+    )
+    .unwrap();
+    let gr = on.grasps.first().expect("a grasp from above");
+    let c = &gr.clearance.candidate;
+    assert_eq!(c.section, Section::Axial);
+    let up = -w.g.into_inner();
+    let top = w.can.centre + up * (h / 2.0);
+    let depth_below = g.pad_size_m[1] / 2.0 + 0.002;
+    for p in &c.contacts_m {
+        let rel = p - w.can.centre;
+        let off_axis = (rel - up * rel.dot(&up)).norm();
+        assert!(
+            off_axis > R - 0.002 && off_axis < R + 0.002,
+            "contact {off_axis} m from the axis"
+        );
+        let below = (top - p).dot(&up);
+        assert!(
+            (below - depth_below).abs() < 0.003 || (below - 1.5 * depth_below).abs() < 0.006,
+            "contact {below} m below the top"
+        );
+    }
+    assert!((c.width_m - 2.0 * R).abs() < 0.002, "width {}", c.width_m);
+    // Closing along the slot (y), square to the walls' normal (x), within the directions' 30°.
+    let along = c.closing.dot(&Vector3::x()).abs();
+    assert!(
+        along < 30f64.to_radians().sin() + 1e-9,
+        "closing {:?}",
+        c.closing
+    );
+    // The judge: the can (0.3 kg) on the table between the fixed walls.
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &up).unwrap();
+    let pose = Isometry3::from_parts(Translation3::from(w.q.coords), rot);
+    let obj =
+        Object::solid_of_revolution(&[(0.0, 2.0 * R), (h, 2.0 * R)], pose, 0.3, "can").unwrap();
+    let mut env = Environment::on_table(w.g.into_inner(), w.q).unwrap();
+    env.container = w.walls.clone();
+    let grasp = GraspPose {
+        hand_cam: gr.clearance.hand,
+        opening_m: gr.clearance.opening_m,
+    };
+    let held = sim::hold(&grasp, &g, &obj, &env, &HoldParams::default()).unwrap();
+    assert!(held.success, "the judge: {}", held.stage.name());
 }

@@ -34,7 +34,8 @@ use image::GrayImage;
 use serde::Serialize;
 
 use super::approach::{
-    Clearance, Samples, check_about_approach_with, check_about_with, check_turned_about_with,
+    AXIS_YAWS_DEG, Clearance, Samples, check_about_approach_with, check_about_with,
+    check_turned_about_with, check_yawed_with,
 };
 use super::candidate::{
     Candidate, Section, axial_candidates, box_candidates, candidates, gravity_candidates,
@@ -88,8 +89,15 @@ pub struct PlanOptions {
     pub gravity_family: bool,
     /// Try the axial family ([`axial_candidates`]: top-down grasps of a standing solid along
     /// its measured axis) where no other candidate family has a free, ungated grasp (girth
-    /// ranker; before the gravity family).
+    /// ranker; before the gravity family). Default off: on fit seeds 5100, 5200 and 5300 it
+    /// changed no object's grasp (3–4 objects a seed have its candidates, none of them free;
+    /// README "Where girth misses what `exhaustive` holds").
     pub axial_family: bool,
+    /// Where no grasp has a free pose, turn the round sections' grasps of a solid of
+    /// revolution or a rod about their approach ([`check_yawed_with`], [`AXIS_YAWS_DEG`]).
+    /// Default off: on fit seeds 5100, 5200 and 5300 it gave 6 more objects a grasp, 2 of
+    /// which held (README "Where girth misses what `exhaustive` holds").
+    pub axis_yaws: bool,
 }
 
 impl Default for PlanOptions {
@@ -100,7 +108,8 @@ impl Default for PlanOptions {
             collide: CollideOptions::default(),
             explain: MAX_EXPLAINED,
             gravity_family: false,
-            axial_family: true,
+            axial_family: false,
+            axis_yaws: false,
         }
     }
 }
@@ -438,7 +447,11 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         vec![None; scoring.ranked.len()];
     // The prune's points of the gripper, per opening, for every candidate of this object.
     let mut samples = Samples::default();
-    let mut search = |ball_centre: Option<nalgebra::Point3<f64>>| {
+    let mut search = |turns: Turns| {
+        let ball_centre = match turns {
+            Turns::Ball(o) => Some(o),
+            _ => None,
+        };
         let mut gated: Vec<Option<Drop>> = Vec::new();
         let (kept, refused) = select(
             &scoring.ranked,
@@ -447,9 +460,9 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             |s: &Scored| {
                 let i = scoring.ranked.iter().position(|r| std::ptr::eq(r, s));
                 let seen = i.and_then(|i| first[i]);
-                let (found, drop) = match (seen, ball_centre) {
-                    (Some((Some(cl), drop)), Some(_)) => (Some(cl), drop),
-                    (Some((None, _)), Some(o)) => {
+                let (found, drop) = match (seen, turns) {
+                    (Some((Some(cl), drop)), Turns::Ball(_) | Turns::Axis) => (Some(cl), drop),
+                    (Some((None, _)), Turns::Ball(o)) => {
                         let found = check_turned_about_with(
                             scene,
                             gripper,
@@ -458,6 +471,23 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                             o,
                             &mut samples,
                         );
+                        (found, drop_of(&found, s))
+                    }
+                    (Some((None, _)), Turns::Axis) => {
+                        let found = s
+                            .candidate
+                            .is_round()
+                            .then(|| {
+                                check_yawed_with(
+                                    scene,
+                                    gripper,
+                                    &s.candidate,
+                                    &opts.collide,
+                                    &AXIS_YAWS_DEG,
+                                    &mut samples,
+                                )
+                            })
+                            .flatten();
                         (found, drop_of(&found, s))
                     }
                     _ => {
@@ -470,7 +500,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                             &mut samples,
                         );
                         let drop = drop_of(&found, s);
-                        if ball_centre.is_none()
+                        if turns == Turns::None
                             && let Some(i) = i
                         {
                             first[i] = Some((found, drop));
@@ -486,13 +516,22 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         );
         (kept, refused, gated)
     };
-    let (mut kept, mut refused, mut gated) = search(None);
+    let (mut kept, mut refused, mut gated) = search(Turns::None);
     // A ball with no free grasp: its grasps may also turn about their approach through its
     // centre (the sphere fit's centre, the profile's centroid), the palm along a gap. Only
     // then: on the fit seeds, turned grasps preferred wherever they were free changed the top-1
     // of balls that had a grasp, and held fewer (README, Grasps that hold).
     if kept.is_empty() && profile.shape == ShapeModel::Sphere {
-        (kept, refused, gated) = search(Some(nalgebra::Point3::from(profile.centroid_m)));
+        (kept, refused, gated) = search(Turns::Ball(nalgebra::Point3::from(profile.centroid_m)));
+    }
+    // A solid of revolution or a rod with no free grasp: its round sections' grasps may also
+    // turn about their approach through the section's centre ([`check_yawed_with`]), the palm's
+    // long side off the square to the axis. Only then, as for the ball.
+    if kept.is_empty()
+        && opts.axis_yaws
+        && matches!(profile.shape, ShapeModel::Revolution | ShapeModel::Rod)
+    {
+        (kept, refused, gated) = search(Turns::Axis);
     }
     // Still nothing free (girth ranker): the fallback families, each scored and gated like the
     // others and tried over its own turns only ([`check_about_approach_with`]), in order, until
@@ -640,6 +679,19 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         collide: t1.elapsed().as_secs_f64() * 1e3,
     };
     (plan, timings)
+}
+
+/// Which turns about the approach the search adds to the poses of [`approach_poses`]
+/// ([`crate::grasp::approach::approach_poses`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Turns {
+    /// None: the first search.
+    None,
+    /// A ball's: every grasp turned about its approach through the ball's centre.
+    Ball(nalgebra::Point3<f64>),
+    /// A round section's: turned about its approach through its own centre
+    /// ([`AXIS_YAWS_DEG`]).
+    Axis,
 }
 
 /// What the preferred pose of a rejected candidate hits.
