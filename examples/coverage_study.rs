@@ -16,6 +16,10 @@
 //! candidates, default options) in its scene with one conservative part left out, or the
 //! pre-grasp travel, or the tilt limit changed, to count how many each part alone keeps from a
 //! grasp.
+//!
+//! With `--families`, every graspable object is planned again (default options) and each
+//! candidate family's reach counted: objects with a candidate of it, with one past the gates,
+//! with the top-1 from it (`-v`: the objects with axial candidates).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -873,6 +877,14 @@ fn top1_collisions(
     Ok(())
 }
 
+/// One object of [`families`]: who, candidates per family, ranked per family, the top-1's family.
+type FamilyRow = (
+    String,
+    [usize; 4],
+    [usize; 4],
+    Option<girth::grasp::candidate::Section>,
+);
+
 /// Every graspable object planned again (default options): per candidate family, the objects
 /// with a candidate, with one past the gates (ranked) and with the top-1, and the objects whose
 /// top-1 is in the family.
@@ -890,7 +902,7 @@ fn families(
         Section::Box,
         Section::Axial,
     ];
-    let rows: Vec<(String, [usize; 4], [usize; 4], Option<Section>)> = objs
+    let rows: Vec<FamilyRow> = objs
         .par_iter()
         .filter_map(|o| {
             let (dir, ts) = &frames[&o.frame];

@@ -233,7 +233,6 @@ fn the_gravity_family_is_tried_only_when_asked_for_and_nothing_else_is_free() {
         // view's families'.
         let base = PlanOptions {
             axial_family: false,
-            axis_yaws: false,
             ..PlanOptions::default()
         };
         let off = plan(&input, &base).unwrap();
@@ -331,25 +330,97 @@ fn a_standing_can_seen_obliquely_is_measured_standing_and_has_a_free_grasp() {
 }
 
 /// The axial family (`grasp::candidate::axial_candidates`): a 60 mm can 100 mm tall standing
-/// in a slot between two walls 12 mm from it and as tall as it, under a camera tilted 30°.
-/// Across the axis (the circle family) and along the camera ray (the surface family, whose
-/// seen side wall widens the can in the directions it leans) the fingers meet a wall or the
-/// can's own side; from above along its measured axis, closing along the slot, they pass. The
-/// grasp's contacts lie on the can (their distance from its true axis its true radius, within
-/// the measured diameter's 2 mm of the test above, at most 1 mm more than half of it), a pad's
-/// half height + 2 mm below its true top (within 3 mm: the measured top's error, the length's
-/// 10 % of the test above is 10 mm, at most 2 mm seen on these cans), the width the true
-/// diameter within 2 mm, and the judge (`sim::hold`, walls and table fixed) holds it.
+/// in a slot between two walls 12 mm from it and as tall as it, under a camera tilted 30°,
+/// measured by girth, gravity the collision scene's (the support plane's). All 12 candidates
+/// (two depths, six directions) lie on the can: each contact's distance from its true axis is
+/// its true radius within 2 mm (the measured diameter's tolerance of the test above, at most 1
+/// mm more than half of it), a pad's half height + 2 mm, or that + half a pad height, below its
+/// true top within 3 mm (the measured top's error; the length is within 10 % above, at most 2
+/// mm seen on these cans), the width the true diameter within 2 mm, the approach along gravity
+/// within 3° (the axis's tolerance above). One of them is free in girth's scene of the slot, and
+/// the judge (`sim::hold`, the walls and the table fixed) holds it.
 #[test]
-fn a_standing_can_in_a_slot_is_grasped_from_above_along_its_axis_and_held() {
-    use girth::grasp::candidate::Section;
-    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+fn a_standing_cans_grasps_from_above_lie_on_it_and_one_holds_in_a_slot() {
+    use girth::collide::{CollideOptions, Scene, SceneOptions};
+    use girth::grasp::approach::check;
+    use girth::grasp::candidate::{AXIAL_DIRECTIONS, Section, axial_candidates};
     use girth::measure::{MeasureOptions, measure};
     use girth::sim::{self, Environment, GraspPose, HoldParams, Object};
     let cam = camera();
     let g = franka();
     let h = 0.10;
     let w = world_with(30.0, h, GAP);
+    let (depth, mask) = render(&cam, &w);
+    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+    let copts = CollideOptions::default();
+    let scene = Scene::from_depth(
+        &depth,
+        &cam,
+        &prof,
+        &g,
+        Some(&mask),
+        &[],
+        &SceneOptions::default(),
+        &copts,
+    )
+    .unwrap();
+    let cands = axial_candidates(&prof, &cam, g.pad_size_m, g.max_width_m, &scene.gravity);
+    assert_eq!(cands.len(), 2 * AXIAL_DIRECTIONS);
+    let up = -w.g.into_inner();
+    let top = w.can.centre + up * (h / 2.0);
+    let shallow = g.pad_size_m[1] / 2.0 + 0.002;
+    for c in &cands {
+        assert_eq!(c.section, Section::Axial);
+        assert!((c.width_m - 2.0 * R).abs() < 0.002, "width {}", c.width_m);
+        let a = c.approach.angle(&w.g).to_degrees();
+        assert!(a < 3.0, "approach {a:.1}° from gravity");
+        for p in &c.contacts_m {
+            let rel = p - w.can.centre;
+            let off_axis = (rel - up * rel.dot(&up)).norm();
+            assert!(
+                (off_axis - R).abs() < 0.002,
+                "contact {off_axis} m from the axis"
+            );
+            let below = (top - p).dot(&up);
+            let nearest = [shallow, shallow + g.pad_size_m[1] / 2.0]
+                .iter()
+                .map(|d| (below - d).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 0.003, "contact {below} m below the top");
+        }
+    }
+    let (c, cl) = cands
+        .iter()
+        .find_map(|c| check(&scene, &g, c, &copts).map(|cl| (c, cl)))
+        .expect("a free grasp from above");
+    assert_eq!(cl.candidate.contacts_m, c.contacts_m);
+    // The judge: the can (0.3 kg) on the table between the fixed walls.
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &up).unwrap();
+    let pose = Isometry3::from_parts(Translation3::from(w.q.coords), rot);
+    let obj =
+        Object::solid_of_revolution(&[(0.0, 2.0 * R), (h, 2.0 * R)], pose, 0.3, "can").unwrap();
+    let mut env = Environment::on_table(w.g.into_inner(), w.q).unwrap();
+    env.container = w.walls.clone();
+    let grasp = GraspPose {
+        hand_cam: cl.hand,
+        opening_m: cl.opening_m,
+    };
+    let held = sim::hold(&grasp, &g, &obj, &env, &HoldParams::default()).unwrap();
+    assert!(held.success, "the judge: {}", held.stage.name());
+}
+
+/// The planner tries the axial family only when asked for and where nothing else is free: the
+/// same 60 mm can standing alone (no walls), which the view's families grasp, gets the same
+/// grasps with the family on, and no axial candidate.
+#[test]
+fn the_axial_family_is_tried_only_when_asked_for_and_nothing_else_is_free() {
+    use girth::grasp::candidate::Section;
+    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
+    use girth::measure::{MeasureOptions, measure};
+    let cam = camera();
+    let g = franka();
+    let mut w = world_with(30.0, 0.10, GAP);
+    w.walls.clear();
     let (depth, mask) = render(&cam, &w);
     let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
     let input = PlanInput {
@@ -360,15 +431,8 @@ fn a_standing_can_in_a_slot_is_grasped_from_above_along_its_axis_and_held() {
         target: Some(&mask),
         container: &[],
     };
-    let off = plan(
-        &input,
-        &PlanOptions {
-            axial_family: false,
-            ..PlanOptions::default()
-        },
-    )
-    .unwrap();
-    assert!(off.grasps.is_empty(), "{:?}", off.grasps.first());
+    let off = plan(&input, &PlanOptions::default()).unwrap();
+    assert!(!off.grasps.is_empty());
     let on = plan(
         &input,
         &PlanOptions {
@@ -377,44 +441,12 @@ fn a_standing_can_in_a_slot_is_grasped_from_above_along_its_axis_and_held() {
         },
     )
     .unwrap();
-    let gr = on.grasps.first().expect("a grasp from above");
-    let c = &gr.clearance.candidate;
-    assert_eq!(c.section, Section::Axial);
-    let up = -w.g.into_inner();
-    let top = w.can.centre + up * (h / 2.0);
-    let depth_below = g.pad_size_m[1] / 2.0 + 0.002;
-    for p in &c.contacts_m {
-        let rel = p - w.can.centre;
-        let off_axis = (rel - up * rel.dot(&up)).norm();
-        assert!(
-            off_axis > R - 0.002 && off_axis < R + 0.002,
-            "contact {off_axis} m from the axis"
-        );
-        let below = (top - p).dot(&up);
-        assert!(
-            (below - depth_below).abs() < 0.003 || (below - 1.5 * depth_below).abs() < 0.006,
-            "contact {below} m below the top"
-        );
-    }
-    assert!((c.width_m - 2.0 * R).abs() < 0.002, "width {}", c.width_m);
-    // Closing along the slot (y), square to the walls' normal (x), within the directions' 30°.
-    let along = c.closing.dot(&Vector3::x()).abs();
-    assert!(
-        along < 30f64.to_radians().sin() + 1e-9,
-        "closing {:?}",
-        c.closing
-    );
-    // The judge: the can (0.3 kg) on the table between the fixed walls.
-    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &up).unwrap();
-    let pose = Isometry3::from_parts(Translation3::from(w.q.coords), rot);
-    let obj =
-        Object::solid_of_revolution(&[(0.0, 2.0 * R), (h, 2.0 * R)], pose, 0.3, "can").unwrap();
-    let mut env = Environment::on_table(w.g.into_inner(), w.q).unwrap();
-    env.container = w.walls.clone();
-    let grasp = GraspPose {
-        hand_cam: gr.clearance.hand,
-        opening_m: gr.clearance.opening_m,
+    let axial = |p: &girth::grasp::plan::Plan| {
+        p.candidates
+            .iter()
+            .filter(|c| c.section == Section::Axial)
+            .count()
     };
-    let held = sim::hold(&grasp, &g, &obj, &env, &HoldParams::default()).unwrap();
-    assert!(held.success, "the judge: {}", held.stage.name());
+    assert_eq!((axial(&off), axial(&on)), (0, 0));
+    assert_eq!(format!("{:?}", on.grasps), format!("{:?}", off.grasps));
 }

@@ -122,12 +122,6 @@ struct RunArgs {
     /// (girth ranker; see README "Where girth misses what `exhaustive` holds").
     #[arg(long)]
     gravity_family: bool,
-    /// Where no grasp has a free pose, turn round sections' grasps of a solid of revolution or
-    /// a rod about their approach, ±10° and ±20° (girth ranker; off by default: on the fit
-    /// seeds it dropped more than it held, see README "Where girth misses what `exhaustive`
-    /// holds").
-    #[arg(long)]
-    axis_yaws: bool,
     /// Where no other family has a free grasp, try top-down grasps of a standing solid along
     /// its measured axis (girth ranker; off by default, see README "Where girth misses what
     /// `exhaustive` holds").
@@ -245,7 +239,6 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
         abstain: a.abstain,
         pad_gates: !a.no_pad_gates,
         gravity_family: a.gravity_family,
-        axis_yaws: a.axis_yaws,
         axial_family: a.axial_family,
         seed: a.seed,
         budget: a.budget,

@@ -139,12 +139,6 @@ pub struct GraspArgs {
     /// (girth ranker; see README "Where girth misses what `exhaustive` holds").
     #[arg(long)]
     gravity_family: bool,
-    /// Where no grasp has a free pose, turn round sections' grasps of a solid of revolution or
-    /// a rod about their approach, ±10° and ±20° (girth ranker; off by default: on the fit
-    /// seeds it dropped more than it held, see README "Where girth misses what `exhaustive`
-    /// holds").
-    #[arg(long)]
-    axis_yaws: bool,
     /// Where no other family has a free grasp, try top-down grasps of a standing solid along
     /// its measured axis (girth ranker; off by default, see README "Where girth misses what
     /// `exhaustive` holds").
@@ -417,7 +411,6 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     }
     opts.plan.score.pad_gates = !a.no_pad_gates;
     opts.plan.gravity_family = a.gravity_family;
-    opts.plan.axis_yaws = a.axis_yaws;
     opts.plan.axial_family = a.axial_family;
     opts.plan.collide.approach_m = a.approach_m;
     opts.plan.score.ranker = match a.ranker {

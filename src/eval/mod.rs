@@ -284,10 +284,6 @@ pub struct EvalConfig {
     /// `--gravity-family`).
     #[serde(default)]
     pub gravity_family: bool,
-    /// Round sections' grasps turned about their approach where nothing was free
-    /// (`PlanOptions::axis_yaws`, `--axis-yaws`).
-    #[serde(default)]
-    pub axis_yaws: bool,
     /// The axial family where nothing was free (`PlanOptions::axial_family`,
     /// `--axial-family`).
     #[serde(default)]
@@ -329,9 +325,6 @@ pub struct EvalOptions {
     pub pad_gates: bool,
     /// The gravity family (`PlanOptions::gravity_family`, default off).
     pub gravity_family: bool,
-    /// Round sections' grasps turned about their approach (`PlanOptions::axis_yaws`, default
-    /// off).
-    pub axis_yaws: bool,
     /// The axial family (`PlanOptions::axial_family`, default off).
     pub axial_family: bool,
     /// Seed (default 0).
@@ -361,7 +354,6 @@ impl Default for EvalOptions {
             abstain: false,
             pad_gates: true,
             gravity_family: false,
-            axis_yaws: false,
             axial_family: false,
             seed: 0,
             budget: 20,
@@ -462,7 +454,6 @@ pub fn evaluate(
         abstain: opts.verify && opts.abstain,
         pad_gates: opts.pad_gates,
         gravity_family: opts.gravity_family,
-        axis_yaws: opts.axis_yaws,
         axial_family: opts.axial_family,
         seed: opts.seed,
         budget: opts.budget,

@@ -273,7 +273,6 @@ impl Ctx<'_> {
                 // The collided candidates' explanations are never read here.
                 explain: 0,
                 gravity_family: self.opts.gravity_family,
-                axis_yaws: self.opts.axis_yaws,
                 axial_family: self.opts.axial_family,
                 ..PlanOptions::default()
             },

@@ -333,49 +333,6 @@ pub fn check_turned_about_with(
     )
 }
 
-/// The turns of a round section's grasp about its approach through the section's centre,
-/// degrees, tried by [`check_yawed_with`] (where no grasp of the object had a free pose): the
-/// closing axis, and with it the palm's long side, turned off the square to the object's axis.
-/// Kept below `atan μ` (26.6° at μ = 0.5), the lean of the closing line from the surface
-/// normal at the pads' edges. The `exhaustive` reference's holding poses on lying solids close
-/// 5–29° off the square (README "Where girth misses what `exhaustive` holds").
-pub const AXIS_YAWS_DEG: [f64; 4] = [10.0, -10.0, 20.0, -20.0];
-
-/// The first free pose of a round section's grasp turned about its approach through its
-/// centre ([`Candidate::turned_about`]) by each of `yaws` in turn (over every pose of
-/// [`approach_poses`]). A pad of width `w` closing at `θ` off the square to a cylinder of
-/// radius `r` meets it at its edge, `(r + (w/2) sin θ) / cos θ` from the centre: that is the
-/// widest chord the open fingers must pass (each yaw's [`Candidate::widest_m`]), so the
-/// pre-shape grows with the turn. The contacts stay `c ± r u'` on the turned closing axis
-/// (the pads' faces once closed to the width); where the pads really touch is the pad gates'
-/// prediction on the measured solid.
-pub fn check_yawed_with(
-    scene: &Scene,
-    gripper: &Gripper,
-    c: &Candidate,
-    opts: &CollideOptions,
-    yaws: &[f64],
-    samples: &mut Samples,
-) -> Option<Clearance> {
-    let w = gripper.pad_size_m[0].max(0.0);
-    let poses = approach_poses(c, scene.camera(), opts);
-    yaws.iter().find_map(|&yaw| {
-        let th = yaw.to_radians().abs();
-        let mut turned = *c;
-        turned.widest_m = (c.widest_m + w * th.sin()) / th.cos();
-        check_yaws(
-            scene,
-            gripper,
-            &turned,
-            opts,
-            Some(c.centre_m),
-            &[yaw],
-            &poses,
-            samples,
-        )
-    })
-}
-
 /// The poses tried for a candidate whose preferred approach is not the one closest to the view
 /// (the gravity family, [`super::candidate::gravity_candidates`]): its approach turned about its
 /// closing axis, unturned first, then by ±`step`, ±2 `step`, … ([`approach_angles`]: within

@@ -34,8 +34,7 @@ use image::GrayImage;
 use serde::Serialize;
 
 use super::approach::{
-    AXIS_YAWS_DEG, Clearance, Samples, check_about_approach_with, check_about_with,
-    check_turned_about_with, check_yawed_with,
+    Clearance, Samples, check_about_approach_with, check_about_with, check_turned_about_with,
 };
 use super::candidate::{
     Candidate, Section, axial_candidates, box_candidates, candidates, gravity_candidates,
@@ -93,11 +92,6 @@ pub struct PlanOptions {
     /// changed no object's grasp (3–4 objects a seed have its candidates, none of them free;
     /// README "Where girth misses what `exhaustive` holds").
     pub axial_family: bool,
-    /// Where no grasp has a free pose, turn the round sections' grasps of a solid of
-    /// revolution or a rod about their approach ([`check_yawed_with`], [`AXIS_YAWS_DEG`]).
-    /// Default off: on fit seeds 5100, 5200 and 5300 it gave 6 more objects a grasp, 2 of
-    /// which held (README "Where girth misses what `exhaustive` holds").
-    pub axis_yaws: bool,
 }
 
 impl Default for PlanOptions {
@@ -109,7 +103,6 @@ impl Default for PlanOptions {
             explain: MAX_EXPLAINED,
             gravity_family: false,
             axial_family: false,
-            axis_yaws: false,
         }
     }
 }
@@ -131,8 +124,10 @@ pub struct Plan {
     /// Every candidate lifted from the profile, bottom to top, then (girth ranker, with a
     /// target mask) those from the observed surface ([`surface_candidates`]), then (girth
     /// ranker, a box fit) those across the box's faces ([`box_candidates`]), then (girth ranker,
-    /// a target mask, [`PlanOptions::gravity_family`], and none of those free) the surface
-    /// grasps along gravity ([`gravity_candidates`]).
+    /// and none of those free) those from above along a standing solid's axis
+    /// ([`axial_candidates`], [`PlanOptions::axial_family`]) and then (a target mask,
+    /// [`PlanOptions::gravity_family`], still none free) the surface grasps along gravity
+    /// ([`gravity_candidates`]).
     pub candidates: Vec<Candidate>,
     /// Candidates that passed the gates, best first (the overlay's heat map); the gravity
     /// family's, when it was tried, after the others, best first among themselves.
@@ -213,7 +208,7 @@ pub struct GraspJson {
     /// The pre-shape width the collision check used (width + clearance, at most the gripper's
     /// maximum): open the hand to this before the approach.
     pub opening_m: f64,
-    /// The model that gave the contacts and width: `"circle"`, `"surface"` or `"box"`.
+    /// The model that gave the contacts and width: `"circle"`, `"surface"`, `"box"` or `"axial"`.
     pub section: Section,
     /// The smallest distance from the open hand to the scene other than the target over the
     /// approach, metres (exact, at most 32 mm; see [`Scene::clearance`]).
@@ -461,7 +456,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                 let i = scoring.ranked.iter().position(|r| std::ptr::eq(r, s));
                 let seen = i.and_then(|i| first[i]);
                 let (found, drop) = match (seen, turns) {
-                    (Some((Some(cl), drop)), Turns::Ball(_) | Turns::Axis) => (Some(cl), drop),
+                    (Some((Some(cl), drop)), Turns::Ball(_)) => (Some(cl), drop),
                     (Some((None, _)), Turns::Ball(o)) => {
                         let found = check_turned_about_with(
                             scene,
@@ -471,23 +466,6 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                             o,
                             &mut samples,
                         );
-                        (found, drop_of(&found, s))
-                    }
-                    (Some((None, _)), Turns::Axis) => {
-                        let found = s
-                            .candidate
-                            .is_round()
-                            .then(|| {
-                                check_yawed_with(
-                                    scene,
-                                    gripper,
-                                    &s.candidate,
-                                    &opts.collide,
-                                    &AXIS_YAWS_DEG,
-                                    &mut samples,
-                                )
-                            })
-                            .flatten();
                         (found, drop_of(&found, s))
                     }
                     _ => {
@@ -523,15 +501,6 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     // of balls that had a grasp, and held fewer (README, Grasps that hold).
     if kept.is_empty() && profile.shape == ShapeModel::Sphere {
         (kept, refused, gated) = search(Turns::Ball(nalgebra::Point3::from(profile.centroid_m)));
-    }
-    // A solid of revolution or a rod with no free grasp: its round sections' grasps may also
-    // turn about their approach through the section's centre ([`check_yawed_with`]), the palm's
-    // long side off the square to the axis. Only then, as for the ball.
-    if kept.is_empty()
-        && opts.axis_yaws
-        && matches!(profile.shape, ShapeModel::Revolution | ShapeModel::Rod)
-    {
-        (kept, refused, gated) = search(Turns::Axis);
     }
     // Still nothing free (girth ranker): the fallback families, each scored and gated like the
     // others and tried over its own turns only ([`check_about_approach_with`]), in order, until
@@ -689,9 +658,6 @@ enum Turns {
     None,
     /// A ball's: every grasp turned about its approach through the ball's centre.
     Ball(nalgebra::Point3<f64>),
-    /// A round section's: turned about its approach through its own centre
-    /// ([`AXIS_YAWS_DEG`]).
-    Axis,
 }
 
 /// What the preferred pose of a rejected candidate hits.
