@@ -124,6 +124,11 @@ struct RunArgs {
     /// (girth ranker; see README "Where girth misses what `exhaustive` holds").
     #[arg(long)]
     gravity_family: bool,
+    /// Where no other family has a free grasp, try top-down grasps of a standing solid along
+    /// its measured axis (girth ranker; off by default, see README "Where girth misses what
+    /// `exhaustive` holds").
+    #[arg(long)]
+    axial_family: bool,
     /// Seed of the `random` ranker (per object: seed, frame and label).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -240,6 +245,7 @@ fn run_eval(a: RunArgs) -> anyhow::Result<ExitCode> {
         abstain: a.abstain,
         pad_gates: !a.no_pad_gates,
         gravity_family: a.gravity_family,
+        axial_family: a.axial_family,
         seed: a.seed,
         budget: a.budget,
         shard: a.shard,

@@ -37,8 +37,8 @@ use super::approach::{
     Clearance, Samples, check_about_approach_with, check_about_with, check_turned_about_with,
 };
 use super::candidate::{
-    Candidate, Section, box_candidates, candidates, gravity_candidates, surface_candidates,
-    widen_under_pads,
+    Candidate, Section, axial_candidates, box_candidates, candidates, gravity_candidates,
+    surface_candidates, widen_under_pads,
 };
 use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on, side_resting};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
@@ -86,6 +86,12 @@ pub struct PlanOptions {
     /// fit seeds it held 4 more objects and dropped 3, README "Where girth misses what
     /// `exhaustive` holds").
     pub gravity_family: bool,
+    /// Try the axial family ([`axial_candidates`]: top-down grasps of a standing solid along
+    /// its measured axis) where no other candidate family has a free, ungated grasp (girth
+    /// ranker; before the gravity family). Default off: on fit seeds 5100, 5200 and 5300 it
+    /// changed no object's grasp (3–4 objects a seed have its candidates, none of them free;
+    /// README "Where girth misses what `exhaustive` holds").
+    pub axial_family: bool,
 }
 
 impl Default for PlanOptions {
@@ -96,6 +102,7 @@ impl Default for PlanOptions {
             collide: CollideOptions::default(),
             explain: MAX_EXPLAINED,
             gravity_family: false,
+            axial_family: false,
         }
     }
 }
@@ -117,8 +124,10 @@ pub struct Plan {
     /// Every candidate lifted from the profile, bottom to top, then (girth ranker, with a
     /// target mask) those from the observed surface ([`surface_candidates`]), then (girth
     /// ranker, a box fit) those across the box's faces ([`box_candidates`]), then (girth ranker,
-    /// a target mask, [`PlanOptions::gravity_family`], and none of those free) the surface
-    /// grasps along gravity ([`gravity_candidates`]).
+    /// and none of those free) those from above along a standing solid's axis
+    /// ([`axial_candidates`], [`PlanOptions::axial_family`]) and then (a target mask,
+    /// [`PlanOptions::gravity_family`], still none free) the surface grasps along gravity
+    /// ([`gravity_candidates`]).
     pub candidates: Vec<Candidate>,
     /// Candidates that passed the gates, best first (the overlay's heat map); the gravity
     /// family's, when it was tried, after the others, best first among themselves.
@@ -199,7 +208,7 @@ pub struct GraspJson {
     /// The pre-shape width the collision check used (width + clearance, at most the gripper's
     /// maximum): open the hand to this before the approach.
     pub opening_m: f64,
-    /// The model that gave the contacts and width: `"circle"`, `"surface"` or `"box"`.
+    /// The model that gave the contacts and width: `"circle"`, `"surface"`, `"box"` or `"axial"`.
     pub section: Section,
     /// The smallest distance from the open hand to the scene other than the target over the
     /// approach, metres (exact, at most 32 mm; see [`Scene::clearance`]).
@@ -433,7 +442,11 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         vec![None; scoring.ranked.len()];
     // The prune's points of the gripper, per opening, for every candidate of this object.
     let mut samples = Samples::default();
-    let mut search = |ball_centre: Option<nalgebra::Point3<f64>>| {
+    let mut search = |turns: Turns| {
+        let ball_centre = match turns {
+            Turns::Ball(o) => Some(o),
+            _ => None,
+        };
         let mut gated: Vec<Option<Drop>> = Vec::new();
         let (kept, refused) = select(
             &scoring.ranked,
@@ -442,9 +455,9 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
             |s: &Scored| {
                 let i = scoring.ranked.iter().position(|r| std::ptr::eq(r, s));
                 let seen = i.and_then(|i| first[i]);
-                let (found, drop) = match (seen, ball_centre) {
-                    (Some((Some(cl), drop)), Some(_)) => (Some(cl), drop),
-                    (Some((None, _)), Some(o)) => {
+                let (found, drop) = match (seen, turns) {
+                    (Some((Some(cl), drop)), Turns::Ball(_)) => (Some(cl), drop),
+                    (Some((None, _)), Turns::Ball(o)) => {
                         let found = check_turned_about_with(
                             scene,
                             gripper,
@@ -465,7 +478,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                             &mut samples,
                         );
                         let drop = drop_of(&found, s);
-                        if ball_centre.is_none()
+                        if turns == Turns::None
                             && let Some(i) = i
                         {
                             first[i] = Some((found, drop));
@@ -481,59 +494,89 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         );
         (kept, refused, gated)
     };
-    let (mut kept, mut refused, mut gated) = search(None);
+    let (mut kept, mut refused, mut gated) = search(Turns::None);
     // A ball with no free grasp: its grasps may also turn about their approach through its
     // centre (the sphere fit's centre, the profile's centroid), the palm along a gap. Only
     // then: on the fit seeds, turned grasps preferred wherever they were free changed the top-1
     // of balls that had a grasp, and held fewer (README, Grasps that hold).
     if kept.is_empty() && profile.shape == ShapeModel::Sphere {
-        (kept, refused, gated) = search(Some(nalgebra::Point3::from(profile.centroid_m)));
+        (kept, refused, gated) = search(Turns::Ball(nalgebra::Point3::from(profile.centroid_m)));
     }
-    // Still nothing free (girth ranker, a target mask, asked for): the gravity family, the surface grasps
-    // approached along the support's normal ([`gravity_candidates`]), scored and gated like the
-    // others, each tried over its own turns only ([`check_about_approach_with`]). Only then: it
-    // costs its sweeps only where the view's families found nothing.
-    if kept.is_empty()
-        && opts.gravity_family
-        && opts.score.ranker == Ranker::Girth
-        && let Some(mask) = input.target
-    {
-        let extra = gravity_candidates(mask, depth, camera, gripper.pad_size_m, &scene.gravity);
-        if !extra.is_empty() {
-            let mut more = score(&extra, profile, gripper, &opts.score);
-            let before = more.ranked.len();
-            more.ranked.retain(fits);
-            let r = &mut scoring.rejected;
-            r.too_wide += more.rejected.too_wide + before - more.ranked.len();
-            r.friction += more.rejected.friction;
-            r.too_narrow += more.rejected.too_narrow;
-            let mut gated_more: Vec<Option<Drop>> = Vec::new();
-            let (kept_more, refused_more) = select(
-                &more.ranked,
-                opts.score.top_k,
-                scoring.min_separation,
-                |s: &Scored| {
-                    let found = check_about_approach_with(
-                        scene,
-                        gripper,
-                        &s.candidate,
-                        &opts.collide,
-                        &mut samples,
-                    );
-                    let drop = drop_of(&found, s);
-                    if found.is_none() || drop.is_some() {
-                        gated_more.push(drop);
-                    }
-                    found.filter(|_| drop.is_none())
-                },
+    // Still nothing free (girth ranker): the fallback families, each scored and gated like the
+    // others and tried over its own turns only ([`check_about_approach_with`]), in order, until
+    // one has a free grasp: the top-down grasps of a standing solid along its measured axis
+    // ([`axial_candidates`], [`PlanOptions::axial_family`]), then (a target mask, asked for) the
+    // surface grasps approached along the support's normal ([`gravity_candidates`]). Only then:
+    // they cost their sweeps only where the view's families found nothing, and rank below them.
+    let mut fallbacks: Vec<Vec<Candidate>> = Vec::new();
+    if opts.score.ranker == Ranker::Girth {
+        if opts.axial_family {
+            let max_tilt = opts.collide.max_tilt_deg.to_radians() + 1e-9;
+            fallbacks.push(
+                axial_candidates(
+                    profile,
+                    camera,
+                    gripper.pad_size_m,
+                    gripper.max_width_m,
+                    &scene.gravity,
+                )
+                .into_iter()
+                .filter(|c| c.approach.angle(&c.view) <= max_tilt)
+                .collect(),
             );
-            let base = scoring.ranked.len();
-            kept = kept_more.into_iter().map(|(i, c)| (base + i, c)).collect();
-            refused.extend(refused_more.into_iter().map(|i| base + i));
-            gated.extend(gated_more);
-            scoring.ranked.extend(more.ranked);
-            cands.extend(extra);
         }
+        if opts.gravity_family
+            && let Some(mask) = input.target
+        {
+            fallbacks.push(gravity_candidates(
+                mask,
+                depth,
+                camera,
+                gripper.pad_size_m,
+                &scene.gravity,
+            ));
+        }
+    }
+    for extra in fallbacks {
+        if !kept.is_empty() {
+            break;
+        }
+        if extra.is_empty() {
+            continue;
+        }
+        let mut more = score(&extra, profile, gripper, &opts.score);
+        let before = more.ranked.len();
+        more.ranked.retain(fits);
+        let r = &mut scoring.rejected;
+        r.too_wide += more.rejected.too_wide + before - more.ranked.len();
+        r.friction += more.rejected.friction;
+        r.too_narrow += more.rejected.too_narrow;
+        let mut gated_more: Vec<Option<Drop>> = Vec::new();
+        let (kept_more, refused_more) = select(
+            &more.ranked,
+            opts.score.top_k,
+            scoring.min_separation,
+            |s: &Scored| {
+                let found = check_about_approach_with(
+                    scene,
+                    gripper,
+                    &s.candidate,
+                    &opts.collide,
+                    &mut samples,
+                );
+                let drop = drop_of(&found, s);
+                if found.is_none() || drop.is_some() {
+                    gated_more.push(drop);
+                }
+                found.filter(|_| drop.is_none())
+            },
+        );
+        let base = scoring.ranked.len();
+        kept = kept_more.into_iter().map(|(i, c)| (base + i, c)).collect();
+        refused.extend(refused_more.into_iter().map(|i| base + i));
+        gated.extend(gated_more);
+        scoring.ranked.extend(more.ranked);
+        cands.extend(extra);
     }
     let mut rejected = scoring.rejected;
     for d in &gated {
@@ -605,6 +648,16 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         collide: t1.elapsed().as_secs_f64() * 1e3,
     };
     (plan, timings)
+}
+
+/// Which turns about the approach the search adds to the poses of [`approach_poses`]
+/// ([`crate::grasp::approach::approach_poses`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Turns {
+    /// None: the first search.
+    None,
+    /// A ball's: every grasp turned about its approach through the ball's centre.
+    Ball(nalgebra::Point3<f64>),
 }
 
 /// What the preferred pose of a rejected candidate hits.
