@@ -62,6 +62,202 @@ fn pen() {
     }
 }
 
+/// With `ENDS_PROBE` set: how each end's extension is made (as `profile::summarise_seen` makes
+/// it) against the truth: the 3D axis's direction off the true one, the end centre's distance
+/// from the true axis, the extension at the body's radius, the rim fit's, the face's, and where
+/// the true end lies along the measured axis (mm from the end centre, outward positive).
+fn probe_ends(
+    p: &girth::measure::Profile,
+    clean: &girth::measure::mask::CleanMask,
+    f: &girth::io::clubs::Frame,
+    o: &girth::io::truth::ObjectTruth,
+    tips: [Option<nalgebra::Vector3<f64>>; 2],
+) {
+    use girth::measure::profile;
+    use nalgebra::Vector3;
+    let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
+        return;
+    };
+    let a = Vector3::from(a);
+    let t = Vector3::from(o.pose_cam.t_m);
+    let ends_true = [t, t + a * l];
+    let prof = o.diameter_profile.as_ref();
+    let r_true = [
+        prof.map_or(f64::NAN, |q| 0.5 * q.diameter_m[0]),
+        prof.map_or(f64::NAN, |q| 0.5 * q.diameter_m[q.diameter_m.len() - 1]),
+    ];
+    let sm = profile::smooth_centres(&p.segments);
+    let n = sm.len();
+    if n < 5 {
+        return;
+    }
+    let mut widths: Vec<f64> = p
+        .segments
+        .iter()
+        .filter(|s| s.valid)
+        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
+        .collect();
+    widths.sort_by(f64::total_cmp);
+    let h = widths[widths.len() / 2];
+    let (a0, a1) = (sm[0].0, sm[n - 1].0);
+    let lo = sm
+        .iter()
+        .position(|v| v.0 - a0 >= h)
+        .unwrap_or(n - 1)
+        .max(4);
+    let hi = sm
+        .iter()
+        .rposition(|v| a1 - v.0 >= h)
+        .unwrap_or(0)
+        .min(n - 5);
+    let mut length = 0.0;
+    for w in sm.windows(2) {
+        length += (w[1].2 - w[0].2).norm();
+    }
+    for (k, (end, inner)) in [(sm[0], sm[lo].2), (sm[n - 1], sm[hi].2)]
+        .into_iter()
+        .enumerate()
+    {
+        let (_, d, m) = end;
+        let Some(rho) = tips[k] else { continue };
+        let u = (m - inner).normalize();
+        let to_ray = (m.coords - rho * rho.dot(&m.coords)).norm();
+        let max_m = length.max(0.01).max(2.0 * to_ray);
+        let rb = d / 2.0;
+        let s_body = profile::end_extension(&m, &u, &rho, rb, max_m);
+        let rim = profile::rim_end(clean, &f.camera, &m, &u, &rho, rb, max_m);
+        let s_now = rim.map_or(s_body, |r| r.0);
+        let face = f.camera.project(&(m + u * s_now)).and_then(|tp| {
+            profile::face_reach(clean, &f.depth, &f.camera, [tp.x, tp.y], &m, &u, rb)
+        });
+        // The true end nearer the measured end point.
+        let q = m + u * s_now;
+        let j = if (q.coords - ends_true[0]).norm() < (q.coords - ends_true[1]).norm() {
+            0
+        } else {
+            1
+        };
+        let e = ends_true[j];
+        let s_true = (e - m.coords).dot(&u);
+        let off = {
+            let v = m.coords - t;
+            (v - a * v.dot(&a)).norm()
+        };
+        let ang = u.dot(&a).abs().min(1.0).acos().to_degrees();
+        let out = if j == 0 { -a } else { a };
+        let facing = out.dot(&e) < 0.0;
+        let cosv = -out.dot(&e.normalize());
+        // The tip ray's closest distance to the true rim circle, and that rim's depth there.
+        let (e1, e2) = {
+            let x = if a.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
+            let e1 = a.cross(&x).normalize();
+            (e1, a.cross(&e1))
+        };
+        let mut best = (f64::INFINITY, 0.0);
+        for i in 0..720 {
+            let ang = i as f64 * std::f64::consts::TAU / 720.0;
+            let pt = e + (e1 * ang.cos() + e2 * ang.sin()) * r_true[j];
+            let dist = (pt - rho * rho.dot(&pt)).norm();
+            if dist < best.0 {
+                best = (dist, rho.dot(&pt));
+            }
+        }
+        let tip_px = f
+            .camera
+            .project(&nalgebra::Point3::from(rho))
+            .map_or([0.0; 2], |q| [q.x, q.y]);
+        let (cross_true, cross_true_less) = rim_crossing(clean, &f.camera, e, a, r_true[j], tip_px);
+        if std::env::var_os("ENDS_PIC").is_some() {
+            // The mask around the tip (`#`), the true rim's image (`R`, `r` over the mask), the
+            // polygon's vertices (`V`).
+            let x = if a.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
+            let f1 = a.cross(&x).normalize();
+            let f2 = a.cross(&f1);
+            let rim: Vec<[i64; 2]> = (0..720)
+                .filter_map(|k| {
+                    let g = k as f64 * std::f64::consts::TAU / 720.0;
+                    f.camera
+                        .project(&nalgebra::Point3::from(
+                            e + (f1 * g.cos() + f2 * g.sin()) * r_true[j],
+                        ))
+                        .map(|q| [q.x.round() as i64, q.y.round() as i64])
+                })
+                .collect();
+            let (cx, cy) = (tip_px[0].round() as i64, tip_px[1].round() as i64);
+            for y in cy - 45..=cy + 45 {
+                let mut row = String::from("      ");
+                for x in cx - 60..=cx + 60 {
+                    let on = clean.contains(x, y);
+                    let is_rim = rim.iter().any(|q| q[0] == x && q[1] == y);
+                    let is_v = clean
+                        .polygon
+                        .iter()
+                        .any(|q| q[0].round() as i64 == x && q[1].round() as i64 == y);
+                    row.push(match (is_v, is_rim, on) {
+                        (true, _, _) => 'V',
+                        (_, true, true) => 'r',
+                        (_, true, false) => 'R',
+                        (_, _, true) => '#',
+                        _ => '.',
+                    });
+                }
+                println!("{row}");
+            }
+        }
+        println!(
+            "   true rim crosses the silhouette by {cross_true:.2} px ({cross_true_less:.2} px beyond its edge's sagitta)"
+        );
+        if std::env::var_os("ENDS_SWEEP").is_some() {
+            let perp = |v: &Vector3<f64>| v - u * v.dot(&u);
+            let (rp, mp) = (perp(&rho), perp(&m.coords));
+            let (qa, qb) = (rp.norm_squared(), rp.dot(&mp));
+            let disc = qb * qb - qa * (mp.norm_squared() - rb * rb);
+            if disc >= 0.0 {
+                let q = disc.sqrt();
+                let axial = |t: f64| (rho * t - m.coords).dot(&u);
+                let (t1, t2) = ((qb - q) / qa, (qb + q) / qa);
+                let t_lo = if axial(t1) <= axial(t2) { t1 } else { t2 };
+                let t_hi = qb / qa;
+                let mut line = String::from("   sweep s/r/cross/less:");
+                for i in 0..=16 {
+                    let t = t_lo + (t_hi - t_lo) * i as f64 / 16.0;
+                    let pt = rho * t;
+                    let s = (pt - m.coords).dot(&u);
+                    let c = m.coords + u * s;
+                    let r = (pt - c).norm();
+                    let (x, y) = rim_crossing(clean, &f.camera, c, u, r, tip_px);
+                    line += &format!(" {:.1}/{:.1}/{x:.2}/{y:.2}", 1e3 * s, 1e3 * r);
+                }
+                println!("{line}");
+            }
+        }
+        println!(
+            "   probe {}: true end {} ({}, cos {:+.2}, r {:.1} mm); axis {:.2} deg off, centre {:.1} mm off; rb {:.1} mm; s body {:.1} rim {:?} face {:?} true {:.1} mm; tip ray {:.2} mm from the true rim",
+            ["start", "end"][k],
+            j,
+            if facing { "facing" } else { "away" },
+            cosv,
+            1e3 * r_true[j],
+            ang,
+            1e3 * off,
+            1e3 * rb,
+            1e3 * s_body,
+            rim.map(|r| ((1e4 * r.0).round() / 10.0, (1e4 * r.1).round() / 10.0)),
+            face.map(|v| (1e4 * v).round() / 10.0),
+            1e3 * s_true,
+            1e3 * best.0
+        );
+    }
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     if a.get(1).is_some_and(|x| x == "pen") {
@@ -232,6 +428,9 @@ fn main() {
                             1e3 * l
                         );
                     }
+                    if std::env::var_os("ENDS_PROBE").is_some() {
+                        probe_ends(&p, &clean, &f, o, tips);
+                    }
                     let sk = &p.skeleton_px;
                     for e in &p.ends {
                         let end = match e.side {
@@ -394,4 +593,86 @@ fn main() {
             }
         }
     }
+}
+
+/// How deep boundary samples near `tip` lie inside the image of the circle (centre `c`, axis `u`,
+/// radius `r`): the deepest, px, and the deepest less each sample's edge's sagitta estimate
+/// (`L α / 8`, `α` the mean turning at the edge's two vertices).
+fn rim_crossing(
+    clean: &girth::measure::mask::CleanMask,
+    camera: &girth::camera::Camera,
+    c: nalgebra::Vector3<f64>,
+    u: nalgebra::Vector3<f64>,
+    r: f64,
+    tip: [f64; 2],
+) -> (f64, f64) {
+    let x = if u.x.abs() < 0.9 {
+        nalgebra::Vector3::x()
+    } else {
+        nalgebra::Vector3::y()
+    };
+    let e1 = u.cross(&x).normalize();
+    let e2 = u.cross(&e1);
+    let img: Vec<[f64; 2]> = (0..64)
+        .filter_map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 64.0;
+            camera
+                .project(&nalgebra::Point3::from(
+                    c + (e1 * a.cos() + e2 * a.sin()) * r,
+                ))
+                .map(|p| [p.x, p.y])
+        })
+        .collect();
+    let mut area = 0.0;
+    for k in 0..img.len() {
+        let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
+        area += p0[0] * p1[1] - p1[0] * p0[1];
+    }
+    let sign = area.signum();
+    let depth_in = |q: [f64; 2]| -> f64 {
+        (0..img.len())
+            .map(|k| {
+                let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
+                let (ex, ey) = (p1[0] - p0[0], p1[1] - p0[1]);
+                let l = ex.hypot(ey).max(1e-12) * sign;
+                let (nx, ny) = (-ey / l, ex / l);
+                nx * q[0] + ny * q[1] - (nx * p0[0] + ny * p0[1])
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let poly = &clean.polygon;
+    let n = poly.len();
+    let reach = 1.5 * clean.inscribed_diameter_px + 2.0;
+    let turn = |i: usize| {
+        let (a, b, c) = (poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]);
+        let (d1, d2) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
+        (d1[0] * d2[1] - d1[1] * d2[0])
+            .atan2(d1[0] * d2[0] + d1[1] * d2[1])
+            .abs()
+    };
+    let (mut worst, mut worst_less) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for i in 0..n {
+        let (p, q) = (poly[i], poly[(i + 1) % n]);
+        let near = |a: [f64; 2]| (a[0] - tip[0]).hypot(a[1] - tip[1]) <= reach;
+        if !near(p) && !near(q) {
+            continue;
+        }
+        let len = (q[0] - p[0]).hypot(q[1] - p[1]);
+        let sag = len * 0.5 * (turn(i) + turn((i + 1) % n)) / 8.0;
+        let m = (len / 0.5).ceil().max(1.0) as usize;
+        for k in 0..m {
+            let f = k as f64 / m as f64;
+            let s = [p[0] + (q[0] - p[0]) * f, p[1] + (q[1] - p[1]) * f];
+            let d = depth_in(s);
+            if d > worst && std::env::var_os("ENDS_WHERE").is_some() {
+                eprintln!(
+                    "      worst so far {d:.2} px at ({:.1},{:.1}), tip ({:.1},{:.1}), sag {sag:.2}",
+                    s[0], s[1], tip[0], tip[1]
+                );
+            }
+            worst = worst.max(d);
+            worst_less = worst_less.max(d - sag);
+        }
+    }
+    (worst, worst_less)
 }
