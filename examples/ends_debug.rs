@@ -73,19 +73,87 @@ fn probe_ends(
     o: &girth::io::truth::ObjectTruth,
     tips: [Option<nalgebra::Vector3<f64>>; 2],
 ) {
-    use girth::measure::profile;
-    use nalgebra::Vector3;
     let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
         return;
     };
-    let a = Vector3::from(a);
-    let t = Vector3::from(o.pose_cam.t_m);
-    let ends_true = [t, t + a * l];
     let prof = o.diameter_profile.as_ref();
     let r_true = [
         prof.map_or(f64::NAN, |q| 0.5 * q.diameter_m[0]),
         prof.map_or(f64::NAN, |q| 0.5 * q.diameter_m[q.diameter_m.len() - 1]),
     ];
+    let truth = Truth {
+        t: nalgebra::Vector3::from(o.pose_cam.t_m),
+        a: nalgebra::Vector3::from(a),
+        l,
+        r_true,
+    };
+    probe_with(p, clean, &f.camera, &f.depth, &truth, tips);
+}
+
+/// A solid of revolution's truth for [`probe_with`]: its `s = 0` end, unit axis, length and end
+/// radii (metres).
+struct Truth {
+    t: nalgebra::Vector3<f64>,
+    a: nalgebra::Vector3<f64>,
+    l: f64,
+    r_true: [f64; 2],
+}
+
+/// `ends_debug can`: the analytic chamfered can of `tests/measure_ends.rs`
+/// (`a_tilted_can_with_chamfered_ends_keeps_its_length`) at each tilt, probed as
+/// `ENDS_PROBE` probes a generated one.
+fn can() {
+    use girth::testing::analytic::{BACKGROUND_M, Revolution, render, standard_camera};
+    use nalgebra::{Point3, Vector3};
+    let (r, h) = (0.030, 0.108);
+    let knots = vec![
+        (0.0, r - 0.004),
+        (0.006, r),
+        (h - 0.009, r),
+        (h - 0.003, r - 0.005),
+        (h, r - 0.005),
+    ];
+    for tilt in [-40.0f64, -30.0, 30.0, 40.0] {
+        let t = tilt.to_radians();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(t.cos(), 0.3, t.sin()));
+        let base = Point3::new(0.01, -0.02, 0.65) - axis.into_inner() * (h / 2.0);
+        let c = Revolution {
+            base,
+            axis,
+            knots: knots.clone(),
+            step_m: 1e-4,
+        };
+        let cam = standard_camera();
+        let rd = render(&c, &cam, 1280, 720, Some(BACKGROUND_M));
+        let p = measure(&rd.mask, &rd.depth, &cam, &MeasureOptions::default()).unwrap();
+        let clean = girth::measure::mask::clean(&rd.mask, 64).unwrap();
+        let tips = girth::measure::profile::tip_rays(&clean, &p.skeleton_px, 25, &cam);
+        println!(
+            "== can at {tilt}°: length {:+.2} %",
+            100.0 * (p.length_m / h - 1.0)
+        );
+        let truth = Truth {
+            t: base.coords,
+            a: axis.into_inner(),
+            l: h,
+            r_true: [r - 0.004, r - 0.005],
+        };
+        probe_with(&p, &clean, &cam, &rd.depth, &truth, tips);
+    }
+}
+
+fn probe_with(
+    p: &girth::measure::Profile,
+    clean: &girth::measure::mask::CleanMask,
+    camera: &girth::camera::Camera,
+    depth: &girth::io::DepthMap,
+    truth: &Truth,
+    tips: [Option<nalgebra::Vector3<f64>>; 2],
+) {
+    use girth::measure::profile;
+    use nalgebra::Vector3;
+    let (t, a, l, r_true) = (truth.t, truth.a, truth.l, truth.r_true);
+    let ends_true = [t, t + a * l];
     let sm = profile::smooth_centres(&p.segments);
     let n = sm.len();
     if n < 5 {
@@ -125,11 +193,11 @@ fn probe_ends(
         let max_m = length.max(0.01).max(2.0 * to_ray);
         let rb = d / 2.0;
         let s_body = profile::end_extension(&m, &u, &rho, rb, max_m);
-        let rim = profile::rim_end(clean, &f.camera, &m, &u, &rho, rb, max_m);
+        let rim = profile::rim_end_seen(clean, camera, Some(depth), &m, &u, &rho, rb, max_m);
         let s_now = rim.map_or(s_body, |r| r.0);
-        let face = f.camera.project(&(m + u * s_now)).and_then(|tp| {
-            profile::face_reach(clean, &f.depth, &f.camera, [tp.x, tp.y], &m, &u, rb)
-        });
+        let face = camera
+            .project(&(m + u * s_now))
+            .and_then(|tp| profile::face_reach(clean, depth, camera, [tp.x, tp.y], &m, &u, rb));
         // The true end nearer the measured end point.
         let q = m + u * s_now;
         let j = if (q.coords - ends_true[0]).norm() < (q.coords - ends_true[1]).norm() {
@@ -166,11 +234,10 @@ fn probe_ends(
                 best = (dist, rho.dot(&pt));
             }
         }
-        let tip_px = f
-            .camera
+        let tip_px = camera
             .project(&nalgebra::Point3::from(rho))
             .map_or([0.0; 2], |q| [q.x, q.y]);
-        let (cross_true, cross_true_less) = rim_crossing(clean, &f.camera, e, a, r_true[j], tip_px);
+        let (cross_true, cross_true_less) = rim_crossing(clean, camera, e, a, r_true[j], tip_px);
         if std::env::var_os("ENDS_PIC").is_some() {
             // The mask around the tip (`#`), the true rim's image (`R`, `r` over the mask), the
             // polygon's vertices (`V`).
@@ -184,7 +251,7 @@ fn probe_ends(
             let rim: Vec<[i64; 2]> = (0..720)
                 .filter_map(|k| {
                     let g = k as f64 * std::f64::consts::TAU / 720.0;
-                    f.camera
+                    camera
                         .project(&nalgebra::Point3::from(
                             e + (f1 * g.cos() + f2 * g.sin()) * r_true[j],
                         ))
@@ -233,7 +300,7 @@ fn probe_ends(
                     let s = (pt - m.coords).dot(&u);
                     let c = m.coords + u * s;
                     let r = (pt - c).norm();
-                    let (x, y) = rim_crossing(clean, &f.camera, c, u, r, tip_px);
+                    let (x, y) = rim_crossing(clean, camera, c, u, r, tip_px);
                     line += &format!(" {:.1}/{:.1}/{x:.2}/{y:.2}", 1e3 * s, 1e3 * r);
                 }
                 println!("{line}");
@@ -262,6 +329,10 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     if a.get(1).is_some_and(|x| x == "pen") {
         pen();
+        return;
+    }
+    if a.get(1).is_some_and(|x| x == "can") {
+        can();
         return;
     }
     let root = &a[1];
@@ -658,7 +729,7 @@ fn rim_crossing(
             continue;
         }
         let len = (q[0] - p[0]).hypot(q[1] - p[1]);
-        let sag = len * 0.5 * (turn(i) + turn((i + 1) % n)) / 8.0;
+        let sag = len * turn(i).min(turn((i + 1) % n)) / 8.0;
         let m = (len / 0.5).ceil().max(1.0) as usize;
         for k in 0..m {
             let f = k as f64 / m as f64;

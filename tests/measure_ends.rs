@@ -1478,3 +1478,125 @@ fn a_tilted_can_with_chamfered_ends_keeps_its_length() {
     eprintln!("can: worst length error {:.2} %", 100.0 * worst);
     assert!(worst < 0.02, "worst {:.2} %", 100.0 * worst);
 }
+
+/// An end facing away whose outline is cut by something nearer (on the generated fit scenes,
+/// the tote's rim across the corner of a wine bottle's base): the rim fit (`profile::rim_end`)
+/// asks which circles' images stay inside the silhouette, and the occluder's edge, inside the
+/// true rim's image, let only narrow circles farther out through, the end millimetres long
+/// (7.4 and 8.8 mm on the fit seeds 5300 and 5100). With the depth, outline where something
+/// nearer lies just outside does not bound the rim (`profile::rim_end_seen`). Here the can of
+/// `tilted_can` (its top facing away at 37°) has a notch cut in its top's outline, a disc of
+/// 10 px about the image of the top rim's lowest point (away from the tip) covered by a surface
+/// 0.55 m away: without the depth the rim fit puts the top more than
+/// 3 mm out (+5.4 mm), with it within 1 mm of where the whole can's reads (+1.1 against
+/// +1.8 mm: the true rim's image crosses the polygon by a fraction of a pixel, "A face the camera
+/// sees" in the README), exact and D415-noisy depth.
+#[test]
+fn an_away_end_whose_outline_an_occluder_cuts_keeps_its_rim() {
+    use girth::measure::{mask, profile, skeleton};
+    let (can, h) = tilted_can();
+    let cam = standard_camera();
+    let rd = render(&can, &cam, 1280, 720, Some(BACKGROUND_M));
+    let opts = MeasureOptions::default();
+    // The top's tip: the silhouette's end nearer the top's image.
+    let top = cam
+        .project(&(can.base + can.axis.into_inner() * h))
+        .unwrap();
+    let whole = measure(&rd.mask, &rd.depth, &cam, &opts).unwrap();
+    let tip = whole
+        .ends
+        .iter()
+        .map(|e| e.tip_px)
+        .min_by(|a, b| {
+            let d = |p: &[f64; 2]| (p[0] - top.x).hypot(p[1] - top.y);
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    // A disc of 10 px about the image of the top rim's lowest point: a notch in the outline
+    // of the top, away from its tip.
+    let (e1, e2) = {
+        let a = can.axis.into_inner();
+        let e1 = a.cross(&Vector3::x()).normalize();
+        (e1, a.cross(&e1))
+    };
+    let c = can.base + can.axis.into_inner() * h;
+    let low = (0..360)
+        .filter_map(|k| {
+            let g = f64::from(k).to_radians();
+            cam.project(&(c + (e1 * g.cos() + e2 * g.sin()) * 0.025))
+        })
+        .max_by(|a, b| a.y.total_cmp(&b.y))
+        .unwrap();
+    let from_tip = (low.x - tip[0]).hypot(low.y - tip[1]);
+    assert!(
+        from_tip > 20.0,
+        "the notch is {from_tip:.1} px from the tip"
+    );
+    let (mut m, mut depth0) = (rd.mask.clone(), rd.depth.clone());
+    let mut covered = 0usize;
+    for y in 0..m.height() {
+        for x in 0..m.width() {
+            if (f64::from(x) - low.x).hypot(f64::from(y) - low.y) <= 10.0 {
+                covered += usize::from(m.get_pixel(x, y).0[0] != 0);
+                m.put_pixel(x, y, Luma([0]));
+                depth0.set(x, y, 0.55);
+            }
+        }
+    }
+    assert!(covered > 100, "the occluder covers {covered} px of the can");
+    let axial = |e: [f64; 3]| (Vector3::from(e) - can.base.coords).dot(&can.axis);
+    let top_of_ends = |p: &Profile| {
+        p.ends
+            .iter()
+            .map(|e| axial(e.point_m) - h)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let e_whole = top_of_ends(&whole);
+    for noise in [None, Some(67)] {
+        let depth = match noise {
+            Some(seed) => DepthNoise::d415().apply(&depth0, seed),
+            None => depth0.clone(),
+        };
+        let clean = mask::clean(&m, opts.min_area_px).unwrap();
+        let g = skeleton::general_axes(&clean).unwrap();
+        let skel = skeleton::general_along(&clean, g.centre, g.axis).unwrap();
+        let zone = 0.5 * skeleton::max_inscribed_diameter_px(&clean);
+        let mut segs = profile::segments(&clean, &skel, &depth, &cam, &opts, zone);
+        profile::end_faces(&mut segs);
+        profile::refit_along_axis(&mut segs, &cam);
+        let tips = profile::tip_rays(&clean, &skel, opts.window, &cam);
+        let rim = profile::summarise_with(&segs, tips, Some((&clean, &cam))).unwrap();
+        let seen =
+            profile::summarise_seen(&segs, tips, Some((&clean, &cam)), Some(&depth)).unwrap();
+        // The top's end: the one farther along the axis.
+        let top_of = |s: &profile::Summary| {
+            s.end_points_m
+                .iter()
+                .map(|&e| axial(e) - h)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let (e_rim, e_seen) = (top_of(&rim), top_of(&seen));
+        let p = measure(&m, &depth, &cam, &opts).unwrap();
+        let top_measured = top_of_ends(&p);
+        eprintln!(
+            "can's top, a notch in its outline {noise:?}: rim fit without the depth {:+.2} mm, with it {:+.2} mm; measure {:+.2} mm (without the notch {:+.2} mm), length {:+.2} %",
+            1e3 * e_rim,
+            1e3 * e_seen,
+            1e3 * top_measured,
+            1e3 * e_whole,
+            100.0 * (p.length_m / h - 1.0)
+        );
+        assert!(
+            e_rim > 0.003,
+            "{noise:?}: without the depth {:+.2} mm",
+            1e3 * e_rim
+        );
+        assert!(
+            (e_seen - e_whole).abs() < 0.001 && (top_measured - e_whole).abs() < 0.001,
+            "{noise:?}: with it {:+.2} mm, measure {:+.2} mm",
+            1e3 * e_seen,
+            1e3 * top_measured
+        );
+        assert!((p.length_m / h - 1.0).abs() < 0.02, "{noise:?}: length");
+    }
+}

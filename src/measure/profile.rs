@@ -827,6 +827,79 @@ pub fn rim_end(
     rb: f64,
     max_m: f64,
 ) -> Option<(f64, f64)> {
+    rim_end_seen(clean, camera, None, m, u, rho, rb, max_m)
+}
+
+/// Whether the silhouette at boundary point `p` (outward unit normal `n`, px) is something
+/// nearer the camera hiding the object there: the median depth of the first
+/// [`super::ends::SAMPLES`] valid pixels 2–[`super::ends::OUTSIDE_PX`] px outside is nearer than
+/// the object's nearest over its first ones from 2 px inside (looking up to
+/// [`super::ends::INSIDE_PX`] px in, past a stereo shadow) by more than `max(5 mm, 1 %)`, as the
+/// end test judges a jump ([`super::ends::Crossing::nearer`]).
+fn hidden_outline(clean: &CleanMask, depth: &DepthMap, p: [f64; 2], n: [f64; 2]) -> bool {
+    use super::ends::{INSIDE_PX, OUTSIDE_PX, SAMPLES};
+    let at = |k: f64| (p[0] + n[0] * k, p[1] + n[1] * k);
+    let mut z_in = f64::INFINITY;
+    let mut found = 0usize;
+    for k in 2..=INSIDE_PX {
+        let (x, y) = at(-f64::from(k));
+        if !clean.contains_f(x, y) {
+            break;
+        }
+        if let Some(z) = depth.get_nearest(x, y) {
+            z_in = z_in.min(f64::from(z));
+            found += 1;
+            if found == SAMPLES {
+                break;
+            }
+        }
+    }
+    if found == 0 {
+        return false;
+    }
+    let mut out = [0.0f64; SAMPLES];
+    let mut no = 0usize;
+    for k in 2..=OUTSIDE_PX {
+        let (x, y) = at(f64::from(k));
+        if clean.contains_f(x, y) {
+            continue;
+        }
+        if let Some(z) = depth.get_nearest(x, y) {
+            out[no] = f64::from(z);
+            no += 1;
+            if no == SAMPLES {
+                break;
+            }
+        }
+    }
+    let out = &mut out[..no];
+    out.sort_unstable_by(f64::total_cmp);
+    let z_out = match no {
+        0 => return false,
+        _ if no % 2 == 1 => out[no / 2],
+        _ => 0.5 * (out[no / 2 - 1] + out[no / 2]),
+    };
+    z_out < z_in - (0.01 * z_in).max(0.005)
+}
+
+/// [`rim_end`], with the depth map: the stretches of outline near the tip where something nearer
+/// the camera hides the object ([`hidden_outline`]: the tote's rim across an end, a neighbour over
+/// part of it) do not bound the rim, since the rim's image may run on under what hides it.
+///
+/// On the fit scenes (seeds 5100 and 5300) the tote's rim cut the corner of two wine bottles'
+/// away-facing ends (99 % visible): only circles narrower than half the true rim kept that edge
+/// outside, and the fit put the ends 7.4 and 8.8 mm out.
+#[allow(clippy::too_many_arguments)]
+pub fn rim_end_seen(
+    clean: &CleanMask,
+    camera: &Camera,
+    depth: Option<&DepthMap>,
+    m: &Point3<f64>,
+    u: &Vector3<f64>,
+    rho: &Vector3<f64>,
+    rb: f64,
+    max_m: f64,
+) -> Option<(f64, f64)> {
     let perp = |v: &Vector3<f64>| v - u * v.dot(u);
     let (rp, mp) = (perp(rho), perp(&m.coords));
     let a = rp.norm_squared();
@@ -849,16 +922,27 @@ pub fn rim_end(
     let reach = 1.5 * clean.inscribed_diameter_px + 2.0;
     let near = |p: &[f64; 2]| (p[0] - tip.x).hypot(p[1] - tip.y) <= reach;
     let poly = &clean.polygon;
+    let np = poly.len();
     let mut boundary: Vec<[f64; 2]> = Vec::new();
-    for i in 0..poly.len() {
-        let (p, r) = (poly[i], poly[(i + 1) % poly.len()]);
+    for i in 0..np {
+        let (p, r) = (poly[i], poly[(i + 1) % np]);
         if !near(&p) && !near(&r) {
             continue;
         }
-        let n = ((r[0] - p[0]).hypot(r[1] - p[1]) / 0.5).ceil().max(1.0) as usize;
+        let len = (r[0] - p[0]).hypot(r[1] - p[1]);
+        // Outward: the polygon has a positive shoelace area.
+        let normal = [
+            (r[1] - p[1]) / len.max(1e-12),
+            -(r[0] - p[0]) / len.max(1e-12),
+        ];
+        let n = (len / 0.5).ceil().max(1.0) as usize;
         for k in 0..n {
             let f = k as f64 / n as f64;
-            boundary.push([p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f]);
+            let at = [p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f];
+            if depth.is_some_and(|d| hidden_outline(clean, d, at, normal)) {
+                continue;
+            }
+            boundary.push(at);
         }
     }
     let unit: [(f64, f64); RIM_POINTS] = std::array::from_fn(|k| {
@@ -1168,7 +1252,8 @@ pub fn face_reach(
 }
 
 /// [`summarise_with`], and with `seen` (the depth map) an end whose face the camera sees is kept within [`FACE_SLACK_M`] of where that face's depth puts it
-/// ([`face_reach`]).
+/// ([`face_reach`]), and the rim fit leaves out the outline that something nearer hides
+/// ([`rim_end_seen`]).
 pub fn summarise_seen(
     segs: &[Segment],
     tips: [Option<Vector3<f64>>; 2],
@@ -1247,7 +1332,8 @@ pub fn summarise_seen(
                 s = cone_extension(&m, &u, &rho, rb, k, max_m).unwrap_or(s);
                 re = (rb + k * s).max(0.0);
             } else if let Some((clean, camera)) = end_radius
-                && let Some((s_rim, r_rim)) = rim_end(clean, camera, &m, &u, &rho, rb, max_m)
+                && let Some((s_rim, r_rim)) =
+                    rim_end_seen(clean, camera, seen, &m, &u, &rho, rb, max_m)
             {
                 s = s_rim;
                 re = r_rim;
