@@ -923,14 +923,14 @@ pub fn rim_end_seen(
     let near = |p: &[f64; 2]| (p[0] - tip.x).hypot(p[1] - tip.y) <= reach;
     let poly = &clean.polygon;
     let np = poly.len();
-    let mut boundary: Vec<[f64; 2]> = Vec::new();
+    // Each sample with its edge's outward normal (the polygon has a positive shoelace area).
+    let mut boundary: Vec<([f64; 2], [f64; 2])> = Vec::new();
     for i in 0..np {
         let (p, r) = (poly[i], poly[(i + 1) % np]);
         if !near(&p) && !near(&r) {
             continue;
         }
         let len = (r[0] - p[0]).hypot(r[1] - p[1]);
-        // Outward: the polygon has a positive shoelace area.
         let normal = [
             (r[1] - p[1]) / len.max(1e-12),
             -(r[0] - p[0]) / len.max(1e-12),
@@ -938,13 +938,25 @@ pub fn rim_end_seen(
         let n = (len / 0.5).ceil().max(1.0) as usize;
         for k in 0..n {
             let f = k as f64 / n as f64;
-            let at = [p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f];
-            if depth.is_some_and(|d| hidden_outline(clean, d, at, normal)) {
-                continue;
-            }
-            boundary.push(at);
+            boundary.push(([p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f], normal));
         }
     }
+    // Whether something nearer hides the outline at each sample ([`hidden_outline`]), judged
+    // only for a sample that some circle's image would otherwise take in (0: not yet judged,
+    // 1: hidden, 2: seen), so that an outline nothing hides costs one judgement per circle.
+    let judged: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); boundary.len()];
+    let hidden = |i: usize| -> bool {
+        let Some(d) = depth else { return false };
+        if judged[i].get() == 0 {
+            let (at, normal) = boundary[i];
+            judged[i].set(if hidden_outline(clean, d, at, normal) {
+                1
+            } else {
+                2
+            });
+        }
+        judged[i].get() == 1
+    };
     let unit: [(f64, f64); RIM_POINTS] = std::array::from_fn(|k| {
         let ang = k as f64 * std::f64::consts::TAU / RIM_POINTS as f64;
         (ang.cos(), ang.sin())
@@ -997,7 +1009,14 @@ pub fn rim_end_seen(
                     .iter()
                     .all(|l| l[0] * x[0] + l[1] * x[1] + l[2] > RIM_TOLERANCE_PX)
         };
-        (s, r, !boundary.iter().any(inside))
+        (
+            s,
+            r,
+            !boundary
+                .iter()
+                .enumerate()
+                .any(|(i, q)| inside(&q.0) && !hidden(i)),
+        )
     };
     let at = |l: f64| t_lo + (t_hi - t_lo) * l;
     // `fits`: the circle at `hi`, the last one found to fit (each circle is computed once).
