@@ -827,6 +827,79 @@ pub fn rim_end(
     rb: f64,
     max_m: f64,
 ) -> Option<(f64, f64)> {
+    rim_end_seen(clean, camera, None, m, u, rho, rb, max_m)
+}
+
+/// Whether the silhouette at boundary point `p` (outward unit normal `n`, px) is something
+/// nearer the camera hiding the object there: the median depth of the first
+/// [`super::ends::SAMPLES`] valid pixels 2–[`super::ends::OUTSIDE_PX`] px outside is nearer than
+/// the object's nearest over its first ones from 2 px inside (looking up to
+/// [`super::ends::INSIDE_PX`] px in, past a stereo shadow) by more than `max(5 mm, 1 %)`, as the
+/// end test judges a jump ([`super::ends::Crossing::nearer`]).
+fn hidden_outline(clean: &CleanMask, depth: &DepthMap, p: [f64; 2], n: [f64; 2]) -> bool {
+    use super::ends::{INSIDE_PX, OUTSIDE_PX, SAMPLES};
+    let at = |k: f64| (p[0] + n[0] * k, p[1] + n[1] * k);
+    let mut z_in = f64::INFINITY;
+    let mut found = 0usize;
+    for k in 2..=INSIDE_PX {
+        let (x, y) = at(-f64::from(k));
+        if !clean.contains_f(x, y) {
+            break;
+        }
+        if let Some(z) = depth.get_nearest(x, y) {
+            z_in = z_in.min(f64::from(z));
+            found += 1;
+            if found == SAMPLES {
+                break;
+            }
+        }
+    }
+    if found == 0 {
+        return false;
+    }
+    let mut out = [0.0f64; SAMPLES];
+    let mut no = 0usize;
+    for k in 2..=OUTSIDE_PX {
+        let (x, y) = at(f64::from(k));
+        if clean.contains_f(x, y) {
+            continue;
+        }
+        if let Some(z) = depth.get_nearest(x, y) {
+            out[no] = f64::from(z);
+            no += 1;
+            if no == SAMPLES {
+                break;
+            }
+        }
+    }
+    let out = &mut out[..no];
+    out.sort_unstable_by(f64::total_cmp);
+    let z_out = match no {
+        0 => return false,
+        _ if no % 2 == 1 => out[no / 2],
+        _ => 0.5 * (out[no / 2 - 1] + out[no / 2]),
+    };
+    z_out < z_in - (0.01 * z_in).max(0.005)
+}
+
+/// [`rim_end`], with the depth map: the stretches of outline near the tip where something nearer
+/// the camera hides the object ([`hidden_outline`]: the tote's rim across an end, a neighbour over
+/// part of it) do not bound the rim, since the rim's image may run on under what hides it.
+///
+/// On the fit scenes (seeds 5100 and 5300) the tote's rim cut the corner of two wine bottles'
+/// away-facing ends (99 % visible): only circles narrower than half the true rim kept that edge
+/// outside, and the fit put the ends 7.4 and 8.8 mm out.
+#[allow(clippy::too_many_arguments)]
+pub fn rim_end_seen(
+    clean: &CleanMask,
+    camera: &Camera,
+    depth: Option<&DepthMap>,
+    m: &Point3<f64>,
+    u: &Vector3<f64>,
+    rho: &Vector3<f64>,
+    rb: f64,
+    max_m: f64,
+) -> Option<(f64, f64)> {
     let perp = |v: &Vector3<f64>| v - u * v.dot(u);
     let (rp, mp) = (perp(rho), perp(&m.coords));
     let a = rp.norm_squared();
@@ -849,18 +922,41 @@ pub fn rim_end(
     let reach = 1.5 * clean.inscribed_diameter_px + 2.0;
     let near = |p: &[f64; 2]| (p[0] - tip.x).hypot(p[1] - tip.y) <= reach;
     let poly = &clean.polygon;
-    let mut boundary: Vec<[f64; 2]> = Vec::new();
-    for i in 0..poly.len() {
-        let (p, r) = (poly[i], poly[(i + 1) % poly.len()]);
+    let np = poly.len();
+    // Each sample with its edge's outward normal (the polygon has a positive shoelace area).
+    let mut boundary: Vec<([f64; 2], [f64; 2])> = Vec::new();
+    for i in 0..np {
+        let (p, r) = (poly[i], poly[(i + 1) % np]);
         if !near(&p) && !near(&r) {
             continue;
         }
-        let n = ((r[0] - p[0]).hypot(r[1] - p[1]) / 0.5).ceil().max(1.0) as usize;
+        let len = (r[0] - p[0]).hypot(r[1] - p[1]);
+        let normal = [
+            (r[1] - p[1]) / len.max(1e-12),
+            -(r[0] - p[0]) / len.max(1e-12),
+        ];
+        let n = (len / 0.5).ceil().max(1.0) as usize;
         for k in 0..n {
             let f = k as f64 / n as f64;
-            boundary.push([p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f]);
+            boundary.push(([p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f], normal));
         }
     }
+    // Whether something nearer hides the outline at each sample ([`hidden_outline`]), judged
+    // only for a sample that some circle's image would otherwise take in (0: not yet judged,
+    // 1: hidden, 2: seen), so that an outline nothing hides costs one judgement per circle.
+    let judged: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); boundary.len()];
+    let hidden = |i: usize| -> bool {
+        let Some(d) = depth else { return false };
+        if judged[i].get() == 0 {
+            let (at, normal) = boundary[i];
+            judged[i].set(if hidden_outline(clean, d, at, normal) {
+                1
+            } else {
+                2
+            });
+        }
+        judged[i].get() == 1
+    };
     let unit: [(f64, f64); RIM_POINTS] = std::array::from_fn(|k| {
         let ang = k as f64 * std::f64::consts::TAU / RIM_POINTS as f64;
         (ang.cos(), ang.sin())
@@ -913,7 +1009,14 @@ pub fn rim_end(
                     .iter()
                     .all(|l| l[0] * x[0] + l[1] * x[1] + l[2] > RIM_TOLERANCE_PX)
         };
-        (s, r, !boundary.iter().any(inside))
+        (
+            s,
+            r,
+            !boundary
+                .iter()
+                .enumerate()
+                .any(|(i, q)| inside(&q.0) && !hidden(i)),
+        )
     };
     let at = |l: f64| t_lo + (t_hi - t_lo) * l;
     // `fits`: the circle at `hi`, the last one found to fit (each circle is computed once).
@@ -1168,7 +1271,8 @@ pub fn face_reach(
 }
 
 /// [`summarise_with`], and with `seen` (the depth map) an end whose face the camera sees is kept within [`FACE_SLACK_M`] of where that face's depth puts it
-/// ([`face_reach`]).
+/// ([`face_reach`]), and the rim fit leaves out the outline that something nearer hides
+/// ([`rim_end_seen`]).
 pub fn summarise_seen(
     segs: &[Segment],
     tips: [Option<Vector3<f64>>; 2],
@@ -1247,7 +1351,8 @@ pub fn summarise_seen(
                 s = cone_extension(&m, &u, &rho, rb, k, max_m).unwrap_or(s);
                 re = (rb + k * s).max(0.0);
             } else if let Some((clean, camera)) = end_radius
-                && let Some((s_rim, r_rim)) = rim_end(clean, camera, &m, &u, &rho, rb, max_m)
+                && let Some((s_rim, r_rim)) =
+                    rim_end_seen(clean, camera, seen, &m, &u, &rho, rb, max_m)
             {
                 s = s_rim;
                 re = r_rim;
