@@ -619,6 +619,175 @@ impl Camera {
     }
 }
 
+/// A camera's numbers, bit for bit (a camera with a NaN is not equal to itself, but its table
+/// is the same), and the image size: the key of a [`PixelRays`] table.
+fn rays_key(c: &Camera, width: u32, height: u32) -> [u64; 13] {
+    let d = &c.dist;
+    [
+        c.fx.to_bits(),
+        c.fy.to_bits(),
+        c.cx.to_bits(),
+        c.cy.to_bits(),
+        d.k1.to_bits(),
+        d.k2.to_bits(),
+        d.p1.to_bits(),
+        d.p2.to_bits(),
+        d.k3.to_bits(),
+        c.width.map_or(u64::MAX, u64::from),
+        c.height.map_or(u64::MAX, u64::from),
+        u64::from(width),
+        u64::from(height),
+    ]
+}
+
+/// The largest image a [`PixelRays`] table covers (1920 × 1080 fits: 36 MB a thread); over a
+/// larger one every query is [`Camera::pixel_to_normalized`] itself.
+const MAX_TABLE_PIXELS: u64 = 1 << 21;
+
+/// Largest distance, in pixels, between [`PixelRays::interpolated`] and the exact inverse of the
+/// lens ([`Camera::pixel_to_normalized`]) on the real CLUBS colour calibrations (D415, D435,
+/// PrimeSense; at their own size and, for the 1920 × 1080 ones, at 1280 × 720), anywhere in the
+/// image: measured 1.3e-4 px (the D415 at 1280 × 720, in the corners), so twice that as a bound
+/// (`camera::tests::interpolated_rays_match_the_exact_inverse_on_real_calibrations`). In angle,
+/// 1.4e-7 rad at 916 px focal length.
+pub const INTERPOLATED_TOLERANCE_PX: f64 = 3e-4;
+
+/// Undistorted normalised coordinates `(x/z, y/z)` of the whole pixels of one camera's image,
+/// each computed once ([`Camera::pixel_to_normalized`], a Newton iteration) when first asked and
+/// kept, so that the many lookups of a frame (the collision scenes of all its objects, the axis
+/// search's sub-pixel lines) invert the lens once per pixel. One table per thread, for the last
+/// camera and image size asked ([`with_pixel_rays`]).
+#[derive(Debug)]
+pub struct PixelRays {
+    key: [u64; 13],
+    camera: Camera,
+    width: u32,
+    height: u32,
+    /// Per pixel: 0 not computed yet, 1 `Some`, 2 `None`.
+    state: Vec<u8>,
+    values: Vec<(f64, f64)>,
+}
+
+impl PixelRays {
+    /// An empty table for `camera` over a `width × height` image (no table over one larger than
+    /// [`MAX_TABLE_PIXELS`]: every query is then computed).
+    fn new(camera: &Camera, width: u32, height: u32) -> Self {
+        let key = rays_key(camera, width, height);
+        let fits = u64::from(width) * u64::from(height) <= MAX_TABLE_PIXELS;
+        let (width, height) = if fits { (width, height) } else { (0, 0) };
+        let n = width as usize * height as usize;
+        Self {
+            key,
+            camera: *camera,
+            width,
+            height,
+            state: vec![0; n],
+            values: vec![(0.0, 0.0); n],
+        }
+    }
+
+    /// The camera the table is of.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// [`Camera::pixel_to_normalized`] at whole pixel `(x, y)`, bit for bit (looked up; computed
+    /// on first use, and outside the image every time).
+    #[inline]
+    pub fn at_pixel(&mut self, x: i64, y: i64) -> Option<(f64, f64)> {
+        if x < 0 || y < 0 || x >= i64::from(self.width) || y >= i64::from(self.height) {
+            return self
+                .camera
+                .pixel_to_normalized(Point2::new(x as f64, y as f64));
+        }
+        let k = y as usize * self.width as usize + x as usize;
+        match self.state[k] {
+            1 => Some(self.values[k]),
+            2 => None,
+            _ => {
+                let v = self
+                    .camera
+                    .pixel_to_normalized(Point2::new(x as f64, y as f64));
+                match v {
+                    Some(ab) => {
+                        self.state[k] = 1;
+                        self.values[k] = ab;
+                    }
+                    None => self.state[k] = 2,
+                }
+                v
+            }
+        }
+    }
+
+    /// Undistorted normalised coordinates of sub-pixel `px`: bilinear between the exact values
+    /// of the four whole pixels around it ([`PixelRays::at_pixel`]), within
+    /// [`INTERPOLATED_TOLERANCE_PX`] of [`Camera::pixel_to_normalized`] on the CLUBS lenses (the
+    /// inverse is smooth: the error is an eighth of its second derivative over a pixel). Exact
+    /// for a camera without distortion, at a whole pixel, and where four pixels of the image do
+    /// not surround `px` or one of them does not invert.
+    #[inline]
+    pub fn interpolated(&mut self, px: Point2<f64>) -> Option<(f64, f64)> {
+        if self.camera.dist.is_zero() {
+            return self.camera.pixel_to_normalized(px);
+        }
+        let (fx, fy) = (px.x.floor(), px.y.floor());
+        let (x, y) = (fx as i64, fy as i64);
+        let inside = fx >= 0.0
+            && fy >= 0.0
+            && x + 1 < i64::from(self.width)
+            && y + 1 < i64::from(self.height);
+        if !inside {
+            return self.camera.pixel_to_normalized(px);
+        }
+        let (tx, ty) = (px.x - fx, px.y - fy);
+        if tx == 0.0 && ty == 0.0 {
+            return self.at_pixel(x, y);
+        }
+        let corners = (
+            self.at_pixel(x, y),
+            self.at_pixel(x + 1, y),
+            self.at_pixel(x, y + 1),
+            self.at_pixel(x + 1, y + 1),
+        );
+        let (Some(p00), Some(p10), Some(p01), Some(p11)) = corners else {
+            return self.camera.pixel_to_normalized(px);
+        };
+        let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+        Some((
+            lerp(lerp(p00.0, p10.0, tx), lerp(p01.0, p11.0, tx), ty),
+            lerp(lerp(p00.1, p10.1, tx), lerp(p01.1, p11.1, tx), ty),
+        ))
+    }
+}
+
+thread_local! {
+    static PIXEL_RAYS: std::cell::RefCell<Option<PixelRays>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's [`PixelRays`] table for `camera` over an image of `size`
+/// (`(width, height)`, px): the one kept since an earlier call with the same camera (bit for
+/// bit) and size, or a new one replacing it. Called again from inside `f`, the inner call gets a
+/// table of its own for the duration.
+pub fn with_pixel_rays<R>(
+    camera: &Camera,
+    size: (u32, u32),
+    f: impl FnOnce(&mut PixelRays) -> R,
+) -> R {
+    let (w, h) = size;
+    PIXEL_RAYS.with(|cell| {
+        let Ok(mut slot) = cell.try_borrow_mut() else {
+            return f(&mut PixelRays::new(camera, w, h));
+        };
+        let key = rays_key(camera, w, h);
+        let rays = match slot.as_mut() {
+            Some(t) if t.key == key => t,
+            _ => slot.insert(PixelRays::new(camera, w, h)),
+        };
+        f(rays)
+    })
+}
+
 /// A CLUBS calibration file (`realsense_d415_device_depth.yaml` and its siblings), as girth uses it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClubsCalibration {
@@ -949,6 +1118,74 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// On the real CLUBS colour calibrations (at their own size and, for the 1920×1080 ones, at
+    /// 1280×720), at sub-pixel points over the whole image (every 3rd pixel, offsets across
+    /// the pixel): [`PixelRays::interpolated`] lies within [`INTERPOLATED_TOLERANCE_PX`] of the
+    /// exact inverse, and at whole pixels [`PixelRays::at_pixel`] is it bit for bit.
+    #[test]
+    fn interpolated_rays_match_the_exact_inverse_on_real_calibrations() {
+        let Some(shared) = crate::testing::shared_dir() else {
+            eprintln!("skipping: shared/ not present");
+            return;
+        };
+        for name in [
+            "realsense_d415_device_depth.yaml",
+            "realsense_d435_device_depth.yaml",
+            "primesense.yaml",
+        ] {
+            let c = ClubsCalibration::from_yaml_file(&shared.join("clubs").join(name)).unwrap();
+            let (w, h) = (c.rgb.width.unwrap(), c.rgb.height.unwrap());
+            let mut cams = vec![c.rgb];
+            if (w, h) == (1920, 1080) {
+                cams.push(c.rgb.for_image_size(1280, 720).unwrap());
+            }
+            for cam in cams {
+                let (w, h) = (cam.width.unwrap(), cam.height.unwrap());
+                let mut worst = 0.0f64;
+                with_pixel_rays(&cam, (w, h), |rays| {
+                    for v in (0..h).step_by(3) {
+                        for u in (0..w).step_by(3) {
+                            let whole = Point2::new(f64::from(u), f64::from(v));
+                            assert_eq!(
+                                rays.at_pixel(i64::from(u), i64::from(v))
+                                    .map(|(a, b)| (a.to_bits(), b.to_bits())),
+                                cam.pixel_to_normalized(whole)
+                                    .map(|(a, b)| (a.to_bits(), b.to_bits()))
+                            );
+                            let off =
+                                [(0.5, 0.5), (0.37, 0.81), (0.93, 0.04)][((u + v) % 3) as usize];
+                            let px = Point2::new(whole.x + off.0, whole.y + off.1);
+                            let (a, b) = rays.interpolated(px).unwrap();
+                            let (ea, eb) = cam.pixel_to_normalized(px).unwrap();
+                            worst = worst.max(((a - ea) * cam.fx).hypot((b - eb) * cam.fy));
+                        }
+                    }
+                });
+                eprintln!("{name} {w}x{h}: interpolated within {worst:.2e} px");
+                assert!(
+                    worst < INTERPOLATED_TOLERANCE_PX,
+                    "{name} {w}x{h}: {worst} px from the exact inverse"
+                );
+                // Not a trivial bound: half a pixel's steps do differ from the straight line.
+                assert!(worst > 1e-7, "{name} {w}x{h}: {worst}");
+            }
+        }
+    }
+
+    /// Without distortion, [`PixelRays::interpolated`] is the camera's own, bit for bit.
+    #[test]
+    fn interpolated_rays_are_exact_without_distortion() {
+        let cam = Camera::pinhole(920.0, 920.0, 639.5, 359.5)
+            .unwrap()
+            .with_size(1280, 720);
+        with_pixel_rays(&cam, (1280, 720), |rays| {
+            for px in [(0.25, 0.75), (639.5, 359.5), (1279.9, 719.9), (-3.0, 4.5)] {
+                let px = Point2::new(px.0, px.1);
+                assert_eq!(rays.interpolated(px), cam.pixel_to_normalized(px));
+            }
+        });
     }
 
     proptest! {

@@ -39,8 +39,9 @@
 //! scenes) misses both and keeps the choice.
 
 use super::mask::CleanMask;
-use crate::camera::Camera;
+use crate::camera::{Camera, PixelRays, with_pixel_rays};
 use crate::io::DepthMap;
+use crate::math::median::upper_median;
 use nalgebra::{Point2, Unit, Vector3};
 
 /// `κ h` at and above which the depth counts as round in some direction (a circular section
@@ -61,20 +62,15 @@ pub const MIN_TURN_DEG: f64 = 20.0;
 /// Lines with fewer valid depths than this are not judged.
 const MIN_POINTS: usize = 10;
 
-/// The element at `len / 2` in `total_cmp` order (the upper median), by selection: the value a
-/// full sort puts there, bit for bit (`total_cmp` is a total order, so that element is one
-/// value), without sorting. `v` is left reordered.
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    Some(*v.select_nth_unstable_by(mid, f64::total_cmp).1)
-}
-
 /// The depth surface's signed curvature along lines parallel to the unit image direction `u`
 /// through `c` (1/m, positive bulging towards the camera; see the module docs) and the mask's
 /// half-extent along `u` from `c`, metres at the depth seen there. `None` with too few lines.
+///
+/// The points are lifted along rays interpolated between whole pixels' exact ones
+/// ([`PixelRays::interpolated`], within [`crate::camera::INTERPOLATED_TOLERANCE_PX`] of the
+/// exact inverse of the lens): a large box's lines hold hundreds of thousands of sub-pixel
+/// points over the directions [`choose`] tries, and inverting the lens at each was half of its
+/// measurement.
 pub fn curvature(
     clean: &CleanMask,
     depth: &DepthMap,
@@ -82,13 +78,26 @@ pub fn curvature(
     c: [f64; 2],
     u: [f64; 2],
 ) -> Option<(f64, f64)> {
+    with_pixel_rays(camera, (depth.width(), depth.height()), |rays| {
+        curvature_with(clean, depth, rays, c, u)
+    })
+}
+
+/// [`curvature`] with the camera's rays from `rays`.
+fn curvature_with(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    rays: &mut PixelRays,
+    c: [f64; 2],
+    u: [f64; 2],
+) -> Option<(f64, f64)> {
     let n = [-u[1], u[0]];
     let across = |s: f64| clean.ray_exit(c, [n[0] * s, n[1] * s], 0.0);
     let (lo, hi) = (across(-1.0)?, across(1.0)?);
-    let lift = |p: [f64; 2]| -> Option<Vector3<f64>> {
+    let mut lift = |p: [f64; 2]| -> Option<Vector3<f64>> {
         let z = f64::from(depth.get_nearest(p[0], p[1])?);
-        let r = camera.ray(Point2::new(p[0], p[1]))?.into_inner();
-        Some(r * (z / r.z))
+        let (a, b) = rays.interpolated(Point2::new(p[0], p[1]))?;
+        Some(Vector3::new(a * z, b * z, z))
     };
     let (mut kappas, mut halves) = (Vec::new(), Vec::new());
     // One buffer each for every line's points and local curvatures.
@@ -131,7 +140,7 @@ pub fn curvature(
             let s = w.norm().copysign(w.dot(&toward));
             Some(8.0 * s / c2)
         }));
-        if let Some(kl) = median(&mut local) {
+        if let Some(kl) = upper_median(&mut local) {
             kappas.push(kl);
             halves.push(0.5 * (pts[pts.len() - 1] - pts[0]).norm());
         }
@@ -139,7 +148,7 @@ pub fn curvature(
     if kappas.len() < 3 {
         return None;
     }
-    Some((median(&mut kappas)?, median(&mut halves)?))
+    Some((upper_median(&mut kappas)?, upper_median(&mut halves)?))
 }
 
 /// The skeleton direction for the general construction: the silhouette's choice `a`, or the
@@ -388,10 +397,10 @@ pub fn axis_miss(
     let o = solve(&|_| true)?;
     let first = misses(&o);
     let mut sorted = first.clone();
-    let med = median(&mut sorted)?;
+    let med = upper_median(&mut sorted)?;
     let o = solve(&|i| first[i] <= 3.0 * med).unwrap_or(o);
     let mut m = misses(&o);
-    Some((median(&mut m)?, used.len(), o))
+    Some((upper_median(&mut m)?, used.len(), o))
 }
 
 /// The support's downward normal (gravity), camera frame, and a point of the support, from the

@@ -33,30 +33,10 @@ use super::mask::CleanMask;
 use super::{MeasureOptions, Segment, section};
 use crate::camera::Camera;
 use crate::io::DepthMap;
+use crate::math::median::median;
 
 /// Relative half-width of the depth band around the centre depth (Algorithm 1).
 pub const DEPTH_BAND: f64 = 0.1;
-
-/// The median (the mean of the two middle values for an even count) in `total_cmp` order, by
-/// selection: the values a full sort puts at `n / 2` (and `n / 2 − 1`: the largest of the
-/// elements selection leaves below it), bit for bit, without sorting. `v` is left reordered.
-fn median(v: &mut [f64]) -> Option<f64> {
-    let n = v.len();
-    if n == 0 {
-        return None;
-    }
-    let (below, &mut mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
-    Some(if n % 2 == 1 {
-        mid
-    } else {
-        let lower = below
-            .iter()
-            .copied()
-            .max_by(f64::total_cmp)
-            .expect("an even count of at least 2 leaves one below");
-        0.5 * (lower + mid)
-    })
-}
 
 /// Indices of the sampled skeleton points: `0, stride, 2·stride, …` and the last.
 pub fn sample_indices(n: usize, stride: usize) -> Vec<usize> {

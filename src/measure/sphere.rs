@@ -34,6 +34,7 @@ use nalgebra::{Matrix3, Point2, Point3, Vector3};
 use super::mask::CleanMask;
 use crate::camera::Camera;
 use crate::io::DepthMap;
+use crate::math::median::upper_median;
 
 /// A fitted sphere, camera frame, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,14 +52,6 @@ pub struct SphereFit {
 
 /// Largest RMS of the silhouette rays about their circle, as a fraction of `φ`.
 pub const SILHOUETTE_RMS: f64 = 0.015;
-
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    Some(v[v.len() / 2])
-}
 
 /// Where the ray `dir` (unit) first meets the sphere, metres along it.
 fn hit(dir: &Vector3<f64>, centre: &Vector3<f64>, r: f64) -> Option<f64> {
@@ -103,7 +96,7 @@ fn occluding_edge(clean: &CleanMask, depth: &DepthMap, p: [f64; 2], out: [f64; 2
     }
     let (Some(z_in), Some(z_out)) = (
         inside[..n_in].iter().copied().reduce(f64::min),
-        median(&mut outside[..n_out]),
+        upper_median(&mut outside[..n_out]),
     ) else {
         return false;
     };
@@ -380,7 +373,7 @@ pub fn diagnose(
         })
         .filter(|c| c.is_finite() && *c > 0.0)
         .collect();
-    let c = median(&mut cs).ok_or(cap_depth(0))?;
+    let c = upper_median(&mut cs).ok_or(cap_depth(0))?;
     let r = c * sin_phi;
     let centre = axis * c;
     if !(r.is_finite() && r > 0.0) {

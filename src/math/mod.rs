@@ -1,5 +1,6 @@
-//! The one place where girth's nalgebra types (`f64`, used for measuring) meet parry's and
-//! rapier's glam types (`f32`, used for collision and physics).
+//! Numbers shared by every stage: the one place where girth's nalgebra types (`f64`, used for
+//! measuring) meet parry's and rapier's glam types (`f32`, used for collision and physics), and
+//! the medians ([`median`]).
 //!
 //! girth computes in `f64` nalgebra (`Point3<f64>`, `Isometry3<f64>`); parry3d 0.31 and rapier3d
 //! 0.36 take `glam` vectors and poses (`parry3d::math::{Vector, Pose}`, `f32`). Convert here and
@@ -7,6 +8,8 @@
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use parry3d::math::{Pose, Rotation, Vector};
+
+pub mod median;
 
 /// A nalgebra vector as a parry/rapier vector.
 #[inline]
