@@ -661,6 +661,8 @@ pub const INTERPOLATED_TOLERANCE_PX: f64 = 3e-4;
 pub struct PixelRays {
     key: [u64; 13],
     camera: Camera,
+    /// The camera has no distortion (its rays are computed: cheaper than looked up).
+    pinhole: bool,
     width: u32,
     height: u32,
     /// Per pixel: 0 not computed yet, 1 `Some`, 2 `None`.
@@ -679,6 +681,7 @@ impl PixelRays {
         Self {
             key,
             camera: *camera,
+            pinhole: camera.dist.is_zero(),
             width,
             height,
             state: vec![0; n],
@@ -728,31 +731,33 @@ impl PixelRays {
     /// not surround `px` or one of them does not invert.
     #[inline]
     pub fn interpolated(&mut self, px: Point2<f64>) -> Option<(f64, f64)> {
-        if self.camera.dist.is_zero() {
+        // Truncation is the floor from 0 up (and `f64::floor` a library call on baseline
+        // x86-64); a negative or NaN coordinate fails the test.
+        if !(px.x >= 0.0 && px.y >= 0.0) || self.pinhole {
             return self.camera.pixel_to_normalized(px);
         }
-        let (fx, fy) = (px.x.floor(), px.y.floor());
-        let (x, y) = (fx as i64, fy as i64);
-        let inside = fx >= 0.0
-            && fy >= 0.0
-            && x + 1 < i64::from(self.width)
-            && y + 1 < i64::from(self.height);
-        if !inside {
+        let (x, y) = (px.x as i64, px.y as i64);
+        let (w, h) = (i64::from(self.width), i64::from(self.height));
+        if x >= w - 1 || y >= h - 1 {
             return self.camera.pixel_to_normalized(px);
         }
-        let (tx, ty) = (px.x - fx, px.y - fy);
+        let (tx, ty) = (px.x - x as f64, px.y - y as f64);
         if tx == 0.0 && ty == 0.0 {
             return self.at_pixel(x, y);
         }
-        let corners = (
-            self.at_pixel(x, y),
-            self.at_pixel(x + 1, y),
-            self.at_pixel(x, y + 1),
-            self.at_pixel(x + 1, y + 1),
+        let k = (y * w + x) as usize;
+        let k2 = k + w as usize;
+        if self.state[k..k + 2] != [1, 1] || self.state[k2..k2 + 2] != [1, 1] {
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                if self.at_pixel(x + dx, y + dy).is_none() {
+                    return self.camera.pixel_to_normalized(px);
+                }
+            }
+        }
+        let (&[p00, p10], &[p01, p11]) = (
+            <&[(f64, f64); 2]>::try_from(&self.values[k..k + 2]).expect("two"),
+            <&[(f64, f64); 2]>::try_from(&self.values[k2..k2 + 2]).expect("two"),
         );
-        let (Some(p00), Some(p10), Some(p01), Some(p11)) = corners else {
-            return self.camera.pixel_to_normalized(px);
-        };
         let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
         Some((
             lerp(lerp(p00.0, p10.0, tx), lerp(p01.0, p11.0, tx), ty),
