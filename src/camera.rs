@@ -647,9 +647,10 @@ const MAX_TABLE_PIXELS: u64 = 1 << 21;
 /// Largest distance, in pixels, between [`PixelRays::interpolated`] and the exact inverse of the
 /// lens ([`Camera::pixel_to_normalized`]) on the real CLUBS colour calibrations (D415, D435,
 /// PrimeSense; at their own size and, for the 1920 × 1080 ones, at 1280 × 720), anywhere in the
-/// image: measured 1.3e-4 px (the D415 at 1280 × 720, in the corners), so twice that as a bound
-/// (`camera::tests::interpolated_rays_match_the_exact_inverse_on_real_calibrations`). In angle,
-/// 1.4e-7 rad at 916 px focal length.
+/// image: measured 0.56e-4 (PrimeSense) to 1.62e-4 px (the D435 at 1280 × 720), so about twice
+/// that as a bound (`camera::tests::interpolated_rays_match_the_exact_inverse_on_real_calibrations`,
+/// every 3rd pixel at three offsets within it). In angle, under 3.3e-7 rad at a 916 px focal
+/// length.
 pub const INTERPOLATED_TOLERANCE_PX: f64 = 3e-4;
 
 /// Undistorted normalised coordinates `(x/z, y/z)` of the whole pixels of one camera's image,
@@ -733,15 +734,22 @@ impl PixelRays {
     pub fn interpolated(&mut self, px: Point2<f64>) -> Option<(f64, f64)> {
         // Truncation is the floor from 0 up (and `f64::floor` a library call on baseline
         // x86-64); a negative or NaN coordinate fails the test.
-        if !(px.x >= 0.0 && px.y >= 0.0) || self.pinhole {
+        if !(px.x >= 0.0 && px.y >= 0.0) {
             return self.camera.pixel_to_normalized(px);
         }
         let (x, y) = (px.x as i64, px.y as i64);
+        self.interpolated_in_cell(x, y, px.x - x as f64, px.y - y as f64)
+    }
+
+    /// [`PixelRays::interpolated`] at `(x + tx, y + ty)`, for a caller that has split its point
+    /// into the whole pixel `(x, y)` and the offsets `tx, ty` in `[0, 1)` from it.
+    #[inline]
+    pub fn interpolated_in_cell(&mut self, x: i64, y: i64, tx: f64, ty: f64) -> Option<(f64, f64)> {
         let (w, h) = (i64::from(self.width), i64::from(self.height));
-        if x >= w - 1 || y >= h - 1 {
+        if self.pinhole || x < 0 || y < 0 || x >= w - 1 || y >= h - 1 {
+            let px = Point2::new(x as f64 + tx, y as f64 + ty);
             return self.camera.pixel_to_normalized(px);
         }
-        let (tx, ty) = (px.x - x as f64, px.y - y as f64);
         if tx == 0.0 && ty == 0.0 {
             return self.at_pixel(x, y);
         }
@@ -750,6 +758,7 @@ impl PixelRays {
         if self.state[k..k + 2] != [1, 1] || self.state[k2..k2 + 2] != [1, 1] {
             for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                 if self.at_pixel(x + dx, y + dy).is_none() {
+                    let px = Point2::new(x as f64 + tx, y as f64 + ty);
                     return self.camera.pixel_to_normalized(px);
                 }
             }

@@ -94,9 +94,20 @@ fn curvature_with(
     let n = [-u[1], u[0]];
     let across = |s: f64| clean.ray_exit(c, [n[0] * s, n[1] * s], 0.0);
     let (lo, hi) = (across(-1.0)?, across(1.0)?);
+    // The depth at the nearest pixel, the ray interpolated in the pixel's cell: from 0 up, the
+    // truncation is the floor and the nearest pixel the floor or the next (as `get_nearest`
+    // rounds), so both come from one split of the point.
     let mut lift = |p: [f64; 2]| -> Option<Vector3<f64>> {
-        let z = f64::from(depth.get_nearest(p[0], p[1])?);
-        let (a, b) = rays.interpolated(Point2::new(p[0], p[1]))?;
+        let (z, ab) = if p[0] >= 0.0 && p[1] >= 0.0 && p[0] < 4.5e15 && p[1] < 4.5e15 {
+            let (x, y) = (p[0] as i64, p[1] as i64);
+            let (tx, ty) = (p[0] - x as f64, p[1] - y as f64);
+            let z = depth.get(x + i64::from(tx >= 0.5), y + i64::from(ty >= 0.5))?;
+            (z, rays.interpolated_in_cell(x, y, tx, ty))
+        } else {
+            let z = depth.get_nearest(p[0], p[1])?;
+            (z, rays.interpolated(Point2::new(p[0], p[1])))
+        };
+        let (z, (a, b)) = (f64::from(z), ab?);
         Some(Vector3::new(a * z, b * z, z))
     };
     let (mut kappas, mut halves) = (Vec::new(), Vec::new());
