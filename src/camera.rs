@@ -745,8 +745,13 @@ impl PixelRays {
     /// into the whole pixel `(x, y)` and the offsets `tx, ty` in `[0, 1)` from it.
     #[inline]
     pub fn interpolated_in_cell(&mut self, x: i64, y: i64, tx: f64, ty: f64) -> Option<(f64, f64)> {
+        let c = &self.camera;
+        if self.pinhole {
+            // `Camera::pixel_to_normalized` without distortion (`x + tx` is the point exactly).
+            return Some(((x as f64 + tx - c.cx) / c.fx, (y as f64 + ty - c.cy) / c.fy));
+        }
         let (w, h) = (i64::from(self.width), i64::from(self.height));
-        if self.pinhole || x < 0 || y < 0 || x >= w - 1 || y >= h - 1 {
+        if x < 0 || y < 0 || x >= w - 1 || y >= h - 1 {
             let px = Point2::new(x as f64 + tx, y as f64 + ty);
             return self.camera.pixel_to_normalized(px);
         }
