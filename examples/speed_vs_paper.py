@@ -3,9 +3,13 @@ MeasureAnything/MeasureAnything.py) and girth on the bundled analytic cases (REA
 
     python3 -m venv /tmp/mavenv
     /tmp/mavenv/bin/pip install numpy opencv-python-headless scikit-image scikit-learn scipy
-    git clone https://github.com/StructuresComp/measure-anything /tmp/measure-anything
+    GIT_LFS_SKIP_SMUDGE=1 git clone --depth 1 https://github.com/StructuresComp/measure-anything /tmp/measure-anything
     cargo build --release --example measure_profile
-    /tmp/mavenv/bin/python examples/speed_vs_paper.py /tmp/measure-anything [ROUNDS]
+    /tmp/mavenv/bin/python -W ignore examples/speed_vs_paper.py /tmp/measure-anything [ROUNDS]
+
+Only MeasureAnything/MeasureAnything.py is used (not its checkpoint/, SAM or the ZED SDK). The
+paths of the cases and of girth's measure_profile are taken from this file's place in the
+repository, so the script runs from any directory.
 
 Each round runs the reference's measuring steps once per case (mask processing, skeleton,
 slopes, segments and depth, diameters, volume and length, as its interactive_demo_clubs_3d.py
@@ -17,6 +21,7 @@ runs the reference with thin_and_long (its rod skeleton) and girth in auto mode 
 bottle the reference's symmetry axis and girth with --mode general.
 """
 import json
+import pathlib
 import statistics
 import subprocess
 import sys
@@ -26,8 +31,17 @@ import types
 import cv2
 import numpy as np
 
+if len(sys.argv) < 2:
+    sys.exit("usage: speed_vs_paper.py MEASURE_ANYTHING_DIR [ROUNDS]")
 ref_root = sys.argv[1]
 rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 5
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PROFILE = ROOT / "target/release/examples/measure_profile"
+if not (pathlib.Path(ref_root) / "MeasureAnything/MeasureAnything.py").is_file():
+    sys.exit(f"{ref_root}/MeasureAnything/MeasureAnything.py not found: clone "
+             "https://github.com/StructuresComp/measure-anything there")
+if not PROFILE.is_file():
+    sys.exit(f"{PROFILE} not found: run `cargo build --release --example measure_profile`")
 sys.path.insert(0, ref_root)
 # The reference imports the ZED SDK and ultralytics at module level; neither is used here.
 sys.modules["pyzed"] = types.ModuleType("pyzed")
@@ -45,7 +59,7 @@ CASES = [("cylinder", True, "auto"), ("bottle", False, "general")]
 
 
 def reference_once(case, thin_and_long):
-    d = f"datasets/analytic/{case}"
+    d = ROOT / "datasets/analytic" / case
     mask = cv2.imread(f"{d}/mask.png", cv2.IMREAD_UNCHANGED) > 0
     depth = cv2.imread(f"{d}/depth.png", cv2.IMREAD_UNCHANGED).astype(np.float64) * 0.001
     k = json.load(open(f"{d}/intrinsics.json"))
@@ -72,7 +86,7 @@ def reference_once(case, thin_and_long):
 
 def girth_once(case, mode):
     out = subprocess.run(
-        ["target/release/examples/measure_profile", f"datasets/analytic/{case}", mode, "50"],
+        [str(PROFILE), str(ROOT / "datasets/analytic" / case), mode, "50"],
         capture_output=True, text=True, check=True).stdout
     # "... total MEDIAN (MIN)  cpu per run CPU"
     return float(out.split("total ")[1].split()[0]), float(out.split("cpu per run ")[1].split()[0])
