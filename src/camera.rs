@@ -690,11 +690,6 @@ impl PixelRays {
         }
     }
 
-    /// The camera the table is of.
-    pub fn camera(&self) -> &Camera {
-        &self.camera
-    }
-
     /// [`Camera::pixel_to_normalized`] at whole pixel `(x, y)`, bit for bit (looked up; computed
     /// on first use, and outside the image every time).
     #[inline]

@@ -68,8 +68,8 @@ const MIN_POINTS: usize = 10;
 ///
 /// The points are lifted along rays interpolated between whole pixels' exact ones
 /// ([`PixelRays::interpolated`], within [`crate::camera::INTERPOLATED_TOLERANCE_PX`] of the
-/// exact inverse of the lens): a large box's lines hold hundreds of thousands of sub-pixel
-/// points over the directions [`choose`] tries, and inverting the lens at each was half of its
+/// exact inverse of the lens): a large box's lines hold over a million sub-pixel points over
+/// the directions [`choose`] tries, and inverting the lens at each was half of its
 /// measurement.
 pub fn curvature(
     clean: &CleanMask,
