@@ -83,7 +83,9 @@ fn main() {
                         let a = girth::measure::axis::choose(
                             &clean, &depth, &cam, gx.centre, gx.axis, gx.other,
                         );
-                        match girth::measure::axis::standing(&clean, &depth, &cam, gx.centre, a) {
+                        match girth::measure::axis::standing(
+                            &clean, &depth, &cam, gx.centre, a, true,
+                        ) {
                             Some(s) => println!(
                                 "    standing: miss {:.1} mm ({} wall) vs choice {:.1} mm, half-width {:.1} mm, down {:.1}° off truth, taken {}",
                                 s.miss_standing_m * 1e3,

@@ -417,7 +417,10 @@ pub const SUPPORT_SAMPLES: usize = 1500;
 pub struct StandingJudgement {
     /// The support's downward normal, camera frame.
     pub down: Unit<Vector3<f64>>,
-    /// The image direction of the standing axis at the mask's centre.
+    /// The axis judged, camera frame, pointing down: `down` for a standing solid, the leaning
+    /// axis ([`lean_search`]) when that was taken.
+    pub axis: Unit<Vector3<f64>>,
+    /// The image direction of the axis at the mask's centre.
     pub image_dir: [f64; 2],
     /// [`axis_miss`] about the support's normal, metres, and the samples it judged.
     pub miss_standing_m: f64,
@@ -426,31 +429,101 @@ pub struct StandingJudgement {
     /// The smallest [`axis_miss`] over the directions in the plane of the view ray and the
     /// silhouette's choice, metres.
     pub miss_choice_m: f64,
-    /// The visible half-width across the standing axis, metres.
+    /// The smallest [`axis_miss`] over the leaning directions ([`lean_search`]), metres
+    /// (infinite when not searched).
+    pub miss_lean_m: f64,
+    /// The visible half-width across the axis, metres.
     pub half_width_m: f64,
-    /// A point of the standing axis, camera frame, metres.
+    /// A point of the axis, camera frame, metres.
     pub axis_point_m: Vector3<f64>,
-    /// The highest surface sample's height above `axis_point_m` along the support's normal,
-    /// metres (the cap, when it is seen).
+    /// The highest surface sample's height above `axis_point_m` along the axis, metres (the
+    /// cap, when it is seen).
     pub top_m: f64,
-    /// The support plane's height there, metres (−∞ when the plane lies above the lowest
-    /// surface sample: not this solid's support).
+    /// The height along the axis where it meets the support plane, metres (−∞ when the plane
+    /// lies above the lowest surface sample: not this solid's support).
     pub support_m: f64,
-    /// Whether the standing axis was taken.
+    /// Whether the axis was taken.
     pub taken: bool,
+    /// Whether the axis taken is the leaning one (not the support's normal).
+    pub leaning: bool,
 }
 
-/// Whether a solid standing on the support explains the depth better than the silhouette's
-/// choice `a` (unit image direction through the mask's centre `c`), and the standing axis's
-/// image direction then. See the module docs. `None` when it is not judged (no support plane,
-/// seen along the support's normal, `a` already within [`STANDING_MIN_DEG`] of the standing
-/// axis's image, or too few samples).
+/// The leaning axes searched: tilted from the support's normal by [`LEAN_MIN_DEG`] to this,
+/// degrees (a bottle leaning on a neighbour or the bin wall: 28–50° on the fit scenes).
+pub const LEAN_MAX_DEG: f64 = 60.0;
+
+/// ... from this tilt on (nearer, the support's normal itself is judged).
+pub const LEAN_MIN_DEG: f64 = 10.0;
+
+/// A leaning axis is taken when its miss is at most this share of both the support normal's
+/// and the silhouette choice's.
+pub const LEAN_SHARE: f64 = 0.5;
+
+/// The leaning direction whose axis the surface samples' normals meet best: the downward
+/// direction `d` tilted from `g` by [`LEAN_MIN_DEG`]–[`LEAN_MAX_DEG`] (5° steps, azimuths every
+/// 15°), then refined about the best (2.5° and 1° steps, in tilt and in arc along the azimuth),
+/// judged by [`axis_miss`]. Returns `d`, its miss, the samples judged and the axis point.
+pub fn lean_search(
+    samples: &[SurfaceSample],
+    g: &Unit<Vector3<f64>>,
+) -> Option<(Unit<Vector3<f64>>, f64, usize, Vector3<f64>)> {
+    let g = g.into_inner();
+    let helper = if g.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = g.cross(&helper).normalize();
+    let e2 = g.cross(&e1);
+    let dir = |tilt: f64, az: f64| {
+        let (t, a) = (tilt.to_radians(), az.to_radians());
+        g * t.cos() + (e1 * a.cos() + e2 * a.sin()) * t.sin()
+    };
+    type Best = Option<(f64, f64, f64, usize, Vector3<f64>)>;
+    let mut best: Best = None;
+    let consider = |tilt: f64, az: f64, best: &mut Best| {
+        let tilt = tilt.clamp(LEAN_MIN_DEG, LEAN_MAX_DEG);
+        if let Some((m, n, o)) = axis_miss(samples, &dir(tilt, az))
+            && n >= MIN_WALL_SAMPLES
+            && best.is_none_or(|b| m < b.2)
+        {
+            *best = Some((tilt, az, m, n, o));
+        }
+    };
+    let mut tilt = LEAN_MIN_DEG;
+    while tilt <= LEAN_MAX_DEG + 1e-9 {
+        for i in 0..24 {
+            consider(tilt, 15.0 * f64::from(i), &mut best);
+        }
+        tilt += 5.0;
+    }
+    for step in [2.5, 1.0] {
+        let (t0, a0, ..) = best?;
+        // The azimuth's step as the same arc as the tilt's at this tilt.
+        let da = step / t0.to_radians().sin().max(0.2);
+        for (i, j) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)] {
+            consider(t0 + i * step, a0 + j * da, &mut best);
+        }
+        let (t1, a1, ..) = best?;
+        for (i, j) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            consider(t1 + i * step, a1 + j * da, &mut best);
+        }
+    }
+    let (t, a, m, n, o) = best?;
+    Some((Unit::new_normalize(dir(t, a)), m, n, o))
+}
+
+/// Whether a solid standing on the support, or leaning on something beside it, explains the
+/// depth better than the silhouette's choice `a` (unit image direction through the mask's
+/// centre `c`), and the axis's image direction then; the leaning axes are searched only with
+/// `lean`. See the module docs. `None` when it is not judged (no support plane, seen along the support's normal, or too few samples).
 pub fn standing(
     clean: &CleanMask,
     depth: &DepthMap,
     camera: &Camera,
     c: [f64; 2],
     a: [f64; 2],
+    lean: bool,
 ) -> Option<StandingJudgement> {
     let (down, support_point) = support_down(clean, depth, camera)?;
     let view = camera.ray(Point2::new(c[0], c[1]))?.into_inner();
@@ -458,31 +531,11 @@ pub fn standing(
         return None;
     }
     let samples = surface_samples(clean, depth, camera);
-    let (miss_g, wall, o) = axis_miss(&samples, &down)?;
+    let (miss_g, wall, o_g) = axis_miss(&samples, &down)?;
     if wall < MIN_WALL_SAMPLES {
         return None;
     }
-    // The axis's image through the point of it nearest the view ray through the centre.
     let g = down.into_inner();
-    let (vv, vg, gg) = (view.dot(&view), view.dot(&g), 1.0);
-    let (wv, wg) = (o.dot(&view), o.dot(&g));
-    let det = vv * gg - vg * vg;
-    let s = if det.abs() > 1e-12 {
-        (vv * wg - vg * wv) / det
-    } else {
-        0.0
-    };
-    let q = o - g * s;
-    let (p0, p1) = (
-        camera.project(&nalgebra::Point3::from(q - g * 0.01))?,
-        camera.project(&nalgebra::Point3::from(q + g * 0.01))?,
-    );
-    let (ux, uy) = (p1.x - p0.x, p1.y - p0.y);
-    let len = ux.hypot(uy);
-    if len.is_nan() || len <= 1e-9 {
-        return None;
-    }
-    let u = [ux / len, uy / len];
     // The silhouette's choice: the best direction in the plane of the view ray and `a`.
     let ra = camera
         .ray(Point2::new(c[0] + a[0], c[1] + a[1]))?
@@ -499,33 +552,98 @@ pub fn standing(
                 .flatten()
         })
         .fold(f64::INFINITY, f64::min);
-    // The half-width across the standing axis, at the depth of its nearest point.
-    let n = [-u[1], u[0]];
-    let across = clean.ray_exit(c, n, 0.0)? + clean.ray_exit(c, [-n[0], -n[1]], 0.0)?;
-    let half = 0.5 * across * q.z.max(1e-3) / camera.fx.max(camera.fy);
-    let taken = miss_g <= STANDING_SHARE * miss_a && miss_g <= STANDING_MISS_OF_RADIUS * half;
-    let heights = || samples.iter().map(|s| (o - s.p).dot(&g));
-    let top_m = heights().fold(f64::NEG_INFINITY, f64::max);
-    // The support plane bounds the solid below only when the solid stands above it (not when
-    // the plane found is another object's face, or a wall).
-    let lowest = heights().fold(f64::INFINITY, f64::min);
-    let support_m = (o - support_point).dot(&g);
-    let support_m = if support_m <= lowest + 0.003 {
-        support_m
-    } else {
-        f64::NEG_INFINITY
+    // What the axis along `d` through `o` looks like: its image direction, the half-width
+    // across it, the top and the support along it.
+    let along = |d: &Vector3<f64>, o: &Vector3<f64>| -> Option<([f64; 2], f64, f64, f64)> {
+        // The axis's image through the point of it nearest the view ray through the centre.
+        let (vv, vg) = (view.dot(&view), view.dot(d));
+        let (wv, wg) = (o.dot(&view), o.dot(d));
+        let det = vv - vg * vg;
+        let s = if det.abs() > 1e-12 {
+            (vv * wg - vg * wv) / det
+        } else {
+            0.0
+        };
+        let q = o - d * s;
+        let (p0, p1) = (
+            camera.project(&nalgebra::Point3::from(q - d * 0.01))?,
+            camera.project(&nalgebra::Point3::from(q + d * 0.01))?,
+        );
+        let (ux, uy) = (p1.x - p0.x, p1.y - p0.y);
+        let len = ux.hypot(uy);
+        if len.is_nan() || len <= 1e-9 {
+            return None;
+        }
+        let u = [ux / len, uy / len];
+        // The half-width across the axis, at the depth of its nearest point.
+        let n = [-u[1], u[0]];
+        let across = clean.ray_exit(c, n, 0.0)? + clean.ray_exit(c, [-n[0], -n[1]], 0.0)?;
+        let half = 0.5 * across * q.z.max(1e-3) / camera.fx.max(camera.fy);
+        let heights = || samples.iter().map(|s| (o - s.p).dot(d));
+        let top_m = heights().fold(f64::NEG_INFINITY, f64::max);
+        // The support plane bounds the solid below only when the solid stands above it (not
+        // when the plane found is another object's face, or a wall): the height along the axis
+        // where the axis meets the plane.
+        let lowest = heights().fold(f64::INFINITY, f64::min);
+        let support_m = (o - support_point).dot(&g) / d.dot(&g).max(1e-9);
+        let support_m = if support_m <= lowest + 0.003 {
+            support_m
+        } else {
+            f64::NEG_INFINITY
+        };
+        Some((u, half, top_m, support_m))
     };
-    Some(StandingJudgement {
-        axis_point_m: o,
+    let (u, half, top_m, support_m) = along(&g, &o_g)?;
+    let taken = miss_g <= STANDING_SHARE * miss_a && miss_g <= STANDING_MISS_OF_RADIUS * half;
+    let standing = StandingJudgement {
+        axis_point_m: o_g,
         top_m,
         support_m,
         down,
+        axis: down,
         image_dir: u,
         miss_standing_m: miss_g,
         wall_samples: wall,
         miss_choice_m: miss_a,
+        miss_lean_m: f64::INFINITY,
         half_width_m: half,
         taken,
+        leaning: false,
+    };
+    if taken || !lean {
+        return Some(standing);
+    }
+    // Neither standing nor clearly the choice: a solid leaning on something beside it?
+    let Some((d, miss_l, _, o_l)) = lean_search(&samples, &down) else {
+        return Some(standing);
+    };
+    let lean = StandingJudgement {
+        miss_lean_m: miss_l,
+        ..standing
+    };
+    if d.angle(&view).to_degrees() < STANDING_MIN_DEG
+        || d.angle(&view).to_degrees() > 180.0 - STANDING_MIN_DEG
+    {
+        return Some(lean);
+    }
+    let Some((u, half, top_m, support_m)) = along(&d, &o_l) else {
+        return Some(lean);
+    };
+    let taken =
+        miss_l <= LEAN_SHARE * miss_g.min(miss_a) && miss_l <= STANDING_MISS_OF_RADIUS * half;
+    if !taken {
+        return Some(lean);
+    }
+    Some(StandingJudgement {
+        axis: d,
+        image_dir: u,
+        half_width_m: half,
+        axis_point_m: o_l,
+        top_m,
+        support_m,
+        taken: true,
+        leaning: true,
+        ..lean
     })
 }
 
@@ -555,7 +673,7 @@ pub fn place_on_axis(segs: &mut [super::Segment], camera: &Camera, s: &StandingJ
 pub const MIN_PLACED: usize = 2;
 
 fn place(segs: &mut [super::Segment], camera: &Camera, s: &StandingJudgement) {
-    let u = s.down.into_inner();
+    let u = s.axis.into_inner();
     let a = s.axis_point_m;
     for seg in segs.iter_mut().filter(|seg| seg.valid) {
         let (Some(r1), Some(r2)) = (

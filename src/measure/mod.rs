@@ -146,6 +146,9 @@ pub struct MeasureOptions {
     /// The container's walls and floor in the camera frame, when known (default none): an end
     /// whose solid, continued, would enter them is not hidden ([`ends::continuation`]).
     pub container: Vec<crate::container::ContainerBox>,
+    /// Search the axes leaning from the support's normal ([`axis::lean_search`]) for a solid
+    /// that neither stands nor lies (default `true`; `false` is the standing judgement alone).
+    pub lean_axis: bool,
 }
 
 impl Default for MeasureOptions {
@@ -157,6 +160,7 @@ impl Default for MeasureOptions {
             section_correction: true,
             min_area_px: 64,
             container: Vec::new(),
+            lean_axis: true,
         }
     }
 }
@@ -243,10 +247,11 @@ pub fn measure_timed(
             let g = skeleton::general_axes(&clean)?;
             // A solid standing on the support, seen obliquely, may show an ellipse-topped
             // silhouette whose depth runs straight across it (the cap): the support's normal is
-            // judged as its axis too ([`axis::standing`]).
+            // judged as its axis too ([`axis::standing`]), and a solid leaning on something
+            // beside it the best axis tilted from that normal.
             let axis = if camera.validated(None).is_ok() {
                 let a = axis::choose(&clean, depth, camera, g.centre, g.axis, g.other);
-                match axis::standing(&clean, depth, camera, g.centre, a) {
+                match axis::standing(&clean, depth, camera, g.centre, a, opts.lean_axis) {
                     Some(s) if s.taken => {
                         let u = s.image_dir;
                         standing = Some(s);
