@@ -177,7 +177,10 @@ fn main() {
                                 s.miss_lean_m * 1e3,
                                 s.miss_choice_m * 1e3,
                                 s.half_width_m * 1e3,
-                                s.axis.angle(&a).to_degrees(),
+                                {
+                                    let x = s.axis.angle(&a).to_degrees();
+                                    x.min(180.0 - x)
+                                },
                                 match (s.taken, s.leaning) {
                                     (true, true) => "LEAN",
                                     (true, false) => "STAND",

@@ -41,10 +41,13 @@ fn main() -> anyhow::Result<()> {
                 let _ = axis::support_down(&clean, &fr.depth, &fr.camera);
                 let t3 = t2.elapsed().as_secs_f64() * 1e3;
                 let t4 = std::time::Instant::now();
-                let _ = axis::surface_samples(&clean, &fr.depth, &fr.camera);
+                let samples = axis::surface_samples(&clean, &fr.depth, &fr.camera);
                 let t5 = t4.elapsed().as_secs_f64() * 1e3;
+                let t6 = std::time::Instant::now();
+                let _ = axis::lean_search(&samples, &nalgebra::Unit::new_normalize(down));
+                let t7 = t6.elapsed().as_secs_f64() * 1e3;
                 println!(
-                    "{} {} standing {t1:.2} ms (support {t3:.2}, samples {t5:.2}) (judged {}), measure {m:.2} ms",
+                    "{} {} standing {t1:.2} ms (support {t3:.2}, samples {t5:.2}, lean search {t7:.2}) (judged {}), measure {m:.2} ms",
                     f.name,
                     l.name,
                     s.is_some()
@@ -74,26 +77,50 @@ fn main() -> anyhow::Result<()> {
                 let a = axis::choose(&clean, &fr.depth, &fr.camera, g.centre, g.axis, g.other);
                 axis::standing(&clean, &fr.depth, &fr.camera, g.centre, a, true)
             });
-            let p = measure(&l.mask, &fr.depth, &fr.camera, &MeasureOptions::default());
-            let got = match &p {
-                Ok(p) if p.ends.len() == 2 => {
-                    let d = Vector3::from(p.ends[1].point_m) - Vector3::from(p.ends[0].point_m);
-                    let a = d.angle(&ax).to_degrees();
-                    format!("{:?} axis {:.0}° off", p.mode, a.min(180.0 - a))
+            // Before (the standing judgement alone) and after (with the leaning axes).
+            let got = [false, true].map(|lean_axis| {
+                let opts = MeasureOptions {
+                    lean_axis,
+                    ..MeasureOptions::default()
+                };
+                match measure(&l.mask, &fr.depth, &fr.camera, &opts) {
+                    Ok(p) if p.ends.len() == 2 => {
+                        let d = Vector3::from(p.ends[1].point_m) - Vector3::from(p.ends[0].point_m);
+                        let a = d.angle(&ax).to_degrees();
+                        let dt = t
+                            .diameter_profile
+                            .as_ref()
+                            .map_or(f64::NAN, |d| d.max_diameter_m());
+                        format!(
+                            "axis {:.0}° off, d {:.1} mm (truth max {:.1}), l {:.1} mm (truth {:.1})",
+                            a.min(180.0 - a),
+                            p.median_diameter_m().unwrap_or(f64::NAN) * 1e3,
+                            dt * 1e3,
+                            p.length_m * 1e3,
+                            t.length_m.unwrap_or(f64::NAN) * 1e3
+                        )
+                    }
+                    Ok(p) => format!("{:?} no ends", p.mode),
+                    Err(e) => format!("error {e}"),
                 }
-                Ok(p) => format!("{:?} no ends", p.mode),
-                Err(e) => format!("error {e}"),
-            };
+            });
+            let got = format!("before {} | after {}", got[0], got[1]);
             let view = Vector3::from(t.pose_cam.t_m).normalize();
             let j = match judged {
                 Some(s) => format!(
-                    "miss {:.1} vs {:.1} mm ({} wall, half {:.0} mm) down {:.1}° off, taken {}",
+                    "miss {:.1} vs {:.1}, lean {:.1} mm ({} wall, half {:.0} mm) down {:.1}° off, taken {} leaning {} ({:.0}° off the truth)",
                     s.miss_standing_m * 1e3,
                     s.miss_choice_m * 1e3,
+                    s.miss_lean_m * 1e3,
                     s.wall_samples,
                     s.half_width_m * 1e3,
                     s.down.angle(&down).to_degrees(),
-                    s.taken
+                    s.taken,
+                    s.leaning,
+                    {
+                        let x = s.axis.angle(&ax).to_degrees();
+                        x.min(180.0 - x)
+                    }
                 ),
                 None => "not judged".into(),
             };

@@ -497,18 +497,50 @@ pub fn lean_search(
         }
         tilt += 5.0;
     }
-    for step in [2.5, 1.0] {
-        let (t0, a0, ..) = best?;
-        // The azimuth's step as the same arc as the tilt's at this tilt.
-        let da = step / t0.to_radians().sin().max(0.2);
-        for (i, j) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)] {
-            consider(t0 + i * step, a0 + j * da, &mut best);
-        }
-        let (t1, a1, ..) = best?;
-        for (i, j) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
-            consider(t1 + i * step, a1 + j * da, &mut best);
+    // The grid's best is within 5° of the miss's minimum, whose basin about the true axis is
+    // narrower on a long solid (5° off it, a 100 mm can's far sections pass by 4 mm): so the
+    // direction the side wall's normals are all across (the least eigenvector of their
+    // scatter, a cylinder's axis) is refined too.
+    let mut scatter = nalgebra::Matrix3::<f64>::zeros();
+    for s in samples {
+        if s.n.dot(&g).abs() < NORMAL_OFF_AXIS_DEG.to_radians().cos() {
+            scatter += s.n * s.n.transpose();
         }
     }
+    let eig = scatter.symmetric_eigen();
+    let k = eig.eigenvalues.imin();
+    let e = eig.eigenvectors.column(k).into_owned();
+    let e = if e.dot(&g) < 0.0 { -e } else { e };
+    let seed = (
+        e.dot(&g).clamp(-1.0, 1.0).acos().to_degrees(),
+        e.dot(&e2).atan2(e.dot(&e1)).to_degrees(),
+    );
+    let refine =
+        |start: (f64, f64, f64, usize, Vector3<f64>)| -> (f64, f64, f64, usize, Vector3<f64>) {
+            let mut best = Some(start);
+            for step in [2.5, 1.0] {
+                let Some((t0, a0, ..)) = best else { break };
+                // The azimuth's step as the same arc as the tilt's at this tilt.
+                let da = step / t0.to_radians().sin().max(0.2);
+                for (i, j) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)] {
+                    consider(t0 + i * step, a0 + j * da, &mut best);
+                }
+                let Some((t1, a1, ..)) = best else { break };
+                for (i, j) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+                    consider(t1 + i * step, a1 + j * da, &mut best);
+                }
+            }
+            best.unwrap_or(start)
+        };
+    let mut from_seed: Best = None;
+    if (LEAN_MIN_DEG..=LEAN_MAX_DEG).contains(&seed.0) {
+        consider(seed.0, seed.1, &mut from_seed);
+    }
+    let best = [best, from_seed]
+        .into_iter()
+        .flatten()
+        .map(refine)
+        .min_by(|x, y| x.2.total_cmp(&y.2));
     let (t, a, m, n, o) = best?;
     Some((Unit::new_normalize(dir(t, a)), m, n, o))
 }
@@ -610,10 +642,11 @@ pub fn standing(
         taken,
         leaning: false,
     };
-    if taken || !lean {
+    if !lean {
         return Some(standing);
     }
-    // Neither standing nor clearly the choice: a solid leaning on something beside it?
+    // A solid leaning on something beside it? (Standing judged taken too: a can leaning 20°
+    // misses gravity by 2.4–2.9 mm, a quarter of its radius, and the leaning axis by 0.1–1.2.)
     let Some((d, miss_l, _, o_l)) = lean_search(&samples, &down) else {
         return Some(standing);
     };
