@@ -174,3 +174,149 @@ fn a_can_lying_on_the_table_keeps_its_lying_axis() {
         }
     }
 }
+
+/// A box: centre, three unit axes, half extents (the block a solid leans on).
+struct Block {
+    c: Point3<f64>,
+    axes: [Vector3<f64>; 3],
+    half: [f64; 3],
+}
+
+impl Block {
+    /// Where the ray `t d` from the camera enters the box (slab method).
+    fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
+        let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+        for k in 0..3 {
+            let a = self.axes[k];
+            let (o, v) = (-self.c.coords.dot(&a), d.dot(&a));
+            if v.abs() < 1e-15 {
+                if o.abs() > self.half[k] {
+                    return None;
+                }
+                continue;
+            }
+            let (t0, t1) = ((-self.half[k] - o) / v, (self.half[k] - o) / v);
+            lo = lo.max(t0.min(t1));
+            hi = hi.min(t0.max(t1));
+        }
+        (lo <= hi && lo > 0.0).then_some(lo)
+    }
+}
+
+/// A solid of bottom radius `r` and height `h` leaning `lean` degrees from the table's normal
+/// towards the horizontal `w`, its bottom rim on the table through `q`, its upper side on the
+/// vertical face of a block whose top is at 60 % of the solid's height: `(axis, bottom, block)`.
+fn lean_pose(
+    g: &Unit<Vector3<f64>>,
+    q: &Point3<f64>,
+    w: &Vector3<f64>,
+    lean: f64,
+    r: f64,
+    h: f64,
+) -> (Unit<Vector3<f64>>, Point3<f64>, Block) {
+    let up = -g.into_inner();
+    let b = lean.to_radians();
+    let a = up * b.cos() + w * b.sin();
+    // The lowest rim point is `bottom − r w'`, on the table.
+    let wp = w * b.cos() - up * b.sin();
+    let bottom = q + wp * r;
+    let face = (bottom + a * h - q).dot(w) + r * b.cos();
+    let block_h = 0.6 * h * b.cos();
+    let block = Block {
+        c: q + w * (face + 0.04) + up * (block_h / 2.0),
+        axes: [*w, up.cross(w), up],
+        half: [0.04, 0.12, block_h / 2.0],
+    };
+    (Unit::new_normalize(a), bottom, block)
+}
+
+/// The table, the block and `s` on it: exact depth and `s`'s mask.
+fn render_leaning(
+    cam: &Camera,
+    g: &Unit<Vector3<f64>>,
+    q: &Point3<f64>,
+    s: &dyn Shape,
+    block: &Block,
+) -> (DepthMap, Mask) {
+    let (wd, ht) = (cam.width.unwrap(), cam.height.unwrap());
+    let mut depth = DepthMap::empty(wd, ht);
+    let mut mask = Mask::new(wd, ht);
+    for v in 0..ht {
+        for u in 0..wd {
+            let d = cam
+                .ray(Point2::new(f64::from(u), f64::from(v)))
+                .unwrap()
+                .into_inner();
+            let mut best = q.coords.dot(g) / d.dot(g);
+            if let Some(t) = block.hit(&d) {
+                best = best.min(t);
+            }
+            if let Some(t) = s.intersect(&d)
+                && t < best
+            {
+                best = t;
+                mask.put_pixel(u, v, image::Luma([255]));
+            }
+            depth.set(u, v, (best * d.z) as f32);
+        }
+    }
+    (depth, mask)
+}
+
+/// Leaning on a block 25° and 45°, beside and behind it as the camera (tilted 25° and 40°)
+/// sees it: measured (`cargo run --release --example standing_lean`, gravity at azimuth 90°,
+/// turns 0–150°, leans 20–50°, exact depth and noise seed 21: 192 cases) the axis within 6.8° of
+/// the truth (2.5° at the 90th percentile; before the leaning search up to 40°: a can leaning
+/// 20° on the block was measured standing, or across), diameters within 1.2 %; so 10° and
+/// 2.5 % here on another azimuth and noise seed.
+fn leaning_case(name: &str, r: f64, h: f64, d_true: f64) {
+    let cam = camera();
+    let q = Point3::new(0.01, 0.02, 0.75);
+    for tilt in [25.0, 40.0] {
+        let g = gravity(tilt, 60.0);
+        let x = (Vector3::x() - g.into_inner() * g.x).normalize();
+        let y = g.cross(&x);
+        let y = if y.z < 0.0 { -y } else { y };
+        for turn in [20.0f64, 120.0] {
+            let w = x * turn.to_radians().cos() + y * turn.to_radians().sin();
+            for lean in [25.0, 45.0] {
+                let (a, bottom, block) = lean_pose(&g, &q, &w, lean, r, h);
+                let shape: Box<dyn Shape> = if name == "wine bottle" {
+                    Box::new(Revolution::wine_bottle(bottom, a))
+                } else {
+                    Box::new(Cylinder {
+                        centre: bottom + a.into_inner() * (h / 2.0),
+                        axis: a,
+                        radius_m: r,
+                        length_m: h,
+                    })
+                };
+                let (depth, mask) = render_leaning(&cam, &g, &q, shape.as_ref(), &block);
+                for noise in [None, Some(33u64)] {
+                    let depth = match noise {
+                        Some(s) => DepthNoise::d415().apply(&depth, s),
+                        None => depth.clone(),
+                    };
+                    let p = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+                    let what = format!(
+                        "{name}, tilt {tilt}°, turn {turn}°, lean {lean}°, noise {noise:?}"
+                    );
+                    let off = axis_angle(&p, &a);
+                    assert!(off < 10.0, "{what}: axis {off:.1}° off the truth");
+                    let md = p.median_diameter_m().unwrap();
+                    assert!((md / d_true - 1.0).abs() < 0.025, "{what}: diameter {md}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_can_leaning_on_a_block_is_measured_along_its_axis() {
+    leaning_case("can 60 × 100", 0.03, 0.10, 0.06);
+}
+
+#[test]
+fn a_bottle_leaning_on_a_block_is_measured_along_its_axis() {
+    leaning_case("wine bottle", 0.0375, 0.298, 0.075);
+}
