@@ -13,6 +13,8 @@ fn main() -> anyhow::Result<()> {
     let root = PathBuf::from(std::env::args().nth(1).expect("DIR"));
     // `--timing`: every object, the time of `axis::standing` and of the whole measuring.
     let timing = std::env::args().any(|a| a == "--timing");
+    // `--all`: every kind, not only the solids of revolution.
+    let all = std::env::args().any(|a| a == "--all");
     for f in frame_list(&root)? {
         let fr = load_frame(&f.dir, &f.timestamp, &CalibrationSource::Presets)?;
         let Some(truth) = fr.truth.as_ref() else {
@@ -54,15 +56,16 @@ fn main() -> anyhow::Result<()> {
                 );
                 continue;
             }
-            if ![
-                "can",
-                "cup",
-                "mug",
-                "spray_can",
-                "wine_bottle",
-                "shampoo_bottle",
-            ]
-            .contains(&t.kind.as_str())
+            if !all
+                && ![
+                    "can",
+                    "cup",
+                    "mug",
+                    "spray_can",
+                    "wine_bottle",
+                    "shampoo_bottle",
+                ]
+                .contains(&t.kind.as_str())
             {
                 continue;
             }

@@ -459,6 +459,9 @@ pub const LEAN_MIN_DEG: f64 = 10.0;
 /// and the silhouette choice's.
 pub const LEAN_SHARE: f64 = 0.5;
 
+/// [`lean_search`]'s grid judges at most about this many of the samples.
+pub const LEAN_GRID_SAMPLES: usize = 150;
+
 /// The leaning direction whose axis the surface samples' normals meet best: the downward
 /// direction `d` tilted from `g` by [`LEAN_MIN_DEG`]–[`LEAN_MAX_DEG`] (5° steps, azimuths every
 /// 15°), then refined about the best (2.5° and 1° steps, in tilt and in arc along the azimuth),
@@ -480,20 +483,30 @@ pub fn lean_search(
         g * t.cos() + (e1 * a.cos() + e2 * a.sin()) * t.sin()
     };
     type Best = Option<(f64, f64, f64, usize, Vector3<f64>)>;
-    let mut best: Best = None;
-    let consider = |tilt: f64, az: f64, best: &mut Best| {
+    // `(tilt, azimuth)` judged on `set`, kept in `best` when it misses less (and sees a wall).
+    let consider = |set: &[SurfaceSample], min_wall: usize, tilt: f64, az: f64, best: &mut Best| {
         let tilt = tilt.clamp(LEAN_MIN_DEG, LEAN_MAX_DEG);
-        if let Some((m, n, o)) = axis_miss(samples, &dir(tilt, az))
-            && n >= MIN_WALL_SAMPLES
+        if let Some((m, n, o)) = axis_miss(set, &dir(tilt, az))
+            && n >= min_wall
             && best.is_none_or(|b| m < b.2)
         {
             *best = Some((tilt, az, m, n, o));
         }
     };
+    // The grid on every `k`-th sample (at most about [`LEAN_GRID_SAMPLES`]).
+    let k = samples.len().div_ceil(LEAN_GRID_SAMPLES).max(1);
+    let coarse: Vec<SurfaceSample> = samples.iter().step_by(k).copied().collect();
+    let mut grid: Best = None;
     let mut tilt = LEAN_MIN_DEG;
     while tilt <= LEAN_MAX_DEG + 1e-9 {
         for i in 0..24 {
-            consider(tilt, 15.0 * f64::from(i), &mut best);
+            consider(
+                &coarse,
+                MIN_WALL_SAMPLES / k,
+                tilt,
+                15.0 * f64::from(i),
+                &mut grid,
+            );
         }
         tilt += 5.0;
     }
@@ -508,38 +521,52 @@ pub fn lean_search(
         }
     }
     let eig = scatter.symmetric_eigen();
-    let k = eig.eigenvalues.imin();
-    let e = eig.eigenvectors.column(k).into_owned();
+    let e = eig.eigenvectors.column(eig.eigenvalues.imin()).into_owned();
     let e = if e.dot(&g) < 0.0 { -e } else { e };
     let seed = (
         e.dot(&g).clamp(-1.0, 1.0).acos().to_degrees(),
         e.dot(&e2).atan2(e.dot(&e1)).to_degrees(),
     );
-    let refine =
-        |start: (f64, f64, f64, usize, Vector3<f64>)| -> (f64, f64, f64, usize, Vector3<f64>) {
-            let mut best = Some(start);
-            for step in [2.5, 1.0] {
-                let Some((t0, a0, ..)) = best else { break };
-                // The azimuth's step as the same arc as the tilt's at this tilt.
-                let da = step / t0.to_radians().sin().max(0.2);
-                for (i, j) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)] {
-                    consider(t0 + i * step, a0 + j * da, &mut best);
-                }
-                let Some((t1, a1, ..)) = best else { break };
-                for (i, j) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
-                    consider(t1 + i * step, a1 + j * da, &mut best);
-                }
-            }
-            best.unwrap_or(start)
-        };
-    let mut from_seed: Best = None;
-    if (LEAN_MIN_DEG..=LEAN_MAX_DEG).contains(&seed.0) {
-        consider(seed.0, seed.1, &mut from_seed);
+    let mut starts = Vec::new();
+    if let Some((t, a, ..)) = grid {
+        starts.push((t, a));
     }
-    let best = [best, from_seed]
+    if (LEAN_MIN_DEG..=LEAN_MAX_DEG).contains(&seed.0) {
+        starts.push(seed);
+    }
+    // Each start refined on every sample: 2.5° then 1° steps in tilt and in arc.
+    let refine = |(t, a): (f64, f64)| -> Best {
+        let mut best: Best = None;
+        consider(samples, MIN_WALL_SAMPLES, t, a, &mut best);
+        for step in [2.5, 1.0] {
+            let (t0, a0, ..) = best?;
+            // The azimuth's step as the same arc as the tilt's at this tilt.
+            let da = step / t0.to_radians().sin().max(0.2);
+            for (i, j) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)] {
+                consider(
+                    samples,
+                    MIN_WALL_SAMPLES,
+                    t0 + i * step,
+                    a0 + j * da,
+                    &mut best,
+                );
+            }
+            let (t1, a1, ..) = best?;
+            for (i, j) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+                consider(
+                    samples,
+                    MIN_WALL_SAMPLES,
+                    t1 + i * step,
+                    a1 + j * da,
+                    &mut best,
+                );
+            }
+        }
+        best
+    };
+    let best = starts
         .into_iter()
-        .flatten()
-        .map(refine)
+        .filter_map(refine)
         .min_by(|x, y| x.2.total_cmp(&y.2));
     let (t, a, m, n, o) = best?;
     Some((Unit::new_normalize(dir(t, a)), m, n, o))
