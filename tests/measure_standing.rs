@@ -166,10 +166,19 @@ fn a_can_lying_on_the_table_keeps_its_lying_axis() {
                     Some(s) => DepthNoise::d415().apply(&depth, s),
                     None => depth.clone(),
                 };
-                let p = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
-                let what = format!("tilt {tilt}°, turned {turn}°, noise {noise:?}");
-                let off = axis_angle(&p, &axis);
-                assert!(off < 3.0, "{what}: axis {off:.1}° off the can's");
+                // With the leaning axes searched too (`lean_axis`): none explains a lying
+                // side wall better than its own axis.
+                for lean_axis in [false, true] {
+                    let opts = MeasureOptions {
+                        lean_axis,
+                        ..MeasureOptions::default()
+                    };
+                    let p = measure(&mask, &depth, &cam, &opts).unwrap();
+                    let what =
+                        format!("tilt {tilt}°, turned {turn}°, noise {noise:?}, lean {lean_axis}");
+                    let off = axis_angle(&p, &axis);
+                    assert!(off < 3.0, "{what}: axis {off:.1}° off the can's");
+                }
             }
         }
     }
@@ -297,7 +306,11 @@ fn leaning_case(name: &str, r: f64, h: f64, d_true: f64) {
                         Some(s) => DepthNoise::d415().apply(&depth, s),
                         None => depth.clone(),
                     };
-                    let p = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+                    let opts = MeasureOptions {
+                        lean_axis: true,
+                        ..MeasureOptions::default()
+                    };
+                    let p = measure(&mask, &depth, &cam, &opts).unwrap();
                     let what = format!(
                         "{name}, tilt {tilt}°, turn {turn}°, lean {lean}°, noise {noise:?}"
                     );

@@ -36,7 +36,10 @@
 //! gravity wins (at most [`STANDING_SHARE`] of the other's miss and [`STANDING_MISS_OF_RADIUS`]
 //! of the half-width), the skeleton runs along gravity's image and the sections are put on the
 //! 3D axis ([`place_on_axis`]). A solid leaning on a neighbour (28–50° off gravity on the fit
-//! scenes) misses both and keeps the choice.
+//! scenes) misses both; with `lean` ([`super::MeasureOptions::lean_axis`], off by default)
+//! [`lean_search`] looks for the axis tilted 10–60° from gravity that its normals meet best,
+//! and takes it (as the standing axis) when it misses at most [`LEAN_SHARE`] of both gravity's
+//! and the choice's miss and a quarter of the half-width.
 
 use super::mask::CleanMask;
 use crate::camera::Camera;
@@ -462,6 +465,10 @@ pub const LEAN_SHARE: f64 = 0.5;
 /// [`lean_search`]'s grid judges at most about this many of the samples.
 pub const LEAN_GRID_SAMPLES: usize = 150;
 
+/// [`lean_search`]'s answer: the downward axis direction, its miss (metres), the samples it
+/// judged and a point of the axis (camera frame, metres).
+pub type LeanAxis = (Unit<Vector3<f64>>, f64, usize, Vector3<f64>);
+
 /// The leaning direction whose axis the surface samples' normals meet best: the downward
 /// direction `d` tilted from `g` by [`LEAN_MIN_DEG`]–[`LEAN_MAX_DEG`] (5° steps, azimuths every
 /// 15°), then refined about the best (2.5° and 1° steps, in tilt and in arc along the azimuth),
@@ -469,7 +476,7 @@ pub const LEAN_GRID_SAMPLES: usize = 150;
 pub fn lean_search(
     samples: &[SurfaceSample],
     g: &Unit<Vector3<f64>>,
-) -> Option<(Unit<Vector3<f64>>, f64, usize, Vector3<f64>)> {
+) -> Option<LeanAxis> {
     let g = g.into_inner();
     let helper = if g.x.abs() < 0.9 {
         Vector3::x()

@@ -146,8 +146,9 @@ pub struct MeasureOptions {
     /// The container's walls and floor in the camera frame, when known (default none): an end
     /// whose solid, continued, would enter them is not hidden ([`ends::continuation`]).
     pub container: Vec<crate::container::ContainerBox>,
-    /// Search the axes leaning from the support's normal ([`axis::lean_search`]) for a solid
-    /// that neither stands nor lies (default `true`; `false` is the standing judgement alone).
+    /// Search the axes leaning 10–60° from the support's normal ([`axis::lean_search`]) for a
+    /// solid that neither stands nor lies (default `false`: on the fit seeds it measured 5
+    /// objects differently and gave no grasp more, one fewer; README "Leaning objects").
     pub lean_axis: bool,
 }
 
@@ -160,7 +161,7 @@ impl Default for MeasureOptions {
             section_correction: true,
             min_area_px: 64,
             container: Vec::new(),
-            lean_axis: true,
+            lean_axis: false,
         }
     }
 }
