@@ -178,3 +178,39 @@ fn a_neighbour_under_the_overhang_still_blocks() {
         &at
     )));
 }
+
+/// A bottle's radius along its axis: a 37.5 mm body to x = 0, a smoothstep shoulder to the
+/// 15 mm neck at x = 40 mm, the neck on to its end.
+fn bottle_r(x: f64) -> f64 {
+    let t = (x / 0.04).clamp(0.0, 1.0);
+    0.0375 - 0.0225 * t * t * (3.0 - 2.0 * t)
+}
+
+/// A bottle lying on the table, its profile exact (24 sections, 10 mm apart): the hidden side
+/// holds the neck (a 2 mm cube 13–15 mm from its axis meets it) and does not stand out of it
+/// (the cube 20.5–22.5 mm from the axis, 5.5 mm beyond the neck and past the 1.5 mm growth and
+/// the 24-gon's 0.2 mm, is free). The hull of the shoulder's last body circle and the neck's
+/// tip, kept as one piece because every circle between lay inside it, stood 7 mm out there.
+#[test]
+fn a_bottles_hidden_side_follows_its_neck() {
+    let obj = Revolution::lying(-0.12, 0.12, 0.0, bottle_r, 0.0375);
+    let scene = scene_of(&obj, &[], &SceneOptions::default());
+    let cube = |x: f64, y: f64, z: f64| Cuboid {
+        min: [x - 0.001, y - 0.001, z - 0.001],
+        max: [x + 0.001, y + 0.001, z + 0.001],
+    };
+    for x in [0.06, 0.08, 0.10] {
+        for side in [-1.0, 1.0] {
+            let inside = cube(x, side * 0.014, obj.zc);
+            assert!(
+                in_hidden(&scene, &inside),
+                "x {x}, side {side}: the neck itself"
+            );
+            let beyond = cube(x, side * 0.0215, obj.zc);
+            assert!(
+                !in_hidden(&scene, &beyond),
+                "x {x}, side {side}: 5.5 mm beyond the neck"
+            );
+        }
+    }
+}

@@ -161,9 +161,12 @@ fn revolution_pieces(p: &Profile, grow: f64) -> Vec<Vec<Point3<f64>>> {
         .collect()
 }
 
-/// Whether circle `k` lies within [`MERGE_TOL_M`] of the frustum between circles `a` and `b`:
-/// its centre's distance from their axis line plus its radius at most the frustum's radius
-/// there.
+/// Whether circle `k` lies within [`MERGE_TOL_M`] of the frustum between circles `a` and `b`,
+/// both ways: its centre's distance from their axis line plus its radius at most the
+/// frustum's radius there plus the tolerance (the frustum holds it), and at least that radius
+/// less the tolerance (the frustum does not stand out of the solid there: the hull of a
+/// bottle's shoulder circle and its neck's tip stood 7–12 mm out of the neck, refusing grasps
+/// on it that the truth lets through).
 fn inside_frustum(a: &Circle, b: &Circle, k: &Circle) -> bool {
     let ab = b.c - a.c;
     let len2 = ab.norm_squared();
@@ -175,7 +178,8 @@ fn inside_frustum(a: &Circle, b: &Circle, k: &Circle) -> bool {
         return false;
     }
     let off = (k.c - (a.c + ab * t)).norm();
-    off + k.r <= a.r + (b.r - a.r) * t + MERGE_TOL_M
+    let r = a.r + (b.r - a.r) * t;
+    off + k.r <= r + MERGE_TOL_M && k.r >= r - MERGE_TOL_M
 }
 
 /// The circumscribed polygon of a circle.

@@ -473,10 +473,7 @@ pub type LeanAxis = (Unit<Vector3<f64>>, f64, usize, Vector3<f64>);
 /// direction `d` tilted from `g` by [`LEAN_MIN_DEG`]–[`LEAN_MAX_DEG`] (5° steps, azimuths every
 /// 15°), then refined about the best (2.5° and 1° steps, in tilt and in arc along the azimuth),
 /// judged by [`axis_miss`]. Returns `d`, its miss, the samples judged and the axis point.
-pub fn lean_search(
-    samples: &[SurfaceSample],
-    g: &Unit<Vector3<f64>>,
-) -> Option<LeanAxis> {
+pub fn lean_search(samples: &[SurfaceSample], g: &Unit<Vector3<f64>>) -> Option<LeanAxis> {
     let g = g.into_inner();
     let helper = if g.x.abs() < 0.9 {
         Vector3::x()
