@@ -190,7 +190,7 @@ fn bottle_r(x: f64) -> f64 {
 /// holds the neck (a 2 mm cube 13–15 mm from its axis meets it) and does not stand out of it
 /// (the cube 20.5–22.5 mm from the axis, 5.5 mm beyond the neck and past the 1.5 mm growth and
 /// the 24-gon's 0.2 mm, is free). The hull of the shoulder's last body circle and the neck's
-/// tip, kept as one piece because every circle between lay inside it, stood 7 mm out there.
+/// tip, kept as one piece because every circle between lay inside it, reached that cube.
 #[test]
 fn a_bottles_hidden_side_follows_its_neck() {
     let obj = Revolution::lying(-0.12, 0.12, 0.0, bottle_r, 0.0375);

@@ -165,7 +165,7 @@ fn revolution_pieces(p: &Profile, grow: f64) -> Vec<Vec<Point3<f64>>> {
 /// both ways: its centre's distance from their axis line plus its radius at most the
 /// frustum's radius there plus the tolerance (the frustum holds it), and at least that radius
 /// less the tolerance (the frustum does not stand out of the solid there: the hull of a
-/// bottle's shoulder circle and its neck's tip stood 7–12 mm out of the neck, refusing grasps
+/// bottle's shoulder circle and its neck's tip stood out of the neck, refusing grasps
 /// on it that the truth lets through).
 fn inside_frustum(a: &Circle, b: &Circle, k: &Circle) -> bool {
     let ab = b.c - a.c;
