@@ -902,12 +902,13 @@ fn is_box_face(pts: &[Point3<f64>], g: &Point3<f64>, pxs: &[[f64; 2]]) -> bool {
     if rms > BOX_PLANE_RMS_M {
         return false;
     }
+    let ends = row_ends(pxs);
     let best = (0..90)
         .map(|i| {
             let th = (i as f64 * 2.0).to_radians();
             let (c, s) = (th.cos(), th.sin());
             let (mut a0, mut a1, mut b0, mut b1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-            for q in pxs {
+            for q in &ends {
                 let (a, b) = (q[0] * c + q[1] * s, -q[0] * s + q[1] * c);
                 (a0, a1, b0, b1) = (a0.min(a), a1.max(a), b0.min(b), b1.max(b));
             }
@@ -916,6 +917,31 @@ fn is_box_face(pts: &[Point3<f64>], g: &Point3<f64>, pxs: &[[f64; 2]]) -> bool {
         })
         .fold(f64::INFINITY, f64::min);
     pxs.len() as f64 / best >= BOX_FILL
+}
+
+/// The ends of every run of pixels on one row (`[x, y]`, consecutive entries with the same `y`):
+/// its least and its greatest `x`. Along a row a projection `x c + y s` is monotone in `x`, in
+/// floating point too (rounding keeps the order), so the extremes of every projection of `pxs`
+/// are extremes of these, exactly: [`is_box_face`]'s rectangle search reads a large box's face
+/// from a few hundred points instead of tens of thousands.
+fn row_ends(pxs: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut ends = Vec::new();
+    let mut i = 0;
+    while i < pxs.len() {
+        let y = pxs[i][1];
+        let (mut lo, mut hi) = (pxs[i][0], pxs[i][0]);
+        let mut j = i + 1;
+        while j < pxs.len() && pxs[j][1] == y {
+            (lo, hi) = (lo.min(pxs[j][0]), hi.max(pxs[j][0]));
+            j += 1;
+        }
+        ends.push([lo, y]);
+        if hi != lo {
+            ends.push([hi, y]);
+        }
+        i = j;
+    }
+    ends
 }
 
 fn pt(p: [f64; 2]) -> Point2<f64> {
@@ -1035,6 +1061,49 @@ fn contact_normal(
 mod tests {
     use super::*;
     use crate::measure::SkeletonMode;
+
+    #[test]
+    fn row_ends_keep_every_projections_extremes_exactly() {
+        // A ragged blob with holes, rows in order, then the same pixels shuffled (runs broken
+        // up): at each of the rectangle search's 90 angles the extremes over the row ends are
+        // those over every pixel, to the bit.
+        let mut pxs = Vec::new();
+        let mut r: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            r
+        };
+        for y in 100..260 {
+            let (lo, hi) = (300 + next() % 40, 420 + next() % 60);
+            for x in lo..hi {
+                if next() % 7 != 0 {
+                    pxs.push([x as f64, y as f64]);
+                }
+            }
+        }
+        let mut shuffled = pxs.clone();
+        for i in (1..shuffled.len()).rev() {
+            shuffled.swap(i, (next() % (i as u64 + 1)) as usize);
+        }
+        for set in [&pxs, &shuffled] {
+            let ends = row_ends(set);
+            assert!(ends.len() < set.len());
+            for i in 0..90 {
+                let th = (i as f64 * 2.0).to_radians();
+                let (c, s) = (th.cos(), th.sin());
+                let ext = |q: &[[f64; 2]]| {
+                    q.iter()
+                        .fold([f64::MAX, f64::MIN, f64::MAX, f64::MIN], |e, q| {
+                            let (a, b) = (q[0] * c + q[1] * s, -q[0] * s + q[1] * c);
+                            [e[0].min(a), e[1].max(a), e[2].min(b), e[3].max(b)]
+                        })
+                };
+                assert_eq!(ext(&ends), ext(set), "angle {}°", 2 * i);
+            }
+        }
+    }
 
     /// A box top at 0.6 m spanning pixels 565..=715 across row 360; with `wall`, its last 15 px
     /// before the right edge are a side wall whose outward normal `(sin 60°, 0, −cos 60°)` makes
