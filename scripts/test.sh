@@ -10,4 +10,6 @@ export GIRTH_SHARED="${GIRTH_SHARED:-$(cd .. && pwd)/shared}"
 ORT_DYLIB_PATH="${ORT_DYLIB_PATH:-$(scripts/setup-onnxruntime)}"
 export ORT_DYLIB_PATH
 empty_dev_null
+# The API docs build without a broken or private intra-doc link (rustdoc's own lints).
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --release --quiet
 exec cargo test --release "$@"

@@ -482,7 +482,7 @@ impl Pieces {
     /// The nearest these pieces, moved by `travel` (their whole swept volume, both ends
     /// included), come to `b` at `pose_b`: `Some(Some(_))` when within `max_m`, `Some(None)` when
     /// farther, `None` when `b` is neither convex pieces nor a triangle mesh. Exact in f64 (see
-    /// [`convex_distance`]): 0 when they touch.
+    /// `convex_distance`): 0 when they touch.
     pub fn sweep_nearest(
         &self,
         travel: &Vector3<f64>,

@@ -865,7 +865,7 @@ pub const SUPPORT_SAMPLES: usize = 2000;
 const CELL_MEDIAN_SHARE: f64 = 0.5;
 
 /// How many noise deviations the depths of a node's cell may spread over for it to count as
-/// one smooth surface ([`cell_median`]): the range of 16 normal samples passes 6σ about once in
+/// one smooth surface (`cell_median`): the range of 16 normal samples passes 6σ about once in
 /// 400 cells, and an edge between two surfaces further apart than that keeps its own pixel.
 pub const CELL_SMOOTH_SIGMAS: f64 = 6.0;
 
@@ -921,7 +921,7 @@ fn cell_median(
         .then_some((f64::from(med) - proud) as f32)
 }
 
-/// How many of the median's own deviations a node of [`cell_median`] stands nearer the camera
+/// How many of the median's own deviations a node of `cell_median` stands nearer the camera
 /// than the median.
 pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
 

@@ -10,11 +10,11 @@
 //!   `z₀ = normalise(v − (v·a) a)`: the hand moves along the camera ray as far as the axis allows;
 //! - **closing axis** `u = a × z₀`, perpendicular to the axis and to the approach;
 //! - **contacts** (circular cross-section) `c₀ = c + r u`, `c₁ = c − r u`; finger 0 of the
-//!   [`Gripper`](super::Gripper) (the `+y` side of the hand frame) closes on `c₀`;
+//!   [`Gripper`](crate::gripper::Gripper) (the `+y` side of the hand frame) closes on `c₀`;
 //! - **width** `D`;
 //! - **hand pose** (rotation camera←hand, TCP): columns `x = y × z`, `y = u`, `z = approach`, and
 //!   the TCP at `c`, so the pads straddle the cross-section (see the hand frame in
-//!   [`super::gripper`]). Other approaches are `z₀` turned about `u` ([`Candidate::approach_turned`]):
+//!   [`crate::gripper`]). Other approaches are `z₀` turned about `u` ([`Candidate::approach_turned`]):
 //!   the contacts and closing axis stay, only the hand turns about the grasp line. A round
 //!   section can also be held from any side: [`Candidate::rolled`] turns the whole grasp (closing
 //!   axis, approach, contacts, normals) about the object's axis, and

@@ -5,7 +5,7 @@
 //! - [`score`] — the stability model of *Measure Anything* (eq. 1), in metres.
 //! - [`approach`] — the approach search: turned and rolled approaches swept against the
 //!   [`collide::Scene`](crate::collide::Scene).
-//! - [`plan`] — candidates → score → approach search → ranked top k, and their JSON.
+//! - [`plan`](mod@plan) — candidates → score → approach search → ranked top k, and their JSON.
 //! - [`overlay`] — the grasp overlay image.
 //! - [`pads`] — where the pads of a placed hand touch the measured solid, and what that predicts.
 //!

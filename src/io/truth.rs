@@ -25,7 +25,7 @@
 //!
 //! `mesh` and `collision_parts` are paths relative to the sensor folder. `mesh` is the closed
 //! render mesh; `collision_parts` (`truth/meshes/<label>_parts.obj`) holds the convex physics
-//! parts the generator settled the object with (see [`super::parts`]): one `o part_<k>` group
+//! parts the generator settled the object with (see `scene::parts`): one `o part_<k>` group
 //! per part, each a closed convex triangle mesh, vertices in the object's local frame in metres
 //! (the shortest decimals that read back as the simulator's `f32`), 1-based face indices global
 //! over the file. The object's physics shape is the union of the parts' convex hulls, with mass

@@ -227,7 +227,7 @@ const PATCH_STEP_PX: i64 = 3;
 const NORMAL_OFF_AXIS_DEG: f64 = 30.0;
 
 /// At least this many samples with a normal off the support's normal by
-/// [`NORMAL_OFF_AXIS_DEG`] (a seen side wall) for the standing axis to be judged.
+/// `NORMAL_OFF_AXIS_DEG` (a seen side wall) for the standing axis to be judged.
 pub const MIN_WALL_SAMPLES: usize = 40;
 
 /// The standing axis is taken when its miss (see [`standing`]) is at most this share of the
@@ -353,7 +353,7 @@ pub fn surface_samples(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> 
 
 /// How far the samples' normal lines pass from the best axis along `d` (unit, camera frame),
 /// metres: the median distance between each normal line and the axis, over the samples whose
-/// normal is at least [`NORMAL_OFF_AXIS_DEG`] off `d`, and their count. A surface of
+/// normal is at least `NORMAL_OFF_AXIS_DEG` off `d`, and their count. A surface of
 /// revolution's normals all meet its axis (a cylinder's, a cone's, a bottle's shoulder's), and
 /// a cap's lie along it, so about its own axis the miss is the depth noise's; about another,
 /// the normal lines of one height or of one section pass it by up to the object's size. The
@@ -737,7 +737,7 @@ pub fn standing(
 /// the axis crosses the segment's viewing plane, the radius the mean distance of its two
 /// silhouette rays from the axis (a ray tangent to a solid of revolution passes its axis at the
 /// local radius), the ends where they pass it closest. A segment whose plane crosses the axis
-/// above the highest surface sample by more than [`ABOVE_TOP_OF_RADIUS`] of the radius (and
+/// above the highest surface sample by more than `ABOVE_TOP_OF_RADIUS` of the radius (and
 /// 3 mm) spans the cap seen from above, not a section, and one that crosses it as far below the
 /// support plane spans the bottom's rim: they are left out (`valid` false).
 ///

@@ -163,7 +163,7 @@ pub enum NotABox {
     NoRectangle,
     /// The largest face's hull fills only this fraction of its rectangle.
     NotRectangular(f64),
-    /// The largest face's narrow side, metres, is under [`NARROW_FACE`] inlier distances.
+    /// The largest face's narrow side, metres, is under `NARROW_FACE` inlier distances.
     TooNarrow(f64),
 }
 
@@ -372,8 +372,8 @@ const SUPPORT_FROM_VIEW_DEG: f64 = 75.0;
 /// The support plane under an object: the dominant plane ([`crate::plane::support`], inliers within
 /// `inlier_m`) of the depth points outside its mask within a window around it (its bounding box
 /// grown by its larger side on every side, at most `max_points` samples on a grid), its normal
-/// towards the camera. `None` unless it holds [`SUPPORT_SHARE`] of the samples and faces the camera
-/// within [`SUPPORT_FROM_VIEW_DEG`] of the ray to the object's middle.
+/// towards the camera. `None` unless it holds `SUPPORT_SHARE` of the samples and faces the camera
+/// within `SUPPORT_FROM_VIEW_DEG` of the ray to the object's middle.
 pub fn support_plane(
     clean: &CleanMask,
     depth: &DepthMap,
@@ -433,8 +433,8 @@ pub fn support_plane(
 /// The extent along `axes[0]` (unseen, towards the camera) of a box whose seen face's middle is
 /// `centre` and whose in-plane extents along `axes[1]`, `axes[2]` are `seen`, when it rests on
 /// `support` (normal towards the camera): its lowest corner on the plane. `None` when the axis
-/// runs within 60° of the plane ([`SUPPORT_BOUNDS_COS`]) or the face lies less than
-/// [`SEEN_SPAN_M`] above the plane at its lowest corner (the plane is not under the box).
+/// runs within 60° of the plane (`SUPPORT_BOUNDS_COS`) or the face lies less than
+/// `SEEN_SPAN_M` above the plane at its lowest corner (the plane is not under the box).
 pub fn extent_to_support(
     support: &crate::plane::Plane,
     centre: &Point3<f64>,

@@ -379,7 +379,7 @@ pub fn state_at(
 }
 
 /// Pixels from the boundary within which an occluder's first valid depth lies: the first is
-/// skipped ([`SKIP_PX`]: the sensor drops a pixel either side of every discontinuity), and the
+/// skipped (`SKIP_PX`: the sensor drops a pixel either side of every discontinuity), and the
 /// boundary polygon lies up to a pixel from the last pixel centres (see
 /// [`Crossing::beyond_shadow`]).
 pub const SHADOW_GAP_PX: u32 = 3;

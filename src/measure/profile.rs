@@ -863,7 +863,7 @@ fn hidden_outline(clean: &CleanMask, depth: &DepthMap, p: [f64; 2], n: [f64; 2])
 }
 
 /// [`rim_end`], with the depth map: the stretches of outline near the tip where something nearer
-/// the camera hides the object ([`hidden_outline`]: the tote's rim across an end, a neighbour over
+/// the camera hides the object (`hidden_outline`: the tote's rim across an end, a neighbour over
 /// part of it) do not bound the rim, since the rim's image may run on under what hides it.
 ///
 /// On the fit scenes (seeds 5100 and 5300) the tote's rim cut the corner of two wine bottles'

@@ -1,4 +1,4 @@
-//! Triangle meshes: one type ([`TriangleMesh`]), reading STL/OBJ/DAE files ([`load`]), convex
+//! Triangle meshes: one type ([`TriangleMesh`]), reading STL/OBJ/DAE files ([`load`](fn@load)), convex
 //! hulls as parry shapes ([`convex_hull`]) and writing OBJ ([`TriangleMesh::to_obj`]). The
 //! gripper reads its collision meshes here, the scene generator builds and writes its objects'
 //! meshes here.
