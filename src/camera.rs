@@ -1074,6 +1074,27 @@ mod tests {
         panic!("the reference did not converge at ({a_d}, {b_d})");
     }
 
+    /// The colour cameras of the real CLUBS calibrations (`shared/clubs/*.yaml`), each at its
+    /// own size and, for the 1920×1080 ones, also at the 1280×720 the generated scenes use, with
+    /// the calibration's file name (`None` without `shared/`).
+    fn real_calibration_cameras() -> Option<Vec<(&'static str, Camera)>> {
+        let shared = crate::testing::shared_dir()?;
+        let mut out = Vec::new();
+        for name in [
+            "realsense_d415_device_depth.yaml",
+            "realsense_d435_device_depth.yaml",
+            "primesense.yaml",
+        ] {
+            let c = ClubsCalibration::from_yaml_file(&shared.join("clubs").join(name)).unwrap();
+            let (w, h) = (c.rgb.width.unwrap(), c.rgb.height.unwrap());
+            out.push((name, c.rgb));
+            if (w, h) == (1920, 1080) {
+                out.push((name, c.rgb.for_image_size(1280, 720).unwrap()));
+            }
+        }
+        Some(out)
+    }
+
     /// On the real CLUBS colour calibrations (`shared/clubs/*.yaml`, at their own size and, for
     /// the 1920×1080 ones, at the 1280×720 the generated scenes use), over every 5th pixel and
     /// a sub-pixel offset: the undistorted point re-distorts to within
@@ -1082,55 +1103,43 @@ mod tests {
     /// smallest singular value, which these lenses keep above 0.9).
     #[test]
     fn undistortion_matches_the_exact_inverse_on_real_calibrations() {
-        let Some(shared) = crate::testing::shared_dir() else {
+        let Some(cams) = real_calibration_cameras() else {
             eprintln!("skipping: shared/ not present");
             return;
         };
-        for name in [
-            "realsense_d415_device_depth.yaml",
-            "realsense_d435_device_depth.yaml",
-            "primesense.yaml",
-        ] {
-            let c = ClubsCalibration::from_yaml_file(&shared.join("clubs").join(name)).unwrap();
-            let (w, h) = (c.rgb.width.unwrap(), c.rgb.height.unwrap());
-            let mut cams = vec![c.rgb];
-            if (w, h) == (1920, 1080) {
-                cams.push(c.rgb.for_image_size(1280, 720).unwrap());
-            }
-            for cam in cams {
-                assert!(!cam.dist.is_zero(), "{name}");
-                let (w, h) = (cam.width.unwrap(), cam.height.unwrap());
-                let (mut worst_back, mut worst_ref, mut worst_disp) = (0.0f64, 0.0f64, 0.0f64);
-                for v in (0..h).step_by(5) {
-                    for u in (0..w).step_by(5) {
-                        let px = Point2::new(f64::from(u) + 0.37, f64::from(v) + 0.81);
-                        let (a_d, b_d) = cam.pixel_to_distorted_normalized(px);
-                        let (a, b) = cam.undistort_normalized(a_d, b_d).unwrap();
-                        let (ra, rb) = cam.dist.apply(a, b);
-                        let back = ((ra - a_d) * cam.fx).hypot((rb - b_d) * cam.fy);
-                        let (ea, eb) = reference_inverse(&cam, a_d, b_d);
-                        let off = ((a - ea) * cam.fx).hypot((b - eb) * cam.fy);
-                        let disp = ((a - a_d) * cam.fx).hypot((b - b_d) * cam.fy);
-                        worst_back = worst_back.max(back);
-                        worst_ref = worst_ref.max(off);
-                        worst_disp = worst_disp.max(disp);
-                    }
+        for (name, cam) in cams {
+            assert!(!cam.dist.is_zero(), "{name}");
+            let (w, h) = (cam.width.unwrap(), cam.height.unwrap());
+            let (mut worst_back, mut worst_ref, mut worst_disp) = (0.0f64, 0.0f64, 0.0f64);
+            for v in (0..h).step_by(5) {
+                for u in (0..w).step_by(5) {
+                    let px = Point2::new(f64::from(u) + 0.37, f64::from(v) + 0.81);
+                    let (a_d, b_d) = cam.pixel_to_distorted_normalized(px);
+                    let (a, b) = cam.undistort_normalized(a_d, b_d).unwrap();
+                    let (ra, rb) = cam.dist.apply(a, b);
+                    let back = ((ra - a_d) * cam.fx).hypot((rb - b_d) * cam.fy);
+                    let (ea, eb) = reference_inverse(&cam, a_d, b_d);
+                    let off = ((a - ea) * cam.fx).hypot((b - eb) * cam.fy);
+                    let disp = ((a - a_d) * cam.fx).hypot((b - b_d) * cam.fy);
+                    worst_back = worst_back.max(back);
+                    worst_ref = worst_ref.max(off);
+                    worst_disp = worst_disp.max(disp);
                 }
-                // Each axis is within the tolerance, so the distance within √2 of it.
-                assert!(
-                    worst_back < UNDISTORT_TOLERANCE_PX * std::f64::consts::SQRT_2,
-                    "{name} {w}x{h}: re-distorts {worst_back} px off"
-                );
-                assert!(
-                    worst_ref < 1e-5,
-                    "{name} {w}x{h}: {worst_ref} px from the exact inverse"
-                );
-                // The lens does move points (the test is not on a trivial lens).
-                assert!(
-                    worst_disp > 1.0,
-                    "{name} {w}x{h}: largest displacement {worst_disp} px"
-                );
             }
+            // Each axis is within the tolerance, so the distance within √2 of it.
+            assert!(
+                worst_back < UNDISTORT_TOLERANCE_PX * std::f64::consts::SQRT_2,
+                "{name} {w}x{h}: re-distorts {worst_back} px off"
+            );
+            assert!(
+                worst_ref < 1e-5,
+                "{name} {w}x{h}: {worst_ref} px from the exact inverse"
+            );
+            // The lens does move points (the test is not on a trivial lens).
+            assert!(
+                worst_disp > 1.0,
+                "{name} {w}x{h}: largest displacement {worst_disp} px"
+            );
         }
     }
 
@@ -1140,51 +1149,38 @@ mod tests {
     /// exact inverse, and at whole pixels [`PixelRays::at_pixel`] is it bit for bit.
     #[test]
     fn interpolated_rays_match_the_exact_inverse_on_real_calibrations() {
-        let Some(shared) = crate::testing::shared_dir() else {
+        let Some(cams) = real_calibration_cameras() else {
             eprintln!("skipping: shared/ not present");
             return;
         };
-        for name in [
-            "realsense_d415_device_depth.yaml",
-            "realsense_d435_device_depth.yaml",
-            "primesense.yaml",
-        ] {
-            let c = ClubsCalibration::from_yaml_file(&shared.join("clubs").join(name)).unwrap();
-            let (w, h) = (c.rgb.width.unwrap(), c.rgb.height.unwrap());
-            let mut cams = vec![c.rgb];
-            if (w, h) == (1920, 1080) {
-                cams.push(c.rgb.for_image_size(1280, 720).unwrap());
-            }
-            for cam in cams {
-                let (w, h) = (cam.width.unwrap(), cam.height.unwrap());
-                let mut worst = 0.0f64;
-                with_pixel_rays(&cam, (w, h), |rays| {
-                    for v in (0..h).step_by(3) {
-                        for u in (0..w).step_by(3) {
-                            let whole = Point2::new(f64::from(u), f64::from(v));
-                            assert_eq!(
-                                rays.at_pixel(i64::from(u), i64::from(v))
-                                    .map(|(a, b)| (a.to_bits(), b.to_bits())),
-                                cam.pixel_to_normalized(whole)
-                                    .map(|(a, b)| (a.to_bits(), b.to_bits()))
-                            );
-                            let off =
-                                [(0.5, 0.5), (0.37, 0.81), (0.93, 0.04)][((u + v) % 3) as usize];
-                            let px = Point2::new(whole.x + off.0, whole.y + off.1);
-                            let (a, b) = rays.interpolated(px).unwrap();
-                            let (ea, eb) = cam.pixel_to_normalized(px).unwrap();
-                            worst = worst.max(((a - ea) * cam.fx).hypot((b - eb) * cam.fy));
-                        }
+        for (name, cam) in cams {
+            let (w, h) = (cam.width.unwrap(), cam.height.unwrap());
+            let mut worst = 0.0f64;
+            with_pixel_rays(&cam, (w, h), |rays| {
+                for v in (0..h).step_by(3) {
+                    for u in (0..w).step_by(3) {
+                        let whole = Point2::new(f64::from(u), f64::from(v));
+                        assert_eq!(
+                            rays.at_pixel(i64::from(u), i64::from(v))
+                                .map(|(a, b)| (a.to_bits(), b.to_bits())),
+                            cam.pixel_to_normalized(whole)
+                                .map(|(a, b)| (a.to_bits(), b.to_bits()))
+                        );
+                        let off = [(0.5, 0.5), (0.37, 0.81), (0.93, 0.04)][((u + v) % 3) as usize];
+                        let px = Point2::new(whole.x + off.0, whole.y + off.1);
+                        let (a, b) = rays.interpolated(px).unwrap();
+                        let (ea, eb) = cam.pixel_to_normalized(px).unwrap();
+                        worst = worst.max(((a - ea) * cam.fx).hypot((b - eb) * cam.fy));
                     }
-                });
-                eprintln!("{name} {w}x{h}: interpolated within {worst:.2e} px");
-                assert!(
-                    worst < INTERPOLATED_TOLERANCE_PX,
-                    "{name} {w}x{h}: {worst} px from the exact inverse"
-                );
-                // Not a trivial bound: half a pixel's steps do differ from the straight line.
-                assert!(worst > 1e-7, "{name} {w}x{h}: {worst}");
-            }
+                }
+            });
+            eprintln!("{name} {w}x{h}: interpolated within {worst:.2e} px");
+            assert!(
+                worst < INTERPOLATED_TOLERANCE_PX,
+                "{name} {w}x{h}: {worst} px from the exact inverse"
+            );
+            // Not a trivial bound: half a pixel's steps do differ from the straight line.
+            assert!(worst > 1e-7, "{name} {w}x{h}: {worst}");
         }
     }
 
