@@ -4,7 +4,7 @@ use crate::grasp_common::*;
 use girth::collide::{CollideOptions, Scene, SceneOptions};
 use girth::grasp::approach::approach_angles;
 use girth::grasp::candidate::{SURFACE_DIRECTIONS, Section, candidates};
-use girth::grasp::plan::{PlanInput, PlanOptions, plan, plan_in_scene};
+use girth::grasp::plan::{PlanOptions, plan, plan_in_scene};
 use girth::grasp::score::{Ranker, ScoreOptions, score};
 use nalgebra::Vector3;
 
@@ -13,10 +13,8 @@ const N: usize = 25;
 
 #[test]
 fn cylinder_on_plane_is_grasped_across_its_axis_at_the_centre_of_mass_first() {
-    let cam = camera();
     let obj = cylinder();
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, N);
+    let (cam, depth, mask, prof) = seen(&obj, &[], N);
     let g = franka_like();
     let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     let circle = |c: &girth::grasp::Candidate| c.section == Section::Circle;
@@ -161,10 +159,8 @@ fn hourglass_r(x: f64) -> f64 {
 
 #[test]
 fn hourglass_ranks_its_waist_first_by_form_closure() {
-    let cam = camera();
     let obj = Revolution::lying(-0.07, 0.07, 0.0, hourglass_r, 0.025);
-    let (depth, _) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, 29);
+    let (cam, depth, _, prof) = seen(&obj, &[], 29);
     let g = franka_like();
     let cands = candidates(&prof, &depth, &cam);
     // The hold model with eq. 1's proportions on (width, CoG, form closure) and nothing else,
@@ -205,19 +201,10 @@ fn object_wider_than_the_gripper_yields_no_grasp_and_says_why() {
     fn r50(_: f64) -> f64 {
         0.05
     }
-    let cam = camera();
     let obj = Revolution::lying(-0.08, 0.08, 0.0, r50, 0.05);
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, 21);
+    let (cam, depth, mask, prof) = seen(&obj, &[], 21);
     let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &franka_like(),
-            target: Some(&mask),
-            container: &[],
-        },
+        &lone_input(&prof, &depth, &cam, &franka_like(), Some(&mask)),
         &geometry_opts(),
     )
     .unwrap();
@@ -231,7 +218,6 @@ fn object_wider_than_the_gripper_yields_no_grasp_and_says_why() {
 
 #[test]
 fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
-    let cam = camera();
     let obj = cylinder();
     // An 80 mm tall box 8 mm beside the cylinder on the +y side, over x ∈ [−20, 100] mm: the
     // open finger on that side (5 to 15 mm off the silhouette) would stand in it.
@@ -239,8 +225,7 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
         min: [-0.02, 0.038, TABLE_Z - 0.08],
         max: [0.10, 0.09, TABLE_Z],
     };
-    let (depth, mask) = render(&cam, &obj, &[b]);
-    let prof = profile(&cam, &obj, N);
+    let (cam, depth, mask, prof) = seen(&obj, &[b], N);
     let g = franka_like();
     // Rolls off: this checks the rejection itself (rolled grasps beside the box are covered in
     // tests/grasp_roll.rs).
@@ -251,18 +236,7 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
         },
         ..geometry_opts()
     };
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &no_roll,
-    )
-    .unwrap();
+    let p = plan(&lone_input(&prof, &depth, &cam, &g, Some(&mask)), &no_roll).unwrap();
     assert!(p.rejected.collision > 0, "{:?}", p.rejected);
     assert!(!p.grasps.is_empty());
     let solid = parry3d::shape::Cuboid::new(parry3d::math::Vector::new(0.06, 0.026, 0.04));
@@ -304,7 +278,6 @@ fn fingers_that_would_hit_a_neighbouring_box_are_rejected() {
 
 #[test]
 fn a_blocked_approach_is_replaced_by_a_turned_free_one() {
-    let cam = camera();
     let obj = cylinder();
     // A 20 mm bar floating 70–55 mm above the axis (a tote's handle, say), beyond the finger on
     // the +y side (finger at y ≤ 45 mm, bar from 48 mm) but within the palm's half width (50 mm):
@@ -314,8 +287,7 @@ fn a_blocked_approach_is_replaced_by_a_turned_free_one() {
         min: [-0.01, 0.048, 0.60],
         max: [0.01, 0.065, 0.615],
     };
-    let (depth, mask) = render(&cam, &obj, &[bar]);
-    let prof = profile(&cam, &obj, N);
+    let (cam, depth, mask, prof) = seen(&obj, &[bar], N);
     let g = franka_like();
     // Turns about the closing axis only (the search; rolls are tested on their own).
     let opts = PlanOptions {
@@ -325,30 +297,12 @@ fn a_blocked_approach_is_replaced_by_a_turned_free_one() {
         },
         ..geometry_opts()
     };
-    let scene = Scene::from_depth(
-        &depth,
-        &cam,
-        &prof,
-        &g,
-        Some(&mask),
-        &[],
+    let scene = depth_scene(
+        &lone_input(&prof, &depth, &cam, &g, Some(&mask)),
         &opts.scene,
         &opts.collide,
-    )
-    .unwrap();
-    let p = plan_in_scene(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: None,
-            container: &[],
-        },
-        &scene,
-        &opts,
-    )
-    .unwrap();
+    );
+    let p = plan_in_scene(&lone_input(&prof, &depth, &cam, &g, None), &scene, &opts).unwrap();
     let top = &p.grasps[0];
     let c = &top.scored.candidate;
     assert!(
@@ -377,43 +331,22 @@ fn a_blocked_approach_is_replaced_by_a_turned_free_one() {
 
 #[test]
 fn a_far_obstacle_outside_the_reach_region_cannot_matter() {
-    let cam = camera();
     let obj = cylinder();
     // A tall tower far to the side (x = 0.35 m, 450 px off the object at 0.7 m).
     let tower = Cuboid {
         min: [0.33, -0.05, 0.45],
         max: [0.40, 0.05, TABLE_Z],
     };
-    let (depth, mask) = render(&cam, &obj, &[tower]);
-    let prof = profile(&cam, &obj, N);
+    let (cam, depth, mask, prof) = seen(&obj, &[tower], N);
     let g = franka_like();
     let opts = geometry_opts();
-    let region = Scene::from_depth(
-        &depth,
-        &cam,
-        &prof,
-        &g,
-        Some(&mask),
-        &[],
-        &opts.scene,
-        &opts.collide,
-    )
-    .unwrap();
+    let input = lone_input(&prof, &depth, &cam, &g, Some(&mask));
+    let region = depth_scene(&input, &opts.scene, &opts.collide);
     let full_opts = SceneOptions {
         region: false,
         ..opts.scene
     };
-    let full = Scene::from_depth(
-        &depth,
-        &cam,
-        &prof,
-        &g,
-        Some(&mask),
-        &[],
-        &full_opts,
-        &opts.collide,
-    )
-    .unwrap();
+    let full = depth_scene(&input, &full_opts, &opts.collide);
     // The tower's image lies outside the region…
     let near_corner = cam
         .project(&nalgebra::Point3::new(0.33, 0.0, 0.45))
@@ -451,10 +384,8 @@ fn taper_r(x: f64) -> f64 {
 
 #[test]
 fn paper_ranker_uses_the_mask_centroid_and_ours_the_3d_centre_of_mass() {
-    let cam = camera();
     let obj = Revolution::lying(-0.07, 0.07, 0.0, taper_r, 0.035);
-    let (depth, _) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, 29);
+    let (cam, depth, _, prof) = seen(&obj, &[], 29);
     let g = franka_like();
     let cands = candidates(&prof, &depth, &cam);
     let ours = score(&cands, &prof, &g, &ScoreOptions::default());
@@ -509,12 +440,10 @@ fn mild_cone_r(x: f64) -> f64 {
 
 #[test]
 fn a_cone_steeper_than_the_friction_cone_slips_and_a_milder_one_holds() {
-    let cam = camera();
     let g = franka_like();
     let run = |r: fn(f64) -> f64| {
         let obj = Revolution::lying(-0.025, 0.025, 0.0, r, 0.035);
-        let (depth, _) = render(&cam, &obj, &[]);
-        let prof = profile(&cam, &obj, 15);
+        let (cam, depth, _, prof) = seen(&obj, &[], 15);
         let cands = candidates(&prof, &depth, &cam);
         (
             cands.len(),
@@ -538,63 +467,22 @@ fn a_cone_steeper_than_the_friction_cone_slips_and_a_milder_one_holds() {
 
 #[test]
 fn out_of_range_options_are_named_not_panicked_on() {
-    let cam = camera();
     let obj = cylinder();
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, 5);
+    let (cam, depth, mask, prof) = seen(&obj, &[], 5);
     let g = franka_like();
     let mut opts = geometry_opts();
     opts.score.mu = 0.0;
-    let e = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &opts,
-    )
-    .unwrap_err();
+    let e = plan(&lone_input(&prof, &depth, &cam, &g, Some(&mask)), &opts).unwrap_err();
     assert!(e.to_string().contains("mu = 0"), "{e}");
     let mut opts = geometry_opts();
     opts.collide.step_deg = f64::NAN;
-    let e = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &opts,
-    )
-    .unwrap_err();
+    let e = plan(&lone_input(&prof, &depth, &cam, &g, Some(&mask)), &opts).unwrap_err();
     assert!(e.to_string().contains("step_deg"), "{e}");
     // On a scene built beforehand the options are checked too, and NaN approach distances are
     // refused when the scene is built.
-    let input = PlanInput {
-        profile: &prof,
-        depth: &depth,
-        camera: &cam,
-        gripper: &g,
-        target: Some(&mask),
-        container: &[],
-    };
+    let input = lone_input(&prof, &depth, &cam, &g, Some(&mask));
     let ok = geometry_opts();
-    let scene = Scene::from_depth(
-        &depth,
-        &cam,
-        &prof,
-        &g,
-        Some(&mask),
-        &[],
-        &ok.scene,
-        &ok.collide,
-    )
-    .unwrap();
+    let scene = depth_scene(&input, &ok.scene, &ok.collide);
     let e = plan_in_scene(&input, &scene, &opts).unwrap_err();
     assert!(e.to_string().contains("step_deg"), "{e}");
     let nan = CollideOptions {
@@ -608,24 +496,11 @@ fn out_of_range_options_are_named_not_panicked_on() {
 
 #[test]
 fn explain_names_every_term_and_its_shares_add_up_to_the_score() {
-    let cam = camera();
     let obj = cylinder();
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, N);
+    let (cam, depth, mask, prof) = seen(&obj, &[], N);
     let g = franka_like();
     let opts = geometry_opts();
-    let p = plan(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: Some(&mask),
-            container: &[],
-        },
-        &opts,
-    )
-    .unwrap();
+    let p = plan(&lone_input(&prof, &depth, &cam, &g, Some(&mask)), &opts).unwrap();
     let top = &p.grasps[0];
     let text = top.explain(&opts.score);
     // The logit of the score is the bias plus each term's share, as printed (3 decimals each).
@@ -655,11 +530,9 @@ fn ball_r30(x: f64) -> f64 {
 
 #[test]
 fn a_ball_is_grasped_through_its_centre_from_the_surface() {
-    let cam = camera();
     // A 60 mm ball resting on the table, centre 30 mm above it, on the optical axis.
     let obj = Revolution::lying(-0.03, 0.03, 0.0, ball_r30, 0.03);
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, N);
+    let (cam, depth, mask, prof) = seen(&obj, &[], N);
     let g = franka_like();
     let p = plan_alone(&prof, &depth, &cam, &g, &mask);
     let centre = Vector3::new(0.0, 0.0, TABLE_Z - 0.03);

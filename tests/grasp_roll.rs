@@ -1,10 +1,10 @@
 //! Rolled grasps beside a wall and raised grasps on a thin rod, on analytic scenes.
 
 use crate::grasp_common::*;
-use girth::collide::{CollideOptions, Scene};
+use girth::collide::CollideOptions;
 use girth::grasp::approach::approach_poses;
 use girth::grasp::candidate::Section;
-use girth::grasp::plan::{PlanInput, PlanOptions, plan_in_scene};
+use girth::grasp::plan::{PlanOptions, plan_in_scene};
 use nalgebra::{Point3, Vector3};
 
 /// Segments 120 mm / 25 = 4.8 mm apart.
@@ -32,15 +32,11 @@ fn wall_scene() -> (
     girth::io::Mask,
     girth::measure::Profile,
 ) {
-    let cam = camera();
-    let obj = cylinder();
     let wall = Cuboid {
         min: [-0.2, 0.047, TABLE_Z - 0.15],
         max: [0.2, 0.067, TABLE_Z],
     };
-    let (depth, mask) = render(&cam, &obj, &[wall]);
-    let prof = profile(&cam, &obj, N);
-    (cam, depth, mask, prof)
+    seen(&cylinder(), &[wall], N)
 }
 
 #[test]
@@ -48,30 +44,12 @@ fn a_cylinder_beside_a_tall_wall_is_grasped_rolled_away_from_it() {
     let (cam, depth, mask, prof) = wall_scene();
     let g = franka_like();
     let o = opts(true, true);
-    let scene = Scene::from_depth(
-        &depth,
-        &cam,
-        &prof,
-        &g,
-        Some(&mask),
-        &[],
+    let scene = depth_scene(
+        &lone_input(&prof, &depth, &cam, &g, Some(&mask)),
         &o.scene,
         &o.collide,
-    )
-    .unwrap();
-    let p = plan_in_scene(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: None,
-            container: &[],
-        },
-        &scene,
-        &o,
-    )
-    .unwrap();
+    );
+    let p = plan_in_scene(&lone_input(&prof, &depth, &cam, &g, None), &scene, &o).unwrap();
     assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
     for gr in &p.grasps {
         let cl = &gr.clearance;
@@ -125,14 +103,7 @@ fn a_cylinder_beside_a_tall_wall_is_grasped_rolled_away_from_it() {
     }
     // Without rolls no grasp is found: every candidate collides.
     let p0 = plan_in_scene(
-        &PlanInput {
-            profile: &prof,
-            depth: &depth,
-            camera: &cam,
-            gripper: &g,
-            target: None,
-            container: &[],
-        },
+        &lone_input(&prof, &depth, &cam, &g, None),
         &scene,
         &opts(false, true),
     )
@@ -147,34 +118,19 @@ fn rod_r6(_: f64) -> f64 {
 
 #[test]
 fn a_thin_rod_is_held_with_the_tcp_raised_within_the_pad_margin() {
-    let cam = camera();
     // A 6 mm radius rod on the table: axis 6 mm up, but the franka-like tips reach 10 mm (half
     // the 20 mm pad) past the TCP, 4 mm into the table. The default margin (a quarter of the pad
     // height) allows a raise of 5 mm: the 4 mm plus the 1 mm stand-off.
     let obj = Revolution::lying(-0.06, 0.06, 0.0, rod_r6, 0.006);
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, N);
+    let (cam, depth, mask, prof) = seen(&obj, &[], N);
     let g = franka_like();
     let o = opts(true, true);
-    let scene = Scene::from_depth(
-        &depth,
-        &cam,
-        &prof,
-        &g,
-        Some(&mask),
-        &[],
+    let scene = depth_scene(
+        &lone_input(&prof, &depth, &cam, &g, Some(&mask)),
         &o.scene,
         &o.collide,
-    )
-    .unwrap();
-    let input = PlanInput {
-        profile: &prof,
-        depth: &depth,
-        camera: &cam,
-        gripper: &g,
-        target: None,
-        container: &[],
-    };
+    );
+    let input = lone_input(&prof, &depth, &cam, &g, None);
     let p = plan_in_scene(&input, &scene, &o).unwrap();
     assert!(!p.grasps.is_empty(), "{:?}", p.rejected);
     let pad_half = 0.01;
@@ -230,7 +186,6 @@ fn ball_r30(x: f64) -> f64 {
 /// profile's grasps alone, no surface grasps, which close in 12 directions of their own.)
 #[test]
 fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
-    let cam = camera();
     let obj = Revolution::lying(-0.03, 0.03, 0.0, ball_r30, 0.03);
     let walls = [
         Cuboid {
@@ -242,32 +197,15 @@ fn a_ball_between_two_walls_is_grasped_with_the_palm_along_the_gap() {
             max: [0.2, -0.055, TABLE_Z],
         },
     ];
-    let (depth, _) = render(&cam, &obj, &walls);
-    let mut prof = profile(&cam, &obj, N);
+    let (cam, depth, _, mut prof) = seen(&obj, &walls, N);
     let centre = Point3::new(0.0, 0.0, TABLE_Z - 0.03);
-    let g = girth::gripper::Gripper::from_urdf(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("grippers/franka_hand.urdf"),
-        &girth::gripper::UrdfOptions::default(),
-    )
-    .unwrap();
+    let g = crate::common::franka_hand();
     let o = geometry_opts();
     let mut circle = |shape| {
         prof.shape = shape;
-        let scene =
-            Scene::from_depth(&depth, &cam, &prof, &g, None, &[], &o.scene, &o.collide).unwrap();
-        let p = plan_in_scene(
-            &PlanInput {
-                profile: &prof,
-                depth: &depth,
-                camera: &cam,
-                gripper: &g,
-                target: None,
-                container: &[],
-            },
-            &scene,
-            &o,
-        )
-        .unwrap();
+        let input = lone_input(&prof, &depth, &cam, &g, None);
+        let scene = depth_scene(&input, &o.scene, &o.collide);
+        let p = plan_in_scene(&input, &scene, &o).unwrap();
         let kept: Vec<_> = p
             .grasps
             .into_iter()

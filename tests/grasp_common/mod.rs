@@ -228,6 +228,54 @@ pub fn geometry_opts() -> girth::grasp::plan::PlanOptions {
     o
 }
 
+/// An analytic frame of one solid: `object` and `boxes` on the table seen by [`camera`]
+/// ([`render`]), and `object`'s [`profile`] in `n` segments — the camera, the depth map, the
+/// solid's mask, the profile.
+pub fn seen(object: &Revolution, boxes: &[Cuboid], n: usize) -> (Camera, DepthMap, Mask, Profile) {
+    let cam = camera();
+    let (depth, mask) = render(&cam, object, boxes);
+    let prof = profile(&cam, object, n);
+    (cam, depth, mask, prof)
+}
+
+/// The planner's input for one object and no container: the target mask if given.
+pub fn lone_input<'a>(
+    profile: &'a Profile,
+    depth: &'a DepthMap,
+    camera: &'a Camera,
+    gripper: &'a Gripper,
+    target: Option<&'a Mask>,
+) -> girth::grasp::plan::PlanInput<'a> {
+    girth::grasp::plan::PlanInput {
+        profile,
+        depth,
+        camera,
+        gripper,
+        target,
+        container: &[],
+    }
+}
+
+/// girth's collision scene of `input`'s depth map (its target, its container) under the given
+/// scene and collision options.
+pub fn depth_scene(
+    input: &girth::grasp::plan::PlanInput,
+    scene: &girth::collide::SceneOptions,
+    collide: &girth::collide::CollideOptions,
+) -> girth::collide::Scene {
+    girth::collide::Scene::from_depth(
+        input.depth,
+        input.camera,
+        input.profile,
+        input.gripper,
+        input.target,
+        input.container,
+        scene,
+        collide,
+    )
+    .unwrap()
+}
+
 /// The plan of one object alone on the table (no container) with [`geometry_opts`].
 pub fn plan_alone(
     profile: &Profile,
@@ -236,13 +284,6 @@ pub fn plan_alone(
     gripper: &Gripper,
     mask: &Mask,
 ) -> girth::grasp::plan::Plan {
-    let input = girth::grasp::plan::PlanInput {
-        profile,
-        depth,
-        camera,
-        gripper,
-        target: Some(mask),
-        container: &[],
-    };
+    let input = lone_input(profile, depth, camera, gripper, Some(mask));
     girth::grasp::plan::plan(&input, &geometry_opts()).unwrap()
 }
