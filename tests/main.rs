@@ -3,6 +3,7 @@
 //! 19 times. A new test file must be declared here; the `layers` test refuses a `tests/*.rs` that
 //! is not.
 
+mod common;
 mod grasp_common;
 
 mod clear_cli;

@@ -9,31 +9,23 @@
 
 use std::path::{Path, PathBuf};
 
-use girth::gripper::{Gripper, UrdfOptions};
+use girth::gripper::Gripper;
 use girth::sim::{self, Environment, GraspPose, HoldParams, HoldResult, Object, SimError, Stage};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d::shape::SharedShape;
 
 const TABLE_Z: f64 = 0.7;
 
-fn gripper(name: &str) -> Gripper {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("grippers")
-        .join(name);
-    Gripper::from_urdf(&path, &UrdfOptions::default()).unwrap()
-}
+use crate::common::{box_object, bundled_gripper as gripper, succeeded};
 
 /// A cylinder of diameter `d` and length `len` lying on the table along camera `x`, centred
 /// under the camera.
 fn lying_cylinder(d: f64, len: f64, mass: f64) -> Object {
-    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
-    let origin = Point3::new(-len / 2.0, 0.0, TABLE_Z - d / 2.0);
-    let pose = Isometry3::from_parts(Translation3::from(origin.coords), rot);
-    Object::solid_of_revolution(&[(0.0, d), (len, d)], pose, mass, "cylinder").unwrap()
+    crate::common::cylinder_along_x(-len / 2.0, TABLE_Z - d / 2.0, d, len, mass)
 }
 
 fn table() -> Environment {
-    Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, TABLE_Z)).unwrap()
+    crate::common::table_at(TABLE_Z)
 }
 
 /// A top-down grasp across a lying cylinder `x_m` along its axis from the centre, the TCP
@@ -79,15 +71,29 @@ fn checked_within(r: HoldResult, what: &str, bound_m: f64) -> HoldResult {
     r
 }
 
+/// The hold test of `grasp` on `obj` in `env` under `p`, [`checked`] and reported as `what`.
+fn held(
+    grasp: &GraspPose,
+    g: &Gripper,
+    obj: &Object,
+    env: &Environment,
+    p: &HoldParams,
+    what: &str,
+) -> HoldResult {
+    checked(sim::hold(grasp, g, obj, env, p).unwrap(), what)
+}
+
+/// [`held`] with `obj` alone on the [`table`] under the default protocol.
+fn held_alone(g: &Gripper, obj: &Object, grasp: &GraspPose, what: &str) -> HoldResult {
+    held(grasp, g, obj, &table(), &HoldParams::default(), what)
+}
+
 #[test]
 fn a_centre_grasp_across_a_lone_60_mm_cylinder_holds_and_repeats_bit_for_bit() {
     let g = gripper("franka_hand.urdf");
     let obj = lying_cylinder(0.06, 0.15, 0.4);
     let grasp = across(0.06, 0.0, 0.0, &g);
-    let r = checked(
-        sim::hold(&grasp, &g, &obj, &table(), &HoldParams::default()).unwrap(),
-        "centre, 60 mm, 0.4 kg",
-    );
+    let r = held_alone(&g, &obj, &grasp, "centre, 60 mm, 0.4 kg");
     // Friction 2 μ F = 70 N against a weight of 3.9 N (×2 under a tug, ×2.9 at the shake's
     // peak): it cannot slide, so slip is only the contact springs' give (measured 0.02 mm).
     assert!(r.success && r.stage == Stage::Ok, "{r:?}");
@@ -129,8 +135,12 @@ fn a_centre_grasp_across_a_lone_60_mm_cylinder_holds_and_repeats_bit_for_bit() {
 fn the_same_grasp_with_mu_0_05_slips_at_the_first_tug() {
     let g = gripper("franka_hand.urdf");
     let obj = lying_cylinder(0.06, 0.15, 0.4);
-    let r = checked(
-        sim::hold(&across(0.06, 0.0, 0.0, &g), &g, &obj, &table(), &mu(0.05)).unwrap(),
+    let r = held(
+        &across(0.06, 0.0, 0.0, &g),
+        &g,
+        &obj,
+        &table(),
+        &mu(0.05),
         "centre, μ 0.05",
     );
     // 2 μ F = 7.0 N of friction holds the 3.92 N weight through the lift, but the first tug
@@ -147,15 +157,10 @@ fn ten_cm_off_centre_on_a_long_1_kg_cylinder_rotates_out_and_the_centre_grasp_ho
     // cylinder along a line across their 17.5 mm width, whose two ends resist turning about the
     // pad normal with at most μ F · 8.75 mm = 0.31 N m per pad, 0.61 N m for both: it turns
     // as soon as it is lifted, and the centre of mass swings out of the hand.
-    let r = checked(
-        sim::hold(
-            &across(0.06, 0.10, 0.0, &g),
-            &g,
-            &obj,
-            &table(),
-            &HoldParams::default(),
-        )
-        .unwrap(),
+    let r = held_alone(
+        &g,
+        &obj,
+        &across(0.06, 0.10, 0.0, &g),
         "10 cm off centre, 1 kg",
     );
     assert_eq!(r.stage, Stage::DroppedLift, "{r:?}");
@@ -164,17 +169,7 @@ fn ten_cm_off_centre_on_a_long_1_kg_cylinder_rotates_out_and_the_centre_grasp_ho
         "{r:?}"
     );
     // At the centre the moment is zero and the same cylinder holds.
-    let c = checked(
-        sim::hold(
-            &across(0.06, 0.0, 0.0, &g),
-            &g,
-            &obj,
-            &table(),
-            &HoldParams::default(),
-        )
-        .unwrap(),
-        "centre, 1 kg",
-    );
+    let c = held_alone(&g, &obj, &across(0.06, 0.0, 0.0, &g), "centre, 1 kg");
     assert!(c.success, "{c:?}");
 }
 
@@ -183,17 +178,7 @@ fn an_open_hand_beside_the_object_holds_nothing() {
     let g = gripper("franka_hand.urdf");
     let obj = lying_cylinder(0.06, 0.15, 0.4);
     // 20 cm along the axis from the centre: 12.5 cm past the cylinder's end.
-    let r = checked(
-        sim::hold(
-            &across(0.06, 0.20, 0.0, &g),
-            &g,
-            &obj,
-            &table(),
-            &HoldParams::default(),
-        )
-        .unwrap(),
-        "beside",
-    );
+    let r = held_alone(&g, &obj, &across(0.06, 0.20, 0.0, &g), "beside");
     assert_eq!(r.stage, Stage::NoContact, "{r:?}");
     assert_eq!(r.grip_force_n, [0.0, 0.0]);
     // The fingers ran to their closed limit (0.4 mm short of touching).
@@ -208,17 +193,7 @@ fn a_15_mm_marker_gripped_across_holds() {
     let g = gripper("franka_hand.urdf");
     let obj = lying_cylinder(0.015, 0.14, 0.02);
     // The TCP is raised 2.5 mm so that the pads' lower edges (8.75 mm below it) clear the table.
-    let r = checked(
-        sim::hold(
-            &across(0.015, 0.0, 0.0025, &g),
-            &g,
-            &obj,
-            &table(),
-            &HoldParams::default(),
-        )
-        .unwrap(),
-        "marker",
-    );
+    let r = held_alone(&g, &obj, &across(0.015, 0.0, 0.0025, &g), "marker");
     assert!(r.success, "{r:?}");
     // 70 N a pad against 0.2 N of weight: it cannot slide; the slip is the light body's jitter
     // in per-unit-mass contact springs (measured 1.00 mm; 0.10 mm in a 1:1 world).
@@ -236,17 +211,7 @@ fn the_wsg_50_holds_the_60_mm_cylinder_at_its_own_force() {
     // Another bundled gripper: two prismatic jaws, 80 N, 0.42 m/s, 20 × 30 mm pads.
     let g = gripper("wsg50.urdf");
     let obj = lying_cylinder(0.06, 0.15, 0.4);
-    let r = checked(
-        sim::hold(
-            &across(0.06, 0.0, 0.0, &g),
-            &g,
-            &obj,
-            &table(),
-            &HoldParams::default(),
-        )
-        .unwrap(),
-        "centre, WSG 50",
-    );
+    let r = held_alone(&g, &obj, &across(0.06, 0.0, 0.0, &g), "centre, WSG 50");
     assert!(r.success && r.slip_m < 1e-3, "{r:?}");
     for f in r.grip_force_n {
         assert!((f - 80.0).abs() < 0.02 * 80.0, "grip {f} N");
@@ -259,16 +224,12 @@ fn fingers_starting_inside_a_neighbour_are_a_collision_and_one_on_the_way_an_app
     let obj = lying_cylinder(0.06, 0.15, 0.4);
     let grasp = across(0.06, 0.0, 0.0, &g);
     let block = |centre: Point3<f64>, half: [f32; 3]| {
-        Object::uniform(
-            vec![(
-                Isometry3::identity(),
-                SharedShape::cuboid(half[0], half[1], half[2]),
-            )],
+        box_object(
             Isometry3::translation(centre.x, centre.y, centre.z),
+            half,
             0.2,
             "block",
         )
-        .unwrap()
     };
     // The open fingers' pads span y ∈ ±[35, 47] mm; a block at y = 45 mm beside the cylinder
     // (which ends at y = 30 mm) holds the +y finger's pad.
@@ -277,8 +238,12 @@ fn fingers_starting_inside_a_neighbour_are_a_collision_and_one_on_the_way_an_app
         Point3::new(0.0, 0.045, TABLE_Z - 0.02),
         [0.02, 0.006, 0.02],
     ));
-    let r = checked(
-        sim::hold(&grasp, &g, &obj, &env, &HoldParams::default()).unwrap(),
+    let r = held(
+        &grasp,
+        &g,
+        &obj,
+        &env,
+        &HoldParams::default(),
         "finger in a neighbour",
     );
     assert_eq!(r.stage, Stage::Collision, "{r:?}");
@@ -300,10 +265,7 @@ fn fingers_starting_inside_a_neighbour_are_a_collision_and_one_on_the_way_an_app
         pregrasp_m: 0.2,
         ..Default::default()
     };
-    let r = checked(
-        sim::hold(&grasp, &g, &obj, &env, &long).unwrap(),
-        "neighbour on the way",
-    );
+    let r = held(&grasp, &g, &obj, &env, &long, "neighbour on the way");
     assert_eq!(r.stage, Stage::Approach, "{r:?}");
     assert!(r.detail.contains("neighbour 0"), "{}", r.detail);
 }
@@ -316,21 +278,21 @@ fn a_neighbour_lying_on_the_object_pins_it_when_fixed_and_rides_along_when_dynam
     // ±31.5 mm): fixed, it holds the cylinder down with any force the lift needs, more than the
     // pads' 2 μ F = 70 N of friction, so the cylinder is pulled out of the hand; dynamic, it
     // weighs 1 N and is lifted with the cylinder (or slides off it).
-    let plate = Object::uniform(
-        vec![(
-            Isometry3::identity(),
-            SharedShape::cuboid(0.015, 0.02, 0.005),
-        )],
+    let plate = box_object(
         Isometry3::translation(0.055, 0.0, TABLE_Z - 0.06 - 0.005),
+        [0.015, 0.02, 0.005],
         0.1,
         "plate",
-    )
-    .unwrap();
+    );
     let mut env = table();
     env.others.push(plate);
     let grasp = across(0.06, 0.0, 0.0, &g);
-    let fixed = checked(
-        sim::hold(&grasp, &g, &obj, &env, &HoldParams::default()).unwrap(),
+    let fixed = held(
+        &grasp,
+        &g,
+        &obj,
+        &env,
+        &HoldParams::default(),
         "pinned by a fixed plate",
     );
     assert_eq!(fixed.stage, Stage::DroppedLift, "{fixed:?}");
@@ -338,10 +300,7 @@ fn a_neighbour_lying_on_the_object_pins_it_when_fixed_and_rides_along_when_dynam
         clutter: sim::Clutter::Dynamic,
         ..Default::default()
     };
-    let dynamic = checked(
-        sim::hold(&grasp, &g, &obj, &env, &p).unwrap(),
-        "under a dynamic plate",
-    );
+    let dynamic = held(&grasp, &g, &obj, &env, &p, "under a dynamic plate");
     assert!(dynamic.success, "{dynamic:?}");
 }
 
@@ -392,8 +351,12 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
         }
     };
     // Straight down across the axis at the centre of mass, the open hand starts inside the tea box.
-    let r = checked(
-        sim::hold(&grasp_rolled(0.0), &g, &obj, &env, &HoldParams::default()).unwrap(),
+    let r = held(
+        &grasp_rolled(0.0),
+        &g,
+        &obj,
+        &env,
+        &HoldParams::default(),
         "spray can, straight down",
     );
     assert_eq!(r.stage, Stage::Collision, "{r:?}");
@@ -403,8 +366,12 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
     // 0.9 mm of slip, well inside the 2 cm of the success test).
     // In a 1:1 world the +y pad's edge sank 2.02 mm into the can here (real: an f64
     // separating-axis test gave 2.03 mm); in the default ×10 world 0.07 mm (README, "Penetration").
-    let r = checked(
-        sim::hold(&grasp_rolled(20.0), &g, &obj, &env, &HoldParams::default()).unwrap(),
+    let r = held(
+        &grasp_rolled(20.0),
+        &g,
+        &obj,
+        &env,
+        &HoldParams::default(),
         "spray can, rolled 20°",
     );
     assert!(r.success, "{r:?}");
@@ -681,36 +648,30 @@ fn validate_on_a_real_frame_holds_the_measured_cylinder_and_repeats_bit_for_bit(
 
 #[test]
 fn validate_protocol_prints_the_protocol_and_the_flags_change_it() {
-    let out = girth_cmd()
-        .args(["grasp", "--validate-protocol"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeeded(
+        girth_cmd()
+            .args(["grasp", "--validate-protocol"])
+            .output()
+            .unwrap(),
     );
     let p: HoldParams = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(p, HoldParams::default());
-    let out = girth_cmd()
-        .args([
-            "grasp",
-            "--validate-protocol",
-            "--protocol",
-            "vgn",
-            "--friction",
-            "0.8",
-            "--force",
-            "40",
-            "--clutter",
-            "dynamic",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeeded(
+        girth_cmd()
+            .args([
+                "grasp",
+                "--validate-protocol",
+                "--protocol",
+                "vgn",
+                "--friction",
+                "0.8",
+                "--force",
+                "40",
+                "--clutter",
+                "dynamic",
+            ])
+            .output()
+            .unwrap(),
     );
     let p: HoldParams = serde_json::from_slice(&out.stdout).unwrap();
     assert!(
@@ -736,33 +697,30 @@ fn validate_protocol_prints_the_protocol_and_the_flags_change_it() {
 fn sim_video_writes_one_strip_per_grasp_of_a_generated_frame() {
     let dir = tempfile::tempdir().unwrap();
     let video = dir.path().join("video");
-    let out = girth_cmd()
-        .args([
-            "grasp",
-            "--scene",
-            "datasets/clubs-style/sample/box_scenes/box_3/realsense_d415",
-            "--frame",
-            "1534055357",
-            "--label",
-            "spray_can_3",
-            "--gripper",
-            "grippers/franka_hand.urdf",
-            "--top-k",
-            "2",
-            "--min-score",
-            "0",
-            "--validate",
-            "--json",
-            "-",
-            "--sim-video",
-        ])
-        .arg(&video)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeeded(
+        girth_cmd()
+            .args([
+                "grasp",
+                "--scene",
+                "datasets/clubs-style/sample/box_scenes/box_3/realsense_d415",
+                "--frame",
+                "1534055357",
+                "--label",
+                "spray_can_3",
+                "--gripper",
+                "grippers/franka_hand.urdf",
+                "--top-k",
+                "2",
+                "--min-score",
+                "0",
+                "--validate",
+                "--json",
+                "-",
+                "--sim-video",
+            ])
+            .arg(&video)
+            .output()
+            .unwrap(),
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let n = v["grasps"].as_array().unwrap().len();
@@ -795,28 +753,17 @@ struct Polytope {
 }
 
 fn polytope(s: &SharedShape, pose: &Isometry3<f64>) -> Polytope {
-    let (v, t): (Vec<Vector3<f64>>, Vec<[u32; 3]>) = if let Some(c) = s.as_cuboid() {
-        let h = c.half_extents;
-        let (v, t) = parry3d::shape::Cuboid::new(h).to_trimesh();
-        (
-            v.iter()
-                .map(|p| Vector3::new(p.x, p.y, p.z).cast())
-                .collect(),
-            t,
-        )
+    let (v, t) = if let Some(c) = s.as_cuboid() {
+        parry3d::shape::Cuboid::new(c.half_extents).to_trimesh()
     } else {
-        let (v, t) = s
-            .as_convex_polyhedron()
+        s.as_convex_polyhedron()
             .expect("boxes and hulls")
-            .to_trimesh();
-        (
-            v.iter()
-                .map(|p| Vector3::new(p.x, p.y, p.z).cast())
-                .collect(),
-            t,
-        )
+            .to_trimesh()
     };
-    let v: Vec<Vector3<f64>> = v.iter().map(|p| (pose * Point3::from(*p)).coords).collect();
+    let v: Vec<Vector3<f64>> = v
+        .iter()
+        .map(|p| (pose * Point3::from(Vector3::new(p.x, p.y, p.z).cast())).coords)
+        .collect();
     let (mut n, mut e) = (Vec::new(), Vec::new());
     for t in &t {
         let [a, b, c] = t.map(|i| v[i as usize]);
@@ -987,27 +934,17 @@ fn pad_tips_on_the_upper_slope_of_a_lying_cylinder_squeeze_it_out() {
     // weight and the tugs: 2 F tan(26.6° − 14°) = 31 N against 7.8 N) it holds.
     let g = gripper("franka_hand.urdf");
     let obj = lying_cylinder(0.06, 0.15, 0.4);
-    let r = checked(
-        sim::hold(
-            &across(0.06, 0.0, 0.02475, &g),
-            &g,
-            &obj,
-            &table(),
-            &HoldParams::default(),
-        )
-        .unwrap(),
+    let r = held_alone(
+        &g,
+        &obj,
+        &across(0.06, 0.0, 0.02475, &g),
         "tips 16 mm above the axis",
     );
     assert!(!r.success, "{r:?}");
-    let ok = checked(
-        sim::hold(
-            &across(0.06, 0.0, 0.016, &g),
-            &g,
-            &obj,
-            &table(),
-            &HoldParams::default(),
-        )
-        .unwrap(),
+    let ok = held_alone(
+        &g,
+        &obj,
+        &across(0.06, 0.0, 0.016, &g),
         "tips 7.25 mm above the axis",
     );
     assert!(ok.success, "{ok:?}");
