@@ -1,22 +1,16 @@
 //! `grasp::pads`: where the pads of a placed hand touch the measured solid, checked against the
 //! analytic shape and against the judge (`sim::hold`) on the same grasp.
 
-use std::path::PathBuf;
-
 use girth::grasp::ScoreOptions;
-use girth::grasp::pads::{MeasuredSolid, predict_on};
-use girth::gripper::{Gripper, UrdfOptions};
+use girth::grasp::pads::{MeasuredSolid, PadPrediction, predict_on};
+use girth::grasp::plan::{Grasp, Plan, PlanOptions, plan};
+use girth::gripper::Gripper;
 use girth::measure::{MeasureOptions, Profile, measure};
-use girth::sim::{self, Environment, GraspPose, HoldParams, Object};
+use girth::sim::{self, Environment, GraspPose, HoldParams, HoldResult, Object};
 use girth::testing::analytic::{Case, Cylinder, in_image_axis, standard_camera};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 
-fn franka() -> Gripper {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("grippers")
-        .join("franka_hand.urdf");
-    Gripper::from_urdf(&path, &UrdfOptions::default()).unwrap()
-}
+use crate::common::{box_object, cylinder_along_x, franka_hand as franka, table_at};
 
 /// The Ø60 × 150 mm cylinder lying across the view 0.6 m away along the image's x, the support
 /// (gravity along the view) touching its far side.
@@ -39,13 +33,8 @@ fn case() -> Case {
 
 /// The same cylinder as the judge's object (0.4 kg) and its table.
 fn judge_world() -> (Object, Environment) {
-    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
-    let origin = Point3::new(-LEN / 2.0, 0.0, CENTRE_Z);
-    let pose = Isometry3::from_parts(Translation3::from(origin.coords), rot);
-    let obj = Object::solid_of_revolution(&[(0.0, D), (LEN, D)], pose, 0.4, "cylinder").unwrap();
-    let env =
-        Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, CENTRE_Z + D / 2.0)).unwrap();
-    (obj, env)
+    let obj = cylinder_along_x(-LEN / 2.0, CENTRE_Z, D, LEN, 0.4);
+    (obj, table_at(CENTRE_Z + D / 2.0))
 }
 
 /// A grasp along the view across the cylinder, the TCP `raise_m` above its axis (towards the
@@ -55,6 +44,27 @@ fn top_down(raise_m: f64) -> GraspPose {
         hand_cam: Isometry3::translation(0.0, 0.0, CENTRE_Z - raise_m),
         opening_m: D + 0.01,
     }
+}
+
+/// The pads' prediction for the hand at `pose` on the measured `solid` (of `profile`), no
+/// gravity given.
+fn predicted_at(
+    solid: &MeasuredSolid,
+    profile: &Profile,
+    g: &Gripper,
+    pose: &GraspPose,
+    opts: &ScoreOptions,
+) -> PadPrediction {
+    predict_on(
+        solid,
+        profile,
+        0.0,
+        f64::NAN,
+        g,
+        &pose.hand_cam,
+        pose.opening_m,
+        opts,
+    )
 }
 
 /// The rendered cylinder as girth measures it, and its solid: what the predictions read.
@@ -82,16 +92,7 @@ fn a_lying_cylinder_gripped_above_its_equator_is_predicted_to_slide_and_the_judg
     let mut verdicts = Vec::new();
     for (raise, lean_deg) in [(0.02475, 32.2), (0.016, 14.0), (0.0, 0.0)] {
         let pose = top_down(raise);
-        let p = predict_on(
-            &solid,
-            &profile,
-            0.0,
-            f64::NAN,
-            &g,
-            &pose.hand_cam,
-            pose.opening_m,
-            &opts,
-        );
+        let p = predicted_at(&solid, &profile, &g, &pose, &opts);
         assert!(p.both_touch(), "raise {raise}: {p:?}");
         for pad in &p.pads {
             assert!(
@@ -145,25 +146,16 @@ fn the_planner_refuses_the_end_grasps_of_a_long_cylinder_and_keeps_the_centre() 
     // grasp is within it and the centre grasp is kept. Without the gates the end grasps are kept.
     use crate::grasp_common::*;
     use girth::grasp::pads::{COM_OFF_M, predict};
-    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
-    let cam = camera();
     let obj = Revolution::lying(-0.125, 0.125, 0.0, cylinder_r30, 0.03);
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
-    let g = franka();
-    let input = PlanInput {
-        profile: &prof,
-        depth: &depth,
-        camera: &cam,
-        gripper: &g,
-        target: Some(&mask),
-        container: &[],
-    };
-    let mut opts = PlanOptions::default();
-    opts.score.top_k = 1000;
-    let gated = plan(&input, &opts).unwrap();
-    opts.score.pad_gates = false;
-    let open = plan(&input, &opts).unwrap();
+    let Planned {
+        cam,
+        depth,
+        prof,
+        g,
+        gated,
+        open,
+        opts,
+    } = planned(&obj, &[], Some(1000));
     let off = |gr: &girth::grasp::plan::Grasp| {
         let c = &gr.scored.candidate.contacts_m;
         ((c[0].x + c[1].x) / 2.0).abs()
@@ -181,6 +173,50 @@ fn the_planner_refuses_the_end_grasps_of_a_long_cylinder_and_keeps_the_centre() 
     assert_eq!(open.rejected.com_off, 0);
 }
 
+/// A lying solid of the analytic scenes with its occluders: the camera, the depth map and the
+/// profile girth measures from it, the Franka Hand, and its plans under the default options
+/// (`top_k` set when given) with the pad gates and without them, and the options of the latter.
+struct Planned {
+    cam: girth::camera::Camera,
+    depth: girth::io::DepthMap,
+    prof: Profile,
+    g: Gripper,
+    gated: Plan,
+    open: Plan,
+    opts: PlanOptions,
+}
+
+/// `obj` and `occluders` rendered ([`crate::grasp_common::render`]), measured and planned (see
+/// [`Planned`]).
+fn planned(
+    obj: &crate::grasp_common::Revolution,
+    occluders: &[crate::grasp_common::Cuboid],
+    top_k: Option<usize>,
+) -> Planned {
+    use crate::grasp_common::{camera, lone_input, render};
+    let cam = camera();
+    let (depth, mask) = render(&cam, obj, occluders);
+    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+    let g = franka();
+    let input = lone_input(&prof, &depth, &cam, &g, Some(&mask));
+    let mut opts = PlanOptions::default();
+    if let Some(k) = top_k {
+        opts.score.top_k = k;
+    }
+    let gated = plan(&input, &opts).unwrap();
+    opts.score.pad_gates = false;
+    let open = plan(&input, &opts).unwrap();
+    Planned {
+        cam,
+        depth,
+        prof,
+        g,
+        gated,
+        open,
+        opts,
+    }
+}
+
 /// A Ø60 × 250 mm cylinder lying along the image's x on the table at x ∈ [−0.35, −0.10], its
 /// end at −0.10 hidden by a box over it: lying on its top (20 mm thick, across the end), or
 /// standing on the table just beyond the end (5 mm from it, 120 mm tall, its top 60 mm above
@@ -188,8 +224,6 @@ fn the_planner_refuses_the_end_grasps_of_a_long_cylinder_and_keeps_the_centre() 
 fn end_scene(lying: bool) -> (girth::grasp::plan::Plan, girth::grasp::plan::Plan, f64) {
     use crate::grasp_common::*;
     use girth::grasp::pads::lowest_occluder;
-    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
-    let cam = camera();
     let obj = Revolution::lying(-0.35, -0.10, 0.0, cylinder_r30, 0.03);
     let top = TABLE_Z - 0.06;
     let occluder = if lying {
@@ -203,48 +237,45 @@ fn end_scene(lying: bool) -> (girth::grasp::plan::Plan, girth::grasp::plan::Plan
             max: [-0.02, 0.04, TABLE_Z],
         }
     };
-    let (depth, mask) = render(&cam, &obj, &[occluder]);
-    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
-    let g = franka();
-    let input = PlanInput {
-        profile: &prof,
-        depth: &depth,
-        camera: &cam,
-        gripper: &g,
-        target: Some(&mask),
-        container: &[],
-    };
-    let mut opts = PlanOptions::default();
-    let gated = plan(&input, &opts).unwrap();
-    opts.score.pad_gates = false;
-    let open = plan(&input, &opts).unwrap();
+    let Planned {
+        cam,
+        depth,
+        prof,
+        gated,
+        open,
+        ..
+    } = planned(&obj, &[occluder], None);
     (gated, open, lowest_occluder(&prof, &depth, &cam))
 }
 
-/// The judge's world of [`end_scene`]: the cylinder (0.4 kg), the table, the box fixed.
 /// A 0.2 kg box neighbour centred at `c` with half extents `h`, axis-aligned.
 fn fixed_box(c: Point3<f64>, h: Vector3<f64>) -> Object {
-    let part = (
-        Isometry3::identity(),
-        parry3d::shape::SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
-    );
-    Object::uniform(
-        vec![part],
+    box_object(
         Isometry3::translation(c.x, c.y, c.z),
+        [h.x as f32, h.y as f32, h.z as f32],
         0.2,
         "box",
+    )
+}
+
+/// The judge's verdict on the planned grasp `top` for the Franka Hand on `obj` in `env`, under
+/// the default protocol.
+fn held_planned(top: &Grasp, obj: &Object, env: &Environment) -> HoldResult {
+    sim::hold(
+        &GraspPose::from_planned(top),
+        &franka(),
+        obj,
+        env,
+        &HoldParams::default(),
     )
     .unwrap()
 }
 
+/// The judge's world of [`end_scene`]: the cylinder (0.4 kg), the table, the box fixed.
 fn end_world(lying: bool) -> (Object, Environment) {
     use crate::grasp_common::TABLE_Z;
-    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::x()).unwrap();
-    let origin = Point3::new(-0.35, 0.0, TABLE_Z - 0.03);
-    let pose = Isometry3::from_parts(Translation3::from(origin.coords), rot);
-    let obj =
-        Object::solid_of_revolution(&[(0.0, 0.06), (0.25, 0.06)], pose, 0.4, "cylinder").unwrap();
-    let mut env = Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, TABLE_Z)).unwrap();
+    let obj = cylinder_along_x(-0.35, TABLE_Z - 0.03, 0.06, 0.25, 0.4);
+    let mut env = table_at(TABLE_Z);
     let (c, h) = if lying {
         (
             Point3::new(-0.10, 0.0, TABLE_Z - 0.07),
@@ -269,33 +300,18 @@ fn an_occluder_lying_on_an_end_pins_and_one_standing_beside_it_does_not() {
     // end: its top 60 mm above the cylinder's, past PIN_MAX_M, not pinned; the planner keeps a
     // grasp and the judge holds it.
     use girth::grasp::pads::PIN_MAX_M;
-    let params = HoldParams::default();
     let (gated, open, h) = end_scene(true);
     assert!((h - 0.02).abs() < 0.002, "lying occluder {h}");
     assert!(gated.rejected.pinned > 0, "{:?}", gated.rejected);
     assert!(gated.grasps.is_empty(), "{:?}", gated.rejected);
     let (obj, env) = end_world(true);
     let top = &open.grasps[0];
-    let r = sim::hold(
-        &GraspPose::from_planned(top),
-        &franka(),
-        &obj,
-        &env,
-        &params,
-    )
-    .unwrap();
+    let r = held_planned(top, &obj, &env);
     assert!(!r.success, "the pinned cylinder held: {}", r.stage.name());
     // The box is what drops it: the same grasp holds with the box gone.
     let mut alone = env.clone();
     alone.others.clear();
-    let r = sim::hold(
-        &GraspPose::from_planned(top),
-        &franka(),
-        &obj,
-        &alone,
-        &params,
-    )
-    .unwrap();
+    let r = held_planned(top, &obj, &alone);
     assert!(r.success, "without the box: {}", r.stage.name());
 
     let (gated, _, h) = end_scene(false);
@@ -306,14 +322,7 @@ fn an_occluder_lying_on_an_end_pins_and_one_standing_beside_it_does_not() {
     assert_eq!(gated.rejected.pinned, 0, "{:?}", gated.rejected);
     let (obj, env) = end_world(false);
     let top = &gated.grasps[0];
-    let r = sim::hold(
-        &GraspPose::from_planned(top),
-        &franka(),
-        &obj,
-        &env,
-        &params,
-    )
-    .unwrap();
+    let r = held_planned(top, &obj, &env);
     assert!(r.success, "beside the standing box: {}", r.stage.name());
 }
 
@@ -334,8 +343,6 @@ fn side_scene(
 ) {
     use crate::grasp_common::*;
     use girth::grasp::pads::side_resting;
-    use girth::grasp::plan::{PlanInput, PlanOptions, plan};
-    let cam = camera();
     let obj = Revolution::lying(-0.35, -0.10, 0.0, cylinder_r30, 0.03);
     let top = TABLE_Z - 0.06;
     let occluder = if over {
@@ -349,21 +356,15 @@ fn side_scene(
             max: [-0.27, 0.112, TABLE_Z],
         }
     };
-    let (depth, mask) = render(&cam, &obj, &[occluder]);
-    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
-    let g = franka();
-    let input = PlanInput {
-        profile: &prof,
-        depth: &depth,
-        camera: &cam,
-        gripper: &g,
-        target: Some(&mask),
-        container: &[],
-    };
-    let mut opts = PlanOptions::default();
-    let gated = plan(&input, &opts).unwrap();
-    opts.score.pad_gates = false;
-    let open = plan(&input, &opts).unwrap();
+    let Planned {
+        cam,
+        depth,
+        prof,
+        g,
+        gated,
+        open,
+        opts,
+    } = planned(&obj, &[occluder], None);
     assert!(
         prof.ends
             .iter()
@@ -415,7 +416,6 @@ fn a_box_lying_over_the_side_pins_and_one_standing_beside_it_does_not() {
     // project outside the footprint, nothing refused as pinned, and the judge holds the
     // planner's grasp with the box there.
     use girth::grasp::pads::SIDE_PIN_MIN_POINTS;
-    let params = HoldParams::default();
     let (gated, open, n, first) = side_scene(true);
     assert!(
         n >= SIDE_PIN_MIN_POINTS,
@@ -425,25 +425,11 @@ fn a_box_lying_over_the_side_pins_and_one_standing_beside_it_does_not() {
     assert!(gated.grasps.is_empty(), "{:?}", gated.rejected);
     let (obj, env) = side_world(true);
     let top = &open.grasps[first.expect("a grasp the other gates pass")];
-    let r = sim::hold(
-        &GraspPose::from_planned(top),
-        &franka(),
-        &obj,
-        &env,
-        &params,
-    )
-    .unwrap();
+    let r = held_planned(top, &obj, &env);
     assert!(!r.success, "the pinned cylinder held: {}", r.stage.name());
     let mut alone = env.clone();
     alone.others.clear();
-    let r = sim::hold(
-        &GraspPose::from_planned(top),
-        &franka(),
-        &obj,
-        &alone,
-        &params,
-    )
-    .unwrap();
+    let r = held_planned(top, &obj, &alone);
     assert!(r.success, "without the box: {}", r.stage.name());
 
     let (gated, _, n, _) = side_scene(false);
@@ -454,14 +440,7 @@ fn a_box_lying_over_the_side_pins_and_one_standing_beside_it_does_not() {
     assert_eq!(gated.rejected.pinned, 0, "{:?}", gated.rejected);
     let (obj, env) = side_world(false);
     let top = &gated.grasps[0];
-    let r = sim::hold(
-        &GraspPose::from_planned(top),
-        &franka(),
-        &obj,
-        &env,
-        &params,
-    )
-    .unwrap();
+    let r = held_planned(top, &obj, &env);
     assert!(r.success, "beside the standing box: {}", r.stage.name());
 }
 
@@ -483,16 +462,7 @@ fn the_depth_maps_lean_at_a_seen_contact_is_the_surfaces() {
     let opts = ScoreOptions::default();
     for (raise, lean_deg) in [(0.02475, 32.2), (0.016, 14.0)] {
         let pose = top_down(raise);
-        let p = predict_on(
-            &solid,
-            &profile,
-            0.0,
-            f64::NAN,
-            &g,
-            &pose.hand_cam,
-            pose.opening_m,
-            &opts,
-        );
+        let p = predicted_at(&solid, &profile, &g, &pose, &opts);
         let leans = surface_leans(&r.depth, &c.camera, &pose.hand_cam, &p.pads);
         for l in leans {
             assert!(
@@ -501,6 +471,43 @@ fn the_depth_maps_lean_at_a_seen_contact_is_the_surfaces() {
                 l.to_degrees()
             );
         }
+    }
+}
+
+/// A 116 g box of half extents `half` standing on the table (the background plane, gravity
+/// along the view) on the standard camera's axis: its centre and pose, the profile girth
+/// measures from its render, and the judge's box and table.
+struct TeaBox {
+    centre: Point3<f64>,
+    pose: Isometry3<f64>,
+    profile: Profile,
+    obj: Object,
+    env: Environment,
+}
+
+fn tea_box_on_table(half: Vector3<f64>) -> TeaBox {
+    use crate::measure_ends::Cuboid;
+    use girth::testing::analytic::{BACKGROUND_M, render};
+    let centre = Point3::new(0.0, 0.0, BACKGROUND_M - half.z);
+    let b = Cuboid {
+        pose: Isometry3::translation(centre.x, centre.y, centre.z),
+        half,
+    };
+    let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+    let profile = measure(
+        &r.mask,
+        &r.depth,
+        &standard_camera(),
+        &MeasureOptions::default(),
+    )
+    .unwrap();
+    let half_f32 = [half.x as f32, half.y as f32, half.z as f32];
+    TeaBox {
+        centre,
+        pose: b.pose,
+        profile,
+        obj: box_object(b.pose, half_f32, 0.116, "tea_box"),
+        env: table_at(BACKGROUND_M),
     }
 }
 
@@ -521,27 +528,20 @@ fn the_depth_maps_lean_at_a_seen_contact_is_the_surfaces() {
 /// along the box within 5 mm.
 #[test]
 fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge_has_it() {
-    use crate::measure_ends::Cuboid;
-    use girth::testing::analytic::{BACKGROUND_M, render};
+    use girth::testing::analytic::BACKGROUND_M;
     let g = franka();
     let opts = ScoreOptions::default();
     for (name, half) in [
         ("standing", Vector3::new(0.0385, 0.032, 0.0645)),
         ("lying", Vector3::new(0.0645, 0.032, 0.0385)),
     ] {
-        let centre = Point3::new(0.0, 0.0, BACKGROUND_M - half.z);
-        let b = Cuboid {
-            pose: Isometry3::translation(centre.x, centre.y, centre.z),
-            half,
-        };
-        let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
-        let profile = measure(
-            &r.mask,
-            &r.depth,
-            &standard_camera(),
-            &MeasureOptions::default(),
-        )
-        .unwrap();
+        let TeaBox {
+            centre,
+            pose: box_pose,
+            profile,
+            obj,
+            env,
+        } = tea_box_on_table(half);
         assert_eq!(profile.shape, girth::measure::ShapeModel::Box, "{name}");
         let com = Point3::from(profile.centroid_m);
         assert!(
@@ -550,31 +550,16 @@ fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge
         );
         let solid = MeasuredSolid::from_profile(&profile);
         let top = BACKGROUND_M - 2.0 * half.z;
-        let part = (
-            Isometry3::identity(),
-            parry3d::shape::SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
-        );
-        let obj = Object::uniform(vec![part], b.pose, 0.116, "tea_box").unwrap();
-        let env = Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, BACKGROUND_M)).unwrap();
         for dx in [0.0, 0.015, 0.03] {
             let pose = GraspPose {
                 hand_cam: Isometry3::translation(dx, 0.0, top + 0.009),
                 opening_m: 2.0 * half.y + 0.01,
             };
-            let p = predict_on(
-                &solid,
-                &profile,
-                0.0,
-                f64::NAN,
-                &g,
-                &pose.hand_cam,
-                pose.opening_m,
-                &opts,
-            );
+            let p = predicted_at(&solid, &profile, &g, &pose, &opts);
             assert!(p.both_touch(), "{name} {dx}: {p:?}");
             // The judge's: its object's centre of mass from the line through the pads'
             // contacts (the hand's y axis through the pad centres at the top + 9 mm).
-            let c = b.pose * obj.com_local_m;
+            let c = box_pose * obj.com_local_m;
             let judge = ((c.x - dx).powi(2) + (c.z - (top + 0.009)).powi(2)).sqrt();
             assert!(
                 (p.com_line_m - judge).abs() < 0.005,
@@ -609,42 +594,25 @@ fn a_box_s_unseen_depth_from_the_support_puts_its_centre_of_mass_where_the_judge
 /// seeds; README, Grasps that hold).
 #[test]
 fn a_centre_of_mass_41_mm_straight_below_the_contact_line_is_refused_though_it_holds() {
-    use crate::measure_ends::Cuboid;
     use girth::grasp::pads::{COM_OFF_M, Drop};
-    use girth::testing::analytic::{BACKGROUND_M, render};
+    use girth::testing::analytic::BACKGROUND_M;
     let g = franka();
     let opts = ScoreOptions::default();
     let half = Vector3::new(0.0385, 0.032, 0.05);
-    let centre = Point3::new(0.0, 0.0, BACKGROUND_M - half.z);
-    let b = Cuboid {
-        pose: Isometry3::translation(centre.x, centre.y, centre.z),
-        half,
-    };
-    let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
-    let profile = measure(
-        &r.mask,
-        &r.depth,
-        &standard_camera(),
-        &MeasureOptions::default(),
-    )
-    .unwrap();
+    let TeaBox {
+        profile, obj, env, ..
+    } = tea_box_on_table(half);
     let solid = MeasuredSolid::from_profile(&profile);
     let top = BACKGROUND_M - 2.0 * half.z;
     let pose = GraspPose {
         hand_cam: Isometry3::translation(0.0, 0.0, top + 0.009),
         opening_m: 2.0 * half.y + 0.01,
     };
-    let p = predict_on(
-        &solid,
-        &profile,
-        0.0,
-        f64::NAN,
-        &g,
+    let p = predicted_at(&solid, &profile, &g, &pose, &opts).with_gravity(
         &pose.hand_cam,
-        pose.opening_m,
-        &opts,
-    )
-    .with_gravity(&pose.hand_cam, &profile.centroid(), &Vector3::z_axis());
+        &profile.centroid(),
+        &Vector3::z_axis(),
+    );
     assert!(
         p.com_line_m > COM_OFF_M && p.com_line_m < COM_OFF_M + 0.01,
         "standing box: {} m off the line",
@@ -652,12 +620,6 @@ fn a_centre_of_mass_41_mm_straight_below_the_contact_line_is_refused_though_it_h
     );
     assert!(p.com_arm_m < 0.005, "{p:?}");
     assert_eq!(p.drop(), Some(Drop::ComOff), "{p:?}");
-    let part = (
-        Isometry3::identity(),
-        parry3d::shape::SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
-    );
-    let obj = Object::uniform(vec![part], b.pose, 0.116, "tea_box").unwrap();
-    let env = Environment::on_table(Vector3::z(), Point3::new(0.0, 0.0, BACKGROUND_M)).unwrap();
     let held = sim::hold(&pose, &g, &obj, &env, &HoldParams::default()).unwrap();
     assert!(held.success, "standing box: {}", held.stage.name());
 }
