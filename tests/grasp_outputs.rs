@@ -4,14 +4,24 @@ use crate::grasp_common::*;
 use girth::grasp::overlay::{add_grasps_to_ply, draw_plan, pad_rectangles, rank_colour};
 use girth::io::ply::{PlyCloud, PlyFormat, read_ply, scene_points, write_ply};
 
-#[test]
-fn ply_holds_the_scene_and_the_top_grasps_as_line_sets() {
-    let cam = camera();
-    let obj = cylinder();
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, 25);
+/// The franka-like hand's plan of the lone Ø60 × 120 mm cylinder (profile of 25 segments): the
+/// camera, the depth map, the mask, the gripper and the plan.
+fn cylinder_plan() -> (
+    girth::camera::Camera,
+    girth::io::DepthMap,
+    girth::io::Mask,
+    girth::gripper::Gripper,
+    girth::grasp::plan::Plan,
+) {
+    let (cam, depth, mask, prof) = seen(&cylinder(), &[], 25);
     let g = franka_like();
     let p = plan_alone(&prof, &depth, &cam, &g, &mask);
+    (cam, depth, mask, g, p)
+}
+
+#[test]
+fn ply_holds_the_scene_and_the_top_grasps_as_line_sets() {
+    let (cam, depth, _, g, p) = cylinder_plan();
     let mut cloud = PlyCloud {
         vertices: scene_points(&depth, &cam, None, 8).unwrap(),
         edges: vec![],
@@ -56,12 +66,7 @@ fn ply_holds_the_scene_and_the_top_grasps_as_line_sets() {
 
 #[test]
 fn overlay_draws_the_pads_of_the_top_grasp_in_its_rank_colour() {
-    let cam = camera();
-    let obj = cylinder();
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, 25);
-    let g = franka_like();
-    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
+    let (cam, _, mask, g, p) = cylinder_plan();
     let bg = girth::draw::background(None, &mask);
     let img = draw_plan(&bg, Some(&mask), &p, &cam, &g);
     let top = &p.grasps[0];
@@ -81,12 +86,7 @@ fn overlay_draws_the_pads_of_the_top_grasp_in_its_rank_colour() {
 /// they vanished on a white bottle label (the sample's box_2 wine bottle, rank 3 of the 2F-85).
 #[test]
 fn rank_numbers_are_outlined_so_they_read_on_white() {
-    let cam = camera();
-    let obj = cylinder();
-    let (depth, mask) = render(&cam, &obj, &[]);
-    let prof = profile(&cam, &obj, 25);
-    let g = franka_like();
-    let p = plan_alone(&prof, &depth, &cam, &g, &mask);
+    let (cam, _, _, g, p) = cylinder_plan();
     let white = image::RgbImage::from_pixel(1280, 720, image::Rgb([255, 255, 255]));
     let img = draw_plan(&white, None, &p, &cam, &g);
     // Where draw_plan puts rank 1's number: above and right of its first contact.
