@@ -8,6 +8,8 @@ use girth::scene::noise::DepthNoise;
 use girth::testing::analytic::cylinder_case;
 use image::GrayImage;
 
+use crate::common::succeeded;
+
 fn girth(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_girth"))
         .args(args)
@@ -17,6 +19,26 @@ fn girth(args: &[&str]) -> Output {
 
 fn p(path: &Path) -> &str {
     path.to_str().unwrap()
+}
+
+/// `girth measure` on the mask, depth and intrinsics files given, then `rest`.
+fn measure_args<'a>(
+    mask: &'a Path,
+    depth: &'a Path,
+    k: &'a Path,
+    rest: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec![
+        "measure",
+        "--mask",
+        p(mask),
+        "--depth",
+        p(depth),
+        "--intrinsics",
+        p(k),
+    ];
+    args.extend_from_slice(rest);
+    args
 }
 
 /// Writes the 30° cylinder case into `dir` and returns (mask, depth, intrinsics) paths.
@@ -39,26 +61,19 @@ fn json_to_stdout_has_the_issue_keys_and_measures_the_cylinder() {
     let dir = tempfile::tempdir().unwrap();
     let (m, d, k) = write_case(dir.path());
     let overlay = dir.path().join("o.png");
-    let out = girth(&[
-        "measure",
-        "--mask",
-        p(&m),
-        "--depth",
-        p(&d),
-        "--intrinsics",
-        p(&k),
-        "--depth-scale",
-        "0.0001",
-        "--json",
-        "-",
-        "--overlay",
-        p(&overlay),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeded(girth(&measure_args(
+        &m,
+        &d,
+        &k,
+        &[
+            "--depth-scale",
+            "0.0001",
+            "--json",
+            "-",
+            "--overlay",
+            p(&overlay),
+        ],
+    )));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
     for key in [
@@ -105,26 +120,19 @@ fn json_to_stdout_has_the_issue_keys_and_measures_the_cylinder() {
     image::RgbImage::from_pixel(1280, 720, image::Rgb([10, 200, 10]))
         .save(&rgb)
         .unwrap();
-    let out = girth(&[
-        "measure",
-        "--mask",
-        p(&m),
-        "--depth",
-        p(&d),
-        "--intrinsics",
-        p(&k),
-        "--depth-scale",
-        "0.0001",
-        "--rgb",
-        p(&rgb),
-        "--overlay",
-        p(&overlay),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(girth(&measure_args(
+        &m,
+        &d,
+        &k,
+        &[
+            "--depth-scale",
+            "0.0001",
+            "--rgb",
+            p(&rgb),
+            "--overlay",
+            p(&overlay),
+        ],
+    )));
     let img = image::open(&overlay).unwrap().to_rgb8();
     assert_eq!(
         img.get_pixel(1279, 360).0,
@@ -133,20 +141,7 @@ fn json_to_stdout_has_the_issue_keys_and_measures_the_cylinder() {
     );
     let small = dir.path().join("rgb_small.png");
     image::RgbImage::new(64, 48).save(&small).unwrap();
-    fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&m),
-            "--depth",
-            p(&d),
-            "--intrinsics",
-            p(&k),
-            "--rgb",
-            p(&small),
-        ],
-        "64×48",
-    );
+    fails_with(&measure_args(&m, &d, &k, &["--rgb", p(&small)]), "64×48");
 }
 
 #[test]
@@ -154,31 +149,24 @@ fn json_file_and_paper_mode() {
     let dir = tempfile::tempdir().unwrap();
     let (m, d, k) = write_case(dir.path());
     let json = dir.path().join("out.json");
-    let out = girth(&[
-        "measure",
-        "--mask",
-        p(&m),
-        "--depth",
-        p(&d),
-        "--intrinsics",
-        p(&k),
-        "--depth-scale",
-        "0.0001",
-        "--mode",
-        "general",
-        "--stride",
-        "5",
-        "--window",
-        "10",
-        "--no-section-correction",
-        "--json",
-        p(&json),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeded(girth(&measure_args(
+        &m,
+        &d,
+        &k,
+        &[
+            "--depth-scale",
+            "0.0001",
+            "--mode",
+            "general",
+            "--stride",
+            "5",
+            "--window",
+            "10",
+            "--no-section-correction",
+            "--json",
+            p(&json),
+        ],
+    )));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["mode"], "general");
@@ -194,7 +182,7 @@ fn calib_yaml_is_accepted() {
     let (m, d, _) = write_case(dir.path());
     let calib = shared.join("clubs/realsense_d415_device_depth.yaml");
     // The calibration is 1920×1080 and rescales to 1280×720; its depth scale is 0.1 mm, as written.
-    let out = girth(&[
+    let out = succeeded(girth(&[
         "measure",
         "--mask",
         p(&m),
@@ -204,12 +192,7 @@ fn calib_yaml_is_accepted() {
         p(&calib),
         "--json",
         "-",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ]));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["length_m"].as_f64().unwrap() > 0.1);
 }
@@ -226,95 +209,29 @@ fn bad_inputs_fail_and_name_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     let (m, d, k) = write_case(dir.path());
     let missing = dir.path().join("nope.png");
-    fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&missing),
-            "--depth",
-            p(&d),
-            "--intrinsics",
-            p(&k),
-        ],
-        "nope.png",
-    );
+    fails_with(&measure_args(&missing, &d, &k, &[]), "nope.png");
     // fx ≤ 0.
     let bad_k = dir.path().join("bad.json");
     std::fs::write(&bad_k, r#"{"fx": 0, "fy": 920, "cx": 640, "cy": 360}"#).unwrap();
-    fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&m),
-            "--depth",
-            p(&d),
-            "--intrinsics",
-            p(&bad_k),
-        ],
-        "fx = 0",
-    );
+    fails_with(&measure_args(&m, &d, &bad_k, &[]), "fx = 0");
     // Different sizes.
     let small = dir.path().join("small.png");
     GrayImage::from_pixel(64, 48, image::Luma([255]))
         .save(&small)
         .unwrap();
-    fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&small),
-            "--depth",
-            p(&d),
-            "--intrinsics",
-            p(&k),
-        ],
-        "1280×720",
-    );
+    fails_with(&measure_args(&small, &d, &k, &[]), "1280×720");
     // Empty mask.
     let empty = dir.path().join("empty.png");
     GrayImage::new(1280, 720).save(&empty).unwrap();
-    fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&empty),
-            "--depth",
-            p(&d),
-            "--intrinsics",
-            p(&k),
-        ],
-        "mask is empty",
-    );
+    fails_with(&measure_args(&empty, &d, &k, &[]), "mask is empty");
     // Object over missing depth only.
     let zero = dir.path().join("zero.png");
     image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(1280, 720)
         .save(&zero)
         .unwrap();
-    fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&m),
-            "--depth",
-            p(&zero),
-            "--intrinsics",
-            p(&k),
-        ],
-        "depth is missing",
-    );
+    fails_with(&measure_args(&m, &zero, &k, &[]), "depth is missing");
     // A colour PNG given as depth.
-    fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&m),
-            "--depth",
-            p(&m),
-            "--intrinsics",
-            p(&k),
-        ],
-        "16-bit",
-    );
+    fails_with(&measure_args(&m, &m, &k, &[]), "16-bit");
     // Neither intrinsics nor calibration.
     fails_with(
         &["measure", "--mask", p(&m), "--depth", p(&d)],
@@ -324,17 +241,7 @@ fn bad_inputs_fail_and_name_the_problem() {
     let json = dir.path().join("keep.json");
     std::fs::write(&json, "earlier").unwrap();
     fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&empty),
-            "--depth",
-            p(&d),
-            "--intrinsics",
-            p(&k),
-            "--json",
-            p(&json),
-        ],
+        &measure_args(&empty, &d, &k, &["--json", p(&json)]),
         "empty",
     );
     assert_eq!(std::fs::read_to_string(&json).unwrap(), "earlier");
@@ -350,21 +257,19 @@ fn a_failed_write_leaves_the_other_output_alone() {
     std::fs::write(&overlay, "earlier").unwrap();
     let json = dir.path().join("no_such_dir").join("out.json");
     fails_with(
-        &[
-            "measure",
-            "--mask",
-            p(&m),
-            "--depth",
-            p(&d),
-            "--intrinsics",
-            p(&k),
-            "--depth-scale",
-            "0.0001",
-            "--overlay",
-            p(&overlay),
-            "--json",
-            p(&json),
-        ],
+        &measure_args(
+            &m,
+            &d,
+            &k,
+            &[
+                "--depth-scale",
+                "0.0001",
+                "--overlay",
+                p(&overlay),
+                "--json",
+                p(&json),
+            ],
+        ),
         "out.json",
     );
     assert_eq!(std::fs::read_to_string(&overlay).unwrap(), "earlier");
@@ -385,15 +290,7 @@ fn a_missing_file_is_named_once_with_its_os_error_once() {
     let dir = tempfile::tempdir().unwrap();
     let (m, d, _) = write_case(dir.path());
     let missing = dir.path().join("no-such-intrinsics.json");
-    let out = girth(&[
-        "measure",
-        "--mask",
-        p(&m),
-        "--depth",
-        p(&d),
-        "--intrinsics",
-        p(&missing),
-    ]);
+    let out = girth(&measure_args(&m, &d, &missing, &[]));
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.matches("no-such-intrinsics.json").count(), 1, "{err}");
