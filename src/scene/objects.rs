@@ -270,6 +270,28 @@ fn dome(z0: f64, r: f64, h: f64, n: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A lathe profile's straight wall of radius `r` up to `z_top`, on a foot bevelled in by
+/// `bevel_in` at `z = 0` and reaching `r` at `foot_z`: `(z, radius)` points.
+fn footed_wall(r: f64, bevel_in: f64, foot_z: f64, z_top: f64) -> Vec<(f64, f64)> {
+    vec![(0.0, r - bevel_in), (foot_z, r), (z_top, r)]
+}
+
+/// The last two profile points of a neck of radius `r` whose mouth at `z_top` is bevelled in by
+/// `bevel` (as far along the axis as across it).
+fn bevelled_top(z_top: f64, r: f64, bevel: f64) -> [(f64, f64); 2] {
+    [(z_top - bevel, r), (z_top, r - bevel)]
+}
+
+/// A band of `colour` around the axis from `from` to `to` times `len` (of the object's height or
+/// radius).
+fn band(len: f64, from: f64, to: f64, colour: [f64; 3]) -> Texture {
+    Texture::Band {
+        z0: from * len,
+        z1: to * len,
+        colour,
+    }
+}
+
 impl ObjectKind {
     /// The kind's name in labels and truth (`can`, `wine_bottle`, ...).
     pub fn name(self) -> &'static str {
@@ -310,18 +332,9 @@ impl ObjectKind {
                 let d = put("diameter_m", u(0.052, 0.068));
                 let h = put("height_m", u(0.09, 0.135));
                 let r = d / 2.0;
-                let prof = vec![
-                    (0.0, r - 0.004),
-                    (0.006, r),
-                    (h - 0.009, r),
-                    (h - 0.003, r - 0.005),
-                    (h, r - 0.005),
-                ];
-                let tex = Texture::Band {
-                    z0: 0.25 * h,
-                    z1: 0.75 * h,
-                    colour: second,
-                };
+                let mut prof = footed_wall(r, 0.004, 0.006, h - 0.009);
+                prof.extend([(h - 0.003, r - 0.005), (h, r - 0.005)]);
+                let tex = band(h, 0.25, 0.75, second);
                 revolution(self, params, prof, 950.0, base, tex)
             }
             ObjectKind::WineBottle => {
@@ -330,7 +343,7 @@ impl ObjectKind {
                 let dn = put("neck_diameter_m", u(0.025, 0.030));
                 let (r, rn) = (d / 2.0, dn / 2.0);
                 let body = 0.58 * h;
-                let mut prof = vec![(0.0, r - 0.003), (0.004, r), (body, r)];
+                let mut prof = footed_wall(r, 0.003, 0.004, body);
                 // Shoulder: a smooth (cosine) blend from r to rn over 0.12 h.
                 for i in 1..=6 {
                     let t = i as f64 / 6.0;
@@ -342,11 +355,7 @@ impl ObjectKind {
                 prof.push((h - 0.008, rn));
                 prof.push((h - 0.007, rn + 0.0015));
                 prof.push((h, rn + 0.0015));
-                let tex = Texture::Band {
-                    z0: 0.2 * h,
-                    z1: 0.45 * h,
-                    colour: [0.92, 0.9, 0.8],
-                };
+                let tex = band(h, 0.2, 0.45, [0.92, 0.9, 0.8]);
                 let dark = [base[0] * 0.3, base[1] * 0.45, base[2] * 0.3];
                 revolution(self, params, prof, 1250.0, dark, tex)
             }
@@ -356,19 +365,14 @@ impl ObjectKind {
                 let r = d / 2.0;
                 let rc = 0.0125;
                 let body = h - 0.045;
-                let mut prof = vec![(0.0, r - 0.004), (0.005, r), (body, r)];
+                let mut prof = footed_wall(r, 0.004, 0.005, body);
                 for i in 1..=4 {
                     let t = i as f64 / 4.0;
                     let a = PI / 2.0 * t;
                     prof.push((body + 0.02 * a.sin(), rc + (r - rc) * a.cos()));
                 }
-                prof.push((h - 0.002, rc));
-                prof.push((h, rc - 0.002));
-                let tex = Texture::Band {
-                    z0: 0.3 * h,
-                    z1: 0.65 * h,
-                    colour: second,
-                };
+                prof.extend(bevelled_top(h, rc, 0.002));
+                let tex = band(h, 0.3, 0.65, second);
                 revolution(self, params, prof, 900.0, base, tex)
             }
             ObjectKind::Cup => {
@@ -460,11 +464,7 @@ impl ObjectKind {
                         (r * (1.0 - a.cos()), r * a.sin())
                     })
                     .collect();
-                let tex = Texture::Band {
-                    z0: 0.9 * r,
-                    z1: 1.1 * r,
-                    colour: second,
-                };
+                let tex = band(r, 0.9, 1.1, second);
                 revolution(self, params, prof, 400.0, base, tex)
             }
             ObjectKind::SprayCan => {
@@ -472,18 +472,13 @@ impl ObjectKind {
                 let h = put("height_m", u(0.15, 0.21));
                 let r = d / 2.0;
                 let body = h - 0.045;
-                let mut prof = vec![(0.0, r - 0.003), (0.004, r), (body, r)];
+                let mut prof = footed_wall(r, 0.003, 0.004, body);
                 let dome_pts = dome(body, r, 0.012, 4);
                 let rc = 0.75 * r;
                 prof.extend(dome_pts.into_iter().filter(|p| p.1 > rc));
                 prof.push((body + 0.010, rc));
-                prof.push((h - 0.004, rc));
-                prof.push((h, rc - 0.004));
-                let tex = Texture::Band {
-                    z0: 0.15 * h,
-                    z1: 0.7 * h,
-                    colour: second,
-                };
+                prof.extend(bevelled_top(h, rc, 0.004));
+                let tex = band(h, 0.15, 0.7, second);
                 revolution(self, params, prof, 700.0, base, tex)
             }
             ObjectKind::Banana => {
@@ -530,7 +525,7 @@ impl ObjectKind {
                 let h = put("height_m", u(0.085, 0.105));
                 let r = d / 2.0;
                 let mut mesh =
-                    TriangleMesh::lathe(&[(0.0, r - 0.003), (0.004, r), (h, r)], LATHE_SEGMENTS);
+                    TriangleMesh::lathe(&footed_wall(r, 0.003, 0.004, h), LATHE_SEGMENTS);
                 let body_hull = mesh.vertices.clone();
                 // Handle: a C-shaped tube of radius 6 mm in the xz plane beside +x, its ends
                 // 3 mm inside the wall (the overlap counts twice in the volume: < 1 %).
@@ -554,11 +549,7 @@ impl ObjectKind {
                 }
                 mesh.append(&handle);
                 put("handle_reach_m", reach);
-                let tex = Texture::Band {
-                    z0: 0.6 * h,
-                    z1: 0.7 * h,
-                    colour: second,
-                };
+                let tex = band(h, 0.6, 0.7, second);
                 finish(self, params, mesh, parts, 650.0, base, tex, None, None)
             }
         }
