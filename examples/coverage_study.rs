@@ -213,6 +213,116 @@ fn hand_pose(t: &GraspResult) -> Isometry3<f64> {
     )
 }
 
+/// A frame of the set as girth reads it: its truth (a generated frame's), and the frame.
+fn clubs_frame(dir: &Path, ts: &str) -> anyhow::Result<(Option<Truth>, FrameInput)> {
+    let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
+    let truth = f.truth.clone();
+    Ok((truth, FrameInput::from_clubs(f)))
+}
+
+/// girth's report on the object labelled `label` in `frame` (default options).
+fn girth_report(
+    frame: &FrameInput,
+    label: &str,
+    hand: &Gripper,
+) -> anyhow::Result<girth::pipeline::GraspReport> {
+    Ok(grasp(
+        frame,
+        &Target::Label(label.to_string()),
+        hand,
+        &GraspOptions::default(),
+    )?)
+}
+
+/// girth's collision scene of `depth` (the frame's, or another of the same view) around the
+/// object of `report`, with the frame's container when `container`.
+fn girth_scene(
+    depth: &girth::io::DepthMap,
+    frame: &FrameInput,
+    report: &girth::pipeline::GraspReport,
+    hand: &Gripper,
+    container: bool,
+    so: &SceneOptions,
+    co: &CollideOptions,
+) -> Result<Scene, girth::collide::CollideError> {
+    Scene::from_depth(
+        depth,
+        &frame.camera,
+        &report.profile,
+        hand,
+        Some(&report.mask),
+        if container { &frame.container } else { &[] },
+        so,
+        co,
+    )
+}
+
+/// The conservative parts of girth's depth scene that the studies set back one at a time.
+#[derive(Clone, Copy)]
+enum Part {
+    /// The target's hidden side.
+    TargetHidden,
+    /// The space under the target.
+    SpaceUnder,
+    /// The shadow fill.
+    ShadowFill,
+    /// The target's own surface as an obstacle.
+    TargetSurface,
+    /// The closed shadows.
+    ClosedShadows,
+    /// The median of the nodes' depths (set back: each node its own pixel's depth).
+    MedianNodes,
+    /// The nearer-side fill (set back: fill at the stereo bound).
+    NearerFill,
+}
+
+/// The default scene with `part` set back.
+fn without(part: Part) -> SceneOptions {
+    let d = SceneOptions::default();
+    match part {
+        Part::TargetHidden => SceneOptions {
+            target_hidden: false,
+            ..d
+        },
+        Part::SpaceUnder => SceneOptions {
+            hidden_depth_m: 0.0,
+            ..d
+        },
+        Part::ShadowFill => SceneOptions {
+            fill_missing_nodes: 0,
+            ..d
+        },
+        Part::TargetSurface => SceneOptions {
+            target_obstacle: false,
+            ..d
+        },
+        Part::ClosedShadows => SceneOptions {
+            close_shadows: false,
+            ..d
+        },
+        Part::MedianNodes => SceneOptions {
+            depth_noise_per_m: 0.0,
+            ..d
+        },
+        Part::NearerFill => SceneOptions {
+            stereo_baseline_m: 0.055,
+            ..d
+        },
+    }
+}
+
+/// The default scene without its hidden side, shadow fill, target surface and closed shadows
+/// at once.
+fn without_the_four() -> SceneOptions {
+    SceneOptions {
+        target_hidden: false,
+        fill_missing_nodes: 0,
+        target_obstacle: false,
+        close_shadows: false,
+        ..SceneOptions::default()
+    }
+}
+
 fn classify(
     dir: &Path,
     ts: &str,
@@ -220,123 +330,46 @@ fn classify(
     poses: &[&GraspResult],
     hand: &Gripper,
 ) -> anyhow::Result<String> {
-    let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
-    let true_axis = f
-        .truth
+    let (frame_truth, frame) = clubs_frame(dir, ts)?;
+    let true_axis = frame_truth
         .as_ref()
         .and_then(|t| t.objects.iter().find(|t| t.id == o.id))
         .and_then(|t| t.axis_cam)
         .map(|a| Vector3::new(a[0], a[1], a[2]).normalize());
-    let truth = f
-        .truth
+    let truth = frame_truth
         .as_ref()
         .map(|t| TruthSolids::new(t, dir, o.id))
         .transpose()?;
-    let frame = FrameInput::from_clubs(f);
-    let report = grasp(
-        &frame,
-        &Target::Label(o.label.clone()),
-        hand,
-        &GraspOptions::default(),
-    )?;
+    let report = girth_report(&frame, &o.label, hand)?;
     let copts = CollideOptions::default();
     let build = |s: SceneOptions, container: bool| {
-        Scene::from_depth(
-            &frame.depth,
-            &frame.camera,
-            &report.profile,
-            hand,
-            Some(&report.mask),
-            if container { &frame.container } else { &[] },
-            &s,
-            &copts,
-        )
+        girth_scene(&frame.depth, &frame, &report, hand, container, &s, &copts)
     };
     let d = SceneOptions::default();
     let scene = build(d, true)?;
     let variants: Vec<(&str, Scene)> = vec![
         (
             "target hidden side",
-            build(
-                SceneOptions {
-                    target_hidden: false,
-                    ..d
-                },
-                true,
-            )?,
+            build(without(Part::TargetHidden), true)?,
         ),
         (
             "space under the target",
-            build(
-                SceneOptions {
-                    hidden_depth_m: 0.0,
-                    ..d
-                },
-                true,
-            )?,
+            build(without(Part::SpaceUnder), true)?,
         ),
-        (
-            "shadow fill",
-            build(
-                SceneOptions {
-                    fill_missing_nodes: 0,
-                    ..d
-                },
-                true,
-            )?,
-        ),
-        (
-            "target surface",
-            build(
-                SceneOptions {
-                    target_obstacle: false,
-                    ..d
-                },
-                true,
-            )?,
-        ),
-        (
-            "closed shadows",
-            build(
-                SceneOptions {
-                    close_shadows: false,
-                    ..d
-                },
-                true,
-            )?,
-        ),
+        ("shadow fill", build(without(Part::ShadowFill), true)?),
+        ("target surface", build(without(Part::TargetSurface), true)?),
+        ("closed shadows", build(without(Part::ClosedShadows), true)?),
         ("container", build(d, false)?),
         (
             "median nodes (each node its own pixel's depth instead)",
-            build(
-                SceneOptions {
-                    depth_noise_per_m: 0.0,
-                    ..d
-                },
-                true,
-            )?,
+            build(without(Part::MedianNodes), true)?,
         ),
         (
             "nearer-side fill (the stereo bound instead)",
-            build(
-                SceneOptions {
-                    stereo_baseline_m: 0.055,
-                    ..d
-                },
-                true,
-            )?,
+            build(without(Part::NearerFill), true)?,
         ),
     ];
-    let everything = build(
-        SceneOptions {
-            target_hidden: false,
-            fill_missing_nodes: 0,
-            target_obstacle: false,
-            close_shadows: false,
-            ..d
-        },
-        false,
-    )?;
+    let everything = build(without_the_four(), false)?;
     let mut first_blocked = None;
     for held in poses {
         let mut r = classify_pose(
@@ -581,50 +614,29 @@ fn blockers(
     let variants: Vec<(&str, SceneOptions, CollideOptions, bool, bool)> = vec![
         (
             "no target hidden side",
-            SceneOptions {
-                target_hidden: false,
-                ..d
-            },
+            without(Part::TargetHidden),
             c,
             true,
             false,
         ),
         (
             "no space under the target",
-            SceneOptions {
-                hidden_depth_m: 0.0,
-                ..d
-            },
+            without(Part::SpaceUnder),
             c,
             true,
             false,
         ),
-        (
-            "no shadow fill",
-            SceneOptions {
-                fill_missing_nodes: 0,
-                ..d
-            },
-            c,
-            true,
-            false,
-        ),
+        ("no shadow fill", without(Part::ShadowFill), c, true, false),
         (
             "no closed shadows",
-            SceneOptions {
-                close_shadows: false,
-                ..d
-            },
+            without(Part::ClosedShadows),
             c,
             true,
             false,
         ),
         (
             "no target surface",
-            SceneOptions {
-                target_obstacle: false,
-                ..d
-            },
+            without(Part::TargetSurface),
             c,
             true,
             false,
@@ -632,20 +644,14 @@ fn blockers(
         ("no container boxes", d, c, false, false),
         (
             "each node its own pixel's depth (older)",
-            SceneOptions {
-                depth_noise_per_m: 0.0,
-                ..d
-            },
+            without(Part::MedianNodes),
             c,
             true,
             false,
         ),
         (
             "fill at the stereo bound (off by default)",
-            SceneOptions {
-                stereo_baseline_m: 0.055,
-                ..d
-            },
+            without(Part::NearerFill),
             c,
             true,
             false,
@@ -697,19 +703,7 @@ fn blockers(
             true,
             false,
         ),
-        (
-            "all scene parts out",
-            SceneOptions {
-                target_hidden: false,
-                fill_missing_nodes: 0,
-                close_shadows: false,
-                target_obstacle: false,
-                ..d
-            },
-            c,
-            false,
-            false,
-        ),
+        ("all scene parts out", without_the_four(), c, false, false),
     ];
     let objs: Vec<&ObjectResult> = gi
         .objects
@@ -722,20 +716,13 @@ fn blockers(
         .map(|o| {
             let (dir, ts) = &frames[&o.frame];
             let run = || -> anyhow::Result<Vec<Option<bool>>> {
-                let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
-                let truth = f
-                    .truth
+                let (frame_truth, frame) = clubs_frame(dir, ts)?;
+                let truth = frame_truth
                     .as_ref()
                     .map(|t| TruthSolids::new(t, dir, o.id))
                     .transpose()?;
-                let frame_truth_scale = f.truth.as_ref().map(|t| t.depth_scale_m);
-                let frame = FrameInput::from_clubs(f);
-                let report = grasp(
-                    &frame,
-                    &Target::Label(o.label.clone()),
-                    hand,
-                    &GraspOptions::default(),
-                )?;
+                let frame_truth_scale = frame_truth.as_ref().map(|t| t.depth_scale_m);
+                let report = girth_report(&frame, &o.label, hand)?;
                 let mut out = Vec::new();
                 let exact = match &frame_truth_scale {
                     Some(scale) => Some(girth::io::load_depth_png(
@@ -750,16 +737,7 @@ fn blockers(
                         (Some(e), true) => e,
                         _ => &frame.depth,
                     };
-                    let scene = Scene::from_depth(
-                        depth,
-                        &frame.camera,
-                        &report.profile,
-                        hand,
-                        Some(&report.mask),
-                        boxes,
-                        so,
-                        co,
-                    )?;
+                    let scene = girth_scene(depth, &frame, &report, hand, *container, so, co)?;
                     let input = PlanInput {
                         profile: &report.profile,
                         depth,
@@ -813,23 +791,10 @@ fn top1_collisions(
     frames: &BTreeMap<String, (PathBuf, String)>,
     hand: &Gripper,
 ) -> anyhow::Result<()> {
-    let d = SceneOptions::default();
     let variants = [
-        ("default", d),
-        (
-            "own-pixel nodes",
-            SceneOptions {
-                depth_noise_per_m: 0.0,
-                ..d
-            },
-        ),
-        (
-            "stereo-bounded fill",
-            SceneOptions {
-                stereo_baseline_m: 0.055,
-                ..d
-            },
-        ),
+        ("default", SceneOptions::default()),
+        ("own-pixel nodes", without(Part::MedianNodes)),
+        ("stereo-bounded fill", without(Part::NearerFill)),
     ];
     let copts = CollideOptions::default();
     for o in gi.objects.iter().filter(|o| o.in_population()) {
@@ -838,28 +803,13 @@ fn top1_collisions(
             continue;
         }
         let (dir, ts) = &frames[&o.frame];
-        let f = load_frame(dir, ts, &CalibrationSource::Presets)?;
-        let frame = FrameInput::from_clubs(f);
-        let report = grasp(
-            &frame,
-            &Target::Label(o.label.clone()),
-            hand,
-            &GraspOptions::default(),
-        )?;
+        let (_, frame) = clubs_frame(dir, ts)?;
+        let report = girth_report(&frame, &o.label, hand)?;
         let pose = hand_pose(t);
         let opening = t.opening_m.unwrap_or(t.width_m + 0.01);
         let mut out = Vec::new();
         for (name, so) in &variants {
-            let scene = Scene::from_depth(
-                &frame.depth,
-                &frame.camera,
-                &report.profile,
-                hand,
-                Some(&report.mask),
-                &frame.container,
-                so,
-                &copts,
-            )?;
+            let scene = girth_scene(&frame.depth, &frame, &report, hand, true, so, &copts)?;
             let refused = scene.gripper_collides(hand, &pose, opening, copts.approach_m);
             out.push(format!(
                 "{name}: {}",
@@ -906,15 +856,8 @@ fn families(
         .par_iter()
         .filter_map(|o| {
             let (dir, ts) = &frames[&o.frame];
-            let f = load_frame(dir, ts, &CalibrationSource::Presets).ok()?;
-            let frame = FrameInput::from_clubs(f);
-            let r = grasp(
-                &frame,
-                &Target::Label(o.label.clone()),
-                hand,
-                &GraspOptions::default(),
-            )
-            .ok()?;
+            let (_, frame) = clubs_frame(dir, ts).ok()?;
+            let r = girth_report(&frame, &o.label, hand).ok()?;
             let count = |f: &dyn Fn(Section) -> usize| sections.map(f);
             let made = count(&|s| r.plan.candidates.iter().filter(|c| c.section == s).count());
             let ranked = count(&|s| {
