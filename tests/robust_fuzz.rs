@@ -259,7 +259,12 @@ proptest! {
                     prop_assert!(d.is_finite() && *d > 0.0, "diameter {d}");
                 }
                 prop_assert!(p.centroid_m.iter().all(|c| c.is_finite()));
-                prop_assert!(p.centroid_m[2] > 0.0 && p.centroid_m[2] <= 2.0 * far, "centroid {:?}", p.centroid_m);
+                // The section centres lie behind the seen surface (depth at most `far`) by
+                // their radius, and the centre of mass between them along the axis: no deeper
+                // than `far` + the largest radius + half the length (a 20 m wide section seen
+                // whole at 10 m by a wide random camera has its centre at 20 m).
+                let deepest = far + 0.5 * (p.diameters_m.iter().cloned().fold(0.0, f64::max) + p.length_m);
+                prop_assert!(p.centroid_m[2] > 0.0 && p.centroid_m[2] <= deepest + 1e-6, "centroid {:?}, deepest {deepest}", p.centroid_m);
                 prop_assert!(cam.check_plausible(w, h).is_ok(), "measured with an implausible camera");
             }
             Err(e) => prop_assert!(!e.to_string().is_empty()),
