@@ -385,8 +385,6 @@ fn classify(
         );
         if let (Some(a), Some(q)) = (true_axis, held.quat_xyzw) {
             let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
-            let up = -Vector3::new(0.0, 0.0, 1.0);
-            let _ = up;
             let ang = (rot * Vector3::y()).angle(&a).to_degrees();
             let ap = (rot * Vector3::z()).angle(&a).to_degrees();
             let view = Vector3::new(held.tcp_m[0], held.tcp_m[1], held.tcp_m[2]).normalize();

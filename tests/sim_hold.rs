@@ -317,20 +317,10 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
     let obj = Object::from_truth(o, &dir).unwrap();
     let env = Environment::from_truth(&truth, &dir, 3, &container).unwrap();
     assert_eq!(env.others.len(), truth.objects.len() - 1);
-    // Without the generator's collision parts (a set generated before they were written), the
-    // solids of revolution would be their truth profiles as frustums and the others their mesh
-    // hulls, with a warning each; the sample has them.
-    let with_parts = truth.objects.iter().all(|o| o.collision_parts.is_some());
-    assert!(with_parts);
-    let hulls = 0;
-    if !with_parts {
-        assert!(
-            obj.source.contains("truth diameter profile"),
-            "{}",
-            obj.source
-        );
-    }
-    assert_eq!(env.warnings.len(), hulls, "{:?}", env.warnings);
+    // The sample has the generator's collision parts for every object, so no body falls back
+    // to a mesh hull (which would warn).
+    assert!(truth.objects.iter().all(|o| o.collision_parts.is_some()));
+    assert!(env.warnings.is_empty(), "{:?}", env.warnings);
     let g = gripper("franka_hand.urdf");
     let grasp_rolled = |roll_deg: f64| {
         let a = Vector3::from(o.axis_cam.unwrap());
@@ -376,7 +366,7 @@ fn a_grasp_on_a_generated_frame_holds_where_the_neighbours_let_it() {
     );
     assert!(r.success, "{r:?}");
     assert!(r.slip_m < 5e-3, "{r:?}");
-    assert_eq!(r.warnings.len(), hulls, "{:?}", r.warnings);
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
 }
 
 #[test]

@@ -10,18 +10,13 @@
 //! meets a moment m g d ≥ 0.78 N m against at most ≈ 0.61 N m of friction torque from the two
 //! line contacts (μ F × half the 17.5 mm pad, per pad), so the cylinder turns out of the pads.
 
-use girth::gripper::{Gripper, UrdfOptions};
+use girth::gripper::Gripper;
 use girth::pipeline::{
     FrameInput, GraspOptions, GraspReport, Target, VerifyOptions, grasp, verify_plan,
 };
 
+use crate::common::franka_hand;
 use crate::grasp_common::{Revolution, camera, cylinder_r30, geometry_opts, render};
-
-fn franka() -> Gripper {
-    let path =
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("grippers/franka_hand.urdf");
-    Gripper::from_urdf(&path, &UrdfOptions::default()).unwrap()
-}
 
 /// The frame (no truth, no labels, no container) and the planner's report with every
 /// collision-free candidate kept.
@@ -45,7 +40,7 @@ fn long_cylinder() -> (FrameInput, GraspReport, Gripper) {
         plan,
         ..GraspOptions::default()
     };
-    let hand = franka();
+    let hand = franka_hand();
     let report = grasp(&frame, &Target::Mask(mask), &hand, &opts).unwrap();
     (frame, report, hand)
 }
