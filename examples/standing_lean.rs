@@ -168,7 +168,7 @@ fn main() {
                             let gx = skeleton::general_axes(&clean).ok()?;
                             let c =
                                 axis::choose(&clean, &depth, &cam, gx.centre, gx.axis, gx.other);
-                            axis::standing(&clean, &depth, &cam, gx.centre, c, true)
+                            axis::standing(&clean, &depth, &cam, gx.centre, c, true, None)
                         });
                         let j = match judged {
                             Some(s) => format!(

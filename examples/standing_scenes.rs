@@ -34,7 +34,7 @@ fn main() -> anyhow::Result<()> {
                     continue;
                 };
                 let t0 = std::time::Instant::now();
-                let s = axis::standing(&clean, &fr.depth, &fr.camera, g.centre, g.axis, true);
+                let s = axis::standing(&clean, &fr.depth, &fr.camera, g.centre, g.axis, true, None);
                 let t1 = t0.elapsed().as_secs_f64() * 1e3;
                 let m = measure_timed(&l.mask, &fr.depth, &fr.camera, &MeasureOptions::default())
                     .map(|(_, t)| t.total)
@@ -78,7 +78,7 @@ fn main() -> anyhow::Result<()> {
             };
             let judged = skeleton::general_axes(&clean).ok().and_then(|g| {
                 let a = axis::choose(&clean, &fr.depth, &fr.camera, g.centre, g.axis, g.other);
-                axis::standing(&clean, &fr.depth, &fr.camera, g.centre, a, true)
+                axis::standing(&clean, &fr.depth, &fr.camera, g.centre, a, true, None)
             });
             // Before (the standing judgement alone) and after (with the leaning axes).
             let got = [false, true].map(|lean_axis| {

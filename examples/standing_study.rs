@@ -84,7 +84,7 @@ fn main() {
                             &clean, &depth, &cam, gx.centre, gx.axis, gx.other,
                         );
                         match girth::measure::axis::standing(
-                            &clean, &depth, &cam, gx.centre, a, true,
+                            &clean, &depth, &cam, gx.centre, a, true, None,
                         ) {
                             Some(s) => println!(
                                 "    standing: miss {:.1} mm ({} wall) vs choice {:.1} mm, half-width {:.1} mm, down {:.1}° off truth, taken {}",

@@ -22,6 +22,7 @@ use crate::gripper::Gripper;
 use crate::io::{DepthMap, IoError, Mask};
 use crate::measure::mask::bounding_box;
 use crate::measure::{MeasureError, MeasureOptions, Profile, SkeletonMode, measure};
+use crate::plane::GravitySource;
 use crate::segment::{Prompts, RgbdFrame, RgbdSegmenter, SegmentError, Segmenter};
 
 /// Errors of the end-to-end call.
@@ -402,8 +403,37 @@ pub fn grasp(
     } else {
         &opts.measure
     };
+    // One gravity for the frame (its support plane), found once and passed down to the
+    // measuring core and the collision scene, unless they were told otherwise.
+    let frame_gravity = |src: GravitySource| match src {
+        GravitySource::Frame => GravitySource::Frame
+            .resolve(&frame.depth, &frame.camera)
+            .map_or(GravitySource::Local, |g| {
+                GravitySource::Given(g.into_inner().into())
+            }),
+        other => other,
+    };
+    let with_gravity;
+    let measure_opts = if measure_opts.gravity == GravitySource::Frame {
+        with_gravity = MeasureOptions {
+            gravity: frame_gravity(GravitySource::Frame),
+            ..measure_opts.clone()
+        };
+        &with_gravity
+    } else {
+        measure_opts
+    };
     let profile = measure(&mask, &frame.depth, &frame.camera, measure_opts)?;
     let t2 = Instant::now();
+    let plan_with_gravity;
+    let plan_opts = if opts.plan.scene.gravity == GravitySource::Frame {
+        let mut p = opts.plan.clone();
+        p.scene.gravity = frame_gravity(GravitySource::Frame);
+        plan_with_gravity = p;
+        &plan_with_gravity
+    } else {
+        &opts.plan
+    };
     let input = PlanInput {
         profile: &profile,
         depth: &frame.depth,
@@ -412,7 +442,7 @@ pub fn grasp(
         target: Some(&mask),
         container: &frame.container,
     };
-    let (plan, plan_ms) = plan_timed(&input, &opts.plan)?;
+    let (plan, plan_ms) = plan_timed(&input, plan_opts)?;
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
     let timings_ms = PipelineTimings {
         segment: ms(t0, t1),

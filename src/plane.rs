@@ -5,9 +5,19 @@
 //! seeded generator (the same input gives the same plane), keeps the plane with the most points
 //! within [`RansacOptions::inlier_m`] (ties: the smaller summed residual), and refits it to its
 //! inliers by [`fit`].
+//!
+//! [`frame_support`] is a whole frame's support plane (bin floor or table) and so its gravity:
+//! one direction per frame, found once and passed down to the measuring core and the collision
+//! scene, whose own planes (fitted to the depth around one object) may be a neighbour's face,
+//! a heap or the bin wall.
 
-use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
+use std::cell::RefCell;
+
+use nalgebra::{Matrix3, Point2, Point3, SymmetricEigen, Unit, Vector3};
 use rand::{RngExt, SeedableRng};
+
+use crate::camera::Camera;
+use crate::io::DepthMap;
 
 /// A plane `{x : n · (x − point) = 0}`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -212,6 +222,157 @@ pub fn support(
         plane: fit.plane.oriented_towards(viewpoint),
         ..fit
     })
+}
+
+/// Where a consumer of one object (the measuring core's standing axis, the collision scene's
+/// hidden side) takes gravity from.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GravitySource {
+    /// The whole frame's support plane ([`frame_support`] of the depth map, default options;
+    /// the local plane's when the frame has none).
+    #[default]
+    Frame,
+    /// The dominant plane of the depth around the object (what girth did before: in a
+    /// cluttered bin often a neighbour's face, a heap or the bin wall).
+    Local,
+    /// This direction, camera frame (a unit vector, down): the frame's, found once and passed
+    /// down by the pipeline.
+    Given([f64; 3]),
+}
+
+impl GravitySource {
+    /// The direction asked for: [`GravitySource::Given`]'s (normalised; `None` when not finite
+    /// and non-zero), the frame's from `depth` for [`GravitySource::Frame`] (`None` without a
+    /// support plane), `None` for [`GravitySource::Local`] (the caller fits its own).
+    pub fn resolve(&self, depth: &DepthMap, camera: &Camera) -> Option<Unit<Vector3<f64>>> {
+        match self {
+            Self::Local => None,
+            Self::Given(g) => {
+                let v = Vector3::from(*g);
+                v.iter()
+                    .all(|c| c.is_finite())
+                    .then(|| Unit::try_new(v, 1e-12))
+                    .flatten()
+            }
+            Self::Frame => frame_support(depth, camera, &FrameSupportOptions::default())
+                .ok()
+                .map(|s| s.gravity_cam),
+        }
+    }
+}
+
+/// Options of [`frame_support`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameSupportOptions {
+    /// Grid step over the image, px (default 8).
+    pub stride_px: u32,
+    /// The plane search.
+    pub ransac: RansacOptions,
+    /// Least fraction of the sampled points on the plane for it to count as the support
+    /// (default 0.2).
+    pub min_inlier_fraction: f64,
+}
+
+impl Default for FrameSupportOptions {
+    fn default() -> Self {
+        Self {
+            stride_px: 8,
+            ransac: RansacOptions::default(),
+            min_inlier_fraction: 0.2,
+        }
+    }
+}
+
+/// The support plane of a frame ([`frame_support`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameSupport {
+    /// Unit gravity direction in the camera frame (down: away from the camera, into the plane).
+    pub gravity_cam: Unit<Vector3<f64>>,
+    /// The plane, its normal pointing up (towards the camera).
+    pub plane: Plane,
+    /// Fraction of the sampled points on it.
+    pub inlier_fraction: f64,
+    /// RMS distance of those points from it, metres.
+    pub rms_m: f64,
+    /// The depth samples fitted.
+    pub samples: usize,
+}
+
+/// What [`frame_support`] last answered on this thread: its inputs (the options, the camera,
+/// the image size and the sampled depths, bit for bit) and its answer.
+type FrameSupportMemo = (
+    FrameSupportOptions,
+    Camera,
+    (u32, u32),
+    Vec<u32>,
+    Result<FrameSupport, SupportMiss>,
+);
+
+thread_local! {
+    static FRAME_SUPPORT_MEMO: RefCell<Option<FrameSupportMemo>> = const { RefCell::new(None) };
+}
+
+/// The support plane and gravity of a whole frame: the depth map back-projected on a grid of
+/// [`FrameSupportOptions::stride_px`] pixels and its dominant plane ([`support`]), the normal
+/// turned towards the camera ("up"; gravity the other way). In a bin the floor (or the table
+/// around it) holds the most points; walls are seen edge-on and hold few.
+///
+/// Every object of a frame asks for the same plane, so each thread keeps its last answer with
+/// the sampled depths it came from: the same depths (bit for bit), camera and options give it
+/// again without the search (a few milliseconds on a 1280 × 720 frame).
+pub fn frame_support(
+    depth: &DepthMap,
+    camera: &Camera,
+    opts: &FrameSupportOptions,
+) -> Result<FrameSupport, SupportMiss> {
+    let stride = opts.stride_px.max(1);
+    let (w, h) = depth.dimensions();
+    let mut pixels = Vec::new();
+    let mut key = Vec::new();
+    for y in (0..h).step_by(stride as usize) {
+        for x in (0..w).step_by(stride as usize) {
+            match depth.get(i64::from(x), i64::from(y)) {
+                Some(z) => {
+                    pixels.push((x, y, z));
+                    key.push(z.to_bits());
+                }
+                // A NaN's bits: no depth the map holds.
+                None => key.push(u32::MAX),
+            }
+        }
+    }
+    let hit = FRAME_SUPPORT_MEMO.with(|m| {
+        m.borrow().as_ref().and_then(|(o, c, size, k, r)| {
+            (o == opts && c == camera && *size == (w, h) && *k == key).then(|| r.clone())
+        })
+    });
+    if let Some(r) = hit {
+        return r;
+    }
+    let pts: Vec<Point3<f64>> = pixels
+        .iter()
+        .filter_map(|&(x, y, z)| {
+            camera.back_project(Point2::new(f64::from(x), f64::from(y)), f64::from(z))
+        })
+        .collect();
+    let r = support(
+        &pts,
+        &opts.ransac,
+        opts.min_inlier_fraction,
+        &Point3::origin(),
+    )
+    .map(|fit| FrameSupport {
+        gravity_cam: -fit.plane.normal,
+        plane: fit.plane,
+        inlier_fraction: fit.inliers.len() as f64 / pts.len() as f64,
+        rms_m: fit.rms_m,
+        samples: pts.len(),
+    });
+    FRAME_SUPPORT_MEMO.with(|m| {
+        *m.borrow_mut() = Some((*opts, *camera, (w, h), key, r.clone()));
+    });
+    r
 }
 
 #[cfg(test)]

@@ -134,6 +134,14 @@ pub struct SceneOptions {
     /// (default 0.3: through the support of anything in a bin; 0 = the solid alone).
     #[serde(default = "hidden_depth")]
     pub hidden_depth_m: f64,
+    /// Where the hidden side's gravity comes from (default the whole frame's support plane,
+    /// [`crate::plane::frame_support`]; the pipeline passes the frame's as
+    /// [`crate::plane::GravitySource::Given`]). `local`: the dominant plane of the depth nodes
+    /// around the target ([`super::hidden::gravity_from_nodes`]), which in a cluttered bin may
+    /// be a neighbour's face, a heap or the bin wall; it is also the fallback when the frame
+    /// has no support plane.
+    #[serde(default)]
+    pub gravity: crate::plane::GravitySource,
 }
 
 fn hidden_grow() -> f64 {
@@ -173,6 +181,7 @@ impl Default for SceneOptions {
             target_hidden: true,
             hidden_grow_m: hidden_grow(),
             hidden_depth_m: hidden_depth(),
+            gravity: crate::plane::GravitySource::Frame,
         }
     }
 }
@@ -636,7 +645,10 @@ impl Scene {
         let view = nalgebra::Unit::try_new(view, 1e-9)
             .filter(|v| v.iter().all(|c| c.is_finite()))
             .unwrap_or_else(nalgebra::Vector3::z_axis);
-        let gravity = super::hidden::gravity_from_nodes(&support_sample(&grid), &view);
+        let gravity = scene_opts
+            .gravity
+            .resolve(depth, camera)
+            .unwrap_or_else(|| super::hidden::gravity_from_nodes(&support_sample(&grid), &view));
         let hidden = if target.is_some() && scene_opts.target_hidden {
             super::hidden::hidden_pieces(
                 profile,

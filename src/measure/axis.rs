@@ -432,6 +432,25 @@ pub fn support_down(
     Some((-plane.normal, plane.point.coords))
 }
 
+/// The support [`standing`] judges against: gravity and, when the depth around the mask has
+/// a dominant plane ([`support_down`]), a point of it (the support's height). With the frame's
+/// gravity (`gravity`, [`crate::plane::frame_support`]) the local plane gives the point only:
+/// around an object in a cluttered bin it is often a neighbour's face, a heap or the bin wall,
+/// tilted 20–35° from gravity (README "Gravity: one per frame"). Without, its normal is gravity.
+pub fn support_for(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    gravity: Option<&Unit<Vector3<f64>>>,
+) -> Option<(Unit<Vector3<f64>>, Option<Vector3<f64>>)> {
+    let local = support_down(clean, depth, camera);
+    match (gravity, local) {
+        (Some(g), l) => Some((*g, l.map(|(_, p)| p))),
+        (None, Some((d, p))) => Some((d, Some(p))),
+        (None, None) => None,
+    }
+}
+
 /// The most depth pixels [`support_down`] fits the support plane to.
 pub const SUPPORT_SAMPLES: usize = 1500;
 
@@ -599,7 +618,9 @@ pub fn lean_search(samples: &[SurfaceSample], g: &Unit<Vector3<f64>>) -> Option<
 /// Whether a solid standing on the support, or leaning on something beside it, explains the
 /// depth better than the silhouette's choice `a` (unit image direction through the mask's
 /// centre `c`), and the axis's image direction then; the leaning axes are searched only with
-/// `lean`. See the module docs. `None` when it is not judged (no support plane, seen along the support's normal, or too few samples).
+/// `lean`. Gravity is the frame's when given, else the local support plane's
+/// ([`support_for`]). See the module docs. `None` when it is not judged (no support plane,
+/// seen along gravity, or too few samples).
 pub fn standing(
     clean: &CleanMask,
     depth: &DepthMap,
@@ -607,8 +628,9 @@ pub fn standing(
     c: [f64; 2],
     a: [f64; 2],
     lean: bool,
+    gravity: Option<&Unit<Vector3<f64>>>,
 ) -> Option<StandingJudgement> {
-    let (down, support_point) = support_down(clean, depth, camera)?;
+    let (down, support_point) = support_for(clean, depth, camera, gravity)?;
     let view = camera.ray(Point2::new(c[0], c[1]))?.into_inner();
     if down.angle(&view).to_degrees() < STANDING_MIN_DEG {
         return None;
@@ -668,7 +690,9 @@ pub fn standing(
         // when the plane found is another object's face, or a wall): the height along the axis
         // where the axis meets the plane.
         let lowest = heights().fold(f64::INFINITY, f64::min);
-        let support_m = (o - support_point).dot(&g) / d.dot(&g).max(1e-9);
+        let support_m = support_point.map_or(f64::NEG_INFINITY, |sp| {
+            (o - sp).dot(&g) / d.dot(&g).max(1e-9)
+        });
         let support_m = if support_m <= lowest + 0.003 {
             support_m
         } else {

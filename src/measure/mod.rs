@@ -150,6 +150,13 @@ pub struct MeasureOptions {
     /// solid that neither stands nor lies (default `false`: on the fit seeds it measured 5
     /// objects differently and gave no grasp more, one fewer; README "Leaning objects").
     pub lean_axis: bool,
+    /// Where gravity comes from, the direction a standing solid's axis is judged along
+    /// ([`axis::standing`]): the whole frame's support plane (default,
+    /// [`crate::plane::frame_support`] of the depth map; the pipeline finds it once per frame
+    /// and passes it as [`crate::plane::GravitySource::Given`]), or the dominant plane of the
+    /// depth around the mask ([`crate::plane::GravitySource::Local`]), which in a cluttered
+    /// bin may be a neighbour's face, a heap or the bin wall.
+    pub gravity: crate::plane::GravitySource,
 }
 
 impl Default for MeasureOptions {
@@ -162,6 +169,7 @@ impl Default for MeasureOptions {
             min_area_px: 64,
             container: Vec::new(),
             lean_axis: false,
+            gravity: crate::plane::GravitySource::Frame,
         }
     }
 }
@@ -251,8 +259,17 @@ pub fn measure_timed(
             // judged as its axis too ([`axis::standing`]), and a solid leaning on something
             // beside it the best axis tilted from that normal.
             let axis = if camera.validated(None).is_ok() {
+                let gravity = opts.gravity.resolve(depth, camera);
                 let a = axis::choose(&clean, depth, camera, g.centre, g.axis, g.other);
-                match axis::standing(&clean, depth, camera, g.centre, a, opts.lean_axis) {
+                match axis::standing(
+                    &clean,
+                    depth,
+                    camera,
+                    g.centre,
+                    a,
+                    opts.lean_axis,
+                    gravity.as_ref(),
+                ) {
                     Some(s) if s.taken => {
                         let u = s.image_dir;
                         standing = Some(s);
