@@ -143,7 +143,7 @@ fn main() -> anyhow::Result<()> {
                 let ax = Vector3::from(ax);
                 let tilt = ax.angle(&g_true).to_degrees();
                 let tilt = tilt.min(180.0 - tilt);
-                if tilt > 20.0 || o.visible_fraction < 0.3 {
+                if tilt > 20.0 || o.visible_fraction < 0.3 || o.kind == "ball" {
                     continue;
                 }
                 let view = Vector3::from(p.centroid_m).normalize();
@@ -160,6 +160,15 @@ fn main() -> anyhow::Result<()> {
                     if t > 0.0 {
                         meas.push(d);
                         tru.push(t);
+                    }
+                    if verbose {
+                        println!(
+                            "      seg s {:5.1} mm: d {:5.1} true {:5.1} mm ({:?})",
+                            at * 1e3,
+                            d * 1e3,
+                            t * 1e3,
+                            o.params
+                        );
                     }
                 }
                 let med = |v: &mut Vec<f64>| {

@@ -8,50 +8,17 @@
 //! solid's height; everything ray cast in closed form.
 
 use girth::camera::Camera;
-use girth::io::{DepthMap, Mask};
 use girth::measure::{MeasureOptions, axis, mask, measure_timed, skeleton};
 use girth::scene::noise::DepthNoise;
-use girth::testing::analytic::{Cylinder, Revolution, Shape};
-use nalgebra::{Point2, Point3, Unit, Vector3};
+use girth::testing::analytic::{
+    Block, Cylinder, Revolution, Shape, gravity_tilted as gravity, render_on_support,
+};
+use nalgebra::{Point3, Unit, Vector3};
 
 fn camera() -> Camera {
     Camera::pinhole(920.0, 920.0, 639.5, 359.5)
         .unwrap()
         .with_size(1280, 720)
-}
-
-/// Gravity tilted `tilt` from the optical axis, in the direction `az` (degrees, in the image).
-fn gravity(tilt: f64, az: f64) -> Unit<Vector3<f64>> {
-    let (t, a) = (tilt.to_radians(), az.to_radians());
-    Unit::new_normalize(Vector3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos()))
-}
-
-/// A box: centre, three unit axes, half extents.
-struct Block {
-    c: Point3<f64>,
-    axes: [Vector3<f64>; 3],
-    half: [f64; 3],
-}
-
-impl Block {
-    /// The ray `t d` (from the camera) entering the box: slab method.
-    fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
-        let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
-        for k in 0..3 {
-            let a = self.axes[k];
-            let (o, v) = (-self.c.coords.dot(&a), d.dot(&a));
-            if v.abs() < 1e-15 {
-                if o.abs() > self.half[k] {
-                    return None;
-                }
-                continue;
-            }
-            let (t0, t1) = ((-self.half[k] - o) / v, (self.half[k] - o) / v);
-            lo = lo.max(t0.min(t1));
-            hi = hi.min(t0.max(t1));
-        }
-        (lo <= hi && lo > 0.0).then_some(lo)
-    }
 }
 
 /// A solid of radius `r` (bottom) and height `h` leaning `lean` degrees from the table's normal
@@ -82,40 +49,6 @@ fn lean_pose(
         half: [0.04, 0.12, block_h / 2.0],
     };
     (Unit::new_normalize(a), bottom, block)
-}
-
-fn render(
-    cam: &Camera,
-    g: &Unit<Vector3<f64>>,
-    q: &Point3<f64>,
-    s: &dyn Shape,
-    block: &Block,
-) -> (DepthMap, Mask) {
-    let (wd, ht) = (cam.width.unwrap(), cam.height.unwrap());
-    let mut depth = DepthMap::empty(wd, ht);
-    let mut mask = Mask::new(wd, ht);
-    for v in 0..ht {
-        for u in 0..wd {
-            let d = cam
-                .ray(Point2::new(f64::from(u), f64::from(v)))
-                .unwrap()
-                .into_inner();
-            let mut best = q.coords.dot(g) / d.dot(g);
-            if let Some(t) = block.hit(&d)
-                && t < best
-            {
-                best = t;
-            }
-            if let Some(t) = s.intersect(&d)
-                && t < best
-            {
-                best = t;
-                mask.put_pixel(u, v, image::Luma([255]));
-            }
-            depth.set(u, v, (best * d.z) as f32);
-        }
-    }
-    (depth, mask)
 }
 
 fn main() {
@@ -153,7 +86,13 @@ fn main() {
                             length_m: h,
                         })
                     };
-                    let (depth, msk) = render(&cam, &g, &q, shape.as_ref(), &block);
+                    let (depth, msk) = render_on_support(
+                        &cam,
+                        &g,
+                        &q,
+                        shape.as_ref(),
+                        std::slice::from_ref(&block),
+                    );
                     let _ = up;
                     for noise in [None, Some(21u64)] {
                         let depth = match noise {

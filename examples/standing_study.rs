@@ -3,48 +3,17 @@
 //! D415 noise model. `cargo run --release --example standing_study`.
 
 use girth::camera::Camera;
-use girth::io::{DepthMap, Mask};
 use girth::measure::{MeasureOptions, measure_timed};
 use girth::scene::noise::DepthNoise;
-use girth::testing::analytic::{Cylinder, Revolution, Shape};
+use girth::testing::analytic::{
+    Cylinder, Revolution, Shape, gravity_tilted as gravity, render_on_support,
+};
 use nalgebra::{Point2, Point3, Unit, Vector3};
 
 fn camera() -> Camera {
     Camera::pinhole(920.0, 920.0, 639.5, 359.5)
         .unwrap()
         .with_size(1280, 720)
-}
-
-/// Gravity tilted `tilt` from the optical axis, in the direction `az` (degrees, in the image).
-fn gravity(tilt: f64, az: f64) -> Unit<Vector3<f64>> {
-    let (t, a) = (tilt.to_radians(), az.to_radians());
-    Unit::new_normalize(Vector3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos()))
-}
-
-fn render(
-    cam: &Camera,
-    g: &Unit<Vector3<f64>>,
-    q: &Point3<f64>,
-    s: &dyn Shape,
-) -> (DepthMap, Mask) {
-    let (wd, ht) = (cam.width.unwrap(), cam.height.unwrap());
-    let mut depth = DepthMap::empty(wd, ht);
-    let mut mask = Mask::new(wd, ht);
-    for v in 0..ht {
-        for u in 0..wd {
-            let d = cam.ray(Point2::new(f64::from(u), f64::from(v))).unwrap();
-            let d = d.normalize();
-            let mut best = q.coords.dot(g) / d.dot(g);
-            if let Some(t) = s.intersect(&d)
-                && t < best
-            {
-                best = t;
-                mask.put_pixel(u, v, image::Luma([255]));
-            }
-            depth.set(u, v, (best * d.z) as f32);
-        }
-    }
-    (depth, mask)
 }
 
 fn main() {
@@ -71,7 +40,7 @@ fn main() {
                         length_m: h,
                     })
                 };
-                let (depth, mask) = render(&cam, &g, &q, shape.as_ref());
+                let (depth, mask) = render_on_support(&cam, &g, &q, shape.as_ref(), &[]);
                 for noise in [None, Some(21u64)] {
                     let depth = match noise {
                         Some(s) => DepthNoise::d415().apply(&depth, s),

@@ -12,48 +12,15 @@ use girth::camera::Camera;
 use girth::io::{DepthMap, Mask};
 use girth::measure::{MeasureOptions, Profile, measure};
 use girth::scene::noise::DepthNoise;
-use girth::testing::analytic::{Cylinder, Revolution, Shape};
+use girth::testing::analytic::{
+    Block, Cylinder, Revolution, Shape, gravity_tilted as gravity, render_on_support,
+};
 use nalgebra::{Point2, Point3, Unit, Vector3};
 
 fn camera() -> Camera {
     Camera::pinhole(920.0, 920.0, 639.5, 359.5)
         .unwrap()
         .with_size(1280, 720)
-}
-
-/// Gravity tilted `tilt` degrees from the optical axis towards the image direction `az`.
-fn gravity(tilt: f64, az: f64) -> Unit<Vector3<f64>> {
-    let (t, a) = (tilt.to_radians(), az.to_radians());
-    Unit::new_normalize(Vector3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos()))
-}
-
-/// The table through `q` across `g`, and `s` on it: exact depth and `s`'s mask.
-fn render(
-    cam: &Camera,
-    g: &Unit<Vector3<f64>>,
-    q: &Point3<f64>,
-    s: &dyn Shape,
-) -> (DepthMap, Mask) {
-    let (wd, ht) = (cam.width.unwrap(), cam.height.unwrap());
-    let mut depth = DepthMap::empty(wd, ht);
-    let mut mask = Mask::new(wd, ht);
-    for v in 0..ht {
-        for u in 0..wd {
-            let d = cam
-                .ray(Point2::new(f64::from(u), f64::from(v)))
-                .unwrap()
-                .into_inner();
-            let mut best = q.coords.dot(g) / d.dot(g);
-            if let Some(t) = s.intersect(&d)
-                && t < best
-            {
-                best = t;
-                mask.put_pixel(u, v, image::Luma([255]));
-            }
-            depth.set(u, v, (best * d.z) as f32);
-        }
-    }
-    (depth, mask)
 }
 
 /// The measured axis (between the two ends' points) and its angle to `g`, degrees.
@@ -105,7 +72,7 @@ fn standing_cans_cups_and_bottles_are_measured_along_gravity() {
         for az in [60.0, 135.0] {
             let g = gravity(tilt, az);
             for (name, shape, d, h) in standing_shapes(&g, &q) {
-                let (depth, mask) = render(&cam, &g, &q, shape.as_ref());
+                let (depth, mask) = render_on_support(&cam, &g, &q, shape.as_ref(), &[]);
                 for noise in [None, Some(31u64)] {
                     let depth = match noise {
                         Some(s) => DepthNoise::d415().apply(&depth, s),
@@ -160,7 +127,7 @@ fn a_can_lying_on_the_table_keeps_its_lying_axis() {
                 radius_m: 0.033,
                 length_m: 0.12,
             };
-            let (depth, mask) = render(&cam, &g, &q, &can);
+            let (depth, mask) = render_on_support(&cam, &g, &q, &can, &[]);
             for noise in [None, Some(32u64)] {
                 let depth = match noise {
                     Some(s) => DepthNoise::d415().apply(&depth, s),
@@ -181,34 +148,6 @@ fn a_can_lying_on_the_table_keeps_its_lying_axis() {
                 }
             }
         }
-    }
-}
-
-/// A box: centre, three unit axes, half extents (the block a solid leans on).
-struct Block {
-    c: Point3<f64>,
-    axes: [Vector3<f64>; 3],
-    half: [f64; 3],
-}
-
-impl Block {
-    /// Where the ray `t d` from the camera enters the box (slab method).
-    fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
-        let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
-        for k in 0..3 {
-            let a = self.axes[k];
-            let (o, v) = (-self.c.coords.dot(&a), d.dot(&a));
-            if v.abs() < 1e-15 {
-                if o.abs() > self.half[k] {
-                    return None;
-                }
-                continue;
-            }
-            let (t0, t1) = ((-self.half[k] - o) / v, (self.half[k] - o) / v);
-            lo = lo.max(t0.min(t1));
-            hi = hi.min(t0.max(t1));
-        }
-        (lo <= hi && lo > 0.0).then_some(lo)
     }
 }
 
@@ -239,39 +178,6 @@ fn lean_pose(
     (Unit::new_normalize(a), bottom, block)
 }
 
-/// The table, the block and `s` on it: exact depth and `s`'s mask.
-fn render_leaning(
-    cam: &Camera,
-    g: &Unit<Vector3<f64>>,
-    q: &Point3<f64>,
-    s: &dyn Shape,
-    block: &Block,
-) -> (DepthMap, Mask) {
-    let (wd, ht) = (cam.width.unwrap(), cam.height.unwrap());
-    let mut depth = DepthMap::empty(wd, ht);
-    let mut mask = Mask::new(wd, ht);
-    for v in 0..ht {
-        for u in 0..wd {
-            let d = cam
-                .ray(Point2::new(f64::from(u), f64::from(v)))
-                .unwrap()
-                .into_inner();
-            let mut best = q.coords.dot(g) / d.dot(g);
-            if let Some(t) = block.hit(&d) {
-                best = best.min(t);
-            }
-            if let Some(t) = s.intersect(&d)
-                && t < best
-            {
-                best = t;
-                mask.put_pixel(u, v, image::Luma([255]));
-            }
-            depth.set(u, v, (best * d.z) as f32);
-        }
-    }
-    (depth, mask)
-}
-
 /// Leaning on a block 25° and 45°, beside and behind it as the camera (tilted 25° and 40°)
 /// sees it: measured (`cargo run --release --example standing_lean`, gravity at azimuth 90°,
 /// turns 0–150°, leans 20–50°, exact depth and noise seed 21: 192 cases) the axis within 6.8° of
@@ -300,7 +206,8 @@ fn leaning_case(name: &str, r: f64, h: f64, d_true: f64) {
                         length_m: h,
                     })
                 };
-                let (depth, mask) = render_leaning(&cam, &g, &q, shape.as_ref(), &block);
+                let (depth, mask) =
+                    render_on_support(&cam, &g, &q, shape.as_ref(), std::slice::from_ref(&block));
                 for noise in [None, Some(33u64)] {
                     let depth = match noise {
                         Some(s) => DepthNoise::d415().apply(&depth, s),
@@ -332,4 +239,116 @@ fn a_can_leaning_on_a_block_is_measured_along_its_axis() {
 #[test]
 fn a_bottle_leaning_on_a_block_is_measured_along_its_axis() {
     leaning_case("wine bottle", 0.0375, 0.298, 0.075);
+}
+
+/// A 66 × 100 mm can standing on the floor between two large slabs rising 25° from it on
+/// either side (a heap's faces, or tilted neighbours), ray cast from a camera tilted `tilt`
+/// from the vertical towards the image direction `az`: gravity, the floor's point `q`, the can,
+/// and the depth and the can's mask. The slabs fill most of the depth around the can (the
+/// local support plane's window), the floor most of the frame.
+fn can_between_slabs(tilt: f64, az: f64) -> (Unit<Vector3<f64>>, Cylinder, DepthMap, Mask) {
+    let cam = camera();
+    let q = Point3::new(0.01, 0.02, 0.75);
+    let g = gravity(tilt, az);
+    let up = -g.into_inner();
+    // Horizontal directions: the camera's x turned into the floor, and across it.
+    let x = (Vector3::x() - g.into_inner() * g.x).normalize();
+    let y = g.cross(&x);
+    let (r, h) = (0.033, 0.10);
+    let can = Cylinder {
+        centre: q + up * (h / 2.0),
+        axis: g,
+        radius_m: r,
+        length_m: h,
+    };
+    let slope = 25f64.to_radians();
+    let slabs: Vec<Block> = [1.0, -1.0]
+        .iter()
+        .map(|side: &f64| {
+            let out = x * *side;
+            // Up the slope, away from the can; the face's normal leans back towards it.
+            let s = out * slope.cos() + up * slope.sin();
+            let n = up * slope.cos() - out * slope.sin();
+            Block {
+                c: q + out * (r + 0.012) + s * 0.125 - n * 0.01,
+                axes: [s, y, n],
+                half: [0.125, 0.15, 0.01],
+            }
+        })
+        .collect();
+    let (depth, mask) = render_on_support(&cam, &g, &q, &can, &slabs);
+    (g, can, depth, mask)
+}
+
+/// Gravity is one per frame (issues 9, 10): around a can between two slabs rising 25° the
+/// dominant plane of the depth (the local support plane the measuring core and the collision
+/// scene used) is a slab's face, while the whole frame's support plane
+/// (`plane::frame_support`) is the floor. With the frame's gravity (the default) the can is
+/// measured standing: axis within 3° of gravity and diameter within 3 % (the tolerances of
+/// `standing_cans_cups_and_bottles_are_measured_along_gravity`), and the collision scene's
+/// gravity within 0.5°; with the local plane only (`GravitySource::Local`) the gravity the
+/// standing axis is judged against is off by the slope.
+#[test]
+fn a_can_between_tilted_slabs_stands_along_the_frames_gravity() {
+    use girth::collide::{CollideOptions, Scene, SceneOptions};
+    use girth::measure::{axis, mask as mmask};
+    use girth::plane::{FrameSupportOptions, GravitySource, frame_support};
+    let cam = camera();
+    let hand =
+        girth::gripper::Gripper::parallel_boxes("box", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+    for (tilt, az) in [(25.0, 60.0), (40.0, 135.0), (30.0, 0.0)] {
+        let (g, can, depth, mask) = can_between_slabs(tilt, az);
+        let d_true = 2.0 * can.radius_m;
+        for noise in [None, Some(41u64)] {
+            let depth = match noise {
+                Some(s) => DepthNoise::d415().apply(&depth, s),
+                None => depth.clone(),
+            };
+            let what = format!("tilt {tilt}°, azimuth {az}°, noise {noise:?}");
+            let frame = frame_support(&depth, &cam, &FrameSupportOptions::default()).unwrap();
+            let fa = frame.gravity_cam.angle(&g).to_degrees();
+            let clean = mmask::clean(&mask, 64).unwrap();
+            let local = axis::support_down(&clean, &depth, &cam).map(|(d, _)| d);
+            let la = local.map_or(f64::NAN, |d| d.angle(&g).to_degrees());
+            let mut seen = Vec::new();
+            for source in [GravitySource::Frame, GravitySource::Local] {
+                let opts = MeasureOptions {
+                    gravity: source,
+                    ..MeasureOptions::default()
+                };
+                let p = measure(&mask, &depth, &cam, &opts).unwrap();
+                let a = axis_angle(&p, &g);
+                let md = p.median_diameter_m().unwrap();
+                let scene = Scene::from_depth(
+                    &depth,
+                    &cam,
+                    &p,
+                    &hand,
+                    Some(&mask),
+                    &[],
+                    &SceneOptions {
+                        gravity: source,
+                        ..SceneOptions::default()
+                    },
+                    &CollideOptions::default(),
+                )
+                .unwrap();
+                let sa = scene.gravity.angle(&g).to_degrees();
+                eprintln!(
+                    "{what} {source:?}: frame {fa:.2}° local {la:.1}° off; axis {a:.1}° off, d {:.1} mm, scene gravity {sa:.1}° off",
+                    md * 1e3
+                );
+                seen.push((a, md, sa));
+            }
+            let (a, md, sa) = seen[0];
+            assert!(fa < 0.5, "{what}: the frame's gravity {fa:.2}° off");
+            assert!(a < 3.0, "{what}: axis {a:.1}° off gravity");
+            assert!((md / d_true - 1.0).abs() < 0.03, "{what}: diameter {md}");
+            assert!(sa < 0.5, "{what}: the scene's gravity {sa:.2}° off");
+            assert!(
+                la > 10.0,
+                "{what}: the local plane {la:.1}° off (not a slab's?)"
+            );
+        }
+    }
 }

@@ -664,3 +664,86 @@ mod tests {
         assert!(r.mask.pixels().filter(|p| p.0[0] != 0).count() > 2000);
     }
 }
+
+/// Gravity tilted `tilt_deg` degrees from the optical axis towards the image direction
+/// `az_deg` (camera frame, unit): the camera of a standing or leaning scene
+/// ([`render_on_support`]) looks down at the support that far off the vertical.
+pub fn gravity_tilted(tilt_deg: f64, az_deg: f64) -> Unit<Vector3<f64>> {
+    let (t, a) = (tilt_deg.to_radians(), az_deg.to_radians());
+    Unit::new_normalize(Vector3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos()))
+}
+
+/// A box (a neighbour, a block a solid leans on, a heap's face): centre, three unit axes and
+/// the half extents along them, camera frame, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Block {
+    /// The centre.
+    pub c: Point3<f64>,
+    /// Its three unit axes (orthonormal).
+    pub axes: [Vector3<f64>; 3],
+    /// Half extents along them.
+    pub half: [f64; 3],
+}
+
+impl Block {
+    /// Distance along the unit ray `t ↦ t d` from the camera centre to where it enters the box
+    /// (the slab method); `None` when it misses it, or starts inside it.
+    pub fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
+        let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+        for k in 0..3 {
+            let a = self.axes[k];
+            let (o, v) = (-self.c.coords.dot(&a), d.dot(&a));
+            if v.abs() < 1e-15 {
+                if o.abs() > self.half[k] {
+                    return None;
+                }
+                continue;
+            }
+            let (t0, t1) = ((-self.half[k] - o) / v, (self.half[k] - o) / v);
+            lo = lo.max(t0.min(t1));
+            hi = hi.min(t0.max(t1));
+        }
+        (lo <= hi && lo > 0.0).then_some(lo)
+    }
+}
+
+/// A scene on a support: the plane through `q` across gravity `g` (a table, the bin floor,
+/// unbounded), the `blocks` on or above it and `target`, ray cast in closed form through every
+/// pixel centre of `cam` (its `width` × `height`). Returns the exact depth (`z` of the nearest
+/// hit, metres; the plane's where nothing else is hit and it lies in front) and `target`'s mask
+/// (255 where it is the nearest hit).
+pub fn render_on_support(
+    cam: &Camera,
+    g: &Unit<Vector3<f64>>,
+    q: &Point3<f64>,
+    target: &dyn Shape,
+    blocks: &[Block],
+) -> (DepthMap, Mask) {
+    let (wd, ht) = (cam.width.unwrap_or(1280), cam.height.unwrap_or(720));
+    let mut depth = DepthMap::empty(wd, ht);
+    let mut mask = Mask::new(wd, ht);
+    for v in 0..ht {
+        for u in 0..wd {
+            let Some(d) = cam.ray(Point2::new(f64::from(u), f64::from(v))) else {
+                continue;
+            };
+            let d = d.into_inner();
+            let mut best = q.coords.dot(g) / d.dot(g);
+            for b in blocks {
+                if let Some(t) = b.hit(&d)
+                    && t < best
+                {
+                    best = t;
+                }
+            }
+            if let Some(t) = target.intersect(&d)
+                && t < best
+            {
+                best = t;
+                mask.put_pixel(u, v, image::Luma([255]));
+            }
+            depth.set(u, v, (best * d.z) as f32);
+        }
+    }
+    (depth, mask)
+}
