@@ -15,7 +15,7 @@ use girth::scene::noise::DepthNoise;
 use girth::testing::analytic::{
     Block, Cylinder, Revolution, Shape, gravity_tilted as gravity, render_on_support,
 };
-use nalgebra::{Point2, Point3, Unit, Vector3};
+use nalgebra::{Point3, Unit, Vector3};
 
 fn camera() -> Camera {
     Camera::pinhole(920.0, 920.0, 639.5, 359.5)
@@ -241,12 +241,16 @@ fn a_bottle_leaning_on_a_block_is_measured_along_its_axis() {
     leaning_case("wine bottle", 0.0375, 0.298, 0.075);
 }
 
-/// A 66 × 100 mm can standing on the floor between two large slabs rising 25° from it on
-/// either side (a heap's faces, or tilted neighbours), ray cast from a camera tilted `tilt`
+/// A 66 × 100 mm can standing on the floor between two large slabs rising `slope` degrees from
+/// it on either side (a heap's faces, or tilted neighbours), ray cast from a camera tilted `tilt`
 /// from the vertical towards the image direction `az`: gravity, the floor's point `q`, the can,
 /// and the depth and the can's mask. The slabs fill most of the depth around the can (the
 /// local support plane's window), the floor most of the frame.
-fn can_between_slabs(tilt: f64, az: f64) -> (Unit<Vector3<f64>>, Cylinder, DepthMap, Mask) {
+fn can_between_slabs(
+    slope: f64,
+    tilt: f64,
+    az: f64,
+) -> (Unit<Vector3<f64>>, Cylinder, DepthMap, Mask) {
     let cam = camera();
     let q = Point3::new(0.01, 0.02, 0.75);
     let g = gravity(tilt, az);
@@ -261,7 +265,7 @@ fn can_between_slabs(tilt: f64, az: f64) -> (Unit<Vector3<f64>>, Cylinder, Depth
         radius_m: r,
         length_m: h,
     };
-    let slope = 25f64.to_radians();
+    let slope = slope.to_radians();
     let slabs: Vec<Block> = [1.0, -1.0]
         .iter()
         .map(|side: &f64| {
@@ -280,14 +284,14 @@ fn can_between_slabs(tilt: f64, az: f64) -> (Unit<Vector3<f64>>, Cylinder, Depth
     (g, can, depth, mask)
 }
 
-/// Gravity is one per frame (issues 9, 10): around a can between two slabs rising 25° the
-/// dominant plane of the depth (the local support plane the measuring core and the collision
-/// scene used) is a slab's face, while the whole frame's support plane
-/// (`plane::frame_support`) is the floor. With the frame's gravity (the default) the can is
-/// measured standing: axis within 3° of gravity and diameter within 3 % (the tolerances of
-/// `standing_cans_cups_and_bottles_are_measured_along_gravity`), and the collision scene's
-/// gravity within 0.5°; with the local plane only (`GravitySource::Local`) the gravity the
-/// standing axis is judged against is off by the slope.
+/// Gravity is one per frame (issues 9, 10): around a can between two slabs rising 25° or 35°
+/// the dominant plane of the depth (the local support plane the measuring core and the
+/// collision scene used) is a slab's face, 24.5–34.7° off gravity, while the whole frame's
+/// support plane (`plane::frame_support`) is the floor, within 0.01°. Measured
+/// (`cargo run --release --example standing_heap`, exact depth): with the frame's gravity (the
+/// default) the axis 0.0° off gravity, the diameter 65.8–65.9 mm (66 true), so 2° and 3 % (the
+/// standing tolerance) here, also with noise; with the local plane only
+/// (`GravitySource::Local`) the axis 44–76° off, so more than 20° is asserted.
 #[test]
 fn a_can_between_tilted_slabs_stands_along_the_frames_gravity() {
     use girth::collide::{CollideOptions, Scene, SceneOptions};
@@ -296,15 +300,15 @@ fn a_can_between_tilted_slabs_stands_along_the_frames_gravity() {
     let cam = camera();
     let hand =
         girth::gripper::Gripper::parallel_boxes("box", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-    for (tilt, az) in [(25.0, 60.0), (40.0, 135.0), (30.0, 0.0)] {
-        let (g, can, depth, mask) = can_between_slabs(tilt, az);
+    for (slope, tilt, az) in [(25.0, 30.0, 0.0), (35.0, 30.0, 0.0), (35.0, 25.0, 60.0)] {
+        let (g, can, depth, mask) = can_between_slabs(slope, tilt, az);
         let d_true = 2.0 * can.radius_m;
         for noise in [None, Some(41u64)] {
             let depth = match noise {
                 Some(s) => DepthNoise::d415().apply(&depth, s),
                 None => depth.clone(),
             };
-            let what = format!("tilt {tilt}°, azimuth {az}°, noise {noise:?}");
+            let what = format!("slope {slope}°, tilt {tilt}°, azimuth {az}°, noise {noise:?}");
             let frame = frame_support(&depth, &cam, &FrameSupportOptions::default()).unwrap();
             let fa = frame.gravity_cam.angle(&g).to_degrees();
             let clean = mmask::clean(&mask, 64).unwrap();
