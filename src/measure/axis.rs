@@ -432,6 +432,10 @@ pub fn support_down(
     Some((-plane.normal, plane.point.coords))
 }
 
+/// [`support_for`]'s answer: gravity (camera frame, down) and a point of the support plane
+/// when one was found around the mask.
+pub type SupportFor = (Unit<Vector3<f64>>, Option<Vector3<f64>>);
+
 /// The support [`standing`] judges against: gravity and, when the depth around the mask has
 /// a dominant plane ([`support_down`]), a point of it (the support's height). With the frame's
 /// gravity (`gravity`, [`crate::plane::frame_support`]) the local plane gives the point only:
@@ -442,7 +446,7 @@ pub fn support_for(
     depth: &DepthMap,
     camera: &Camera,
     gravity: Option<&Unit<Vector3<f64>>>,
-) -> Option<(Unit<Vector3<f64>>, Option<Vector3<f64>>)> {
+) -> Option<SupportFor> {
     let local = support_down(clean, depth, camera);
     match (gravity, local) {
         (Some(g), l) => Some((*g, l.map(|(_, p)| p))),
