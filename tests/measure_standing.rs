@@ -356,3 +356,29 @@ fn a_can_between_tilted_slabs_stands_along_the_frames_gravity() {
         }
     }
 }
+
+/// `plane::frame_support` is the floor's plane whatever the camera's tilt (within 0.05°, the
+/// RANSAC refit on exact depth: measured 0.00–0.01° on these scenes), and its per-thread memo
+/// answers for the depth it is given: a second frame seen from another tilt gets its own floor,
+/// and the first again its own, the same as when first found.
+#[test]
+fn the_frames_support_is_its_floor_frame_after_frame() {
+    use girth::plane::{FrameSupportOptions, frame_support};
+    let cam = camera();
+    let opts = FrameSupportOptions::default();
+    let (g1, _, d1, _) = can_between_slabs(25.0, 30.0, 0.0);
+    let (g2, _, d2, _) = can_between_slabs(25.0, 40.0, 135.0);
+    let f1 = frame_support(&d1, &cam, &opts).unwrap();
+    let f2 = frame_support(&d2, &cam, &opts).unwrap();
+    let f1_again = frame_support(&d1, &cam, &opts).unwrap();
+    for (f, g, what) in [
+        (&f1, &g1, "first"),
+        (&f2, &g2, "second"),
+        (&f1_again, &g1, "first again"),
+    ] {
+        let a = f.gravity_cam.angle(g).to_degrees();
+        assert!(a < 0.05, "{what}: {a:.3}° off");
+    }
+    assert_eq!(f1, f1_again);
+    assert!(g1.angle(&g2).to_degrees() > 10.0);
+}
