@@ -44,11 +44,19 @@ fn main() {
                 })
                 .collect();
             let (depth, msk) = render_on_support(&cam, &g, &q, &can, &slabs);
+            let t0 = std::time::Instant::now();
             let frame = frame_support(&depth, &cam, &FrameSupportOptions::default()).unwrap();
+            let first_ms = t0.elapsed().as_secs_f64() * 1e3;
+            // Asked again for the same depth: the per-thread memo's check only.
+            let t1 = std::time::Instant::now();
+            for _ in 0..100 {
+                let _ = frame_support(&depth, &cam, &FrameSupportOptions::default());
+            }
+            let again_us = t1.elapsed().as_secs_f64() * 1e4;
             let clean = mask::clean(&msk, 64).unwrap();
             let local = axis::support_down(&clean, &depth, &cam);
             print!(
-                "slope {slope_deg:2.0}° tilt {tilt:2.0}° az {az:3.0}°: mask {} px, frame plane {:.2}° off ({:.0} % of samples), local {}",
+                "slope {slope_deg:2.0}° tilt {tilt:2.0}° az {az:3.0}°: mask {} px, frame plane {:.2}° off ({:.0} % of samples; {first_ms:.1} ms, again {again_us:.0} µs), local {}",
                 clean.area_px,
                 frame.gravity_cam.angle(&g).to_degrees(),
                 frame.inlier_fraction * 100.0,
