@@ -34,6 +34,178 @@ fn axis_to_ray_deg(t: [f64; 3], a: [f64; 3], l: f64) -> f64 {
         .to_degrees()
 }
 
+/// For an object more than 5 % short with no hidden end (`--misses`): per measured end, what the
+/// depth jump alone says (the lines with depth both sides, those nearer, and the verdict before
+/// the continuation test), where the continuation test stops, how far the truth goes on past
+/// the measured end (mm along the true axis), and what covers the truth's hidden part there:
+/// the instance over the point of the true surface nearest the camera half-way along it (a
+/// neighbour, the background `bg`: the tote's wall or floor, or `off` the image), with the true
+/// surface's depth there and the depth map's.
+#[allow(clippy::too_many_arguments)]
+fn explain_miss(
+    f: &girth::io::clubs::Frame,
+    inst: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>,
+    truth: &girth::io::truth::Truth,
+    o: &girth::io::truth::ObjectTruth,
+    m: &image::GrayImage,
+    p: &girth::measure::Profile,
+    opts: &MeasureOptions,
+) {
+    use girth::measure::ends;
+    use nalgebra::{Point3, Vector3};
+    let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
+        return;
+    };
+    let Ok(clean) = girth::measure::mask::clean(m, opts.min_area_px) else {
+        return;
+    };
+    let a = Vector3::from(a);
+    let t0 = Vector3::from(o.pose_cam.t_m);
+    let t1 = t0 + a * l;
+    let radius_at = |s: f64| {
+        o.diameter_profile.as_ref().map_or(0.0, |q| {
+            let i = q.s_m.partition_point(|&x| x <= s).clamp(1, q.s_m.len() - 1);
+            0.5 * q.diameter_m[i.min(q.diameter_m.len() - 1)]
+        })
+    };
+    let mut widths: Vec<f64> = p
+        .segments
+        .iter()
+        .filter(|s| s.valid)
+        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
+        .collect();
+    widths.sort_by(f64::total_cmp);
+    let width_px = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
+    let back_px = 0.5 * girth::measure::skeleton::skeleton_length_px(&p.skeleton_px);
+    let (e0, e1) = (
+        Vector3::from(p.ends[0].point_m),
+        Vector3::from(p.ends[p.ends.len() - 1].point_m),
+    );
+    let axis = (e1 - e0).try_normalize(1e-9);
+    let name = |id: u16| -> String {
+        if id == 0 {
+            return "bg".into();
+        }
+        truth
+            .objects
+            .iter()
+            .find(|q| q.id == id)
+            .map_or(format!("#{id}"), |q| q.label.clone())
+    };
+    let (w, h) = (f64::from(f.depth.width()), f64::from(f.depth.height()));
+    {
+        use imageproc::region_labelling::{Connectivity, connected_components};
+        let labels = connected_components(m, Connectivity::Eight, image::Luma([0u8]));
+        let mut area = std::collections::BTreeMap::<u32, usize>::new();
+        for q in labels.pixels() {
+            if q.0[0] != 0 {
+                *area.entry(q.0[0]).or_default() += 1;
+            }
+        }
+        let mut a: Vec<usize> = area.into_values().collect();
+        a.sort_unstable_by(|x, y| y.cmp(x));
+        println!("    mask parts (px): {a:?}");
+    }
+    for (k, e) in p.ends.iter().enumerate() {
+        let Some((tip_px, d)) = ends::tip(&clean, &p.skeleton_px, e.side, opts.window) else {
+            continue;
+        };
+        let axis_out = axis.map(|x| if k == 0 { -x } else { x });
+        let raw = ends::state_at(
+            &clean, &f.depth, &f.camera, tip_px, d, width_px, back_px, axis_out,
+        );
+        let (lines, _) = ends::crossings(&clean, &f.depth, tip_px, d, width_px, back_px);
+        let (mut pairs, mut nearer, mut shadow, mut side) = (0, 0, 0, 0);
+        for c in &lines {
+            let Some(n) = c.nearer() else { continue };
+            pairs += 1;
+            if n {
+                nearer += 1;
+                shadow += usize::from(c.beyond_shadow());
+                side += usize::from(axis_out.is_some_and(|x| c.side_rising(&f.camera, &x)));
+            }
+        }
+        let r = 0.5
+            * if k == 0 {
+                p.diameters_m.first()
+            } else {
+                p.diameters_m.last()
+            }
+            .copied()
+            .unwrap_or(0.0);
+        let cont = axis_out.and_then(|x| {
+            ends::continuation(
+                &clean,
+                &f.depth,
+                &f.camera,
+                &ends::seen_to(&f.camera, tip_px, &Vector3::from(e.point_m), &x, r),
+                &x,
+                r,
+                ends::reach_m(r, p.length_m),
+                &opts.container,
+            )
+        });
+        // The truth's end nearer this measured end, and how far past it the truth goes on.
+        let q = Vector3::from(e.point_m);
+        let (s_meas, truth_end_is_0) = {
+            let s = (q - t0).dot(&a);
+            (s, (q - t0).norm() < (q - t1).norm())
+        };
+        let gap = if truth_end_is_0 { s_meas } else { l - s_meas };
+        // Half-way along the hidden part: the true surface's point nearest the camera.
+        let s_mid = if truth_end_is_0 {
+            0.5 * s_meas
+        } else {
+            0.5 * (s_meas + l)
+        };
+        let c = t0 + a * s_mid.clamp(0.0, l);
+        let toward = -c;
+        let fr = (toward - a * toward.dot(&a))
+            .try_normalize(1e-9)
+            .map_or(c, |u| c + u * radius_at(s_mid));
+        let cover = f
+            .camera
+            .project(&Point3::from(fr))
+            .map_or("?".into(), |px| {
+                if px.x < -0.5 || px.y < -0.5 || px.x >= w - 0.5 || px.y >= h - 0.5 {
+                    return "off".into();
+                }
+                let id = inst.get_pixel(px.x.round() as u32, px.y.round() as u32).0[0];
+                let kept = clean.contains_f(px.x, px.y);
+                let z = f.depth.get_nearest(px.x, px.y).map(f64::from);
+                let dist_border = px.x.min(px.y).min(w - px.x).min(h - px.y);
+                format!(
+                    "{} at ({:.0},{:.0}) {:.0} px from the border, truth z {:.1} mm, depth map {}",
+                    if id == o.id {
+                        format!(
+                            "itself ({})",
+                            if kept {
+                                "in the cleaned mask"
+                            } else {
+                                "another part of the mask"
+                            }
+                        )
+                    } else {
+                        name(id)
+                    },
+                    px.x,
+                    px.y,
+                    dist_border,
+                    1e3 * fr.z,
+                    z.map_or("-".into(), |z| format!("{:.1} mm", 1e3 * z))
+                )
+            });
+        println!(
+            "    {:?} {:?}: raw {:?}, {nearer}/{pairs} lines nearer ({shadow} past a shadow band, {side} side rising), continuation stopped at {:?} mm; truth goes on {:.1} mm; hidden part under {cover}",
+            e.side,
+            e.state,
+            raw,
+            cont.map(|s| (1e3 * s).round()),
+            1e3 * gap
+        );
+    }
+}
+
 fn main() {
     let root = std::env::args()
         .nth(1)
@@ -43,6 +215,8 @@ fn main() {
         .filter(|a| !a.starts_with('-'))
         .map(std::path::PathBuf::from);
     let verbose = std::env::args().any(|a| a == "-v");
+    // `--misses`: for each partly visible object > 5 % short without a hidden end, why.
+    let misses = std::env::args().any(|a| a == "--misses");
     // The tote's walls and floor from the truth, as `girth grasp` has them on generated scenes
     // (`--no-container`: without them, as on a real frame).
     let with_container = !std::env::args().any(|a| a == "--no-container");
@@ -78,7 +252,7 @@ fn main() {
                     },
                     ..MeasureOptions::default()
                 };
-                for o in truth.objects {
+                for o in truth.objects.clone() {
                     if o.visible_fraction >= 0.5 {
                         let m = instance_mask(&inst, o.id);
                         if let Ok(p) = measure(&m, &f.depth, &f.camera, &opts) {
@@ -330,6 +504,9 @@ fn main() {
                             _ => String::new(),
                         }
                     );
+                    if misses && missed {
+                        explain_miss(&f, &inst, &truth, &o, &m, &p, &opts);
+                    }
                     if verbose && class == "whole" {
                         // Where each measured end lies on the true axis: its axial error (outward
                         // positive) and its distance off the axis; and the axis's tilt out of the

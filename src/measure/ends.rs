@@ -98,7 +98,7 @@ fn percentile(v: &mut [f64], q: f64) -> Option<f64> {
 
 /// The tip of the skeleton at one end and its outward unit direction: the end point continued
 /// along the slope over `window` points to the boundary polygon.
-fn tip(
+pub fn tip(
     clean: &CleanMask,
     skel: &[[f64; 2]],
     side: Side,
