@@ -114,6 +114,7 @@ fn explain_miss(
         let raw = ends::state_at(
             &clean, &f.depth, &f.camera, tip_px, d, width_px, back_px, axis_out,
         );
+        let ahead = ends::mask_ahead_px(&clean, m, tip_px, d, width_px);
         let (lines, _) = ends::crossings(&clean, &f.depth, tip_px, d, width_px, back_px);
         let (mut pairs, mut nearer, mut shadow, mut side) = (0, 0, 0, 0);
         for c in &lines {
@@ -196,7 +197,7 @@ fn explain_miss(
                 )
             });
         println!(
-            "    {:?} {:?}: raw {:?}, {nearer}/{pairs} lines nearer ({shadow} past a shadow band, {side} side rising), continuation stopped at {:?} mm; truth goes on {:.1} mm; hidden part under {cover}",
+            "    {:?} {:?}: raw {:?}, mask ahead {ahead} px, {nearer}/{pairs} lines nearer ({shadow} past a shadow band, {side} side rising), continuation stopped at {:?} mm; truth goes on {:.1} mm; hidden part under {cover}",
             e.side,
             e.state,
             raw,

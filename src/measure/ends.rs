@@ -515,14 +515,86 @@ pub fn seen_to(
     end_m + axis_out * s.clamp(0.0, 2.0 * radius_m)
 }
 
+/// Pixels of the object's own mask (`raw`, as given, before [`super::mask::clean`] kept its
+/// largest part) that lie ahead of the tip at `tip_px` (outward direction `d`): at least
+/// [`AHEAD_GAP_PX`] beyond it along `d`, within half the object's width `width_px` (and
+/// [`AHEAD_SLACK_PX`]) of the skeleton's line, and outside the cleaned mask. Only the cleaned
+/// mask's crop is looked at (it holds every pixel of `raw`).
+pub fn mask_ahead_px(
+    clean: &CleanMask,
+    raw: &crate::io::Mask,
+    tip_px: [f64; 2],
+    d: [f64; 2],
+    width_px: f64,
+) -> usize {
+    let (w, h) = (
+        f64::from(clean.crop.width()),
+        f64::from(clean.crop.height()),
+    );
+    let (x0, y0) = (f64::from(clean.x0), f64::from(clean.y0));
+    let (x1, y1) = (x0 + w - 1.0, y0 + h - 1.0);
+    let half = if width_px.is_finite() {
+        0.5 * width_px.max(2.0) + AHEAD_SLACK_PX
+    } else {
+        1.0 + AHEAD_SLACK_PX
+    };
+    let n = [-d[1], d[0]];
+    // Far enough along `d` to leave the crop from anywhere on the corridor.
+    let t_max = (w * w + h * h).sqrt() + half;
+    let mut count = 0usize;
+    let mut t = AHEAD_GAP_PX;
+    while t <= t_max {
+        let mut any_in_crop = false;
+        let mut b = -half.floor();
+        while b <= half {
+            let (x, y) = (
+                tip_px[0] + d[0] * t + n[0] * b,
+                tip_px[1] + d[1] * t + n[1] * b,
+            );
+            b += 1.0;
+            let (xr, yr) = (x.round(), y.round());
+            if xr < x0 || yr < y0 || xr > x1 || yr > y1 {
+                continue;
+            }
+            any_in_crop = true;
+            let (xi, yi) = (xr as u32, yr as u32);
+            if xi < raw.width()
+                && yi < raw.height()
+                && raw.get_pixel(xi, yi).0[0] != 0
+                && !clean.contains(i64::from(xi), i64::from(yi))
+            {
+                count += 1;
+            }
+        }
+        if !any_in_crop && t > 2.0 * half {
+            break;
+        }
+        t += 1.0;
+    }
+    count
+}
+
+/// Pixels of the object's own mask ahead of an end ([`mask_ahead_px`]) that make it occluded.
+pub const AHEAD_MIN_PX: usize = 20;
+
+/// Pixels beyond a tip before [`mask_ahead_px`] counts the object's own mask: past the cleaned
+/// polygon's half-pixel offset and the 3 × 3 opening's pixel.
+pub const AHEAD_GAP_PX: f64 = 3.0;
+/// Pixels either side of half the object's width within which [`mask_ahead_px`] looks.
+pub const AHEAD_SLACK_PX: f64 = 2.0;
+
 /// Both ends of the skeleton `skel` of `clean`, judged on `depth` (`solid`: where the measured
 /// axis ends, its radius and length, the container), `end_faces` the segments left out there as
 /// end faces. An end the depth jump calls occluded stays so only when the solid can continue
 /// unseen by [`reach_m`] past where it is seen ([`continuation`] from [`seen_to`]); otherwise
-/// it is visible.
+/// it is visible. And an end is occluded whatever the depth says when the object's own mask
+/// `raw` goes on past it ([`mask_ahead_px`] at least [`AHEAD_MIN_PX`]): the object is seen again
+/// beyond something that covers it between (a neighbour lying across it, whatever its depth
+/// at the boundary).
 #[allow(clippy::too_many_arguments)]
 pub fn classify(
     clean: &CleanMask,
+    raw: &crate::io::Mask,
     skel: &[[f64; 2]],
     window: usize,
     depth: &DepthMap,
@@ -548,7 +620,11 @@ pub fn classify(
         let (tip_px, d) = tip(clean, skel, side, window)?;
         let axis_out = axis.map(|a| if side == Side::Start { -a } else { a });
         let mut state = state_at(clean, depth, camera, tip_px, d, width_px, back_px, axis_out);
-        if state == EndState::Occluded
+        let seen_beyond = state != EndState::Border
+            && mask_ahead_px(clean, raw, tip_px, d, width_px) >= AHEAD_MIN_PX;
+        if seen_beyond {
+            state = EndState::Occluded;
+        } else if state == EndState::Occluded
             && let Some(a) = axis_out
             && continuation(
                 clean,

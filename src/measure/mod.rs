@@ -335,6 +335,7 @@ pub fn measure_timed(
     };
     let ends = ends::classify(
         &clean,
+        mask,
         &skel,
         opts.window,
         depth,
