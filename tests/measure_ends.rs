@@ -1600,3 +1600,93 @@ fn an_away_end_whose_outline_an_occluder_cuts_keeps_its_rim() {
         assert!((p.length_m / h - 1.0).abs() < 0.02, "{noise:?}: length");
     }
 }
+
+/// The right end of the cylinder's larger part (the right tip, `state(p, true)`), its length,
+/// the whole mask's and the larger part's, for a plate over columns `x0..x1` at depth `z_m`
+/// (it replaces the cylinder's mask and depth there; the floor behind at 1 m elsewhere).
+fn split_by_plate(x0: u32, x1: u32, z_m: f32, noise: Option<u64>) -> (EndState, EndState, f64) {
+    let r = cylinder_case(0.0).render();
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    occlude(&mut mask, &mut depth, x0, x1, z_m);
+    let p = measured(&mask, &depth, noise);
+    (state(&p, false), state(&p, true), p.length_m)
+}
+
+/// A cylinder crossed by a flat plate level with its top (the plate's depth the cylinder's
+/// front's, 0.585 m: no depth jump at the cut at all, and 2 mm nearer, under the jump
+/// threshold): the depth says nothing, but the cylinder's own mask goes on past the plate
+/// (columns 740–793 of its 486–793), so the end at the plate is occluded, and the far end seen.
+/// The length is the larger part's (the flag does not change it): 700 − 486 px of the 307 px
+/// for 200 mm, within 3 % (the plate's edge cuts the body, not a rim). Without the part beyond
+/// (the plate over the rest of the cylinder, a flat neighbour level with its top beyond a seen
+/// end in `a_seen_end_beside_a_level_plate_stays_visible`) the same cut reads visible: one depth
+/// map cannot tell a plate over the end from a plate beside it.
+#[test]
+fn a_cylinder_crossed_by_a_level_plate_is_occluded_at_the_plate() {
+    let want_m = 0.2 * (700.0 - 486.0) / (793.0 - 486.0);
+    for z in [0.585_f32, 0.583] {
+        for noise in [None, Some(91), Some(92)] {
+            let (left, right, l) = split_by_plate(700, 740, z, noise);
+            assert_eq!(
+                (left, right),
+                (EndState::Visible, EndState::Occluded),
+                "plate at {z} m {noise:?}"
+            );
+            assert!(
+                (l / want_m - 1.0).abs() < 0.03,
+                "plate at {z} m {noise:?}: {l} m for {want_m} m"
+            );
+        }
+    }
+}
+
+/// The same plate, covering the cylinder from column 700 to past its end (nothing of it seen
+/// beyond): no part of the mask goes on, the depth jump is nil, so the end reads `visible`,
+/// the same as a seen end beside a level plate (`a_seen_end_beside_a_level_plate_stays_visible`):
+/// the mask alone flags only what it shows.
+#[test]
+fn a_cylinder_under_a_level_plate_with_nothing_beyond_is_not_flagged_by_the_mask() {
+    for noise in [None, Some(93)] {
+        let (left, right, _) = split_by_plate(700, 900, 0.585, noise);
+        assert_eq!(
+            (left, right),
+            (EndState::Visible, EndState::Visible),
+            "{noise:?}"
+        );
+    }
+}
+
+/// A whole cylinder whose right end touches a flat neighbour level with its top (a plate at the
+/// cylinder's front depth from 1 px past its tip, column 797, to 900): both ends seen, and a
+/// small separate piece of mask beside the cylinder (not ahead of either end: 30 px above its
+/// top edge, 40 px², as a segmenter's stray blob) does not flag either.
+#[test]
+fn a_seen_end_beside_a_level_plate_stays_visible() {
+    let r = cylinder_case(0.0).render();
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    for y in 0..mask.height() {
+        for x in 797..900 {
+            if mask.get_pixel(x, y).0[0] == 0 {
+                depth.set(x, y, 0.585);
+            }
+        }
+    }
+    let top = (0..mask.height())
+        .find(|&y| mask.get_pixel(640, y).0[0] != 0)
+        .unwrap();
+    for y in top - 38..top - 30 {
+        for x in 600..605 {
+            mask.put_pixel(x, y, Luma([255]));
+            depth.set(x, y, 0.585);
+        }
+    }
+    for noise in [None, Some(94), Some(95)] {
+        let p = measured(&mask, &depth, noise);
+        assert!(
+            p.ends.iter().all(|e| e.state == EndState::Visible),
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!((p.length_m / 0.2 - 1.0).abs() < 0.02, "{}", p.length_m);
+    }
+}
