@@ -574,6 +574,10 @@ pub fn mask_ahead_px(
     count
 }
 
+/// The measured axis's image direction at an end is looked along as well as the skeleton's
+/// slope when the two differ by more than this cosine's angle (10°).
+const AHEAD_COS: f64 = 0.985;
+
 /// Pixels of the object's own mask ahead of an end ([`mask_ahead_px`]) that make it occluded.
 pub const AHEAD_MIN_PX: usize = 20;
 
@@ -620,8 +624,20 @@ pub fn classify(
         let (tip_px, d) = tip(clean, skel, side, window)?;
         let axis_out = axis.map(|a| if side == Side::Start { -a } else { a });
         let mut state = state_at(clean, depth, camera, tip_px, d, width_px, back_px, axis_out);
+        // Ahead along the skeleton's slope at the tip, or along the measured axis's image (a
+        // rod skeleton can bend towards a side at an end that something covers).
+        let axis_d = axis_out.and_then(|a| {
+            let q = Vector3::from(point_m);
+            let p0 = camera.project(&Point3::from(q))?;
+            let p1 = camera.project(&Point3::from(q + a * 0.01))?;
+            let (dx, dy) = (p1.x - p0.x, p1.y - p0.y);
+            let l = dx.hypot(dy);
+            (l > 1e-9).then(|| [dx / l, dy / l])
+        });
         let seen_beyond = state != EndState::Border
-            && mask_ahead_px(clean, raw, tip_px, d, width_px) >= AHEAD_MIN_PX;
+            && std::iter::once(d)
+                .chain(axis_d.filter(|u| u[0] * d[0] + u[1] * d[1] < AHEAD_COS))
+                .any(|u| mask_ahead_px(clean, raw, tip_px, u, width_px) >= AHEAD_MIN_PX);
         if seen_beyond {
             state = EndState::Occluded;
         } else if state == EndState::Occluded
