@@ -30,7 +30,11 @@
 //!   outside the last pixel centres), or half the lines run off the image: the frame cuts the
 //!   object off;
 //! - **`occluded`**: at least 40 % of the lines with depth on both sides (and at least 3) jump
-//!   towards the camera: something in front of the object hides its end;
+//!   towards the camera: something in front of the object hides its end; or, whatever the
+//!   depth, the object's own mask goes on past the end ([`mask_ahead_px`]: at least
+//!   [`AHEAD_MIN_PX`] pixels of the mask as given, outside the cleaned largest part, ahead of the
+//!   tip along the skeleton's slope or the measured axis's image, within half a width of the
+//!   line): the object is seen again beyond whatever covers it between;
 //! - **`visible`** otherwise: the end is seen.
 //!
 //! A hidden end (`occluded` or `border`) makes the length and the volume lower bounds
