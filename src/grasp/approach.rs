@@ -170,6 +170,7 @@ pub fn check_about(
         ball_centre,
         &mut Samples::default(),
     )
+    .map(|cl| measure_clearance(scene, gripper, cl, opts))
 }
 
 /// [`check_about`] on a ball without its unturned poses: the first free pose of the turns
@@ -191,6 +192,7 @@ pub fn check_turned_about(
         ball_centre,
         &mut Samples::default(),
     )
+    .map(|cl| measure_clearance(scene, gripper, cl, opts))
 }
 
 /// The height-field prune's sample points of one gripper ([`gripper_samples`] at
@@ -278,8 +280,30 @@ fn shared_samples(gripper: &Gripper, opening_m: f64) -> Vec<Point3<f64>> {
     pts
 }
 
+/// [`Clearance::clearance_m`] of a pose [`check_about_with`], [`check_turned_about_with`] or
+/// [`check_about_approach_with`] found: the same value [`check`] measures with the pose (the
+/// exact distance of [`Scene::clearance`], over the approach left after the raise). Those three
+/// leave it unmeasured (NaN), as it is the costliest query of a free pose (a distance, not a
+/// yes or no) and a planner refuses many free poses for other reasons (the pad gates) first.
+pub fn measure_clearance(
+    scene: &Scene,
+    gripper: &Gripper,
+    cl: Clearance,
+    opts: &CollideOptions,
+) -> Clearance {
+    Clearance {
+        clearance_m: scene.clearance(
+            gripper,
+            &cl.hand,
+            cl.opening_m,
+            opts.approach_m - cl.raise_m,
+        ),
+        ..cl
+    }
+}
+
 /// [`check_about`], the prune's points from `samples` (one gripper's; see [`Samples`]): the same
-/// answer.
+/// pose, its [`Clearance::clearance_m`] unmeasured (NaN; [`measure_clearance`] measures it).
 pub fn check_about_with(
     scene: &Scene,
     gripper: &Gripper,
@@ -312,7 +336,8 @@ pub fn check_about_with(
     }
 }
 
-/// [`check_turned_about`], the prune's points from `samples` (see [`Samples`]): the same answer.
+/// [`check_turned_about`], the prune's points from `samples` (see [`Samples`]): the same pose,
+/// its [`Clearance::clearance_m`] unmeasured (NaN; [`measure_clearance`] measures it).
 pub fn check_turned_about_with(
     scene: &Scene,
     gripper: &Gripper,
@@ -346,7 +371,8 @@ pub fn poses_about_approach(c: &Candidate, opts: &CollideOptions) -> Vec<(f64, f
 }
 
 /// [`check`] over [`poses_about_approach`] (the first free one), the prune's points from
-/// `samples` (see [`Samples`]).
+/// `samples` (see [`Samples`]), its [`Clearance::clearance_m`] unmeasured (NaN;
+/// [`measure_clearance`] measures it).
 pub fn check_about_approach_with(
     scene: &Scene,
     gripper: &Gripper,
@@ -525,7 +551,8 @@ fn check_yaws(
                 yaw_deg: yaw,
                 raise_m: raise,
                 pad_overlap_m: pad_half - raise,
-                clearance_m: scene.clearance(gripper, &hand, opening, a_m - raise),
+                // Measured by `measure_clearance` for the poses a caller keeps.
+                clearance_m: f64::NAN,
             })
         })
 }

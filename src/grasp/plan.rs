@@ -35,6 +35,7 @@ use serde::Serialize;
 
 use super::approach::{
     Clearance, Samples, check_about_approach_with, check_about_with, check_turned_about_with,
+    measure_clearance,
 };
 use super::candidate::{
     Candidate, Section, axial_candidates, box_candidates, candidates, gravity_candidates,
@@ -489,7 +490,10 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                 if found.is_none() || drop.is_some() {
                     gated.push(drop);
                 }
-                found.filter(|_| drop.is_none())
+                // The clearance only for a pose kept: the gates do not read it.
+                found
+                    .filter(|_| drop.is_none())
+                    .map(|cl| measure_clearance(scene, gripper, cl, &opts.collide))
             },
         );
         (kept, refused, gated)
@@ -568,7 +572,9 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
                 if found.is_none() || drop.is_some() {
                     gated_more.push(drop);
                 }
-                found.filter(|_| drop.is_none())
+                found
+                    .filter(|_| drop.is_none())
+                    .map(|cl| measure_clearance(scene, gripper, cl, &opts.collide))
             },
         );
         let base = scoring.ranked.len();
