@@ -260,10 +260,10 @@ impl Scene {
             let Some(px) = self.camera.project(&q) else {
                 return false;
             };
-            let (fi, fj) = (
-                ((px.x - f64::from(g.x0)) / s).floor(),
-                ((px.y - f64::from(g.y0)) / s).floor(),
-            );
+            let (fi, fj) = ((px.x - f64::from(g.x0)) / s, (px.y - f64::from(g.y0)) / s);
+            // `floor` of a value ≥ 0 is its truncation (`as`), and `floor(x) < 0` is `x < 0`
+            // (a NaN passes both as before and casts to 0): the same square, without a call to
+            // the library's `floor` per point.
             if fi < 0.0 || fj < 0.0 {
                 return false;
             }

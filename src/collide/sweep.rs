@@ -487,14 +487,19 @@ impl Scene {
             };
             let mut at = s.start64;
             at.translation.vector += s.travel64 * before;
+            // The shape one step before its first contact is within that step of the obstacle
+            // (it touches one step on), so the nearest point lies within `EXPLAIN_NEAR_M` (20
+            // steps): the search stops there and passes over the rest of the obstacle's
+            // triangles. The nearest within that cap is the nearest (every triangle it passes
+            // over is farther than the nearest point); were it ever farther, the search runs
+            // again without the cap.
+            let near = |p: &exact::Pieces, cap: f64| {
+                p.sweep_nearest(&Vector3::zeros(), other, &pose_from_glam(&pose2), cap)
+            };
             let point = exact::Pieces::of(s.shape.as_ref(), &at)
-                .and_then(|p| {
-                    p.sweep_nearest(
-                        &Vector3::zeros(),
-                        other,
-                        &pose_from_glam(&pose2),
-                        f64::INFINITY,
-                    )
+                .and_then(|p| match near(&p, EXPLAIN_NEAR_M) {
+                    Some(None) => near(&p, f64::INFINITY),
+                    found => found,
                 })
                 .flatten()
                 .map(|n| [n.point.x, n.point.y, n.point.z])
@@ -509,6 +514,10 @@ impl Scene {
         out
     }
 }
+
+/// How far [`Scene::explain`] looks for the obstacle's point nearest a shape one bisection step
+/// ([`TOI_STEP_M`]) before its first contact, metres: 20 steps, before it looks farther.
+pub const EXPLAIN_NEAR_M: f64 = 20.0 * TOI_STEP_M;
 
 /// The largest clearance [`Scene::clearance`] reports, metres.
 pub const CLEARANCE_CAP_M: f64 = 0.032;

@@ -497,10 +497,12 @@ fn check_yaws(
                 let z = hand.rotation * Vector3::z();
                 let start = hand.translation.vector - z * a_m;
                 let travel = z * (a_m * f_max);
-                // The point found goes first, as for the height field.
-                if let Some(i) = scene
-                    .first_point_entering_box(&rotated, &start, &travel)
-                    .or_else(|| first_point_entering_convex(&hidden, &rotated, &start, &travel))
+                // The point found goes first, as for the height field. The hidden side first:
+                // on the lying wine bottles of fit 5123 it rejected 63-74 % of the poses that
+                // reached it at half the cost of a test against the container's boxes, which
+                // rejected 3 %; either order rejects the same poses.
+                if let Some(i) = first_point_entering_convex(&hidden, &rotated, &start, &travel)
+                    .or_else(|| scene.first_point_entering_box(&rotated, &start, &travel))
                 {
                     samples[..=i].rotate_right(1);
                     return None;
