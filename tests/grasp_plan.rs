@@ -717,3 +717,81 @@ fn a_measured_ball_is_pre_shaped_past_its_equator() {
         );
     }
 }
+
+/// The planner's search leaves a free pose's clearance unmeasured (`check_about_with`) and
+/// measures it for the poses it keeps (`measure_clearance`): the same pose and the same exact
+/// distance as `check`, which measures it with the pose, for every ranked candidate of the
+/// scene of the blocked bar and the neighbouring box above (free ones straight and turned, and
+/// ones with no free pose); and the kept grasps' clearances are that distance for their own
+/// hand pose.
+#[test]
+fn the_clearance_measured_after_the_search_is_the_one_measured_with_it() {
+    use girth::grasp::approach::{Samples, check, check_about_with, measure_clearance};
+    let cam = camera();
+    let obj = cylinder();
+    let bar = Cuboid {
+        min: [-0.01, 0.048, 0.60],
+        max: [0.01, 0.065, 0.615],
+    };
+    let neighbour = Cuboid {
+        min: [0.03, 0.038, TABLE_Z - 0.08],
+        max: [0.10, 0.09, TABLE_Z],
+    };
+    let (depth, mask) = render(&cam, &obj, &[bar, neighbour]);
+    let prof = profile(&cam, &obj, N);
+    let g = franka_like();
+    let opts = geometry_opts();
+    let scene = Scene::from_depth(
+        &depth,
+        &cam,
+        &prof,
+        &g,
+        Some(&mask),
+        &[],
+        &opts.scene,
+        &opts.collide,
+    )
+    .unwrap();
+    let input = PlanInput {
+        profile: &prof,
+        depth: &depth,
+        camera: &cam,
+        gripper: &g,
+        target: Some(&mask),
+        container: &[],
+    };
+    let p = plan_in_scene(&input, &scene, &opts).unwrap();
+    let a_m = opts.collide.approach_m;
+    let mut samples = Samples::default();
+    let (mut free, mut blocked, mut turned) = (0, 0, 0);
+    for s in &p.ranked {
+        let want = check(&scene, &g, &s.candidate, &opts.collide);
+        let got = check_about_with(&scene, &g, &s.candidate, &opts.collide, None, &mut samples);
+        assert_eq!(want.is_some(), got.is_some());
+        let (Some(want), Some(got)) = (want, got) else {
+            blocked += 1;
+            continue;
+        };
+        free += 1;
+        if want.turned_deg != 0.0 || want.roll_deg != 0.0 {
+            turned += 1;
+        }
+        assert!(got.clearance_m.is_nan());
+        let measured = measure_clearance(&scene, &g, got, &opts.collide);
+        // Field by field, bit for bit (a surface candidate's axis position is NaN, which no
+        // `==` equals).
+        assert_eq!(format!("{measured:?}"), format!("{want:?}"));
+        let direct = scene.clearance(&g, &want.hand, want.opening_m, a_m - want.raise_m);
+        assert_eq!(want.clearance_m.to_bits(), direct.to_bits());
+        assert!((0.0..=girth::collide::sweep::CLEARANCE_CAP_M).contains(&want.clearance_m));
+    }
+    assert!(
+        free > 3 && blocked > 0 && turned > 0,
+        "{free} free ({turned} turned), {blocked} blocked"
+    );
+    for gr in &p.grasps {
+        let cl = &gr.clearance;
+        let direct = scene.clearance(&g, &cl.hand, cl.opening_m, a_m - cl.raise_m);
+        assert_eq!(cl.clearance_m.to_bits(), direct.to_bits());
+    }
+}

@@ -576,4 +576,80 @@ mod tests {
         }
         assert!(found > 100 && found < n - 100, "{found} of {n}");
     }
+    /// `first_behind_surface` finds the point a search with `floor` for the grid square finds
+    /// (the code before the truncation), for the gripper's points at hands all over and well
+    /// beyond the meshed grid (left of and above its first node too, where the floor and the
+    /// truncation of a negative index differ), behind and in front of the blocks, and for
+    /// single points at NaN and at fractions just either side of the grid's origin.
+    #[test]
+    fn the_square_found_by_truncation_is_the_one_floor_finds() {
+        let (cam, depth) = block_scene();
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let scene = depth_scene(&depth, &cam, &g, None, &SceneOptions::default());
+        let grid = &scene.mesh.grid;
+        let floor_search = |pts: &[Point3<f64>], t: &Vector3<f64>, margin_m: f64| {
+            let s = f64::from(grid.stride);
+            let margin = margin_m as f32;
+            let shallow = scene.mesh.nearest_z() + margin;
+            pts.iter().position(|r| {
+                let q = r + t;
+                if q.z.is_nan() || q.z as f32 <= shallow {
+                    return false;
+                }
+                let Some(px) = scene.camera.project(&q) else {
+                    return false;
+                };
+                let (fi, fj) = (
+                    ((px.x - f64::from(grid.x0)) / s).floor(),
+                    ((px.y - f64::from(grid.y0)) / s).floor(),
+                );
+                if fi < 0.0 || fj < 0.0 {
+                    return false;
+                }
+                grid.square_far_z(fi as i64, fj as i64)
+                    .is_some_and(|hi| q.z as f32 > hi + margin)
+            })
+        };
+        let pts = gripper_samples(&g, 0.05, 0.004);
+        let (mut found, mut n) = (0, 0);
+        for ix in -30..=30 {
+            for iy in -20..=20 {
+                for (tilt, z) in [(0.0, 0.64), (0.4, 0.69), (-0.6, 0.75)] {
+                    let hand = Isometry3::new(
+                        Vector3::new(f64::from(ix) * 0.012, f64::from(iy) * 0.012, z),
+                        Vector3::new(tilt, 0.2 * tilt, 0.0),
+                    );
+                    let rotated: Vec<Point3<f64>> = pts
+                        .iter()
+                        .map(|p| hand.rotation.transform_point(p))
+                        .collect();
+                    let t = hand.translation.vector;
+                    for margin in [0.003, 0.01] {
+                        let want = floor_search(&rotated, &t, margin);
+                        let got = scene.first_behind_surface(rotated.iter().copied(), &t, margin);
+                        assert_eq!(got, want, "{hand:?}");
+                        found += usize::from(got.is_some());
+                        n += 1;
+                    }
+                }
+            }
+        }
+        assert!(found > 500 && found < n - 500, "{found} of {n}");
+        // Points on the rays through the grid's origin, a hundredth of a square either side,
+        // deep behind the table; and a NaN.
+        let s = f64::from(grid.stride);
+        for dx in [-1.5, -0.99, -0.01, 0.0, 0.01, 0.99, 1.5] {
+            for dy in [-0.5, -0.01, 0.01, 0.5] {
+                let px =
+                    nalgebra::Point2::new(f64::from(grid.x0) + dx * s, f64::from(grid.y0) + dy * s);
+                let one = [cam.back_project(px, 0.9).unwrap()];
+                for q in [one, [Point3::new(f64::NAN, 0.0, 0.9)]] {
+                    assert_eq!(
+                        scene.first_behind_surface(q.iter().copied(), &Vector3::zeros(), 0.003),
+                        floor_search(&q, &Vector3::zeros(), 0.003)
+                    );
+                }
+            }
+        }
+    }
 }

@@ -817,4 +817,105 @@ mod tests {
         // Contacts before and after `stop_below`, and sweeps that stay free.
         assert!(cases.iter().all(|&n| n >= 10), "{cases:?}");
     }
+    /// [`Scene::explain`] as it was before its nearest-point search was capped at
+    /// [`EXPLAIN_NEAR_M`]: the same, the search unbounded.
+    fn explain_uncapped(
+        scene: &Scene,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> Vec<Hit> {
+        let mut out = Vec::new();
+        for s in sweeps(gripper, hand, opening_m, approach_m) {
+            let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
+            for (obstacle, pose2, other, placed) in scene.obstacles(&s, false) {
+                if let Some(t) = s.time_of_impact(&pose2, other, placed, 0.0)
+                    && best.is_none_or(|b| t < b.0)
+                {
+                    best = Some((t, obstacle, pose2, other));
+                }
+            }
+            let Some((t, obstacle, pose2, other)) = best else {
+                continue;
+            };
+            let before = if s.still() {
+                0.0
+            } else {
+                (f64::from(t) - TOI_STEP_M / s.travel64.norm()).max(0.0)
+            };
+            let mut at = s.start64;
+            at.translation.vector += s.travel64 * before;
+            let point = exact::Pieces::of(s.shape.as_ref(), &at)
+                .and_then(|p| {
+                    p.sweep_nearest(
+                        &Vector3::zeros(),
+                        other,
+                        &pose_from_glam(&pose2),
+                        f64::INFINITY,
+                    )
+                })
+                .flatten()
+                .map(|n| [n.point.x, n.point.y, n.point.z])
+                .or_else(|| s.cast_witness(&pose2, other));
+            out.push(Hit {
+                shape_index: s.index,
+                obstacle,
+                time_of_impact: t,
+                point_m: point.unwrap_or([f64::NAN; 3]),
+            });
+        }
+        out
+    }
+
+    /// The capped nearest-point search of `explain` finds the point the unbounded one finds,
+    /// bit for bit, with the same shapes, obstacles and first contacts, for hands swept into
+    /// and beside both blocks of the fixture (tilted, at several depths, with and without an
+    /// approach), and that point lies within one bisection step of the shape one step before
+    /// its contact, well inside the cap.
+    #[test]
+    fn explain_finds_the_nearest_point_the_unbounded_search_finds() {
+        let (cam, depth) = block_scene();
+        let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
+        let scene = depth_scene(
+            &depth,
+            &cam,
+            &g,
+            None,
+            &SceneOptions {
+                region: false,
+                ..Default::default()
+            },
+        );
+        let mut hits = 0;
+        for px in [Point2::new(700.0, 420.0), Point2::new(220.0, 160.0)] {
+            let edge = cam.back_project(px, 0.6).unwrap();
+            for ix in -3..=3 {
+                for iy in -2..=2 {
+                    for (tilt, z, a) in [(0.0, 0.62, 0.1), (0.5, 0.6, 0.05), (-0.7, 0.66, 0.0)] {
+                        let hand = Isometry3::new(
+                            Vector3::new(
+                                edge.x + f64::from(ix) * 0.015,
+                                edge.y + f64::from(iy) * 0.02,
+                                z,
+                            ),
+                            Vector3::new(tilt, 0.3 * tilt, 0.0),
+                        );
+                        let got = scene.explain(&g, &hand, 0.06, a);
+                        let want = explain_uncapped(&scene, &g, &hand, 0.06, a);
+                        assert_eq!(got.len(), want.len(), "{hand:?}");
+                        for (x, y) in got.iter().zip(&want) {
+                            assert_eq!(
+                                (x.shape_index, x.obstacle, x.time_of_impact.to_bits()),
+                                (y.shape_index, y.obstacle, y.time_of_impact.to_bits())
+                            );
+                            assert_eq!(x.point_m.map(f64::to_bits), y.point_m.map(f64::to_bits));
+                        }
+                        hits += got.len();
+                    }
+                }
+            }
+        }
+        assert!(hits > 100, "{hits} contacts explained");
+    }
 }
