@@ -473,31 +473,6 @@ fn check_yaws(
                 samples[..=i].rotate_right(1);
                 return None;
             }
-            // Points of the open hand inside a container box or a piece of the target's hidden
-            // side on the stretch of the approach where a contact cannot be raised out of
-            // (before `t_min`, less two bisection steps; anywhere without a raise): the sweep
-            // below would reject the pose too.
-            let f_max = if max_raise > margin && a_m > 0.0 {
-                f64::from(t_min) - 2.0 * TOI_STEP_M / a_m
-            } else {
-                1.0
-            };
-            let z = hand.rotation * Vector3::z();
-            let start = hand.translation.vector - z * a_m;
-            let travel = z * (a_m * f_max);
-            // The point found goes first, as for the height field. The hidden side first, then
-            // the height field at the pre-grasp and half-way poses, then the boxes: on fit
-            // 5123's lying wine bottles the hidden side rejected most of the poses reaching it
-            // (63-74 %) at about the cost of one height-field pass and half a box test, the
-            // boxes 3 % (callgrind: 8-17 % fewer instructions in the search than the height
-            // field, boxes, hidden side order). Each test only rejects, so any order rejects
-            // the same poses, and the first free pose is the same.
-            if f_max >= 0.0
-                && let Some(i) = first_point_entering_convex(&hidden, &rotated, &start, &travel)
-            {
-                samples[..=i].rotate_right(1);
-                return None;
-            }
             if a_m > 0.0 {
                 for f in [1.0, 0.5] {
                     let t = back(f).translation.vector;
@@ -509,11 +484,27 @@ fn check_yaws(
                     }
                 }
             }
-            if f_max >= 0.0
-                && let Some(i) = scene.first_point_entering_box(&rotated, &start, &travel)
-            {
-                samples[..=i].rotate_right(1);
-                return None;
+            // Points of the open hand inside a container box or a piece of the target's hidden
+            // side on the stretch of the approach where a contact cannot be raised out of
+            // (before `t_min`, less two bisection steps; anywhere without a raise): the sweep
+            // below would reject the pose too.
+            let f_max = if max_raise > margin && a_m > 0.0 {
+                f64::from(t_min) - 2.0 * TOI_STEP_M / a_m
+            } else {
+                1.0
+            };
+            if f_max >= 0.0 {
+                let z = hand.rotation * Vector3::z();
+                let start = hand.translation.vector - z * a_m;
+                let travel = z * (a_m * f_max);
+                // The point found goes first, as for the height field.
+                if let Some(i) = scene
+                    .first_point_entering_box(&rotated, &start, &travel)
+                    .or_else(|| first_point_entering_convex(&hidden, &rotated, &start, &travel))
+                {
+                    samples[..=i].rotate_right(1);
+                    return None;
+                }
             }
             // The open hand at the pre-grasp pose, a static intersection. A contact there is a
             // first impact at t = 0, which no raise frees, so the sweep below would reject the
