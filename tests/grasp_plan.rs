@@ -614,25 +614,8 @@ fn the_clearance_measured_after_the_search_is_the_one_measured_with_it() {
     let prof = profile(&cam, &obj, N);
     let g = franka_like();
     let opts = geometry_opts();
-    let scene = Scene::from_depth(
-        &depth,
-        &cam,
-        &prof,
-        &g,
-        Some(&mask),
-        &[],
-        &opts.scene,
-        &opts.collide,
-    )
-    .unwrap();
-    let input = PlanInput {
-        profile: &prof,
-        depth: &depth,
-        camera: &cam,
-        gripper: &g,
-        target: Some(&mask),
-        container: &[],
-    };
+    let input = lone_input(&prof, &depth, &cam, &g, Some(&mask));
+    let scene = depth_scene(&input, &opts.scene, &opts.collide);
     let p = plan_in_scene(&input, &scene, &opts).unwrap();
     let a_m = opts.collide.approach_m;
     let mut samples = Samples::default();
