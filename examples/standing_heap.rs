@@ -7,7 +7,7 @@
 use girth::camera::Camera;
 use girth::measure::{MeasureOptions, axis, mask, measure};
 use girth::plane::{FrameSupportOptions, GravitySource, frame_support};
-use girth::testing::analytic::{Block, Cylinder, gravity_tilted, render_on_support};
+use girth::testing::analytic::{can_between_slabs, gravity_tilted, render_on_support};
 use nalgebra::{Point3, Vector3};
 
 fn main() {
@@ -19,30 +19,7 @@ fn main() {
     for slope_deg in [15.0, 25.0, 35.0] {
         for (tilt, az) in [(25.0, 60.0), (40.0, 135.0), (30.0, 0.0)] {
             let g = gravity_tilted(tilt, az);
-            let up = -g.into_inner();
-            let x = (Vector3::x() - g.into_inner() * g.x).normalize();
-            let y = g.cross(&x);
-            let (r, h) = (0.033, 0.10);
-            let can = Cylinder {
-                centre: q + up * (h / 2.0),
-                axis: g,
-                radius_m: r,
-                length_m: h,
-            };
-            let slope = f64::to_radians(slope_deg);
-            let slabs: Vec<Block> = [1.0, -1.0]
-                .iter()
-                .map(|side: &f64| {
-                    let o = x * *side;
-                    let s = o * slope.cos() + up * slope.sin();
-                    let n = up * slope.cos() - o * slope.sin();
-                    Block {
-                        c: q + o * (r + 0.012) + s * 0.125 - n * 0.01,
-                        axes: [s, y, n],
-                        half: [0.125, 0.15, 0.01],
-                    }
-                })
-                .collect();
+            let (can, slabs) = can_between_slabs(&g, &q, slope_deg);
             let (depth, msk) = render_on_support(&cam, &g, &q, &can, &slabs);
             let t0 = std::time::Instant::now();
             let frame = frame_support(&depth, &cam, &FrameSupportOptions::default()).unwrap();

@@ -13,7 +13,8 @@ use girth::io::{DepthMap, Mask};
 use girth::measure::{MeasureOptions, Profile, measure};
 use girth::scene::noise::DepthNoise;
 use girth::testing::analytic::{
-    Block, Cylinder, Revolution, Shape, gravity_tilted as gravity, render_on_support,
+    Block, Cylinder, Revolution, Shape, can_between_slabs as can_and_slabs,
+    gravity_tilted as gravity, render_on_support,
 };
 use nalgebra::{Point3, Unit, Vector3};
 
@@ -254,32 +255,7 @@ fn can_between_slabs(
     let cam = camera();
     let q = Point3::new(0.01, 0.02, 0.75);
     let g = gravity(tilt, az);
-    let up = -g.into_inner();
-    // Horizontal directions: the camera's x turned into the floor, and across it.
-    let x = (Vector3::x() - g.into_inner() * g.x).normalize();
-    let y = g.cross(&x);
-    let (r, h) = (0.033, 0.10);
-    let can = Cylinder {
-        centre: q + up * (h / 2.0),
-        axis: g,
-        radius_m: r,
-        length_m: h,
-    };
-    let slope = slope.to_radians();
-    let slabs: Vec<Block> = [1.0, -1.0]
-        .iter()
-        .map(|side: &f64| {
-            let out = x * *side;
-            // Up the slope, away from the can; the face's normal leans back towards it.
-            let s = out * slope.cos() + up * slope.sin();
-            let n = up * slope.cos() - out * slope.sin();
-            Block {
-                c: q + out * (r + 0.012) + s * 0.125 - n * 0.01,
-                axes: [s, y, n],
-                half: [0.125, 0.15, 0.01],
-            }
-        })
-        .collect();
+    let (can, slabs) = can_and_slabs(&g, &q, slope);
     let (depth, mask) = render_on_support(&cam, &g, &q, &can, &slabs);
     (g, can, depth, mask)
 }

@@ -707,6 +707,45 @@ impl Block {
     }
 }
 
+/// A 66 × 100 mm can standing on the support through `q` across gravity `g`, between two
+/// large slabs (250 × 300 × 20 mm) rising `slope_deg` degrees from it on either side, 12 mm
+/// from its wall (a heap's faces, or tilted neighbours): the can and the two slabs, for
+/// [`render_on_support`]. The slabs fill most of the depth around the can, the support most of
+/// a frame seen from 0.75 m.
+pub fn can_between_slabs(
+    g: &Unit<Vector3<f64>>,
+    q: &Point3<f64>,
+    slope_deg: f64,
+) -> (Cylinder, Vec<Block>) {
+    let up = -g.into_inner();
+    // Horizontal directions: the camera's x turned into the support, and across it.
+    let x = (Vector3::x() - g.into_inner() * g.x).normalize();
+    let y = g.cross(&x);
+    let (r, h) = (0.033, 0.10);
+    let can = Cylinder {
+        centre: q + up * (h / 2.0),
+        axis: *g,
+        radius_m: r,
+        length_m: h,
+    };
+    let slope = slope_deg.to_radians();
+    let slabs = [1.0, -1.0]
+        .iter()
+        .map(|side: &f64| {
+            let out = x * *side;
+            // Up the slope, away from the can; the face's normal leans back towards it.
+            let s = out * slope.cos() + up * slope.sin();
+            let n = up * slope.cos() - out * slope.sin();
+            Block {
+                c: q + out * (r + 0.012) + s * 0.125 - n * 0.01,
+                axes: [s, y, n],
+                half: [0.125, 0.15, 0.01],
+            }
+        })
+        .collect();
+    (can, slabs)
+}
+
 /// A scene on a support: the plane through `q` across gravity `g` (a table, the bin floor,
 /// unbounded), the `blocks` on or above it and `target`, ray cast in closed form through every
 /// pixel centre of `cam` (its `width` × `height`). Returns the exact depth (`z` of the nearest
