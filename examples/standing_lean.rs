@@ -11,44 +11,14 @@ use girth::camera::Camera;
 use girth::measure::{MeasureOptions, axis, mask, measure_timed, skeleton};
 use girth::scene::noise::DepthNoise;
 use girth::testing::analytic::{
-    Block, Cylinder, Revolution, Shape, gravity_tilted as gravity, render_on_support,
+    Cylinder, Revolution, Shape, gravity_tilted as gravity, lean_on_block, render_on_support,
 };
-use nalgebra::{Point3, Unit, Vector3};
+use nalgebra::{Point3, Vector3};
 
 fn camera() -> Camera {
     Camera::pinhole(920.0, 920.0, 639.5, 359.5)
         .unwrap()
         .with_size(1280, 720)
-}
-
-/// A solid of radius `r` (bottom) and height `h` leaning `lean` degrees from the table's normal
-/// towards the horizontal direction `w`, its bottom rim on the table through `q` (`g` down), and
-/// the block whose face it rests on: `(axis, bottom centre, block)`.
-fn lean_pose(
-    g: &Unit<Vector3<f64>>,
-    q: &Point3<f64>,
-    w: &Vector3<f64>,
-    lean: f64,
-    r: f64,
-    h: f64,
-) -> (Unit<Vector3<f64>>, Point3<f64>, Block) {
-    let up = -g.into_inner();
-    let b = lean.to_radians();
-    let a = up * b.cos() + w * b.sin();
-    let wp = w * b.cos() - up * b.sin();
-    let bottom = q + wp * r;
-    // The block's face: the vertical plane across `w` through the top rim's farthest point.
-    let top = bottom + a * h;
-    let face = (top - q).dot(w) + r * b.cos();
-    let side = up.cross(w);
-    let block_h = 0.6 * h * b.cos();
-    let c = q + w * (face + 0.04) + up * (block_h / 2.0);
-    let block = Block {
-        c,
-        axes: [*w, side, up],
-        half: [0.04, 0.12, block_h / 2.0],
-    };
-    (Unit::new_normalize(a), bottom, block)
 }
 
 fn main() {
@@ -72,9 +42,9 @@ fn main() {
                 let w = x * t.cos() + y * t.sin();
                 for lean in [20.0, 30.0, 40.0, 50.0] {
                     let (a, bottom, block) = if name == "bottle" {
-                        lean_pose(&g, &q, &w, lean, 0.0375, h)
+                        lean_on_block(&g, &q, &w, lean, 0.0375, h)
                     } else {
-                        lean_pose(&g, &q, &w, lean, r, h)
+                        lean_on_block(&g, &q, &w, lean, r, h)
                     };
                     let shape: Box<dyn Shape> = if name == "bottle" {
                         Box::new(Revolution::wine_bottle(bottom, a))

@@ -13,8 +13,8 @@ use girth::io::{DepthMap, Mask};
 use girth::measure::{MeasureOptions, Profile, measure};
 use girth::scene::noise::DepthNoise;
 use girth::testing::analytic::{
-    Block, Cylinder, Revolution, Shape, can_between_slabs as can_and_slabs,
-    gravity_tilted as gravity, render_on_support,
+    Cylinder, Revolution, Shape, can_between_slabs as can_and_slabs, gravity_tilted as gravity,
+    lean_on_block, render_on_support,
 };
 use nalgebra::{Point3, Unit, Vector3};
 
@@ -152,33 +152,6 @@ fn a_can_lying_on_the_table_keeps_its_lying_axis() {
     }
 }
 
-/// A solid of bottom radius `r` and height `h` leaning `lean` degrees from the table's normal
-/// towards the horizontal `w`, its bottom rim on the table through `q`, its upper side on the
-/// vertical face of a block whose top is at 60 % of the solid's height: `(axis, bottom, block)`.
-fn lean_pose(
-    g: &Unit<Vector3<f64>>,
-    q: &Point3<f64>,
-    w: &Vector3<f64>,
-    lean: f64,
-    r: f64,
-    h: f64,
-) -> (Unit<Vector3<f64>>, Point3<f64>, Block) {
-    let up = -g.into_inner();
-    let b = lean.to_radians();
-    let a = up * b.cos() + w * b.sin();
-    // The lowest rim point is `bottom − r w'`, on the table.
-    let wp = w * b.cos() - up * b.sin();
-    let bottom = q + wp * r;
-    let face = (bottom + a * h - q).dot(w) + r * b.cos();
-    let block_h = 0.6 * h * b.cos();
-    let block = Block {
-        c: q + w * (face + 0.04) + up * (block_h / 2.0),
-        axes: [*w, up.cross(w), up],
-        half: [0.04, 0.12, block_h / 2.0],
-    };
-    (Unit::new_normalize(a), bottom, block)
-}
-
 /// Leaning on a block 25° and 45°, beside and behind it as the camera (tilted 25° and 40°)
 /// sees it: measured (`cargo run --release --example standing_lean`, gravity at azimuth 90°,
 /// turns 0–150°, leans 20–50°, exact depth and noise seed 21: 192 cases) the axis within 6.8° of
@@ -196,7 +169,7 @@ fn leaning_case(name: &str, r: f64, h: f64, d_true: f64) {
         for turn in [20.0f64, 120.0] {
             let w = x * turn.to_radians().cos() + y * turn.to_radians().sin();
             for lean in [25.0, 45.0] {
-                let (a, bottom, block) = lean_pose(&g, &q, &w, lean, r, h);
+                let (a, bottom, block) = lean_on_block(&g, &q, &w, lean, r, h);
                 let shape: Box<dyn Shape> = if name == "wine bottle" {
                     Box::new(Revolution::wine_bottle(bottom, a))
                 } else {

@@ -707,6 +707,35 @@ impl Block {
     }
 }
 
+/// A solid of bottom radius `r` and height `h` leaning `lean` degrees from the support's normal
+/// (gravity `g` down) towards the horizontal `w`, its bottom rim on the support through `q`, its
+/// upper side on the vertical face of a block whose top is at 60 % of the solid's height:
+/// `(axis, bottom centre, block)`, for [`render_on_support`].
+pub fn lean_on_block(
+    g: &Unit<Vector3<f64>>,
+    q: &Point3<f64>,
+    w: &Vector3<f64>,
+    lean: f64,
+    r: f64,
+    h: f64,
+) -> (Unit<Vector3<f64>>, Point3<f64>, Block) {
+    let up = -g.into_inner();
+    let b = lean.to_radians();
+    let a = up * b.cos() + w * b.sin();
+    // The lowest rim point is `bottom − r w'`, on the support.
+    let wp = w * b.cos() - up * b.sin();
+    let bottom = q + wp * r;
+    // The block's face: the vertical plane across `w` through the top rim's farthest point.
+    let face = (bottom + a * h - q).dot(w) + r * b.cos();
+    let block_h = 0.6 * h * b.cos();
+    let block = Block {
+        c: q + w * (face + 0.04) + up * (block_h / 2.0),
+        axes: [*w, up.cross(w), up],
+        half: [0.04, 0.12, block_h / 2.0],
+    };
+    (Unit::new_normalize(a), bottom, block)
+}
+
 /// A 66 × 100 mm can standing on the support through `q` across gravity `g`, between two
 /// large slabs (250 × 300 × 20 mm) rising `slope_deg` degrees from it on either side, 12 mm
 /// from its wall (a heap's faces, or tilted neighbours): the can and the two slabs, for
