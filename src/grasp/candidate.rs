@@ -213,6 +213,45 @@ impl Candidate {
         }
     }
 
+    /// A grasp closing along `u` on two faces `width_widest[0]` apart about `centre`, their
+    /// normals the model's (`±u`: parallel faces, or a chord closed square to the surface):
+    /// the contacts `centre ± u width / 2` and their pixels (`[0, 0]` where a contact does not
+    /// project), `axis` and `approach` as given, [`Candidate::widest_m`] `width_widest[1]`, no
+    /// place along a measured axis.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn across_faces(
+        segment_index: usize,
+        centre: Point3<f64>,
+        u: Unit<Vector3<f64>>,
+        width_widest: [f64; 2],
+        axis: Unit<Vector3<f64>>,
+        approach: Unit<Vector3<f64>>,
+        section: Section,
+        camera: &Camera,
+    ) -> Candidate {
+        let [width, widest] = width_widest;
+        let contacts_m = [
+            centre + u.into_inner() * (width / 2.0),
+            centre - u.into_inner() * (width / 2.0),
+        ];
+        Candidate {
+            segment_index,
+            axis_position_m: f64::NAN,
+            centre_m: centre,
+            contacts_m,
+            contacts_px: contacts_m.map(|p| camera.project(&p).map_or([0.0, 0.0], |q| [q.x, q.y])),
+            normals: [u, -u],
+            normal_sources: [NormalSource::Model; 2],
+            closing: u,
+            axis,
+            view: Unit::new_normalize(centre.coords),
+            approach,
+            width_m: width,
+            section,
+            widest_m: widest,
+        }
+    }
+
     /// [`Candidate::hand_pose`] with the TCP moved by `raise_m` along `−approach`.
     pub fn hand_pose_raised(&self, approach: &Unit<Vector3<f64>>, raise_m: f64) -> Isometry3<f64> {
         let mut h = self.hand_pose(approach);
@@ -581,27 +620,16 @@ fn extent_candidates(
             + u.into_inner() * mid
             + v.into_inner() * ((lo.1 + hi.1) / 2.0)
             + across.into_inner() * mid_across;
-        let contacts = [
-            centre + u.into_inner() * (width / 2.0),
-            centre - u.into_inner() * (width / 2.0),
-        ];
-        let px = |p: &Point3<f64>| camera.project(p).map_or([0.0, 0.0], |q| [q.x, q.y]);
-        out.push(Candidate {
-            segment_index: index_base - k,
-            axis_position_m: f64::NAN,
-            centre_m: centre,
-            contacts_m: contacts,
-            contacts_px: [px(&contacts[0]), px(&contacts[1])],
-            normals: [u, -u],
-            normal_sources: [NormalSource::Model; 2],
-            closing: u,
-            axis: across,
-            view: Unit::new_normalize(centre.coords),
-            approach: *v,
-            width_m: width,
+        out.push(Candidate::across_faces(
+            index_base - k,
+            centre,
+            u,
+            [width, width],
+            across,
+            *v,
             section,
-            widest_m: width,
-        });
+            camera,
+        ));
     }
     out
 }
@@ -696,27 +724,16 @@ pub fn box_candidates(
         for &d in &depths {
             for &s in &sides {
                 let centre = c0 + z0.into_inner() * (d - near) + across.into_inner() * (s * lat_e);
-                let contacts = [
-                    centre + u.into_inner() * (e_i / 2.0),
-                    centre - u.into_inner() * (e_i / 2.0),
-                ];
-                out.push(Candidate {
-                    segment_index: usize::MAX - 1000 - out.len(),
-                    axis_position_m: f64::NAN,
-                    centre_m: centre,
-                    contacts_m: contacts,
-                    contacts_px: contacts
-                        .map(|p| camera.project(&p).map_or([0.0, 0.0], |q| [q.x, q.y])),
-                    normals: [u, -u],
-                    normal_sources: [NormalSource::Model; 2],
-                    closing: u,
-                    axis: across,
-                    view: Unit::new_normalize(centre.coords),
-                    approach: z0,
-                    width_m: e_i,
-                    section: Section::Box,
-                    widest_m: e_i,
-                });
+                out.push(Candidate::across_faces(
+                    usize::MAX - 1000 - out.len(),
+                    centre,
+                    u,
+                    [e_i, e_i],
+                    across,
+                    z0,
+                    Section::Box,
+                    camera,
+                ));
             }
         }
     }
@@ -848,27 +865,16 @@ pub fn axial_candidates(
         for k in 0..AXIAL_DIRECTIONS {
             let th = std::f64::consts::PI * k as f64 / AXIAL_DIRECTIONS as f64;
             let u = Unit::new_normalize(e1.into_inner() * th.cos() + e2.into_inner() * th.sin());
-            let contacts = [
-                centre + u.into_inner() * (width / 2.0),
-                centre - u.into_inner() * (width / 2.0),
-            ];
-            out.push(Candidate {
-                segment_index: AXIAL_INDEX_BASE - out.len(),
-                axis_position_m: f64::NAN,
-                centre_m: centre,
-                contacts_m: contacts,
-                contacts_px: contacts
-                    .map(|p| camera.project(&p).map_or([0.0, 0.0], |q| [q.x, q.y])),
-                normals: [u, -u],
-                normal_sources: [NormalSource::Model; 2],
-                closing: u,
-                axis: a,
-                view: Unit::new_normalize(centre.coords),
+            out.push(Candidate::across_faces(
+                AXIAL_INDEX_BASE - out.len(),
+                centre,
+                u,
+                [width, widest],
+                a,
                 approach,
-                width_m: width,
-                section: Section::Axial,
-                widest_m: widest,
-            });
+                Section::Axial,
+                camera,
+            ));
         }
     }
     out
