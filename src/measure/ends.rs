@@ -519,11 +519,59 @@ pub fn seen_to(
     end_m + axis_out * s.clamp(0.0, 2.0 * radius_m)
 }
 
-/// Pixels of the object's own mask (`raw`, as given, before [`super::mask::clean`] kept its
-/// largest part) that lie ahead of the tip at `tip_px` (outward direction `d`): at least
-/// [`AHEAD_GAP_PX`] beyond it along `d`, within half the object's width `width_px` (and
-/// [`AHEAD_SLACK_PX`]) of the skeleton's line, and outside the cleaned mask. Only the cleaned
-/// mask's crop is looked at (it holds every pixel of `raw`).
+/// Pixels of the object's own mask as given (`raw`, before [`super::mask::clean`] kept its
+/// largest part) that the cleaned mask leaves out: its other parts, and what the opening and
+/// the polygon's fill took off its outline. Full-image px, row by row. Only the cleaned mask's
+/// crop is looked at (it holds every pixel of `raw`): one pass over it per measurement, and the
+/// list is short (a fully visible object's is its outline's few stray pixels).
+pub fn stray_px(clean: &CleanMask, raw: &crate::io::Mask) -> Vec<[u32; 2]> {
+    let (cw, ch) = (clean.crop.width() as usize, clean.crop.height() as usize);
+    let (rw, rh) = (raw.width() as usize, raw.height() as usize);
+    let (x0, y0) = (clean.x0 as usize, clean.y0 as usize);
+    let w = cw.min(rw.saturating_sub(x0));
+    let mut out = Vec::new();
+    for cy in 0..ch.min(rh.saturating_sub(y0)) {
+        let r = &raw.as_raw()[(y0 + cy) * rw + x0..][..w];
+        let c = &clean.crop.as_raw()[cy * cw..][..w];
+        // Most rows have none: a branch-free pass first (it vectorises).
+        if !r
+            .iter()
+            .zip(c)
+            .fold(false, |a, (&r, &c)| a | ((r != 0) & (c == 0)))
+        {
+            continue;
+        }
+        for (i, (&r, &c)) in r.iter().zip(c).enumerate() {
+            if r != 0 && c == 0 {
+                out.push([(x0 + i) as u32, (y0 + cy) as u32]);
+            }
+        }
+    }
+    out
+}
+
+/// How many of the pixels `stray` ([`stray_px`]) lie ahead of the tip at `tip_px` (outward
+/// direction `d`): their centres at least [`AHEAD_GAP_PX`] beyond it along `d`, and within half
+/// the object's width `width_px` (and [`AHEAD_SLACK_PX`]) of the skeleton's line. Each pixel
+/// counts once.
+pub fn ahead_of(stray: &[[u32; 2]], tip_px: [f64; 2], d: [f64; 2], width_px: f64) -> usize {
+    let half = if width_px.is_finite() {
+        0.5 * width_px.max(2.0) + AHEAD_SLACK_PX
+    } else {
+        1.0 + AHEAD_SLACK_PX
+    };
+    stray
+        .iter()
+        .filter(|p| {
+            let (dx, dy) = (f64::from(p[0]) - tip_px[0], f64::from(p[1]) - tip_px[1]);
+            dx * d[0] + dy * d[1] >= AHEAD_GAP_PX && (dy * d[0] - dx * d[1]).abs() <= half
+        })
+        .count()
+}
+
+/// Pixels of the object's own mask (`raw`, as given) outside the cleaned mask that lie ahead of
+/// the tip at `tip_px` (outward direction `d`; see [`ahead_of`]), for an object of median
+/// visible width `width_px`. [`classify`] collects [`stray_px`] once for both ends.
 pub fn mask_ahead_px(
     clean: &CleanMask,
     raw: &crate::io::Mask,
@@ -531,51 +579,7 @@ pub fn mask_ahead_px(
     d: [f64; 2],
     width_px: f64,
 ) -> usize {
-    let (w, h) = (
-        f64::from(clean.crop.width()),
-        f64::from(clean.crop.height()),
-    );
-    let (x0, y0) = (f64::from(clean.x0), f64::from(clean.y0));
-    let (x1, y1) = (x0 + w - 1.0, y0 + h - 1.0);
-    let half = if width_px.is_finite() {
-        0.5 * width_px.max(2.0) + AHEAD_SLACK_PX
-    } else {
-        1.0 + AHEAD_SLACK_PX
-    };
-    let n = [-d[1], d[0]];
-    // Far enough along `d` to leave the crop from anywhere on the corridor.
-    let t_max = (w * w + h * h).sqrt() + half;
-    let mut count = 0usize;
-    let mut t = AHEAD_GAP_PX;
-    while t <= t_max {
-        let mut any_in_crop = false;
-        let mut b = -half.floor();
-        while b <= half {
-            let (x, y) = (
-                tip_px[0] + d[0] * t + n[0] * b,
-                tip_px[1] + d[1] * t + n[1] * b,
-            );
-            b += 1.0;
-            let (xr, yr) = (x.round(), y.round());
-            if xr < x0 || yr < y0 || xr > x1 || yr > y1 {
-                continue;
-            }
-            any_in_crop = true;
-            let (xi, yi) = (xr as u32, yr as u32);
-            if xi < raw.width()
-                && yi < raw.height()
-                && raw.get_pixel(xi, yi).0[0] != 0
-                && !clean.contains(i64::from(xi), i64::from(yi))
-            {
-                count += 1;
-            }
-        }
-        if !any_in_crop && t > 2.0 * half {
-            break;
-        }
-        t += 1.0;
-    }
-    count
+    ahead_of(&stray_px(clean, raw), tip_px, d, width_px)
 }
 
 /// The measured axis's image direction at an end is looked along as well as the skeleton's
@@ -619,6 +623,7 @@ pub fn classify(
         Vector3::from(end_points_m[1]),
     );
     let axis = (p1 - p0).try_normalize(1e-9);
+    let stray = stray_px(clean, raw);
     [
         (Side::Start, end_points_m[0], f0, solid.radius_m[0]),
         (Side::End, end_points_m[1], f1, solid.radius_m[1]),
@@ -641,7 +646,7 @@ pub fn classify(
         let seen_beyond = state != EndState::Border
             && std::iter::once(d)
                 .chain(axis_d.filter(|u| u[0] * d[0] + u[1] * d[1] < AHEAD_COS))
-                .any(|u| mask_ahead_px(clean, raw, tip_px, u, width_px) >= AHEAD_MIN_PX);
+                .any(|u| ahead_of(&stray, tip_px, u, width_px) >= AHEAD_MIN_PX);
         if seen_beyond {
             state = EndState::Occluded;
         } else if state == EndState::Occluded
