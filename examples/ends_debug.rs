@@ -564,6 +564,9 @@ fn main() {
                             cont(&opts.container).map(|s| (1e3 * s).round()),
                             cont(&[]).map(|s| (1e3 * s).round())
                         );
+                        if std::env::var_os("ENDS_CONT").is_some() {
+                            trace_continuation(&clean, &f, e, &ax, r, reach);
+                        }
                         // Where the end lies against the container's boxes (floor, walls): the
                         // end point's and the surface just outside the tip's offsets from each
                         // box's faces, mm (negative inside).
@@ -746,4 +749,70 @@ fn rim_crossing(
         }
     }
     (worst, worst_less)
+}
+
+/// `ENDS_CONT`: the continuation test's steps at an end ([`girth::measure::ends::continuation`]
+/// without the container): per step, the distance past where the solid is seen, the front
+/// point's pixel, its depth and the depth map's there, and what the step says.
+fn trace_continuation(
+    clean: &girth::measure::mask::CleanMask,
+    f: &girth::io::clubs::Frame,
+    e: &girth::measure::End,
+    ax: &nalgebra::Vector3<f64>,
+    r: f64,
+    reach: f64,
+) {
+    use nalgebra::{Point3, Vector3};
+    let Some(a) = ax.try_normalize(1e-9) else {
+        return;
+    };
+    let start =
+        girth::measure::ends::seen_to(&f.camera, e.tip_px, &Vector3::from(e.point_m), &a, r);
+    println!(
+        "   continuation from {:.1} mm past the measured end, radius {:.1} mm, reach {:.1} mm, axis out ({:.2},{:.2},{:.2}):",
+        1e3 * (start - Vector3::from(e.point_m)).dot(&a),
+        1e3 * r,
+        1e3 * reach,
+        a.x,
+        a.y,
+        a.z
+    );
+    let steps = (reach / 0.001).ceil().clamp(1.0, 400.0) as usize;
+    for i in 1..=steps {
+        let s = reach * i as f64 / steps as f64;
+        let q = start + a * s;
+        let toward = -q;
+        let front = (toward - a * toward.dot(&a))
+            .try_normalize(1e-9)
+            .map_or(q, |u| q + u * r);
+        let Some(px) = f.camera.project(&Point3::from(front)) else {
+            return;
+        };
+        let z = f.depth.get_nearest(px.x, px.y).map(f64::from);
+        let own = clean.contains_f(px.x, px.y);
+        let says = if own {
+            "own mask"
+        } else {
+            match z {
+                None => "no depth",
+                Some(z) if z > front.z + (0.01 * front.z).max(0.005) => "farther: stop",
+                Some(_) => "nearer or level",
+            }
+        };
+        let pq = f.camera.project(&Point3::from(q));
+        println!(
+            "     {:.1} mm: axis at ({:.1},{:.1}) z {:.1} mm, front ({:.1},{:.1}) z {:.1} mm, depth map {}: {says}",
+            1e3 * s,
+            pq.map_or(f64::NAN, |p| p.x),
+            pq.map_or(f64::NAN, |p| p.y),
+            1e3 * q.z,
+            px.x,
+            px.y,
+            1e3 * front.z,
+            z.map_or("-".into(), |z| format!("{:.1} mm", 1e3 * z))
+        );
+        if says == "farther: stop" {
+            return;
+        }
+    }
 }
