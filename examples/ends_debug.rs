@@ -565,7 +565,7 @@ fn main() {
                             cont(&[]).map(|s| (1e3 * s).round())
                         );
                         if std::env::var_os("ENDS_CONT").is_some() {
-                            trace_continuation(&clean, &f, e, &ax, r, reach);
+                            trace_continuation(&clean, &f, e, d, &ax, r, reach);
                         }
                         // Where the end lies against the container's boxes (floor, walls): the
                         // end point's and the surface just outside the tip's offsets from each
@@ -758,6 +758,7 @@ fn trace_continuation(
     clean: &girth::measure::mask::CleanMask,
     f: &girth::io::clubs::Frame,
     e: &girth::measure::End,
+    d: [f64; 2],
     ax: &nalgebra::Vector3<f64>,
     r: f64,
     reach: f64,
@@ -800,8 +801,11 @@ fn trace_continuation(
             }
         };
         let pq = f.camera.project(&Point3::from(q));
+        // The front's pixel from the tip: along the tip's outward direction, and across it.
+        let (dx, dy) = (px.x - e.tip_px[0], px.y - e.tip_px[1]);
+        let (along, across) = (dx * d[0] + dy * d[1], dy * d[0] - dx * d[1]);
         println!(
-            "     {:.1} mm: axis at ({:.1},{:.1}) z {:.1} mm, front ({:.1},{:.1}) z {:.1} mm, depth map {}: {says}",
+            "     {:.1} mm: axis at ({:.1},{:.1}) z {:.1} mm, front ({:.1},{:.1}; {along:+.1} along the tip, {across:+.1} across) z {:.1} mm, depth map {}: {says}",
             1e3 * s,
             pq.map_or(f64::NAN, |p| p.x),
             pq.map_or(f64::NAN, |p| p.y),
@@ -811,7 +815,7 @@ fn trace_continuation(
             1e3 * front.z,
             z.map_or("-".into(), |z| format!("{:.1} mm", 1e3 * z))
         );
-        if says == "farther: stop" {
+        if says == "farther: stop" && std::env::var_os("ENDS_CONT_ALL").is_none() {
             return;
         }
     }

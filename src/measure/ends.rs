@@ -21,8 +21,9 @@
 //! camera farther out, not at the contact. Where it rises right at the contact (the end
 //! touches a wall whose face the camera sees), the jump is a side rising, not an occluder over
 //! the end: a line whose outside surface runs towards the camera within 15° of the view from
-//! the boundary out to one object radius and on to two ([`Crossing::side_rising`]) does not
-//! count as nearer. An occluder over the end lies across the view above where the object
+//! the boundary out to one object radius and on to two, and that, continued back to the
+//! boundary, meets the object's depth ([`Crossing::side_rising`]), does not count as nearer (a
+//! box leaning over the end shows a face along the view that starts well above it). An occluder over the end lies across the view above where the object
 //! would continue (flat, or round and flattening within a radius of its edge). Then:
 //!
 //! - **`border`**: the tip, or the boundary polygon within one width `w` of it, is within 2 px
@@ -30,7 +31,11 @@
 //!   outside the last pixel centres), or half the lines run off the image: the frame cuts the
 //!   object off;
 //! - **`occluded`**: at least 40 % of the lines with depth on both sides (and at least 3) jump
-//!   towards the camera: something in front of the object hides its end; or, whatever the
+//!   towards the camera: something in front of the object hides its end; or fewer than 3
+//!   lines have depth on both sides and the tip does not run towards the side where the
+//!   sensor's stereo shadows fall ([`SHADOW_SIDE_X`]: the band without depth beyond it is then
+//!   a nearer surface's shadow, not the object's own), the continuation test deciding; or,
+//!   whatever the
 //!   depth, the object's own mask goes on past the end ([`mask_ahead_px`]: at least
 //!   [`AHEAD_MIN_PX`] pixels of the mask as given, outside the cleaned largest part, ahead of the
 //!   tip along the skeleton's slope or the measured axis's image, within half a width of the
@@ -141,6 +146,8 @@ pub struct Crossing {
     pub gap_px: [Option<u32>; 2],
     /// Where the outside samples lie: the pixel between the first and the last of them.
     pub out_px: [f64; 2],
+    /// How far out that pixel lies from the boundary, px.
+    pub out_at_px: f64,
     /// Farther out, one and two object radii beyond the boundary ([`FAR_PX`] at least): the
     /// median depth over the first [`SAMPLES`] valid pixels outside the mask, and where they lie.
     pub far: [Option<(f64, [f64; 2])>; 2],
@@ -168,7 +175,9 @@ impl Crossing {
     /// Whether the surface outside is a side rising from the end (a wall, or a taller
     /// neighbour's flank): from the outside samples to the far ones, and on to the farthest, it
     /// runs towards the camera within [`SIDE_DEG`] of the view, so it does not continue over the
-    /// object's axis (`axis_out`, the measured axis's outward unit direction at this end).
+    /// object's axis (`axis_out`, the measured axis's outward unit direction at this end), and
+    /// continued back along that slope to the boundary it meets the object's depth (`z_in`,
+    /// within the jump threshold): it rises from the end, not from somewhere above it.
     /// `false` without the far samples.
     pub fn side_rising(&self, camera: &Camera, axis_out: &Vector3<f64>) -> bool {
         let lift = |s: Option<(f64, [f64; 2])>| -> Option<Vector3<f64>> {
@@ -189,7 +198,23 @@ impl Crossing {
             let toward = v.dot(&(-a.normalize()));
             toward > 0.0 && v.dot(axis_out).atan2(toward).abs() <= SIDE_DEG.to_radians()
         };
-        steep(q0, q1) && steep(q1, q2)
+        if !(steep(q0, q1) && steep(q1, q2)) {
+            return false;
+        }
+        // It rises from the end: continued back along its slope from the outside samples to the
+        // boundary, it meets the object's depth there (within the jump threshold). A flank that
+        // starts well above the object (a box leaning over the end, its face seen along the
+        // view) does not meet it: the end runs on under it.
+        let (Some(z_in), Some(z_out), Some((zf, pf))) = (self.z_in, self.z_out, self.far[0]) else {
+            return false;
+        };
+        let k0 = self.out_at_px;
+        let kf = k0 + (pf[0] - self.out_px[0]).hypot(pf[1] - self.out_px[1]);
+        if kf <= k0 + 0.5 {
+            return false;
+        }
+        let z_at_boundary = z_out - (zf - z_out) / (kf - k0) * k0;
+        z_at_boundary >= z_in - (0.01 * z_in).max(0.005)
     }
 }
 
@@ -324,6 +349,7 @@ pub fn crossings(
             z_out: percentile(&mut outside[..no], 0.5),
             gap_px,
             out_px: mid(k_first.unwrap_or(SKIP_PX), k_last.max(SKIP_PX)),
+            out_at_px: 0.5 * f64::from(k_first.unwrap_or(SKIP_PX) + k_last.max(SKIP_PX)),
             far: [far_at(far_px), far_at(2 * far_px)],
         });
     }
@@ -333,7 +359,10 @@ pub fn crossings(
 /// The state of the end at `tip_px` with outward direction `d` (see the module docs), for an
 /// object of median visible width `width_px` (`back_px` as for [`crossings`]); with the
 /// measured axis's outward direction `axis_out`, a line whose outside is a side rising from the
-/// end ([`Crossing::side_rising`]) does not count as nearer.
+/// end ([`Crossing::side_rising`]) does not count as nearer. An end with fewer than 3 lines with
+/// depth on both sides, whose tip does not run towards the stereo shadows' side
+/// ([`SHADOW_SIDE_X`]), is `occluded` here: the depth cannot say it ends, the band without
+/// depth beyond it is a nearer surface's shadow, and [`classify`]'s continuation test decides.
 #[allow(clippy::too_many_arguments)]
 pub fn state_at(
     clean: &CleanMask,
@@ -375,12 +404,21 @@ pub fn state_at(
     let (pairs, nearer) = (judged.len(), judged.iter().filter(|&&x| x).count());
     if off_image {
         EndState::Border
-    } else if nearer >= 3 && 5 * nearer >= 2 * pairs {
+    } else if (nearer >= 3 && 5 * nearer >= 2 * pairs) || (pairs < 3 && d[0] * SHADOW_SIDE_X <= 0.0)
+    {
         EndState::Occluded
     } else {
         EndState::Visible
     }
 }
+
+/// The side, along the image's x, on which an active-stereo sensor loses the farther surface
+/// beside a nearer one: its stereo partner sits at `+x` from the depth imager, so a nearer
+/// surface shadows what lies on its `−x` side (as on a RealSense, and in the generator's sensor
+/// model, `scene::stereo`). Beyond a tip that runs towards `−x` a band without depth can be the
+/// object's own shadow on the floor; beyond one that runs towards `+x` it cannot: something
+/// nearer than what the band hides lies past it, within the shadow's width.
+pub const SHADOW_SIDE_X: f64 = -1.0;
 
 /// Pixels from the boundary within which an occluder's first valid depth lies: the first is
 /// skipped (`SKIP_PX`: the sensor drops a pixel either side of every discontinuity), and the
