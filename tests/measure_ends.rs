@@ -1690,3 +1690,122 @@ fn a_seen_end_beside_a_level_plate_stays_visible() {
         assert!((p.length_m / 0.2 - 1.0).abs() < 0.02, "{}", p.length_m);
     }
 }
+
+/// A box leaning over an end: its face towards the cylinder is the plane `x = 0.1 m`, seen 10°
+/// from the view like the touching wall's (`add_wall`), but held up from elsewhere: it runs
+/// from 40 mm above the cylinder's front (`z = 0.545 m`) up to `z = 0.435 m`, with a 10 mm flat
+/// top. A 240 mm cylinder (x −0.1..0.14 m at 0.6 m) runs on under it: the face hides it from
+/// `x ≈ 0.107 m`, the top beyond. The face rises along the view as a wall's does, but it
+/// starts 40 mm above the cylinder's front, where a wall the end touched would meet it
+/// ([`girth::measure::ends::Crossing::side_rising`]): the end is `occluded` (before this
+/// check, `visible`), the other end seen, and the length is the part seen (x −0.1 m to the
+/// face's edge, 0.107–0.110 m over the cylinder's front and sides), a lower bound.
+#[test]
+fn an_end_under_a_raised_face_along_the_view_is_occluded() {
+    let cyl = Cylinder {
+        centre: Point3::new(0.02, 0.0, 0.6),
+        axis: nalgebra::Unit::new_normalize(Vector3::x()),
+        radius_m: 0.015,
+        length_m: 0.24,
+    };
+    let camera = standard_camera();
+    let r = render(&cyl, &camera, 1280, 720, Some(BACKGROUND_M));
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    let (face_x, bottom, top, thick) = (0.1_f64, 0.545_f64, 0.435_f64, 0.01_f64);
+    for y in 0..mask.height() {
+        for x in 0..mask.width() {
+            let ray = camera
+                .ray(nalgebra::Point2::new(f64::from(x), f64::from(y)))
+                .unwrap();
+            let a = ray.x / ray.z;
+            let mut best = f64::INFINITY;
+            if a > 0.0 && (top..=bottom).contains(&(face_x / a)) {
+                best = face_x / a;
+            }
+            if (face_x..=face_x + thick).contains(&(a * top)) {
+                best = best.min(top);
+            }
+            let current = depth
+                .get(i64::from(x), i64::from(y))
+                .map_or(f64::INFINITY, f64::from);
+            if best < current {
+                depth.set(x, y, best as f32);
+                mask.put_pixel(x, y, Luma([0]));
+            }
+        }
+    }
+    for noise in [None, Some(81), Some(82)] {
+        let p = measured(&mask, &depth, noise);
+        assert_eq!(
+            (state(&p, true), state(&p, false)),
+            (EndState::Occluded, EndState::Visible),
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!(p.length_is_lower_bound());
+        // The part seen: 0.2073 m to the face's edge over the front (0.1 m × 0.585 / 0.545),
+        // up to 0.210 m over the sides; read 0.2073 m exact and noisy.
+        assert!(
+            (0.2023..0.215).contains(&p.length_m),
+            "{noise:?}: length {:.4} m",
+            p.length_m
+        );
+    }
+}
+
+/// An end with no depth on both sides of its tip. A plate 40 mm in front of the cylinder's front
+/// covers its right 33 px and beyond (columns 760..900); the stereo partner, 55 mm to the right,
+/// sees neither the plate's first 10 columns (its flank) nor the cylinder's pixels within
+/// `f b (1/0.545 − 1/0.585)` = 6.3 px left of it, so no line has depth 2–5 px outside the tip.
+/// Left of the cylinder the background at 1 m lies in the cylinder's own shadow over
+/// `f b (1/0.585 − 1/1)` = 36 px of every row. A band without depth beyond a tip that runs
+/// towards `+x` is a nearer surface's shadow, and the solid could go on under the plate: the
+/// right end is `occluded`. Beyond the left tip, running towards `−x`, it is the object's own
+/// shadow and says nothing: that end stays `visible`, although nothing within the
+/// continuation's reach (10 mm, 15 px) shows depth either.
+#[test]
+fn an_end_without_depth_beyond_it_is_occluded_only_away_from_its_own_shadow() {
+    let r = cylinder_case(0.0).render();
+    let (f, b) = (920.0_f64, 0.055_f64);
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    let plate = 0.545_f32;
+    // The cylinder's own shadow on the background, left of its leftmost pixel in each row.
+    for y in 0..mask.height() {
+        let Some(x_l) = (0..mask.width()).find(|&x| mask.get_pixel(x, y).0[0] != 0) else {
+            continue;
+        };
+        let z = f64::from(depth.get(i64::from(x_l), i64::from(y)).unwrap());
+        let band = (f * b * (1.0 / z - 1.0 / BACKGROUND_M)).ceil() as u32;
+        for x in x_l.saturating_sub(band)..x_l {
+            depth.set(x, y, 0.0);
+        }
+    }
+    occlude(&mut mask, &mut depth, 760, 900, plate);
+    for y in 0..mask.height() {
+        for x in 760..770 {
+            depth.set(x, y, 0.0);
+        }
+        for x in 740..760 {
+            let Some(z) = depth
+                .get(i64::from(x), i64::from(y))
+                .filter(|_| mask.get_pixel(x, y).0[0] != 0)
+            else {
+                continue;
+            };
+            let band = f * b * (1.0 / f64::from(plate) - 1.0 / f64::from(z));
+            if f64::from(760 - x) < band {
+                depth.set(x, y, 0.0);
+            }
+        }
+    }
+    for noise in [None, Some(83), Some(84)] {
+        let p = measured(&mask, &depth, noise);
+        assert_eq!(
+            (state(&p, true), state(&p, false)),
+            (EndState::Occluded, EndState::Visible),
+            "{noise:?}: {:?}",
+            p.ends
+        );
+        assert!(p.length_is_lower_bound());
+    }
+}
