@@ -111,11 +111,118 @@ pub struct PlaneFit {
     pub rms_m: f64,
 }
 
-/// Points [`ransac`] counts between its checks that a hypothesis can still win.
-const RANSAC_BLOCK: usize = 64;
+/// Consecutive points [`ransac`] bounds by one box: a hypothesis whose plane lies clear of the
+/// box (farther than the inlier distance from all of it) counts none of them without reading
+/// them, and the search checks between runs that a hypothesis can still win.
+const RANSAC_RUN: usize = 16;
+
+/// How far below the exact distance from a run's box its floating-point bound may lie,
+/// metres: a few ulps of coordinates of a few metres, with a wide margin. A run is skipped only
+/// when its box lies farther than the inlier distance plus this, so no point the search would
+/// have counted is skipped.
+const RUN_CLEAR_MARGIN_M: f64 = 1e-9;
+
+/// The points of a [`ransac`] search by coordinate (so that a run's count is a vector loop)
+/// and the axis-aligned box of each run of [`RANSAC_RUN`] of them (its centre and half-extents).
+struct RansacPoints {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    runs: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The box of each [`RANSAC_GROUP`] runs.
+    groups: Vec<(Vector3<f64>, Vector3<f64>)>,
+}
+
+/// Runs [`ransac`] bounds by one box before their own.
+const RANSAC_GROUP: usize = 8;
+
+/// The centre and half-extents of the axis-aligned box of `boxes` (centres and half-extents).
+fn box_of(
+    corners: impl Iterator<Item = (Vector3<f64>, Vector3<f64>)>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (lo, hi) = corners.fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), (a, b)| (lo.inf(&a), hi.sup(&b)),
+    );
+    ((lo + hi) * 0.5, (hi - lo) * 0.5)
+}
+
+impl RansacPoints {
+    fn new(points: &[Point3<f64>]) -> Self {
+        let runs: Vec<_> = points
+            .chunks(RANSAC_RUN)
+            .map(|run| box_of(run.iter().map(|p| (p.coords, p.coords))))
+            .collect();
+        let groups = runs
+            .chunks(RANSAC_GROUP)
+            .map(|g| box_of(g.iter().map(|(c, h)| (c - h, c + h))))
+            .collect();
+        Self {
+            x: points.iter().map(|p| p.x).collect(),
+            y: points.iter().map(|p| p.y).collect(),
+            z: points.iter().map(|p| p.z).collect(),
+            runs,
+            groups,
+        }
+    }
+
+    /// How many points lie within `tol` of `plane` (its [`Plane::distance`], bit for bit),
+    /// or `None` as soon as fewer than `need` can.
+    fn count_within(&self, plane: &Plane, tol: f64, need: usize) -> Option<usize> {
+        let n = plane.normal.into_inner();
+        let reach = tol + RUN_CLEAR_MARGIN_M;
+        let a = plane.point;
+        let (mut count, mut left) = (0usize, self.x.len());
+        // Every point of a box lies at least this far from the plane (NaN for a box of no
+        // finite point, which is then read point by point).
+        let clear = |(centre, half): &(Vector3<f64>, Vector3<f64>)| {
+            n.dot(&(centre - a.coords)).abs() - n.abs().dot(half) > reach
+        };
+        let len = self.x.len();
+        for (g, group) in self.groups.iter().enumerate() {
+            let first = g * RANSAC_GROUP;
+            if clear(group) {
+                left -= ((first + RANSAC_GROUP) * RANSAC_RUN).min(len) - first * RANSAC_RUN;
+                continue;
+            }
+            for (k, run) in self.runs.iter().enumerate().skip(first).take(RANSAC_GROUP) {
+                if count + left < need {
+                    return None;
+                }
+                let (lo, hi) = (k * RANSAC_RUN, ((k + 1) * RANSAC_RUN).min(len));
+                left -= hi - lo;
+                if clear(run) {
+                    continue;
+                }
+                // `Plane::distance`'s arithmetic in its order: `(nx dx + ny dy) + nz dz`.
+                count += self.x[lo..hi]
+                    .iter()
+                    .zip(&self.y[lo..hi])
+                    .zip(&self.z[lo..hi])
+                    .map(|((&x, &y), &z)| {
+                        let d = (n.x * (x - a.x) + n.y * (y - a.y)) + n.z * (z - a.z);
+                        usize::from(d.abs() <= tol)
+                    })
+                    .sum::<usize>();
+            }
+            if count + left < need {
+                return None;
+            }
+        }
+        (count >= need).then_some(count)
+    }
+}
 
 /// The plane with the most points within `opts.inlier_m` (see the module docs); `None` with
 /// fewer than three points or when no triple spans a plane.
+///
+/// A hypothesis counts its points a run at a time ([`RANSAC_RUN`] consecutive points), skipping
+/// a run whose box lies clear of its plane, and stops once it cannot reach the best count; one
+/// that can win then sums its residuals over every point in order. So the counts and sums that
+/// decide are those of a point-by-point count, bit for bit, and so is the answer.
 pub fn ransac(points: &[Point3<f64>], opts: &RansacOptions) -> Option<PlaneFit> {
     let n = points.len();
     if n < 3 {
@@ -123,6 +230,7 @@ pub fn ransac(points: &[Point3<f64>], opts: &RansacOptions) -> Option<PlaneFit> 
     }
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(opts.seed);
     let tol = opts.inlier_m.max(0.0);
+    let soa = RansacPoints::new(points);
     let mut best: Option<(usize, f64, Plane)> = None;
     for _ in 0..opts.iterations.max(1) {
         let (a, b, c) = (
@@ -135,27 +243,17 @@ pub fn ransac(points: &[Point3<f64>], opts: &RansacOptions) -> Option<PlaneFit> 
             continue;
         };
         let plane = Plane { point: pa, normal };
-        let (mut count, mut resid) = (0usize, 0.0);
         // A plane that cannot reach the best count even if every point left were an inlier is
-        // not kept whatever its residual: its count stops there (a block of points at a time).
+        // not kept whatever its residual.
         let need = best.as_ref().map_or(0, |(bc, _, _)| *bc);
-        let mut left = n;
-        for block in points.chunks(RANSAC_BLOCK) {
-            if count + left < need {
-                break;
-            }
-            left -= block.len();
-            for p in block {
-                let d = plane.distance(p).abs();
-                if d <= tol {
-                    count += 1;
-                    resid += d;
-                }
-            }
-        }
-        if count + left < need {
+        let Some(count) = soa.count_within(&plane, tol, need) else {
             continue;
-        }
+        };
+        let resid = points
+            .iter()
+            .map(|p| plane.distance(p).abs())
+            .filter(|&d| d <= tol)
+            .fold(0.0, |s, d| s + d);
         let better = match &best {
             None => true,
             Some((bc, br, _)) => count > *bc || (count == *bc && resid < *br),
@@ -326,20 +424,18 @@ pub fn frame_support(
     camera: &Camera,
     opts: &FrameSupportOptions,
 ) -> Result<FrameSupport, SupportMiss> {
-    let stride = opts.stride_px.max(1);
+    let stride = opts.stride_px.max(1) as usize;
     let (w, h) = depth.dimensions();
-    let mut pixels = Vec::new();
-    let mut key = Vec::new();
-    for y in (0..h).step_by(stride as usize) {
-        for x in (0..w).step_by(stride as usize) {
-            match depth.get(i64::from(x), i64::from(y)) {
-                Some(z) => {
-                    pixels.push((x, y, z));
-                    key.push(z.to_bits());
-                }
-                // A NaN's bits: no depth the map holds.
-                None => key.push(u32::MAX),
-            }
+    // The sampled depths' bits, row by row (a NaN's, which no depth the map holds, where it
+    // has none): the memo's key, and the points when it misses.
+    let mut key = Vec::with_capacity((w as usize).div_ceil(stride) * (h as usize).div_ceil(stride));
+    for y in (0..h).step_by(stride) {
+        for x in (0..w).step_by(stride) {
+            key.push(
+                depth
+                    .get(i64::from(x), i64::from(y))
+                    .map_or(u32::MAX, f32::to_bits),
+            );
         }
     }
     let hit = FRAME_SUPPORT_MEMO.with(|m| {
@@ -350,12 +446,19 @@ pub fn frame_support(
     if let Some(r) = hit {
         return r;
     }
-    let pts: Vec<Point3<f64>> = pixels
-        .iter()
-        .filter_map(|&(x, y, z)| {
-            camera.back_project(Point2::new(f64::from(x), f64::from(y)), f64::from(z))
-        })
-        .collect();
+    let cols = (w as usize).div_ceil(stride);
+    let mut pts = Vec::with_capacity(key.len());
+    for (i, &bits) in key.iter().enumerate() {
+        let (x, y) = ((i % cols) * stride, (i / cols) * stride);
+        if bits != u32::MAX
+            && let Some(p) = camera.back_project(
+                Point2::new(x as f64, y as f64),
+                f64::from(f32::from_bits(bits)),
+            )
+        {
+            pts.push(p);
+        }
+    }
     let r = support(
         &pts,
         &opts.ransac,
@@ -444,6 +547,122 @@ mod tests {
             support(&pts[..2], &RansacOptions::default(), 0.2, &eye),
             Err(SupportMiss::NoPlane)
         );
+    }
+
+    /// The point-by-point search `ransac` stands for: every hypothesis counts and sums every
+    /// point, in order (what it did before its runs, boxes and early stops).
+    fn ransac_point_by_point(points: &[Point3<f64>], opts: &RansacOptions) -> Option<Plane> {
+        let n = points.len();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(opts.seed);
+        let mut best: Option<(usize, f64, Plane)> = None;
+        for _ in 0..opts.iterations {
+            let (a, b, c) = (
+                rng.random_range(0..n),
+                rng.random_range(0..n),
+                rng.random_range(0..n),
+            );
+            let (pa, pb, pc) = (points[a], points[b], points[c]);
+            let Some(normal) = Unit::try_new((pb - pa).cross(&(pc - pa)), 1e-12) else {
+                continue;
+            };
+            let plane = Plane { point: pa, normal };
+            let (mut count, mut resid) = (0usize, 0.0);
+            for p in points {
+                let d = plane.distance(p).abs();
+                if d <= opts.inlier_m {
+                    count += 1;
+                    resid += d;
+                }
+            }
+            if best
+                .as_ref()
+                .is_none_or(|(bc, br, _)| count > *bc || (count == *bc && resid < *br))
+            {
+                best = Some((count, resid, plane));
+            }
+        }
+        best.map(|(_, _, p)| p)
+    }
+
+    /// `ransac`'s runs, boxes and early stops choose the very hypothesis a point-by-point count
+    /// does (the refit then sees the same points): on floors tilted every way under clutter,
+    /// with ties (each point repeated), points in random order (boxes that bound little) and
+    /// missing or infinite coordinates, the planes are equal bit for bit.
+    #[test]
+    fn ransac_chooses_what_a_point_by_point_count_chooses() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        for case in 0..24 {
+            let n = Unit::new_normalize(Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..-0.2),
+            ));
+            let u = n.cross(&Vector3::x()).normalize();
+            let v = n.cross(&u);
+            let o = Point3::new(0.0, 0.0, 0.7);
+            let mut pts = Vec::new();
+            // A grid over the floor in raster order, a quarter of it clutter 1-10 cm above.
+            for i in 0..60 {
+                for j in 0..40 {
+                    let (a, b) = (f64::from(i) * 0.01 - 0.3, f64::from(j) * 0.01 - 0.2);
+                    let up = if rng.random_range(0..4) == 0 {
+                        rng.random_range(0.01..0.10)
+                    } else {
+                        rng.random_range(-0.003..0.003)
+                    };
+                    pts.push(o + u * a + v * b + n.into_inner() * up);
+                }
+            }
+            match case % 4 {
+                1 => pts = pts.iter().flat_map(|&p| [p, p]).collect(),
+                2 => {
+                    for k in (1..pts.len()).rev() {
+                        pts.swap(k, rng.random_range(0..=k));
+                    }
+                }
+                3 => {
+                    for k in (0..pts.len()).step_by(37) {
+                        pts[k] = Point3::new(f64::NAN, 0.0, f64::INFINITY);
+                    }
+                }
+                _ => {}
+            }
+            let opts = RansacOptions {
+                seed: case,
+                ..RansacOptions::default()
+            };
+            let want = ransac_point_by_point(&pts, &opts).unwrap();
+            let near: Vec<_> = pts
+                .iter()
+                .filter(|p| want.distance(p).abs() <= opts.inlier_m)
+                .copied()
+                .collect();
+            let got = ransac(&pts, &opts).unwrap();
+            assert_eq!(got.plane, fit(&near).unwrap(), "case {case}");
+            // Each count alone, on planes through random triples and the floor's own.
+            let soa = RansacPoints::new(&pts);
+            for k in 0..200 {
+                let plane = if k == 0 {
+                    Plane {
+                        point: o,
+                        normal: n,
+                    }
+                } else {
+                    let [a, b, c] = [0; 3].map(|_| pts[rng.random_range(0..pts.len())]);
+                    let Some(normal) = Unit::try_new((b - a).cross(&(c - a)), 1e-12) else {
+                        continue;
+                    };
+                    Plane { point: a, normal }
+                };
+                let want = pts
+                    .iter()
+                    .filter(|p| plane.distance(p).abs() <= opts.inlier_m)
+                    .count();
+                assert_eq!(soa.count_within(&plane, opts.inlier_m, 0), Some(want));
+                assert_eq!(soa.count_within(&plane, opts.inlier_m, want), Some(want));
+                assert_eq!(soa.count_within(&plane, opts.inlier_m, want + 1), None);
+            }
+        }
     }
 
     #[test]
