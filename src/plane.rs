@@ -429,13 +429,16 @@ pub fn frame_support(
     // The sampled depths' bits, row by row (a NaN's, which no depth the map holds, where it
     // has none): the memo's key, and the points when it misses.
     let mut key = Vec::with_capacity((w as usize).div_ceil(stride) * (h as usize).div_ceil(stride));
-    for y in (0..h).step_by(stride) {
-        for x in (0..w).step_by(stride) {
-            key.push(
-                depth
-                    .get(i64::from(x), i64::from(y))
-                    .map_or(u32::MAX, f32::to_bits),
-            );
+    let range = depth.range();
+    if w > 0 {
+        for row in depth.as_slice().chunks_exact(w as usize).step_by(stride) {
+            key.extend(row.iter().step_by(stride).map(|&d| {
+                if range.contains(d) {
+                    d.to_bits()
+                } else {
+                    u32::MAX
+                }
+            }));
         }
     }
     let hit = FRAME_SUPPORT_MEMO.with(|m| {
