@@ -22,7 +22,7 @@ pub mod sweep;
 use serde::Serialize;
 
 pub use scene::{MeshSquare, Scene, SceneOptions, TILE_CELLS, gripper_radius_m, reach_region};
-pub use sweep::{Hit, Obstacle};
+pub use sweep::{Contact, Hit, Obstacle};
 
 /// Errors building the collision scene or checking grasps against it.
 #[derive(Debug, thiserror::Error)]

@@ -446,10 +446,10 @@ impl Scene {
 
     /// Why a hand pose collides: for each gripper shape (in [`Gripper::shapes_at`] order) that
     /// touches the scene on the straight approach from `approach_m` back, the first contact
-    /// along the sweep: the exact first impact of each obstacle ([`TOI_STEP_M`] of travel), and
-    /// the obstacle's point nearest the shape one step before it (exact; when the shape touches
-    /// already at the start, a point where they overlap). Diagnostics only (every obstacle is
-    /// queried, nothing stops early).
+    /// along the sweep: the exact first impact of each obstacle ([`TOI_STEP_M`] of travel)
+    /// ([`Scene::first_contacts`]), and the obstacle's point nearest the shape one step before it
+    /// (exact; when the shape touches already at the start, a point where they overlap).
+    /// Diagnostics only (every obstacle is queried, nothing stops early).
     pub fn explain(
         &self,
         gripper: &Gripper,
@@ -457,10 +457,71 @@ impl Scene {
         opening_m: f64,
         approach_m: f64,
     ) -> Vec<Hit> {
+        let sweeps = sweeps(gripper, hand, opening_m, approach_m);
+        self.first_contacts_of(&sweeps)
+            .into_iter()
+            .map(|(s, c, pose2, other)| {
+                let before = if s.still() {
+                    0.0
+                } else {
+                    (f64::from(c.time_of_impact) - TOI_STEP_M / s.travel64.norm()).max(0.0)
+                };
+                let mut at = s.start64;
+                at.translation.vector += s.travel64 * before;
+                // The shape one step before its first contact is within that step of the
+                // obstacle (it touches one step on), so the nearest point lies within
+                // `EXPLAIN_NEAR_M` (20 steps): the search stops there and passes over the rest
+                // of the obstacle's triangles. The nearest within that cap is the nearest (every
+                // triangle it passes over is farther than the nearest point); were it ever
+                // farther, the search runs again without the cap.
+                let near = |p: &exact::Pieces, cap: f64| {
+                    p.sweep_nearest(&Vector3::zeros(), other, &pose_from_glam(&pose2), cap)
+                };
+                let point = exact::Pieces::of(s.shape.as_ref(), &at)
+                    .and_then(|p| match near(&p, EXPLAIN_NEAR_M) {
+                        Some(None) => near(&p, f64::INFINITY),
+                        found => found,
+                    })
+                    .flatten()
+                    .map(|n| [n.point.x, n.point.y, n.point.z])
+                    .or_else(|| s.cast_witness(&pose2, other));
+                Hit {
+                    shape_index: c.shape_index,
+                    obstacle: c.obstacle,
+                    time_of_impact: c.time_of_impact,
+                    point_m: point.unwrap_or([f64::NAN; 3]),
+                }
+            })
+            .collect()
+    }
+
+    /// For each gripper shape (in [`Gripper::shapes_at`] order) that touches the scene on the
+    /// straight approach from `approach_m` back, what it hits first and when: [`Scene::explain`]
+    /// without the contact points (which cost more than the contacts on a large scene).
+    pub fn first_contacts(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> Vec<Contact> {
+        let sweeps = sweeps(gripper, hand, opening_m, approach_m);
+        self.first_contacts_of(&sweeps)
+            .into_iter()
+            .map(|(_, c, _, _)| c)
+            .collect()
+    }
+
+    /// Each sweep's first contact, with the obstacle's pose and shape: the exact first impact
+    /// of every obstacle it can touch, the earliest kept.
+    fn first_contacts_of<'a>(
+        &'a self,
+        sweeps: &'a [ShapeSweep],
+    ) -> Vec<(&'a ShapeSweep, Contact, Pose, &'a dyn Shape)> {
         let mut out = Vec::new();
-        for s in sweeps(gripper, hand, opening_m, approach_m) {
+        for s in sweeps {
             let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
-            for (obstacle, pose2, other, placed) in self.obstacles(&s, false) {
+            for (obstacle, pose2, other, placed) in self.obstacles(s, false) {
                 // An obstacle the sweep does not touch within the best fraction so far has its
                 // first contact later (touching is monotone in the fraction, and the bisection
                 // reports a fraction at or past the contact), so it cannot be the earliest: one
@@ -477,39 +538,14 @@ impl Scene {
                     best = Some((t, obstacle, pose2, other));
                 }
             }
-            let Some((t, obstacle, pose2, other)) = best else {
-                continue;
-            };
-            let before = if s.still() {
-                0.0
-            } else {
-                (f64::from(t) - TOI_STEP_M / s.travel64.norm()).max(0.0)
-            };
-            let mut at = s.start64;
-            at.translation.vector += s.travel64 * before;
-            // The shape one step before its first contact is within that step of the obstacle
-            // (it touches one step on), so the nearest point lies within `EXPLAIN_NEAR_M` (20
-            // steps): the search stops there and passes over the rest of the obstacle's
-            // triangles. The nearest within that cap is the nearest (every triangle it passes
-            // over is farther than the nearest point); were it ever farther, the search runs
-            // again without the cap.
-            let near = |p: &exact::Pieces, cap: f64| {
-                p.sweep_nearest(&Vector3::zeros(), other, &pose_from_glam(&pose2), cap)
-            };
-            let point = exact::Pieces::of(s.shape.as_ref(), &at)
-                .and_then(|p| match near(&p, EXPLAIN_NEAR_M) {
-                    Some(None) => near(&p, f64::INFINITY),
-                    found => found,
-                })
-                .flatten()
-                .map(|n| [n.point.x, n.point.y, n.point.z])
-                .or_else(|| s.cast_witness(&pose2, other));
-            out.push(Hit {
-                shape_index: s.index,
-                obstacle,
-                time_of_impact: t,
-                point_m: point.unwrap_or([f64::NAN; 3]),
-            });
+            if let Some((t, obstacle, pose2, other)) = best {
+                let contact = Contact {
+                    shape_index: s.index,
+                    obstacle,
+                    time_of_impact: t,
+                };
+                out.push((s, contact, pose2, other));
+            }
         }
         out
     }
@@ -551,7 +587,19 @@ impl Obstacle {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactHint(Option<(usize, Obstacle)>);
 
-/// One gripper shape's first contact along its approach sweep.
+/// One gripper shape's first contact along its approach sweep ([`Scene::first_contacts`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Index of the shape in [`Gripper::shapes_at`] (palm shapes first, then the fingers').
+    pub shape_index: usize,
+    /// What it hit.
+    pub obstacle: Obstacle,
+    /// Fraction of the approach travelled at first contact (0: already touching at the start,
+    /// 1: only at the grasp pose).
+    pub time_of_impact: f32,
+}
+
+/// One gripper shape's first contact along its approach sweep and where ([`Scene::explain`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
     /// Index of the shape in [`Gripper::shapes_at`] (palm shapes first, then the fingers').
@@ -869,7 +917,8 @@ mod tests {
     }
 
     /// The capped nearest-point search of `explain` finds the point the unbounded one finds,
-    /// bit for bit, with the same shapes, obstacles and first contacts, for hands swept into
+    /// bit for bit, with the same shapes, obstacles and first contacts (and `first_contacts`
+    /// the same contacts), for hands swept into
     /// and beside both blocks of the fixture (tilted, at several depths, with and without an
     /// approach), and that point lies within one bisection step of the shape one step before
     /// its contact, well inside the cap.
@@ -904,6 +953,17 @@ mod tests {
                         let got = scene.explain(&g, &hand, 0.06, a);
                         let want = explain_uncapped(&scene, &g, &hand, 0.06, a);
                         assert_eq!(got.len(), want.len(), "{hand:?}");
+                        // The contacts alone (what `girth grasp`'s reasons print) are the same.
+                        let contacts = scene.first_contacts(&g, &hand, 0.06, a);
+                        assert_eq!(
+                            contacts
+                                .iter()
+                                .map(|c| (c.shape_index, c.obstacle, c.time_of_impact.to_bits()))
+                                .collect::<Vec<_>>(),
+                            want.iter()
+                                .map(|h| (h.shape_index, h.obstacle, h.time_of_impact.to_bits()))
+                                .collect::<Vec<_>>()
+                        );
                         for (x, y) in got.iter().zip(&want) {
                             assert_eq!(
                                 (x.shape_index, x.obstacle, x.time_of_impact.to_bits()),

@@ -678,8 +678,10 @@ fn explain_collision(
     let hand = c.hand_pose(&c.approach);
     let n_palm = gripper.palm.len();
     let n_finger = gripper.fingers[0].shapes.len();
+    // The reasons name the shape, the obstacle and the fraction: the contacts alone, not
+    // `Scene::explain`'s contact points.
     let reasons = scene
-        .explain(gripper, &hand, opening, opts.approach_m)
+        .first_contacts(gripper, &hand, opening, opts.approach_m)
         .iter()
         .map(|h| {
             let part = if h.shape_index < n_palm {
