@@ -7,6 +7,39 @@ use girth::camera::{Camera, ClubsCalibration};
 use girth::io::clubs::CalibrationSource;
 use girth::io::{DepthMap, DepthRange};
 
+/// The camera and depth flags of a frame given by files (`girth grasp`, `girth segment`):
+/// --intrinsics or --calib, --depth-scale, --depth-range.
+#[derive(Debug, clap::Args)]
+pub struct DepthCameraArgs {
+    /// Intrinsics JSON {"fx", "fy", "cx", "cy", "dist", "width", "height"}.
+    #[arg(long, value_name = "K.json", conflicts_with = "calib")]
+    pub intrinsics: Option<PathBuf>,
+    /// CLUBS calibration YAML (RGB camera rescaled to the depth image, and its depth scale).
+    #[arg(long, value_name = "C.yaml")]
+    pub calib: Option<PathBuf>,
+    /// Metres per depth unit [default: 0.001, or the calibration's with --calib].
+    #[arg(long, value_name = "S")]
+    pub depth_scale: Option<f64>,
+    /// Valid depths, metres `MIN,MAX`: values outside are read as missing (sentinels, spikes).
+    #[arg(long, value_name = "MIN,MAX", default_value = "0.1,10")]
+    pub depth_range: DepthRange,
+}
+
+impl DepthCameraArgs {
+    /// The camera of the flags (for its own image size) and the depth PNG at `depth` read with
+    /// the flags' scale and range.
+    pub fn load(&self, depth: &Path) -> anyhow::Result<(Camera, DepthMap)> {
+        let (camera, calib_scale) =
+            camera_from_flags(self.intrinsics.as_deref(), self.calib.as_deref())?;
+        let map = with_depth_range(
+            girth::io::load_depth_png(depth, self.depth_scale.or(calib_scale).unwrap_or(0.001))?,
+            self.depth_range,
+            &depth.display().to_string(),
+        );
+        Ok((camera, map))
+    }
+}
+
 /// The hold protocol preset of `--protocol` (grasp, eval, clear).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ProtocolArg {

@@ -13,7 +13,7 @@ use girth::gripper::package::search_path;
 use girth::gripper::{Gripper, UrdfOptions};
 use girth::io::clubs::load_frame;
 use girth::io::ply::{PlyCloud, PlyFormat, encode_ply, scene_points};
-use girth::io::{load_depth_png, load_mask_png, load_rgb};
+use girth::io::{load_mask_png, load_rgb};
 use girth::measure::MeasureOptions;
 use girth::pipeline::{
     FrameInput, GraspOptions, SimTruth, Target, ValidateOptions, Validation, VerifyOptions, grasp,
@@ -22,7 +22,7 @@ use girth::pipeline::{
 use girth::segment::Prompts;
 
 use super::common::{
-    ProtocolArg, camera_from_flags, check_output_dir, image_bytes, json_text, write_all_atomic,
+    DepthCameraArgs, ProtocolArg, check_output_dir, image_bytes, json_text, write_all_atomic,
 };
 use super::measure::Mode;
 use super::segment::{SegmenterArgs, parse_box, parse_point};
@@ -57,18 +57,8 @@ pub struct GraspArgs {
     /// 16-bit depth PNG (0 = missing).
     #[arg(long, value_name = "D.png", required_unless_present_any = ["scene", "validate_protocol"])]
     depth: Option<PathBuf>,
-    /// Intrinsics JSON {"fx", "fy", "cx", "cy", "dist", "width", "height"}.
-    #[arg(long, value_name = "K.json", conflicts_with = "calib")]
-    intrinsics: Option<PathBuf>,
-    /// CLUBS calibration YAML (RGB camera rescaled to the depth image, and its depth scale).
-    #[arg(long, value_name = "C.yaml")]
-    calib: Option<PathBuf>,
-    /// Metres per depth unit [default: 0.001, or the calibration's with --calib].
-    #[arg(long, value_name = "S")]
-    depth_scale: Option<f64>,
-    /// Valid depths, metres `MIN,MAX`: values outside are read as missing (sentinels, spikes).
-    #[arg(long, value_name = "MIN,MAX", default_value = "0.1,10")]
-    depth_range: girth::io::DepthRange,
+    #[command(flatten)]
+    cam: DepthCameraArgs,
     /// The gripper's URDF (a bare hand or a whole arm with the hand at its end).
     #[arg(
         long,
@@ -260,7 +250,7 @@ fn load_input(a: &GraspArgs) -> anyhow::Result<(FrameInput, Option<girth::io::tr
             .with_context(|| format!("loading frame {ts} of {}", dir.display()))?;
         f.depth = super::common::with_depth_range(
             f.depth,
-            a.depth_range,
+            a.cam.depth_range,
             &f.paths.registered_depth.display().to_string(),
         );
         if let (Some(l), None) = (&a.label, &f.labels) {
@@ -275,12 +265,7 @@ fn load_input(a: &GraspArgs) -> anyhow::Result<(FrameInput, Option<girth::io::tr
     let (Some(rgb), Some(depth)) = (&a.rgb, &a.depth) else {
         bail!("give --scene DIR --frame TS, or --rgb R.png --depth D.png with a camera");
     };
-    let (camera, calib_scale) = camera_from_flags(a.intrinsics.as_deref(), a.calib.as_deref())?;
-    let depth = super::common::with_depth_range(
-        load_depth_png(depth, a.depth_scale.or(calib_scale).unwrap_or(0.001))?,
-        a.depth_range,
-        &depth.display().to_string(),
-    );
+    let (camera, depth) = a.cam.load(depth)?;
     let rgb = load_rgb(rgb)?;
     let camera = camera.for_image_size(depth.width(), depth.height())?;
     Ok((

@@ -11,7 +11,7 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use girth::io::clubs::load_frame;
-use girth::io::{load_depth_png, load_rgb};
+use girth::io::load_rgb;
 use girth::pipeline::FrameInput;
 use girth::segment::instances::{deepest_point, mask_bbox, segment_detections};
 use girth::segment::keypoints::{Detector, DetectorOptions};
@@ -20,7 +20,7 @@ use girth::segment::rgbd::RgbdSegmenter;
 use girth::segment::sam::{SamOptions, SamSegmenter};
 use girth::segment::{Prompts, RgbdFrame, Segmenter};
 
-use super::common::{camera_from_flags, check_output_dir, image_bytes, write_all_atomic};
+use super::common::{DepthCameraArgs, check_output_dir, image_bytes, write_all_atomic};
 
 /// A segmenter backend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -157,18 +157,8 @@ pub struct SegmentArgs {
     /// 16-bit depth PNG (0 = missing).
     #[arg(long, value_name = "D.png", required_unless_present = "scene")]
     depth: Option<PathBuf>,
-    /// Intrinsics JSON {"fx", "fy", "cx", "cy", "dist", "width", "height"}.
-    #[arg(long, value_name = "K.json", conflicts_with = "calib")]
-    intrinsics: Option<PathBuf>,
-    /// CLUBS calibration YAML (RGB camera rescaled to the depth image, and its depth scale).
-    #[arg(long, value_name = "C.yaml")]
-    calib: Option<PathBuf>,
-    /// Metres per depth unit [default: 0.001, or the calibration's with --calib].
-    #[arg(long, value_name = "S")]
-    depth_scale: Option<f64>,
-    /// Valid depths, metres `MIN,MAX`: values outside are read as missing (sentinels, spikes).
-    #[arg(long, value_name = "MIN,MAX", default_value = "0.1,10")]
-    depth_range: girth::io::DepthRange,
+    #[command(flatten)]
+    cam: DepthCameraArgs,
     /// A point on the object, px `x,y` (repeatable).
     #[arg(long, value_name = "x,y", value_parser = parse_point, num_args = 1.., conflicts_with = "all")]
     prompt: Vec<[f64; 2]>,
@@ -208,7 +198,7 @@ fn load_input(a: &SegmentArgs) -> anyhow::Result<FrameInput> {
             .with_context(|| format!("loading frame {ts} of {}", dir.display()))?;
         f.depth = super::common::with_depth_range(
             f.depth,
-            a.depth_range,
+            a.cam.depth_range,
             &f.paths.registered_depth.display().to_string(),
         );
         return Ok(FrameInput::from_clubs(f));
@@ -216,12 +206,7 @@ fn load_input(a: &SegmentArgs) -> anyhow::Result<FrameInput> {
     let (Some(rgb), Some(depth)) = (&a.rgb, &a.depth) else {
         bail!("give --scene DIR --frame TS, or --rgb R.png --depth D.png with a camera");
     };
-    let (camera, calib_scale) = camera_from_flags(a.intrinsics.as_deref(), a.calib.as_deref())?;
-    let depth = super::common::with_depth_range(
-        load_depth_png(depth, a.depth_scale.or(calib_scale).unwrap_or(0.001))?,
-        a.depth_range,
-        &depth.display().to_string(),
-    );
+    let (camera, depth) = a.cam.load(depth)?;
     let rgb = load_rgb(rgb)?;
     if rgb.dimensions() != depth.dimensions() {
         bail!(

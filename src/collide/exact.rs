@@ -1158,6 +1158,36 @@ mod mesh_tests {
 
     /// The triangles as the f32 mesh stores them, back in the world frame (the reference
     /// must test the same triangles).
+    /// `count` random triangles (corners within 0.04 m of a centre within `spread` m of the
+    /// origin) as a mesh placed at `at` and as the triangles it stores, and the box of
+    /// half-extents `h` as parry's cuboid with those half-extents (f32) in f64.
+    #[allow(clippy::type_complexity)]
+    fn tris_and_box(
+        rng: &mut Rng,
+        count: usize,
+        spread: f64,
+        at: &Isometry3<f64>,
+        h: &Vector3<f64>,
+    ) -> (
+        SharedShape,
+        Vec<[Vector3<f64>; 3]>,
+        SharedShape,
+        Vector3<f64>,
+    ) {
+        let tris: Vec<[Vector3<f64>; 3]> = (0..count)
+            .map(|_| {
+                let c = rng.vec(spread);
+                [c + rng.vec(0.04), c + rng.vec(0.04), c + rng.vec(0.04)]
+            })
+            .collect();
+        (
+            mesh_of(&tris, at),
+            stored(&tris, at),
+            SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
+            h.map(|v| f64::from(v as f32)),
+        )
+    }
+
     fn stored(tris: &[[Vector3<f64>; 3]], at: &Isometry3<f64>) -> Vec<[Vector3<f64>; 3]> {
         let inv = at.inverse();
         tris.iter()
@@ -1231,16 +1261,7 @@ mod mesh_tests {
                 Translation3::from(rng.vec(0.5)),
                 UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
             );
-            let tris: Vec<[Vector3<f64>; 3]> = (0..1 + case % 3)
-                .map(|_| {
-                    let c = rng.vec(0.1);
-                    [c + rng.vec(0.04), c + rng.vec(0.04), c + rng.vec(0.04)]
-                })
-                .collect();
-            let mesh = mesh_of(&tris, &at);
-            let exact_tris = stored(&tris, &at);
-            let cube = SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32);
-            let hf = h.map(|v| f64::from(v as f32));
+            let (mesh, exact_tris, cube, hf) = tris_and_box(&mut rng, 1 + case % 3, 0.1, &at, &h);
             let expect = exact_tris
                 .iter()
                 .map(|t| distance_reference(&hf, &pose, &travel, t))
@@ -1299,20 +1320,7 @@ mod mesh_tests {
                     UnitQuaternion::from_scaled_axis(rng.vec(3.0)),
                 )
             };
-            let tris: Vec<[Vector3<f64>; 3]> = (0..1 + case % 5)
-                .map(|_| {
-                    let c = rng.vec(0.08);
-                    [c + rng.vec(0.04), c + rng.vec(0.04), c + rng.vec(0.04)]
-                })
-                .collect();
-            let mesh = mesh_of(&tris, &at);
-            let exact_tris = stored(&tris, &at);
-            let cube = SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32);
-            let hf = Vector3::new(
-                f64::from(h.x as f32),
-                f64::from(h.y as f32),
-                f64::from(h.z as f32),
-            );
+            let (mesh, exact_tris, cube, hf) = tris_and_box(&mut rng, 1 + case % 5, 0.08, &at, &h);
             let expect = exact_tris
                 .iter()
                 .any(|t| sat_reference(&hf, &pose, &travel, t));

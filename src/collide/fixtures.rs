@@ -4,6 +4,7 @@ use image::GrayImage;
 
 use crate::camera::Camera;
 use crate::collide::{CollideOptions, Scene, SceneOptions};
+use crate::container::ContainerBox;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
 use crate::measure::{Profile, SkeletonMode};
@@ -28,6 +29,34 @@ pub(crate) fn depth_scene(
         &CollideOptions::default(),
     )
     .unwrap()
+}
+
+/// The collision scene of `depth` for `hand` about a point at `z` m, with `walls` as the
+/// container's boxes and the default scene and collision options.
+pub(crate) fn walled_scene(
+    depth: &DepthMap,
+    cam: &Camera,
+    hand: &Gripper,
+    z: f64,
+    walls: &[ContainerBox],
+) -> Scene {
+    Scene::from_depth(
+        depth,
+        cam,
+        &empty_profile(z),
+        hand,
+        None,
+        walls,
+        &SceneOptions::default(),
+        &CollideOptions::default(),
+    )
+    .unwrap()
+}
+
+/// A table at 0.7 m under the whole image and the camera over it.
+pub(crate) fn table() -> (Camera, DepthMap) {
+    let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
+    (cam, DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]))
 }
 
 pub(crate) fn empty_profile(z: f64) -> Profile {

@@ -617,10 +617,9 @@ pub struct Hit {
 mod tests {
     use super::*;
     use crate::camera::Camera;
-    use crate::collide::fixtures::{block_depth, block_scene, depth_scene, empty_profile};
-    use crate::collide::{CollideOptions, SceneOptions};
+    use crate::collide::SceneOptions;
+    use crate::collide::fixtures::{block_depth, block_scene, depth_scene, table, walled_scene};
     use crate::container::ContainerBox;
-    use crate::io::DepthMap;
     use nalgebra::Point2;
 
     #[test]
@@ -710,20 +709,9 @@ mod tests {
         // A flat table at 0.7 m; the box gripper's shapes are cuboids, so the swept volume's
         // nearest approach to the plane is its deepest corner at either end of the approach:
         // 0.7 − max z over the corners (independent of any GJK).
-        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
-        let depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        let (cam, depth) = table();
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
-        let s = Scene::from_depth(
-            &depth,
-            &cam,
-            &empty_profile(0.66),
-            &g,
-            None,
-            &[],
-            &SceneOptions::default(),
-            &CollideOptions::default(),
-        )
-        .unwrap();
+        let s = walled_scene(&depth, &cam, &g, 0.66, &[]);
         let mut checked = 0;
         for (k, tilt) in [0.0f64, 0.2, -0.35, 0.6].iter().enumerate() {
             for z in [0.655, 0.665, 0.675, 0.69] {
@@ -761,40 +749,19 @@ mod tests {
 
     #[test]
     fn a_container_wall_blocks_the_approach() {
-        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
-        let depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        let (cam, depth) = table();
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
         // A 1 cm wall across the approach path, 5 cm above the grasp.
         let wall = ContainerBox {
             pose: Isometry3::translation(0.0, 0.0, 0.55),
             half_extents_m: [0.1, 0.1, 0.005],
         };
-        let s = Scene::from_depth(
-            &depth,
-            &cam,
-            &empty_profile(0.6),
-            &g,
-            None,
-            &[wall],
-            &SceneOptions::default(),
-            &CollideOptions::default(),
-        )
-        .unwrap();
+        let s = walled_scene(&depth, &cam, &g, 0.6, &[wall]);
         let hand = Isometry3::translation(0.0, 0.0, 0.6);
         assert!(s.gripper_collides(&g, &hand, 0.05, 0.1));
         // The hand's palm reaches back to 0.54 m at the grasp, so the wall at 0.545–0.555 m is hit;
         // without the wall the same hand and approach are free (the table is 9 cm below the TCP).
-        let s0 = Scene::from_depth(
-            &depth,
-            &cam,
-            &empty_profile(0.6),
-            &g,
-            None,
-            &[],
-            &SceneOptions::default(),
-            &CollideOptions::default(),
-        )
-        .unwrap();
+        let s0 = walled_scene(&depth, &cam, &g, 0.6, &[]);
         assert!(!s0.gripper_collides(&g, &hand, 0.05, 0.1));
         // Where along the sweep: the fingers (z ∈ [−0.04, 0.01] about the TCP) start 0.1 m back
         // with their tips at 0.51 m and reach the wall's near face (0.545 m) after 35 mm, t = 0.35;
@@ -820,8 +787,7 @@ mod tests {
     /// `stop_below` exactly when `first_impact` does.
     #[test]
     fn the_early_test_agrees_with_the_bisection() {
-        let cam = Camera::pinhole(900.0, 900.0, 639.5, 359.5).unwrap();
-        let depth = DepthMap::from_metres(1280, 720, vec![0.7; 1280 * 720]);
+        let (cam, depth) = table();
         let g = Gripper::parallel_boxes("t", 0.08, 0.05, 0.02, 0.01, 0.02, 0.02, 70.0);
         let hand = Isometry3::translation(0.0, 0.0, 0.6);
         let mut cases = [0usize; 3];
@@ -832,17 +798,7 @@ mod tests {
                 pose: Isometry3::translation(0.0, 0.0, wall_z + 0.005),
                 half_extents_m: [0.1, 0.1, 0.005],
             };
-            let s = Scene::from_depth(
-                &depth,
-                &cam,
-                &empty_profile(0.6),
-                &g,
-                None,
-                &[wall],
-                &SceneOptions::default(),
-                &CollideOptions::default(),
-            )
-            .unwrap();
+            let s = walled_scene(&depth, &cam, &g, 0.6, &[wall]);
             for k in 0..=20 {
                 let stop = k as f32 / 20.0;
                 let want = s.first_impact(&g, &hand, 0.05, 0.1, stop);
