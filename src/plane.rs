@@ -216,6 +216,27 @@ impl RansacPoints {
     }
 }
 
+/// The hypotheses of a [`ransac`] search (at least three points): `opts.iterations` (at least
+/// one) triples drawn from the seeded generator, each the plane through its first point, those
+/// that span one.
+fn hypotheses<'a>(
+    points: &'a [Point3<f64>],
+    opts: &RansacOptions,
+) -> impl Iterator<Item = Plane> + 'a {
+    let n = points.len();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(opts.seed);
+    (0..opts.iterations.max(1)).filter_map(move |_| {
+        let (a, b, c) = (
+            rng.random_range(0..n),
+            rng.random_range(0..n),
+            rng.random_range(0..n),
+        );
+        let (pa, pb, pc) = (points[a], points[b], points[c]);
+        let normal = Unit::try_new((pb - pa).cross(&(pc - pa)), 1e-12)?;
+        Some(Plane { point: pa, normal })
+    })
+}
+
 /// The plane with the most points within `opts.inlier_m` (see the module docs); `None` with
 /// fewer than three points or when no triple spans a plane.
 ///
@@ -228,21 +249,10 @@ pub fn ransac(points: &[Point3<f64>], opts: &RansacOptions) -> Option<PlaneFit> 
     if n < 3 {
         return None;
     }
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(opts.seed);
     let tol = opts.inlier_m.max(0.0);
     let soa = RansacPoints::new(points);
     let mut best: Option<(usize, f64, Plane)> = None;
-    for _ in 0..opts.iterations.max(1) {
-        let (a, b, c) = (
-            rng.random_range(0..n),
-            rng.random_range(0..n),
-            rng.random_range(0..n),
-        );
-        let (pa, pb, pc) = (points[a], points[b], points[c]);
-        let Some(normal) = Unit::try_new((pb - pa).cross(&(pc - pa)), 1e-12) else {
-            continue;
-        };
-        let plane = Plane { point: pa, normal };
+    for plane in hypotheses(points, opts) {
         // A plane that cannot reach the best count even if every point left were an inlier is
         // not kept whatever its residual.
         let need = best.as_ref().map_or(0, |(bc, _, _)| *bc);
@@ -555,20 +565,8 @@ mod tests {
     /// The point-by-point search `ransac` stands for: every hypothesis counts and sums every
     /// point, in order (what it did before its runs, boxes and early stops).
     fn ransac_point_by_point(points: &[Point3<f64>], opts: &RansacOptions) -> Option<Plane> {
-        let n = points.len();
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(opts.seed);
         let mut best: Option<(usize, f64, Plane)> = None;
-        for _ in 0..opts.iterations {
-            let (a, b, c) = (
-                rng.random_range(0..n),
-                rng.random_range(0..n),
-                rng.random_range(0..n),
-            );
-            let (pa, pb, pc) = (points[a], points[b], points[c]);
-            let Some(normal) = Unit::try_new((pb - pa).cross(&(pc - pa)), 1e-12) else {
-                continue;
-            };
-            let plane = Plane { point: pa, normal };
+        for plane in hypotheses(points, opts) {
             let (mut count, mut resid) = (0usize, 0.0);
             for p in points {
                 let d = plane.distance(p).abs();

@@ -29,6 +29,15 @@ fn write_frame(dir: &Path) {
     std::fs::write(dir.join("k.json"), cam.to_json().to_string()).unwrap();
 }
 
+/// The cylinder's frame written to a new temporary folder (kept while the folder lives), and
+/// `girth grasp`'s arguments for it.
+fn frame_dir() -> (tempfile::TempDir, Vec<String>) {
+    let dir = tempfile::tempdir().unwrap();
+    write_frame(dir.path());
+    let args = frame_args(dir.path());
+    (dir, args)
+}
+
 fn frame_args(dir: &Path) -> Vec<String> {
     let p = |f: &str| dir.join(f).to_string_lossy().into_owned();
     vec![
@@ -61,9 +70,7 @@ fn json_of(out: &std::process::Output) -> serde_json::Value {
 /// issue's keys.
 #[test]
 fn mask_target_grasps_the_cylinder_across_its_middle() {
-    let dir = tempfile::tempdir().unwrap();
-    write_frame(dir.path());
-    let mut args = frame_args(dir.path());
+    let (dir, mut args) = frame_dir();
     args.extend([
         "--mask".into(),
         dir.path().join("mask.png").to_string_lossy().into_owned(),
@@ -120,9 +127,7 @@ fn mask_target_grasps_the_cylinder_across_its_middle() {
 /// grasp.
 #[test]
 fn prompt_target_finds_the_same_object() {
-    let dir = tempfile::tempdir().unwrap();
-    write_frame(dir.path());
-    let mut args = frame_args(dir.path());
+    let (_dir, mut args) = frame_dir();
     args.extend([
         "--prompt".into(),
         "639,359".into(),
@@ -279,9 +284,7 @@ fn label_without_a_label_file_names_the_file() {
 /// An object wider than every opening: no grasp, exit 1, and the JSON says why.
 #[test]
 fn too_wide_for_the_gripper_says_why() {
-    let dir = tempfile::tempdir().unwrap();
-    write_frame(dir.path());
-    let mut args = frame_args(dir.path());
+    let (dir, mut args) = frame_dir();
     // Claim a depth scale twice the true one: the object is then measured at twice its
     // distance and so twice its size, 120 mm, beyond the Franka hand's 80 mm.
     let i = args.iter().position(|a| a == "0.0001").unwrap();
@@ -485,9 +488,7 @@ fn bundled_wine_bottle_is_grasped_across_its_body() {
 /// only the visible part's, and which end is hidden (issue 16).
 #[test]
 fn explain_says_whether_the_centre_of_gravity_is_of_the_visible_part() {
-    let dir = tempfile::tempdir().unwrap();
-    write_frame(dir.path());
-    let mut args = frame_args(dir.path());
+    let (dir, mut args) = frame_dir();
     args.extend([
         "--mask".into(),
         dir.path().join("mask.png").to_string_lossy().into_owned(),
