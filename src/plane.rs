@@ -114,7 +114,7 @@ pub struct PlaneFit {
 /// Consecutive points [`ransac`] bounds by one box: a hypothesis whose plane lies clear of the
 /// box (farther than the inlier distance from all of it) counts none of them without reading
 /// them, and the search checks between runs that a hypothesis can still win.
-const RANSAC_RUN: usize = 16;
+pub const RANSAC_RUN: usize = 16;
 
 /// How far below the exact distance from a run's box its floating-point bound may lie,
 /// metres: a few ulps of coordinates of a few metres, with a wide margin. A run is skipped only
@@ -134,7 +134,7 @@ struct RansacPoints {
 }
 
 /// Runs [`ransac`] bounds by one box before their own.
-const RANSAC_GROUP: usize = 8;
+pub const RANSAC_GROUP: usize = 8;
 
 /// The centre and half-extents of the axis-aligned box of `boxes` (centres and half-extents).
 fn box_of(
