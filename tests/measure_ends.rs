@@ -44,6 +44,38 @@ fn occlude(mask: &mut Mask, depth: &mut DepthMap, x0: u32, x1: u32, z_m: f32) {
     }
 }
 
+/// The stereo shadow an occluder at `z_occ` whose left edge is column `edge` casts on the
+/// object's pixels left of it (columns `from..edge`), for a partner imager `b` metres to the
+/// right at focal length `f` px: a pixel at depth `z` is hidden from the partner when
+/// `edge − x < f b (1/z_occ − 1/z)`, and loses its depth. Returns the widest band, px.
+fn stereo_shadow(
+    mask: &Mask,
+    depth: &mut DepthMap,
+    from: u32,
+    edge: u32,
+    z_occ: f32,
+    f: f64,
+    b: f64,
+) -> f64 {
+    let mut widest = 0.0_f64;
+    for y in 0..mask.height() {
+        for x in from..edge {
+            let Some(z) = depth
+                .get(i64::from(x), i64::from(y))
+                .filter(|_| mask.get_pixel(x, y).0[0] != 0)
+            else {
+                continue;
+            };
+            let band = f * b * (1.0 / f64::from(z_occ) - 1.0 / f64::from(z));
+            if f64::from(edge - x) < band {
+                depth.set(x, y, 0.0);
+                widest = widest.max(band);
+            }
+        }
+    }
+    widest
+}
+
 #[test]
 fn a_whole_cylinder_has_two_visible_ends() {
     for deg in [0.0, 30.0, 75.0] {
@@ -113,22 +145,7 @@ fn an_occluders_stereo_shadow_on_the_cut_end_leaves_it_occluded() {
     for bar_z in [0.57_f32, 0.485, 0.45] {
         let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
         occlude(&mut mask, &mut depth, 700, 760, bar_z);
-        let mut widest = 0.0_f64;
-        for y in 0..mask.height() {
-            for x in 600..700 {
-                let Some(z) = depth
-                    .get(i64::from(x), i64::from(y))
-                    .filter(|_| mask.get_pixel(x, y).0[0] != 0)
-                else {
-                    continue;
-                };
-                let band = f * b * (1.0 / f64::from(bar_z) - 1.0 / f64::from(z));
-                if f64::from(700 - x) < band {
-                    depth.set(x, y, 0.0);
-                    widest = widest.max(band);
-                }
-            }
-        }
+        let widest = stereo_shadow(&mask, &mut depth, 600, 700, bar_z, f, b);
         assert!(widest > 1.5, "bar at {bar_z} m: a shadow of {widest:.1} px");
         for noise in [None, Some(36), Some(37)] {
             let p = measured(&mask, &depth, noise);
@@ -1785,19 +1802,8 @@ fn an_end_without_depth_beyond_it_is_occluded_only_away_from_its_own_shadow() {
         for x in 760..770 {
             depth.set(x, y, 0.0);
         }
-        for x in 740..760 {
-            let Some(z) = depth
-                .get(i64::from(x), i64::from(y))
-                .filter(|_| mask.get_pixel(x, y).0[0] != 0)
-            else {
-                continue;
-            };
-            let band = f * b * (1.0 / f64::from(plate) - 1.0 / f64::from(z));
-            if f64::from(760 - x) < band {
-                depth.set(x, y, 0.0);
-            }
-        }
     }
+    stereo_shadow(&mask, &mut depth, 740, 760, plate, f, b);
     for noise in [None, Some(83), Some(84)] {
         let p = measured(&mask, &depth, noise);
         assert_eq!(
