@@ -614,17 +614,7 @@ fn main() {
                             println!("{line}");
                         }
                         let clean = girth::measure::mask::clean(&m, 64).unwrap();
-                        let widths: Vec<f64> = {
-                            let mut w: Vec<f64> = p
-                                .segments
-                                .iter()
-                                .filter(|s| s.valid)
-                                .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
-                                .collect();
-                            w.sort_by(f64::total_cmp);
-                            w
-                        };
-                        let wpx = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
+                        let wpx = girth::measure::median_width_px(&p.segments);
                         let (cr, _) = girth::measure::ends::crossings(
                             &clean,
                             &f.depth,

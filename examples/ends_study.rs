@@ -68,14 +68,7 @@ fn explain_miss(
             0.5 * q.diameter_m[i.min(q.diameter_m.len() - 1)]
         })
     };
-    let mut widths: Vec<f64> = p
-        .segments
-        .iter()
-        .filter(|s| s.valid)
-        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
-        .collect();
-    widths.sort_by(f64::total_cmp);
-    let width_px = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
+    let width_px = girth::measure::median_width_px(&p.segments);
     let back_px = 0.5 * girth::measure::skeleton::skeleton_length_px(&p.skeleton_px);
     let (e0, e1) = (
         Vector3::from(p.ends[0].point_m),

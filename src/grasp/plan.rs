@@ -68,6 +68,27 @@ pub struct PlanInput<'a> {
     pub container: &'a [ContainerBox],
 }
 
+impl PlanInput<'_> {
+    /// The collision scene of this input ([`Scene::from_depth`] on its depth, camera, profile,
+    /// gripper, target and container), as [`plan`] builds it.
+    pub fn scene(
+        &self,
+        scene: &crate::collide::SceneOptions,
+        collide: &CollideOptions,
+    ) -> Result<Scene, CollideError> {
+        Scene::from_depth(
+            self.depth,
+            self.camera,
+            self.profile,
+            self.gripper,
+            self.target,
+            self.container,
+            scene,
+            collide,
+        )
+    }
+}
+
 /// Everything the planner can be told.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanOptions {
@@ -782,16 +803,7 @@ pub fn plan_timed(
 ) -> Result<(Plan, PlanTimings), CollideError> {
     opts.validate(input.gripper)?;
     let t0 = Instant::now();
-    let scene = Scene::from_depth(
-        input.depth,
-        input.camera,
-        input.profile,
-        input.gripper,
-        input.target,
-        input.container,
-        &opts.scene,
-        &opts.collide,
-    )?;
+    let scene = input.scene(&opts.scene, &opts.collide)?;
     let build_ms = t0.elapsed().as_secs_f64() * 1e3;
     let (p, mut timings) = plan_checked(input, &scene, opts);
     timings.collide += build_ms;

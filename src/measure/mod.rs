@@ -333,13 +333,7 @@ pub fn measure_timed(
         });
     };
     check_plausible(&summary, depth, camera)?;
-    let mut widths: Vec<f64> = segments
-        .iter()
-        .filter(|s| s.valid)
-        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
-        .collect();
-    widths.sort_by(f64::total_cmp);
-    let width_px = widths.get(widths.len() / 2).copied().unwrap_or(2.0);
+    let width_px = median_width_px(&segments);
     let ds = &summary.diameters_m;
     let solid = ends::Solid {
         end_points_m: summary.end_points_m,
@@ -628,6 +622,18 @@ pub struct Segment {
     /// The two endpoints lifted to 3D in the camera frame, metres (the silhouette points, at the
     /// depth that the cross-section fit assigns them when it is on).
     pub ends_m: Option<[[f64; 3]; 2]>,
+}
+
+/// The median image length of the valid segments (`p1` to `p2`), pixels; 2 without any: the
+/// object's width in the image, as the ends' tests take it.
+pub fn median_width_px(segments: &[Segment]) -> f64 {
+    let mut widths: Vec<f64> = segments
+        .iter()
+        .filter(|s| s.valid)
+        .map(|s| (s.p2[0] - s.p1[0]).hypot(s.p2[1] - s.p1[1]))
+        .collect();
+    widths.sort_by(f64::total_cmp);
+    widths.get(widths.len() / 2).copied().unwrap_or(2.0)
 }
 
 impl Segment {

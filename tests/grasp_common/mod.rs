@@ -263,17 +263,7 @@ pub fn depth_scene(
     scene: &girth::collide::SceneOptions,
     collide: &girth::collide::CollideOptions,
 ) -> girth::collide::Scene {
-    girth::collide::Scene::from_depth(
-        input.depth,
-        input.camera,
-        input.profile,
-        input.gripper,
-        input.target,
-        input.container,
-        scene,
-        collide,
-    )
-    .unwrap()
+    input.scene(scene, collide).unwrap()
 }
 
 /// The plan of one object alone on the table (no container) with [`geometry_opts`].
