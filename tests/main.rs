@@ -25,6 +25,7 @@ mod gripper_linkage;
 mod gripper_panda;
 mod layers;
 mod measure_analytic;
+mod measure_border;
 mod measure_cli;
 mod measure_ends;
 mod measure_projection;

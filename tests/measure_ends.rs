@@ -226,11 +226,12 @@ fn a_cylinder_leaving_the_image_has_a_border_end() {
 
 /// A cylinder lying along the image's bottom edge with its axis 5 mm below the edge's view
 /// (so a 15 px sliver of its top shows, the sensor's 2 px silhouette dropouts aside): the
-/// outline runs along the edge up to each tip, so the frame cuts it and neither end is seen
-/// whole; both are `border` and the length a lower bound. (A can on the fresh scenes of seed
-/// 9972 showed only such a sliver, measured 31 % short with both ends called visible.)
+/// outline runs along the edge up to each tip, so the frame cuts it along its whole side. (A
+/// can on the fresh scenes of seed 9972 showed only such a sliver, measured 31 % short with both
+/// ends called visible; then both ends were called `border`, but its width still read the
+/// sliver's.)
 #[test]
-fn a_cylinder_cut_along_its_side_by_the_image_edge_has_border_ends() {
+fn a_cylinder_cut_along_its_side_by_the_image_edge_is_not_measured() {
     let cam = standard_camera();
     let z = 0.6;
     // The bottom edge of the image (row 719.5) at depth z, and the axis 5 mm below it.
@@ -247,14 +248,18 @@ fn a_cylinder_cut_along_its_side_by_the_image_edge_has_border_ends() {
     };
     let r = render(case.shape.as_ref(), &cam, 1280, 720, Some(BACKGROUND_M));
     for noise in [None, Some(37)] {
-        let p = measured(&r.mask, &r.depth, noise);
-        assert_eq!(p.ends.len(), 2, "{noise:?}: {:?}", p.ends);
+        // Every cross-section of the sliver ends on the edge, so none sees the width: a clear
+        // error, not a rod of the sliver's width (tests/measure_border.rs). A cylinder the edge
+        // cuts along part of its side keeps its other sections and has a `border` end (there).
+        let depth = match noise {
+            Some(seed) => DepthNoise::d415().apply(&r.depth, seed),
+            None => r.depth.clone(),
+        };
+        let e = measure(&r.mask, &depth, &cam, &MeasureOptions::default()).unwrap_err();
         assert!(
-            p.ends.iter().all(|e| e.state == EndState::Border),
-            "{noise:?}: {:?}",
-            p.ends
+            matches!(e, girth::measure::MeasureError::OffImage { .. }),
+            "{noise:?}: {e}"
         );
-        assert!(p.length_is_lower_bound());
     }
 }
 

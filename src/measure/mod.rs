@@ -80,6 +80,17 @@ pub enum MeasureError {
         /// The depth range in force.
         range: crate::io::DepthRange,
     },
+    /// No segment measured anything, and some of them end on the image edge: the frame cuts the
+    /// object off along its side, so its width is not seen there.
+    #[error(
+        "no valid segment: {at_edge} of the {segments} cross-sections end on the image edge (the frame cuts the object off along its side, so its width is not seen), the rest have no depth"
+    )]
+    OffImage {
+        /// Segments cast.
+        segments: usize,
+        /// Of them, segments with an endpoint within `BORDER_PX` of the image edge.
+        at_edge: usize,
+    },
     /// The camera is invalid, or implausible for the image.
     #[error(transparent)]
     Camera(#[from] crate::camera::CameraError),
@@ -309,6 +320,16 @@ pub fn measure_timed(
     let Some(summary) =
         profile::summarise_seen(&segments, tips, Some((&clean, camera)), Some(depth))
     else {
+        let at_edge = segments
+            .iter()
+            .filter(|s| profile::at_image_edge(s.p1, depth) || profile::at_image_edge(s.p2, depth))
+            .count();
+        if at_edge > 0 {
+            return Err(MeasureError::OffImage {
+                segments: segments.len(),
+                at_edge,
+            });
+        }
         let (mut object_px, mut valid_px, mut out_of_range_px) = (0, 0, 0);
         let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
         for (x, y, p) in clean.crop.enumerate_pixels() {

@@ -140,6 +140,14 @@ pub fn tip_rays(
     [tip(skel[0], skel[k]), tip(skel[n - 1], skel[n - 1 - k])]
 }
 
+/// Whether a boundary point lies within [`super::ends::BORDER_PX`] of the image edge (the test
+/// the ends take for a tip cut off by the border).
+pub(crate) fn at_image_edge(p: [f64; 2], depth: &DepthMap) -> bool {
+    let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
+    let b = super::ends::BORDER_PX;
+    p[0] < b - 0.5 || p[1] < b - 0.5 || p[0] > w - 0.5 - b || p[1] > h - 0.5 - b
+}
+
 fn invalid(
     index: usize,
     s: [f64; 2],
@@ -192,6 +200,12 @@ fn one_segment(
     let (t1, t2) = (march_len(neg), march_len(n));
     let p1 = [s[0] - n[0] * t1, s[1] - n[1] * t1];
     let p2 = [s[0] + n[0] * t2, s[1] + n[1] * t2];
+    // An endpoint on the image edge is where the frame cuts the object off, not its silhouette:
+    // the width there is not seen (an object running out of the image along its side shows a
+    // sliver narrower than itself), so the segment measures nothing.
+    if at_image_edge(p1, depth) || at_image_edge(p2, depth) {
+        return invalid(index, s, p1, p2, None);
+    }
 
     // Centre depth, or the median along the segment when it is missing there.
     let at = |t: f64| {
