@@ -85,6 +85,18 @@ pub fn text(img: &mut RgbImage, x: i32, y: i32, size: f32, colour: Rgb<u8>, s: &
 
 /// A legend box in the top-left corner: one line per entry, each with an optional colour swatch.
 pub fn legend(img: &mut RgbImage, lines: &[(Option<Rgb<u8>>, String)]) {
+    legend_clear_of(img, lines, None);
+}
+
+/// [`legend`] in the first corner, of top-left, top-right and bottom-right (the colour bar's
+/// is bottom-left), whose box stays clear of `avoid` (`[x0, y0, x1, y1]` px: what the overlay
+/// is about), else in the one that covers the least of it: a target at the top of the frame
+/// stays in view.
+pub fn legend_clear_of(
+    img: &mut RgbImage,
+    lines: &[(Option<Rgb<u8>>, String)],
+    avoid: Option<[f64; 4]>,
+) {
     let size = (img.height() as f32 / 40.0).clamp(12.0, 28.0);
     let f = font();
     let widest = lines
@@ -96,11 +108,33 @@ pub fn legend(img: &mut RgbImage, lines: &[(Option<Rgb<u8>>, String)]) {
     let sw = (size * 0.9) as i32;
     let w = widest as i32 + sw + 24;
     let h = line_h * lines.len() as i32 + 12;
-    let w = w.min(img.width() as i32).max(1);
-    let h = h.min(img.height() as i32).max(1);
+    let (iw, ih) = (img.width() as i32, img.height() as i32);
+    let w = w.min(iw).max(1);
+    let h = h.min(ih).max(1);
+    let corners = [(0, 0), (iw - w, 0), (iw - w, ih - h)];
+    let overlap = |&(x, y): &(i32, i32)| match avoid {
+        Some([x0, y0, x1, y1]) => {
+            let dx = (f64::from(x + w)).min(x1) - f64::from(x).max(x0);
+            let dy = (f64::from(y + h)).min(y1) - f64::from(y).max(y0);
+            dx.max(0.0) * dy.max(0.0)
+        }
+        None => 0.0,
+    };
+    // The first corner with no overlap, else the least (ties: the earlier).
+    let (ox, oy) = corners
+        .iter()
+        .copied()
+        .reduce(|best, c| {
+            if overlap(&c) < overlap(&best) {
+                c
+            } else {
+                best
+            }
+        })
+        .unwrap_or((0, 0));
     // Darken the box for contrast.
-    for y in 0..h as u32 {
-        for x in 0..w as u32 {
+    for y in oy.max(0) as u32..(oy + h).min(ih) as u32 {
+        for x in ox.max(0) as u32..(ox + w).min(iw) as u32 {
             let p = img.get_pixel_mut(x, y);
             for c in &mut p.0 {
                 *c = (u16::from(*c) * 3 / 10) as u8;
@@ -108,8 +142,8 @@ pub fn legend(img: &mut RgbImage, lines: &[(Option<Rgb<u8>>, String)]) {
         }
     }
     for (i, (swatch, s)) in lines.iter().enumerate() {
-        let y = 6 + line_h * i as i32;
-        let mut x = 8;
+        let y = oy + 6 + line_h * i as i32;
+        let mut x = ox + 8;
         if let Some(c) = swatch {
             draw_filled_rect_mut(
                 img,
@@ -120,6 +154,29 @@ pub fn legend(img: &mut RgbImage, lines: &[(Option<Rgb<u8>>, String)]) {
         x += sw + 8;
         text(img, x, y, size, Rgb([255, 255, 255]), s);
     }
+}
+
+/// The bounding box `[x0, y0, x1, y1]` of a mask's set pixels (their pixel squares), px; `None`
+/// for an empty mask.
+pub fn mask_bbox(mask: &GrayImage) -> Option<[f64; 4]> {
+    let mut b: Option<[u32; 4]> = None;
+    for (x, y, p) in mask.enumerate_pixels() {
+        if p.0[0] != 0 {
+            let e = b.get_or_insert([x, y, x, y]);
+            e[0] = e[0].min(x);
+            e[1] = e[1].min(y);
+            e[2] = e[2].max(x);
+            e[3] = e[3].max(y);
+        }
+    }
+    b.map(|[x0, y0, x1, y1]| {
+        [
+            f64::from(x0),
+            f64::from(y0),
+            f64::from(x1) + 1.0,
+            f64::from(y1) + 1.0,
+        ]
+    })
 }
 
 /// A horizontal colour bar with its end labels, bottom-left, for a map from `lo` to `hi`.
@@ -288,5 +345,25 @@ mod tests {
                 proptest::prop_assert_eq!(p.0[0] > 0, want, "pixel ({}, {})", x0 + i, y0 + j);
             }
         }
+    }
+
+    /// The legend leaves the target in view: top-left when that is clear of it, else the next
+    /// corner clear of it (top-right), and the mask's box is its pixels' squares.
+    #[test]
+    fn legend_moves_off_the_target() {
+        let lines = vec![(None, "a legend line".to_string())];
+        let grey = RgbImage::from_pixel(400, 300, Rgb([200, 200, 200]));
+        let dark = |img: &RgbImage, x: u32, y: u32| img.get_pixel(x, y).0[0] < 100;
+        let mut img = grey.clone();
+        legend_clear_of(&mut img, &lines, Some([300.0, 200.0, 390.0, 290.0]));
+        assert!(dark(&img, 2, 2) && !dark(&img, 397, 2));
+        let mut img = grey.clone();
+        legend_clear_of(&mut img, &lines, Some([0.0, 0.0, 120.0, 60.0]));
+        assert!(!dark(&img, 2, 2) && dark(&img, 397, 2));
+        let mut mask = GrayImage::new(50, 40);
+        mask.put_pixel(3, 4, image::Luma([255]));
+        mask.put_pixel(10, 20, image::Luma([255]));
+        assert_eq!(mask_bbox(&mask), Some([3.0, 4.0, 11.0, 21.0]));
+        assert_eq!(mask_bbox(&GrayImage::new(5, 5)), None);
     }
 }

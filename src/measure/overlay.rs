@@ -124,7 +124,10 @@ pub fn overlay(background: &RgbImage, profile: &Profile) -> RgbImage {
             Some(draw::turbo(0.5)),
             format!("segments {valid}/{} valid", profile.segments.len()),
         ),
-        (Some(INVALID_COLOUR), "invalid (no depth)".to_string()),
+        (
+            Some(INVALID_COLOUR),
+            "invalid (no depth, an end face or the image edge)".to_string(),
+        ),
     ];
     if profile.length_is_lower_bound() {
         lines.push((
@@ -132,7 +135,15 @@ pub fn overlay(background: &RgbImage, profile: &Profile) -> RgbImage {
             "end hidden: length a lower bound".to_string(),
         ));
     }
-    draw::legend(&mut img, &lines);
+    // Clear of the object's outline, so an object at the top of the frame stays in view.
+    let avoid = profile
+        .outline_px
+        .iter()
+        .fold(None, |b: Option<[f64; 4]>, p| {
+            let [x0, y0, x1, y1] = b.unwrap_or([p[0], p[1], p[0], p[1]]);
+            Some([x0.min(p[0]), y0.min(p[1]), x1.max(p[0]), y1.max(p[1])])
+        });
+    draw::legend_clear_of(&mut img, &lines, avoid);
     if lo.is_finite() {
         draw::colour_bar(
             &mut img,
