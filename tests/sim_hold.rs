@@ -252,6 +252,19 @@ fn fingers_starting_inside_a_neighbour_are_a_collision_and_one_on_the_way_an_app
         "{}",
         r.detail
     );
+    // Its replay shows the open hand where it was checked, the pre-grasp 5 cm back along the
+    // approach and the grasp pose, with the +y finger's body where the pad meets the block.
+    let (rr, frames, _) =
+        sim::replay(&grasp, &g, &obj, &env, &HoldParams::default(), 0.25).unwrap();
+    assert_eq!(rr.stage, Stage::Collision);
+    let phases: Vec<&str> = frames.iter().map(|f| f.phase).collect();
+    assert_eq!(phases, ["pre-grasp", "grasp"]);
+    let back = frames[1].hand_cam.translation.vector - frames[0].hand_cam.translation.vector;
+    let z = grasp.hand_cam.rotation * Vector3::z();
+    assert!((back - z * 0.05).norm() < 1e-9, "{back:?}");
+    assert!(
+        (frames[1].hand_cam.translation.vector - grasp.hand_cam.translation.vector).norm() < 1e-12
+    );
     // The Franka's palm covers its fingers' footprint and the hand is 157 mm long, so after a
     // 5 cm approach every point the hand swept is inside the hand at one end or the other; with a
     // 20 cm approach, a plate 13 cm behind the TCP (27 mm behind the palm's back, 7 cm in front of

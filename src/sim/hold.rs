@@ -199,6 +199,31 @@ pub fn replay(
     };
     let r = run(grasp, gripper, object, env, params, Some(&mut rec))?;
     let hand = HandModel::new(gripper, grasp.opening_m);
+    // A trial refused before anything moves (the pre-check or the approach) records nothing:
+    // show the open hand where it was checked, at the pre-grasp pose and at the grasp pose.
+    if rec.frames.is_empty() && matches!(r.stage, Stage::Collision | Stage::Approach) {
+        let z = grasp.hand_cam.rotation * Vector3::z();
+        let pre = Isometry3::from_parts(
+            Translation3::from(grasp.hand_cam.translation.vector - z * params.pregrasp_m),
+            grasp.hand_cam.rotation,
+        );
+        let approach_s = params.pregrasp_m / params.approach_speed_m_s;
+        for (t_s, phase, hand_cam) in [
+            (0.0, "pre-grasp", pre),
+            (approach_s, "grasp", grasp.hand_cam),
+        ] {
+            rec.frames.push(Snapshot {
+                t_s,
+                phase,
+                hand_cam,
+                fingers_cam: [0, 1]
+                    .map(|i| hand_cam * Isometry3::from(Translation3::from(hand.fingers[i].home))),
+                object_cam: object.pose_cam,
+                others_cam: env.others.iter().map(|o| o.pose_cam).collect(),
+                contacts: Vec::new(),
+            });
+        }
+    }
     let pick = |v: &[BodyShape]| v.iter().map(|s| (s.pose, s.shape.clone())).collect();
     let shapes = HandShapes {
         palm: pick(&hand.palm),
