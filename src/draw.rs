@@ -156,6 +156,14 @@ pub fn legend_clear_of(
     }
 }
 
+/// The bounding box `[x0, y0, x1, y1]` of pixel positions; `None` for none.
+pub fn points_bbox(px: &[[f64; 2]]) -> Option<[f64; 4]> {
+    px.iter().fold(None, |b, p| {
+        let [x0, y0, x1, y1] = b.unwrap_or([p[0], p[1], p[0], p[1]]);
+        Some([x0.min(p[0]), y0.min(p[1]), x1.max(p[0]), y1.max(p[1])])
+    })
+}
+
 /// The bounding box `[x0, y0, x1, y1]` of a mask's set pixels (their pixel squares), px; `None`
 /// for an empty mask.
 pub fn mask_bbox(mask: &GrayImage) -> Option<[f64; 4]> {
@@ -365,5 +373,10 @@ mod tests {
         mask.put_pixel(10, 20, image::Luma([255]));
         assert_eq!(mask_bbox(&mask), Some([3.0, 4.0, 11.0, 21.0]));
         assert_eq!(mask_bbox(&GrayImage::new(5, 5)), None);
+        assert_eq!(
+            points_bbox(&[[3.0, 9.0], [1.0, 12.0]]),
+            Some([1.0, 9.0, 3.0, 12.0])
+        );
+        assert_eq!(points_bbox(&[]), None);
     }
 }

@@ -106,14 +106,6 @@ pub fn add_grasps_to_ply(cloud: &mut PlyCloud, plan: &Plan, gripper: &Gripper) {
     }
 }
 
-/// The bounding box `[x0, y0, x1, y1]` of pixel positions.
-fn points_bbox(px: &[[f64; 2]]) -> Option<[f64; 4]> {
-    px.iter().fold(None, |b, p| {
-        let [x0, y0, x1, y1] = b.unwrap_or([p[0], p[1], p[0], p[1]]);
-        Some([x0.min(p[0]), y0.min(p[1]), x1.max(p[0]), y1.max(p[1])])
-    })
-}
-
 fn project(camera: &Camera, p: &Point3<f64>) -> Option<[f64; 2]> {
     camera.project(p).map(|q| [q.x, q.y])
 }
@@ -224,7 +216,7 @@ pub fn draw_plan(
             .iter()
             .flat_map(|g| g.scored.candidate.contacts_px)
             .collect();
-        points_bbox(&px)
+        draw::points_bbox(&px)
     });
     draw::legend_clear_of(&mut img, &lines, avoid);
     if !plan.ranked.is_empty() {

@@ -136,13 +136,7 @@ pub fn overlay(background: &RgbImage, profile: &Profile) -> RgbImage {
         ));
     }
     // Clear of the object's outline, so an object at the top of the frame stays in view.
-    let avoid = profile
-        .outline_px
-        .iter()
-        .fold(None, |b: Option<[f64; 4]>, p| {
-            let [x0, y0, x1, y1] = b.unwrap_or([p[0], p[1], p[0], p[1]]);
-            Some([x0.min(p[0]), y0.min(p[1]), x1.max(p[0]), y1.max(p[1])])
-        });
+    let avoid = draw::points_bbox(&profile.outline_px);
     draw::legend_clear_of(&mut img, &lines, avoid);
     if lo.is_finite() {
         draw::colour_bar(
