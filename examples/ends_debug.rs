@@ -99,6 +99,90 @@ struct Truth {
     r_true: [f64; 2],
 }
 
+/// With `ENDS_SEGS` set: every segment against the truth: its image width, the circle fit's
+/// diameter and centre as cast (before the end-face rule and the axis refit), the profile's
+/// (after them), the truth's diameter at the centre's place along the true axis, and the
+/// centre's distance from the true axis.
+fn segments_against_truth(
+    p: &girth::measure::Profile,
+    clean: &girth::measure::mask::CleanMask,
+    f: &girth::io::clubs::Frame,
+    o: &girth::io::truth::ObjectTruth,
+    opts: &MeasureOptions,
+) {
+    use nalgebra::Vector3;
+    let (Some(l), Some(a), Some(q)) = (o.length_m, o.axis_cam, o.diameter_profile.as_ref()) else {
+        return;
+    };
+    let (t, a) = (Vector3::from(o.pose_cam.t_m), Vector3::from(a));
+    let d_at = |x: f64| {
+        let i = q.s_m.partition_point(|&v| v <= x).clamp(1, q.s_m.len() - 1);
+        let (s0, s1, d0, d1) = (q.s_m[i - 1], q.s_m[i], q.diameter_m[i - 1], q.diameter_m[i]);
+        if s1 > s0 {
+            d0 + (d1 - d0) * ((x - s0) / (s1 - s0)).clamp(0.0, 1.0)
+        } else {
+            d1
+        }
+    };
+    let end_zone = 0.5 * girth::measure::skeleton::max_inscribed_diameter_px(clean);
+    let raw = girth::measure::profile::segments(
+        clean,
+        &p.skeleton_px,
+        &f.depth,
+        &f.camera,
+        opts,
+        end_zone,
+    );
+    let faces: Vec<usize> = p
+        .ends
+        .iter()
+        .flat_map(|e| e.end_face_segments.clone())
+        .collect();
+    let place = |m: [f64; 3]| {
+        let v = Vector3::from(m) - t;
+        let x = v.dot(&a);
+        (x, (v - a * x).norm())
+    };
+    println!(
+        "   true axis ({:.3},{:.3},{:.3}) from ({:.1},{:.1},{:.1}) mm, length {:.1} mm",
+        a.x,
+        a.y,
+        a.z,
+        1e3 * t.x,
+        1e3 * t.y,
+        1e3 * t.z,
+        1e3 * l
+    );
+    for (sg, rw) in p.segments.iter().zip(&raw) {
+        let w = (sg.p2[0] - sg.p1[0]).hypot(sg.p2[1] - sg.p1[1]);
+        let fmt = |s: &girth::measure::Segment| match (s.diameter_m, s.midpoint_m) {
+            (Some(d), Some(m)) => {
+                let (x, off) = place(m);
+                format!(
+                    "{:.1} mm at {:.1} ({:.1} off, truth {:.1})",
+                    1e3 * d,
+                    1e3 * x,
+                    1e3 * off,
+                    1e3 * d_at(x)
+                )
+            }
+            _ => "-".into(),
+        };
+        println!(
+            "   seg {:>2} {:>5.1} px{} cast {} | profile {}",
+            sg.index,
+            w,
+            if faces.contains(&sg.index) {
+                " FACE"
+            } else {
+                ""
+            },
+            fmt(rw),
+            fmt(sg)
+        );
+    }
+}
+
 /// `ends_debug can`: the analytic chamfered can of `tests/measure_ends.rs`
 /// (`a_tilted_can_with_chamfered_ends_keeps_its_length`) at each tilt, probed as
 /// `ENDS_PROBE` probes a generated one.
@@ -501,6 +585,9 @@ fn main() {
                     }
                     if std::env::var_os("ENDS_PROBE").is_some() {
                         probe_ends(&p, &clean, &f, o, tips);
+                    }
+                    if std::env::var_os("ENDS_SEGS").is_some() {
+                        segments_against_truth(&p, &clean, &f, o, &opts);
                     }
                     let sk = &p.skeleton_px;
                     for e in &p.ends {

@@ -209,6 +209,8 @@ fn main() {
         .filter(|a| !a.starts_with('-'))
         .map(std::path::PathBuf::from);
     let verbose = std::env::args().any(|a| a == "-v");
+    // `--axes`: every lying solid's axis from its depth's normals against the truth.
+    let axes = std::env::args().any(|a| a == "--axes");
     // `--misses`: for each partly visible object > 5 % short without a hidden end, why.
     let misses = std::env::args().any(|a| a == "--misses");
     // The tote's walls and floor from the truth, as `girth grasp` has them on generated scenes
@@ -430,9 +432,48 @@ fn main() {
                                 continue;
                             }
                             facing_segs += 1;
-                            if e > 0.03 {
+                            if e > 0.03 || e_span > 0.03 {
+                                // The true end it is next to: its facing angle (outward normal
+                                // to the line of sight), the measured end nearest it, that end's
+                                // state and end-face segments, and the segment's rank among the
+                                // valid ones from that end.
+                                let k_end = usize::from(
+                                    x >= l - d_body && faces[1] && !(x < d_body && faces[0]),
+                                );
+                                let (q, nrm) = if k_end == 0 {
+                                    (t, [-a[0], -a[1], -a[2]])
+                                } else {
+                                    (end1, a)
+                                };
+                                let qn = dot(q, q).sqrt();
+                                let facing_deg =
+                                    (-dot(nrm, q) / qn).clamp(-1.0, 1.0).acos().to_degrees();
+                                let me = p.ends.iter().min_by(|e1, e2| {
+                                    let d = |e: &girth::measure::End| {
+                                        let v = [
+                                            e.point_m[0] - q[0],
+                                            e.point_m[1] - q[1],
+                                            e.point_m[2] - q[2],
+                                        ];
+                                        dot(v, v)
+                                    };
+                                    d(e1).total_cmp(&d(e2))
+                                });
+                                let valid: Vec<usize> = p
+                                    .segments
+                                    .iter()
+                                    .filter(|g| g.valid)
+                                    .map(|g| g.index)
+                                    .collect();
+                                let rank = valid.iter().position(|&i| i == sg.index).map(|r| {
+                                    if me.is_some_and(|e| e.side == girth::measure::Side::Start) {
+                                        r
+                                    } else {
+                                        valid.len() - 1 - r
+                                    }
+                                });
                                 println!(
-                                    "{}/{ts} {:<18} wide segment {} at {:.1} of {:.1} mm: {:.1} mm, truth {:.1} mm at its centre, {:.1} mm widest over its section's span ±{:.1} mm",
+                                    "{}/{ts} {:<18} wide segment {} at {:.1} of {:.1} mm: {:.1} mm, truth {:.1} mm at its centre ({:+.1} %), {:.1} mm widest over its section's span ±{:.1} mm ({:+.1} %)",
                                     s.name,
                                     o.label,
                                     sg.index,
@@ -440,14 +481,65 @@ fn main() {
                                     1e3 * l,
                                     1e3 * dm,
                                     1e3 * d_at(x),
+                                    100.0 * e,
                                     1e3 * d_span,
-                                    1e3 * span_m
+                                    1e3 * span_m,
+                                    100.0 * e_span
+                                );
+                                println!(
+                                    "    visible {:.2}, tilt {:.0} deg, end {k_end} faces the camera at {facing_deg:.0} deg, measured end {:?} {:?} end faces {:?}, valid rank {:?} of {} from it, {:?} {:?}",
+                                    o.visible_fraction,
+                                    90.0 - axis_to_ray_deg(t, a, l),
+                                    me.map(|e| e.side),
+                                    me.map(|e| e.state),
+                                    me.map(|e| e.end_face_segments.clone()),
+                                    rank,
+                                    valid.len(),
+                                    p.mode,
+                                    p.shape
                                 );
                             }
                             facing_wide += usize::from(e > 0.03);
                             facing_wide_span += usize::from(e_span > 0.03);
                             worst_facing = worst_facing.max(e);
                             worst_facing_span = worst_facing_span.max(e_span);
+                        }
+                    }
+                    if axes {
+                        // The axis from the depth's normals against the truth, and the measured
+                        // one (between the measured ends).
+                        if let Ok(clean) = girth::measure::mask::clean(&m, opts.min_area_px) {
+                            let fit = girth::measure::profile::depth_axis_fit(
+                                &clean, &f.depth, &f.camera,
+                            );
+                            let u =
+                                girth::measure::profile::depth_axis(&clean, &f.depth, &f.camera);
+                            let offd = |u: nalgebra::Vector3<f64>| {
+                                (u.x * a[0] + u.y * a[1] + u.z * a[2])
+                                    .abs()
+                                    .min(1.0)
+                                    .acos()
+                                    .to_degrees()
+                            };
+                            println!(
+                                "    fit {:?}",
+                                fit.map(|q| (offd(q.u), q.ratio, q.share, q.normals))
+                            );
+                            let off = u.map(|u| {
+                                (u.x * a[0] + u.y * a[1] + u.z * a[2])
+                                    .abs()
+                                    .min(1.0)
+                                    .acos()
+                                    .to_degrees()
+                            });
+                            println!(
+                                "{}/{ts} {:<18} axes: depth {:?} deg off, measured {:?} deg off, visible {:.2}",
+                                s.name,
+                                o.label,
+                                off.map(|d| (10.0 * d).round() / 10.0),
+                                off_axis_deg.map(|d| (10.0 * d).round() / 10.0),
+                                o.visible_fraction
+                            );
                         }
                     }
                     let err = p.length_m / l - 1.0;

@@ -559,6 +559,115 @@ pub fn straighten(segs: &mut [Segment], camera: &Camera) -> Option<Vector3<f64>>
     Some(u)
 }
 
+/// Pixels either side of a pixel whose depths give its surface normal, for [`depth_axis`].
+pub const NORMAL_SPAN_PX: i64 = 6;
+/// A normal within this of perpendicular to the axis (its cosine with the axis) lies on the
+/// body, for [`depth_axis`]: an end face's or a shoulder's lie farther off.
+pub const NORMAL_BODY_COS: f64 = 0.35;
+
+/// The direction of a solid of revolution's axis from its depth alone: the surface normals of
+/// a cylinder are perpendicular to its axis, so the axis is the direction least along them (the
+/// eigenvector of `Σ n nᵀ` with the smallest eigenvalue). The normals are taken on a grid over the
+/// object's pixels from the depths [`NORMAL_SPAN_PX`] either side (all four in the mask, on the
+/// same surface: within 3 % of the centre's depth); the normals more than [`NORMAL_BODY_COS`]
+/// along the axis (an end face, a shoulder, a cap) are dropped and the axis found again, three
+/// times. `None` with fewer than 50 normals, fewer than half of them on the body, or an axis
+/// the normals do not fix (the smallest eigenvalue over a quarter of the middle one: a flat
+/// face, a sphere).
+///
+/// Why: the sections' centres give the axis only when both silhouette points of each section
+/// are the body's; an occluder cutting the mask slantwise (a wedge) moves them off it, and
+/// every section is then cut obliquely and reads wide (`1 / cos β`).
+pub fn depth_axis(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Vector3<f64>> {
+    depth_axis_fit(clean, depth, camera)
+        .filter(|a| a.normals >= 50 && a.share >= 0.5 && a.ratio <= 0.25)
+        .map(|a| a.u)
+}
+
+/// [`depth_axis`] before its thresholds.
+pub fn depth_axis_fit(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<DepthAxis> {
+    let k = NORMAL_SPAN_PX;
+    let step = ((f64::from(clean.area_px) / 3000.0).sqrt().ceil() as i64).max(1);
+    let pt = |x: i64, y: i64| -> Option<Vector3<f64>> {
+        if !clean.contains(x, y) {
+            return None;
+        }
+        let d = f64::from(depth.get(x, y)?);
+        camera
+            .back_project(Point2::new(x as f64, y as f64), d)
+            .map(|p| p.coords)
+    };
+    let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
+    let (w, h) = (
+        i64::from(clean.crop.width()),
+        i64::from(clean.crop.height()),
+    );
+    let mut normals: Vec<Vector3<f64>> = Vec::new();
+    for cy in (0..h).step_by(step as usize) {
+        for cx in (0..w).step_by(step as usize) {
+            let (x, y) = (x0 + cx, y0 + cy);
+            let Some(c) = pt(x, y) else { continue };
+            let q = [pt(x + k, y), pt(x - k, y), pt(x, y + k), pt(x, y - k)];
+            let [Some(xp), Some(xm), Some(yp), Some(ym)] = q else {
+                continue;
+            };
+            if [xp, xm, yp, ym]
+                .iter()
+                .any(|p| (p.z - c.z).abs() > 0.03 * c.z)
+            {
+                continue;
+            }
+            if let Some(n) = (xp - xm).cross(&(yp - ym)).try_normalize(1e-12) {
+                normals.push(n);
+            }
+        }
+    }
+    if normals.len() < 10 {
+        return None;
+    }
+    let mut kept: Vec<&Vector3<f64>> = normals.iter().collect();
+    let mut u = Vector3::zeros();
+    let mut ratio = 1.0;
+    for _ in 0..4 {
+        let m = kept
+            .iter()
+            .map(|n| *n * n.transpose())
+            .sum::<nalgebra::Matrix3<f64>>();
+        let eig = m.symmetric_eigen();
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+        ratio = eig.eigenvalues[order[0]] / eig.eigenvalues[order[1]].max(1e-12);
+        u = eig.eigenvectors.column(order[0]).into_owned();
+        kept = normals
+            .iter()
+            .filter(|n| n.dot(&u).abs() < NORMAL_BODY_COS)
+            .collect();
+        if kept.len() < 10 {
+            return None;
+        }
+    }
+    Some(DepthAxis {
+        u,
+        ratio,
+        share: kept.len() as f64 / normals.len() as f64,
+        normals: normals.len(),
+    })
+}
+
+/// What [`depth_axis_fit`] finds: the axis, the smallest eigenvalue over the middle one, the
+/// share of the normals on the body, and how many normals there were.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthAxis {
+    /// The axis direction (unit, camera frame; either sign).
+    pub u: Vector3<f64>,
+    /// Smallest over middle eigenvalue of `Σ n nᵀ` over the body's normals.
+    pub ratio: f64,
+    /// The share of the normals within [`NORMAL_BODY_COS`] of perpendicular to `u`.
+    pub share: f64,
+    /// Normals taken.
+    pub normals: usize,
+}
+
 /// Segments next to each end, at most this many, that [`end_faces`] may leave out.
 pub const END_FACE_CANDIDATES: usize = 4;
 /// Valid segments just inside those that give the axis [`end_faces`] checks against.
