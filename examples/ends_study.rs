@@ -510,10 +510,17 @@ fn main() {
                         // one (between the measured ends).
                         if let Ok(clean) = girth::measure::mask::clean(&m, opts.min_area_px) {
                             let fit = girth::measure::profile::depth_axis_fit(
-                                &clean, &f.depth, &f.camera,
+                                &clean,
+                                &f.depth,
+                                &f.camera,
+                                girth::measure::profile::centres_axis(&p.segments).as_ref(),
                             );
-                            let u =
-                                girth::measure::profile::depth_axis(&clean, &f.depth, &f.camera);
+                            let u = girth::measure::profile::depth_axis(
+                                &clean,
+                                &f.depth,
+                                &f.camera,
+                                girth::measure::profile::centres_axis(&p.segments).as_ref(),
+                            );
                             let offd = |u: nalgebra::Vector3<f64>| {
                                 (u.x * a[0] + u.y * a[1] + u.z * a[2])
                                     .abs()

@@ -565,11 +565,15 @@ pub const NORMAL_SPAN_PX: i64 = 6;
 /// body, for [`depth_axis`]: an end face's or a shoulder's lie farther off.
 pub const NORMAL_BODY_COS: f64 = 0.35;
 
+/// With a starting axis, [`depth_axis`] starts from the normals less than this along it.
+pub const START_BODY_COS: f64 = 0.5;
+
 /// The direction of a solid of revolution's axis from its depth alone: the surface normals of
 /// a cylinder are perpendicular to its axis, so the axis is the direction least along them (the
 /// eigenvector of `Σ n nᵀ` with the smallest eigenvalue). The normals are taken on a grid over the
 /// object's pixels from the depths [`NORMAL_SPAN_PX`] either side (all four in the mask, on the
-/// same surface: within 3 % of the centre's depth); the normals more than [`NORMAL_BODY_COS`]
+/// same surface: within 3 % of the centre's depth), those within 60° of perpendicular to
+/// `start` when it is given ([`START_BODY_COS`]); the normals more than [`NORMAL_BODY_COS`]
 /// along the axis (an end face, a shoulder, a cap) are dropped and the axis found again, three
 /// times. `None` with fewer than 50 normals, fewer than half of them on the body, or an axis
 /// the normals do not fix (the smallest eigenvalue over a quarter of the middle one: a flat
@@ -578,14 +582,24 @@ pub const NORMAL_BODY_COS: f64 = 0.35;
 /// Why: the sections' centres give the axis only when both silhouette points of each section
 /// are the body's; an occluder cutting the mask slantwise (a wedge) moves them off it, and
 /// every section is then cut obliquely and reads wide (`1 / cos β`).
-pub fn depth_axis(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<Vector3<f64>> {
-    depth_axis_fit(clean, depth, camera)
+pub fn depth_axis(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    start: Option<&Vector3<f64>>,
+) -> Option<Vector3<f64>> {
+    depth_axis_fit(clean, depth, camera, start)
         .filter(|a| a.normals >= 50 && a.share >= 0.5 && a.ratio <= 0.25)
         .map(|a| a.u)
 }
 
 /// [`depth_axis`] before its thresholds.
-pub fn depth_axis_fit(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> Option<DepthAxis> {
+pub fn depth_axis_fit(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    start: Option<&Vector3<f64>>,
+) -> Option<DepthAxis> {
     let k = NORMAL_SPAN_PX;
     let step = ((f64::from(clean.area_px) / 3000.0).sqrt().ceil() as i64).max(1);
     let pt = |x: i64, y: i64| -> Option<Vector3<f64>> {
@@ -625,7 +639,15 @@ pub fn depth_axis_fit(clean: &CleanMask, depth: &DepthMap, camera: &Camera) -> O
     if normals.len() < 10 {
         return None;
     }
-    let mut kept: Vec<&Vector3<f64>> = normals.iter().collect();
+    // From `start`, the normals within 60° of perpendicular to it: an end face's normals, all
+    // along the axis, would otherwise be the direction least along the rest.
+    let mut kept: Vec<&Vector3<f64>> = normals
+        .iter()
+        .filter(|n| start.is_none_or(|u| n.dot(u).abs() < START_BODY_COS))
+        .collect();
+    if kept.len() < 10 {
+        return None;
+    }
     let mut u = Vector3::zeros();
     let mut ratio = 1.0;
     for _ in 0..4 {
@@ -666,6 +688,67 @@ pub struct DepthAxis {
     pub share: f64,
     /// Normals taken.
     pub normals: usize,
+}
+
+/// The direction of the least-squares line through the valid segments' centres.
+pub fn centres_axis(segs: &[Segment]) -> Option<Vector3<f64>> {
+    let centres: Vec<Vector3<f64>> = segs
+        .iter()
+        .filter(|s| s.valid)
+        .filter_map(|s| s.midpoint().map(|m| m.coords))
+        .collect();
+    line_fit(&centres).map(|(_, u)| u)
+}
+
+/// The centres' axis and the depth's ([`depth_axis`]) more than this apart: the sections are
+/// refitted to the depth's ([`refit_to_depth_axis`]), degrees.
+pub const DEPTH_AXIS_DISAGREE_DEG: f64 = 8.0;
+
+/// When the axis through the sections' centres (their least-squares line) lies more than
+/// [`DEPTH_AXIS_DISAGREE_DEG`] from the depth's axis `u_depth`, re-solves every valid segment's
+/// section ([`section::fit_rays_axis`]) with `u_depth`, from the rays and the front depth of its
+/// circle fit as cast (`cast`, the segments before [`refit_along_axis`]), and keeps the narrower
+/// of that diameter and the one it had (a section cut obliquely reads wide, never narrow; the
+/// depth's axis is off by 1–5° on a plain cylinder, 8–11° on a cup's taper or a bottle half
+/// hidden). The centres stay, and so the length and the ends. Returns whether it did.
+///
+/// Why: the centres give the axis only when both silhouette points of each section are the
+/// body's. An occluder cutting the mask slantwise moves the centres off the axis in a line of
+/// their own, [`straighten`] then takes that line, and every section, cut obliquely to the body,
+/// reads wide by `1 / cos β` (fit 5400's `spray_can_4` of box_19: the centres' axis 18° off,
+/// the sections next to its cap +4 %). A cylinder's normals do not depend on the mask.
+pub fn refit_to_depth_axis(
+    segs: &mut [Segment],
+    cast: &[Segment],
+    camera: &Camera,
+    u_depth: &Vector3<f64>,
+) -> bool {
+    let Some(u_c) = centres_axis(segs) else {
+        return false;
+    };
+    let angle = u_c.dot(u_depth).abs().min(1.0).acos().to_degrees();
+    if angle <= DEPTH_AXIS_DISAGREE_DEG {
+        return false;
+    }
+    for (s, c) in segs.iter_mut().zip(cast) {
+        if !(s.valid && c.valid) {
+            continue;
+        }
+        let fit = (|| {
+            let m = c.midpoint()?.coords;
+            let d = c.diameter_m?;
+            let r1 = camera.ray(Point2::new(c.p1[0], c.p1[1]))?.into_inner();
+            let r2 = camera.ray(Point2::new(c.p2[0], c.p2[1]))?.into_inner();
+            let n = m.norm();
+            let z_f = (n - 0.5 * d) * m.z / n;
+            (z_f > 0.0).then_some(())?;
+            section::fit_rays_axis(&r1, &r2, z_f, u_depth)
+        })();
+        if let (Some(sec), Some(d)) = (fit, s.diameter_m) {
+            s.diameter_m = Some(d.min(2.0 * sec.radius_m));
+        }
+    }
+    true
 }
 
 /// Segments next to each end, at most this many, that [`end_faces`] may leave out.
