@@ -133,6 +133,10 @@ fn segments_against_truth(
         opts,
         end_zone,
     );
+    // The profile without the refit to the depth's axis (`profile::refit_to_depth_axis`).
+    let mut plain = raw.clone();
+    girth::measure::profile::end_faces(&mut plain);
+    girth::measure::profile::refit_along_axis(&mut plain, &f.camera);
     let faces: Vec<usize> = p
         .ends
         .iter()
@@ -153,7 +157,7 @@ fn segments_against_truth(
         1e3 * t.z,
         1e3 * l
     );
-    for (sg, rw) in p.segments.iter().zip(&raw) {
+    for ((sg, rw), pl) in p.segments.iter().zip(&raw).zip(&plain) {
         let w = (sg.p2[0] - sg.p1[0]).hypot(sg.p2[1] - sg.p1[1]);
         let fmt = |s: &girth::measure::Segment| match (s.diameter_m, s.midpoint_m) {
             (Some(d), Some(m)) => {
@@ -169,7 +173,7 @@ fn segments_against_truth(
             _ => "-".into(),
         };
         println!(
-            "   seg {:>2} {:>5.1} px{} cast {} | profile {}",
+            "   seg {:>2} {:>5.1} px{} cast {} | without the depth's axis {} | profile {}",
             sg.index,
             w,
             if faces.contains(&sg.index) {
@@ -178,6 +182,7 @@ fn segments_against_truth(
                 ""
             },
             fmt(rw),
+            fmt(pl),
             fmt(sg)
         );
     }

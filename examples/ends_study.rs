@@ -506,46 +506,61 @@ fn main() {
                         }
                     }
                     if axes {
-                        // The axis from the depth's normals against the truth, and the measured
-                        // one (between the measured ends).
+                        // The axis from the depth's normals (from the centres' axis, as
+                        // `measure` takes it) against the truth and against the centres' axis.
                         if let Ok(clean) = girth::measure::mask::clean(&m, opts.min_area_px) {
+                            let u_c = girth::measure::profile::centres_axis(&p.segments);
                             let fit = girth::measure::profile::depth_axis_fit(
                                 &clean,
                                 &f.depth,
                                 &f.camera,
-                                girth::measure::profile::centres_axis(&p.segments).as_ref(),
+                                u_c.as_ref(),
                             );
-                            let u = girth::measure::profile::depth_axis(
-                                &clean,
-                                &f.depth,
-                                &f.camera,
-                                girth::measure::profile::centres_axis(&p.segments).as_ref(),
-                            );
-                            let offd = |u: nalgebra::Vector3<f64>| {
-                                (u.x * a[0] + u.y * a[1] + u.z * a[2])
-                                    .abs()
-                                    .min(1.0)
-                                    .acos()
-                                    .to_degrees()
+                            let ang = |u: &nalgebra::Vector3<f64>, v: &nalgebra::Vector3<f64>| {
+                                u.dot(v).abs().min(1.0).acos().to_degrees()
                             };
+                            let at = nalgebra::Vector3::from(a);
+                            // The depth's axis off the centres' about the view ray (sideways in
+                            // the image) and out of the image plane, degrees.
+                            let (side, out) =
+                                fit.zip(u_c).map_or((f64::NAN, f64::NAN), |(q, uc)| {
+                                    let v = p
+                                        .segments
+                                        .iter()
+                                        .filter_map(|g| g.midpoint_m)
+                                        .map(nalgebra::Vector3::from)
+                                        .sum::<nalgebra::Vector3<f64>>()
+                                        .normalize();
+                                    let e1 = v.cross(&uc).normalize();
+                                    let e2 = uc.cross(&e1);
+                                    let ud = if q.u.dot(&uc) < 0.0 { -q.u } else { q.u };
+                                    (
+                                        ud.dot(&e1).asin().to_degrees(),
+                                        ud.dot(&e2).asin().to_degrees(),
+                                    )
+                                });
                             println!(
-                                "    fit {:?}",
-                                fit.map(|q| (offd(q.u), q.ratio, q.share, q.normals))
-                            );
-                            let off = u.map(|u| {
-                                (u.x * a[0] + u.y * a[1] + u.z * a[2])
-                                    .abs()
-                                    .min(1.0)
-                                    .acos()
-                                    .to_degrees()
-                            });
-                            println!(
-                                "{}/{ts} {:<18} axes: depth {:?} deg off, measured {:?} deg off, visible {:.2}",
+                                "AXES {}/{ts} {} {} vis {:.2} centres {:.1} depth {:.1} apart {:.1} ratio {:.3} share {:.2} normals {} width_px {:.1} side {:.1} out {:.1} used {}",
                                 s.name,
                                 o.label,
-                                off.map(|d| (10.0 * d).round() / 10.0),
-                                off_axis_deg.map(|d| (10.0 * d).round() / 10.0),
-                                o.visible_fraction
+                                o.kind,
+                                o.visible_fraction,
+                                u_c.map_or(f64::NAN, |u| ang(&u, &at)),
+                                fit.map_or(f64::NAN, |q| ang(&q.u, &at)),
+                                fit.zip(u_c).map_or(f64::NAN, |(q, u)| ang(&q.u, &u)),
+                                fit.map_or(f64::NAN, |q| q.ratio),
+                                fit.map_or(f64::NAN, |q| q.share),
+                                fit.map_or(0, |q| q.normals),
+                                girth::measure::median_width_px(&p.segments),
+                                side,
+                                out,
+                                girth::measure::profile::depth_axis(
+                                    &clean,
+                                    &f.depth,
+                                    &f.camera,
+                                    u_c.as_ref()
+                                )
+                                .is_some()
                             );
                         }
                     }

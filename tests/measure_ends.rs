@@ -1815,3 +1815,81 @@ fn an_end_without_depth_beyond_it_is_occluded_only_away_from_its_own_shadow() {
         assert!(p.length_is_lower_bound());
     }
 }
+
+/// Covers the pixels past the line through `p` (px) whose normal is `n` (the side `n` points
+/// to) with an occluder at depth `z_m`: an occluder's edge across the object slantwise.
+fn occlude_slant(mask: &mut Mask, depth: &mut DepthMap, p: [f64; 2], n: [f64; 2], z_m: f32) {
+    for y in 0..mask.height() {
+        for x in 0..mask.width() {
+            if (f64::from(x) - p[0]) * n[0] + (f64::from(y) - p[1]) * n[1] > 0.0 {
+                mask.put_pixel(x, y, Luma([0]));
+                depth.set(x, y, z_m);
+            }
+        }
+    }
+}
+
+/// The fit seeds' segments over 3 % wide next to a camera-facing end (fit 5100-5400: 4 of 949,
+/// worst +6.4 %) were none of them an end face: each was a section of a partly hidden object
+/// whose occluder cut its mask slantwise, so that the axis through the sections' centres lay
+/// 10-25° off the body's and every section was cut obliquely. A Ø64 × 177 mm cylinder (a spray
+/// can) at 0.6 m, its axis turned 35° out of the image plane so that its near end faces the
+/// camera, an occluder 100 mm nearer over its far half, its edge at 40-50° across the axis in
+/// the image: the sections next to the facing end within 3 % of the true 64 mm, exact and
+/// D415-noisy depth (the depth's normals give the axis: `profile::depth_axis`).
+#[test]
+fn sections_next_to_a_facing_end_of_a_slantwise_cut_cylinder_read_within_3_percent() {
+    let cam = standard_camera();
+    let (r, l) = (0.032, 0.177);
+    for (tilt, cut_deg) in [(35.0_f64, 40.0_f64), (35.0, -50.0), (30.0, 45.0)] {
+        let (s, c) = tilt.to_radians().sin_cos();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(c, 0.15, s));
+        let centre = Point3::new(0.0, 0.0, 0.6);
+        let can = Cylinder {
+            centre,
+            axis,
+            radius_m: r,
+            length_m: l,
+        };
+        let rd = render(&can, &cam, 1280, 720, Some(BACKGROUND_M));
+        let (mut mask, mut depth) = (rd.mask.clone(), rd.depth.clone());
+        // The edge through the centre's image, at `cut_deg` to the axis's image, hiding the far
+        // (+axis) half.
+        let pc = cam.project(&centre).unwrap();
+        let pf = cam.project(&(centre + axis.into_inner() * 0.05)).unwrap();
+        let d = (pf - pc).normalize();
+        let (sn, cs) = cut_deg.to_radians().sin_cos();
+        // The edge's direction is the axis's image turned by cut_deg; its normal towards +axis.
+        let e = [d.x * cs - d.y * sn, d.x * sn + d.y * cs];
+        let mut n = [-e[1], e[0]];
+        if n[0] * d.x + n[1] * d.y < 0.0 {
+            n = [-n[0], -n[1]];
+        }
+        occlude_slant(&mut mask, &mut depth, [pc.x, pc.y], n, 0.5);
+        // The near end (−axis) faces the camera.
+        let near = centre - axis.into_inner() * (0.5 * l);
+        assert!(axis.dot(&near.coords) > 0.0);
+        for noise in [None, Some(81), Some(82)] {
+            let p = measured(&mask, &depth, noise);
+            let mut worst = 0.0_f64;
+            for sg in p.segments.iter().filter(|s| s.valid) {
+                let (Some(m), Some(dm)) = (sg.midpoint_m, sg.diameter_m) else {
+                    continue;
+                };
+                let x = (Vector3::from(m) - near.coords).dot(&axis);
+                if x < 2.0 * r {
+                    worst = worst.max(dm / (2.0 * r) - 1.0);
+                }
+            }
+            println!(
+                "tilt {tilt}° cut {cut_deg}° {noise:?}: worst {:+.2} %",
+                100.0 * worst
+            );
+            assert!(
+                worst < 0.03,
+                "tilt {tilt}° cut {cut_deg}° {noise:?}: a section next to the facing end reads {:+.1} %",
+                100.0 * worst
+            );
+        }
+    }
+}

@@ -300,12 +300,12 @@ pub fn measure_timed(
             .is_some_and(|s| axis::place_on_axis(&mut segments, camera, s));
         if !placed {
             let cast = segments.clone();
-            profile::refit_along_axis(&mut segments, camera);
+            let straight = profile::refit_along_axis(&mut segments, camera);
             // An axis the centres give wrongly (a mask cut slantwise): the depth's.
-            if let Some(u) = profile::centres_axis(&segments)
-                .and_then(|u| profile::depth_axis(&clean, depth, camera, Some(&u)))
+            if let Some(u_c) = straight.or_else(|| profile::centres_axis(&segments))
+                && let Some(u) = profile::depth_axis(&clean, depth, camera, Some(&u_c))
             {
-                profile::refit_to_depth_axis(&mut segments, &cast, camera, &u);
+                profile::refit_to_depth_axis(&mut segments, &cast, camera, &u_c, &u);
             }
         }
         faces

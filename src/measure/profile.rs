@@ -375,8 +375,9 @@ fn local_axes(segs: &[Segment], half_px: f64) -> Vec<Option<Vector3<f64>>> {
 /// reads short (a capped bottle at 35°: 4–6 %).
 ///
 /// Then, when the object is straight ([`straighten`]), the sections are fitted once more to the
-/// straight axis's direction and put on it.
-pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) {
+/// straight axis's direction and put on it. Returns that straight axis's direction, `None` when
+/// the object is not straight.
+pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) -> Option<Vector3<f64>> {
     // Rays and front depths, from the circle fits.
     type RaysAndFront = Option<(Vector3<f64>, Vector3<f64>, f64)>;
     let base: Vec<RaysAndFront> = segs
@@ -406,7 +407,7 @@ pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) {
             // again.
             match straighten(segs, camera) {
                 Some(u) => vec![Some(u); segs.len()],
-                None => return,
+                None => return None,
             }
         };
         let fits: Vec<Option<section::Section>> = base
@@ -425,7 +426,7 @@ pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) {
             }
         }
     }
-    straighten(segs, camera);
+    straighten(segs, camera)
 }
 
 /// A centre within this of the straight axis (or 4 % of the median diameter, when larger) is on
@@ -565,6 +566,12 @@ pub const NORMAL_SPAN_PX: i64 = 6;
 /// body, for [`depth_axis`]: an end face's or a shoulder's lie farther off.
 pub const NORMAL_BODY_COS: f64 = 0.35;
 
+/// The largest smallest-over-middle eigenvalue ratio for which [`depth_axis`] takes the axis
+/// as fixed by the normals. On the fit seeds 5000-5900 every marker pen and toothpaste tube
+/// whose depth axis lay 8-17° off had 0.21-0.25 (thin: 15-25 px wide, the normals' noise
+/// fills the third direction); the wider solids whose axis it gave within 4° had 0.06-0.20.
+pub const DEPTH_AXIS_MAX_RATIO: f64 = 0.2;
+
 /// With a starting axis, [`depth_axis`] starts from the normals less than this along it.
 pub const START_BODY_COS: f64 = 0.5;
 
@@ -589,7 +596,7 @@ pub fn depth_axis(
     start: Option<&Vector3<f64>>,
 ) -> Option<Vector3<f64>> {
     depth_axis_fit(clean, depth, camera, start)
-        .filter(|a| a.normals >= 50 && a.share >= 0.5 && a.ratio <= 0.25)
+        .filter(|a| a.normals >= 50 && a.share >= 0.5 && a.ratio <= DEPTH_AXIS_MAX_RATIO)
         .map(|a| a.u)
 }
 
@@ -700,34 +707,57 @@ pub fn centres_axis(segs: &[Segment]) -> Option<Vector3<f64>> {
     line_fit(&centres).map(|(_, u)| u)
 }
 
-/// The centres' axis and the depth's ([`depth_axis`]) more than this apart: the sections are
-/// refitted to the depth's ([`refit_to_depth_axis`]), degrees.
+/// A section refitted to the depth's axis replaces its diameter only when narrower by more than
+/// this share: the depth's axis is itself 1-4° off on a plain solid, which moves a section's
+/// diameter by up to about 1 %.
+pub const DEPTH_AXIS_NARROWER: f64 = 0.015;
+
+/// The depth's axis ([`depth_axis`]) turned more than this from the centres' about the line of
+/// sight (sideways in the image): the sections are refitted to the depth's
+/// ([`refit_to_depth_axis`]), degrees.
 pub const DEPTH_AXIS_DISAGREE_DEG: f64 = 8.0;
 
-/// When the axis through the sections' centres (their least-squares line) lies more than
-/// [`DEPTH_AXIS_DISAGREE_DEG`] from the depth's axis `u_depth`, re-solves every valid segment's
+/// When the depth's axis `u_depth` is turned more than [`DEPTH_AXIS_DISAGREE_DEG`] about the line
+/// of sight from the sections' axis `u_c` (the straight axis [`refit_along_axis`] put them on,
+/// or their centres' least-squares line, [`centres_axis`]), re-solves every valid segment's
 /// section ([`section::fit_rays_axis`]) with `u_depth`, from the rays and the front depth of its
-/// circle fit as cast (`cast`, the segments before [`refit_along_axis`]), and keeps the narrower
-/// of that diameter and the one it had (a section cut obliquely reads wide, never narrow; the
-/// depth's axis is off by 1–5° on a plain cylinder, 8–11° on a cup's taper or a bottle half
-/// hidden). The centres stay, and so the length and the ends. Returns whether it did.
+/// circle fit as cast (`cast`, the segments before [`refit_along_axis`]), and takes that
+/// diameter where it is narrower than the one it had by more than [`DEPTH_AXIS_NARROWER`] (a
+/// section cut obliquely reads wide, never narrow). The centres stay, and so the length and
+/// the ends' places. Returns whether the axes disagreed.
 ///
 /// Why: the centres give the axis only when both silhouette points of each section are the
 /// body's. An occluder cutting the mask slantwise moves the centres off the axis in a line of
 /// their own, [`straighten`] then takes that line, and every section, cut obliquely to the body,
 /// reads wide by `1 / cos β` (fit 5400's `spray_can_4` of box_19: the centres' axis 18° off,
-/// the sections next to its cap +4 %). A cylinder's normals do not depend on the mask.
+/// the sections next to its cap +4 %). A cylinder's normals do not depend on the mask. Only the
+/// turn about the line of sight counts: a mask cut slantwise turns the centres' line in the
+/// image, while the depth's own error on a taper lies out of the image plane (the normals seen
+/// are the front half's, and on a cone they lean along the axis: on the fit seeds 5000-5900 the
+/// cups' depth axes lay 8-16° out of the image plane from the centres', under 6° sideways).
 pub fn refit_to_depth_axis(
     segs: &mut [Segment],
     cast: &[Segment],
     camera: &Camera,
+    u_c: &Vector3<f64>,
     u_depth: &Vector3<f64>,
 ) -> bool {
-    let Some(u_c) = centres_axis(segs) else {
+    // The line of sight to the object, and the depth's axis's part across the centres' axis
+    // in the image (about the line of sight).
+    let Some(view) = segs
+        .iter()
+        .filter(|s| s.valid)
+        .filter_map(|s| s.midpoint().map(|m| m.coords))
+        .sum::<Vector3<f64>>()
+        .try_normalize(1e-12)
+    else {
         return false;
     };
-    let angle = u_c.dot(u_depth).abs().min(1.0).acos().to_degrees();
-    if angle <= DEPTH_AXIS_DISAGREE_DEG {
+    let Some(across) = view.cross(u_c).try_normalize(1e-9) else {
+        return false;
+    };
+    let sideways = u_depth.dot(&across).abs().min(1.0).asin().to_degrees();
+    if sideways <= DEPTH_AXIS_DISAGREE_DEG {
         return false;
     }
     for (s, c) in segs.iter_mut().zip(cast) {
@@ -744,8 +774,10 @@ pub fn refit_to_depth_axis(
             (z_f > 0.0).then_some(())?;
             section::fit_rays_axis(&r1, &r2, z_f, u_depth)
         })();
-        if let (Some(sec), Some(d)) = (fit, s.diameter_m) {
-            s.diameter_m = Some(d.min(2.0 * sec.radius_m));
+        if let (Some(sec), Some(d)) = (fit, s.diameter_m)
+            && 2.0 * sec.radius_m < d * (1.0 - DEPTH_AXIS_NARROWER)
+        {
+            s.diameter_m = Some(2.0 * sec.radius_m);
         }
     }
     true
