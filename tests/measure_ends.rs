@@ -1893,3 +1893,64 @@ fn sections_next_to_a_facing_end_of_a_slantwise_cut_cylinder_read_within_3_perce
         }
     }
 }
+
+/// `profile::depth_axis`, the axis from the depth's normals alone, on a Ø64 × 177 mm cylinder
+/// whose near end faces the camera (its face's normals, along the axis, dropped) and on a cup
+/// (a frustum, Ø66 → Ø80 mm over 95 mm), each turned 35° out of the image plane, exact and
+/// D415-noisy depth. The cylinder's lies within 2° of its axis. The cup's leans out of the image
+/// plane (a cone's normals keep an angle to its axis, and only the front half is seen: on the
+/// fit seeds 8-16° out, under 6° sideways), but turns less than the 8° sideways about the line
+/// of sight that would refit its sections (`profile::DEPTH_AXIS_DISAGREE_DEG`).
+#[test]
+fn the_depth_axis_lies_on_a_cylinders_axis_and_leans_only_out_of_the_image_on_a_cup() {
+    use girth::measure::profile::{DEPTH_AXIS_DISAGREE_DEG, depth_axis};
+    use girth::testing::analytic::Revolution;
+    let cam = standard_camera();
+    let (s, c) = 35.0_f64.to_radians().sin_cos();
+    let axis = nalgebra::Unit::new_normalize(Vector3::new(c, 0.15, s));
+    let centre = Point3::new(0.0, 0.0, 0.6);
+    let can = Cylinder {
+        centre,
+        axis,
+        radius_m: 0.032,
+        length_m: 0.177,
+    };
+    let cup = Revolution {
+        base: centre - axis.into_inner() * 0.0475,
+        axis,
+        knots: vec![(0.0, 0.033), (0.095, 0.040)],
+        step_m: 1e-4,
+    };
+    let sideways = |u: &Vector3<f64>| {
+        // About the line of sight through the centre: the part across the axis in the image.
+        let across = centre.coords.normalize().cross(&axis).normalize();
+        u.dot(&across).abs().asin().to_degrees()
+    };
+    for (name, r) in [
+        ("can", render(&can, &cam, 1280, 720, Some(BACKGROUND_M))),
+        ("cup", render(&cup, &cam, 1280, 720, Some(BACKGROUND_M))),
+    ] {
+        let clean = girth::measure::mask::clean(&r.mask, 64).unwrap();
+        for noise in [None, Some(91), Some(92)] {
+            let depth = match noise {
+                Some(seed) => DepthNoise::d415().apply(&r.depth, seed),
+                None => r.depth.clone(),
+            };
+            let u = depth_axis(&clean, &depth, &cam, Some(&axis)).expect("an axis");
+            let off = u.dot(&axis).abs().min(1.0).acos().to_degrees();
+            println!(
+                "{name} {noise:?}: {off:.2}° off the axis, {:.2}° sideways",
+                sideways(&u)
+            );
+            if name == "can" {
+                assert!(off < 2.0, "{name} {noise:?}: {off:.2}° off the axis");
+            } else {
+                assert!(
+                    sideways(&u) < DEPTH_AXIS_DISAGREE_DEG,
+                    "{name} {noise:?}: {:.2}° sideways",
+                    sideways(&u)
+                );
+            }
+        }
+    }
+}
