@@ -31,7 +31,7 @@ use nalgebra::{Point2, Point3, Vector3};
 
 use super::mask::CleanMask;
 use super::{MeasureOptions, Segment, section};
-use crate::camera::Camera;
+use crate::camera::{Camera, PixelRays, with_pixel_rays};
 use crate::io::DepthMap;
 use crate::math::median::median;
 
@@ -560,6 +560,8 @@ pub fn straighten(segs: &mut [Segment], camera: &Camera) -> Option<Vector3<f64>>
     Some(u)
 }
 
+/// About how many normals [`depth_axis`] takes (on a grid over the object's pixels).
+pub const NORMAL_SAMPLES: f64 = 3000.0;
 /// Pixels either side of a pixel whose depths give its surface normal, for [`depth_axis`].
 pub const NORMAL_SPAN_PX: i64 = 6;
 /// A normal within this of perpendicular to the axis (its cosine with the axis) lies on the
@@ -607,16 +609,31 @@ pub fn depth_axis_fit(
     camera: &Camera,
     start: Option<&Vector3<f64>>,
 ) -> Option<DepthAxis> {
+    with_pixel_rays(camera, (depth.width(), depth.height()), |rays| {
+        depth_axis_with(clean, depth, rays, start)
+    })
+}
+
+/// [`depth_axis_fit`] with the camera's rays from `rays` (each whole pixel's inverse, as
+/// [`Camera::back_project`] computes it, bit for bit).
+fn depth_axis_with(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    rays: &mut PixelRays,
+    start: Option<&Vector3<f64>>,
+) -> Option<DepthAxis> {
     let k = NORMAL_SPAN_PX;
-    let step = ((f64::from(clean.area_px) / 3000.0).sqrt().ceil() as i64).max(1);
-    let pt = |x: i64, y: i64| -> Option<Vector3<f64>> {
+    let step = ((f64::from(clean.area_px) / NORMAL_SAMPLES).sqrt().ceil() as i64).max(1);
+    let mut pt = |x: i64, y: i64| -> Option<Vector3<f64>> {
         if !clean.contains(x, y) {
             return None;
         }
         let d = f64::from(depth.get(x, y)?);
-        camera
-            .back_project(Point2::new(x as f64, y as f64), d)
-            .map(|p| p.coords)
+        if !(d.is_finite() && d > 0.0) {
+            return None;
+        }
+        let (a, b) = rays.at_pixel(x, y)?;
+        Some(Vector3::new(a * d, b * d, d))
     };
     let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
     let (w, h) = (
@@ -724,7 +741,9 @@ pub const DEPTH_AXIS_DISAGREE_DEG: f64 = 8.0;
 /// circle fit as cast (`cast`, the segments before [`refit_along_axis`]), and takes that
 /// diameter where it is narrower than the one it had by more than [`DEPTH_AXIS_NARROWER`] (a
 /// section cut obliquely reads wide, never narrow). The centres stay, and so the length and
-/// the ends' places. Returns whether the axes disagreed.
+/// the ends' places. Nothing is done on a solid narrower than four [`NORMAL_SPAN_PX`] in the
+/// image (a marker pen: 15–25 px; its normals, all four depths on it, cover too narrow an arc
+/// of its width). Returns whether it refitted.
 ///
 /// Why: the centres give the axis only when both silhouette points of each section are the
 /// body's. An occluder cutting the mask slantwise moves the centres off the axis in a line of
@@ -742,6 +761,11 @@ pub fn refit_to_depth_axis(
     u_c: &Vector3<f64>,
     u_depth: &Vector3<f64>,
 ) -> bool {
+    // A solid narrower than four normal spans gives normals only over the middle of its
+    // width (all four depths must be on it), too narrow an arc to fix its axis.
+    if super::median_width_px(segs) < 4.0 * NORMAL_SPAN_PX as f64 {
+        return false;
+    }
     // The line of sight to the object, and the depth's axis's part across the centres' axis
     // in the image (about the line of sight).
     let Some(view) = segs
