@@ -540,7 +540,7 @@ fn main() {
                                     )
                                 });
                             println!(
-                                "AXES {}/{ts} {} {} vis {:.2} centres {:.1} depth {:.1} apart {:.1} ratio {:.3} share {:.2} normals {} width_px {:.1} side {:.1} out {:.1} used {}",
+                                "AXES {}/{ts} {} {} vis {:.2} centres {:.1} depth {:.1} apart {:.1} ratio {:.3} share {:.2} normals {} middle {:.2} width_px {:.1} side {:.1} out {:.1} used {}",
                                 s.name,
                                 o.label,
                                 o.kind,
@@ -551,6 +551,7 @@ fn main() {
                                 fit.map_or(f64::NAN, |q| q.ratio),
                                 fit.map_or(f64::NAN, |q| q.share),
                                 fit.map_or(0, |q| q.normals),
+                                fit.map_or(f64::NAN, |q| q.middle),
                                 girth::measure::median_width_px(&p.segments),
                                 side,
                                 out,

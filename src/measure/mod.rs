@@ -301,8 +301,11 @@ pub fn measure_timed(
         if !placed {
             let cast = segments.clone();
             let straight = profile::refit_along_axis(&mut segments, camera);
-            // An axis the centres give wrongly (a mask cut slantwise): the depth's.
-            if let Some(u_c) = straight.or_else(|| profile::centres_axis(&segments))
+            // An axis the centres give wrongly (a mask cut slantwise): the depth's (not on a
+            // bent rod, a banana, which has no one axis).
+            if let Some(u_c) = straight
+                .or_else(|| profile::centres_axis(&segments))
+                .filter(|_| skeleton::turning_angle(&skel) < skeleton::BENT_TURN_RAD)
                 && let Some(u) = profile::depth_axis(&clean, depth, camera, Some(&u_c))
             {
                 profile::refit_to_depth_axis(&mut segments, &cast, camera, &u_c, &u);

@@ -574,6 +574,11 @@ pub const NORMAL_BODY_COS: f64 = 0.35;
 /// fills the third direction); the wider solids whose axis it gave within 4° had 0.06-0.20.
 pub const DEPTH_AXIS_MAX_RATIO: f64 = 0.2;
 
+/// The least share of the body's normals in the middle third of their turn about the axis
+/// ([`DepthAxis::middle`]) for [`depth_axis`] to take it: a solid of revolution's front, not
+/// a box's faces.
+pub const DEPTH_AXIS_MIN_MIDDLE: f64 = 0.25;
+
 /// With a starting axis, [`depth_axis`] starts from the normals less than this along it.
 pub const START_BODY_COS: f64 = 0.5;
 
@@ -598,7 +603,12 @@ pub fn depth_axis(
     start: Option<&Vector3<f64>>,
 ) -> Option<Vector3<f64>> {
     depth_axis_fit(clean, depth, camera, start)
-        .filter(|a| a.normals >= 50 && a.share >= 0.5 && a.ratio <= DEPTH_AXIS_MAX_RATIO)
+        .filter(|a| {
+            a.normals >= 50
+                && a.share >= 0.5
+                && a.ratio <= DEPTH_AXIS_MAX_RATIO
+                && a.middle >= DEPTH_AXIS_MIN_MIDDLE
+        })
         .map(|a| a.u)
 }
 
@@ -692,11 +702,43 @@ fn depth_axis_with(
             return None;
         }
     }
+    // A solid of revolution's front shows its normals all round from one silhouette to the
+    // other, most of them towards the camera; a box's faces show a cluster each, with nothing
+    // between them. So the middle third of the range the body's normals turn through about the
+    // axis (2nd to 98th percentile) must hold a quarter of them (on a cylinder half of them).
+    let e1 = {
+        let v = if u.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        u.cross(&v).normalize()
+    };
+    let e2 = u.cross(&e1);
+    let mean = kept.iter().copied().sum::<Vector3<f64>>();
+    let m0 = mean.dot(&e2).atan2(mean.dot(&e1));
+    let mut turn: Vec<f64> = kept
+        .iter()
+        .map(|n| {
+            let a = n.dot(&e2).atan2(n.dot(&e1)) - m0;
+            (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        })
+        .collect();
+    turn.sort_by(f64::total_cmp);
+    let at = |q: f64| turn[((turn.len() - 1) as f64 * q).round() as usize];
+    let (lo, hi) = (at(0.02), at(0.98));
+    let third = (hi - lo) / 3.0;
+    let middle = turn
+        .iter()
+        .filter(|&&a| a >= lo + third && a <= hi - third)
+        .count() as f64
+        / turn.len() as f64;
     Some(DepthAxis {
         u,
         ratio,
         share: kept.len() as f64 / normals.len() as f64,
         normals: normals.len(),
+        middle,
     })
 }
 
@@ -712,6 +754,9 @@ pub struct DepthAxis {
     pub share: f64,
     /// Normals taken.
     pub normals: usize,
+    /// The share of the body's normals in the middle third of the range they turn through
+    /// about `u` (a cylinder's front: about a half; a box's two faces: none).
+    pub middle: f64,
 }
 
 /// The direction of the least-squares line through the valid segments' centres.
