@@ -310,7 +310,17 @@ pub fn measure_timed(
             .as_ref()
             .is_some_and(|s| axis::place_on_axis(&mut segments, camera, s));
         if !placed {
-            profile::refit_along_axis(&mut segments, camera);
+            let cast = segments.clone();
+            let straight = profile::refit_along_axis(&mut segments, camera);
+            // An axis the centres give wrongly (a mask cut slantwise): the depth's (not on a
+            // bent rod, a banana, which has no one axis).
+            if let Some(u_c) = straight
+                .or_else(|| profile::centres_axis(&segments))
+                .filter(|_| skeleton::turning_angle(&skel) < skeleton::BENT_TURN_RAD)
+                && let Some(u) = profile::depth_axis(&clean, depth, camera, Some(&u_c))
+            {
+                profile::refit_to_depth_axis(&mut segments, &cast, camera, &u_c, &u);
+            }
         }
         faces
     } else {

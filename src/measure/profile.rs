@@ -31,7 +31,7 @@ use nalgebra::{Point2, Point3, Vector3};
 
 use super::mask::CleanMask;
 use super::{MeasureOptions, Segment, section};
-use crate::camera::Camera;
+use crate::camera::{Camera, PixelRays, with_pixel_rays};
 use crate::io::DepthMap;
 use crate::math::median::median;
 
@@ -389,8 +389,9 @@ fn local_axes(segs: &[Segment], half_px: f64) -> Vec<Option<Vector3<f64>>> {
 /// reads short (a capped bottle at 35°: 4–6 %).
 ///
 /// Then, when the object is straight ([`straighten`]), the sections are fitted once more to the
-/// straight axis's direction and put on it.
-pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) {
+/// straight axis's direction and put on it. Returns that straight axis's direction, `None` when
+/// the object is not straight.
+pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) -> Option<Vector3<f64>> {
     // Rays and front depths, from the circle fits.
     type RaysAndFront = Option<(Vector3<f64>, Vector3<f64>, f64)>;
     let base: Vec<RaysAndFront> = segs
@@ -420,7 +421,7 @@ pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) {
             // again.
             match straighten(segs, camera) {
                 Some(u) => vec![Some(u); segs.len()],
-                None => return,
+                None => return None,
             }
         };
         let fits: Vec<Option<section::Section>> = base
@@ -439,7 +440,7 @@ pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) {
             }
         }
     }
-    straighten(segs, camera);
+    straighten(segs, camera)
 }
 
 /// A centre within this of the straight axis (or 4 % of the median diameter, when larger) is on
@@ -571,6 +572,298 @@ pub fn straighten(segs: &mut [Segment], camera: &Camera) -> Option<Vector3<f64>>
         }
     }
     Some(u)
+}
+
+/// About how many normals [`depth_axis`] takes (on a grid over the object's pixels).
+pub const NORMAL_SAMPLES: f64 = 3000.0;
+/// Pixels either side of a pixel whose depths give its surface normal, for [`depth_axis`].
+pub const NORMAL_SPAN_PX: i64 = 6;
+/// A normal within this of perpendicular to the axis (its cosine with the axis) lies on the
+/// body, for [`depth_axis`]: an end face's or a shoulder's lie farther off.
+pub const NORMAL_BODY_COS: f64 = 0.35;
+
+/// The largest smallest-over-middle eigenvalue ratio for which [`depth_axis`] takes the axis
+/// as fixed by the normals. On the fit seeds 5000-5900 every marker pen and toothpaste tube
+/// whose depth axis lay 8-17° off had 0.21-0.25 (thin: 15-25 px wide, the normals' noise
+/// fills the third direction); the wider solids whose axis it gave within 4° had 0.06-0.20.
+pub const DEPTH_AXIS_MAX_RATIO: f64 = 0.2;
+
+/// The least share of the body's normals in the middle third of their turn about the axis
+/// ([`DepthAxis::middle`]) for [`depth_axis`] to take it: a solid of revolution's front, not
+/// a box's faces.
+pub const DEPTH_AXIS_MIN_MIDDLE: f64 = 0.25;
+
+/// With a starting axis, [`depth_axis`] starts from the normals less than this along it.
+pub const START_BODY_COS: f64 = 0.5;
+
+/// The direction of a solid of revolution's axis from its depth alone: the surface normals of
+/// a cylinder are perpendicular to its axis, so the axis is the direction least along them (the
+/// eigenvector of `Σ n nᵀ` with the smallest eigenvalue). The normals are taken on a grid over the
+/// object's pixels from the depths [`NORMAL_SPAN_PX`] either side (all four in the mask, on the
+/// same surface: within 3 % of the centre's depth), those within 60° of perpendicular to
+/// `start` when it is given ([`START_BODY_COS`]); the normals more than [`NORMAL_BODY_COS`]
+/// along the axis (an end face, a shoulder, a cap) are dropped and the axis found again, three
+/// times. `None` with fewer than 50 normals, fewer than half of them on the body, or an axis
+/// the normals do not fix (the smallest eigenvalue over a quarter of the middle one: a flat
+/// face, a sphere).
+///
+/// Why: the sections' centres give the axis only when both silhouette points of each section
+/// are the body's; an occluder cutting the mask slantwise (a wedge) moves them off it, and
+/// every section is then cut obliquely and reads wide (`1 / cos β`).
+pub fn depth_axis(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    start: Option<&Vector3<f64>>,
+) -> Option<Vector3<f64>> {
+    depth_axis_fit(clean, depth, camera, start)
+        .filter(|a| {
+            a.normals >= 50
+                && a.share >= 0.5
+                && a.ratio <= DEPTH_AXIS_MAX_RATIO
+                && a.middle >= DEPTH_AXIS_MIN_MIDDLE
+        })
+        .map(|a| a.u)
+}
+
+/// [`depth_axis`] before its thresholds.
+pub fn depth_axis_fit(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    start: Option<&Vector3<f64>>,
+) -> Option<DepthAxis> {
+    with_pixel_rays(camera, (depth.width(), depth.height()), |rays| {
+        depth_axis_with(clean, depth, rays, start)
+    })
+}
+
+/// [`depth_axis_fit`] with the camera's rays from `rays` (each whole pixel's inverse, as
+/// [`Camera::back_project`] computes it, bit for bit).
+fn depth_axis_with(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    rays: &mut PixelRays,
+    start: Option<&Vector3<f64>>,
+) -> Option<DepthAxis> {
+    let k = NORMAL_SPAN_PX;
+    let step = ((f64::from(clean.area_px) / NORMAL_SAMPLES).sqrt().ceil() as i64).max(1);
+    let mut pt = |x: i64, y: i64| -> Option<Vector3<f64>> {
+        if !clean.contains(x, y) {
+            return None;
+        }
+        let d = f64::from(depth.get(x, y)?);
+        if !(d.is_finite() && d > 0.0) {
+            return None;
+        }
+        let (a, b) = rays.at_pixel(x, y)?;
+        Some(Vector3::new(a * d, b * d, d))
+    };
+    let (x0, y0) = (i64::from(clean.x0), i64::from(clean.y0));
+    let (w, h) = (
+        i64::from(clean.crop.width()),
+        i64::from(clean.crop.height()),
+    );
+    let mut normals: Vec<Vector3<f64>> = Vec::new();
+    for cy in (0..h).step_by(step as usize) {
+        for cx in (0..w).step_by(step as usize) {
+            let (x, y) = (x0 + cx, y0 + cy);
+            let Some(c) = pt(x, y) else { continue };
+            let q = [pt(x + k, y), pt(x - k, y), pt(x, y + k), pt(x, y - k)];
+            let [Some(xp), Some(xm), Some(yp), Some(ym)] = q else {
+                continue;
+            };
+            if [xp, xm, yp, ym]
+                .iter()
+                .any(|p| (p.z - c.z).abs() > 0.03 * c.z)
+            {
+                continue;
+            }
+            if let Some(n) = (xp - xm).cross(&(yp - ym)).try_normalize(1e-12) {
+                normals.push(n);
+            }
+        }
+    }
+    if normals.len() < 10 {
+        return None;
+    }
+    // From `start`, the normals within 60° of perpendicular to it: an end face's normals, all
+    // along the axis, would otherwise be the direction least along the rest.
+    let mut kept: Vec<&Vector3<f64>> = normals
+        .iter()
+        .filter(|n| start.is_none_or(|u| n.dot(u).abs() < START_BODY_COS))
+        .collect();
+    if kept.len() < 10 {
+        return None;
+    }
+    let mut u = Vector3::zeros();
+    let mut ratio = 1.0;
+    for _ in 0..4 {
+        let m = kept
+            .iter()
+            .map(|n| *n * n.transpose())
+            .sum::<nalgebra::Matrix3<f64>>();
+        let eig = m.symmetric_eigen();
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+        ratio = eig.eigenvalues[order[0]] / eig.eigenvalues[order[1]].max(1e-12);
+        u = eig.eigenvectors.column(order[0]).into_owned();
+        kept = normals
+            .iter()
+            .filter(|n| n.dot(&u).abs() < NORMAL_BODY_COS)
+            .collect();
+        if kept.len() < 10 {
+            return None;
+        }
+    }
+    // A solid of revolution's front shows its normals all round from one silhouette to the
+    // other, most of them towards the camera; a box's faces show a cluster each, with nothing
+    // between them. So the middle third of the range the body's normals turn through about the
+    // axis (2nd to 98th percentile) must hold a quarter of them (on a cylinder half of them).
+    let e1 = {
+        let v = if u.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        u.cross(&v).normalize()
+    };
+    let e2 = u.cross(&e1);
+    let mean = kept.iter().copied().sum::<Vector3<f64>>();
+    let m0 = mean.dot(&e2).atan2(mean.dot(&e1));
+    let mut turn: Vec<f64> = kept
+        .iter()
+        .map(|n| {
+            let a = n.dot(&e2).atan2(n.dot(&e1)) - m0;
+            (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        })
+        .collect();
+    turn.sort_by(f64::total_cmp);
+    let at = |q: f64| turn[((turn.len() - 1) as f64 * q).round() as usize];
+    let (lo, hi) = (at(0.02), at(0.98));
+    let third = (hi - lo) / 3.0;
+    let middle = turn
+        .iter()
+        .filter(|&&a| a >= lo + third && a <= hi - third)
+        .count() as f64
+        / turn.len() as f64;
+    Some(DepthAxis {
+        u,
+        ratio,
+        share: kept.len() as f64 / normals.len() as f64,
+        normals: normals.len(),
+        middle,
+    })
+}
+
+/// What [`depth_axis_fit`] finds: the axis, the smallest eigenvalue over the middle one, the
+/// share of the normals on the body, and how many normals there were.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthAxis {
+    /// The axis direction (unit, camera frame; either sign).
+    pub u: Vector3<f64>,
+    /// Smallest over middle eigenvalue of `Σ n nᵀ` over the body's normals.
+    pub ratio: f64,
+    /// The share of the normals within [`NORMAL_BODY_COS`] of perpendicular to `u`.
+    pub share: f64,
+    /// Normals taken.
+    pub normals: usize,
+    /// The share of the body's normals in the middle third of the range they turn through
+    /// about `u` (a cylinder's front: about a half; a box's two faces: none).
+    pub middle: f64,
+}
+
+/// The direction of the least-squares line through the valid segments' centres.
+pub fn centres_axis(segs: &[Segment]) -> Option<Vector3<f64>> {
+    let centres: Vec<Vector3<f64>> = segs
+        .iter()
+        .filter(|s| s.valid)
+        .filter_map(|s| s.midpoint().map(|m| m.coords))
+        .collect();
+    line_fit(&centres).map(|(_, u)| u)
+}
+
+/// A section refitted to the depth's axis replaces its diameter only when narrower by more than
+/// this share: the depth's axis is itself 1-4° off on a plain solid, which moves a section's
+/// diameter by up to about 1 %.
+pub const DEPTH_AXIS_NARROWER: f64 = 0.015;
+
+/// The depth's axis ([`depth_axis`]) turned more than this from the centres' about the line of
+/// sight (sideways in the image): the sections are refitted to the depth's
+/// ([`refit_to_depth_axis`]), degrees.
+pub const DEPTH_AXIS_DISAGREE_DEG: f64 = 8.0;
+
+/// When the depth's axis `u_depth` is turned more than [`DEPTH_AXIS_DISAGREE_DEG`] about the line
+/// of sight from the sections' axis `u_c` (the straight axis [`refit_along_axis`] put them on,
+/// or their centres' least-squares line, [`centres_axis`]), re-solves every valid segment's
+/// section ([`section::fit_rays_axis`]) with `u_depth`, from the rays and the front depth of its
+/// circle fit as cast (`cast`, the segments before [`refit_along_axis`]), and takes that
+/// diameter where it is narrower than the one it had by more than [`DEPTH_AXIS_NARROWER`] (a
+/// section cut obliquely reads wide, never narrow). The centres stay, and so the length and
+/// the ends' places. Nothing is done on a solid narrower than four [`NORMAL_SPAN_PX`] in the
+/// image (a marker pen: 15–25 px; its normals, all four depths on it, cover too narrow an arc
+/// of its width). Returns whether it refitted.
+///
+/// Why: the centres give the axis only when both silhouette points of each section are the
+/// body's. An occluder cutting the mask slantwise moves the centres off the axis in a line of
+/// their own, [`straighten`] then takes that line, and every section, cut obliquely to the body,
+/// reads wide by `1 / cos β` (fit 5400's `spray_can_4` of box_19: the centres' axis 18° off,
+/// the sections next to its cap +4 %). A cylinder's normals do not depend on the mask. Only the
+/// turn about the line of sight counts: a mask cut slantwise turns the centres' line in the
+/// image, while the depth's own error on a taper lies out of the image plane (the normals seen
+/// are the front half's, and on a cone they lean along the axis: on the fit seeds 5000-5900 the
+/// cups' depth axes lay 8-16° out of the image plane from the centres', under 6° sideways).
+pub fn refit_to_depth_axis(
+    segs: &mut [Segment],
+    cast: &[Segment],
+    camera: &Camera,
+    u_c: &Vector3<f64>,
+    u_depth: &Vector3<f64>,
+) -> bool {
+    // A solid narrower than four normal spans gives normals only over the middle of its
+    // width (all four depths must be on it), too narrow an arc to fix its axis.
+    if super::median_width_px(segs) < 4.0 * NORMAL_SPAN_PX as f64 {
+        return false;
+    }
+    // The line of sight to the object, and the depth's axis's part across the centres' axis
+    // in the image (about the line of sight).
+    let Some(view) = segs
+        .iter()
+        .filter(|s| s.valid)
+        .filter_map(|s| s.midpoint().map(|m| m.coords))
+        .sum::<Vector3<f64>>()
+        .try_normalize(1e-12)
+    else {
+        return false;
+    };
+    let Some(across) = view.cross(u_c).try_normalize(1e-9) else {
+        return false;
+    };
+    let sideways = u_depth.dot(&across).abs().min(1.0).asin().to_degrees();
+    if sideways <= DEPTH_AXIS_DISAGREE_DEG {
+        return false;
+    }
+    for (s, c) in segs.iter_mut().zip(cast) {
+        if !(s.valid && c.valid) {
+            continue;
+        }
+        let fit = (|| {
+            let m = c.midpoint()?.coords;
+            let d = c.diameter_m?;
+            let r1 = camera.ray(Point2::new(c.p1[0], c.p1[1]))?.into_inner();
+            let r2 = camera.ray(Point2::new(c.p2[0], c.p2[1]))?.into_inner();
+            let n = m.norm();
+            let z_f = (n - 0.5 * d) * m.z / n;
+            (z_f > 0.0).then_some(())?;
+            section::fit_rays_axis(&r1, &r2, z_f, u_depth)
+        })();
+        if let (Some(sec), Some(d)) = (fit, s.diameter_m)
+            && 2.0 * sec.radius_m < d * (1.0 - DEPTH_AXIS_NARROWER)
+        {
+            s.diameter_m = Some(2.0 * sec.radius_m);
+        }
+    }
+    true
 }
 
 /// Segments next to each end, at most this many, that [`end_faces`] may leave out.
