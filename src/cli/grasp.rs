@@ -462,10 +462,11 @@ pub fn run(a: GraspArgs) -> anyhow::Result<ExitCode> {
     };
 
     let json = json_text(&report.json_value_verified(validation.as_ref(), verification.as_ref()))?;
-    let background = draw::background(input.rgb.as_ref(), &report.mask);
     // Encode every output in memory, then stage them all before renaming any into place.
     let mut outputs: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(path) = &a.overlay {
+        // The overlay's background only when an overlay is asked for (a whole-image copy).
+        let background = draw::background(input.rgb.as_ref(), &report.mask);
         let mut img = draw_plan(
             &background,
             Some(&report.mask),

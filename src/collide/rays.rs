@@ -10,7 +10,7 @@
 
 use nalgebra::Point3;
 
-use crate::camera::{Camera, with_pixel_rays};
+use crate::camera::{Camera, PixelRays, with_pixel_rays};
 
 /// [`Camera::back_project`] of whole pixel `(x, y)` of a `size` image at `depth_m`, from this
 /// thread's table for `camera` (built on first use, replaced when another camera or size is
@@ -25,7 +25,18 @@ pub fn back_project(
     if !(depth_m.is_finite() && depth_m > 0.0) {
         return None;
     }
-    let (a, b) = with_pixel_rays(camera, size, |rays| rays.at_pixel(x, y))?;
+    with_pixel_rays(camera, size, |rays| back_project_in(rays, x, y, depth_m))
+}
+
+/// [`back_project`] from a table already at hand (inside [`with_pixel_rays`]): a loop over many
+/// pixels asks for this thread's table once, not once a pixel (the lookup of the table, which
+/// compares the camera's bits, cost more than half as much as inverting the lens).
+#[inline]
+pub fn back_project_in(rays: &mut PixelRays, x: i64, y: i64, depth_m: f64) -> Option<Point3<f64>> {
+    if !(depth_m.is_finite() && depth_m > 0.0) {
+        return None;
+    }
+    let (a, b) = rays.at_pixel(x, y)?;
     Some(Point3::new(a * depth_m, b * depth_m, depth_m))
 }
 

@@ -42,7 +42,7 @@ use parry3d::shape::{Shape, SharedShape, TriMesh};
 use serde::Serialize;
 
 use super::{CollideError, CollideOptions};
-use crate::camera::Camera;
+use crate::camera::{Camera, with_pixel_rays};
 use crate::container::ContainerBox;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
@@ -966,26 +966,27 @@ fn grid_where(
     };
     let mut nodes = vec![None; nx * ny];
     let filled = vec![false; nx * ny];
-    for j in 0..ny {
-        let y = i64::from(y0) + (j as i64) * i64::from(stride);
-        for i in 0..nx {
-            let x = i64::from(x0) + (i as i64) * i64::from(stride);
-            if !keep(x, y) {
-                continue;
-            }
-            let Some(z) = depth.get(x, y) else { continue };
-            let z = if noise_per_m > 0.0 {
-                cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
-            } else {
-                z
-            };
-            if let Some(p) =
-                super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(z))
-            {
-                nodes[j * nx + i] = Some(point_to_glam(&p));
+    // This thread's table of rays, asked for once for the whole grid.
+    with_pixel_rays(camera, depth.dimensions(), |rays| {
+        for j in 0..ny {
+            let y = i64::from(y0) + (j as i64) * i64::from(stride);
+            for i in 0..nx {
+                let x = i64::from(x0) + (i as i64) * i64::from(stride);
+                if !keep(x, y) {
+                    continue;
+                }
+                let Some(z) = depth.get(x, y) else { continue };
+                let z = if noise_per_m > 0.0 {
+                    cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
+                } else {
+                    z
+                };
+                if let Some(p) = super::rays::back_project_in(rays, x, y, f64::from(z)) {
+                    nodes[j * nx + i] = Some(point_to_glam(&p));
+                }
             }
         }
-    }
+    });
     Grid {
         x0,
         y0,
@@ -1142,15 +1143,19 @@ fn fill_missing(
             } else {
                 near
             };
-            if let Some(p) = super::rays::back_project(camera, depth.dimensions(), x, y, z) {
-                fills.push((row + i, point_to_glam(&p)));
-            }
+            fills.push((row + i, x, y, z));
         }
     }
-    for (k, p) in fills {
-        grid.nodes[k] = Some(p);
-        grid.filled[k] = true;
-    }
+    // Back-projected after the scan (which may ask the table itself, `stereo_fill_depth`), with
+    // the table asked for once.
+    with_pixel_rays(camera, depth.dimensions(), |rays| {
+        for (k, x, y, z) in fills {
+            if let Some(p) = super::rays::back_project_in(rays, x, y, z) {
+                grid.nodes[k] = Some(point_to_glam(&p));
+                grid.filled[k] = true;
+            }
+        }
+    });
 }
 
 /// Pixels of slack in [`stereo_fill_depth`]'s line: the sensor also drops a pixel on each side
