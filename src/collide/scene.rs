@@ -41,8 +41,9 @@ use parry3d::math::{Pose, Vector};
 use parry3d::shape::{Shape, SharedShape, TriMesh};
 use serde::Serialize;
 
+use super::rays::with_lattice_rays;
 use super::{CollideError, CollideOptions};
-use crate::camera::{Camera, with_pixel_rays};
+use crate::camera::Camera;
 use crate::container::ContainerBox;
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
@@ -966,8 +967,12 @@ fn grid_where(
     };
     let mut nodes = vec![None; nx * ny];
     let filled = vec![false; nx * ny];
-    // This thread's table of rays, asked for once for the whole grid.
-    with_pixel_rays(camera, depth.dimensions(), |rays| {
+    // This thread's table of the rays of the grid's lattice, asked for once for the whole grid
+    // (nodes lie on multiples of the stride: `Scene::from_depth`).
+    // The lattice column and row of node (0, 0) (the region starts on the lattice).
+    let origin = (x0 % stride == 0 && y0 % stride == 0)
+        .then_some(((x0 / stride) as usize, (y0 / stride) as usize));
+    with_lattice_rays(camera, depth.dimensions(), stride, |rays| {
         for j in 0..ny {
             let y = i64::from(y0) + (j as i64) * i64::from(stride);
             for i in 0..nx {
@@ -981,7 +986,11 @@ fn grid_where(
                 } else {
                     z
                 };
-                if let Some(p) = super::rays::back_project_in(rays, x, y, f64::from(z)) {
+                let p = match origin {
+                    Some((c, r)) => rays.back_project_node(c + i, r + j, f64::from(z)),
+                    None => rays.back_project(x, y, f64::from(z)),
+                };
+                if let Some(p) = p {
                     nodes[j * nx + i] = Some(point_to_glam(&p));
                 }
             }
@@ -1148,9 +1157,9 @@ fn fill_missing(
     }
     // Back-projected after the scan (which may ask the table itself, `stereo_fill_depth`), with
     // the table asked for once.
-    with_pixel_rays(camera, depth.dimensions(), |rays| {
+    with_lattice_rays(camera, depth.dimensions(), grid.stride, |rays| {
         for (k, x, y, z) in fills {
-            if let Some(p) = super::rays::back_project_in(rays, x, y, z) {
+            if let Some(p) = rays.back_project(x, y, z) {
                 grid.nodes[k] = Some(point_to_glam(&p));
                 grid.filled[k] = true;
             }
