@@ -11,7 +11,7 @@ use girth::grasp::overlay::{add_grasps_to_ply, draw_plan};
 use girth::grasp::score::Ranker;
 use girth::gripper::package::search_path;
 use girth::gripper::{Gripper, UrdfOptions};
-use girth::io::clubs::load_frame;
+use girth::io::clubs::{FrameParts, load_frame_with};
 use girth::io::ply::{PlyCloud, PlyFormat, encode_ply, scene_points};
 use girth::io::{load_mask_png, load_rgb};
 use girth::measure::MeasureOptions;
@@ -246,7 +246,15 @@ impl ValidateArgs {
 fn load_input(a: &GraspArgs) -> anyhow::Result<(FrameInput, Option<girth::io::truth::Truth>)> {
     if let (Some(dir), Some(ts)) = (&a.scene, &a.frame) {
         let calib = super::common::calib_source(a.calib_dir.as_deref())?;
-        let mut f = load_frame(dir, ts, &calib)
+        // The colour image only for what reads it: the segmenters (a prompt, a box, --all),
+        // and the overlay, the PLY and the simulation's strips, which draw it.
+        let rgb = !a.prompt.is_empty()
+            || a.bbox.is_some()
+            || a.all
+            || a.overlay.is_some()
+            || a.ply.is_some()
+            || a.sim.sim_video.is_some();
+        let mut f = load_frame_with(dir, ts, &calib, FrameParts { rgb })
             .with_context(|| format!("loading frame {ts} of {}", dir.display()))?;
         f.depth = super::common::with_depth_range(
             f.depth,
@@ -260,7 +268,11 @@ fn load_input(a: &GraspArgs) -> anyhow::Result<(FrameInput, Option<girth::io::tr
             );
         }
         let truth = f.truth.clone();
-        return Ok((FrameInput::from_clubs(f), truth));
+        let mut input = FrameInput::from_clubs(f);
+        if !rgb {
+            input.rgb = None;
+        }
+        return Ok((input, truth));
     }
     let (Some(rgb), Some(depth)) = (&a.rgb, &a.depth) else {
         bail!("give --scene DIR --frame TS, or --rgb R.png --depth D.png with a camera");

@@ -499,7 +499,8 @@ pub struct Frame {
     pub sensor: String,
     /// Timestamp.
     pub timestamp: String,
-    /// Colour image, resized to the depth image's size when it differs.
+    /// Colour image, resized to the depth image's size when it differs (0 × 0 when
+    /// [`load_frame_with`] was not asked for it, [`FrameParts::rgb`]).
     pub rgb: RgbImage,
     /// Depth in metres (registered when available).
     pub depth: DepthMap,
@@ -614,6 +615,32 @@ pub fn load_label_file(path: &Path) -> Result<LabelFile, ClubsError> {
 /// assert!(load_frame(dir, "0000000000", &CalibrationSource::Presets).is_err());
 /// ```
 pub fn load_frame(dir: &Path, ts: &str, calib: &CalibrationSource) -> Result<Frame, ClubsError> {
+    load_frame_with(dir, ts, calib, FrameParts::default())
+}
+
+/// What [`load_frame_with`] decodes besides the depth, the camera, the labels and the truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameParts {
+    /// The colour image (default true). Without it only the file's header is read (its size is
+    /// checked against the depth's all the same) and [`Frame::rgb`] is 0 × 0: a caller that
+    /// plans on a label or a mask and draws nothing has no use for the pixels, whose decoding
+    /// was a fifth of a one-object `girth grasp` process.
+    pub rgb: bool,
+}
+
+impl Default for FrameParts {
+    fn default() -> Self {
+        Self { rgb: true }
+    }
+}
+
+/// [`load_frame`], decoding only the `parts` asked for.
+pub fn load_frame_with(
+    dir: &Path,
+    ts: &str,
+    calib: &CalibrationSource,
+    parts: FrameParts,
+) -> Result<Frame, ClubsError> {
     let sensor = dir
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -673,8 +700,15 @@ pub fn load_frame(dir: &Path, ts: &str, calib: &CalibrationSource) -> Result<Fra
     };
     let depth = load_depth_png(depth_path, scale)?;
     let (dw, dh) = depth.dimensions();
-    let rgb_full = load_rgb(&paths.rgb)?;
-    let (rw, rh) = rgb_full.dimensions();
+    let rgb_full = if parts.rgb {
+        Some(load_rgb(&paths.rgb)?)
+    } else {
+        None
+    };
+    let (rw, rh) = match &rgb_full {
+        Some(img) => img.dimensions(),
+        None => crate::io::image::image_size(&paths.rgb)?,
+    };
     let size_err = |p: &Path, w, h| ClubsError::Size {
         path: p.to_path_buf(),
         w,
@@ -689,10 +723,10 @@ pub fn load_frame(dir: &Path, ts: &str, calib: &CalibrationSource) -> Result<Fra
     {
         return Err(size_err(&paths.rgb, rw, rh));
     }
-    let rgb = if (rw, rh) == (dw, dh) {
-        rgb_full
-    } else {
-        image::imageops::resize(&rgb_full, dw, dh, image::imageops::FilterType::Triangle)
+    let rgb = match rgb_full {
+        None => RgbImage::new(0, 0),
+        Some(full) if (rw, rh) == (dw, dh) => full,
+        Some(full) => image::imageops::resize(&full, dw, dh, image::imageops::FilterType::Triangle),
     };
     let camera = if registered {
         rgb_cam.for_image_size(dw, dh)?
@@ -726,18 +760,25 @@ pub fn load_frame(dir: &Path, ts: &str, calib: &CalibrationSource) -> Result<Fra
             }
             let scaled: Vec<[f64; 2]> = poly.iter().map(|p| [p[0] * s, p[1] * s]).collect();
             let m = rasterize(&[scaled], dw, dh);
-            let i = *by_name.entry(name.clone()).or_insert_with(|| {
-                out.push(Label {
-                    name: name.clone(),
-                    mask: GrayImage::new(dw, dh),
-                    polygons: Vec::new(),
-                });
-                out.len() - 1
-            });
-            for (o, p) in out[i].mask.pixels_mut().zip(m.pixels()) {
-                o.0[0] |= p.0[0];
+            // A name's first polygon is its mask as rasterized (the union with an empty mask);
+            // only a further one is merged in. A whole-image copy per label was most of the
+            // memory a one-object `girth grasp` touched.
+            match by_name.get(name) {
+                Some(&i) => {
+                    for (o, p) in out[i].mask.pixels_mut().zip(m.pixels()) {
+                        o.0[0] |= p.0[0];
+                    }
+                    out[i].polygons.push(poly.clone());
+                }
+                None => {
+                    by_name.insert(name.clone(), out.len());
+                    out.push(Label {
+                        name: name.clone(),
+                        mask: m,
+                        polygons: vec![poly.clone()],
+                    });
+                }
             }
-            out[i].polygons.push(poly.clone());
         }
         Some(out)
     } else {
@@ -1022,6 +1063,90 @@ mod tests {
             let back = rasterize(&polys, w, h);
             let diff = m.pixels().zip(back.pixels()).filter(|(a, b)| (a.0[0] > 0) != (b.0[0] > 0)).count();
             proptest::prop_assert_eq!(diff, 0);
+        }
+    }
+
+    /// A label split over two polygons is one mask, their union, and a label of one polygon is
+    /// that polygon's pixels (rectangles traced around whole pixels, whose pixels are known);
+    /// a frame read without its colour image has the same depth, camera and labels, a 0 × 0
+    /// colour image, and is refused all the same when the colour image's size does not fit the
+    /// depth's.
+    #[test]
+    fn labels_merge_by_name_and_the_colour_image_may_be_left_unread() {
+        let sample = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("datasets/clubs-style/sample/box_scenes/box_2/realsense_d415");
+        let ts = "1559562611";
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("realsense_d415");
+        for sub in ["rgb_images", "registered_depth_images", "labels/rgb_images"] {
+            std::fs::create_dir_all(dir.join(sub)).unwrap();
+        }
+        for f in [
+            format!("rgb_images/{ts}_rgb.png"),
+            format!("registered_depth_images/{ts}_registered_depth.png"),
+        ] {
+            std::fs::copy(sample.join(&f), dir.join(&f)).unwrap();
+        }
+        // Pixels [x0, x1) × [y0, y1) of each rectangle.
+        let rects = [
+            ("split", [100, 200, 140, 230]),
+            ("whole", [600, 300, 650, 420]),
+            ("split", [900, 500, 910, 560]),
+        ];
+        let rect = |[x0, y0, x1, y1]: [i32; 4]| {
+            let c = |x: i32, y: i32| [f64::from(x), f64::from(y)];
+            vec![c(x0, y0), c(x1, y0), c(x1, y1), c(x0, y1)]
+        };
+        let labels = serde_json::json!({
+            "labels": rects.iter().map(|r| r.0).collect::<Vec<_>>(),
+            "poly": rects.iter().map(|r| rect(r.1)).collect::<Vec<_>>(),
+            "bbox": rects.iter().map(|r| {
+                let [x0, y0, x1, y1] = r.1;
+                [x0, y0, x1 - x0, y1 - y0]
+            }).collect::<Vec<_>>(),
+        });
+        let label_path = dir.join(format!(
+            "labels/rgb_images/{ts}_rgb_label_realsense_d415.json"
+        ));
+        std::fs::write(&label_path, labels.to_string()).unwrap();
+        let calib = CalibrationSource::Presets;
+        let full = load_frame(&dir, ts, &calib).unwrap();
+        let bare = load_frame_with(&dir, ts, &calib, FrameParts { rgb: false }).unwrap();
+        let got = full.labels.as_ref().unwrap();
+        assert_eq!(
+            got.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(),
+            ["split", "whole"]
+        );
+        assert_eq!(got[0].polygons.len(), 2);
+        let inside = |r: [i32; 4], x: u32, y: u32| {
+            let (x, y) = (x as i32, y as i32);
+            (r[0]..r[2]).contains(&x) && (r[1]..r[3]).contains(&y)
+        };
+        for (x, y, p) in got[0].mask.enumerate_pixels() {
+            let want = inside(rects[0].1, x, y) || inside(rects[2].1, x, y);
+            assert_eq!(p.0[0] > 0, want, "split at {x} {y}");
+        }
+        for (x, y, p) in got[1].mask.enumerate_pixels() {
+            assert_eq!(p.0[0] > 0, inside(rects[1].1, x, y), "whole at {x} {y}");
+        }
+        assert_eq!(full.rgb.dimensions(), full.depth.dimensions());
+        assert_eq!(bare.rgb.dimensions(), (0, 0));
+        assert_eq!(bare.camera, full.camera);
+        assert_eq!(bare.labels, full.labels);
+        assert!(
+            bare.depth
+                .as_slice()
+                .iter()
+                .zip(full.depth.as_slice())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        // A colour image of another shape than the depth's.
+        RgbImage::new(64, 64)
+            .save(dir.join(format!("rgb_images/{ts}_rgb.png")))
+            .unwrap();
+        for parts in [FrameParts { rgb: true }, FrameParts { rgb: false }] {
+            let e = load_frame_with(&dir, ts, &calib, parts).unwrap_err();
+            assert!(matches!(e, ClubsError::Size { w: 64, h: 64, .. }), "{e}");
         }
     }
 

@@ -442,6 +442,27 @@ pub fn load_rgb(path: &Path) -> Result<RgbImage, IoError> {
     Ok(open(path)?.to_rgb8())
 }
 
+/// The width and height of an image file, from its header (the pixels are not decoded).
+pub fn image_size(path: &Path) -> Result<(u32, u32), IoError> {
+    if !path.exists() {
+        return Err(IoError::Read {
+            path: path.to_path_buf(),
+            message: "no such file".into(),
+        });
+    }
+    image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| IoError::Read {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?
+        .into_dimensions()
+        .map_err(|e| IoError::Read {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+}
+
 /// Saves any `image` buffer, naming the file on failure.
 pub fn save_image<P, C>(img: &ImageBuffer<P, C>, path: &Path) -> Result<(), IoError>
 where
