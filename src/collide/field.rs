@@ -52,11 +52,21 @@ pub fn gripper_samples(gripper: &Gripper, opening_m: f64, step_m: f64) -> Vec<Po
             }
             None => shape.contains_local_point(p),
         };
+        // Each grid point's containment once (the skin test asks each point's six neighbours).
+        let (sy, sz) = (ny + 1, nz + 1);
+        let mut within = vec![false; (nx + 1) * sy * sz];
+        for i in 0..=nx {
+            for j in 0..=ny {
+                for k in 0..=nz {
+                    within[(i * sy + j) * sz + k] = contains(at(i as i64, j as i64, k as i64));
+                }
+            }
+        }
         let inside = |i: i64, j: i64, k: i64| {
             (0..=nx as i64).contains(&i)
                 && (0..=ny as i64).contains(&j)
                 && (0..=nz as i64).contains(&k)
-                && contains(at(i, j, k))
+                && within[(i as usize * sy + j as usize) * sz + k as usize]
         };
         for i in 0..=nx as i64 {
             for j in 0..=ny as i64 {
