@@ -250,10 +250,13 @@ impl DepthMap {
     /// Number of pixels with a value that is neither missing (0) nor valid: outside the range,
     /// and so ignored.
     pub fn out_of_range_count(&self) -> usize {
+        let (lo, hi) = (self.range.min_m, self.range.max_m);
+        // Without a branch per pixel (a vector loop): `d != 0` and not `lo ≤ d ≤ hi`, NaN
+        // counted, as `DepthRange::contains` has it.
         self.data
             .iter()
-            .filter(|d| **d != 0.0 && !self.range.contains(**d))
-            .count()
+            .map(|&d| usize::from((d != 0.0) & !((d >= lo) & (d <= hi))))
+            .sum()
     }
 
     /// Checks that this depth map and an image are the same size.
@@ -507,6 +510,32 @@ fn round_to_i64(x: f64) -> i64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The out-of-range count is the pixels neither missing (0) nor in the range: the range's
+    /// ends are in it, NaN and the infinities are not, nor is a negative depth.
+    #[test]
+    fn out_of_range_counts_what_is_neither_missing_nor_valid() {
+        let vals = [
+            0.0,
+            -0.0,
+            0.1,
+            10.0,
+            0.5,
+            0.099_999,
+            10.000_01,
+            -1.0,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            3.0,
+        ];
+        let d = DepthMap::from_metres(4, 3, vals.to_vec());
+        // 0.099999, 10.00001, -1, NaN, +inf, -inf.
+        assert_eq!(d.out_of_range_count(), 6);
+        let narrow = d.with_range(DepthRange::new(0.4, 0.6).unwrap());
+        // And now 0.1, 10 and 3 too.
+        assert_eq!(narrow.out_of_range_count(), 9);
+    }
 
     /// The inline rounding against `f64::round` on halves, their neighbours one ulp either
     /// side, large and saturating values, both signs.
