@@ -684,14 +684,14 @@ impl Scene {
 
     /// The tile meshes under the image of a camera-frame box `[mins, maxs]`, built on first use.
     pub(super) fn tiles_under(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
-        self.layer_tiles_under(&self.mesh, mins, maxs, all, false)
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, false, None)
     }
 
     /// The target surface's tile meshes under the image of a camera-frame box.
     #[cfg(test)]
     pub(super) fn target_tiles_under(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
         match &self.target {
-            Some(l) => self.layer_tiles_under(l, mins, maxs, false, false),
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, false, None),
             None => Vec::new(),
         }
     }
@@ -700,15 +700,37 @@ impl Scene {
     /// outside the box (no triangle of theirs can meet what the box holds; they are not
     /// built): what a query of a shape within the box needs. Every tile when `all`.
     pub(super) fn tiles_meeting(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
-        self.layer_tiles_under(&self.mesh, mins, maxs, all, !all)
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, !all, None)
     }
 
     /// [`Scene::target_tiles_under`], culled as [`Scene::tiles_meeting`].
     pub(super) fn target_tiles_meeting(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
         match &self.target {
-            Some(l) => self.layer_tiles_under(l, mins, maxs, false, true),
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, true, None),
             None => Vec::new(),
         }
+    }
+
+    /// [`Scene::tiles_meeting`] (the target surface's tiles with `target`) without the tiles
+    /// whose bounds `keep` refuses (given the bounds grown by [`CULL_MARGIN_M`]; every vertex of
+    /// a tile's mesh lies within its bounds): a query that can tell from that box that it cannot
+    /// meet the tile leaves it unbuilt.
+    pub(super) fn tiles_meeting_where(
+        &self,
+        target: bool,
+        mins: Vector,
+        maxs: Vector,
+        keep: &dyn Fn(Vector, Vector) -> bool,
+    ) -> Vec<&TriMesh> {
+        let layer = if target {
+            match &self.target {
+                Some(l) => l,
+                None => return Vec::new(),
+            }
+        } else {
+            &self.mesh
+        };
+        self.layer_tiles_under(layer, mins, maxs, false, true, Some(keep))
     }
 
     fn layer_tiles_under<'a>(
@@ -718,6 +740,7 @@ impl Scene {
         maxs: Vector,
         all: bool,
         cull: bool,
+        keep: Option<&dyn Fn(Vector, Vector) -> bool>,
     ) -> Vec<&'a TriMesh> {
         let g = &layer.grid;
         let (tx, ty) = (layer.tiles_x, layer.tiles.len() / layer.tiles_x);
@@ -764,6 +787,10 @@ impl Scene {
                             if (*lo - maxs).max_element() > CULL_MARGIN_M
                                 || (mins - *hi).max_element() > CULL_MARGIN_M
                             {
+                                continue;
+                            }
+                            let grow = Vector::splat(CULL_MARGIN_M);
+                            if keep.is_some_and(|k| !k(*lo - grow, *hi + grow)) {
                                 continue;
                             }
                         }

@@ -254,6 +254,55 @@ impl Scene {
             .collect()
     }
 
+    /// [`Scene::obstacles`] without the mesh tiles (the depth mesh's and the target surface's)
+    /// whose bounds box the sweep does not touch (exact, [`ShapeSweep::touches_within`] against
+    /// the box grown by the cull margin): every triangle of a tile lies in that box, so a tile
+    /// left out has no contact to report, and its mesh is not built. For a sweep of a shape that
+    /// is not convex pieces, [`Scene::obstacles`] itself.
+    #[allow(clippy::type_complexity)]
+    fn obstacles_touching_bounds(
+        &self,
+        s: &ShapeSweep,
+    ) -> Vec<(Obstacle, Pose, &dyn Shape, Option<&exact::Pieces>)> {
+        if s.pieces().is_none() {
+            return self.obstacles(s, false);
+        }
+        let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
+        let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
+        let touches_box = |blo: Vector, bhi: Vector| {
+            let half = (bhi - blo) * 0.5;
+            let centre = (blo + bhi) * 0.5;
+            let cuboid = parry3d::shape::Cuboid::new(half);
+            let at = Isometry3::translation(
+                f64::from(centre.x),
+                f64::from(centre.y),
+                f64::from(centre.z),
+            );
+            s.touches_within(1.0, &at, &cuboid, None)
+        };
+        let target = self.tiles_meeting_where(true, lo, hi, &touches_box);
+        let meshes = self.tiles_meeting_where(false, lo, hi, &touches_box);
+        target
+            .into_iter()
+            .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape, None))
+            .chain(
+                self.hidden_under(lo, hi)
+                    .map(|(h, placed)| (Obstacle::Hidden, Pose::IDENTITY, h, placed)),
+            )
+            .chain(
+                meshes
+                    .into_iter()
+                    .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape, None)),
+            )
+            .chain(
+                self.boxes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (p, s))| (Obstacle::Box(i), *p, s.as_ref(), None)),
+            )
+            .collect()
+    }
+
     /// Whether the gripper opened to `opening_m` collides at `hand` (camera ← hand) or on the
     /// straight approach from `approach_m` back along the hand's `+z`.
     pub fn gripper_collides(
@@ -458,7 +507,7 @@ impl Scene {
         approach_m: f64,
     ) -> Vec<Hit> {
         let sweeps = sweeps(gripper, hand, opening_m, approach_m);
-        self.first_contacts_of(&sweeps)
+        self.first_contacts_of(&sweeps, false)
             .into_iter()
             .map(|(s, c, pose2, other)| {
                 let before = if s.still() {
@@ -506,7 +555,24 @@ impl Scene {
         approach_m: f64,
     ) -> Vec<Contact> {
         let sweeps = sweeps(gripper, hand, opening_m, approach_m);
-        self.first_contacts_of(&sweeps)
+        self.first_contacts_of(&sweeps, false)
+            .into_iter()
+            .map(|(_, c, _, _)| c)
+            .collect()
+    }
+
+    /// [`Scene::first_contacts`] against every tile of the depth mesh, none culled (the
+    /// reference for the culling).
+    #[cfg(test)]
+    fn first_contacts_all(
+        &self,
+        gripper: &Gripper,
+        hand: &Isometry3<f64>,
+        opening_m: f64,
+        approach_m: f64,
+    ) -> Vec<Contact> {
+        let sweeps = sweeps(gripper, hand, opening_m, approach_m);
+        self.first_contacts_of(&sweeps, true)
             .into_iter()
             .map(|(_, c, _, _)| c)
             .collect()
@@ -514,14 +580,21 @@ impl Scene {
 
     /// Each sweep's first contact, with the obstacle's pose and shape: the exact first impact
     /// of every obstacle it can touch, the earliest kept.
+    /// Every tile of the depth mesh, none culled, when `all` (the reference).
     fn first_contacts_of<'a>(
         &'a self,
         sweeps: &'a [ShapeSweep],
+        all: bool,
     ) -> Vec<(&'a ShapeSweep, Contact, Pose, &'a dyn Shape)> {
         let mut out = Vec::new();
         for s in sweeps {
             let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
-            for (obstacle, pose2, other, placed) in self.obstacles(s, false) {
+            let obstacles = if all {
+                self.obstacles(s, true)
+            } else {
+                self.obstacles_touching_bounds(s)
+            };
+            for (obstacle, pose2, other, placed) in obstacles {
                 // An obstacle the sweep does not touch within the best fraction so far has its
                 // first contact later (touching is monotone in the fraction, and the bisection
                 // reports a fraction at or past the contact), so it cannot be the earliest: one
@@ -660,7 +733,17 @@ mod tests {
                             let a = scene.gripper_collides(&g, &hand, 0.06, 0.1);
                             let b = scene.gripper_collides_with(&g, &hand, 0.06, 0.1, true);
                             assert_eq!(a, b, "hand at {hand:?}");
-                            if a { hits += 1 } else { misses += 1 }
+                            if a {
+                                hits += 1
+                            } else {
+                                misses += 1
+                            }
+                            // The collision reasons: the tiles left out by their bounds boxes
+                            // change no shape's first contact, nor its fraction by a bit.
+                            let c = scene.first_contacts(&g, &hand, 0.06, 0.1);
+                            let d = scene.first_contacts_all(&g, &hand, 0.06, 0.1);
+                            assert_eq!(c, d, "hand at {hand:?}");
+                            assert_eq!(c.is_empty(), !a, "hand at {hand:?}");
                         }
                     }
                 }
