@@ -205,7 +205,7 @@ thread_local! {
 /// Runs `f` with this thread's table of the rays of `camera`'s pixels on the lattice of
 /// `stride` over an image of `size` (`(width, height)`, px): the one kept since an earlier call
 /// with the same camera (bit for bit), size and stride, or a new one (the thread keeps the last
-/// [`LATTICES`] asked). Called again from inside `f`, the inner call gets a table of its own.
+/// four asked). Called again from inside `f`, the inner call gets a table of its own.
 pub fn with_lattice_rays<R>(
     camera: &Camera,
     size: (u32, u32),
