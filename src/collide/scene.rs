@@ -41,6 +41,7 @@ use parry3d::math::{Pose, Vector};
 use parry3d::shape::{Shape, SharedShape, TriMesh};
 use serde::Serialize;
 
+use super::rays::with_lattice_rays;
 use super::{CollideError, CollideOptions};
 use crate::camera::Camera;
 use crate::container::ContainerBox;
@@ -683,14 +684,14 @@ impl Scene {
 
     /// The tile meshes under the image of a camera-frame box `[mins, maxs]`, built on first use.
     pub(super) fn tiles_under(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
-        self.layer_tiles_under(&self.mesh, mins, maxs, all, false)
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, false, None)
     }
 
     /// The target surface's tile meshes under the image of a camera-frame box.
     #[cfg(test)]
     pub(super) fn target_tiles_under(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
         match &self.target {
-            Some(l) => self.layer_tiles_under(l, mins, maxs, false, false),
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, false, None),
             None => Vec::new(),
         }
     }
@@ -699,15 +700,37 @@ impl Scene {
     /// outside the box (no triangle of theirs can meet what the box holds; they are not
     /// built): what a query of a shape within the box needs. Every tile when `all`.
     pub(super) fn tiles_meeting(&self, mins: Vector, maxs: Vector, all: bool) -> Vec<&TriMesh> {
-        self.layer_tiles_under(&self.mesh, mins, maxs, all, !all)
+        self.layer_tiles_under(&self.mesh, mins, maxs, all, !all, None)
     }
 
     /// [`Scene::target_tiles_under`], culled as [`Scene::tiles_meeting`].
     pub(super) fn target_tiles_meeting(&self, mins: Vector, maxs: Vector) -> Vec<&TriMesh> {
         match &self.target {
-            Some(l) => self.layer_tiles_under(l, mins, maxs, false, true),
+            Some(l) => self.layer_tiles_under(l, mins, maxs, false, true, None),
             None => Vec::new(),
         }
+    }
+
+    /// [`Scene::tiles_meeting`] (the target surface's tiles with `target`) without the tiles
+    /// whose bounds `keep` refuses (given the bounds grown by [`CULL_MARGIN_M`]; every vertex of
+    /// a tile's mesh lies within its bounds): a query that can tell from that box that it cannot
+    /// meet the tile leaves it unbuilt.
+    pub(super) fn tiles_meeting_where(
+        &self,
+        target: bool,
+        mins: Vector,
+        maxs: Vector,
+        keep: &dyn Fn(Vector, Vector) -> bool,
+    ) -> Vec<&TriMesh> {
+        let layer = if target {
+            match &self.target {
+                Some(l) => l,
+                None => return Vec::new(),
+            }
+        } else {
+            &self.mesh
+        };
+        self.layer_tiles_under(layer, mins, maxs, false, true, Some(keep))
     }
 
     fn layer_tiles_under<'a>(
@@ -717,6 +740,7 @@ impl Scene {
         maxs: Vector,
         all: bool,
         cull: bool,
+        keep: Option<&dyn Fn(Vector, Vector) -> bool>,
     ) -> Vec<&'a TriMesh> {
         let g = &layer.grid;
         let (tx, ty) = (layer.tiles_x, layer.tiles.len() / layer.tiles_x);
@@ -763,6 +787,10 @@ impl Scene {
                             if (*lo - maxs).max_element() > CULL_MARGIN_M
                                 || (mins - *hi).max_element() > CULL_MARGIN_M
                             {
+                                continue;
+                            }
+                            let grow = Vector::splat(CULL_MARGIN_M);
+                            if keep.is_some_and(|k| !k(*lo - grow, *hi + grow)) {
                                 continue;
                             }
                         }
@@ -966,26 +994,35 @@ fn grid_where(
     };
     let mut nodes = vec![None; nx * ny];
     let filled = vec![false; nx * ny];
-    for j in 0..ny {
-        let y = i64::from(y0) + (j as i64) * i64::from(stride);
-        for i in 0..nx {
-            let x = i64::from(x0) + (i as i64) * i64::from(stride);
-            if !keep(x, y) {
-                continue;
-            }
-            let Some(z) = depth.get(x, y) else { continue };
-            let z = if noise_per_m > 0.0 {
-                cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
-            } else {
-                z
-            };
-            if let Some(p) =
-                super::rays::back_project(camera, depth.dimensions(), x, y, f64::from(z))
-            {
-                nodes[j * nx + i] = Some(point_to_glam(&p));
+    // This thread's table of the rays of the grid's lattice, asked for once for the whole grid
+    // (nodes lie on multiples of the stride: `Scene::from_depth`).
+    // The lattice column and row of node (0, 0) (the region starts on the lattice).
+    let origin = (x0 % stride == 0 && y0 % stride == 0)
+        .then_some(((x0 / stride) as usize, (y0 / stride) as usize));
+    with_lattice_rays(camera, depth.dimensions(), stride, |rays| {
+        for j in 0..ny {
+            let y = i64::from(y0) + (j as i64) * i64::from(stride);
+            for i in 0..nx {
+                let x = i64::from(x0) + (i as i64) * i64::from(stride);
+                if !keep(x, y) {
+                    continue;
+                }
+                let Some(z) = depth.get(x, y) else { continue };
+                let z = if noise_per_m > 0.0 {
+                    cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
+                } else {
+                    z
+                };
+                let p = match origin {
+                    Some((c, r)) => rays.back_project_node(c + i, r + j, f64::from(z)),
+                    None => rays.back_project(x, y, f64::from(z)),
+                };
+                if let Some(p) = p {
+                    nodes[j * nx + i] = Some(point_to_glam(&p));
+                }
             }
         }
-    }
+    });
     Grid {
         x0,
         y0,
@@ -1142,15 +1179,19 @@ fn fill_missing(
             } else {
                 near
             };
-            if let Some(p) = super::rays::back_project(camera, depth.dimensions(), x, y, z) {
-                fills.push((row + i, point_to_glam(&p)));
-            }
+            fills.push((row + i, x, y, z));
         }
     }
-    for (k, p) in fills {
-        grid.nodes[k] = Some(p);
-        grid.filled[k] = true;
-    }
+    // Back-projected after the scan (which may ask the table itself, `stereo_fill_depth`), with
+    // the table asked for once.
+    with_lattice_rays(camera, depth.dimensions(), grid.stride, |rays| {
+        for (k, x, y, z) in fills {
+            if let Some(p) = rays.back_project(x, y, z) {
+                grid.nodes[k] = Some(point_to_glam(&p));
+                grid.filled[k] = true;
+            }
+        }
+    });
 }
 
 /// Pixels of slack in [`stereo_fill_depth`]'s line: the sensor also drops a pixel on each side
