@@ -72,3 +72,32 @@ fn measure_border_an_object_only_seen_as_a_sliver_along_the_edge_is_an_error() {
     );
     assert!(e.to_string().contains("image edge"), "{e}");
 }
+
+/// A tea box (140 × 75 × 65 mm) lying along the top edge, every cross-section ending on it: a
+/// box is measured by its faces (the cuboid fit reads the depth, not the sections), so it is
+/// still a box, not an error (held-out 8001's tea box along the edge held its grasp).
+#[test]
+fn measure_border_a_box_along_the_edge_is_still_a_box() {
+    use crate::measure_ends::Cuboid;
+    use girth::measure::ShapeModel;
+    use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+    let camera = standard_camera();
+    let z = 0.65;
+    let y_edge = (-0.5 - camera.cy) / camera.fy * z;
+    let b = Cuboid {
+        pose: Isometry3::from_parts(
+            Vector3::new(0.0, y_edge + 0.012, z).into(),
+            UnitQuaternion::from_euler_angles(0.35, 0.25, 0.0),
+        ),
+        half: Vector3::new(0.070, 0.0375, 0.0325),
+    };
+    let r = render(&b, &camera, 1280, 720, Some(BACKGROUND_M));
+    let p = measure(&r.mask, &r.depth, &camera, &MeasureOptions::default()).unwrap();
+    assert_eq!(p.shape, ShapeModel::Box);
+    let on_edge = |q: [f64; 2]| q[1] < 1.5;
+    assert!(
+        p.segments.iter().all(|s| on_edge(s.p1) || on_edge(s.p2)),
+        "a section off the edge: {:?}",
+        p.segments.iter().map(|s| (s.p1, s.p2)).collect::<Vec<_>>()
+    );
+}

@@ -301,7 +301,24 @@ pub fn measure_timed(
     // gave NaN sizes.
     camera.validated(None)?;
     camera.check_plausible(depth.width(), depth.height())?;
-    let mut segments = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
+    let cast = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
+    let mut segments = cast.clone();
+    let at_edge = profile::leave_out_edge_segments(&mut segments, depth);
+    // Every section ends on the image edge: no width is seen. A box is still measured by its
+    // faces (the cuboid fit reads the depth, not the sections), from the sections as cast;
+    // anything else is an error.
+    if at_edge > 0 && at_edge == segments.len() {
+        let boxed = opts.mode == ModeChoice::Auto
+            && sphere::detect(&clean, depth, camera).is_none()
+            && cuboid::detect(&clean, depth, camera).is_some();
+        if !boxed {
+            return Err(MeasureError::OffImage {
+                segments: segments.len(),
+                at_edge,
+            });
+        }
+        segments = cast;
+    }
     let end_faces = if opts.section_correction {
         let faces = profile::end_faces(&mut segments);
         // A standing solid's axis is known in 3D (the support's normal through the line its
@@ -330,10 +347,6 @@ pub fn measure_timed(
     let Some(summary) =
         profile::summarise_seen(&segments, tips, Some((&clean, camera)), Some(depth))
     else {
-        let at_edge = segments
-            .iter()
-            .filter(|s| profile::at_image_edge(s.p1, depth) || profile::at_image_edge(s.p2, depth))
-            .count();
         if at_edge > 0 {
             return Err(MeasureError::OffImage {
                 segments: segments.len(),

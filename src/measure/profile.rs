@@ -148,6 +148,21 @@ pub(crate) fn at_image_edge(p: [f64; 2], depth: &DepthMap) -> bool {
     p[0] < b - 0.5 || p[1] < b - 0.5 || p[0] > w - 0.5 - b || p[1] > h - 0.5 - b
 }
 
+/// Leaves out every segment with an endpoint on the image edge ([`at_image_edge`]): that end is
+/// where the frame cuts the object off, not its silhouette, so the width there is not seen (an
+/// object running out of the image along its side shows a sliver narrower than itself). Returns
+/// how many were left out.
+pub(crate) fn leave_out_edge_segments(segments: &mut [Segment], depth: &DepthMap) -> usize {
+    let mut n = 0;
+    for s in segments.iter_mut() {
+        if at_image_edge(s.p1, depth) || at_image_edge(s.p2, depth) {
+            *s = invalid(s.index, s.skeleton_px, s.p1, s.p2, None);
+            n += 1;
+        }
+    }
+    n
+}
+
 fn invalid(
     index: usize,
     s: [f64; 2],
@@ -200,12 +215,6 @@ fn one_segment(
     let (t1, t2) = (march_len(neg), march_len(n));
     let p1 = [s[0] - n[0] * t1, s[1] - n[1] * t1];
     let p2 = [s[0] + n[0] * t2, s[1] + n[1] * t2];
-    // An endpoint on the image edge is where the frame cuts the object off, not its silhouette:
-    // the width there is not seen (an object running out of the image along its side shows a
-    // sliver narrower than itself), so the segment measures nothing.
-    if at_image_edge(p1, depth) || at_image_edge(p2, depth) {
-        return invalid(index, s, p1, p2, None);
-    }
 
     // Centre depth, or the median along the segment when it is missing there.
     let at = |t: f64| {
