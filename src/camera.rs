@@ -700,23 +700,7 @@ impl PixelRays {
                 .pixel_to_normalized(Point2::new(x as f64, y as f64));
         }
         let k = y as usize * self.width as usize + x as usize;
-        match self.state[k] {
-            1 => Some(self.values[k]),
-            2 => None,
-            _ => {
-                let v = self
-                    .camera
-                    .pixel_to_normalized(Point2::new(x as f64, y as f64));
-                match v {
-                    Some(ab) => {
-                        self.state[k] = 1;
-                        self.values[k] = ab;
-                    }
-                    None => self.state[k] = 2,
-                }
-                v
-            }
-        }
+        memo_normalized(&self.camera, &mut self.state, &mut self.values, k, x, y)
     }
 
     /// Undistorted normalised coordinates of sub-pixel `px`: bilinear between the exact values
@@ -915,6 +899,35 @@ impl ClubsCalibration {
             )?,
             depth_scale_m,
         })
+    }
+}
+
+/// Slot `k` of a memo of [`Camera::pixel_to_normalized`] at whole pixel `(x, y)`: `state[k]` 0
+/// not yet computed, 1 a value in `values[k]`, 2 no value (the inversion does not converge).
+/// Computed on first use, bit for bit the camera's.
+#[inline]
+pub(crate) fn memo_normalized(
+    camera: &Camera,
+    state: &mut [u8],
+    values: &mut [(f64, f64)],
+    k: usize,
+    x: i64,
+    y: i64,
+) -> Option<(f64, f64)> {
+    match state[k] {
+        1 => Some(values[k]),
+        2 => None,
+        _ => {
+            let v = camera.pixel_to_normalized(Point2::new(x as f64, y as f64));
+            match v {
+                Some(ab) => {
+                    state[k] = 1;
+                    values[k] = ab;
+                }
+                None => state[k] = 2,
+            }
+            v
+        }
     }
 }
 

@@ -123,23 +123,7 @@ impl LatticeRays {
                 .pixel_to_normalized(Point2::new(x as f64, y as f64));
         }
         let k = (y / s) as usize * self.cols + (x / s) as usize;
-        match self.state[k] {
-            1 => Some(self.values[k]),
-            2 => None,
-            _ => {
-                let v = self
-                    .camera
-                    .pixel_to_normalized(Point2::new(x as f64, y as f64));
-                match v {
-                    Some(ab) => {
-                        self.state[k] = 1;
-                        self.values[k] = ab;
-                    }
-                    None => self.state[k] = 2,
-                }
-                v
-            }
-        }
+        crate::camera::memo_normalized(&self.camera, &mut self.state, &mut self.values, k, x, y)
     }
 
     /// [`LatticeRays::at_pixel`] at lattice column `col` and row `row` (pixel
@@ -153,23 +137,7 @@ impl LatticeRays {
                 .pixel_to_normalized(Point2::new(x as f64, y as f64));
         }
         let k = row * self.cols + col;
-        match self.state[k] {
-            1 => Some(self.values[k]),
-            2 => None,
-            _ => {
-                let v = self
-                    .camera
-                    .pixel_to_normalized(Point2::new(x as f64, y as f64));
-                match v {
-                    Some(ab) => {
-                        self.state[k] = 1;
-                        self.values[k] = ab;
-                    }
-                    None => self.state[k] = 2,
-                }
-                v
-            }
-        }
+        crate::camera::memo_normalized(&self.camera, &mut self.state, &mut self.values, k, x, y)
     }
 
     /// [`back_project`] of whole pixel `(x, y)` at `depth_m`, bit for bit.

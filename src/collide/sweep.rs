@@ -232,8 +232,21 @@ impl Scene {
         let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
         let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
         let meshes = self.tiles_meeting(lo, hi, all);
-        // The target's surface first: it is nearest the grasp, so it decides most often.
-        self.target_tiles_meeting(lo, hi)
+        self.obstacles_of(self.target_tiles_meeting(lo, hi), meshes, lo, hi)
+    }
+
+    /// The obstacles of a sweep whose bounds are `lo..hi`, given its target-surface and
+    /// depth-mesh tiles: the target's surface first (it is nearest the grasp, so it decides most
+    /// often), the hidden pieces under the bounds, the mesh tiles, then the container's boxes.
+    #[allow(clippy::type_complexity)]
+    fn obstacles_of<'s>(
+        &'s self,
+        target: Vec<&'s parry3d::shape::TriMesh>,
+        meshes: Vec<&'s parry3d::shape::TriMesh>,
+        lo: Vector,
+        hi: Vector,
+    ) -> Vec<(Obstacle, Pose, &'s dyn Shape, Option<&'s exact::Pieces>)> {
+        target
             .into_iter()
             .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape, None))
             .chain(
@@ -282,25 +295,7 @@ impl Scene {
         };
         let target = self.tiles_meeting_where(true, lo, hi, &touches_box);
         let meshes = self.tiles_meeting_where(false, lo, hi, &touches_box);
-        target
-            .into_iter()
-            .map(|m| (Obstacle::Target, Pose::IDENTITY, m as &dyn Shape, None))
-            .chain(
-                self.hidden_under(lo, hi)
-                    .map(|(h, placed)| (Obstacle::Hidden, Pose::IDENTITY, h, placed)),
-            )
-            .chain(
-                meshes
-                    .into_iter()
-                    .map(|m| (Obstacle::Mesh, Pose::IDENTITY, m as &dyn Shape, None)),
-            )
-            .chain(
-                self.boxes
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (p, s))| (Obstacle::Box(i), *p, s.as_ref(), None)),
-            )
-            .collect()
+        self.obstacles_of(target, meshes, lo, hi)
     }
 
     /// Whether the gripper opened to `opening_m` collides at `hand` (camera ← hand) or on the

@@ -312,7 +312,9 @@ fn check_scale(scale_m: f64) -> Result<(), IoError> {
     }
 }
 
-fn open(path: &Path) -> Result<image::DynamicImage, IoError> {
+/// An image file's reader with its format guessed, naming the file when it is missing or
+/// unreadable.
+fn reader(path: &Path) -> Result<image::ImageReader<std::io::BufReader<std::fs::File>>, IoError> {
     if !path.exists() {
         return Err(IoError::Read {
             path: path.to_path_buf(),
@@ -321,15 +323,18 @@ fn open(path: &Path) -> Result<image::DynamicImage, IoError> {
     }
     image::ImageReader::open(path)
         .and_then(|r| r.with_guessed_format())
-        .map_err(|e| IoError::Read {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?
-        .decode()
-        .map_err(|e| IoError::Read {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        .map_err(|e| read_error(path, e))
+}
+
+fn read_error(path: &Path, e: impl std::fmt::Display) -> IoError {
+    IoError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+fn open(path: &Path) -> Result<image::DynamicImage, IoError> {
+    reader(path)?.decode().map_err(|e| read_error(path, e))
 }
 
 /// The colour of palette entry 0 of a palette (indexed-colour) PNG, `None` for any other file.
@@ -447,23 +452,9 @@ pub fn load_rgb(path: &Path) -> Result<RgbImage, IoError> {
 
 /// The width and height of an image file, from its header (the pixels are not decoded).
 pub fn image_size(path: &Path) -> Result<(u32, u32), IoError> {
-    if !path.exists() {
-        return Err(IoError::Read {
-            path: path.to_path_buf(),
-            message: "no such file".into(),
-        });
-    }
-    image::ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .map_err(|e| IoError::Read {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?
+    reader(path)?
         .into_dimensions()
-        .map_err(|e| IoError::Read {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        .map_err(|e| read_error(path, e))
 }
 
 /// Saves any `image` buffer, naming the file on failure.

@@ -385,6 +385,19 @@ fn local_axes(segs: &[Segment], half_px: f64) -> Vec<Option<Vector3<f64>>> {
         .collect()
 }
 
+/// A fitted segment's two silhouette rays and the depth of its section's front (the circle's
+/// nearest point along the camera's axis: `(|m| − d/2) m_z / |m|`), when it has a midpoint and
+/// a diameter and the front lies in front of the camera.
+fn rays_and_front(s: &Segment, camera: &Camera) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+    let m = s.midpoint()?.coords;
+    let d = s.diameter_m?;
+    let r1 = camera.ray(Point2::new(s.p1[0], s.p1[1]))?.into_inner();
+    let r2 = camera.ray(Point2::new(s.p2[0], s.p2[1]))?.into_inner();
+    let n = m.norm();
+    let z_f = (n - 0.5 * d) * m.z / n;
+    (z_f > 0.0).then_some((r1, r2, z_f))
+}
+
 /// Re-solves every valid segment's cross-section with the object's 3D axis direction
 /// ([`section::fit_rays_axis`]) instead of assuming the axis perpendicular to the viewing plane:
 /// the axis is taken from the centres (their local slope along the skeleton over ± two visible
@@ -405,15 +418,7 @@ pub fn refit_along_axis(segs: &mut [Segment], camera: &Camera) -> Option<Vector3
     type RaysAndFront = Option<(Vector3<f64>, Vector3<f64>, f64)>;
     let base: Vec<RaysAndFront> = segs
         .iter()
-        .map(|s| {
-            let m = s.midpoint()?.coords;
-            let d = s.diameter_m?;
-            let r1 = camera.ray(Point2::new(s.p1[0], s.p1[1]))?.into_inner();
-            let r2 = camera.ray(Point2::new(s.p2[0], s.p2[1]))?.into_inner();
-            let c = m.norm();
-            let z_f = (c - 0.5 * d) * m.z / c;
-            (s.valid && z_f > 0.0).then_some((r1, r2, z_f))
-        })
+        .map(|s| rays_and_front(s, camera).filter(|_| s.valid))
         .collect();
     let mut widths: Vec<f64> = segs
         .iter()
@@ -856,16 +861,8 @@ pub fn refit_to_depth_axis(
         if !(s.valid && c.valid) {
             continue;
         }
-        let fit = (|| {
-            let m = c.midpoint()?.coords;
-            let d = c.diameter_m?;
-            let r1 = camera.ray(Point2::new(c.p1[0], c.p1[1]))?.into_inner();
-            let r2 = camera.ray(Point2::new(c.p2[0], c.p2[1]))?.into_inner();
-            let n = m.norm();
-            let z_f = (n - 0.5 * d) * m.z / n;
-            (z_f > 0.0).then_some(())?;
-            section::fit_rays_axis(&r1, &r2, z_f, u_depth)
-        })();
+        let fit = rays_and_front(c, camera)
+            .and_then(|(r1, r2, z_f)| section::fit_rays_axis(&r1, &r2, z_f, u_depth));
         if let (Some(sec), Some(d)) = (fit, s.diameter_m)
             && 2.0 * sec.radius_m < d * (1.0 - DEPTH_AXIS_NARROWER)
         {
