@@ -71,6 +71,7 @@ fn probe_ends(
     clean: &girth::measure::mask::CleanMask,
     f: &girth::io::clubs::Frame,
     o: &girth::io::truth::ObjectTruth,
+    raw: &image::GrayImage,
     tips: [Option<nalgebra::Vector3<f64>>; 2],
 ) {
     let (Some(l), Some(a)) = (o.length_m, o.axis_cam) else {
@@ -86,6 +87,7 @@ fn probe_ends(
         a: nalgebra::Vector3::from(a),
         l,
         r_true,
+        raw: Some(raw.clone()),
     };
     probe_with(p, clean, &f.camera, &f.depth, &truth, tips);
 }
@@ -97,6 +99,8 @@ struct Truth {
     a: nalgebra::Vector3<f64>,
     l: f64,
     r_true: [f64; 2],
+    /// The mask as given (for `ENDS_PIX`).
+    raw: Option<image::GrayImage>,
 }
 
 /// With `ENDS_SEGS` set: every segment against the truth: its image width, the circle fit's
@@ -226,6 +230,7 @@ fn can() {
             a: axis.into_inner(),
             l: h,
             r_true: [r - 0.004, r - 0.005],
+            raw: Some(rd.mask.clone()),
         };
         probe_with(&p, &clean, &cam, &rd.depth, &truth, tips);
     }
@@ -327,6 +332,16 @@ fn probe_with(
             .project(&nalgebra::Point3::from(rho))
             .map_or([0.0; 2], |q| [q.x, q.y]);
         let (cross_true, cross_true_less) = rim_crossing(clean, camera, e, a, r_true[j], tip_px);
+        if std::env::var_os("ENDS_PIX").is_some() {
+            // How deep the pixel centres outside the mask (cleaned, and as given) lie inside the
+            // true rim's image, px (negative: none inside).
+            let (worst_clean, worst_raw) =
+                pixel_crossing(clean, truth.raw.as_ref(), camera, e, a, r_true[j]);
+            println!(
+                "   pix {}: outside pixel centres inside the true rim's image by at most {worst_clean:.2} px (cleaned), {worst_raw:.2} px (as given)",
+                ["start", "end"][k]
+            );
+        }
         if std::env::var_os("ENDS_PIC").is_some() {
             // The mask around the tip (`#`), the true rim's image (`R`, `r` over the mask), the
             // polygon's vertices (`V`).
@@ -382,7 +397,7 @@ fn probe_with(
                 let (t1, t2) = ((qb - q) / qa, (qb + q) / qa);
                 let t_lo = if axial(t1) <= axial(t2) { t1 } else { t2 };
                 let t_hi = qb / qa;
-                let mut line = String::from("   sweep s/r/cross/less:");
+                let mut line = String::from("   sweep s/r/cross/less/raw pixels:");
                 for i in 0..=16 {
                     let t = t_lo + (t_hi - t_lo) * i as f64 / 16.0;
                     let pt = rho * t;
@@ -390,7 +405,8 @@ fn probe_with(
                     let c = m.coords + u * s;
                     let r = (pt - c).norm();
                     let (x, y) = rim_crossing(clean, camera, c, u, r, tip_px);
-                    line += &format!(" {:.1}/{:.1}/{x:.2}/{y:.2}", 1e3 * s, 1e3 * r);
+                    let (_, z) = pixel_crossing(clean, truth.raw.as_ref(), camera, c, u, r);
+                    line += &format!(" {:.1}/{:.1}/{x:.2}/{y:.2}/{z:.2}", 1e3 * s, 1e3 * r);
                 }
                 println!("{line}");
             }
@@ -589,7 +605,7 @@ fn main() {
                         );
                     }
                     if std::env::var_os("ENDS_PROBE").is_some() {
-                        probe_ends(&p, &clean, &f, o, tips);
+                        probe_ends(&p, &clean, &f, o, &m, tips);
                     }
                     if std::env::var_os("ENDS_SEGS").is_some() {
                         segments_against_truth(&p, &clean, &f, o, &opts);
@@ -754,6 +770,82 @@ fn main() {
 /// How deep boundary samples near `tip` lie inside the image of the circle (centre `c`, axis `u`,
 /// radius `r`): the deepest, px, and the deepest less each sample's edge's sagitta estimate
 /// (`L α / 8`, `α` the mean turning at the edge's two vertices).
+/// How deep the pixel centres outside the mask lie inside the image of the circle of radius `r`
+/// about `c` in the plane normal to `u`, px (negative: none inside): the cleaned mask's and the
+/// mask as given's (`-inf` without it).
+fn pixel_crossing(
+    clean: &girth::measure::mask::CleanMask,
+    raw: Option<&image::GrayImage>,
+    camera: &girth::camera::Camera,
+    c: nalgebra::Vector3<f64>,
+    u: nalgebra::Vector3<f64>,
+    r: f64,
+) -> (f64, f64) {
+    let x = if u.x.abs() < 0.9 {
+        nalgebra::Vector3::x()
+    } else {
+        nalgebra::Vector3::y()
+    };
+    let f1 = u.cross(&x).normalize();
+    let f2 = u.cross(&f1);
+    let img: Vec<[f64; 2]> = (0..720)
+        .filter_map(|k| {
+            let g = k as f64 * std::f64::consts::TAU / 720.0;
+            camera
+                .project(&nalgebra::Point3::from(
+                    c + (f1 * g.cos() + f2 * g.sin()) * r,
+                ))
+                .map(|q| [q.x, q.y])
+        })
+        .collect();
+    let mut area = 0.0;
+    for k in 0..img.len() {
+        let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
+        area += p0[0] * p1[1] - p1[0] * p0[1];
+    }
+    let sign = area.signum();
+    let depth_in = |q: [f64; 2]| -> f64 {
+        (0..img.len())
+            .map(|k| {
+                let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
+                let (ex, ey) = (p1[0] - p0[0], p1[1] - p0[1]);
+                let l = ex.hypot(ey).max(1e-12) * sign;
+                let (nx, ny) = (-ey / l, ex / l);
+                nx * q[0] + ny * q[1] - (nx * p0[0] + ny * p0[1])
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (lo, hi) = img.iter().fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), q| {
+            (
+                [lo[0].min(q[0]), lo[1].min(q[1])],
+                [hi[0].max(q[0]), hi[1].max(q[1])],
+            )
+        },
+    );
+    let (mut worst_clean, mut worst_raw) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for y in lo[1].floor() as i64..=hi[1].ceil() as i64 {
+        for x in lo[0].floor() as i64..=hi[0].ceil() as i64 {
+            let d = depth_in([x as f64, y as f64]);
+            if !clean.contains(x, y) {
+                worst_clean = worst_clean.max(d);
+            }
+            let in_raw = raw.is_some_and(|m| {
+                x >= 0
+                    && y >= 0
+                    && (x as u32) < m.width()
+                    && (y as u32) < m.height()
+                    && m.get_pixel(x as u32, y as u32).0[0] != 0
+            });
+            if raw.is_some() && !in_raw {
+                worst_raw = worst_raw.max(d);
+            }
+        }
+    }
+    (worst_clean, worst_raw)
+}
+
 fn rim_crossing(
     clean: &girth::measure::mask::CleanMask,
     camera: &girth::camera::Camera,
