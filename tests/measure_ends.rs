@@ -1574,6 +1574,19 @@ fn an_away_end_whose_outline_an_occluder_cuts_keeps_its_rim() {
             .fold(f64::NEG_INFINITY, f64::max)
     };
     let e_whole = top_of_ends(&whole);
+    // The whole can's top as the rim fit against the polygon puts it (`measure` tests the rims
+    // against the pixels outside the mask as given: `profile::rim_end_given`).
+    let e_whole_polygon = {
+        let clean = mask::clean(&rd.mask, opts.min_area_px).unwrap();
+        let tips = profile::tip_rays(&clean, &whole.skeleton_px, opts.window, &cam);
+        let s =
+            profile::summarise_seen(&whole.segments, tips, Some((&clean, &cam)), Some(&rd.depth))
+                .unwrap();
+        s.end_points_m
+            .iter()
+            .map(|&e| axial(e) - h)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
     for noise in [None, Some(67)] {
         let depth = match noise {
             Some(seed) => DepthNoise::d415().apply(&depth0, seed),
@@ -1601,9 +1614,10 @@ fn an_away_end_whose_outline_an_occluder_cuts_keeps_its_rim() {
         let p = measure(&m, &depth, &cam, &opts).unwrap();
         let top_measured = top_of_ends(&p);
         eprintln!(
-            "can's top, a notch in its outline {noise:?}: rim fit without the depth {:+.2} mm, with it {:+.2} mm; measure {:+.2} mm (without the notch {:+.2} mm), length {:+.2} %",
+            "can's top, a notch in its outline {noise:?}: rim fit without the depth {:+.2} mm, with it {:+.2} mm (without the notch {:+.2} mm); measure {:+.2} mm (without the notch {:+.2} mm), length {:+.2} %",
             1e3 * e_rim,
             1e3 * e_seen,
+            1e3 * e_whole_polygon,
             1e3 * top_measured,
             1e3 * e_whole,
             100.0 * (p.length_m / h - 1.0)
@@ -1614,7 +1628,7 @@ fn an_away_end_whose_outline_an_occluder_cuts_keeps_its_rim() {
             1e3 * e_rim
         );
         assert!(
-            (e_seen - e_whole).abs() < 0.001 && (top_measured - e_whole).abs() < 0.001,
+            (e_seen - e_whole_polygon).abs() < 0.001 && (top_measured - e_whole).abs() < 0.001,
             "{noise:?}: with it {:+.2} mm, measure {:+.2} mm",
             1e3 * e_seen,
             1e3 * top_measured
@@ -1958,4 +1972,91 @@ fn the_depth_axis_lies_on_a_cylinders_axis_and_leans_only_out_of_the_image_on_a_
             }
         }
     }
+}
+
+/// An end facing away whose rim the boundary polygon cuts inside (`profile::rim_end_given`): a
+/// wine bottle (the generator's profile: a 73.3 mm body whose base is chamfered to 67.3 mm over
+/// 4 mm, a 28.6 mm neck; 317.7 mm long) lying at 0.47 m as fit seed 5200's `wine_bottle_7` of
+/// box_6 lies (+6.3 mm at its base there), its base facing away, moved across the image in 8
+/// steps of 13 mm. The polygon's chords (Ramer–Douglas–Peucker at 0.001 of a 1,500 px
+/// perimeter) cut inside the base's outline, and the rim fit tested against them put the base
+/// up to 6.5 mm out (at 5 of the 8 places over 2 mm); tested against the centres of the pixels
+/// outside the mask as given, within 0.21 mm (asserted 0.5 mm), exact and D415-noisy depth.
+#[test]
+fn an_away_end_keeps_its_rim_against_the_pixels_outside_the_mask() {
+    use girth::measure::{mask, profile};
+    use girth::testing::analytic::Revolution;
+    let h = 0.317693;
+    let s = [
+        0.0, 0.004, 0.184262, 0.190616, 0.19697, 0.203324, 0.209677, 0.216031, 0.222385, 0.309693,
+        0.310693, h,
+    ];
+    let d = [
+        0.067322, 0.073322, 0.073322, 0.070328, 0.062149, 0.050975, 0.039802, 0.031623, 0.028629,
+        0.028629, 0.031629, 0.031629,
+    ];
+    let knots: Vec<(f64, f64)> = s.iter().zip(&d).map(|(&s, &d)| (s, d / 2.0)).collect();
+    let cam = standard_camera();
+    let opts = MeasureOptions::default();
+    let (mut worst_poly, mut worst_given) = (0.0f64, 0.0f64);
+    for k in -4..4 {
+        let (dx, dy) = (0.011 * f64::from(k), 0.007 * f64::from(k));
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(-0.8065, -0.5877, -0.0647));
+        let base = Point3::new(0.0971 + dx, 0.0579 + dy, 0.4702);
+        let bottle = Revolution {
+            base,
+            axis,
+            knots: knots.clone(),
+            step_m: 1e-4,
+        };
+        let rd = render(&bottle, &cam, 1280, 720, Some(BACKGROUND_M));
+        let axial = |e: [f64; 3]| (Vector3::from(e) - base.coords).dot(&axis);
+        for noise in [None, Some(71)] {
+            let depth = match noise {
+                Some(seed) => DepthNoise::d415().apply(&rd.depth, seed),
+                None => rd.depth.clone(),
+            };
+            let p = measure(&rd.mask, &depth, &cam, &opts).unwrap();
+            let clean = mask::clean(&rd.mask, opts.min_area_px).unwrap();
+            let tips = profile::tip_rays(&clean, &p.skeleton_px, opts.window, &cam);
+            let segs = &p.segments;
+            let poly =
+                profile::summarise_seen(segs, tips, Some((&clean, &cam)), Some(&depth)).unwrap();
+            let given = profile::summarise_given(
+                segs,
+                tips,
+                Some((&clean, &cam)),
+                Some(&depth),
+                Some(&rd.mask),
+            )
+            .unwrap();
+            // The base's end: the one nearer s = 0, outward error positive.
+            let base_of =
+                |s: &[[f64; 3]; 2]| -s.iter().map(|&e| axial(e)).fold(f64::INFINITY, f64::min);
+            let (e_poly, e_given) = (base_of(&poly.end_points_m), base_of(&given.end_points_m));
+            eprintln!(
+                "bottle at ({dx}, {dy}) {noise:?}: base {:+.2} mm against the polygon, {:+.2} mm against the pixels, length {:+.2} %",
+                1e3 * e_poly,
+                1e3 * e_given,
+                100.0 * (p.length_m / h - 1.0)
+            );
+            assert!(
+                (p.length_m / h - 1.0).abs() < 0.005,
+                "({dx}, {dy}) {noise:?}: length {:+.2} %",
+                100.0 * (p.length_m / h - 1.0)
+            );
+            worst_poly = worst_poly.max(e_poly.abs());
+            worst_given = worst_given.max(e_given.abs());
+        }
+    }
+    assert!(
+        worst_poly > 0.002,
+        "against the polygon the base is within {:.2} mm",
+        1e3 * worst_poly
+    );
+    assert!(
+        worst_given < 0.0005,
+        "against the pixels the base is {:.2} mm off",
+        1e3 * worst_given
+    );
 }

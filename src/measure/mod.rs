@@ -344,9 +344,13 @@ pub fn measure_timed(
         [Vec::new(), Vec::new()]
     };
     let tips = profile::tip_rays(&clean, &skel, opts.window, camera);
-    let Some(summary) =
-        profile::summarise_seen(&segments, tips, Some((&clean, camera)), Some(depth))
-    else {
+    let Some(summary) = profile::summarise_given(
+        &segments,
+        tips,
+        Some((&clean, camera)),
+        Some(depth),
+        Some(mask),
+    ) else {
         if at_edge > 0 {
             return Err(MeasureError::OffImage {
                 segments: segments.len(),

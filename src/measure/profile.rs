@@ -1193,6 +1193,49 @@ pub fn rim_end_seen(
     rb: f64,
     max_m: f64,
 ) -> Option<(f64, f64)> {
+    rim_end_given(clean, None, camera, depth, m, u, rho, rb, max_m)
+}
+
+/// How far from the boundary polygon near the tip a pixel outside the mask as given is taken
+/// into [`rim_end_given`]'s test, px: the polygon's chords lie up to about 1.5 px inside the
+/// mask's outline on a large object (Ramer–Douglas–Peucker at 0.001 of the perimeter), and a
+/// pixel farther out than that lies beyond nearer outside pixels that any circle's image reaches
+/// first.
+pub const RIM_GIVEN_REACH_PX: f64 = 2.5;
+
+/// How far a pixel centre outside the mask as given may lie inside a rim's image in
+/// [`rim_end_given`], px. Such a centre lies outside the true silhouette, so a true rim takes in
+/// none; but every circle tried passes through the tip ray, which the boundary polygon places
+/// (within about a third of a pixel of the outline), so each takes in the nearest outside
+/// centre at the tip by up to that much. On the fit seeds 5000–5700 (259 fully visible lying
+/// solids) 0.25 and 0.35 px kept 258 lengths within 2 %, 0.15 px 256, 0.5 px (the polygon's
+/// tolerance) 256 and 0 px 251; the away ends' median error −0.1 mm with the polygon, −0.3 mm
+/// at 0.3 px, −0.3 at 0.5 px, −0.5 at 1 px.
+pub const RIM_GIVEN_TOLERANCE_PX: f64 = 0.3;
+
+/// [`rim_end_seen`], with the mask as given (`given`, full image): a circle's image is tested
+/// against the centres of the pixels outside that mask next to its outline (within
+/// [`RIM_GIVEN_REACH_PX`] of the boundary polygon near the tip), not against the polygon. Each
+/// such pixel is hidden (something nearer the camera) where the polygon's nearest sample is.
+///
+/// Why: the polygon's edges are chords of the outline, and where the outline curves (an end's
+/// rim seen obliquely) they cut inside it. On the fit scenes (seeds 5200–5600) the true rims of
+/// away-facing ends that read 3–6 mm long crossed the polygon by 0.3–1.1 px, so the fit refused
+/// them and took a circle 40–60 % narrower farther out along the tip ray; no pixel outside the
+/// mask as given lay inside those rims (at most 0.00 px), and the circles wider than the true
+/// rim took one in by 0.6 px or more. The polygon is still the test without `given`.
+#[allow(clippy::too_many_arguments)]
+pub fn rim_end_given(
+    clean: &CleanMask,
+    given: Option<&crate::io::Mask>,
+    camera: &Camera,
+    depth: Option<&DepthMap>,
+    m: &Point3<f64>,
+    u: &Vector3<f64>,
+    rho: &Vector3<f64>,
+    rb: f64,
+    max_m: f64,
+) -> Option<(f64, f64)> {
     let perp = |v: &Vector3<f64>| v - u * v.dot(u);
     let (rp, mp) = (perp(rho), perp(&m.coords));
     let a = rp.norm_squared();
@@ -1234,6 +1277,39 @@ pub fn rim_end_seen(
             boundary.push(([p[0] + (r[0] - p[0]) * f, p[1] + (r[1] - p[1]) * f], normal));
         }
     }
+    // With the mask as given: the centres of its outside pixels next to its outline, near the
+    // polygon's samples, each with its nearest sample (whose hidden state it takes).
+    let outside: Option<Vec<([f64; 2], usize)>> = given.map(|g| {
+        let (gw, gh) = (i64::from(g.width()), i64::from(g.height()));
+        let on = |x: i64, y: i64| {
+            x >= 0 && y >= 0 && x < gw && y < gh && g.get_pixel(x as u32, y as u32).0[0] != 0
+        };
+        let mut near: std::collections::HashMap<(i64, i64), (f64, usize)> =
+            std::collections::HashMap::new();
+        let reach = RIM_GIVEN_REACH_PX;
+        for (i, (q, _)) in boundary.iter().enumerate() {
+            let (xa, xb) = ((q[0] - reach).ceil() as i64, (q[0] + reach).floor() as i64);
+            let (ya, yb) = ((q[1] - reach).ceil() as i64, (q[1] + reach).floor() as i64);
+            for y in ya..=yb {
+                for x in xa..=xb {
+                    let d = (x as f64 - q[0]).hypot(y as f64 - q[1]);
+                    if d > reach || x < 0 || y < 0 || x >= gw || y >= gh || on(x, y) {
+                        continue;
+                    }
+                    let e = near.entry((x, y)).or_insert((f64::INFINITY, i));
+                    if d < e.0 {
+                        *e = (d, i);
+                    }
+                }
+            }
+        }
+        near.into_iter()
+            .filter(|&((x, y), _)| {
+                (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
+            })
+            .map(|((x, y), (_, i))| ([x as f64, y as f64], i))
+            .collect()
+    });
     // Whether something nearer hides the outline at each sample ([`hidden_outline`]), judged
     // only for a sample that some circle's image would otherwise take in (0: not yet judged,
     // 1: hidden, 2: seen), so that an outline nothing hides costs one judgement per circle.
@@ -1293,23 +1369,24 @@ pub fn rim_end_seen(
         });
         // A boundary sample deeper than the tolerance inside the rim's image (so inside its
         // bounding box shrunk by the tolerance, tested first).
-        let inside = |x: &[f64; 2]| {
-            x[0] > lo[0] + RIM_TOLERANCE_PX
-                && x[0] < hi[0] - RIM_TOLERANCE_PX
-                && x[1] > lo[1] + RIM_TOLERANCE_PX
-                && x[1] < hi[1] - RIM_TOLERANCE_PX
-                && lines
-                    .iter()
-                    .all(|l| l[0] * x[0] + l[1] * x[1] + l[2] > RIM_TOLERANCE_PX)
+        let inside_by = |x: &[f64; 2], tol: f64| {
+            x[0] > lo[0] + tol
+                && x[0] < hi[0] - tol
+                && x[1] > lo[1] + tol
+                && x[1] < hi[1] - tol
+                && lines.iter().all(|l| l[0] * x[0] + l[1] * x[1] + l[2] > tol)
         };
-        (
-            s,
-            r,
-            !boundary
+        let inside = |x: &[f64; 2]| inside_by(x, RIM_TOLERANCE_PX);
+        let fits = match &outside {
+            Some(out) => !out
+                .iter()
+                .any(|&(q, i)| inside_by(&q, RIM_GIVEN_TOLERANCE_PX) && !hidden(i)),
+            None => !boundary
                 .iter()
                 .enumerate()
                 .any(|(i, q)| inside(&q.0) && !hidden(i)),
-        )
+        };
+        (s, r, fits)
     };
     let at = |l: f64| t_lo + (t_hi - t_lo) * l;
     // `fits`: the circle at `hi`, the last one found to fit (each circle is computed once).
@@ -1572,6 +1649,18 @@ pub fn summarise_seen(
     end_radius: Option<(&CleanMask, &Camera)>,
     seen: Option<&DepthMap>,
 ) -> Option<Summary> {
+    summarise_given(segs, tips, end_radius, seen, None)
+}
+
+/// [`summarise_seen`], with the mask as given (`given`): the rim fit tests each circle against
+/// the pixels outside it rather than the boundary polygon ([`rim_end_given`]).
+pub fn summarise_given(
+    segs: &[Segment],
+    tips: [Option<Vector3<f64>>; 2],
+    end_radius: Option<(&CleanMask, &Camera)>,
+    seen: Option<&DepthMap>,
+    given: Option<&crate::io::Mask>,
+) -> Option<Summary> {
     let smoothed = smooth_centres(segs);
     if smoothed.is_empty() {
         return None;
@@ -1645,7 +1734,7 @@ pub fn summarise_seen(
                 re = (rb + k * s).max(0.0);
             } else if let Some((clean, camera)) = end_radius
                 && let Some((s_rim, r_rim)) =
-                    rim_end_seen(clean, camera, seen, &m, &u, &rho, rb, max_m)
+                    rim_end_given(clean, given, camera, seen, &m, &u, &rho, rb, max_m)
             {
                 s = s_rim;
                 re = r_rim;
