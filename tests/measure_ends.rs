@@ -1980,7 +1980,7 @@ fn the_depth_axis_lies_on_a_cylinders_axis_and_leans_only_out_of_the_image_on_a_
 /// box_6 lies (+6.3 mm at its base there), its base facing away, moved across the image in 8
 /// steps of 13 mm. The polygon's chords (Ramer–Douglas–Peucker at 0.001 of a 1,500 px
 /// perimeter) cut inside the base's outline, and the rim fit tested against them put the base
-/// up to 6.5 mm out (at 5 of the 8 places over 2 mm); tested against the centres of the pixels
+/// up to 6.5 mm out (at 6 of the 8 places over 2 mm); tested against the centres of the pixels
 /// outside the mask as given, within 0.21 mm (asserted 0.5 mm), exact and D415-noisy depth.
 #[test]
 fn an_away_end_keeps_its_rim_against_the_pixels_outside_the_mask() {

@@ -1197,8 +1197,8 @@ pub fn rim_end_seen(
 }
 
 /// How far from the boundary polygon near the tip a pixel outside the mask as given is taken
-/// into [`rim_end_given`]'s test, px: the polygon's chords lie up to about 1.5 px inside the
-/// mask's outline on a large object (Ramer–Douglas–Peucker at 0.001 of the perimeter), and a
+/// into [`rim_end_given`]'s test, px: the polygon's chords lay up to 1.1 px inside the mask's
+/// outline on the fit scenes (Ramer–Douglas–Peucker at 0.001 of the perimeter), and a
 /// pixel farther out than that lies beyond nearer outside pixels that any circle's image reaches
 /// first.
 pub const RIM_GIVEN_REACH_PX: f64 = 2.5;
@@ -1222,7 +1222,7 @@ pub const RIM_GIVEN_TOLERANCE_PX: f64 = 0.3;
 /// rim seen obliquely) they cut inside it. On the fit scenes (seeds 5200–5600) the true rims of
 /// away-facing ends that read 3–6 mm long crossed the polygon by 0.3–1.1 px, so the fit refused
 /// them and took a circle 40–60 % narrower farther out along the tip ray; no pixel outside the
-/// mask as given lay inside those rims (at most 0.00 px), and the circles wider than the true
+/// mask as given lay inside those rims by more than 0.02 px, and the circles wider than the true
 /// rim took one in by 0.6 px or more. The polygon is still the test without `given`.
 #[allow(clippy::too_many_arguments)]
 pub fn rim_end_given(
