@@ -287,7 +287,18 @@ fn probe_with(
         let max_m = length.max(0.01).max(2.0 * to_ray);
         let rb = d / 2.0;
         let s_body = profile::end_extension(&m, &u, &rho, rb, max_m);
-        let rim = profile::rim_end_seen(clean, camera, Some(depth), &m, &u, &rho, rb, max_m);
+        // As `measure` fits it: against the pixels outside the mask as given.
+        let rim = profile::rim_end_given(
+            clean,
+            truth.raw.as_ref(),
+            camera,
+            Some(depth),
+            &m,
+            &u,
+            &rho,
+            rb,
+            max_m,
+        );
         let s_now = rim.map_or(s_body, |r| r.0);
         let face = camera
             .project(&(m + u * s_now))
