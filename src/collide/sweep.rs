@@ -182,41 +182,66 @@ impl ShapeSweep {
     /// which the sweep touches (so at most that much late: a raise computed from it is re-checked
     /// by the caller). A contact more than one step before `stop_below` ends the bisection there
     /// (the caller has no use for the value), reported one step before `stop_below`.
+    ///
+    /// `touching_at`: a fraction by which the caller already knows the sweep touches `other`
+    /// (`None`: nothing known). Touching is monotone in the fraction (the shorter sweep's hull
+    /// lies inside the longer one's), so every fraction at or past it touches too: those tests
+    /// are not repeated, and the answer is the one the tests would give.
     fn time_of_impact(
         &self,
         pose2: &Pose,
         other: &dyn Shape,
         placed: Option<&exact::Pieces>,
         stop_below: f32,
+        touching_at: Option<f64>,
     ) -> Option<f32> {
         let at = pose_from_glam(pose2);
         if self.still() {
             return self.touches_within(0.0, &at, other, placed).then_some(0.0);
         }
-        if !self.touches_within(1.0, &at, other, placed) {
+        if touching_at.is_none() && !self.touches_within(1.0, &at, other, placed) {
             return None;
         }
         if self.touches_within(0.0, &at, other, placed) {
             return Some(0.0);
         }
         let step = TOI_STEP_M / self.travel64.norm();
-        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let mut lo = 0.0f64;
         let early = f64::from(stop_below) - step;
         if early > 0.0 && early < 1.0 {
-            if self.touches_within(early, &at, other, placed) {
+            if touching_at.is_some_and(|k| early >= k)
+                || self.touches_within(early, &at, other, placed)
+            {
                 return Some(early as f32);
             }
             lo = early;
         }
+        Some(self.bisect(lo, &at, other, placed, touching_at.unwrap_or(f64::INFINITY)))
+    }
+
+    /// The bisection of [`ShapeSweep::time_of_impact`] from `lo` (a fraction by which the sweep
+    /// does not touch `other`) to 1 (one by which it does), to [`TOI_STEP_M`] of travel: the
+    /// smallest fraction of its halvings that touches. Fractions at or past `touching_at` touch
+    /// (monotone) and are not tested.
+    fn bisect(
+        &self,
+        mut lo: f64,
+        at: &Isometry3<f64>,
+        other: &dyn Shape,
+        placed: Option<&exact::Pieces>,
+        touching_at: f64,
+    ) -> f32 {
+        let step = TOI_STEP_M / self.travel64.norm();
+        let mut hi = 1.0f64;
         while hi - lo > step {
             let mid = 0.5 * (lo + hi);
-            if self.touches_within(mid, &at, other, placed) {
+            if mid >= touching_at || self.touches_within(mid, at, other, placed) {
                 hi = mid;
             } else {
                 lo = mid;
             }
         }
-        Some(hi as f32)
+        hi as f32
     }
 }
 
@@ -435,7 +460,9 @@ impl Scene {
                 {
                     continue;
                 }
-                if let Some(t) = s.time_of_impact(&pose2, other, placed, stop_below) {
+                if let Some(t) =
+                    s.time_of_impact(&pose2, other, placed, stop_below, first.map(f64::from))
+                {
                     let t = first.map_or(t, |f| f.min(t));
                     first = Some(t);
                     if t < stop_below {
@@ -574,8 +601,16 @@ impl Scene {
     }
 
     /// Each sweep's first contact, with the obstacle's pose and shape: the exact first impact
-    /// of every obstacle it can touch, the earliest kept.
+    /// of every obstacle it can touch ([`ShapeSweep::time_of_impact`]), the earliest kept (the
+    /// first in order of those equally early).
     /// Every tile of the depth mesh, none culled, when `all` (the reference).
+    ///
+    /// The same contact, with fewer exact tests: a contact at the start (for a sweep that does
+    /// not move, at the grasp) is the earliest there can be, so the first obstacle in order
+    /// touching there is the answer, and one test each finds it; when none does, each obstacle
+    /// touching within the earliest fraction so far is bisected knowing that it does not touch
+    /// at the start and does at that fraction (touching is monotone in the fraction), and one
+    /// that does not touch within it has a later contact and cannot be the earliest.
     fn first_contacts_of<'a>(
         &'a self,
         sweeps: &'a [ShapeSweep],
@@ -583,27 +618,28 @@ impl Scene {
     ) -> Vec<(&'a ShapeSweep, Contact, Pose, &'a dyn Shape)> {
         let mut out = Vec::new();
         for s in sweeps {
-            let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
             let obstacles = if all {
                 self.obstacles(s, true)
             } else {
                 self.obstacles_touching_bounds(s)
             };
-            for (obstacle, pose2, other, placed) in obstacles {
-                // An obstacle the sweep does not touch within the best fraction so far has its
-                // first contact later (touching is monotone in the fraction, and the bisection
-                // reports a fraction at or past the contact), so it cannot be the earliest: one
-                // exact test instead of a bisection (as in `first_impact`).
-                if let Some(b) = &best
-                    && !s.still()
-                    && !s.touches_within(f64::from(b.0), &pose_from_glam(&pose2), other, placed)
-                {
-                    continue;
-                }
-                if let Some(t) = s.time_of_impact(&pose2, other, placed, 0.0)
-                    && best.is_none_or(|b| t < b.0)
-                {
-                    best = Some((t, obstacle, pose2, other));
+            let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = obstacles
+                .iter()
+                .find(|(_, pose2, other, placed)| {
+                    s.touches_within(0.0, &pose_from_glam(pose2), *other, *placed)
+                })
+                .map(|&(obstacle, pose2, other, _)| (0.0, obstacle, pose2, other));
+            if best.is_none() && !s.still() {
+                for (obstacle, pose2, other, placed) in obstacles {
+                    let at = pose_from_glam(&pose2);
+                    let within = best.as_ref().map_or(1.0, |b| f64::from(b.0));
+                    if !s.touches_within(within, &at, other, placed) {
+                        continue;
+                    }
+                    let t = s.bisect(0.0, &at, other, placed, within);
+                    if best.is_none_or(|b| t < b.0) {
+                        best = Some((t, obstacle, pose2, other));
+                    }
                 }
             }
             if let Some((t, obstacle, pose2, other)) = best {
@@ -912,7 +948,7 @@ mod tests {
         for s in sweeps(gripper, hand, opening_m, approach_m) {
             let mut best: Option<(f32, Obstacle, Pose, &dyn Shape)> = None;
             for (obstacle, pose2, other, placed) in scene.obstacles(&s, false) {
-                if let Some(t) = s.time_of_impact(&pose2, other, placed, 0.0)
+                if let Some(t) = s.time_of_impact(&pose2, other, placed, 0.0, None)
                     && best.is_none_or(|b| t < b.0)
                 {
                     best = Some((t, obstacle, pose2, other));
