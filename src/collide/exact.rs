@@ -67,22 +67,72 @@ enum Convex {
 #[derive(Debug)]
 struct HullData {
     points: Vec<Vector3<f64>>,
+    /// The points' coordinates, each axis in its own array, for [`HullData::support`].
+    xyz: [Vec<f64>; 3],
+    /// The points' mean, as `points.iter().sum() / len` gives it.
+    mean: Vector3<f64>,
     normals: Vec<Vector3<f64>>,
     edges: Vec<Vector3<f64>>,
 }
 
+/// Independent running maxima in [`HullData::support`].
+const SUPPORT_LANES: usize = 4;
+
 impl HullData {
+    fn new(
+        points: Vec<Vector3<f64>>,
+        normals: Vec<Vector3<f64>>,
+        edges: Vec<Vector3<f64>>,
+    ) -> Self {
+        let xyz = [0, 1, 2].map(|k| points.iter().map(|p| p[k]).collect());
+        let mean = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+        Self {
+            points,
+            xyz,
+            mean,
+            normals,
+            edges,
+        }
+    }
+
+    /// The first point of the largest `p · d` (the first of equal ones; the first point when
+    /// its product is NaN), each product computed as `p.dot(d)` does, `(x·dx + y·dy) + z·dz`: a
+    /// scan of the points in order, in [`SUPPORT_LANES`] interleaved runs (point `i` in run `i`
+    /// mod lanes) whose maxima are then merged, the lower index winning a tie.
     fn support(&self, d: &Vector3<f64>) -> Vector3<f64> {
-        let mut best = self.points[0];
-        let mut best_dot = best.dot(d);
-        for p in &self.points[1..] {
-            let v = p.dot(d);
-            if v > best_dot {
-                best_dot = v;
-                best = *p;
+        let [xs, ys, zs] = &self.xyz;
+        let n = xs.len().min(ys.len()).min(zs.len());
+        let dot = |i: usize| xs[i] * d.x + ys[i] * d.y + zs[i] * d.z;
+        if dot(0).is_nan() {
+            return self.points[0];
+        }
+        let mut best = [f64::NEG_INFINITY; SUPPORT_LANES];
+        let mut at = [0usize; SUPPORT_LANES];
+        let full = n / SUPPORT_LANES * SUPPORT_LANES;
+        for c in (0..full).step_by(SUPPORT_LANES) {
+            for l in 0..SUPPORT_LANES {
+                let v = dot(c + l);
+                if v > best[l] {
+                    best[l] = v;
+                    at[l] = c + l;
+                }
             }
         }
-        best
+        for i in full..n {
+            let l = i - full;
+            let v = dot(i);
+            if v > best[l] {
+                best[l] = v;
+                at[l] = i;
+            }
+        }
+        let (mut v, mut i) = (best[0], at[0]);
+        for l in 1..SUPPORT_LANES {
+            if best[l] > v || (best[l] == v && at[l] < i) {
+                (v, i) = (best[l], at[l]);
+            }
+        }
+        self.points[i]
     }
 }
 
@@ -172,9 +222,7 @@ impl Convex {
 
     fn centre(&self) -> Vector3<f64> {
         match self {
-            Convex::Hull { data, travel, .. } => {
-                data.points.iter().sum::<Vector3<f64>>() / data.points.len() as f64 + travel / 2.0
-            }
+            Convex::Hull { data, travel, .. } => data.mean + travel / 2.0,
             Convex::Ball { centre, .. } => *centre,
             Convex::Capsule { a, b, .. } => (a + b) / 2.0,
             Convex::Tri(v) => (v[0] + v[1] + v[2]) / 3.0,
@@ -310,11 +358,7 @@ fn convex_pieces(shape: &dyn Shape, pose: &Isometry3<f64>, out: &mut Vec<Convex>
             .collect();
         let frame = Frame::of([axes[0], axes[1], axes[2]], &points);
         out.push(Convex::Hull {
-            data: std::sync::Arc::new(HullData {
-                points,
-                normals: axes.clone(),
-                edges: axes,
-            }),
+            data: std::sync::Arc::new(HullData::new(points, axes.clone(), axes)),
             travel: Vector3::zeros(),
             frame,
         });
@@ -350,11 +394,7 @@ fn convex_pieces(shape: &dyn Shape, pose: &Isometry3<f64>, out: &mut Vec<Convex>
             &points,
         );
         out.push(Convex::Hull {
-            data: std::sync::Arc::new(HullData {
-                points,
-                normals,
-                edges,
-            }),
+            data: std::sync::Arc::new(HullData::new(points, normals, edges)),
             travel: Vector3::zeros(),
             frame,
         });
@@ -1060,6 +1100,56 @@ mod mesh_tests {
     use super::*;
     use nalgebra::{Translation3, UnitQuaternion};
     use parry3d::math::Vector as V;
+
+    /// The support the laned scan gives is the one a plain scan in order gives (the first
+    /// point of the largest `p.dot(d)`), the same point bit for bit: on random clouds of 1 to
+    /// 70 points (the Franka hand's body has 64), with repeated points and coordinates (ties),
+    /// in random directions, the axes and zero among them.
+    #[test]
+    fn hull_support_is_the_first_point_of_the_largest_product() {
+        let mut rng = Rng(0x5eed_0f15);
+        let mut ties = 0;
+        for case in 0..400 {
+            let n = 1 + case % 70;
+            let mut pts: Vec<Vector3<f64>> = (0..n).map(|_| rng.vec(0.1)).collect();
+            // Repeat some points and snap some coordinates to a few values: equal products.
+            for i in 0..n {
+                if rng.next(0.0, 1.0) < 0.3 {
+                    pts[i] = pts[(rng.next(0.0, n as f64) as usize).min(n - 1)];
+                }
+                if case % 3 == 0 {
+                    pts[i].x = (pts[i].x * 20.0).round() / 20.0;
+                }
+            }
+            let hull = HullData::new(pts.clone(), Vec::new(), Vec::new());
+            let dirs = [
+                Vector3::x(),
+                -Vector3::y(),
+                Vector3::z(),
+                Vector3::zeros(),
+                rng.vec(1.0),
+                rng.vec(1.0),
+            ];
+            for d in dirs {
+                let mut want = pts[0];
+                let mut best = want.dot(&d);
+                for p in &pts[1..] {
+                    if p.dot(&d) > best {
+                        best = p.dot(&d);
+                        want = *p;
+                    }
+                }
+                let got = hull.support(&d);
+                assert_eq!(
+                    got.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "{case} {d:?}"
+                );
+                ties += usize::from(pts.iter().filter(|p| p.dot(&d) == best).count() > 1);
+            }
+        }
+        assert!(ties > 100, "{ties} cases with tied products");
+    }
 
     /// A small deterministic generator (xorshift64*), uniform in [lo, hi).
     struct Rng(u64);
