@@ -164,21 +164,30 @@ pub fn first_point_entering_convex(
     if near.is_empty() {
         return None;
     }
+    // Whether a segment enters a piece does not depend on the order of its faces (the segment
+    // enters when no face parallel to it has it outside and the latest entry `f0`, a maximum,
+    // comes before the earliest exit `f1`, a minimum), so each piece tries first the face that
+    // last proved a segment outside: neighbouring points of the hand are usually outside by the
+    // same face, and the loop stops there.
+    let mut lead = vec![0usize; near.len()];
     rotated.iter().position(|r| {
         let p0 = r + start;
         let p1 = p0 + travel;
         let (lo, hi) = (p0.coords.inf(&p1.coords), p0.coords.sup(&p1.coords));
-        near.iter().any(|c| {
+        near.iter().zip(lead.iter_mut()).any(|(c, lead)| {
             if (0..3).any(|k| lo[k] > c.hi[k] || hi[k] < c.lo[k]) {
                 return false;
             }
             let (mut f0, mut f1) = (0.0f64, 1.0f64);
-            for (n, d) in &c.faces {
+            let first = (*lead).min(c.faces.len());
+            for j in (first..c.faces.len()).chain(0..first) {
+                let (n, d) = &c.faces[j];
                 // n · (p0 + travel f) < d − margin
                 let s0 = n.dot(&p0.coords) - (d - BOX_MARGIN_M);
                 let ds = n.dot(travel);
                 if ds == 0.0 {
                     if s0 >= 0.0 {
+                        *lead = j;
                         return false;
                     }
                     continue;
@@ -190,6 +199,7 @@ pub fn first_point_entering_convex(
                     f0 = f0.max(f);
                 }
                 if f0 >= f1 {
+                    *lead = j;
                     return false;
                 }
             }
