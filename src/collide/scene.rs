@@ -247,6 +247,9 @@ pub(super) struct Layer {
     nearest_z: OnceLock<f32>,
 }
 
+/// Whether a query keeps a tile, given its bounds (grown by [`CULL_MARGIN_M`]).
+type KeepTile<'k> = &'k dyn Fn(Vector, Vector) -> bool;
+
 /// How far apart a query's box and a tile's bounds must be for the tile to be skipped, metres:
 /// far above the f32 rounding of either box, so no triangle the exact tests could touch is left
 /// out.
@@ -715,12 +718,15 @@ impl Scene {
     /// whose bounds `keep` refuses (given the bounds grown by [`CULL_MARGIN_M`]; every vertex of
     /// a tile's mesh lies within its bounds): a query that can tell from that box that it cannot
     /// meet the tile leaves it unbuilt.
+    /// With `ask_built` false, a tile already built is kept without asking `keep` (it costs
+    /// nothing more to test than to skip).
     pub(super) fn tiles_meeting_where(
         &self,
         target: bool,
         mins: Vector,
         maxs: Vector,
         keep: &dyn Fn(Vector, Vector) -> bool,
+        ask_built: bool,
     ) -> Vec<&TriMesh> {
         let layer = if target {
             match &self.target {
@@ -730,7 +736,7 @@ impl Scene {
         } else {
             &self.mesh
         };
-        self.layer_tiles_under(layer, mins, maxs, false, true, Some(keep))
+        self.layer_tiles_under(layer, mins, maxs, false, true, Some((keep, ask_built)))
     }
 
     fn layer_tiles_under<'a>(
@@ -740,7 +746,7 @@ impl Scene {
         maxs: Vector,
         all: bool,
         cull: bool,
-        keep: Option<&dyn Fn(Vector, Vector) -> bool>,
+        keep: Option<(KeepTile<'_>, bool)>,
     ) -> Vec<&'a TriMesh> {
         let g = &layer.grid;
         let (tx, ty) = (layer.tiles_x, layer.tiles.len() / layer.tiles_x);
@@ -790,7 +796,10 @@ impl Scene {
                                 continue;
                             }
                             let grow = Vector::splat(CULL_MARGIN_M);
-                            if keep.is_some_and(|k| !k(*lo - grow, *hi + grow)) {
+                            let built = layer.tiles[tj * tx + ti].get().is_some();
+                            if keep.is_some_and(|(k, ask_built)| {
+                                (ask_built || !built) && !k(*lo - grow, *hi + grow)
+                            }) {
                                 continue;
                             }
                         }

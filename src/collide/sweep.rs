@@ -254,6 +254,11 @@ impl Scene {
         s: &ShapeSweep,
         all: bool,
     ) -> Vec<(Obstacle, Pose, &dyn Shape, Option<&exact::Pieces>)> {
+        if !all && s.pieces().is_some() {
+            // A tile not built yet is built only when the sweep touches its bounds box: one
+            // without would add no contact.
+            return self.obstacles_by_bounds(s, false);
+        }
         let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
         let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
         let meshes = self.tiles_meeting(lo, hi, all);
@@ -305,6 +310,17 @@ impl Scene {
         if s.pieces().is_none() {
             return self.obstacles(s, false);
         }
+        self.obstacles_by_bounds(s, true)
+    }
+
+    /// [`Scene::obstacles_touching_bounds`] for a sweep of convex pieces; with `ask_built`
+    /// false, every tile already built is kept as [`Scene::obstacles`] keeps it.
+    #[allow(clippy::type_complexity)]
+    fn obstacles_by_bounds(
+        &self,
+        s: &ShapeSweep,
+        ask_built: bool,
+    ) -> Vec<(Obstacle, Pose, &dyn Shape, Option<&exact::Pieces>)> {
         let (a, b) = (s.shape.compute_aabb(&s.start), s.shape.compute_aabb(&s.end));
         let (lo, hi) = (a.mins.min(b.mins), a.maxs.max(b.maxs));
         let touches_box = |blo: Vector, bhi: Vector| {
@@ -318,8 +334,8 @@ impl Scene {
             );
             s.touches_within(1.0, &at, &cuboid, None)
         };
-        let target = self.tiles_meeting_where(true, lo, hi, &touches_box);
-        let meshes = self.tiles_meeting_where(false, lo, hi, &touches_box);
+        let target = self.tiles_meeting_where(true, lo, hi, &touches_box, ask_built);
+        let meshes = self.tiles_meeting_where(false, lo, hi, &touches_box, ask_built);
         self.obstacles_of(target, meshes, lo, hi)
     }
 
