@@ -214,3 +214,59 @@ fn a_bottles_hidden_side_follows_its_neck() {
         }
     }
 }
+
+/// A solid resting on the support with nothing nearer the camera at its outline hides only the
+/// wedges beside its lower flanks: what it may cover is kept up to `WEDGE_SHARE` of its radius
+/// above the support (10.3 mm for the 30 mm cylinder), so the 6 mm block under the far flank
+/// above is still covered, and a box 12–16 mm above the table, 29–31 mm from the axis under
+/// the far flank (outside the grown solid, inside the column it covered, where a tilted finger
+/// tip swings), is free. Raised 20 mm off the table, or with a plate lying over part of its outline, the
+/// whole column stays; `hidden_under_resting` keeps it too.
+#[test]
+fn a_resting_unoccluded_solid_hides_only_the_wedge_under_its_flanks() {
+    use girth::collide::hidden::{WEDGE_SHARE, wedge_height_m};
+    let obj = off_centre();
+    let under = Cuboid {
+        min: [-0.03, Y0 + 0.022, TABLE_Z - 0.006],
+        max: [0.03, Y0 + 0.030, TABLE_Z - 1e-4],
+    };
+    // 12–16 mm above the table the solid grown by 1.5 mm reaches at most
+    // sqrt(31.5² − 14²) = 28.2 mm from the axis across the table (28.5 mm for its 24-gon); the
+    // column, 31.5 mm.
+    let flank = Cuboid {
+        min: [-0.03, Y0 + 0.029, TABLE_Z - 0.016],
+        max: [0.03, Y0 + 0.031, TABLE_Z - 0.012],
+    };
+    let d = SceneOptions::default();
+    let s = scene_of(&obj, &[], &d);
+    assert!(s.cover_left_out);
+    let p = profile(&camera(), &obj, 24);
+    assert!((wedge_height_m(&p) - WEDGE_SHARE * 0.03).abs() < 1e-12);
+    assert!(in_hidden(&s, &under));
+    assert!(!in_hidden(&s, &flank));
+    let kept = SceneOptions {
+        hidden_under_resting: true,
+        ..d
+    };
+    let s = scene_of(&obj, &[], &kept);
+    assert!(!s.cover_left_out);
+    assert!(in_hidden(&s, &under) && in_hidden(&s, &flank));
+    // Raised 20 mm above the table (the probes move with it).
+    let mut raised = off_centre();
+    raised.zc -= 0.02;
+    let up = |b: &Cuboid| Cuboid {
+        min: [b.min[0], b.min[1], b.min[2] - 0.02],
+        max: [b.max[0], b.max[1], b.max[2] - 0.02],
+    };
+    let s = scene_of(&raised, &[], &d);
+    assert!(!s.cover_left_out);
+    assert!(in_hidden(&s, &up(&flank)));
+    // A plate 10–15 mm over the cylinder's top, across its far flank along a third of it.
+    let plate = Cuboid {
+        min: [-0.06, Y0 + 0.02, TABLE_Z - 0.075],
+        max: [-0.02, Y0 + 0.08, TABLE_Z - 0.070],
+    };
+    let s = scene_of(&obj, &[plate], &d);
+    assert!(!s.cover_left_out);
+    assert!(in_hidden(&s, &flank));
+}

@@ -26,7 +26,8 @@ use nalgebra::{Point3, Unit, Vector3};
 use parry3d::math::Vector;
 use parry3d::shape::{ConvexPolyhedron, Shape, SharedShape};
 
-use crate::measure::{Profile, ShapeModel};
+use crate::io::DepthMap;
+use crate::measure::{EndState, Profile, ShapeModel};
 
 /// Sides of the polygon that stands for each circle of a solid of revolution (circumscribed:
 /// its edges touch the circle, so the polygon holds it).
@@ -305,16 +306,23 @@ fn intersect(a: &ConvexPolyhedron, b: &ConvexPolyhedron) -> Option<ConvexPolyhed
 
 /// The obstacles of the target's hidden side (see the module docs): each convex piece of the
 /// measured solid grown by `grow`, and with `depth > 0` what it may cover below it along
-/// `gravity` (camera frame, unit) and behind it along the camera rays (from the origin).
+/// `gravity` (camera frame, unit) and behind it along the camera rays (from the origin). With
+/// `cover_below` = `(support, h)`, what it may cover is kept only up to `h` above the support
+/// plane (normal towards the camera), each piece's solid then an obstacle of its own
+/// ([`wedge_height_m`]: a target resting on the support hides only the wedges beside its lower
+/// flanks).
 pub fn hidden_pieces(
     profile: &Profile,
     gravity: &Unit<Vector3<f64>>,
     grow: f64,
     depth: f64,
+    cover_below: Option<(&crate::plane::Plane, f64)>,
 ) -> Vec<SharedShape> {
+    let slab =
+        cover_below.and_then(|(plane, h)| (h > 0.0).then(|| slab_below(plane, h, depth)).flatten());
     let mut out = Vec::new();
     for piece in solid_pieces(profile, grow) {
-        let shape = if depth > 0.0 {
+        let cover = if depth > 0.0 && (cover_below.is_none() || slab.is_some()) {
             let down: Vec<Point3<f64>> = piece
                 .iter()
                 .flat_map(|p| [*p, p + gravity.into_inner() * depth])
@@ -326,17 +334,73 @@ pub fn hidden_pieces(
             let scale = 1.0 + 2.0 * depth / near.max(1e-3);
             let behind: Vec<Point3<f64>> = piece.iter().flat_map(|p| [*p, p * scale]).collect();
             match (hull_of(&down), hull_of(&behind)) {
-                (Some(g), Some(r)) => intersect(&g, &r).or_else(|| hull_of(&piece)),
-                _ => hull_of(&piece),
+                (Some(g), Some(r)) => intersect(&g, &r),
+                _ => None,
             }
         } else {
-            hull_of(&piece)
+            None
         };
-        if let Some(h) = shape {
-            out.push(SharedShape::new(h));
+        match (cover, &slab) {
+            // The whole column holds the piece itself.
+            (Some(c), None) => out.push(SharedShape::new(c)),
+            (Some(c), Some(sl)) => {
+                if let Some(h) = hull_of(&piece) {
+                    out.push(SharedShape::new(h));
+                }
+                if let Some(low) = intersect(&c, sl) {
+                    out.push(SharedShape::new(low));
+                }
+            }
+            (None, _) => {
+                if let Some(h) = hull_of(&piece) {
+                    out.push(SharedShape::new(h));
+                }
+            }
         }
     }
     out
+}
+
+/// The share of a resting solid's radius up to which the wedge beside its lower flank can hide
+/// an object whole: a round one of diameter `2 r (√2 − 1) / (√2 + 1)` ≈ 0.34 r touches the
+/// support, the flank and the vertical tangent (beyond the tangent a camera above sees it).
+pub const WEDGE_SHARE: f64 = 0.343;
+
+/// How high above the support what a resting target may cover reaches ([`hidden_pieces`]'s
+/// `cover_below`), metres: [`WEDGE_SHARE`] of the measured solid's largest radius (a ball's, a
+/// solid of revolution's); 0 for a box (its flat face rests on the support, with no wedge).
+pub fn wedge_height_m(profile: &Profile) -> f64 {
+    match profile.shape {
+        ShapeModel::Box => 0.0,
+        _ => {
+            let d = profile
+                .diameters_m
+                .iter()
+                .copied()
+                .filter(|d| d.is_finite())
+                .fold(0.0, f64::max);
+            WEDGE_SHARE * d / 2.0
+        }
+    }
+}
+
+/// The slab from `depth` below the plane to `h` above it, 2 m across (camera frame).
+fn slab_below(plane: &crate::plane::Plane, h: f64, depth: f64) -> Option<ConvexPolyhedron> {
+    let n = plane.normal.into_inner();
+    let u = n
+        .cross(&Vector3::x())
+        .try_normalize(1e-6)
+        .unwrap_or_else(|| n.cross(&Vector3::y()).normalize());
+    let v = n.cross(&u);
+    let mut pts = Vec::with_capacity(8);
+    for a in [-1.0, 1.0] {
+        for b in [-1.0, 1.0] {
+            for c in [-(depth + 0.01), h] {
+                pts.push(plane.point + u * a + v * b + n * c);
+            }
+        }
+    }
+    hull_of(&pts)
 }
 
 /// Gravity in the camera frame from back-projected depth nodes around the target: the downward
@@ -344,18 +408,214 @@ pub fn hidden_pieces(
 /// [`MAX_GRAVITY_FROM_VIEW_DEG`] of `view` (the camera ray through the target) and holds a
 /// fifth of the nodes; else `view` itself.
 pub fn gravity_from_nodes(nodes: &[Point3<f64>], view: &Unit<Vector3<f64>>) -> Unit<Vector3<f64>> {
+    gravity_of_support(support_of_nodes(nodes).as_ref(), view)
+}
+
+/// The support plane of depth nodes (camera frame) that [`gravity_from_nodes`] reads gravity
+/// from: their dominant plane ([`crate::plane::support`], at least a fifth of them), its normal
+/// towards the camera; `None` without one.
+pub fn support_of_nodes(nodes: &[Point3<f64>]) -> Option<crate::plane::Plane> {
     let opts = crate::plane::RansacOptions::default();
-    let Ok(fit) = crate::plane::support(nodes, &opts, 0.2, &Point3::origin()) else {
-        return *view;
-    };
-    let g = -fit.plane.normal;
-    if g.angle(view).to_degrees() <= MAX_GRAVITY_FROM_VIEW_DEG {
-        g
-    } else {
-        *view
+    crate::plane::support(nodes, &opts, 0.2, &Point3::origin())
+        .ok()
+        .map(|fit| fit.plane)
+}
+
+/// Gravity from a support plane ([`support_of_nodes`]): against its normal when that lies
+/// within [`MAX_GRAVITY_FROM_VIEW_DEG`] of `view`, else `view`.
+pub fn gravity_of_support(
+    support: Option<&crate::plane::Plane>,
+    view: &Unit<Vector3<f64>>,
+) -> Unit<Vector3<f64>> {
+    match support {
+        Some(p) if (-p.normal).angle(view).to_degrees() <= MAX_GRAVITY_FROM_VIEW_DEG => -p.normal,
+        _ => *view,
     }
 }
 
+/// How far above its support plane the measured solid's lowest point may lie for the target to
+/// rest on it ([`rests_on`]), metres: 5 mm. Anything hidden under a target lifts it off the
+/// support by at least its own thickness, and the thinnest object of a Clubs-style bin (a
+/// marker pen) is 13 mm; the measured solid's bottom (its circles' radius: 0.3 % median
+/// diameter error on generated scenes) lies well inside it.
+pub const RESTING_TOL_M: f64 = 0.005;
+
+/// Largest angle between a support plane's downward normal and gravity for [`rests_on`] to
+/// read it as the target's support, degrees.
+pub const RESTING_MAX_TILT_DEG: f64 = 10.0;
+
+/// Whether the measured solid rests on `support` (camera frame, normal towards the camera):
+/// its lowest point lies at most [`RESTING_TOL_M`] above the plane (or below it), and the
+/// plane is level with `gravity` within [`RESTING_MAX_TILT_DEG`]. False without a measured
+/// solid.
+pub fn rests_on(
+    profile: &Profile,
+    support: &crate::plane::Plane,
+    gravity: &Unit<Vector3<f64>>,
+) -> bool {
+    if (-support.normal).angle(gravity).to_degrees() > RESTING_MAX_TILT_DEG {
+        return false;
+    }
+    let lowest = solid_pieces(profile, 0.0)
+        .iter()
+        .flatten()
+        .map(|p| support.distance(p))
+        .fold(f64::INFINITY, f64::min);
+    lowest.is_finite() && lowest <= RESTING_TOL_M
+}
+
+/// Largest [`occluded_outline`] fraction of an outline that [`outline_clear`] still calls
+/// unoccluded: 5 %. On the fit seeds' top-1s, 188 of 215 fully visible objects (truth) read at
+/// most that with no occluded end, and 8 of 63 partly visible ones.
+pub const CLEAR_OUTLINE_MAX: f64 = 0.05;
+
+/// Whether nothing nearer the camera borders the target: no end occluded
+/// ([`EndState::Occluded`]) and at most [`CLEAR_OUTLINE_MAX`] of its outline occluded
+/// ([`occluded_outline`]).
+pub fn outline_clear(profile: &Profile, depth: &DepthMap) -> bool {
+    profile.ends.iter().all(|e| e.state != EndState::Occluded)
+        && occluded_outline(profile, depth) <= CLEAR_OUTLINE_MAX
+}
+
+/// The sign that turns an outline's travel direction into its outward normal: +1 for a
+/// positive shoelace area (the outward normal then lies right of the direction of travel).
+pub(crate) fn outward_sign(poly: &[[f64; 2]]) -> f64 {
+    let n = poly.len();
+    let area: f64 = (0..n)
+        .map(|i| {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum();
+    if area >= 0.0 { 1.0 } else { -1.0 }
+}
+
+/// The depth across an outline point: the object's nearest depth 2–5 px inside along the
+/// inward normal and the median depth 2–5 px outside, metres.
+pub(crate) struct OutlineJump {
+    pub(crate) inside_m: f64,
+    pub(crate) outside_m: f64,
+}
+
+impl OutlineJump {
+    /// A jump of more than `max(5 mm, 1 %)` towards the camera, as [`crate::measure::ends`]
+    /// judges an end: something nearer borders the object there.
+    pub(crate) fn towards_camera(&self) -> bool {
+        self.outside_m < self.inside_m - (0.005f64).max(0.01 * self.inside_m)
+    }
+}
+
+/// [`OutlineJump`] at outline point `p` with unit outward normal `out` (pixels); `None` without
+/// depth on both sides.
+pub(crate) fn outline_jump(depth: &DepthMap, p: [f64; 2], out: [f64; 2]) -> Option<OutlineJump> {
+    let at = |x: f64, y: f64| {
+        depth
+            .get(x.round() as i64, y.round() as i64)
+            .map(f64::from)
+            .filter(|d| d.is_finite() && *d > 0.0)
+    };
+    let inside_m = (2..=5)
+        .filter_map(|k| at(p[0] - out[0] * k as f64, p[1] - out[1] * k as f64))
+        .reduce(f64::min)?;
+    let mut outside: Vec<f64> = (2..=5)
+        .filter_map(|k| at(p[0] + out[0] * k as f64, p[1] + out[1] * k as f64))
+        .collect();
+    if outside.is_empty() {
+        return None;
+    }
+    outside.sort_by(f64::total_cmp);
+    Some(OutlineJump {
+        inside_m,
+        outside_m: outside[outside.len() / 2],
+    })
+}
+
+/// The fraction of a profile's outline where the depth just outside jumps towards the camera:
+/// at each outline vertex, the object's nearest depth 2–5 px inside along the outline's inward
+/// normal against the median depth 2–5 px outside; a jump of more than `max(5 mm, 1 %)` towards
+/// the camera (as [`crate::measure::ends`] judges an end) means something nearer borders the
+/// object there. Vertices without depth on both sides do not count; 0 when none has.
+pub fn occluded_outline(profile: &Profile, depth: &DepthMap) -> f64 {
+    let poly = &profile.outline_px;
+    let n = poly.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let sign = outward_sign(poly);
+    let (mut judged, mut jumps) = (0usize, 0usize);
+    for i in 0..n {
+        let (a, b) = (poly[(i + n - 1) % n], poly[(i + 1) % n]);
+        let t = [b[0] - a[0], b[1] - a[1]];
+        let len = t[0].hypot(t[1]);
+        if len < 1e-9 {
+            continue;
+        }
+        // Outward: right of the direction of travel for a positive shoelace area.
+        let out = [sign * t[1] / len, -sign * t[0] / len];
+        let Some(jump) = outline_jump(depth, poly[i], out) else {
+            continue;
+        };
+        judged += 1;
+        if jump.towards_camera() {
+            jumps += 1;
+        }
+    }
+    if judged == 0 {
+        0.0
+    } else {
+        jumps as f64 / judged as f64
+    }
+}
+
+/// The convex hull of 2D points, counter-clockwise (Andrew's monotone chain).
+pub(crate) fn convex_hull(mut pts: Vec<nalgebra::Point2<f64>>) -> Vec<nalgebra::Point2<f64>> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross =
+        |o: &nalgebra::Point2<f64>, a: &nalgebra::Point2<f64>, b: &nalgebra::Point2<f64>| {
+            (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+        };
+    let mut h: Vec<nalgebra::Point2<f64>> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let order: Vec<nalgebra::Point2<f64>> = if pass == 0 {
+            pts.clone()
+        } else {
+            pts.iter().rev().copied().collect()
+        };
+        for p in &order {
+            while h.len() >= start + 2 && cross(&h[h.len() - 2], &h[h.len() - 1], p) <= 0.0 {
+                h.pop();
+            }
+            h.push(*p);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// The signed distance of `p` into a counter-clockwise convex polygon: positive inside (to the
+/// nearest edge), negative outside (minus the distance to the polygon).
+pub(crate) fn hull_depth(hull: &[nalgebra::Point2<f64>], p: &nalgebra::Point2<f64>) -> f64 {
+    let n = hull.len();
+    let mut inside = true;
+    let mut nearest = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (hull[i], hull[(i + 1) % n]);
+        let d = b - a;
+        let w = p - a;
+        let l2 = d.norm_squared().max(1e-18);
+        if d.x * w.y - d.y * w.x < 0.0 {
+            inside = false;
+        }
+        let t = (w.dot(&d) / l2).clamp(0.0, 1.0);
+        nearest = nearest.min((w - d * t).norm());
+    }
+    if inside { nearest } else { -nearest }
+}
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -135,6 +135,18 @@ pub struct SceneOptions {
     /// (default 0.3: through the support of anything in a bin; 0 = the solid alone).
     #[serde(default = "hidden_depth")]
     pub hidden_depth_m: f64,
+    /// Keep what the target may cover below it as an obstacle to its full depth also when the
+    /// target rests on the bin's floor ([`super::hidden::rests_on`]: its measured solid's lowest
+    /// point within 5 mm of the container's floor slab, else of the support plane of the depth
+    /// around it) and nothing nearer the camera borders it ([`super::hidden::outline_clear`]).
+    /// Default false: the space is then kept only up to [`super::hidden::wedge_height_m`]
+    /// above the floor (0.34 of the solid's radius; none under a box). Under such a target a
+    /// hidden object can only lie whole in the wedges beside its lower flanks (anything under
+    /// it would lift it off the floor by its thickness), and no neighbour lies over its outline.
+    /// On 11 fit seeds (5100–5900) that gave 4 more objects a grasp, all 4 held, and changed 4
+    /// other top-1s, all still held (README, "Grasps that hold").
+    #[serde(default)]
+    pub hidden_under_resting: bool,
     /// Where the hidden side's gravity comes from (default `local`: the dominant plane of the
     /// depth nodes around the target, [`super::hidden::gravity_from_nodes`], within 5° of the
     /// truth for all but 3 of 475 objects on fit scenes and cheaper to sweep than the frame's;
@@ -186,6 +198,7 @@ impl Default for SceneOptions {
             target_hidden: true,
             hidden_grow_m: hidden_grow(),
             hidden_depth_m: hidden_depth(),
+            hidden_under_resting: false,
             gravity: local_gravity(),
         }
     }
@@ -212,6 +225,10 @@ pub struct Scene {
     pub(super) hidden_placed: Vec<Option<super::exact::Pieces>>,
     /// Gravity in the camera frame, as the hidden side used it.
     pub gravity: nalgebra::Unit<nalgebra::Vector3<f64>>,
+    /// Whether the hidden side is the measured solid alone, without what it may cover below
+    /// it: the target rests on the support and nothing nearer the camera borders it
+    /// ([`SceneOptions::hidden_under_resting`]).
+    pub cover_left_out: bool,
     /// Container boxes.
     pub boxes: Vec<(Pose, SharedShape)>,
     /// Meshed pixel region `[x0, y0, x1, y1]` (inclusive-exclusive).
@@ -650,16 +667,33 @@ impl Scene {
         let view = nalgebra::Unit::try_new(view, 1e-9)
             .filter(|v| v.iter().all(|c| c.is_finite()))
             .unwrap_or_else(nalgebra::Vector3::z_axis);
+        let support = super::hidden::support_of_nodes(&support_sample(&grid));
         let gravity = scene_opts
             .gravity
             .resolve(depth, camera)
-            .unwrap_or_else(|| super::hidden::gravity_from_nodes(&support_sample(&grid), &view));
+            .unwrap_or_else(|| super::hidden::gravity_of_support(support.as_ref(), &view));
+        // What the target may cover below it is left out when it rests on the bin's floor (the
+        // container's floor slab, else the support plane of the depth around it) with nothing
+        // nearer the camera bordering it (see `SceneOptions::hidden_under_resting`).
+        let floor = floor_plane(container, &gravity).or(support);
+        let cover_left_out = target.is_some()
+            && scene_opts.target_hidden
+            && !scene_opts.hidden_under_resting
+            && scene_opts.hidden_depth_m > 0.0
+            && floor
+                .as_ref()
+                .is_some_and(|f| super::hidden::rests_on(profile, f, &gravity))
+            && super::hidden::outline_clear(profile, depth);
         let hidden = if target.is_some() && scene_opts.target_hidden {
             super::hidden::hidden_pieces(
                 profile,
                 &gravity,
                 scene_opts.hidden_grow_m,
                 scene_opts.hidden_depth_m,
+                floor
+                    .as_ref()
+                    .filter(|_| cover_left_out)
+                    .map(|f| (f, super::hidden::wedge_height_m(profile))),
             )
         } else {
             Vec::new()
@@ -676,6 +710,7 @@ impl Scene {
             hidden,
             hidden_placed,
             gravity,
+            cover_left_out,
             boxes,
             region_px: region,
             stride_px: stride,
@@ -899,6 +934,33 @@ fn support_sample(grid: &Grid) -> Vec<nalgebra::Point3<f64>> {
         .step_by(step)
         .map(|v| nalgebra::Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)))
         .collect()
+}
+
+/// The top face of the container's floor slab (camera frame, normal towards the camera): the
+/// box whose thinnest axis lies within 30° of gravity, the largest of them across it; `None`
+/// without one.
+fn floor_plane(
+    container: &[ContainerBox],
+    gravity: &nalgebra::Unit<nalgebra::Vector3<f64>>,
+) -> Option<crate::plane::Plane> {
+    container
+        .iter()
+        .filter_map(|b| {
+            let h = b.half_extents_m;
+            let thin = (0..3).min_by(|&i, &j| h[i].total_cmp(&h[j]))?;
+            let axis = b.pose.rotation * nalgebra::Vector3::ith(thin, 1.0);
+            let up = if axis.dot(gravity) > 0.0 { -axis } else { axis };
+            (up.dot(gravity) <= -(30f64.to_radians().cos())).then(|| {
+                let area: f64 = (0..3).filter(|&k| k != thin).map(|k| h[k]).product();
+                let top = b.pose.translation.vector + up * h[thin];
+                (nalgebra::Point3::from(top), up, area)
+            })
+        })
+        .max_by(|a, b| a.2.total_cmp(&b.2))
+        .map(|(point, up, _)| crate::plane::Plane {
+            point,
+            normal: nalgebra::Unit::new_normalize(up),
+        })
 }
 
 /// The most depth nodes the support plane is fitted to (see [`super::hidden::gravity_from_nodes`]).

@@ -42,6 +42,8 @@ use super::approach::Clearance;
 use super::candidate::Section;
 use super::score::ScoreOptions;
 use crate::camera::Camera;
+pub use crate::collide::hidden::occluded_outline;
+use crate::collide::hidden::{convex_hull, hull_depth, outline_jump, outward_sign};
 use crate::gripper::Gripper;
 use crate::io::DepthMap;
 use crate::measure::{EndState, Profile, ShapeModel};
@@ -530,96 +532,6 @@ pub fn predict_on(
     }
 }
 
-/// The sign that turns an outline's travel direction into its outward normal: +1 for a
-/// positive shoelace area (the outward normal then lies right of the direction of travel).
-fn outward_sign(poly: &[[f64; 2]]) -> f64 {
-    let n = poly.len();
-    let area: f64 = (0..n)
-        .map(|i| {
-            let (p, q) = (poly[i], poly[(i + 1) % n]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum();
-    if area >= 0.0 { 1.0 } else { -1.0 }
-}
-
-/// The depth across an outline point: the object's nearest depth 2–5 px inside along the
-/// inward normal and the median depth 2–5 px outside, metres.
-struct OutlineJump {
-    inside_m: f64,
-    outside_m: f64,
-}
-
-impl OutlineJump {
-    /// A jump of more than `max(5 mm, 1 %)` towards the camera, as [`crate::measure::ends`]
-    /// judges an end: something nearer borders the object there.
-    fn towards_camera(&self) -> bool {
-        self.outside_m < self.inside_m - (0.005f64).max(0.01 * self.inside_m)
-    }
-}
-
-/// [`OutlineJump`] at outline point `p` with unit outward normal `out` (pixels); `None` without
-/// depth on both sides.
-fn outline_jump(depth: &DepthMap, p: [f64; 2], out: [f64; 2]) -> Option<OutlineJump> {
-    let at = |x: f64, y: f64| {
-        depth
-            .get(x.round() as i64, y.round() as i64)
-            .map(f64::from)
-            .filter(|d| d.is_finite() && *d > 0.0)
-    };
-    let inside_m = (2..=5)
-        .filter_map(|k| at(p[0] - out[0] * k as f64, p[1] - out[1] * k as f64))
-        .reduce(f64::min)?;
-    let mut outside: Vec<f64> = (2..=5)
-        .filter_map(|k| at(p[0] + out[0] * k as f64, p[1] + out[1] * k as f64))
-        .collect();
-    if outside.is_empty() {
-        return None;
-    }
-    outside.sort_by(f64::total_cmp);
-    Some(OutlineJump {
-        inside_m,
-        outside_m: outside[outside.len() / 2],
-    })
-}
-
-/// The fraction of a profile's outline where the depth just outside jumps towards the camera:
-/// at each outline vertex, the object's nearest depth 2–5 px inside along the outline's inward
-/// normal against the median depth 2–5 px outside; a jump of more than `max(5 mm, 1 %)` towards
-/// the camera (as [`crate::measure::ends`] judges an end) means something nearer borders the
-/// object there. Vertices without depth on both sides do not count; 0 when none has.
-pub fn occluded_outline(profile: &Profile, depth: &DepthMap) -> f64 {
-    let poly = &profile.outline_px;
-    let n = poly.len();
-    if n < 3 {
-        return 0.0;
-    }
-    let sign = outward_sign(poly);
-    let (mut judged, mut jumps) = (0usize, 0usize);
-    for i in 0..n {
-        let (a, b) = (poly[(i + n - 1) % n], poly[(i + 1) % n]);
-        let t = [b[0] - a[0], b[1] - a[1]];
-        let len = t[0].hypot(t[1]);
-        if len < 1e-9 {
-            continue;
-        }
-        // Outward: right of the direction of travel for a positive shoelace area.
-        let out = [sign * t[1] / len, -sign * t[0] / len];
-        let Some(jump) = outline_jump(depth, poly[i], out) else {
-            continue;
-        };
-        judged += 1;
-        if jump.towards_camera() {
-            jumps += 1;
-        }
-    }
-    if judged == 0 {
-        0.0
-    } else {
-        jumps as f64 / judged as f64
-    }
-}
-
 /// The lowest of [`occluder_heights`], metres: NaN without an occluded end or when one of them
 /// shows no depth beyond its tip (an unseen occluder may lie on the object).
 pub fn lowest_occluder(profile: &Profile, depth: &DepthMap, camera: &Camera) -> f64 {
@@ -938,54 +850,4 @@ pub fn side_resting(
         .iter()
         .filter(|o| rests_on(o))
         .count()
-}
-
-/// The convex hull of 2D points, counter-clockwise (Andrew's monotone chain).
-fn convex_hull(mut pts: Vec<nalgebra::Point2<f64>>) -> Vec<nalgebra::Point2<f64>> {
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    if pts.len() < 3 {
-        return pts;
-    }
-    let cross =
-        |o: &nalgebra::Point2<f64>, a: &nalgebra::Point2<f64>, b: &nalgebra::Point2<f64>| {
-            (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
-        };
-    let mut h: Vec<nalgebra::Point2<f64>> = Vec::with_capacity(2 * pts.len());
-    for pass in 0..2 {
-        let start = h.len();
-        let order: Vec<nalgebra::Point2<f64>> = if pass == 0 {
-            pts.clone()
-        } else {
-            pts.iter().rev().copied().collect()
-        };
-        for p in &order {
-            while h.len() >= start + 2 && cross(&h[h.len() - 2], &h[h.len() - 1], p) <= 0.0 {
-                h.pop();
-            }
-            h.push(*p);
-        }
-        h.pop();
-    }
-    h
-}
-
-/// The signed distance of `p` into a counter-clockwise convex polygon: positive inside (to the
-/// nearest edge), negative outside (minus the distance to the polygon).
-fn hull_depth(hull: &[nalgebra::Point2<f64>], p: &nalgebra::Point2<f64>) -> f64 {
-    let n = hull.len();
-    let mut inside = true;
-    let mut nearest = f64::INFINITY;
-    for i in 0..n {
-        let (a, b) = (hull[i], hull[(i + 1) % n]);
-        let d = b - a;
-        let w = p - a;
-        let l2 = d.norm_squared().max(1e-18);
-        if d.x * w.y - d.y * w.x < 0.0 {
-            inside = false;
-        }
-        let t = (w.dot(&d) / l2).clamp(0.0, 1.0);
-        nearest = nearest.min((w - d * t).norm());
-    }
-    if inside { nearest } else { -nearest }
 }
