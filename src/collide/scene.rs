@@ -670,22 +670,27 @@ impl Scene {
         let view = nalgebra::Unit::try_new(view, 1e-9)
             .filter(|v| v.iter().all(|c| c.is_finite()))
             .unwrap_or_else(nalgebra::Vector3::z_axis);
-        let support = super::hidden::support_of_nodes(&support_sample(&grid));
+        // The support plane of the depth around the target (RANSAC), fitted only when gravity
+        // or the floor under the target needs it.
+        let local = std::cell::OnceCell::new();
+        let support =
+            || *local.get_or_init(|| super::hidden::support_of_nodes(&support_sample(&grid)));
         let gravity = scene_opts
             .gravity
             .resolve(depth, camera)
-            .unwrap_or_else(|| super::hidden::gravity_of_support(support.as_ref(), &view));
-        // What the target may cover below it is left out when it rests on the bin's floor (the
-        // container's floor slab, else the support plane of the depth around it) with nothing
-        // nearer the camera bordering it (see `SceneOptions::hidden_under_resting`).
-        let floor = floor_plane(container, &gravity).or(support);
-        let cover_left_out = target.is_some()
+            .unwrap_or_else(|| super::hidden::gravity_of_support(support().as_ref(), &view));
+        // What the target may cover below it is kept only up to its wedges when it rests on the
+        // bin's floor (the container's floor slab, else the support plane of the depth around
+        // it) with nothing nearer the camera bordering it (`SceneOptions::hidden_under_resting`).
+        let floor = (target.is_some()
             && scene_opts.target_hidden
             && !scene_opts.hidden_under_resting
-            && scene_opts.hidden_depth_m > 0.0
-            && floor
-                .as_ref()
-                .is_some_and(|f| super::hidden::rests_on(profile, f, &gravity))
+            && scene_opts.hidden_depth_m > 0.0)
+            .then(|| floor_plane(container, &gravity).or_else(support))
+            .flatten();
+        let cover_left_out = floor
+            .as_ref()
+            .is_some_and(|f| super::hidden::rests_on(profile, f, &gravity))
             && super::hidden::outline_clear(profile, depth);
         let hidden = if target.is_some() && scene_opts.target_hidden {
             super::hidden::hidden_pieces(
