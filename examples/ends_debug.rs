@@ -792,40 +792,8 @@ fn pixel_crossing(
     u: nalgebra::Vector3<f64>,
     r: f64,
 ) -> (f64, f64) {
-    let x = if u.x.abs() < 0.9 {
-        nalgebra::Vector3::x()
-    } else {
-        nalgebra::Vector3::y()
-    };
-    let f1 = u.cross(&x).normalize();
-    let f2 = u.cross(&f1);
-    let img: Vec<[f64; 2]> = (0..720)
-        .filter_map(|k| {
-            let g = k as f64 * std::f64::consts::TAU / 720.0;
-            camera
-                .project(&nalgebra::Point3::from(
-                    c + (f1 * g.cos() + f2 * g.sin()) * r,
-                ))
-                .map(|q| [q.x, q.y])
-        })
-        .collect();
-    let mut area = 0.0;
-    for k in 0..img.len() {
-        let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
-        area += p0[0] * p1[1] - p1[0] * p0[1];
-    }
-    let sign = area.signum();
-    let depth_in = |q: [f64; 2]| -> f64 {
-        (0..img.len())
-            .map(|k| {
-                let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
-                let (ex, ey) = (p1[0] - p0[0], p1[1] - p0[1]);
-                let l = ex.hypot(ey).max(1e-12) * sign;
-                let (nx, ny) = (-ey / l, ex / l);
-                nx * q[0] + ny * q[1] - (nx * p0[0] + ny * p0[1])
-            })
-            .fold(f64::INFINITY, f64::min)
-    };
+    let img = circle_image(camera, c, u, r, 720);
+    let depth_in = |q: [f64; 2]| depth_inside(&img, q);
     let (lo, hi) = img.iter().fold(
         ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
         |(lo, hi), q| {
@@ -857,6 +825,60 @@ fn pixel_crossing(
     (worst_clean, worst_raw)
 }
 
+/// The image of the circle of radius `r` about `c` in the plane normal to `u`, `n` points (px),
+/// turned to a positive shoelace area (as [`depth_inside`] takes it).
+fn circle_image(
+    camera: &girth::camera::Camera,
+    c: nalgebra::Vector3<f64>,
+    u: nalgebra::Vector3<f64>,
+    r: f64,
+    n: usize,
+) -> Vec<[f64; 2]> {
+    let x = if u.x.abs() < 0.9 {
+        nalgebra::Vector3::x()
+    } else {
+        nalgebra::Vector3::y()
+    };
+    let e1 = u.cross(&x).normalize();
+    let e2 = u.cross(&e1);
+    let mut img: Vec<[f64; 2]> = (0..n)
+        .filter_map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / n as f64;
+            camera
+                .project(&nalgebra::Point3::from(
+                    c + (e1 * a.cos() + e2 * a.sin()) * r,
+                ))
+                .map(|p| [p.x, p.y])
+        })
+        .collect();
+    let m = img.len();
+    let area: f64 = (0..m)
+        .map(|k| {
+            let (p0, p1) = (img[k], img[(k + 1) % m]);
+            p0[0] * p1[1] - p1[0] * p0[1]
+        })
+        .sum();
+    if area < 0.0 {
+        img.reverse();
+    }
+    img
+}
+
+/// How far `q` lies inside the convex polygon `img` of positive area ([`circle_image`]), px
+/// (negative outside).
+fn depth_inside(img: &[[f64; 2]], q: [f64; 2]) -> f64 {
+    let n = img.len();
+    (0..n)
+        .map(|k| {
+            let (p0, p1) = (img[k], img[(k + 1) % n]);
+            let (ex, ey) = (p1[0] - p0[0], p1[1] - p0[1]);
+            let l = ex.hypot(ey).max(1e-12);
+            let (nx, ny) = (-ey / l, ex / l);
+            nx * q[0] + ny * q[1] - (nx * p0[0] + ny * p0[1])
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn rim_crossing(
     clean: &girth::measure::mask::CleanMask,
     camera: &girth::camera::Camera,
@@ -865,40 +887,8 @@ fn rim_crossing(
     r: f64,
     tip: [f64; 2],
 ) -> (f64, f64) {
-    let x = if u.x.abs() < 0.9 {
-        nalgebra::Vector3::x()
-    } else {
-        nalgebra::Vector3::y()
-    };
-    let e1 = u.cross(&x).normalize();
-    let e2 = u.cross(&e1);
-    let img: Vec<[f64; 2]> = (0..64)
-        .filter_map(|k| {
-            let a = k as f64 * std::f64::consts::TAU / 64.0;
-            camera
-                .project(&nalgebra::Point3::from(
-                    c + (e1 * a.cos() + e2 * a.sin()) * r,
-                ))
-                .map(|p| [p.x, p.y])
-        })
-        .collect();
-    let mut area = 0.0;
-    for k in 0..img.len() {
-        let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
-        area += p0[0] * p1[1] - p1[0] * p0[1];
-    }
-    let sign = area.signum();
-    let depth_in = |q: [f64; 2]| -> f64 {
-        (0..img.len())
-            .map(|k| {
-                let (p0, p1) = (img[k], img[(k + 1) % img.len()]);
-                let (ex, ey) = (p1[0] - p0[0], p1[1] - p0[1]);
-                let l = ex.hypot(ey).max(1e-12) * sign;
-                let (nx, ny) = (-ey / l, ex / l);
-                nx * q[0] + ny * q[1] - (nx * p0[0] + ny * p0[1])
-            })
-            .fold(f64::INFINITY, f64::min)
-    };
+    let img = circle_image(camera, c, u, r, 64);
+    let depth_in = |q: [f64; 2]| depth_inside(&img, q);
     let poly = &clean.polygon;
     let n = poly.len();
     let reach = 1.5 * clean.inscribed_diameter_px + 2.0;
