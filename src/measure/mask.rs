@@ -922,6 +922,153 @@ pub(crate) fn shoelace(p: &[[f64; 2]]) -> f64 {
         / 2.0
 }
 
+/// `v.ceil() as i64` without libm's call (baseline x86-64 has no rounding instruction):
+/// truncation and one step, exact below 2^52 in magnitude (so NaN and the rest take `ceil`).
+#[inline]
+fn ceil_i64(v: f64) -> i64 {
+    if v.abs() < 4.5e15 {
+        let t = v as i64;
+        if (t as f64) < v { t + 1 } else { t }
+    } else {
+        v.ceil() as i64
+    }
+}
+
+/// `v.floor() as i64`, as [`ceil_i64`].
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    if v.abs() < 4.5e15 {
+        let t = v as i64;
+        if (t as f64) > v { t - 1 } else { t }
+    } else {
+        v.floor() as i64
+    }
+}
+
+/// How far apart two squared distances of [`outside_near`] must be, relatively, for their
+/// order to be that of their `hypot`s without taking them: the squares are within 3 ulps of the
+/// exact one and `hypot` within 1 ulp of its root, so a margin a million times wider than
+/// their errors leaves no doubt.
+const SQUARE_MARGIN: f64 = 1e-9;
+
+/// The pixels of `given` that are off (0) and lie within `reach` px of one of `samples` (the
+/// Euclidean distance of the pixel's centre, `f64::hypot`), of those each one with a pixel of
+/// `given` on among its eight neighbours, with the index of its nearest sample (the first of
+/// equally near ones). In no particular order; a pixel appears once.
+///
+/// The rim fit's pixels outside the mask next to its outline
+/// ([`super::profile::rim_end_given`]): a table over the samples' reach instead of a hash map
+/// of pixels, and distances compared by their squares, the `hypot`s taken only where two
+/// squares (or a square and `reach`'s) lie within [`SQUARE_MARGIN`] of each other, so every
+/// comparison is the `hypot`s', bit for bit.
+pub fn outside_near(
+    given: &Mask,
+    samples: impl Iterator<Item = [f64; 2]> + Clone,
+    reach: f64,
+) -> Vec<([f64; 2], usize)> {
+    let (gw, gh) = (i64::from(given.width()), i64::from(given.height()));
+    let on = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < gw && y < gh && given.get_pixel(x as u32, y as u32).0[0] != 0
+    };
+    // Each sample's square of pixels, clipped to the image (pixels outside it are never kept).
+    let square = |q: &[f64; 2]| {
+        (
+            ceil_i64(q[0] - reach).max(0),
+            floor_i64(q[0] + reach).min(gw - 1),
+            ceil_i64(q[1] - reach).max(0),
+            floor_i64(q[1] + reach).min(gh - 1),
+        )
+    };
+    let (mut bx0, mut bx1, mut by0, mut by1) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
+    for q in samples.clone() {
+        let (xa, xb, ya, yb) = square(&q);
+        if xa <= xb && ya <= yb {
+            (bx0, bx1, by0, by1) = (bx0.min(xa), bx1.max(xb), by0.min(ya), by1.max(yb));
+        }
+    }
+    if bx0 > bx1 {
+        return Vec::new();
+    }
+    let bw = (bx1 - bx0 + 1) as usize;
+    // A squared distance whose order against another's is certain: finite, and too large to
+    // have lost precision to underflow.
+    let sure = |sq: f64| sq.is_finite() && sq > 1e-200;
+    let r2 = reach * reach;
+    let (r2_lo, r2_hi) = (r2 * (1.0 - SQUARE_MARGIN), r2 * (1.0 + SQUARE_MARGIN));
+    // Per pixel of the box: 0, or 1 + its place in `found`.
+    let mut slot = vec![0u32; bw * (by1 - by0 + 1) as usize];
+    // Each pixel reached: its place, the sample it takes (the first to reach it until one is
+    // at a distance under infinity) and, when one was, that sample's offset and its square.
+    struct Reached {
+        x: i64,
+        y: i64,
+        sample: usize,
+        best: Option<(f64, f64, f64)>,
+    }
+    let mut found: Vec<Reached> = Vec::new();
+    for (i, q) in samples.enumerate() {
+        let (xa, xb, ya, yb) = square(&q);
+        for y in ya..=yb {
+            for x in xa..=xb {
+                if on(x, y) {
+                    continue;
+                }
+                let (dx, dy) = (x as f64 - q[0], y as f64 - q[1]);
+                let sq = dx * dx + dy * dy;
+                // `hypot(dx, dy) > reach`, from the square where it decides.
+                let beyond = if sq < r2_lo {
+                    false
+                } else if sq > r2_hi {
+                    true
+                } else {
+                    dx.hypot(dy) > reach
+                };
+                if beyond {
+                    continue;
+                }
+                let s = &mut slot[(y - by0) as usize * bw + (x - bx0) as usize];
+                if *s == 0 {
+                    found.push(Reached {
+                        x,
+                        y,
+                        sample: i,
+                        best: None,
+                    });
+                    *s = found.len() as u32;
+                }
+                let e = &mut found[*s as usize - 1];
+                // `hypot(dx, dy) < ` the best's `hypot` (infinity while there is none).
+                let nearer = match e.best {
+                    None if sq.is_finite() => true,
+                    None => dx.hypot(dy) < f64::INFINITY,
+                    Some((bsq, _, _))
+                        if sure(sq) && sure(bsq) && sq > bsq * (1.0 + SQUARE_MARGIN) =>
+                    {
+                        false
+                    }
+                    Some((bsq, _, _))
+                        if sure(sq) && sure(bsq) && sq < bsq * (1.0 - SQUARE_MARGIN) =>
+                    {
+                        true
+                    }
+                    Some((_, bdx, bdy)) => dx.hypot(dy) < bdx.hypot(bdy),
+                };
+                if nearer {
+                    e.sample = i;
+                    e.best = Some((sq, dx, dy));
+                }
+            }
+        }
+    }
+    found
+        .into_iter()
+        .filter(|e| {
+            (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(e.x + dx, e.y + dy)))
+        })
+        .map(|e| ([e.x as f64, e.y as f64], e.sample))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -934,6 +1081,80 @@ mod tests {
                 0
             }])
         })
+    }
+
+    /// [`outside_near`] against the hash map of pixels it replaced (every pixel of each
+    /// sample's square, the distance taken first), sorted: the same pixels with the same
+    /// nearest sample, on pseudo-random masks with samples inside, outside and past the image's
+    /// edges, at several reaches (ties of distance included: samples on whole and half pixels).
+    #[test]
+    fn outside_near_matches_a_map_of_pixels() {
+        let reference = |g: &Mask, samples: &[[f64; 2]], reach: f64| {
+            let (gw, gh) = (i64::from(g.width()), i64::from(g.height()));
+            let on = |x: i64, y: i64| {
+                x >= 0 && y >= 0 && x < gw && y < gh && g.get_pixel(x as u32, y as u32).0[0] != 0
+            };
+            let mut near: std::collections::HashMap<(i64, i64), (f64, usize)> =
+                std::collections::HashMap::new();
+            for (i, q) in samples.iter().enumerate() {
+                let (xa, xb) = ((q[0] - reach).ceil() as i64, (q[0] + reach).floor() as i64);
+                let (ya, yb) = ((q[1] - reach).ceil() as i64, (q[1] + reach).floor() as i64);
+                for y in ya..=yb {
+                    for x in xa..=xb {
+                        let d = (x as f64 - q[0]).hypot(y as f64 - q[1]);
+                        if d > reach || x < 0 || y < 0 || x >= gw || y >= gh || on(x, y) {
+                            continue;
+                        }
+                        let e = near.entry((x, y)).or_insert((f64::INFINITY, i));
+                        if d < e.0 {
+                            *e = (d, i);
+                        }
+                    }
+                }
+            }
+            let mut v: Vec<([f64; 2], usize)> = near
+                .into_iter()
+                .filter(|&((x, y), _)| {
+                    (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
+                })
+                .map(|((x, y), (_, i))| ([x as f64, y as f64], i))
+                .collect();
+            v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            v
+        };
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut nonempty = 0;
+        for case in 0..300u32 {
+            let (w, h) = (1 + case % 29, 1 + (case * 5) % 31);
+            let mut g = GrayImage::new(w, h);
+            for _ in 0..(case % 60) {
+                let r = next();
+                let (x, y) = ((r % u64::from(w)) as u32, ((r >> 32) % u64::from(h)) as u32);
+                g.put_pixel(x, y, Luma([255]));
+            }
+            let samples: Vec<[f64; 2]> = (0..(case % 40))
+                .map(|_| {
+                    let r = next();
+                    // Quarter pixels from 4 px before the image to 4 px past it.
+                    let f = |v: u64, n: u32| (v % u64::from(4 * n + 32)) as f64 / 4.0 - 4.0;
+                    [f(r, w), f(r >> 32, h)]
+                })
+                .collect();
+            for reach in [0.5, 1.0, 2.5, 3.7] {
+                let mut got = outside_near(&g, samples.iter().copied(), reach);
+                got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+                let want = reference(&g, &samples, reach);
+                nonempty += usize::from(!want.is_empty());
+                assert_eq!(got, want, "case {case} reach {reach}");
+            }
+        }
+        assert!(nonempty > 300, "{nonempty}");
     }
 
     /// The row-skipping bounding box against a plain scan, on scattered pixels (a pseudo-random

@@ -1279,37 +1279,8 @@ pub fn rim_end_given(
     }
     // With the mask as given: the centres of its outside pixels next to its outline, near the
     // polygon's samples, each with its nearest sample (whose hidden state it takes).
-    let outside: Option<Vec<([f64; 2], usize)>> = given.map(|g| {
-        let (gw, gh) = (i64::from(g.width()), i64::from(g.height()));
-        let on = |x: i64, y: i64| {
-            x >= 0 && y >= 0 && x < gw && y < gh && g.get_pixel(x as u32, y as u32).0[0] != 0
-        };
-        let mut near: std::collections::HashMap<(i64, i64), (f64, usize)> =
-            std::collections::HashMap::new();
-        let reach = RIM_GIVEN_REACH_PX;
-        for (i, (q, _)) in boundary.iter().enumerate() {
-            let (xa, xb) = ((q[0] - reach).ceil() as i64, (q[0] + reach).floor() as i64);
-            let (ya, yb) = ((q[1] - reach).ceil() as i64, (q[1] + reach).floor() as i64);
-            for y in ya..=yb {
-                for x in xa..=xb {
-                    let d = (x as f64 - q[0]).hypot(y as f64 - q[1]);
-                    if d > reach || x < 0 || y < 0 || x >= gw || y >= gh || on(x, y) {
-                        continue;
-                    }
-                    let e = near.entry((x, y)).or_insert((f64::INFINITY, i));
-                    if d < e.0 {
-                        *e = (d, i);
-                    }
-                }
-            }
-        }
-        near.into_iter()
-            .filter(|&((x, y), _)| {
-                (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
-            })
-            .map(|((x, y), (_, i))| ([x as f64, y as f64], i))
-            .collect()
-    });
+    let outside: Option<Vec<([f64; 2], usize)>> = given
+        .map(|g| super::mask::outside_near(g, boundary.iter().map(|b| b.0), RIM_GIVEN_REACH_PX));
     // Whether something nearer hides the outline at each sample ([`hidden_outline`]), judged
     // only for a sample that some circle's image would otherwise take in (0: not yet judged,
     // 1: hidden, 2: seen), so that an outline nothing hides costs one judgement per circle.
