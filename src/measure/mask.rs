@@ -967,9 +967,9 @@ pub fn outside_near(
     reach: f64,
 ) -> Vec<([f64; 2], usize)> {
     let (gw, gh) = (i64::from(given.width()), i64::from(given.height()));
-    let on = |x: i64, y: i64| {
-        x >= 0 && y >= 0 && x < gw && y < gh && given.get_pixel(x as u32, y as u32).0[0] != 0
-    };
+    let raw = given.as_raw();
+    let on =
+        |x: i64, y: i64| x >= 0 && y >= 0 && x < gw && y < gh && raw[(y * gw + x) as usize] != 0;
     // Each sample's square of pixels, clipped to the image (pixels outside it are never kept).
     let square = |q: &[f64; 2]| {
         (
@@ -1008,13 +1008,21 @@ pub fn outside_near(
     let mut found: Vec<Reached> = Vec::new();
     for (i, q) in samples.enumerate() {
         let (xa, xb, ya, yb) = square(&q);
+        if xa > xb {
+            continue;
+        }
         for y in ya..=yb {
-            for x in xa..=xb {
-                if on(x, y) {
-                    continue;
-                }
-                let (dx, dy) = (x as f64 - q[0], y as f64 - q[1]);
-                let sq = dx * dx + dy * dy;
+            let dy = y as f64 - q[1];
+            let dy2 = dy * dy;
+            // Every pixel of the row lies beyond: its square is at least `dy2`.
+            if dy2 > r2_hi {
+                continue;
+            }
+            let row = &raw[(y * gw + xa) as usize..=(y * gw + xb) as usize];
+            let slots = (y - by0) as usize * bw;
+            for (x, _) in (xa..).zip(row).filter(|(_, m)| **m == 0) {
+                let dx = x as f64 - q[0];
+                let sq = dx * dx + dy2;
                 // `hypot(dx, dy) > reach`, from the square where it decides.
                 let beyond = if sq < r2_lo {
                     false
@@ -1026,7 +1034,7 @@ pub fn outside_near(
                 if beyond {
                     continue;
                 }
-                let s = &mut slot[(y - by0) as usize * bw + (x - bx0) as usize];
+                let s = &mut slot[slots + (x - bx0) as usize];
                 if *s == 0 {
                     found.push(Reached {
                         x,
@@ -1060,11 +1068,24 @@ pub fn outside_near(
             }
         }
     }
+    // Whether one of the eight neighbours is on: away from the image's edges, the three rows'
+    // bytes OR-ed.
+    let touches = |x: i64, y: i64| {
+        if x >= 1 && y >= 1 && x + 1 < gw && y + 1 < gh {
+            let i = (y * gw + x) as usize;
+            let w = gw as usize;
+            let (up, down) = (&raw[i - w - 1..=i - w + 1], &raw[i + w - 1..=i + w + 1]);
+            up.iter()
+                .chain(down)
+                .fold(raw[i - 1] | raw[i + 1], |a, &v| a | v)
+                != 0
+        } else {
+            (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
+        }
+    };
     found
         .into_iter()
-        .filter(|e| {
-            (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(e.x + dx, e.y + dy)))
-        })
+        .filter(|e| touches(e.x, e.y))
         .map(|e| ([e.x as f64, e.y as f64], e.sample))
         .collect()
 }
