@@ -1017,3 +1017,40 @@ fn the_replays_contact_records_show_the_pads_pushing_along_the_closing_axis() {
         );
     }
 }
+
+#[test]
+fn a_cylinder_wedged_end_to_end_between_fixed_blocks_it_overlaps_lifts_free() {
+    // A generated bin's settled poses overlap their neighbours by up to 0.18 mm (the
+    // generator's checked bound). Two fixed blocks whose faces overlap a lying cylinder's flat
+    // ends by 0.1 mm: touching faces along the lift carry no load, so nothing but the pads' grip
+    // and the weight acts on the cylinder and it lifts free, with any friction (μ 0.5 between
+    // the ends and the blocks). Left in, the overlap is pushed out from both ends at once by
+    // the solver's position correction against bodies that cannot yield: a squeeze of the
+    // order of the grip itself, whose friction pinned the cylinder in the lift.
+    let g = gripper("franka_hand.urdf");
+    let (d, len) = (0.06, 0.15);
+    let obj = lying_cylinder(d, len, 0.4);
+    let overlap = 1e-4;
+    let half = [0.01f32, 0.04, 0.035];
+    let block = |x: f64| {
+        box_object(
+            Isometry3::translation(x, 0.0, TABLE_Z - 0.035),
+            half,
+            0.2,
+            "block",
+        )
+    };
+    let mut env = table();
+    let reach = len / 2.0 + f64::from(half[0]) - overlap;
+    env.others.push(block(reach));
+    env.others.push(block(-reach));
+    let r = held(
+        &across(d, 0.0, 0.0, &g),
+        &g,
+        &obj,
+        &env,
+        &HoldParams::default(),
+        "wedged end to end",
+    );
+    assert!(r.success, "{r:?}");
+}

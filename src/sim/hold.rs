@@ -728,6 +728,51 @@ fn scaled_mass_properties(shapes: &[BodyShape], mass: f64) -> MassProperties {
     acc
 }
 
+/// The deepest initial overlap of a fixed neighbour with the object that [`moved_off`] takes
+/// out, metres: 1 mm, above the settled scenes' (the generator checks ≤ 0.18 mm between any two
+/// bodies) and below anything a scene meant as an overlap.
+pub const MAX_SETTLE_OVERLAP_M: f64 = 1e-3;
+
+/// A fixed neighbour's pose moved off the object along their contact normal by their initial
+/// overlap (plus 10 µm), when that overlap is at most [`MAX_SETTLE_OVERLAP_M`]; up to four
+/// times, for a compound touching in several places. A settled scene leaves its bodies a few
+/// hundredths of a millimetre inside each other. Where the object overlaps two fixed bodies
+/// from opposite sides, the solver pushes it out of both at once, for as long as the overlap
+/// lasts, since neither body yields: a squeeze of the order of the grip whose friction pins the
+/// object in the lift (tested: a cylinder touching two blocks end to end), a load no real
+/// neighbour that merely touches carries. A dynamic neighbour yields, so it is left where it is.
+fn moved_off(
+    pose: &Isometry3<f64>,
+    shape: &SharedShape,
+    object_pose: &Isometry3<f64>,
+    object_shape: &SharedShape,
+) -> Isometry3<f64> {
+    let mut pose = *pose;
+    let po = pose_to_glam(object_pose);
+    for _ in 0..4 {
+        let Ok(Some(c)) = parry3d::query::contact(
+            &po,
+            object_shape.as_ref(),
+            &pose_to_glam(&pose),
+            shape.as_ref(),
+            0.0,
+        ) else {
+            break;
+        };
+        let depth = -f64::from(c.dist);
+        if depth <= 0.0 || depth > MAX_SETTLE_OVERLAP_M {
+            break;
+        }
+        let n = Vector3::new(
+            f64::from(c.normal1.x),
+            f64::from(c.normal1.y),
+            f64::from(c.normal1.z),
+        );
+        pose.translation.vector += n * (depth + 1e-5);
+    }
+    pose
+}
+
 impl<'r> World<'r> {
     #[allow(clippy::too_many_arguments)]
     fn build(
@@ -776,8 +821,14 @@ impl<'r> World<'r> {
             names.push((c, format!("fixed {i} ({})", o.name)));
         }
         let mut others = Vec::new();
+        let object_shape = object.shape();
         for o in &env.others {
             let dynamic = p.clutter == Clutter::Dynamic;
+            let pose_cam = if dynamic {
+                o.pose_cam
+            } else {
+                moved_off(&o.pose_cam, &o.shape(), &object.pose_cam, &object_shape)
+            };
             let rb = if dynamic {
                 RigidBodyBuilder::dynamic()
                     .can_sleep(false)
@@ -785,7 +836,7 @@ impl<'r> World<'r> {
             } else {
                 RigidBodyBuilder::fixed()
             };
-            let b = w.insert_body(rb.pose(sp(&pose_to_glam(&o.pose_cam))));
+            let b = w.insert_body(rb.pose(sp(&pose_to_glam(&pose_cam))));
             let c = w.insert_collider(
                 collider(ss(&o.shape()), mu_e, if dynamic { OTHERS } else { FIXED }),
                 Some(b),
