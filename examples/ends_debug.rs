@@ -507,7 +507,13 @@ fn main() {
                         );
                         continue;
                     }
-                    if o.length_m.is_none() || o.kind.ends_with("_box") {
+                    if o.kind.ends_with("_box") {
+                        if std::env::var_os("ENDS_BOX").is_some() {
+                            probe_box(&f, &instance_mask(&inst, o.id), o, &s.name);
+                        }
+                        continue;
+                    }
+                    if o.length_m.is_none() {
                         continue;
                     }
                     let m = instance_mask(&inst, o.id);
@@ -992,6 +998,80 @@ fn trace_continuation(
         );
         if says == "farther: stop" && std::env::var_os("ENDS_CONT_ALL").is_none() {
             return;
+        }
+    }
+}
+
+/// `ENDS_BOX`: a box's fit against the truth: per fitted axis, its angle to the nearest true
+/// axis, the fitted span (centre ± extent / 2 along it) against the true box's projection on it,
+/// mm, and the errors at each side (`near`: the side towards the camera).
+fn probe_box(
+    f: &girth::io::clubs::Frame,
+    m: &image::GrayImage,
+    o: &girth::io::truth::ObjectTruth,
+    scene: &str,
+) {
+    use nalgebra::Vector3;
+    let Ok(clean) = girth::measure::mask::clean(m, 64) else {
+        return;
+    };
+    let fit = girth::measure::cuboid::examine(&clean, &f.depth, &f.camera);
+    println!(
+        "== {scene} {} box visible {:.2}: {}",
+        o.label,
+        o.visible_fraction,
+        match &fit {
+            Ok(c) => format!(
+                "{} faces, planar {:.3}, rectangular {:.3}",
+                c.faces, c.planar_fraction, c.rectangularity
+            ),
+            Err(e) => format!("not a box: {e:?}"),
+        }
+    );
+    let Ok(c) = fit else { return };
+    let half = [
+        o.params["width_m"] / 2.0,
+        o.params["depth_m"] / 2.0,
+        o.params["height_m"] / 2.0,
+    ];
+    let iso = o.pose_cam.to_iso();
+    let t = iso.translation.vector;
+    let cols: Vec<Vector3<f64>> = (0..3)
+        .map(|i| iso.rotation * Vector3::ith(i, 1.0))
+        .collect();
+    for k in 0..3 {
+        let a = c.axis(k).into_inner();
+        let j = (0..3)
+            .max_by(|&i, &j| cols[i].dot(&a).abs().total_cmp(&cols[j].dot(&a).abs()))
+            .unwrap();
+        let ang = cols[j].dot(&a).abs().min(1.0).acos().to_degrees();
+        let tc = t.dot(&a);
+        let th: f64 = (0..3).map(|i| half[i] * cols[i].dot(&a).abs()).sum();
+        let mc = c.centre().coords.dot(&a);
+        // Which side of the span is nearer the camera: the axis points along +a, the camera at
+        // the origin, so the side nearer the camera is the one at smaller |depth|: lo when a
+        // points away from the camera (a · centre > 0).
+        let away = a.dot(&t) > 0.0;
+        match c.extents_m[k] {
+            Some(e) => {
+                let (lo, hi) = (mc - e / 2.0, mc + e / 2.0);
+                let (dlo, dhi) = (1e3 * (lo - (tc - th)), 1e3 * (hi - (tc + th)));
+                println!(
+                    "   axis {k} ({ang:.1} deg off true {j}, {:.1} deg to the view): {:.1} / {:.1} mm ({:+.1} %), lo {:+.1} mm hi {:+.1} mm ({} side near)",
+                    a.dot(&t.normalize()).abs().min(1.0).acos().to_degrees(),
+                    1e3 * e,
+                    2e3 * half[j],
+                    100.0 * (e / (2.0 * half[j]) - 1.0),
+                    -dlo,
+                    dhi,
+                    if away { "lo" } else { "hi" }
+                );
+            }
+            None => println!(
+                "   axis {k} ({ang:.1} deg off true {j}): unseen (true {:.1} mm; unseen extent {:?})",
+                2e3 * half[j],
+                c.unseen_extent_m.map(|x| 1e3 * x)
+            ),
         }
     }
 }
