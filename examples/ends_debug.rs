@@ -1039,6 +1039,146 @@ fn probe_box(
     let cols: Vec<Vector3<f64>> = (0..3)
         .map(|i| iso.rotation * Vector3::ith(i, 1.0))
         .collect();
+    // The silhouette lifted onto the true box's front-facing faces (as `cuboid` lifts it onto
+    // the fitted ones): the span along each true axis against the true extent.
+    {
+        let faces: Vec<(Vector3<f64>, f64, usize)> = (0..6)
+            .map(|q| {
+                let (i, sgn) = (q / 2, if q % 2 == 0 { 1.0 } else { -1.0 });
+                let n = cols[i] * sgn;
+                (n, n.dot(&t) + half[i], i)
+            })
+            .filter(|(n, c, _)| *c > 0.0 || n.dot(&t) < 0.0)
+            .collect();
+        for (n, c, i) in &faces {
+            if n.dot(&t) < 0.0 {
+                println!(
+                    "   true face {i}: n [{:.4} {:.4} {:.4}] c {:.2} mm",
+                    -n.x,
+                    -n.y,
+                    -n.z,
+                    -1e3 * c
+                );
+            }
+        }
+        // The depth map against the true box, per face its rays enter through: the median
+        // and mean of (measured − true) depth, and that along the face's normal.
+        {
+            let inv = iso.inverse();
+            let mut per: Vec<Vec<(f64, f64)>> = vec![Vec::new(); 6];
+            for (x, y, q) in m.enumerate_pixels() {
+                if q.0[0] == 0 {
+                    continue;
+                }
+                let Some(z) = f.depth.get(i64::from(x), i64::from(y)) else {
+                    continue;
+                };
+                let Some(ray) = f
+                    .camera
+                    .ray(nalgebra::Point2::new(f64::from(x), f64::from(y)))
+                else {
+                    continue;
+                };
+                let o = inv * nalgebra::Point3::origin();
+                let d = inv * ray.into_inner();
+                let (mut t0, mut t1, mut face) = (f64::NEG_INFINITY, f64::INFINITY, 0usize);
+                for k in 0..3 {
+                    if d[k].abs() < 1e-15 {
+                        continue;
+                    }
+                    let (a, b) = ((-half[k] - o[k]) / d[k], (half[k] - o[k]) / d[k]);
+                    if a.min(b) > t0 {
+                        t0 = a.min(b);
+                        face = 2 * k + usize::from(a < b);
+                    }
+                    t1 = t1.min(a.max(b));
+                }
+                if t0 > t1 || t0 <= 0.0 {
+                    continue;
+                }
+                let zt = ray.z * t0;
+                let n = cols[face / 2];
+                per[face].push((
+                    f64::from(z) - zt,
+                    (f64::from(z) - zt) / ray.z * ray.dot(&n).abs(),
+                ));
+            }
+            for (k, v) in per.iter_mut().enumerate() {
+                if v.len() < 20 {
+                    continue;
+                }
+                let mut a: Vec<f64> = v.iter().map(|q| q.0).collect();
+                a.sort_by(f64::total_cmp);
+                let mut b: Vec<f64> = v.iter().map(|q| q.1).collect();
+                b.sort_by(f64::total_cmp);
+                let mean = b.iter().sum::<f64>() / b.len() as f64;
+                println!(
+                    "   depth on true face {} ({} px): median {:+.2} mm along the ray, along its normal median {:+.2} mean {:+.2} mm",
+                    k / 2,
+                    v.len(),
+                    1e3 * a[a.len() / 2],
+                    1e3 * b[b.len() / 2],
+                    1e3 * mean
+                );
+            }
+        }
+        if std::env::var_os("BOX_CORNERS").is_some() {
+            let c: Vec<String> = (0..8)
+                .map(|i| {
+                    let sg = |b: usize| if i & (1 << b) != 0 { 1.0 } else { -1.0 };
+                    let p = t
+                        + cols[0] * sg(0) * half[0]
+                        + cols[1] * sg(1) * half[1]
+                        + cols[2] * sg(2) * half[2];
+                    format!("{:.3},{:.3},{:.3}", 1e3 * p.x, 1e3 * p.y, 1e3 * p.z)
+                })
+                .collect();
+            println!("   CORNERS {}", c.join(" "));
+        }
+        let poly = &clean.polygon;
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for i in 0..poly.len() {
+            let (p, r) = (poly[i], poly[(i + 1) % poly.len()]);
+            let n = ((r[0] - p[0]).hypot(r[1] - p[1]) / 0.5).ceil().max(1.0) as usize;
+            for k in 0..n {
+                let fr = k as f64 / n as f64;
+                let px =
+                    nalgebra::Point2::new(p[0] + (r[0] - p[0]) * fr, p[1] + (r[1] - p[1]) * fr);
+                let Some(ray) = f.camera.ray(px) else {
+                    continue;
+                };
+                let best = faces
+                    .iter()
+                    .filter_map(|(nrm, c, i)| {
+                        let d = nrm.dot(&ray);
+                        (d < -1e-6).then(|| (*i, c / d))
+                    })
+                    .filter(|(_, tt)| *tt > 0.0)
+                    .max_by(|a, b| a.1.total_cmp(&b.1));
+                if let Some((fi, tt)) = best {
+                    let q = ray.into_inner() * tt - t;
+                    for j in 0..3 {
+                        if j != fi {
+                            lo[j] = lo[j].min(q.dot(&cols[j]));
+                            hi[j] = hi[j].max(q.dot(&cols[j]));
+                        }
+                    }
+                }
+            }
+        }
+        println!(
+            "   the silhouette on the true faces, per true axis: {}",
+            (0..3)
+                .map(|j| format!(
+                    "{j}: lo {:+.1} hi {:+.1} mm",
+                    1e3 * (-half[j] - lo[j]),
+                    1e3 * (hi[j] - half[j])
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     for k in 0..3 {
         let a = c.axis(k).into_inner();
         let j = (0..3)

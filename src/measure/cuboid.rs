@@ -463,11 +463,16 @@ fn silhouette_spans(
     points: &[Point3<f64>],
     axes: &[Unit<Vector3<f64>>; 3],
 ) -> [Option<(f64, f64)>; 3] {
+    // Each face's plane at the median of its points' offsets, not their mean: a face's inliers
+    // (within the inlier distance of its plane) also take in the points of a neighbouring face
+    // too small to be found, all inside the box near their common edge, and on a face seen
+    // nearly edge-on a plane moved 0.4 mm inward puts the lifted silhouette's far end 3 mm out.
     let planes: Vec<(Unit<Vector3<f64>>, f64)> = faces
         .iter()
         .map(|(n, on)| {
-            let pts: Vec<Point3<f64>> = on.iter().map(|&i| points[i]).collect();
-            (*n, n.dot(&mean(&pts).coords))
+            let mut d: Vec<f64> = on.iter().map(|&i| n.dot(&points[i].coords)).collect();
+            d.sort_by(f64::total_cmp);
+            (*n, d[d.len() / 2])
         })
         .collect();
     let poly = &clean.polygon;
