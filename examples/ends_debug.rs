@@ -7,7 +7,9 @@
 //! For every lying solid of revolution (or the one named): the depth (mm − 500; `*` inside the
 //! mask) along five lines through each tip, the lines the end test uses (`z_in`, `z_out`, the
 //! pixels to the first valid depth inside/outside, `N` when the outside is nearer), and which
-//! truth instance lies beyond the tip.
+//! truth instance lies beyond the tip. With `ENDS_BOX` set, boxes instead: the fit's faces and,
+//! per fitted axis, the span's error at each side against the truth (README, "A box's far side
+//! seen nearly edge-on").
 use std::path::Path;
 
 use girth::io::clubs::{CalibrationSource, instance_mask, list_scenes, load_frame, load_instances};

@@ -2060,3 +2060,74 @@ fn an_away_end_keeps_its_rim_against_the_pixels_outside_the_mask() {
         1e3 * worst_given
     );
 }
+
+/// A tea box (134 × 64 × 61 mm) 0.63 m away, its 134 × 61 mm face 14.5° from the view and its
+/// other two seen faces 82° and 78° from it (fit 5450's `tea_box_4` of box_1): only the nearly
+/// edge-on long side is found besides the largest face, and the extent along the largest
+/// face's normal comes from the silhouette lifted onto that side, where a plane 0.1 mm off
+/// moves the far end 0.7 mm. Rolled about the view in 15° steps: that extent within 5 % with
+/// exact depth and within 7 % with D415 noise (measured worst +4.4 % and +6.4 %; with each face's
+/// plane at its points' mean offset, the previous code, +5.4 % and +8.0 %).
+#[test]
+fn a_box_whose_side_is_seen_nearly_edge_on_keeps_its_depth_extent() {
+    use girth::measure::ShapeModel;
+    use nalgebra::{Isometry3, Unit, UnitQuaternion};
+    let half = Vector3::new(0.067, 0.032, 0.0305);
+    let centre = Vector3::new(0.03, -0.02, 0.63);
+    // The direction to the camera in the box's frame: the +x, +y, +z faces seen at 77.8°,
+    // 14.5° and 82.4° from the view.
+    let v = Vector3::new(
+        77.8f64.to_radians().cos(),
+        14.5f64.to_radians().cos(),
+        82.4f64.to_radians().cos(),
+    )
+    .normalize();
+    let to_camera = -centre.normalize();
+    let base = UnitQuaternion::rotation_between(&v, &to_camera).unwrap();
+    let mut worst = [0.0f64; 2];
+    for roll_deg in [0.0f64, 15.0, 30.0, 45.0, 60.0, 75.0] {
+        let roll =
+            UnitQuaternion::from_axis_angle(&Unit::new_normalize(to_camera), roll_deg.to_radians());
+        let rot = roll * base;
+        let b = Cuboid {
+            pose: Isometry3::from_parts(centre.into(), rot),
+            half,
+        };
+        let r = render(&b, &standard_camera(), 1280, 720, Some(BACKGROUND_M));
+        for noise in [None, Some(61), Some(62)] {
+            let p = measured(&r.mask, &r.depth, noise);
+            assert_eq!(p.shape, ShapeModel::Box, "roll {roll_deg} {noise:?}");
+            let c = p.cuboid.as_ref().unwrap();
+            // The largest face is the 134 × 61 mm one: its normal along the box's y.
+            let off_deg = (rot * Vector3::y())
+                .dot(&c.axis(0))
+                .abs()
+                .min(1.0)
+                .acos()
+                .to_degrees();
+            assert!(
+                off_deg < 1.0,
+                "roll {roll_deg} {noise:?}: axis 0 {off_deg}° off"
+            );
+            let Some(e) = c.extents_m[0] else { continue };
+            let err = e / (2.0 * half.y) - 1.0;
+            let (k, limit) = if noise.is_none() {
+                (0, 0.05)
+            } else {
+                (1, 0.07)
+            };
+            worst[k] = worst[k].max(err.abs());
+            assert!(
+                err.abs() < limit,
+                "roll {roll_deg} {noise:?}: extent {:.1} mm against {:.1} mm",
+                1e3 * e,
+                2e3 * half.y
+            );
+        }
+    }
+    eprintln!(
+        "edge-on side: worst {:.2} % exact, {:.2} % noisy",
+        100.0 * worst[0],
+        100.0 * worst[1]
+    );
+}
