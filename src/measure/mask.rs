@@ -949,7 +949,7 @@ fn floor_i64(v: f64) -> i64 {
 /// order to be that of their `hypot`s without taking them: the squares are within 3 ulps of the
 /// exact one and `hypot` within 1 ulp of its root, so a margin a million times wider than
 /// their errors leaves no doubt.
-const SQUARE_MARGIN: f64 = 1e-9;
+pub const SQUARE_MARGIN: f64 = 1e-9;
 
 /// The pixels of `given` that are off (0) and lie within `reach` px of one of `samples` (the
 /// Euclidean distance of the pixel's centre, `f64::hypot`), of those each one with a pixel of
