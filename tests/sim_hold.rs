@@ -1053,4 +1053,19 @@ fn a_cylinder_wedged_end_to_end_between_fixed_blocks_it_overlaps_lifts_free() {
         "wedged end to end",
     );
     assert!(r.success, "{r:?}");
+    // The artefact itself, with the overlaps left in: the squeeze's friction pulls the
+    // cylinder out of the pads in the lift.
+    let left_in = HoldParams {
+        settle_overlap_m: 0.0,
+        ..Default::default()
+    };
+    let r = held(
+        &across(d, 0.0, 0.0, &g),
+        &g,
+        &obj,
+        &env,
+        &left_in,
+        "wedged, overlaps left in",
+    );
+    assert_eq!(r.stage, Stage::DroppedLift, "{r:?}");
 }

@@ -728,13 +728,9 @@ fn scaled_mass_properties(shapes: &[BodyShape], mass: f64) -> MassProperties {
     acc
 }
 
-/// The deepest initial overlap of a fixed neighbour with the object that [`moved_off`] takes
-/// out, metres: 1 mm, above the settled scenes' (the generator checks ≤ 0.18 mm between any two
-/// bodies) and below anything a scene meant as an overlap.
-pub const MAX_SETTLE_OVERLAP_M: f64 = 1e-3;
-
 /// A fixed neighbour's pose moved off the object along their contact normal by their initial
-/// overlap (plus 10 µm), when that overlap is at most [`MAX_SETTLE_OVERLAP_M`]; up to four
+/// overlap (plus 10 µm), when that overlap is at most `max_overlap_m`
+/// ([`HoldParams::settle_overlap_m`]); up to four
 /// times, for a compound touching in several places. A settled scene leaves its bodies a few
 /// hundredths of a millimetre inside each other. Where the object overlaps two fixed bodies
 /// from opposite sides, the solver pushes it out of both at once, for as long as the overlap
@@ -746,6 +742,7 @@ fn moved_off(
     shape: &SharedShape,
     object_pose: &Isometry3<f64>,
     object_shape: &SharedShape,
+    max_overlap_m: f64,
 ) -> Isometry3<f64> {
     let mut pose = *pose;
     let po = pose_to_glam(object_pose);
@@ -760,7 +757,7 @@ fn moved_off(
             break;
         };
         let depth = -f64::from(c.dist);
-        if depth <= 0.0 || depth > MAX_SETTLE_OVERLAP_M {
+        if depth <= 0.0 || depth > max_overlap_m {
             break;
         }
         let n = Vector3::new(
@@ -827,7 +824,13 @@ impl<'r> World<'r> {
             let pose_cam = if dynamic {
                 o.pose_cam
             } else {
-                moved_off(&o.pose_cam, &o.shape(), &object.pose_cam, &object_shape)
+                moved_off(
+                    &o.pose_cam,
+                    &o.shape(),
+                    &object.pose_cam,
+                    &object_shape,
+                    p.settle_overlap_m,
+                )
             };
             let rb = if dynamic {
                 RigidBodyBuilder::dynamic()

@@ -108,6 +108,12 @@ pub struct HoldParams {
     /// which resists neither. Each pad–object contact of one or two points is spread over the
     /// patch (see the [module docs](super), "Pads").
     pub pad_patch_radius_m: f64,
+    /// The deepest initial overlap of a fixed neighbour with the object that is taken out
+    /// before the trial, metres (default 1 mm, above the ≤ 0.18 mm a settled generated scene
+    /// leaves; 0: none): the neighbour is moved off the object along their contact normal, so
+    /// that the solver does not push the object out of two fixed bodies at once for the whole
+    /// trial (see [`super::hold`]'s `moved_off`).
+    pub settle_overlap_m: f64,
 
     // ---- rapier
     /// Time step, seconds (default 1/480).
@@ -173,6 +179,7 @@ impl Default for HoldParams {
             finger_armature_kg: 0.15,
             hand_mass_kg: None,
             pad_patch_radius_m: 0.0,
+            settle_overlap_m: 1e-3,
             dt_s: 1.0 / 480.0,
             substeps: 4,
             contact_hz: 300.0,
@@ -244,6 +251,7 @@ impl HoldParams {
             ("gravity_m_s2", self.gravity_m_s2),
             ("finger_armature_kg", self.finger_armature_kg),
             ("pad_patch_radius_m", self.pad_patch_radius_m),
+            ("settle_overlap_m", self.settle_overlap_m),
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
