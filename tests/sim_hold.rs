@@ -1044,8 +1044,9 @@ fn a_cylinder_wedged_end_to_end_between_fixed_blocks_it_overlaps_lifts_free() {
     let reach = len / 2.0 + f64::from(half[0]) - overlap;
     env.others.push(block(reach));
     env.others.push(block(-reach));
+    let grasp = across(d, 0.0, 0.0, &g);
     let r = held(
-        &across(d, 0.0, 0.0, &g),
+        &grasp,
         &g,
         &obj,
         &env,
@@ -1059,13 +1060,6 @@ fn a_cylinder_wedged_end_to_end_between_fixed_blocks_it_overlaps_lifts_free() {
         settle_overlap_m: 0.0,
         ..Default::default()
     };
-    let r = held(
-        &across(d, 0.0, 0.0, &g),
-        &g,
-        &obj,
-        &env,
-        &left_in,
-        "wedged, overlaps left in",
-    );
+    let r = held(&grasp, &g, &obj, &env, &left_in, "wedged, overlaps left in");
     assert_eq!(r.stage, Stage::DroppedLift, "{r:?}");
 }

@@ -745,6 +745,9 @@ fn moved_off(
     max_overlap_m: f64,
 ) -> Isometry3<f64> {
     let mut pose = *pose;
+    if max_overlap_m <= 0.0 {
+        return pose;
+    }
     let po = pose_to_glam(object_pose);
     for _ in 0..4 {
         let Ok(Some(c)) = parry3d::query::contact(
@@ -821,27 +824,25 @@ impl<'r> World<'r> {
         let object_shape = object.shape();
         for o in &env.others {
             let dynamic = p.clutter == Clutter::Dynamic;
-            let pose_cam = if dynamic {
-                o.pose_cam
+            let shape = o.shape();
+            let (rb, pose_cam) = if dynamic {
+                let rb = RigidBodyBuilder::dynamic()
+                    .can_sleep(false)
+                    .additional_mass_properties(scale_mass(o.mass_properties(), k));
+                (rb, o.pose_cam)
             } else {
-                moved_off(
+                let pose = moved_off(
                     &o.pose_cam,
-                    &o.shape(),
+                    &shape,
                     &object.pose_cam,
                     &object_shape,
                     p.settle_overlap_m,
-                )
-            };
-            let rb = if dynamic {
-                RigidBodyBuilder::dynamic()
-                    .can_sleep(false)
-                    .additional_mass_properties(scale_mass(o.mass_properties(), k))
-            } else {
-                RigidBodyBuilder::fixed()
+                );
+                (RigidBodyBuilder::fixed(), pose)
             };
             let b = w.insert_body(rb.pose(sp(&pose_to_glam(&pose_cam))));
             let c = w.insert_collider(
-                collider(ss(&o.shape()), mu_e, if dynamic { OTHERS } else { FIXED }),
+                collider(ss(&shape), mu_e, if dynamic { OTHERS } else { FIXED }),
                 Some(b),
             );
             names.push((c, format!("neighbour {} ({})", others.len(), o.source)));
@@ -855,10 +856,8 @@ impl<'r> World<'r> {
                 .can_sleep(false)
                 .additional_mass_properties(scale_mass(object.mass_properties(), k)),
         );
-        let object_col = w.insert_collider(
-            collider(ss(&object.shape()), mu_obj, OBJECT),
-            Some(object_b),
-        );
+        let object_col =
+            w.insert_collider(collider(ss(&object_shape), mu_obj, OBJECT), Some(object_b));
         names.push((object_col, "object".to_string()));
 
         // The hand: a kinematic mocap, a dynamic hand welded to it, fingers on prismatic
