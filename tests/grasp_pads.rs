@@ -623,3 +623,120 @@ fn a_centre_of_mass_41_mm_straight_below_the_contact_line_is_refused_though_it_h
     let held = sim::hold(&pose, &g, &obj, &env, &HoldParams::default()).unwrap();
     assert!(held.success, "standing box: {}", held.stage.name());
 }
+
+/// A Ø60 × 300 mm cylinder lying along the image's x on the table over x ∈ [−0.30, 0.0], its
+/// +x half under a shelf: a 20 mm thick box over x ∈ [−0.15, 0.03] whose underside is 60 mm
+/// above the cylinder's top (its seen surface 80 mm above, past [`PIN_MAX_M`]: it pins
+/// nothing). The camera straight above the origin sees the cylinder up to x ≈ −0.166. The
+/// rendered depth, the profile measured from it, and the plans with the pad gates, with and
+/// without the hidden centre of mass ([`ScoreOptions::hidden_com`]).
+fn shelf_scene() -> (
+    girth::io::DepthMap,
+    girth::camera::Camera,
+    Profile,
+    girth::grasp::plan::Plan,
+    girth::grasp::plan::Plan,
+) {
+    use crate::grasp_common::*;
+    let obj = Revolution::lying(-0.30, 0.0, 0.0, cylinder_r30, 0.03);
+    let top = TABLE_Z - 0.06;
+    let shelf = Cuboid {
+        min: [-0.15, -0.05, top - 0.08],
+        max: [0.03, 0.05, top - 0.06],
+    };
+    let cam = camera();
+    let (depth, mask) = render(&cam, &obj, &[shelf]);
+    let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+    let g = franka();
+    let input = lone_input(&prof, &depth, &cam, &g, Some(&mask));
+    let mut opts = PlanOptions::default();
+    let with = plan(&input, &opts).unwrap();
+    opts.score.hidden_com = false;
+    let without = plan(&input, &opts).unwrap();
+    (depth, cam, prof, with, without)
+}
+
+/// The judge's world of [`shelf_scene`]: a 0.8 kg cylinder `len` long from x = −0.30, the
+/// table, the shelf fixed.
+fn shelf_world(len: f64) -> (Object, Environment) {
+    use crate::grasp_common::TABLE_Z;
+    let obj = cylinder_along_x(-0.30, TABLE_Z - 0.03, 0.06, len, 0.8 * len / 0.30);
+    let mut env = table_at(TABLE_Z);
+    let top = TABLE_Z - 0.06;
+    env.others.push(fixed_box(
+        Point3::new(-0.06, 0.0, top - 0.07),
+        Vector3::new(0.09, 0.05, 0.01),
+    ));
+    (obj, env)
+}
+
+#[test]
+fn an_end_hidden_under_a_shelf_may_carry_the_centre_of_mass_and_the_grasp_that_ignores_it_drops() {
+    // The end under the shelf reads occluded; the object may go on unseen until the table
+    // shows beyond the shelf: its far edge's ray meets the cylinder's top height at
+    // x = 0.03 · 0.64 / 0.58 ≈ 0.033, so the reach from the measured end is at least the true
+    // hidden part (to x = 0) and at most the way to there (each ± a 2 mm step of the walk). The grasps within 40 mm of
+    // the measured centre of mass (the seen part's, x ≈ −0.233) are then more than 40 mm from
+    // the one the hidden part allows: refused, and girth returns none. Without that gate it
+    // returns one by the seen part's centre, 70–110 mm from the true centre of mass (−0.15),
+    // which the judge drops; the same grasp holds on a cylinder that ends where the seen part
+    // does, so the hidden part's weight is what drops it. (Measured: the end at −0.178, the
+    // reach 212 mm, the allowed centre of mass at −0.133 against the seen part's −0.239; 14
+    // grasps refused as com_off; without the gate the top-1 at −0.239 `dropped_lift`.)
+    use girth::grasp::unseen::{STEP_M, hidden_reach, possible_centres_of_mass};
+    use girth::measure::EndState;
+    let (depth, cam, prof, with, without) = shelf_scene();
+    let occluded: Vec<_> = prof
+        .ends
+        .iter()
+        .filter(|e| e.state == EndState::Occluded)
+        .collect();
+    assert_eq!(occluded.len(), 1, "{:?}", prof.ends);
+    let end_x = occluded[0].point_m[0];
+    // The measured end lies where the skeleton ends, within 15 mm of the silhouette's.
+    assert!(
+        end_x < -0.16 && end_x > -0.181,
+        "the seen end at x = {end_x}"
+    );
+    let reach = hidden_reach(&prof, &depth, &cam, None);
+    assert_eq!(reach.len(), 1);
+    let r = reach[0].reach_m;
+    let far = 0.03 * 0.64 / 0.58;
+    assert!(
+        r >= -end_x - STEP_M && r <= far - end_x + 2.0 * STEP_M,
+        "reach {r} from the end at {end_x}"
+    );
+    let coms = possible_centres_of_mass(&prof, &depth, &cam);
+    assert_eq!(coms.len(), 1);
+    assert!(
+        coms[0].x > -0.15,
+        "the hidden part's centre of mass {:?}",
+        coms[0]
+    );
+
+    assert!(with.grasps.is_empty(), "kept {:?}", with.grasps.len());
+    assert!(with.rejected.com_off > 0, "{:?}", with.rejected);
+    let top = without
+        .grasps
+        .first()
+        .expect("a grasp without the hidden centre of mass");
+    let mid = top.json().contacts_m.iter().map(|p| p[0]).sum::<f64>() / 2.0;
+    assert!(
+        (mid - prof.centroid().x).abs() < 0.04 && (mid + 0.15).abs() > 0.07,
+        "the ungated grasp at x = {mid}"
+    );
+    let (obj, env) = shelf_world(0.30);
+    let held = held_planned(top, &obj, &env);
+    assert!(
+        !held.success,
+        "held with the hidden part: {}",
+        held.stage.name()
+    );
+    let (obj, env) = shelf_world(end_x + 0.30);
+    let held = held_planned(top, &obj, &env);
+    assert!(
+        held.success,
+        "without the hidden part: {}",
+        held.stage.name()
+    );
+}

@@ -8,6 +8,7 @@
 //! - [`plan`](mod@plan) — candidates → score → approach search → ranked top k, and their JSON.
 //! - [`overlay`] — the grasp overlay image.
 //! - [`pads`] — where the pads of a placed hand touch the measured solid, and what that predicts.
+//! - [`unseen`] — how far an object may continue under an occluder, and its centre of mass then.
 //!
 //! The gripper itself is [`crate::gripper`]; the collision scene and sweeps are
 //! [`crate::collide`].
@@ -18,6 +19,7 @@ pub mod overlay;
 pub mod pads;
 pub mod plan;
 pub mod score;
+pub mod unseen;
 
 pub use approach::Clearance;
 pub use candidate::Candidate;

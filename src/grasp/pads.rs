@@ -220,6 +220,11 @@ pub struct PadPrediction {
     /// assumed density, `F` the grip force, `r_c` a quarter of the pad width); above 1 the
     /// object turns in the pads. NaN when a pad meets nothing.
     pub moment_ratio: f64,
+    /// The largest distance from the contact line to a centre of mass the object's occluded ends
+    /// allow ([`super::unseen::possible_centres_of_mass`]: the solid continued unseen under the
+    /// occluder), metres; NaN until [`PadPrediction::with_hidden_com`] sets it, or when nothing
+    /// can hide or a pad meets nothing. [`PadPrediction::com_off`] reads it.
+    pub com_hidden_line_m: f64,
     /// How many of the object's ends are occluded (something nearer the camera lies over them).
     pub occluded_ends: usize,
     /// The lowest of the occluders' seen surfaces over the occluded ends, above the measured
@@ -329,8 +334,29 @@ impl PadPrediction {
     /// a lever arm under gravity ([`PadPrediction::com_arm_m`]) of at most 30 mm was fitted on 3
     /// top-1s of the fit seeds; on the held-out seeds 9973 and 9996 it admitted 4 grasps and all
     /// 4 dropped, so it is out: README, Grasps that hold.)
+    ///
+    /// With an occluded end, a centre of mass the hidden part allows must lie within
+    /// [`COM_OFF_M`] too ([`PadPrediction::com_hidden_line_m`]): the true one lies between.
     pub fn com_off(&self) -> bool {
-        self.com_line_m.is_nan() || self.com_line_m > COM_OFF_M
+        self.com_line_m.is_nan()
+            || self.com_line_m > COM_OFF_M
+            || self.com_hidden_line_m > COM_OFF_M
+    }
+
+    /// The prediction with [`PadPrediction::com_hidden_line_m`] for a hand pose (camera ← hand)
+    /// and the centres of mass the hidden ends allow (camera frame; from
+    /// [`super::unseen::possible_centres_of_mass`], once per object).
+    pub fn with_hidden_com(mut self, hand: &Isometry3<f64>, coms: &[Point3<f64>]) -> Self {
+        self.com_hidden_line_m = f64::NAN;
+        if self.both_touch() && !coms.is_empty() {
+            let a = hand * self.pads[0].point_hand_m;
+            let b = hand * self.pads[1].point_hand_m;
+            self.com_hidden_line_m = coms
+                .iter()
+                .map(|g| line_distance(&a, &b, g))
+                .fold(0.0, f64::max);
+        }
+        self
     }
 
     /// The prediction with [`PadPrediction::com_arm_m`] for a hand pose (camera ← hand), the
@@ -499,17 +525,8 @@ pub fn predict_on(
     let mu = opts.mu;
     let pads = pad_contacts(solid, gripper, hand, opening_m);
     let com_line_m = if pads.iter().all(|p| p.found) {
-        let a = pads[0].point_hand_m;
-        let b = pads[1].point_hand_m;
         let g = hand.inverse() * profile.centroid();
-        let d = b - a;
-        if d.norm() < 1e-9 {
-            (g - a).norm()
-        } else {
-            let u = d.normalize();
-            let w = g - a;
-            (w - u * u.dot(&w)).norm()
-        }
+        line_distance(&pads[0].point_hand_m, &pads[1].point_hand_m, &g)
     } else {
         f64::NAN
     };
@@ -519,6 +536,7 @@ pub fn predict_on(
         pads,
         com_line_m,
         com_arm_m: f64::NAN,
+        com_hidden_line_m: f64::NAN,
         moment_ratio: mass * 9.81 * com_line_m / tau_f.max(1e-12),
         occluded_ends: profile
             .ends
@@ -529,6 +547,18 @@ pub fn predict_on(
         occluded_outline,
         side_resting: 0,
         friction_angle_rad: mu.atan(),
+    }
+}
+
+/// The distance from `g` to the line through `a` and `b` (to `a` when they coincide), metres.
+fn line_distance(a: &Point3<f64>, b: &Point3<f64>, g: &Point3<f64>) -> f64 {
+    let d = b - a;
+    let w = g - a;
+    if d.norm() < 1e-9 {
+        w.norm()
+    } else {
+        let u = d.normalize();
+        (w - u * u.dot(&w)).norm()
     }
 }
 

@@ -43,6 +43,7 @@ use super::candidate::{
 };
 use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on, side_resting};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
+use super::unseen::possible_centres_of_mass;
 use crate::camera::Camera;
 use crate::collide::{CollideError, CollideOptions, Obstacle, Scene, SceneOptions};
 use crate::container::ContainerBox;
@@ -439,10 +440,15 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates).then(|| {
         let solid = MeasuredSolid::from_profile(profile);
         let side = side_resting(profile, &solid, depth, camera, &scene.gravity);
-        (solid, lowest_occluder(profile, depth, camera), side)
+        let coms = if opts.score.hidden_com {
+            possible_centres_of_mass(profile, depth, camera)
+        } else {
+            Vec::new()
+        };
+        (solid, lowest_occluder(profile, depth, camera), side, coms)
     });
     let drop_of = |found: &Option<Clearance>, s: &Scored| match (found, &solid) {
-        (Some(cl), Some((solid, occluder, side))) => predict_on(
+        (Some(cl), Some((solid, occluder, side, coms))) => predict_on(
             solid,
             profile,
             0.0,
@@ -454,6 +460,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         )
         .with_gravity(&cl.hand, &profile.centroid(), &scene.gravity)
         .with_side_pin(*side)
+        .with_hidden_com(&cl.hand, coms)
         .drop_for(s.candidate.section, profile.shape),
         _ => None,
     };

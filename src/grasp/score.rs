@@ -101,6 +101,11 @@ pub struct ScoreOptions {
     /// [`Rejected::pinned`] and [`Rejected::com_off`]. Default on.
     #[serde(default = "default_pad_gates")]
     pub pad_gates: bool,
+    /// With the pad gates: an object with an occluded end may continue unseen under the occluder
+    /// ([`super::unseen`]), and the centre of mass that allows must lie within
+    /// [`super::pads::COM_OFF_M`] of the contact line too ([`Rejected::com_off`]). Default on.
+    #[serde(default = "default_pad_gates")]
+    pub hidden_com: bool,
 }
 
 /// The pad gates' default (on), also the default of `config.pad_gates` in eval and clear JSON
@@ -149,6 +154,7 @@ impl Default for ScoreOptions {
             hold_weights: HOLD_WEIGHTS,
             min_score: default_min_score(),
             pad_gates: default_pad_gates(),
+            hidden_com: default_pad_gates(),
         }
     }
 }
