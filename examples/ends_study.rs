@@ -251,7 +251,16 @@ fn main() {
                 for o in truth.objects.clone() {
                     if o.visible_fraction >= 0.5 {
                         let m = instance_mask(&inst, o.id);
-                        if let Ok(p) = measure(&m, &f.depth, &f.camera, &opts) {
+                        let measured = measure(&m, &f.depth, &f.camera, &opts);
+                        if let Err(e) = &measured {
+                            // Not measured at all: a ball counts as not called a sphere.
+                            balls += usize::from(o.kind == "ball");
+                            println!(
+                                "{}/{ts} {:<18} {:<6} visible {:.2} not measured: {e}",
+                                s.name, o.label, o.kind, o.visible_fraction
+                            );
+                        }
+                        if let Ok(p) = measured {
                             let is_sphere = p.shape == girth::measure::ShapeModel::Sphere;
                             if o.kind == "ball" {
                                 balls += 1;

@@ -304,14 +304,15 @@ pub fn measure_timed(
     let cast = profile::segments(&clean, &skel, depth, camera, opts, end_zone_px);
     let mut segments = cast.clone();
     let at_edge = profile::leave_out_edge_segments(&mut segments, depth);
-    // Every section ends on the image edge: no width is seen. A box is still measured by its
+    // Every section ends on the image edge: no width is seen. A ball is still measured by its
+    // cap and the outline the edge leaves (the sphere fit leaves the edge out), a box by its
     // faces (the cuboid fit reads the depth, not the sections), from the sections as cast;
     // anything else is an error.
     if at_edge > 0 && at_edge == segments.len() {
-        let boxed = opts.mode == ModeChoice::Auto
-            && sphere::detect(&clean, depth, camera).is_none()
-            && cuboid::detect(&clean, depth, camera).is_some();
-        if !boxed {
+        let fitted = opts.mode == ModeChoice::Auto
+            && (sphere::detect(&clean, depth, camera).is_some()
+                || cuboid::detect(&clean, depth, camera).is_some());
+        if !fitted {
             return Err(MeasureError::OffImage {
                 segments: segments.len(),
                 at_edge,
