@@ -502,9 +502,10 @@ fn main() {
                             o.visible_fraction,
                             1e3 * o.length_m.unwrap_or(f64::NAN),
                             why.map(|b| format!(
-                                "sphere {:.1} mm, cap RMS {:.2} mm",
+                                "sphere {:.1} mm, cap RMS {:.2} mm, arc {:.2}",
                                 1e3 * b.diameter_m,
-                                1e3 * b.depth_rms_m
+                                1e3 * b.depth_rms_m,
+                                b.arc_share
                             ))
                         );
                         continue;
@@ -541,7 +542,10 @@ fn main() {
                         && let Ok(clean) = girth::measure::mask::clean(&m, 64)
                     {
                         let why = girth::measure::sphere::diagnose(&clean, &f.depth, &f.camera);
-                        println!("   sphere test: {:?}", why.map(|b| b.depth_rms_m));
+                        println!(
+                            "   sphere test: {:?}",
+                            why.map(|b| (b.depth_rms_m, b.arc_share))
+                        );
                     }
                     // The length with each end continued at the end segment's radius only, and
                     // with the rims fitted to the silhouette (what `measure` does).

@@ -48,6 +48,9 @@ pub struct SphereFit {
     /// RMS of the depth inside the silhouette against the sphere's cap (over
     /// [`CAP_BLOCK_PX`]² blocks' mean residuals, the best-fitting [`CAP_SHARE`] of them), metres.
     pub depth_rms_m: f64,
+    /// The share of the circle, by angle about the axis, that the outline's rays on it cover
+    /// (see [`ARC_SHARE`]).
+    pub arc_share: f64,
 }
 
 /// Largest RMS of the silhouette rays about their circle, as a fraction of `φ`.
@@ -138,6 +141,15 @@ fn ransac_circle(rays: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
         return None;
     }
     let mean = rays.iter().sum::<Vector3<f64>>();
+    // No circle wider than twice the rays' spread about their mean direction: three rays
+    // nearly in a line lie on a wide circle whose band (`TRIM` tolerances of a wide `φ`) holds
+    // every ray of a small ball (fit 5720's `ball_10` of box_19: `φ` 1.08 rad for the ball's
+    // 0.04, and the trimmed rounds never came back).
+    let mean_dir = mean.normalize();
+    let spread = rays
+        .iter()
+        .map(|r| r.dot(&mean_dir).clamp(-1.0, 1.0).acos())
+        .fold(0.0, f64::max);
     let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
     let mut next = |m: usize| {
         state = state
@@ -160,7 +172,7 @@ fn ransac_circle(rays: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
             axis = -axis;
         }
         let phi = rays[a].dot(&axis).clamp(-1.0, 1.0).acos();
-        if !(phi > 1e-4 && phi < 1.2 && axis.z > 1e-6) {
+        if !(phi > 1e-4 && phi < 1.2 && phi <= 2.0 * spread && axis.z > 1e-6) {
             continue;
         }
         // |acos(r · axis) − φ| ≤ tol, without an acos per ray.
@@ -201,26 +213,119 @@ pub const CAP_RMS_OF_RADIUS: f64 = 0.03;
 /// RMS is taken (see [`diagnose`]).
 pub const CAP_BLOCK_PX: u32 = 4;
 
+/// The circle's sectors (equal angles about its axis) [`arc_share`] counts.
+pub const ARC_BINS: usize = 36;
+/// The least share of the circle, by angle about its axis, that its rays must cover.
+pub const ARC_SHARE: f64 = 0.25;
+
+/// The share of the [`ARC_BINS`] sectors about `axis` that hold at least one of `rays`.
+fn arc_share<'a>(rays: impl Iterator<Item = &'a Vector3<f64>>, axis: &Vector3<f64>) -> f64 {
+    let e1 = axis
+        .cross(&Vector3::x())
+        .try_normalize(1e-9)
+        .unwrap_or_else(|| {
+            axis.cross(&Vector3::y())
+                .try_normalize(1e-9)
+                .unwrap_or(Vector3::z())
+        });
+    let e2 = axis.cross(&e1);
+    let mut seen = [false; ARC_BINS];
+    for r in rays {
+        let a = r.dot(&e2).atan2(r.dot(&e1)) + std::f64::consts::PI;
+        let k = ((a / std::f64::consts::TAU * ARC_BINS as f64) as usize).min(ARC_BINS - 1);
+        seen[k] = true;
+    }
+    seen.iter().filter(|&&b| b).count() as f64 / ARC_BINS as f64
+}
+
+/// The largest share of the silhouette's inner disk (rays within [`DISK_INNER`] of `φ` from
+/// the axis) where the depth map shows something behind the sphere's front by more than the
+/// jump threshold `max(5 mm, 1 %)`. Inside a ball's silhouette the camera sees the ball or what
+/// hides it, never what lies behind it; the arc of something else (a banana's outer side, a
+/// bottle's shoulder) fitted as a circle has the support or the floor inside it.
+pub const DISK_FARTHER: f64 = 0.05;
+/// See [`DISK_FARTHER`].
+pub const DISK_INNER: f64 = 0.9;
+
+/// Of the pixels whose rays lie within [`DISK_INNER`] `φ` of `axis`, those outside the object
+/// whose depth lies behind the sphere's front by more than the jump threshold, and all of them.
+fn behind_disk(
+    clean: &CleanMask,
+    depth: &DepthMap,
+    camera: &Camera,
+    centre: &Vector3<f64>,
+    r: f64,
+    axis: &Vector3<f64>,
+    phi: f64,
+) -> (usize, usize) {
+    // The disk's pixels lie within the bounding box of its projected rim.
+    let Some(c) = camera.project(&Point3::from(*centre)) else {
+        return (0, 0);
+    };
+    let e1 = axis
+        .cross(&Vector3::x())
+        .try_normalize(1e-9)
+        .unwrap_or(Vector3::y());
+    let e2 = axis.cross(&e1);
+    let (mut x0, mut y0, mut x1, mut y1) = (c.x, c.y, c.x, c.y);
+    for k in 0..32 {
+        let a = f64::from(k) * std::f64::consts::TAU / 32.0;
+        let dir = axis * phi.cos() + (e1 * a.cos() + e2 * a.sin()) * phi.sin();
+        let Some(q) = camera.project(&Point3::from(dir)) else {
+            return (0, 0);
+        };
+        (x0, y0, x1, y1) = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
+    }
+    let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
+    let cos_inner = (DISK_INNER * phi).cos();
+    let (mut farther, mut disk) = (0usize, 0usize);
+    for y in (y0.floor() as i64).max(0)..=(y1.ceil() as i64).min(h - 1) {
+        for x in (x0.floor() as i64).max(0)..=(x1.ceil() as i64).min(w - 1) {
+            let Some(ray) = camera.ray(Point2::new(x as f64, y as f64)) else {
+                continue;
+            };
+            let ray = ray.into_inner();
+            if ray.dot(axis) < cos_inner {
+                continue;
+            }
+            disk += 1;
+            if clean.contains(x, y) {
+                continue;
+            }
+            if let (Some(z), Some(t)) = (depth.get(x, y), hit(&ray, centre, r)) {
+                let (z, front) = (f64::from(z), t * ray.z);
+                farther += usize::from(z > front + (0.01 * front).max(0.005));
+            }
+        }
+    }
+    (farther, disk)
+}
+
 /// Triples [`ransac_circle`] tries.
 const RANSAC_TRIES: usize = 300;
 
 /// Why [`diagnose`] found no sphere: the first test that failed, with its numbers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum NotSphere {
-    /// Too few outline points, or fewer than half of the outline is the object's own (not
-    /// hidden by something nearer, not at the image border).
+    /// Too few outline points are the object's own (not hidden by something nearer, not at the
+    /// image border).
     Outline {
         /// Outline samples kept.
         kept: usize,
         /// Outline samples in all.
         total: usize,
     },
-    /// No circle of rays (degenerate), or fewer than half of the outline lies on it.
+    /// No circle of rays (degenerate), or fewer than half of the outline kept lies on it.
     Circle {
         /// Rays within the trim of the circle.
         on_circle: usize,
-        /// Outline samples in all.
-        total: usize,
+        /// Outline samples kept (the object's own).
+        kept: usize,
+    },
+    /// The rays on the circle cover less than [`ARC_SHARE`] of it.
+    Arc {
+        /// The share of the circle's [`ARC_BINS`] sectors about its axis holding a ray on it.
+        share: f64,
     },
     /// The rays lie on their circle, but not closely enough.
     Silhouette {
@@ -233,6 +338,14 @@ pub enum NotSphere {
         with_depth: usize,
         /// Cap pixels.
         count: usize,
+    },
+    /// The depth map shows what lies behind the sphere inside its silhouette (see
+    /// [`DISK_FARTHER`]).
+    Disk {
+        /// Pixels of the inner disk behind the sphere's front.
+        farther: usize,
+        /// Pixels of the inner disk.
+        disk: usize,
     },
     /// The cap's depth is not the sphere's.
     Cap {
@@ -295,16 +408,17 @@ pub fn diagnose(
             rays.extend(camera.ray(p).map(|r| r.into_inner()));
         }
     }
-    // Half the outline must be the object's own: a ball mostly hidden is not judged.
-    if rays.len() < 16 || 2 * kept < total {
+    // Enough of the outline must be the object's own; how much of the ball's circle it shows is
+    // judged on the circle below ([`ARC_SHARE`]).
+    if rays.len() < 16 {
         return Err(NotSphere::Outline { kept, total });
     }
-    let no_circle = |on_circle: usize| NotSphere::Circle { on_circle, total };
+    let no_circle = |on_circle: usize| NotSphere::Circle { on_circle, kept };
     // The circle of the rays, trimmed: the outline where a neighbour at nearly the ball's own
     // depth cuts the mask is no depth jump, so the occlusion test keeps it, but it is no part
     // of the ball's circle either. The circle through three rays that most rays lie near
     // ([`ransac_circle`]), then [`TRIM_ROUNDS`] times the least-squares circle of the rays
-    // within [`TRIM`] RMS tolerances of the last one; those must be half the outline.
+    // within [`TRIM`] RMS tolerances of the last one; those must be half the outline kept.
     let mut fit = ransac_circle(&rays).ok_or(no_circle(0))?;
     for _ in 0..TRIM_ROUNDS {
         let (axis, phi) = fit;
@@ -315,19 +429,28 @@ pub fn diagnose(
             })
             .copied()
             .collect();
-        if near.len() < 16 || 2 * near.len() < total {
+        if near.len() < 16 || 2 * near.len() < kept {
             return Err(no_circle(near.len()));
         }
         fit = circle_of_rays(&near).ok_or(no_circle(near.len()))?;
     }
     let (axis, phi) = fit;
+    let near_circle = |r: &&Vector3<f64>| {
+        (r.dot(&axis).clamp(-1.0, 1.0).acos() - phi).abs() <= TRIM * SILHOUETTE_RMS * phi
+    };
     let on_circle: Vec<f64> = rays
         .iter()
+        .filter(near_circle)
         .map(|r| r.dot(&axis).clamp(-1.0, 1.0).acos() - phi)
-        .filter(|e| e.abs() <= TRIM * SILHOUETTE_RMS * phi)
         .collect();
-    if on_circle.len() < 16 || 2 * on_circle.len() < total {
+    if on_circle.len() < 16 || 2 * on_circle.len() < kept {
         return Err(no_circle(on_circle.len()));
+    }
+    // Half the circle must be seen, by its angle about the axis: a ball mostly hidden, or an
+    // arc of something else, is not judged.
+    let share = arc_share(rays.iter().filter(near_circle), &axis);
+    if share < ARC_SHARE {
+        return Err(NotSphere::Arc { share });
     }
     let rms_angle = (on_circle.iter().map(|e| e * e).sum::<f64>() / on_circle.len() as f64).sqrt();
     if rms_angle > SILHOUETTE_RMS * phi {
@@ -424,10 +547,17 @@ pub fn diagnose(
             radius_m: r,
         });
     }
+    // Where the ball is not seen inside its own silhouette, something nearer hides it: the
+    // depth there cannot lie behind its front (see [`DISK_FARTHER`]).
+    let (farther, disk) = behind_disk(clean, depth, camera, &centre, r, &axis, phi);
+    if farther as f64 > DISK_FARTHER * disk as f64 {
+        return Err(NotSphere::Disk { farther, disk });
+    }
     Ok(SphereFit {
         centre: Point3::from(centre),
         diameter_m: 2.0 * r,
         axis,
         depth_rms_m,
+        arc_share: share,
     })
 }
