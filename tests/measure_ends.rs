@@ -2131,3 +2131,95 @@ fn a_box_whose_side_is_seen_nearly_edge_on_keeps_its_depth_extent() {
         100.0 * worst[1]
     );
 }
+
+/// Issue 16's partly covered balls: a 67 mm ball at 0.6 m seen through a 30 mm band between
+/// two bars 60–100 mm in front of it (55 % of its disk seen). Its own outline is two arcs of
+/// 54° each, 35 % of the mask's outline: the previous test wanted half of it (a ball
+/// 73 % visible on fit 5020, cut by the border and a neighbour, kept 42 %) and called it no
+/// sphere. The depth it sees is the sphere's cap whatever hides the rest, and the arcs lie on
+/// its silhouette's circle: a sphere, its diameter within 1 % (exact and D415 depth; measured
+/// worst printed with `--nocapture`).
+#[test]
+fn a_ball_seen_between_two_bars_is_a_sphere() {
+    use girth::measure::ShapeModel;
+    let cam = standard_camera();
+    let centre = Point3::new(0.0, 0.0, 0.6);
+    let ball = Ball { centre, r: 0.0335 };
+    let r = render(&ball, &cam, 1280, 720, Some(BACKGROUND_M));
+    let (mut mask, mut depth) = (r.mask.clone(), r.depth.clone());
+    add_box(&mut mask, &mut depth, [-0.1, 0.01, 0.5], [0.1, 0.2, 0.54]);
+    add_box(&mut mask, &mut depth, [-0.1, -0.2, 0.5], [0.1, -0.02, 0.54]);
+    for noise in [None, Some(47), Some(48)] {
+        let d = match noise {
+            Some(s) => DepthNoise::d415().apply(&depth, s),
+            None => depth.clone(),
+        };
+        let clean = girth::measure::mask::clean(&mask, 64).unwrap();
+        let why = girth::measure::sphere::diagnose(&clean, &d, &cam);
+        eprintln!("ball between bars {noise:?}: {why:?}");
+        let p = measure(&mask, &d, &cam, &MeasureOptions::default()).unwrap();
+        assert_eq!(p.shape, ShapeModel::Sphere, "{noise:?}: {why:?}");
+        let e = p.diameters_m[0] / 0.067 - 1.0;
+        assert!(e.abs() < 0.01, "{noise:?}: diameter {:+.2} %", 100.0 * e);
+    }
+}
+
+/// A ball with a wedge cut out along the view: rays whose direction from the ball's centre
+/// line lies within `half_angle` of `+x` (about the line) pass it by.
+struct CutBall {
+    ball: Ball,
+    half_angle: f64,
+}
+
+impl girth::testing::analytic::Shape for CutBall {
+    fn intersect(&self, dir: &Vector3<f64>) -> Option<f64> {
+        let c = self.ball.centre.coords;
+        let t = self.ball.intersect(dir)?;
+        let q = dir * t - c;
+        // The point's angle about the centre line (nearly the view's z), from +x.
+        (q.y.atan2(q.x).abs() > self.half_angle).then_some(t)
+    }
+    fn surface_samples(&self) -> Vec<Point3<f64>> {
+        self.ball.surface_samples()
+    }
+    fn truth(&self) -> girth::testing::analytic::Truth {
+        self.ball.truth()
+    }
+}
+
+/// Inside a ball's silhouette the camera sees the ball or what hides it, never what lies
+/// behind it (the test that keeps a banana's outer side, a half circle once the outline rule
+/// judged the arc, from being a ball: on the fit seeds 5020-5920, 21 bananas called spheres
+/// without it, none with it). A 67 mm ball at 0.6 m with a 60° wedge cut out along the view:
+/// its outline is five sixths of the ball's circle and the wedge's two sides, its depth the
+/// ball's cap, but the floor 400 mm behind it shows through the wedge, a sixth of the disk: no
+/// sphere. The previous test called it one.
+#[test]
+fn a_ball_showing_the_floor_through_a_cut_wedge_is_no_sphere() {
+    use girth::measure::ShapeModel;
+    use girth::measure::sphere::NotSphere;
+    let cam = standard_camera();
+    let cut = CutBall {
+        ball: Ball {
+            centre: Point3::new(0.0, 0.0, 0.6),
+            r: 0.0335,
+        },
+        half_angle: 30f64.to_radians(),
+    };
+    let r = render(&cut, &cam, 1280, 720, Some(BACKGROUND_M));
+    for noise in [None, Some(49)] {
+        let d = match noise {
+            Some(s) => DepthNoise::d415().apply(&r.depth, s),
+            None => r.depth.clone(),
+        };
+        let clean = girth::measure::mask::clean(&r.mask, 64).unwrap();
+        let why = girth::measure::sphere::diagnose(&clean, &d, &cam);
+        eprintln!("cut ball {noise:?}: {why:?}");
+        assert!(
+            matches!(why, Err(NotSphere::Disk { .. })),
+            "{noise:?}: {why:?}"
+        );
+        let p = measure(&r.mask, &d, &cam, &MeasureOptions::default()).unwrap();
+        assert_ne!(p.shape, ShapeModel::Sphere, "{noise:?}");
+    }
+}

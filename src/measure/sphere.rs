@@ -12,9 +12,12 @@
 //!
 //! The boundary where something nearer the camera hides the ball (the depth just outside jumps
 //! towards the camera, as [`super::ends`] judges a tip) or the image border cuts it is not the
-//! ball's outline and is left out of the fit; at least half the outline must remain.
+//! ball's outline and is left out of the fit. What remains must show enough of the circle: the
+//! rays on it must be half of those kept and cover [`ARC_SHARE`] of it by angle about its axis
+//! (a ball's visible depth is its cap whatever hides the rest, so a ball cut by a neighbour and
+//! the border is judged on what it shows).
 //!
-//! It is a sphere when (all three must hold):
+//! It is a sphere when (all must hold):
 //! - the rays fit their circle to within 1.5 % of `φ` (RMS), over the rays within 2.5 times
 //!   that of it (a trimmed fit), which are at least half the outline: the silhouette is a
 //!   circle seen through the camera (an ellipse in the image when off-axis), not a rod's or a
@@ -27,7 +30,10 @@
 //!   per pixel is 3.2 mm at 0.9 m for a D415 and made two fully visible balls there read
 //!   2.0–2.1 mm over single pixels, over the 2 mm allowed then (31 balls of the fit scenes
 //!   read 0.15–0.52 mm over blocks);
-//! - at least 60 % of those pixels have depth.
+//! - at least 60 % of those pixels have depth;
+//! - inside the circle the depth does not show what lies behind the sphere ([`DISK_FARTHER`]):
+//!   the camera sees a ball or what hides it there, while the arc of something else fitted as
+//!   a circle (a banana's outer side) has the floor inside it.
 
 use nalgebra::{Matrix3, Point2, Point3, Vector3};
 
