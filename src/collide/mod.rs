@@ -21,7 +21,10 @@ pub mod sweep;
 
 use serde::Serialize;
 
-pub use scene::{MeshSquare, Scene, SceneOptions, TILE_CELLS, gripper_radius_m, reach_region};
+pub use scene::{
+    MeshSquare, PARALLEL_GRID_NODES, Scene, SceneOptions, TILE_CELLS, gripper_radius_m,
+    reach_region, second_core,
+};
 pub use sweep::{Contact, Hit, Obstacle};
 
 /// Errors building the collision scene or checking grasps against it.

@@ -1045,6 +1045,19 @@ fn cell_median(
 /// than the median.
 pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
 
+/// Grid nodes from which [`grid_where`] builds its lower half in a thread of its own (about
+/// 0.4 µs a node, most of it inverting the lens: a thread costs some tens of µs).
+pub const PARALLEL_GRID_NODES: usize = 20_000;
+
+/// Whether a job of `n` items (at least `least`) is worth a second thread: the machine has a
+/// second core, and the caller is not one of a rayon pool's workers (`girth eval` and
+/// `girth clear` already keep every core busy with an object each).
+pub fn second_core(n: usize, least: usize) -> bool {
+    n >= least
+        && rayon::current_thread_index().is_none()
+        && std::thread::available_parallelism().is_ok_and(|c| c.get() > 1)
+}
+
 /// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
 /// accepts becomes a node, at its cell's median depth ([`cell_median`]) with
 /// `noise_per_m > 0`.
@@ -1057,7 +1070,7 @@ fn grid_where(
     max_jump: f64,
     close_shadows: bool,
     noise_per_m: f64,
-    keep: impl Fn(i64, i64) -> bool,
+    keep: impl Fn(i64, i64) -> bool + Sync,
 ) -> Grid {
     let [x0, y0, x1, y1] = region;
     let (nx, ny) = if x1 > x0 && y1 > y0 {
@@ -1070,35 +1083,49 @@ fn grid_where(
     };
     let mut nodes = vec![None; nx * ny];
     let filled = vec![false; nx * ny];
-    // This thread's table of the rays of the grid's lattice, asked for once for the whole grid
-    // (nodes lie on multiples of the stride: `Scene::from_depth`).
     // The lattice column and row of node (0, 0) (the region starts on the lattice).
     let origin = (x0 % stride == 0 && y0 % stride == 0)
         .then_some(((x0 / stride) as usize, (y0 / stride) as usize));
-    with_lattice_rays(camera, depth.dimensions(), stride, |rays| {
-        for j in 0..ny {
-            let y = i64::from(y0) + (j as i64) * i64::from(stride);
-            for i in 0..nx {
-                let x = i64::from(x0) + (i as i64) * i64::from(stride);
-                if !keep(x, y) {
-                    continue;
-                }
-                let Some(z) = depth.get(x, y) else { continue };
-                let z = if noise_per_m > 0.0 {
-                    cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
-                } else {
-                    z
-                };
-                let p = match origin {
-                    Some((c, r)) => rays.back_project_node(c + i, r + j, f64::from(z)),
-                    None => rays.back_project(x, y, f64::from(z)),
-                };
-                if let Some(p) = p {
-                    nodes[j * nx + i] = Some(point_to_glam(&p));
+    // Rows `j0..` into `out` (whole rows), with this thread's table of the rays of the grid's
+    // lattice, asked for once for them (nodes lie on multiples of the stride:
+    // `Scene::from_depth`).
+    let rows = |j0: usize, out: &mut [Option<Vector>]| {
+        with_lattice_rays(camera, depth.dimensions(), stride, |rays| {
+            for (dj, row) in out.chunks_mut(nx.max(1)).enumerate() {
+                let j = j0 + dj;
+                let y = i64::from(y0) + (j as i64) * i64::from(stride);
+                for (i, node) in row.iter_mut().enumerate() {
+                    let x = i64::from(x0) + (i as i64) * i64::from(stride);
+                    if !keep(x, y) {
+                        continue;
+                    }
+                    let Some(z) = depth.get(x, y) else { continue };
+                    let z = if noise_per_m > 0.0 {
+                        cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
+                    } else {
+                        z
+                    };
+                    let p = match origin {
+                        Some((c, r)) => rays.back_project_node(c + i, r + j, f64::from(z)),
+                        None => rays.back_project(x, y, f64::from(z)),
+                    };
+                    *node = p.map(|p| point_to_glam(&p));
                 }
             }
-        }
-    });
+        })
+    };
+    // Each node is its own pixel's (the lens inverted there by the same function, whichever
+    // thread's table holds it), so the grid is the same built in one band or two.
+    if second_core(nx * ny, PARALLEL_GRID_NODES) {
+        let (top, bottom) = nodes.split_at_mut(ny / 2 * nx);
+        std::thread::scope(|s| {
+            let lower = s.spawn(|| rows(ny / 2, bottom));
+            rows(0, top);
+            lower.join().expect("the grid's lower band");
+        });
+    } else {
+        rows(0, &mut nodes);
+    }
     Grid {
         x0,
         y0,

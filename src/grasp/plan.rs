@@ -624,11 +624,12 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         .iter()
         .map(|&i| scoring.ranked[i].candidate.segment_index)
         .collect();
-    let collisions = refused
+    let explained: Vec<&Scored> = refused
         .iter()
         .take(opts.explain)
-        .map(|&i| explain_collision(scene, gripper, &scoring.ranked[i], &opts.collide))
+        .map(|&i| &scoring.ranked[i])
         .collect();
+    let collisions = explain_all(scene, gripper, &explained, &opts.collide);
     let pad_half = gripper.pad_size_m[1].max(1e-9) / 2.0;
     let mut grasps: Vec<Grasp> = kept
         .into_iter()
@@ -685,6 +686,43 @@ enum Turns {
     None,
     /// A ball's: every grasp turned about its approach through the ball's centre.
     Ball(nalgebra::Point3<f64>),
+}
+
+/// [`explain_collision`] of each of `refused`, in order: the second half in a thread of its own
+/// when there is a second core ([`crate::collide::second_core`]). Each answer is its
+/// candidate's alone (the tiles the two threads build are the mesh's, once each), so the same
+/// either way.
+fn explain_all(
+    scene: &Scene,
+    gripper: &Gripper,
+    refused: &[&Scored],
+    opts: &CollideOptions,
+) -> Vec<Collided> {
+    let one = |s: &&Scored| explain_collision(scene, gripper, s, opts);
+    if !crate::collide::second_core(refused.len(), 2) {
+        return refused.iter().map(one).collect();
+    }
+    // Alternate candidates go to the other thread: the costly ones (those whose sweeps reach
+    // tiles not built yet) are spread over both.
+    let mut out: Vec<Option<Collided>> = vec![None; refused.len()];
+    std::thread::scope(|t| {
+        let other = t.spawn(|| {
+            refused
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .map(one)
+                .collect::<Vec<_>>()
+        });
+        for (k, s) in refused.iter().enumerate().step_by(2) {
+            out[k] = Some(one(s));
+        }
+        let theirs = other.join().expect("the explanations' second thread");
+        for (k, c) in (1..refused.len()).step_by(2).zip(theirs) {
+            out[k] = Some(c);
+        }
+    });
+    out.into_iter().flatten().collect()
 }
 
 /// What the preferred pose of a rejected candidate hits.
