@@ -1050,11 +1050,13 @@ pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
 pub const PARALLEL_GRID_NODES: usize = 20_000;
 
 /// Whether a job of `n` items (at least `least`) is worth a second thread: the machine has a
-/// second core, and the caller is not one of a rayon pool's workers (`girth eval` and
-/// `girth clear` already keep every core busy with an object each).
+/// second core, `RAYON_NUM_THREADS` does not ask for one thread, and the caller is not one of a
+/// rayon pool's workers (`girth eval` and `girth clear` already keep every core busy with an
+/// object each).
 pub fn second_core(n: usize, least: usize) -> bool {
     n >= least
         && rayon::current_thread_index().is_none()
+        && std::env::var("RAYON_NUM_THREADS").map_or(true, |v| v.trim() != "1")
         && std::thread::available_parallelism().is_ok_and(|c| c.get() > 1)
 }
 
@@ -1565,6 +1567,62 @@ mod tests {
             let x = first_hit(&walled, from, dir).expect("the wall");
             assert!((f64::from(x) - expect).abs() < 1e-4, "{x} vs {expect}");
             assert_eq!(first_hit(&open, from, dir), None);
+        }
+    }
+
+    /// The grid built in two bands (its lower half in a thread of its own, `second_core`) is
+    /// the camera's own back-projection of every node's pixel at its depth, bit for bit, with a
+    /// strongly distorting lens, the region off the lattice and on it, holes and the target cut
+    /// out: the band a node was computed in does not show.
+    #[test]
+    fn a_grid_built_in_two_bands_is_the_cameras_back_projection() {
+        use crate::camera::Distortion;
+        let lens = Distortion {
+            k1: -0.28,
+            k2: 0.09,
+            p1: 0.0012,
+            p2: -0.0008,
+            k3: -0.012,
+        };
+        let cam = Camera::pinhole(900.0, 940.0, 646.0, 352.0)
+            .unwrap()
+            .with_distortion(lens);
+        let mut depth = crate::collide::fixtures::block_depth();
+        for (x, y) in (0..1280).step_by(7).zip((0..720).step_by(4)) {
+            depth.set(x, y, 0.0);
+        }
+        let mut mask = GrayImage::new(1280, 720);
+        for y in 300..420 {
+            for x in 600..700 {
+                mask.put_pixel(x, y, image::Luma([255]));
+            }
+        }
+        for (region, stride) in [([0, 0, 1280, 720], 3), ([7, 5, 1280, 700], 4)] {
+            let nodes = |g: &Grid| g.nx * g.ny;
+            let opts = SceneOptions::default();
+            let grid = build_grid(&depth, &cam, Some(&mask), region, stride, &opts);
+            assert!(nodes(&grid) >= PARALLEL_GRID_NODES, "{}", nodes(&grid));
+            let (mut some, mut none) = (0, 0);
+            for j in 0..grid.ny {
+                for i in 0..grid.nx {
+                    let k = j * grid.nx + i;
+                    if grid.filled[k] {
+                        continue;
+                    }
+                    let (x, y) = (region[0] + i as u32 * stride, region[1] + j as u32 * stride);
+                    let on_target = (598..702).contains(&x) && (298..422).contains(&y);
+                    let want = depth
+                        .get(i64::from(x), i64::from(y))
+                        .filter(|_| !on_target)
+                        .and_then(|z| {
+                            cam.back_project(Point2::new(f64::from(x), f64::from(y)), f64::from(z))
+                        })
+                        .map(|p| point_to_glam(&p));
+                    assert_eq!(grid.nodes[k], want, "node ({i}, {j}) of {region:?}");
+                    if want.is_some() { some += 1 } else { none += 1 }
+                }
+            }
+            assert!(some > 10_000 && none > 100, "{some} {none}");
         }
     }
 

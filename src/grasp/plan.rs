@@ -688,8 +688,8 @@ enum Turns {
     Ball(nalgebra::Point3<f64>),
 }
 
-/// [`explain_collision`] of each of `refused`, in order: the second half in a thread of its own
-/// when there is a second core ([`crate::collide::second_core`]). Each answer is its
+/// [`explain_collision`] of each of `refused`, in order: shared with a second thread when there
+/// is a second core ([`crate::collide::second_core`]). Each answer is its
 /// candidate's alone (the tiles the two threads build are the mesh's, once each), so the same
 /// either way.
 fn explain_all(
@@ -702,23 +702,25 @@ fn explain_all(
     if !crate::collide::second_core(refused.len(), 2) {
         return refused.iter().map(one).collect();
     }
-    // Alternate candidates go to the other thread: the costly ones (those whose sweeps reach
-    // tiles not built yet) are spread over both.
+    // Each thread takes the next candidate not yet taken (their costs differ tenfold: those
+    // whose sweeps reach tiles not built yet build them), and each answer goes to its place.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let take = || {
+        let mut got = Vec::new();
+        loop {
+            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(s) = refused.get(k) else {
+                return got;
+            };
+            got.push((k, one(s)));
+        }
+    };
     let mut out: Vec<Option<Collided>> = vec![None; refused.len()];
     std::thread::scope(|t| {
-        let other = t.spawn(|| {
-            refused
-                .iter()
-                .skip(1)
-                .step_by(2)
-                .map(one)
-                .collect::<Vec<_>>()
-        });
-        for (k, s) in refused.iter().enumerate().step_by(2) {
-            out[k] = Some(one(s));
-        }
+        let other = t.spawn(take);
+        let mine = take();
         let theirs = other.join().expect("the explanations' second thread");
-        for (k, c) in (1..refused.len()).step_by(2).zip(theirs) {
+        for (k, c) in mine.into_iter().chain(theirs) {
             out[k] = Some(c);
         }
     });
