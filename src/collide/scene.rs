@@ -1045,9 +1045,13 @@ fn cell_median(
 /// than the median.
 pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
 
-/// Grid nodes from which [`grid_where`] builds its lower half in a thread of its own (about
-/// 0.4 µs a node, most of it inverting the lens: a thread costs some tens of µs).
+/// Grid nodes from which [`grid_where`] shares its rows with a second thread (about 0.4 µs a
+/// node, most of it inverting the lens: a thread costs some tens of µs).
 pub const PARALLEL_GRID_NODES: usize = 20_000;
+
+/// Rows a thread of [`grid_where`] takes at a time: 8 rows of a 1280 px frame at stride 3,
+/// about 0.4 ms.
+const GRID_BAND_ROWS: usize = 8;
 
 /// Whether a job of `n` items (at least `least`) is worth a second thread: the machine has a
 /// second core, `RAYON_NUM_THREADS` does not ask for one thread, and the caller is not one of a
@@ -1117,13 +1121,23 @@ fn grid_where(
         })
     };
     // Each node is its own pixel's (the lens inverted there by the same function, whichever
-    // thread's table holds it), so the grid is the same built in one band or two.
+    // thread's table holds it), so the grid is the same however its rows are shared. The two
+    // threads take bands of rows in turn as they come free, so a second thread that starts
+    // late (a busy machine) leaves the first only its band in hand to wait for.
     if second_core(nx * ny, PARALLEL_GRID_NODES) {
-        let (top, bottom) = nodes.split_at_mut(ny / 2 * nx);
+        let band = GRID_BAND_ROWS.min(ny.max(1));
+        let bands = std::sync::Mutex::new(nodes.chunks_mut(band * nx).enumerate());
+        let take = || {
+            loop {
+                let next = bands.lock().map(|mut b| b.next());
+                let Ok(Some((k, out))) = next else { return };
+                rows(k * band, out);
+            }
+        };
         std::thread::scope(|s| {
-            let lower = s.spawn(|| rows(ny / 2, bottom));
-            rows(0, top);
-            lower.join().expect("the grid's lower band");
+            let other = s.spawn(take);
+            take();
+            other.join().expect("the grid's second thread");
         });
     } else {
         rows(0, &mut nodes);
