@@ -1045,8 +1045,8 @@ fn cell_median(
 /// than the median.
 pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
 
-/// Grid nodes from which [`grid_where`] shares its rows with a second thread (about 0.4 µs a
-/// node, most of it inverting the lens: a thread costs some tens of µs).
+/// Grid nodes from which the collision grid shares its rows with a second thread (about
+/// 0.4 µs a node, most of it inverting the lens: a thread costs some tens of µs).
 pub const PARALLEL_GRID_NODES: usize = 20_000;
 
 /// Rows a thread of [`grid_where`] takes at a time: 8 rows of a 1280 px frame at stride 3,
