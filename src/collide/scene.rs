@@ -1045,6 +1045,25 @@ fn cell_median(
 /// than the median.
 pub const MEDIAN_PROUD_SIGMAS: f64 = 3.0;
 
+/// Grid nodes from which the collision grid shares its rows with a second thread (about
+/// 0.4 µs a node, most of it inverting the lens: a thread costs some tens of µs).
+pub const PARALLEL_GRID_NODES: usize = 20_000;
+
+/// Rows a thread of [`grid_where`] takes at a time: 8 rows of a 1280 px frame at stride 3,
+/// about 0.4 ms.
+const GRID_BAND_ROWS: usize = 8;
+
+/// Whether a job of `n` items (at least `least`) is worth a second thread: the machine has a
+/// second core, `RAYON_NUM_THREADS` does not ask for one thread, and the caller is not one of a
+/// rayon pool's workers (`girth eval` and `girth clear` already keep every core busy with an
+/// object each).
+pub fn second_core(n: usize, least: usize) -> bool {
+    n >= least
+        && rayon::current_thread_index().is_none()
+        && std::env::var("RAYON_NUM_THREADS").map_or(true, |v| v.trim() != "1")
+        && std::thread::available_parallelism().is_ok_and(|c| c.get() > 1)
+}
+
 /// The back-projected grid over `region` with `stride`: every pixel with depth that `keep`
 /// accepts becomes a node, at its cell's median depth ([`cell_median`]) with
 /// `noise_per_m > 0`.
@@ -1057,7 +1076,7 @@ fn grid_where(
     max_jump: f64,
     close_shadows: bool,
     noise_per_m: f64,
-    keep: impl Fn(i64, i64) -> bool,
+    keep: impl Fn(i64, i64) -> bool + Sync,
 ) -> Grid {
     let [x0, y0, x1, y1] = region;
     let (nx, ny) = if x1 > x0 && y1 > y0 {
@@ -1070,35 +1089,59 @@ fn grid_where(
     };
     let mut nodes = vec![None; nx * ny];
     let filled = vec![false; nx * ny];
-    // This thread's table of the rays of the grid's lattice, asked for once for the whole grid
-    // (nodes lie on multiples of the stride: `Scene::from_depth`).
     // The lattice column and row of node (0, 0) (the region starts on the lattice).
     let origin = (x0 % stride == 0 && y0 % stride == 0)
         .then_some(((x0 / stride) as usize, (y0 / stride) as usize));
-    with_lattice_rays(camera, depth.dimensions(), stride, |rays| {
-        for j in 0..ny {
-            let y = i64::from(y0) + (j as i64) * i64::from(stride);
-            for i in 0..nx {
-                let x = i64::from(x0) + (i as i64) * i64::from(stride);
-                if !keep(x, y) {
-                    continue;
-                }
-                let Some(z) = depth.get(x, y) else { continue };
-                let z = if noise_per_m > 0.0 {
-                    cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
-                } else {
-                    z
-                };
-                let p = match origin {
-                    Some((c, r)) => rays.back_project_node(c + i, r + j, f64::from(z)),
-                    None => rays.back_project(x, y, f64::from(z)),
-                };
-                if let Some(p) = p {
-                    nodes[j * nx + i] = Some(point_to_glam(&p));
+    // Rows `j0..` into `out` (whole rows), with this thread's table of the rays of the grid's
+    // lattice, asked for once for them (nodes lie on multiples of the stride:
+    // `Scene::from_depth`).
+    let rows = |j0: usize, out: &mut [Option<Vector>]| {
+        with_lattice_rays(camera, depth.dimensions(), stride, |rays| {
+            for (dj, row) in out.chunks_mut(nx.max(1)).enumerate() {
+                let j = j0 + dj;
+                let y = i64::from(y0) + (j as i64) * i64::from(stride);
+                for (i, node) in row.iter_mut().enumerate() {
+                    let x = i64::from(x0) + (i as i64) * i64::from(stride);
+                    if !keep(x, y) {
+                        continue;
+                    }
+                    let Some(z) = depth.get(x, y) else { continue };
+                    let z = if noise_per_m > 0.0 {
+                        cell_median(depth, x, y, stride, noise_per_m, &keep).unwrap_or(z)
+                    } else {
+                        z
+                    };
+                    let p = match origin {
+                        Some((c, r)) => rays.back_project_node(c + i, r + j, f64::from(z)),
+                        None => rays.back_project(x, y, f64::from(z)),
+                    };
+                    *node = p.map(|p| point_to_glam(&p));
                 }
             }
-        }
-    });
+        })
+    };
+    // Each node is its own pixel's (the lens inverted there by the same function, whichever
+    // thread's table holds it), so the grid is the same however its rows are shared. The two
+    // threads take bands of rows in turn as they come free, so a second thread that starts
+    // late (a busy machine) leaves the first only its band in hand to wait for.
+    if second_core(nx * ny, PARALLEL_GRID_NODES) {
+        let band = GRID_BAND_ROWS.min(ny.max(1));
+        let bands = std::sync::Mutex::new(nodes.chunks_mut(band * nx).enumerate());
+        let take = || {
+            loop {
+                let next = bands.lock().map(|mut b| b.next());
+                let Ok(Some((k, out))) = next else { return };
+                rows(k * band, out);
+            }
+        };
+        std::thread::scope(|s| {
+            let other = s.spawn(take);
+            take();
+            other.join().expect("the grid's second thread");
+        });
+    } else {
+        rows(0, &mut nodes);
+    }
     Grid {
         x0,
         y0,
@@ -1538,6 +1581,62 @@ mod tests {
             let x = first_hit(&walled, from, dir).expect("the wall");
             assert!((f64::from(x) - expect).abs() < 1e-4, "{x} vs {expect}");
             assert_eq!(first_hit(&open, from, dir), None);
+        }
+    }
+
+    /// The grid built in two bands (its lower half in a thread of its own, `second_core`) is
+    /// the camera's own back-projection of every node's pixel at its depth, bit for bit, with a
+    /// strongly distorting lens, the region off the lattice and on it, holes and the target cut
+    /// out: the band a node was computed in does not show.
+    #[test]
+    fn a_grid_built_in_two_bands_is_the_cameras_back_projection() {
+        use crate::camera::Distortion;
+        let lens = Distortion {
+            k1: -0.28,
+            k2: 0.09,
+            p1: 0.0012,
+            p2: -0.0008,
+            k3: -0.012,
+        };
+        let cam = Camera::pinhole(900.0, 940.0, 646.0, 352.0)
+            .unwrap()
+            .with_distortion(lens);
+        let mut depth = crate::collide::fixtures::block_depth();
+        for (x, y) in (0..1280).step_by(7).zip((0..720).step_by(4)) {
+            depth.set(x, y, 0.0);
+        }
+        let mut mask = GrayImage::new(1280, 720);
+        for y in 300..420 {
+            for x in 600..700 {
+                mask.put_pixel(x, y, image::Luma([255]));
+            }
+        }
+        for (region, stride) in [([0, 0, 1280, 720], 3), ([7, 5, 1280, 700], 4)] {
+            let nodes = |g: &Grid| g.nx * g.ny;
+            let opts = SceneOptions::default();
+            let grid = build_grid(&depth, &cam, Some(&mask), region, stride, &opts);
+            assert!(nodes(&grid) >= PARALLEL_GRID_NODES, "{}", nodes(&grid));
+            let (mut some, mut none) = (0, 0);
+            for j in 0..grid.ny {
+                for i in 0..grid.nx {
+                    let k = j * grid.nx + i;
+                    if grid.filled[k] {
+                        continue;
+                    }
+                    let (x, y) = (region[0] + i as u32 * stride, region[1] + j as u32 * stride);
+                    let on_target = (598..702).contains(&x) && (298..422).contains(&y);
+                    let want = depth
+                        .get(i64::from(x), i64::from(y))
+                        .filter(|_| !on_target)
+                        .and_then(|z| {
+                            cam.back_project(Point2::new(f64::from(x), f64::from(y)), f64::from(z))
+                        })
+                        .map(|p| point_to_glam(&p));
+                    assert_eq!(grid.nodes[k], want, "node ({i}, {j}) of {region:?}");
+                    if want.is_some() { some += 1 } else { none += 1 }
+                }
+            }
+            assert!(some > 10_000 && none > 100, "{some} {none}");
         }
     }
 
