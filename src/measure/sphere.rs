@@ -219,7 +219,7 @@ pub const CAP_RMS_OF_RADIUS: f64 = 0.03;
 /// RMS is taken (see [`diagnose`]).
 pub const CAP_BLOCK_PX: u32 = 4;
 
-/// The circle's sectors (equal angles about its axis) [`arc_share`] counts.
+/// The circle's sectors (equal angles about its axis) `arc_share` counts.
 pub const ARC_BINS: usize = 36;
 /// The least share of the circle, by angle about its axis, that its rays must cover.
 pub const ARC_SHARE: f64 = 0.25;
