@@ -86,6 +86,10 @@ pub fn fit_rays(r1: &Vector3<f64>, r2: &Vector3<f64>, z_front_m: f64) -> Option<
     })
 }
 
+/// How far from the front point a section's centre may lie in [`fit_rays_axis`], in radii: 4
+/// (the circle's radius, and up to 3 more for an axis leaning 70° out of the image plane).
+pub const FRONT_MAX_RADII: f64 = 4.0;
+
 /// [`fit_rays`] for a cylinder whose axis has the direction `u` (unit, camera frame), which
 /// need not be perpendicular to the viewing plane of the two rays.
 ///
@@ -143,6 +147,14 @@ pub fn fit_rays_axis(
         return None;
     }
     let centre = Point3::from(c0 * radius_m);
+    // The front point lies on the section's circle, so within a radius of the axis; along it,
+    // an axis leaning out of the image plane by α puts the centre r·tan α off it. Farther than
+    // FRONT_MAX_RADII radii (+ 1 cm) is a nearly degenerate solution, an axis almost along the
+    // silhouette rays: on fit seed 5620, an L-shaped box seen as a rod had local axes 4° off
+    // the rays and centres 5 m to 429 km away.
+    if (centre.coords - f).norm() > FRONT_MAX_RADII * radius_m + 0.01 {
+        return None;
+    }
     // Where each ray passes the axis closest: its tangent point on the cylinder.
     let touch = |rho: &Vector3<f64>| {
         let rp = perp(rho);
@@ -199,7 +211,7 @@ mod tests {
     fn axis_fit_recovers_a_tilted_cylinder() {
         let axis_pt = Vector3::new(0.04, -0.02, 0.6);
         let r = 0.031;
-        for tilt in [0.0f64, 20.0, 35.0, 50.0] {
+        for tilt in [0.0f64, 20.0, 35.0, 50.0, 60.0, 70.0] {
             let t = tilt.to_radians();
             let u = Vector3::new(t.cos(), -0.25, t.sin()).normalize();
             // Silhouette rays: planes through the origin tangent to the cylinder contain the
@@ -240,7 +252,36 @@ mod tests {
             let off = s.centre.coords - axis_pt;
             let off = (off - u * off.dot(&u)).norm();
             assert!(off < 1e-9, "{tilt}°: centre {off} m off the axis");
+            // The centre lies 1/cos(tilt) radii from the front point (1.00 at 0°, 2.91 at
+            // 70°): inside the degenerate-fit bound with a radius to spare.
+            let from_front = (s.centre.coords - b * tf).norm() / r;
+            assert!(
+                from_front <= FRONT_MAX_RADII - 1.0,
+                "{tilt}°: centre {from_front} radii from the front"
+            );
         }
+    }
+
+    /// A section recorded on fit seed 5620 (`box_1` `cereal_box_2`, an L-shaped box mask
+    /// measured as a rod): its local axis 4° from the silhouette rays made the quadratic nearly
+    /// degenerate, and the fit put a 68.7 m radius centred 429 km away. No fit now.
+    #[test]
+    fn an_axis_almost_along_the_rays_gives_no_section() {
+        let r1 = Vector3::new(
+            -0.018191886520682116,
+            -0.05082842473658446,
+            0.9985416999322643,
+        );
+        let r2 = Vector3::new(0.07608609295890481, 0.126268719866142, 0.9890738682432241);
+        let u = Vector3::new(
+            0.026297356189382892,
+            0.03231783294085902,
+            0.9991316263293117,
+        );
+        assert!(fit_rays_axis(&r1, &r2, 0.5418500006198883, &u).is_none());
+        // The same rays and front with the axis across the viewing plane fit (the circle fit).
+        let across = r1.cross(&r2).normalize();
+        assert!(fit_rays_axis(&r1, &r2, 0.5418500006198883, &across).is_some());
     }
 
     #[test]
