@@ -93,3 +93,15 @@ pub(crate) fn block_depth() -> DepthMap {
     }
     d
 }
+
+/// A strongly distorting lens (barrel, with tangential terms), for tests that check a
+/// back-projection bit for bit.
+pub(crate) fn strong_lens() -> crate::camera::Distortion {
+    crate::camera::Distortion {
+        k1: -0.28,
+        k2: 0.09,
+        p1: 0.0012,
+        p2: -0.0008,
+        k3: -0.012,
+    }
+}

@@ -202,20 +202,13 @@ pub fn with_lattice_rays<R>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::Distortion;
 
     /// The lattice's table gives the camera's own back-projection bit for bit, on and off its
     /// lattice, inside and outside the image, for several strides and cameras asked in turn
     /// (more than the thread keeps, so tables are dropped and built again).
     #[test]
     fn the_lattice_table_is_the_cameras_back_projection() {
-        let lens = Distortion {
-            k1: -0.28,
-            k2: 0.09,
-            p1: 0.0012,
-            p2: -0.0008,
-            k3: -0.012,
-        };
+        let lens = crate::collide::fixtures::strong_lens();
         let a = Camera::pinhole(900.0, 940.0, 646.0, 352.0)
             .unwrap()
             .with_distortion(lens);
@@ -276,13 +269,7 @@ mod tests {
     /// (the second replaces the first) and again for the first.
     #[test]
     fn the_table_is_the_cameras_back_projection() {
-        let lens = Distortion {
-            k1: -0.28,
-            k2: 0.09,
-            p1: 0.0012,
-            p2: -0.0008,
-            k3: -0.012,
-        };
+        let lens = crate::collide::fixtures::strong_lens();
         let a = Camera::pinhole(900.0, 940.0, 646.0, 352.0)
             .unwrap()
             .with_distortion(lens);

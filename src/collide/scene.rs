@@ -1590,14 +1590,7 @@ mod tests {
     /// out: the band a node was computed in does not show.
     #[test]
     fn a_grid_built_in_two_bands_is_the_cameras_back_projection() {
-        use crate::camera::Distortion;
-        let lens = Distortion {
-            k1: -0.28,
-            k2: 0.09,
-            p1: 0.0012,
-            p2: -0.0008,
-            k3: -0.012,
-        };
+        let lens = crate::collide::fixtures::strong_lens();
         let cam = Camera::pinhole(900.0, 940.0, 646.0, 352.0)
             .unwrap()
             .with_distortion(lens);

@@ -781,11 +781,7 @@ pub fn axial_candidates(
     if !matches!(profile.shape, ShapeModel::Revolution | ShapeModel::Rod) {
         return Vec::new();
     }
-    let secs: Vec<(Point3<f64>, f64)> = profile
-        .valid_segments()
-        .filter_map(|s| Some((s.midpoint()?, s.diameter_m?)))
-        .filter(|(c, d)| d.is_finite() && *d > 0.0 && c.coords.iter().all(|v| v.is_finite()))
-        .collect();
+    let secs = profile.sections();
     if secs.len() < 2 {
         return Vec::new();
     }

@@ -78,11 +78,7 @@ pub fn hidden_reach(
     if !matches!(profile.shape, ShapeModel::Rod | ShapeModel::Revolution) {
         return Vec::new();
     }
-    let secs: Vec<(Point3<f64>, f64)> = profile
-        .valid_segments()
-        .filter_map(|sg| Some((sg.midpoint()?, sg.diameter_m?)))
-        .filter(|(c, d)| c.coords.iter().all(|v| v.is_finite()) && d.is_finite() && *d > 0.0)
-        .collect();
+    let secs = profile.sections();
     let (w, h) = (f64::from(depth.width()), f64::from(depth.height()));
     profile
         .ends

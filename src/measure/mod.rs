@@ -743,6 +743,15 @@ impl Profile {
         self.segments.iter().filter(|s| s.valid)
     }
 
+    /// The valid segments' sections as `(centre, diameter)` (camera frame, metres), bottom to
+    /// top: those with a centre and a finite, positive diameter.
+    pub fn sections(&self) -> Vec<(Point3<f64>, f64)> {
+        self.valid_segments()
+            .filter_map(|s| Some((s.midpoint()?, s.diameter_m?)))
+            .filter(|(c, d)| d.is_finite() && *d > 0.0 && c.coords.iter().all(|v| v.is_finite()))
+            .collect()
+    }
+
     /// Median of the valid diameters, metres (`None` without valid segments).
     pub fn median_diameter_m(&self) -> Option<f64> {
         let mut d = self.diameters_m.clone();
