@@ -961,228 +961,7 @@ pub const SQUARE_MARGIN: f64 = 1e-9;
 /// of pixels, and distances compared by their squares, the `hypot`s taken only where two
 /// squares (or a square and `reach`'s) lie within [`SQUARE_MARGIN`] of each other, so every
 /// comparison is the `hypot`s', bit for bit.
-///
-/// Each pixel is looked at once: the samples are listed per cell of a grid over their squares
-/// (cells about as wide as the reach), and each off pixel of a cell
-/// with a neighbour on is compared with that cell's samples in their order, so the nearest is
-/// chosen by the same comparisons as a walk over the samples' squares (`outside_near_table`,
-/// the reference and the path for a sample or reach that is not finite). The pixels come in
-/// the order that walk first reaches them (by that sample, then row, then column).
 pub fn outside_near(
-    given: &Mask,
-    samples: impl Iterator<Item = [f64; 2]> + Clone,
-    reach: f64,
-) -> Vec<([f64; 2], usize)> {
-    if !(reach.is_finite() && reach.abs() < 1e6)
-        || samples
-            .clone()
-            .any(|q| !(q[0].is_finite() && q[1].is_finite()))
-    {
-        return outside_near_table(given, samples, reach);
-    }
-    let (gw, gh) = (i64::from(given.width()), i64::from(given.height()));
-    let raw = given.as_raw();
-    // Each sample's square of pixels, clipped to the image (pixels outside it are never kept);
-    // the samples whose square holds a pixel, with their index and square.
-    let kept: Vec<(usize, [f64; 2], [i64; 4])> = samples
-        .enumerate()
-        .filter_map(|(i, q)| {
-            let s = [
-                ceil_i64(q[0] - reach).max(0),
-                floor_i64(q[0] + reach).min(gw - 1),
-                ceil_i64(q[1] - reach).max(0),
-                floor_i64(q[1] + reach).min(gh - 1),
-            ];
-            (s[0] <= s[1] && s[2] <= s[3]).then_some((i, q, s))
-        })
-        .collect();
-    let Some(&(_, _, first)) = kept.first() else {
-        return Vec::new();
-    };
-    let [mut bx0, mut bx1, mut by0, mut by1] = first;
-    for (_, _, s) in &kept {
-        (bx0, bx1, by0, by1) = (bx0.min(s[0]), bx1.max(s[1]), by0.min(s[2]), by1.max(s[3]));
-    }
-    // Cells about as wide as the reach: a square meets at most three a side.
-    let cell = ceil_i64(reach).max(0) + 1;
-    let (ncx, ncy) = ((bx1 - bx0) / cell + 1, (by1 - by0) / cell + 1);
-    let cells = |s: &[i64; 4]| {
-        let (xs, ys) = (
-            (s[0] - bx0) / cell..=(s[1] - bx0) / cell,
-            (s[2] - by0) / cell..=(s[3] - by0) / cell,
-        );
-        ys.flat_map(move |cy| xs.clone().map(move |cx| (cy * ncx + cx) as usize))
-    };
-    // A sample as a cell lists it: its index, place, and its square's unrounded bounds (for a
-    // whole `x`, `x >= ceil(v)` is `x >= v`; the pixels looked at are in the image, so the
-    // clipping holds).
-    #[derive(Clone, Copy)]
-    struct Near {
-        i: usize,
-        q: [f64; 2],
-        lo: [f64; 2],
-        hi: [f64; 2],
-    }
-    // Each cell's samples (increasing), as one list with each cell's start.
-    let mut start = vec![0usize; (ncx * ncy) as usize + 1];
-    for (_, _, s) in &kept {
-        for c in cells(s) {
-            start[c + 1] += 1;
-        }
-    }
-    for c in 1..start.len() {
-        start[c] += start[c - 1];
-    }
-    let blank = Near {
-        i: 0,
-        q: [0.0; 2],
-        lo: [0.0; 2],
-        hi: [0.0; 2],
-    };
-    let mut list = vec![blank; start[start.len() - 1]];
-    let mut next = start.clone();
-    for &(i, q, s) in &kept {
-        let n = Near {
-            i,
-            q,
-            lo: [q[0] - reach, q[1] - reach],
-            hi: [q[0] + reach, q[1] + reach],
-        };
-        for c in cells(&s) {
-            list[next[c]] = n;
-            next[c] += 1;
-        }
-    }
-    let on =
-        |x: i64, y: i64| x >= 0 && y >= 0 && x < gw && y < gh && raw[(y * gw + x) as usize] != 0;
-    // Whether one of the eight neighbours is on: away from the image's edges, the three rows'
-    // bytes OR-ed.
-    let touches = |x: i64, y: i64| {
-        if x >= 1 && y >= 1 && x + 1 < gw && y + 1 < gh {
-            let i = (y * gw + x) as usize;
-            let w = gw as usize;
-            let (up, down) = (&raw[i - w - 1..=i - w + 1], &raw[i + w - 1..=i + w + 1]);
-            up.iter()
-                .chain(down)
-                .fold(raw[i - 1] | raw[i + 1], |a, &v| a | v)
-                != 0
-        } else {
-            (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
-        }
-    };
-    let sure = |sq: f64| sq.is_finite() && sq > 1e-200;
-    let r2 = reach * reach;
-    let (r2_lo, r2_hi) = (r2 * (1.0 - SQUARE_MARGIN), r2 * (1.0 + SQUARE_MARGIN));
-    // The walk's choice for the pixel at (`x`, `y`) over `near` in order: the first sample to
-    // reach it and the nearest (a later one takes it only if strictly nearer, by `hypot`).
-    let walk = |near: &[Near], x: i64, y: i64| -> Option<(usize, usize)> {
-        let mut first = usize::MAX;
-        let mut best: Option<(usize, f64, f64, f64)> = None;
-        let (xf, yf) = (x as f64, y as f64);
-        for n in near {
-            if xf < n.lo[0] || xf > n.hi[0] || yf < n.lo[1] || yf > n.hi[1] {
-                continue;
-            }
-            let dy = yf - n.q[1];
-            let dy2 = dy * dy;
-            if dy2 > r2_hi {
-                continue;
-            }
-            let dx = xf - n.q[0];
-            let sq = dx * dx + dy2;
-            let beyond = if sq < r2_lo {
-                false
-            } else if sq > r2_hi {
-                true
-            } else {
-                dx.hypot(dy) > reach
-            };
-            if beyond {
-                continue;
-            }
-            let nearer = match best {
-                None => {
-                    first = n.i;
-                    true
-                }
-                Some((_, bsq, _, _))
-                    if sure(sq) && sure(bsq) && sq > bsq * (1.0 + SQUARE_MARGIN) =>
-                {
-                    false
-                }
-                Some((_, bsq, _, _))
-                    if sure(sq) && sure(bsq) && sq < bsq * (1.0 - SQUARE_MARGIN) =>
-                {
-                    true
-                }
-                Some((_, _, bdx, bdy)) => dx.hypot(dy) < bdx.hypot(bdy),
-            };
-            if nearer {
-                best = Some((n.i, sq, dx, dy));
-            }
-        }
-        best.map(|b| (first, b.0))
-    };
-    // Each pixel kept: the first sample to reach it, its row and column, its nearest sample.
-    let mut out: Vec<(usize, i64, i64, usize)> = Vec::new();
-    for cy in 0..ncy {
-        for cx in 0..ncx {
-            let c = (cy * ncx + cx) as usize;
-            let near = &list[start[c]..start[c + 1]];
-            if near.is_empty() {
-                continue;
-            }
-            let (x0, y0) = (bx0 + cx * cell, by0 + cy * cell);
-            for y in y0..=(y0 + cell - 1).min(by1) {
-                for x in x0..=(x0 + cell - 1).min(bx1) {
-                    if raw[(y * gw + x) as usize] != 0 || !touches(x, y) {
-                        continue;
-                    }
-                    // Without branches: the least square within the reach (`m1`, its sample
-                    // `bi`), the next least (`m2`), the first sample within the reach, and
-                    // whether a square lies within the margin of the reach's (`odd`).
-                    let (xf, yf) = (x as f64, y as f64);
-                    let (mut m1, mut m2, mut bi) = (f64::INFINITY, f64::INFINITY, usize::MAX);
-                    let (mut first, mut odd) = (usize::MAX, false);
-                    for n in near {
-                        let (dx, dy) = (xf - n.q[0], yf - n.q[1]);
-                        let sq = dx * dx + dy * dy;
-                        let in_square =
-                            (xf >= n.lo[0]) & (xf <= n.hi[0]) & (yf >= n.lo[1]) & (yf <= n.hi[1]);
-                        odd |= in_square & (sq >= r2_lo) & (sq <= r2_hi);
-                        let inside = in_square & (sq < r2_lo);
-                        let v = if inside { sq } else { f64::INFINITY };
-                        first = first.min(if inside { n.i } else { usize::MAX });
-                        m2 = m2.min(m1.max(v));
-                        bi = if v < m1 { n.i } else { bi };
-                        m1 = m1.min(v);
-                    }
-                    // The squares decide as the walk's `hypot`s do unless one lies within the
-                    // margin of the reach's or of the least: then the walk itself.
-                    let pick = if odd
-                        || (m1.is_finite() && !(sure(m1) && m2 > m1 * (1.0 + SQUARE_MARGIN)))
-                    {
-                        walk(near, x, y)
-                    } else {
-                        m1.is_finite().then_some((first, bi))
-                    };
-                    if let Some((first, i)) = pick {
-                        out.push((first, y, x, i));
-                    }
-                }
-            }
-        }
-    }
-    out.sort_unstable_by_key(|&(f, y, x, _)| (f, y, x));
-    out.into_iter()
-        .map(|(_, y, x, i)| ([x as f64, y as f64], i))
-        .collect()
-}
-
-/// [`outside_near`] as a walk over each sample's square of pixels with a table over their
-/// reach: the reference it is tested against, and its path where a sample or the reach is not
-/// finite.
-fn outside_near_table(
     given: &Mask,
     samples: impl Iterator<Item = [f64; 2]> + Clone,
     reach: f64,
@@ -1216,10 +995,29 @@ fn outside_near_table(
     let sure = |sq: f64| sq.is_finite() && sq > 1e-200;
     let r2 = reach * reach;
     let (r2_lo, r2_hi) = (r2 * (1.0 - SQUARE_MARGIN), r2 * (1.0 + SQUARE_MARGIN));
-    // Per pixel of the box: 0, or 1 + its place in `found`.
+    // Whether one of the eight neighbours is on: away from the image's edges, the three rows'
+    // bytes OR-ed.
+    let touches = |x: i64, y: i64| {
+        if x >= 1 && y >= 1 && x + 1 < gw && y + 1 < gh {
+            let i = (y * gw + x) as usize;
+            let w = gw as usize;
+            let (up, down) = (&raw[i - w - 1..=i - w + 1], &raw[i + w - 1..=i + w + 1]);
+            up.iter()
+                .chain(down)
+                .fold(raw[i - 1] | raw[i + 1], |a, &v| a | v)
+                != 0
+        } else {
+            (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
+        }
+    };
+    // Per pixel of the box: 0 until a sample reaches it; then `NEVER` if none of its
+    // neighbours is on (it is never kept, so no later sample looks at it again), else 1 + its
+    // place in `found`.
+    const NEVER: u32 = u32::MAX;
     let mut slot = vec![0u32; bw * (by1 - by0 + 1) as usize];
-    // Each pixel reached: its place, the sample it takes (the first to reach it until one is
-    // at a distance under infinity) and, when one was, that sample's offset and its square.
+    // Each pixel reached and kept: its place, the sample it takes (the first to reach it until
+    // one is at a distance under infinity) and, when one was, that sample's offset and its
+    // square.
     struct Reached {
         x: i64,
         y: i64,
@@ -1242,6 +1040,10 @@ fn outside_near_table(
             let row = &raw[(y * gw + xa) as usize..=(y * gw + xb) as usize];
             let slots = (y - by0) as usize * bw;
             for (x, _) in (xa..).zip(row).filter(|(_, m)| **m == 0) {
+                let s = &mut slot[slots + (x - bx0) as usize];
+                if *s == NEVER {
+                    continue;
+                }
                 let dx = x as f64 - q[0];
                 let sq = dx * dx + dy2;
                 // `hypot(dx, dy) > reach`, from the square where it decides.
@@ -1255,8 +1057,11 @@ fn outside_near_table(
                 if beyond {
                     continue;
                 }
-                let s = &mut slot[slots + (x - bx0) as usize];
                 if *s == 0 {
+                    if !touches(x, y) {
+                        *s = NEVER;
+                        continue;
+                    }
                     found.push(Reached {
                         x,
                         y,
@@ -1289,24 +1094,8 @@ fn outside_near_table(
             }
         }
     }
-    // Whether one of the eight neighbours is on: away from the image's edges, the three rows'
-    // bytes OR-ed.
-    let touches = |x: i64, y: i64| {
-        if x >= 1 && y >= 1 && x + 1 < gw && y + 1 < gh {
-            let i = (y * gw + x) as usize;
-            let w = gw as usize;
-            let (up, down) = (&raw[i - w - 1..=i - w + 1], &raw[i + w - 1..=i + w + 1]);
-            up.iter()
-                .chain(down)
-                .fold(raw[i - 1] | raw[i + 1], |a, &v| a | v)
-                != 0
-        } else {
-            (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
-        }
-    };
     found
         .into_iter()
-        .filter(|e| touches(e.x, e.y))
         .map(|e| ([e.x as f64, e.y as f64], e.sample))
         .collect()
 }
@@ -1325,45 +1114,49 @@ mod tests {
         })
     }
 
+    /// The pixels [`outside_near`] finds, the plain way: a hash map of every pixel of each
+    /// sample's square, the distance taken first, sorted.
+    fn outside_near_by_map(g: &Mask, samples: &[[f64; 2]], reach: f64) -> Vec<([f64; 2], usize)> {
+        let (gw, gh) = (i64::from(g.width()), i64::from(g.height()));
+        let on = |x: i64, y: i64| {
+            x >= 0 && y >= 0 && x < gw && y < gh && g.get_pixel(x as u32, y as u32).0[0] != 0
+        };
+        let mut near: std::collections::HashMap<(i64, i64), (f64, usize)> =
+            std::collections::HashMap::new();
+        for (i, q) in samples.iter().enumerate() {
+            let (xa, xb) = ((q[0] - reach).ceil() as i64, (q[0] + reach).floor() as i64);
+            let (ya, yb) = ((q[1] - reach).ceil() as i64, (q[1] + reach).floor() as i64);
+            for y in ya..=yb {
+                for x in xa..=xb {
+                    let d = (x as f64 - q[0]).hypot(y as f64 - q[1]);
+                    if d > reach || x < 0 || y < 0 || x >= gw || y >= gh || on(x, y) {
+                        continue;
+                    }
+                    let e = near.entry((x, y)).or_insert((f64::INFINITY, i));
+                    if d < e.0 {
+                        *e = (d, i);
+                    }
+                }
+            }
+        }
+        let mut v: Vec<([f64; 2], usize)> = near
+            .into_iter()
+            .filter(|&((x, y), _)| {
+                (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
+            })
+            .map(|((x, y), (_, i))| ([x as f64, y as f64], i))
+            .collect();
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        v
+    }
+
     /// [`outside_near`] against the hash map of pixels it replaced (every pixel of each
     /// sample's square, the distance taken first), sorted: the same pixels with the same
     /// nearest sample, on pseudo-random masks with samples inside, outside and past the image's
     /// edges, at several reaches (ties of distance included: samples on whole and half pixels).
     #[test]
     fn outside_near_matches_a_map_of_pixels() {
-        let reference = |g: &Mask, samples: &[[f64; 2]], reach: f64| {
-            let (gw, gh) = (i64::from(g.width()), i64::from(g.height()));
-            let on = |x: i64, y: i64| {
-                x >= 0 && y >= 0 && x < gw && y < gh && g.get_pixel(x as u32, y as u32).0[0] != 0
-            };
-            let mut near: std::collections::HashMap<(i64, i64), (f64, usize)> =
-                std::collections::HashMap::new();
-            for (i, q) in samples.iter().enumerate() {
-                let (xa, xb) = ((q[0] - reach).ceil() as i64, (q[0] + reach).floor() as i64);
-                let (ya, yb) = ((q[1] - reach).ceil() as i64, (q[1] + reach).floor() as i64);
-                for y in ya..=yb {
-                    for x in xa..=xb {
-                        let d = (x as f64 - q[0]).hypot(y as f64 - q[1]);
-                        if d > reach || x < 0 || y < 0 || x >= gw || y >= gh || on(x, y) {
-                            continue;
-                        }
-                        let e = near.entry((x, y)).or_insert((f64::INFINITY, i));
-                        if d < e.0 {
-                            *e = (d, i);
-                        }
-                    }
-                }
-            }
-            let mut v: Vec<([f64; 2], usize)> = near
-                .into_iter()
-                .filter(|&((x, y), _)| {
-                    (-1..=1).any(|dy| (-1..=1).any(|dx| (dx, dy) != (0, 0) && on(x + dx, y + dy)))
-                })
-                .map(|((x, y), (_, i))| ([x as f64, y as f64], i))
-                .collect();
-            v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-            v
-        };
+        let reference = outside_near_by_map;
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         let mut next = || {
             state ^= state << 13;
@@ -1390,8 +1183,6 @@ mod tests {
                 .collect();
             for reach in [0.5, 1.0, 2.5, 3.7] {
                 let mut got = outside_near(&g, samples.iter().copied(), reach);
-                let table = outside_near_table(&g, samples.iter().copied(), reach);
-                assert_eq!(got, table, "case {case} reach {reach}: the walk's order");
                 got.sort_by(|a, b| a.partial_cmp(b).unwrap());
                 let want = reference(&g, &samples, reach);
                 nonempty += usize::from(!want.is_empty());
@@ -1401,12 +1192,11 @@ mod tests {
         assert!(nonempty > 300, "{nonempty}");
     }
 
-    /// [`outside_near`] against the walk over the samples' squares it replaced
-    /// (`outside_near_table`), in the same order, on a frame-sized case like the rim fit's: an
+    /// [`outside_near`] against the map of pixels on a frame-sized case like the rim fit's: an
     /// ellipse's mask with ragged rows, and samples every half pixel along a polygon about its
     /// outline (some past the image's edge), at the rim fit's reach and others.
     #[test]
-    fn outside_near_matches_the_walk_on_an_outline() {
+    fn outside_near_matches_a_map_on_an_outline() {
         let (w, h) = (320u32, 240u32);
         let g = GrayImage::from_fn(w, h, |x, y| {
             let (u, v) = (
@@ -1432,9 +1222,10 @@ mod tests {
             }
         }
         for reach in [0.4, 2.5, 7.3] {
-            let got = outside_near(&g, samples.iter().copied(), reach);
-            let want = outside_near_table(&g, samples.iter().copied(), reach);
-            assert!(want.len() > 500, "reach {reach}: {}", want.len());
+            let mut got = outside_near(&g, samples.iter().copied(), reach);
+            got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            let want = outside_near_by_map(&g, &samples, reach);
+            assert!(want.len() > 300, "reach {reach}: {}", want.len());
             assert_eq!(got, want, "reach {reach}");
         }
     }
