@@ -17,7 +17,9 @@
 //! visible) is measured on its true instance mask and
 //! the registered depth. Partly visible (visible fraction < 0.98) objects that measure more than
 //! 5 % short should have a hidden end flagged; fully visible ones (≥ 0.98, mask off the border)
-//! should not, and should keep their length within 2 %.
+//! should not, and should keep their length within 2 %. With `-v`, each fully visible one's
+//! ends against the truth, and at the end their errors by kind and by whether the end faces the
+//! camera.
 
 use std::path::Path;
 
@@ -218,6 +220,12 @@ fn main() {
     let with_container = !std::env::args().any(|a| a == "--no-container");
     let (mut short, mut short_flagged) = (0usize, 0usize);
     let (mut whole, mut whole_flagged, mut whole_within_2) = (0usize, 0usize, 0usize);
+    // Fully visible ones with no end flagged, and of those within 2 %.
+    let (mut whole_seen, mut whole_seen_within_2) = (0usize, 0usize);
+    // With `-v`: each fully visible solid's end errors (mm, outward positive) by kind and by
+    // whether the end faces the camera.
+    let mut end_errors: std::collections::BTreeMap<(String, &str), Vec<f64>> =
+        std::collections::BTreeMap::new();
     let mut partly_ok = 0usize;
     let (mut balls, mut balls_sphere, mut balls_within_3) = (0usize, 0usize, 0usize);
     let (mut others, mut others_sphere) = (0usize, 0usize);
@@ -601,6 +609,8 @@ fn main() {
                         whole += 1;
                         whole_flagged += usize::from(flagged);
                         whole_within_2 += usize::from(err.abs() <= 0.02);
+                        whole_seen += usize::from(!flagged);
+                        whole_seen_within_2 += usize::from(!flagged && err.abs() <= 0.02);
                         "whole"
                     } else if err < -0.05 {
                         short += 1;
@@ -644,6 +654,11 @@ fn main() {
                             } else {
                                 "away"
                             };
+                            let kind = o.label.trim_end_matches(|c: char| c.is_ascii_digit());
+                            end_errors
+                                .entry((kind.trim_end_matches('_').to_string(), face))
+                                .or_default()
+                                .push(1e3 * ax);
                             line += &format!(
                                 " {}@{:.0}: {:+.1} mm ({face}, {:.1} mm off)",
                                 match e.side {
@@ -676,6 +691,22 @@ fn main() {
         }
     }
     let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+    if verbose {
+        println!(
+            "fully visible lying solids' end errors, mm (outward positive), by kind and facing:"
+        );
+        for ((kind, face), v) in &mut end_errors {
+            v.sort_by(f64::total_cmp);
+            println!(
+                "  {kind:<16} {face:<6} n {:>3}  median {:+.1}  min {:+.1}  max {:+.1}  over 2 mm {}",
+                v.len(),
+                v[v.len() / 2],
+                v[0],
+                v[v.len() - 1],
+                v.iter().filter(|x| x.abs() > 2.0).count()
+            );
+        }
+    }
     println!(
         "partly visible and > 5 % short: {short_flagged}/{short} flagged ({:.0} %)",
         pct(short_flagged, short)
@@ -684,6 +715,10 @@ fn main() {
         "fully visible: {whole_flagged}/{whole} falsely flagged ({:.0} %), {whole_within_2}/{whole} length within 2 % ({:.0} %)",
         pct(whole_flagged, whole),
         pct(whole_within_2, whole)
+    );
+    println!(
+        "fully visible, no end flagged: {whole_seen_within_2}/{whole_seen} length within 2 % ({:.0} %)",
+        pct(whole_seen_within_2, whole_seen)
     );
     println!("partly visible, length within 5 %: {partly_ok}");
     println!(
