@@ -740,3 +740,68 @@ fn an_end_hidden_under_a_shelf_may_carry_the_centre_of_mass_and_the_grasp_that_i
         held.stage.name()
     );
 }
+
+#[test]
+fn a_lift_against_gravity_runs_into_a_neighbour_only_where_it_leans_over_the_object() {
+    // The Ø60 mm cylinder lying on the table along x, the box of the side test standing 2 mm
+    // beside its flank (y from 32 mm), 20 mm taller. Gravity along the view: the box stands
+    // beside the cylinder, and none of its seen points lies over the cylinder along gravity.
+    // Gravity tilted 30° towards −y (a camera looking down at a slant across the pair, the
+    // box on the uphill side): the box's top and its face towards the cylinder now lean over
+    // the cylinder's flank (a line from the box's top edge along that gravity passes 5 mm inside
+    // the cylinder 40 mm below), so the lift against gravity runs into the box: pinned. Tilted
+    // 30° the other way, the lift moves the cylinder away from the box: nothing over it. A box
+    // lying over the flank (the side test's) is over it with gravity along the view.
+    use crate::grasp_common::*;
+    use girth::grasp::lift::{LIFT_M, lift_path, revolution_samples};
+    use nalgebra::Unit;
+    let obj = Revolution::lying(-0.35, -0.10, 0.0, cylinder_r30, 0.03);
+    let top = TABLE_Z - 0.06;
+    let beside = Cuboid {
+        min: [-0.33, 0.032, top - 0.02],
+        max: [-0.27, 0.112, TABLE_Z],
+    };
+    let over = Cuboid {
+        min: [-0.33, 0.0, top - 0.02],
+        max: [-0.27, 0.08, top],
+    };
+    let cam = camera();
+    let count = |b: &Cuboid, g: Vector3<f64>| {
+        let (depth, mask) = render(&cam, &obj, std::slice::from_ref(b));
+        let prof = measure(&mask, &depth, &cam, &MeasureOptions::default()).unwrap();
+        let samples = revolution_samples(&prof);
+        assert!(!samples.is_empty());
+        lift_path(
+            &samples,
+            &depth,
+            &cam,
+            &Unit::new_normalize(g),
+            &mask,
+            &[],
+            LIFT_M,
+        )
+        .blocked
+    };
+    let (s, c) = (30f64.to_radians().sin(), 30f64.to_radians().cos());
+    let down = count(&beside, Vector3::z());
+    let uphill = count(&beside, Vector3::new(0.0, -s, c));
+    let downhill = count(&beside, Vector3::new(0.0, s, c));
+    let lying = count(&over, Vector3::z());
+    assert_eq!(down, 0, "beside, gravity along the view");
+    assert_eq!(downhill, 0, "beside, gravity tilted away from the box");
+    // Tilted towards the box: the strip of its top and near face over the cylinder along that
+    // gravity, about 20 mm wide across the box's 60 mm (4 843 points measured; at least half).
+    assert!(
+        uphill >= 2400,
+        "beside, gravity tilted towards the box: {uphill}"
+    );
+    // Lying over the flank, the box hides the cylinder's middle, and the measured solid reaches
+    // under the box only the end's carry past its last section (0.3 of the diameter, 18 mm):
+    // 561 points measured; at least half, far above the gate's ten.
+    assert!(lying >= 280, "lying over the flank: {lying}");
+}
+
+#[test]
+fn the_lift_the_planner_clears_is_the_hold_tests() {
+    assert_eq!(girth::grasp::lift::LIFT_M, HoldParams::default().lift_m);
+}

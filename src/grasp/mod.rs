@@ -8,6 +8,7 @@
 //! - [`plan`](mod@plan) — candidates → score → approach search → ranked top k, and their JSON.
 //! - [`overlay`] — the grasp overlay image.
 //! - [`pads`] — where the pads of a placed hand touch the measured solid, and what that predicts.
+//! - [`lift`] — whether a lift against gravity runs into something seen over the object.
 //! - [`unseen`] — how far an object may continue under an occluder, and its centre of mass then.
 //!
 //! The gripper itself is [`crate::gripper`]; the collision scene and sweeps are
@@ -15,6 +16,7 @@
 
 pub mod approach;
 pub mod candidate;
+pub mod lift;
 pub mod overlay;
 pub mod pads;
 pub mod plan;

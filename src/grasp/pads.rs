@@ -238,6 +238,10 @@ pub struct PadPrediction {
     /// a neighbour lying over the object's side; 0 until [`PadPrediction::with_side_pin`] sets
     /// it.
     pub side_resting: usize,
+    /// How many seen points outside the object lie over the measured solid along gravity within
+    /// the lift's height ([`super::lift::lift_path`]): a neighbour the lift runs into; 0 until
+    /// [`PadPrediction::with_lift_pin`] sets it.
+    pub lift_blocked: usize,
     /// `atan μ`, radians.
     pub friction_angle_rad: f64,
 }
@@ -273,7 +277,7 @@ pub enum Drop {
 }
 
 /// The columns of [`PadPrediction::row`], tab separated.
-pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm\tp_com_arm_mm\tp_side";
+pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm\tp_com_arm_mm\tp_side\tp_lift";
 
 impl PadPrediction {
     /// Whether either pad touches on its tip row ([`TIP_ROW_M`]).
@@ -291,12 +295,22 @@ impl PadPrediction {
     }
 
     /// Whether the object is pinned: an occluded end whose occluder lies on the object (its seen
-    /// surface at most [`PIN_MAX_M`] above the solid's top, or not seen), or at least
-    /// [`SIDE_PIN_MIN_POINTS`] occluder points resting on its side ([`side_resting`]).
+    /// surface at most [`PIN_MAX_M`] above the solid's top, or not seen), at least
+    /// [`SIDE_PIN_MIN_POINTS`] occluder points resting on its side ([`side_resting`]), or at
+    /// least [`super::lift::LIFT_PIN_MIN_POINTS`] seen points over it along gravity, in the
+    /// lift's way ([`super::lift::lift_path`]).
     pub fn pinned(&self) -> bool {
         (self.occluded_ends > 0
             && (self.occluder_height_m.is_nan() || self.occluder_height_m <= PIN_MAX_M))
             || self.side_resting >= SIDE_PIN_MIN_POINTS
+            || self.lift_blocked >= super::lift::LIFT_PIN_MIN_POINTS
+    }
+
+    /// The prediction with [`PadPrediction::lift_blocked`] (from [`super::lift::lift_path`],
+    /// once per object).
+    pub fn with_lift_pin(mut self, blocked: usize) -> Self {
+        self.lift_blocked = blocked;
+        self
     }
 
     /// The prediction with [`PadPrediction::side_resting`] (from [`side_resting`], once per
@@ -407,7 +421,7 @@ impl PadPrediction {
     pub fn row(&self) -> String {
         let p = &self.pads;
         format!(
-            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}\t{:.1}\t{:.1}\t{}",
+            "{}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{}\t{:.3}\t{}\t{:.1}\t{:.1}\t{}\t{}",
             u8::from(self.both_touch()),
             p[0].from_tip_m * 1e3,
             p[1].from_tip_m * 1e3,
@@ -420,7 +434,8 @@ impl PadPrediction {
             self.class(),
             self.occluder_height_m * 1e3,
             self.com_arm_m * 1e3,
-            self.side_resting
+            self.side_resting,
+            self.lift_blocked
         )
     }
 }
@@ -546,6 +561,7 @@ pub fn predict_on(
         occluder_height_m,
         occluded_outline,
         side_resting: 0,
+        lift_blocked: 0,
         friction_angle_rad: mu.atan(),
     }
 }

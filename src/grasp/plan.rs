@@ -41,6 +41,7 @@ use super::candidate::{
     Candidate, Section, axial_candidates, box_candidates, candidates, gravity_candidates,
     surface_candidates, widen_under_pads,
 };
+use super::lift::{LIFT_M, lift_path, revolution_samples};
 use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on, side_resting};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use super::unseen::possible_centres_of_mass;
@@ -440,15 +441,36 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates).then(|| {
         let solid = MeasuredSolid::from_profile(profile);
         let side = side_resting(profile, &solid, depth, camera, &scene.gravity);
+        let lift = match input.target {
+            Some(mask) if opts.score.lift_path => {
+                lift_path(
+                    &revolution_samples(profile),
+                    depth,
+                    camera,
+                    &scene.gravity,
+                    mask,
+                    input.container,
+                    LIFT_M,
+                )
+                .blocked
+            }
+            _ => 0,
+        };
         let coms = if opts.score.hidden_com {
             possible_centres_of_mass(profile, depth, camera)
         } else {
             Vec::new()
         };
-        (solid, lowest_occluder(profile, depth, camera), side, coms)
+        (
+            solid,
+            lowest_occluder(profile, depth, camera),
+            side,
+            lift,
+            coms,
+        )
     });
     let drop_of = |found: &Option<Clearance>, s: &Scored| match (found, &solid) {
-        (Some(cl), Some((solid, occluder, side, coms))) => predict_on(
+        (Some(cl), Some((solid, occluder, side, lift, coms))) => predict_on(
             solid,
             profile,
             0.0,
@@ -460,6 +482,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         )
         .with_gravity(&cl.hand, &profile.centroid(), &scene.gravity)
         .with_side_pin(*side)
+        .with_lift_pin(*lift)
         .with_hidden_com(&cl.hand, coms)
         .drop_for(s.candidate.section, profile.shape),
         _ => None,

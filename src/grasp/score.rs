@@ -106,6 +106,11 @@ pub struct ScoreOptions {
     /// [`super::pads::COM_OFF_M`] of the contact line too ([`Rejected::com_off`]). Default on.
     #[serde(default = "default_pad_gates")]
     pub hidden_com: bool,
+    /// With the pad gates: an object that seen points outside it lie over along gravity, in
+    /// the lift's way ([`super::lift::lift_path`]), is pinned ([`Rejected::pinned`]). Default
+    /// on.
+    #[serde(default = "default_pad_gates")]
+    pub lift_path: bool,
 }
 
 /// The pad gates' default (on), also the default of `config.pad_gates` in eval and clear JSON
@@ -155,6 +160,7 @@ impl Default for ScoreOptions {
             min_score: default_min_score(),
             pad_gates: default_pad_gates(),
             hidden_com: default_pad_gates(),
+            lift_path: default_pad_gates(),
         }
     }
 }
