@@ -19,12 +19,10 @@
 //! On the eleven fit seeds (README, "Grasps that hold"), the top-1s of 9 objects with at least
 //! [`LIFT_PIN_MIN_POINTS`] such points: 7 dropped, 2 held.
 
-use std::collections::HashMap;
-
 use image::GrayImage;
-use nalgebra::{Point2, Point3, Unit, Vector3};
+use nalgebra::{Point3, Unit, Vector3};
 
-use crate::camera::Camera;
+use crate::camera::{Camera, with_pixel_rays};
 use crate::container::ContainerBox;
 use crate::io::DepthMap;
 use crate::measure::{Profile, ShapeModel};
@@ -177,12 +175,35 @@ pub fn lift_path(
         )
     };
     let height = |p: &Point3<f64>| -p.coords.dot(&g);
-    let mut grid: HashMap<(i64, i64), f64> = HashMap::new();
+    // The footprint grid: each cell's highest sample (NaN: none), over the cells' range.
+    let cells: Vec<(i64, i64)> = solid.iter().map(cell).collect();
+    let (ci0, cj0, ci1, cj1) = cells.iter().fold(
+        (i64::MAX, i64::MAX, i64::MIN, i64::MIN),
+        |(a, b, c, d), &(i, j)| (a.min(i), b.min(j), c.max(i), d.max(j)),
+    );
+    let gw = (ci1 - ci0 + 1) as usize;
+    let gh = (cj1 - cj0 + 1) as usize;
+    let mut grid = vec![f64::NAN; gw * gh];
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (p, &(i, j)) in solid.iter().zip(&cells) {
+        let hp = height(p);
+        let e = &mut grid[(j - cj0) as usize * gw + (i - ci0) as usize];
+        if e.is_nan() || hp > *e {
+            *e = hp;
+        }
+        lo = lo.min(hp);
+        hi = hi.max(hp);
+    }
+    let top_of = |i: i64, j: i64| -> f64 {
+        if i < ci0 || j < cj0 || i > ci1 || j > cj1 {
+            return f64::NAN;
+        }
+        grid[(j - cj0) as usize * gw + (i - ci0) as usize]
+    };
+    // The window of the image the solid and its lifted copy project into (every fourth sample:
+    // they lie 2 mm apart, under 2 px at 0.5 m, and the window is grown by 3 px).
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for p in solid {
-        let h = height(p);
-        let e = grid.entry(cell(p)).or_insert(f64::NEG_INFINITY);
-        *e = e.max(h);
+    for p in solid.iter().step_by(4) {
         for q in [*p, p - g * lift_m] {
             if let Some(px) = camera.project(&q) {
                 x0 = x0.min(px.x);
@@ -200,60 +221,93 @@ pub fn lift_path(
     let ya = (y0.floor() as i64 - 3).max(0);
     let xb = (x1.ceil() as i64 + 3).min(w - 1);
     let yb = (y1.ceil() as i64 + 3).min(h - 1);
+    if xa > xb || ya > yb {
+        return out;
+    }
     let m = LIFT_MASK_MARGIN_PX;
-    let in_target = |x: i64, y: i64| {
-        (-m..=m).any(|dy| {
-            (-m..=m).any(|dx| {
-                let (u, v) = (x + dx, y + dy);
-                u >= 0 && v >= 0 && u < w && v < h && target.get_pixel(u as u32, v as u32)[0] > 0
-            })
-        })
+    // The target's mask grown by `m` over the window, as a bitmap: a row pass, then a column
+    // pass (a square of side 2m + 1, as testing every pixel of it).
+    let (bw, bh) = ((xb - xa + 1) as usize, (yb - ya + 1) as usize);
+    let on = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < w && y < h && target.get_pixel(x as u32, y as u32)[0] > 0
     };
-    for y in ya..=yb {
-        for x in xa..=xb {
-            let Some(z) = depth.get(x, y).map(f64::from) else {
-                continue;
-            };
-            if !(z.is_finite() && z > 0.0) || in_target(x, y) {
-                continue;
-            }
-            let Some(p) = camera.back_project(Point2::new(x as f64, y as f64), z) else {
-                continue;
-            };
-            // The container's walls and floor: the lift runs along them, not into them.
-            if container
-                .iter()
-                .any(|b| box_distance(b, &p) <= LIFT_CONTAINER_M)
-            {
-                continue;
-            }
-            let (i, j) = cell(&p);
-            // Inside the footprint (the cell and its eight neighbours hold samples) and the
-            // solid's top there.
-            let mut local = f64::NEG_INFINITY;
-            let mut inside = true;
-            'cells: for dj in -1..=1 {
-                for di in -1..=1 {
-                    match grid.get(&(i + di, j + dj)) {
-                        Some(t) => local = local.max(*t),
-                        None => {
+    let mut rows = vec![false; bw * bh];
+    for (j, y) in (ya..=yb).enumerate() {
+        for (i, x) in (xa..=xb).enumerate() {
+            rows[j * bw + i] = (-m..=m).any(|dx| on(x + dx, y));
+        }
+    }
+    // The rows outside the window that the column pass reaches.
+    let row_on = |x: i64, y: i64| (-m..=m).any(|dx| on(x + dx, y));
+    let mut grown = vec![false; bw * bh];
+    for (j, y) in (ya..=yb).enumerate() {
+        for (i, x) in (xa..=xb).enumerate() {
+            grown[j * bw + i] = (-m..=m).any(|dy| {
+                let yy = y + dy;
+                if yy >= ya && yy <= yb {
+                    rows[(yy - ya) as usize * bw + i]
+                } else {
+                    row_on(x, yy)
+                }
+            });
+        }
+    }
+    with_pixel_rays(camera, (depth.width(), depth.height()), |rays| {
+        for (j, y) in (ya..=yb).enumerate() {
+            for (i, x) in (xa..=xb).enumerate() {
+                if grown[j * bw + i] {
+                    continue;
+                }
+                let Some(z) = depth.get(x, y).map(f64::from) else {
+                    continue;
+                };
+                if !(z.is_finite() && z > 0.0) {
+                    continue;
+                }
+                let Some((a, b)) = rays.at_pixel(x, y) else {
+                    continue;
+                };
+                let p = Point3::new(a * z, b * z, z);
+                let hp = height(&p);
+                // Below the solid's lowest sample or above its top by more than the lift: over
+                // no part of it within reach.
+                if hp < lo - LIFT_BELOW_M || hp > hi + lift_m {
+                    continue;
+                }
+                let (ci, cj) = cell(&p);
+                // Inside the footprint (the cell and its eight neighbours hold samples) and the
+                // solid's top there.
+                let mut local = f64::NEG_INFINITY;
+                let mut inside = true;
+                'cells: for dj in -1..=1 {
+                    for di in -1..=1 {
+                        let t = top_of(ci + di, cj + dj);
+                        if t.is_nan() {
                             inside = false;
                             break 'cells;
                         }
+                        local = local.max(t);
+                    }
+                }
+                if !inside {
+                    continue;
+                }
+                // The container's walls and floor: the lift runs along them, not into them.
+                if container
+                    .iter()
+                    .any(|b| box_distance(b, &p) <= LIFT_CONTAINER_M)
+                {
+                    continue;
+                }
+                let above = hp - local;
+                if above >= -LIFT_BELOW_M && above <= lift_m {
+                    out.blocked += 1;
+                    if out.lowest_m.is_nan() || above < out.lowest_m {
+                        out.lowest_m = above;
                     }
                 }
             }
-            if !inside {
-                continue;
-            }
-            let above = height(&p) - local;
-            if above >= -LIFT_BELOW_M && above <= lift_m {
-                out.blocked += 1;
-                if out.lowest_m.is_nan() || above < out.lowest_m {
-                    out.lowest_m = above;
-                }
-            }
         }
-    }
+    });
     out
 }
