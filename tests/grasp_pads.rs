@@ -790,15 +790,17 @@ fn a_lift_against_gravity_runs_into_a_neighbour_only_where_it_leans_over_the_obj
     assert_eq!(down, 0, "beside, gravity along the view");
     assert_eq!(downhill, 0, "beside, gravity tilted away from the box");
     // Tilted towards the box: the strip of its top and near face over the cylinder along that
-    // gravity, about 20 mm wide across the box's 60 mm (4 843 points measured; at least half).
+    // gravity, about 20 mm wide across the box's 60 mm (1 218 points of every second pixel each
+    // way measured; at least half).
     assert!(
-        uphill >= 2400,
+        uphill >= 600,
         "beside, gravity tilted towards the box: {uphill}"
     );
     // Lying over the flank, the box hides the cylinder's middle, and the measured solid reaches
     // under the box only the end's carry past its last section (0.3 of the diameter, 18 mm):
-    // 561 points measured; at least half, far above the gate's ten.
-    assert!(lying >= 280, "lying over the flank: {lying}");
+    // 134 points of every second pixel each way measured; at least half, far above the gate's
+    // three.
+    assert!(lying >= 67, "lying over the flank: {lying}");
 }
 
 #[test]

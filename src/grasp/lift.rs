@@ -31,10 +31,16 @@ use crate::measure::{Profile, ShapeModel};
 /// test holds the two equal).
 pub const LIFT_M: f64 = 0.10;
 
-/// The fewest seen points over the solid ([`LiftPath::blocked`]) that pin it: fitted on the
-/// eleven fit seeds' top-1s (README, "Grasps that hold"; at 5 points 8 drops and 6 holds, at
-/// 10 7 drops and 2 holds, at 20 6 and 2), above a few stray pixels at the mask's edge.
-pub const LIFT_PIN_MIN_POINTS: usize = 10;
+/// The fewest seen points over the solid ([`LiftPath::blocked`], every [`LIFT_STRIDE_PX`]-th
+/// pixel each way) that pin it: fitted on the eleven fit seeds' top-1s (README, "Grasps that
+/// hold"; counting every pixel, at 5 points 8 drops and 6 holds were refused, at 10 7 drops and
+/// 2 holds, at 20 6 and 2), above a few stray pixels at the mask's edge: 3, about 12 pixels.
+pub const LIFT_PIN_MIN_POINTS: usize = 3;
+
+/// The seen points are taken every this many pixels along each image axis (one of each 2 × 2
+/// block): a neighbour leaning over the object covers hundreds of pixels, and the whole window
+/// (the solid and its lifted copy, 300 × 800 px for a lying wine bottle) costs 20 ms.
+pub const LIFT_STRIDE_PX: usize = 2;
 
 /// Pixels round the target's mask left out (its edge's mixed depths), px.
 pub const LIFT_MASK_MARGIN_PX: i64 = 2;
@@ -184,16 +190,22 @@ pub fn lift_path(
     let gw = (ci1 - ci0 + 1) as usize;
     let gh = (cj1 - cj0 + 1) as usize;
     let mut grid = vec![f64::NAN; gw * gh];
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut hi = f64::NEG_INFINITY;
     for (p, &(i, j)) in solid.iter().zip(&cells) {
         let hp = height(p);
         let e = &mut grid[(j - cj0) as usize * gw + (i - ci0) as usize];
         if e.is_nan() || hp > *e {
             *e = hp;
         }
-        lo = lo.min(hp);
         hi = hi.max(hp);
     }
+    // The lowest of the cells' tops: a point lower than that less the noise lies under the
+    // solid wherever it projects (the floor round a lying solid, mostly).
+    let min_top = grid
+        .iter()
+        .copied()
+        .filter(|t| !t.is_nan())
+        .fold(f64::INFINITY, f64::min);
     let top_of = |i: i64, j: i64| -> f64 {
         if i < ci0 || j < cj0 || i > ci1 || j > cj1 {
             return f64::NAN;
@@ -225,39 +237,18 @@ pub fn lift_path(
         return out;
     }
     let m = LIFT_MASK_MARGIN_PX;
-    // The target's mask grown by `m` over the window, as a bitmap: a row pass, then a column
-    // pass (a square of side 2m + 1, as testing every pixel of it).
-    let (bw, bh) = ((xb - xa + 1) as usize, (yb - ya + 1) as usize);
-    let on = |x: i64, y: i64| {
-        x >= 0 && y >= 0 && x < w && y < h && target.get_pixel(x as u32, y as u32)[0] > 0
+    // The target's mask grown by `m`: asked last, of the few points that pass the rest.
+    let near_target = |x: i64, y: i64| {
+        (-m..=m).any(|dy| {
+            (-m..=m).any(|dx| {
+                let (u, v) = (x + dx, y + dy);
+                u >= 0 && v >= 0 && u < w && v < h && target.get_pixel(u as u32, v as u32)[0] > 0
+            })
+        })
     };
-    let mut rows = vec![false; bw * bh];
-    for (j, y) in (ya..=yb).enumerate() {
-        for (i, x) in (xa..=xb).enumerate() {
-            rows[j * bw + i] = (-m..=m).any(|dx| on(x + dx, y));
-        }
-    }
-    // The rows outside the window that the column pass reaches.
-    let row_on = |x: i64, y: i64| (-m..=m).any(|dx| on(x + dx, y));
-    let mut grown = vec![false; bw * bh];
-    for (j, y) in (ya..=yb).enumerate() {
-        for (i, x) in (xa..=xb).enumerate() {
-            grown[j * bw + i] = (-m..=m).any(|dy| {
-                let yy = y + dy;
-                if yy >= ya && yy <= yb {
-                    rows[(yy - ya) as usize * bw + i]
-                } else {
-                    row_on(x, yy)
-                }
-            });
-        }
-    }
     with_pixel_rays(camera, (depth.width(), depth.height()), |rays| {
-        for (j, y) in (ya..=yb).enumerate() {
-            for (i, x) in (xa..=xb).enumerate() {
-                if grown[j * bw + i] {
-                    continue;
-                }
+        for y in (ya..=yb).step_by(LIFT_STRIDE_PX) {
+            for x in (xa..=xb).step_by(LIFT_STRIDE_PX) {
                 let Some(z) = depth.get(x, y).map(f64::from) else {
                     continue;
                 };
@@ -271,7 +262,7 @@ pub fn lift_path(
                 let hp = height(&p);
                 // Below the solid's lowest sample or above its top by more than the lift: over
                 // no part of it within reach.
-                if hp < lo - LIFT_BELOW_M || hp > hi + lift_m {
+                if hp < min_top - LIFT_BELOW_M || hp > hi + lift_m {
                     continue;
                 }
                 let (ci, cj) = cell(&p);
@@ -292,10 +283,12 @@ pub fn lift_path(
                 if !inside {
                     continue;
                 }
-                // The container's walls and floor: the lift runs along them, not into them.
+                // The container's walls and floor (the lift runs along them, not into them), and
+                // the target itself.
                 if container
                     .iter()
                     .any(|b| box_distance(b, &p) <= LIFT_CONTAINER_M)
+                    || near_target(x, y)
                 {
                     continue;
                 }
