@@ -41,8 +41,8 @@ use super::candidate::{
     Candidate, Section, axial_candidates, box_candidates, candidates, gravity_candidates,
     surface_candidates, widen_under_pads,
 };
-use super::lift::{LIFT_M, lift_path, revolution_samples};
-use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on, side_resting};
+use super::lift::{LIFT_M, LIFT_PIN_MIN_POINTS, lift_path, revolution_samples};
+use super::pads::{Drop, MeasuredSolid, OrElsePinned, lowest_occluder, predict_on, side_resting};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use super::unseen::possible_centres_of_mass;
 use crate::camera::Camera;
@@ -441,21 +441,9 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
     let solid = (opts.score.ranker == Ranker::Girth && opts.score.pad_gates).then(|| {
         let solid = MeasuredSolid::from_profile(profile);
         let side = side_resting(profile, &solid, depth, camera, &scene.gravity);
-        let lift = match input.target {
-            Some(mask) if opts.score.lift_path => {
-                lift_path(
-                    &revolution_samples(profile),
-                    depth,
-                    camera,
-                    &scene.gravity,
-                    mask,
-                    input.container,
-                    LIFT_M,
-                )
-                .blocked
-            }
-            _ => 0,
-        };
+        // The lift's way is asked only of a grasp no other gate refuses first (see `drop_of`),
+        // once: most objects' candidates all collide, and it is the costliest of these tests.
+        let lift: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
         let coms = if opts.score.hidden_com {
             possible_centres_of_mass(profile, depth, camera)
         } else {
@@ -482,9 +470,28 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         )
         .with_gravity(&cl.hand, &profile.centroid(), &scene.gravity)
         .with_side_pin(*side)
-        .with_lift_pin(*lift)
         .with_hidden_com(&cl.hand, coms)
-        .drop_for(s.candidate.section, profile.shape),
+        .drop_for(s.candidate.section, profile.shape)
+        .or_else_pinned(|| {
+            // What `with_lift_pin` would add: pinned comes after the slope test and before
+            // the centre of mass, so it changes only a grasp predicted to hold or `com_off`.
+            let blocked = *lift.get_or_init(|| match input.target {
+                Some(mask) if opts.score.lift_path => {
+                    lift_path(
+                        &revolution_samples(profile),
+                        depth,
+                        camera,
+                        &scene.gravity,
+                        mask,
+                        input.container,
+                        LIFT_M,
+                    )
+                    .blocked
+                }
+                _ => 0,
+            });
+            blocked >= LIFT_PIN_MIN_POINTS
+        }),
         _ => None,
     };
     // What the first (unturned) search found for each ranked candidate: the turned ball search
