@@ -970,6 +970,18 @@ fn girth_rows(args: Vec<String>) {
             .iter()
             .filter(|o| girth::grasp::pads::rests_on(o))
             .count();
+        // The seen points in the lift's way, once per object (`grasp::lift`; the label's
+        // mask, as the pipeline's target).
+        let lift_n = girth::grasp::lift::lift_path(
+            &girth::grasp::lift::revolution_samples(&rep.profile),
+            &input.depth,
+            &input.camera,
+            &rep.plan.gravity_cam,
+            &label.mask,
+            &container,
+            girth::grasp::lift::LIFT_M,
+        )
+        .blocked;
         let side_pts: Vec<String> = side
             .iter()
             .map(|o| {
@@ -1045,7 +1057,8 @@ fn girth_rows(args: Vec<String>) {
                 &rep.profile.centroid(),
                 &rep.plan.gravity_cam,
             )
-            .with_side_pin(side_n);
+            .with_side_pin(side_n)
+            .with_lift_pin(lift_n);
             let sl = girth::grasp::pads::surface_leans(
                 &input.depth,
                 &input.camera,
