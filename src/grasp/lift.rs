@@ -16,8 +16,9 @@
 //! straight up, the object runs into such a point. The container's walls and floor are left
 //! out ([`LIFT_CONTAINER_M`]): the lift runs along them.
 //!
-//! On the eleven fit seeds (README, "Grasps that hold"), the top-1s of 9 objects with at least
-//! [`LIFT_PIN_MIN_POINTS`] such points: 7 dropped, 2 held.
+//! On the eleven fit seeds (README, "Grasps that hold"), the top-1s of 10 objects with at least
+//! [`LIFT_PIN_MIN_POINTS`] such points (every [`LIFT_STRIDE_PX`]-th pixel each way): 7 dropped,
+//! 3 held. The planner asks it last, of an object's first grasp that its other gates pass.
 
 use image::GrayImage;
 use nalgebra::{Point3, Unit, Vector3};
