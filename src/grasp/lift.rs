@@ -26,6 +26,7 @@ use nalgebra::{Point3, Unit, Vector3};
 use crate::camera::{Camera, with_pixel_rays};
 use crate::container::ContainerBox;
 use crate::io::DepthMap;
+use crate::math::across;
 use crate::measure::{Profile, ShapeModel};
 
 /// The hold protocol's lift against gravity, metres (`sim::HoldParams::lift_m`'s default; a
@@ -79,8 +80,6 @@ pub struct LiftPath {
     /// Seen points outside the target that lie over the measured solid along gravity, within
     /// the lift's height above its surface there: the lift passes through them.
     pub blocked: usize,
-    /// The lowest of them above the solid's surface, metres (NaN when none).
-    pub lowest_m: f64,
 }
 
 /// Surface samples of a solid of revolution's whole measured length, for the footprint grid:
@@ -119,15 +118,7 @@ pub fn revolution_samples(profile: &Profile) -> Vec<Point3<f64>> {
             }
         }
     }
-    let e1 = {
-        let t = axis.cross(&Vector3::x());
-        if t.norm() < 1e-6 {
-            axis.cross(&Vector3::y()).normalize()
-        } else {
-            t.normalize()
-        }
-    };
-    let e2 = axis.cross(&e1);
+    let (e1, e2) = across(&axis);
     let mut out = Vec::new();
     for w in secs.windows(2) {
         let ((c0, d0), (c1, d1)) = (w[0], w[1]);
@@ -158,23 +149,12 @@ pub fn lift_path(
     container: &[ContainerBox],
     lift_m: f64,
 ) -> LiftPath {
-    let mut out = LiftPath {
-        blocked: 0,
-        lowest_m: f64::NAN,
-    };
+    let mut out = LiftPath::default();
     if solid.is_empty() || lift_m <= 0.0 {
         return out;
     }
     let g = gravity.into_inner();
-    let e1 = {
-        let t = g.cross(&Vector3::x());
-        if t.norm() < 1e-6 {
-            g.cross(&Vector3::y()).normalize()
-        } else {
-            t.normalize()
-        }
-    };
-    let e2 = g.cross(&e1);
+    let (e1, e2) = across(&g);
     let cell = |p: &Point3<f64>| {
         (
             (p.coords.dot(&e1) / LIFT_CELL_M).floor() as i64,
@@ -296,9 +276,6 @@ pub fn lift_path(
                 let above = hp - local;
                 if above >= -LIFT_BELOW_M && above <= lift_m {
                     out.blocked += 1;
-                    if out.lowest_m.is_nan() || above < out.lowest_m {
-                        out.lowest_m = above;
-                    }
                 }
             }
         }

@@ -276,31 +276,6 @@ pub enum Drop {
     ComOff,
 }
 
-/// A gate's verdict refined by a later pin test ([`PadPrediction::pinned`] comes after the
-/// slope test and before the centre of mass): `pinned()` is asked only when the verdict is to
-/// hold or [`Drop::ComOff`], and turns it into [`Drop::Pinned`] when true. The same verdict as
-/// setting the pin on the prediction first, without computing it where the slope or another
-/// pin already refuses the grasp.
-pub trait OrElsePinned {
-    /// See the trait.
-    fn or_else_pinned(self, pinned: impl FnOnce() -> bool) -> Self;
-}
-
-impl OrElsePinned for Option<Drop> {
-    fn or_else_pinned(self, pinned: impl FnOnce() -> bool) -> Self {
-        match self {
-            Some(Drop::Slope) | Some(Drop::Pinned) => self,
-            None | Some(Drop::ComOff) => {
-                if pinned() {
-                    Some(Drop::Pinned)
-                } else {
-                    self
-                }
-            }
-        }
-    }
-}
-
 /// The columns of [`PadPrediction::row`], tab separated.
 pub const PREDICTION_HEADER: &str = "p_found\tp_tip0_mm\tp_tip1_mm\tp_lean0_deg\tp_lean1_deg\tp_com_line_mm\tp_moment\tp_occluded\tp_occl_frac\tp_class\tp_occ_height_mm\tp_com_arm_mm\tp_side\tp_lift";
 
@@ -814,15 +789,7 @@ pub fn side_occluders(
         return Vec::new();
     }
     let g = gravity.into_inner();
-    let e1 = {
-        let t = g.cross(&Vector3::x());
-        if t.norm() < 1e-6 {
-            g.cross(&Vector3::y()).normalize()
-        } else {
-            t.normalize()
-        }
-    };
-    let e2 = g.cross(&e1);
+    let (e1, e2) = crate::math::across(&g);
     let flat = |p: &Point3<f64>| nalgebra::Point2::new(p.coords.dot(&e1), p.coords.dot(&e2));
     let height = |p: &Point3<f64>| -p.coords.dot(&g);
     let stride = (solid.points.len() / FOOTPRINT_SAMPLES).max(1);

@@ -42,7 +42,7 @@ use super::candidate::{
     surface_candidates, widen_under_pads,
 };
 use super::lift::{LIFT_M, LIFT_PIN_MIN_POINTS, lift_path, revolution_samples};
-use super::pads::{Drop, MeasuredSolid, OrElsePinned, lowest_occluder, predict_on, side_resting};
+use super::pads::{Drop, MeasuredSolid, lowest_occluder, predict_on, side_resting};
 use super::score::{Ranker, Rejected, ScoreOptions, Scored, hold_probability, score, select};
 use super::unseen::possible_centres_of_mass;
 use crate::camera::Camera;
@@ -458,7 +458,7 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         )
     });
     let drop_of = |found: &Option<Clearance>, s: &Scored| match (found, &solid) {
-        (Some(cl), Some((solid, occluder, side, lift, coms))) => predict_on(
+        (Some(cl), Some((solid, occluder, side, lift, coms))) => match predict_on(
             solid,
             profile,
             0.0,
@@ -472,26 +472,33 @@ fn plan_checked(input: &PlanInput, scene: &Scene, opts: &PlanOptions) -> (Plan, 
         .with_side_pin(*side)
         .with_hidden_com(&cl.hand, coms)
         .drop_for(s.candidate.section, profile.shape)
-        .or_else_pinned(|| {
-            // What `with_lift_pin` would add: pinned comes after the slope test and before
-            // the centre of mass, so it changes only a grasp predicted to hold or `com_off`.
-            let blocked = *lift.get_or_init(|| match input.target {
-                Some(mask) if opts.score.lift_path => {
-                    lift_path(
-                        &revolution_samples(profile),
-                        depth,
-                        camera,
-                        &scene.gravity,
-                        mask,
-                        input.container,
-                        LIFT_M,
-                    )
-                    .blocked
+        {
+            // What `with_lift_pin` would add: pinned comes after the slope test and before the
+            // centre of mass, so it changes only a grasp predicted to hold or `com_off`.
+            d @ (Some(Drop::Slope) | Some(Drop::Pinned)) => d,
+            d => {
+                let blocked = *lift.get_or_init(|| match input.target {
+                    Some(mask) if opts.score.lift_path => {
+                        lift_path(
+                            &revolution_samples(profile),
+                            depth,
+                            camera,
+                            &scene.gravity,
+                            mask,
+                            input.container,
+                            LIFT_M,
+                        )
+                        .blocked
+                    }
+                    _ => 0,
+                });
+                if blocked >= LIFT_PIN_MIN_POINTS {
+                    Some(Drop::Pinned)
+                } else {
+                    d
                 }
-                _ => 0,
-            });
-            blocked >= LIFT_PIN_MIN_POINTS
-        }),
+            }
+        },
         _ => None,
     };
     // What the first (unturned) search found for each ranked candidate: the turned ball search

@@ -11,6 +11,18 @@ use parry3d::math::{Pose, Rotation, Vector};
 
 pub mod median;
 
+/// Two unit vectors across `a` (a unit vector), `(e1, e2)` with `e2 = a × e1`: `e1` is `a × x`
+/// normalised, or `a × y` where `a` lies within about 1e-6 of `x`.
+pub fn across(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let t = a.cross(&Vector3::x());
+    let e1 = if t.norm() < 1e-6 {
+        a.cross(&Vector3::y()).normalize()
+    } else {
+        t.normalize()
+    };
+    (e1, a.cross(&e1))
+}
+
 /// A nalgebra vector as a parry/rapier vector.
 #[inline]
 pub fn to_glam(v: &Vector3<f64>) -> Vector {
